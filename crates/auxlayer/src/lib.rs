@@ -26,7 +26,7 @@ pub mod linalg;
 pub mod metrics;
 pub mod model;
 pub mod output;
-pub mod rng;
+pub use auxlayer_core::rng;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

@@ -12,9 +12,9 @@
 
 use crate::attack::Attack;
 use crate::dynamics::AgentDynamics;
-use crate::linalg::{dist2_sized, dist2_small, Dense};
+use crate::linalg::{dist2_sized, dist2_small, norm2, Dense};
 use crate::scenario::Scenario;
-use crate::trigger::{Layer, Signals, Trigger};
+use crate::trigger::{EventRule, Layer, Measures, RuleKind};
 
 /// `(F, f, H, h)` of an affine right-hand side `x' = F x + f`, `z' = H z + h`
 /// (row-major matrices).
@@ -40,8 +40,8 @@ pub struct System<'a> {
     x0: f64,
     /// The attack.
     pub attack: &'a dyn Attack,
-    /// The trigger policy.
-    pub trigger: &'a dyn Trigger,
+    /// The event rule.
+    pub trigger: &'a RuleKind,
     /// The agent dynamics.
     pub dynamics: &'a dyn AgentDynamics,
     continuous: bool,
@@ -108,7 +108,7 @@ impl<'a> System<'a> {
             beta: sc.beta,
             x0: sc.leader,
             attack: sc.attack.as_ref(),
-            trigger: sc.trigger.as_ref(),
+            trigger: &sc.trigger,
             dynamics: sc.dynamics.as_ref(),
             continuous: sc.trigger.is_continuous(),
         }
@@ -256,14 +256,14 @@ impl<'a> System<'a> {
     /// Evaluates `dy = f(t, y)` with the held samples.
     #[inline]
     pub fn rhs(&self, t: f64, y: &[f64], held: &Held, dy: &mut [f64], w: &mut Work) {
-        self.rhs_for::<dyn Trigger>(self.trigger, t, y, held, dy, w)
+        self.rhs_for::<RuleKind>(self.trigger, t, y, held, dy, w)
     }
 
     /// [`System::rhs`] with the trigger `trig` (the system's own, possibly as its concrete
     /// type so that it inlines). Small systems get a copy of the body compiled for their
     /// size (loops unrolled).
     #[inline]
-    pub fn rhs_for<T: Trigger + ?Sized>(
+    pub fn rhs_for<T: EventRule + ?Sized>(
         &self,
         trig: &T,
         t: f64,
@@ -288,7 +288,7 @@ impl<'a> System<'a> {
     /// [`System::rhs`] for a size `N` known at compile time (`0`: any) and the trigger
     /// `trig` (the system's own, possibly as its concrete type so that it inlines).
     #[inline(always)]
-    pub fn rhs_with<const N: usize, T: Trigger + ?Sized>(
+    pub fn rhs_with<const N: usize, T: EventRule + ?Sized>(
         &self,
         trig: &T,
         t: f64,
@@ -346,21 +346,33 @@ impl<'a> System<'a> {
         }
     }
 
-    /// The trigger's view of the state `y` at time `t`.
-    pub fn signals<'s>(&self, t: f64, y: &'s [f64], held: &'s Held) -> Signals<'s> {
+    /// What the rule `trig` sees of the state `y` at time `t` (layer-wide sums).
+    #[inline]
+    pub fn measures<T: EventRule + ?Sized>(
+        &self,
+        trig: &T,
+        t: f64,
+        y: &[f64],
+        held: &Held,
+    ) -> Measures {
         let n = self.n;
         let (x, z) = (&y[..n], &y[n..2 * n]);
-        Signals {
+        let (xt2, z2) = if trig.needs_levels() {
+            (
+                x.iter().map(|v| (v - self.x0) * (v - self.x0)).sum(),
+                norm2(z),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        Measures {
+            t,
             ex2: dist2_small(x, &held.sent_x),
             ez2: dist2_small(z, &held.sent_z),
-            t,
-            x: &y[..n],
-            z: &y[n..2 * n],
-            xbar: &held.sent_x,
-            zbar: &held.sent_z,
+            xt2,
+            z2,
             eta: y[2 * n],
             nu: y[2 * n + 1],
-            x0: self.x0,
             last: held.last,
         }
     }

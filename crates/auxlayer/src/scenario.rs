@@ -12,7 +12,7 @@ use crate::graph::{pinned_vector, Generator, Graph};
 use crate::linalg::MatrixNorm;
 use crate::robot::{Unicycle, UnicycleFile};
 use crate::sim::{Method, SolverConfig};
-use crate::trigger::{self, Trigger};
+use crate::trigger::{self, RuleKind, Scope};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -519,7 +519,7 @@ pub struct Scenario {
     /// The attack.
     pub attack: Box<dyn Attack>,
     /// The trigger policy.
-    pub trigger: Box<dyn Trigger>,
+    pub trigger: RuleKind,
     /// The trigger's parameters.
     pub trigger_params: TriggerParams,
     /// Matrix norm of the thresholds.
@@ -893,12 +893,12 @@ fn build_attack(
     })
 }
 
-type BuiltTrigger = (Box<dyn Trigger>, TriggerParams, MatrixNorm, f64, f64);
+type BuiltTrigger = (RuleKind, TriggerParams, MatrixNorm, f64, f64);
 
 fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<BuiltTrigger> {
     Ok(match f {
         TriggerFile::Continuous => (
-            Box::new(trigger::Continuous),
+            RuleKind::Continuous(trigger::Continuous),
             TriggerParams::Continuous,
             MatrixNorm::Frobenius,
             0.0,
@@ -907,7 +907,7 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
         TriggerFile::Periodic(PeriodicTrigger { h }) => {
             let h = positive("trigger.h", *h)?;
             (
-                Box::new(trigger::Periodic { h }),
+                RuleKind::Periodic(trigger::Periodic { h }),
                 TriggerParams::Periodic { h },
                 MatrixNorm::Frobenius,
                 0.0,
@@ -963,7 +963,7 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
                 attack_bound: dbar,
                 omega,
             };
-            (Box::new(t), p, *norm, 0.0, 0.0)
+            (RuleKind::Static(t), p, *norm, 0.0, 0.0)
         }
         TriggerFile::Dynamic(DynamicTrigger {
             c1,
@@ -1066,6 +1066,7 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
                 mu: mu_v,
                 sigma1,
                 sigma2,
+                scope: Scope::Layer,
             };
             let p = TriggerParams::Dynamic {
                 c1,
@@ -1079,7 +1080,7 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
                 attack_bound: dbar_v,
                 attack_term: *attack_term,
             };
-            (Box::new(t), p, *norm, eta0, nu0)
+            (RuleKind::Dynamic(t), p, *norm, eta0, nu0)
         }
     })
 }

@@ -23,7 +23,7 @@ use crate::linalg::norm2;
 use crate::model::{Held, System};
 use crate::rng::SplitMix64;
 use crate::scenario::Scenario;
-use crate::trigger::{Layer, Signals, Trigger};
+use crate::trigger::{EventRule, Layer, Measures, RuleKind};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -501,14 +501,14 @@ impl<'a> Driver<'a> {
 
     fn adaptive(&mut self, rtol: f64, atol: f64, observer: &mut dyn Observer) {
         // The dynamic trigger runs as its concrete type (inlined); others through the trait.
-        let trig: &'a dyn Trigger = self.sys.trigger;
+        let trig: &'a RuleKind = self.sys.trigger;
         match trig.as_dynamic() {
             Some(d) => self.adaptive_with(d, rtol, atol, observer),
             None => self.adaptive_with(trig, rtol, atol, observer),
         }
     }
 
-    fn adaptive_with<T: Trigger + ?Sized>(
+    fn adaptive_with<T: EventRule + ?Sized>(
         &mut self,
         trig: &T,
         rtol: f64,
@@ -617,9 +617,8 @@ impl<'a> Driver<'a> {
                         &nodes_y[j]
                     };
                     let tt = self.t + th * h_try;
-                    let s = self.sys.signals(tt, yj, &self.held);
-                    let (mut g, mut thr) = ([0.0; 2], [0.0; 2]);
-                    trig.evaluate(&s, &mut g, &mut thr);
+                    let c = trig.evaluate(&self.sys.measures(trig, tt, yj, &self.held));
+                    let g = [c[0].g, c[1].g];
                     samples[0][j] = g[0];
                     samples[1][j] = g[1];
                 }
@@ -642,9 +641,8 @@ impl<'a> Driver<'a> {
                 };
                 st.dense(theta_star, &mut yev);
                 self.record_until(&st, t_ev, &mut yrec);
-                let s = self.sys.signals(t_ev, &yev, &self.held);
-                let (mut g, mut thr) = ([0.0; 2], [0.0; 2]);
-                trig.evaluate(&s, &mut g, &mut thr);
+                let c = trig.evaluate(&self.sys.measures(trig, t_ev, &yev, &self.held));
+                let (g, thr) = ([c[0].g, c[1].g], [c[0].threshold, c[1].threshold]);
                 let mut fire = [false; 2];
                 for c in 0..channels {
                     let close_root = roots[c].is_finite()
@@ -721,7 +719,7 @@ impl<'a> Driver<'a> {
 
     fn euler(&mut self, dt: f64, observer: &mut dyn Observer) {
         // The dynamic trigger runs as its concrete type (inlined); others through the trait.
-        let trig: &'a dyn Trigger = self.sys.trigger;
+        let trig: &'a RuleKind = self.sys.trigger;
         let hw = &self.sc.hardware;
         let plain = hw.controller_period.is_none() && hw.delay == 0.0 && self.limits.is_none();
         let affine = self.sys.affine_parts(&self.held).is_some();
@@ -841,21 +839,18 @@ impl<'a> Driver<'a> {
                 ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
                 ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
             }
-            let sig = Signals {
+            let sig = Measures {
                 t: t_next,
-                x: &x,
-                z: &z,
-                xbar: &sx,
-                zbar: &sz,
-                eta,
-                nu,
-                x0: self.sc.leader,
-                last: self.held.last,
                 ex2,
                 ez2,
+                xt2: 0.0,
+                z2: 0.0,
+                eta,
+                nu,
+                last: self.held.last,
             };
-            let (mut g, mut thr) = ([0.0; 2], [0.0; 2]);
-            trig.evaluate(&sig, &mut g, &mut thr);
+            let c = trig.evaluate(&sig);
+            let (g, thr) = ([c[0].g, c[1].g], [c[0].threshold, c[1].threshold]);
             let fire = [
                 g[0] >= -SIMULTANEOUS * thr[0].abs(),
                 g[1] >= -SIMULTANEOUS * thr[1].abs(),
@@ -909,7 +904,12 @@ impl<'a> Driver<'a> {
         self.observed.min_internal = min_int;
     }
 
-    fn euler_with<T: Trigger + ?Sized>(&mut self, trig: &T, dt: f64, observer: &mut dyn Observer) {
+    fn euler_with<T: EventRule + ?Sized>(
+        &mut self,
+        trig: &T,
+        dt: f64,
+        observer: &mut dyn Observer,
+    ) {
         // Small systems get a copy of the loop compiled for their size (loops unrolled).
         match self.sys.agents() {
             1 => self.euler_sized::<1, T>(trig, dt, observer),
@@ -924,7 +924,7 @@ impl<'a> Driver<'a> {
         }
     }
 
-    fn euler_sized<const N: usize, T: Trigger + ?Sized>(
+    fn euler_sized<const N: usize, T: EventRule + ?Sized>(
         &mut self,
         trig: &T,
         dt: f64,
@@ -1001,9 +1001,8 @@ impl<'a> Driver<'a> {
             }
             let mut ok = true;
             if !continuous {
-                let sig = self.sys.signals(t_next, &y, &self.held);
-                let (mut g, mut thr) = ([0.0; 2], [0.0; 2]);
-                trig.evaluate(&sig, &mut g, &mut thr);
+                let c = trig.evaluate(&self.sys.measures(trig, t_next, &y, &self.held));
+                let (g, thr) = ([c[0].g, c[1].g], [c[0].threshold, c[1].threshold]);
                 let on = |c: usize| g[c] >= -SIMULTANEOUS * thr[c].abs();
                 let fire = if coupled { [on(0); 2] } else { [on(0), on(1)] };
                 if fire[0] || fire[1] {
