@@ -26,7 +26,7 @@ impl Csr {
     /// summed; exact zeros are dropped).
     pub fn from_triplets(n: usize, triplets: &[(usize, usize, f64)]) -> Self {
         let mut t: Vec<(usize, usize, f64)> = triplets.to_vec();
-        t.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        t.sort_by_key(|e| (e.0, e.1));
         let mut rows: Vec<(usize, usize, f64)> = Vec::with_capacity(t.len());
         for (i, j, v) in t {
             match rows.last_mut() {
