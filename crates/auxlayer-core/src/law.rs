@@ -123,6 +123,7 @@ impl ConsensusLaw {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 
