@@ -824,6 +824,32 @@ impl Scenario {
     pub fn agents(&self) -> usize {
         self.graph.len()
     }
+
+    /// The consensus law of both layers as the agent core sees it (sparse rows).
+    pub fn law(&self) -> auxlayer_core::ConsensusLaw {
+        let n = self.agents();
+        let csr = |m: &nalgebra::DMatrix<f64>| {
+            let mut trip = Vec::new();
+            for i in 0..n {
+                for j in 0..n {
+                    if m[(i, j)] != 0.0 {
+                        trip.push((i, j, m[(i, j)]));
+                    }
+                }
+            }
+            auxlayer_core::Csr::from_triplets(n, &trip)
+        };
+        let d = &self.design;
+        auxlayer_core::ConsensusLaw::new(
+            csr(&d.a),
+            csr(&d.h),
+            csr(&d.k),
+            csr(&d.g),
+            d.b.iter().copied().collect(),
+            self.beta,
+            self.leader,
+        )
+    }
 }
 
 fn build_attack(
