@@ -144,14 +144,16 @@ def main():
         rtol, atol = DEFAULT_RTOL, DEFAULT_ATOL
     n = sc.n
 
-    times = []
+    times, cpu = [], []
     for _ in range(args.repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         count, min_gap, joined, y = simulate(sc, t_end, rtol, atol)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
 
     result = {"method": "scipy-dop853-distributed", **sc.summary(), "t_end": t_end,
               "rtol": rtol, "atol": atol, "seconds": statistics.median(times),
+              "cpu_seconds": statistics.median(cpu),
               "repeats": args.repeat,
               "physical_events": int(count[:n].sum()),
               "auxiliary_events": int(count[n:].sum()),

@@ -136,16 +136,18 @@ def main():
         parser.error("the scenario's solver is not euler: give --dt")
     dt = float(dt)
 
-    times = []
+    times, cpu = [], []
     for _ in range(args.repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         phys, aux, x, z, steps = simulate(sc, t_end, dt)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     seconds = statistics.median(times)
 
     p, q = layer_summary(phys, dt), layer_summary(aux, dt)
     result = {"method": "scipy-sparse-euler", **sc.summary(), "t_end": t_end, "dt": dt,
               "steps": steps, "setup_seconds": setup, "seconds": seconds,
+              "cpu_seconds": statistics.median(cpu),
               "seconds_per_step": seconds / steps, "repeats": args.repeat,
               "physical_events": p["events"], "auxiliary_events": q["events"],
               "physical": p, "auxiliary": q,
