@@ -2,9 +2,8 @@
 //! the physical state: `d(x, t)`, the aggregate effect on each agent of the values injected
 //! on its incoming links. The networked runtime evaluates the same functions.
 
-use crate::linalg::Dense;
 use crate::rng::hash_uniform;
-use nalgebra::DMatrix;
+use auxlayer_core::Csr;
 
 /// An attack signal `d(x, t)`.
 pub trait Attack: Send + Sync + std::fmt::Debug {
@@ -19,7 +18,7 @@ pub trait Attack: Send + Sync + std::fmt::Debug {
     fn name(&self) -> &'static str;
     /// `Some((M, c))` when `d(x, t) = M x + c` for all `t` (the simulator then folds the
     /// attack into the system matrix); `None` otherwise.
-    fn affine(&self) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    fn affine(&self) -> Option<(Csr, Vec<f64>)> {
         None
     }
 }
@@ -42,8 +41,7 @@ impl Attack for NoAttack {
 #[derive(Debug, Clone)]
 pub struct Offset {
     /// `-A = L_x + B`.
-    minus_a: Dense,
-    minus_a_matrix: DMatrix<f64>,
+    minus_a: Csr,
     b: Vec<f64>,
     x0: f64,
     /// The attacker's target `x_ad`.
@@ -52,10 +50,9 @@ pub struct Offset {
 
 impl Offset {
     /// The offset attack for the system matrix `A`, pinning `b`, leader `x0` and target.
-    pub fn new(a: &nalgebra::DMatrix<f64>, b: &[f64], x0: f64, target: f64) -> Self {
+    pub fn new(a: &Csr, b: &[f64], x0: f64, target: f64) -> Self {
         Offset {
-            minus_a: Dense::from_matrix(&(-a)),
-            minus_a_matrix: -a,
+            minus_a: a.scaled(-1.0),
             b: b.to_vec(),
             x0,
             target,
@@ -73,9 +70,9 @@ impl Attack for Offset {
     fn name(&self) -> &'static str {
         "offset"
     }
-    fn affine(&self) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    fn affine(&self) -> Option<(Csr, Vec<f64>)> {
         let n = self.b.len();
-        let m = &self.minus_a_matrix - DMatrix::<f64>::identity(n, n);
+        let m = self.minus_a.add(&Csr::diagonal(&vec![-1.0; n]));
         let c = self.b.iter().map(|bi| self.target - bi * self.x0).collect();
         Some((m, c))
     }
@@ -95,9 +92,9 @@ impl Attack for Constant {
     fn name(&self) -> &'static str {
         "constant"
     }
-    fn affine(&self) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    fn affine(&self) -> Option<(Csr, Vec<f64>)> {
         let n = self.d.len();
-        Some((DMatrix::zeros(n, n), self.d.clone()))
+        Some((Csr::from_triplets(n, &[]), self.d.clone()))
     }
 }
 
@@ -214,7 +211,7 @@ mod tests {
         let b = [1., 0., 0., 0., 0.];
         let a = pinned_system_matrix(&g.laplacian(), &DVector::from_row_slice(&b));
         let x0 = 7.33861;
-        let att = Offset::new(&a, &b, x0, -5.0);
+        let att = Offset::new(&crate::linalg::csr(&a), &b, x0, -5.0);
         let x = [1.0, -2.0, 3.5, 0.0, 9.0];
         let mut d = [0.0; 5];
         att.apply(0.0, &x, &mut d);

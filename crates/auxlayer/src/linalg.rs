@@ -57,6 +57,20 @@ pub fn min_sym_eigenvalue(m: &DMatrix<f64>) -> f64 {
     m.clone().symmetric_eigen().eigenvalues.min()
 }
 
+/// The non-zero entries of a dense square matrix as compressed sparse rows.
+pub fn csr(m: &DMatrix<f64>) -> auxlayer_core::Csr {
+    let n = m.nrows();
+    let mut trip = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            if m[(i, j)] != 0.0 {
+                trip.push((i, j, m[(i, j)]));
+            }
+        }
+    }
+    auxlayer_core::Csr::from_triplets(n, &trip)
+}
+
 /// Ones vector of length n.
 pub fn ones(n: usize) -> DVector<f64> {
     DVector::from_element(n, 1.0)
@@ -92,6 +106,15 @@ impl Dense {
                 data.push(m[(i, j)]);
             }
         }
+        Self::from_row_major(n, data)
+    }
+
+    /// Copies a sparse matrix.
+    pub fn from_csr(m: &auxlayer_core::Csr) -> Self {
+        Self::from_row_major(m.n(), m.to_row_major())
+    }
+
+    fn from_row_major(n: usize, data: Vec<f64>) -> Self {
         let nnz = data.iter().filter(|v| **v != 0.0).count();
         // Up to 8 x 8 the unrolled dense product is faster than any sparse one.
         let sparse = (n > 8 && 2 * nnz <= n * n).then(|| {

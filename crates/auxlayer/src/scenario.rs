@@ -100,6 +100,9 @@ pub struct Hardware {
     pub noise_seed: u64,
     /// Inter-layer transport delay, seconds.
     pub delay: f64,
+    /// Rules checked only at controller ticks (sampled event-triggered control, as a
+    /// deployed controller does), instead of continuously.
+    pub events_at_ticks: bool,
 }
 
 /// `[physical]`.
@@ -534,6 +537,8 @@ pub struct Scenario {
     pub hardware: Hardware,
     /// Solver settings.
     pub solver: SolverConfig,
+    /// What the run records (`[output]`).
+    pub output: crate::sim::Recording,
     /// The file it came from (after overrides).
     pub file: ScenarioFile,
 }
@@ -816,6 +821,7 @@ impl Scenario {
             robots,
             hardware,
             solver,
+            output: crate::sim::Recording::default(),
             file,
         })
     }
@@ -827,18 +833,7 @@ impl Scenario {
 
     /// The consensus law of both layers as the agent core sees it (sparse rows).
     pub fn law(&self) -> auxlayer_core::ConsensusLaw {
-        let n = self.agents();
-        let csr = |m: &nalgebra::DMatrix<f64>| {
-            let mut trip = Vec::new();
-            for i in 0..n {
-                for j in 0..n {
-                    if m[(i, j)] != 0.0 {
-                        trip.push((i, j, m[(i, j)]));
-                    }
-                }
-            }
-            auxlayer_core::Csr::from_triplets(n, &trip)
-        };
+        let csr = crate::linalg::csr;
         let d = &self.design;
         auxlayer_core::ConsensusLaw::new(
             csr(&d.a),
@@ -863,7 +858,7 @@ fn build_attack(
     Ok(match f {
         AttackFile::None => Box::new(attack::NoAttack),
         AttackFile::Offset(OffsetAttack { target }) => Box::new(attack::Offset::new(
-            a,
+            &crate::linalg::csr(a),
             b,
             x0,
             finite("attack.target", *target)?,
@@ -1170,6 +1165,7 @@ fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
     }
     Ok(Hardware {
         controller_period,
+        events_at_ticks: false,
         noise_std,
         noise_seed: f.noise_seed.unwrap_or(0),
         delay: {
@@ -1247,6 +1243,10 @@ fn build_solver(f: &SolverFile, t_end: f64) -> Result<SolverConfig> {
         max_events,
         min_interval: non_negative("solver.min_interval", f.min_interval.unwrap_or(1e-9))?,
         divergence_limit: positive("solver.divergence_limit", f.divergence_limit.unwrap_or(1e8))?,
+        event_rtol: 1e-6,
+        max_steps: 1_000_000_000,
+        max_wall_s: 86_400.0,
+        agent_events: crate::sim::AgentEvents::Exact,
     })
 }
 

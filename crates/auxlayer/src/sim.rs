@@ -68,6 +68,52 @@ pub struct SolverConfig {
     pub min_interval: f64,
     /// The run stops when a state's magnitude exceeds this.
     pub divergence_limit: f64,
+    /// Event accuracy (adaptive): a step with an event is refined until the dense
+    /// output's estimated error in each trigger function is below `event_rtol` times its
+    /// threshold.
+    pub event_rtol: f64,
+    /// The run stops after this many steps.
+    pub max_steps: u64,
+    /// The run stops after this much wall-clock time, seconds.
+    pub max_wall_s: f64,
+    /// How a per-agent rule's events are processed in adaptive mode.
+    pub agent_events: AgentEvents,
+}
+
+/// How the adaptive method processes the events of a per-agent rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AgentEvents {
+    /// Each event ends the step there and integration restarts (the reference; O(N)
+    /// work per event).
+    Exact,
+    /// The first crossing of every agent in an accepted step is located and the step's
+    /// events are applied in time order at its end (O(degree) per event).
+    Batched,
+}
+
+/// What a run records, validated (`[output]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// Add a trajectory row at every event (besides the `record_dt` grid).
+    pub record_events: bool,
+    /// The agents (0-based) whose states are recorded; `None`: all.
+    pub agents: Option<Vec<usize>>,
+    /// Keep the event log (`events.csv`).
+    pub events: bool,
+    /// Largest trajectory size, bytes (estimated before the run).
+    pub max_bytes: u64,
+}
+
+impl Default for Recording {
+    fn default() -> Self {
+        Recording {
+            record_events: true,
+            agents: None,
+            events: true,
+            max_bytes: 1 << 30,
+        }
+    }
 }
 
 /// One transmission.
