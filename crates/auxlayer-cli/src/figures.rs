@@ -5,7 +5,7 @@ use auxlayer::metrics::{transmission_times, Summary};
 use auxlayer::scenario::AttackFile;
 use auxlayer::trigger::Layer;
 use auxlayer::{Run, Scenario};
-use auxlayer_plot::{Figure, Panel, Series, Style};
+use auxlayer_plot::{Figure, Legend, Panel, Series, Style};
 
 /// Label of the time axis.
 pub const TIME: &str = "time t [s]";
@@ -75,7 +75,6 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
         .color(BLACK)
         .width(1),
     );
-    let (mut lo, mut hi) = (sc.leader, sc.leader);
     if let Some(target) = attack_target(sc) {
         p = p.series(
             Series::line(
@@ -87,18 +86,10 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
             .color(BLACK)
             .width(2),
         );
-        (lo, hi) = (lo.min(target), hi.max(target));
     }
-    for y in &run.trajectory.y {
-        for v in &y[..sc.agents()] {
-            if v.is_finite() {
-                (lo, hi) = (lo.min(*v), hi.max(*v));
-            }
-        }
-    }
-    // The upper half stays free for the legend (eight entries), so it hides no data.
-    let pad = (hi - lo).max(1e-9);
-    p.y_range(lo - 0.05 * pad, hi + 1.05 * pad)
+    // The y range is fitted to the states, the leader and the target; the legend goes
+    // beside the plot, so it hides none of them.
+    p.legend(Legend::Right)
 }
 
 /// The auxiliary states.
@@ -111,7 +102,38 @@ pub fn aux_panel(sc: &Scenario, run: &Run) -> Panel {
             Series::line(format!("z{}", i + 1), t.clone(), column(run, n + i)).color(i % 6),
         );
     }
-    p
+    p.legend(Legend::Right)
+}
+
+/// The names of the theory's conditions that failed for a run.
+pub fn failed_conditions(s: &Summary) -> Vec<&str> {
+    s.conditions
+        .iter()
+        .filter(|c| !c.holds)
+        .map(|c| c.name.as_str())
+        .collect()
+}
+
+/// What to write beside a MIET bound of a run some of whose theorem conditions failed:
+/// the bound is then not guaranteed (`None` when every condition holds).
+pub fn bound_caveat(s: &Summary) -> Option<String> {
+    let failed = failed_conditions(s);
+    (!failed.is_empty()).then(|| {
+        format!(
+            "not guaranteed: {} {}",
+            failed.join("; "),
+            if failed.len() == 1 { "fails" } else { "fail" }
+        )
+    })
+}
+
+/// The short form of [`bound_caveat`] for figures: `" (not guaranteed)"` or nothing.
+pub fn bound_mark(s: &Summary) -> &'static str {
+    if failed_conditions(s).is_empty() {
+        ""
+    } else {
+        " (not guaranteed)"
+    }
 }
 
 fn seconds(v: f64) -> String {
@@ -122,16 +144,28 @@ fn seconds(v: f64) -> String {
     }
 }
 
-/// One panel per layer (one for both when a single condition drives them), as the paper
-/// draws them: a stem at each event whose height is the inter-event time. The title gives
-/// the count, the smallest interval and the MIET bound (which sits near zero on this axis).
-pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary) -> Vec<Panel> {
+/// How an event panel draws the inter-event times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventAxis {
+    /// Linear, as the paper draws them; the bound is given in the title (it sits near
+    /// zero on this axis).
+    Linear,
+    /// Logarithmic, with the bound drawn as a line.
+    Log,
+}
+
+/// One panel per layer (one for both when a single condition drives them): a stem at
+/// each event whose height is the inter-event time. The title gives the count, the
+/// smallest interval and (on a linear axis) the MIET bound; on a logarithmic axis the
+/// bound is drawn. A bound whose theorem conditions failed is marked "not guaranteed".
+pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary, axis: EventAxis) -> Vec<Panel> {
     let coupled = sc.trigger.is_coupled();
     let layers: &[Layer] = if coupled {
         &[Layer::Physical]
     } else {
         &Layer::BOTH
     };
+    let mark = bound_mark(s);
     let mut out = Vec::new();
     for &layer in layers {
         let (t, iv) = inter_event(run, layer);
@@ -154,31 +188,39 @@ pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary) -> Vec<Panel> {
             Layer::Physical => s.bounds.miet_physical,
             Layer::Auxiliary => s.bounds.miet_auxiliary,
         };
+        let bound_name = if coupled {
+            "appendix bound"
+        } else {
+            "Theorem 2 bound"
+        };
+        let direct = s.bounds.miet_static_direct.filter(|_| coupled);
         let mut title = format!(
             "{name}: {} events, smallest interval {}",
             ev.count,
             ev.min_interval.map_or("-".into(), seconds)
         );
-        if let Some(b) = bound {
-            title += &format!(
-                ", {} {}",
-                if coupled {
-                    "appendix bound"
-                } else {
-                    "Theorem 2 bound"
-                },
-                seconds(b)
-            );
-        }
-        if let Some(b) = s.bounds.miet_static_direct.filter(|_| coupled) {
-            title += &format!(", direct bound {}", seconds(b));
+        if axis == EventAxis::Linear {
+            if let Some(b) = bound {
+                title += &format!(", {bound_name} {}{mark}", seconds(b));
+            }
+            if let Some(b) = direct {
+                title += &format!(", direct bound {}{mark}", seconds(b));
+            }
         }
         let label = if coupled { "both layers" } else { layer.name() };
-        out.push(
-            Panel::new("inter-event time [s]")
-                .title(title)
-                .series(Series::stems(label, t, iv).color(layer_color(layer))),
-        );
+        let mut p = Panel::new("inter-event time [s]")
+            .title(title)
+            .legend(Legend::Right)
+            .series(Series::stems(label, t, iv).color(layer_color(layer)));
+        if axis == EventAxis::Log {
+            p = p.log_y(true);
+            for (b, what) in [(bound, bound_name), (direct, "direct bound")] {
+                if let Some(b) = b.filter(|b| *b > 0.0 && b.is_finite()) {
+                    p = p.hline(b, format!("{what} {}{mark}", seconds(b)));
+                }
+            }
+        }
+        out.push(p);
     }
     out
 }
@@ -196,7 +238,7 @@ pub fn run_figures(sc: &Scenario, run: &Run, s: &Summary) -> Vec<(&'static str, 
             .panel(states_panel(sc, run))
             .panel(aux_panel(sc, run)),
     )];
-    let events = event_panels(sc, run, s);
+    let events = event_panels(sc, run, s, EventAxis::Log);
     if !events.is_empty() {
         let mut f = Figure::new(format!("{title}: events"), TIME).x_range(0.0, sc.t_end);
         for p in events {

@@ -4,7 +4,9 @@
 
 use crate::calibrate::Calibration;
 use crate::check::format_report;
-use crate::figures::{self, attack_target, event_panels, x_avg, BLACK, TIME};
+use crate::figures::{
+    self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
+};
 use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
 use crate::reproduce::{steady_state, Done, Group, Results, EXPERIMENT_TITLES, NAMES, WRAPPED_ID};
 use anyhow::{Context, Result};
@@ -13,7 +15,7 @@ use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BA
 use auxlayer::scenario::TriggerFile;
 use auxlayer::theory::design_report;
 use auxlayer::trigger::Layer;
-use auxlayer_plot::{Figure, Panel, Series, Style};
+use auxlayer_plot::{Figure, Legend, Marker, Panel, Series, Style};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -436,7 +438,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .panel(figures::aux_panel(&d.sc, &d.run))
         .x_range(0.0, d.sc.t_end)
         .size(1200, 2300);
-        for p in event_panels(&d.sc, &d.run, &d.summary) {
+        for p in event_panels(&d.sc, &d.run, &d.summary, EventAxis::Linear) {
             f = f.panel(p);
         }
         out.push((format!("fig2-{name}"), f));
@@ -471,9 +473,13 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     ));
     // 4. Table I.
     let betas = BETAS.to_vec();
+    let mark = bound_mark(&euler(res, NAMES[1]).summary);
     let mut p = Panel::new("smallest inter-event time [s]")
-        .title("Smallest inter-event time: the paper's Table I, ours, and the Theorem 2 bounds")
-        .log_y(true);
+        .title(format!(
+            "Smallest inter-event time: Table I, ours, and the Theorem 2 bounds{mark}"
+        ))
+        .log_y(true)
+        .legend(Legend::Right);
     for (layer, table, c) in [
         (Layer::Physical, TABLE1_PHYSICAL, 0),
         (Layer::Auxiliary, TABLE1_AUXILIARY, 1),
@@ -505,17 +511,13 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                     table.to_vec(),
                 )
                 .color(c)
-                .width(5),
+                .width(7),
             )
             .series(
-                Series::line(
-                    format!("ours, {}", layer.name()),
-                    betas.clone(),
-                    ours.clone(),
-                )
-                .color(c),
+                Series::line(format!("ours, {}", layer.name()), betas.clone(), ours)
+                    .color(c)
+                    .marker(Marker::Square),
             )
-            .series(Series::markers("", betas.clone(), ours).color(c).width(1))
             .series(
                 Series::line(
                     format!("Theorem 2 bound, {}", layer.name()),
@@ -523,7 +525,8 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                     bound,
                 )
                 .color(c)
-                .style(Style::Dotted),
+                .style(Style::Dotted)
+                .marker(Marker::Triangle),
             );
     }
     out.push((
@@ -542,22 +545,18 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     let limit = sweep_constraint_limit(res);
     let mut ev = Panel::new(format!("events in {} s [-]", res.set.params.t_end))
         .title("Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)")
-        .log_y(true);
-    for layer in Layer::BOTH {
+        .log_y(true)
+        .legend(Legend::Right);
+    for (layer, marker) in Layer::BOTH.into_iter().zip([Marker::Circle, Marker::Square]) {
         let c: Vec<f64> = sweep
             .iter()
             .map(|d| layer_events(&d.summary, layer).count as f64)
             .collect();
-        ev = ev
-            .series(
-                Series::line(format!("{} layer", layer.name()), sb.clone(), c.clone())
-                    .color(figures::layer_color(layer)),
-            )
-            .series(
-                Series::markers("", sb.clone(), c)
-                    .color(figures::layer_color(layer))
-                    .width(0),
-            );
+        ev = ev.series(
+            Series::line(format!("{} layer", layer.name()), sb.clone(), c)
+                .color(figures::layer_color(layer))
+                .marker(marker),
+        );
     }
     let fin: Vec<f64> = sweep
         .iter()
@@ -572,22 +571,49 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             })
         })
         .collect();
+    // The three curves coincide to the width of a line: markers tell them apart, and the
+    // panel below shows their differences.
+    let minus = |a: &[f64]| -> Vec<f64> { a.iter().zip(&star).map(|(a, b)| a - b).collect() };
+    let diff = Panel::new("difference from x* [-]")
+        .title("The curves above minus the equilibrium's: they coincide to this scale")
+        .legend(Legend::Right)
+        .series(
+            Series::line("at t = t_end, minus x*", sb.clone(), minus(&fin))
+                .color(0)
+                .marker(Marker::Circle),
+        )
+        .series(
+            Series::line("last-tenth mean, minus x*", sb.clone(), minus(&tail))
+                .color(2)
+                .style(Style::Dashed)
+                .marker(Marker::Square),
+        )
+        .hline(0.0, "");
     let mut er = Panel::new("|x0 - x_avg| [-]")
         .title("Distance of the mean state from the leader")
-        .series(Series::line("at t = t_end", sb.clone(), fin).color(0))
+        .legend(Legend::Right)
+        .series(
+            Series::line("at t = t_end", sb.clone(), fin)
+                .color(0)
+                .marker(Marker::Circle),
+        )
         .series(
             Series::line("mean over the last tenth", sb.clone(), tail)
                 .color(2)
-                .style(Style::Dashed),
+                .style(Style::Dashed)
+                .marker(Marker::Square),
         )
         .series(
-            Series::line("continuous-coupling equilibrium x*", sb.clone(), star)
+            Series::line("continuous-coupling equilibrium x*", sb.clone(), star.clone())
                 .color(BLACK)
-                .style(Style::Dotted),
+                .style(Style::Dotted)
+                .marker(Marker::Triangle),
         );
+    let mut diff = diff;
     if let Some(l) = limit.filter(|l| *l < 6.0) {
         ev = ev.vline(l, format!("constraints fail beyond beta = {l:.2}"));
         er = er.vline(l, "");
+        diff = diff.vline(l, "");
     }
     out.push((
         "fig5-tradeoff".to_string(),
@@ -596,36 +622,52 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             "inter-layer gain beta [-]",
         )
         .panel(ev)
-        .panel(er),
+        .panel(er)
+        .panel(diff)
+        .size(1200, 1400),
     ));
     // 6. Static against dynamic.
     let mut err = Panel::new("x0 - x_avg(t) [-]")
-        .title("Error: static trigger [event2] (dashed) and dynamic trigger (solid)");
+        .title("Error: static trigger (dashed, hollow markers) and dynamic trigger (solid)")
+        .legend(Legend::Right);
+    let mut gap = Panel::new("difference [-]")
+        .title("Error of the static trigger minus that of the dynamic one (the curves above nearly coincide)")
+        .legend(Legend::Right)
+        .hline(0.0, "");
     let mut counts = Panel::new("events [-]")
-        .title("Cumulative inter-layer events: static (both layers at once, dashed), dynamic (physical + auxiliary, solid)")
-        .log_y(true);
+        .title("Cumulative inter-layer events: static (both layers at once), dynamic (physical + auxiliary)")
+        .log_y(true)
+        .legend(Legend::Right);
     for (k, b) in BETAS.iter().enumerate() {
         let dy = euler(res, NAMES[k + 1]);
         let st = res.get(&format!("static-beta{b}-euler"));
-        for (d, style, what) in [(dy, Style::Solid, "dynamic"), (st, Style::Dashed, "static")] {
+        for (d, dynamic) in [(dy, true), (st, false)] {
+            let what = if dynamic { "dynamic" } else { "static" };
+            let line = |label: String, t: Vec<f64>, y: Vec<f64>| {
+                let s = Series::line(label, t, y).color(beta_color(k + 1));
+                if dynamic {
+                    s.width(4)
+                } else {
+                    s.style(Style::Dashed).marker(Marker::Circle)
+                }
+            };
             let e: Vec<f64> = x_avg(&d.sc, &d.run)
                 .iter()
                 .map(|a| d.sc.leader - a)
                 .collect();
-            err = err.series(
-                Series::line(format!("{what}, beta = {b}"), d.run.trajectory.t.clone(), e)
-                    .color(beta_color(k + 1))
-                    .style(style),
-            );
+            err = err.series(line(
+                format!("{what}, beta = {b}"),
+                d.run.trajectory.t.clone(),
+                e,
+            ));
             let (t, c) = cumulative_events(d);
             if !t.is_empty() {
-                counts = counts.series(
-                    Series::line(format!("{what}, beta = {b}"), t, c)
-                        .color(beta_color(k + 1))
-                        .style(style),
-                );
+                counts = counts.series(line(format!("{what}, beta = {b}"), t, c));
             }
         }
+        // (x0 - x_avg,static) - (x0 - x_avg,dynamic) = x_avg,dynamic - x_avg,static.
+        let (t, dd) = mean_difference(dy, st);
+        gap = gap.series(Series::line(format!("beta = {b}"), t, dd).color(beta_color(k + 1)));
     }
     let st1 = res.get("static-beta1-euler");
     let mut f6 = Figure::new(
@@ -633,24 +675,26 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         TIME,
     )
     .panel(err)
+    .panel(gap)
     .panel(counts)
-    .x_range(0.0, st1.sc.t_end);
-    for p in event_panels(&st1.sc, &st1.run, &st1.summary) {
+    .x_range(0.0, st1.sc.t_end)
+    .size(1200, 1750);
+    for p in event_panels(&st1.sc, &st1.run, &st1.summary, EventAxis::Log) {
         f6 = f6.panel(p.title(format!(
-            "Static trigger, beta = 1: {} events, smallest interval {} s; appendix bound {} s, direct bound {} s",
+            "Static trigger, beta = 1: {} events (both layers at once), smallest interval {} s",
             st1.summary.events.physical.count,
             s5(st1.summary.events.physical.min_interval),
-            s5(st1.summary.bounds.miet_physical),
-            s5(st1.summary.bounds.miet_static_direct)
         )));
     }
     out.push(("fig6-static-trigger".to_string(), f6));
     // 7. Integrators.
     let mut diff = Panel::new("max_i |x_i,Euler - x_i,adaptive| [-]")
         .title("State difference between the integrators (recorded every 0.01 s)")
-        .log_y(true);
+        .log_y(true)
+        .legend(Legend::Right);
     let mut avg = Panel::new("x_avg,Euler - x_avg,adaptive [-]")
-        .title("Difference of the mean state x_avg between the integrators");
+        .title("Difference of the mean state x_avg between the integrators")
+        .legend(Legend::Right);
     for (k, name) in NAMES.iter().enumerate() {
         let e = euler(res, name);
         let a = res.get(&format!("{name}-adaptive"));

@@ -140,6 +140,8 @@ fn plane_scene(sc: &Scenario, tr: &Tracks<'_>) -> PlaneScene {
         ends: (0..tr.n()).map(|i| tr.pose(i, last)).collect(),
         labels: tr.labels(),
         leader_angle: Some(sc.leader),
+        target_angle: attack_target(sc),
+        unit: "m".into(),
         size: 900,
     }
 }
@@ -177,6 +179,11 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
     .panel(states);
     let n = tr.n();
     let miet = theory::miet(sc, run.observed.max_dx, run.observed.max_dz);
+    // The bound is guaranteed only when the theorem's conditions hold.
+    let failed = theory::conditions(sc, Some(run.observed.max_d_norm))
+        .iter()
+        .any(|c| !c.holds);
+    let mark = if failed { " (not guaranteed)" } else { "" };
     for (k, layer) in Layer::BOTH.into_iter().enumerate() {
         let (t, dt) = inter_event(run, layer);
         if t.is_empty() || !dt.iter().any(|v| *v > 0.0) {
@@ -195,7 +202,7 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
             .log_y(true)
             .series(Series::stems(format!("{} events", layer.name()), t, dt).color(n + k));
         if let Some(b) = bound.filter(|b| *b > 0.0 && b.is_finite()) {
-            panel = panel.hline(b, format!("MIET bound {b:.2e} s (observed M)"));
+            panel = panel.hline(b, format!("MIET bound {b:.2e} s (observed M){mark}"));
         }
         if let Some(p) = sc.hardware.controller_period {
             panel = panel.hline(p, format!("controller cycle {p:.3} s"));
@@ -277,16 +284,12 @@ pub fn write_robot_outputs(sc: &Scenario, run: &Run, dir: &Path) -> Result<Vec<P
         .collect();
     let delay = (ANIMATION_PLAY_MS / frames.len().max(1) as u32).clamp(40, 200);
     // Short labels: the robots meet on the leader's ray, where long ones would collide.
-    let short: Vec<String> = (1..=tr.n()).map(|i| format!("robot {i}")).collect();
-    let gif = save_animation(
-        &tr.robots.radii,
-        &short,
-        Some(sc.leader),
-        &frames,
-        &dir.join("robots.gif"),
-        ANIMATION_SIZE,
-        delay,
-    )
+    let anim = PlaneScene {
+        labels: (1..=tr.n()).map(|i| format!("robot {i}")).collect(),
+        size: ANIMATION_SIZE,
+        ..plane_scene(sc, &tr)
+    };
+    let gif = save_animation(&anim, &frames, &dir.join("robots.gif"), delay)
     .context("drawing the animation")?;
     files.push(gif);
 

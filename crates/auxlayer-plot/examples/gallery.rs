@@ -163,8 +163,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         paths,
         starts: (0..4).map(|i| pose(i, 0.0)).collect(),
         ends: (0..4).map(|i| pose(i, 10.0)).collect(),
-        labels: labels.clone(),
+        labels,
         leader_angle: Some(leader),
+        target_angle: Some(leader + 2.0),
+        unit: "m".into(),
         size: 900,
     };
     println!("{:?}", save_plane(&scene, &out.join("plane"))?);
@@ -180,15 +182,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
     let start = std::time::Instant::now();
-    let gif = save_animation(
-        &radii,
-        &labels,
-        Some(leader),
-        &frames,
-        &out.join("robots.gif"),
-        600,
-        100,
-    )?;
+    let anim = PlaneScene {
+        size: 600,
+        ..scene
+    };
+    let gif = save_animation(&anim, &frames, &out.join("robots.gif"), 100)?;
     println!("{gif:?} in {:?}", start.elapsed());
     Ok(())
 }

@@ -77,8 +77,10 @@ impl Axis {
                 return t.clone();
             }
         }
+        // Many decades: label every one while the labels fit (about twice as many as
+        // a linear axis would get), and only then every second or third.
         let powers = within(&[1.0]);
-        let stride = powers.len().div_ceil(n).max(1);
+        let stride = powers.len().div_ceil(2 * n).max(1);
         powers.into_iter().step_by(stride).collect()
     }
 
@@ -117,7 +119,17 @@ impl Axis {
     /// The text of a major tick, given how many ticks were asked for.
     pub fn format(&self, v: f64, n: usize) -> String {
         if self.log {
-            fmt_sig(v)
+            // One notation for every label of the axis: plain when all ticks read well
+            // that way, otherwise powers of ten for all of them (1e-6, 2e-5, 1e-4, ...).
+            let plain = self
+                .ticks(n)
+                .iter()
+                .all(|t| (1e-3..1e5).contains(&t.abs()));
+            if plain {
+                fmt_sig(v)
+            } else {
+                fmt_exp(v, 2)
+            }
         } else {
             fmt_step(v, nice_step(self.hi - self.lo, n.max(2)))
         }
@@ -319,7 +331,8 @@ mod tests {
     fn log_ticks_are_powers() {
         let a = Axis::log(1.0, 1e6);
         assert_eq!(a.ticks(8), vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6]);
-        assert_eq!(a.format(1e3, 8), "1000");
+        // 1e6 needs a power of ten, so every label of the axis uses one.
+        assert_eq!(a.format(1e3, 8), "1e3");
         assert_eq!(a.format(1e6, 8), "1e6");
         let b = Axis::log(2.0, 8.0);
         assert!(b.ticks(8).len() >= 3, "{:?}", b.ticks(8));
@@ -327,6 +340,23 @@ mod tests {
         assert_eq!(c.ticks(8), vec![200.0, 500.0, 1000.0, 2000.0]);
         assert_eq!(c.format(2000.0, 8), "2000");
         assert!(a.minor_ticks(8).contains(&20.0));
+    }
+
+    #[test]
+    fn log_axis_labels_every_decade_in_one_notation() {
+        // Fig. 7's state difference: eleven decades on a panel with room for 8 labels.
+        let a = Axis::log(3e-13, 0.2);
+        let t = a.ticks(8);
+        let decades: Vec<i32> = (-12..=-1).collect();
+        assert_eq!(
+            t.iter().map(|v| v.log10().round() as i32).collect::<Vec<_>>(),
+            decades
+        );
+        let labels = a.tick_labels(8);
+        assert!(labels.iter().all(|l| l.starts_with("1e-")), "{labels:?}");
+        // A narrow range stays plain.
+        let b = Axis::log(15.0, 12_000.0);
+        assert!(b.tick_labels(8).iter().all(|l| !l.contains('e')));
     }
 
     #[test]

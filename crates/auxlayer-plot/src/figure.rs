@@ -2,7 +2,7 @@
 
 use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
-use crate::model::{Figure, Panel, RefLine, Series, Style};
+use crate::model::{Figure, Legend, Marker, Panel, RefLine, Series, Style};
 use crate::paint::{de, font, palette, Anchor, DrawResult, Painter, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -38,12 +38,140 @@ impl Metrics {
     }
 }
 
-/// Legend entry: text, colour, style and line width in pixels.
+/// Legend entry: text, colour, style, line width in pixels and marker.
 struct Entry {
     text: String,
     color: RGBColor,
     style: Style,
     width: u32,
+    marker: Option<Marker>,
+}
+
+/// The ranges of one panel as drawn: its axes and the box the data spans on them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PanelBounds {
+    /// The x axis, `(lo, hi)`.
+    pub x_axis: (f64, f64),
+    /// The left y axis, `(lo, hi)`.
+    pub y_axis: (f64, f64),
+    /// Whether the left y axis is logarithmic.
+    pub log_y: bool,
+    /// Smallest and largest x of the shown points of the left-axis series (`None`
+    /// without any).
+    pub data_x: Option<(f64, f64)>,
+    /// Smallest and largest y of the same points (a stem counts from its base).
+    pub data_y: Option<(f64, f64)>,
+}
+
+impl PanelBounds {
+    /// The fractions of the x and the y axis that the data's bounding box spans, each in
+    /// the axis' own scale (decades on a logarithmic axis); 0 without data.
+    pub fn fill(&self) -> (f64, f64) {
+        let frac = |axis: Axis, d: Option<(f64, f64)>| {
+            d.map_or(0.0, |(lo, hi)| {
+                let f = axis.frac(hi) - axis.frac(lo);
+                if f.is_finite() {
+                    f
+                } else {
+                    0.0
+                }
+            })
+        };
+        let x = Axis::linear(self.x_axis.0, self.x_axis.1);
+        let y = if self.log_y {
+            Axis::log(self.y_axis.0, self.y_axis.1)
+        } else {
+            Axis::linear(self.y_axis.0, self.y_axis.1)
+        };
+        (frac(x, self.data_x), frac(y, self.data_y))
+    }
+}
+
+/// The axes of every panel as [`render`] draws them, with the box of their data.
+pub(crate) fn panel_bounds(fig: &Figure) -> Vec<PanelBounds> {
+    let xa = x_range(fig);
+    fig.panels
+        .iter()
+        .map(|panel| {
+            let ya = y_range(
+                panel.series.iter(),
+                &panel.ref_lines,
+                panel.y_range,
+                panel.log_y,
+                &xa,
+            );
+            let (mut x0, mut x1, mut y0, mut y1) = (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for s in &panel.series {
+                let stems = s.style == Style::Stems && !ya.log;
+                for (x, y) in series_points(s) {
+                    if x < xa.lo || x > xa.hi || (ya.log && y <= 0.0) {
+                        continue;
+                    }
+                    let y = y.clamp(ya.lo, ya.hi);
+                    (x0, x1) = (x0.min(x), x1.max(x));
+                    (y0, y1) = (y0.min(y), y1.max(y));
+                    if stems {
+                        let base = 0.0f64.clamp(ya.lo, ya.hi);
+                        (y0, y1) = (y0.min(base), y1.max(base));
+                    }
+                }
+            }
+            let some = |lo: f64, hi: f64| (lo <= hi).then_some((lo, hi));
+            PanelBounds {
+                x_axis: (xa.lo, xa.hi),
+                y_axis: (ya.lo, ya.hi),
+                log_y: ya.log,
+                data_x: some(x0, x1),
+                data_y: some(y0, y1),
+            }
+        })
+        .collect()
+}
+
+/// The legend entries of a panel, in drawing order, with their colours.
+fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
+    panel
+        .all_series()
+        .zip(assign_colors(panel))
+        .filter_map(|((s, on_right), color)| {
+            s.label.as_ref().map(|l| Entry {
+                text: if on_right {
+                    format!("{l} (right axis)")
+                } else {
+                    l.clone()
+                },
+                color,
+                style: s.style,
+                width: m.px(f64::from(s.width.max(1))),
+                marker: s.marker,
+            })
+        })
+        .collect()
+}
+
+/// Size of a legend box: width, height.
+fn legend_size<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    entries: &[Entry],
+    m: &Metrics,
+) -> DrawResult<(f64, f64)> {
+    let size = m.legend;
+    let pad = 10.0 * m.s;
+    let sample = 38.0 * m.s;
+    let row = size * 1.45;
+    let mut text_w: f64 = 0.0;
+    for e in entries {
+        text_w = text_w.max(painter.text_size(&e.text, size)?.0);
+    }
+    Ok((
+        pad * 3.0 + sample + text_w,
+        pad * 2.0 + row * entries.len() as f64 - (row - size),
+    ))
 }
 
 /// Colours for the series of a panel (left then right axis): explicit indices are kept,
@@ -222,6 +350,13 @@ pub(crate) fn render<DB: DrawingBackend>(
         axes.push(PanelAxes { y, y2, n_y });
     }
     let any_y2 = axes.iter().any(|a| a.y2.is_some());
+    let mut legend_w: f64 = 0.0;
+    for panel in fig.panels.iter().filter(|p| p.legend == Legend::Right) {
+        let entries = legend_entries(panel, &m);
+        if !entries.is_empty() {
+            legend_w = legend_w.max(legend_size(&painter, &entries, &m)?.0 + 16.0 * m.s);
+        }
+    }
     let layout = Layout {
         left: left_w + m.label * 1.3 + 18.0 * m.s,
         right: if any_y2 {
@@ -229,6 +364,7 @@ pub(crate) fn render<DB: DrawingBackend>(
         } else {
             0.0
         },
+        legend: legend_w,
     };
     let last = fig.panels.len() - 1;
     for (i, ((panel, area), ax)) in fig.panels.iter().zip(&areas).zip(&axes).enumerate() {
@@ -237,10 +373,11 @@ pub(crate) fn render<DB: DrawingBackend>(
     root.present().map_err(de)
 }
 
-/// Label-area widths shared by the panels.
+/// Label-area widths shared by the panels, and the room kept right of them for legends.
 struct Layout {
     left: f64,
     right: f64,
+    legend: f64,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -261,22 +398,29 @@ fn draw_panel<DB: DrawingBackend>(
     let n_x = ((f64::from(aw) / (130.0 * m.s)) as usize).clamp(3, 12);
     let bottom_area = m.tick * 1.6 + if bottom { m.label * 1.6 } else { 0.0 };
 
+    // The caption is drawn over the plot area (not over the whole panel, whose right
+    // part may hold the legend), so room is kept for it above.
+    let caption = match &panel.title {
+        Some(t) => Some((t, painter.text_size(t, m.label)?)),
+        None => None,
+    };
+    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| th + 8.0 * m.s);
     let mut builder = ChartBuilder::on(area);
     builder
-        .margin_top(m.px(10.0))
+        .margin_top(top.round() as u32)
         .margin_left(m.px(8.0))
-        .margin_right(if layout.right > 0.0 {
-            m.px(8.0)
-        } else {
-            m.px(30.0)
-        })
+        .margin_right(
+            (if layout.right > 0.0 {
+                8.0 * m.s
+            } else {
+                30.0 * m.s
+            } + layout.legend)
+                .round() as u32,
+        )
         .x_label_area_size(bottom_area.round() as u32)
         .y_label_area_size(layout.left.round() as u32);
     if layout.right > 0.0 {
         builder.right_y_label_area_size(layout.right.round() as u32);
-    }
-    if let Some(t) = &panel.title {
-        builder.caption(t, font(m.label));
     }
     let chart = builder.build_cartesian_2d(*xa, ya).map_err(de)?;
     let mut chart = chart.set_secondary_coord(*xa, y2a.unwrap_or(Axis::linear(0.0, 1.0)));
@@ -338,6 +482,18 @@ fn draw_panel<DB: DrawingBackend>(
         }
     });
     let rect = left.rect();
+    if let Some((t, (tw, _))) = caption {
+        let (xr, yr) = area.get_pixel_range();
+        let (al, ar) = (f64::from(xr.start), f64::from(xr.end));
+        let half = tw / 2.0 + 4.0 * m.s;
+        let cx = (rect.left + rect.right) / 2.0;
+        let cx = if ar - al > 2.0 * half {
+            cx.clamp(al + half, ar - half)
+        } else {
+            (al + ar) / 2.0
+        };
+        painter.text(t, (cx, f64::from(yr.start) + 8.0 * m.s), m.label, Anchor::TopCenter)?;
+    }
 
     // Reference lines under the data, their labels over it.
     let ref_color = RGBColor(80, 80, 80).mix(1.0);
@@ -364,8 +520,7 @@ fn draw_panel<DB: DrawingBackend>(
 
     let colors = assign_colors(panel);
     let mut occupied: Vec<Vec<Pt>> = Vec::new();
-    let mut entries = Vec::new();
-    for ((s, on_right), color) in panel.all_series().zip(colors) {
+    for (k, ((s, on_right), color)) in panel.all_series().zip(colors).enumerate() {
         let mapper = if on_right {
             right.as_ref().unwrap_or(&left)
         } else {
@@ -373,19 +528,11 @@ fn draw_panel<DB: DrawingBackend>(
         };
         let width = m.px(f64::from(s.width.max(1)));
         draw_series(painter, s, mapper, &rect, color, width, m, &mut occupied)?;
-        if let Some(l) = &s.label {
-            entries.push(Entry {
-                text: if on_right {
-                    format!("{l} (right axis)")
-                } else {
-                    l.clone()
-                },
-                color,
-                style: s.style,
-                width,
-            });
+        if let Some(marker) = s.marker {
+            draw_markers(painter, s, mapper, &rect, color, marker, k, m, &mut occupied)?;
         }
     }
+    let entries = legend_entries(panel, m);
 
     for (r, a, b) in ref_labels {
         if r.label.is_empty() {
@@ -434,7 +581,131 @@ fn draw_panel<DB: DrawingBackend>(
     }
 
     if !entries.is_empty() {
-        draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?;
+        match panel.legend {
+            Legend::Inside => draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?,
+            Legend::Right => {
+                let (bw, bh) = legend_size(painter, &entries, m)?;
+                let (xr, _) = area.get_pixel_range();
+                let left = f64::from(xr.end) - layout.legend + 8.0 * m.s;
+                let at = Rect {
+                    left,
+                    top: rect.top,
+                    right: left + bw,
+                    bottom: rect.top + bh,
+                };
+                draw_legend_at(painter, &entries, &at, m)?;
+            }
+            Legend::Hidden => {}
+        }
+    }
+    Ok(())
+}
+
+/// Points of a series at which its markers go: every shown point of a short series,
+/// otherwise points at least `gap` pixels apart along x, starting `phase` (a fraction of
+/// `gap`) in, so that the markers of coinciding curves do not hide each other.
+fn marker_points(mapper: &Mapper, s: &Series, rect: &Rect, gap: f64, phase: f64) -> Vec<Pt> {
+    let pts = distinct_pixels(mapper, s, rect);
+    if pts.len() <= 30 {
+        return pts;
+    }
+    let mut out: Vec<Pt> = Vec::new();
+    let mut next = pts.first().map_or(0.0, |p| p.0) + phase * gap;
+    for p in pts {
+        if p.0 >= next {
+            out.push(p);
+            next = p.0 + gap;
+        }
+    }
+    out
+}
+
+/// The outline of a marker centred on `c` with "radius" `r`.
+fn marker_shape(marker: Marker, c: Pt, r: f64) -> Option<Vec<Pt>> {
+    match marker {
+        Marker::Circle => None,
+        Marker::Square => {
+            let q = r * 0.85;
+            Some(vec![
+                (c.0 - q, c.1 - q),
+                (c.0 + q, c.1 - q),
+                (c.0 + q, c.1 + q),
+                (c.0 - q, c.1 + q),
+            ])
+        }
+        Marker::Triangle => Some(vec![
+            (c.0, c.1 - 1.15 * r),
+            (c.0 + r, c.1 + 0.6 * r),
+            (c.0 - r, c.1 + 0.6 * r),
+        ]),
+        Marker::Diamond => Some(vec![
+            (c.0, c.1 - 1.2 * r),
+            (c.0 + r, c.1),
+            (c.0, c.1 + 1.2 * r),
+            (c.0 - r, c.1),
+        ]),
+    }
+}
+
+/// Draws one hollow marker (white inside, outlined in `color`).
+fn draw_marker<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    marker: Marker,
+    c: Pt,
+    color: RGBColor,
+    m: &Metrics,
+) -> DrawResult {
+    let r = 6.0 * m.s.max(0.75);
+    let w = m.px(2.0);
+    match marker_shape(marker, c, r) {
+        None => {
+            painter.circle(c, r, WHITE.mix(1.0), true, 1)?;
+            painter.circle(c, r, color.mix(1.0), false, w)?;
+        }
+        Some(shape) => {
+            painter.polygon(&shape, WHITE.mix(1.0))?;
+            let mut outline = shape.clone();
+            outline.push(shape[0]);
+            let clip = Rect {
+                left: f64::MIN,
+                top: f64::MIN,
+                right: f64::MAX,
+                bottom: f64::MAX,
+            };
+            painter.polyline(&outline, color.mix(1.0), w, None, &clip)?;
+        }
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_markers<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    s: &Series,
+    mapper: &Mapper,
+    rect: &Rect,
+    color: RGBColor,
+    marker: Marker,
+    index: usize,
+    m: &Metrics,
+    occupied: &mut Vec<Vec<Pt>>,
+) -> DrawResult {
+    let gap = 48.0 * m.s;
+    let phase = (index % 3) as f64 / 3.0;
+    let points = if s.style == Style::Markers {
+        distinct_pixels(mapper, s, rect)
+    } else {
+        marker_points(mapper, s, rect, gap, phase)
+    };
+    for p in points {
+        draw_marker(painter, marker, p, color, m)?;
+        occupied.extend(geom::rect_marks(&Rect {
+            left: p.0,
+            top: p.1,
+            right: p.0,
+            bottom: p.1,
+        }
+        .inflate(6.0 * m.s)));
     }
     Ok(())
 }
@@ -468,6 +739,7 @@ fn draw_series<DB: DrawingBackend>(
                 occupied.extend(drawn);
             }
         }
+        Style::Markers if s.marker.is_some() => {}
         Style::Markers => {
             let r = (2.0 + f64::from(width)) * m.s.max(0.75);
             for p in distinct_pixels(mapper, s, rect) {
@@ -551,16 +823,7 @@ fn draw_legend<DB: DrawingBackend>(
     refs: &[Vec<Pt>],
     m: &Metrics,
 ) -> DrawResult {
-    let size = m.legend;
-    let pad = 10.0 * m.s;
-    let sample = 38.0 * m.s;
-    let row = size * 1.45;
-    let mut text_w: f64 = 0.0;
-    for e in entries {
-        text_w = text_w.max(painter.text_size(&e.text, size)?.0);
-    }
-    let bw = pad * 3.0 + sample + text_w;
-    let bh = pad * 2.0 + row * entries.len() as f64 - (row - size);
+    let (bw, bh) = legend_size(painter, entries, m)?;
     let boxr = geom::place_box(rect, bw, bh, 10.0 * m.s, |b| {
         // Hiding a reference line matters less than hiding data.
         occupied
@@ -569,17 +832,33 @@ fn draw_legend<DB: DrawingBackend>(
             .sum::<f64>()
             + 0.3 * refs.iter().map(|p| geom::covered_length(p, b)).sum::<f64>()
     });
+    draw_legend_at(painter, entries, &boxr, m)
+}
+
+/// Draws the legend box `boxr` with its entries.
+fn draw_legend_at<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    entries: &[Entry],
+    boxr: &Rect,
+    m: &Metrics,
+) -> DrawResult {
+    let size = m.legend;
+    let pad = 10.0 * m.s;
+    let sample = 38.0 * m.s;
+    let row = size * 1.45;
     let (x, y) = (boxr.left, boxr.top);
-    painter.rect(&boxr, WHITE.mix(0.85), Some(RGBColor(0, 0, 0).mix(0.35)))?;
+    painter.rect(boxr, WHITE.mix(0.85), Some(RGBColor(0, 0, 0).mix(0.35)))?;
     for (k, e) in entries.iter().enumerate() {
         let cy = y + pad + row * k as f64 + size / 2.0;
         let (sx0, sx1) = (x + pad, x + pad + sample);
         let c = e.color.mix(1.0);
-        let clip = rect.inflate(1000.0);
+        let clip = boxr.inflate(1000.0);
         match e.style {
             Style::Markers => {
-                let r = (2.0 + f64::from(e.width)) * m.s.max(0.75);
-                painter.circle(((sx0 + sx1) / 2.0, cy), r, c, true, 1)?;
+                if e.marker.is_none() {
+                    let r = (2.0 + f64::from(e.width)) * m.s.max(0.75);
+                    painter.circle(((sx0 + sx1) / 2.0, cy), r, c, true, 1)?;
+                }
             }
             Style::Stems => {
                 let r = (2.0 + f64::from(e.width)) * m.s.max(0.75);
@@ -591,6 +870,9 @@ fn draw_legend<DB: DrawingBackend>(
                 let pat = pattern(e.style, e.width, m.s);
                 painter.polyline(&[(sx0, cy), (sx1, cy)], c, e.width, pat.as_deref(), &clip)?;
             }
+        }
+        if let Some(marker) = e.marker {
+            draw_marker(painter, marker, ((sx0 + sx1) / 2.0, cy), e.color, m)?;
         }
         painter.text(&e.text, (sx1 + pad, cy), size, Anchor::CenterLeft)?;
     }

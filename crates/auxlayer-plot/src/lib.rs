@@ -40,8 +40,8 @@ mod plane;
 mod text;
 
 pub use error::PlotError;
-pub use figure::MAX_MARKERS;
-pub use model::{Figure, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
+pub use figure::{PanelBounds, MAX_MARKERS};
+pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
 pub use plane::{Frame, PlaneScene, Pose, DEFAULT_PLANE_SIZE};
 
@@ -138,6 +138,12 @@ pub fn to_svg_string(fig: &Figure) -> Result<String, PlotError> {
     svg_of(fig.pixel_size(), |root| figure::render(root, fig))
 }
 
+/// The axes of every panel as they are drawn, with the box the data spans on them, so
+/// that a test can check that the data fills the plot (see [`PanelBounds::fill`]).
+pub fn bounds(fig: &Figure) -> Vec<PanelBounds> {
+    figure::panel_bounds(fig)
+}
+
 /// Writes a plane view as `stem.png` and `stem.svg` and returns both paths.
 ///
 /// Both axes have the same scale; start poses are hollow arrows, end poses filled ones.
@@ -164,19 +170,17 @@ pub fn plane_svg_string(scene: &PlaneScene) -> Result<String, PlotError> {
 /// Writes an animated GIF (looping) of robots on the circles, one picture per frame, with
 /// the time written as `t = 12.34 s` and each robot drawn as an arrow with a short trail.
 ///
-/// `size` is the side of the square picture (0 means [`DEFAULT_PLANE_SIZE`]); the delay is
-/// stored in hundredths of a second, as GIF requires.
+/// From `scene` it takes the circles, the labels, the rays, the unit and the size (0 means
+/// [`DEFAULT_PLANE_SIZE`]); its title, paths and poses are not used. The delay is stored
+/// in hundredths of a second, as GIF requires.
 pub fn save_animation(
-    circles: &[f64],
-    labels: &[String],
-    leader_angle: Option<f64>,
+    scene: &PlaneScene,
     frames: &[Frame],
     path: &Path,
-    size: u32,
     frame_delay_ms: u32,
 ) -> Result<PathBuf, PlotError> {
     ensure_font()?;
-    let side = plane::plane_side(size);
+    let side = plane::plane_side(scene.size);
     model::check_size(side, side, 200, 200)?;
     if frames.is_empty() {
         return Err(PlotError::NoFrames {
@@ -184,7 +188,7 @@ pub fn save_animation(
         });
     }
     ensure_parent(path)?;
-    let anim = plane::Animation::new(circles, labels, leader_angle, frames, size);
+    let anim = plane::Animation::new(scene, frames);
     let target = || path.display().to_string();
     let file = std::fs::File::create(path).map_err(|source| PlotError::Io {
         path: path.to_path_buf(),

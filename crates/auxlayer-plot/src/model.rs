@@ -30,6 +30,33 @@ impl Style {
     }
 }
 
+/// A marker shape drawn on the points of a series (hollow, in the series' colour), so
+/// that curves drawn on top of each other can still be told apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    /// A circle.
+    Circle,
+    /// A square.
+    Square,
+    /// A triangle pointing up.
+    Triangle,
+    /// A diamond.
+    Diamond,
+}
+
+/// Where a panel's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Legend {
+    /// Inside the plot area, in the spot that hides the least data.
+    #[default]
+    Inside,
+    /// Outside the plot area, to its right (the plot area of every panel of the figure
+    /// then shrinks by the widest such legend, so that the panels stay aligned).
+    Right,
+    /// No legend.
+    Hidden,
+}
+
 /// One data series: paired x and y values with a drawing style.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -46,6 +73,10 @@ pub struct Series {
     pub color: Option<usize>,
     /// Line width in pixels at 1200 px figure width (markers scale with it).
     pub width: u32,
+    /// Marker shape drawn on the points: on every point of a short series, and spaced
+    /// along a long one (each series of a panel starting at a different offset, so that
+    /// coinciding curves show all their markers).
+    pub marker: Option<Marker>,
 }
 
 fn label_of(label: impl Into<String>) -> Option<String> {
@@ -67,6 +98,7 @@ impl Series {
             style: Style::Solid,
             color: None,
             width: 2,
+            marker: None,
         }
     }
 
@@ -109,6 +141,13 @@ impl Series {
     #[must_use]
     pub fn width(mut self, width: u32) -> Self {
         self.width = width;
+        self
+    }
+
+    /// Draws a marker shape on the points (see [`Series::marker`](Series#structfield.marker)).
+    #[must_use]
+    pub fn marker(mut self, marker: Marker) -> Self {
+        self.marker = Some(marker);
         self
     }
 
@@ -173,6 +212,8 @@ pub struct Panel {
     pub log_y: bool,
     /// Optional right-hand axis: its label and its series (linear, fitted to its data).
     pub y2: Option<(String, Vec<Series>)>,
+    /// Where the legend goes.
+    pub legend: Legend,
 }
 
 impl Panel {
@@ -221,6 +262,13 @@ impl Panel {
     #[must_use]
     pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
         self.y_range = Some((lo, hi));
+        self
+    }
+
+    /// Sets where the legend goes.
+    #[must_use]
+    pub fn legend(mut self, legend: Legend) -> Self {
+        self.legend = legend;
         self
     }
 

@@ -46,6 +46,10 @@ pub struct PlaneScene {
     pub labels: Vec<String>,
     /// Angle in radians of a ray drawn from the centre (the leader's state).
     pub leader_angle: Option<f64>,
+    /// Angle in radians of a second ray, dotted (the attacker's target).
+    pub target_angle: Option<f64>,
+    /// Unit of both axes, e.g. `"m"` (the axes read `x [m]`, `y [m]`); empty for none.
+    pub unit: String,
     /// Side of the square picture in pixels; 0 means 900.
     pub size: u32,
 }
@@ -95,17 +99,60 @@ fn extent<'a>(
 
 /// The common frame of a plane picture: title, axes with equal scaling, circles and the
 /// leader ray. Returns the mapping from plane to pixels and the plot rectangle.
+/// What every plane picture shows besides the robots: circles, rays and the axis unit.
+struct Backdrop<'a> {
+    circles: &'a [f64],
+    leader_angle: Option<f64>,
+    target_angle: Option<f64>,
+    unit: &'a str,
+}
+
+impl<'a> Backdrop<'a> {
+    fn of(scene: &'a PlaneScene) -> Self {
+        Backdrop {
+            circles: &scene.circles,
+            leader_angle: scene.leader_angle,
+            target_angle: scene.target_angle,
+            unit: &scene.unit,
+        }
+    }
+}
+
+/// The frame of a plane picture as drawn: the mapping from plane to pixels, the plot
+/// rectangle and the rays (as pixel polylines, so that labels can keep off them).
+struct Drawn {
+    mapper: Mapper,
+    rect: Rect,
+    rays: Vec<Vec<Pt>>,
+}
+
+fn axis_name(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+fn target_pattern(m: &Metrics) -> [f64; 2] {
+    [3.0 * m.s, 4.0 * m.s]
+}
+
+fn target_color() -> RGBColor {
+    RGBColor(170, 20, 40)
+}
+
 #[allow(clippy::too_many_arguments)]
 fn draw_frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     painter: &Painter<'_, DB>,
     title: &str,
     title_left: bool,
-    circles: &[f64],
-    leader_angle: Option<f64>,
+    back: &Backdrop<'_>,
     reach: f64,
     m: &Metrics,
-) -> DrawResult<(Mapper, Rect)> {
+) -> DrawResult<Drawn> {
+    let circles = back.circles;
     root.fill(&WHITE).map_err(de)?;
     let (w, _) = root.dim_in_pixel();
     let top = if title.is_empty() {
@@ -171,8 +218,8 @@ fn draw_frame<DB: DrawingBackend>(
         .y_label_formatter(&fy)
         .label_style(font(m.tick))
         .axis_desc_style(font(m.label))
-        .x_desc("x")
-        .y_desc("y")
+        .x_desc(axis_name("x", back.unit))
+        .y_desc(axis_name("y", back.unit))
         .bold_line_style(BLACK.mix(0.1).stroke_width(1))
         .light_line_style(BLACK.mix(0.0))
         .axis_style(BLACK.stroke_width(m.px(1.0)))
@@ -208,14 +255,23 @@ fn draw_frame<DB: DrawingBackend>(
         painter.line((o.0 - d, o.1), (o.0 + d, o.1), tint(grey, 0.8), m.px(1.0))?;
         painter.line((o.0, o.1 - d), (o.0, o.1 + d), tint(grey, 0.8), m.px(1.0))?;
     }
-    if let Some(a) = leader_angle.filter(|a| a.is_finite()) {
-        let r = reach * 1.06;
+    let mut rays = Vec::new();
+    let r = reach * 1.06;
+    for (angle, target) in [(back.leader_angle, false), (back.target_angle, true)] {
+        let Some(a) = angle.filter(|a| a.is_finite()) else {
+            continue;
+        };
         if let (Some(o), Some(e)) = (mapper.map(0.0, 0.0), mapper.map(r * a.cos(), r * a.sin())) {
-            let pat = leader_pattern(m);
-            painter.polyline(&[o, e], tint(grey, 1.0), m.px(2.0), Some(&pat), &rect)?;
+            let (color, pat) = if target {
+                (target_color().mix(1.0), target_pattern(m))
+            } else {
+                (tint(grey, 1.0), leader_pattern(m))
+            };
+            painter.polyline(&[o, e], color, m.px(2.0), Some(&pat), &rect)?;
+            rays.push(vec![o, e]);
         }
     }
-    Ok((mapper, rect))
+    Ok(Drawn { mapper, rect, rays })
 }
 
 fn leader_pattern(m: &Metrics) -> [f64; 2] {
@@ -376,17 +432,48 @@ struct LegendLayout {
     size: f64,
 }
 
-fn legend_entries(labels: &[String], leader: bool) -> Vec<&str> {
-    let mut out: Vec<&str> = labels.iter().map(String::as_str).collect();
-    if leader {
-        out.push("leader");
+/// What a legend row shows.
+#[derive(Clone, Copy)]
+enum Key {
+    /// Robot `i`: a filled arrow in its colour.
+    Robot(usize),
+    /// A hollow arrow: the start pose.
+    Start,
+    /// A filled grey arrow: the end pose.
+    End,
+    /// The leader's ray.
+    Leader,
+    /// The attacker's target ray.
+    Target,
+}
+
+/// The legend rows: robots, then what the arrows and rays mean.
+fn legend_entries<'a>(
+    labels: &'a [String],
+    poses: bool,
+    back: &Backdrop<'_>,
+) -> Vec<(Key, std::borrow::Cow<'a, str>)> {
+    let mut out: Vec<(Key, std::borrow::Cow<'a, str>)> = labels
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (Key::Robot(i), l.as_str().into()))
+        .collect();
+    if poses && !labels.is_empty() {
+        out.push((Key::Start, "start pose (hollow)".into()));
+        out.push((Key::End, "end pose (filled)".into()));
+    }
+    if back.leader_angle.is_some() {
+        out.push((Key::Leader, "leader ray (angle x0)".into()));
+    }
+    if back.target_angle.is_some() {
+        out.push((Key::Target, "attack target ray (angle x_ad)".into()));
     }
     out
 }
 
 fn legend_layout<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
-    entries: &[&str],
+    entries: &[(Key, std::borrow::Cow<'_, str>)],
     m: &Metrics,
 ) -> DrawResult<LegendLayout> {
     let size = m.legend * 0.9;
@@ -394,7 +481,7 @@ fn legend_layout<DB: DrawingBackend>(
     let sample = 26.0 * m.s;
     let row = size * 1.4;
     let mut tw: f64 = 0.0;
-    for l in entries {
+    for (_, l) in entries {
         tw = tw.max(painter.text_size(l, size)?.0);
     }
     Ok(LegendLayout {
@@ -414,11 +501,10 @@ fn legend_spot(rect: &Rect, lay: &LegendLayout, occupied: &[Vec<Pt>], m: &Metric
     })
 }
 
-/// Legend box listing robots by colour (and the leader ray) at `at`.
+/// Legend box listing robots by colour, the arrows and the rays, at `at`.
 fn draw_legend<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
-    entries: &[&str],
-    robots: usize,
+    entries: &[(Key, std::borrow::Cow<'_, str>)],
     lay: &LegendLayout,
     at: &Rect,
     m: &Metrics,
@@ -428,24 +514,25 @@ fn draw_legend<DB: DrawingBackend>(
     }
     painter.rect(at, WHITE.mix(0.85), Some(BLACK.mix(0.35)))?;
     let (x, y) = (at.left, at.top);
-    for (k, l) in entries.iter().enumerate() {
+    let grey = RGBColor(90, 90, 90);
+    for (k, (key, l)) in entries.iter().enumerate() {
         let cy = y + lay.pad + lay.row * k as f64 + lay.size / 2.0;
         let xm = x + lay.pad + lay.sample / 2.0;
-        if k < robots {
-            draw_arrow(
-                painter,
-                (xm, cy),
-                0.0,
-                lay.sample * 0.8,
-                palette(k),
-                true,
-                1,
-            )?;
-        } else {
-            let (a, b) = ((x + lay.pad, cy), (x + lay.pad + lay.sample, cy));
-            let pat = [lay.sample * 0.3, lay.sample * 0.2];
-            let grey = tint(RGBColor(90, 90, 90), 1.0);
-            painter.polyline(&[a, b], grey, m.px(2.0), Some(&pat), &at.inflate(1e4))?;
+        let (a, b) = ((x + lay.pad, cy), (x + lay.pad + lay.sample, cy));
+        let len = lay.sample * 0.8;
+        match *key {
+            Key::Robot(i) => draw_arrow(painter, (xm, cy), 0.0, len, palette(i), true, 1)?,
+            Key::Start => draw_arrow(painter, (xm, cy), 0.0, len, grey, false, m.px(2.0))?,
+            Key::End => draw_arrow(painter, (xm, cy), 0.0, len, grey, true, 1)?,
+            Key::Leader => {
+                let pat = [lay.sample * 0.3, lay.sample * 0.2];
+                painter.polyline(&[a, b], tint(grey, 1.0), m.px(2.0), Some(&pat), &at.inflate(1e4))?;
+            }
+            Key::Target => {
+                let pat = target_pattern(m);
+                let c = target_color().mix(1.0);
+                painter.polyline(&[a, b], c, m.px(2.0), Some(&pat), &at.inflate(1e4))?;
+            }
         }
         let tx = x + lay.pad * 2.0 + lay.sample;
         painter.text(l, (tx, cy), lay.size, Anchor::CenterLeft)?;
@@ -466,17 +553,11 @@ fn render_scene<DB: DrawingBackend>(
     let painter = Painter::new(root);
     let poses: Vec<&Pose> = scene.starts.iter().chain(&scene.ends).collect();
     let reach = extent(&scene.circles, scene.paths.iter().flatten(), &poses);
-    let (mapper, rect) = draw_frame(
-        root,
-        &painter,
-        &scene.title,
-        false,
-        &scene.circles,
-        scene.leader_angle,
-        reach,
-        &m,
-    )?;
-    let mut occupied: Vec<Vec<Pt>> = Vec::new();
+    let back = Backdrop::of(scene);
+    let Drawn { mapper, rect, rays } =
+        draw_frame(root, &painter, &scene.title, false, &back, reach, &m)?;
+    // The rays count as drawn, so that no label is written over them.
+    let mut occupied: Vec<Vec<Pt>> = rays;
     let width = m.px(2.0);
     for (i, path) in scene.paths.iter().enumerate() {
         let xs: Vec<f64> = path.iter().map(|p| p.0).collect();
@@ -507,11 +588,11 @@ fn render_scene<DB: DrawingBackend>(
     }
     let centre = mapper.map(0.0, 0.0);
     place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
-    let entries = legend_entries(&scene.labels, scene.leader_angle.is_some());
+    let entries = legend_entries(&scene.labels, true, &back);
     if !entries.is_empty() {
         let lay = legend_layout(&painter, &entries, &m)?;
         let at = legend_spot(&rect, &lay, &occupied, &m);
-        draw_legend(&painter, &entries, scene.labels.len(), &lay, &at, &m)?;
+        draw_legend(&painter, &entries, &lay, &at, &m)?;
     }
     root.present().map_err(de)
 }
@@ -535,9 +616,7 @@ fn thin(points: &[Pt]) -> Vec<Pt> {
 
 /// What every frame of an animation shares.
 pub(crate) struct Animation<'a> {
-    circles: &'a [f64],
-    labels: &'a [String],
-    leader_angle: Option<f64>,
+    scene: &'a PlaneScene,
     frames: &'a [Frame],
     reach: f64,
     trail: usize,
@@ -547,22 +626,14 @@ pub(crate) struct Animation<'a> {
 }
 
 impl<'a> Animation<'a> {
-    pub fn new(
-        circles: &'a [f64],
-        labels: &'a [String],
-        leader_angle: Option<f64>,
-        frames: &'a [Frame],
-        size: u32,
-    ) -> Self {
+    pub fn new(scene: &'a PlaneScene, frames: &'a [Frame]) -> Self {
         let poses: Vec<&Pose> = frames.iter().flat_map(|f| &f.poses).collect();
         Animation {
-            circles,
-            labels,
-            leader_angle,
+            scene,
             frames,
-            reach: extent(circles, std::iter::empty(), &poses),
+            reach: extent(&scene.circles, std::iter::empty(), &poses),
             trail: (frames.len() / 12).clamp(3, 25),
-            metrics: plane_metrics(side(size)),
+            metrics: plane_metrics(side(scene.size)),
             legend: std::cell::Cell::new(None),
         }
     }
@@ -581,16 +652,9 @@ impl<'a> Animation<'a> {
         } else {
             "t = ?".to_string()
         };
-        let (mapper, rect) = draw_frame(
-            root,
-            &painter,
-            &t,
-            true,
-            self.circles,
-            self.leader_angle,
-            self.reach,
-            &m,
-        )?;
+        let back = Backdrop::of(self.scene);
+        let Drawn { mapper, rect, rays } =
+            draw_frame(root, &painter, &t, true, &back, self.reach, &m)?;
         let first = k.saturating_sub(self.trail);
         for i in 0..frame.poses.len() {
             let pts: Vec<Pt> = self.frames[first..=k]
@@ -601,20 +665,20 @@ impl<'a> Animation<'a> {
             painter.polyline(&pts, tint(palette(i), 0.45), m.px(3.0), None, &rect)?;
         }
         let len = arrow_len(&m);
-        let mut occupied: Vec<Vec<Pt>> = Vec::new();
+        let mut occupied: Vec<Vec<Pt>> = rays;
         let mut items = Vec::new();
         for (i, p) in frame.poses.iter().enumerate() {
             if let Some(q) = mapper.map(p.x, p.y).filter(|q| rect.contains(*q)) {
                 draw_arrow(&painter, q, p.heading, len, palette(i), true, 1)?;
                 occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
-                if let Some(l) = self.labels.get(i) {
+                if let Some(l) = self.scene.labels.get(i) {
                     items.push((l.as_str(), q, p.heading));
                 }
             }
         }
         let centre = mapper.map(0.0, 0.0);
         place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
-        let entries = legend_entries(self.labels, self.leader_angle.is_some());
+        let entries = legend_entries(&self.scene.labels, false, &back);
         if !entries.is_empty() {
             let lay = legend_layout(&painter, &entries, &m)?;
             let at = match self.legend.get() {
@@ -626,7 +690,7 @@ impl<'a> Animation<'a> {
                     at
                 }
             };
-            draw_legend(&painter, &entries, self.labels.len(), &lay, &at, &m)?;
+            draw_legend(&painter, &entries, &lay, &at, &m)?;
         }
         root.present().map_err(de)
     }
@@ -642,13 +706,23 @@ impl<'a> Animation<'a> {
         let centre = mapper.map(0.0, 0.0);
         let stride = self.frames.len().div_ceil(400).max(1);
         let mut out = Vec::new();
+        for a in [self.scene.leader_angle, self.scene.target_angle]
+            .into_iter()
+            .flatten()
+            .filter(|a| a.is_finite())
+        {
+            let r = self.reach * 1.06;
+            if let (Some(o), Some(e)) = (centre, mapper.map(r * a.cos(), r * a.sin())) {
+                out.push(vec![o, e]);
+            }
+        }
         for f in self.frames.iter().step_by(stride) {
             for (i, p) in f.poses.iter().enumerate() {
                 let Some(q) = mapper.map(p.x, p.y).filter(|q| rect.contains(*q)) else {
                     continue;
                 };
                 out.extend(geom::rect_marks(&arrow_box(q, m)));
-                if let Some(l) = self.labels.get(i) {
+                if let Some(l) = self.scene.labels.get(i) {
                     let (w, h) = painter.text_size(l, label_size(m))?;
                     // Labels usually take the first place offered.
                     if let Some(&(at, anchor)) = label_spots(q, p.heading, centre, h, m).first() {

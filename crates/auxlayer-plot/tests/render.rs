@@ -320,6 +320,8 @@ fn scene() -> PlaneScene {
         ],
         labels: vec!["robot 1".into(), "robot 2".into()],
         leader_angle: Some(0.8),
+        target_angle: Some(-2.0),
+        unit: "m".into(),
         size: 600,
     }
 }
@@ -331,7 +333,15 @@ fn plane_is_written_as_png_and_svg() {
     assert_files(
         &paths,
         "Robots in the plane",
-        &["x", "y", "robot 1", "leader"],
+        &[
+            "x [m]",
+            "y [m]",
+            "robot 1",
+            "leader ray (angle x0)",
+            "attack target ray (angle x_ad)",
+            "start pose (hollow)",
+            "end pose (filled)",
+        ],
     );
     let svg = plane_svg_string(&scene()).unwrap();
     assert_text(&svg, "robot 2");
@@ -370,9 +380,17 @@ fn animation_has_many_frames() {
             }
         })
         .collect();
-    let labels = vec!["r1".to_string(), "r2".to_string()];
+    let anim = PlaneScene {
+        circles: vec![1.0, 2.0],
+        labels: vec!["r1".to_string(), "r2".to_string()],
+        leader_angle: Some(0.5),
+        target_angle: Some(2.0),
+        unit: "m".into(),
+        size: 300,
+        ..PlaneScene::default()
+    };
     let path = dir.path().join("anim/robots.gif");
-    let out = save_animation(&[1.0, 2.0], &labels, Some(0.5), &frames, &path, 300, 80).unwrap();
+    let out = save_animation(&anim, &frames, &path, 80).unwrap();
     assert_eq!(out, path);
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
@@ -384,7 +402,7 @@ fn animation_has_many_frames() {
         "frames must change"
     );
 
-    let err = save_animation(&[1.0], &labels, None, &[], &path, 300, 80).unwrap_err();
+    let err = save_animation(&anim, &[], &path, 80).unwrap_err();
     assert!(matches!(err, PlotError::NoFrames { .. }));
 }
 
