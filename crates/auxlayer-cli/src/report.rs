@@ -46,6 +46,13 @@ fn yes(b: bool) -> &'static str {
     }
 }
 
+/// Whether a run's MIET bounds are guaranteed: `yes`, or `no (<condition> fails)`.
+fn guaranteed(s: &Summary) -> String {
+    bound_caveat(s).map_or("yes".into(), |c| {
+        format!("no ({})", c.trim_start_matches("not guaranteed: "))
+    })
+}
+
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -379,7 +386,13 @@ pub fn claims(res: &Results) -> Vec<Claim> {
                 )
             })
             .collect::<Vec<_>>()
-            .join("; "),
+            .join("; ")
+            + &main[1..]
+                .iter()
+                .filter_map(|d| {
+                    bound_caveat(&d.summary).map(|c| format!("; beta = {}: {c}", d.job.beta))
+                })
+                .collect::<String>(),
     });
     let ell: Vec<Option<f64>> = main[1..]
         .iter()
@@ -547,7 +560,10 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .title("Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)")
         .log_y(true)
         .legend(Legend::Right);
-    for (layer, marker) in Layer::BOTH.into_iter().zip([Marker::Circle, Marker::Square]) {
+    for (layer, marker) in Layer::BOTH
+        .into_iter()
+        .zip([Marker::Circle, Marker::Square])
+    {
         let c: Vec<f64> = sweep
             .iter()
             .map(|d| layer_events(&d.summary, layer).count as f64)
@@ -604,10 +620,14 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                 .marker(Marker::Square),
         )
         .series(
-            Series::line("continuous-coupling equilibrium x*", sb.clone(), star.clone())
-                .color(BLACK)
-                .style(Style::Dotted)
-                .marker(Marker::Triangle),
+            Series::line(
+                "continuous-coupling equilibrium x*",
+                sb.clone(),
+                star.clone(),
+            )
+            .color(BLACK)
+            .style(Style::Dotted)
+            .marker(Marker::Triangle),
         );
     let mut diff = diff;
     if let Some(l) = limit.filter(|l| *l < 6.0) {
@@ -783,6 +803,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "events (adaptive)",
         "Theorem 2 bound [s]",
         "M (observed max norm of the derivative)",
+        "bound guaranteed",
     ]);
     for layer in Layer::BOTH {
         let table = match layer {
@@ -817,6 +838,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 la.count.to_string(),
                 s5(bound),
                 format!("{m:.4}"),
+                guaranteed(&e.summary),
             ]);
         }
     }
@@ -825,7 +847,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         out,
         "table1.md",
         &format!(
-            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger [event_separate] on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run.\n\n{}",
+            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger [event_separate] on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
             t1.md()
         ),
     )?;
@@ -892,6 +914,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "respected",
         "MIET bound, direct (static) [s]",
         "respected",
+        "bounds guaranteed",
     ]);
     for (k, b) in BETAS.iter().enumerate() {
         for d in [
@@ -936,6 +959,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                     (Some(b), Some(m)) => yes(m >= b).into(),
                     _ => "-".into(),
                 },
+                guaranteed(s),
             ]);
         }
     }
@@ -1098,6 +1122,9 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 c.detail
             );
         }
+        if let Some(c) = bound_caveat(&d.summary) {
+            let _ = writeln!(dc, "  => the MIET bounds of this run are {c}");
+        }
         let (c1, c3) = match &d.job.file.trigger {
             TriggerFile::Dynamic(t) => (t.c1, t.c3),
             TriggerFile::Static(t) => (t.c1, t.c3),
@@ -1202,6 +1229,51 @@ fn experiment_table(res: &Results) -> Table {
     t
 }
 
+/// The one-line verdict `reproduce` ends with: how many of the paper's claims hold and,
+/// when the only failure is Theorem 1's ellipse while its assumption on `eps` fails, why
+/// that failure is expected.
+pub fn verdict(res: &Results, claims: &[Claim]) -> String {
+    let failed: Vec<&Claim> = claims.iter().filter(|c| !c.holds).collect();
+    let n = claims.len();
+    if failed.is_empty() {
+        return format!("verdict: all {n} checked claims of the paper hold in these runs.");
+    }
+    let main: Vec<&Done> = NAMES[1..].iter().map(|n| euler(res, n)).collect();
+    let eps_fails = main.iter().any(|d| {
+        d.summary
+            .conditions
+            .iter()
+            .any(|c| c.name.starts_with("eps >") && !c.holds)
+    });
+    if failed.len() == 1 && failed[0].claim.starts_with("Theorem 1") && eps_fails {
+        let dmax = main
+            .iter()
+            .map(|d| d.summary.attack.max_norm)
+            .fold(0.0, f64::max);
+        let covered = main
+            .iter()
+            .filter_map(|d| match &d.job.file.trigger {
+                TriggerFile::Dynamic(t) => Some((paper::EPS * t.c3).sqrt() / d.sc.norms.px),
+                _ => None,
+            })
+            .fold(0.0, f64::max);
+        return format!(
+            "verdict: {} of {n} claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
+            n - 1,
+            paper::EPS
+        );
+    }
+    format!(
+        "verdict: {} of {n} claims FAIL unexpectedly ({}); see report.html and claims.csv.",
+        failed.len(),
+        failed
+            .iter()
+            .map(|c| c.claim.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    )
+}
+
 /// Prints Table I and the claims.
 pub fn print_overview(res: &Results) {
     eprintln!("Table I (smallest inter-event time, Euler dt = 1e-5):");
@@ -1244,9 +1316,9 @@ h1{font-size:1.7em}h2{margin-top:2em;border-bottom:1px solid #ccc;padding-bottom
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}
 figcaption{font-size:.92em;color:#444;margin-top:.4em}
 table{border-collapse:collapse;margin:1em 0;font-size:.88em;display:block;overflow-x:auto;max-width:100%}td,th{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
-th{background:#f2f2f2}pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.8em}
+th{background:#f2f2f2}pre{background:#f7f7f7;padding:.8em;font-size:.8em;white-space:pre-wrap;overflow-wrap:anywhere}
 code{background:#f2f2f2;padding:0 .2em}.ok{color:#067d3a;font-weight:bold}.fail{color:#b00020;font-weight:bold}
-.pair{display:grid;grid-template-columns:minmax(0,1fr) minmax(0,1fr);gap:1.5em;align-items:start}.pair figure{margin:.5em 0}.pair table{margin-top:0}";
+figure.plane{max-width:900px;margin-left:auto;margin-right:auto}";
 
 fn figure_html(svgs: &[(String, String)], stem: &str, caption: &str) -> String {
     let svg = svgs
@@ -1391,6 +1463,7 @@ fn layer_table(d: &Done) -> Table {
         "mean interval [s]",
         "Theorem 2 bound [s] (observed M)",
     ]);
+    let mark = bound_mark(&d.summary);
     for layer in Layer::BOTH {
         let e = layer_events(&d.summary, layer);
         let bound = match layer {
@@ -1402,7 +1475,7 @@ fn layer_table(d: &Done) -> Table {
             e.count.to_string(),
             s5(e.min_interval),
             s5(e.mean_interval),
-            s5(bound),
+            format!("{}{mark}", s5(bound)),
         ]);
     }
     t
@@ -1481,15 +1554,15 @@ fn experiment_html(res: &Results, experiment: &[ExperimentSvgs]) -> String {
                 ("angles", "Top: the angular positions <code>x_i</code>, real-valued (not wrapped), with the leader's value and, under attack, the attacker's target; below: a stem at each event of each layer whose height is the inter-event time (logarithmic), with the Theorem 2 bound.")
             };
             format!(
-                "<figure id=\"experiment-{id}-{stem}\">\n{}\n<figcaption>{}. {what} Files: <code>experiment/{id}/{stem}.png</code>, <code>experiment/{id}/{stem}.svg</code>.</figcaption>\n</figure>\n",
+                "<figure id=\"experiment-{id}-{stem}\"{}>\n{}\n<figcaption>{}. {what} Files: <code>experiment/{id}/{stem}.png</code>, <code>experiment/{id}/{stem}.svg</code>.</figcaption>\n</figure>\n",
+                if j == 0 { " class=\"plane\"" } else { "" },
                 svg_only(svg),
                 esc(title)
             )
         };
         let f = &d.summary.final_state;
-        h += "<div class=\"pair\">\n";
+        // One column: the plane view at a readable size, then the numbers.
         h += &figure(0);
-        h += "<div>\n";
         let _ = writeln!(
             h,
             "<p>At <code>t = {}</code> s: <code>x0 - x_avg = {:+.4}</code> rad; largest <code>|x_i - x0|</code> over the last tenth {} rad. Animation of the robots on their circles, with the time shown: <a href=\"experiment/{id}/robots.gif\">experiment/{id}/robots.gif</a>. Rerun: <code>auxlayer run scenarios/{}.toml</code>.</p>",
@@ -1500,7 +1573,6 @@ fn experiment_html(res: &Results, experiment: &[ExperimentSvgs]) -> String {
         );
         h += &robot_table(d).html();
         h += &layer_table(d).html();
-        h += "</div>\n</div>\n";
         h += &figure(1);
     }
 
@@ -1646,7 +1718,7 @@ Everything on this page is in the output folder as files: figures (PNG, SVG), <c
     h += &figure_html(svgs, "fig7-integrators", "Figure 7: the paper's forward Euler (<code>dt = 1e-5</code>) against the adaptive integrator: the largest state difference over time and the difference of their mean states <code>x_avg</code>.");
 
     h += "<h2 id=\"table1\">Table I: smallest inter-event time against beta</h2>\n";
-    h += "<p>Ours with the paper's Euler (<code>dt = 1e-5</code>) and with the adaptive integrator, the relative difference to the paper, event counts and the Theorem 2 bounds <code>tau_x >= (1/(2 M_x)) sqrt(c2 Omega / (beta ||P_z G||^2 + sigma1 c2))</code>, <code>tau_z >= (1/(2 M_z)) sqrt(c1 mu / (beta ||P_x K||^2 + sigma2 c1))</code> with the observed maxima <code>M</code>. The paper's numbers are reached because the calibration fitted them: they confirm that the paper's simulation is consistent with its stated model, not that the model predicts them. (<code>table1.csv</code>, <code>table1.md</code>)</p>\n";
+    h += "<p>Ours with the paper's Euler (<code>dt = 1e-5</code>) and with the adaptive integrator, the relative difference to the paper, event counts and the Theorem 2 bounds <code>tau_x >= (1/(2 M_x)) sqrt(c2 Omega / (beta ||P_z G||^2 + sigma1 c2))</code>, <code>tau_z >= (1/(2 M_z)) sqrt(c1 mu / (beta ||P_x K||^2 + sigma2 c1))</code> with the observed maxima <code>M</code>. The bounds are guaranteed only when every condition of the theorems holds; where one fails (here the assumption on <code>eps</code>, see <a href=\"#differences\">below</a>) they are marked <em>not guaranteed</em> (column \"bound guaranteed\"), and what the runs show is only that they were not violated. The paper's numbers are reached because the calibration fitted them: they confirm that the paper's simulation is consistent with its stated model, not that the model predicts them. (<code>table1.csv</code>, <code>table1.md</code>)</p>\n";
     h += &tables.table1.html();
 
     h += "<h2 id=\"tradeoff\">The trade-off over beta</h2>\n<p>The numbers of Figure 5 (<code>sweep.csv</code>).</p>\n";

@@ -412,7 +412,7 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
     // written beside the simulation section's.
     let (simulation, experiment) = rayon::join(
         || -> Result<_> {
-            write_run_folders(out, &res)?;
+            let n_runs = write_run_folders(out, &res)?;
             let scenario_files = write_scenario_files(out, &res)?;
             let figs = report::figures(&res)?;
             let svgs: Vec<(String, String)> = figs
@@ -427,11 +427,11 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
                 })
                 .collect::<Result<_>>()?;
             let tables = report::write_tables(out, &res)?;
-            Ok((figs.len(), scenario_files, svgs, tables))
+            Ok((figs.len(), n_runs, scenario_files, svgs, tables))
         },
         || write_experiment(out, &res, &bar),
     );
-    let (n_figs, scenario_files, svgs, tables) = simulation?;
+    let (n_figs, n_runs, scenario_files, svgs, tables) = simulation?;
     let experiment = experiment?;
     let total = started.elapsed().as_secs_f64();
     report::write_html(
@@ -459,11 +459,16 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
             d.run.termination.describe()
         );
     }
+    let n_numbers_only = res.group(Group::WrappedTarget).len();
     eprintln!(
-        "wrote {} ({} figures as PNG and SVG, table1.csv, table1.md, experiment.csv, report.html, scenarios/, experiment/ with {} robot scenarios)",
+        "wrote {}: {} figures (PNG and SVG), Table I and the other tables (CSV, Markdown), report.html, design-check.txt, scenarios/ ({} files), runs/ ({} run folders), experiment/ ({} folders: {} robot scenarios with plots and an animation, {} with numbers only)",
         out.display(),
         n_figs,
-        experiment.len()
+        scenario_files.len(),
+        n_runs,
+        experiment.len() + n_numbers_only,
+        experiment.len(),
+        n_numbers_only
     );
     eprintln!(
         "reproduce took {:.2} s ({} runs simulated in {:.2} s on {} threads)",
@@ -472,6 +477,7 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
         res.sim_seconds,
         rayon::current_num_threads()
     );
+    eprintln!("{}", report::verdict(&res, &tables.claims));
     Ok(if failed.is_empty() {
         ExitCode::SUCCESS
     } else {
@@ -481,17 +487,20 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
 
 /// `runs/<id>/` with trajectory.csv, events.csv, summary.json and scenario.toml for every
 /// run of the simulation section except the sweep (whose numbers are in sweep.csv).
-fn write_run_folders(out: &Path, res: &Results) -> Result<()> {
-    res.done
-        .par_iter()
+/// Returns the number of folders.
+fn write_run_folders(out: &Path, res: &Results) -> Result<usize> {
+    let runs: Vec<&Done> = res
+        .done
+        .iter()
         .filter(|d| matches!(d.job.group, Group::Main | Group::Static))
-        .try_for_each(|d| {
-            let dir = out.join("runs").join(&d.job.id);
-            output::write_run(&dir, &d.sc, &d.run, &d.summary)
-                .with_context(|| format!("writing {}", dir.display()))?;
-            Ok::<_, anyhow::Error>(())
-        })?;
-    Ok(())
+        .collect();
+    runs.par_iter().try_for_each(|d| {
+        let dir = out.join("runs").join(&d.job.id);
+        output::write_run(&dir, &d.sc, &d.run, &d.summary)
+            .with_context(|| format!("writing {}", dir.display()))?;
+        Ok::<_, anyhow::Error>(())
+    })?;
+    Ok(runs.len())
 }
 
 /// `experiment/<id>/` for each robot scenario: what `auxlayer run` writes for it

@@ -290,7 +290,7 @@ pub fn write_robot_outputs(sc: &Scenario, run: &Run, dir: &Path) -> Result<Vec<P
         ..plane_scene(sc, &tr)
     };
     let gif = save_animation(&anim, &frames, &dir.join("robots.gif"), delay)
-    .context("drawing the animation")?;
+        .context("drawing the animation")?;
     files.push(gif);
 
     let csv = dir.join("robots.csv");

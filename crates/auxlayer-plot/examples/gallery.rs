@@ -182,10 +182,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
     let start = std::time::Instant::now();
-    let anim = PlaneScene {
-        size: 600,
-        ..scene
-    };
+    let anim = PlaneScene { size: 600, ..scene };
     let gif = save_animation(&anim, &frames, &out.join("robots.gif"), 100)?;
     println!("{gif:?} in {:?}", start.elapsed());
     Ok(())

@@ -121,10 +121,7 @@ impl Axis {
         if self.log {
             // One notation for every label of the axis: plain when all ticks read well
             // that way, otherwise powers of ten for all of them (1e-6, 2e-5, 1e-4, ...).
-            let plain = self
-                .ticks(n)
-                .iter()
-                .all(|t| (1e-3..1e5).contains(&t.abs()));
+            let plain = self.ticks(n).iter().all(|t| (1e-3..1e5).contains(&t.abs()));
             if plain {
                 fmt_sig(v)
             } else {
@@ -349,7 +346,9 @@ mod tests {
         let t = a.ticks(8);
         let decades: Vec<i32> = (-12..=-1).collect();
         assert_eq!(
-            t.iter().map(|v| v.log10().round() as i32).collect::<Vec<_>>(),
+            t.iter()
+                .map(|v| v.log10().round() as i32)
+                .collect::<Vec<_>>(),
             decades
         );
         let labels = a.tick_labels(8);

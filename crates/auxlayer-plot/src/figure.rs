@@ -492,30 +492,49 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             (al + ar) / 2.0
         };
-        painter.text(t, (cx, f64::from(yr.start) + 8.0 * m.s), m.label, Anchor::TopCenter)?;
+        painter.text(
+            t,
+            (cx, f64::from(yr.start) + 8.0 * m.s),
+            m.label,
+            Anchor::TopCenter,
+        )?;
     }
 
-    // Reference lines under the data, their labels over it.
+    // Reference lines under the data (over it when stems would hide them: a bound under
+    // dense event stems), their labels over it.
     let ref_color = RGBColor(80, 80, 80).mix(1.0);
     let ref_w = m.px(2.0);
     let ref_pat = [9.0 * m.s, 6.0 * m.s];
-    let mut ref_labels = Vec::new();
+    let segs: Vec<(&RefLine, Pt, Pt)> = panel
+        .ref_lines
+        .iter()
+        .filter_map(|r| {
+            let seg = if r.horizontal {
+                left.map_y(r.value)
+                    .map(|y| ((rect.left, y), (rect.right, y)))
+            } else {
+                left.map_x(r.value)
+                    .map(|x| ((x, rect.top), (x, rect.bottom)))
+            };
+            seg.map(|(a, b)| (r, a, b))
+        })
+        .collect();
+    let refs_over = panel.series.iter().any(|s| s.style == Style::Stems);
+    let mut shown: Vec<usize> = Vec::new();
     let mut ref_drawn: Vec<Vec<Pt>> = Vec::new();
-    for r in &panel.ref_lines {
-        let seg = if r.horizontal {
-            left.map_y(r.value)
-                .map(|y| ((rect.left, y), (rect.right, y)))
-        } else {
-            left.map_x(r.value)
-                .map(|x| ((x, rect.top), (x, rect.bottom)))
-        };
-        let Some((a, b)) = seg else { continue };
-        let drawn = painter.polyline(&[a, b], ref_color, ref_w, Some(&ref_pat), &rect)?;
-        if drawn.is_empty() {
-            continue;
+    let mut draw_refs = |shown: &mut Vec<usize>| -> DrawResult {
+        for (k, &(_, a, b)) in segs.iter().enumerate() {
+            let drawn = painter.polyline(&[a, b], ref_color, ref_w, Some(&ref_pat), &rect)?;
+            if drawn.is_empty() {
+                continue;
+            }
+            ref_drawn.extend(drawn);
+            shown.push(k);
         }
-        ref_drawn.extend(drawn);
-        ref_labels.push((r, a, b));
+        Ok(())
+    };
+    if !refs_over {
+        draw_refs(&mut shown)?;
     }
 
     let colors = assign_colors(panel);
@@ -529,9 +548,23 @@ fn draw_panel<DB: DrawingBackend>(
         let width = m.px(f64::from(s.width.max(1)));
         draw_series(painter, s, mapper, &rect, color, width, m, &mut occupied)?;
         if let Some(marker) = s.marker {
-            draw_markers(painter, s, mapper, &rect, color, marker, k, m, &mut occupied)?;
+            draw_markers(
+                painter,
+                s,
+                mapper,
+                &rect,
+                color,
+                marker,
+                k,
+                m,
+                &mut occupied,
+            )?;
         }
     }
+    if refs_over {
+        draw_refs(&mut shown)?;
+    }
+    let ref_labels: Vec<(&RefLine, Pt, Pt)> = shown.iter().map(|&k| segs[k]).collect();
     let entries = legend_entries(panel, m);
 
     for (r, a, b) in ref_labels {
@@ -699,13 +732,15 @@ fn draw_markers<DB: DrawingBackend>(
     };
     for p in points {
         draw_marker(painter, marker, p, color, m)?;
-        occupied.extend(geom::rect_marks(&Rect {
-            left: p.0,
-            top: p.1,
-            right: p.0,
-            bottom: p.1,
-        }
-        .inflate(6.0 * m.s)));
+        occupied.extend(geom::rect_marks(
+            &Rect {
+                left: p.0,
+                top: p.1,
+                right: p.0,
+                bottom: p.1,
+            }
+            .inflate(6.0 * m.s),
+        ));
     }
     Ok(())
 }

@@ -526,7 +526,13 @@ fn draw_legend<DB: DrawingBackend>(
             Key::End => draw_arrow(painter, (xm, cy), 0.0, len, grey, true, 1)?,
             Key::Leader => {
                 let pat = [lay.sample * 0.3, lay.sample * 0.2];
-                painter.polyline(&[a, b], tint(grey, 1.0), m.px(2.0), Some(&pat), &at.inflate(1e4))?;
+                painter.polyline(
+                    &[a, b],
+                    tint(grey, 1.0),
+                    m.px(2.0),
+                    Some(&pat),
+                    &at.inflate(1e4),
+                )?;
             }
             Key::Target => {
                 let pat = target_pattern(m);
