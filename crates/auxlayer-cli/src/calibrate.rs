@@ -19,8 +19,10 @@ use auxlayer::{simulate, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::io::IsTerminal;
 use std::path::Path;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Ranges of the search (documented in the report).
@@ -424,6 +426,93 @@ pub fn write_scenarios(
     Ok(out)
 }
 
+/// A loss as the report writes it (three significant digits).
+pub fn loss(v: f64) -> String {
+    format!("{v:.2e}")
+}
+
+/// The losses of a calibration, in the words and the precision of the report:
+/// `Loss: 1.23e-4 (Euler), 2.34e-5 (adaptive), 5.67e-1 after the random phase alone`.
+pub fn loss_text(c: &Calibration) -> String {
+    format!(
+        "Loss: {} (Euler), {} (adaptive), {} after the random phase alone",
+        loss(c.euler.loss),
+        loss(c.adaptive.loss),
+        loss(c.random_phase_loss)
+    )
+}
+
+/// A relative error as the report writes it: `+1.23%`.
+pub fn percent(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{:+.2}%", 100.0 * v))
+}
+
+/// Progress of `calibrate`: a bar on a terminal, otherwise a line per phase and about
+/// every tenth of the evaluations, on stderr.
+struct Progress {
+    bar: ProgressBar,
+    lines: bool,
+    total: u64,
+    done: AtomicU64,
+    started: Instant,
+}
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        let lines = !std::io::stderr().is_terminal();
+        let bar = if lines {
+            ProgressBar::hidden()
+        } else {
+            let bar = ProgressBar::new(total as u64);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "calibrate [{bar:40}] {pos}/{len} evaluations ({elapsed}, about {eta} left) {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar
+        };
+        Progress {
+            bar,
+            lines,
+            total: total as u64,
+            done: AtomicU64::new(0),
+            started: Instant::now(),
+        }
+    }
+
+    fn phase(&self, what: String) {
+        if self.lines {
+            eprintln!(
+                "calibrate: {what} ({}/{} evaluations, {:.0} s)",
+                self.done.load(Ordering::Relaxed).min(self.total),
+                self.total,
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+        self.bar.set_message(what);
+    }
+
+    fn inc(&self, k: u64) {
+        let before = self.done.fetch_add(k, Ordering::Relaxed);
+        self.bar.inc(k);
+        let step = (self.total / 10).max(1);
+        if self.lines && (before + k) / step > before / step {
+            eprintln!(
+                "calibrate: {}/{} evaluations ({:.0} s)",
+                (before + k).min(self.total),
+                self.total,
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 /// Runs `auxlayer calibrate`.
 pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
     if a.samples == 0 {
@@ -446,18 +535,11 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
         .collect();
     let starts = a.starts.max(1).min(a.samples);
     let total = a.samples + starts * a.refine + 3 * starts;
-    let bar = ProgressBar::new(total as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "calibrate [{bar:40}] {pos}/{len} evaluations ({elapsed}) {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    let tick = || bar.inc(1);
+    let progress = Progress::new(total);
+    let tick = || progress.inc(1);
     let objective = |u: &[f64]| evaluate(&base, &space.decode(u), Integrator::Adaptive, true);
 
-    bar.set_message("random search");
+    progress.phase(format!("random search over {} candidates", a.samples));
     let mut points: Vec<Point> = cube
         .into_par_iter()
         .map(|u| {
@@ -469,7 +551,10 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
     points.sort_by(|x, y| x.eval.loss.total_cmp(&y.eval.loss));
     let random_phase_loss = points[0].eval.loss;
 
-    bar.set_message("local refinement");
+    progress.phase(format!(
+        "Nelder-Mead from the best {starts} (best loss so far {})",
+        loss(random_phase_loss)
+    ));
     let refined: Vec<Point> = points[..starts]
         .par_iter()
         .map(|p| nelder_mead(p, 0.08, a.refine, &objective, &tick))
@@ -477,16 +562,20 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
     let mut finalists = refined;
     finalists.sort_by(|x, y| x.eval.loss.total_cmp(&y.eval.loss));
 
-    bar.set_message("confirming with Euler dt = 1e-5");
+    progress.phase(format!(
+        "confirming {} finalists with Euler dt = 1e-5 (best adaptive loss {})",
+        finalists.len(),
+        loss(finalists[0].eval.loss)
+    ));
     let confirmed: Vec<(Point, Evaluation)> = finalists
         .into_par_iter()
         .map(|p| {
             let e = evaluate(&base, &space.decode(&p.u), Integrator::Euler, false);
-            bar.inc(3);
+            progress.inc(3);
             (p, e)
         })
         .collect();
-    bar.finish_and_clear();
+    progress.finish();
     let (best, euler) = confirmed
         .into_iter()
         .min_by(|x, y| x.1.loss.total_cmp(&y.1.loss))
@@ -539,15 +628,18 @@ pub fn calibrate(a: &CalibrateArgs) -> Result<ExitCode> {
 /// Prints the six numbers against the paper's.
 pub fn print_calibration(c: &Calibration) {
     println!(
-        "calibration ({} c1, c2, c3; {} evaluations in {:.1} s): loss {:.4} adaptive, {:.4} Euler (random phase alone {:.4})",
-        c.mode, c.evaluations, c.seconds, c.adaptive.loss, c.euler.loss, c.random_phase_loss
+        "calibration ({} c1, c2, c3; {} evaluations in {:.1} s). {}.",
+        c.mode,
+        c.evaluations,
+        c.seconds,
+        loss_text(c)
     );
     println!(
         "{:<10} {:>5} {:>9} {:>11} {:>9} {:>11} {:>9}",
         "layer", "beta", "paper", "adaptive", "rel", "euler", "rel"
     );
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.5}"));
-    let pct = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:+.1}%", 100.0 * v));
+    let pct = percent;
     for l in c.table1() {
         println!(
             "{:<10} {:>5} {:>9.5} {:>11} {:>9} {:>11} {:>9}",

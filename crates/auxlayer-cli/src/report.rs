@@ -35,7 +35,7 @@ fn s5(v: Option<f64>) -> String {
 }
 
 fn pct(v: Option<f64>) -> String {
-    v.map_or("-".into(), |v| format!("{:+.2}%", 100.0 * v))
+    crate::calibrate::percent(v)
 }
 
 fn yes(b: bool) -> &'static str {
@@ -1831,16 +1831,14 @@ The bound that does follow, from <code>||e_x|| &lt;= M_x tau</code>, <code>||e_z
         Some(c) => {
             let _ = writeln!(
                 h,
-                "<p>Command: <code>{}</code> (seeded, reproducible; {} evaluations in {:.0} s). It searches <code>c1 beta</code> and <code>c2 beta</code> log-uniformly in [0.001, 0.98] times <code>lmin</code> (so <code>c1 beta, c2 beta &lt; lmin(Q_x) = lmin(Q_z) = {:.5}</code> computed from <code>A</code>), sets <code>c3 = (lmin(Q_x) - c1 beta)/2</code> (half of the room left; <code>c3</code> does not enter the dynamic trigger when <code>Omega</code> is given, only the conditions), <code>Omega</code> log-uniformly in [1e-4 eps, eps], <code>x_i(0)</code> in [-10, 15], <code>z_i(0)</code> in [-10, 10], <code>eta0, nu0</code> in [0, 100]; loss = sum over the six numbers of <code>ln(ours/paper)^2</code>; {} random candidates, then Nelder-Mead from the best {} with the adaptive integrator; the finalists are confirmed with Euler <code>dt = 1e-5</code>. Loss: {:.2e} (Euler), {:.2e} (adaptive), {:.3} after the random phase alone.</p>",
+                "<p>Command: <code>{}</code> (seeded, reproducible; {} evaluations in {:.0} s). It searches <code>c1 beta</code> and <code>c2 beta</code> log-uniformly in [0.001, 0.98] times <code>lmin</code> (so <code>c1 beta, c2 beta &lt; lmin(Q_x) = lmin(Q_z) = {:.5}</code> computed from <code>A</code>), sets <code>c3 = (lmin(Q_x) - c1 beta)/2</code> (half of the room left; <code>c3</code> does not enter the dynamic trigger when <code>Omega</code> is given, only the conditions), <code>Omega</code> log-uniformly in [1e-4 eps, eps], <code>x_i(0)</code> in [-10, 15], <code>z_i(0)</code> in [-10, 10], <code>eta0, nu0</code> in [0, 100]; loss = sum over the six numbers of <code>ln(ours/paper)^2</code>; {} random candidates, then Nelder-Mead from the best {} with the adaptive integrator; the finalists are confirmed with Euler <code>dt = 1e-5</code>. {}.</p>",
                 esc(&c.command),
                 c.evaluations,
                 c.seconds,
                 c.lmin_qx,
                 c.samples,
                 c.starts,
-                c.euler.loss,
-                c.adaptive.loss,
-                c.random_phase_loss
+                esc(&crate::calibrate::loss_text(c))
             );
             h += &calibration_table(c).html();
             let diff = max_abs_diff(c);
@@ -1860,9 +1858,9 @@ The bound that does follow, from <code>||e_x|| &lt;= M_x tau</code>, <code>||e_z
     if let Some(s) = &res.set.shared {
         let _ = writeln!(
             h,
-            "<p><b>One set for all three gains?</b> The paper says <code>c1, c2, c3</code> \"are selected randomly to satisfy the condition\", which involves beta, and does not say whether one set served all three gains. With one set (it must then satisfy the constraints at beta = 5, so <code>c1, c2 &lt; lmin/5</code>), <code>{}</code> reaches at best a loss of {:.3}, largest relative error {:.0}%: with fixed <code>c1</code>, the auxiliary layer's smallest interval falls with beta much faster than the paper's (about as beta^-1.5, from the threshold <code>c1 (nu + mu) / (beta ||P_x K||^2 + sigma2 c1)</code> and <code>||z'||</code> growing with beta, against about beta^-0.8 in Table I). So we read the paper as choosing the constants per gain, and ship the per-gain set.</p>",
+            "<p><b>One set for all three gains?</b> The paper says <code>c1, c2, c3</code> \"are selected randomly to satisfy the condition\", which involves beta, and does not say whether one set served all three gains. With one set (it must then satisfy the constraints at beta = 5, so <code>c1, c2 &lt; lmin/5</code>), <code>{}</code> reaches at best a loss of {}, largest relative error {:.0}%: with fixed <code>c1</code>, the auxiliary layer's smallest interval falls with beta much faster than the paper's (about as beta^-1.5, from the threshold <code>c1 (nu + mu) / (beta ||P_x K||^2 + sigma2 c1)</code> and <code>||z'||</code> growing with beta, against about beta^-0.8 in Table I). So we read the paper as choosing the constants per gain, and ship the per-gain set.</p>",
             esc(&s.command),
-            s.euler.loss,
+            crate::calibrate::loss(s.euler.loss),
             100.0 * max_abs_rel(s)
         );
         h += &calibration_table(s).html();
