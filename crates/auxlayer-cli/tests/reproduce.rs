@@ -34,9 +34,10 @@ const EXPERIMENT: [&str; 3] = [
 /// The figures of each robot scenario in the report (`experiment-<scenario>-<figure>`).
 const EXPERIMENT_FIGURES: [&str; 2] = ["plane", "angles"];
 
-/// Runs `reproduce` once into a fresh folder under the target directory.
-fn output() -> &'static Path {
-    static OUT: OnceLock<PathBuf> = OnceLock::new();
+/// Runs `reproduce` once into a fresh folder under the target directory; returns the
+/// folder and what the command wrote on stderr.
+fn reproduced() -> &'static (PathBuf, String) {
+    static OUT: OnceLock<(PathBuf, String)> = OnceLock::new();
     OUT.get_or_init(|| {
         let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-test");
         let _ = std::fs::remove_dir_all(&dir);
@@ -45,14 +46,18 @@ fn output() -> &'static Path {
             .arg(&dir)
             .output()
             .expect("run the binary");
-        let stderr = String::from_utf8_lossy(&out.stderr);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
         assert!(out.status.success(), "reproduce failed: {stderr}");
         assert!(
             stderr.contains("reproduce took"),
             "no total time printed: {stderr}"
         );
-        dir
+        (dir, stderr)
     })
+}
+
+fn output() -> &'static Path {
+    &reproduced().0
 }
 
 fn json(path: &Path) -> Value {
@@ -338,6 +343,8 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
     // The static trigger and the integrator comparison cover every scenario.
     let (_, st) = csv(&out.join("static.csv"));
     assert_eq!(st.len(), 6);
+    static_csv_holds_the_static_trigger_s_numbers(out);
+    claims_csv_has_each_claim_s_verdict(out);
     let (_, it) = csv(&out.join("integrators.csv"));
     assert_eq!(it.len(), 7);
 
@@ -366,7 +373,13 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
 fn report_renders_in_headless_chromium_with_every_figure() {
     let chromium = Path::new("/usr/bin/chromium");
     if !chromium.exists() {
-        eprintln!("SKIPPED: /usr/bin/chromium is absent (apt-get install -y chromium); report.html was not rendered");
+        // CI sets AUXLAYER_REQUIRE_BROWSER=1: there a missing browser is a failure, not a
+        // silent pass.
+        assert!(
+            std::env::var("AUXLAYER_REQUIRE_BROWSER").map_or(true, |v| v.is_empty() || v == "0"),
+            "AUXLAYER_REQUIRE_BROWSER is set but /usr/bin/chromium is absent (apt-get install -y chromium): report.html cannot be checked"
+        );
+        eprintln!("SKIPPED: /usr/bin/chromium is absent (apt-get install -y chromium); report.html was not rendered (set AUXLAYER_REQUIRE_BROWSER=1 to make this a failure)");
         return;
     }
     let out = output();
@@ -467,6 +480,198 @@ fn report_renders_in_headless_chromium_with_every_figure() {
     );
 }
 
+/// The claims, in the order `claims.csv` lists them, with the verdict each must have:
+/// all hold except Theorem 1's ellipse, whose assumption on `eps` the paper's example
+/// violates.
+const CLAIMS: [(&str, &str); 12] = [
+    (
+        "Without the auxiliary layer every agent goes to x_ad = -5",
+        "yes",
+    ),
+    (
+        "|x0 - x_avg| becomes smaller as beta grows (beta = 0, 1, 2.5, 5)",
+        "yes",
+    ),
+    ("|x0 - x_avg| falls with beta over the sweep", "yes"),
+    (
+        "More physical events as beta grows (beta = 1, 2.5, 5)",
+        "yes",
+    ),
+    (
+        "The smallest physical inter-event time falls as beta grows",
+        "yes",
+    ),
+    ("More physical events as beta grows over the sweep", "yes"),
+    (
+        "More auxiliary events as beta grows (beta = 1, 2.5, 5)",
+        "yes",
+    ),
+    (
+        "The smallest auxiliary inter-event time falls as beta grows",
+        "yes",
+    ),
+    ("More auxiliary events as beta grows over the sweep", "yes"),
+    ("More oscillation as beta grows (beta = 1, 2.5, 5)", "yes"),
+    (
+        "Theorem 2: no two events of a layer closer than its MIET bound",
+        "yes",
+    ),
+    ("Theorem 1: the states end inside the ellipse", "no"),
+];
+
+/// Each claim of `claims.csv` has the verdict it must have, so a claim turning to "no"
+/// (or Theorem 1 turning to "yes", which would mean the assumption check broke) fails.
+fn claims_csv_has_each_claim_s_verdict(out: &Path) {
+    let (h, rows) = csv(&out.join("claims.csv"));
+    assert_eq!(h, ["claim", "holds", "detail"]);
+    assert_eq!(rows.len(), CLAIMS.len(), "{rows:?}");
+    for (row, (claim, verdict)) in rows.iter().zip(CLAIMS) {
+        assert!(row[0].starts_with(claim), "{:?} is not {claim:?}", row[0]);
+        assert_eq!(row[1], verdict, "{claim}: {}", row[2]);
+        assert!(!row[2].is_empty(), "{claim} has no numbers");
+    }
+    // Theorem 2's numbers: smallest interval >= bound at each beta, and the bounds marked
+    // as not guaranteed (the eps condition fails).
+    let t2 = &rows[10][2];
+    for pair in t2.split(';').filter(|p| p.contains(">=")) {
+        for cmp in pair.split(',') {
+            let Some((a, b)) = cmp.split_once(">=") else {
+                continue;
+            };
+            let num = |s: &str| -> f64 {
+                let s = s.rsplit(':').next().unwrap().trim();
+                s.parse().unwrap_or_else(|_| panic!("{s:?} in {t2}"))
+            };
+            assert!(num(a) >= num(b), "{cmp}");
+        }
+    }
+    assert!(t2.contains("not guaranteed"), "{t2}");
+}
+
+/// `static.csv`: for each beta a dynamic and a static row; the static trigger fires both
+/// layers at once; every bound is respected; the bounds are marked not guaranteed (the
+/// attack exceeds the bound the static trigger assumes).
+fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
+    let (h, rows) = csv(&out.join("static.csv"));
+    let col = |name: &str| column(&h, name);
+    let (beta, trigger, ep, ea) = (
+        col("beta"),
+        col("trigger"),
+        col("events physical"),
+        col("events auxiliary"),
+    );
+    let (mp, direct, guaranteed) = (
+        col("smallest interval physical [s]"),
+        col("MIET bound, direct (static) [s]"),
+        col("bounds guaranteed"),
+    );
+    let respected: Vec<usize> = h
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| *n == "respected")
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(respected.len(), 2, "{h:?}");
+    let f = |r: &Vec<String>, c: usize| -> f64 {
+        r[c].parse()
+            .unwrap_or_else(|_| panic!("{:?} in column {}", r[c], h[c]))
+    };
+    for (k, b) in ["1", "2.5", "5"].iter().enumerate() {
+        let (dy, st) = (&rows[2 * k], &rows[2 * k + 1]);
+        assert_eq!((dy[beta].as_str(), dy[trigger].as_str()), (*b, "dynamic"));
+        assert_eq!((st[beta].as_str(), st[trigger].as_str()), (*b, "static"));
+        assert_eq!(
+            st[ep], st[ea],
+            "beta = {b}: static fires both layers at once"
+        );
+        assert!(f(st, ep) > f(dy, ep), "beta = {b}: static has more events");
+        assert!(f(st, mp) >= f(st, direct), "beta = {b}: direct bound");
+        assert!(f(st, mp) > 0.0 && f(dy, mp) > 0.0);
+        assert_eq!(st[respected[0]], "yes", "beta = {b}");
+        assert_eq!(st[respected[1]], "yes", "beta = {b}");
+        assert_eq!(dy[respected[0]], "yes", "beta = {b}");
+        for r in [dy, st] {
+            assert!(r[guaranteed].starts_with("no ("), "{:?}", r[guaranteed]);
+        }
+    }
+    // Table I's bounds are not guaranteed either: the example violates eps's assumption.
+    let (h, rows) = csv(&out.join("table1.csv"));
+    let g = column(&h, "bound guaranteed");
+    for r in &rows {
+        assert!(r[g].starts_with("no (eps >"), "{:?}", r[g]);
+    }
+    let dc = std::fs::read_to_string(out.join("design-check.txt")).unwrap();
+    assert!(dc.contains("=> the MIET bounds of this run are not guaranteed: eps >"));
+}
+
+#[test]
+fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
+    let stderr = &reproduced().1;
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("verdict: 11 of 12 claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
+        "{last}"
+    );
+    assert!(
+        last.contains("eps = 186.39439 covers attacks up to ||d|| = 2.37"),
+        "{last}"
+    );
+}
+
+/// Counts the subfolders of `dir`.
+fn folders(dir: &Path) -> usize {
+    std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter(|e| e.as_ref().unwrap().file_type().unwrap().is_dir())
+        .count()
+}
+
+#[test]
+fn closing_line_counts_the_experiment_folders_right() {
+    let (out, stderr) = reproduced();
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("wrote "))
+        .unwrap_or_else(|| panic!("no closing line: {stderr}"));
+    let after = |key: &str| -> usize {
+        let rest = &line[line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len()..];
+        rest.split(|c: char| !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap_or_else(|_| panic!("{key} in {line}"))
+    };
+    assert_eq!(
+        after("experiment/ ("),
+        folders(&out.join("experiment")),
+        "{line}"
+    );
+    assert_eq!(after("runs/ ("), folders(&out.join("runs")), "{line}");
+    let files = std::fs::read_dir(out.join("scenarios")).unwrap().count();
+    assert_eq!(after("scenarios/ ("), files, "{line}");
+    assert_eq!(after(": "), FIGURES.len(), "{line}");
+    assert!(line.contains("3 robot scenarios with plots and an animation, 1 with numbers only"));
+}
+
+#[test]
+fn report_figures_fit_the_page_and_the_design_checks_wrap() {
+    let html = std::fs::read_to_string(output().join("report.html")).unwrap();
+    assert!(!html.contains("class=\"pair\""), "no two-column layout");
+    assert!(
+        html.contains("white-space:pre-wrap"),
+        "the design checks wrap"
+    );
+    assert!(!html.contains("pre{background:#f7f7f7;padding:.8em;overflow-x:auto"));
+    // The report's losses read as calibrate prints them.
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/calibration.json"),
+    )
+    .unwrap();
+    let cal: auxlayer_cli::calibrate::Calibration = serde_json::from_str(&shipped).unwrap();
+    assert!(html.contains(&auxlayer_cli::calibrate::loss_text(&cal)));
+    assert!(html.contains("not guaranteed"));
+}
+
 #[test]
 fn bad_arguments_fail_with_a_message() {
     let o = Command::new(BIN)
@@ -497,7 +702,7 @@ fn bad_arguments_fail_with_a_message() {
 }
 
 #[test]
-fn calibrate_is_seeded_and_writes_a_valid_scenario_set() {
+fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
     let dir = tempfile::tempdir().unwrap();
     let run = |sub: &str| {
         let o = Command::new(BIN)
@@ -518,8 +723,26 @@ fn calibrate_is_seeded_and_writes_a_valid_scenario_set() {
             .arg(dir.path().join(sub))
             .output()
             .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        json(&dir.path().join(sub).join("calibration.json"))
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        // Progress without a terminal: a line per phase.
+        for phase in [
+            "calibrate: random search over 3 candidates",
+            "calibrate: Nelder-Mead from the best 1",
+            "calibrate: confirming 1 finalists with Euler",
+        ] {
+            assert!(stderr.contains(phase), "no {phase:?} in {stderr}");
+        }
+        // The losses in the report's precision.
+        let path = dir.path().join(sub).join("calibration.json");
+        let cal: auxlayer_cli::calibrate::Calibration =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            stdout.contains(&auxlayer_cli::calibrate::loss_text(&cal)),
+            "{stdout}"
+        );
+        json(&path)
     };
     let (a, b) = (run("a"), run("b"));
     assert_eq!(
@@ -539,5 +762,151 @@ fn calibrate_is_seeded_and_writes_a_valid_scenario_set() {
             "{f}: {}",
             String::from_utf8_lossy(&o.stdout)
         );
+    }
+}
+
+/// The simulations of `reproduce`, in process (for the figure models).
+fn results() -> &'static auxlayer_cli::reproduce::Results {
+    use auxlayer_cli::reproduce::{self, Results};
+    use rayon::prelude::*;
+    static RES: OnceLock<Results> = OnceLock::new();
+    RES.get_or_init(|| {
+        let set = reproduce::load_paper_set(None).unwrap();
+        let mut jobs = reproduce::jobs(&set, 61).unwrap();
+        jobs.extend(reproduce::experiment_jobs().unwrap());
+        let done: Vec<_> = jobs
+            .into_par_iter()
+            .map(|j| reproduce::execute(j).unwrap())
+            .collect();
+        Results {
+            set,
+            done,
+            sweep_points: 61,
+            sim_seconds: 0.0,
+        }
+    })
+}
+
+/// Every panel's data spans at least `min` of each axis (in the axis' own scale).
+fn assert_fills(name: &str, fig: &auxlayer_plot::Figure, min: f64) {
+    for (k, b) in auxlayer_plot::bounds(fig).iter().enumerate() {
+        let (fx, fy) = b.fill();
+        assert!(
+            fx >= min && fy >= min,
+            "{name}, panel {k} ({:?}): the data spans {:.0}% of x and {:.0}% of y ({b:?})",
+            fig.panels[k].title,
+            100.0 * fx,
+            100.0 * fy
+        );
+    }
+}
+
+#[test]
+fn every_figure_s_data_fills_most_of_its_plot_area() {
+    use auxlayer_plot::{Legend, Style};
+    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    assert_eq!(figs.len(), FIGURES.len());
+    for (stem, fig) in &figs {
+        assert!(FIGURES.contains(&stem.as_str()), "{stem}");
+        assert_fills(stem, fig, 0.7);
+        // No equation labels like "[event2]" in titles.
+        for t in
+            std::iter::once(&fig.title).chain(fig.panels.iter().filter_map(|p| p.title.as_ref()))
+        {
+            assert!(!t.contains("[event"), "{stem}: {t}");
+        }
+    }
+    let fig = |stem: &str| &figs.iter().find(|(s, _)| s == stem).unwrap().1;
+    // States plots (Figs 1-2): y limits from the data (a small margin only), the legend
+    // beside the plot.
+    for stem in [
+        "fig1-no-auxiliary-layer",
+        "fig2-beta1",
+        "fig2-beta2.5",
+        "fig2-beta5",
+    ] {
+        let f = fig(stem);
+        let b = auxlayer_plot::bounds(f);
+        for k in 0..if stem.starts_with("fig1") { 1 } else { 2 } {
+            assert!(b[k].fill().1 > 0.85, "{stem} panel {k}: {:?}", b[k]);
+            assert_eq!(f.panels[k].legend, Legend::Right, "{stem} panel {k}");
+        }
+    }
+    // Fig 6: each static curve differs from its dynamic twin in style and marker, and
+    // every legend is off the data.
+    let f6 = fig("fig6-static-trigger");
+    for p in &f6.panels {
+        assert_eq!(p.legend, Legend::Right);
+    }
+    let err = &f6.panels[0].series;
+    for pair in err.chunks(2) {
+        assert_eq!(pair[0].color, pair[1].color);
+        assert!(pair[0].style != pair[1].style || pair[0].marker != pair[1].marker);
+        assert!(pair[1].marker.is_some(), "static curve without markers");
+    }
+    // Fig 5 (bottom): the three coinciding curves carry three different markers, and a
+    // panel shows their differences.
+    let f5 = fig("fig5-tradeoff");
+    let markers: Vec<_> = f5.panels[1].series.iter().map(|s| s.marker).collect();
+    assert_eq!(markers.len(), 3);
+    assert!(markers.iter().all(Option::is_some));
+    assert!(markers[0] != markers[1] && markers[1] != markers[2] && markers[0] != markers[2]);
+    assert_eq!(f5.panels.len(), 3, "a panel of the differences");
+    // Fig 4: markers on the three measured betas.
+    let f4 = fig("fig4-table1");
+    for s in f4.panels[0].series.iter() {
+        assert!(
+            s.style == Style::Markers || s.marker.is_some(),
+            "{:?} has no markers",
+            s.label
+        );
+        assert_eq!(s.x, [1.0, 2.5, 5.0]);
+    }
+    // Fig 7: a logarithmic axis over many decades.
+    let f7 = auxlayer_plot::bounds(fig("fig7-integrators"));
+    assert!(f7[0].log_y && f7[0].y_axis.1 / f7[0].y_axis.0 > 1e9);
+}
+
+#[test]
+fn run_event_plot_is_logarithmic_with_the_theorem_2_bound_drawn() {
+    use auxlayer::{simulate, Scenario};
+    use auxlayer_plot::Legend;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (file, guaranteed) in [
+        ("scenarios/paper-simulation.toml", true),
+        ("scenarios/paper/beta1.toml", false),
+    ] {
+        let sc = Scenario::from_path(
+            &root.join(file),
+            &["solver.method=\"adaptive\"".to_string()],
+        )
+        .unwrap();
+        let run = simulate(&sc);
+        let s = auxlayer::metrics::summarize(&sc, &run);
+        let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+        let (_, states) = figs.iter().find(|(n, _)| *n == "states").unwrap();
+        assert_fills(file, states, 0.7);
+        for p in &states.panels {
+            assert_eq!(p.legend, Legend::Right);
+            assert!(p.y_range.is_none(), "{file}: y limits come from the data");
+        }
+        let (_, events) = figs.iter().find(|(n, _)| *n == "events").unwrap();
+        assert_fills(file, events, 0.7);
+        assert_eq!(events.panels.len(), 2);
+        for p in &events.panels {
+            assert!(p.log_y, "{file}: inter-event times on a log axis");
+            let bound = p
+                .ref_lines
+                .iter()
+                .find(|r| r.horizontal && r.label.starts_with("Theorem 2 bound"))
+                .unwrap_or_else(|| panic!("{file}: no Theorem 2 bound drawn"));
+            assert!(bound.value > 0.0);
+            assert_eq!(
+                bound.label.ends_with("(not guaranteed)"),
+                !guaranteed,
+                "{file}: {}",
+                bound.label
+            );
+        }
     }
 }

@@ -56,10 +56,11 @@ pub struct PanelBounds {
     pub y_axis: (f64, f64),
     /// Whether the left y axis is logarithmic.
     pub log_y: bool,
-    /// Smallest and largest x of the shown points of the left-axis series (`None`
-    /// without any).
+    /// Smallest and largest x of the shown points of the left-axis series, and of the
+    /// vertical reference lines (`None` without any series point).
     pub data_x: Option<(f64, f64)>,
-    /// Smallest and largest y of the same points (a stem counts from its base).
+    /// Smallest and largest y of the same points (a stem counts from its base) and of
+    /// the horizontal reference lines.
     pub data_y: Option<(f64, f64)>,
 }
 
@@ -119,6 +120,16 @@ pub(crate) fn panel_bounds(fig: &Figure) -> Vec<PanelBounds> {
                         let base = 0.0f64.clamp(ya.lo, ya.hi);
                         (y0, y1) = (y0.min(base), y1.max(base));
                     }
+                }
+            }
+            // Reference lines are content too (a bound drawn far below the data).
+            for r in panel.ref_lines.iter().filter(|r| r.value.is_finite()) {
+                if r.horizontal && (!ya.log || r.value > 0.0) {
+                    let v = r.value.clamp(ya.lo, ya.hi);
+                    (y0, y1) = (y0.min(v), y1.max(v));
+                } else if !r.horizontal && x0 <= x1 {
+                    let v = r.value.clamp(xa.lo, xa.hi);
+                    (x0, x1) = (x0.min(v), x1.max(v));
                 }
             }
             let some = |lo: f64, hi: f64| (lo <= hi).then_some((lo, hi));

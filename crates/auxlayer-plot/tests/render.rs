@@ -415,3 +415,41 @@ fn unwritable_target_names_the_file() {
     assert!(err.to_string().contains("file"), "{err}");
     assert!(matches!(err, PlotError::Io { .. }));
 }
+
+#[test]
+fn legend_beside_the_plot_and_markers_are_drawn_and_data_fills_the_axes() {
+    use auxlayer_plot::{bounds, Legend, Marker};
+    let (t, y) = ramp(300);
+    let fig = Figure::new("Markers", "t [s]").panel(
+        Panel::new("y [-]")
+            .legend(Legend::Right)
+            .series(Series::line("solid", t.clone(), y.clone()).width(4))
+            .series(
+                Series::line("same, dashed with circles", t.clone(), y.clone())
+                    .style(Style::Dashed)
+                    .marker(Marker::Circle),
+            )
+            .series(
+                Series::markers("three squares", vec![0.5, 1.5, 2.5], vec![0.1, 0.2, 0.3])
+                    .marker(Marker::Square),
+            ),
+    );
+    let svg = to_svg_string(&fig).unwrap();
+    for l in ["solid", "same, dashed with circles", "three squares"] {
+        assert_text(&svg, l);
+    }
+    let b = bounds(&fig);
+    let (fx, fy) = b[0].fill();
+    assert!(fx > 0.95 && fy > 0.85, "{:?}", b[0]);
+    // Hidden: no legend text at all.
+    let mut hidden = fig.clone();
+    hidden.panels[0].legend = Legend::Hidden;
+    assert!(!to_svg_string(&hidden).unwrap().contains("three squares"));
+    // A fixed range that leaves room is seen as such.
+    let padded = fig.clone().panel(
+        Panel::new("p")
+            .series(Series::line("a", t, y))
+            .y_range(-10.0, 10.0),
+    );
+    assert!(bounds(&padded)[1].fill().1 < 0.2);
+}
