@@ -827,9 +827,10 @@ fn every_figure_s_data_fills_most_of_its_plot_area() {
     ] {
         let f = fig(stem);
         let b = auxlayer_plot::bounds(f);
-        for k in 0..if stem.starts_with("fig1") { 1 } else { 2 } {
-            assert!(b[k].fill().1 > 0.85, "{stem} panel {k}: {:?}", b[k]);
-            assert_eq!(f.panels[k].legend, Legend::Right, "{stem} panel {k}");
+        let states = if stem.starts_with("fig1") { 1 } else { 2 };
+        for (k, (bk, p)) in b.iter().zip(&f.panels).take(states).enumerate() {
+            assert!(bk.fill().1 > 0.85, "{stem} panel {k}: {bk:?}");
+            assert_eq!(p.legend, Legend::Right, "{stem} panel {k}");
         }
     }
     // Fig 6: each static curve differs from its dynamic twin in style and marker, and
