@@ -4,7 +4,9 @@
 
 use crate::calibrate::Calibration;
 use crate::check::format_report;
-use crate::figures::{self, attack_target, event_panels, x_avg, BLACK, TIME};
+use crate::figures::{
+    self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
+};
 use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
 use crate::reproduce::{steady_state, Done, Group, Results, EXPERIMENT_TITLES, NAMES, WRAPPED_ID};
 use anyhow::{Context, Result};
@@ -13,7 +15,7 @@ use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BA
 use auxlayer::scenario::TriggerFile;
 use auxlayer::theory::design_report;
 use auxlayer::trigger::Layer;
-use auxlayer_plot::{Figure, Panel, Series, Style};
+use auxlayer_plot::{Figure, Legend, Marker, Panel, Series, Style};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -33,7 +35,7 @@ fn s5(v: Option<f64>) -> String {
 }
 
 fn pct(v: Option<f64>) -> String {
-    v.map_or("-".into(), |v| format!("{:+.2}%", 100.0 * v))
+    crate::calibrate::percent(v)
 }
 
 fn yes(b: bool) -> &'static str {
@@ -42,6 +44,13 @@ fn yes(b: bool) -> &'static str {
     } else {
         "no"
     }
+}
+
+/// Whether a run's MIET bounds are guaranteed: `yes`, or `no (<condition> fails)`.
+fn guaranteed(s: &Summary) -> String {
+    bound_caveat(s).map_or("yes".into(), |c| {
+        format!("no ({})", c.trim_start_matches("not guaranteed: "))
+    })
 }
 
 fn esc(s: &str) -> String {
@@ -377,7 +386,13 @@ pub fn claims(res: &Results) -> Vec<Claim> {
                 )
             })
             .collect::<Vec<_>>()
-            .join("; "),
+            .join("; ")
+            + &main[1..]
+                .iter()
+                .filter_map(|d| {
+                    bound_caveat(&d.summary).map(|c| format!("; beta = {}: {c}", d.job.beta))
+                })
+                .collect::<String>(),
     });
     let ell: Vec<Option<f64>> = main[1..]
         .iter()
@@ -436,7 +451,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .panel(figures::aux_panel(&d.sc, &d.run))
         .x_range(0.0, d.sc.t_end)
         .size(1200, 2300);
-        for p in event_panels(&d.sc, &d.run, &d.summary) {
+        for p in event_panels(&d.sc, &d.run, &d.summary, EventAxis::Linear) {
             f = f.panel(p);
         }
         out.push((format!("fig2-{name}"), f));
@@ -471,9 +486,13 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     ));
     // 4. Table I.
     let betas = BETAS.to_vec();
+    let mark = bound_mark(&euler(res, NAMES[1]).summary);
     let mut p = Panel::new("smallest inter-event time [s]")
-        .title("Smallest inter-event time: the paper's Table I, ours, and the Theorem 2 bounds")
-        .log_y(true);
+        .title(format!(
+            "Smallest inter-event time: Table I, ours, and the Theorem 2 bounds{mark}"
+        ))
+        .log_y(true)
+        .legend(Legend::Right);
     for (layer, table, c) in [
         (Layer::Physical, TABLE1_PHYSICAL, 0),
         (Layer::Auxiliary, TABLE1_AUXILIARY, 1),
@@ -505,17 +524,13 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                     table.to_vec(),
                 )
                 .color(c)
-                .width(5),
+                .width(7),
             )
             .series(
-                Series::line(
-                    format!("ours, {}", layer.name()),
-                    betas.clone(),
-                    ours.clone(),
-                )
-                .color(c),
+                Series::line(format!("ours, {}", layer.name()), betas.clone(), ours)
+                    .color(c)
+                    .marker(Marker::Square),
             )
-            .series(Series::markers("", betas.clone(), ours).color(c).width(1))
             .series(
                 Series::line(
                     format!("Theorem 2 bound, {}", layer.name()),
@@ -523,7 +538,8 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                     bound,
                 )
                 .color(c)
-                .style(Style::Dotted),
+                .style(Style::Dotted)
+                .marker(Marker::Triangle),
             );
     }
     out.push((
@@ -542,22 +558,21 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     let limit = sweep_constraint_limit(res);
     let mut ev = Panel::new(format!("events in {} s [-]", res.set.params.t_end))
         .title("Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)")
-        .log_y(true);
-    for layer in Layer::BOTH {
+        .log_y(true)
+        .legend(Legend::Right);
+    for (layer, marker) in Layer::BOTH
+        .into_iter()
+        .zip([Marker::Circle, Marker::Square])
+    {
         let c: Vec<f64> = sweep
             .iter()
             .map(|d| layer_events(&d.summary, layer).count as f64)
             .collect();
-        ev = ev
-            .series(
-                Series::line(format!("{} layer", layer.name()), sb.clone(), c.clone())
-                    .color(figures::layer_color(layer)),
-            )
-            .series(
-                Series::markers("", sb.clone(), c)
-                    .color(figures::layer_color(layer))
-                    .width(0),
-            );
+        ev = ev.series(
+            Series::line(format!("{} layer", layer.name()), sb.clone(), c)
+                .color(figures::layer_color(layer))
+                .marker(marker),
+        );
     }
     let fin: Vec<f64> = sweep
         .iter()
@@ -572,22 +587,53 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             })
         })
         .collect();
+    // The three curves coincide to the width of a line: markers tell them apart, and the
+    // panel below shows their differences.
+    let minus = |a: &[f64]| -> Vec<f64> { a.iter().zip(&star).map(|(a, b)| a - b).collect() };
+    let diff = Panel::new("difference from x* [-]")
+        .title("The curves above minus the equilibrium's: they coincide to this scale")
+        .legend(Legend::Right)
+        .series(
+            Series::line("at t = t_end, minus x*", sb.clone(), minus(&fin))
+                .color(0)
+                .marker(Marker::Circle),
+        )
+        .series(
+            Series::line("last-tenth mean, minus x*", sb.clone(), minus(&tail))
+                .color(2)
+                .style(Style::Dashed)
+                .marker(Marker::Square),
+        )
+        .hline(0.0, "");
     let mut er = Panel::new("|x0 - x_avg| [-]")
         .title("Distance of the mean state from the leader")
-        .series(Series::line("at t = t_end", sb.clone(), fin).color(0))
+        .legend(Legend::Right)
+        .series(
+            Series::line("at t = t_end", sb.clone(), fin)
+                .color(0)
+                .marker(Marker::Circle),
+        )
         .series(
             Series::line("mean over the last tenth", sb.clone(), tail)
                 .color(2)
-                .style(Style::Dashed),
+                .style(Style::Dashed)
+                .marker(Marker::Square),
         )
         .series(
-            Series::line("continuous-coupling equilibrium x*", sb.clone(), star)
-                .color(BLACK)
-                .style(Style::Dotted),
+            Series::line(
+                "continuous-coupling equilibrium x*",
+                sb.clone(),
+                star.clone(),
+            )
+            .color(BLACK)
+            .style(Style::Dotted)
+            .marker(Marker::Triangle),
         );
+    let mut diff = diff;
     if let Some(l) = limit.filter(|l| *l < 6.0) {
         ev = ev.vline(l, format!("constraints fail beyond beta = {l:.2}"));
         er = er.vline(l, "");
+        diff = diff.vline(l, "");
     }
     out.push((
         "fig5-tradeoff".to_string(),
@@ -596,36 +642,52 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             "inter-layer gain beta [-]",
         )
         .panel(ev)
-        .panel(er),
+        .panel(er)
+        .panel(diff)
+        .size(1200, 1400),
     ));
     // 6. Static against dynamic.
     let mut err = Panel::new("x0 - x_avg(t) [-]")
-        .title("Error: static trigger [event2] (dashed) and dynamic trigger (solid)");
+        .title("Error: static trigger (dashed, hollow markers) and dynamic trigger (solid)")
+        .legend(Legend::Right);
+    let mut gap = Panel::new("difference [-]")
+        .title("Error of the static trigger minus that of the dynamic one (the curves above nearly coincide)")
+        .legend(Legend::Right)
+        .hline(0.0, "");
     let mut counts = Panel::new("events [-]")
-        .title("Cumulative inter-layer events: static (both layers at once, dashed), dynamic (physical + auxiliary, solid)")
-        .log_y(true);
+        .title("Cumulative inter-layer events: static (both layers at once), dynamic (physical + auxiliary)")
+        .log_y(true)
+        .legend(Legend::Right);
     for (k, b) in BETAS.iter().enumerate() {
         let dy = euler(res, NAMES[k + 1]);
         let st = res.get(&format!("static-beta{b}-euler"));
-        for (d, style, what) in [(dy, Style::Solid, "dynamic"), (st, Style::Dashed, "static")] {
+        for (d, dynamic) in [(dy, true), (st, false)] {
+            let what = if dynamic { "dynamic" } else { "static" };
+            let line = |label: String, t: Vec<f64>, y: Vec<f64>| {
+                let s = Series::line(label, t, y).color(beta_color(k + 1));
+                if dynamic {
+                    s.width(4)
+                } else {
+                    s.style(Style::Dashed).marker(Marker::Circle)
+                }
+            };
             let e: Vec<f64> = x_avg(&d.sc, &d.run)
                 .iter()
                 .map(|a| d.sc.leader - a)
                 .collect();
-            err = err.series(
-                Series::line(format!("{what}, beta = {b}"), d.run.trajectory.t.clone(), e)
-                    .color(beta_color(k + 1))
-                    .style(style),
-            );
+            err = err.series(line(
+                format!("{what}, beta = {b}"),
+                d.run.trajectory.t.clone(),
+                e,
+            ));
             let (t, c) = cumulative_events(d);
             if !t.is_empty() {
-                counts = counts.series(
-                    Series::line(format!("{what}, beta = {b}"), t, c)
-                        .color(beta_color(k + 1))
-                        .style(style),
-                );
+                counts = counts.series(line(format!("{what}, beta = {b}"), t, c));
             }
         }
+        // (x0 - x_avg,static) - (x0 - x_avg,dynamic) = x_avg,dynamic - x_avg,static.
+        let (t, dd) = mean_difference(dy, st);
+        gap = gap.series(Series::line(format!("beta = {b}"), t, dd).color(beta_color(k + 1)));
     }
     let st1 = res.get("static-beta1-euler");
     let mut f6 = Figure::new(
@@ -633,24 +695,26 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         TIME,
     )
     .panel(err)
+    .panel(gap)
     .panel(counts)
-    .x_range(0.0, st1.sc.t_end);
-    for p in event_panels(&st1.sc, &st1.run, &st1.summary) {
+    .x_range(0.0, st1.sc.t_end)
+    .size(1200, 1750);
+    for p in event_panels(&st1.sc, &st1.run, &st1.summary, EventAxis::Log) {
         f6 = f6.panel(p.title(format!(
-            "Static trigger, beta = 1: {} events, smallest interval {} s; appendix bound {} s, direct bound {} s",
+            "Static trigger, beta = 1: {} events (both layers at once), smallest interval {} s",
             st1.summary.events.physical.count,
             s5(st1.summary.events.physical.min_interval),
-            s5(st1.summary.bounds.miet_physical),
-            s5(st1.summary.bounds.miet_static_direct)
         )));
     }
     out.push(("fig6-static-trigger".to_string(), f6));
     // 7. Integrators.
     let mut diff = Panel::new("max_i |x_i,Euler - x_i,adaptive| [-]")
         .title("State difference between the integrators (recorded every 0.01 s)")
-        .log_y(true);
+        .log_y(true)
+        .legend(Legend::Right);
     let mut avg = Panel::new("x_avg,Euler - x_avg,adaptive [-]")
-        .title("Difference of the mean state x_avg between the integrators");
+        .title("Difference of the mean state x_avg between the integrators")
+        .legend(Legend::Right);
     for (k, name) in NAMES.iter().enumerate() {
         let e = euler(res, name);
         let a = res.get(&format!("{name}-adaptive"));
@@ -739,6 +803,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "events (adaptive)",
         "Theorem 2 bound [s]",
         "M (observed max norm of the derivative)",
+        "bound guaranteed",
     ]);
     for layer in Layer::BOTH {
         let table = match layer {
@@ -773,6 +838,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 la.count.to_string(),
                 s5(bound),
                 format!("{m:.4}"),
+                guaranteed(&e.summary),
             ]);
         }
     }
@@ -781,7 +847,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         out,
         "table1.md",
         &format!(
-            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger [event_separate] on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run.\n\n{}",
+            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger [event_separate] on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
             t1.md()
         ),
     )?;
@@ -848,6 +914,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "respected",
         "MIET bound, direct (static) [s]",
         "respected",
+        "bounds guaranteed",
     ]);
     for (k, b) in BETAS.iter().enumerate() {
         for d in [
@@ -892,6 +959,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                     (Some(b), Some(m)) => yes(m >= b).into(),
                     _ => "-".into(),
                 },
+                guaranteed(s),
             ]);
         }
     }
@@ -1054,6 +1122,9 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 c.detail
             );
         }
+        if let Some(c) = bound_caveat(&d.summary) {
+            let _ = writeln!(dc, "  => the MIET bounds of this run are {c}");
+        }
         let (c1, c3) = match &d.job.file.trigger {
             TriggerFile::Dynamic(t) => (t.c1, t.c3),
             TriggerFile::Static(t) => (t.c1, t.c3),
@@ -1158,6 +1229,51 @@ fn experiment_table(res: &Results) -> Table {
     t
 }
 
+/// The one-line verdict `reproduce` ends with: how many of the paper's claims hold and,
+/// when the only failure is Theorem 1's ellipse while its assumption on `eps` fails, why
+/// that failure is expected.
+pub fn verdict(res: &Results, claims: &[Claim]) -> String {
+    let failed: Vec<&Claim> = claims.iter().filter(|c| !c.holds).collect();
+    let n = claims.len();
+    if failed.is_empty() {
+        return format!("verdict: all {n} checked claims of the paper hold in these runs.");
+    }
+    let main: Vec<&Done> = NAMES[1..].iter().map(|n| euler(res, n)).collect();
+    let eps_fails = main.iter().any(|d| {
+        d.summary
+            .conditions
+            .iter()
+            .any(|c| c.name.starts_with("eps >") && !c.holds)
+    });
+    if failed.len() == 1 && failed[0].claim.starts_with("Theorem 1") && eps_fails {
+        let dmax = main
+            .iter()
+            .map(|d| d.summary.attack.max_norm)
+            .fold(0.0, f64::max);
+        let covered = main
+            .iter()
+            .filter_map(|d| match &d.job.file.trigger {
+                TriggerFile::Dynamic(t) => Some((paper::EPS * t.c3).sqrt() / d.sc.norms.px),
+                _ => None,
+            })
+            .fold(0.0, f64::max);
+        return format!(
+            "verdict: {} of {n} claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
+            n - 1,
+            paper::EPS
+        );
+    }
+    format!(
+        "verdict: {} of {n} claims FAIL unexpectedly ({}); see report.html and claims.csv.",
+        failed.len(),
+        failed
+            .iter()
+            .map(|c| c.claim.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    )
+}
+
 /// Prints Table I and the claims.
 pub fn print_overview(res: &Results) {
     eprintln!("Table I (smallest inter-event time, Euler dt = 1e-5):");
@@ -1200,9 +1316,9 @@ h1{font-size:1.7em}h2{margin-top:2em;border-bottom:1px solid #ccc;padding-bottom
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}
 figcaption{font-size:.92em;color:#444;margin-top:.4em}
 table{border-collapse:collapse;margin:1em 0;font-size:.88em;display:block;overflow-x:auto;max-width:100%}td,th{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
-th{background:#f2f2f2}pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.8em}
+th{background:#f2f2f2}pre{background:#f7f7f7;padding:.8em;font-size:.8em;white-space:pre-wrap;overflow-wrap:anywhere}
 code{background:#f2f2f2;padding:0 .2em}.ok{color:#067d3a;font-weight:bold}.fail{color:#b00020;font-weight:bold}
-.pair{display:grid;grid-template-columns:minmax(0,1fr) minmax(0,1fr);gap:1.5em;align-items:start}.pair figure{margin:.5em 0}.pair table{margin-top:0}";
+figure.plane{max-width:900px;margin-left:auto;margin-right:auto}";
 
 fn figure_html(svgs: &[(String, String)], stem: &str, caption: &str) -> String {
     let svg = svgs
@@ -1347,6 +1463,7 @@ fn layer_table(d: &Done) -> Table {
         "mean interval [s]",
         "Theorem 2 bound [s] (observed M)",
     ]);
+    let mark = bound_mark(&d.summary);
     for layer in Layer::BOTH {
         let e = layer_events(&d.summary, layer);
         let bound = match layer {
@@ -1358,7 +1475,7 @@ fn layer_table(d: &Done) -> Table {
             e.count.to_string(),
             s5(e.min_interval),
             s5(e.mean_interval),
-            s5(bound),
+            format!("{}{mark}", s5(bound)),
         ]);
     }
     t
@@ -1437,15 +1554,15 @@ fn experiment_html(res: &Results, experiment: &[ExperimentSvgs]) -> String {
                 ("angles", "Top: the angular positions <code>x_i</code>, real-valued (not wrapped), with the leader's value and, under attack, the attacker's target; below: a stem at each event of each layer whose height is the inter-event time (logarithmic), with the Theorem 2 bound.")
             };
             format!(
-                "<figure id=\"experiment-{id}-{stem}\">\n{}\n<figcaption>{}. {what} Files: <code>experiment/{id}/{stem}.png</code>, <code>experiment/{id}/{stem}.svg</code>.</figcaption>\n</figure>\n",
+                "<figure id=\"experiment-{id}-{stem}\"{}>\n{}\n<figcaption>{}. {what} Files: <code>experiment/{id}/{stem}.png</code>, <code>experiment/{id}/{stem}.svg</code>.</figcaption>\n</figure>\n",
+                if j == 0 { " class=\"plane\"" } else { "" },
                 svg_only(svg),
                 esc(title)
             )
         };
         let f = &d.summary.final_state;
-        h += "<div class=\"pair\">\n";
+        // One column: the plane view at a readable size, then the numbers.
         h += &figure(0);
-        h += "<div>\n";
         let _ = writeln!(
             h,
             "<p>At <code>t = {}</code> s: <code>x0 - x_avg = {:+.4}</code> rad; largest <code>|x_i - x0|</code> over the last tenth {} rad. Animation of the robots on their circles, with the time shown: <a href=\"experiment/{id}/robots.gif\">experiment/{id}/robots.gif</a>. Rerun: <code>auxlayer run scenarios/{}.toml</code>.</p>",
@@ -1456,7 +1573,6 @@ fn experiment_html(res: &Results, experiment: &[ExperimentSvgs]) -> String {
         );
         h += &robot_table(d).html();
         h += &layer_table(d).html();
-        h += "</div>\n</div>\n";
         h += &figure(1);
     }
 
@@ -1602,7 +1718,7 @@ Everything on this page is in the output folder as files: figures (PNG, SVG), <c
     h += &figure_html(svgs, "fig7-integrators", "Figure 7: the paper's forward Euler (<code>dt = 1e-5</code>) against the adaptive integrator: the largest state difference over time and the difference of their mean states <code>x_avg</code>.");
 
     h += "<h2 id=\"table1\">Table I: smallest inter-event time against beta</h2>\n";
-    h += "<p>Ours with the paper's Euler (<code>dt = 1e-5</code>) and with the adaptive integrator, the relative difference to the paper, event counts and the Theorem 2 bounds <code>tau_x >= (1/(2 M_x)) sqrt(c2 Omega / (beta ||P_z G||^2 + sigma1 c2))</code>, <code>tau_z >= (1/(2 M_z)) sqrt(c1 mu / (beta ||P_x K||^2 + sigma2 c1))</code> with the observed maxima <code>M</code>. The paper's numbers are reached because the calibration fitted them: they confirm that the paper's simulation is consistent with its stated model, not that the model predicts them. (<code>table1.csv</code>, <code>table1.md</code>)</p>\n";
+    h += "<p>Ours with the paper's Euler (<code>dt = 1e-5</code>) and with the adaptive integrator, the relative difference to the paper, event counts and the Theorem 2 bounds <code>tau_x >= (1/(2 M_x)) sqrt(c2 Omega / (beta ||P_z G||^2 + sigma1 c2))</code>, <code>tau_z >= (1/(2 M_z)) sqrt(c1 mu / (beta ||P_x K||^2 + sigma2 c1))</code> with the observed maxima <code>M</code>. The bounds are guaranteed only when every condition of the theorems holds; where one fails (here the assumption on <code>eps</code>, see <a href=\"#differences\">below</a>) they are marked <em>not guaranteed</em> (column \"bound guaranteed\"), and what the runs show is only that they were not violated. The paper's numbers are reached because the calibration fitted them: they confirm that the paper's simulation is consistent with its stated model, not that the model predicts them. (<code>table1.csv</code>, <code>table1.md</code>)</p>\n";
     h += &tables.table1.html();
 
     h += "<h2 id=\"tradeoff\">The trade-off over beta</h2>\n<p>The numbers of Figure 5 (<code>sweep.csv</code>).</p>\n";
@@ -1715,16 +1831,14 @@ The bound that does follow, from <code>||e_x|| &lt;= M_x tau</code>, <code>||e_z
         Some(c) => {
             let _ = writeln!(
                 h,
-                "<p>Command: <code>{}</code> (seeded, reproducible; {} evaluations in {:.0} s). It searches <code>c1 beta</code> and <code>c2 beta</code> log-uniformly in [0.001, 0.98] times <code>lmin</code> (so <code>c1 beta, c2 beta &lt; lmin(Q_x) = lmin(Q_z) = {:.5}</code> computed from <code>A</code>), sets <code>c3 = (lmin(Q_x) - c1 beta)/2</code> (half of the room left; <code>c3</code> does not enter the dynamic trigger when <code>Omega</code> is given, only the conditions), <code>Omega</code> log-uniformly in [1e-4 eps, eps], <code>x_i(0)</code> in [-10, 15], <code>z_i(0)</code> in [-10, 10], <code>eta0, nu0</code> in [0, 100]; loss = sum over the six numbers of <code>ln(ours/paper)^2</code>; {} random candidates, then Nelder-Mead from the best {} with the adaptive integrator; the finalists are confirmed with Euler <code>dt = 1e-5</code>. Loss: {:.2e} (Euler), {:.2e} (adaptive), {:.3} after the random phase alone.</p>",
+                "<p>Command: <code>{}</code> (seeded, reproducible; {} evaluations in {:.0} s). It searches <code>c1 beta</code> and <code>c2 beta</code> log-uniformly in [0.001, 0.98] times <code>lmin</code> (so <code>c1 beta, c2 beta &lt; lmin(Q_x) = lmin(Q_z) = {:.5}</code> computed from <code>A</code>), sets <code>c3 = (lmin(Q_x) - c1 beta)/2</code> (half of the room left; <code>c3</code> does not enter the dynamic trigger when <code>Omega</code> is given, only the conditions), <code>Omega</code> log-uniformly in [1e-4 eps, eps], <code>x_i(0)</code> in [-10, 15], <code>z_i(0)</code> in [-10, 10], <code>eta0, nu0</code> in [0, 100]; loss = sum over the six numbers of <code>ln(ours/paper)^2</code>; {} random candidates, then Nelder-Mead from the best {} with the adaptive integrator; the finalists are confirmed with Euler <code>dt = 1e-5</code>. {}.</p>",
                 esc(&c.command),
                 c.evaluations,
                 c.seconds,
                 c.lmin_qx,
                 c.samples,
                 c.starts,
-                c.euler.loss,
-                c.adaptive.loss,
-                c.random_phase_loss
+                esc(&crate::calibrate::loss_text(c))
             );
             h += &calibration_table(c).html();
             let diff = max_abs_diff(c);
@@ -1744,9 +1858,9 @@ The bound that does follow, from <code>||e_x|| &lt;= M_x tau</code>, <code>||e_z
     if let Some(s) = &res.set.shared {
         let _ = writeln!(
             h,
-            "<p><b>One set for all three gains?</b> The paper says <code>c1, c2, c3</code> \"are selected randomly to satisfy the condition\", which involves beta, and does not say whether one set served all three gains. With one set (it must then satisfy the constraints at beta = 5, so <code>c1, c2 &lt; lmin/5</code>), <code>{}</code> reaches at best a loss of {:.3}, largest relative error {:.0}%: with fixed <code>c1</code>, the auxiliary layer's smallest interval falls with beta much faster than the paper's (about as beta^-1.5, from the threshold <code>c1 (nu + mu) / (beta ||P_x K||^2 + sigma2 c1)</code> and <code>||z'||</code> growing with beta, against about beta^-0.8 in Table I). So we read the paper as choosing the constants per gain, and ship the per-gain set.</p>",
+            "<p><b>One set for all three gains?</b> The paper says <code>c1, c2, c3</code> \"are selected randomly to satisfy the condition\", which involves beta, and does not say whether one set served all three gains. With one set (it must then satisfy the constraints at beta = 5, so <code>c1, c2 &lt; lmin/5</code>), <code>{}</code> reaches at best a loss of {}, largest relative error {:.0}%: with fixed <code>c1</code>, the auxiliary layer's smallest interval falls with beta much faster than the paper's (about as beta^-1.5, from the threshold <code>c1 (nu + mu) / (beta ||P_x K||^2 + sigma2 c1)</code> and <code>||z'||</code> growing with beta, against about beta^-0.8 in Table I). So we read the paper as choosing the constants per gain, and ship the per-gain set.</p>",
             esc(&s.command),
-            s.euler.loss,
+            crate::calibrate::loss(s.euler.loss),
             100.0 * max_abs_rel(s)
         );
         h += &calibration_table(s).html();

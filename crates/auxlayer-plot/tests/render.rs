@@ -320,6 +320,8 @@ fn scene() -> PlaneScene {
         ],
         labels: vec!["robot 1".into(), "robot 2".into()],
         leader_angle: Some(0.8),
+        target_angle: Some(-2.0),
+        unit: "m".into(),
         size: 600,
     }
 }
@@ -331,7 +333,15 @@ fn plane_is_written_as_png_and_svg() {
     assert_files(
         &paths,
         "Robots in the plane",
-        &["x", "y", "robot 1", "leader"],
+        &[
+            "x [m]",
+            "y [m]",
+            "robot 1",
+            "leader ray (angle x0)",
+            "attack target ray (angle x_ad)",
+            "start pose (hollow)",
+            "end pose (filled)",
+        ],
     );
     let svg = plane_svg_string(&scene()).unwrap();
     assert_text(&svg, "robot 2");
@@ -370,9 +380,17 @@ fn animation_has_many_frames() {
             }
         })
         .collect();
-    let labels = vec!["r1".to_string(), "r2".to_string()];
+    let anim = PlaneScene {
+        circles: vec![1.0, 2.0],
+        labels: vec!["r1".to_string(), "r2".to_string()],
+        leader_angle: Some(0.5),
+        target_angle: Some(2.0),
+        unit: "m".into(),
+        size: 300,
+        ..PlaneScene::default()
+    };
     let path = dir.path().join("anim/robots.gif");
-    let out = save_animation(&[1.0, 2.0], &labels, Some(0.5), &frames, &path, 300, 80).unwrap();
+    let out = save_animation(&anim, &frames, &path, 80).unwrap();
     assert_eq!(out, path);
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
@@ -384,7 +402,7 @@ fn animation_has_many_frames() {
         "frames must change"
     );
 
-    let err = save_animation(&[1.0], &labels, None, &[], &path, 300, 80).unwrap_err();
+    let err = save_animation(&anim, &[], &path, 80).unwrap_err();
     assert!(matches!(err, PlotError::NoFrames { .. }));
 }
 
@@ -396,4 +414,42 @@ fn unwritable_target_names_the_file() {
     let err = save(&sample_figure(), &blocker.join("fig")).unwrap_err();
     assert!(err.to_string().contains("file"), "{err}");
     assert!(matches!(err, PlotError::Io { .. }));
+}
+
+#[test]
+fn legend_beside_the_plot_and_markers_are_drawn_and_data_fills_the_axes() {
+    use auxlayer_plot::{bounds, Legend, Marker};
+    let (t, y) = ramp(300);
+    let fig = Figure::new("Markers", "t [s]").panel(
+        Panel::new("y [-]")
+            .legend(Legend::Right)
+            .series(Series::line("solid", t.clone(), y.clone()).width(4))
+            .series(
+                Series::line("same, dashed with circles", t.clone(), y.clone())
+                    .style(Style::Dashed)
+                    .marker(Marker::Circle),
+            )
+            .series(
+                Series::markers("three squares", vec![0.5, 1.5, 2.5], vec![0.1, 0.2, 0.3])
+                    .marker(Marker::Square),
+            ),
+    );
+    let svg = to_svg_string(&fig).unwrap();
+    for l in ["solid", "same, dashed with circles", "three squares"] {
+        assert_text(&svg, l);
+    }
+    let b = bounds(&fig);
+    let (fx, fy) = b[0].fill();
+    assert!(fx > 0.95 && fy > 0.85, "{:?}", b[0]);
+    // Hidden: no legend text at all.
+    let mut hidden = fig.clone();
+    hidden.panels[0].legend = Legend::Hidden;
+    assert!(!to_svg_string(&hidden).unwrap().contains("three squares"));
+    // A fixed range that leaves room is seen as such.
+    let padded = fig.clone().panel(
+        Panel::new("p")
+            .series(Series::line("a", t, y))
+            .y_range(-10.0, 10.0),
+    );
+    assert!(bounds(&padded)[1].fill().1 < 0.2);
 }
