@@ -42,8 +42,23 @@ fn offset_attack_norm_matches_its_formula_along_the_trajectory() {
         "summary {} vs recorded {largest}",
         s.attack.max_norm
     );
-    // And it equals the observed maximum reported by the run.
-    assert_eq!(s.attack.max_norm, run.observed.max_d_norm);
+}
+
+/// `||d||` of the paper's attack for a known state, by hand: over a horizon of 1e-9 s the
+/// state is `x(0) = [1, 2, 3, 4, 5]` (it moves by at most max||x'|| 1e-9 < 1e-7), where
+/// `A x = [6, 0, -2, -1, -4]`, so `d = -A x + x_ad 1 - x - B x0`
+/// `= [-6, 0, 2, 1, 4] + [-6, -7, -8, -9, -10] - [7.33861, 0, 0, 0, 0]`
+/// `= [-19.33861, -7, -6, -8, -6]`.
+#[test]
+fn offset_attack_norm_at_a_known_state_is_hand_computed() {
+    let (_, _, s) = run_paper(&["t_end=1e-9"]);
+    let expect = norm(&[-19.33861, -7.0, -6.0, -8.0, -6.0]);
+    // ||d|| changes at most ||A + I|| ||x'|| t_end < 6 * 30 * 1e-9 over the run.
+    assert!(
+        (s.attack.max_norm - expect).abs() < 1e-6,
+        "max ||d|| = {}, by hand {expect}",
+        s.attack.max_norm
+    );
 }
 
 #[test]

@@ -33,10 +33,17 @@ fn euler_with_delay_converges_to_adaptive() {
     let (adaptive, r) =
         assert_matches_reference("adaptive with delay", &spec, 1e-4, delay, 1e-6, 1e-8);
     let euler = simulate(&spec.scenario(&["solver.method=\"euler\"", "solver.dt=1e-6"]));
-    assert!(euler.termination.completed(), "{}", euler.termination.describe());
+    assert!(
+        euler.termination.completed(),
+        "{}",
+        euler.termination.describe()
+    );
     let (ea, eb) = counts(&euler);
     let (aa, ab) = counts(&adaptive);
-    assert_eq!((aa, ab), (r.count(Side::Physical), r.count(Side::Auxiliary)));
+    assert_eq!(
+        (aa, ab),
+        (r.count(Side::Physical), r.count(Side::Auxiliary))
+    );
     for (layer, e, a) in [("physical", ea, aa), ("auxiliary", eb, ab)] {
         let rel = (e as f64 - a as f64).abs() / a as f64;
         assert!(
@@ -52,7 +59,8 @@ fn euler_with_delay_converges_to_adaptive() {
 #[test]
 fn bounded_random_short_period_completes() {
     for period in ["0.001", "0.01", "0.003", "0.0013"] {
-        let attack = format!("attack={{kind=\"bounded-random\", bound=2.0, period={period}, seed=1}}");
+        let attack =
+            format!("attack={{kind=\"bounded-random\", bound=2.0, period={period}, seed=1}}");
         let sc = paper(&[&attack]);
         let run = simulate(&sc);
         assert!(
@@ -74,16 +82,28 @@ fn periodic_event_at_t_end_not_counted() {
         trigger: TriggerSpec::Periodic { h: 0.1 },
         ..Spec::paper()
     };
-    let r = reference::simulate(&spec.model(), &spec.rule(), reference::Options::new(1e-3, 1.0));
+    let r = reference::simulate(
+        &spec.model(),
+        &spec.rule(),
+        reference::Options::new(1e-3, 1.0),
+    );
     assert_eq!((r.count(Side::Physical), r.count(Side::Auxiliary)), (9, 9));
     for solver in [
         "solver={method=\"adaptive\"}",
         "solver={method=\"euler\", dt=1e-3}",
     ] {
         let run = simulate(&spec.scenario(&[solver]));
-        assert!(run.termination.completed(), "{solver}: {}", run.termination.describe());
+        assert!(
+            run.termination.completed(),
+            "{solver}: {}",
+            run.termination.describe()
+        );
         assert_eq!(counts(&run), (9, 9), "{solver}: events at {:?}", run.events);
-        assert!(run.events.iter().all(|e| e.t < 1.0), "{solver}: {:?}", run.events.last());
+        assert!(
+            run.events.iter().all(|e| e.t < 1.0),
+            "{solver}: {:?}",
+            run.events.last()
+        );
     }
 }
 
@@ -115,7 +135,11 @@ fn state_trigger_event_at_t_end_not_counted() {
         assert!(times.len() > k, "{trigger:?}");
         let t_k = times[k - 1];
         let short = simulate(&spec.scenario(&[&format!("t_end={t_k:?}")]));
-        assert!(short.termination.completed(), "{}", short.termination.describe());
+        assert!(
+            short.termination.completed(),
+            "{}",
+            short.termination.describe()
+        );
         assert_eq!(
             layer_times(&short, Layer::Physical).len(),
             k - 1,
@@ -166,8 +190,16 @@ fn event_accuracy_at_loose_tolerance() {
     for (rtol, limit) in [(1e-4, 1e-3), (1e-6, 1e-3), (1e-10, 1e-5)] {
         let sc = spec.scenario(&[&format!("solver.rtol={rtol:?}"), "solver.atol=1e-9"]);
         let run = simulate(&sc);
-        assert!(run.termination.completed(), "{}", run.termination.describe());
-        assert!(run.events.len() > 20, "rtol {rtol}: {} events", run.events.len());
+        assert!(
+            run.termination.completed(),
+            "{}",
+            run.termination.describe()
+        );
+        assert!(
+            run.events.len() > 20,
+            "rtol {rtol}: {} events",
+            run.events.len()
+        );
         let (at_events, between) = shadow(&spec, &run, 1e-6);
         ok &= at_events <= limit && between <= limit;
         report.push(format!(
@@ -175,7 +207,11 @@ fn event_accuracy_at_loose_tolerance() {
             run.events.len()
         ));
     }
-    assert!(ok, "true trigger functions off their thresholds:\n{}", report.join("\n"));
+    assert!(
+        ok,
+        "true trigger functions off their thresholds:\n{}",
+        report.join("\n")
+    );
 }
 
 /// The shadow pass of [`event_accuracy_at_loose_tolerance`]: returns the largest

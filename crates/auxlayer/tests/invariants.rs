@@ -179,9 +179,11 @@ proptest! {
         }
         prop_assert!(run.observed.min_internal >= 0.0, "min_internal = {}", run.observed.min_internal);
 
-        // Events exactly located (relative residual of the trigger function).
+        // Events exactly located (relative residual of the trigger function on the
+        // interpolant): ARCHITECTURE.md says about 1e-13 on the paper scenario; over these
+        // random scenarios up to 2.2e-12 is seen, so 1e-11 (it was 1e-8).
         if !run.events.is_empty() {
-            prop_assert!(run.stats.max_event_residual < 1e-8, "max_event_residual = {:e}", run.stats.max_event_residual);
+            prop_assert!(run.stats.max_event_residual < 1e-11, "max_event_residual = {:e}", run.stats.max_event_residual);
         }
 
         // Events in time order, inside the horizon; per layer strictly increasing.

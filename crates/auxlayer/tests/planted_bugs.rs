@@ -64,7 +64,14 @@ fn eta_rate_carries_sigma1() {
         trigger: dynamic(0.04, 0.04, 2.5, 0.5),
         ..Spec::paper()
     };
-    assert_matches_reference("sigma1 = 2.5, sigma2 = 0.5", &spec, H, 0.0, TIME_TOL, STATE_TOL);
+    assert_matches_reference(
+        "sigma1 = 2.5, sigma2 = 0.5",
+        &spec,
+        H,
+        0.0,
+        TIME_TOL,
+        STATE_TOL,
+    );
 }
 
 /// `alpha_x = c2 / (beta ||P_z G||^2 + sigma1 c2)` with c1 != c2.
@@ -134,7 +141,11 @@ fn euler_takes_every_step_like_the_reference_euler() {
         .with_solver(&format!("method = \"euler\"\ndt = {dt:?}\n"));
         let sc = spec.scenario(&[]);
         let run = simulate(&sc);
-        assert!(run.termination.completed(), "{}", run.termination.describe());
+        assert!(
+            run.termination.completed(),
+            "{}",
+            run.termination.describe()
+        );
         assert_eq!(run.stats.steps, 20_000, "{trigger:?}");
         let r = reference::euler(&spec.model(), &spec.rule(), dt, spec.t_end);
         let before_end = |t: f64| t < spec.t_end - 0.5 * dt;
@@ -142,12 +153,23 @@ fn euler_takes_every_step_like_the_reference_euler() {
             (Layer::Physical, Side::Physical),
             (Layer::Auxiliary, Side::Auxiliary),
         ] {
-            let ts: Vec<f64> = layer_times(&run, layer).into_iter().filter(|t| before_end(*t)).collect();
-            let tr: Vec<f64> = r.times(side).into_iter().filter(|t| before_end(*t)).collect();
+            let ts: Vec<f64> = layer_times(&run, layer)
+                .into_iter()
+                .filter(|t| before_end(*t))
+                .collect();
+            let tr: Vec<f64> = r
+                .times(side)
+                .into_iter()
+                .filter(|t| before_end(*t))
+                .collect();
             assert_eq!(ts.len(), tr.len(), "{trigger:?}: {} events", layer.name());
             assert!(!ts.is_empty(), "{trigger:?}");
             let d = max_abs_diff(&ts, &tr);
-            assert!(d <= 1e-12, "{trigger:?}: {} event times differ by {d:e}", layer.name());
+            assert!(
+                d <= 1e-12,
+                "{trigger:?}: {} event times differ by {d:e}",
+                layer.name()
+            );
         }
         let d = max_abs_diff(&run.y_final[..12], &r.y_final[..12]);
         assert!(d <= 1e-12, "{trigger:?}: final state differs by {d:e}");
@@ -163,7 +185,9 @@ fn ellipse_semi_axes_by_hand() {
     let (eps, mu, c1, c2, c3, beta) = (186.39439, 0.27775, 0.04, 0.04, 0.1, 1.0);
     let sc = paper(&["trigger.eps=186.39439"]);
     let a = -(reference::laplacian(5, &[[1, 2], [1, 3], [1, 5], [2, 3], [3, 4]])
-        + nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&[1., 0., 0., 0., 0.])));
+        + nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&[
+            1., 0., 0., 0., 0.,
+        ])));
     let lq = reference::lmin(&(-2.0 * a));
     assert!((lq - 0.30900).abs() < 5e-6, "lmin(Q) = {lq}");
     let g1 = ((eps + mu) / (lq - c3 - c1 * beta)).sqrt();
@@ -227,8 +251,16 @@ fn spectral_norm_is_the_largest_eigenvalue_magnitude() {
     // Frobenius norm would show.
     assert!(expect < 5.5 && (MatrixNorm::Frobenius.of(&a) - 41f64.sqrt()).abs() < 1e-12);
     // P_x = P_z = I for the mirror design: ||P_x K|| = ||P_z G|| = ||A||_2, ||P_x|| = 1.
-    assert!((sc.norms.px_k - expect).abs() <= 1e-12 * expect, "{:?}", sc.norms);
-    assert!((sc.norms.pz_g - expect).abs() <= 1e-12 * expect, "{:?}", sc.norms);
+    assert!(
+        (sc.norms.px_k - expect).abs() <= 1e-12 * expect,
+        "{:?}",
+        sc.norms
+    );
+    assert!(
+        (sc.norms.pz_g - expect).abs() <= 1e-12 * expect,
+        "{:?}",
+        sc.norms
+    );
     assert!((sc.norms.px - 1.0).abs() <= 1e-12, "{:?}", sc.norms);
 }
 
@@ -253,10 +285,21 @@ fn simultaneous_conditions_transmit_together() {
     .with_solver("method = \"adaptive\"\nrtol = 1e-10\natol = 1e-12\nmax_events = 2000\n");
     let sc = spec.scenario(&[]);
     let run = simulate(&sc);
-    assert!(run.termination.completed(), "{}", run.termination.describe());
-    let (tx, tz) = (layer_times(&run, Layer::Physical), layer_times(&run, Layer::Auxiliary));
+    assert!(
+        run.termination.completed(),
+        "{}",
+        run.termination.describe()
+    );
+    let (tx, tz) = (
+        layer_times(&run, Layer::Physical),
+        layer_times(&run, Layer::Auxiliary),
+    );
     assert_eq!(tx, tz, "both layers must transmit at the same instants");
-    let r = reference::simulate(&spec.model(), &spec.rule(), reference::Options::new(H, spec.t_end));
+    let r = reference::simulate(
+        &spec.model(),
+        &spec.rule(),
+        reference::Options::new(H, spec.t_end),
+    );
     assert_eq!(r.times(Side::Physical), r.times(Side::Auxiliary));
     assert_eq!(tx.len(), r.count(Side::Physical), "simulator {tx:?}");
     assert!(tx.len() >= 5, "{} events", tx.len());
@@ -291,7 +334,9 @@ fn root_isolator_finds_a_bump_between_nodes() {
     assert!((r - 0.55).abs() < 1e-12, "{r}");
     // A shallow bump: -(t - 0.6)^2 + 1e-4 is positive on (0.59, 0.61), peak 1e-4.
     let q = |t: f64| 1e-4 - (t - 0.6) * (t - 0.6);
-    let r = iso.first_root(&sampled(&iso, &q)).expect("the shallow bump must be found");
+    let r = iso
+        .first_root(&sampled(&iso, &q))
+        .expect("the shallow bump must be found");
     assert!((r - 0.59).abs() < 1e-12, "{r}");
 }
 
@@ -327,7 +372,10 @@ fn dense_output_order_is_measured_from_two_step_sizes() {
         // Local interpolation error O(h^5): the measured exponent is at least 5 up to
         // higher-order terms (h = 0.1 and 0.05: y' = y gives 4.9; y' = -2 t y gives 6.0, its
         // h^5 term being small). An error in a dense-output coefficient drops it to 4 or below.
-        assert!(order > 4.6, "problem {k}: errors {e1:e}, {e2:e}, order {order}");
+        assert!(
+            order > 4.6,
+            "problem {k}: errors {e1:e}, {e2:e}, order {order}"
+        );
         if k == 0 {
             assert!(order < 5.5, "y' = y: errors {e1:e}, {e2:e}, order {order}");
         }

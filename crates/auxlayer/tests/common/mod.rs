@@ -234,7 +234,10 @@ impl Spec {
     /// The scenario as TOML text.
     pub fn text(&self) -> String {
         use std::fmt::Write;
-        let mut s = format!("name = \"generated\"\nt_end = {:?}\n\n[physical]\n", self.t_end);
+        let mut s = format!(
+            "name = \"generated\"\nt_end = {:?}\n\n[physical]\n",
+            self.t_end
+        );
         let _ = writeln!(s, "edges = {}", list(&self.edges));
         let _ = writeln!(s, "pinned = {}", list(&self.pinned));
         let _ = writeln!(s, "leader = {:?}", self.leader);
@@ -244,7 +247,12 @@ impl Spec {
         match &self.aux_graph {
             None => s.push_str("design = \"mirror\"\n"),
             Some((e, w)) => {
-                let _ = writeln!(s, "design = \"graph\"\nedges = {}\nweights = {}", list(e), list(w));
+                let _ = writeln!(
+                    s,
+                    "design = \"graph\"\nedges = {}\nweights = {}",
+                    list(e),
+                    list(w)
+                );
             }
         }
         s.push_str("\n[attack]\n");
@@ -273,14 +281,38 @@ impl Spec {
             TriggerSpec::Periodic { h } => {
                 let _ = writeln!(s, "kind = \"periodic\"\nh = {h:?}");
             }
-            TriggerSpec::Static { c1, c2, c3, kappa, eps, attack_bound, norm } => {
+            TriggerSpec::Static {
+                c1,
+                c2,
+                c3,
+                kappa,
+                eps,
+                attack_bound,
+                norm,
+            } => {
                 let _ = writeln!(
                     s,
                     "kind = \"static\"\nc1 = {c1:?}\nc2 = {c2:?}\nc3 = {c3:?}\nkappa = {kappa:?}\neps = {eps:?}\nattack_bound = {attack_bound:?}\nnorm = \"{norm}\""
                 );
             }
-            TriggerSpec::Dynamic { c1, c2, c3, sigma1, sigma2, omega, mu, eta0, nu0, norm, split } => {
-                let kind = if split.is_some() { "distributed" } else { "dynamic" };
+            TriggerSpec::Dynamic {
+                c1,
+                c2,
+                c3,
+                sigma1,
+                sigma2,
+                omega,
+                mu,
+                eta0,
+                nu0,
+                norm,
+                split,
+            } => {
+                let kind = if split.is_some() {
+                    "distributed"
+                } else {
+                    "dynamic"
+                };
                 let _ = writeln!(
                     s,
                     "kind = \"{kind}\"\nc1 = {c1:?}\nc2 = {c2:?}\nc3 = {c3:?}\nsigma1 = {sigma1:?}\nsigma2 = {sigma2:?}\nomega = {omega:?}\nmu = {mu:?}\neta0 = {eta0:?}\nnu0 = {nu0:?}\nnorm = \"{norm}\""
@@ -304,8 +336,15 @@ impl Spec {
 
     /// The reference's model of the same numbers.
     pub fn model(&self) -> reference::Model {
-        let m = reference::Model::mirror(&self.edges, &self.pinned, self.leader, self.beta, &self.x, &self.z)
-            .attacked(self.attack.clone());
+        let m = reference::Model::mirror(
+            &self.edges,
+            &self.pinned,
+            self.leader,
+            self.beta,
+            &self.x,
+            &self.z,
+        )
+        .attacked(self.attack.clone());
         match &self.aux_graph {
             None => m,
             Some((e, w)) => m.graph_design(e, w),
@@ -317,12 +356,34 @@ impl Spec {
         let m = self.model();
         match self.trigger {
             TriggerSpec::Periodic { h } => reference::Rule::Periodic { h },
-            TriggerSpec::Static { c1, c2, c3, kappa, eps, attack_bound, norm } => {
-                reference::static_rule(&m, c1, c2, c3, kappa, eps, attack_bound, norm)
-            }
-            TriggerSpec::Dynamic { c1, c2, sigma1, sigma2, omega, mu, eta0, nu0, norm, split, .. } => match split {
-                None => reference::dynamic_rule(&m, c1, c2, sigma1, sigma2, omega, mu, eta0, nu0, norm),
-                Some(split) => reference::distributed_rule(&m, c1, c2, sigma1, sigma2, omega, mu, eta0, nu0, norm, split),
+            TriggerSpec::Static {
+                c1,
+                c2,
+                c3,
+                kappa,
+                eps,
+                attack_bound,
+                norm,
+            } => reference::static_rule(&m, c1, c2, c3, kappa, eps, attack_bound, norm),
+            TriggerSpec::Dynamic {
+                c1,
+                c2,
+                sigma1,
+                sigma2,
+                omega,
+                mu,
+                eta0,
+                nu0,
+                norm,
+                split,
+                ..
+            } => match split {
+                None => {
+                    reference::dynamic_rule(&m, c1, c2, sigma1, sigma2, omega, mu, eta0, nu0, norm)
+                }
+                Some(split) => reference::distributed_rule(
+                    &m, c1, c2, sigma1, sigma2, omega, mu, eta0, nu0, norm, split,
+                ),
             },
         }
     }
@@ -336,7 +397,11 @@ impl Spec {
 
 /// Event times of one layer of a simulator run.
 pub fn layer_times(run: &Run, layer: auxlayer::trigger::Layer) -> Vec<f64> {
-    run.events.iter().filter(|e| e.layer == layer).map(|e| e.t).collect()
+    run.events
+        .iter()
+        .filter(|e| e.layer == layer)
+        .map(|e| e.t)
+        .collect()
 }
 
 /// Runs the simulator on `spec` and the RK4 reference with step `h`, and asserts equal
@@ -382,7 +447,12 @@ pub fn assert_matches_reference(
             ts.len(),
             tr.len()
         );
-        assert!(first_diff.is_none(), "{what}: {} {}", layer.name(), first_diff.unwrap());
+        assert!(
+            first_diff.is_none(),
+            "{what}: {} {}",
+            layer.name(),
+            first_diff.unwrap()
+        );
     }
     let n = spec.x.len();
     let d = max_abs_diff(&run.y_final[..2 * n + 2], &r.y_final[..2 * n + 2]);

@@ -140,7 +140,11 @@ pub fn frobenius(m: &DMatrix<f64>) -> f64 {
 /// Spectral norm as the square root of the largest eigenvalue of `M^T M` (a symmetric
 /// eigenproblem, not the SVD the library uses).
 pub fn spectral(m: &DMatrix<f64>) -> f64 {
-    (m.transpose() * m).symmetric_eigen().eigenvalues.max().sqrt()
+    (m.transpose() * m)
+        .symmetric_eigen()
+        .eigenvalues
+        .max()
+        .sqrt()
 }
 
 /// The norm named as in scenario files.
@@ -178,7 +182,17 @@ impl Model {
             b[p - 1] = 1.0;
         }
         let a = -(laplacian(n, edges) + DMatrix::from_diagonal(&b));
-        Self::with(a.clone(), a.clone(), a.clone(), a, b, leader, beta, x_init, z_init)
+        Self::with(
+            a.clone(),
+            a.clone(),
+            a.clone(),
+            a,
+            b,
+            leader,
+            beta,
+            x_init,
+            z_init,
+        )
     }
 
     /// The auxiliary layer's own graph: `H = -(L_z + W)`, `K = H`, `G = P_z^-1 K^T P_x`
@@ -192,7 +206,8 @@ impl Model {
         let pz_inv = DMatrix::from_diagonal(&pz.diagonal().map(|v| 1.0 / v));
         let g = pz_inv * h.transpose() * px;
         let (x, z) = (self.x_init.clone(), self.z_init.clone());
-        Self::with(self.a, h.clone(), h, g, self.b, self.x0, self.beta, &x, &z).attacked(self.attack)
+        Self::with(self.a, h.clone(), h, g, self.b, self.x0, self.beta, &x, &z)
+            .attacked(self.attack)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -697,7 +712,14 @@ fn sends(rule: &Rule, n: usize, c: usize) -> Vec<(Side, Option<usize>)> {
         }
         Rule::Dynamic {
             per_agent: false, ..
-        } => vec![(if c == 0 { Side::Physical } else { Side::Auxiliary }, None)],
+        } => vec![(
+            if c == 0 {
+                Side::Physical
+            } else {
+                Side::Auxiliary
+            },
+            None,
+        )],
         Rule::Dynamic {
             per_agent: true, ..
         } => {
