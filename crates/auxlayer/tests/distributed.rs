@@ -14,7 +14,6 @@ use auxlayer::metrics::summarize;
 use auxlayer::simulate;
 use common::reference::{self, Attack, Side};
 use common::*;
-use serde_json::Value;
 
 const INTERVAL_TOL: f64 = 1e-6;
 const STATE_TOL: f64 = 1e-8;

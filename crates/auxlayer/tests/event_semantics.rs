@@ -258,9 +258,9 @@ fn shadow(spec: &Spec, run: &Run, h: f64) -> (f64, f64) {
         let mut ys = y.clone();
         for s in 0..steps {
             ys = reference::rk4(&m, &rule, t0 + s as f64 * dt, &ys, &held, dt);
-            for c in 0..2 {
+            for (c, &fires) in fired.iter().enumerate() {
                 let (g, thr) = reference::condition(&m, &rule, c, &ys, &held);
-                if s + 1 == steps && fired[c] {
+                if s + 1 == steps && fires {
                     at_events = at_events.max(g.abs() / thr);
                 } else {
                     between = between.max(g / thr);

@@ -265,10 +265,15 @@ fn spectral_norm_is_the_largest_eigenvalue_magnitude() {
 }
 
 /// Both layers' conditions cross at the same instant: with beta = 0 the layers decouple,
-/// and with `x(0) = x0 1 + z(0)`, equal sigmas, `Omega = mu` and no attack, `x - x0 1` and
-/// `z` follow the same ODE, so `g_x = g_z` up to rounding. Every event must be a
-/// simultaneous transmission of both layers at one instant (bitwise the same time), with
-/// the reference's count. `max_events` bounds the run.
+/// and with `x(0) = x0 1 + z(0)`, equal sigmas and no attack, `x - x0 1` and `z` follow the
+/// same ODE, so `g_x = g_z` when `Omega = mu`. Here `mu = Omega (1 + 3e-12)`: the two
+/// conditions differ by 3e-12 of the threshold (what rounding in a less symmetric system
+/// does), so at the physical root the auxiliary `g` is about -3e-12 of its threshold
+/// (outside the 1e-12 "at threshold" slack) while its own root lies about 1e-13 s later
+/// (`g' / threshold` is of order 100 per second: events come every ~7 ms), inside the
+/// 1e-12 (1 + t) "close root" window. Every event must be one transmission of both layers
+/// at one instant (bitwise the same time), with the reference's count; `max_events`
+/// bounds the run.
 #[test]
 fn simultaneous_conditions_transmit_together() {
     let x0 = 7.33861;
@@ -279,7 +284,15 @@ fn simultaneous_conditions_transmit_together() {
         x: z.iter().map(|v| x0 + v).collect(),
         z: z.clone(),
         attack: Attack::None,
-        trigger: dynamic_with(0.04, 0.04, 1.0, 1.0, 0.01, 0.01, "frobenius"),
+        trigger: dynamic_with(
+            0.04,
+            0.04,
+            1.0,
+            1.0,
+            0.01,
+            0.01 * (1.0 + 3e-12),
+            "frobenius",
+        ),
         ..Spec::paper()
     }
     .with_solver("method = \"adaptive\"\nrtol = 1e-10\natol = 1e-12\nmax_events = 2000\n");

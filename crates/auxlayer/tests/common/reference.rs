@@ -745,6 +745,7 @@ fn deliver(held: &mut Held, side: Side, agent: Option<usize>, value: &[f64]) {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn send(
     n: usize,
     y: &[f64],
@@ -786,8 +787,8 @@ pub fn initial_state(m: &Model, rule: &Rule) -> Vec<f64> {
     };
     let mut y = m.x_init.clone();
     y.extend_from_slice(&m.z_init);
-    y.extend(std::iter::repeat(eta0).take(ni));
-    y.extend(std::iter::repeat(nu0).take(ni));
+    y.extend(std::iter::repeat_n(eta0, ni));
+    y.extend(std::iter::repeat_n(nu0, ni));
     y
 }
 
