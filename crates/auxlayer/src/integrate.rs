@@ -19,6 +19,9 @@ pub struct Dopri5 {
     pub ynew: Vec<f64>,
     /// Dense-output coefficients, five per component, stored together per component.
     rcont: Vec<[f64; 5]>,
+    /// Embedded error estimate of each component in the last attempted step
+    /// (5th- minus 4th-order solution).
+    pub err: Vec<f64>,
     /// Start time of the last accepted step.
     pub t_old: f64,
     /// Length of the last accepted step.
@@ -77,6 +80,7 @@ impl Dopri5 {
             k: [v(), v(), v(), v(), v(), v(), v()],
             ytmp: v(),
             ynew: v(),
+            err: v(),
             rcont: vec![[0.0; 5]; dim],
             t_old: 0.0,
             h_old: 0.0,
@@ -129,6 +133,7 @@ impl Dopri5 {
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            self.err[i] = e;
             let sc = atol + rtol * y[i].abs().max(yn[i].abs());
             err += (e / sc) * (e / sc);
         }
@@ -160,6 +165,14 @@ impl Dopri5 {
         for (o, r) in out.iter_mut().zip(&self.rcont) {
             *o = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
         }
+    }
+
+    /// Interpolates component `i` at `theta` in `[0, 1]`.
+    #[inline]
+    pub fn dense_component(&self, theta: f64, i: usize) -> f64 {
+        let t1 = 1.0 - theta;
+        let r = &self.rcont[i];
+        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
     }
 
     /// Moves the end-of-step derivative into `k[0]` (first same as last).

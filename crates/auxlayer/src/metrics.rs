@@ -21,6 +21,23 @@ pub struct LayerEvents {
     pub max_interval: Option<f64>,
     /// Whether every interval is at least the MIET bound (`None` without a bound).
     pub respects_miet: Option<bool>,
+    /// Per-agent rules: each agent's count, smallest interval between two of its own
+    /// transmissions, and its Theorem 2 bound with `M_i = max |x_i'|` (or `|z_i'|`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub per_agent: Option<Vec<AgentEvents>>,
+}
+
+/// One agent's transmissions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentEvents {
+    /// The agent, 1-based.
+    pub agent: usize,
+    /// Transmissions after the initial one.
+    pub count: u64,
+    /// Smallest interval between two consecutive transmissions of this agent, seconds.
+    pub min_interval: Option<f64>,
+    /// The per-agent Theorem 2 bound, seconds.
+    pub miet: Option<f64>,
 }
 
 /// Both layers.
@@ -177,7 +194,10 @@ pub fn transmission_times(run: &Run, layer: Layer) -> Vec<f64> {
         .collect()
 }
 
-fn layer_events(run: &Run, layer: Layer, bound: Option<f64>) -> LayerEvents {
+fn layer_events(sc: &Scenario, run: &Run, layer: Layer, bound: Option<f64>) -> LayerEvents {
+    if sc.trigger.is_per_agent() {
+        return agent_events(sc, run, layer);
+    }
     let times = transmission_times(run, layer);
     let iv: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     let (min, mean, max) = if iv.is_empty() {
@@ -189,16 +209,82 @@ fn layer_events(run: &Run, layer: Layer, bound: Option<f64>) -> LayerEvents {
             Some(iv.iter().copied().fold(0.0, f64::max)),
         )
     };
+    let count = if run.events.is_empty() {
+        run.senders.count[layer.index()].iter().sum::<u64>() as usize
+    } else {
+        iv.len()
+    };
+    let min = min.or_else(|| {
+        let m = run.senders.min_interval[layer.index()]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        m.is_finite().then_some(m)
+    });
     LayerEvents {
-        count: iv.len(),
+        count,
         min_interval: min,
         mean_interval: mean,
         max_interval: max,
-        respects_miet: match (bound, min) {
-            // Relative slack for rounding in the event times (periodic: m == h up to ulps).
-            (Some(b), Some(m)) => Some(m >= b * (1.0 - 1e-9)),
-            _ => None,
-        },
+        respects_miet: respects(bound, min),
+        per_agent: None,
+    }
+}
+
+// Relative slack for rounding in the event times (periodic: m == h up to ulps).
+fn respects(bound: Option<f64>, min: Option<f64>) -> Option<bool> {
+    match (bound, min) {
+        (Some(b), Some(m)) => Some(m >= b * (1.0 - 1e-9)),
+        _ => None,
+    }
+}
+
+/// Per-agent rules: sums and minima over the agents, and each agent's own numbers. The
+/// per-agent bound is Theorem 2's with agent `i`'s own constants: `tau_x,i >= sqrt(alpha_x
+/// Omega_i) / (2 M_x,i)` (and `sqrt(alpha_z mu_i) / (2 M_z,i)`), since agent i's
+/// condition is `e_i^2 >= alpha_x (eta_i + Omega_i)` with `eta_i >= 0` and
+/// `|d e_i / dt| = |x_i'| <= M_x,i`.
+fn agent_events(sc: &Scenario, run: &Run, layer: Layer) -> LayerEvents {
+    let li = layer.index();
+    let counts = &run.senders.count[li];
+    let mins = &run.senders.min_interval[li];
+    let coef = sc.trigger.as_dynamic().map(|d| match layer {
+        Layer::Physical => (d.alpha_x * d.omega).sqrt(),
+        Layer::Auxiliary => (d.alpha_z * d.mu).sqrt(),
+    });
+    let rates = &run.observed.max_rate[li];
+    let per: Vec<AgentEvents> = counts
+        .iter()
+        .zip(mins)
+        .enumerate()
+        .map(|(i, (&count, &m))| AgentEvents {
+            agent: i + 1,
+            count,
+            min_interval: m.is_finite().then_some(m),
+            miet: match (coef, rates.get(i)) {
+                (Some(c), Some(&r)) if r > 0.0 => Some(c / (2.0 * r)),
+                _ => None,
+            },
+        })
+        .collect();
+    let total: u64 = counts.iter().sum();
+    let min = mins.iter().copied().fold(f64::INFINITY, f64::min);
+    let respects_miet = if per.iter().all(|a| a.miet.is_some()) && total > 0 {
+        Some(per.iter().all(|a| match (a.miet, a.min_interval) {
+            (Some(b), Some(m)) => m >= b * (1.0 - 1e-9),
+            _ => true,
+        }))
+    } else {
+        None
+    };
+    let span = run.t_final;
+    LayerEvents {
+        count: total as usize,
+        min_interval: min.is_finite().then_some(min),
+        mean_interval: (total > 0).then(|| span * counts.len() as f64 / total as f64),
+        max_interval: None,
+        respects_miet,
+        per_agent: Some(per),
     }
 }
 
@@ -216,7 +302,11 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
             .iter()
             .zip(&run.trajectory.y)
             .filter(|(t, _)| **t >= tail_start)
-            .flat_map(|(_, y)| y[..n].iter().map(|v| (v - sc.leader).abs()))
+            .flat_map(|(_, y)| {
+                y[..run.trajectory.columns.n()]
+                    .iter()
+                    .map(|v| (v - sc.leader).abs())
+            })
             .fold(0.0, f64::max)
     });
     let obs = &run.observed;
@@ -247,8 +337,8 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         termination: run.termination.clone(),
         diagnosis: run.termination.describe(),
         events: EventsSummary {
-            physical: layer_events(run, Layer::Physical, miet.physical),
-            auxiliary: layer_events(run, Layer::Auxiliary, miet.auxiliary),
+            physical: layer_events(sc, run, Layer::Physical, miet.physical),
+            auxiliary: layer_events(sc, run, Layer::Auxiliary, miet.auxiliary),
         },
         final_state: FinalState {
             x,

@@ -1,42 +1,90 @@
-//! The hybrid two-layer system [system_event_triggered] with held samples:
+//! The equations: the hybrid two-layer system [system_event_triggered] with held samples,
 //!
 //! ```text
 //! x'   = A x + beta K zbar + B x0 + d(x, t)     (through the agent dynamics)
 //! z'   = H z - beta G xbar + beta D x0
-//! eta' = -eta + sigma1 ||x - xbar||^2,  nu' = -nu + sigma2 ||z - zbar||^2   (dynamic trigger)
+//! eta' = -eta + sigma1 ||x - xbar||^2,  nu' = -nu + sigma2 ||z - zbar||^2
 //! ```
 //!
-//! The state vector is `y = [x (N), z (N), eta, nu, extra...]`. The held samples and the
-//! constant parts of the right-hand side they induce live in [`Held`], changed only by
-//! [`System::transmit`].
+//! with one `eta` and one `nu` per layer for the paper's layer-wide rules and one per agent
+//! for a per-agent rule (`eta_i' = -eta_i + sigma1 (x_i - xbar_i)^2`). The state vector is
+//! laid out by name ([`Layout`]): `[x (N), z (N), eta (1 or N), nu (1 or N), extra]`.
+//! The held samples and the input terms they induce live in [`Held`]; the matrices are the
+//! agent core's sparse rows ([`auxlayer_core::ConsensusLaw`]), so a per-agent sample
+//! changes the held inputs in O(degree).
 
 use crate::attack::Attack;
 use crate::dynamics::AgentDynamics;
-use crate::linalg::{dist2_sized, dist2_small, norm2, Dense};
+use crate::linalg::norm2;
 use crate::scenario::Scenario;
 use crate::trigger::{EventRule, Layer, Measures, RuleKind};
+use auxlayer_core::{ConsensusLaw, Csr};
+use std::ops::Range;
 
-/// `(F, f, H, h)` of an affine right-hand side `x' = F x + f`, `z' = H z + h`
-/// (row-major matrices).
-pub type AffineParts<'s> = (&'s [f64], Vec<f64>, &'s [f64], Vec<f64>);
+/// Where each named part of the state vector lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Agents per layer.
+    pub n: usize,
+    /// Internal variables per layer: 1 (layer-wide rule) or `n` (per-agent rule).
+    pub internal: usize,
+    /// Extra states of the agent dynamics (robots).
+    pub extra: usize,
+}
+
+impl Layout {
+    /// Physical states `x`.
+    pub fn x(&self) -> Range<usize> {
+        0..self.n
+    }
+    /// Auxiliary states `z`.
+    pub fn z(&self) -> Range<usize> {
+        self.n..2 * self.n
+    }
+    /// Internal variables of the physical side (`eta`).
+    pub fn eta(&self) -> Range<usize> {
+        2 * self.n..2 * self.n + self.internal
+    }
+    /// Internal variables of the auxiliary side (`nu`).
+    pub fn nu(&self) -> Range<usize> {
+        2 * self.n + self.internal..2 * self.n + 2 * self.internal
+    }
+    /// Extra states.
+    pub fn extra(&self) -> Range<usize> {
+        2 * self.n + 2 * self.internal..self.dim()
+    }
+    /// Dimension of the state vector.
+    pub fn dim(&self) -> usize {
+        2 * self.n + 2 * self.internal + self.extra
+    }
+    /// The states of `layer`.
+    pub fn layer(&self, layer: Layer) -> Range<usize> {
+        match layer {
+            Layer::Physical => self.x(),
+            Layer::Auxiliary => self.z(),
+        }
+    }
+    /// The internal variables of `layer`'s side.
+    pub fn internal_of(&self, layer: Layer) -> Range<usize> {
+        match layer {
+            Layer::Physical => self.eta(),
+            Layer::Auxiliary => self.nu(),
+        }
+    }
+}
 
 /// The right-hand side of the hybrid system, borrowed from a [`Scenario`].
 #[derive(Debug)]
 pub struct System<'a> {
-    n: usize,
-    a: Dense,
+    layout: Layout,
+    /// The consensus law (sparse rows of `A`, `H`, `K`, `G`).
+    pub law: ConsensusLaw,
     /// `A + M` when the attack is affine, `d = M x + c` (folded into the system).
-    a_folded: Dense,
+    a_folded: Csr,
     /// `c` of an affine attack.
     c_attack: Vec<f64>,
     affine_attack: bool,
     single_integrator: bool,
-    h: Dense,
-    k: Dense,
-    g: Dense,
-    b: Vec<f64>,
-    dvec: Vec<f64>,
-    beta: f64,
     x0: f64,
     /// The attack.
     pub attack: &'a dyn Attack,
@@ -50,8 +98,8 @@ pub struct System<'a> {
 /// Held samples and the constant input terms they induce.
 ///
 /// With a transport delay the sender's last transmitted value (`sent_x`, `sent_z`, which
-/// its trigger compares with) and the receiver's last delivered value (`xbar`, `zbar`,
-/// which enters the dynamics) differ until the message arrives.
+/// its rule compares with) and the receiver's last delivered value (`xbar`, `zbar`, which
+/// enters the dynamics) differ until the message arrives.
 #[derive(Debug, Clone)]
 pub struct Held {
     /// Last physical sample delivered to the auxiliary layer.
@@ -68,8 +116,10 @@ pub struct Held {
     cx: Vec<f64>,
     /// `-beta G xbar + beta D x0`.
     cz: Vec<f64>,
-    /// Time of the last transmission of each layer.
+    /// Time of the last transmission of each layer (layer-wide rules).
     pub last: [f64; 2],
+    /// Entries of held inputs changed by per-agent deliveries (work counter).
+    pub updates: u64,
 }
 
 /// Scratch vectors for one right-hand-side evaluation; `u` holds the commanded input of
@@ -87,28 +137,24 @@ pub struct Work {
 impl<'a> System<'a> {
     /// The system of a validated scenario.
     pub fn new(sc: &'a Scenario) -> Self {
-        let d = &sc.design;
+        let law = sc.law();
+        let n = law.n();
         let affine = sc.attack.affine();
         let (a_folded, c_attack) = match &affine {
-            Some((m, c)) => (
-                Dense::from_csr(&crate::linalg::csr(&d.a).add(m)),
-                c.clone(),
-            ),
-            None => (Dense::from_matrix(&d.a), vec![0.0; d.len()]),
+            Some((m, c)) => (law.a.add(m), c.clone()),
+            None => (law.a.clone(), vec![0.0; n]),
         };
         System {
-            n: d.len(),
-            a: Dense::from_matrix(&d.a),
+            layout: Layout {
+                n,
+                internal: if sc.trigger.is_per_agent() { n } else { 1 },
+                extra: sc.dynamics.extra_dim(),
+            },
+            law,
             a_folded,
             c_attack,
             affine_attack: affine.is_some(),
             single_integrator: sc.dynamics.is_single_integrator(),
-            h: Dense::from_matrix(&d.h),
-            k: Dense::from_matrix(&d.k),
-            g: Dense::from_matrix(&d.g),
-            b: d.b.iter().copied().collect(),
-            dvec: d.d.iter().copied().collect(),
-            beta: sc.beta,
             x0: sc.leader,
             attack: sc.attack.as_ref(),
             trigger: &sc.trigger,
@@ -117,118 +163,118 @@ impl<'a> System<'a> {
         }
     }
 
-    /// The right-hand side as `x' = F x + f`, `z' = H z + h` (row-major `F`, `H`) for the
-    /// current held samples, when it is affine in this way: an affine attack folded into
-    /// the system, single integrators, event-triggered links. `None` otherwise.
-    pub fn affine_parts(&self, held: &Held) -> Option<AffineParts<'_>> {
-        if !(self.affine_attack && self.single_integrator && !self.continuous)
-            || held.u_hold.is_some()
-        {
-            return None;
-        }
-        let f = held
-            .cx
-            .iter()
-            .zip(&self.c_attack)
-            .map(|(c, a)| c + a)
-            .collect();
-        Some((
-            self.a_folded.row_major(),
-            f,
-            self.h.row_major(),
-            held.cz.clone(),
-        ))
+    /// Where the parts of the state vector live.
+    pub fn layout(&self) -> Layout {
+        self.layout
     }
 
     /// Number of agents per layer.
     pub fn agents(&self) -> usize {
-        self.n
+        self.layout.n
     }
 
     /// Dimension of the state vector.
     pub fn dim(&self) -> usize {
-        2 * self.n + 2 + self.dynamics.extra_dim()
+        self.layout.dim()
+    }
+
+    /// Whether the physical right-hand side is `x' = F x + f` with constant `F` (an affine
+    /// attack folded into the system, single integrators, no held controller input).
+    pub fn is_affine(&self, held: &Held) -> bool {
+        self.affine_attack && self.single_integrator && !self.continuous && held.u_hold.is_none()
+    }
+
+    /// `F` of the affine physical right-hand side (see [`System::is_affine`]).
+    pub fn folded(&self) -> &Csr {
+        &self.a_folded
     }
 
     /// Scratch space for [`System::rhs`].
     pub fn work(&self) -> Work {
+        let n = self.layout.n;
         Work {
-            u: vec![0.0; self.n],
-            d: vec![0.0; self.n],
-            cx: vec![0.0; self.n],
-            cz: vec![0.0; self.n],
+            u: vec![0.0; n],
+            d: vec![0.0; n],
+            cx: vec![0.0; n],
+            cz: vec![0.0; n],
         }
     }
 
-    /// The initial state vector.
+    /// The initial state vector; `eta0`, `nu0` are each agent's (or the layer's) initial
+    /// internal variables.
     pub fn initial_state(&self, x: &[f64], z: &[f64], eta0: f64, nu0: f64) -> Vec<f64> {
-        let mut y = Vec::with_capacity(self.dim());
+        let l = self.layout;
+        let mut y = Vec::with_capacity(l.dim());
         y.extend_from_slice(x);
         y.extend_from_slice(z);
-        y.push(eta0);
-        y.push(nu0);
+        y.extend(std::iter::repeat_n(eta0, l.internal));
+        y.extend(std::iter::repeat_n(nu0, l.internal));
         y.extend(self.dynamics.initial_extra(x));
         y
     }
 
     /// Held samples after the initial transmission of both layers at `t = 0`.
     pub fn initial_held(&self, y: &[f64]) -> Held {
+        let l = self.layout;
+        let n = l.n;
         let mut held = Held {
-            xbar: y[..self.n].to_vec(),
-            zbar: y[self.n..2 * self.n].to_vec(),
-            sent_x: y[..self.n].to_vec(),
-            sent_z: y[self.n..2 * self.n].to_vec(),
+            xbar: y[l.x()].to_vec(),
+            zbar: y[l.z()].to_vec(),
+            sent_x: y[l.x()].to_vec(),
+            sent_z: y[l.z()].to_vec(),
             u_hold: None,
-            cx: vec![0.0; self.n],
-            cz: vec![0.0; self.n],
+            cx: vec![0.0; n],
+            cz: vec![0.0; n],
             last: [0.0; 2],
+            updates: 0,
         };
-        self.refresh(&mut held);
+        self.law.held_physical(&held.zbar, &mut held.cx);
+        self.law.held_auxiliary(&held.xbar, &mut held.cz);
         held
     }
 
-    fn constant_x(&self, zbar: &[f64], cx: &mut [f64]) {
-        for (c, b) in cx.iter_mut().zip(&self.b) {
-            *c = b * self.x0;
-        }
-        self.k.mul_add(self.beta, zbar, cx);
-    }
-
-    fn constant_z(&self, xbar: &[f64], cz: &mut [f64]) {
-        for (c, d) in cz.iter_mut().zip(&self.dvec) {
-            *c = self.beta * d * self.x0;
-        }
-        self.g.mul_add(-self.beta, xbar, cz);
-    }
-
-    fn refresh(&self, held: &mut Held) {
-        self.constant_x(&held.zbar, &mut held.cx);
-        self.constant_z(&held.xbar, &mut held.cz);
-    }
-
-    /// A transmission of `layer` at time `t`: the sender records the value it sent.
-    /// Call [`System::deliver`] when it reaches the receivers (at once without delay).
-    pub fn send(&self, layer: Layer, t: f64, y: &[f64], held: &mut Held) {
-        let n = self.n;
-        match layer {
-            Layer::Physical => held.sent_x.copy_from_slice(&y[..n]),
-            Layer::Auxiliary => held.sent_z.copy_from_slice(&y[n..2 * n]),
+    /// The sender of `layer` records what it sent: the whole layer (`agent = None`) or
+    /// one agent's component.
+    pub fn send(&self, layer: Layer, agent: Option<usize>, t: f64, y: &[f64], held: &mut Held) {
+        let range = self.layout.layer(layer);
+        let sent = match layer {
+            Layer::Physical => &mut held.sent_x,
+            Layer::Auxiliary => &mut held.sent_z,
+        };
+        match agent {
+            None => sent.copy_from_slice(&y[range]),
+            Some(i) => sent[i] = y[range.start + i],
         }
         held.last[layer.index()] = t;
     }
 
-    /// A sample of `layer` reaches its receivers, who hold it from now on.
+    /// A whole-layer sample of `layer` reaches its receivers, who hold it from now on.
     pub fn deliver(&self, layer: Layer, value: &[f64], held: &mut Held) {
         match layer {
             Layer::Physical => {
                 held.xbar.copy_from_slice(value);
-                self.constant_z(&held.xbar, &mut held.cz);
+                self.law.held_auxiliary(&held.xbar, &mut held.cz);
             }
             Layer::Auxiliary => {
                 held.zbar.copy_from_slice(value);
-                self.constant_x(&held.zbar, &mut held.cx);
+                self.law.held_physical(&held.zbar, &mut held.cx);
             }
         }
+    }
+
+    /// Agent `i`'s sample of `layer` reaches its receivers: O(degree of i).
+    pub fn deliver_agent(&self, layer: Layer, i: usize, value: f64, held: &mut Held) {
+        let touched = match layer {
+            Layer::Physical => {
+                let old = std::mem::replace(&mut held.xbar[i], value);
+                self.law.update_held_auxiliary(i, old, value, &mut held.cz)
+            }
+            Layer::Auxiliary => {
+                let old = std::mem::replace(&mut held.zbar[i], value);
+                self.law.update_held_physical(i, old, value, &mut held.cx)
+            }
+        };
+        held.updates += touched as u64;
     }
 
     /// The consensus law's input `u = A x + beta K zbar + B x0 + d(x, t)` for a measured `x`
@@ -242,9 +288,9 @@ impl<'a> System<'a> {
         held: &Held,
         w: &mut Work,
     ) -> Vec<f64> {
-        let mut u = vec![0.0; self.n];
+        let mut u = vec![0.0; self.layout.n];
         if self.continuous {
-            self.constant_x(z, &mut u);
+            self.law.held_physical(z, &mut u);
         } else {
             u.copy_from_slice(&held.cx);
         }
@@ -252,7 +298,7 @@ impl<'a> System<'a> {
         for (ui, di) in u.iter_mut().zip(&w.d) {
             *ui += di;
         }
-        self.a.mul_add(1.0, x, &mut u);
+        self.law.a.mul_add(1.0, x, &mut u);
         u
     }
 
@@ -262,7 +308,7 @@ impl<'a> System<'a> {
         self.rhs_for::<RuleKind>(self.trigger, t, y, held, dy, w)
     }
 
-    /// [`System::rhs`] with the trigger `trig` (the system's own, possibly as its concrete
+    /// [`System::rhs`] with the rule `trig` (the system's own, possibly as its concrete
     /// type so that it inlines). Small systems get a copy of the body compiled for their
     /// size (loops unrolled).
     #[inline]
@@ -275,7 +321,10 @@ impl<'a> System<'a> {
         dy: &mut [f64],
         w: &mut Work,
     ) {
-        match self.n {
+        if self.layout.internal > 1 {
+            return self.rhs_with::<0, T>(trig, t, y, held, dy, w);
+        }
+        match self.layout.n {
             1 => self.rhs_with::<1, T>(trig, t, y, held, dy, w),
             2 => self.rhs_with::<2, T>(trig, t, y, held, dy, w),
             3 => self.rhs_with::<3, T>(trig, t, y, held, dy, w),
@@ -288,8 +337,8 @@ impl<'a> System<'a> {
         }
     }
 
-    /// [`System::rhs`] for a size `N` known at compile time (`0`: any) and the trigger
-    /// `trig` (the system's own, possibly as its concrete type so that it inlines).
+    /// [`System::rhs`] for a size `N` known at compile time (`0`: any) and the rule
+    /// `trig`.
     #[inline(always)]
     pub fn rhs_with<const N: usize, T: EventRule + ?Sized>(
         &self,
@@ -300,16 +349,19 @@ impl<'a> System<'a> {
         dy: &mut [f64],
         w: &mut Work,
     ) {
-        let n = if N == 0 { self.n } else { N };
+        let n = if N == 0 { self.layout.n } else { N };
+        let m = self.layout.internal;
         let (x, rest) = y.split_at(n);
         let (z, rest) = rest.split_at(n);
-        let (eta, nu, extra) = (rest[0], rest[1], &rest[2..]);
+        let (eta, rest) = rest.split_at(m);
+        let (nu, extra) = rest.split_at(m);
         let (dx, drest) = dy.split_at_mut(n);
         let (dz, drest) = drest.split_at_mut(n);
-        let (dint, dextra) = drest.split_at_mut(2);
+        let (deta, drest) = drest.split_at_mut(m);
+        let (dnu, dextra) = drest.split_at_mut(m);
         let (cx, cz) = if self.continuous {
-            self.constant_x(z, &mut w.cx);
-            self.constant_z(x, &mut w.cz);
+            self.law.held_physical(z, &mut w.cx);
+            self.law.held_auxiliary(x, &mut w.cz);
             (&w.cx, &w.cz)
         } else {
             (&held.cx, &held.cz)
@@ -327,7 +379,7 @@ impl<'a> System<'a> {
                 for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
                     *u = c + d;
                 }
-                self.a.mul_add_sized::<N>(1.0, x, &mut w.u);
+                self.law.a.mul_add_sized::<N>(1.0, x, &mut w.u);
             }
         }
         if self.single_integrator {
@@ -336,20 +388,32 @@ impl<'a> System<'a> {
             self.dynamics.apply(&w.u, x, extra, dx, dextra);
         }
         dz.copy_from_slice(cz);
-        self.h.mul_add_sized::<N>(1.0, z, dz);
+        self.law.h.mul_add_sized::<N>(1.0, z, dz);
         if self.continuous {
-            dint[0] = -eta;
-            dint[1] = -nu;
-        } else {
+            for (d, v) in deta.iter_mut().zip(eta) {
+                *d = -v;
+            }
+            for (d, v) in dnu.iter_mut().zip(nu) {
+                *d = -v;
+            }
+        } else if m == 1 {
             let ex2 = dist2_sized::<N>(x, &held.sent_x);
             let ez2 = dist2_sized::<N>(z, &held.sent_z);
-            let r = trig.internal_rates(ex2, ez2, eta, nu);
-            dint[0] = r[0];
-            dint[1] = r[1];
+            let r = trig.internal_rates(ex2, ez2, eta[0], nu[0]);
+            deta[0] = r[0];
+            dnu[0] = r[1];
+        } else {
+            for i in 0..n {
+                let ex = x[i] - held.sent_x[i];
+                let ez = z[i] - held.sent_z[i];
+                let r = trig.internal_rates(ex * ex, ez * ez, eta[i], nu[i]);
+                deta[i] = r[0];
+                dnu[i] = r[1];
+            }
         }
     }
 
-    /// What the rule `trig` sees of the state `y` at time `t` (layer-wide sums).
+    /// What the rule `trig` sees of the whole layers in the state `y` at time `t`.
     #[inline]
     pub fn measures<T: EventRule + ?Sized>(
         &self,
@@ -358,8 +422,8 @@ impl<'a> System<'a> {
         y: &[f64],
         held: &Held,
     ) -> Measures {
-        let n = self.n;
-        let (x, z) = (&y[..n], &y[n..2 * n]);
+        let l = self.layout;
+        let (x, z) = (&y[l.x()], &y[l.z()]);
         let (xt2, z2) = if trig.needs_levels() {
             (
                 x.iter().map(|v| (v - self.x0) * (v - self.x0)).sum(),
@@ -374,9 +438,66 @@ impl<'a> System<'a> {
             ez2: dist2_small(z, &held.sent_z),
             xt2,
             z2,
-            eta: y[2 * n],
-            nu: y[2 * n + 1],
+            eta: y[l.eta().start],
+            nu: y[l.nu().start],
             last: held.last,
         }
+    }
+
+    /// What agent `i` sees (per-agent rules): its own sampling errors and internal
+    /// variables; `last` holds the times of its own last sends.
+    #[inline]
+    pub fn agent_measures(
+        &self,
+        i: usize,
+        t: f64,
+        y: &[f64],
+        held: &Held,
+        last: [f64; 2],
+    ) -> Measures {
+        let l = self.layout;
+        let ex = y[i] - held.sent_x[i];
+        let ez = y[l.n + i] - held.sent_z[i];
+        Measures {
+            t,
+            ex2: ex * ex,
+            ez2: ez * ez,
+            xt2: 0.0,
+            z2: 0.0,
+            eta: y[l.eta().start + i],
+            nu: y[l.nu().start + i],
+            last,
+        }
+    }
+}
+
+/// Squared Euclidean distance for a length known at compile time (`N = 0`: any length).
+#[inline(always)]
+pub fn dist2_sized<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
+    if N == 0 {
+        return a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    }
+    let a: &[f64; N] = a[..N].try_into().expect("length checked");
+    let b: &[f64; N] = b[..N].try_into().expect("length checked");
+    let mut s = 0.0;
+    for i in 0..N {
+        s += (a[i] - b[i]) * (a[i] - b[i]);
+    }
+    s
+}
+
+/// Squared Euclidean distance with an unrolled loop for lengths up to 8.
+#[inline]
+pub fn dist2_small(a: &[f64], b: &[f64]) -> f64 {
+    match a.len() {
+        1 => dist2_sized::<1>(a, b),
+        2 => dist2_sized::<2>(a, b),
+        3 => dist2_sized::<3>(a, b),
+        4 => dist2_sized::<4>(a, b),
+        5 => dist2_sized::<5>(a, b),
+        6 => dist2_sized::<6>(a, b),
+        7 => dist2_sized::<7>(a, b),
+        8 => dist2_sized::<8>(a, b),
+        _ => dist2_sized::<0>(a, b),
     }
 }

@@ -33,50 +33,113 @@ pub fn trajectory_header(n: usize, extra: &[String]) -> Vec<String> {
     h
 }
 
+/// Column names of the recorded rows of `run` (what `trajectory.csv` holds): `t`, `x<i>`
+/// and `z<i>` of the recorded agents (1-based), the internal variables (`eta, nu` for a
+/// layer-wide rule, `eta<i>, nu<i>` for a per-agent one, none for rules without them),
+/// the extra states and `d_norm`. The second value says which entries of a row are kept.
+pub fn trajectory_columns(sc: &Scenario, run: &Run) -> (Vec<String>, Vec<usize>) {
+    let c = &run.trajectory.columns;
+    let mut h = vec!["t".to_string()];
+    let mut keep = Vec::new();
+    let ids: Vec<usize> = c.agents.iter().map(|i| i + 1).collect();
+    h.extend(ids.iter().map(|i| format!("x{i}")));
+    h.extend(ids.iter().map(|i| format!("z{i}")));
+    keep.extend(0..2 * c.n());
+    if crate::trigger::EventRule::has_internal(&sc.trigger) {
+        if c.internal == 1 {
+            h.push("eta".into());
+            h.push("nu".into());
+        } else {
+            h.extend(ids.iter().map(|i| format!("eta{i}")));
+            h.extend(ids.iter().map(|i| format!("nu{i}")));
+        }
+        keep.extend(c.eta()..c.extra_start());
+    }
+    h.extend(sc.dynamics.extra_names());
+    keep.extend(c.extra_start()..c.extra_start() + c.extra);
+    h.push("d_norm".into());
+    (h, keep)
+}
+
 /// Writes `trajectory.csv`.
 pub fn write_trajectory(path: &Path, sc: &Scenario, run: &Run) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(csv_err(path))?;
-    let extra = sc.dynamics.extra_names();
-    w.write_record(trajectory_header(sc.agents(), &extra))
-        .map_err(csv_err(path))?;
+    let (header, keep) = trajectory_columns(sc, run);
+    w.write_record(&header).map_err(csv_err(path))?;
     let tr = &run.trajectory;
     let mut row = Vec::new();
     for ((t, y), d) in tr.t.iter().zip(&tr.y).zip(&tr.d_norm) {
         row.clear();
         row.push(format!("{t}"));
-        row.extend(y.iter().map(|v| format!("{v}")));
+        row.extend(keep.iter().map(|&k| format!("{}", y[k])));
         row.push(format!("{d}"));
         w.write_record(&row).map_err(csv_err(path))?;
     }
     w.flush().map_err(io(path))
 }
 
-/// Writes `events.csv` (`t, layer`).
+/// Writes `events.csv` (`t, layer, agent`; `agent` is empty for a layer-wide sample).
 pub fn write_events(path: &Path, run: &Run) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(csv_err(path))?;
-    w.write_record(["t", "layer"]).map_err(csv_err(path))?;
+    w.write_record(["t", "layer", "agent"])
+        .map_err(csv_err(path))?;
     for e in &run.events {
-        w.write_record([format!("{}", e.t), e.layer.name().to_string()])
-            .map_err(csv_err(path))?;
+        w.write_record([
+            format!("{}", e.t),
+            e.layer.name().to_string(),
+            e.agent.map_or(String::new(), |a| a.to_string()),
+        ])
+        .map_err(csv_err(path))?;
     }
     w.flush().map_err(io(path))
 }
 
-/// Writes everything into `dir` (created if needed); returns the files written.
+/// Estimated size of `trajectory.csv` for the `record_dt` grid alone, bytes (rows at
+/// events come on top unless `[output] record_events = false`).
+pub fn estimated_trajectory_bytes(sc: &Scenario) -> u64 {
+    let n = sc.output.agents.as_ref().map_or(sc.agents(), Vec::len) as u64;
+    let internal = if sc.trigger.is_per_agent() { 2 * n } else { 2 };
+    let cols = 2 + 2 * n + internal + sc.dynamics.extra_dim() as u64;
+    let rows = (sc.t_end / sc.solver.record_dt).ceil() as u64 + 2;
+    rows * cols * 20
+}
+
+/// Writes everything into `dir` (created if needed); returns the files written. Every
+/// file is written under a temporary name first and renamed when all are complete, so
+/// a failure part-way never leaves this run's files beside an earlier run's. With
+/// `[output] events = false` no `events.csv` is written (an old one is removed).
 pub fn write_run(dir: &Path, sc: &Scenario, run: &Run, summary: &Summary) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let traj = dir.join("trajectory.csv");
-    write_trajectory(&traj, sc, run)?;
-    let ev = dir.join("events.csv");
-    write_events(&ev, run)?;
-    let sum = dir.join("summary.json");
+    let tmp = |name: &str| dir.join(format!(".{name}.partial"));
+    let mut files = Vec::new();
+    write_trajectory(&tmp("trajectory.csv"), sc, run)?;
+    files.push("trajectory.csv");
+    if sc.output.events {
+        write_events(&tmp("events.csv"), run)?;
+        files.push("events.csv");
+    }
     let json = serde_json::to_string_pretty(summary).expect("summary serializes");
+    let sum = tmp("summary.json");
     std::fs::write(&sum, json + "\n").map_err(io(&sum))?;
-    let scen = dir.join("scenario.toml");
+    files.push("summary.json");
+    let scen = tmp("scenario.toml");
     let text = toml::to_string(&sc.file).map_err(|e| Error::Io {
         path: scen.clone(),
         cause: std::io::Error::other(e.to_string()),
     })?;
     std::fs::write(&scen, text).map_err(io(&scen))?;
-    Ok(vec![traj, ev, sum, scen])
+    files.push("scenario.toml");
+    if !sc.output.events {
+        let old = dir.join("events.csv");
+        if old.exists() {
+            std::fs::remove_file(&old).map_err(io(&old))?;
+        }
+    }
+    let mut out = Vec::new();
+    for name in files {
+        let fin = dir.join(name);
+        std::fs::rename(tmp(name), &fin).map_err(io(&fin))?;
+        out.push(fin);
+    }
+    Ok(out)
 }

@@ -831,6 +831,12 @@ impl Scenario {
         self.graph.len()
     }
 
+    /// Each agent's initial internal variables `(eta_i(0), nu_i(0))` under a per-agent
+    /// rule.
+    pub fn agent_internal0(&self) -> (f64, f64) {
+        (self.eta0, self.nu0)
+    }
+
     /// The consensus law of both layers as the agent core sees it (sparse rows).
     pub fn law(&self) -> auxlayer_core::ConsensusLaw {
         let csr = crate::linalg::csr;

@@ -108,6 +108,7 @@ fn min_interval_above_natural_intervals_is_practical_zeno() {
                 layer,
                 interval,
                 floor,
+                ..
             } => {
                 assert_eq!(floor, 0.01);
                 assert!(interval < floor, "{interval}");
@@ -133,7 +134,7 @@ fn euler_zeno_at_every_step_names_the_step_size() {
     // below solver.min_interval.
     let sc = paper(&["auxiliary.beta=5.0", "solver={method=\"euler\", dt=1e-2}"]);
     let run = simulate(&sc);
-    let Termination::EveryStep { t, layer, dt } = run.termination else {
+    let Termination::EveryStep { t, layer, dt, .. } = run.termination else {
         panic!("expected EveryStep, got {:?}", run.termination)
     };
     assert_eq!(layer, Layer::Physical);

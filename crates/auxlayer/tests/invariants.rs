@@ -182,8 +182,12 @@ proptest! {
         // Events exactly located (relative residual of the trigger function on the
         // interpolant): ARCHITECTURE.md says about 1e-13 on the paper scenario; over these
         // random scenarios up to 2.2e-12 is seen, so 1e-11 (it was 1e-8).
+        // The estimate on the true solution (interpolant residual plus the embedded error
+        // of the condition) is held below solver.event_rtol (default 1e-6) by the step
+        // control.
         if !run.events.is_empty() {
-            prop_assert!(run.stats.max_event_residual < 1e-11, "max_event_residual = {:e}", run.stats.max_event_residual);
+            prop_assert!(run.stats.max_interpolant_residual < 1e-11, "max_interpolant_residual = {:e}", run.stats.max_interpolant_residual);
+            prop_assert!(run.stats.max_event_residual < 1e-6, "max_event_residual = {:e}", run.stats.max_event_residual);
         }
 
         // Events in time order, inside the horizon; per layer strictly increasing.

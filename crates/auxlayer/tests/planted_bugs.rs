@@ -395,14 +395,20 @@ fn dense_output_order_is_measured_from_two_step_sizes() {
     }
 }
 
-/// ARCHITECTURE.md states the event residual `|g| / threshold` is about 1e-13 on the paper
-/// scenario; 1e-12 allows a factor of ten.
+/// ARCHITECTURE.md states the residual `|g| / threshold` of the root on the interpolant
+/// is about 1e-13 on the paper scenario (1e-12 allows a factor of ten), and that the
+/// estimate on the true solution stays below `solver.event_rtol` (default 1e-6).
 #[test]
 fn event_residual_on_the_paper_scenario_is_as_documented() {
     let (_, run, _) = run_paper(&[]);
     assert!(!run.events.is_empty());
     assert!(
-        run.stats.max_event_residual <= 1e-12,
+        run.stats.max_interpolant_residual <= 1e-12,
+        "max_interpolant_residual = {:e}",
+        run.stats.max_interpolant_residual
+    );
+    assert!(
+        run.stats.max_event_residual <= 1e-6,
         "max_event_residual = {:e}",
         run.stats.max_event_residual
     );

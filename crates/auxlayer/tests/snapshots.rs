@@ -132,9 +132,10 @@ fn periodic_trigger_transmits_floor_t_end_over_h_times() {
 }
 
 #[test]
-fn periodic_trigger_counts_the_event_due_at_t_end() {
-    // t_end = 20 is a multiple of h: the 400th transmission falls on t_end itself.
-    assert_periodic_counts("20.0", 400);
+fn periodic_trigger_does_not_count_the_event_due_at_t_end() {
+    // t_end = 20 is a multiple of h: the 400th transmission would fall on t_end itself,
+    // where it changes nothing, so it is not counted (issue 11, item 4): 399.
+    assert_periodic_counts("20.0", 399);
 }
 
 #[test]

@@ -1,0 +1,425 @@
+//! The simulator: drives an integrator over the hybrid system, locates events, applies
+//! transmissions, and stops with a diagnosis on numerical trouble.
+//!
+//! The pieces, apart (diffsol's split): the *equations* ([`crate::model::System`]: the
+//! right-hand side with held samples, state laid out by name in
+//! [`crate::model::Layout`]), the *solvers* ([`crate::integrate::Dopri5`] and forward
+//! Euler), the *state* (time, state vector, held samples, senders), and a
+//! [`Simulator`] whose [`Simulator::step`] advances one step and says why it stopped
+//! ([`StepOutcome`]). [`execute`] owns the loop and hands every step and event to
+//! observers outside it ([`observe`]: the recorder, the event log, the extremes, the
+//! progress hook); [`simulate`] wires the usual ones. The event rules are the agent
+//! core's ([`auxlayer_core::rule`]), called as their concrete types: the stepping code
+//! is one generic loop, monomorphised per rule kind.
+//!
+//! # Event rule
+//! Adaptive mode: after every accepted step each condition is sampled at the nine
+//! isolation nodes of the step's dense output and its first root is isolated
+//! (see [`crate::integrate::RootIsolator`]: no crossing of the interpolated trajectory
+//! is missed). With layer-wide rules (and per-agent rules processed `exact`ly) the event
+//! time `t*` is the earliest root; a condition whose own root lies within
+//! [`SIMULTANEOUS`] seconds of `t*` (relative to `1 + t*`), or whose value at `t*` is
+//! within [`SIMULTANEOUS`] of zero relative to its threshold, transmits at the same
+//! instant; all transmissions at one instant use the state at `t*`. The rest of the step
+//! is discarded and integration restarts at `t*`. With per-agent rules processed
+//! `batched`, every agent's first crossing in the step is located and the step's events
+//! are applied in time order, each with the state at its own time; the other agents'
+//! dynamics see the new samples from the step's end (a lag below one step), so no O(N)
+//! work is discarded per event. A coupled rule (static, periodic) makes both layers
+//! transmit at every event. A transmission at `t_end` is not counted (it changes
+//! nothing).
+//!
+//! Event accuracy: a step with an event, or with a condition that comes within its
+//! estimated error of zero, is accepted only when the embedded error estimate of each
+//! such condition (its value on the 5th- minus the 4th-order solution) is below
+//! `solver.event_rtol` times its threshold; otherwise the step is retried shorter.
+//!
+//! Euler mode (the paper's method): `y += dt f(t, y)`; after each step every condition
+//! is checked on the post-step state and each one that holds transmits at the post-step
+//! time (not after the last step, which ends at `t_end`).
+//!
+//! Breakpoints (attack switches, delayed deliveries, controller ticks) end a step exactly
+//! and restart it with a fresh derivative; breakpoints closer than a few units in the
+//! last place to the current time count as reached.
+
+mod observe;
+mod stepper;
+
+pub use observe::{EventLog, Extremes, Observer, Recorder};
+pub use stepper::{execute, Simulator, StepOutcome};
+
+use crate::scenario::Scenario;
+use crate::trigger::{AgentId, Layer};
+use serde::{Deserialize, Serialize};
+
+pub use crate::trigger::SIMULTANEOUS;
+
+/// How to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "kebab-case")]
+pub enum Method {
+    /// Dormand-Prince 5(4) with error control, dense output and exact event location.
+    Adaptive {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+    /// Forward Euler with a fixed step (the paper's method).
+    Euler {
+        /// Step, seconds.
+        dt: f64,
+    },
+}
+
+/// Solver settings, validated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolverConfig {
+    /// Integration method.
+    pub method: Method,
+    /// Recording interval of the trajectory, seconds (events are recorded as well).
+    pub record_dt: f64,
+    /// The run stops when the total number of transmissions (both layers, the initial
+    /// ones excluded) exceeds this.
+    pub max_events: usize,
+    /// The run stops ("practical Zeno") when two transmissions of one layer are closer
+    /// than this, seconds.
+    pub min_interval: f64,
+    /// The run stops when a state's magnitude exceeds this.
+    pub divergence_limit: f64,
+    /// Event accuracy (adaptive): a step with an event is refined until the dense
+    /// output's estimated error in each trigger function is below `event_rtol` times its
+    /// threshold.
+    pub event_rtol: f64,
+    /// The run stops after this many steps.
+    pub max_steps: u64,
+    /// The run stops after this much wall-clock time, seconds.
+    pub max_wall_s: f64,
+    /// How a per-agent rule's events are processed in adaptive mode.
+    pub agent_events: AgentEvents,
+}
+
+/// How the adaptive method processes the events of a per-agent rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AgentEvents {
+    /// Each event ends the step there and integration restarts (the reference; O(N)
+    /// work per event).
+    Exact,
+    /// The first crossing of every agent in an accepted step is located and the step's
+    /// events are applied in time order at its end (O(degree) per event).
+    Batched,
+}
+
+/// What a run records, validated (`[output]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// Add a trajectory row at every event (besides the `record_dt` grid).
+    pub record_events: bool,
+    /// The agents (0-based) whose states are recorded; `None`: all.
+    pub agents: Option<Vec<usize>>,
+    /// Keep the event log (`events.csv`).
+    pub events: bool,
+    /// Largest trajectory size, bytes (estimated before the run).
+    pub max_bytes: u64,
+}
+
+impl Default for Recording {
+    fn default() -> Self {
+        Recording {
+            record_events: true,
+            agents: None,
+            events: true,
+            max_bytes: 1 << 30,
+        }
+    }
+}
+
+/// One transmission.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Event {
+    /// Time, seconds.
+    pub t: f64,
+    /// The layer that transmitted.
+    pub layer: Layer,
+    /// The agent that transmitted (per-agent rules); `None` for a layer-wide sample.
+    pub agent: Option<AgentId>,
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Termination {
+    /// Reached `t_end`.
+    Completed,
+    /// A state became NaN or infinite.
+    NonFinite {
+        /// Time of the last good state.
+        t: f64,
+    },
+    /// A state's magnitude exceeded the divergence limit.
+    Diverged {
+        /// Time.
+        t: f64,
+        /// Largest magnitude.
+        magnitude: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// More transmissions than `max_events`.
+    TooManyEvents {
+        /// Time.
+        t: f64,
+        /// The limit.
+        limit: usize,
+    },
+    /// Two transmissions of one layer closer than the floor.
+    Zeno {
+        /// Time.
+        t: f64,
+        /// The layer.
+        layer: Layer,
+        /// The agent (per-agent rules).
+        agent: Option<AgentId>,
+        /// The interval observed.
+        interval: f64,
+        /// The floor.
+        floor: f64,
+    },
+    /// In Euler mode, a layer transmitted at [`EULER_ZENO_STEPS`] consecutive steps.
+    EveryStep {
+        /// Time.
+        t: f64,
+        /// The layer.
+        layer: Layer,
+        /// The agent (per-agent rules).
+        agent: Option<AgentId>,
+        /// The step.
+        dt: f64,
+    },
+    /// The adaptive step size fell below what floating point can resolve.
+    StepSizeTooSmall {
+        /// Time.
+        t: f64,
+        /// Step size.
+        h: f64,
+    },
+    /// More steps than `solver.max_steps`.
+    TooManySteps {
+        /// Time.
+        t: f64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The run took longer than `solver.max_wall_s`.
+    WallTime {
+        /// Simulated time reached.
+        t: f64,
+        /// The limit, seconds.
+        limit: f64,
+    },
+    /// Stopped on request (an interrupt).
+    Interrupted {
+        /// Simulated time reached.
+        t: f64,
+    },
+}
+
+impl Termination {
+    /// Whether the run reached its horizon.
+    pub fn completed(&self) -> bool {
+        matches!(self, Termination::Completed)
+    }
+
+    /// A one-line diagnosis.
+    pub fn describe(&self) -> String {
+        match self {
+            Termination::Completed => "completed".into(),
+            Termination::NonFinite { t } => format!(
+                "a state became NaN or infinite after t = {t:.6}; the system is numerically unstable (check gains, attack and step size)"
+            ),
+            Termination::Diverged { t, magnitude, limit } => format!(
+                "diverged at t = {t:.6}: |state| = {magnitude:.3e} exceeds solver.divergence_limit = {limit:.1e}"
+            ),
+            Termination::TooManyEvents { t, limit } => format!(
+                "more than solver.max_events = {limit} transmissions by t = {t:.6}; the event rate is running away (raise max_events if this is expected)"
+            ),
+            Termination::Zeno { t, layer, agent, interval, floor } => format!(
+                "practical Zeno at t = {t:.9}: two {} transmissions{} {interval:.3e} s apart, below solver.min_interval = {floor:.1e} s",
+                layer.name(),
+                agent.map_or(String::new(), |a| format!(" of agent {a}"))
+            ),
+            Termination::EveryStep { t, layer, agent, dt } => format!(
+                "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {dt:e}); its inter-event times are below the step: reduce solver.dt (or beta)",
+                layer.name(),
+                agent.map_or(String::new(), |a| format!(" (agent {a})"))
+            ),
+            Termination::StepSizeTooSmall { t, h } => format!(
+                "step size {h:.3e} too small at t = {t:.9}; the right-hand side is too stiff or discontinuous for the tolerances"
+            ),
+            Termination::TooManySteps { t, limit } => format!(
+                "more than solver.max_steps = {limit} steps by t = {t:.6}; raise solver.max_steps, or use a larger solver.dt / looser tolerances"
+            ),
+            Termination::WallTime { t, limit } => format!(
+                "stopped after solver.max_wall_s = {limit} s of wall time at t = {t:.6}; raise solver.max_wall_s or shorten t_end"
+            ),
+            Termination::Interrupted { t } => format!("interrupted at t = {t:.6}"),
+        }
+    }
+}
+
+/// In Euler mode, a sender that transmits at this many consecutive steps is in practical
+/// Zeno at the step size.
+pub const EULER_ZENO_STEPS: usize = 100;
+
+/// Recorded samples: one row per record time (and per event, unless switched off).
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    /// Times.
+    pub t: Vec<f64>,
+    /// State rows, laid out as [`Trajectory::columns`] says.
+    pub y: Vec<Vec<f64>>,
+    /// `||d||` at each row.
+    pub d_norm: Vec<f64>,
+    /// What the rows hold.
+    pub columns: Columns,
+}
+
+/// The layout of recorded rows: `x` and `z` of the recorded agents, the internal
+/// variables (one per layer, or one per recorded agent), then the extra states.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Columns {
+    /// Recorded agents, 0-based.
+    pub agents: Vec<usize>,
+    /// Internal variables per layer in a row (1, or one per recorded agent).
+    pub internal: usize,
+    /// Extra states per row (all of them).
+    pub extra: usize,
+    /// Whether every agent is recorded (the row is the whole state vector).
+    pub all: bool,
+}
+
+impl Columns {
+    /// Number of recorded agents.
+    pub fn n(&self) -> usize {
+        self.agents.len()
+    }
+    /// Offset of the `eta` values in a row.
+    pub fn eta(&self) -> usize {
+        2 * self.n()
+    }
+    /// Offset of the `nu` values in a row.
+    pub fn nu(&self) -> usize {
+        2 * self.n() + self.internal
+    }
+    /// Offset of the extra states in a row.
+    pub fn extra_start(&self) -> usize {
+        2 * self.n() + 2 * self.internal
+    }
+}
+
+/// Counters of the integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps (adaptive), including those refined for event accuracy.
+    pub rejected: usize,
+    /// Steps retried shorter for event accuracy (adaptive).
+    pub refined: usize,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: usize,
+    /// Largest estimated `|g| / threshold` on the true solution at a located event
+    /// (adaptive): the interpolant's residual plus the embedded error estimate of `g`.
+    pub max_event_residual: f64,
+    /// Largest `|g| / threshold` on the dense output at a located event (how exactly the
+    /// root of the interpolated condition was found).
+    pub max_interpolant_residual: f64,
+    /// Entries of the held inputs changed by per-agent deliveries (O(degree) per event).
+    pub held_updates: u64,
+    /// Wall time of the simulation alone (no parsing, no output), seconds.
+    pub solve_s: f64,
+}
+
+/// Maxima observed along the run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Observed {
+    /// `max ||x'||`.
+    pub max_dx: f64,
+    /// `max ||z'||`.
+    pub max_dz: f64,
+    /// `max ||d||`.
+    pub max_d_norm: f64,
+    /// Smallest `eta` and `nu` seen.
+    pub min_internal: f64,
+    /// Largest `|u_i|` commanded, per agent.
+    pub max_abs_u: Vec<f64>,
+    /// Time each agent's commanded input exceeded its dynamics' limit, seconds.
+    pub saturated_time: Vec<f64>,
+    /// Per-agent rules: `max |x_i'|` and `max |z_i'|` per agent (empty otherwise).
+    pub max_rate: [Vec<f64>; 2],
+}
+
+/// Transmissions per sender: counts and smallest intervals, kept even when the event log
+/// itself is switched off.
+#[derive(Debug, Clone, Default)]
+pub struct SenderStats {
+    /// Transmissions (after the initial one) per sender, `[layer][agent]` (one sender
+    /// per layer for layer-wide rules).
+    pub count: [Vec<u64>; 2],
+    /// Smallest interval between two consecutive transmissions of the same sender.
+    pub min_interval: [Vec<f64>; 2],
+}
+
+/// The result of a simulation.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Recorded samples.
+    pub trajectory: Trajectory,
+    /// All transmissions after the initial ones, in time order (empty when
+    /// `[output] events = false`).
+    pub events: Vec<Event>,
+    /// Per-sender counts and smallest intervals.
+    pub senders: SenderStats,
+    /// Integration counters.
+    pub stats: Stats,
+    /// Observed maxima.
+    pub observed: Observed,
+    /// Why the run ended.
+    pub termination: Termination,
+    /// Time reached.
+    pub t_final: f64,
+    /// Final state (the whole state vector, laid out as [`crate::model::Layout`]).
+    pub y_final: Vec<f64>,
+}
+
+/// Simulates a scenario.
+pub fn simulate(sc: &Scenario) -> Run {
+    simulate_with(sc, &mut ())
+}
+
+/// Simulates a scenario, reporting progress (and events) to `observer`.
+pub fn simulate_with(sc: &Scenario, observer: &mut dyn Observer) -> Run {
+    let start = std::time::Instant::now();
+    let mut sim = Simulator::new(sc);
+    let mut rec = Recorder::new(sc, &sim);
+    let mut log = EventLog::new(sc, &sim);
+    let mut ext = Extremes::new(&sim);
+    execute(&mut sim, &mut (&mut rec, &mut log, &mut ext, observer));
+    let solve_s = start.elapsed().as_secs_f64();
+    let (mut stats, termination, t_final, y_final, mut observed) = sim.finish();
+    stats.solve_s = solve_s;
+    ext.finish(&mut observed);
+    rec.finish(&mut observed);
+    let (events, senders) = log.finish();
+    Run {
+        trajectory: rec.into_trajectory(),
+        events,
+        senders,
+        stats,
+        observed,
+        termination,
+        t_final,
+        y_final,
+    }
+}

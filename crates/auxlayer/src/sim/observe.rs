@@ -1,0 +1,257 @@
+//! Observers: what watches a run from outside the stepping code. The recorder samples
+//! the trajectory (on its grid, at events if asked, for the chosen agents), the event
+//! log keeps the transmissions and per-sender statistics, the extremes track per-agent
+//! rates, and a user's [`Observer`] gets progress and events (a progress bar, a live
+//! plot, a network bridge, a Python callback).
+
+use super::stepper::Simulator;
+use super::{Columns, Event, Observed, SenderStats, Trajectory};
+use crate::linalg::norm2;
+use crate::scenario::Scenario;
+use crate::trigger::Layer;
+
+/// Hooks called while a simulation runs.
+pub trait Observer {
+    /// Called now and then (at most 200 times a run) with the current time.
+    fn progress(&mut self, _t: f64) {}
+    /// Called for every transmission, in time order.
+    fn event(&mut self, _e: &Event) {}
+}
+
+impl Observer for () {}
+
+/// Samples the trajectory: the `record_dt` grid, a row per event (unless
+/// `record_events = false`), the recorded agents only.
+#[derive(Debug)]
+pub struct Recorder {
+    traj: Trajectory,
+    record_dt: f64,
+    t_end: f64,
+    next_record: usize,
+    record_every: u64,
+    record_events: bool,
+    full: Vec<f64>,
+    dbuf: Vec<f64>,
+    max_d_norm: f64,
+}
+
+impl Recorder {
+    /// A recorder for the scenario's `[output]` choices.
+    pub fn new(sc: &Scenario, sim: &Simulator) -> Self {
+        let l = sim.layout();
+        let agents: Vec<usize> = match &sc.output.agents {
+            Some(a) => a.clone(),
+            None => (0..l.n).collect(),
+        };
+        let all = agents.len() == l.n && agents.iter().enumerate().all(|(k, &i)| k == i);
+        let record_every = match sc.solver.method {
+            super::Method::Euler { dt } => ((sc.solver.record_dt / dt).round() as u64).max(1),
+            super::Method::Adaptive { .. } => 1,
+        };
+        Recorder {
+            traj: Trajectory {
+                columns: Columns {
+                    internal: if l.internal == 1 { 1 } else { agents.len() },
+                    agents,
+                    extra: l.extra,
+                    all,
+                },
+                ..Trajectory::default()
+            },
+            record_dt: sc.solver.record_dt,
+            t_end: sc.t_end,
+            next_record: 1,
+            record_every,
+            record_events: sc.output.record_events,
+            full: vec![0.0; l.dim()],
+            dbuf: vec![0.0; l.n],
+            max_d_norm: 0.0,
+        }
+    }
+
+    fn push(&mut self, sim: &Simulator, t: f64) {
+        if self.traj.t.last() == Some(&t) {
+            return;
+        }
+        let mut full = std::mem::take(&mut self.full);
+        sim.state_at(t, &mut full);
+        let l = sim.layout();
+        let c = &self.traj.columns;
+        let row = if c.all {
+            full.clone()
+        } else {
+            let mut row = Vec::with_capacity(c.extra_start() + c.extra);
+            row.extend(c.agents.iter().map(|&i| full[i]));
+            row.extend(c.agents.iter().map(|&i| full[l.n + i]));
+            if l.internal == 1 {
+                row.push(full[l.eta().start]);
+                row.push(full[l.nu().start]);
+            } else {
+                row.extend(c.agents.iter().map(|&i| full[l.eta().start + i]));
+                row.extend(c.agents.iter().map(|&i| full[l.nu().start + i]));
+            }
+            row.extend_from_slice(&full[l.extra()]);
+            row
+        };
+        sim.system().attack.apply(t, &full[l.x()], &mut self.dbuf);
+        let dn = norm2(&self.dbuf).sqrt();
+        self.max_d_norm = self.max_d_norm.max(dn);
+        self.traj.t.push(t);
+        self.traj.y.push(row);
+        self.traj.d_norm.push(dn);
+        self.full = full;
+    }
+
+    fn record_time(&self, k: usize) -> f64 {
+        (k as f64 * self.record_dt).min(self.t_end)
+    }
+
+    /// Records the grid points up to `until` (adaptive: from the last step's dense
+    /// output).
+    fn grid_until(&mut self, sim: &Simulator, until: f64) {
+        loop {
+            let tr = self.record_time(self.next_record);
+            if tr > until || self.next_record as f64 * self.record_dt > self.t_end + 1e-12 {
+                break;
+            }
+            self.push(sim, tr);
+            self.next_record += 1;
+        }
+    }
+
+    /// The initial row.
+    pub fn start(&mut self, sim: &Simulator) {
+        self.push(sim, 0.0);
+    }
+
+    /// A transmission (the state at its time is the step's).
+    pub fn event(&mut self, sim: &Simulator, e: &Event) {
+        if sim.is_euler() {
+            if self.record_events {
+                self.push(sim, e.t);
+            }
+            return;
+        }
+        self.grid_until(sim, e.t);
+        if self.record_events {
+            self.push(sim, e.t);
+        }
+    }
+
+    /// After a step.
+    pub fn step(&mut self, sim: &Simulator) {
+        if sim.is_euler() {
+            let k = sim.step_index();
+            if k.is_multiple_of(self.record_every) || sim.t() >= self.t_end {
+                self.push(sim, sim.t());
+            }
+        } else {
+            self.grid_until(sim, sim.t());
+        }
+    }
+
+    /// At the end: the final row.
+    pub fn end(&mut self, sim: &Simulator) {
+        self.push(sim, sim.t());
+    }
+
+    /// Moves the observed attack size into `observed`.
+    pub fn finish(&self, observed: &mut Observed) {
+        observed.max_d_norm = self.max_d_norm;
+    }
+
+    /// The recorded trajectory.
+    pub fn into_trajectory(self) -> Trajectory {
+        self.traj
+    }
+}
+
+/// The transmissions and per-sender statistics.
+#[derive(Debug)]
+pub struct EventLog {
+    keep: bool,
+    per_agent: bool,
+    events: Vec<Event>,
+    last: [Vec<f64>; 2],
+    stats: SenderStats,
+}
+
+impl EventLog {
+    /// A log; the events themselves are kept unless `[output] events = false`.
+    pub fn new(sc: &Scenario, sim: &Simulator) -> Self {
+        let senders = if sim.per_agent() { sim.layout().n } else { 1 };
+        EventLog {
+            keep: sc.output.events,
+            per_agent: sim.per_agent(),
+            events: Vec::new(),
+            last: [vec![0.0; senders], vec![0.0; senders]],
+            stats: SenderStats {
+                count: [vec![0; senders], vec![0; senders]],
+                min_interval: [vec![f64::INFINITY; senders], vec![f64::INFINITY; senders]],
+            },
+        }
+    }
+
+    /// A transmission.
+    pub fn event(&mut self, e: &Event) {
+        let li = e.layer.index();
+        let s = if self.per_agent {
+            e.agent.map_or(0, |a| a.index())
+        } else {
+            0
+        };
+        self.stats.count[li][s] += 1;
+        let iv = e.t - self.last[li][s];
+        let m = &mut self.stats.min_interval[li][s];
+        *m = m.min(iv);
+        self.last[li][s] = e.t;
+        if self.keep {
+            self.events.push(*e);
+        }
+    }
+
+    /// The events and the statistics.
+    pub fn finish(self) -> (Vec<Event>, SenderStats) {
+        (self.events, self.stats)
+    }
+}
+
+/// Per-agent rates `max |x_i'|`, `max |z_i'|` (per-agent rules: the Theorem 2 bound per
+/// agent needs them).
+#[derive(Debug)]
+pub struct Extremes {
+    on: bool,
+    max_rate: [Vec<f64>; 2],
+}
+
+impl Extremes {
+    /// Extremes for the simulation's rule.
+    pub fn new(sim: &Simulator) -> Self {
+        let n = if sim.per_agent() { sim.layout().n } else { 0 };
+        Extremes {
+            on: sim.per_agent(),
+            max_rate: [vec![0.0; n], vec![0.0; n]],
+        }
+    }
+
+    /// After a step: the derivative at a step's start.
+    #[inline]
+    pub fn step(&mut self, sim: &Simulator) {
+        if !self.on {
+            return;
+        }
+        let l = sim.layout();
+        let dy = sim.derivative();
+        for layer in Layer::BOTH {
+            let r = l.layer(layer);
+            for (m, d) in self.max_rate[layer.index()].iter_mut().zip(&dy[r]) {
+                *m = m.max(d.abs());
+            }
+        }
+    }
+
+    /// Moves the per-agent rates into `observed`.
+    pub fn finish(self, observed: &mut Observed) {
+        observed.max_rate = self.max_rate;
+    }
+}

@@ -1,0 +1,1220 @@
+//! [`Simulator`]: the state of a run and one step at a time; [`execute`]: the loop.
+
+use super::observe::{EventLog, Extremes, Observer, Recorder};
+use super::{AgentEvents, Event, Method, Observed, Stats, Termination, EULER_ZENO_STEPS};
+use crate::integrate::{initial_step, next_step, Dopri5, RootIsolator, DEGREE, ERROR_ORDER};
+use crate::linalg::norm2;
+use crate::model::{Held, Layout, System, Work};
+use crate::rng::SplitMix64;
+use crate::scenario::Scenario;
+use crate::trigger::{AgentId, Check, EventRule, Layer, RuleKind, SIMULTANEOUS};
+use auxlayer_core::{Delayed, InProcess, Sample, Source, Transport};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set to stop every running simulation at its next check (a SIGINT handler sets it);
+/// the run ends with [`Termination::Interrupted`] and keeps what it simulated.
+pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
+/// Why [`Simulator::step`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// An internal step: the state advanced, nothing was sent.
+    Advanced,
+    /// The step ended with transmissions ([`Simulator::step_events`]).
+    Events,
+    /// The step ended on a breakpoint (an attack switch, a delivery, a controller tick),
+    /// which was applied.
+    Breakpoint,
+    /// `t_end` was reached; nothing more to do.
+    Finished,
+    /// A guard stopped the run ([`Simulator::termination`]).
+    Stopped,
+}
+
+/// A simulation in progress: the equations, the solver state, the held samples and the
+/// senders. Drive it with [`Simulator::step`] (or [`execute`]).
+pub struct Simulator<'a> {
+    sc: &'a Scenario,
+    sys: System<'a>,
+    layout: Layout,
+    rule: RuleKind,
+    per_agent: bool,
+    coupled: bool,
+    continuous: bool,
+    batched: bool,
+    check_at_ticks: bool,
+    t: f64,
+    t_end: f64,
+    y: Vec<f64>,
+    held: Held,
+    work: Work,
+    transport: Box<dyn Transport + Send>,
+    inbox: Vec<Sample>,
+    next_tick: usize,
+    next_break: Option<f64>,
+    /// Per sender: time of the last transmission and its sequence number.
+    last_send: [Vec<f64>; 2],
+    seq: [Vec<u64>; 2],
+    consecutive: [Vec<u32>; 2],
+    events_total: usize,
+    step_events: Vec<Event>,
+    // Adaptive.
+    st: Dopri5,
+    h: f64,
+    rtol: f64,
+    atol: f64,
+    iso: RootIsolator,
+    g_start: Vec<f64>,
+    g_start_valid: bool,
+    nodes_y: Vec<Vec<f64>>,
+    samples: Vec<[f64; DEGREE + 1]>,
+    roots: Vec<f64>,
+    ybuf: Vec<f64>,
+    y4: Vec<f64>,
+    // Euler.
+    dt: f64,
+    step_index: u64,
+    steps_total: u64,
+    dy: Vec<f64>,
+    // Bookkeeping.
+    stats: Stats,
+    termination: Termination,
+    observed: Observed,
+    max_d2: [f64; 2],
+    limits: Option<Vec<f64>>,
+    started: std::time::Instant,
+    done: bool,
+}
+
+impl<'a> Simulator<'a> {
+    /// A simulation of `sc` at `t = 0`, after the initial transmission of every sender.
+    pub fn new(sc: &'a Scenario) -> Self {
+        let sys = System::new(sc);
+        let layout = sys.layout();
+        let n = layout.n;
+        let per_agent = sc.trigger.is_per_agent();
+        let (eta0, nu0) = if per_agent {
+            sc.agent_internal0()
+        } else {
+            (sc.eta0, sc.nu0)
+        };
+        let y = sys.initial_state(&sc.initial_x, &sc.initial_z, eta0, nu0);
+        let held = sys.initial_held(&y);
+        let senders = if per_agent { n } else { 1 };
+        let transport: Box<dyn Transport + Send> = if sc.hardware.delay > 0.0 {
+            Box::new(Delayed::new(InProcess::new(), sc.hardware.delay, 0.0, 0))
+        } else {
+            Box::new(InProcess::new())
+        };
+        let (dt, steps_total, rtol, atol) = match sc.solver.method {
+            Method::Euler { dt } => (dt, (sc.t_end / dt - 1e-9).ceil() as u64, 0.0, 0.0),
+            Method::Adaptive { rtol, atol } => (0.0, 0, rtol, atol),
+        };
+        let channels = 2 * senders;
+        let dim = layout.dim();
+        let mut sim = Simulator {
+            sc,
+            work: sys.work(),
+            rule: sc.trigger,
+            per_agent,
+            coupled: sc.trigger.is_coupled(),
+            continuous: sc.trigger.is_continuous(),
+            batched: per_agent && sc.solver.agent_events == AgentEvents::Batched,
+            check_at_ticks: sc.hardware.events_at_ticks && sc.hardware.controller_period.is_some(),
+            t: 0.0,
+            t_end: sc.t_end,
+            y,
+            held,
+            transport,
+            inbox: Vec::new(),
+            next_tick: 0,
+            next_break: None,
+            last_send: [vec![0.0; senders], vec![0.0; senders]],
+            seq: [vec![0; senders], vec![0; senders]],
+            consecutive: [vec![0; senders], vec![0; senders]],
+            events_total: 0,
+            step_events: Vec::new(),
+            st: Dopri5::new(if dt > 0.0 { 1 } else { dim }),
+            h: 0.0,
+            rtol,
+            atol,
+            iso: RootIsolator::new(),
+            g_start: vec![0.0; channels],
+            g_start_valid: false,
+            nodes_y: Vec::new(),
+            samples: vec![[0.0; DEGREE + 1]; channels],
+            roots: vec![f64::INFINITY; channels],
+            ybuf: vec![0.0; dim],
+            y4: vec![0.0; dim],
+            dt,
+            step_index: 0,
+            steps_total,
+            dy: vec![0.0; dim],
+            stats: Stats::default(),
+            termination: Termination::Completed,
+            observed: Observed {
+                min_internal: eta0.min(nu0),
+                max_abs_u: vec![0.0; n],
+                saturated_time: vec![0.0; n],
+                ..Observed::default()
+            },
+            max_d2: [0.0; 2],
+            limits: (0..n)
+                .map(|i| sc.dynamics.input_limit(i))
+                .collect::<Option<Vec<f64>>>(),
+            started: std::time::Instant::now(),
+            done: false,
+            layout,
+            sys,
+        };
+        sim.process_breakpoints(0.0);
+        if dt == 0.0 {
+            sim.nodes_y = vec![vec![0.0; dim]; DEGREE + 1];
+            let (sys, held) = (&sim.sys, &sim.held);
+            sys.rhs(0.0, &sim.y, held, &mut sim.st.k[0], &mut sim.work);
+            sim.stats.rhs_evals += 1;
+            let k0 = std::mem::take(&mut sim.st.k[0]);
+            sim.observe_derivative(&k0);
+            sim.st.k[0] = k0;
+            sim.h = initial_step(&sim.y, &sim.st.k[0], rtol, atol, sc.t_end);
+        }
+        sim.next_break = sim.next_breakpoint();
+        sim
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.sc
+    }
+
+    /// The equations.
+    pub fn system(&self) -> &System<'a> {
+        &self.sys
+    }
+
+    /// Where the named parts of the state live.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Current time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state.
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Held samples.
+    pub fn held(&self) -> &Held {
+        &self.held
+    }
+
+    /// Whether the rule is per agent.
+    pub fn per_agent(&self) -> bool {
+        self.per_agent
+    }
+
+    /// The derivative at the start of the next step (adaptive) or of the last step
+    /// (Euler).
+    pub fn derivative(&self) -> &[f64] {
+        if self.dt > 0.0 {
+            &self.dy
+        } else {
+            &self.st.k[0]
+        }
+    }
+
+    /// The transmissions of the last step, in time order.
+    pub fn step_events(&self) -> &[Event] {
+        &self.step_events
+    }
+
+    /// Why the run stopped (or [`Termination::Completed`] while it runs).
+    pub fn termination(&self) -> &Termination {
+        &self.termination
+    }
+
+    /// The Euler step index reached.
+    pub fn step_index(&self) -> u64 {
+        self.step_index
+    }
+
+    /// Whether the method is the fixed-step Euler.
+    pub fn is_euler(&self) -> bool {
+        self.dt > 0.0
+    }
+
+    /// Writes the state at time `t` (within the last step) into `out`: the dense output
+    /// of the last adaptive step, or the current state.
+    pub fn state_at(&self, t: f64, out: &mut [f64]) {
+        if self.dt > 0.0 || t >= self.t || self.st.h_old == 0.0 {
+            out.copy_from_slice(&self.y);
+        } else {
+            let theta = ((t - self.st.t_old) / self.st.h_old).clamp(0.0, 1.0);
+            self.st.dense(theta, out);
+        }
+    }
+
+    /// Component `i` of the state at time `t` (see [`Simulator::state_at`]).
+    pub fn component_at(&self, t: f64, i: usize) -> f64 {
+        if self.dt > 0.0 || t >= self.t || self.st.h_old == 0.0 {
+            self.y[i]
+        } else {
+            let theta = ((t - self.st.t_old) / self.st.h_old).clamp(0.0, 1.0);
+            self.st.dense_component(theta, i)
+        }
+    }
+
+    /// Ends the run: counters, termination, final time and state, observed maxima.
+    pub fn finish(mut self) -> (Stats, Termination, f64, Vec<f64>, Observed) {
+        self.observed.max_dx = self.max_d2[0].sqrt();
+        self.observed.max_dz = self.max_d2[1].sqrt();
+        self.stats.held_updates = self.held.updates;
+        (self.stats, self.termination, self.t, self.y, self.observed)
+    }
+
+    /// Advances one step (an accepted adaptive step, or one Euler step) and says why it
+    /// stopped.
+    pub fn step(&mut self) -> StepOutcome {
+        if self.done {
+            return StepOutcome::Finished;
+        }
+        self.step_events.clear();
+        if self.t >= self.t_end {
+            self.done = true;
+            return StepOutcome::Finished;
+        }
+        if !self.within_limits() {
+            self.done = true;
+            return StepOutcome::Stopped;
+        }
+        let out = match self.rule {
+            RuleKind::Dynamic(r) => self.step_with(&r),
+            RuleKind::Static(r) => self.step_with(&r),
+            RuleKind::Periodic(r) => self.step_with(&r),
+            RuleKind::Continuous(r) => self.step_with(&r),
+        };
+        if out == StepOutcome::Stopped {
+            self.done = true;
+        }
+        out
+    }
+
+    fn within_limits(&mut self) -> bool {
+        let steps = self.stats.steps as u64;
+        if steps >= self.sc.solver.max_steps {
+            self.termination = Termination::TooManySteps {
+                t: self.t,
+                limit: self.sc.solver.max_steps,
+            };
+            return false;
+        }
+        if steps.is_multiple_of(1024) && steps > 0 {
+            if INTERRUPT.load(Ordering::Relaxed) {
+                self.termination = Termination::Interrupted { t: self.t };
+                return false;
+            }
+            if self.started.elapsed().as_secs_f64() > self.sc.solver.max_wall_s {
+                self.termination = Termination::WallTime {
+                    t: self.t,
+                    limit: self.sc.solver.max_wall_s,
+                };
+                return false;
+            }
+        }
+        true
+    }
+
+    #[inline]
+    fn step_with<R: EventRule>(&mut self, rule: &R) -> StepOutcome {
+        if self.dt > 0.0 {
+            if self.layout.internal > 1 {
+                return self.euler_step::<0, R>(rule);
+            }
+            match self.layout.n {
+                1 => self.euler_step::<1, R>(rule),
+                2 => self.euler_step::<2, R>(rule),
+                3 => self.euler_step::<3, R>(rule),
+                4 => self.euler_step::<4, R>(rule),
+                5 => self.euler_step::<5, R>(rule),
+                6 => self.euler_step::<6, R>(rule),
+                7 => self.euler_step::<7, R>(rule),
+                8 => self.euler_step::<8, R>(rule),
+                _ => self.euler_step::<0, R>(rule),
+            }
+        } else {
+            self.adaptive_step(rule)
+        }
+    }
+
+    // ----- breakpoints, guards, transmissions ---------------------------------------
+
+    /// The next time at which the right-hand side changes for a reason other than an
+    /// event: an attack discontinuity, a message delivery or a controller cycle.
+    fn next_breakpoint(&self) -> Option<f64> {
+        // Breakpoints a few ulps ahead count as reached (they would leave a step of
+        // rounding size): look past them.
+        let probe = self.t + 8.0 * f64::EPSILON * self.t.abs().max(1.0);
+        let mut next: Option<f64> = self.sys.attack.next_breakpoint(probe);
+        let mut take = |b: f64| next = Some(next.map_or(b, |n: f64| n.min(b)));
+        if let Some(due) = self.transport.next_due() {
+            take(due);
+        }
+        if let Some(period) = self.sc.hardware.controller_period {
+            take(self.next_tick as f64 * period);
+        }
+        next
+    }
+
+    /// Applies what is due at time `t`: deliveries and a controller cycle (and, with
+    /// rules checked at ticks, the rules).
+    fn process_breakpoints(&mut self, t: f64) {
+        let due = t + 1e-12 * (1.0 + t.abs());
+        self.deliver_due(due);
+        if let Some(period) = self.sc.hardware.controller_period {
+            if self.next_tick as f64 * period <= due {
+                let l = self.layout;
+                let hw = &self.sc.hardware;
+                let mut xm = self.y[l.x()].to_vec();
+                if hw.noise_std > 0.0 {
+                    let mut rng = SplitMix64::new(
+                        hw.noise_seed ^ (self.next_tick as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    );
+                    for v in &mut xm {
+                        *v += hw.noise_std * rng.next_normal();
+                    }
+                }
+                self.held.u_hold = None;
+                let u =
+                    self.sys
+                        .commanded_input(t, &xm, &self.y[l.z()], &self.held, &mut self.work);
+                self.held.u_hold = Some(u);
+                // The next cycle strictly after t.
+                while self.next_tick as f64 * period <= due {
+                    self.next_tick += 1;
+                }
+                if self.check_at_ticks && t > 0.0 && t < self.t_end - 1e-12 * (1.0 + self.t_end) {
+                    self.check_all(t);
+                }
+            }
+        }
+    }
+
+    fn deliver_due(&mut self, due: f64) {
+        let mut inbox = std::mem::take(&mut self.inbox);
+        inbox.clear();
+        self.transport.receive_due(due, &mut inbox);
+        for s in &inbox {
+            match s.from {
+                Source::Layer => self.sys.deliver(s.layer, &s.values, &mut self.held),
+                Source::Agent(a) => {
+                    self.sys
+                        .deliver_agent(s.layer, a.index(), s.values[0], &mut self.held)
+                }
+            }
+        }
+        self.inbox = inbox;
+    }
+
+    /// Checks every condition on the current state and transmits where one holds (rules
+    /// checked at controller ticks).
+    fn check_all(&mut self, t: f64) {
+        let y = std::mem::take(&mut self.y);
+        let fire = self.conditions_at(t, &y);
+        for (layer, agent) in fire {
+            if !self.transmit(layer, agent, t, &y, None) {
+                break;
+            }
+        }
+        self.y = y;
+    }
+
+    /// The senders whose condition holds in state `y` at `t`.
+    fn conditions_at(&self, t: f64, y: &[f64]) -> Vec<(Layer, Option<usize>)> {
+        let mut out = Vec::new();
+        if self.continuous {
+            return out;
+        }
+        if self.per_agent {
+            for i in 0..self.layout.n {
+                let last = [self.last_send[0][i], self.last_send[1][i]];
+                let m = self.sys.agent_measures(i, t, y, &self.held, last);
+                let c = self.rule.evaluate(&m);
+                for layer in Layer::BOTH {
+                    if c[layer.index()].fires() {
+                        out.push((layer, Some(i)));
+                    }
+                }
+            }
+        } else {
+            let c = self
+                .rule
+                .evaluate(&self.sys.measures(&self.rule, t, y, &self.held));
+            let fire = if self.coupled {
+                [c[0].fires(); 2]
+            } else {
+                [c[0].fires(), c[1].fires()]
+            };
+            for layer in Layer::BOTH {
+                if fire[layer.index()] {
+                    out.push((layer, None));
+                }
+            }
+        }
+        out
+    }
+
+    /// Checks the state; sets the termination and returns false on trouble.
+    fn healthy(&mut self, t: f64, y: &[f64]) -> bool {
+        let limit = self.sc.solver.divergence_limit;
+        let sum: f64 = norm2(y);
+        if sum <= limit * limit {
+            self.observe_internal(y);
+            return true;
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            self.termination = Termination::NonFinite { t: self.t };
+            return false;
+        }
+        let magnitude = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if magnitude > limit {
+            self.termination = Termination::Diverged {
+                t,
+                magnitude,
+                limit,
+            };
+            return false;
+        }
+        self.observe_internal(y);
+        true
+    }
+
+    #[inline]
+    fn observe_internal(&mut self, y: &[f64]) {
+        let l = self.layout;
+        let o = &mut self.observed;
+        if l.internal == 1 {
+            o.min_internal = o.min_internal.min(y[l.eta().start]).min(y[l.nu().start]);
+        } else {
+            for v in &y[l.eta().start..l.nu().end] {
+                o.min_internal = o.min_internal.min(*v);
+            }
+        }
+    }
+
+    /// Tracks `max ||x'||^2` and `max ||z'||^2` (square roots taken at the end).
+    #[inline]
+    fn observe_derivative(&mut self, dy: &[f64]) {
+        let l = self.layout;
+        self.max_d2[0] = self.max_d2[0].max(norm2(&dy[l.x()]));
+        self.max_d2[1] = self.max_d2[1].max(norm2(&dy[l.z()]));
+    }
+
+    #[inline]
+    fn observe_input(&mut self, h: f64) {
+        let u = &self.work.u;
+        for (m, ui) in self.observed.max_abs_u.iter_mut().zip(u) {
+            *m = m.max(ui.abs());
+        }
+        if let Some(limits) = &self.limits {
+            for ((s, ui), l) in self.observed.saturated_time.iter_mut().zip(u).zip(limits) {
+                if ui.abs() > *l {
+                    *s += h;
+                }
+            }
+        }
+    }
+
+    /// A transmission of `layer` (one agent, or the whole layer) at `t` with the state
+    /// `y`; returns false when a guard stops the run.
+    fn transmit(
+        &mut self,
+        layer: Layer,
+        agent: Option<usize>,
+        t: f64,
+        y: &[f64],
+        step_dt: Option<f64>,
+    ) -> bool {
+        let li = layer.index();
+        let s = agent.unwrap_or(0);
+        let interval = t - self.last_send[li][s];
+        self.last_send[li][s] = t;
+        self.seq[li][s] += 1;
+        self.sys.send(layer, agent, t, y, &mut self.held);
+        let range = self.layout.layer(layer);
+        let (from, values) = match agent {
+            None => (Source::Layer, y[range].to_vec()),
+            Some(i) => (
+                Source::Agent(AgentId::from_index(i)),
+                vec![y[range.start + i]],
+            ),
+        };
+        self.transport.send(
+            t,
+            Sample {
+                from,
+                layer,
+                seq: self.seq[li][s],
+                t,
+                values,
+            },
+        );
+        if self.sc.hardware.delay == 0.0 {
+            self.deliver_due(t);
+        }
+        let agent_id = agent.map(AgentId::from_index);
+        self.step_events.push(Event {
+            t,
+            layer,
+            agent: agent_id,
+        });
+        self.events_total += 1;
+        if self.events_total > self.sc.solver.max_events {
+            self.termination = Termination::TooManyEvents {
+                t,
+                limit: self.sc.solver.max_events,
+            };
+            return false;
+        }
+        let every_step = step_dt.is_some_and(|dt| interval <= 1.5 * dt);
+        let c = &mut self.consecutive[li][s];
+        *c = if every_step { *c + 1 } else { 0 };
+        if *c as usize >= EULER_ZENO_STEPS {
+            self.termination = Termination::EveryStep {
+                t,
+                layer,
+                agent: agent_id,
+                dt: step_dt.unwrap_or(interval),
+            };
+            return false;
+        }
+        let floor = self.sc.solver.min_interval;
+        if interval < floor {
+            self.termination = Termination::Zeno {
+                t,
+                layer,
+                agent: agent_id,
+                interval,
+                floor,
+            };
+            return false;
+        }
+        true
+    }
+
+    /// Whether `t` is the horizon (a transmission there is not counted).
+    #[inline]
+    fn at_end(&self, t: f64) -> bool {
+        t >= self.t_end - 1e-12 * (1.0 + self.t_end)
+    }
+
+    // ----- Euler ----------------------------------------------------------------------
+
+    #[inline(always)]
+    fn euler_step<const N: usize, R: EventRule>(&mut self, rule: &R) -> StepOutcome {
+        let s = self.step_index;
+        let dt = self.dt;
+        let t = s as f64 * dt;
+        let last = s + 1 == self.steps_total;
+        let t_next = if last {
+            self.t_end
+        } else {
+            (s + 1) as f64 * dt
+        };
+        let h = t_next - t;
+        let mut outcome = StepOutcome::Advanced;
+        if self.next_break.is_some_and(|b| b <= t + 0.5 * dt) {
+            self.process_breakpoints(t + 0.5 * dt);
+            self.next_break = self.next_breakpoint();
+            outcome = StepOutcome::Breakpoint;
+        }
+        let l = self.layout;
+        let n = l.n;
+        self.sys
+            .rhs_with::<N, R>(rule, t, &self.y, &self.held, &mut self.dy, &mut self.work);
+        if self.limits.is_some() {
+            self.observe_input(h);
+        }
+        // One pass: the derivative's size, the Euler update and the state's size.
+        let (mut dx2, mut dz2, mut y2) = (0.0, 0.0, 0.0);
+        let (yx, yrest) = self.y.split_at_mut(n);
+        let (yz, yrest) = yrest.split_at_mut(n);
+        for (v, d) in yx.iter_mut().zip(&self.dy[..n]) {
+            dx2 += d * d;
+            *v += h * d;
+            y2 += *v * *v;
+        }
+        for (v, d) in yz.iter_mut().zip(&self.dy[n..2 * n]) {
+            dz2 += d * d;
+            *v += h * d;
+            y2 += *v * *v;
+        }
+        for (v, d) in yrest.iter_mut().zip(&self.dy[2 * n..]) {
+            *v += h * d;
+            y2 += *v * *v;
+        }
+        self.max_d2[0] = self.max_d2[0].max(dx2);
+        self.max_d2[1] = self.max_d2[1].max(dz2);
+        self.stats.steps += 1;
+        self.stats.rhs_evals += 1;
+        self.step_index += 1;
+        self.t = t_next;
+        let y = std::mem::take(&mut self.y);
+        let limit = self.sc.solver.divergence_limit;
+        let healthy = if y2 <= limit * limit {
+            self.observe_internal(&y);
+            true
+        } else {
+            self.healthy(t_next, &y)
+        };
+        if !healthy {
+            self.y = y;
+            return StepOutcome::Stopped;
+        }
+        let mut ok = true;
+        // The conditions on the post-step state (not at t_end: a send there changes
+        // nothing).
+        if !self.continuous && !self.check_at_ticks && !last {
+            if self.per_agent {
+                for i in 0..n {
+                    let lastsend = [self.last_send[0][i], self.last_send[1][i]];
+                    let c = rule
+                        .evaluate(&self.sys.agent_measures(i, t_next, &y, &self.held, lastsend));
+                    for layer in Layer::BOTH {
+                        if ok && c[layer.index()].fires() {
+                            ok = self.transmit(layer, Some(i), t_next, &y, Some(dt));
+                        }
+                    }
+                }
+            } else {
+                let c = rule.evaluate(&self.sys.measures(rule, t_next, &y, &self.held));
+                let fire = if self.coupled {
+                    [c[0].fires(); 2]
+                } else {
+                    [c[0].fires(), c[1].fires()]
+                };
+                for layer in Layer::BOTH {
+                    if ok && fire[layer.index()] {
+                        ok = self.transmit(layer, None, t_next, &y, Some(dt));
+                    }
+                }
+            }
+            if !self.step_events.is_empty() {
+                // A transmission may have queued a delivery: it is the next breakpoint.
+                self.next_break = self.next_breakpoint();
+                outcome = StepOutcome::Events;
+            }
+        }
+        self.y = y;
+        if !ok {
+            return StepOutcome::Stopped;
+        }
+        if last {
+            self.done = true;
+        }
+        outcome
+    }
+
+    // ----- adaptive -------------------------------------------------------------------
+
+    fn adaptive_step<R: EventRule>(&mut self, rule: &R) -> StepOutcome {
+        let channels = if self.continuous || self.check_at_ticks {
+            0
+        } else if self.per_agent {
+            2 * self.layout.n
+        } else if self.coupled {
+            1
+        } else {
+            2
+        };
+        let mut refinements = 0;
+        loop {
+            let stop = self.next_break.map_or(self.t_end, |b| b.min(self.t_end));
+            // A breakpoint a few ulps ahead counts as reached.
+            let ulps = 8.0 * f64::EPSILON * self.t.abs().max(1.0);
+            if stop < self.t_end && stop - self.t <= ulps {
+                self.process_breakpoints(stop.max(self.t));
+                self.restart();
+                return StepOutcome::Breakpoint;
+            }
+            let to_stop = stop - self.t;
+            let hit_stop = self.h >= to_stop * (1.0 - 1e-12);
+            let h_try = if hit_stop { to_stop } else { self.h };
+            if h_try < 1e-14 * self.t.abs().max(1.0) {
+                self.termination = Termination::StepSizeTooSmall {
+                    t: self.t,
+                    h: h_try,
+                };
+                return StepOutcome::Stopped;
+            }
+            let (sys, held, t, y, work) = (&self.sys, &self.held, self.t, &self.y, &mut self.work);
+            let err = self.st.attempt(
+                &mut |tt: f64, yy: &[f64], dy: &mut [f64]| {
+                    sys.rhs_for(rule, tt, yy, held, dy, work)
+                },
+                t,
+                y,
+                h_try,
+                self.rtol,
+                self.atol,
+            );
+            self.stats.rhs_evals += 6;
+            if !err.is_finite() || err > 1.0 {
+                self.stats.rejected += 1;
+                if !err.is_finite() && h_try < 1e-10 {
+                    self.termination = Termination::NonFinite { t: self.t };
+                    return StepOutcome::Stopped;
+                }
+                self.h = if err.is_finite() {
+                    next_step(h_try, err)
+                } else {
+                    0.1 * h_try
+                };
+                continue;
+            }
+            let t_new = if hit_stop { stop } else { self.t + h_try };
+            let ynew = std::mem::take(&mut self.st.ynew);
+            let healthy = self.healthy(t_new, &ynew);
+            self.st.ynew = ynew;
+            if !healthy {
+                return StepOutcome::Stopped;
+            }
+            self.st.accept(self.t, &self.y, h_try);
+            if channels > 0 {
+                self.sample_conditions(rule, channels, h_try);
+                // Event accuracy: every condition's local error, and the interpolation
+                // error at the step's first root, below event_rtol of its threshold.
+                let fac = match (
+                    self.event_accuracy(rule, channels),
+                    self.interpolation_accuracy(rule, channels, h_try),
+                ) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                };
+                if let Some(fac) = fac {
+                    if refinements < 40 && h_try > 1e-9 * (1.0 + self.t.abs()) {
+                        refinements += 1;
+                        self.stats.rejected += 1;
+                        self.stats.refined += 1;
+                        self.h = h_try * fac;
+                        continue;
+                    }
+                }
+            }
+            self.stats.steps += 1;
+            self.h = next_step(h_try, err);
+            return self.advance(
+                rule,
+                channels,
+                h_try,
+                t_new,
+                hit_stop && Some(stop) == self.next_break,
+            );
+        }
+    }
+
+    /// Samples every condition at the isolation nodes of the accepted step and isolates
+    /// each one's first root (`self.roots`, `INFINITY` when none).
+    fn sample_conditions<R: EventRule>(&mut self, rule: &R, channels: usize, h: f64) {
+        let n = self.layout.n;
+        let nodes = *self.iso.nodes();
+        for (j, &th) in nodes.iter().enumerate() {
+            if j == 0 && self.g_start_valid {
+                for c in 0..channels {
+                    self.samples[c][0] = self.g_start[c];
+                }
+                continue;
+            }
+            let yj: &[f64] = if j == 0 {
+                &self.y
+            } else if j == DEGREE {
+                &self.st.ynew
+            } else {
+                self.st.dense(th, &mut self.nodes_y[j]);
+                &self.nodes_y[j]
+            };
+            let tt = self.t + th * h;
+            if self.per_agent {
+                for i in 0..n {
+                    let last = [self.last_send[0][i], self.last_send[1][i]];
+                    let c = rule.evaluate(&self.sys.agent_measures(i, tt, yj, &self.held, last));
+                    self.samples[i][j] = c[0].g;
+                    self.samples[n + i][j] = c[1].g;
+                }
+            } else {
+                let c = rule.evaluate(&self.sys.measures(rule, tt, yj, &self.held));
+                for (k, ck) in c.iter().enumerate().take(channels) {
+                    self.samples[k][j] = ck.g;
+                }
+            }
+        }
+        for c in 0..channels {
+            self.roots[c] = self
+                .iso
+                .first_root(&self.samples[c])
+                .unwrap_or(f64::INFINITY);
+        }
+    }
+
+    /// The conditions' values on the 4th-order solution at the step's end, and their
+    /// thresholds: `(g4, threshold)` per channel.
+    fn conditions_4th_order<R: EventRule>(&mut self, rule: &R, channel: usize) -> Check {
+        let t_new = self.st.t_old + self.st.h_old;
+        let n = self.layout.n;
+        if self.per_agent {
+            let (i, layer) = (channel % n, channel / n);
+            let l = self.layout;
+            let y4 = |k: usize| self.st.ynew[k] - self.st.err[k];
+            let (x, z) = (y4(i), y4(l.n + i));
+            let (eta, nu) = (y4(l.eta().start + i), y4(l.nu().start + i));
+            let m = crate::trigger::Measures {
+                t: t_new,
+                ex2: (x - self.held.sent_x[i]).powi(2),
+                ez2: (z - self.held.sent_z[i]).powi(2),
+                eta,
+                nu,
+                last: [self.last_send[0][i], self.last_send[1][i]],
+                ..Default::default()
+            };
+            rule.evaluate(&m)[layer]
+        } else {
+            for (b, (yn, e)) in self
+                .y4
+                .iter_mut()
+                .zip(self.st.ynew.iter().zip(&self.st.err))
+            {
+                *b = yn - e;
+            }
+            rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held))[channel]
+        }
+    }
+
+    /// `Some(factor)` when a condition's local error over the step (its value on the
+    /// 5th- minus the 4th-order solution) exceeds `event_rtol` times its threshold: the
+    /// step is retried `factor` times shorter. Every condition is checked on every step,
+    /// so that the conditions are as accurate between events as at them.
+    fn event_accuracy<R: EventRule>(&mut self, rule: &R, channels: usize) -> Option<f64> {
+        let rtol = self.sc.solver.event_rtol;
+        let mut fac: Option<f64> = None;
+        for c in 0..channels {
+            let g4 = self.conditions_4th_order(rule, c);
+            let dg = (self.samples[c][DEGREE] - g4.g).abs();
+            let allowed = rtol * g4.threshold.abs();
+            if dg > allowed {
+                let f = (0.9 * (allowed / dg).powf(1.0 / ERROR_ORDER)).clamp(0.2, 0.9);
+                fac = Some(fac.map_or(f, |g: f64| g.min(f)));
+            }
+        }
+        fac
+    }
+
+    /// `Some(factor)` when, at the step's earliest root, the condition computed on the
+    /// dense output and on the cubic Hermite interpolant of the step's end points differ
+    /// by more than `event_rtol` times its threshold (an estimate of the interpolation
+    /// error, conservative: the Hermite interpolant is one order less accurate).
+    fn interpolation_accuracy<R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+        h: f64,
+    ) -> Option<f64> {
+        let mut first = (f64::INFINITY, usize::MAX);
+        for c in 0..channels {
+            if self.roots[c] < first.0 {
+                first = (self.roots[c], c);
+            }
+        }
+        let (theta, c) = first;
+        if !(theta > 0.0 && theta < 1.0) {
+            return None;
+        }
+        let t_ev = self.t + theta * h;
+        // Cubic Hermite basis.
+        let (t2, t3) = (theta * theta, theta * theta * theta);
+        let (h00, h10, h01, h11) = (
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            t3 - 2.0 * t2 + theta,
+            -2.0 * t3 + 3.0 * t2,
+            t3 - t2,
+        );
+        let hermite = |st: &Dopri5, y0: &[f64], k: usize| {
+            h00 * y0[k] + h10 * h * st.k[0][k] + h01 * st.ynew[k] + h11 * h * st.k[6][k]
+        };
+        let n = self.layout.n;
+        let (gd, gh) = if self.per_agent {
+            let (i, li) = (c % n, c / n);
+            let l = self.layout;
+            let idx = [i, l.n + i, l.eta().start + i, l.nu().start + i];
+            let dense: Vec<f64> = idx
+                .iter()
+                .map(|&k| self.st.dense_component(theta, k))
+                .collect();
+            let herm: Vec<f64> = idx.iter().map(|&k| hermite(&self.st, &self.y, k)).collect();
+            let last = [self.last_send[0][i], self.last_send[1][i]];
+            let m = |v: &[f64]| crate::trigger::Measures {
+                t: t_ev,
+                ex2: (v[0] - self.held.sent_x[i]).powi(2),
+                ez2: (v[1] - self.held.sent_z[i]).powi(2),
+                eta: v[2],
+                nu: v[3],
+                last,
+                ..Default::default()
+            };
+            (rule.evaluate(&m(&dense))[li], rule.evaluate(&m(&herm))[li])
+        } else {
+            self.st.dense(theta, &mut self.ybuf);
+            for k in 0..self.y4.len() {
+                self.y4[k] = hermite(&self.st, &self.y, k);
+            }
+            (
+                rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held))[c],
+                rule.evaluate(&self.sys.measures(rule, t_ev, &self.y4, &self.held))[c],
+            )
+        };
+        let dg = (gd.g - gh.g).abs();
+        let allowed = self.sc.solver.event_rtol * gd.threshold.abs();
+        (dg > allowed).then(|| (0.9 * (allowed / dg).powf(0.25)).clamp(0.2, 0.9))
+    }
+
+    /// After an accepted step: transmissions and the new state.
+    fn advance<R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+        h: f64,
+        t_new: f64,
+        on_breakpoint: bool,
+    ) -> StepOutcome {
+        let mut theta_star = f64::INFINITY;
+        for c in 0..channels {
+            theta_star = theta_star.min(self.roots[c]);
+        }
+        let t_star = if theta_star >= 1.0 {
+            t_new
+        } else {
+            self.t + theta_star * h
+        };
+        if theta_star.is_finite() && !self.at_end(t_star) {
+            if self.batched {
+                return self.advance_batched(rule, channels, h, t_new);
+            }
+            return self.advance_to_event(rule, channels, theta_star, t_star, h);
+        }
+        self.observe_input(h);
+        self.t = t_new;
+        std::mem::swap(&mut self.y, &mut self.st.ynew);
+        // The conditions at the step's end are the next step's first samples.
+        for c in 0..channels {
+            self.g_start[c] = self.samples[c][DEGREE];
+        }
+        self.g_start_valid = channels > 0;
+        if on_breakpoint {
+            // The right-hand side changes here: restart from a fresh derivative.
+            self.process_breakpoints(self.t);
+            self.restart();
+            return StepOutcome::Breakpoint;
+        }
+        self.st.fsal();
+        let k0 = std::mem::take(&mut self.st.k[0]);
+        self.observe_derivative(&k0);
+        self.st.k[0] = k0;
+        StepOutcome::Advanced
+    }
+
+    /// The exact rule: the step ends at the earliest root; every condition that holds
+    /// there (or whose own root is within [`SIMULTANEOUS`]) transmits.
+    fn advance_to_event<R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+        theta_star: f64,
+        t_ev: f64,
+        h: f64,
+    ) -> StepOutcome {
+        let mut yev = std::mem::take(&mut self.ybuf);
+        self.st.dense(theta_star.min(1.0), &mut yev);
+        let n = self.layout.n;
+        let mut fire: Vec<(Layer, Option<usize>)> = Vec::new();
+        let close = |r: f64| r.is_finite() && (r - theta_star) * h <= SIMULTANEOUS * (1.0 + t_ev);
+        let mut residual = 0.0_f64;
+        if self.per_agent {
+            for i in 0..n {
+                let last = [self.last_send[0][i], self.last_send[1][i]];
+                let c = rule.evaluate(&self.sys.agent_measures(i, t_ev, &yev, &self.held, last));
+                for layer in Layer::BOTH {
+                    let k = layer.index() * n + i;
+                    if close(self.roots[k]) || c[layer.index()].fires() {
+                        residual = residual.max(self.honest_residual(rule, k, c[layer.index()]));
+                        fire.push((layer, Some(i)));
+                    }
+                }
+            }
+        } else {
+            let c = rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held));
+            let mut f = [false; 2];
+            for k in 0..channels {
+                f[k] = close(self.roots[k]) || c[k].fires();
+                if f[k] {
+                    residual = residual.max(self.honest_residual(rule, k, c[k]));
+                }
+            }
+            if self.coupled {
+                f = [true, true];
+            }
+            for layer in Layer::BOTH {
+                if f[layer.index()] {
+                    fire.push((layer, None));
+                }
+            }
+        }
+        self.stats.max_event_residual = self.stats.max_event_residual.max(residual);
+        self.g_start_valid = false;
+        self.observe_input(t_ev - self.t);
+        self.t = t_ev;
+        self.y.copy_from_slice(&yev);
+        self.ybuf = yev;
+        let y = std::mem::take(&mut self.y);
+        let mut ok = true;
+        for (layer, agent) in fire {
+            if ok {
+                ok = self.transmit(layer, agent, t_ev, &y, None);
+            }
+        }
+        self.y = y;
+        if !ok {
+            return StepOutcome::Stopped;
+        }
+        self.restart();
+        StepOutcome::Events
+    }
+
+    /// `|g| / threshold` at an event on the interpolant plus the embedded error estimate
+    /// of `g` (the honest residual on the true solution).
+    fn honest_residual<R: EventRule>(&mut self, rule: &R, channel: usize, at_event: Check) -> f64 {
+        let g4 = self.conditions_4th_order(rule, channel);
+        let dg = (self.samples[channel][DEGREE] - g4.g).abs();
+        self.stats.max_interpolant_residual =
+            self.stats.max_interpolant_residual.max(at_event.residual());
+        (at_event.g.abs() + dg) / at_event.threshold.abs().max(f64::MIN_POSITIVE)
+    }
+
+    /// The batched rule: every agent's first crossing in the step, in time order, each
+    /// with the state at its own time; the step is kept whole.
+    fn advance_batched<R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+        h: f64,
+        t_new: f64,
+    ) -> StepOutcome {
+        let n = self.layout.n;
+        let mut list: Vec<(f64, usize)> = (0..channels)
+            .filter(|&c| self.roots[c].is_finite())
+            .map(|c| (self.roots[c], c))
+            .collect();
+        list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.observe_input(h);
+        let t0 = self.t;
+        let mut ok = true;
+        let mut residual = 0.0_f64;
+        // The state at each event: only the sender's components are needed.
+        let mut y = std::mem::take(&mut self.y);
+        for (theta, c) in list {
+            let t_ev = if theta >= 1.0 { t_new } else { t0 + theta * h };
+            if self.at_end(t_ev) || !ok {
+                continue;
+            }
+            let (i, li) = (c % n, c / n);
+            let layer = Layer::BOTH[li];
+            let l = self.layout;
+            let th = theta.min(1.0);
+            let comp = l.layer(layer).start + i;
+            y[comp] = self.st.dense_component(th, comp);
+            let int = l.internal_of(layer).start + i;
+            y[int] = self.st.dense_component(th, int);
+            let last = [self.last_send[0][i], self.last_send[1][i]];
+            let chk = rule.evaluate(&self.sys.agent_measures(i, t_ev, &y, &self.held, last))[li];
+            residual = residual.max(self.honest_residual(rule, c, chk));
+            ok = self.transmit(layer, Some(i), t_ev, &y, None);
+        }
+        self.stats.max_event_residual = self.stats.max_event_residual.max(residual);
+        y.copy_from_slice(&self.st.ynew);
+        self.y = y;
+        self.t = t_new;
+        self.g_start_valid = false;
+        if !ok {
+            return StepOutcome::Stopped;
+        }
+        if self.next_break.is_some_and(|b| b <= t_new) {
+            self.process_breakpoints(self.t);
+        }
+        self.restart();
+        StepOutcome::Events
+    }
+
+    /// A fresh derivative after the right-hand side changed, and the next breakpoint.
+    fn restart(&mut self) {
+        self.sys.rhs(
+            self.t,
+            &self.y,
+            &self.held,
+            &mut self.st.k[0],
+            &mut self.work,
+        );
+        self.stats.rhs_evals += 1;
+        self.g_start_valid = false;
+        self.next_break = self.next_breakpoint();
+        let k0 = std::mem::take(&mut self.st.k[0]);
+        self.observe_derivative(&k0);
+        self.st.k[0] = k0;
+    }
+}
+
+/// Runs `sim` to the end, handing every step and event to the recorder, the event log,
+/// the extremes and `user` (progress at most 200 times a run, every event).
+pub fn execute(
+    sim: &mut Simulator,
+    obs: &mut (
+        &mut Recorder,
+        &mut EventLog,
+        &mut Extremes,
+        &mut dyn Observer,
+    ),
+) {
+    let (rec, log, ext, user) = obs;
+    rec.start(sim);
+    ext.step(sim);
+    let t_end = sim.scenario().t_end;
+    let mut last_progress = 0usize;
+    loop {
+        match sim.step() {
+            StepOutcome::Finished | StepOutcome::Stopped => {
+                for e in sim.step_events() {
+                    rec.event(sim, e);
+                    log.event(e);
+                    user.event(e);
+                }
+                break;
+            }
+            StepOutcome::Events => {
+                for e in sim.step_events() {
+                    rec.event(sim, e);
+                    log.event(e);
+                    user.event(e);
+                }
+            }
+            StepOutcome::Advanced | StepOutcome::Breakpoint => {}
+        }
+        rec.step(sim);
+        ext.step(sim);
+        let p = (sim.t() / t_end * 200.0) as usize;
+        if p != last_progress {
+            last_progress = p;
+            user.progress(sim.t());
+        }
+    }
+    rec.end(sim);
+}
