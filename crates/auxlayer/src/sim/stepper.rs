@@ -71,6 +71,8 @@ pub struct Simulator<'a> {
     roots: Vec<f64>,
     ybuf: Vec<f64>,
     y4: Vec<f64>,
+    /// The layer-wide conditions on the 4th-order solution of the current step.
+    g4: Option<[Check; 2]>,
     // Euler.
     dt: f64,
     step_index: u64,
@@ -146,6 +148,7 @@ impl<'a> Simulator<'a> {
             roots: vec![f64::INFINITY; channels],
             ybuf: vec![0.0; dim],
             y4: vec![0.0; dim],
+            g4: None,
             dt,
             step_index: 0,
             steps_total,
@@ -545,25 +548,32 @@ impl<'a> Simulator<'a> {
         self.seq[li][s] += 1;
         self.sys.send(layer, agent, t, y, &mut self.held);
         let range = self.layout.layer(layer);
-        let (from, values) = match agent {
-            None => (Source::Layer, y[range].to_vec()),
-            Some(i) => (
-                Source::Agent(AgentId::from_index(i)),
-                vec![y[range.start + i]],
-            ),
-        };
-        self.transport.send(
-            t,
-            Sample {
-                from,
-                layer,
-                seq: self.seq[li][s],
-                t,
-                values,
-            },
-        );
         if self.sc.hardware.delay == 0.0 {
-            self.deliver_due(t);
+            // In-process delivery at once, without a copy of the sample.
+            match agent {
+                None => self.sys.deliver(layer, &y[range], &mut self.held),
+                Some(i) => self
+                    .sys
+                    .deliver_agent(layer, i, y[range.start + i], &mut self.held),
+            }
+        } else {
+            let (from, values) = match agent {
+                None => (Source::Layer, y[range].to_vec()),
+                Some(i) => (
+                    Source::Agent(AgentId::from_index(i)),
+                    vec![y[range.start + i]],
+                ),
+            };
+            self.transport.send(
+                t,
+                Sample {
+                    from,
+                    layer,
+                    seq: self.seq[li][s],
+                    t,
+                    values,
+                },
+            );
         }
         let agent_id = agent.map(AgentId::from_index);
         self.step_events.push(Event {
@@ -783,6 +793,7 @@ impl<'a> Simulator<'a> {
                 return StepOutcome::Stopped;
             }
             self.st.accept(self.t, &self.y, h_try);
+            self.g4 = None;
             if channels > 0 {
                 self.sample_conditions(rule, channels, h_try);
                 // Event accuracy: every condition's local error, and the interpolation
