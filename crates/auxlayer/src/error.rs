@@ -46,13 +46,35 @@ pub enum Error {
         /// Number of agents.
         n: usize,
     },
+    /// An edge names an agent beyond the number of initial values (when `agents` is not
+    /// given, the initial values say how many agents there are).
+    #[error("`{field}`: edge [{a}, {b}] names agent {agent}, but there are {n} agents (`{initial}` has {n} values); fix the edge, or give {agent} initial values or `{agents_key}`")]
+    EdgeBeyondAgents {
+        /// Scenario key of the edge list.
+        field: String,
+        /// First agent of the edge.
+        a: usize,
+        /// Second agent of the edge.
+        b: usize,
+        /// The agent beyond the count.
+        agent: usize,
+        /// Number of agents the initial values give.
+        n: usize,
+        /// The key of the initial values.
+        initial: String,
+        /// The key that sets the number of agents.
+        agents_key: String,
+    },
     /// The graph is not connected.
-    #[error("`{field}`: the graph is disconnected: agents {unreachable:?} cannot be reached from agent 1; consensus needs a connected graph")]
+    #[error("`{field}`: the graph is disconnected: {} cannot be reached from agent 1; consensus needs a connected graph", unreachable_text(*count, unreachable))]
     Disconnected {
         /// Scenario key.
         field: String,
-        /// Agents (numbered from 1) not reachable from agent 1.
+        /// The first agents (numbered from 1, at most [`UNREACHABLE_SHOWN`]) not reachable
+        /// from agent 1.
         unreachable: Vec<usize>,
+        /// How many agents are not reachable.
+        count: usize,
     },
     /// No agent hears the leader.
     #[error("`{field}` is empty: at least one agent must hear the leader (b_i = 1)")]
@@ -88,6 +110,15 @@ pub enum Error {
         /// The scale the tolerance is relative to.
         scale: f64,
     },
+    /// A numerical method could not decide a design property (it did not converge within
+    /// its iteration cap, or the property cannot be certified on this path).
+    #[error("design: could not decide {what}: {detail}")]
+    Undecided {
+        /// What was to be decided.
+        what: String,
+        /// The method, its cap and its last estimates.
+        detail: String,
+    },
     /// A Lyapunov matrix of the construction of Zhang et al. is not positive definite.
     #[error("design: {matrix} is not positive: {detail}")]
     NotPositive {
@@ -112,6 +143,18 @@ pub enum Error {
         /// The cause.
         cause: std::io::Error,
     },
+}
+
+/// How many unreachable agents a [`Error::Disconnected`] message lists.
+pub const UNREACHABLE_SHOWN: usize = 10;
+
+fn unreachable_text(count: usize, first: &[usize]) -> String {
+    if count <= first.len() {
+        format!("agents {first:?}")
+    } else {
+        let shown: Vec<String> = first.iter().map(|a| a.to_string()).collect();
+        format!("{count} agents (the first {}: {}, ...)", first.len(), shown.join(", "))
+    }
 }
 
 /// Shorthand for results of this crate.

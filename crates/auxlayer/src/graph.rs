@@ -48,7 +48,11 @@ pub enum Generator {
         /// Columns of the lattice.
         cols: usize,
     },
-    /// Erdős–Rényi G(n, p), seeded.
+    /// Erdős–Rényi G(n, p), seeded. Up to [`ER_PAIRS_MAX_AGENTS`] agents every pair is
+    /// drawn in order (`(1, 2), (1, 3), ..., (2, 3), ...`), one draw each; above, the
+    /// pairs are visited by geometric skipping (Batagelj and Brandes, 2005), O(N + edges):
+    /// the same distribution, but not the same edge set as the pairwise draws would give
+    /// for that seed.
     ErdosRenyi {
         /// Number of agents.
         agents: usize,
@@ -57,7 +61,10 @@ pub enum Generator {
         /// Seed of the generator.
         seed: u64,
     },
-    /// Random geometric graph: agents uniform in the unit square, linked when closer than `radius`.
+    /// Random geometric graph: agents uniform in the unit square (agent `i` at the `2i`-th
+    /// and `2i+1`-th draws of the seeded generator), linked when `dx^2 + dy^2 < radius^2`.
+    /// Pairs are found through a grid of cells no smaller than `radius`, O(N + edges);
+    /// the edge set is the one a comparison of all pairs gives.
     RandomGeometric {
         /// Number of agents.
         agents: usize,
@@ -66,6 +73,65 @@ pub enum Generator {
         /// Seed of the generator.
         seed: u64,
     },
+}
+
+/// Default of `physical.max_agents`: the most agents a scenario may have unless it raises
+/// the limit (memory grows as O(N + edges)).
+pub const MAX_AGENTS: usize = 2_000_000;
+/// Default of `physical.max_edges`: the most edges a generated graph may have.
+pub const MAX_EDGES: usize = 20_000_000;
+/// Erdős–Rényi graphs up to this many agents draw every pair (see [`Generator::ErdosRenyi`]).
+pub const ER_PAIRS_MAX_AGENTS: usize = 10_000;
+
+/// Size limits, checked before anything of that size is allocated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Most agents.
+    pub max_agents: usize,
+    /// Most edges of a generated graph.
+    pub max_edges: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_agents: MAX_AGENTS,
+            max_edges: MAX_EDGES,
+        }
+    }
+}
+
+impl Limits {
+    /// Fails unless `n` agents are within the limit; `field` names the key that gave `n`.
+    pub fn check_agents(&self, field: &str, n: usize) -> Result<()> {
+        if n > self.max_agents {
+            Err(Error::invalid(
+                field,
+                n,
+                format!(
+                    "at most {} agents, the limit `physical.max_agents` (raise it to allow more; memory grows as O(N + edges))",
+                    self.max_agents
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn check_edges(&self, field: &str, what: &str, value: impl ToString, edges: f64) -> Result<()> {
+        if edges > self.max_edges as f64 {
+            Err(Error::invalid(
+                field,
+                value,
+                format!(
+                    "a graph of at most {} edges, the limit `physical.max_edges` (this {what} would have about {edges:.3e}; raise the limit to allow it)",
+                    self.max_edges
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    }
 }
 
 impl Graph {
@@ -106,8 +172,14 @@ impl Graph {
         Ok(Graph { n, edges: out })
     }
 
-    /// Builds a graph from a generator. `field` names the scenario key in error messages.
+    /// Builds a graph from a generator with the default [`Limits`].
     pub fn generate(spec: &Generator, field: &str) -> Result<Self> {
+        Self::generate_within(spec, field, &Limits::default())
+    }
+
+    /// Builds a graph from a generator. `field` names the scenario key in error messages;
+    /// the sizes are checked against `limits` before anything is allocated.
+    pub fn generate_within(spec: &Generator, field: &str, limits: &Limits) -> Result<Self> {
         let need = |agents: usize, min: usize| -> Result<()> {
             if agents < min {
                 Err(Error::invalid(
@@ -116,13 +188,16 @@ impl Graph {
                     format!("at least {min} agents"),
                 ))
             } else {
-                Ok(())
+                limits.check_agents(&format!("{field}.agents"), agents)
             }
         };
+        let pairs = |n: usize| n as f64 * (n as f64 - 1.0) / 2.0;
         let mut edges = Vec::new();
         let n = match *spec {
             Generator::Complete { agents } => {
                 need(agents, 1)?;
+                limits.check_edges(&format!("{field}.agents"), "complete graph", agents, pairs(agents))?;
+                edges.reserve(pairs(agents) as usize);
                 for i in 0..agents {
                     for j in i + 1..agents {
                         edges.push((i, j));
@@ -154,6 +229,8 @@ impl Graph {
                         "at least 1 x 1",
                     ));
                 }
+                let n = rows.checked_mul(cols).unwrap_or(usize::MAX);
+                limits.check_agents(&format!("{field}.rows/cols ({rows} x {cols})"), n)?;
                 for r in 0..rows {
                     for c in 0..cols {
                         let i = r * cols + c;
@@ -176,13 +253,18 @@ impl Graph {
                         "a probability in (0, 1]",
                     ));
                 }
+                limits.check_edges(&format!("{field}.p"), "graph", p, p * pairs(agents))?;
                 let mut rng = SplitMix64::new(seed);
-                for i in 0..agents {
-                    for j in i + 1..agents {
-                        if rng.next_f64() < p {
-                            edges.push((i, j));
+                if agents <= ER_PAIRS_MAX_AGENTS {
+                    for i in 0..agents {
+                        for j in i + 1..agents {
+                            if rng.next_f64() < p {
+                                edges.push((i, j));
+                            }
                         }
                     }
+                } else {
+                    erdos_renyi_skipping(agents, p, &mut rng, &mut edges);
                 }
                 agents
             }
@@ -199,18 +281,13 @@ impl Graph {
                         "a positive radius",
                     ));
                 }
+                let area = (std::f64::consts::PI * radius * radius).min(1.0);
+                limits.check_edges(&format!("{field}.radius"), "random geometric graph", radius, area * pairs(agents))?;
                 let mut rng = SplitMix64::new(seed);
                 let pts: Vec<(f64, f64)> = (0..agents)
                     .map(|_| (rng.next_f64(), rng.next_f64()))
                     .collect();
-                for i in 0..agents {
-                    for j in i + 1..agents {
-                        let (dx, dy) = (pts[i].0 - pts[j].0, pts[i].1 - pts[j].1);
-                        if dx * dx + dy * dy < radius * radius {
-                            edges.push((i, j));
-                        }
-                    }
-                }
+                random_geometric_edges(&pts, radius, limits, field, &mut edges)?;
                 agents
             }
         };
@@ -248,14 +325,40 @@ impl Graph {
         adj
     }
 
+    /// Neighbour lists in compressed form: agent `i`'s neighbours are
+    /// `targets[offsets[i]..offsets[i + 1]]` (O(N + edges)).
+    pub fn adjacency(&self) -> (Vec<usize>, Vec<u32>) {
+        let mut offsets = vec![0usize; self.n + 1];
+        for &(a, b) in &self.edges {
+            offsets[a + 1] += 1;
+            offsets[b + 1] += 1;
+        }
+        for i in 0..self.n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut targets = vec![0u32; 2 * self.edges.len()];
+        for &(a, b) in &self.edges {
+            targets[fill[a]] = b as u32;
+            fill[a] += 1;
+            targets[fill[b]] = a as u32;
+            fill[b] += 1;
+        }
+        (offsets, targets)
+    }
+
     /// Agents (1-based) not reachable from agent 1; empty when connected.
     pub fn unreachable_from_first(&self) -> Vec<usize> {
-        let adj = self.neighbours();
+        if self.n == 0 {
+            return Vec::new();
+        }
+        let (offsets, targets) = self.adjacency();
         let mut seen = vec![false; self.n];
         let mut stack = vec![0];
         seen[0] = true;
         while let Some(i) = stack.pop() {
-            for &j in &adj[i] {
+            for &j in &targets[offsets[i]..offsets[i + 1]] {
+                let j = j as usize;
                 if !seen[j] {
                     seen[j] = true;
                     stack.push(j);
@@ -265,17 +368,35 @@ impl Graph {
         (0..self.n).filter(|&i| !seen[i]).map(|i| i + 1).collect()
     }
 
-    /// Fails with [`Error::Disconnected`] unless the graph is connected.
+    /// Fails with [`Error::Disconnected`] unless the graph is connected (the message
+    /// counts the unreachable agents and lists the first few).
     pub fn require_connected(&self, field: &str) -> Result<()> {
-        let unreachable = self.unreachable_from_first();
+        let mut unreachable = self.unreachable_from_first();
         if unreachable.is_empty() {
             Ok(())
         } else {
+            let count = unreachable.len();
+            unreachable.truncate(crate::error::UNREACHABLE_SHOWN);
             Err(Error::Disconnected {
                 field: field.to_string(),
                 unreachable,
+                count,
             })
         }
+    }
+
+    /// The graph Laplacian `L = D - Adj` (unit weights) as sparse rows, O(N + edges).
+    pub fn laplacian_csr(&self) -> auxlayer_core::Csr {
+        let mut trip = Vec::with_capacity(self.n + 2 * self.edges.len());
+        let mut degree = vec![0.0; self.n];
+        for &(a, b) in &self.edges {
+            trip.push((a, b, -1.0));
+            trip.push((b, a, -1.0));
+            degree[a] += 1.0;
+            degree[b] += 1.0;
+        }
+        trip.extend(degree.iter().enumerate().map(|(i, &d)| (i, i, d)));
+        auxlayer_core::Csr::from_triplets(self.n, &trip)
     }
 
     /// The graph Laplacian `L = D - Adj` (unit weights).
@@ -294,6 +415,104 @@ impl Graph {
     pub fn edges_one_based(&self) -> Vec<[usize; 2]> {
         self.edges.iter().map(|&(a, b)| [a + 1, b + 1]).collect()
     }
+}
+
+/// Erdős–Rényi edges by geometric skipping (Batagelj and Brandes, 2005): the gap to the
+/// next edge among the pairs `(w, v)`, `w < v`, in order is geometric with parameter `p`.
+fn erdos_renyi_skipping(n: usize, p: f64, rng: &mut SplitMix64, edges: &mut Vec<(usize, usize)>) {
+    if p >= 1.0 {
+        for v in 1..n {
+            for w in 0..v {
+                edges.push((w, v));
+            }
+        }
+        edges.sort_unstable();
+        return;
+    }
+    let log_q = (1.0 - p).ln();
+    let (mut v, mut w): (usize, i64) = (1, -1);
+    while v < n {
+        let r = rng.next_f64();
+        let skip = ((1.0 - r).ln() / log_q).floor();
+        w += 1 + if skip.is_finite() { skip.min(4e18) as i64 } else { i64::MAX / 4 };
+        while w >= v as i64 && v < n {
+            w -= v as i64;
+            v += 1;
+        }
+        if v < n {
+            edges.push((w as usize, v));
+        }
+    }
+    edges.sort_unstable();
+}
+
+/// Edges of the random geometric graph on `pts`: `dx^2 + dy^2 < radius^2`, with
+/// `dx = x_i - x_j`, `i < j`, as a comparison of all pairs computes them; pairs are only
+/// compared within neighbouring cells of a grid whose cells are no smaller than
+/// `radius` (slightly larger, so that rounding cannot hide a pair), then sorted.
+fn random_geometric_edges(
+    pts: &[(f64, f64)],
+    radius: f64,
+    limits: &Limits,
+    field: &str,
+    edges: &mut Vec<(usize, usize)>,
+) -> Result<()> {
+    let n = pts.len();
+    let r2 = radius * radius;
+    let width = radius * (1.0 + 1e-9);
+    // Cells per side: no more than 1 / width (cells no smaller than the radius) and no
+    // more than about sqrt(N) (memory O(N)).
+    let per_side = ((1.0 / width).floor() as usize)
+        .clamp(1, ((n as f64).sqrt().ceil() as usize).max(1));
+    let cell_of = |x: f64| ((x * per_side as f64) as usize).min(per_side - 1);
+    let cells = per_side * per_side;
+    let mut start = vec![0usize; cells + 1];
+    let cell: Vec<usize> = pts
+        .iter()
+        .map(|&(x, y)| cell_of(y) * per_side + cell_of(x))
+        .collect();
+    for &c in &cell {
+        start[c + 1] += 1;
+    }
+    for c in 0..cells {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0u32; n];
+    for (i, &c) in cell.iter().enumerate() {
+        order[fill[c]] = i as u32;
+        fill[c] += 1;
+    }
+    for i in 0..n {
+        let (cx, cy) = (cell[i] % per_side, cell[i] / per_side);
+        for ny in cy.saturating_sub(1)..=(cy + 1).min(per_side - 1) {
+            for nx in cx.saturating_sub(1)..=(cx + 1).min(per_side - 1) {
+                let c = ny * per_side + nx;
+                for &j in &order[start[c]..start[c + 1]] {
+                    let j = j as usize;
+                    if j <= i {
+                        continue;
+                    }
+                    let (dx, dy) = (pts[i].0 - pts[j].0, pts[i].1 - pts[j].1);
+                    if dx * dx + dy * dy < r2 {
+                        edges.push((i, j));
+                    }
+                }
+            }
+        }
+        if edges.len() > limits.max_edges {
+            return Err(Error::invalid(
+                format!("{field}.radius"),
+                radius,
+                format!(
+                    "a graph of at most {} edges, the limit `physical.max_edges` (this random geometric graph has more; raise the limit to allow it)",
+                    limits.max_edges
+                ),
+            ));
+        }
+    }
+    edges.sort_unstable();
+    Ok(())
 }
 
 /// Validates a 1-based pinned list into the 0/1 vector `b`.

@@ -5,13 +5,13 @@
 //! `section.key=value` (the value is TOML: `2.5`, `"euler"`, `[1, 2]`).
 
 use crate::attack::{self, Attack, LinkInjection};
-use crate::design::{pinned_system_matrix, DesignNorms, LayerDesign};
+use crate::design::{pinned_system_csr, pinned_system_matrix, DesignNorms, LayerDesign, DENSE_MAX};
 use crate::dynamics::{AgentDynamics, SingleIntegrator};
 use crate::error::{Error, Result};
-use crate::graph::{pinned_vector, Generator, Graph};
+use crate::graph::{pinned_vector, Generator, Graph, Limits};
 use crate::linalg::MatrixNorm;
 use crate::robot::{Unicycle, UnicycleFile};
-use crate::sim::{Method, SolverConfig};
+use crate::sim::{AgentEvents, Method, Recording, SolverConfig};
 use crate::trigger::{self, RuleKind, Scope};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -44,6 +44,41 @@ pub struct ScenarioFile {
     /// Hardware effects, each off by default.
     #[serde(default, skip_serializing_if = "HardwareFile::is_default")]
     pub hardware: HardwareFile,
+    /// What a run records (defaults documented on [`OutputFile`]).
+    #[serde(default, skip_serializing_if = "OutputFile::is_default")]
+    pub output: OutputFile,
+    /// Settings of the networked runtime, kept as written (it validates its own keys).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<toml::Table>,
+}
+
+/// `[output]`: what a run records. Defaults: `record_events = true`, every agent,
+/// `events = true`, `max_bytes = 1073741824` (1 GiB); `record_dt` may be given here
+/// instead of in `[solver]` (not in both).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Add a trajectory row at every event (besides the `record_dt` grid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record_events: Option<bool>,
+    /// The agents whose states are recorded (numbered from 1; default: all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agents: Option<Vec<usize>>,
+    /// Write `events.csv`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub events: Option<bool>,
+    /// Largest trajectory size, bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_bytes: Option<u64>,
+    /// Recording interval, seconds (as `solver.record_dt`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record_dt: Option<f64>,
+}
+
+impl OutputFile {
+    fn is_default(&self) -> bool {
+        *self == OutputFile::default()
+    }
 }
 
 /// `[dynamics]`, selected by `kind`.
@@ -81,6 +116,11 @@ pub struct HardwareFile {
     /// Transport delay of every inter-layer message, seconds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay: Option<f64>,
+    /// `"continuous"` (default: the rules are monitored continuously, as in the paper's
+    /// analysis) or `"ticks"` (checked at the controller's ticks only; needs
+    /// `controller_rate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub events: Option<String>,
 }
 
 impl HardwareFile {
@@ -107,54 +147,305 @@ pub struct Hardware {
 
 /// `[physical]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "PhysicalRaw", into = "PhysicalRaw")]
 pub struct PhysicalFile {
     /// Undirected edges, agents numbered from 1 (or use `graph`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub edges: Option<Vec<[usize; 2]>>,
     /// Number of agents with `edges` (default: the largest agent named).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agents: Option<usize>,
     /// A generated graph in place of `edges`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub graph: Option<Generator>,
     /// Agents that hear the leader (numbered from 1).
     pub pinned: Vec<usize>,
     /// Leader state `x0`.
     pub leader: f64,
-    /// Initial physical states, one per agent.
+    /// Initial physical states as a list, one per agent (empty when `initial_rule` is
+    /// given: the file wrote a scalar or a generator).
     pub initial: Vec<f64>,
+    /// `initial` written as one number for every agent or as a seeded generator.
+    pub initial_rule: Option<InitialRule>,
+    /// Most agents a scenario may have (default [`crate::graph::MAX_AGENTS`]).
+    pub max_agents: Option<usize>,
+    /// Most edges a generated graph may have (default [`crate::graph::MAX_EDGES`]).
+    pub max_edges: Option<usize>,
+}
+
+/// `[physical]` as written (the key `initial` takes a list, a number or a generator).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PhysicalRaw {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    edges: Option<Vec<[usize; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    agents: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    graph: Option<Generator>,
+    pinned: Vec<usize>,
+    leader: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    initial: Option<toml::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    max_agents: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    max_edges: Option<usize>,
+}
+
+/// `initial` written as something other than a list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialRule {
+    /// The same value for every agent.
+    Scalar(f64),
+    /// `x_i = low + (high - low) u_i`, `u_i` the `i`-th draw of SplitMix64(seed) (agent order).
+    Uniform {
+        /// Lower end.
+        low: f64,
+        /// Upper end.
+        high: f64,
+        /// Seed.
+        seed: u64,
+    },
+}
+
+const INITIAL_FORMS: &str = "a list with one value per agent, one number for every agent, or { kind = \"uniform\", low, high, seed }";
+
+/// Reads `initial` as written: a list (returned as values), a number or a generator.
+fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<InitialRule>), String> {
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let err = |path: &str, m: String| format!("{FIELD_MARK}{path}{FIELD_MARK}{m}");
+    match v {
+        toml::Value::Array(a) => {
+            let mut out = Vec::with_capacity(a.len());
+            for (i, x) in a.iter().enumerate() {
+                out.push(num(x).ok_or_else(|| {
+                    err(
+                        &format!("initial[{i}]"),
+                        format!("invalid type: {} `{x}`, expected a number", x.type_str()),
+                    )
+                })?);
+            }
+            Ok((out, None))
+        }
+        toml::Value::Float(_) | toml::Value::Integer(_) => {
+            Ok((Vec::new(), Some(InitialRule::Scalar(num(&v).expect("a number")))))
+        }
+        toml::Value::Table(mut t) => {
+            match t.remove("kind") {
+                Some(toml::Value::String(k)) if k == "uniform" => {}
+                Some(other) => {
+                    return Err(err(
+                        "initial.kind",
+                        format!("unknown kind {other}: expected \"uniform\""),
+                    ))
+                }
+                None => {
+                    return Err(err(
+                        "initial",
+                        format!("a table needs kind = \"uniform\": expected {INITIAL_FORMS}"),
+                    ))
+                }
+            }
+            let mut missing = Vec::new();
+            let mut get = |key: &str| match t.remove(key) {
+                Some(x) => num(&x).ok_or_else(|| {
+                    err(
+                        &format!("initial.{key}"),
+                        format!("invalid type: {} `{x}`, expected a number", x.type_str()),
+                    )
+                }),
+                None => {
+                    missing.push(key.to_string());
+                    Ok(0.0)
+                }
+            };
+            let low = get("low")?;
+            let high = get("high")?;
+            let seed = match t.remove("seed") {
+                None => 0,
+                Some(toml::Value::Integer(i)) if i >= 0 => i as u64,
+                Some(x) => {
+                    return Err(err(
+                        "initial.seed",
+                        format!("`{x}`: expected a non-negative integer"),
+                    ))
+                }
+            };
+            if !missing.is_empty() {
+                let list: Vec<String> = missing.iter().map(|k| format!("`{k}`")).collect();
+                return Err(err(
+                    "initial",
+                    format!(
+                        "missing {} {} of the uniform generator (the range of the initial states)",
+                        if missing.len() == 1 { "field" } else { "fields" },
+                        list.join(", ")
+                    ),
+                ));
+            }
+            if let Some(k) = t.keys().next() {
+                return Err(err(
+                    &format!("initial.{k}"),
+                    "unknown field: the uniform generator takes `low`, `high` and `seed`"
+                        .to_string(),
+                ));
+            }
+            Ok((Vec::new(), Some(InitialRule::Uniform { low, high, seed })))
+        }
+        other => Err(err(
+            "initial",
+            format!("invalid type: {} `{other}`, expected {INITIAL_FORMS}", other.type_str()),
+        )),
+    }
+}
+
+fn write_initial(list: Vec<f64>, rule: Option<InitialRule>) -> toml::Value {
+    match rule {
+        None => toml::Value::Array(list.into_iter().map(toml::Value::Float).collect()),
+        Some(InitialRule::Scalar(v)) => toml::Value::Float(v),
+        Some(InitialRule::Uniform { low, high, seed }) => {
+            let mut t = toml::Table::new();
+            t.insert("kind".into(), toml::Value::String("uniform".into()));
+            t.insert("low".into(), toml::Value::Float(low));
+            t.insert("high".into(), toml::Value::Float(high));
+            t.insert("seed".into(), toml::Value::Integer(seed.min(i64::MAX as u64) as i64));
+            toml::Value::Table(t)
+        }
+    }
+}
+
+impl TryFrom<PhysicalRaw> for PhysicalFile {
+    type Error = String;
+    fn try_from(r: PhysicalRaw) -> std::result::Result<Self, String> {
+        let (initial, initial_rule) = match r.initial {
+            Some(v) => read_initial(v)?,
+            None => (Vec::new(), None),
+        };
+        Ok(PhysicalFile {
+            edges: r.edges,
+            agents: r.agents,
+            graph: r.graph,
+            pinned: r.pinned,
+            leader: r.leader,
+            initial,
+            initial_rule,
+            max_agents: r.max_agents,
+            max_edges: r.max_edges,
+        })
+    }
+}
+
+impl From<PhysicalFile> for PhysicalRaw {
+    fn from(f: PhysicalFile) -> Self {
+        let initial = (!f.initial.is_empty() || f.initial_rule.is_some())
+            .then(|| write_initial(f.initial, f.initial_rule));
+        PhysicalRaw {
+            edges: f.edges,
+            agents: f.agents,
+            graph: f.graph,
+            pinned: f.pinned,
+            leader: f.leader,
+            initial,
+            max_agents: f.max_agents,
+            max_edges: f.max_edges,
+        }
+    }
 }
 
 /// `[auxiliary]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "AuxiliaryRaw", into = "AuxiliaryRaw")]
 pub struct AuxiliaryFile {
     /// Inter-layer gain `beta >= 0` (0: no auxiliary layer).
     pub beta: f64,
     /// `"mirror"`, `"graph"` or `"explicit"`.
     pub design: String,
-    /// Initial auxiliary states (default: zeros).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Initial auxiliary states as a list (default: zeros; `None` also when
+    /// `initial_rule` is given).
     pub initial: Option<Vec<f64>>,
+    /// `initial` written as one number for every agent or as a seeded generator.
+    pub initial_rule: Option<InitialRule>,
     /// `design = "graph"`: the virtual agents' edges (or `graph`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub edges: Option<Vec<[usize; 2]>>,
     /// `design = "graph"`: a generated graph in place of `edges`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub graph: Option<Generator>,
     /// `design = "graph"`: pinning weights `w_i >= 0`, at least one positive.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<Vec<f64>>,
     /// `design = "explicit"`: `H`, rows.
-    #[serde(default, rename = "H", skip_serializing_if = "Option::is_none")]
     pub h: Option<Vec<Vec<f64>>>,
     /// `design = "explicit"`: `K`, rows.
-    #[serde(default, rename = "K", skip_serializing_if = "Option::is_none")]
     pub k: Option<Vec<Vec<f64>>>,
     /// `design = "explicit"`: `G`, rows.
-    #[serde(default, rename = "G", skip_serializing_if = "Option::is_none")]
     pub g: Option<Vec<Vec<f64>>>,
+}
+
+/// `[auxiliary]` as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AuxiliaryRaw {
+    beta: f64,
+    design: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    initial: Option<toml::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    edges: Option<Vec<[usize; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    graph: Option<Generator>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    weights: Option<Vec<f64>>,
+    #[serde(default, rename = "H", skip_serializing_if = "Option::is_none")]
+    h: Option<Vec<Vec<f64>>>,
+    #[serde(default, rename = "K", skip_serializing_if = "Option::is_none")]
+    k: Option<Vec<Vec<f64>>>,
+    #[serde(default, rename = "G", skip_serializing_if = "Option::is_none")]
+    g: Option<Vec<Vec<f64>>>,
+}
+
+impl TryFrom<AuxiliaryRaw> for AuxiliaryFile {
+    type Error = String;
+    fn try_from(r: AuxiliaryRaw) -> std::result::Result<Self, String> {
+        let (initial, initial_rule) = match r.initial {
+            Some(v) => {
+                let (list, rule) = read_initial(v)?;
+                (rule.is_none().then_some(list), rule)
+            }
+            None => (None, None),
+        };
+        Ok(AuxiliaryFile {
+            beta: r.beta,
+            design: r.design,
+            initial,
+            initial_rule,
+            edges: r.edges,
+            graph: r.graph,
+            weights: r.weights,
+            h: r.h,
+            k: r.k,
+            g: r.g,
+        })
+    }
+}
+
+impl From<AuxiliaryFile> for AuxiliaryRaw {
+    fn from(f: AuxiliaryFile) -> Self {
+        let initial = match (f.initial, f.initial_rule) {
+            (None, None) => None,
+            (list, rule) => Some(write_initial(list.unwrap_or_default(), rule)),
+        };
+        AuxiliaryRaw {
+            beta: f.beta,
+            design: f.design,
+            initial,
+            edges: f.edges,
+            graph: f.graph,
+            weights: f.weights,
+            h: f.h,
+            k: f.k,
+            g: f.g,
+        }
+    }
 }
 
 /// `[attack]`, selected by `kind`.
@@ -270,6 +561,9 @@ pub enum TriggerFile {
     Static(StaticTrigger),
     /// The dynamic trigger [event_separate].
     Dynamic(DynamicTrigger),
+    /// The dynamic trigger applied by every agent to its own state (issue 7): the keys
+    /// of `dynamic` and `split`.
+    Distributed(DistributedTrigger),
 }
 
 /// `kind = "periodic"`.
@@ -341,6 +635,102 @@ pub struct DynamicTrigger {
     pub norm: MatrixNorm,
 }
 
+/// How the distributed trigger shares the layer's constants among the agents.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Split {
+    /// `Omega_i = Omega / N`, `mu_i = mu / N`, `eta_i(0) = eta0 / N`, `nu_i(0) = nu0 / N`:
+    /// summing the agents' conditions gives the layer's, so Theorem 1 holds with the
+    /// same constants (docs/DISTRIBUTED.md).
+    #[default]
+    Equal,
+    /// `Omega_i = Omega`, `mu_i = mu`, `eta_i(0) = eta0`, `nu_i(0) = nu0`: Theorem 1 holds
+    /// with `N Omega` and `N mu`.
+    PerAgent,
+}
+
+impl Split {
+    /// Name as written in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Equal => "equal",
+            Split::PerAgent => "per-agent",
+        }
+    }
+
+    /// The factor `f` with `Omega_i = f Omega` (and the same for `mu`, `eta0`, `nu0`).
+    pub fn share(self, n: usize) -> f64 {
+        match self {
+            Split::Equal => 1.0 / n as f64,
+            Split::PerAgent => 1.0,
+        }
+    }
+}
+
+/// `kind = "distributed"`: the keys of [`DynamicTrigger`] and `split`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistributedTrigger {
+    /// `c1 > 0`.
+    pub c1: f64,
+    /// `c2 > 0`.
+    pub c2: f64,
+    /// `c3 > 0`.
+    pub c3: f64,
+    /// `sigma1 > 0`.
+    pub sigma1: f64,
+    /// `sigma2 > 0`.
+    pub sigma2: f64,
+    /// `Omega > 0` given directly (the layer's constant; see `split`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega: Option<f64>,
+    /// `mu > 0` given directly (the layer's constant; see `split`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<f64>,
+    /// `eps`, with `attack_bound`, in place of the constant that carries the attack term.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eps: Option<f64>,
+    /// `Dbar`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attack_bound: Option<f64>,
+    /// Which condition carries the attack term (default physical).
+    #[serde(default)]
+    pub attack_term: AttackTerm,
+    /// The layer's `eta(0) >= 0` (shared as `split` says).
+    #[serde(default)]
+    pub eta0: f64,
+    /// The layer's `nu(0) >= 0` (shared as `split` says).
+    #[serde(default)]
+    pub nu0: f64,
+    /// Matrix norm (default frobenius).
+    #[serde(default)]
+    pub norm: MatrixNorm,
+    /// `"equal"` (default) or `"per-agent"`.
+    #[serde(default)]
+    pub split: Split,
+}
+
+impl DistributedTrigger {
+    /// The layer-wide keys (everything but `split`).
+    pub fn layer_keys(&self) -> DynamicTrigger {
+        DynamicTrigger {
+            c1: self.c1,
+            c2: self.c2,
+            c3: self.c3,
+            sigma1: self.sigma1,
+            sigma2: self.sigma2,
+            omega: self.omega,
+            mu: self.mu,
+            eps: self.eps,
+            attack_bound: self.attack_bound,
+            attack_term: self.attack_term,
+            eta0: self.eta0,
+            nu0: self.nu0,
+            norm: self.norm,
+        }
+    }
+}
+
 /// Deserializes a section selected by `kind` so that errors name the field inside it.
 macro_rules! tagged_section {
     ($enum:ident, [$($name:literal => $variant:ident($ty:ty)),* $(,)?], [$($unit:literal => $uvariant:ident),* $(,)?]) => {
@@ -386,13 +776,14 @@ fn clean_message(m: &str) -> String {
     m.lines().next().unwrap_or("").trim().to_string()
 }
 
-tagged_section!(TriggerFile, ["periodic" => Periodic(PeriodicTrigger), "static" => Static(StaticTrigger), "dynamic" => Dynamic(DynamicTrigger)], ["continuous" => Continuous]);
+tagged_section!(TriggerFile, ["periodic" => Periodic(PeriodicTrigger), "static" => Static(StaticTrigger), "dynamic" => Dynamic(DynamicTrigger), "distributed" => Distributed(DistributedTrigger)], ["continuous" => Continuous]);
 tagged_section!(DynamicsFile, ["unicycle" => Unicycle(UnicycleFile)], ["single-integrator" => SingleIntegrator]);
 tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack)], ["none" => None]);
 
 /// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
 /// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events = 1000000`,
-/// `min_interval = 1e-9`, `divergence_limit = 1e8`. `rtol`/`atol` apply to the adaptive
+/// `min_interval = 1e-9`, `divergence_limit = 1e8`, `event_rtol = 1e-6`,
+/// `max_steps = 1e9`, `max_wall_s = 86400`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
 /// method and `dt` to Euler; a file may keep both, so that `--set solver.method=euler`
 /// switches methods without editing it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -422,6 +813,19 @@ pub struct SolverFile {
     /// Stop when a state's magnitude exceeds this.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub divergence_limit: Option<f64>,
+    /// Event accuracy relative to the threshold (adaptive), in (0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub event_rtol: Option<f64>,
+    /// Stop after this many steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u64>,
+    /// Stop after this much wall-clock time, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_s: Option<f64>,
+    /// Per-agent events in adaptive mode: `"exact"`, `"batched"` or `"auto"` (default:
+    /// exact up to 64 agents, batched above).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent_events: Option<String>,
 }
 
 fn default_method() -> String {
@@ -439,6 +843,10 @@ impl Default for SolverFile {
             max_events: None,
             min_interval: None,
             divergence_limit: None,
+            event_rtol: None,
+            max_steps: None,
+            max_wall_s: None,
+            agent_events: None,
         }
     }
 }
@@ -493,6 +901,10 @@ pub enum TriggerParams {
         attack_bound: Option<f64>,
         /// Which condition carries the attack term.
         attack_term: AttackTerm,
+        /// `Some` for the distributed (per-agent) rule: how the constants are shared.
+        /// `omega`, `mu` above are then the layer's constants.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        split: Option<Split>,
     },
 }
 
@@ -539,6 +951,8 @@ pub struct Scenario {
     pub solver: SolverConfig,
     /// What the run records (`[output]`).
     pub output: crate::sim::Recording,
+    /// `[network]` as written, for the networked runtime (which validates its keys).
+    pub network: Option<toml::Table>,
     /// The file it came from (after overrides).
     pub file: ScenarioFile,
 }
@@ -618,11 +1032,15 @@ fn unused(field: &str, present: bool, when: &str) -> Result<()> {
     }
 }
 
+/// The physical layer's agents as the file gives them, checked against the size limit
+/// before anything of that size is allocated, and against the number of initial values.
 fn layer_graph(
     edges: &Option<Vec<[usize; 2]>>,
     agents: Option<usize>,
     graph: &Option<Generator>,
     section: &str,
+    limits: &Limits,
+    initial_len: Option<usize>,
 ) -> Result<Graph> {
     match (edges, graph) {
         (Some(_), Some(_)) => Err(Error::invalid(
@@ -636,13 +1054,105 @@ fn layer_graph(
             "an edge list like [[1, 2], [2, 3]] or a generator like graph = { kind = \"ring\", agents = 8 }",
         )),
         (Some(e), None) => {
+            let field = format!("{section}.edges");
+            if let Some(n) = agents {
+                limits.check_agents(&format!("{section}.agents"), n)?;
+            }
+            // The largest agent named, and the first edge that names it.
+            let widest = e.iter().max_by_key(|[a, b]| (*a).max(*b)).copied();
+            if let Some([a, b]) = widest {
+                let named = a.max(b);
+                if named > limits.max_agents && agents.map_or(true, |n| named <= n) {
+                    return Err(Error::invalid(
+                        &field,
+                        format!("[{a}, {b}]"),
+                        format!(
+                            "agents numbered at most {}, the limit `physical.max_agents` (edge [{a}, {b}] names agent {named}; raise the limit to allow more agents)",
+                            limits.max_agents
+                        ),
+                    ));
+                }
+                if let (None, Some(m)) = (agents, initial_len) {
+                    if named > m && m > 0 {
+                        return Err(Error::EdgeBeyondAgents {
+                            field,
+                            a,
+                            b,
+                            agent: named,
+                            n: m,
+                            initial: format!("{section}.initial"),
+                            agents_key: format!("{section}.agents"),
+                        });
+                    }
+                }
+            }
             let n = agents.unwrap_or_else(|| e.iter().flatten().copied().max().unwrap_or(0));
-            Graph::from_edges(n, e, &format!("{section}.edges"))
+            Graph::from_edges(n, e, &field)
         }
         (None, Some(g)) => {
             unused(&format!("{section}.agents"), agents.is_some(), "with `edges`")?;
-            Graph::generate(g, &format!("{section}.graph"))
+            Graph::generate_within(g, &format!("{section}.graph"), limits)
         }
+    }
+}
+
+/// The initial states of one layer: a list (`list`), one number for every agent, or the
+/// uniform generator. `missing` describes what to say when there is none.
+fn initial_values(
+    field: &str,
+    list: Option<&[f64]>,
+    rule: Option<&InitialRule>,
+    n: usize,
+) -> Result<Vec<f64>> {
+    match (rule, list) {
+        (Some(InitialRule::Scalar(v)), _) => Ok(vec![finite(field, *v)?; n]),
+        (Some(InitialRule::Uniform { low, high, seed }), _) => {
+            let low = finite(&format!("{field}.low"), *low)?;
+            let high = finite(&format!("{field}.high"), *high)?;
+            if !(low <= high) || !(high - low).is_finite() {
+                return Err(Error::invalid(
+                    format!("{field}.high"),
+                    high,
+                    format!("a number >= low = {low} (with a finite high - low)"),
+                ));
+            }
+            let mut rng = crate::rng::SplitMix64::new(*seed);
+            Ok((0..n).map(|_| low + (high - low) * rng.next_f64()).collect())
+        }
+        (None, Some(v)) if !v.is_empty() => vector(field, v, n),
+        (None, _) => Err(Error::invalid(
+            field,
+            "(missing)",
+            format!("{n} values, one per agent: {INITIAL_FORMS}"),
+        )),
+    }
+}
+
+/// Fails unless `v^2` is finite: the theory squares every attack value and bound.
+fn square_finite(field: &str, v: f64) -> Result<f64> {
+    let v = finite(field, v)?;
+    if (v * v).is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::invalid(
+            field,
+            v,
+            "a number whose square is finite (|value| < 1.3e154): the bounds use its square",
+        ))
+    }
+}
+
+/// Fails unless the vector's squared norm is finite (computed without overflow).
+fn norm_square_finite(field: &str, v: &[f64]) -> Result<()> {
+    let norm = crate::linalg::scaled_norm(v);
+    if (norm * norm).is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("a vector of norm {norm:.3e}"),
+            "values whose norm squared is finite (||v|| < 1.3e154): the bounds and ||d|| use it",
+        ))
     }
 }
 
@@ -669,23 +1179,54 @@ impl Scenario {
             .unwrap_or_else(|| default_name.to_string());
         let t_end = positive("t_end", file.t_end)?;
         let p = &file.physical;
-        let graph = layer_graph(&p.edges, p.agents, &p.graph, "physical")?;
+        let limits = Limits {
+            max_agents: match p.max_agents {
+                Some(0) => return Err(Error::invalid("physical.max_agents", 0, "a positive count")),
+                Some(m) => m,
+                None => crate::graph::MAX_AGENTS,
+            },
+            max_edges: match p.max_edges {
+                Some(0) => return Err(Error::invalid("physical.max_edges", 0, "a positive count")),
+                Some(m) => m,
+                None => crate::graph::MAX_EDGES,
+            },
+        };
+        let initial_len = (p.initial_rule.is_none()).then_some(p.initial.len());
+        let graph = layer_graph(&p.edges, p.agents, &p.graph, "physical", &limits, initial_len)?;
         graph.require_connected(if p.graph.is_some() {
             "physical.graph"
         } else {
             "physical.edges"
         })?;
         let n = graph.len();
-        let b = DVector::from_vec(pinned_vector(n, &p.pinned, "physical.pinned")?);
-        let leader = finite("physical.leader", p.leader)?;
-        let initial_x = vector("physical.initial", &p.initial, n)?;
-        let a = pinned_system_matrix(&graph.laplacian(), &b);
+        let b_vec = pinned_vector(n, &p.pinned, "physical.pinned")?;
+        let leader = square_finite("physical.leader", p.leader)?;
+        let initial_x = initial_values(
+            "physical.initial",
+            Some(&p.initial),
+            p.initial_rule.as_ref(),
+            n,
+        )?;
+        let sparse = n > DENSE_MAX;
+        let (a_dense, a_csr) = if sparse {
+            (None, pinned_system_csr(&graph.laplacian_csr(), &b_vec))
+        } else {
+            let a = pinned_system_matrix(&graph.laplacian(), &DVector::from_vec(b_vec.clone()));
+            let c = crate::linalg::csr(&a);
+            (Some(a), c)
+        };
+        let b = DVector::from_vec(b_vec.clone());
 
         let aux = &file.auxiliary;
-        let beta = non_negative("auxiliary.beta", aux.beta)?;
-        let initial_z = match &aux.initial {
-            Some(z) => vector("auxiliary.initial", z, n)?,
-            None => vec![0.0; n],
+        let beta = square_finite("auxiliary.beta", non_negative("auxiliary.beta", aux.beta)?)?;
+        let initial_z = match (&aux.initial, &aux.initial_rule) {
+            (None, None) => vec![0.0; n],
+            (list, rule) => initial_values(
+                "auxiliary.initial",
+                list.as_deref().or(Some(&[])),
+                rule.as_ref(),
+                n,
+            )?,
         };
         let design = match aux.design.as_str() {
             "mirror" => {
@@ -703,7 +1244,10 @@ impl Scenario {
                         &format!("with design = \"{design}\""),
                     )?;
                 }
-                LayerDesign::mirror(a.clone(), b.clone())?
+                match &a_dense {
+                    Some(a) => LayerDesign::mirror(a.clone(), b.clone())?,
+                    None => LayerDesign::mirror_sparse(a_csr.clone(), b_vec.clone())?,
+                }
             }
             "graph" => {
                 for (k, present) in [
@@ -718,7 +1262,7 @@ impl Scenario {
                     )?;
                 }
                 let agents = if aux.graph.is_some() { None } else { Some(n) };
-                let gz = layer_graph(&aux.edges, agents, &aux.graph, "auxiliary")?;
+                let gz = layer_graph(&aux.edges, agents, &aux.graph, "auxiliary", &limits, None)?;
                 if gz.len() != n {
                     return Err(Error::invalid(
                         "auxiliary.graph",
@@ -742,11 +1286,28 @@ impl Scenario {
                 if w.iter().any(|&v| v < 0.0) || w.iter().all(|&v| v == 0.0) {
                     return Err(Error::invalid(
                         "auxiliary.weights",
-                        format!("{w:?}"),
+                        if n <= 20 {
+                            format!("{w:?}")
+                        } else {
+                            "(a list)".to_string()
+                        },
                         "weights >= 0 with at least one positive",
                     ));
                 }
-                LayerDesign::graph(a.clone(), b.clone(), &gz.laplacian(), &DVector::from_vec(w))?
+                norm_square_finite("auxiliary.weights", &w)?;
+                match &a_dense {
+                    Some(a) => LayerDesign::graph(
+                        a.clone(),
+                        b.clone(),
+                        &gz.laplacian(),
+                        &DVector::from_vec(w),
+                    )?,
+                    None => LayerDesign::graph_sparse(
+                        a_csr.clone(),
+                        b_vec.clone(),
+                        pinned_system_csr(&gz.laplacian_csr(), &w),
+                    )?,
+                }
             }
             "explicit" => {
                 for (k, present) in [
@@ -770,13 +1331,12 @@ impl Scenario {
                     })?;
                     matrix(&format!("auxiliary.{key}"), rows, n)
                 };
-                LayerDesign::explicit(
-                    a.clone(),
-                    b.clone(),
-                    get("H", &aux.h)?,
-                    get("K", &aux.k)?,
-                    get("G", &aux.g)?,
-                )?
+                let (h, k, g) = (get("H", &aux.h)?, get("K", &aux.k)?, get("G", &aux.g)?);
+                let a = match &a_dense {
+                    Some(a) => a.clone(),
+                    None => pinned_system_matrix(&graph.laplacian(), &b),
+                };
+                LayerDesign::explicit(a, b.clone(), h, k, g)?
             }
             other => {
                 return Err(Error::invalid(
@@ -786,12 +1346,14 @@ impl Scenario {
                 ));
             }
         };
+        drop(a_dense);
 
-        let attack = build_attack(&file.attack, &graph, &a, b.as_slice(), leader)?;
+        let attack = build_attack(&file.attack, &graph, &design.sparse.a, &b_vec, leader)?;
         let (trigger, trigger_params, norm, eta0, nu0) =
-            build_trigger(&file.trigger, &design, beta)?;
-        let norms = design.norms(norm);
-        let solver = build_solver(&file.solver, t_end)?;
+            build_trigger(&file.trigger, &design, beta, &aux.design)?;
+        let norms = design.try_norms(norm)?;
+        let solver = build_solver(&file.solver, file.output.record_dt, t_end, n)?;
+        let output = build_output(&file.output, n)?;
         let robots = match &file.dynamics {
             DynamicsFile::SingleIntegrator => None,
             DynamicsFile::Unicycle(u) => Some(build_unicycle(u, n)?),
@@ -821,7 +1383,8 @@ impl Scenario {
             robots,
             hardware,
             solver,
-            output: crate::sim::Recording::default(),
+            output,
+            network: file.network.clone(),
             file,
         })
     }
@@ -831,16 +1394,37 @@ impl Scenario {
         self.graph.len()
     }
 
-    /// The consensus law of both layers as the agent core sees it (sparse rows).
+    /// The distributed trigger's split, when the trigger is distributed.
+    pub fn split(&self) -> Option<Split> {
+        match &self.trigger_params {
+            TriggerParams::Dynamic { split, .. } => *split,
+            _ => None,
+        }
+    }
+
+    /// Initial internal variables `(eta, nu)` of one channel owner: the layer's `(eta0,
+    /// nu0)` for a layer-wide rule; each agent's for the distributed rule (`eta0 / N`,
+    /// `nu0 / N` with `split = "equal"`, `eta0`, `nu0` with `"per-agent"`).
+    pub fn internal_initial(&self) -> (f64, f64) {
+        match self.split() {
+            Some(split) => {
+                let f = split.share(self.agents());
+                (self.eta0 * f, self.nu0 * f)
+            }
+            None => (self.eta0, self.nu0),
+        }
+    }
+
+    /// The consensus law of both layers as the agent core sees it (sparse rows, at every
+    /// size: no dense matrix is made).
     pub fn law(&self) -> auxlayer_core::ConsensusLaw {
-        let csr = crate::linalg::csr;
-        let d = &self.design;
+        let d = &self.design.sparse;
         auxlayer_core::ConsensusLaw::new(
-            csr(&d.a),
-            csr(&d.h),
-            csr(&d.k),
-            csr(&d.g),
-            d.b.iter().copied().collect(),
+            d.a.clone(),
+            d.h.clone(),
+            d.k.clone(),
+            d.g.clone(),
+            self.design.b.iter().copied().collect(),
             self.beta,
             self.leader,
         )
@@ -850,7 +1434,7 @@ impl Scenario {
 fn build_attack(
     f: &AttackFile,
     graph: &Graph,
-    a: &DMatrix<f64>,
+    a: &auxlayer_core::Csr,
     b: &[f64],
     x0: f64,
 ) -> Result<Box<dyn Attack>> {
@@ -858,23 +1442,29 @@ fn build_attack(
     Ok(match f {
         AttackFile::None => Box::new(attack::NoAttack),
         AttackFile::Offset(OffsetAttack { target }) => Box::new(attack::Offset::new(
-            &crate::linalg::csr(a),
+            a,
             b,
             x0,
-            finite("attack.target", *target)?,
+            square_finite("attack.target", *target)?,
         )),
-        AttackFile::Constant(ConstantAttack { d }) => Box::new(attack::Constant {
-            d: vector("attack.d", d, n)?,
-        }),
+        AttackFile::Constant(ConstantAttack { d }) => {
+            let d = vector("attack.d", d, n)?;
+            norm_square_finite("attack.d", &d)?;
+            Box::new(attack::Constant { d })
+        }
         AttackFile::Sinusoid(SinusoidAttack {
             amplitude,
             frequency,
             phase,
-        }) => Box::new(attack::Sinusoid {
-            amplitude: vector("attack.amplitude", amplitude, n)?,
-            frequency: vector("attack.frequency", frequency, n)?,
-            phase: vector("attack.phase", phase, n)?,
-        }),
+        }) => {
+            let amplitude = vector("attack.amplitude", amplitude, n)?;
+            norm_square_finite("attack.amplitude", &amplitude)?;
+            Box::new(attack::Sinusoid {
+                amplitude,
+                frequency: vector("attack.frequency", frequency, n)?,
+                phase: vector("attack.phase", phase, n)?,
+            })
+        }
         AttackFile::Links(LinksAttack { links }) => {
             let mut out = Vec::with_capacity(links.len());
             for (k, l) in links.iter().enumerate() {
@@ -894,12 +1484,14 @@ fn build_attack(
                 out.push(LinkInjection {
                     from: l.from - 1,
                     to: l.to - 1,
-                    bias: finite(&format!("{field}.bias"), l.bias)?,
-                    amplitude: finite(&format!("{field}.amplitude"), l.amplitude)?,
+                    bias: square_finite(&format!("{field}.bias"), l.bias)?,
+                    amplitude: square_finite(&format!("{field}.amplitude"), l.amplitude)?,
                     frequency: finite(&format!("{field}.frequency"), l.frequency)?,
                     phase: finite(&format!("{field}.phase"), l.phase)?,
                 });
             }
+            let sizes: Vec<f64> = out.iter().map(|l| l.bias.abs() + l.amplitude.abs()).collect();
+            norm_square_finite("attack.links", &sizes)?;
             Box::new(attack::Links { links: out })
         }
         AttackFile::BoundedRandom(BoundedRandomAttack {
@@ -907,7 +1499,7 @@ fn build_attack(
             period,
             seed,
         }) => Box::new(attack::BoundedRandom {
-            bound: non_negative("attack.bound", *bound)?,
+            bound: square_finite("attack.bound", non_negative("attack.bound", *bound)?)?,
             period: positive("attack.period", *period)?,
             seed: *seed,
         }),
@@ -916,7 +1508,52 @@ fn build_attack(
 
 type BuiltTrigger = (RuleKind, TriggerParams, MatrixNorm, f64, f64);
 
-fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<BuiltTrigger> {
+/// The scenario key a design's norms come from (for messages about non-finite norms).
+fn design_key(design: &str, which: &str) -> String {
+    match design {
+        "graph" => "auxiliary.weights".to_string(),
+        "explicit" => format!("auxiliary.{which}"),
+        _ => "physical.edges".to_string(),
+    }
+}
+
+/// The design's norms in `norm`, each with a finite square (the thresholds use squares).
+fn finite_norms(design: &LayerDesign, norm: MatrixNorm, design_name: &str) -> Result<DesignNorms> {
+    let nm = design.try_norms(norm)?;
+    for (name, which, v) in [
+        ("||P_x||", "K", nm.px),
+        ("||P_x K||", "K", nm.px_k),
+        ("||P_z G||", "G", nm.pz_g),
+    ] {
+        if !(v * v).is_finite() {
+            return Err(Error::invalid(
+                design_key(design_name, which),
+                "(the design it gives)",
+                format!(
+                    "a design whose {} norm {name} has a finite square (it is {v:.3e}): the trigger thresholds divide by it",
+                    norm.name()
+                ),
+            ));
+        }
+    }
+    for (name, v) in [("lmin(Q_x)", design.lmin_qx), ("lmin(Q_z)", design.lmin_qz)] {
+        if !v.is_finite() {
+            return Err(Error::invalid(
+                design_key(design_name, "H"),
+                "(the design it gives)",
+                format!("a design with a finite {name} (it is {v})"),
+            ));
+        }
+    }
+    Ok(nm)
+}
+
+fn build_trigger(
+    f: &TriggerFile,
+    design: &LayerDesign,
+    beta: f64,
+    design_name: &str,
+) -> Result<BuiltTrigger> {
     Ok(match f {
         TriggerFile::Continuous => (
             RuleKind::Continuous(trigger::Continuous),
@@ -954,8 +1591,11 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
                 return Err(Error::invalid("trigger.kappa", kappa, "a number in (0, 1)"));
             }
             let eps = positive("trigger.eps", *eps)?;
-            let dbar = non_negative("trigger.attack_bound", *attack_bound)?;
-            let nm = design.norms(*norm);
+            let dbar = square_finite(
+                "trigger.attack_bound",
+                non_negative("trigger.attack_bound", *attack_bound)?,
+            )?;
+            let nm = finite_norms(design, *norm, design_name)?;
             let attack_term = nm.px * nm.px * dbar * dbar / c3;
             let omega = eps - attack_term;
             if !(omega > 0.0) {
@@ -986,124 +1626,149 @@ fn build_trigger(f: &TriggerFile, design: &LayerDesign, beta: f64) -> Result<Bui
             };
             (RuleKind::Static(t), p, *norm, 0.0, 0.0)
         }
-        TriggerFile::Dynamic(DynamicTrigger {
-            c1,
-            c2,
-            c3,
-            sigma1,
-            sigma2,
-            omega,
-            mu,
-            eps,
-            attack_bound,
-            attack_term,
-            eta0,
-            nu0,
-            norm,
-        }) => {
-            let (c1, c2, c3) = (
-                positive("trigger.c1", *c1)?,
-                positive("trigger.c2", *c2)?,
-                positive("trigger.c3", *c3)?,
-            );
-            let (sigma1, sigma2) = (
-                positive("trigger.sigma1", *sigma1)?,
-                positive("trigger.sigma2", *sigma2)?,
-            );
-            let eta0 = non_negative("trigger.eta0", *eta0)?;
-            let nu0 = non_negative("trigger.nu0", *nu0)?;
-            let nm = design.norms(*norm);
-            // The constant that carries the attack term: from eps and attack_bound, or given.
-            let (carrier, free) = match attack_term {
-                AttackTerm::Physical => (("omega", *omega), ("mu", *mu)),
-                AttackTerm::Auxiliary => (("mu", *mu), ("omega", *omega)),
-            };
-            let free_value = positive(
-                &format!("trigger.{}", free.0),
-                free.1.ok_or_else(|| {
-                    Error::invalid(
-                        format!("trigger.{}", free.0),
-                        "(missing)",
-                        "a positive number",
-                    )
-                })?,
-            )?;
-            let (carrier_value, eps_v, dbar_v) = match (carrier.1, eps, attack_bound) {
-                (Some(v), None, None) => (positive(&format!("trigger.{}", carrier.0), v)?, None, None),
-                (Some(v), Some(e), None) => {
-                    // eps stated beside the constant (as the paper does): used for the
-                    // ellipse and checked against the observed attack, not for the threshold.
-                    let v = positive(&format!("trigger.{}", carrier.0), v)?;
-                    let e = positive("trigger.eps", *e)?;
-                    if v > e {
-                        return Err(Error::invalid(
-                            format!("trigger.{}", carrier.0),
-                            v,
-                            format!("a value <= eps = {e}, since {} = eps - ||P_x||^2 Dbar^2 / c3", carrier.0),
-                        ));
-                    }
-                    (v, Some(e), None)
-                }
-                (None, Some(e), Some(d)) => {
-                    let e = positive("trigger.eps", *e)?;
-                    let d = non_negative("trigger.attack_bound", *d)?;
-                    let v = e - nm.px * nm.px * d * d / c3;
-                    if !(v > 0.0) {
-                        return Err(Error::invalid(
-                            "trigger.eps",
-                            e,
-                            format!(
-                                "eps > ||P_x||^2 Dbar^2 / c3 = {:.6} (with attack_bound = {d}, c3 = {c3}), so that {} = eps - ||P_x||^2 Dbar^2 / c3 > 0",
-                                nm.px * nm.px * d * d / c3,
-                                carrier.0
-                            ),
-                        ));
-                    }
-                    (v, Some(e), Some(d))
-                }
-                (None, None, None) => {
-                    return Err(Error::invalid(
-                        format!("trigger.{}", carrier.0),
-                        "(missing)",
-                        format!("either `{}` or both `eps` and `attack_bound`", carrier.0),
-                    ))
-                }
-                _ => {
-                    return Err(Error::invalid(
-                        format!("trigger.{}", carrier.0),
-                        "(given together with attack_bound, or attack_bound/eps alone)",
-                        format!("`{c}` alone, `{c}` with `eps` (stated for the bounds), or both `eps` and `attack_bound` in place of `{c}`", c = carrier.0),
-                    ))
-                }
-            };
-            let (omega_v, mu_v) = match attack_term {
-                AttackTerm::Physical => (carrier_value, free_value),
-                AttackTerm::Auxiliary => (free_value, carrier_value),
-            };
-            let t = trigger::Dynamic {
-                alpha_x: c2 / (beta * nm.pz_g * nm.pz_g + sigma1 * c2),
-                alpha_z: c1 / (beta * nm.px_k * nm.px_k + sigma2 * c1),
-                omega: omega_v,
-                mu: mu_v,
-                sigma1,
-                sigma2,
-                scope: Scope::Layer,
-            };
-            let p = TriggerParams::Dynamic {
-                c1,
-                c2,
-                c3,
-                sigma1,
-                sigma2,
-                omega: omega_v,
-                mu: mu_v,
-                eps: eps_v,
-                attack_bound: dbar_v,
-                attack_term: *attack_term,
-            };
-            (RuleKind::Dynamic(t), p, *norm, eta0, nu0)
+        TriggerFile::Dynamic(d) => dynamic_rule(d, None, design, beta, design_name)?,
+        TriggerFile::Distributed(d) => {
+            dynamic_rule(&d.layer_keys(), Some(d.split), design, beta, design_name)?
         }
     })
+}
+
+/// The dynamic rule of one layer (`split = None`) or of every agent (`Some(split)`).
+fn dynamic_rule(
+    f: &DynamicTrigger,
+    split: Option<Split>,
+    design: &LayerDesign,
+    beta: f64,
+    design_name: &str,
+) -> Result<BuiltTrigger> {
+    let DynamicTrigger {
+        c1,
+        c2,
+        c3,
+        sigma1,
+        sigma2,
+        omega,
+        mu,
+        eps,
+        attack_bound,
+        attack_term,
+        eta0,
+        nu0,
+        norm,
+    } = f;
+    let (c1, c2, c3) = (
+        positive("trigger.c1", *c1)?,
+        positive("trigger.c2", *c2)?,
+        positive("trigger.c3", *c3)?,
+    );
+    let (sigma1, sigma2) = (
+        positive("trigger.sigma1", *sigma1)?,
+        positive("trigger.sigma2", *sigma2)?,
+    );
+    let eta0 = non_negative("trigger.eta0", *eta0)?;
+    let nu0 = non_negative("trigger.nu0", *nu0)?;
+    let nm = finite_norms(design, *norm, design_name)?;
+    // The constant that carries the attack term: from eps and attack_bound, or given.
+    let (carrier, free) = match attack_term {
+        AttackTerm::Physical => (("omega", *omega), ("mu", *mu)),
+        AttackTerm::Auxiliary => (("mu", *mu), ("omega", *omega)),
+    };
+    let free_value = positive(
+        &format!("trigger.{}", free.0),
+        free.1.ok_or_else(|| {
+            Error::invalid(
+                format!("trigger.{}", free.0),
+                "(missing)",
+                "a positive number",
+            )
+        })?,
+    )?;
+    let (carrier_value, eps_v, dbar_v) = match (carrier.1, eps, attack_bound) {
+        (Some(v), None, None) => (positive(&format!("trigger.{}", carrier.0), v)?, None, None),
+        (Some(v), Some(e), None) => {
+            // eps stated beside the constant (as the paper does): used for the
+            // ellipse and checked against the observed attack, not for the threshold.
+            let v = positive(&format!("trigger.{}", carrier.0), v)?;
+            let e = positive("trigger.eps", *e)?;
+            if v > e {
+                return Err(Error::invalid(
+                    format!("trigger.{}", carrier.0),
+                    v,
+                    format!(
+                        "a value <= eps = {e}, since {} = eps - ||P_x||^2 Dbar^2 / c3",
+                        carrier.0
+                    ),
+                ));
+            }
+            (v, Some(e), None)
+        }
+        (None, Some(e), Some(d)) => {
+            let e = positive("trigger.eps", *e)?;
+            let d = square_finite(
+                "trigger.attack_bound",
+                non_negative("trigger.attack_bound", *d)?,
+            )?;
+            let v = e - nm.px * nm.px * d * d / c3;
+            if !(v > 0.0) {
+                return Err(Error::invalid(
+                    "trigger.eps",
+                    e,
+                    format!(
+                        "eps > ||P_x||^2 Dbar^2 / c3 = {:.6} (with attack_bound = {d}, c3 = {c3}), so that {} = eps - ||P_x||^2 Dbar^2 / c3 > 0",
+                        nm.px * nm.px * d * d / c3,
+                        carrier.0
+                    ),
+                ));
+            }
+            (v, Some(e), Some(d))
+        }
+        (None, None, None) => {
+            return Err(Error::invalid(
+                format!("trigger.{}", carrier.0),
+                "(missing)",
+                format!("either `{}` or both `eps` and `attack_bound`", carrier.0),
+            ))
+        }
+        _ => {
+            return Err(Error::invalid(
+                format!("trigger.{}", carrier.0),
+                "(given together with attack_bound, or attack_bound/eps alone)",
+                format!("`{c}` alone, `{c}` with `eps` (stated for the bounds), or both `eps` and `attack_bound` in place of `{c}`", c = carrier.0),
+            ))
+        }
+    };
+    let (omega_v, mu_v) = match attack_term {
+        AttackTerm::Physical => (carrier_value, free_value),
+        AttackTerm::Auxiliary => (free_value, carrier_value),
+    };
+    let share = split.map_or(1.0, |s| s.share(design.len()));
+    let t = trigger::Dynamic {
+        alpha_x: c2 / (beta * nm.pz_g * nm.pz_g + sigma1 * c2),
+        alpha_z: c1 / (beta * nm.px_k * nm.px_k + sigma2 * c1),
+        omega: omega_v * share,
+        mu: mu_v * share,
+        sigma1,
+        sigma2,
+        scope: if split.is_some() {
+            Scope::Agent
+        } else {
+            Scope::Layer
+        },
+    };
+    let p = TriggerParams::Dynamic {
+        c1,
+        c2,
+        c3,
+        sigma1,
+        sigma2,
+        omega: omega_v,
+        mu: mu_v,
+        eps: eps_v,
+        attack_bound: dbar_v,
+        attack_term: *attack_term,
+        split,
+    };
+    Ok((RuleKind::Dynamic(t), p, *norm, eta0, nu0))
 }
 
 fn build_unicycle(f: &UnicycleFile, n: usize) -> Result<Unicycle> {
@@ -1163,9 +1828,29 @@ fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
             "hardware.controller_rate as well: the noise is drawn once per controller cycle",
         ));
     }
+    let events_at_ticks = match f.events.as_deref() {
+        None | Some("continuous") => false,
+        Some("ticks") => {
+            if controller_period.is_none() {
+                return Err(Error::invalid(
+                    "hardware.events",
+                    "\"ticks\"",
+                    "hardware.controller_rate as well: the rules are checked at the controller's ticks",
+                ));
+            }
+            true
+        }
+        Some(other) => {
+            return Err(Error::invalid(
+                "hardware.events",
+                format!("\"{other}\""),
+                "\"continuous\" (the rules are monitored continuously) or \"ticks\" (checked at the controller's ticks)",
+            ))
+        }
+    };
     Ok(Hardware {
         controller_period,
-        events_at_ticks: false,
+        events_at_ticks,
         noise_std,
         noise_seed: f.noise_seed.unwrap_or(0),
         delay: {
@@ -1182,7 +1867,58 @@ fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
     })
 }
 
-fn build_solver(f: &SolverFile, t_end: f64) -> Result<SolverConfig> {
+/// Agents up to which `agent_events = "auto"` processes per-agent events exactly.
+pub const AGENT_EVENTS_EXACT_MAX: usize = 64;
+
+fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
+    let defaults = Recording::default();
+    let agents = match &f.agents {
+        None => None,
+        Some(list) => {
+            if list.is_empty() {
+                return Err(Error::invalid(
+                    "output.agents",
+                    "[]",
+                    "at least one agent (numbered from 1), or no key to record every agent",
+                ));
+            }
+            let mut seen = vec![false; n];
+            let mut out = Vec::with_capacity(list.len());
+            for &a in list {
+                if a == 0 || a > n {
+                    return Err(Error::AgentOutOfRange {
+                        field: "output.agents".into(),
+                        agent: a,
+                        n,
+                    });
+                }
+                if seen[a - 1] {
+                    return Err(Error::invalid("output.agents", a, "each agent listed once"));
+                }
+                seen[a - 1] = true;
+                out.push(a - 1);
+            }
+            Some(out)
+        }
+    };
+    let max_bytes = f.max_bytes.unwrap_or(defaults.max_bytes);
+    if max_bytes == 0 {
+        return Err(Error::invalid("output.max_bytes", 0, "a positive size in bytes"));
+    }
+    Ok(Recording {
+        record_events: f.record_events.unwrap_or(defaults.record_events),
+        agents,
+        events: f.events.unwrap_or(defaults.events),
+        max_bytes,
+    })
+}
+
+fn build_solver(
+    f: &SolverFile,
+    output_record_dt: Option<f64>,
+    t_end: f64,
+    n: usize,
+) -> Result<SolverConfig> {
     let method = match f.method.as_str() {
         "adaptive" => {
             let rtol = positive("solver.rtol", f.rtol.unwrap_or(1e-10))?;
@@ -1222,13 +1958,24 @@ fn build_solver(f: &SolverFile, t_end: f64) -> Result<SolverConfig> {
             ))
         }
     };
-    let record_dt = positive("solver.record_dt", f.record_dt.unwrap_or(0.01))?;
+    let (record_key, record_dt) = match (f.record_dt, output_record_dt) {
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(
+                "output.record_dt",
+                "(given with solver.record_dt)",
+                "record_dt in one place: [output] or [solver], not both",
+            ))
+        }
+        (None, Some(v)) => ("output.record_dt", v),
+        (v, None) => ("solver.record_dt", v.unwrap_or(0.01)),
+    };
+    let record_dt = positive(record_key, record_dt)?;
     if t_end / record_dt > 1e7 {
         return Err(Error::invalid(
-            "solver.record_dt",
+            record_key,
             record_dt,
             format!(
-                "at most 1e7 recorded rows over t_end = {t_end} (t_end / record_dt = {:.3e}): raise solver.record_dt or shorten t_end",
+                "at most 1e7 recorded rows over t_end = {t_end} (t_end / record_dt = {:.3e}): raise {record_key} or shorten t_end",
                 t_end / record_dt
             ),
         ));
@@ -1243,10 +1990,35 @@ fn build_solver(f: &SolverFile, t_end: f64) -> Result<SolverConfig> {
         max_events,
         min_interval: non_negative("solver.min_interval", f.min_interval.unwrap_or(1e-9))?,
         divergence_limit: positive("solver.divergence_limit", f.divergence_limit.unwrap_or(1e8))?,
-        event_rtol: 1e-6,
-        max_steps: 1_000_000_000,
-        max_wall_s: 86_400.0,
-        agent_events: crate::sim::AgentEvents::Exact,
+        event_rtol: {
+            let v = positive("solver.event_rtol", f.event_rtol.unwrap_or(1e-6))?;
+            if v >= 1.0 {
+                return Err(Error::invalid(
+                    "solver.event_rtol",
+                    v,
+                    "a relative accuracy in (0, 1)",
+                ));
+            }
+            v
+        },
+        max_steps: match f.max_steps.unwrap_or(1_000_000_000) {
+            0 => return Err(Error::invalid("solver.max_steps", 0, "a positive count")),
+            v => v,
+        },
+        max_wall_s: positive("solver.max_wall_s", f.max_wall_s.unwrap_or(86_400.0))?,
+        agent_events: match f.agent_events.as_deref().unwrap_or("auto") {
+            "exact" => AgentEvents::Exact,
+            "batched" => AgentEvents::Batched,
+            "auto" if n <= AGENT_EVENTS_EXACT_MAX => AgentEvents::Exact,
+            "auto" => AgentEvents::Batched,
+            other => {
+                return Err(Error::invalid(
+                    "solver.agent_events",
+                    format!("\"{other}\""),
+                    format!("\"exact\", \"batched\" or \"auto\" (exact up to {AGENT_EVENTS_EXACT_MAX} agents, batched above)"),
+                ))
+            }
+        },
     })
 }
 

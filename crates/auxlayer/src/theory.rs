@@ -3,8 +3,40 @@
 //! (Assumption 1), the consensus ellipse of Theorem 1 and the MIET bounds of Theorem 2 and
 //! of the appendix.
 
-use crate::scenario::{AttackTerm, Scenario, TriggerParams};
+use crate::scenario::{AttackTerm, Scenario, Split, TriggerParams};
 use serde::Serialize;
+
+/// Where the distributed rule's claim is derived.
+pub const DISTRIBUTED_PROOF: &str = "docs/DISTRIBUTED.md";
+
+/// The constants Theorem 1 holds with, for the layer: `(Omega, mu, eps)`. For the
+/// layer-wide dynamic rule and the distributed rule with `split = "equal"` they are the
+/// file's; with `split = "per-agent"` the agents' conditions sum to the layer's with
+/// `N Omega` and `N mu` (and `eps` grows by `(N - 1)` times the constant that carries the
+/// attack term). `None` for other triggers.
+pub fn layer_constants(sc: &Scenario) -> Option<(f64, f64, Option<f64>)> {
+    match &sc.trigger_params {
+        TriggerParams::Dynamic {
+            omega,
+            mu,
+            eps,
+            attack_term,
+            split,
+            ..
+        } => Some(match split {
+            Some(Split::PerAgent) => {
+                let n = sc.agents() as f64;
+                let carrier = match attack_term {
+                    AttackTerm::Physical => *omega,
+                    AttackTerm::Auxiliary => *mu,
+                };
+                (n * omega, n * mu, eps.map(|e| e + (n - 1.0) * carrier))
+            }
+            _ => (*omega, *mu, *eps),
+        }),
+        _ => None,
+    }
+}
 
 /// One condition of the theory, with the numbers.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -90,22 +122,46 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             Some(*eps)
         }
         TriggerParams::Dynamic {
-            eps,
             attack_bound,
             omega,
             mu,
             attack_term,
+            split,
             ..
         } => {
-            let carrier = match attack_term {
-                AttackTerm::Physical => ("Omega", *omega),
-                AttackTerm::Auxiliary => ("mu", *mu),
+            let n = sc.agents();
+            let (omega_l, mu_l, eps_l) = layer_constants(sc).expect("dynamic");
+            match split {
+                None => {}
+                Some(Split::Equal) => out.push(cond(
+                    "distributed, split = equal: Theorem 1 with the layer's constants",
+                    true,
+                    format!(
+                        "Omega_i = Omega / N = {:.6e}, mu_i = mu / N = {:.6e}, eta_i(0) = eta0 / N, nu_i(0) = nu0 / N (N = {n}): the N agents' conditions sum to the layer's, so Theorem 1 holds with Omega = {omega:.6}, mu = {mu:.6} ({DISTRIBUTED_PROOF})",
+                        omega / n as f64,
+                        mu / n as f64
+                    ),
+                )),
+                Some(Split::PerAgent) => out.push(cond(
+                    "distributed, split = per-agent: Theorem 1 with N Omega and N mu",
+                    true,
+                    format!(
+                        "Omega_i = Omega = {omega:.6}, mu_i = mu = {mu:.6} for each of the N = {n} agents: the agents' conditions sum to the layer's with N Omega = {omega_l:.6}, N mu = {mu_l:.6}, which the conditions and g1, g2 below use ({DISTRIBUTED_PROOF})"
+                    ),
+                )),
+            }
+            let carrier = match (attack_term, split) {
+                (AttackTerm::Physical, Some(Split::PerAgent)) => ("N Omega", omega_l),
+                (AttackTerm::Auxiliary, Some(Split::PerAgent)) => ("N mu", mu_l),
+                (AttackTerm::Physical, _) => ("Omega", *omega),
+                (AttackTerm::Auxiliary, _) => ("mu", *mu),
             };
             out.push(cond(
                 &format!("{} > 0", carrier.0),
                 carrier.1 > 0.0,
                 format!("{} = {:.6}", carrier.0, carrier.1),
             ));
+            let eps = &eps_l;
             if let (Some(e), Some(db)) = (eps, attack_bound) {
                 out.push(cond(
                     "eps > ||P_x||^2 Dbar^2 / c3",
@@ -159,13 +215,15 @@ pub fn ellipse(sc: &Scenario, observed_max_d: Option<f64>) -> Option<(f64, f64)>
             c1,
             c2,
             c3,
-            omega,
-            mu,
             eps,
             attack_bound,
             attack_term,
             ..
         } => {
+            // The layer's constants (N Omega, N mu with split = "per-agent").
+            let (omega, mu, eps_l) = layer_constants(sc).expect("dynamic");
+            let (omega, mu) = (&omega, &mu);
+            let eps = &eps.and(eps_l);
             let total = match (eps, attack_bound) {
                 (Some(e), None) => match attack_term {
                     AttackTerm::Physical => e + mu,
@@ -216,6 +274,8 @@ pub struct MietBounds {
 }
 
 /// Coefficients `C` with `tau >= C / M` (dynamic trigger), for a report before any run.
+/// For the distributed rule they are each agent's, with `Omega_i` and `mu_i`
+/// (`tau_x,i >= C_x / M_x,i`, `M_x,i = max |x_i'|`; see [`miet_per_agent`]).
 pub fn miet_coefficients(sc: &Scenario) -> Option<(f64, f64)> {
     match &sc.trigger_params {
         TriggerParams::Dynamic {
@@ -225,8 +285,11 @@ pub fn miet_coefficients(sc: &Scenario) -> Option<(f64, f64)> {
             sigma2,
             omega,
             mu,
+            split,
             ..
         } => {
+            let share = split.map_or(1.0, |s| s.share(sc.agents()));
+            let (omega, mu) = (&(omega * share), &(mu * share));
             let n = &sc.norms;
             let cx = 0.5 * (c2 * omega / (sc.beta * n.pz_g * n.pz_g + sigma1 * c2)).sqrt();
             let cz = 0.5 * (c1 * mu / (sc.beta * n.px_k * n.px_k + sigma2 * c1)).sqrt();
@@ -236,7 +299,35 @@ pub fn miet_coefficients(sc: &Scenario) -> Option<(f64, f64)> {
     }
 }
 
-/// The MIET bounds with the derivative bounds `M_x >= ||x'||`, `M_z >= ||z'||`.
+/// Per-agent MIET bounds of the distributed rule (Theorem 2 applied to agent `i`'s own
+/// condition): agent `i`'s sampling error starts at 0 after each send and grows at most
+/// at `M_x,i = max |x_i'|`, and its threshold is at least `alpha_x Omega_i` (`eta_i >= 0`),
+/// so `tau_x,i >= (1 / (2 M_x,i)) sqrt(c2 Omega_i / (beta ||P_z G||^2 + sigma1 c2))`; the
+/// same for `z_i` with `mu_i`. Takes the per-agent maxima and returns one bound per agent
+/// and layer (`None` where the maximum is 0). Empty unless the rule is distributed.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PerAgentMiet {
+    /// `tau_x,i` lower bounds, agent order.
+    pub physical: Vec<Option<f64>>,
+    /// `tau_z,i` lower bounds, agent order.
+    pub auxiliary: Vec<Option<f64>>,
+}
+
+/// See [`PerAgentMiet`]: `m_x[i] >= max |x_i'|`, `m_z[i] >= max |z_i'|`.
+pub fn miet_per_agent(sc: &Scenario, m_x: &[f64], m_z: &[f64]) -> PerAgentMiet {
+    if sc.split().is_none() {
+        return PerAgentMiet::default();
+    }
+    let (cx, cz) = miet_coefficients(sc).expect("distributed is dynamic");
+    let bound = |c: f64, m: &f64| (*m > 0.0).then(|| c / m);
+    PerAgentMiet {
+        physical: m_x.iter().map(|m| bound(cx, m)).collect(),
+        auxiliary: m_z.iter().map(|m| bound(cz, m)).collect(),
+    }
+}
+
+/// The MIET bounds with the derivative bounds `M_x >= ||x'||`, `M_z >= ||z'||` (for the
+/// distributed rule, the smallest per-agent bound, since `|x_i'| <= ||x'||`).
 pub fn miet(sc: &Scenario, m_x: f64, m_z: f64) -> MietBounds {
     let n = &sc.norms;
     let beta = sc.beta;
@@ -280,6 +371,9 @@ pub fn miet(sc: &Scenario, m_x: f64, m_z: f64) -> MietBounds {
     }
 }
 
+/// Edge lists longer than this are left out of the design report (the count stays).
+pub const REPORT_EDGES_MAX: usize = 200;
+
 /// Everything `auxlayer check` reports about a validated scenario, before any run.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignReport {
@@ -287,8 +381,11 @@ pub struct DesignReport {
     pub name: String,
     /// Agents per layer.
     pub agents: usize,
-    /// Physical edges (1-based).
-    pub edges: Vec<[usize; 2]>,
+    /// Physical edges (1-based), up to [`REPORT_EDGES_MAX`] of them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edges: Option<Vec<[usize; 2]>>,
+    /// Number of physical edges.
+    pub edge_count: usize,
     /// Pinned agents (1-based).
     pub pinned: Vec<usize>,
     /// Leader state.
@@ -297,17 +394,22 @@ pub struct DesignReport {
     pub beta: f64,
     /// Design kind.
     pub design: crate::design::DesignKind,
-    /// Largest real part of the eigenvalues of A, H, K, G (all negative: Hurwitz).
-    pub spectral_abscissa: [(String, f64); 4],
+    /// Whether the design was built sparse (above [`crate::design::DENSE_MAX`] agents).
+    pub sparse: bool,
+    /// Largest real part of the eigenvalues of A, H, K, G (all negative: Hurwitz);
+    /// `null` where Hurwitz holds by construction and no eigenvalue was computed.
+    pub spectral_abscissa: Vec<(String, Option<f64>)>,
     /// Smallest eigenvalue of Q_x.
     pub lmin_qx: f64,
     /// Smallest eigenvalue of Q_z.
     pub lmin_qz: f64,
-    /// Diagonal of P_x.
+    /// How each design quantity was obtained, and its accuracy.
+    pub methods: Vec<crate::design::Method>,
+    /// Diagonal of P_x (up to [`REPORT_EDGES_MAX`] agents).
     pub px_diagonal: Vec<f64>,
-    /// Diagonal of P_z.
+    /// Diagonal of P_z (up to [`REPORT_EDGES_MAX`] agents).
     pub pz_diagonal: Vec<f64>,
-    /// `D = G 1`.
+    /// `D = G 1` (up to [`REPORT_EDGES_MAX`] agents).
     pub d: Vec<f64>,
     /// Matrix norm used.
     pub norm: String,
@@ -315,9 +417,14 @@ pub struct DesignReport {
     pub norms: crate::design::DesignNorms,
     /// The trigger's parameters.
     pub trigger: crate::scenario::TriggerParams,
+    /// The distributed rule's per-agent constants `(Omega_i, mu_i)` and initial internal
+    /// variables `(eta_i(0), nu_i(0))`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub per_agent: Option<PerAgentConstants>,
     /// Conditions of the theorems (without a run).
     pub conditions: Vec<Condition>,
-    /// `(C_x, C_z)` with `tau_x >= C_x / M_x`, `tau_z >= C_z / M_z` (dynamic trigger).
+    /// `(C_x, C_z)` with `tau_x >= C_x / M_x`, `tau_z >= C_z / M_z` (dynamic trigger;
+    /// per agent, with `M_x,i = max |x_i'|`, for the distributed one).
     pub miet_coefficients: Option<(f64, f64)>,
     /// Consensus ellipse semi-axes, when the attack bound is known before a run.
     pub ellipse: Option<(f64, f64)>,
@@ -327,16 +434,46 @@ pub struct DesignReport {
     pub hardware: crate::scenario::Hardware,
 }
 
+/// The distributed rule's constants for one agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PerAgentConstants {
+    /// `"equal"` or `"per-agent"`.
+    pub split: &'static str,
+    /// `Omega_i`.
+    pub omega_i: f64,
+    /// `mu_i`.
+    pub mu_i: f64,
+    /// `eta_i(0)`.
+    pub eta0_i: f64,
+    /// `nu_i(0)`.
+    pub nu0_i: f64,
+}
+
 /// The design report of a scenario.
 pub fn design_report(sc: &Scenario) -> DesignReport {
     let d = &sc.design;
-    let abscissa = |name: &str, m: &nalgebra::DMatrix<f64>| {
-        (name.to_string(), crate::linalg::spectral_abscissa(m).0)
-    };
+    let small = sc.agents() <= REPORT_EDGES_MAX;
+    let per_agent = sc.split().map(|split| {
+        let share = split.share(sc.agents());
+        let (eta0_i, nu0_i) = sc.internal_initial();
+        let (omega, mu) = match &sc.trigger_params {
+            TriggerParams::Dynamic { omega, mu, .. } => (*omega, *mu),
+            _ => unreachable!("split implies the dynamic parameters"),
+        };
+        PerAgentConstants {
+            split: split.name(),
+            omega_i: omega * share,
+            mu_i: mu * share,
+            eta0_i,
+            nu0_i,
+        }
+    });
+    let edge_count = sc.graph.edges().len();
     DesignReport {
         name: sc.name.clone(),
         agents: sc.agents(),
-        edges: sc.graph.edges_one_based(),
+        edges: (edge_count <= REPORT_EDGES_MAX).then(|| sc.graph.edges_one_based()),
+        edge_count,
         pinned: d
             .b
             .iter()
@@ -347,20 +484,22 @@ pub fn design_report(sc: &Scenario) -> DesignReport {
         leader: sc.leader,
         beta: sc.beta,
         design: d.kind,
-        spectral_abscissa: [
-            abscissa("A", &d.a),
-            abscissa("H", &d.h),
-            abscissa("K", &d.k),
-            abscissa("G", &d.g),
-        ],
+        sparse: d.is_sparse(),
+        spectral_abscissa: d.spectral_abscissa.clone(),
         lmin_qx: d.lmin_qx,
         lmin_qz: d.lmin_qz,
-        px_diagonal: d.px.diagonal().iter().copied().collect(),
-        pz_diagonal: d.pz.diagonal().iter().copied().collect(),
-        d: d.d.iter().copied().collect(),
+        methods: d.methods(sc.norm),
+        px_diagonal: if small { d.sparse.px.clone() } else { Vec::new() },
+        pz_diagonal: if small { d.sparse.pz.clone() } else { Vec::new() },
+        d: if small {
+            d.d.iter().copied().collect()
+        } else {
+            Vec::new()
+        },
         norm: sc.norm.name().to_string(),
         norms: sc.norms,
         trigger: sc.trigger_params.clone(),
+        per_agent,
         conditions: conditions(sc, None),
         miet_coefficients: miet_coefficients(sc),
         ellipse: ellipse(sc, None),

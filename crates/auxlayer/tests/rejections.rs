@@ -381,10 +381,23 @@ fn keys_of_another_design_name_the_design_that_uses_them() {
 
 #[test]
 fn wrong_length_initial_vectors() {
+    // Too few values while an edge names agent 5 (and `agents` is not given): the edge
+    // is named (issue 10, item 11).
     let m = reject(&["physical.initial=[1.0, 2.0, 3.0, 4.0]"]);
     assert_eq!(
         m,
+        "`physical.edges`: edge [1, 5] names agent 5, but there are 4 agents (`physical.initial` has 4 values); fix the edge, or give 5 initial values or `physical.agents`"
+    );
+    // Too few values with `agents` given: the values are at fault.
+    let m = reject(&["physical.agents=5", "physical.initial=[1.0, 2.0, 3.0, 4.0]"]);
+    assert_eq!(
+        m,
         "`physical.initial` = [1.0, 2.0, 3.0, 4.0]: expected 5 values, one per agent (got 4)"
+    );
+    let m = reject(&["physical.initial=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]"]);
+    assert_eq!(
+        m,
+        "`physical.initial` = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]: expected 5 values, one per agent (got 6)"
     );
     let m = reject(&["auxiliary.initial=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"]);
     assert_eq!(m, "`auxiliary.initial` = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]: expected 5 values, one per agent (got 6)");
