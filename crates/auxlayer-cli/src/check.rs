@@ -10,46 +10,98 @@ use std::process::ExitCode;
 /// The report as text.
 pub fn format_report(r: &DesignReport) -> String {
     let mut s = String::new();
+    let pinned = if r.pinned.len() <= 20 {
+        format!("{:?}", r.pinned)
+    } else {
+        format!("{} agents", r.pinned.len())
+    };
+    match &r.edges {
+        Some(edges) => {
+            let _ = writeln!(
+                s,
+                "scenario {}: {} agents, edges {:?}, pinned {pinned}, leader x0 = {}",
+                r.name, r.agents, edges, r.leader
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "scenario {}: {} agents, {} edges, pinned {pinned}, leader x0 = {}",
+                r.name, r.agents, r.edge_count, r.leader
+            );
+        }
+    }
     let _ = writeln!(
         s,
-        "scenario {}: {} agents, edges {:?}, pinned {:?}, leader x0 = {}",
-        r.name, r.agents, r.edges, r.pinned, r.leader
+        "design: {:?}, beta = {}{}",
+        r.design,
+        r.beta,
+        if r.sparse {
+            " (sparse: no dense matrix above 500 agents)"
+        } else {
+            ""
+        }
     );
-    let _ = writeln!(s, "design: {:?}, beta = {}", r.design, r.beta);
     for (m, a) in &r.spectral_abscissa {
-        let _ = writeln!(
-            s,
-            "  [ ok ] {m} is Hurwitz: largest real part of its eigenvalues {a:.6}"
-        );
+        match a {
+            Some(a) => {
+                let _ = writeln!(
+                    s,
+                    "  [ ok ] {m} is Hurwitz: largest real part of its eigenvalues {a:.6}"
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  [ ok ] {m} is Hurwitz by construction (symmetric negative definite; see methods)"
+                );
+            }
+        }
     }
     let _ = writeln!(
         s,
         "  lmin(Q_x) = {:.6}, lmin(Q_z) = {:.6}",
         r.lmin_qx, r.lmin_qz
     );
-    let _ = writeln!(
-        s,
-        "  P_x = diag{:?}",
-        r.px_diagonal
-            .iter()
-            .map(|v| format!("{v:.6}"))
-            .collect::<Vec<_>>()
-    );
-    let _ = writeln!(
-        s,
-        "  P_z = diag{:?}",
-        r.pz_diagonal
-            .iter()
-            .map(|v| format!("{v:.6}"))
-            .collect::<Vec<_>>()
-    );
-    let _ = writeln!(s, "  D = G 1 = {:?}", r.d);
+    let diag = |v: &[f64]| {
+        format!(
+            "{:?}",
+            v.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>()
+        )
+    };
+    if r.px_diagonal.is_empty() {
+        let _ = writeln!(s, "  P_x = P_z = I ({} agents; D = G 1 not listed)", r.agents);
+    } else {
+        let _ = writeln!(s, "  P_x = diag{}", diag(&r.px_diagonal));
+        let _ = writeln!(s, "  P_z = diag{}", diag(&r.pz_diagonal));
+        let _ = writeln!(s, "  D = G 1 = {:?}", r.d);
+    }
     let _ = writeln!(
         s,
         "  {} norms: ||P_x|| = {:.6}, ||P_x K|| = {:.6}, ||P_z G|| = {:.6}",
         r.norm, r.norms.px, r.norms.px_k, r.norms.pz_g
     );
+    let _ = writeln!(s, "methods:");
+    for m in &r.methods {
+        let _ = writeln!(s, "  {}: {}; accuracy: {}", m.quantity, m.method, m.accuracy);
+    }
     let _ = writeln!(s, "trigger: {}", trigger_line(&r.trigger));
+    if let Some(p) = &r.per_agent {
+        let _ = writeln!(
+            s,
+            "  per agent (split = {}): Omega_i = {:.6e}, mu_i = {:.6e}, eta_i(0) = {:.6e}, nu_i(0) = {:.6e}; {}",
+            p.split,
+            p.omega_i,
+            p.mu_i,
+            p.eta0_i,
+            p.nu0_i,
+            if p.split == "equal" {
+                format!("the agents' conditions sum to the layer's, so Theorem 1 holds with the layer's Omega and mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
+            } else {
+                format!("Theorem 1 holds with N Omega and N mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
+            }
+        );
+    }
     let hw = &r.hardware;
     let mut effects = Vec::new();
     if let Some(p) = hw.controller_period {
@@ -89,6 +141,9 @@ pub fn format_report(r: &DesignReport) -> String {
     }
     let _ = writeln!(s, "bounds:");
     match r.miet_coefficients {
+        Some((cx, cz)) if r.per_agent.is_some() => {
+            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {cx:.6e} / M_x,i, tau_z,i >= {cz:.6e} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima)");
+        }
         Some((cx, cz)) => {
             let _ = writeln!(s, "  Theorem 2: tau_x >= {cx:.6e} / M_x, tau_z >= {cz:.6e} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M)");
         }
@@ -139,8 +194,13 @@ fn trigger_line(t: &TriggerParams) -> String {
             eps,
             attack_bound,
             attack_term,
+            split,
         } => {
-            let mut s = format!("dynamic: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {omega:.6}, mu = {mu:.6}, attack term in the {attack_term:?} condition");
+            let kind = match split {
+                None => "dynamic".to_string(),
+                Some(sp) => format!("distributed (per agent, split = {}; Omega and mu are the layer's)", sp.name()),
+            };
+            let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {omega:.6}, mu = {mu:.6}, attack term in the {attack_term:?} condition");
             if let Some(e) = eps {
                 s += &format!(", eps = {e}");
             }

@@ -513,16 +513,17 @@ impl LayerDesign {
                 });
             }
         }
+        // `which = "min"`: lmin(Q) = 2 lmin(-M), so the residual doubles; "max": ||M||_2.
         let acc = |r: &LanczosResult, which: &str| {
-            let (v, res) = if which == "min" {
-                (r.min, r.min_residual)
+            let (v, res, f) = if which == "min" {
+                (r.min, r.min_residual, 2.0)
             } else {
-                (r.max, r.max_residual)
+                (r.max, r.max_residual, 1.0)
             };
             format!(
                 "{} bound; an eigenvalue lies within {:.1e} (relative {:.1e}) of it",
                 if which == "min" { "an upper" } else { "a lower" },
-                2.0 * res,
+                f * res,
                 res / v.abs().max(f64::MIN_POSITIVE)
             )
         };

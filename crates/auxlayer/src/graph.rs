@@ -326,7 +326,8 @@ impl Graph {
     }
 
     /// Neighbour lists in compressed form: agent `i`'s neighbours are
-    /// `targets[offsets[i]..offsets[i + 1]]` (O(N + edges)).
+    /// `targets[offsets[i]..offsets[i + 1]]` (O(N + edges)), ascending when the edges are
+    /// sorted (generated graphs).
     pub fn adjacency(&self) -> (Vec<usize>, Vec<u32>) {
         let mut offsets = vec![0usize; self.n + 1];
         for &(a, b) in &self.edges {
@@ -387,15 +388,23 @@ impl Graph {
 
     /// The graph Laplacian `L = D - Adj` (unit weights) as sparse rows, O(N + edges).
     pub fn laplacian_csr(&self) -> auxlayer_core::Csr {
-        let mut trip = Vec::with_capacity(self.n + 2 * self.edges.len());
-        let mut degree = vec![0.0; self.n];
-        for &(a, b) in &self.edges {
-            trip.push((a, b, -1.0));
-            trip.push((b, a, -1.0));
-            degree[a] += 1.0;
-            degree[b] += 1.0;
+        self.pinned_laplacian_csr(&vec![0.0; self.n])
+    }
+
+    /// `L + diag(w)` as sparse rows, O(N + edges) (the entries are produced in row order,
+    /// so that the sparse assembly's sort has nothing to reorder).
+    pub fn pinned_laplacian_csr(&self, w: &[f64]) -> auxlayer_core::Csr {
+        let (offsets, targets) = self.adjacency();
+        let mut trip = Vec::with_capacity(self.n + targets.len());
+        for i in 0..self.n {
+            // Each row's neighbours are ascending (edges are sorted, see `adjacency`).
+            let row = &targets[offsets[i]..offsets[i + 1]];
+            let degree = row.len() as f64;
+            let split = row.partition_point(|&j| (j as usize) < i);
+            trip.extend(row[..split].iter().map(|&j| (i, j as usize, -1.0)));
+            trip.push((i, i, degree + w[i]));
+            trip.extend(row[split..].iter().map(|&j| (i, j as usize, -1.0)));
         }
-        trip.extend(degree.iter().enumerate().map(|(i, &d)| (i, i, d)));
         auxlayer_core::Csr::from_triplets(self.n, &trip)
     }
 

@@ -177,7 +177,7 @@ pub struct LanczosResult {
 /// relative accuracy, when it can be).
 pub const LANCZOS_RTOL: f64 = 1e-10;
 /// See [`LANCZOS_RTOL`].
-pub const LANCZOS_MIN_RTOL: f64 = 1e-6;
+pub const LANCZOS_MIN_RTOL: f64 = 1e-4;
 /// Iteration cap of the Lanczos iteration.
 pub const LANCZOS_MAX_ITERATIONS: usize = 4000;
 
@@ -189,7 +189,97 @@ pub fn lanczos_extremes(
     m: &SparseMatrix,
     max_iterations: usize,
 ) -> Result<LanczosResult, LanczosResult> {
-    let n = m.n();
+    match UnitOffDiagonal::of(m) {
+        Some(op) => lanczos_operator(m.n(), |x, y| op.apply(x, y), max_iterations),
+        None => lanczos_operator(
+            m.n(),
+            |x, y| {
+                y.iter_mut().for_each(|v| *v = 0.0);
+                m.mul_add(1.0, x, y)
+            },
+            max_iterations,
+        ),
+    }
+}
+
+/// A symmetric matrix whose off-diagonal entries are all `-1` (a Laplacian plus a
+/// diagonal, as `-A` and `-H` of the mirror and graph designs are), applied from its
+/// pattern and diagonal only (a third of the memory traffic of general sparse rows), with
+/// the agents renumbered in breadth-first order so that neighbours sit close in memory.
+/// The renumbering is a symmetric permutation: the eigenvalues are unchanged.
+struct UnitOffDiagonal {
+    offsets: Vec<usize>,
+    targets: Vec<u32>,
+    diag: Vec<f64>,
+}
+
+impl UnitOffDiagonal {
+    fn of(m: &SparseMatrix) -> Option<Self> {
+        let n = m.n();
+        if (0..n).any(|i| m.row(i).any(|(j, v)| j != i && v != -1.0)) {
+            return None;
+        }
+        // Breadth-first order from agent 0, then from each agent not yet reached.
+        let mut order: Vec<u32> = Vec::with_capacity(n);
+        let mut new_index = vec![u32::MAX; n];
+        for root in 0..n {
+            if new_index[root] != u32::MAX {
+                continue;
+            }
+            new_index[root] = order.len() as u32;
+            order.push(root as u32);
+            let mut head = order.len() - 1;
+            while head < order.len() {
+                let i = order[head] as usize;
+                head += 1;
+                for (j, _) in m.row(i) {
+                    if new_index[j] == u32::MAX {
+                        new_index[j] = order.len() as u32;
+                        order.push(j as u32);
+                    }
+                }
+            }
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut targets = Vec::with_capacity(m.nnz());
+        let mut diag = vec![0.0; n];
+        offsets.push(0);
+        for (r, d) in diag.iter_mut().enumerate() {
+            let i = order[r] as usize;
+            for (j, v) in m.row(i) {
+                if j == i {
+                    *d = v;
+                } else {
+                    targets.push(new_index[j]);
+                }
+            }
+            offsets.push(targets.len());
+        }
+        Some(UnitOffDiagonal {
+            offsets,
+            targets,
+            diag,
+        })
+    }
+
+    /// `y = M x`.
+    fn apply(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for &j in &self.targets[self.offsets[i]..self.offsets[i + 1]] {
+                s += x[j as usize];
+            }
+            *yi = self.diag[i] * x[i] - s;
+        }
+    }
+}
+
+/// [`lanczos_extremes`] for a symmetric operator `apply(x, y)`: `y = M x`.
+fn lanczos_operator(
+    n: usize,
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    max_iterations: usize,
+) -> Result<LanczosResult, LanczosResult> {
     let mut rng = crate::rng::SplitMix64::new(0x5eed_1a2c_205e_ed00);
     let mut v: Vec<f64> = (0..n).map(|_| rng.next_f64() - 0.5).collect();
     let nv = norm2(&v).sqrt();
@@ -207,9 +297,11 @@ pub fn lanczos_extremes(
         invariant: false,
     };
     let cap = max_iterations.max(1);
+    // The largest Ritz value, once converged (copies of it that appear later, without
+    // reorthogonalisation, have large residual estimates of their own for a while).
+    let mut hi_done: Option<(f64, f64)> = None;
     for k in 0..cap {
-        w.iter_mut().for_each(|x| *x = 0.0);
-        m.mul_add(1.0, &v, &mut w);
+        apply(&v, &mut w);
         let a: f64 = w.iter().zip(&v).map(|(x, y)| x * y).sum();
         let b_prev = if k > 0 { beta[k - 1] } else { 0.0 };
         for i in 0..n {
@@ -228,16 +320,25 @@ pub fn lanczos_extremes(
         if check {
             let (lo, lo_last) = tridiagonal_extreme(&alpha, &beta, false);
             let (hi, hi_last) = tridiagonal_extreme(&alpha, &beta, true);
+            let (mut hi, mut hi_res) = (hi, if invariant { 0.0 } else { b * hi_last.abs() });
+            if let Some((v, r)) = hi_done {
+                if hi_res > r && (hi - v).abs() <= 1e-13 * v.abs() {
+                    (hi, hi_res) = (v, r);
+                }
+            }
             last = LanczosResult {
                 min: lo,
                 min_residual: if invariant { 0.0 } else { b * lo_last.abs() },
                 max: hi,
-                max_residual: if invariant { 0.0 } else { b * hi_last.abs() },
+                max_residual: hi_res,
                 iterations: k + 1,
                 invariant,
             };
             let big = lo.abs().max(hi.abs());
             let ok_hi = last.max_residual <= LANCZOS_RTOL * big;
+            if ok_hi {
+                hi_done = Some((hi, hi_res));
+            }
             let ok_lo = last.min_residual <= LANCZOS_RTOL * big
                 && last.min_residual <= (LANCZOS_MIN_RTOL * lo.abs()).max(1e-13 * big);
             if invariant || (ok_hi && ok_lo && k >= 2) {

@@ -5,7 +5,7 @@
 //! `section.key=value` (the value is TOML: `2.5`, `"euler"`, `[1, 2]`).
 
 use crate::attack::{self, Attack, LinkInjection};
-use crate::design::{pinned_system_csr, pinned_system_matrix, DesignNorms, LayerDesign, DENSE_MAX};
+use crate::design::{pinned_system_matrix, DesignNorms, LayerDesign, DENSE_MAX};
 use crate::dynamics::{AgentDynamics, SingleIntegrator};
 use crate::error::{Error, Result};
 use crate::graph::{pinned_vector, Generator, Graph, Limits};
@@ -1209,7 +1209,7 @@ impl Scenario {
         )?;
         let sparse = n > DENSE_MAX;
         let (a_dense, a_csr) = if sparse {
-            (None, pinned_system_csr(&graph.laplacian_csr(), &b_vec))
+            (None, graph.pinned_laplacian_csr(&b_vec).scaled(-1.0))
         } else {
             let a = pinned_system_matrix(&graph.laplacian(), &DVector::from_vec(b_vec.clone()));
             let c = crate::linalg::csr(&a);
@@ -1305,7 +1305,7 @@ impl Scenario {
                     None => LayerDesign::graph_sparse(
                         a_csr.clone(),
                         b_vec.clone(),
-                        pinned_system_csr(&gz.laplacian_csr(), &w),
+                        gz.pinned_laplacian_csr(&w).scaled(-1.0),
                     )?,
                 }
             }
