@@ -121,6 +121,12 @@ pub struct LayerDesign {
     pub lmin_qz: f64,
     /// `||K^T P_x - P_z G||_F`.
     pub lemma1_residual: f64,
+    /// `Some((lower, upper))` when `lmin(Q_x)`, `lmin(Q_z)` are known only within bounds
+    /// (sparse path, the Lanczos iteration not converged within its cap): `lmin_qx`,
+    /// `lmin_qz` are then the upper bounds (Ritz values) and the lower bound is 0 (the
+    /// matrices are positive definite by construction). `None`: known to the accuracy in
+    /// [`LayerDesign::methods`].
+    pub lmin_bounds: Option<[(f64, f64); 2]>,
     /// The design as sparse rows (at every size).
     pub sparse: SparseDesign,
     /// Largest real part of the eigenvalues of `A`, `H`, `K`, `G`, where computed
@@ -292,17 +298,22 @@ fn certify_negative_definite(name: &str, m: &Csr) -> Result<String> {
     ))
 }
 
-/// The extreme eigenvalues of the symmetric positive definite `-m` (Lanczos), or
-/// [`Error::Undecided`].
-fn lanczos_of_negated(name: &str, m: &Csr) -> Result<LanczosResult> {
+/// The extreme eigenvalues of the symmetric positive definite `-m` (Lanczos) and whether
+/// the smallest converged (when only the largest did, the smallest Ritz value is an upper
+/// bound); [`Error::Undecided`] when not even the largest converged.
+fn lanczos_of_negated(name: &str, m: &Csr) -> Result<(LanczosResult, bool)> {
     let neg = m.scaled(-1.0);
-    lanczos_extremes(&neg, LANCZOS_MAX_ITERATIONS).map_err(|last| Error::Undecided {
-        what: format!("lmin(Q) and ||{name}||_2 to the stated accuracy"),
-        detail: format!(
-            "the Lanczos iteration on -{name} did not reach residual {LANCZOS_RTOL:.0e} x ||{name}|| (and {LANCZOS_MIN_RTOL:.0e} x lmin) within {LANCZOS_MAX_ITERATIONS} iterations: last estimates lmin = {:.6e} (residual {:.1e}), lmax = {:.6e} (residual {:.1e})",
-            last.min, last.min_residual, last.max, last.max_residual
-        ),
-    })
+    match lanczos_extremes(&neg, LANCZOS_MAX_ITERATIONS) {
+        Ok(r) => Ok((r, true)),
+        Err(last) if last.max_residual <= LANCZOS_RTOL * last.max.abs() => Ok((last, false)),
+        Err(last) => Err(Error::Undecided {
+            what: format!("||{name}||_2 to the stated accuracy"),
+            detail: format!(
+                "the Lanczos iteration on -{name} did not reach residual {LANCZOS_RTOL:.0e} x ||{name}|| within {LANCZOS_MAX_ITERATIONS} iterations: last estimates lmin = {:.6e} (residual {:.1e}), lmax = {:.6e} (residual {:.1e})",
+                last.min, last.min_residual, last.max, last.max_residual
+            ),
+        }),
+    }
 }
 
 fn lanczos_text(r: &LanczosResult) -> String {
@@ -457,6 +468,7 @@ impl LayerDesign {
             lmin_qx,
             lmin_qz,
             lemma1_residual,
+            lmin_bounds: None,
             sparse,
             spectral_abscissa: abscissa,
             methods,
@@ -501,8 +513,13 @@ impl LayerDesign {
             "by construction: A and H are symmetric, so chi = M^-T 1 = M^-1 1 = zeta, and -M is a nonsingular M-matrix, so zeta has no zero entry: P = diag(chi_i / zeta_i) = I",
             "exact",
         ));
-        let la = lanczos_of_negated("A", &a)?;
-        let lh = if same { la } else { lanczos_of_negated("H", &h)? };
+        let (la, conv_a) = lanczos_of_negated("A", &a)?;
+        let (lh, conv_h) = if same {
+            (la, conv_a)
+        } else {
+            lanczos_of_negated("H", &h)?
+        };
+        let converged = conv_a && conv_h;
         let lmin_qx = 2.0 * la.min;
         let lmin_qz = 2.0 * lh.min;
         for (name, l) in [("Q_x", lmin_qx), ("Q_z", lmin_qz)] {
@@ -520,6 +537,18 @@ impl LayerDesign {
             } else {
                 (r.max, r.max_residual, 1.0)
             };
+            let conv = if which == "min" {
+                res <= LANCZOS_RTOL * r.max.abs() && res <= (LANCZOS_MIN_RTOL * v.abs()).max(1e-13 * r.max.abs())
+            } else {
+                true
+            };
+            if !conv {
+                return format!(
+                    "not converged within {LANCZOS_MAX_ITERATIONS} iterations: only bounds are known, 0 < lmin <= {:.6e} (positive definite by construction; the Ritz value is an upper bound; residual {:.1e})",
+                    f * v,
+                    f * res
+                );
+            }
             format!(
                 "{} bound; an eigenvalue lies within {:.1e} (relative {:.1e}) of it",
                 if which == "min" { "an upper" } else { "a lower" },
@@ -580,6 +609,7 @@ impl LayerDesign {
             lmin_qx,
             lmin_qz,
             lemma1_residual,
+            lmin_bounds: (!converged).then_some([(0.0, lmin_qx), (0.0, lmin_qz)]),
             sparse: SparseDesign {
                 a,
                 h,

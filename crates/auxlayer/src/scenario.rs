@@ -1596,6 +1596,12 @@ fn build_trigger(
                 non_negative("trigger.attack_bound", *attack_bound)?,
             )?;
             let nm = finite_norms(design, *norm, design_name)?;
+            if let Some([(_, hx), (_, hz)]) = design.lmin_bounds {
+                return Err(Error::Undecided {
+                    what: "lmin(Q_x), lmin(Q_z), which the static trigger's threshold uses".into(),
+                    detail: format!("the Lanczos iteration did not converge within its cap (only 0 < lmin(Q_x) <= {hx:.6e}, 0 < lmin(Q_z) <= {hz:.6e} are known); use the dynamic or distributed trigger, whose thresholds do not use them"),
+                });
+            }
             let attack_term = nm.px * nm.px * dbar * dbar / c3;
             let omega = eps - attack_term;
             if !(omega > 0.0) {

@@ -87,20 +87,31 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
         }
         _ => return out,
     };
+    // With only bounds on lmin (the sparse path's Lanczos iteration not converged), a
+    // condition `x < lmin` fails for certain when `x >= upper` and is undecided otherwise.
+    let versus = |lhs: f64, k: usize, value: f64, name: &str| -> (bool, String) {
+        match d.lmin_bounds {
+            None => (lhs < value, format!("{lhs:.6} vs {name} = {value:.6}")),
+            Some(b) => {
+                let (lo, hi) = b[k];
+                if lhs < lo {
+                    (true, format!("{lhs:.6} vs {name} >= {lo:.6e} (bounds only)"))
+                } else if lhs >= hi {
+                    (false, format!("{lhs:.6} vs {name} <= {hi:.6e} (an upper bound: fails for certain)"))
+                } else {
+                    (false, format!("could not decide: {lhs:.6} vs {lo:.6e} < {name} <= {hi:.6e} (the Lanczos iteration did not converge within its cap)"))
+                }
+            }
+        }
+    };
+    let (h1, t1) = versus(c3 + c1 * beta, 0, d.lmin_qx, "lmin(Q_x)");
     out.push(cond(
         "c3 + c1*beta < lmin(Q_x)",
-        c3 + c1 * beta < d.lmin_qx,
-        format!(
-            "c3 + c1*beta = {:.6} vs lmin(Q_x) = {:.6}",
-            c3 + c1 * beta,
-            d.lmin_qx
-        ),
+        h1,
+        format!("c3 + c1*beta = {t1}"),
     ));
-    out.push(cond(
-        "c2*beta < lmin(Q_z)",
-        c2 * beta < d.lmin_qz,
-        format!("c2*beta = {:.6} vs lmin(Q_z) = {:.6}", c2 * beta, d.lmin_qz),
-    ));
+    let (h2, t2) = versus(c2 * beta, 1, d.lmin_qz, "lmin(Q_z)");
+    out.push(cond("c2*beta < lmin(Q_z)", h2, format!("c2*beta = {t2}")));
     let eps = match &sc.trigger_params {
         TriggerParams::Static {
             eps,
@@ -251,6 +262,9 @@ pub fn ellipse(sc: &Scenario, observed_max_d: Option<f64>) -> Option<(f64, f64)>
         }
         _ => return None,
     };
+    if d.lmin_bounds.is_some() {
+        return None;
+    }
     let a1 = d.lmin_qx - c3 - c1 * beta;
     let a2 = d.lmin_qz - c2 * beta;
     if a1 > 0.0 && a2 > 0.0 {
