@@ -2039,6 +2039,9 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     for ov in overrides {
         apply_override(&mut value, ov).map_err(perr)?;
     }
+    if let Some(message) = missing_keys(&value) {
+        return Err(perr(message));
+    }
     let de = value;
     serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
         let mut path = e.path().to_string();
@@ -2074,6 +2077,154 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
             perr(format!("`{path}`: {message}{from_set}"))
         }
     })
+}
+
+/// What each required key expects, per section (the keys serde would report one at a time).
+fn required_keys(section: &str, kind: Option<&str>) -> &'static [(&'static str, &'static str)] {
+    const C: (&str, &str) = ("c1", "a positive number");
+    const C2: (&str, &str) = ("c2", "a positive number");
+    const C3: (&str, &str) = ("c3", "a positive number");
+    match (section, kind) {
+        ("", _) => &[
+            ("t_end", "the horizon, seconds: a positive number"),
+            ("physical", "the section [physical]"),
+            ("auxiliary", "the section [auxiliary]"),
+            ("trigger", "the section [trigger]"),
+        ],
+        ("physical", _) => &[
+            ("pinned", "the agents that hear the leader, numbered from 1, e.g. [1]"),
+            ("leader", "the leader state x0: a number"),
+        ],
+        ("auxiliary", _) => &[
+            ("beta", "the inter-layer gain beta >= 0"),
+            ("design", "\"mirror\", \"graph\" or \"explicit\""),
+        ],
+        ("trigger", None) => &[(
+            "kind",
+            "one of \"continuous\", \"periodic\", \"static\", \"dynamic\", \"distributed\"",
+        )],
+        ("trigger", Some("periodic")) => &[("h", "the period, seconds: a positive number")],
+        ("trigger", Some("static")) => &[
+            C,
+            C2,
+            C3,
+            ("kappa", "a number in (0, 1)"),
+            ("eps", "a positive number > ||P_x||^2 Dbar^2 / c3"),
+            ("attack_bound", "Dbar, the designer's bound on ||d||: a number >= 0"),
+        ],
+        ("trigger", Some("dynamic" | "distributed")) => &[
+            C,
+            C2,
+            C3,
+            ("sigma1", "a positive number"),
+            ("sigma2", "a positive number"),
+        ],
+        ("attack", Some("offset")) => &[("target", "the attacker's target x_ad: a number")],
+        ("attack", Some("constant")) => &[("d", "one value per agent")],
+        ("attack", Some("sinusoid")) => &[
+            ("amplitude", "one value per agent"),
+            ("frequency", "one value per agent, rad/s"),
+            ("phase", "one value per agent, rad"),
+        ],
+        ("attack", Some("links")) => &[("links", "a list like [{ from = 1, to = 2, bias = 0.5 }]")],
+        ("attack", Some("bounded-random")) => &[
+            ("bound", "the bound on ||d||: a number >= 0"),
+            ("period", "the switching period, seconds: a positive number"),
+        ],
+        ("dynamics", Some("unicycle")) => &[("radii", "one circle radius per robot, m")],
+        _ => &[],
+    }
+}
+
+/// How many agents the raw `[physical]` table gives, when it says.
+fn raw_agent_count(physical: &toml::Table) -> Option<i64> {
+    let int = |v: Option<&toml::Value>| v.and_then(toml::Value::as_integer);
+    if let Some(n) = int(physical.get("agents")) {
+        return Some(n);
+    }
+    if let Some(toml::Value::Table(g)) = physical.get("graph") {
+        return int(g.get("agents")).or_else(|| Some(int(g.get("rows"))? * int(g.get("cols"))?));
+    }
+    if let Some(toml::Value::Array(e)) = physical.get("edges") {
+        return e
+            .iter()
+            .filter_map(toml::Value::as_array)
+            .flatten()
+            .filter_map(toml::Value::as_integer)
+            .max();
+    }
+    None
+}
+
+/// Every missing required key of every section, at once, with what each expects; a
+/// missing section says so and what it needs. `None` when nothing required is missing.
+fn missing_keys(root: &toml::Value) -> Option<String> {
+    let root = root.as_table()?;
+    let mut parts: Vec<String> = Vec::new();
+    let list = |missing: &[(String, String)]| {
+        missing
+            .iter()
+            .map(|(k, what)| format!("missing field `{k}` ({what})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut top: Vec<(String, String)> = Vec::new();
+    for (key, what) in required_keys("", None) {
+        if root.contains_key(*key) {
+            continue;
+        }
+        if ["physical", "auxiliary", "trigger"].contains(key) {
+            let needs: Vec<String> = required_keys(key, None)
+                .iter()
+                .map(|(k, w)| format!("`{k}` ({w})"))
+                .chain((*key == "physical").then(|| {
+                    format!("`edges` or `graph` (the graph), `initial` ({INITIAL_FORMS})")
+                }))
+                .collect();
+            parts.push(format!("section `[{key}]` is missing: it needs {}", needs.join(", ")));
+        } else {
+            top.push((key.to_string(), what.to_string()));
+        }
+    }
+    if !top.is_empty() {
+        parts.insert(0, list(&top));
+    }
+    for section in ["physical", "auxiliary", "trigger", "attack", "dynamics"] {
+        let Some(toml::Value::Table(t)) = root.get(section) else {
+            continue;
+        };
+        let kind = t.get("kind").and_then(toml::Value::as_str);
+        if matches!(section, "attack" | "dynamics") && kind.is_none() {
+            continue;
+        }
+        let mut missing: Vec<(String, String)> = required_keys(section, kind)
+            .iter()
+            .filter(|(k, _)| !t.contains_key(*k))
+            .map(|(k, w)| (k.to_string(), w.to_string()))
+            .collect();
+        if section == "trigger" && kind.is_none() && t.is_empty() {
+            missing.clear();
+        }
+        if section == "physical" {
+            if !t.contains_key("initial") {
+                let how_many = match raw_agent_count(t) {
+                    Some(n) => format!("{n} values, one per agent: "),
+                    None => "one value per agent: ".to_string(),
+                };
+                missing.push(("initial".into(), format!("{how_many}{INITIAL_FORMS}")));
+            }
+            if !missing.is_empty() && !t.contains_key("edges") && !t.contains_key("graph") {
+                missing.push((
+                    "edges".into(),
+                    "an edge list like [[1, 2], [2, 3]], or `graph`, a generator like { kind = \"ring\", agents = 8 }".into(),
+                ));
+            }
+        }
+        if !missing.is_empty() {
+            parts.push(format!("`{section}`: {}", list(&missing)));
+        }
+    }
+    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 /// Applies one `dotted.key=value` override to a TOML table.
