@@ -70,7 +70,11 @@ pub fn format_report(r: &DesignReport) -> String {
         )
     };
     if r.px_diagonal.is_empty() {
-        let _ = writeln!(s, "  P_x = P_z = I ({} agents; D = G 1 not listed)", r.agents);
+        let _ = writeln!(
+            s,
+            "  P_x = P_z = I ({} agents; D = G 1 not listed)",
+            r.agents
+        );
     } else {
         let _ = writeln!(s, "  P_x = diag{}", diag(&r.px_diagonal));
         let _ = writeln!(s, "  P_z = diag{}", diag(&r.pz_diagonal));
@@ -83,7 +87,11 @@ pub fn format_report(r: &DesignReport) -> String {
     );
     let _ = writeln!(s, "methods:");
     for m in &r.methods {
-        let _ = writeln!(s, "  {}: {}; accuracy: {}", m.quantity, m.method, m.accuracy);
+        let _ = writeln!(
+            s,
+            "  {}: {}; accuracy: {}",
+            m.quantity, m.method, m.accuracy
+        );
     }
     let _ = writeln!(s, "trigger: {}", trigger_line(&r.trigger));
     if let Some(p) = &r.per_agent {
@@ -198,7 +206,10 @@ fn trigger_line(t: &TriggerParams) -> String {
         } => {
             let kind = match split {
                 None => "dynamic".to_string(),
-                Some(sp) => format!("distributed (per agent, split = {}; Omega and mu are the layer's)", sp.name()),
+                Some(sp) => format!(
+                    "distributed (per agent, split = {}; Omega and mu are the layer's)",
+                    sp.name()
+                ),
             };
             let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {omega:.6}, mu = {mu:.6}, attack term in the {attack_term:?} condition");
             if let Some(e) = eps {

@@ -243,9 +243,11 @@ pub fn zhang_lyapunov(name: &str, m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
 /// Hurwitz, invertible, and `-m` a nonsingular M-matrix). O(nnz).
 fn certify_negative_definite(name: &str, m: &Csr) -> Result<String> {
     let n = m.n();
-    let fail = |why: String| Error::Undecided {
+    let fail = |why: String| {
+        Error::Undecided {
         what: format!("whether {name} is Hurwitz without eigenvalues"),
         detail: format!("{why}; the sparse path certifies only -(L + W) with a connected graph and some w_i > 0"),
+    }
     };
     if !m.is_symmetric() {
         return Err(fail(format!("{name} is not symmetric")));
@@ -258,7 +260,11 @@ fn certify_negative_definite(name: &str, m: &Csr) -> Result<String> {
             if j == i {
                 diag = -v;
             } else if v < 0.0 {
-                return Err(fail(format!("{name}[{i1}][{j1}] = {v} < 0", i1 = i + 1, j1 = j + 1)));
+                return Err(fail(format!(
+                    "{name}[{i1}][{j1}] = {v} < 0",
+                    i1 = i + 1,
+                    j1 = j + 1
+                )));
             } else {
                 off += v;
             }
@@ -318,7 +324,10 @@ fn lanczos_of_negated(name: &str, m: &Csr) -> Result<(LanczosResult, bool)> {
 
 fn lanczos_text(r: &LanczosResult) -> String {
     if r.invariant {
-        format!("Lanczos, {} iterations (invariant Krylov space)", r.iterations)
+        format!(
+            "Lanczos, {} iterations (invariant Krylov space)",
+            r.iterations
+        )
     } else {
         format!("Lanczos, {} iterations (seeded start)", r.iterations)
     }
@@ -497,12 +506,22 @@ impl LayerDesign {
         let why_a = certify_negative_definite("A", &a)?;
         let same = kind == DesignKind::Mirror || h == a;
         let why_h = if same {
-            why_a.replace("A = -(L + W)", "H = A").replace("so A", "so H")
+            why_a
+                .replace("A = -(L + W)", "H = A")
+                .replace("so A", "so H")
         } else {
             certify_negative_definite("H", &h)?
         };
-        methods.push(method("A Hurwitz", format!("by construction: {why_a}"), "exact"));
-        methods.push(method("H Hurwitz", format!("by construction: {why_h}"), "exact"));
+        methods.push(method(
+            "A Hurwitz",
+            format!("by construction: {why_a}"),
+            "exact",
+        ));
+        methods.push(method(
+            "H Hurwitz",
+            format!("by construction: {why_h}"),
+            "exact",
+        ));
         methods.push(method(
             "K, G Hurwitz and invertible",
             "by construction: K = G = H",
@@ -538,7 +557,8 @@ impl LayerDesign {
                 (r.max, r.max_residual, 1.0)
             };
             let conv = if which == "min" {
-                res <= LANCZOS_RTOL * r.max.abs() && res <= (LANCZOS_MIN_RTOL * v.abs()).max(1e-13 * r.max.abs())
+                res <= LANCZOS_RTOL * r.max.abs()
+                    && res <= (LANCZOS_MIN_RTOL * v.abs()).max(1e-13 * r.max.abs())
             } else {
                 true
             };
@@ -551,14 +571,21 @@ impl LayerDesign {
             }
             format!(
                 "{} bound; an eigenvalue lies within {:.1e} (relative {:.1e}) of it",
-                if which == "min" { "an upper" } else { "a lower" },
+                if which == "min" {
+                    "an upper"
+                } else {
+                    "a lower"
+                },
                 f * res,
                 res / v.abs().max(f64::MIN_POSITIVE)
             )
         };
         methods.push(method(
             "lmin(Q_x) = 2 lmin(-A)",
-            format!("{} on -A (Q_x = -(A + A^T) = -2A, positive definite by construction)", lanczos_text(&la)),
+            format!(
+                "{} on -A (Q_x = -(A + A^T) = -2A, positive definite by construction)",
+                lanczos_text(&la)
+            ),
             acc(&la, "min"),
         ));
         methods.push(method(
@@ -791,8 +818,8 @@ mod tests {
     #[test]
     fn a_zero_k_is_not_invertible_before_any_eigenvalue() {
         let (a, b) = paper_a();
-        let e = LayerDesign::explicit(a.clone(), b, a.clone(), DMatrix::zeros(5, 5), a)
-            .unwrap_err();
+        let e =
+            LayerDesign::explicit(a.clone(), b, a.clone(), DMatrix::zeros(5, 5), a).unwrap_err();
         assert_eq!(
             e.to_string(),
             "design: K is singular (|det| = 0.000e0); it must be invertible"

@@ -153,7 +153,11 @@ fn unreachable_text(count: usize, first: &[usize]) -> String {
         format!("agents {first:?}")
     } else {
         let shown: Vec<String> = first.iter().map(|a| a.to_string()).collect();
-        format!("{count} agents (the first {}: {}, ...)", first.len(), shown.join(", "))
+        format!(
+            "{count} agents (the first {}: {}, ...)",
+            first.len(),
+            shown.join(", ")
+        )
     }
 }
 

@@ -196,7 +196,12 @@ impl Graph {
         let n = match *spec {
             Generator::Complete { agents } => {
                 need(agents, 1)?;
-                limits.check_edges(&format!("{field}.agents"), "complete graph", agents, pairs(agents))?;
+                limits.check_edges(
+                    &format!("{field}.agents"),
+                    "complete graph",
+                    agents,
+                    pairs(agents),
+                )?;
                 edges.reserve(pairs(agents) as usize);
                 for i in 0..agents {
                     for j in i + 1..agents {
@@ -282,7 +287,12 @@ impl Graph {
                     ));
                 }
                 let area = (std::f64::consts::PI * radius * radius).min(1.0);
-                limits.check_edges(&format!("{field}.radius"), "random geometric graph", radius, area * pairs(agents))?;
+                limits.check_edges(
+                    &format!("{field}.radius"),
+                    "random geometric graph",
+                    radius,
+                    area * pairs(agents),
+                )?;
                 let mut rng = SplitMix64::new(seed);
                 let pts: Vec<(f64, f64)> = (0..agents)
                     .map(|_| (rng.next_f64(), rng.next_f64()))
@@ -443,7 +453,11 @@ fn erdos_renyi_skipping(n: usize, p: f64, rng: &mut SplitMix64, edges: &mut Vec<
     while v < n {
         let r = rng.next_f64();
         let skip = ((1.0 - r).ln() / log_q).floor();
-        w += 1 + if skip.is_finite() { skip.min(4e18) as i64 } else { i64::MAX / 4 };
+        w += 1 + if skip.is_finite() {
+            skip.min(4e18) as i64
+        } else {
+            i64::MAX / 4
+        };
         while w >= v as i64 && v < n {
             w -= v as i64;
             v += 1;
@@ -471,8 +485,8 @@ fn random_geometric_edges(
     let width = radius * (1.0 + 1e-9);
     // Cells per side: no more than 1 / width (cells no smaller than the radius) and no
     // more than about sqrt(N) (memory O(N)).
-    let per_side = ((1.0 / width).floor() as usize)
-        .clamp(1, ((n as f64).sqrt().ceil() as usize).max(1));
+    let per_side =
+        ((1.0 / width).floor() as usize).clamp(1, ((n as f64).sqrt().ceil() as usize).max(1));
     let cell_of = |x: f64| ((x * per_side as f64) as usize).min(per_side - 1);
     let cells = per_side * per_side;
     let mut start = vec![0usize; cells + 1];

@@ -61,7 +61,11 @@ pub fn scaled_norm_with<I: Iterator<Item = f64>>(make: impl Fn() -> I) -> f64 {
     if scale == 0.0 {
         return 0.0;
     }
-    scale * make().map(|v| (v / scale) * (v / scale)).sum::<f64>().sqrt()
+    scale
+        * make()
+            .map(|v| (v / scale) * (v / scale))
+            .sum::<f64>()
+            .sqrt()
 }
 
 /// [`scaled_norm_with`] of a slice: the Euclidean norm without overflow.
@@ -420,9 +424,13 @@ fn solve_tridiagonal(alpha: &[f64], beta: &[f64], shift: f64, rhs: &[f64]) -> Ve
     let k = alpha.len();
     // Rows of the upper band after elimination: u0 (diagonal), u1, u2.
     let mut d: Vec<f64> = alpha.iter().map(|a| a - shift).collect();
-    let mut up: Vec<f64> = (0..k).map(|i| if i + 1 < k { beta[i] } else { 0.0 }).collect();
+    let mut up: Vec<f64> = (0..k)
+        .map(|i| if i + 1 < k { beta[i] } else { 0.0 })
+        .collect();
     let mut up2 = vec![0.0; k];
-    let mut lower: Vec<f64> = (0..k).map(|i| if i + 1 < k { beta[i] } else { 0.0 }).collect();
+    let mut lower: Vec<f64> = (0..k)
+        .map(|i| if i + 1 < k { beta[i] } else { 0.0 })
+        .collect();
     let mut b = rhs.to_vec();
     for i in 0..k.saturating_sub(1) {
         // Row i: (d[i], up[i], up2[i]); row i+1: (lower[i], d[i+1], up[i+1]).

@@ -230,9 +230,10 @@ fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<Initial
             }
             Ok((out, None))
         }
-        toml::Value::Float(_) | toml::Value::Integer(_) => {
-            Ok((Vec::new(), Some(InitialRule::Scalar(num(&v).expect("a number")))))
-        }
+        toml::Value::Float(_) | toml::Value::Integer(_) => Ok((
+            Vec::new(),
+            Some(InitialRule::Scalar(num(&v).expect("a number"))),
+        )),
         toml::Value::Table(mut t) => {
             match t.remove("kind") {
                 Some(toml::Value::String(k)) if k == "uniform" => {}
@@ -280,7 +281,11 @@ fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<Initial
                     "initial",
                     format!(
                         "missing {} {} of the uniform generator (the range of the initial states)",
-                        if missing.len() == 1 { "field" } else { "fields" },
+                        if missing.len() == 1 {
+                            "field"
+                        } else {
+                            "fields"
+                        },
                         list.join(", ")
                     ),
                 ));
@@ -296,7 +301,10 @@ fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<Initial
         }
         other => Err(err(
             "initial",
-            format!("invalid type: {} `{other}`, expected {INITIAL_FORMS}", other.type_str()),
+            format!(
+                "invalid type: {} `{other}`, expected {INITIAL_FORMS}",
+                other.type_str()
+            ),
         )),
     }
 }
@@ -310,7 +318,10 @@ fn write_initial(list: Vec<f64>, rule: Option<InitialRule>) -> toml::Value {
             t.insert("kind".into(), toml::Value::String("uniform".into()));
             t.insert("low".into(), toml::Value::Float(low));
             t.insert("high".into(), toml::Value::Float(high));
-            t.insert("seed".into(), toml::Value::Integer(seed.min(i64::MAX as u64) as i64));
+            t.insert(
+                "seed".into(),
+                toml::Value::Integer(seed.min(i64::MAX as u64) as i64),
+            );
             toml::Value::Table(t)
         }
     }
@@ -1117,7 +1128,9 @@ fn initial_values(
                 ));
             }
             let mut rng = crate::rng::SplitMix64::new(*seed);
-            Ok((0..n).map(|_| low + (high - low) * rng.next_f64()).collect())
+            Ok((0..n)
+                .map(|_| low + (high - low) * rng.next_f64())
+                .collect())
         }
         (None, Some(v)) if !v.is_empty() => vector(field, v, n),
         (None, _) => Err(Error::invalid(
@@ -1136,7 +1149,7 @@ fn square_finite(field: &str, v: f64) -> Result<f64> {
     } else {
         Err(Error::invalid(
             field,
-            v,
+            format!("{v:e}"),
             "a number whose square is finite (|value| < 1.3e154): the bounds use its square",
         ))
     }
@@ -1181,7 +1194,9 @@ impl Scenario {
         let p = &file.physical;
         let limits = Limits {
             max_agents: match p.max_agents {
-                Some(0) => return Err(Error::invalid("physical.max_agents", 0, "a positive count")),
+                Some(0) => {
+                    return Err(Error::invalid("physical.max_agents", 0, "a positive count"))
+                }
                 Some(m) => m,
                 None => crate::graph::MAX_AGENTS,
             },
@@ -1192,7 +1207,14 @@ impl Scenario {
             },
         };
         let initial_len = (p.initial_rule.is_none()).then_some(p.initial.len());
-        let graph = layer_graph(&p.edges, p.agents, &p.graph, "physical", &limits, initial_len)?;
+        let graph = layer_graph(
+            &p.edges,
+            p.agents,
+            &p.graph,
+            "physical",
+            &limits,
+            initial_len,
+        )?;
         graph.require_connected(if p.graph.is_some() {
             "physical.graph"
         } else {
@@ -1490,7 +1512,10 @@ fn build_attack(
                     phase: finite(&format!("{field}.phase"), l.phase)?,
                 });
             }
-            let sizes: Vec<f64> = out.iter().map(|l| l.bias.abs() + l.amplitude.abs()).collect();
+            let sizes: Vec<f64> = out
+                .iter()
+                .map(|l| l.bias.abs() + l.amplitude.abs())
+                .collect();
             norm_square_finite("attack.links", &sizes)?;
             Box::new(attack::Links { links: out })
         }
@@ -1909,7 +1934,11 @@ fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
     };
     let max_bytes = f.max_bytes.unwrap_or(defaults.max_bytes);
     if max_bytes == 0 {
-        return Err(Error::invalid("output.max_bytes", 0, "a positive size in bytes"));
+        return Err(Error::invalid(
+            "output.max_bytes",
+            0,
+            "a positive size in bytes",
+        ));
     }
     Ok(Recording {
         record_events: f.record_events.unwrap_or(defaults.record_events),
@@ -2092,7 +2121,10 @@ fn required_keys(section: &str, kind: Option<&str>) -> &'static [(&'static str, 
             ("trigger", "the section [trigger]"),
         ],
         ("physical", _) => &[
-            ("pinned", "the agents that hear the leader, numbered from 1, e.g. [1]"),
+            (
+                "pinned",
+                "the agents that hear the leader, numbered from 1, e.g. [1]",
+            ),
             ("leader", "the leader state x0: a number"),
         ],
         ("auxiliary", _) => &[
@@ -2110,7 +2142,10 @@ fn required_keys(section: &str, kind: Option<&str>) -> &'static [(&'static str, 
             C3,
             ("kappa", "a number in (0, 1)"),
             ("eps", "a positive number > ||P_x||^2 Dbar^2 / c3"),
-            ("attack_bound", "Dbar, the designer's bound on ||d||: a number >= 0"),
+            (
+                "attack_bound",
+                "Dbar, the designer's bound on ||d||: a number >= 0",
+            ),
         ],
         ("trigger", Some("dynamic" | "distributed")) => &[
             C,
@@ -2181,7 +2216,10 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
                     format!("`edges` or `graph` (the graph), `initial` ({INITIAL_FORMS})")
                 }))
                 .collect();
-            parts.push(format!("section `[{key}]` is missing: it needs {}", needs.join(", ")));
+            parts.push(format!(
+                "section `[{key}]` is missing: it needs {}",
+                needs.join(", ")
+            ));
         } else {
             top.push((key.to_string(), what.to_string()));
         }

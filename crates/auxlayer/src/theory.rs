@@ -95,9 +95,17 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             Some(b) => {
                 let (lo, hi) = b[k];
                 if lhs < lo {
-                    (true, format!("{lhs:.6} vs {name} >= {lo:.6e} (bounds only)"))
+                    (
+                        true,
+                        format!("{lhs:.6} vs {name} >= {lo:.6e} (bounds only)"),
+                    )
                 } else if lhs >= hi {
-                    (false, format!("{lhs:.6} vs {name} <= {hi:.6e} (an upper bound: fails for certain)"))
+                    (
+                        false,
+                        format!(
+                            "{lhs:.6} vs {name} <= {hi:.6e} (an upper bound: fails for certain)"
+                        ),
+                    )
                 } else {
                     (false, format!("could not decide: {lhs:.6} vs {lo:.6e} < {name} <= {hi:.6e} (the Lanczos iteration did not converge within its cap)"))
                 }
@@ -503,8 +511,16 @@ pub fn design_report(sc: &Scenario) -> DesignReport {
         lmin_qx: d.lmin_qx,
         lmin_qz: d.lmin_qz,
         methods: d.methods(sc.norm),
-        px_diagonal: if small { d.sparse.px.clone() } else { Vec::new() },
-        pz_diagonal: if small { d.sparse.pz.clone() } else { Vec::new() },
+        px_diagonal: if small {
+            d.sparse.px.clone()
+        } else {
+            Vec::new()
+        },
+        pz_diagonal: if small {
+            d.sparse.pz.clone()
+        } else {
+            Vec::new()
+        },
         d: if small {
             d.d.iter().copied().collect()
         } else {
