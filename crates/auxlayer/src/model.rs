@@ -90,7 +90,10 @@ impl<'a> System<'a> {
         let d = &sc.design;
         let affine = sc.attack.affine();
         let (a_folded, c_attack) = match &affine {
-            Some((m, c)) => (Dense::from_csr(&crate::linalg::csr(&d.a).add(m)), c.clone()),
+            Some((m, c)) => (
+                Dense::from_csr(&crate::linalg::csr(&d.a).add(m)),
+                c.clone(),
+            ),
             None => (Dense::from_matrix(&d.a), vec![0.0; d.len()]),
         };
         System {
