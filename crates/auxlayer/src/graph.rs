@@ -234,7 +234,7 @@ impl Graph {
                         "at least 1 x 1",
                     ));
                 }
-                let n = rows.checked_mul(cols).unwrap_or(usize::MAX);
+                let n = rows.saturating_mul(cols);
                 limits.check_agents(&format!("{field}.rows/cols ({rows} x {cols})"), n)?;
                 for r in 0..rows {
                     for c in 0..cols {

@@ -1073,7 +1073,12 @@ fn layer_graph(
             let widest = e.iter().max_by_key(|[a, b]| (*a).max(*b)).copied();
             if let Some([a, b]) = widest {
                 let named = a.max(b);
-                if named > limits.max_agents && agents.map_or(true, |n| named <= n) {
+                // (With `agents` given and smaller, the edge is out of range instead.)
+                let within_agents = match agents {
+                    Some(n) => named <= n,
+                    None => true,
+                };
+                if named > limits.max_agents && within_agents {
                     return Err(Error::invalid(
                         &field,
                         format!("[{a}, {b}]"),

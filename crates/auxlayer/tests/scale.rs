@@ -234,9 +234,7 @@ fn complete_and_star_graphs_validate_without_hanging() {
 
 #[test]
 fn a_zero_k_is_rejected_as_not_invertible_without_hanging() {
-    let text = format!(
-        "t_end = 1.0\n[physical]\nedges = [[1, 2], [2, 3]]\npinned = [1]\nleader = 1.0\ninitial = [0.0, 0.0, 0.0]\n[auxiliary]\nbeta = 1.0\ndesign = \"explicit\"\nH = [[-2.0, 1.0, 0.0], [1.0, -2.0, 1.0], [0.0, 1.0, -1.0]]\nK = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nG = [[-2.0, 1.0, 0.0], [1.0, -2.0, 1.0], [0.0, 1.0, -1.0]]\n[trigger]\nkind = \"continuous\"\n"
-    );
+    let text = "t_end = 1.0\n[physical]\nedges = [[1, 2], [2, 3]]\npinned = [1]\nleader = 1.0\ninitial = [0.0, 0.0, 0.0]\n[auxiliary]\nbeta = 1.0\ndesign = \"explicit\"\nH = [[-2.0, 1.0, 0.0], [1.0, -2.0, 1.0], [0.0, 1.0, -1.0]]\nK = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]\nG = [[-2.0, 1.0, 0.0], [1.0, -2.0, 1.0], [0.0, 1.0, -1.0]]\n[trigger]\nkind = \"continuous\"\n".to_string();
     let m = within(Duration::from_secs(60), move || rejection(&text, &[]));
     assert_eq!(
         m,
