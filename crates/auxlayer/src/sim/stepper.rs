@@ -96,7 +96,7 @@ impl<'a> Simulator<'a> {
         let n = layout.n;
         let per_agent = sc.trigger.is_per_agent();
         let (eta0, nu0) = if per_agent {
-            sc.agent_internal0()
+            sc.internal_initial()
         } else {
             (sc.eta0, sc.nu0)
         };
