@@ -293,3 +293,185 @@ mod tests {
         assert_eq!(tr.stats().tampered, 1);
     }
 }
+
+/// Seeded reordering: with probability `p` a sample is held back and handed on right
+/// after the next one (or, when no other sample follows, `hold` seconds after it was
+/// sent), so that the two arrive swapped.
+#[derive(Debug, Clone)]
+pub struct Reorder<T> {
+    inner: T,
+    p: f64,
+    hold: f64,
+    rng: SplitMix64,
+    held: Option<(f64, Sample)>,
+    reordered: u64,
+}
+
+impl<T: Transport> Reorder<T> {
+    /// Holds back each sample with probability `p` in `[0, 1]` (drawn from `seed`), at
+    /// most `hold` seconds.
+    pub fn new(inner: T, p: f64, hold: f64, seed: u64) -> Self {
+        Reorder {
+            inner,
+            p,
+            hold,
+            rng: SplitMix64::new(seed),
+            held: None,
+            reordered: 0,
+        }
+    }
+
+    /// Samples that were handed on behind a later one.
+    pub fn reordered(&self) -> u64 {
+        self.reordered
+    }
+
+    fn release_if_due(&mut self, t: f64) {
+        if self
+            .held
+            .as_ref()
+            .is_some_and(|(at, _)| at + self.hold <= t)
+        {
+            let (at, s) = self.held.take().expect("checked");
+            self.inner.send(at + self.hold, s);
+        }
+    }
+}
+
+impl<T: Transport> Transport for Reorder<T> {
+    fn send(&mut self, now: f64, sample: Sample) {
+        self.release_if_due(now);
+        if let Some((_, late)) = self.held.take() {
+            self.inner.send(now, sample);
+            self.inner.send(now, late);
+            self.reordered += 1;
+        } else if self.rng.next_f64() < self.p {
+            self.held = Some((now, sample));
+        } else {
+            self.inner.send(now, sample);
+        }
+    }
+    fn next_due(&self) -> Option<f64> {
+        let held = self.held.as_ref().map(|(at, _)| at + self.hold);
+        match (self.inner.next_due(), held) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+    fn receive_due(&mut self, t: f64, out: &mut Vec<Sample>) {
+        self.release_if_due(t);
+        self.inner.receive_due(t, out);
+    }
+    fn stats(&self) -> TransportStats {
+        let mut s = self.inner.stats();
+        s.sent += u64::from(self.held.is_some());
+        s
+    }
+}
+
+/// Seeded duplication: with probability `p` a sample is handed on twice (the copy right
+/// after the original). `stats().sent` counts each sample once; `delivered` counts
+/// copies.
+#[derive(Debug, Clone)]
+pub struct Duplicate<T> {
+    inner: T,
+    p: f64,
+    rng: SplitMix64,
+    duplicated: u64,
+}
+
+impl<T: Transport> Duplicate<T> {
+    /// Duplicates each sample with probability `p` in `[0, 1]`, drawn from `seed`.
+    pub fn new(inner: T, p: f64, seed: u64) -> Self {
+        Duplicate {
+            inner,
+            p,
+            rng: SplitMix64::new(seed),
+            duplicated: 0,
+        }
+    }
+
+    /// Samples sent twice.
+    pub fn duplicated(&self) -> u64 {
+        self.duplicated
+    }
+}
+
+impl<T: Transport> Transport for Duplicate<T> {
+    fn send(&mut self, now: f64, sample: Sample) {
+        if self.rng.next_f64() < self.p {
+            self.duplicated += 1;
+            self.inner.send(now, sample.clone());
+        }
+        self.inner.send(now, sample);
+    }
+    fn next_due(&self) -> Option<f64> {
+        self.inner.next_due()
+    }
+    fn receive_due(&mut self, t: f64, out: &mut Vec<Sample>) {
+        self.inner.receive_due(t, out);
+    }
+    fn stats(&self) -> TransportStats {
+        let mut s = self.inner.stats();
+        s.sent -= self.duplicated;
+        s
+    }
+}
+
+#[cfg(test)]
+mod reorder_duplicate_tests {
+    use super::*;
+    use crate::{AgentId, Layer, Source};
+
+    fn sample(seq: u64) -> Sample {
+        Sample {
+            from: Source::Agent(AgentId::new(1)),
+            layer: Layer::Auxiliary,
+            seq,
+            t: seq as f64,
+            values: vec![seq as f64],
+        }
+    }
+
+    #[test]
+    fn reorder_swaps_a_held_sample_with_the_next() {
+        // p = 1: sample 1 is held, 2 goes first, then 1; 3 is held until `hold` passes.
+        let mut tr = Reorder::new(InProcess::new(), 1.0, 0.5, 1);
+        tr.send(0.0, sample(1));
+        tr.send(0.1, sample(2));
+        tr.send(0.2, sample(3));
+        let mut out = Vec::new();
+        tr.receive_due(0.2, &mut out);
+        assert_eq!(out.iter().map(|s| s.seq).collect::<Vec<_>>(), vec![2, 1]);
+        assert_eq!(tr.next_due(), Some(0.7));
+        tr.receive_due(0.7, &mut out);
+        assert_eq!(out.last().unwrap().seq, 3);
+        assert_eq!(tr.reordered(), 1);
+        assert_eq!(tr.stats().sent, 3);
+        // p = 0 changes nothing.
+        let mut tr = Reorder::new(InProcess::new(), 0.0, 0.5, 1);
+        for k in 0..10 {
+            tr.send(0.0, sample(k));
+        }
+        tr.receive_due(0.0, &mut out);
+        assert_eq!(tr.reordered(), 0);
+    }
+
+    #[test]
+    fn duplicates_are_seeded_and_counted() {
+        let run = |seed| {
+            let mut tr = Duplicate::new(InProcess::new(), 0.25, seed);
+            for k in 0..1000 {
+                tr.send(0.0, sample(k));
+            }
+            let mut out = Vec::new();
+            tr.receive_due(0.0, &mut out);
+            (tr.duplicated(), tr.stats(), out.len() as u64)
+        };
+        let (dups, stats, delivered) = run(5);
+        assert_eq!(run(5).0, dups);
+        assert!((200..300).contains(&dups), "duplicated {dups}");
+        assert_eq!(stats.sent, 1000);
+        assert_eq!(delivered, 1000 + dups);
+    }
+}

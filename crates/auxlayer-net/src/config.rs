@@ -1,0 +1,365 @@
+//! The `[network]` section of a scenario file, and reading a scenario that has one.
+//!
+//! The library's scenario parser rejects unknown sections, so [`load`] removes
+//! `[network]` from the TOML (after applying the `--set` overrides, which may name
+//! `network.*` keys) and hands the rest to `auxlayer::scenario::parse_file`.
+
+use auxlayer::scenario::{apply_override, parse_file};
+use auxlayer::Scenario;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Faults of one directed link or of all links.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Probability that a message is lost.
+    #[serde(default)]
+    pub loss: f64,
+    /// Fixed delay, seconds of run time.
+    #[serde(default)]
+    pub delay: f64,
+    /// Extra uniform delay in `[0, jitter]`, seconds of run time.
+    #[serde(default)]
+    pub jitter: f64,
+    /// Probability that a message is held back behind the next one.
+    #[serde(default)]
+    pub reorder: f64,
+    /// Probability that a message is sent twice.
+    #[serde(default)]
+    pub duplicate: f64,
+}
+
+impl Faults {
+    /// Whether any fault is on.
+    pub fn any(&self) -> bool {
+        *self != Faults::default()
+    }
+}
+
+/// Faults of one directed link, `from -> to`: agents 1-based, or the layer names
+/// `"physical"`/`"auxiliary"` for the inter-layer links of one node per layer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFaults {
+    /// Sender: a layer name, or a physical agent's number (physical links).
+    pub from: toml::Value,
+    /// Receiver.
+    pub to: toml::Value,
+    /// Probability of loss.
+    #[serde(default)]
+    pub loss: f64,
+    /// Delay, seconds of run time.
+    #[serde(default)]
+    pub delay: f64,
+    /// Jitter, seconds of run time.
+    #[serde(default)]
+    pub jitter: f64,
+    /// Probability of reordering.
+    #[serde(default)]
+    pub reorder: f64,
+    /// Probability of duplication.
+    #[serde(default)]
+    pub duplicate: f64,
+}
+
+impl LinkFaults {
+    /// The link's faults.
+    pub fn faults(&self) -> Faults {
+        Faults {
+            loss: self.loss,
+            delay: self.delay,
+            jitter: self.jitter,
+            reorder: self.reorder,
+            duplicate: self.duplicate,
+        }
+    }
+}
+
+/// Where the attack `d` is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum AttackMode {
+    /// By the attacker node, in flight on the physical links (default).
+    #[default]
+    Relay,
+    /// By the physical node itself, `d(x, t)` of the model (no attacker node).
+    Local,
+}
+
+/// `[network]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkConfig {
+    /// Wall-clock speed-up: 10 runs ten times faster than real time (default 1).
+    #[serde(default = "one")]
+    pub time_scale: f64,
+    /// Controller ticks per second of run time when `[hardware] controller_rate` is not
+    /// set (default 1000); event rules are checked at every tick.
+    #[serde(default = "default_tick_rate")]
+    pub tick_rate: f64,
+    /// Authenticate the auxiliary layer's and the inter-layer messages (default true).
+    #[serde(default = "yes")]
+    pub authenticate: bool,
+    /// Largest age of a message's sample time on arrival, seconds of run time
+    /// (default 0.5); older ones are dropped as stale.
+    #[serde(default = "default_max_age")]
+    pub max_age: f64,
+    /// Where the attack is applied (default "relay": the attacker node).
+    #[serde(default)]
+    pub attack: AttackMode,
+    /// Recording interval of the nodes' logs, seconds of run time (default: the
+    /// scenario's `solver.record_dt`).
+    #[serde(default)]
+    pub record_dt: Option<f64>,
+    /// Probability that a message on any link is lost.
+    #[serde(default)]
+    pub loss: f64,
+    /// Delay of every message, seconds of run time.
+    #[serde(default)]
+    pub delay: f64,
+    /// Extra uniform delay in `[0, jitter]`, seconds of run time.
+    #[serde(default)]
+    pub jitter: f64,
+    /// Probability that a message is held back behind the next one.
+    #[serde(default)]
+    pub reorder: f64,
+    /// Probability that a message is sent twice.
+    #[serde(default)]
+    pub duplicate: f64,
+    /// Seed of the faults.
+    #[serde(default)]
+    pub seed: u64,
+    /// Faults of single links (replace the global ones on that link).
+    #[serde(default)]
+    pub links: Vec<LinkFaults>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+fn default_tick_rate() -> f64 {
+    1000.0
+}
+fn default_max_age() -> f64 {
+    0.5
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+impl NetworkConfig {
+    /// The faults of every link without its own entry.
+    pub fn faults(&self) -> Faults {
+        Faults {
+            loss: self.loss,
+            delay: self.delay,
+            jitter: self.jitter,
+            reorder: self.reorder,
+            duplicate: self.duplicate,
+        }
+    }
+
+    /// Checks the values; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |k: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("network.{k} = {v}: expected a positive number"))
+            }
+        };
+        pos("time_scale", self.time_scale)?;
+        pos("tick_rate", self.tick_rate)?;
+        pos("max_age", self.max_age)?;
+        if let Some(r) = self.record_dt {
+            pos("record_dt", r)?;
+        }
+        let check = |prefix: &str, f: &Faults| -> Result<(), String> {
+            for (k, v) in [
+                ("loss", f.loss),
+                ("reorder", f.reorder),
+                ("duplicate", f.duplicate),
+            ] {
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(format!(
+                        "{prefix}{k} = {v}: expected a probability in [0, 1]"
+                    ));
+                }
+            }
+            for (k, v) in [("delay", f.delay), ("jitter", f.jitter)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!("{prefix}{k} = {v}: expected seconds >= 0"));
+                }
+            }
+            Ok(())
+        };
+        check("network.", &self.faults())?;
+        for (i, l) in self.links.iter().enumerate() {
+            check(&format!("network.links[{i}]."), &l.faults())?;
+            for (k, v) in [("from", &l.from), ("to", &l.to)] {
+                let ok = match v {
+                    toml::Value::Integer(a) => *a >= 1,
+                    toml::Value::String(s) => s == "physical" || s == "auxiliary",
+                    _ => false,
+                };
+                if !ok {
+                    return Err(format!(
+                        "network.links[{i}].{k} = {v}: expected an agent number (>= 1) or \"physical\" / \"auxiliary\""
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The faults of the directed link `from -> to` (names as in [`LinkFaults`]).
+    pub fn faults_of(&self, from: &str, to: &str) -> Faults {
+        let name = |v: &toml::Value| match v {
+            toml::Value::Integer(a) => a.to_string(),
+            toml::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        self.links
+            .iter()
+            .find(|l| name(&l.from) == from && name(&l.to) == to)
+            .map_or(self.faults(), LinkFaults::faults)
+    }
+
+    /// The seed of the directed link `from -> to`'s faults.
+    pub fn seed_of(&self, from: &str, to: &str) -> u64 {
+        let mut h = self.seed ^ 0x5EED_0F_FA17;
+        for b in from.bytes().chain([b'>']).chain(to.bytes()) {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01B3);
+        }
+        h
+    }
+}
+
+/// A scenario with its network settings.
+#[derive(Debug)]
+pub struct NetScenario {
+    /// The validated scenario (without `[network]`).
+    pub scenario: Scenario,
+    /// `[network]`.
+    pub network: NetworkConfig,
+    /// The scenario file as TOML after the overrides, `[network]` included (what the
+    /// nodes of a run read).
+    pub text: String,
+}
+
+/// Reads a scenario file with an optional `[network]` section. `overrides` may name
+/// `network.*` keys as well as the library's.
+pub fn load(path: &Path, overrides: &[String]) -> Result<NetScenario, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    load_text(&text, path, &stem, overrides)
+}
+
+/// [`load`] for a text already read (`origin` names it in messages).
+pub fn load_text(
+    text: &str,
+    origin: &Path,
+    default_name: &str,
+    overrides: &[String],
+) -> Result<NetScenario, String> {
+    let mut value: toml::Value = toml::from_str(text)
+        .map_err(|e| format!("{}: not valid TOML: {}", origin.display(), e.message()))?;
+    for ov in overrides {
+        apply_override(&mut value, ov).map_err(|e| format!("{}: {e}", origin.display()))?;
+    }
+    let table = value.as_table_mut().expect("a TOML document is a table");
+    let net = table.remove("network");
+    let network: NetworkConfig = match &net {
+        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| {
+            format!("{}: [network]: {}", origin.display(), e.message())
+        })?,
+        None => NetworkConfig::default(),
+    };
+    network
+        .validate()
+        .map_err(|e| format!("{}: {e}", origin.display()))?;
+    let rest = toml::to_string(&value).expect("a TOML value serializes");
+    let file = parse_file(&rest, origin, &[]).map_err(|e| e.to_string())?;
+    let scenario = Scenario::from_file(file, default_name).map_err(|e| e.to_string())?;
+    if let Some(v) = net {
+        table_insert(&mut value, v);
+    }
+    let text = toml::to_string(&value).expect("a TOML value serializes");
+    Ok(NetScenario {
+        scenario,
+        network,
+        text,
+    })
+}
+
+fn table_insert(value: &mut toml::Value, net: toml::Value) {
+    value
+        .as_table_mut()
+        .expect("a table")
+        .insert("network".into(), net);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = include_str!("../../../scenarios/paper-simulation.toml");
+
+    #[test]
+    fn a_scenario_without_network_has_the_defaults() {
+        let s = load_text(PAPER, Path::new("p.toml"), "p", &[]).unwrap();
+        assert_eq!(s.network, NetworkConfig::default());
+        assert_eq!(s.network.time_scale, 1.0);
+        assert!(s.network.authenticate);
+        assert_eq!(s.scenario.name, "paper-simulation");
+    }
+
+    #[test]
+    fn network_keys_and_overrides() {
+        let text = format!(
+            "{PAPER}\n[network]\ntime_scale = 10.0\nloss = 0.3\nlinks = [{{ from = \"physical\", to = \"auxiliary\", delay = 0.05 }}]\n"
+        );
+        let s = load_text(
+            &text,
+            Path::new("p.toml"),
+            "p",
+            &["network.seed=4".into(), "auxiliary.beta=2.5".into()],
+        )
+        .unwrap();
+        assert_eq!(s.network.time_scale, 10.0);
+        assert_eq!(s.network.seed, 4);
+        assert_eq!(s.scenario.beta, 2.5);
+        assert_eq!(s.network.faults_of("physical", "auxiliary").delay, 0.05);
+        assert_eq!(s.network.faults_of("physical", "auxiliary").loss, 0.0);
+        assert_eq!(s.network.faults_of("auxiliary", "physical").loss, 0.3);
+        assert!(s.text.contains("[network]"));
+    }
+
+    #[test]
+    fn bad_network_keys_are_named() {
+        let bad = |extra: &str| {
+            load_text(
+                &format!("{PAPER}\n[network]\n{extra}\n"),
+                Path::new("p.toml"),
+                "p",
+                &[],
+            )
+            .unwrap_err()
+        };
+        assert!(bad("loss = 1.5").contains("network.loss"));
+        assert!(bad("time_scale = 0.0").contains("network.time_scale"));
+        assert!(bad("speed = 2").contains("speed"));
+        assert!(bad("links = [{ from = 0, to = 2 }]").contains("network.links[0].from"));
+    }
+}

@@ -1,0 +1,17 @@
+//! # auxlayer-net
+//!
+//! The two layers of auxlayer as networked processes on zenoh: event-triggered messages
+//! between the layers, authenticated auxiliary and inter-layer links, an FDI attacker
+//! that relays the physical links, seeded faults, node restarts and a live view.
+//!
+//! - [`wire`]: the message format and the key expressions (`docs/NETWORK.md`);
+//! - [`auth`]: HMAC-SHA256 per directed link, the replay window, the staleness bound;
+//! - [`config`]: the `[network]` section of a scenario file;
+//! - [`node`]: the nodes' state machines over the agent core (sans-IO), and a lock-step
+//!   driver in memory.
+#![warn(missing_docs)]
+
+pub mod auth;
+pub mod config;
+pub mod node;
+pub mod wire;

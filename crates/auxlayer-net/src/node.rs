@@ -1,0 +1,717 @@
+//! The nodes' state machines, sans-IO: no clock, no sockets. A driver (the zenoh runtime,
+//! or [`lockstep`] in memory) advances a node to a time, delivers the samples that arrived
+//! and calls [`LayerNode::tick`] at every controller tick; the node says what to send.
+//!
+//! A [`LayerNode`] is one whole layer (one node per layer, the paper's two PCs). It runs
+//! the agent core: the scenario's event rule ([`RuleKind`], evaluated on [`Measures`] at
+//! every tick), the consensus law ([`ConsensusLaw`]) and a [`Sender`]. Between ticks
+//! (and up to each delivery) it integrates its layer with a fixed-step RK4:
+//!
+//! - physical: `x' = f(u)` with `u = A x + beta K zbar + b x0` (the law's
+//!   `physical_inputs`) plus the attack, through the scenario's agent dynamics, and
+//!   `eta' = -eta + sigma1 ||x - xbar||^2` (the rule's `internal_rates`);
+//! - auxiliary: `z' = H z + cz` (`auxiliary_rates`) and `nu'` likewise.
+//!
+//! With `[hardware] controller_rate` the physical input is computed at each tick and held
+//! (zero-order hold), as the simulator's sampled controller does; otherwise the law is
+//! evaluated continuously with the held samples of the other layer.
+//!
+//! **The attack.** In the model, `d_i = sum_j a_ij d_ij` is what the links `j -> i`
+//! carry on top of `x_j`. With the attacker as a relay, the physical node puts the values
+//! of the attacked links on the wire at every tick and uses, for each attacked link, the
+//! value it got back (held until the next one arrives) in place of `x_j`: its input is
+//! `u_i = (A x)_i + cx_i + sum_{attacked j} (r_ij - x_j)`, so the attacker's `d_ij = r_ij -
+//! x_j(t_k)` enters exactly as the model's `d`, sampled at the ticks. With
+//! `[network] attack = "local"` the node evaluates the scenario's `d(x, t)` itself, as the
+//! simulator does.
+
+use auxlayer::Scenario;
+use auxlayer_core::rule::{EventRule, Measures, RuleKind};
+use auxlayer_core::{ConsensusLaw, Layer, Sample, Sender, Source};
+use std::sync::Arc;
+
+/// One directed physical link `from -> to` (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Link {
+    /// Sender j.
+    pub from: usize,
+    /// Receiver i.
+    pub to: usize,
+}
+
+/// Every directed link of the physical graph in the wire order of a link bundle: by
+/// receiver, then by sender, ascending.
+pub fn directed_links(sc: &Scenario) -> Vec<Link> {
+    let n = sc.agents();
+    let mut out = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && sc.graph.has_edge(i, j) {
+                out.push(Link { from: j, to: i });
+            }
+        }
+    }
+    out
+}
+
+/// The links the attacker intercepts: the listed ones for `kind = "links"`, every link
+/// for the attacks that act on the agents' aggregate, none without an attack.
+pub fn attacked_links(sc: &Scenario) -> Vec<Link> {
+    use auxlayer::scenario::AttackFile;
+    match &sc.file.attack {
+        AttackFile::None => Vec::new(),
+        AttackFile::Links(l) => {
+            let mut v: Vec<Link> = l
+                .links
+                .iter()
+                .map(|l| Link {
+                    from: l.from - 1,
+                    to: l.to - 1,
+                })
+                .collect();
+            v.sort_by_key(|l| (l.to, l.from));
+            v.dedup();
+            v
+        }
+        _ => directed_links(sc),
+    }
+}
+
+/// What a tick produced.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TickOut {
+    /// An event: the sample to send to the other layer.
+    pub event: Option<Sample>,
+    /// Physical node with an attacker relay: the values of the attacked links (in the
+    /// order of [`attacked_links`]).
+    pub links: Option<Vec<f64>>,
+    /// A record row is due (the tick is on the recording grid).
+    pub record: bool,
+}
+
+/// Why a delivered sample was not applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ignored {
+    /// Its sequence number is not newer than the one held (reordered, duplicated).
+    OutOfOrder,
+    /// Wrong shape (values of another layer or size).
+    Shape,
+}
+
+/// One whole layer: the agent core of every agent of it, driven as one node.
+#[derive(Debug)]
+pub struct LayerNode {
+    sc: Arc<Scenario>,
+    /// The layer.
+    pub layer: Layer,
+    law: ConsensusLaw,
+    rule: RuleKind,
+    n: usize,
+    /// Time reached, seconds of run time.
+    pub t: f64,
+    /// `x` or `z`.
+    pub state: Vec<f64>,
+    /// Extra states of the agent dynamics (robots), physical only.
+    pub extra: Vec<f64>,
+    /// `eta` or `nu`.
+    pub internal: f64,
+    sender: Sender,
+    /// The other layer's held sample (`zbar` or `xbar`).
+    pub held: Vec<f64>,
+    held_seq: Option<u64>,
+    /// `cx` or `cz`.
+    c: Vec<f64>,
+    attack_local: bool,
+    relay: Vec<Link>,
+    /// Values received on the attacked links (NaN until the first arrives).
+    relayed: Vec<f64>,
+    relayed_seq: Option<u64>,
+    link_seq: u64,
+    zoh: Option<Vec<f64>>,
+    h_max: f64,
+    record_every: u64,
+    tick_index: u64,
+    /// Largest `||state'||` seen at the ticks.
+    pub max_rate: f64,
+    /// Largest `||d||` seen at the ticks.
+    pub max_d_norm: f64,
+    /// Smallest internal variable seen.
+    pub min_internal: f64,
+    /// Largest `|u_i|`, physical only.
+    pub max_abs_u: Vec<f64>,
+    scratch: Scratch,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    u: Vec<f64>,
+    d: Vec<f64>,
+    k: [Vec<f64>; 4],
+    y: Vec<f64>,
+}
+
+/// Settings of a node that are not in the scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeSettings {
+    /// Controller tick period, seconds of run time.
+    pub tick: f64,
+    /// Recording interval, seconds (rounded to a whole number of ticks).
+    pub record_dt: f64,
+    /// The physical node evaluates `d(x, t)` itself (no attacker relay).
+    pub attack_local: bool,
+}
+
+impl NodeSettings {
+    /// The settings of a scenario and its `[network]` section.
+    pub fn of(sc: &Scenario, net: &crate::config::NetworkConfig) -> Self {
+        NodeSettings {
+            tick: tick_period(sc, net),
+            record_dt: net.record_dt.unwrap_or(sc.solver.record_dt),
+            attack_local: net.attack == crate::config::AttackMode::Local,
+        }
+    }
+}
+
+/// The controller period: `[hardware] controller_rate` or `[network] tick_rate`.
+pub fn tick_period(sc: &Scenario, net: &crate::config::NetworkConfig) -> f64 {
+    sc.hardware.controller_period.unwrap_or(1.0 / net.tick_rate)
+}
+
+/// The number of the tick at `t` (ticks at `k * tick`).
+pub fn ticks_until(t_end: f64, tick: f64) -> u64 {
+    (t_end / tick + 1e-9).floor() as u64
+}
+
+impl LayerNode {
+    /// The node of `layer` at `t = 0`, from the scenario's initial states.
+    pub fn new(sc: Arc<Scenario>, layer: Layer, s: NodeSettings) -> Result<Self, String> {
+        let rule = sc.trigger;
+        if rule.needs_levels() {
+            return Err(format!(
+                "trigger.kind = \"{}\" needs both layers' states in one place; a networked run supports \"dynamic\", \"periodic\" and \"continuous\"",
+                rule.name()
+            ));
+        }
+        let law = sc.law();
+        let n = sc.agents();
+        let (state, held) = match layer {
+            Layer::Physical => (sc.initial_x.clone(), sc.initial_z.clone()),
+            Layer::Auxiliary => (sc.initial_z.clone(), sc.initial_x.clone()),
+        };
+        let mut c = vec![0.0; n];
+        match layer {
+            Layer::Physical => law.held_physical(&held, &mut c),
+            Layer::Auxiliary => law.held_auxiliary(&held, &mut c),
+        }
+        let extra = match layer {
+            Layer::Physical => sc.dynamics.initial_extra(&state),
+            Layer::Auxiliary => Vec::new(),
+        };
+        let internal = match layer {
+            Layer::Physical => sc.eta0,
+            Layer::Auxiliary => sc.nu0,
+        };
+        let attack_local = s.attack_local && layer == Layer::Physical;
+        let relay = if layer == Layer::Physical && !s.attack_local {
+            attacked_links(&sc)
+        } else {
+            Vec::new()
+        };
+        let sender = Sender::new(layer, Source::Layer, 0.0, &state);
+        let h_max = s.tick / 4.0;
+        let record_every = ((s.record_dt / s.tick).round() as u64).max(1);
+        Ok(LayerNode {
+            layer,
+            law,
+            rule,
+            n,
+            t: 0.0,
+            sender,
+            held_seq: Some(0),
+            c,
+            attack_local,
+            relayed: vec![f64::NAN; relay.len()],
+            relay,
+            relayed_seq: None,
+            link_seq: 0,
+            zoh: None,
+            h_max,
+            record_every,
+            tick_index: 0,
+            max_rate: 0.0,
+            max_d_norm: 0.0,
+            min_internal: internal,
+            max_abs_u: vec![0.0; n],
+            scratch: Scratch::default(),
+            state,
+            extra,
+            internal,
+            held,
+            sc,
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.sc
+    }
+
+    /// The sender (what was last sent, the sequence number).
+    pub fn sender(&self) -> &Sender {
+        &self.sender
+    }
+
+    /// The initial sample (sequence number 0).
+    pub fn initial_sample(&self) -> Sample {
+        self.sender.initial_sample()
+    }
+
+    /// The attacked links this node relays through the attacker.
+    pub fn relay_links(&self) -> &[Link] {
+        &self.relay
+    }
+
+    /// Resumes a restarted node from a logged state: time, state, internal variable and
+    /// the sender's last sample (time, sequence number, value).
+    pub fn resume(&mut self, t: f64, state: &[f64], internal: f64, sent: (f64, u64, &[f64])) {
+        self.t = t;
+        self.state.copy_from_slice(state);
+        self.internal = internal;
+        self.sender = Sender::new(self.layer, Source::Layer, sent.0, sent.2);
+        // Bring the sender's counter to the logged one.
+        while self.sender.seq() < sent.1 {
+            let v = self.sender.sent().to_vec();
+            let lt = self.sender.last_t();
+            self.sender.send(lt, &v);
+        }
+        self.tick_index = 0;
+    }
+
+    /// The input `u` (and `d`) at `(t, x)`.
+    fn input(&self, t: f64, x: &[f64], u: &mut [f64], d: &mut [f64]) {
+        d.fill(0.0);
+        if let Some(h) = &self.zoh {
+            u.copy_from_slice(h);
+            return;
+        }
+        self.law.physical_inputs(x, &self.c, u);
+        if self.attack_local {
+            self.sc.attack.apply(t, x, d);
+        } else {
+            for (l, r) in self.relay.iter().zip(&self.relayed) {
+                if r.is_finite() {
+                    d[l.to] += r - x[l.from];
+                }
+            }
+        }
+        for (ui, di) in u.iter_mut().zip(d.iter()) {
+            *ui += di;
+        }
+    }
+
+    /// `dy = f(t, y)` for `y = [state, extra, internal]`.
+    fn rates(&self, t: f64, y: &[f64], dy: &mut [f64], u: &mut [f64], d: &mut [f64]) {
+        let n = self.n;
+        let (s, rest) = y.split_at(n);
+        let (ds, drest) = dy.split_at_mut(n);
+        let e = &rest[..rest.len() - 1];
+        let (de, dint) = drest.split_at_mut(drest.len() - 1);
+        let err2 = self.sender.error2(s);
+        match self.layer {
+            Layer::Physical => {
+                self.input(t, s, u, d);
+                self.sc.dynamics.apply(u, s, e, ds, de);
+                dint[0] = self
+                    .rule
+                    .internal_rates(err2, 0.0, rest[rest.len() - 1], 0.0)[0];
+            }
+            Layer::Auxiliary => {
+                self.law.auxiliary_rates(s, &self.c, ds);
+                dint[0] = self
+                    .rule
+                    .internal_rates(0.0, err2, 0.0, rest[rest.len() - 1])[1];
+            }
+        }
+    }
+
+    /// Integrates up to `t` (no-op when `t` is not ahead).
+    pub fn advance(&mut self, t: f64) {
+        if t <= self.t {
+            return;
+        }
+        let n = self.n;
+        let dim = n + self.extra.len() + 1;
+        let mut sc = std::mem::take(&mut self.scratch);
+        sc.u.resize(n, 0.0);
+        sc.d.resize(n, 0.0);
+        for k in &mut sc.k {
+            k.resize(dim, 0.0);
+        }
+        sc.y.resize(dim, 0.0);
+        let mut y: Vec<f64> = Vec::with_capacity(dim);
+        y.extend_from_slice(&self.state);
+        y.extend_from_slice(&self.extra);
+        y.push(self.internal);
+        let steps = ((t - self.t) / self.h_max).ceil().max(1.0) as usize;
+        let h = (t - self.t) / steps as f64;
+        let mut tt = self.t;
+        for _ in 0..steps {
+            let [k1, k2, k3, k4] = &mut sc.k;
+            self.rates(tt, &y, k1, &mut sc.u, &mut sc.d);
+            for i in 0..dim {
+                sc.y[i] = y[i] + 0.5 * h * k1[i];
+            }
+            self.rates(tt + 0.5 * h, &sc.y, k2, &mut sc.u, &mut sc.d);
+            for i in 0..dim {
+                sc.y[i] = y[i] + 0.5 * h * k2[i];
+            }
+            self.rates(tt + 0.5 * h, &sc.y, k3, &mut sc.u, &mut sc.d);
+            for i in 0..dim {
+                sc.y[i] = y[i] + h * k3[i];
+            }
+            self.rates(tt + h, &sc.y, k4, &mut sc.u, &mut sc.d);
+            for i in 0..dim {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            tt += h;
+        }
+        self.state.copy_from_slice(&y[..n]);
+        self.extra.copy_from_slice(&y[n..dim - 1]);
+        self.internal = y[dim - 1].max(0.0);
+        self.min_internal = self.min_internal.min(y[dim - 1]);
+        self.t = t;
+        self.scratch = sc;
+    }
+
+    /// `||d||` and `||state'||` now (for the records and the observed maxima).
+    pub fn observe(&mut self) -> (f64, f64) {
+        let n = self.n;
+        let dim = n + self.extra.len() + 1;
+        let mut y = self.state.clone();
+        y.extend_from_slice(&self.extra);
+        y.push(self.internal);
+        let (mut dy, mut u, mut d) = (vec![0.0; dim], vec![0.0; n], vec![0.0; n]);
+        self.rates(self.t, &y, &mut dy, &mut u, &mut d);
+        let rate = dy[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let dn = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if self.layer == Layer::Physical {
+            for (m, ui) in self.max_abs_u.iter_mut().zip(&u) {
+                *m = m.max(ui.abs());
+            }
+        }
+        self.max_rate = self.max_rate.max(rate);
+        self.max_d_norm = self.max_d_norm.max(dn);
+        (dn, rate)
+    }
+
+    /// A controller tick at `t`: integrate to `t`, hold the input (sampled control),
+    /// check the event rule and say what to send.
+    pub fn tick(&mut self, t: f64) -> TickOut {
+        self.advance(t);
+        let mut out = TickOut {
+            record: self.tick_index % self.record_every == 0,
+            ..TickOut::default()
+        };
+        self.tick_index += 1;
+        if self.layer == Layer::Physical && self.sc.hardware.controller_period.is_some() {
+            self.zoh = None;
+            let (mut u, mut d) = (vec![0.0; self.n], vec![0.0; self.n]);
+            self.input(t, &self.state, &mut u, &mut d);
+            self.zoh = Some(u);
+        }
+        let err2 = self.sender.error2(&self.state);
+        let i = self.layer.index();
+        let mut m = Measures {
+            t,
+            ..Measures::default()
+        };
+        m.last[i] = self.sender.last_t();
+        match self.layer {
+            Layer::Physical => {
+                m.ex2 = err2;
+                m.eta = self.internal;
+            }
+            Layer::Auxiliary => {
+                m.ez2 = err2;
+                m.nu = self.internal;
+            }
+        }
+        let fire = if self.rule.is_continuous() {
+            true
+        } else {
+            t > self.sender.last_t() && self.rule.evaluate(&m)[i].fires()
+        };
+        if fire {
+            out.event = Some(self.sender.send(t, &self.state.clone()));
+        }
+        if !self.relay.is_empty() {
+            self.link_seq += 1;
+            out.links = Some(self.relay.iter().map(|l| self.state[l.from]).collect());
+        }
+        out
+    }
+
+    /// The sequence number of the next link bundle.
+    pub fn link_seq(&self) -> u64 {
+        self.link_seq
+    }
+
+    /// A sample of the other layer arrived (call [`LayerNode::advance`] to its arrival
+    /// time first). It is applied only when it is newer than the one held.
+    pub fn deliver(&mut self, s: &Sample) -> Result<(), Ignored> {
+        if s.layer != self.layer.other() {
+            return Err(Ignored::Shape);
+        }
+        if self.held_seq.is_some_and(|h| s.seq <= h) {
+            return Err(Ignored::OutOfOrder);
+        }
+        match s.from {
+            Source::Layer if s.values.len() == self.n => {}
+            Source::Agent(a) if a.index() < self.n && s.values.len() == 1 => {}
+            _ => return Err(Ignored::Shape),
+        }
+        let mut changed = Vec::new();
+        s.apply_to(&mut self.held, &mut changed);
+        match self.layer {
+            Layer::Physical => self.law.held_physical(&self.held, &mut self.c),
+            Layer::Auxiliary => self.law.held_auxiliary(&self.held, &mut self.c),
+        }
+        self.held_seq = Some(s.seq);
+        Ok(())
+    }
+
+    /// The attacker's values of the attacked links arrived (bundle number `seq`).
+    pub fn deliver_links(&mut self, seq: u64, values: &[f64]) -> Result<(), Ignored> {
+        if values.len() != self.relay.len() {
+            return Err(Ignored::Shape);
+        }
+        if self.relayed_seq.is_some_and(|h| seq <= h) {
+            return Err(Ignored::OutOfOrder);
+        }
+        self.relayed.copy_from_slice(values);
+        self.relayed_seq = Some(seq);
+        Ok(())
+    }
+
+    /// The sequence number of the held sample.
+    pub fn held_seq(&self) -> Option<u64> {
+        self.held_seq
+    }
+
+    /// Sets the sequence number of the held sample (a restarted node accepts only newer).
+    pub fn set_held_seq(&mut self, seq: Option<u64>) {
+        self.held_seq = seq;
+    }
+}
+
+/// The attacker's computation, sans-IO: given the values seen on the attacked links at
+/// time `t`, the values it puts on them (`x_j + d_ij`). It knows the scenario's attack
+/// and the graph, nothing else: the states it needs (the offset attack depends on `x`)
+/// are read off the links themselves (each agent's value travels on its outgoing links).
+#[derive(Debug)]
+pub struct AttackerCore {
+    sc: Arc<Scenario>,
+    links: Vec<Link>,
+    seen: Vec<f64>,
+    degree: Vec<usize>,
+    d: Vec<f64>,
+}
+
+impl AttackerCore {
+    /// The attacker of a scenario.
+    pub fn new(sc: Arc<Scenario>) -> Self {
+        let n = sc.agents();
+        let links = attacked_links(&sc);
+        let mut degree = vec![0; n];
+        for l in &links {
+            degree[l.to] += 1;
+        }
+        AttackerCore {
+            seen: sc.initial_x.clone(),
+            d: vec![0.0; n],
+            links,
+            degree,
+            sc,
+        }
+    }
+
+    /// The intercepted links (bundle order).
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    /// `x_j + d_ij` for each attacked link, from the values `x_j` seen on them. For the
+    /// `links` attack `d_ij` is the link's own signal; otherwise the agent's aggregate
+    /// `d_i` of the model is split evenly over its attacked incoming links, so that
+    /// `sum_j d_ij = d_i`.
+    pub fn inject(&mut self, t: f64, values: &mut [f64]) {
+        use auxlayer::scenario::AttackFile;
+        for (l, v) in self.links.iter().zip(values.iter()) {
+            self.seen[l.from] = *v;
+        }
+        if let AttackFile::Links(spec) = &self.sc.file.attack {
+            for (l, v) in self.links.iter().zip(values.iter_mut()) {
+                for s in &spec.links {
+                    if s.from - 1 == l.from && s.to - 1 == l.to {
+                        *v += s.bias + s.amplitude * (s.frequency * t + s.phase).sin();
+                    }
+                }
+            }
+            return;
+        }
+        self.sc.attack.apply(t, &self.seen, &mut self.d);
+        for (l, v) in self.links.iter().zip(values.iter_mut()) {
+            *v += self.d[l.to] / self.degree[l.to] as f64;
+        }
+    }
+}
+
+/// Runs the two layer nodes (and the attacker, when the scenario has one) in memory in
+/// lock step: every message is delivered at the tick after it was sent (the smallest
+/// latency a tick-driven deployment has). The same semantics as the networked run,
+/// deterministic: what the tests compare the wire against.
+pub mod lockstep {
+    use super::*;
+
+    /// What a lock-step run produced.
+    #[derive(Debug, Clone)]
+    pub struct Outcome {
+        /// Event times per layer.
+        pub events: [Vec<f64>; 2],
+        /// Final `x`.
+        pub x: Vec<f64>,
+        /// Final `z`.
+        pub z: Vec<f64>,
+    }
+
+    /// Runs a scenario to its end; `delay_ticks` ticks between a send and its delivery.
+    pub fn run(sc: Arc<Scenario>, s: NodeSettings, delay_ticks: u64) -> Result<Outcome, String> {
+        let mut p = LayerNode::new(sc.clone(), Layer::Physical, s)?;
+        let mut a = LayerNode::new(sc.clone(), Layer::Auxiliary, s)?;
+        let mut atk = AttackerCore::new(sc.clone());
+        let ticks = ticks_until(sc.t_end, s.tick);
+        let mut queue: std::collections::VecDeque<(u64, u8, Sample)> = Default::default();
+        let mut events = [Vec::new(), Vec::new()];
+        for k in 0..=ticks {
+            let t = k as f64 * s.tick;
+            while queue.front().is_some_and(|q| q.0 <= k) {
+                let (_, to, smp) = queue.pop_front().expect("checked");
+                match to {
+                    0 => {
+                        p.advance(t);
+                        let _ = p.deliver(&smp);
+                    }
+                    1 => {
+                        a.advance(t);
+                        let _ = a.deliver(&smp);
+                    }
+                    _ => {
+                        p.advance(t);
+                        let _ = p.deliver_links(smp.seq, &smp.values);
+                    }
+                }
+            }
+            let op = p.tick(t);
+            let oa = a.tick(t);
+            if let Some(e) = op.event {
+                if k > 0 {
+                    events[0].push(t);
+                }
+                queue.push_back((k + delay_ticks.max(1), 1, e));
+            }
+            if let Some(e) = oa.event {
+                if k > 0 {
+                    events[1].push(t);
+                }
+                queue.push_back((k + delay_ticks.max(1), 0, e));
+            }
+            if let Some(mut v) = op.links {
+                atk.inject(t, &mut v);
+                let smp = Sample {
+                    from: Source::Layer,
+                    layer: Layer::Physical,
+                    seq: p.link_seq(),
+                    t,
+                    values: v,
+                };
+                queue.push_back((k + delay_ticks.max(1), 2, smp));
+            }
+        }
+        Ok(Outcome {
+            events,
+            x: p.state.clone(),
+            z: a.state.clone(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{load_text, NetworkConfig};
+    use std::path::Path;
+
+    const PAPER: &str = include_str!("../../../scenarios/paper-simulation.toml");
+
+    fn paper(overrides: &[&str]) -> Arc<Scenario> {
+        let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        Arc::new(
+            load_text(PAPER, Path::new("p.toml"), "p", &ov)
+                .unwrap()
+                .scenario,
+        )
+    }
+
+    fn settings(sc: &Scenario, local: bool) -> NodeSettings {
+        let mut net = NetworkConfig::default();
+        if local {
+            net.attack = crate::config::AttackMode::Local;
+        }
+        NodeSettings::of(sc, &net)
+    }
+
+    #[test]
+    fn relay_attack_equals_the_model_attack() {
+        // The offset attack split over the links and added in flight gives the same d as
+        // the model's d(x, t) when evaluated on the same x.
+        let sc = paper(&[]);
+        let mut atk = AttackerCore::new(sc.clone());
+        let x = [1.0, -2.0, 3.5, 0.0, 9.0];
+        let mut v: Vec<f64> = atk.links().iter().map(|l| x[l.from]).collect();
+        atk.inject(0.3, &mut v);
+        let mut d_links = [0.0; 5];
+        for (l, r) in atk.links().iter().zip(&v) {
+            d_links[l.to] += r - x[l.from];
+        }
+        let mut d = [0.0; 5];
+        sc.attack.apply(0.3, &x, &mut d);
+        for i in 0..5 {
+            assert!((d[i] - d_links[i]).abs() < 1e-12, "{i}: {d:?} {d_links:?}");
+        }
+    }
+
+    #[test]
+    fn lockstep_matches_the_simulator() {
+        for beta in ["0.0", "1.0", "2.5"] {
+            let sc = paper(&[&format!("auxiliary.beta={beta}")]);
+            let sim = auxlayer::simulate(&sc);
+            let n = sc.agents();
+            let xs = &sim.y_final[..n];
+            let sim_avg = xs.iter().sum::<f64>() / n as f64;
+            for local in [true, false] {
+                let out = lockstep::run(sc.clone(), settings(&sc, local), 1).unwrap();
+                let avg = out.x.iter().sum::<f64>() / n as f64;
+                let count = |l: auxlayer_core::Layer| {
+                    sim.events.iter().filter(|e| e.layer == l).count() as f64
+                };
+                let (cp, ca) = (count(Layer::Physical), count(Layer::Auxiliary));
+                eprintln!(
+                    "beta {beta} local {local}: sim {cp}/{ca} x_avg {sim_avg:.4}; lockstep {}/{} x_avg {avg:.4}",
+                    out.events[0].len(),
+                    out.events[1].len()
+                );
+                assert!((avg - sim_avg).abs() < 0.05, "x_avg {avg} vs {sim_avg}");
+            }
+        }
+    }
+}
