@@ -27,6 +27,18 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Search c1, c2, c3, Omega and the initial states that bring Table I closest to the paper.
     Calibrate(CalibrateArgs),
+    /// Run the layers as networked nodes on loopback (zenoh), with the attacker in flight.
+    #[cfg(feature = "net")]
+    Net(crate::net::NetArgs),
+    /// Run one node of a networked deployment (physical, auxiliary or attacker).
+    #[cfg(feature = "net")]
+    Node(crate::net::NodeArgs),
+    /// Watch a networked run live (a subscriber only).
+    #[cfg(feature = "net")]
+    Watch(crate::net::WatchArgs),
+    /// Write a fresh master key for authenticated links (64 hex digits) to standard output.
+    #[cfg(feature = "net")]
+    Keygen,
 }
 
 /// Overrides shared by the commands that read a scenario.

@@ -4,6 +4,8 @@ pub mod calibrate;
 pub mod check;
 pub mod cli;
 pub mod figures;
+#[cfg(feature = "net")]
+pub mod net;
 pub mod paper;
 pub mod report;
 pub mod reproduce;
@@ -20,5 +22,13 @@ pub fn execute(cli: cli::Cli) -> Result<ExitCode> {
         cli::Command::Check(a) => check::check(&a),
         cli::Command::Reproduce(a) => reproduce::reproduce(&a),
         cli::Command::Calibrate(a) => calibrate::calibrate(&a),
+        #[cfg(feature = "net")]
+        cli::Command::Net(a) => net::net(&a),
+        #[cfg(feature = "net")]
+        cli::Command::Node(a) => net::node(&a),
+        #[cfg(feature = "net")]
+        cli::Command::Watch(a) => net::watch(&a),
+        #[cfg(feature = "net")]
+        cli::Command::Keygen => net::keygen(),
     }
 }

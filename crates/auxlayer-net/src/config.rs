@@ -105,6 +105,10 @@ pub struct NetworkConfig {
     /// (default 0.5); older ones are dropped as stale.
     #[serde(default = "default_max_age")]
     pub max_age: f64,
+    /// With the attacker relay, the physical node puts the attacked links' values on the
+    /// wire every this many ticks (default 5; the values received are held between).
+    #[serde(default = "default_link_every")]
+    pub link_every: u64,
     /// Where the attack is applied (default "relay": the attacker node).
     #[serde(default)]
     pub attack: AttackMode,
@@ -143,6 +147,9 @@ fn yes() -> bool {
 }
 fn default_tick_rate() -> f64 {
     1000.0
+}
+fn default_link_every() -> u64 {
+    5
 }
 fn default_max_age() -> f64 {
     0.5

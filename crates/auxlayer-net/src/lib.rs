@@ -13,5 +13,9 @@
 
 pub mod auth;
 pub mod config;
+pub mod live;
+pub mod net;
 pub mod node;
+pub mod runtime;
+pub mod stats;
 pub mod wire;

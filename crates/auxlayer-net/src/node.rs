@@ -128,6 +128,7 @@ pub struct LayerNode {
     relayed_seq: Option<u64>,
     link_seq: u64,
     zoh: Option<Vec<f64>>,
+    link_every: u64,
     h_max: f64,
     record_every: u64,
     tick_index: u64,
@@ -159,6 +160,8 @@ pub struct NodeSettings {
     pub record_dt: f64,
     /// The physical node evaluates `d(x, t)` itself (no attacker relay).
     pub attack_local: bool,
+    /// The attacked links' values go through the attacker every this many ticks.
+    pub link_every: u64,
 }
 
 impl NodeSettings {
@@ -168,6 +171,7 @@ impl NodeSettings {
             tick: tick_period(sc, net),
             record_dt: net.record_dt.unwrap_or(sc.solver.record_dt),
             attack_local: net.attack == crate::config::AttackMode::Local,
+            link_every: net.link_every.max(1),
         }
     }
 }
@@ -227,7 +231,7 @@ impl LayerNode {
             n,
             t: 0.0,
             sender,
-            held_seq: Some(0),
+            held_seq: None,
             c,
             attack_local,
             relayed: vec![f64::NAN; relay.len()],
@@ -235,6 +239,7 @@ impl LayerNode {
             relayed_seq: None,
             link_seq: 0,
             zoh: None,
+            link_every: s.link_every.max(1),
             h_max,
             record_every,
             tick_index: 0,
@@ -412,6 +417,7 @@ impl LayerNode {
             record: self.tick_index % self.record_every == 0,
             ..TickOut::default()
         };
+        let links_due = self.tick_index % self.link_every == 0;
         self.tick_index += 1;
         if self.layer == Layer::Physical && self.sc.hardware.controller_period.is_some() {
             self.zoh = None;
@@ -444,7 +450,7 @@ impl LayerNode {
         if fire {
             out.event = Some(self.sender.send(t, &self.state.clone()));
         }
-        if !self.relay.is_empty() {
+        if !self.relay.is_empty() && links_due {
             self.link_seq += 1;
             out.links = Some(self.relay.iter().map(|l| self.state[l.from]).collect());
         }

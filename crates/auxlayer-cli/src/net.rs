@@ -1,0 +1,243 @@
+//! `auxlayer net`, `node`, `watch` and `keygen`: the networked runtime (crate
+//! `auxlayer-net`) on the command line.
+use crate::cli::Overrides;
+use anyhow::{anyhow, bail, Context, Result};
+use auxlayer_net::auth::MasterKey;
+use auxlayer_net::config;
+use auxlayer_net::net::{parse_restart, run_net, write_outputs, NetOptions};
+use auxlayer_net::runtime::{run_node, zenoh_config, NodeSpec, Role, Start};
+use auxlayer_net::wire::Keys;
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+/// `auxlayer net`.
+#[derive(Debug, Args)]
+pub struct NetArgs {
+    /// The scenario file (TOML, with an optional `[network]` section).
+    pub file: PathBuf,
+    /// Output directory (the nodes' own logs go to `<out>/nodes/`).
+    #[arg(long, short, default_value = "results/net")]
+    pub out: PathBuf,
+    /// The router's endpoint, e.g. `tcp/127.0.0.1:7447` (default: a free port on
+    /// 127.0.0.1), so that others (`watch`, a script) can join the run.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Option<String>,
+    /// Run name in the key expressions (default: the scenario's name).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Master key file (from `auxlayer keygen`); default: a fresh key for this run.
+    #[arg(long, value_name = "FILE")]
+    pub key: Option<PathBuf>,
+    /// Stop a node at a run time and start it again from its log, e.g. `auxiliary@5s`.
+    /// Repeatable.
+    #[arg(long, value_name = "NODE@TIME")]
+    pub restart: Vec<String>,
+    /// Print the summary as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw plots.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// No live view.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Scenario overrides (`network.*` keys too).
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// `auxlayer node`.
+#[derive(Debug, Args)]
+pub struct NodeArgs {
+    /// Which node: physical, auxiliary or attacker.
+    pub role: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Endpoints to listen on (this node is then a zenoh router), e.g. `tcp/0.0.0.0:7447`.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Endpoints to connect to, e.g. `tcp/aux-pc:7447`.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Master key file (needed when `[network] authenticate = true`, the default).
+    #[arg(long, value_name = "FILE")]
+    pub key: Option<PathBuf>,
+    /// Run name in the key expressions (default: the scenario's name).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Where the node writes its log (`<dir>/<node>/`).
+    #[arg(long, default_value = "results/nodes")]
+    pub log: PathBuf,
+    /// Resume from the node's own log (after a crash).
+    #[arg(long)]
+    pub resume: bool,
+    /// Scenario overrides.
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// `auxlayer watch`.
+#[derive(Debug, Args)]
+pub struct WatchArgs {
+    /// Endpoint of a node or router of the run, e.g. `tcp/127.0.0.1:7447`.
+    #[arg(long, value_name = "ENDPOINT", required = true)]
+    pub connect: Vec<String>,
+    /// The run's name.
+    #[arg(long, default_value = "*")]
+    pub run: String,
+    /// Stop after this many seconds (default: when every node says it is done).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+fn load(file: &std::path::Path, o: &Overrides) -> Result<config::NetScenario> {
+    config::load(file, &o.set).map_err(|e| anyhow!(e))
+}
+
+/// Runs `auxlayer net`.
+pub fn net(a: &NetArgs) -> Result<ExitCode> {
+    let ns = load(&a.file, &a.overrides)?;
+    let text = ns.text.clone();
+    let opts = NetOptions {
+        listen: a.listen.clone(),
+        run: a.run.clone(),
+        key: match &a.key {
+            Some(p) => Some(MasterKey::read(p).map_err(|e| anyhow!(e))?),
+            None => None,
+        },
+        restart: a
+            .restart
+            .iter()
+            .map(|r| parse_restart(r))
+            .collect::<Result<_, _>>()
+            .map_err(|e| anyhow!(e))?,
+        out: a.out.clone(),
+        live: !a.quiet && !a.json,
+        downtime: None,
+    };
+    let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
+    let outcome = run_net(ns, &opts).map_err(|e| anyhow!(e))?;
+    let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(|e| anyhow!(e))?;
+    if !a.no_plots {
+        files.extend(crate::run::write_plots(
+            &a.out,
+            &sc,
+            &outcome.run,
+            &outcome.base,
+        )?);
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&outcome.summary)?);
+    } else {
+        crate::run::print_summary(&outcome.base);
+        let s = &outcome.summary;
+        for layer in ["physical", "auxiliary"] {
+            let l = &s["network"][layer];
+            eprintln!(
+                "  network {layer}: sent {}, delivered {}, lost {}, rejected {}, latency p50 {:.0} us, p99 {:.0} us",
+                l["sent"], l["delivered"], l["lost"],
+                l["rejected"]["forged"].as_u64().unwrap_or(0)
+                    + l["rejected"]["replayed"].as_u64().unwrap_or(0)
+                    + l["rejected"]["stale"].as_u64().unwrap_or(0)
+                    + l["rejected"]["malformed"].as_u64().unwrap_or(0),
+                l["latency_us"]["p50"].as_f64().unwrap_or(0.0),
+                l["latency_us"]["p99"].as_f64().unwrap_or(0.0),
+            );
+        }
+        let d = &s["prediction"]["differences"];
+        eprintln!(
+            "  against the simulator: events {:+} / {:+}, x_avg {:+.4}; against the tick-checked prediction: events {:+} / {:+}, x_avg {:+.4}",
+            d["simulator"]["events_physical"], d["simulator"]["events_auxiliary"],
+            d["simulator"]["x_avg"].as_f64().unwrap_or(0.0),
+            d["ticks"]["events_physical"], d["ticks"]["events_auxiliary"],
+            d["ticks"]["x_avg"].as_f64().unwrap_or(0.0),
+        );
+        eprintln!(
+            "  wall time {:.2} s (start-up {:.2} s)",
+            outcome.wall_s, outcome.startup_s
+        );
+        for f in &files {
+            eprintln!("  wrote {}", f.display());
+        }
+    }
+    if outcome.run.termination.completed() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("error: a node did not reach the end of the run");
+        Ok(ExitCode::from(3))
+    }
+}
+
+/// Runs `auxlayer node`.
+pub fn node(a: &NodeArgs) -> Result<ExitCode> {
+    let role = Role::from_name(&a.role).ok_or_else(|| {
+        anyhow!(
+            "unknown node {:?}: expected physical, auxiliary or attacker",
+            a.role
+        )
+    })?;
+    if a.listen.is_empty() && a.connect.is_empty() {
+        bail!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
+    }
+    let ns = load(&a.file, &a.overrides)?;
+    let master = match &a.key {
+        Some(p) => Some(MasterKey::read(p).map_err(|e| anyhow!(e))?),
+        None => None,
+    };
+    let mode = if a.listen.is_empty() {
+        "client"
+    } else {
+        "router"
+    };
+    let keys = Keys::new(a.run.as_deref().unwrap_or(&ns.scenario.name));
+    let spec = NodeSpec {
+        role,
+        scenario: Arc::new(ns.scenario),
+        net: ns.network,
+        keys,
+        master,
+        zenoh: zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?,
+        log_dir: a.log.clone(),
+        start: if role == Role::Physical {
+            Start::Serve
+        } else {
+            Start::Query
+        },
+        stop_at: None,
+        resume: a.resume,
+    };
+    let stats = run_node(spec).map_err(|e| anyhow!(e))?;
+    eprintln!(
+        "{}: sent {}, delivered {}, rejected {}; log in {}",
+        role.name(),
+        stats.sent,
+        stats.delivered,
+        stats.rejected.total(),
+        a.log.join(role.name()).display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `auxlayer watch`: subscribes to the nodes' status and prints the live view.
+pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
+    let last = auxlayer_net::live::watch(&a.connect, &a.run, a.duration, &mut |lines| {
+        for l in lines {
+            println!("{l}");
+        }
+        println!();
+    })
+    .map_err(|e| anyhow!(e))?;
+    for l in last {
+        println!("{l}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `auxlayer keygen`.
+pub fn keygen() -> Result<ExitCode> {
+    let k = MasterKey::generate().context("reading the system's random generator")?;
+    println!("{}", k.to_hex());
+    Ok(ExitCode::SUCCESS)
+}

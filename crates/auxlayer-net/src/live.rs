@@ -1,0 +1,129 @@
+//! The live view: what `auxlayer net` shows while it runs and `auxlayer watch` shows of
+//! a deployment. It reads only the nodes' status messages (`auxlayer/<run>/status/*`).
+
+use crate::runtime::Status;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// The latest status of every node, and the message rates.
+#[derive(Debug, Default)]
+pub struct LiveView {
+    nodes: BTreeMap<String, (Status, Instant, f64)>,
+}
+
+impl LiveView {
+    /// A status arrived.
+    pub fn update(&mut self, s: Status) {
+        let now = Instant::now();
+        let rate = match self.nodes.get(&s.node) {
+            Some((old, at, rate)) => {
+                let dt = now.duration_since(*at).as_secs_f64();
+                if dt > 0.05 {
+                    (s.sent.saturating_sub(old.sent) + s.delivered.saturating_sub(old.delivered))
+                        as f64
+                        / dt
+                } else {
+                    *rate
+                }
+            }
+            None => 0.0,
+        };
+        self.nodes.insert(s.node.clone(), (s, now, rate));
+    }
+
+    /// Whether every layer node said it is done.
+    pub fn all_done(&self) -> bool {
+        !self.nodes.is_empty()
+            && self
+                .nodes
+                .values()
+                .filter(|(s, _, _)| s.node != "attacker")
+                .all(|(s, _, _)| s.done)
+    }
+
+    /// Whether any status has arrived.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The view as lines of text.
+    pub fn render(&self) -> Vec<String> {
+        let mut out = vec![format!(
+            "{:<10} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
+            "node",
+            "t (s)",
+            "events",
+            "msg/s",
+            "delivered",
+            "rejected",
+            "p50 us",
+            "p99 us",
+            "|x0-xavg|"
+        )];
+        for (s, _, rate) in self.nodes.values() {
+            out.push(format!(
+                "{:<10} {:>8.2} {:>7} {:>9.0} {:>9} {:>8} {:>8.0} {:>8.0} {:>10}",
+                s.node,
+                s.t,
+                if s.node == "attacker" {
+                    format!("({})", s.tampered)
+                } else {
+                    s.events.to_string()
+                },
+                rate,
+                s.delivered,
+                s.rejected,
+                s.p50_us,
+                s.p99_us,
+                s.consensus_error.map_or("".into(), |e| format!("{e:.4}")),
+            ));
+        }
+        out
+    }
+}
+
+/// Subscribes (never publishes) to the status of run `run` (`*`: any) through
+/// `connect`, and calls `show` with the view about twice a second, until every layer
+/// node is done or `duration` seconds have passed. Returns the last view.
+pub fn watch(
+    connect: &[String],
+    run: &str,
+    duration: Option<f64>,
+    show: &mut dyn FnMut(&[String]),
+) -> Result<Vec<String>, String> {
+    use std::sync::mpsc;
+    use std::time::Duration;
+    use zenoh::Wait;
+    let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
+    let session = zenoh::open(cfg)
+        .wait()
+        .map_err(|e| format!("connecting to {connect:?}: {e}"))?;
+    let (tx, rx) = mpsc::channel::<Status>();
+    let sub = session
+        .declare_subscriber(format!("auxlayer/{run}/status/*"))
+        .callback(move |s| {
+            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
+                let _ = tx.send(st);
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribing: {e}"))?;
+    let t0 = Instant::now();
+    let mut view = LiveView::default();
+    let mut last = Instant::now();
+    loop {
+        if let Ok(s) = rx.recv_timeout(Duration::from_millis(100)) {
+            view.update(s);
+        }
+        if last.elapsed() > Duration::from_millis(500) && !view.is_empty() {
+            last = Instant::now();
+            show(&view.render());
+        }
+        if view.all_done() || duration.is_some_and(|d| t0.elapsed().as_secs_f64() > d) {
+            break;
+        }
+    }
+    drop(sub);
+    let _ = session.close().wait();
+    Ok(view.render())
+}

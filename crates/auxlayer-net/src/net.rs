@@ -1,0 +1,547 @@
+//! `auxlayer net`: every node of a run on loopback in one command. An in-process zenoh
+//! router listens on `tcp/127.0.0.1:<free port>` (or `--listen`); each node is a thread
+//! with its own client session; the nodes agree on a start time, run, and write their
+//! logs; then the logs are merged into the outputs of `auxlayer run`, with `network` and
+//! `prediction` in `summary.json`.
+
+use crate::auth::MasterKey;
+use crate::config::{load_text, NetScenario};
+use crate::live::LiveView;
+use crate::node::{lockstep, tick_period, NodeSettings};
+use crate::runtime::{run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status};
+use crate::stats::{Latency, LayerNet, NodeStats};
+use crate::wire::{now_ns, Keys};
+use auxlayer::sim::{Event, Observed, Run, Stats, Termination, Trajectory};
+use auxlayer_core::Layer;
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+/// Options of `auxlayer net`.
+#[derive(Debug, Clone, Default)]
+pub struct NetOptions {
+    /// The router's endpoint (default `tcp/127.0.0.1:<free port>`).
+    pub listen: Option<String>,
+    /// Run name in the key expressions (default: the scenario's name).
+    pub run: Option<String>,
+    /// Master key (default: a fresh random one for this run).
+    pub key: Option<MasterKey>,
+    /// Node restarts: the node stops at the time and starts again from its log.
+    pub restart: Vec<(Role, f64)>,
+    /// Output directory; the nodes' logs go to `<out>/nodes/`.
+    pub out: PathBuf,
+    /// Show the live view on standard error (when it is a terminal).
+    pub live: bool,
+    /// How long a restarted node stays down, seconds of run time (default 0.5).
+    pub downtime: Option<f64>,
+}
+
+/// What `auxlayer net` produced.
+#[derive(Debug)]
+pub struct NetOutcome {
+    /// The merged run, as the simulator would return it.
+    pub run: Run,
+    /// `summary.json`: the library's summary plus `network` and `prediction`.
+    pub summary: Value,
+    /// The library's summary of the merged run.
+    pub base: auxlayer::metrics::Summary,
+    /// The merged events with their sender: (t, layer, agent (0: all), seq).
+    pub events: Vec<(f64, Layer, u32, u64)>,
+    /// Wall-clock seconds of the whole command (start-up included).
+    pub wall_s: f64,
+    /// Wall-clock seconds until every node was matched and ready.
+    pub startup_s: f64,
+}
+
+/// A free TCP port on 127.0.0.1.
+pub fn free_port() -> Result<u16, String> {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| format!("no free port on 127.0.0.1: {e}"))
+}
+
+/// Parses `auxiliary@5s` (or `physical@2.5`, `attacker@1s`).
+pub fn parse_restart(s: &str) -> Result<(Role, f64), String> {
+    let (node, at) = s
+        .split_once('@')
+        .ok_or_else(|| format!("--restart {s}: expected NODE@TIME, e.g. auxiliary@5s"))?;
+    let role = Role::from_name(node).ok_or_else(|| {
+        format!("--restart {s}: the node is physical, auxiliary or attacker, not {node:?}")
+    })?;
+    let t: f64 = at
+        .trim_end_matches('s')
+        .parse()
+        .map_err(|_| format!("--restart {s}: {at:?} is not a time in seconds"))?;
+    if !(t > 0.0 && t.is_finite()) {
+        return Err(format!("--restart {s}: the time must be positive"));
+    }
+    Ok((role, t))
+}
+
+/// Whether the run has an attacker node (an attack, applied in flight).
+pub fn has_attacker(ns: &NetScenario) -> bool {
+    ns.network.attack == crate::config::AttackMode::Relay
+        && !crate::node::attacked_links(&ns.scenario).is_empty()
+}
+
+/// Runs every node on loopback and merges their logs (it does not write the outputs;
+/// see [`write_outputs`]).
+pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+    let t0 = Instant::now();
+    let sc = Arc::new(ns.scenario);
+    let net = ns.network.clone();
+    let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
+    let endpoint = match &opts.listen {
+        Some(e) => e.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
+    let router = zenoh::open(zenoh_config(
+        "router",
+        std::slice::from_ref(&endpoint),
+        &[],
+    )?)
+    .wait()
+    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    let master = match &opts.key {
+        Some(k) => k.clone(),
+        None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
+    };
+    let log_dir = opts.out.join("nodes");
+    if log_dir.exists() {
+        std::fs::remove_dir_all(&log_dir)
+            .map_err(|e| format!("cannot clear {}: {e}", log_dir.display()))?;
+    }
+    let mut roles = vec![Role::Physical, Role::Auxiliary];
+    let ns_check = NetScenario {
+        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)
+            .map_err(|e| e.to_string())?,
+        network: net.clone(),
+        text: ns.text.clone(),
+    };
+    if has_attacker(&ns_check) {
+        roles.push(Role::Attacker);
+    }
+    for (r, _) in &opts.restart {
+        if !roles.contains(r) {
+            return Err(format!(
+                "--restart {}: this run has no {} node",
+                r.name(),
+                r.name()
+            ));
+        }
+    }
+    // Live view, fed by the status messages through the router's own session.
+    let view = Arc::new(Mutex::new(LiveView::default()));
+    let v2 = view.clone();
+    let _status_sub = router
+        .declare_subscriber(format!("auxlayer/{}/status/*", keys.run()))
+        .callback(move |s| {
+            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
+                v2.lock().expect("view lock").update(st);
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribing to the status: {e}"))?;
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let mut start_txs = Vec::new();
+    let start_ns = Arc::new(Mutex::new(0u64));
+    let mut handles = Vec::new();
+    for &role in &roles {
+        let (stx, srx) = mpsc::channel();
+        start_txs.push(stx);
+        let restart = opts.restart.iter().find(|(r, _)| *r == role).map(|r| r.1);
+        let make = {
+            let sc = sc.clone();
+            let net = net.clone();
+            let keys = keys.clone();
+            let master = master.clone();
+            let log_dir = log_dir.clone();
+            let endpoint = endpoint.clone();
+            move |start: Start, stop_at: Option<f64>, resume: bool| -> Result<NodeSpec, String> {
+                Ok(NodeSpec {
+                    role,
+                    scenario: sc.clone(),
+                    net: net.clone(),
+                    keys: keys.clone(),
+                    master: Some(master.clone()),
+                    zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                    log_dir: log_dir.clone(),
+                    start,
+                    stop_at,
+                    resume,
+                })
+            }
+        };
+        let first = make(
+            Start::Handshake {
+                ready: ready_tx.clone(),
+                start: srx,
+            },
+            restart,
+            false,
+        )?;
+        let start_ns = start_ns.clone();
+        let downtime = opts.downtime.unwrap_or(0.5);
+        let scale = net.time_scale;
+        handles.push(std::thread::spawn(move || -> Result<NodeStats, String> {
+            let stats = run_node(first)?;
+            if restart.is_none() {
+                return Ok(stats);
+            }
+            std::thread::sleep(Duration::from_secs_f64(downtime / scale));
+            let at = *start_ns.lock().expect("start lock");
+            run_node(make(Start::At(at), None, true)?)
+        }));
+    }
+    drop(ready_tx);
+    let mut startup_s: f64 = 0.0;
+    for _ in &roles {
+        match ready_rx.recv_timeout(Duration::from_secs(60)) {
+            Ok((_, s)) => startup_s = startup_s.max(s),
+            Err(_) => break,
+        }
+    }
+    let ready_at = t0.elapsed().as_secs_f64();
+    let start = now_ns() + 20_000_000;
+    *start_ns.lock().expect("start lock") = start;
+    for tx in &start_txs {
+        let _ = tx.send(start);
+    }
+    let live = opts.live && std::io::stderr().is_terminal();
+    let mut results = Vec::new();
+    let mut shown = 0usize;
+    for h in handles {
+        while !h.is_finished() {
+            std::thread::sleep(Duration::from_millis(100));
+            if live {
+                let lines = view.lock().expect("view lock").render();
+                let mut err = std::io::stderr();
+                use std::io::Write;
+                if shown > 0 {
+                    let _ = write!(err, "\x1b[{shown}A");
+                }
+                for l in &lines {
+                    let _ = writeln!(err, "\x1b[2K{l}");
+                }
+                shown = lines.len();
+            }
+        }
+        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
+    }
+    let _ = router.close().wait();
+    let mut stats = Vec::new();
+    for r in results {
+        stats.push(r?);
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let (run, events) = merge(&sc, &log_dir, tick_period(&sc, &net))?;
+    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut summary = serde_json::to_value(&base).expect("summary serializes");
+    let network = network_section(
+        &stats,
+        &net,
+        startup_s.max(ready_at),
+        wall_s,
+        tick_period(&sc, &net),
+        opts,
+    );
+    let median_latency_s = {
+        let mut all: Vec<f64> = stats
+            .iter()
+            .filter(|s| s.node != "attacker")
+            .flat_map(|s| s.latency_us.iter().copied())
+            .collect();
+        Latency::of(&mut all).p50 * 1e-6 * net.time_scale
+    };
+    let prediction = prediction(&ns.text, &sc, &net, &run, median_latency_s)?;
+    summary["network"] = network;
+    summary["prediction"] = prediction;
+    Ok(NetOutcome {
+        run,
+        summary,
+        base,
+        events,
+        wall_s,
+        startup_s: ready_at,
+    })
+}
+
+fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .filter_map(|l| {
+            l.split(',')
+                .map(|v| v.parse().ok())
+                .collect::<Option<Vec<f64>>>()
+        })
+        .collect())
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Merges the nodes' logs in `log_dir` into a [`Run`] (rows joined on the tick; a node
+/// that was down holds its last row) and the list of events with their senders.
+pub fn merge(
+    sc: &auxlayer::Scenario,
+    log_dir: &Path,
+    tick: f64,
+) -> Result<(Run, Vec<(f64, Layer, u32, u64)>), String> {
+    let n = sc.agents();
+    let p_rows = read_csv(&log_dir.join("physical/samples.csv"))?;
+    let a_rows = read_csv(&log_dir.join("auxiliary/samples.csv"))?;
+    let pf: NodeFinal = read_json(&log_dir.join("physical/final.json"))?;
+    let af: NodeFinal = read_json(&log_dir.join("auxiliary/final.json"))?;
+    let idx = |t: f64| (t / tick).round() as i64;
+    let mut traj = Trajectory::default();
+    let mut ai = 0usize;
+    for r in &p_rows {
+        let k = idx(r[0]);
+        while ai + 1 < a_rows.len() && idx(a_rows[ai + 1][0]) <= k {
+            ai += 1;
+        }
+        let a = a_rows.get(ai).filter(|a| idx(a[0]) <= k);
+        let mut y = r[1..1 + n].to_vec();
+        match a {
+            Some(a) => y.extend_from_slice(&a[1..1 + n]),
+            None => y.extend_from_slice(&sc.initial_z),
+        }
+        y.push(r[1 + n]);
+        y.push(a.map_or(sc.nu0, |a| a[1 + n]));
+        y.extend_from_slice(&r[2 + 2 * n..r.len() - 1]);
+        if traj.t.last().is_some_and(|t| *t >= r[0]) {
+            continue;
+        }
+        traj.t.push(r[0]);
+        traj.y.push(y);
+        traj.d_norm.push(r[r.len() - 1]);
+    }
+    let mut events = Vec::new();
+    for layer in Layer::BOTH {
+        for e in read_csv(&log_dir.join(format!("{}/events.csv", layer.name())))? {
+            if e[1] > 0.0 {
+                events.push((e[0], layer, 0u32, e[1] as u64));
+            }
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let completed = pf.completed && af.completed;
+    let t_final = traj.t.last().copied().unwrap_or(0.0);
+    let y_final = traj.y.last().cloned().unwrap_or_default();
+    let run = Run {
+        trajectory: traj,
+        events: events
+            .iter()
+            .map(|e| Event { t: e.0, layer: e.1 })
+            .collect(),
+        stats: Stats::default(),
+        observed: Observed {
+            max_dx: pf.max_rate,
+            max_dz: af.max_rate,
+            max_d_norm: pf.max_d_norm,
+            min_internal: pf.min_internal.min(af.min_internal),
+            max_abs_u: if pf.max_abs_u.len() == n {
+                pf.max_abs_u.clone()
+            } else {
+                vec![0.0; n]
+            },
+            saturated_time: vec![0.0; n],
+        },
+        termination: if completed {
+            Termination::Completed
+        } else {
+            Termination::NonFinite { t: t_final }
+        },
+        t_final,
+        y_final,
+    };
+    Ok((run, events))
+}
+
+fn stats_of<'a>(stats: &'a [NodeStats], node: &str) -> Option<&'a NodeStats> {
+    stats.iter().find(|s| s.node == node)
+}
+
+fn network_section(
+    stats: &[NodeStats],
+    net: &crate::config::NetworkConfig,
+    startup_s: f64,
+    wall_s: f64,
+    tick: f64,
+    opts: &NetOptions,
+) -> Value {
+    let empty = NodeStats::default();
+    let mut layers = serde_json::Map::new();
+    for layer in Layer::BOTH {
+        let tx = stats_of(stats, layer.name()).unwrap_or(&empty);
+        let rx = stats_of(stats, layer.other().name()).unwrap_or(&empty);
+        let mut lat = rx.latency_us.clone();
+        let l = LayerNet {
+            sent: tx.sent,
+            delivered: rx.delivered,
+            lost: tx.lost,
+            out_of_order: rx.out_of_order,
+            rejected: rx.rejected,
+            latency_us: Latency::of(&mut lat),
+            bytes: tx.bytes,
+        };
+        layers.insert(
+            layer.name().into(),
+            serde_json::to_value(l).expect("serializes"),
+        );
+    }
+    let p = stats_of(stats, "physical").unwrap_or(&empty);
+    let mut rtt = p.link_rtt_us.clone();
+    let mut out = Value::Object(layers);
+    out["links"] = json!({
+        "sent": p.links_sent,
+        "delivered": p.links_delivered,
+        "round_trip_us": Latency::of(&mut rtt),
+    });
+    if let Some(a) = stats_of(stats, "attacker") {
+        out["attacker"] = json!({
+            "tampered": a.tampered,
+            "relayed": a.links_sent,
+            "tries": a.tries,
+            "tries_total": a.tries.total(),
+        });
+    }
+    out["time_scale"] = json!(net.time_scale);
+    out["tick_s"] = json!(tick);
+    out["authenticate"] = json!(net.authenticate);
+    out["startup_s"] = json!(startup_s);
+    out["wall_s"] = json!(wall_s);
+    out["late_ticks"] = json!(stats.iter().map(|s| s.late_ticks).sum::<u64>());
+    out["restarts"] = json!(opts
+        .restart
+        .iter()
+        .map(|(r, t)| json!({"node": r.name(), "at": t}))
+        .collect::<Vec<_>>());
+    out["nodes"] = json!(stats
+        .iter()
+        .map(|s| json!({"node": s.node, "starts": s.starts, "startup_s": s.startup_s}))
+        .collect::<Vec<_>>());
+    out
+}
+
+fn counts(events: &[Event]) -> [usize; 2] {
+    let c = |l| events.iter().filter(|e| e.layer == l).count();
+    [c(Layer::Physical), c(Layer::Auxiliary)]
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if b == 0.0 {
+        if a == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    } else {
+        (a - b) / b
+    }
+}
+
+/// `prediction`: the simulator's summary for the same scenario (`auxlayer run`, with
+/// `[hardware] delay` set to the measured median latency in run time), the lock-step run
+/// of the same nodes in memory (rules checked at the ticks, delivery at the next tick),
+/// and the differences in event counts and final state.
+fn prediction(
+    text: &str,
+    sc: &auxlayer::Scenario,
+    net: &crate::config::NetworkConfig,
+    run: &Run,
+    median_latency_s: f64,
+) -> Result<Value, String> {
+    let n = sc.agents();
+    let mut overrides = Vec::new();
+    if median_latency_s > 0.0 && sc.hardware.delay == 0.0 {
+        overrides.push(format!("hardware.delay={median_latency_s:e}"));
+    }
+    let with_delay = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)?.scenario;
+    let sim = auxlayer::simulate(&with_delay);
+    let sim_summary = auxlayer::metrics::summarize(&with_delay, &sim);
+    let settings = NodeSettings::of(sc, net);
+    let sc_arc = Arc::new(load_text(text, Path::new("scenario.toml"), &sc.name, &[])?.scenario);
+    let ls = lockstep::run(sc_arc, settings, 1)?;
+    let got = counts(&run.events);
+    let want = counts(&sim.events);
+    let x_net = &run.y_final[..n.min(run.y_final.len())];
+    let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let maxdiff = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    };
+    Ok(json!({
+        "note": "simulator: `auxlayer run` on the same scenario with [hardware] delay = the measured median latency (its event detectors monitor continuously; the option to check rules only at controller ticks is not in the library yet); ticks: the same nodes run in memory in lock step, rules checked at every tick, each message applied at the next tick",
+        "delay_s": median_latency_s,
+        "simulator": serde_json::to_value(&sim_summary).expect("serializes"),
+        "ticks": {
+            "events": {"physical": ls.events[0].len(), "auxiliary": ls.events[1].len()},
+            "x": ls.x,
+            "z": ls.z,
+            "x_avg": avg(&ls.x),
+        },
+        "differences": {
+            "simulator": {
+                "events_physical": got[0] as i64 - want[0] as i64,
+                "events_auxiliary": got[1] as i64 - want[1] as i64,
+                "events_physical_rel": rel(got[0] as f64, want[0] as f64),
+                "events_auxiliary_rel": rel(got[1] as f64, want[1] as f64),
+                "x_avg": avg(x_net) - avg(&sim.y_final[..n]),
+                "max_abs_x": maxdiff(x_net, &sim.y_final[..n]),
+            },
+            "ticks": {
+                "events_physical": got[0] as i64 - ls.events[0].len() as i64,
+                "events_auxiliary": got[1] as i64 - ls.events[1].len() as i64,
+                "events_physical_rel": rel(got[0] as f64, ls.events[0].len() as f64),
+                "events_auxiliary_rel": rel(got[1] as f64, ls.events[1].len() as f64),
+                "x_avg": avg(x_net) - avg(&ls.x),
+                "max_abs_x": maxdiff(x_net, &ls.x),
+            },
+        },
+    }))
+}
+
+/// Writes the outputs of `auxlayer run` (trajectory, events with sender, summary with
+/// `network` and `prediction`, effective scenario with `[network]`) into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    sc: &auxlayer::Scenario,
+    text: &str,
+    o: &NetOutcome,
+) -> Result<Vec<PathBuf>, String> {
+    let files = auxlayer::output::write_run(dir, sc, &o.run, &o.base).map_err(|e| e.to_string())?;
+    let w = |p: PathBuf, s: String| -> Result<PathBuf, String> {
+        std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        Ok(p)
+    };
+    let mut ev = String::from("t,layer,agent,seq\n");
+    for (t, l, a, s) in &o.events {
+        let agent = if *a == 0 {
+            "all".to_string()
+        } else {
+            a.to_string()
+        };
+        ev.push_str(&format!("{t},{},{agent},{s}\n", l.name()));
+    }
+    w(dir.join("events.csv"), ev)?;
+    w(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&o.summary).expect("serializes") + "\n",
+    )?;
+    w(dir.join("scenario.toml"), text.to_string())?;
+    Ok(files)
+}

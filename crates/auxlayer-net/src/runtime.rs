@@ -1,0 +1,938 @@
+//! The zenoh driver of a node: sessions, publishers and subscribers, the wall clock
+//! (scaled by `[network] time_scale`, from a shared start time), the tick loop, the
+//! faults, the node's log and its live status.
+
+use crate::auth::{Endpoint, LinkKey, MasterKey, Receiver, Rejection};
+use crate::config::NetworkConfig;
+use crate::node::{ticks_until, AttackerCore, Ignored, LayerNode, NodeSettings};
+use crate::stats::{NodeStats, Tries};
+use crate::wire::{now_ns, Envelope, Keys, Kind, TAG_LEN};
+use auxlayer::Scenario;
+use auxlayer_core::transport::{Duplicate, Reorder};
+use auxlayer_core::{Delayed, InProcess, Layer, Lossy, Sample, Source, Transport};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::Duration;
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+/// Which node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// The physical layer (the plant and its controller).
+    Physical,
+    /// The auxiliary layer (the virtual agents).
+    Auxiliary,
+    /// The attacker (a relay on the physical links).
+    Attacker,
+}
+
+impl Role {
+    /// Name as on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Physical => "physical",
+            Role::Auxiliary => "auxiliary",
+            Role::Attacker => "attacker",
+        }
+    }
+
+    /// The role named `s`.
+    pub fn from_name(s: &str) -> Option<Role> {
+        match s {
+            "physical" => Some(Role::Physical),
+            "auxiliary" => Some(Role::Auxiliary),
+            "attacker" => Some(Role::Attacker),
+            _ => None,
+        }
+    }
+
+    /// The layer of a layer node.
+    pub fn layer(self) -> Option<Layer> {
+        match self {
+            Role::Physical => Some(Layer::Physical),
+            Role::Auxiliary => Some(Layer::Auxiliary),
+            Role::Attacker => None,
+        }
+    }
+}
+
+/// A zenoh configuration: mode, endpoints to listen on and to connect to, multicast
+/// scouting off (nothing leaves the endpoints named).
+pub fn zenoh_config(
+    mode: &str,
+    listen: &[String],
+    connect: &[String],
+) -> Result<zenoh::Config, String> {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v)
+            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))
+    };
+    set(&mut c, "mode", format!("\"{mode}\""))?;
+    set(&mut c, "scouting/multicast/enabled", "false".into())?;
+    set(&mut c, "scouting/gossip/enabled", "false".into())?;
+    let list = |v: &[String]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|e| format!("\"{e}\""))
+                .collect::<Vec<_>>()
+                .join(",")
+        )
+    };
+    set(&mut c, "listen/endpoints", list(listen))?;
+    set(&mut c, "connect/endpoints", list(connect))?;
+    Ok(c)
+}
+
+/// How a node learns the shared start time.
+pub enum Start {
+    /// Known (a restarted node in `auxlayer net`).
+    At(u64),
+    /// Says it is ready on `ready` and waits for the start time on `start` (`net`).
+    Handshake {
+        /// Ready, with the seconds it took to open and match.
+        ready: mpsc::Sender<(Role, f64)>,
+        /// The start time, ns since the UNIX epoch.
+        start: mpsc::Receiver<u64>,
+    },
+    /// Chooses it once its publishers are matched and answers queries for it (the
+    /// physical node of a deployment started by hand).
+    Serve,
+    /// Asks for it until answered (the other nodes started by hand).
+    Query,
+}
+
+/// Everything a node needs.
+pub struct NodeSpec {
+    /// Which node.
+    pub role: Role,
+    /// The scenario.
+    pub scenario: Arc<Scenario>,
+    /// `[network]`.
+    pub net: NetworkConfig,
+    /// The run's key expressions.
+    pub keys: Keys,
+    /// The master key (required when `authenticate`).
+    pub master: Option<MasterKey>,
+    /// The zenoh session's configuration.
+    pub zenoh: zenoh::Config,
+    /// Where the node writes its log (`<dir>/<role>/`).
+    pub log_dir: PathBuf,
+    /// How the start time is agreed.
+    pub start: Start,
+    /// Stop (as if the process died) at this run time.
+    pub stop_at: Option<f64>,
+    /// Resume from the node's own log (a restart).
+    pub resume: bool,
+}
+
+/// The clock of a run: `t = (wall - start) * time_scale`.
+#[derive(Debug, Clone, Copy)]
+pub struct Clock {
+    /// Start, ns since the UNIX epoch.
+    pub start_ns: u64,
+    /// Speed-up.
+    pub scale: f64,
+}
+
+impl Clock {
+    /// Run time at wall time `ns`.
+    pub fn t(&self, ns: u64) -> f64 {
+        (ns as f64 - self.start_ns as f64) * 1e-9 * self.scale
+    }
+    /// Wall time of run time `t`.
+    pub fn ns_at(&self, t: f64) -> u64 {
+        (self.start_ns as f64 + t / self.scale * 1e9) as u64
+    }
+}
+
+/// A node's final state (`final.json`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct NodeFinal {
+    /// Time reached.
+    pub t: f64,
+    /// Completed the horizon.
+    pub completed: bool,
+    /// `x` or `z` (empty for the attacker).
+    pub state: Vec<f64>,
+    /// `eta` or `nu`.
+    pub internal: f64,
+    /// Largest `||state'||` at the ticks.
+    pub max_rate: f64,
+    /// Largest `||d||` at the ticks.
+    pub max_d_norm: f64,
+    /// Smallest internal variable.
+    pub min_internal: f64,
+    /// Largest `|u_i|`.
+    pub max_abs_u: Vec<f64>,
+}
+
+/// Live status a node publishes on `auxlayer/<run>/status/<node>` (JSON), about four
+/// times a second of wall clock.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Status {
+    /// Node.
+    pub node: String,
+    /// Run time reached.
+    pub t: f64,
+    /// Horizon.
+    pub t_end: f64,
+    /// Events sent so far.
+    pub events: u64,
+    /// Messages published.
+    pub sent: u64,
+    /// Messages applied.
+    pub delivered: u64,
+    /// Messages rejected.
+    pub rejected: u64,
+    /// Latency of the applied event messages, p50 / p99, microseconds.
+    pub p50_us: f64,
+    /// p99.
+    pub p99_us: f64,
+    /// `|x0 - x_avg|` (physical node).
+    pub consensus_error: Option<f64>,
+    /// Attacker: values changed in flight.
+    pub tampered: u64,
+    /// Done.
+    pub done: bool,
+}
+
+enum Src {
+    Event,
+    Links,
+}
+
+type Outbox = Lossy<Delayed<Reorder<Duplicate<InProcess>>>>;
+
+fn outbox(net: &NetworkConfig, from: &str, to: &str, tick: f64) -> Outbox {
+    let f = net.faults_of(from, to);
+    let seed = net.seed_of(from, to);
+    Lossy::new(
+        Delayed::new(
+            Reorder::new(
+                Duplicate::new(InProcess::new(), f.duplicate, seed ^ 1),
+                f.reorder,
+                (5.0 * tick).max(f.delay),
+                seed ^ 2,
+            ),
+            f.delay,
+            f.jitter,
+            seed ^ 3,
+        ),
+        f.loss,
+        seed ^ 4,
+    )
+}
+
+fn link_key(spec: &NodeSpec, from: Layer, to: Layer) -> Option<LinkKey> {
+    if !spec.net.authenticate {
+        return None;
+    }
+    spec.master.as_ref().map(|m| {
+        m.link_key(
+            spec.keys.run(),
+            Endpoint::new(from, 0),
+            Endpoint::new(to, 0),
+        )
+    })
+}
+
+fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
+    move |e| format!("{what}: {e}")
+}
+
+/// Appends CSV lines to a node's log file.
+struct Log {
+    file: std::io::BufWriter<std::fs::File>,
+}
+
+impl Log {
+    fn open(path: &Path, header: &str, append: bool) -> Result<Self, String> {
+        let exists = path.is_file();
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(append)
+            .write(true)
+            .truncate(!append)
+            .open(path)
+            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+        let mut log = Log {
+            file: std::io::BufWriter::new(f),
+        };
+        if !(append && exists) {
+            log.line(header);
+        }
+        Ok(log)
+    }
+    fn line(&mut self, s: &str) {
+        let _ = writeln!(self.file, "{s}");
+    }
+    fn flush(&mut self) {
+        let _ = self.file.flush();
+    }
+}
+
+fn row(t: f64, vals: impl IntoIterator<Item = f64>) -> String {
+    let mut s = format!("{t}");
+    for v in vals {
+        s.push(',');
+        s.push_str(&format!("{v}"));
+    }
+    s
+}
+
+/// The last data line of a CSV log, as numbers.
+fn last_row(path: &Path) -> Option<Vec<f64>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let line = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .last()?;
+    line.split(',').map(|v| v.parse().ok()).collect()
+}
+
+/// Waits until every publisher has a matching subscriber (so that the initial samples
+/// are not lost), at most `limit`.
+fn wait_matched(
+    pubs: &[(&zenoh::pubsub::Publisher<'_>, String)],
+    limit: Duration,
+) -> Result<(), String> {
+    let t0 = std::time::Instant::now();
+    for (p, key) in pubs {
+        loop {
+            let m = p
+                .matching_status()
+                .wait()
+                .map_err(zerr("matching status"))?;
+            if m.matching() {
+                break;
+            }
+            if t0.elapsed() > limit {
+                return Err(format!(
+                    "no subscriber for {key} after {:.0} s: is the node that receives it running and connected?",
+                    limit.as_secs_f64()
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+    Ok(())
+}
+
+fn agree_start(
+    spec: &mut NodeSpec,
+    session: &zenoh::Session,
+    startup: f64,
+) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
+    match std::mem::replace(&mut spec.start, Start::Query) {
+        Start::At(ns) => Ok((ns, None)),
+        Start::Handshake { ready, start } => {
+            ready
+                .send((spec.role, startup))
+                .map_err(|_| "the run was abandoned".to_string())?;
+            let ns = start
+                .recv()
+                .map_err(|_| "the run was abandoned before it started".to_string())?;
+            Ok((ns, None))
+        }
+        Start::Serve => {
+            let ns = now_ns() + 300_000_000;
+            let key = spec.keys.start();
+            let q = session
+                .declare_queryable(key.clone())
+                .callback(move |query| {
+                    let _ = query
+                        .reply(query.key_expr().clone(), ns.to_le_bytes().to_vec())
+                        .wait();
+                })
+                .wait()
+                .map_err(zerr("declaring the start queryable"))?;
+            Ok((ns, Some(q)))
+        }
+        Start::Query => {
+            let key = spec.keys.start();
+            let t0 = std::time::Instant::now();
+            loop {
+                let replies = session
+                    .get(key.clone())
+                    .timeout(Duration::from_millis(500))
+                    .wait()
+                    .map_err(zerr("asking for the start time"))?;
+                while let Ok(r) = replies.recv() {
+                    if let Ok(s) = r.result() {
+                        let b = s.payload().to_bytes();
+                        if b.len() == 8 {
+                            let mut a = [0u8; 8];
+                            a.copy_from_slice(&b);
+                            return Ok((u64::from_le_bytes(a), None));
+                        }
+                    }
+                }
+                if t0.elapsed() > Duration::from_secs(60) {
+                    return Err(format!(
+                        "no answer on {key} after 60 s: is the physical node running?"
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+    }
+}
+
+/// Runs one node to the end of the run (or to `stop_at`); returns its counters (also
+/// written to `<log_dir>/<role>/stats.json`, with those of earlier lives of the node).
+pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
+    let opened = std::time::Instant::now();
+    let dir = spec.log_dir.join(spec.role.name());
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    if spec.net.authenticate && spec.master.is_none() {
+        return Err(
+            "[network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)".into(),
+        );
+    }
+    let session = zenoh::open(spec.zenoh.clone())
+        .wait()
+        .map_err(zerr("opening the zenoh session"))?;
+    let (tx, rx) = mpsc::channel::<(u64, Src, Vec<u8>)>();
+    let mut subs = Vec::new();
+    let mut subscribe = |key: String, src: fn() -> Src| -> Result<(), String> {
+        let tx = tx.clone();
+        let s = session
+            .declare_subscriber(key.clone())
+            .allowed_origin(zenoh::sample::Locality::Remote)
+            .callback(move |sample| {
+                let _ = tx.send((now_ns(), src(), sample.payload().to_bytes().into_owned()));
+            })
+            .wait()
+            .map_err(zerr("declaring a subscriber"))?;
+        subs.push(s);
+        Ok(())
+    };
+    let sc = spec.scenario.clone();
+    let relay = spec.role != Role::Attacker
+        && spec.net.attack == crate::config::AttackMode::Relay
+        && !crate::node::attacked_links(&sc).is_empty();
+    match spec.role {
+        Role::Physical => {
+            subscribe(spec.keys.sample(Layer::Auxiliary, 0), || Src::Event)?;
+            if relay {
+                subscribe(spec.keys.relay(0, 0), || Src::Links)?;
+            }
+        }
+        Role::Auxiliary => subscribe(spec.keys.sample(Layer::Physical, 0), || Src::Event)?,
+        Role::Attacker => {
+            subscribe(spec.keys.link(0, 0), || Src::Links)?;
+            subscribe(spec.keys.sample(Layer::Auxiliary, 0), || Src::Event)?;
+        }
+    }
+    drop(tx);
+    // Event messages go first (real-time priority); the link bundles, sent at every
+    // tick, must not queue in front of them.
+    let declare_with = |key: String, priority: Priority| {
+        session
+            .declare_publisher(key)
+            .congestion_control(CongestionControl::Block)
+            .priority(priority)
+            .express(true)
+            .wait()
+            .map_err(zerr("declaring a publisher"))
+    };
+    let declare = |key: String| declare_with(key, Priority::RealTime);
+    let status_pub = session
+        .declare_publisher(spec.keys.status(spec.role.name()))
+        .congestion_control(CongestionControl::Drop)
+        .wait()
+        .map_err(zerr("declaring the status publisher"))?;
+    let mut stats = NodeStats {
+        node: spec.role.name().into(),
+        starts: 1,
+        ..NodeStats::default()
+    };
+    let result = match spec.role {
+        Role::Attacker => {
+            let relay_pub = declare_with(spec.keys.relay(0, 0), Priority::DataHigh)?;
+            let aux_pub = declare(spec.keys.sample(Layer::Auxiliary, 0))?;
+            wait_matched(
+                &[(&relay_pub, spec.keys.relay(0, 0))],
+                Duration::from_secs(30),
+            )?;
+            stats.startup_s = opened.elapsed().as_secs_f64();
+            let (start_ns, _q) = agree_start(&mut spec, &session, stats.startup_s)?;
+            let clock = Clock {
+                start_ns,
+                scale: spec.net.time_scale,
+            };
+            attacker_loop(
+                &spec,
+                clock,
+                &rx,
+                &relay_pub,
+                &aux_pub,
+                &status_pub,
+                &mut stats,
+            )
+        }
+        Role::Physical | Role::Auxiliary => {
+            let layer = spec.role.layer().expect("a layer node");
+            let own_key = spec.keys.sample(layer, 0);
+            let event_pub = declare(own_key.clone())?;
+            let link_pub = if relay && layer == Layer::Physical {
+                Some(declare_with(spec.keys.link(0, 0), Priority::DataHigh)?)
+            } else {
+                None
+            };
+            let mut must = vec![(&event_pub, own_key)];
+            if let Some(l) = &link_pub {
+                must.push((l, spec.keys.link(0, 0)));
+            }
+            wait_matched(&must, Duration::from_secs(30))?;
+            stats.startup_s = opened.elapsed().as_secs_f64();
+            let (start_ns, _q) = agree_start(&mut spec, &session, stats.startup_s)?;
+            let clock = Clock {
+                start_ns,
+                scale: spec.net.time_scale,
+            };
+            layer_loop(
+                &spec,
+                layer,
+                clock,
+                &rx,
+                &event_pub,
+                link_pub.as_ref(),
+                &status_pub,
+                &dir,
+                &mut stats,
+            )
+        }
+    };
+    drop(subs);
+    let _ = session.close().wait();
+    let fin = result?;
+    // Merge with the counters of an earlier life.
+    let stats_path = dir.join("stats.json");
+    if spec.resume {
+        if let Some(prev) = std::fs::read_to_string(&stats_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
+        {
+            let startup = stats.startup_s;
+            stats.absorb(&prev);
+            stats.startup_s = startup;
+        }
+    }
+    std::fs::write(
+        &stats_path,
+        serde_json::to_string_pretty(&stats).expect("stats serialize"),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", stats_path.display()))?;
+    let fin_path = dir.join("final.json");
+    std::fs::write(
+        &fin_path,
+        serde_json::to_string_pretty(&fin).expect("final serializes"),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", fin_path.display()))?;
+    Ok(stats)
+}
+
+fn publish(
+    p: &zenoh::pubsub::Publisher<'_>,
+    key: Option<&LinkKey>,
+    kind: Kind,
+    s: &Sample,
+    stats: &mut NodeStats,
+) -> Result<(), String> {
+    let mut env = Envelope::sample(s, now_ns());
+    env.kind = kind;
+    let bytes = match key {
+        Some(k) => k.seal(&env),
+        None => env.encode(),
+    };
+    stats.bytes += bytes.len() as u64;
+    p.put(bytes).wait().map_err(zerr("publishing"))?;
+    Ok(())
+}
+
+fn publish_status(p: &zenoh::pubsub::Publisher<'_>, s: &Status) {
+    let _ = p
+        .put(serde_json::to_vec(s).expect("status serializes"))
+        .wait();
+}
+
+#[allow(clippy::too_many_arguments)]
+fn layer_loop(
+    spec: &NodeSpec,
+    layer: Layer,
+    clock: Clock,
+    rx: &mpsc::Receiver<(u64, Src, Vec<u8>)>,
+    event_pub: &zenoh::pubsub::Publisher<'_>,
+    link_pub: Option<&zenoh::pubsub::Publisher<'_>>,
+    status_pub: &zenoh::pubsub::Publisher<'_>,
+    dir: &Path,
+    stats: &mut NodeStats,
+) -> Result<NodeFinal, String> {
+    let sc = spec.scenario.clone();
+    let n = sc.agents();
+    let settings = NodeSettings::of(&sc, &spec.net);
+    let tick = settings.tick;
+    let mut node = LayerNode::new(sc.clone(), layer, settings)?;
+    let own_key = link_key(spec, layer, layer.other());
+    let mut receiver = Receiver::new(link_key(spec, layer.other(), layer), spec.net.max_age);
+    let link_receiver = Receiver::new(None, spec.net.max_age);
+    let (me, other) = (layer.name(), layer.other().name());
+    let mut events_out = outbox(&spec.net, me, other, tick);
+    let mut links_out = outbox(&spec.net, me, "attacker", tick);
+    let ticks = ticks_until(sc.t_end, tick);
+    let record_every = ((settings.record_dt / tick).round() as u64).max(1);
+    let ev_path = dir.join("events.csv");
+    let smp_path = dir.join("samples.csv");
+    let mut first_tick = 0u64;
+    if spec.resume {
+        // Resume from the last logged state; the virtual (or physical) agents did not
+        // move while the node was down. Sequence numbers continue from the log.
+        let now = clock.t(now_ns()).max(0.0);
+        let last = last_row(&smp_path);
+        let ev = last_row(&ev_path);
+        if let Some(r) = last {
+            let state = &r[1..1 + n];
+            let internal = r[1 + n];
+            let held = &r[2 + n..2 + 2 * n];
+            let (st, seq, sent) = match &ev {
+                Some(e) => (e[0], e[1] as u64, e[2..2 + n].to_vec()),
+                None => (0.0, 0, state.to_vec()),
+            };
+            first_tick = (now / tick).ceil() as u64;
+            let t_resume = first_tick as f64 * tick;
+            node.resume(t_resume, state, internal, (st, seq, &sent));
+            node.held.copy_from_slice(held);
+            let held_v = node.held.clone();
+            let s = Sample {
+                from: Source::Layer,
+                layer: layer.other(),
+                seq: 0,
+                t: t_resume,
+                values: held_v,
+            };
+            node.set_held_seq(None);
+            let _ = node.deliver(&s);
+            node.set_held_seq(None);
+        }
+    }
+    let append = spec.resume;
+    let mut ev_log = Log::open(
+        &ev_path,
+        &format!(
+            "t,seq,{}",
+            (1..=n)
+                .map(|i| format!("v{i}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        ),
+        append,
+    )?;
+    let extra_names = sc.dynamics.extra_names();
+    let extra_n = if layer == Layer::Physical {
+        extra_names.len()
+    } else {
+        0
+    };
+    let mut header = vec!["t".to_string()];
+    header.extend((1..=n).map(|i| format!("s{i}")));
+    header.push("internal".into());
+    header.extend((1..=n).map(|i| format!("held{i}")));
+    if layer == Layer::Physical {
+        header.extend(extra_names.iter().cloned());
+    }
+    header.push("d_norm".into());
+    let mut smp_log = Log::open(&smp_path, &header.join(","), append)?;
+    let _ = extra_n;
+    if !spec.resume {
+        let init = node.initial_sample();
+        publish(event_pub, own_key.as_ref(), Kind::Sample, &init, stats)?;
+        stats.sent += 1;
+        ev_log.line(&row(
+            0.0,
+            std::iter::once(0.0).chain(init.values.iter().copied()),
+        ));
+        ev_log.flush();
+    }
+    let mut events_total = 0u64;
+    let mut last_status = std::time::Instant::now();
+    let mut due = Vec::new();
+    let mut completed = true;
+    let handle = |node: &mut LayerNode,
+                  stats: &mut NodeStats,
+                  receiver: &mut Receiver,
+                  link_receiver: &Receiver,
+                  arr: u64,
+                  src: Src,
+                  bytes: Vec<u8>,
+                  limit: f64| {
+        let t_arr = clock.t(arr).clamp(node.t, limit.max(node.t));
+        match src {
+            Src::Event => match receiver.accept(&bytes, t_arr) {
+                Err(r) => stats.rejected.count(r),
+                Ok(env) if env.kind != Kind::Sample || env.layer != layer.other() => {
+                    stats.rejected.count(Rejection::Malformed)
+                }
+                Ok(env) => {
+                    node.advance(t_arr);
+                    match node.deliver(&env.to_sample()) {
+                        Ok(()) => {
+                            stats.delivered += 1;
+                            stats
+                                .latency_us
+                                .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                        }
+                        Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
+                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
+                    }
+                }
+            },
+            Src::Links => {
+                let mut r = link_receiver.clone();
+                if let Ok(env) = r.accept(&bytes, t_arr) {
+                    node.advance(t_arr);
+                    if node.deliver_links(env.seq, &env.values).is_ok() {
+                        stats.links_delivered += 1;
+                        stats
+                            .link_rtt_us
+                            .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                    }
+                }
+            }
+        }
+    };
+    for k in first_tick..=ticks {
+        let tk = k as f64 * tick;
+        if spec.stop_at.is_some_and(|s| tk >= s) {
+            completed = false;
+            break;
+        }
+        let deadline = clock.ns_at(tk);
+        // Deliver what arrives until the tick is due.
+        loop {
+            let now = now_ns();
+            if now >= deadline {
+                while let Ok((arr, src, bytes)) = rx.try_recv() {
+                    handle(
+                        &mut node,
+                        stats,
+                        &mut receiver,
+                        &link_receiver,
+                        arr,
+                        src,
+                        bytes,
+                        tk,
+                    );
+                }
+                if now > deadline + (tick / clock.scale * 1e9) as u64 {
+                    stats.late_ticks += 1;
+                }
+                break;
+            }
+            match rx.recv_timeout(Duration::from_nanos(deadline - now)) {
+                Ok((arr, src, bytes)) => handle(
+                    &mut node,
+                    stats,
+                    &mut receiver,
+                    &link_receiver,
+                    arr,
+                    src,
+                    bytes,
+                    tk,
+                ),
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    std::thread::sleep(Duration::from_nanos(deadline.saturating_sub(now_ns())))
+                }
+            }
+        }
+        let out = node.tick(tk);
+        if k % record_every == 0 || k == ticks {
+            let (dn, _) = node.observe();
+            let mut vals: Vec<f64> = node.state.clone();
+            vals.push(node.internal);
+            vals.extend_from_slice(&node.held);
+            vals.extend_from_slice(&node.extra);
+            vals.push(dn);
+            smp_log.line(&row(tk, vals));
+        }
+        if let Some(e) = out.event {
+            events_total += 1;
+            ev_log.line(&row(
+                tk,
+                std::iter::once(e.seq as f64).chain(e.values.iter().copied()),
+            ));
+            ev_log.flush();
+            events_out.send(tk, e);
+        }
+        if let Some(values) = out.links {
+            links_out.send(
+                tk,
+                Sample {
+                    from: Source::Layer,
+                    layer: Layer::Physical,
+                    seq: node.link_seq(),
+                    t: tk,
+                    values,
+                },
+            );
+        }
+        due.clear();
+        events_out.receive_due(tk, &mut due);
+        for s in &due {
+            publish(event_pub, own_key.as_ref(), Kind::Sample, s, stats)?;
+            stats.sent += 1;
+        }
+        if let Some(lp) = link_pub {
+            due.clear();
+            links_out.receive_due(tk, &mut due);
+            for s in &due {
+                publish(lp, None, Kind::Link, s, stats)?;
+                stats.links_sent += 1;
+            }
+        }
+        if last_status.elapsed() > Duration::from_millis(250) || k == ticks {
+            last_status = std::time::Instant::now();
+            let mut lat = stats.latency_us.clone();
+            let l = crate::stats::Latency::of(&mut lat);
+            let err = (layer == Layer::Physical)
+                .then(|| (sc.leader - node.state.iter().sum::<f64>() / n as f64).abs());
+            publish_status(
+                status_pub,
+                &Status {
+                    node: spec.role.name().into(),
+                    t: tk,
+                    t_end: sc.t_end,
+                    events: events_total,
+                    sent: stats.sent,
+                    delivered: stats.delivered,
+                    rejected: stats.rejected.total(),
+                    p50_us: l.p50,
+                    p99_us: l.p99,
+                    consensus_error: err,
+                    tampered: 0,
+                    done: k == ticks,
+                },
+            );
+        }
+    }
+    stats.lost += events_out.stats().lost + links_out.stats().lost;
+    ev_log.flush();
+    smp_log.flush();
+    node.observe();
+    Ok(NodeFinal {
+        t: node.t,
+        completed,
+        state: node.state.clone(),
+        internal: node.internal,
+        max_rate: node.max_rate,
+        max_d_norm: node.max_d_norm,
+        min_internal: node.min_internal,
+        max_abs_u: node.max_abs_u.clone(),
+    })
+}
+
+fn attacker_loop(
+    spec: &NodeSpec,
+    clock: Clock,
+    rx: &mpsc::Receiver<(u64, Src, Vec<u8>)>,
+    relay_pub: &zenoh::pubsub::Publisher<'_>,
+    aux_pub: &zenoh::pubsub::Publisher<'_>,
+    status_pub: &zenoh::pubsub::Publisher<'_>,
+    stats: &mut NodeStats,
+) -> Result<NodeFinal, String> {
+    let sc = spec.scenario.clone();
+    let mut core = AttackerCore::new(sc.clone());
+    let end_ns = clock.ns_at(sc.t_end) + 200_000_000;
+    let mut captured = 0u64;
+    let mut last_status = std::time::Instant::now();
+    let mut rng = auxlayer_core::rng::SplitMix64::new(spec.net.seed ^ 0xA77AC);
+    loop {
+        let now = now_ns();
+        if now >= end_ns {
+            break;
+        }
+        let msg = match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(m) => Some(m),
+            Err(mpsc::RecvTimeoutError::Timeout) => None,
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        };
+        if let Some((_, src, bytes)) = msg {
+            let Ok(mut env) = Envelope::decode(&bytes) else {
+                continue;
+            };
+            match src {
+                Src::Links => {
+                    if env.values.len() == core.links().len() {
+                        core.inject(env.t, &mut env.values);
+                        stats.tampered += 1;
+                        let out = env.encode();
+                        stats.bytes += out.len() as u64;
+                        relay_pub.put(out).wait().map_err(zerr("relaying"))?;
+                        stats.links_sent += 1;
+                    }
+                }
+                Src::Event => {
+                    // On the authenticated auxiliary link the attacker can only try:
+                    // every tenth message it replays, modifies, or forges one.
+                    captured += 1;
+                    if captured % 10 == 0 {
+                        let tries: &mut Tries = &mut stats.tries;
+                        let out = match (captured / 10) % 3 {
+                            0 => {
+                                tries.replayed += 1;
+                                bytes.clone()
+                            }
+                            1 => {
+                                tries.modified += 1;
+                                let mut b = bytes.clone();
+                                // Zero the first value in place, keeping the tag.
+                                let at = b.len() - TAG_LEN - 8 * env.values.len();
+                                b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
+                                b
+                            }
+                            _ => {
+                                tries.forged += 1;
+                                env.seq += 1;
+                                env.values.iter_mut().for_each(|v| *v = 0.0);
+                                for b in env.tag.iter_mut() {
+                                    *b = rng.next_u64() as u8;
+                                }
+                                env.encode()
+                            }
+                        };
+                        aux_pub.put(out).wait().map_err(zerr("trying"))?;
+                    }
+                }
+            }
+        }
+        if last_status.elapsed() > Duration::from_millis(250) {
+            last_status = std::time::Instant::now();
+            publish_status(
+                status_pub,
+                &Status {
+                    node: "attacker".into(),
+                    t: clock.t(now_ns()).min(sc.t_end),
+                    t_end: sc.t_end,
+                    sent: stats.links_sent,
+                    tampered: stats.tampered,
+                    rejected: 0,
+                    ..Status::default()
+                },
+            );
+        }
+    }
+    Ok(NodeFinal {
+        t: sc.t_end,
+        completed: true,
+        ..NodeFinal::default()
+    })
+}

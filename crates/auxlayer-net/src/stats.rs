@@ -1,0 +1,127 @@
+//! What the network did: counters per sending layer, latency percentiles.
+
+use crate::auth::Rejected;
+use serde::{Deserialize, Serialize};
+
+/// Latency percentiles, microseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Latency {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Latency {
+    /// Percentiles of `us` (sorted in place); zeros when empty.
+    pub fn of(us: &mut [f64]) -> Self {
+        if us.is_empty() {
+            return Latency::default();
+        }
+        us.sort_by(|a, b| a.total_cmp(b));
+        let q = |p: f64| us[((us.len() - 1) as f64 * p).round() as usize];
+        Latency {
+            p50: q(0.5),
+            p99: q(0.99),
+            max: us[us.len() - 1],
+        }
+    }
+}
+
+/// What happened to the messages one layer sent (`network.<layer>` in `summary.json`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LayerNet {
+    /// Messages published (initial sample and events; a restarted node's too).
+    pub sent: u64,
+    /// Messages applied by the receiver.
+    pub delivered: u64,
+    /// Dropped by the fault injection (`[network] loss`).
+    pub lost: u64,
+    /// Not applied because a newer sample was held (reordered, duplicated, late).
+    pub out_of_order: u64,
+    /// Dropped by the receiver's checks.
+    pub rejected: Rejected,
+    /// Publish to apply, microseconds of wall clock.
+    pub latency_us: Latency,
+    /// Bytes published.
+    pub bytes: u64,
+}
+
+/// Counters a node keeps, written to its `stats.json`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NodeStats {
+    /// Node name.
+    pub node: String,
+    /// Messages this node published, per kind: events (with the initial sample).
+    pub sent: u64,
+    /// Bytes published.
+    pub bytes: u64,
+    /// Dropped by the fault injection before publication.
+    pub lost: u64,
+    /// Received messages applied.
+    pub delivered: u64,
+    /// Received messages ignored as older than the one held.
+    pub out_of_order: u64,
+    /// Received messages rejected.
+    pub rejected: Rejected,
+    /// Latencies of applied event messages, microseconds.
+    pub latency_us: Vec<f64>,
+    /// Link bundles published (physical) or relayed (attacker).
+    pub links_sent: u64,
+    /// Link bundles applied (physical).
+    pub links_delivered: u64,
+    /// Round trip of the link bundles through the attacker, microseconds (physical).
+    pub link_rtt_us: Vec<f64>,
+    /// Attacker: messages whose values it changed in flight.
+    pub tampered: u64,
+    /// Attacker: tries on authenticated links.
+    pub tries: Tries,
+    /// Wall-clock seconds from the node's start to its sessions matched.
+    pub startup_s: f64,
+    /// Ticks processed later than their wall-clock time by more than one tick.
+    pub late_ticks: u64,
+    /// Times the node (re)started.
+    pub starts: u64,
+}
+
+/// The attacker's tries on authenticated links.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Tries {
+    /// New messages with a made-up tag.
+    pub forged: u64,
+    /// Captured messages with changed values.
+    pub modified: u64,
+    /// Captured messages sent again.
+    pub replayed: u64,
+}
+
+impl Tries {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        self.forged + self.modified + self.replayed
+    }
+}
+
+impl NodeStats {
+    /// Adds the counters of an earlier life of the same node (a restart).
+    pub fn absorb(&mut self, o: &NodeStats) {
+        self.sent += o.sent;
+        self.bytes += o.bytes;
+        self.lost += o.lost;
+        self.delivered += o.delivered;
+        self.out_of_order += o.out_of_order;
+        self.rejected.add(&o.rejected);
+        self.latency_us.extend(&o.latency_us);
+        self.links_sent += o.links_sent;
+        self.links_delivered += o.links_delivered;
+        self.link_rtt_us.extend(&o.link_rtt_us);
+        self.tampered += o.tampered;
+        self.tries.forged += o.tries.forged;
+        self.tries.modified += o.tries.modified;
+        self.tries.replayed += o.tries.replayed;
+        self.late_ticks += o.late_ticks;
+        self.starts += o.starts;
+    }
+}
