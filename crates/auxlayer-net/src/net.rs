@@ -406,6 +406,7 @@ fn network_section(
     let mut out = Value::Object(layers);
     out["links"] = json!({
         "sent": p.links_sent,
+        "lost": p.links_lost,
         "delivered": p.links_delivered,
         "round_trip_us": Latency::of(&mut rtt),
     });

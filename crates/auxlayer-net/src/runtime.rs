@@ -771,9 +771,11 @@ fn layer_loop(
                 std::iter::once(e.seq as f64).chain(e.values.iter().copied()),
             ));
             ev_log.flush();
+            stats.sent += 1;
             events_out.send(tk, e);
         }
         if let Some(values) = out.links {
+            stats.links_sent += 1;
             links_out.send(
                 tk,
                 Sample {
@@ -789,14 +791,12 @@ fn layer_loop(
         events_out.receive_due(tk, &mut due);
         for s in &due {
             publish(event_pub, own_key.as_ref(), Kind::Sample, s, stats)?;
-            stats.sent += 1;
         }
         if let Some(lp) = link_pub {
             due.clear();
             links_out.receive_due(tk, &mut due);
             for s in &due {
                 publish(lp, None, Kind::Link, s, stats)?;
-                stats.links_sent += 1;
             }
         }
         if last_status.elapsed() > Duration::from_millis(250) || k == ticks {
@@ -824,7 +824,8 @@ fn layer_loop(
             );
         }
     }
-    stats.lost += events_out.stats().lost + links_out.stats().lost;
+    stats.lost += events_out.stats().lost;
+    stats.links_lost += links_out.stats().lost;
     ev_log.flush();
     smp_log.flush();
     node.observe();

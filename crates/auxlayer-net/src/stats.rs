@@ -33,7 +33,8 @@ impl Latency {
 /// What happened to the messages one layer sent (`network.<layer>` in `summary.json`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LayerNet {
-    /// Messages published (initial sample and events; a restarted node's too).
+    /// Messages sent (the initial sample and the events; a restarted node's too),
+    /// including those the fault injection then dropped.
     pub sent: u64,
     /// Messages applied by the receiver.
     pub delivered: u64,
@@ -70,6 +71,8 @@ pub struct NodeStats {
     pub latency_us: Vec<f64>,
     /// Link bundles published (physical) or relayed (attacker).
     pub links_sent: u64,
+    /// Link bundles dropped by the fault injection (physical).
+    pub links_lost: u64,
     /// Link bundles applied (physical).
     pub links_delivered: u64,
     /// Round trip of the link bundles through the attacker, microseconds (physical).
@@ -116,6 +119,7 @@ impl NodeStats {
         self.latency_us.extend(&o.latency_us);
         self.links_sent += o.links_sent;
         self.links_delivered += o.links_delivered;
+        self.links_lost += o.links_lost;
         self.link_rtt_us.extend(&o.link_rtt_us);
         self.tampered += o.tampered;
         self.tries.forged += o.tries.forged;

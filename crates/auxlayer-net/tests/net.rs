@@ -1,0 +1,321 @@
+//! The layers over zenoh on loopback, end to end. Every test binds 127.0.0.1 only and
+//! stops by itself (the runs are bounded by their horizon; waits have timeouts).
+
+use auxlayer_core::Layer;
+use auxlayer_net::auth::MasterKey;
+use auxlayer_net::config::{load_text, NetScenario};
+use auxlayer_net::net::{free_port, parse_restart, run_net, NetOptions, NetOutcome};
+use auxlayer_net::wire::{Envelope, Keys, TAG_LEN};
+use serde_json::Value;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+
+const PAPER: &str = include_str!("../../../scenarios/paper-simulation.toml");
+
+fn scenario(overrides: &[&str]) -> NetScenario {
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    load_text(PAPER, Path::new("paper-simulation.toml"), "paper", &ov).unwrap()
+}
+
+/// The runs take the machine's cores in turn: wall-clock timing is part of what they test.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn run(overrides: &[&str], opts: NetOptions) -> NetOutcome {
+    run_net(scenario(overrides), &opts).unwrap()
+}
+
+fn opts(out: &Path) -> NetOptions {
+    NetOptions {
+        out: out.to_path_buf(),
+        ..NetOptions::default()
+    }
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[allow(dead_code)]
+fn show(v: &Value) -> String {
+    serde_json::to_string_pretty(v).unwrap()
+}
+
+fn u(v: &Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+/// The paper scenario over the network agrees with the prediction. Event counts: within
+/// 5% of the same rules checked at the controller ticks (the simulator's continuous
+/// event detectors see each crossing up to one tick, 1 ms, earlier, which gives about 10%
+/// more events; reported, not asserted). Final state: within 0.05 of the simulator. The
+/// tolerance: the network samples the rules and the relayed link values at the ticks and
+/// delivers after a latency of about one tick, an O(tick) perturbation of a system whose
+/// fastest mode is about 5 /s, so the equilibrium moves by O(5 * 1e-3); 0.05 leaves a
+/// factor of ten for a loaded machine.
+#[test]
+fn paper_scenario_over_the_network_agrees_with_the_prediction() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&["network.time_scale=10"], opts(dir.path()));
+    assert!(o.run.termination.completed());
+    let s = &o.summary;
+    let d = &s["prediction"]["differences"];
+    for l in ["physical", "auxiliary"] {
+        let rel = f(&d["ticks"][format!("events_{l}_rel")]);
+        assert!(
+            rel.abs() <= 0.05,
+            "{l} events differ by {rel} from the tick-checked prediction"
+        );
+    }
+    assert!(f(&d["simulator"]["x_avg"]).abs() < 0.05, "{d}");
+    assert!(f(&d["simulator"]["max_abs_x"]) < 0.05, "{d}");
+    let x_avg = f(&s["final"]["x_avg"]);
+    assert!((x_avg + 3.27).abs() < 0.05, "x_avg {x_avg}");
+    // Every message was delivered, none rejected but the attacker's tries.
+    for l in ["physical", "auxiliary"] {
+        let n = &s["network"][l];
+        all_delivered(n);
+        assert!(u(&n["bytes"]) > 0 && f(&n["latency_us"]["p50"]) > 0.0);
+    }
+    let tries = u(&s["network"]["attacker"]["tries_total"]);
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    assert!(tries > 0);
+    assert_eq!(
+        u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]),
+        tries,
+        "{rej}"
+    );
+    assert!(u(&s["network"]["attacker"]["tampered"]) > 100);
+    assert!(f(&s["network"]["startup_s"]) < 1.0);
+    let sc = scenario(&[]).scenario;
+    auxlayer_net::net::write_outputs(dir.path(), &sc, "", &o).unwrap();
+    assert!(dir.path().join("trajectory.csv").is_file());
+    let ev = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
+    assert!(ev.starts_with("t,layer,agent,seq\n"));
+}
+
+/// The attacker node's injection: without the auxiliary layer the followers go to
+/// `x_ad = -5`; with a larger gain they end nearer `x0` (about 1.17 at beta = 2.5).
+#[test]
+fn the_attack_in_flight_moves_the_followers_where_the_simulator_says() {
+    let _serial = serial();
+    // beta = 2.5 at half the speed: its high gain is sensitive to a loaded machine's
+    // stalls (a late relay holds an old attack value).
+    for (beta, t_end, scale, want) in [("0.0", "10.0", "10", -5.0), ("2.5", "20.0", "5", 1.175)] {
+        let dir = tempfile::tempdir().unwrap();
+        let o = run(
+            &[
+                &format!("auxiliary.beta={beta}"),
+                &format!("t_end={t_end}"),
+                &format!("network.time_scale={scale}"),
+            ],
+            opts(dir.path()),
+        );
+        let sim = &o.summary["prediction"]["simulator"]["final"]["x_avg"];
+        let x_avg = f(&o.summary["final"]["x_avg"]);
+        let delay = &o.summary["prediction"]["delay_s"];
+        assert!(
+            (x_avg - f(sim)).abs() < 0.05,
+            "beta {beta}: {x_avg} vs {sim} (delay {delay})"
+        );
+        assert!((x_avg - want).abs() < 0.05, "beta {beta}: {x_avg}");
+    }
+}
+
+/// Every message sent was applied or ignored as older, but for those sent in the last
+/// ticks, which may arrive after the receiver reached the end.
+fn all_delivered(n: &Value) {
+    let (got, sent) = (u(&n["delivered"]) + u(&n["out_of_order"]), u(&n["sent"]));
+    assert!(got <= sent && got + 2 >= sent, "{n}");
+}
+
+/// Waits until `f` holds, at most `limit`.
+fn wait_for(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+/// Runs the scenario with `net --listen` on a fixed port and, from a session of its own
+/// that speaks only the wire format, sends forged, modified and replayed auxiliary
+/// messages. Returns the outcome and the number of each sent.
+fn run_with_intruder(authenticate: bool) -> (NetOutcome, [u64; 3]) {
+    let dir = tempfile::tempdir().unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let ns = scenario(&[
+        "network.time_scale=10",
+        "t_end=10.0",
+        "network.attack=local",
+        &format!("network.authenticate={authenticate}"),
+    ]);
+    let o = NetOptions {
+        listen: Some(endpoint.clone()),
+        run: Some("intruded".into()),
+        out: dir.path().to_path_buf(),
+        ..NetOptions::default()
+    };
+    let handle = std::thread::spawn(move || run_net(ns, &o).unwrap());
+    let cfg = auxlayer_net::runtime::zenoh_config("client", &[], std::slice::from_ref(&endpoint))
+        .unwrap();
+    let mut session = None;
+    assert!(wait_for(Duration::from_secs(20), || {
+        session = zenoh::open(cfg.clone()).wait().ok();
+        session.is_some()
+    }));
+    let session = session.unwrap();
+    let key = Keys::new("intruded").sample(Layer::Auxiliary, 0);
+    let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
+    let _sub = session
+        .declare_subscriber(key.clone())
+        .callback(move |s| {
+            let _ = tx.send(s.payload().to_bytes().into_owned());
+        })
+        .wait()
+        .unwrap();
+    let publisher = session.declare_publisher(key).wait().unwrap();
+    let mut captured = Vec::new();
+    let t0 = Instant::now();
+    while captured.len() < 20 && t0.elapsed() < Duration::from_secs(20) {
+        if let Ok(b) = rx.recv_timeout(Duration::from_millis(100)) {
+            captured.push(b);
+        }
+    }
+    assert!(captured.len() >= 20, "no auxiliary traffic");
+    let mut sent = [0u64; 3];
+    for (k, b) in captured.iter().enumerate().skip(10) {
+        let env = Envelope::decode(b).unwrap();
+        // Forged: a new message, a made-up tag, a sequence number ahead of the sender's.
+        let mut forged = env.clone();
+        forged.seq = env.seq + 1_000_000 + k as u64;
+        forged.values.iter_mut().for_each(|v| *v = 50.0);
+        forged.tag = [k as u8; TAG_LEN];
+        publisher.put(forged.encode()).wait().unwrap();
+        sent[0] += 1;
+        // Modified: the captured bytes with one value changed, the tag kept.
+        let mut modified = b.clone();
+        let at = modified.len() - TAG_LEN - 8;
+        modified[at..at + 8].copy_from_slice(&50.0f64.to_le_bytes());
+        publisher.put(modified).wait().unwrap();
+        sent[1] += 1;
+        // Replayed: the captured bytes as they were.
+        publisher.put(b.clone()).wait().unwrap();
+        sent[2] += 1;
+    }
+    drop(publisher);
+    let _ = session.close().wait();
+    (handle.join().unwrap(), sent)
+}
+
+#[test]
+fn forged_modified_and_replayed_messages_are_rejected_and_counted() {
+    let _serial = serial();
+    let (o, [forged, modified, replayed]) = run_with_intruder(true);
+    let s = &o.summary;
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    // 100% rejected: a bad tag for the forged and modified ones; the replayed ones either
+    // by the window (already seen) or as stale.
+    assert_eq!(u(&rej["forged"]), forged + modified, "{rej}");
+    assert_eq!(u(&rej["replayed"]) + u(&rej["stale"]), replayed, "{rej}");
+    // None applied: every genuine message and nothing else.
+    let aux = &s["network"]["auxiliary"];
+    all_delivered(aux);
+    let x_avg = f(&s["final"]["x_avg"]);
+    let want = f(&s["prediction"]["simulator"]["final"]["x_avg"]);
+    assert!((x_avg - want).abs() < 0.05, "{x_avg} vs {want}");
+
+    // Without authentication the same messages get through and change the states.
+    let (open, _) = run_with_intruder(false);
+    let s = &open.summary;
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    assert_eq!(
+        u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]),
+        0,
+        "{rej}"
+    );
+    let aux = &s["network"]["auxiliary"];
+    assert!(
+        u(&aux["delivered"]) > u(&aux["sent"]) - u(&aux["out_of_order"]),
+        "{aux}"
+    );
+    let x_open = f(&s["final"]["x_avg"]);
+    assert!(
+        (x_open - want).abs() > 1.0,
+        "the forged samples changed nothing: {x_open}"
+    );
+}
+
+/// 30% loss and 50 ms delay on every link, and the auxiliary node restarted at 5 s: the
+/// run completes, the consensus error is reported and every node's log is intact.
+#[test]
+fn loss_delay_and_a_restart_complete_with_the_logs_intact() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = opts(dir.path());
+    o.restart = vec![parse_restart("auxiliary@5s").unwrap()];
+    let out = run(
+        &[
+            "network.time_scale=10",
+            "t_end=10.0",
+            "network.loss=0.3",
+            "network.delay=0.05",
+            "network.seed=3",
+        ],
+        o,
+    );
+    assert!(out.run.termination.completed());
+    let s = &out.summary;
+    assert!(f(&s["final"]["leader_minus_avg"]).is_finite());
+    for l in ["physical", "auxiliary"] {
+        let n = &s["network"][l];
+        let (sent, lost) = (u(&n["sent"]), u(&n["lost"]));
+        assert!(lost > sent / 5 && lost < sent / 2, "{l}: {n}");
+    }
+    let nodes = s["network"]["nodes"].as_array().unwrap();
+    let aux = nodes.iter().find(|n| n["node"] == "auxiliary").unwrap();
+    assert_eq!(u(&aux["starts"]), 2);
+    // The auxiliary log has rows before the stop and after the restart, in time order.
+    let text = std::fs::read_to_string(dir.path().join("nodes/auxiliary/samples.csv")).unwrap();
+    let t: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    assert!(t.iter().any(|&v| v < 5.0) && t.iter().any(|&v| v > 5.5));
+    assert!(*t.last().unwrap() >= 10.0 - 1e-9);
+    let gap = t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    assert!(gap > 0.3, "no downtime seen: largest gap {gap}");
+    for node in ["physical", "auxiliary", "attacker"] {
+        assert!(dir
+            .path()
+            .join(format!("nodes/{node}/stats.json"))
+            .is_file());
+    }
+    // Sequence numbers kept growing across the restart.
+    let ev = std::fs::read_to_string(dir.path().join("nodes/auxiliary/events.csv")).unwrap();
+    let seqs: Vec<f64> = ev
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(seqs.windows(2).all(|w| w[1] > w[0]));
+}
+
+#[test]
+fn a_key_file_round_trips() {
+    let k = MasterKey::generate().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("key");
+    std::fs::write(&p, format!("{}\n", k.to_hex())).unwrap();
+    assert_eq!(MasterKey::read(&p).unwrap(), k);
+}
