@@ -289,7 +289,7 @@ impl Receiver {
             if !k.verify(bytes) {
                 return Err(Rejection::Forged);
             }
-            if !(env.t >= now - self.max_age) || !env.t.is_finite() {
+            if !env.t.is_finite() || env.t < now - self.max_age {
                 return Err(Rejection::Stale);
             }
             if self.window.check_and_update(env.seq) != Replay::Fresh {

@@ -241,7 +241,7 @@ impl NetworkConfig {
 
     /// The seed of the directed link `from -> to`'s faults.
     pub fn seed_of(&self, from: &str, to: &str) -> u64 {
-        let mut h = self.seed ^ 0x5EED_0F_FA17;
+        let mut h = self.seed ^ 0x005E_ED0F_FA17;
         for b in from.bytes().chain([b'>']).chain(to.bytes()) {
             h = (h ^ b as u64).wrapping_mul(0x0100_0000_01B3);
         }

@@ -20,6 +20,9 @@ use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
+/// An event with its sender: (t, layer, agent (0: all), seq).
+pub type SentEvent = (f64, Layer, u32, u64);
+
 /// Options of `auxlayer net`.
 #[derive(Debug, Clone, Default)]
 pub struct NetOptions {
@@ -49,7 +52,7 @@ pub struct NetOutcome {
     /// The library's summary of the merged run.
     pub base: auxlayer::metrics::Summary,
     /// The merged events with their sender: (t, layer, agent (0: all), seq).
-    pub events: Vec<(f64, Layer, u32, u64)>,
+    pub events: Vec<SentEvent>,
     /// Wall-clock seconds of the whole command (start-up included).
     pub wall_s: f64,
     /// Wall-clock seconds until every node was matched and ready.
@@ -297,7 +300,7 @@ pub fn merge(
     sc: &auxlayer::Scenario,
     log_dir: &Path,
     tick: f64,
-) -> Result<(Run, Vec<(f64, Layer, u32, u64)>), String> {
+) -> Result<(Run, Vec<SentEvent>), String> {
     let n = sc.agents();
     let p_rows = read_csv(&log_dir.join("physical/samples.csv"))?;
     let a_rows = read_csv(&log_dir.join("auxiliary/samples.csv"))?;

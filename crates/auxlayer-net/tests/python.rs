@@ -51,7 +51,10 @@ fn python_decodes_the_wire_format_from_the_documentation() {
     // The router comes up within a second; the script retries nothing, so wait for it.
     let t0 = Instant::now();
     while std::net::TcpStream::connect(endpoint.trim_start_matches("tcp/")).is_err() {
-        assert!(t0.elapsed() < Duration::from_secs(20), "the router did not come up");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "the router did not come up"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     let out = Command::new(py)
