@@ -1,0 +1,416 @@
+//! Every call this crate makes into the `auxlayer` library (and the CLI's `reproduce`),
+//! in one place. The rest of the crate sees only the owned, plain types below, so a
+//! change of the library's API is adapted here alone.
+//!
+//! Library items used: `scenario::parse_file`, `Scenario::from_file`, `Scenario::{name,
+//! agents, dynamics.extra_names, file}`, `simulate`, `Run::{trajectory, events}`,
+//! `metrics::summarize`, `theory::design_report`, `output::trajectory_header`, `Error`
+//! and its variants; from the CLI, `reproduce::reproduce` with `cli::ReproduceArgs`.
+
+use auxlayer::scenario::{parse_file, Scenario, ScenarioFile};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// What went wrong, sorted into the Python exceptions it becomes; `message` is the
+/// library's own (what the CLI prints).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// A scenario key is missing, unknown or has a bad value.
+    Scenario {
+        /// The message.
+        message: String,
+        /// The dotted scenario key, where known.
+        key: Option<String>,
+        /// The offending value, where known.
+        value: Option<String>,
+        /// What the key accepts, where known.
+        expected: Option<String>,
+    },
+    /// The design fails a hard requirement (a matrix not Hurwitz, singular, not positive,
+    /// Lemma 1).
+    Design {
+        /// The message.
+        message: String,
+    },
+    /// A file could not be read or written.
+    Io {
+        /// The message.
+        message: String,
+    },
+    /// Anything else (the CLI's `reproduce`).
+    Other {
+        /// The message.
+        message: String,
+    },
+}
+
+/// The text of the leading `` `key`: `` of a message and the rest, if it starts so.
+fn leading_key(message: &str) -> Option<(String, String)> {
+    let rest = message.strip_prefix('`')?;
+    let (key, tail) = rest.split_once('`')?;
+    let tail = tail.strip_prefix(':').unwrap_or(tail).trim_start();
+    Some((key.to_string(), tail.to_string()))
+}
+
+/// Sorts a library error; `overrides` name the value of a key set by an override.
+fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
+    use auxlayer::Error as E;
+    let message = e.to_string();
+    let scenario = |key: &str, value: String, expected: &str| Failure::Scenario {
+        message: message.clone(),
+        key: Some(key.to_string()),
+        value: Some(value),
+        expected: Some(expected.to_string()),
+    };
+    match &e {
+        E::Invalid {
+            field,
+            value,
+            expected,
+        } => scenario(field, value.clone(), expected),
+        E::SelfLoop { field, agent } => scenario(
+            field,
+            format!("[{agent}, {agent}]"),
+            "edges between two different agents",
+        ),
+        E::DuplicateEdge { field, a, b } => {
+            scenario(field, format!("[{a}, {b}]"), "every undirected edge once")
+        }
+        E::AgentOutOfRange { field, agent, n } => scenario(
+            field,
+            agent.to_string(),
+            &format!("an agent numbered 1..={n}"),
+        ),
+        E::Disconnected { field, unreachable } => scenario(
+            field,
+            format!("{unreachable:?} unreachable"),
+            "a connected graph",
+        ),
+        E::NoPinned { field } => scenario(
+            field,
+            "[]".into(),
+            "at least one agent that hears the leader",
+        ),
+        E::NotHurwitz { .. } | E::Singular { .. } | E::Lemma1 { .. } | E::NotPositive { .. } => {
+            Failure::Design { message }
+        }
+        E::Parse { message: inner, .. } => {
+            let (key, expected) = match leading_key(inner) {
+                Some((k, rest)) => (Some(k), Some(rest)),
+                None => (None, None),
+            };
+            // The value of the key when an override set it (or set its section).
+            let value = key.as_ref().and_then(|k| {
+                overrides.iter().rev().find_map(|o| {
+                    let (ok, ov) = o.split_once('=')?;
+                    let ok = ok.trim();
+                    (ok == k
+                        || k.starts_with(&format!("{ok}."))
+                        || ok.starts_with(&format!("{k}.")))
+                    .then(|| ov.trim().to_string())
+                })
+            });
+            Failure::Scenario {
+                message,
+                key,
+                value,
+                expected,
+            }
+        }
+        E::Io { .. } => Failure::Io { message },
+        // Variants added later are reported with their message.
+        #[allow(unreachable_patterns)]
+        _ => Failure::Other { message },
+    }
+}
+
+/// Where a scenario comes from: its text, a path for messages, the name used when the
+/// file has none, and the `key=value` overrides (TOML values, as the CLI's `--set`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// The scenario text (TOML).
+    pub text: String,
+    /// The path named in messages.
+    pub origin: PathBuf,
+    /// The name when the file has no `name`.
+    pub default_name: String,
+    /// Overrides, applied in order.
+    pub overrides: Vec<String>,
+}
+
+impl Source {
+    /// Reads a scenario file (named after its stem, as `auxlayer run` does).
+    pub fn from_path(path: &Path) -> Result<Source, Failure> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            failure(
+                auxlayer::Error::Parse {
+                    path: path.to_path_buf(),
+                    message: format!("cannot read: {e}"),
+                },
+                &[],
+            )
+        })?;
+        let default_name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Ok(Source {
+            text,
+            origin: path.to_path_buf(),
+            default_name,
+            overrides: Vec::new(),
+        })
+    }
+
+    /// The same source with more overrides after its own.
+    pub fn with_overrides(&self, more: &[String]) -> Source {
+        let mut s = self.clone();
+        s.overrides.extend(more.iter().cloned());
+        s
+    }
+
+    fn file(&self) -> Result<ScenarioFile, Failure> {
+        parse_file(&self.text, &self.origin, &self.overrides)
+            .map_err(|e| failure(e, &self.overrides))
+    }
+
+    /// Parses, overrides and validates (what `auxlayer run` does before simulating).
+    pub fn load(&self) -> Result<Loaded, Failure> {
+        let file = self.file()?;
+        let sc = Scenario::from_file(file, &self.default_name)
+            .map_err(|e| failure(e, &self.overrides))?;
+        Ok(Loaded { sc })
+    }
+}
+
+/// Converts a JSON object (a scenario as nested tables) into scenario TOML text.
+pub fn toml_from_json(json: &str) -> Result<String, Failure> {
+    let bad = |message: String| Failure::Scenario {
+        message,
+        key: None,
+        value: None,
+        expected: None,
+    };
+    let value: toml::Value = serde_json::from_str(json)
+        .map_err(|e| bad(format!("the scenario is not a table of TOML values: {e}")))?;
+    toml::to_string(&value).map_err(|e| bad(format!("the scenario cannot be written as TOML: {e}")))
+}
+
+/// A validated scenario.
+#[derive(Debug)]
+pub struct Loaded {
+    sc: Scenario,
+}
+
+/// What one run gives back, as plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunData {
+    /// `summary.json`'s content.
+    pub summary_json: String,
+    /// Column names of the trajectory (`t, x1..xN, z1..zN, eta, nu, [extra], d_norm`).
+    pub columns: Vec<String>,
+    /// Recorded rows.
+    pub rows: usize,
+    /// The trajectory, row-major, `rows x columns.len()`.
+    pub trajectory: Vec<f64>,
+    /// Event times.
+    pub event_t: Vec<f64>,
+    /// Event layers (`physical`, `auxiliary`).
+    pub event_layer: Vec<&'static str>,
+    /// Event agents (1-based; 0 for a layer-wide rule).
+    pub event_agent: Vec<u32>,
+    /// Wall time of the simulation alone, seconds.
+    pub solve_s: f64,
+}
+
+impl Loaded {
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        &self.sc.name
+    }
+
+    /// Agents per layer.
+    pub fn agents(&self) -> usize {
+        self.sc.agents()
+    }
+
+    /// The effective scenario (after overrides) as TOML, with its name written in, so
+    /// that it loads alone into the same scenario.
+    pub fn to_toml(&self) -> String {
+        let mut f = self.sc.file.clone();
+        f.name = Some(self.sc.name.clone());
+        toml::to_string(&f).expect("a scenario file serializes")
+    }
+
+    /// `auxlayer check --json`'s content.
+    pub fn check_json(&self) -> String {
+        let report = auxlayer::theory::design_report(&self.sc);
+        serde_json::to_string(&report).expect("the design report serializes")
+    }
+
+    /// Simulates and summarizes.
+    pub fn run(&self) -> RunData {
+        let sc = &self.sc;
+        let started = Instant::now();
+        let run = auxlayer::simulate(sc);
+        let solve_s = started.elapsed().as_secs_f64();
+        let summary = auxlayer::metrics::summarize(sc, &run);
+        let columns = auxlayer::output::trajectory_header(sc.agents(), &sc.dynamics.extra_names());
+        let tr = &run.trajectory;
+        let width = columns.len();
+        let mut trajectory = Vec::with_capacity(tr.t.len() * width);
+        for ((t, y), d) in tr.t.iter().zip(&tr.y).zip(&tr.d_norm) {
+            trajectory.push(*t);
+            trajectory.extend_from_slice(y);
+            trajectory.push(*d);
+        }
+        debug_assert_eq!(trajectory.len(), tr.t.len() * width);
+        RunData {
+            summary_json: serde_json::to_string(&summary).expect("the summary serializes"),
+            columns,
+            rows: tr.t.len(),
+            trajectory,
+            event_t: run.events.iter().map(|e| e.t).collect(),
+            event_layer: run.events.iter().map(|e| e.layer.name()).collect(),
+            event_agent: vec![0; run.events.len()],
+            solve_s,
+        }
+    }
+}
+
+/// Runs `base` with each set of extra overrides, in parallel on rayon's pool; returns
+/// each run's `summary.json` content in the order of `sets`.
+pub fn sweep(base: &Source, sets: &[Vec<String>]) -> Result<Vec<String>, Failure> {
+    sets.par_iter()
+        .map(|set| {
+            let sc = base.with_overrides(set).load()?;
+            let run = auxlayer::simulate(&sc.sc);
+            let summary = auxlayer::metrics::summarize(&sc.sc, &run);
+            Ok(serde_json::to_string(&summary).expect("the summary serializes"))
+        })
+        .collect()
+}
+
+/// How `reproduce` ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reproduced {
+    /// Every run completed.
+    Completed,
+    /// Some run stopped early (the CLI's exit status 3); everything was still written.
+    SomeStoppedEarly,
+}
+
+/// `auxlayer reproduce --out OUT --sweep-points N [--scenarios DIR]`.
+pub fn reproduce(
+    out: &Path,
+    sweep_points: usize,
+    scenarios: Option<&Path>,
+) -> Result<Reproduced, Failure> {
+    let args = auxlayer_cli::cli::ReproduceArgs {
+        out: out.to_path_buf(),
+        sweep_points,
+        scenarios: scenarios.map(Path::to_path_buf),
+    };
+    match auxlayer_cli::reproduce::reproduce(&args) {
+        Ok(code) if code == ExitCode::SUCCESS => Ok(Reproduced::Completed),
+        Ok(_) => Ok(Reproduced::SomeStoppedEarly),
+        Err(e) => Err(Failure::Other {
+            message: format!("{e:#}"),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> Source {
+        Source::from_path(Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper-simulation.toml"
+        )))
+        .unwrap()
+    }
+
+    #[test]
+    fn an_invalid_value_names_its_key_value_and_expectation() {
+        let err = paper()
+            .with_overrides(&["trigger.c1=-1.0".into()])
+            .load()
+            .unwrap_err();
+        match err {
+            Failure::Scenario {
+                key,
+                value,
+                expected,
+                message,
+            } => {
+                assert_eq!(key.as_deref(), Some("trigger.c1"));
+                assert_eq!(value.as_deref(), Some("-1"));
+                assert!(expected.is_some());
+                assert!(message.starts_with("`trigger.c1`"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_unknown_key_set_by_an_override_names_it() {
+        let err = paper()
+            .with_overrides(&["auxiliary.betta=2.0".into()])
+            .load()
+            .unwrap_err();
+        match err {
+            Failure::Scenario { key, value, .. } => {
+                assert_eq!(key.as_deref(), Some("auxiliary.betta"));
+                assert_eq!(value.as_deref(), Some("2.0"));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_trajectory_is_rows_by_columns() {
+        let sc = paper()
+            .with_overrides(&["t_end=1.0".into()])
+            .load()
+            .unwrap();
+        let r = sc.run();
+        assert_eq!(r.trajectory.len(), r.rows * r.columns.len());
+        assert_eq!(r.columns.first().map(String::as_str), Some("t"));
+        assert_eq!(r.columns.last().map(String::as_str), Some("d_norm"));
+        assert_eq!(r.event_t.len(), r.event_layer.len());
+    }
+
+    #[test]
+    fn the_effective_toml_loads_into_the_same_scenario() {
+        let sc = paper()
+            .with_overrides(&["auxiliary.beta=2.5".into(), "t_end=1.0".into()])
+            .load()
+            .unwrap();
+        let text = sc.to_toml();
+        let again = Source {
+            text,
+            origin: "effective.toml".into(),
+            default_name: "other".into(),
+            overrides: vec![],
+        }
+        .load()
+        .unwrap();
+        assert_eq!(again.name(), sc.name());
+        // Everything but the wall times.
+        let strip = |json: String| {
+            let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+            if let Some(stats) = v.get_mut("stats").and_then(|s| s.as_object_mut()) {
+                stats.remove("solve_s");
+            }
+            v
+        };
+        assert_eq!(
+            strip(again.run().summary_json),
+            strip(sc.run().summary_json)
+        );
+    }
+}
