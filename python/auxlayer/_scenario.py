@@ -1,0 +1,315 @@
+"""Scenarios, runs and design checks."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from typing import TYPE_CHECKING, Any, Dict, Iterable, List, Mapping, Optional, Union
+
+import numpy as np
+
+from . import _native
+from ._errors import GuardError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas
+    from matplotlib.figure import Figure
+
+#: Overrides: a mapping of dotted scenario keys to values (``{"auxiliary.beta": 2.5}``),
+#: or ``key=value`` strings with TOML values exactly as the CLI's ``--set``.
+Overrides = Union[Mapping[str, Any], Iterable[str], None]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _toml_key(k: str) -> str:
+    bare = k != "" and all(c.isalnum() or c in "-_" for c in k) and k.isascii()
+    return k if bare else json.dumps(k, ensure_ascii=False)
+
+
+def toml_value(v: Any) -> str:
+    """A Python value written as a TOML value (numbers, strings, booleans, lists,
+    tables; NumPy scalars and arrays too)."""
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    elif isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return repr(v)  # shortest round trip; 'inf', '-inf' and '1e-05' are TOML
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{_toml_key(str(k))} = {toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(f"{v!r} ({type(v).__name__}) cannot be written as a TOML value")
+
+
+def override_strings(overrides: Overrides) -> List[str]:
+    """Overrides as the CLI's ``key=value`` strings."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, str):
+        return [overrides]
+    if isinstance(overrides, Mapping):
+        return [f"{k}={toml_value(v)}" for k, v in overrides.items()]
+    return [str(o) for o in overrides]
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"{v!r} ({type(v).__name__}) cannot be written as a TOML value")
+
+
+class Scenario:
+    """A validated scenario: a scenario file (TOML) with overrides, checked once.
+
+    Build one with :meth:`from_file`, :meth:`from_toml` or :meth:`from_dict`; derive
+    variants with :meth:`with_overrides` (a new scenario; this one is unchanged).
+    Invalid input raises :class:`~auxlayer.ScenarioError` or
+    :class:`~auxlayer.DesignError` with the CLI's message.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native: "_native.NativeScenario") -> None:
+        self._native = native
+
+    @classmethod
+    def from_file(cls, path: PathLike, overrides: Overrides = None) -> "Scenario":
+        """Reads a scenario file, applies ``overrides`` and validates, as
+        ``auxlayer run PATH --set KEY=VALUE ...`` does. Named after the file's stem when
+        it has no ``name``."""
+        return cls(_native.NativeScenario.from_path(os.fspath(path), override_strings(overrides)))
+
+    @classmethod
+    def from_toml(cls, text: str, name: str = "scenario", overrides: Overrides = None) -> "Scenario":
+        """Parses scenario text (TOML); ``name`` is used when the text has none."""
+        return cls(_native.NativeScenario.from_toml(text, name, "<string>", override_strings(overrides)))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], name: str = "scenario", overrides: Overrides = None) -> "Scenario":
+        """Builds a scenario from nested dicts with the file's keys, e.g.
+        ``{"t_end": 20.0, "physical": {"edges": [[1, 2]], ...}, ...}``."""
+        text = _native.toml_from_json(json.dumps(data, default=_json_default))
+        return cls(_native.NativeScenario.from_toml(text, name, "<dict>", override_strings(overrides)))
+
+    def with_overrides(self, overrides: Overrides) -> "Scenario":
+        """A new scenario with ``overrides`` applied after this one's, validated again:
+        ``sc.with_overrides({"auxiliary.beta": 2.5, "trigger.norm": "spectral"})``.
+        A key the scenario format does not have raises :class:`ScenarioError`."""
+        return Scenario(self._native.with_overrides(override_strings(overrides)))
+
+    @property
+    def name(self) -> str:
+        """The scenario's name."""
+        return self._native.name
+
+    @property
+    def agents(self) -> int:
+        """Agents per layer (N)."""
+        return self._native.agents
+
+    @property
+    def overrides(self) -> List[str]:
+        """The overrides applied, in order, as ``key=value`` strings."""
+        return list(self._native.overrides)
+
+    def to_toml(self) -> str:
+        """The effective scenario (after overrides) as TOML, with its name: what
+        ``auxlayer run`` writes as ``scenario.toml``. ``Scenario.from_toml`` of it is the
+        same scenario."""
+        return self._native.to_toml()
+
+    def check(self) -> Dict[str, Any]:
+        """The design checked against the theorems' conditions; see :func:`check`."""
+        return json.loads(self._native.check())
+
+    def run(self, raise_on_guard: bool = False) -> "Result":
+        """Simulates (the GIL is released meanwhile) and summarizes.
+
+        A run stopped early by a numerical guard returns a result whose
+        ``termination`` says why (``completed`` is False), unless ``raise_on_guard``,
+        which raises :class:`GuardError` (with the result as ``.result``)."""
+        res = Result(self, self._native.run())
+        if raise_on_guard and not res.completed:
+            raise GuardError(f"the run stopped early: {res.diagnosis}", res)
+        return res
+
+    def __reduce__(self) -> Any:
+        return (_from_toml_named, (self.to_toml(), self.name))
+
+    def __repr__(self) -> str:
+        extra = f", overrides={self.overrides!r}" if self.overrides else ""
+        return f"<auxlayer.Scenario {self.name!r}: {self.agents} agents{extra}>"
+
+
+def _from_toml_named(text: str, name: str) -> Scenario:
+    return Scenario.from_toml(text, name)
+
+
+class Result:
+    """The results of one run.
+
+    Attributes:
+        scenario: the scenario that was run.
+        summary: the content of ``summary.json`` as a dict (events per layer, final
+            state, bounds, conditions, attack, integration counters).
+    """
+
+    __slots__ = ("scenario", "summary", "_native", "_matrix", "_trajectory", "_events")
+
+    def __init__(self, scenario: Scenario, native: "_native.NativeRun") -> None:
+        self.scenario = scenario
+        self._native = native
+        self.summary: Dict[str, Any] = json.loads(native.summary_json)
+        self._matrix: Optional[np.ndarray] = None
+        self._trajectory: Optional["pandas.DataFrame"] = None
+        self._events: Optional["pandas.DataFrame"] = None
+
+    @property
+    def termination(self) -> Dict[str, Any]:
+        """Why the run ended: ``{"kind": "completed"}`` or a guard with its numbers."""
+        return self.summary["termination"]
+
+    @property
+    def completed(self) -> bool:
+        """Whether the run reached ``t_end``."""
+        return self.termination.get("kind") == "completed"
+
+    @property
+    def diagnosis(self) -> str:
+        """The termination in words."""
+        return self.summary["diagnosis"]
+
+    @property
+    def solve_s(self) -> float:
+        """Wall time of the simulation alone, seconds (``stats.solve_s`` where the
+        summary has it)."""
+        stats = self.summary.get("stats", {})
+        return float(stats["solve_s"]) if "solve_s" in stats else self._native.solve_s
+
+    @property
+    def columns(self) -> List[str]:
+        """Trajectory columns: ``t, x1..xN, z1..zN, eta, nu, [px1, py1, ...], d_norm``."""
+        return list(self._native.columns)
+
+    def matrix(self) -> np.ndarray:
+        """The trajectory as one float64 array, ``rows x len(columns)``."""
+        if self._matrix is None:
+            flat = np.frombuffer(self._native.trajectory(), dtype=np.float64)
+            self._matrix = flat.reshape(self._native.rows, len(self._native.columns))
+        return self._matrix
+
+    def arrays(self) -> Dict[str, np.ndarray]:
+        """The trajectory as NumPy arrays (views of :meth:`matrix`, no copy): ``t``,
+        ``eta``, ``nu``, ``d_norm`` (rows), ``x`` and ``z`` (rows x N), and for robots
+        ``px``, ``py`` (rows x N); plus ``event_t`` (events)."""
+        m = self.matrix()
+        n = self.scenario.agents
+        cols = self.columns
+        out = {
+            "t": m[:, 0],
+            "x": m[:, 1 : 1 + n],
+            "z": m[:, 1 + n : 1 + 2 * n],
+            "eta": m[:, 1 + 2 * n],
+            "nu": m[:, 2 + 2 * n],
+            "d_norm": m[:, -1],
+        }
+        extra = cols[3 + 2 * n : -1]
+        if extra and extra[0] == "px1":
+            base = 3 + 2 * n
+            out["px"] = m[:, base : base + 2 * n : 2]
+            out["py"] = m[:, base + 1 : base + 2 * n : 2]
+        elif extra:
+            out["extra"] = m[:, 3 + 2 * n : -1]
+        out["event_t"] = np.frombuffer(self._native.event_times(), dtype=np.float64)
+        return out
+
+    @property
+    def trajectory(self) -> "pandas.DataFrame":
+        """The trajectory as a DataFrame with :attr:`columns` (one row per record time
+        and per event), as ``trajectory.csv``."""
+        if self._trajectory is None:
+            import pandas as pd
+
+            self._trajectory = pd.DataFrame(self.matrix(), columns=self.columns, copy=False)
+        return self._trajectory
+
+    @property
+    def events(self) -> "pandas.DataFrame":
+        """The transmissions after ``t = 0``: columns ``t``, ``layer``
+        (``"physical"``/``"auxiliary"``) and ``agent`` (1-based; 0 for a layer-wide
+        rule)."""
+        if self._events is None:
+            import pandas as pd
+
+            self._events = pd.DataFrame(
+                {
+                    "t": np.frombuffer(self._native.event_times(), dtype=np.float64),
+                    "layer": pd.Categorical(self._native.event_layers(), categories=["physical", "auxiliary"]),
+                    "agent": np.asarray(self._native.event_agents(), dtype=np.int64),
+                }
+            )
+        return self._events
+
+    def plot(self, path: Optional[PathLike] = None) -> "Figure":
+        """Draws the states ``x_i``, ``z_i`` and the leader against time, and the
+        events of each layer, with matplotlib (an optional dependency); saves to
+        ``path`` when given. Returns the figure."""
+        import matplotlib.pyplot as plt
+
+        a = self.arrays()
+        fig, (ax1, ax2, ax3) = plt.subplots(
+            3, 1, sharex=True, figsize=(7, 7), gridspec_kw={"height_ratios": [3, 3, 1]}
+        )
+        leader = self.summary["final"]["leader_minus_avg"] + self.summary["final"]["x_avg"]
+        for i in range(self.scenario.agents):
+            ax1.plot(a["t"], a["x"][:, i], lw=1, label=f"x{i + 1}")
+            ax2.plot(a["t"], a["z"][:, i], lw=1, label=f"z{i + 1}")
+        ax1.axhline(leader, color="k", ls="--", lw=1, label="x0")
+        ax1.set_ylabel("physical x")
+        ax2.set_ylabel("auxiliary z")
+        ax1.legend(loc="upper right", fontsize="small", ncol=2)
+        ev = self.events
+        for k, layer in enumerate(["physical", "auxiliary"]):
+            t = ev["t"][ev["layer"] == layer]
+            ax3.plot(t, np.full(len(t), k), "|", ms=8)
+        ax3.set_yticks([0, 1], ["physical", "auxiliary"])
+        ax3.set_ylim(-0.5, 1.5)
+        ax3.set_xlabel("t (s)")
+        ax1.set_title(f"{self.scenario.name}: {self.diagnosis}")
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(os.fspath(path))
+        return fig
+
+    def __repr__(self) -> str:
+        e = self.summary["events"]
+        return (
+            f"<auxlayer.Result {self.scenario.name!r}: {self.diagnosis}; "
+            f"{e['physical']['count']} physical, {e['auxiliary']['count']} auxiliary events>"
+        )
+
+
+def check(scenario: Union[Scenario, PathLike], overrides: Overrides = None) -> Dict[str, Any]:
+    """The design checked against the theorems' conditions, without simulating: the
+    content of ``auxlayer check --json`` (design quantities, norms, the trigger,
+    ``conditions`` with ``name``, ``holds`` and ``detail``, and the bounds).
+
+    ``scenario`` is a :class:`Scenario` or a path to a scenario file."""
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.from_file(scenario, overrides)
+    elif overrides:
+        scenario = scenario.with_overrides(overrides)
+    return scenario.check()
