@@ -22,4 +22,6 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1
 export AUXLAYER_CLI="$repo/target/release/auxlayer"
 
 cd "$here"
-exec "$py" -m pytest -q -p no:cacheprovider tests "$@"
+# `pytest`, not `python -m pytest`: the source folder python/auxlayer (no extension
+# in it) must not shadow the installed package.
+exec "$venv/bin/pytest" -q -p no:cacheprovider tests "$@"

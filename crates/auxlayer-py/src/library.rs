@@ -143,14 +143,14 @@ pub struct Source {
 impl Source {
     /// Reads a scenario file (named after its stem, as `auxlayer run` does).
     pub fn from_path(path: &Path) -> Result<Source, Failure> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            failure(
-                auxlayer::Error::Parse {
-                    path: path.to_path_buf(),
-                    message: format!("cannot read: {e}"),
-                },
-                &[],
-            )
+        // The library's message for a file it cannot read (as `Scenario::from_path`),
+        // raised as an I/O error rather than a scenario error.
+        let text = std::fs::read_to_string(path).map_err(|e| Failure::Io {
+            message: auxlayer::Error::Parse {
+                path: path.to_path_buf(),
+                message: format!("cannot read: {e}"),
+            }
+            .to_string(),
         })?;
         let default_name = path
             .file_stem()

@@ -1,0 +1,90 @@
+"""The paper's simulation section from Python, notebook style (each `# %%` is a cell).
+
+Run as a script from anywhere in a clone:
+
+    python python/examples/paper.py --out tradeoff.png
+
+It prints Table I (smallest inter-event times against beta, the paper's and ours, with
+the paper's forward Euler at dt = 1e-5), sweeps beta over [0, 6] with the adaptive
+integrator (the trade-off between events and accuracy), and saves one figure.
+"""
+
+# %% Setup
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; in a notebook, drop this line
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+import auxlayer
+
+HERE = pathlib.Path(__file__).resolve().parent
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--scenarios", type=pathlib.Path, default=HERE.parents[1] / "scenarios" / "paper",
+                    help="the paper scenarios (beta1.toml, beta2.5.toml, beta5.toml)")
+parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("paper-tradeoff.png"),
+                    help="the figure to write (PNG, SVG or PDF by its extension)")
+parser.add_argument("--points", type=int, default=61, help="beta values in the sweep over [0, 6]")
+args = parser.parse_args()
+
+# %% Table I: smallest inter-event time against beta (forward Euler, dt = 1e-5, as the paper)
+PAPER = {  # Table I of the paper, seconds
+    1.0: (0.01243, 0.00566),
+    2.5: (0.00449, 0.00301),
+    5.0: (0.00201, 0.00155),
+}
+rows = []
+for beta, (paper_x, paper_z) in PAPER.items():
+    sc = auxlayer.Scenario.from_file(args.scenarios / f"beta{beta:g}.toml")
+    res = sc.run()
+    ev = res.summary["events"]
+    rows.append({
+        "beta": beta,
+        "paper physical": paper_x,
+        "ours physical": ev["physical"]["min_interval"],
+        "paper auxiliary": paper_z,
+        "ours auxiliary": ev["auxiliary"]["min_interval"],
+        "events (physical / auxiliary)": f"{ev['physical']['count']} / {ev['auxiliary']['count']}",
+        "Theorem 2 bound (physical)": res.summary["bounds"]["miet_physical"],
+    })
+table1 = pd.DataFrame(rows).set_index("beta")
+with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", "{:.5f}".format):
+    print("Table I: smallest inter-event time (s) against beta")
+    print(table1)
+
+# %% The trade-off over beta: Table I's beta = 5 scenario with the adaptive integrator,
+# continuous coupling at beta = 0 (no inter-layer link), as `auxlayer reproduce` does.
+base = auxlayer.Scenario.from_file(args.scenarios / "beta5.toml", {"solver.method": "adaptive"})
+betas = np.round(np.linspace(0.0, 6.0, args.points), 9)
+points = [{"auxiliary.beta": b, **({"trigger": {"kind": "continuous"}} if b == 0 else {})} for b in betas]
+t0 = time.perf_counter()
+sweep = auxlayer.sweep(base, points)
+elapsed = time.perf_counter() - t0
+sweep["events"] = sweep["events.physical.count"] + sweep["events.auxiliary.count"]
+sweep["|x0 - x_avg|"] = sweep["final.leader_minus_avg"].abs()
+print(f"\nThe beta trade-off: {len(sweep)} runs in {elapsed:.2f} s")
+cols = ["auxiliary.beta", "events.physical.count", "events.auxiliary.count", "|x0 - x_avg|", "conditions_held"]
+print(sweep[cols].iloc[:: max(1, len(sweep) // 12)].to_string(index=False))
+
+# %% One figure: events and the consensus error against beta
+fig, ax1 = plt.subplots(figsize=(7, 4))
+ax1.plot(sweep["auxiliary.beta"], sweep["events.physical.count"], label="physical events")
+ax1.plot(sweep["auxiliary.beta"], sweep["events.auxiliary.count"], label="auxiliary events")
+ax1.set_xlabel("beta")
+ax1.set_ylabel("events over 20 s")
+ax2 = ax1.twinx()
+ax2.semilogy(sweep["auxiliary.beta"], sweep["|x0 - x_avg|"], "k--", label="|x0 - x_avg| at t_end")
+ax2.set_ylabel("|x0 - x_avg|")
+lines = ax1.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+ax1.legend(lines, [ln.get_label() for ln in lines], loc="center right")
+ax1.set_title("Events against accuracy over beta (Table I's beta = 5 constants)")
+fig.tight_layout()
+fig.savefig(args.out, dpi=120)
+print(f"\nwrote {args.out}")
