@@ -70,3 +70,34 @@ def test_dask_local_cluster_equals_rayon():
     ) as cluster, distributed.Client(cluster) as client:
         got = auxlayer.sweep(sc, grid, client=client)
     same(got, want)
+
+
+def _longest_gil_wait(work) -> tuple:
+    """Runs `work` in a thread while this one wakes every millisecond; returns the
+    longest gap between two wake-ups and the whole time. A call that kept the GIL would
+    block this thread for all of it."""
+    import threading
+    import time
+
+    th = threading.Thread(target=work)
+    t0 = time.perf_counter()
+    th.start()
+    gaps, last = [], t0
+    while th.is_alive():
+        time.sleep(0.001)
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    th.join()
+    return max(gaps), time.perf_counter() - t0
+
+
+def test_run_and_sweep_release_the_gil():
+    euler = auxlayer.Scenario.from_file(PAPER, {"solver.method": "euler", "solver.dt": 5e-6})
+    longest, total = _longest_gil_wait(euler.run)
+    assert total > 0.05
+    assert longest < 0.5 * total, (longest, total)
+    sc = auxlayer.Scenario.from_file(PAPER)
+    longest, total = _longest_gil_wait(lambda: auxlayer.sweep(sc, {"auxiliary.beta": np.linspace(0.5, 6, 24)}))
+    assert total > 0.05
+    assert longest < 0.5 * total, (longest, total)
