@@ -72,6 +72,9 @@ sweep["|x0 - x_avg|"] = sweep["final.leader_minus_avg"].abs()
 print(f"\nThe beta trade-off: {len(sweep)} runs in {elapsed:.2f} s")
 cols = ["auxiliary.beta", "events.physical.count", "events.auxiliary.count", "|x0 - x_avg|", "conditions_held"]
 print(sweep[cols].iloc[:: max(1, len(sweep) // 12)].to_string(index=False))
+failing = [c for c in base.with_overrides({"auxiliary.beta": 2.5}).run().summary["conditions"] if not c["holds"]]
+for c in failing:  # why conditions_held is False for beta > 0
+    print(f"  fails at beta = 2.5: {c['name']}: {c['detail']}")
 
 # %% One figure: events and the consensus error against beta
 fig, ax1 = plt.subplots(figsize=(7, 4))
