@@ -307,7 +307,15 @@ pub fn merge(
     let pf: NodeFinal = read_json(&log_dir.join("physical/final.json"))?;
     let af: NodeFinal = read_json(&log_dir.join("auxiliary/final.json"))?;
     let idx = |t: f64| (t / tick).round() as i64;
-    let mut traj = Trajectory::default();
+    let mut traj = Trajectory {
+        columns: auxlayer::sim::Columns {
+            agents: (0..n).collect(),
+            internal: 1,
+            extra: sc.dynamics.extra_dim(),
+            all: true,
+        },
+        ..Trajectory::default()
+    };
     let mut ai = 0usize;
     for r in &p_rows {
         let k = idx(r[0]);
@@ -346,8 +354,24 @@ pub fn merge(
         trajectory: traj,
         events: events
             .iter()
-            .map(|e| Event { t: e.0, layer: e.1 })
+            .map(|e| Event {
+                t: e.0,
+                layer: e.1,
+                agent: None,
+            })
             .collect(),
+        senders: auxlayer::sim::SenderStats {
+            count: Layer::BOTH.map(|l| vec![events.iter().filter(|e| e.1 == l).count() as u64]),
+            min_interval: Layer::BOTH.map(|l| {
+                let mut last = 0.0;
+                let mut m = f64::INFINITY;
+                for e in events.iter().filter(|e| e.1 == l) {
+                    m = m.min(e.0 - last);
+                    last = e.0;
+                }
+                vec![m]
+            }),
+        },
         stats: Stats::default(),
         observed: Observed {
             max_dx: pf.max_rate,
@@ -360,6 +384,7 @@ pub fn merge(
                 vec![0.0; n]
             },
             saturated_time: vec![0.0; n],
+            max_rate: Default::default(),
         },
         termination: if completed {
             Termination::Completed
