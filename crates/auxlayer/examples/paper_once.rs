@@ -11,7 +11,15 @@ fn main() {
     let overrides: Vec<String> = args.collect();
     let sc = auxlayer::Scenario::from_path(std::path::Path::new(&path), &overrides)
         .unwrap_or_else(|e| panic!("{e}"));
-    let run = auxlayer::simulate(&sc);
+    // `REPEAT=k` simulates k times (for a sampling profiler).
+    let repeat: usize = std::env::var("REPEAT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let mut run = auxlayer::simulate(&sc);
+    for _ in 1..repeat {
+        run = auxlayer::simulate(&sc);
+    }
     let s = auxlayer::metrics::summarize(&sc, &run);
     println!(
         "{} / {} events, {} steps",

@@ -189,6 +189,19 @@ impl<'a> System<'a> {
         &self.a_folded
     }
 
+    /// `(f, h)` of the affine right-hand side `x' = F x + f`, `z' = H z + h` for the
+    /// current held samples (see [`System::is_affine`]): `f = beta K zbar + B x0 + c`,
+    /// `h = -beta G xbar + beta D x0`.
+    pub fn affine_inputs(&self, held: &Held) -> (Vec<f64>, Vec<f64>) {
+        let f = held
+            .cx
+            .iter()
+            .zip(&self.c_attack)
+            .map(|(c, a)| c + a)
+            .collect();
+        (f, held.cz.clone())
+    }
+
     /// Scratch space for [`System::rhs`].
     pub fn work(&self) -> Work {
         let n = self.layout.n;

@@ -837,6 +837,11 @@ pub struct SolverFile {
     /// exact up to 64 agents, batched above).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent_events: Option<String>,
+    /// `"auto"` (default): small Euler runs of the common case use the fixed-size loop;
+    /// `"general"`: always the general step (the same numbers, slower; for checking and
+    /// profiling).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
 }
 
 fn default_method() -> String {
@@ -858,6 +863,7 @@ impl Default for SolverFile {
             max_steps: None,
             max_wall_s: None,
             agent_events: None,
+            kernel: None,
         }
     }
 }
@@ -2056,6 +2062,17 @@ fn build_solver(
                     "solver.agent_events",
                     format!("\"{other}\""),
                     format!("\"exact\", \"batched\" or \"auto\" (exact up to {AGENT_EVENTS_EXACT_MAX} agents, batched above)"),
+                ))
+            }
+        },
+        fixed_size_kernel: match f.kernel.as_deref().unwrap_or("auto") {
+            "auto" => true,
+            "general" => false,
+            other => {
+                return Err(Error::invalid(
+                    "solver.kernel",
+                    format!("\"{other}\""),
+                    "\"auto\" (the fixed-size Euler loop where it applies) or \"general\"",
                 ))
             }
         },

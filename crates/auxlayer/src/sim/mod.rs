@@ -97,6 +97,10 @@ pub struct SolverConfig {
     pub max_wall_s: f64,
     /// How a per-agent rule's events are processed in adaptive mode.
     pub agent_events: AgentEvents,
+    /// Whether small Euler runs of the common case (layer-wide dynamic rule, affine
+    /// right-hand side, no hardware effects, up to 8 agents) use the fixed-size loop
+    /// (`solver.kernel = "auto"`); it computes the same numbers as the general step.
+    pub fixed_size_kernel: bool,
 }
 
 /// How the adaptive method processes the events of a per-agent rule.

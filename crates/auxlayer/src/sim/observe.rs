@@ -119,6 +119,11 @@ impl Recorder {
         }
     }
 
+    /// Euler: a grid row every this many steps.
+    pub fn record_every(&self) -> u64 {
+        self.record_every
+    }
+
     /// The initial row.
     pub fn start(&mut self, sim: &Simulator) {
         self.push(sim, 0.0);

@@ -1198,6 +1198,20 @@ pub fn execute(
     let (rec, log, ext, user) = obs;
     rec.start(sim);
     ext.step(sim);
+    if sim.fixed_euler_applies() {
+        match sim.layout.n {
+            1 => sim.run_euler_fixed::<1>(rec, log, *user),
+            2 => sim.run_euler_fixed::<2>(rec, log, *user),
+            3 => sim.run_euler_fixed::<3>(rec, log, *user),
+            4 => sim.run_euler_fixed::<4>(rec, log, *user),
+            5 => sim.run_euler_fixed::<5>(rec, log, *user),
+            6 => sim.run_euler_fixed::<6>(rec, log, *user),
+            7 => sim.run_euler_fixed::<7>(rec, log, *user),
+            _ => sim.run_euler_fixed::<8>(rec, log, *user),
+        }
+        rec.end(sim);
+        return;
+    }
     let t_end = sim.scenario().t_end;
     let mut last_progress = 0usize;
     loop {
@@ -1228,4 +1242,185 @@ pub fn execute(
         }
     }
     rec.end(sim);
+}
+
+// ----- the fixed-size Euler loop ------------------------------------------------------
+
+impl Simulator<'_> {
+    /// Whether the fixed-size Euler loop applies: Euler, the layer-wide dynamic rule, an
+    /// affine right-hand side (an affine attack on single integrators), no hardware
+    /// effects, up to 8 agents, `solver.kernel = "auto"`.
+    fn fixed_euler_applies(&self) -> bool {
+        let hw = &self.sc.hardware;
+        self.dt > 0.0
+            && self.sc.solver.fixed_size_kernel
+            && matches!(self.rule, RuleKind::Dynamic(d) if d.scope == crate::trigger::Scope::Layer)
+            && self.layout.n <= 8
+            && self.layout.internal == 1
+            && self.layout.extra == 0
+            && self.sys.is_affine(&self.held)
+            && hw.controller_period.is_none()
+            && hw.delay == 0.0
+            && self.limits.is_none()
+            && self.step_index == 0
+    }
+
+    /// The paper's Euler loop on fixed-size arrays (the state kept in registers): the
+    /// same formulas in the same order as [`Simulator::step`], so the same numbers; the
+    /// observers are called where the general loop calls them. BENCHMARKS.md has the
+    /// measurement that keeps it (the general step is about twice as slow at N = 5).
+    fn run_euler_fixed<const N: usize>(
+        &mut self,
+        rec: &mut Recorder,
+        log: &mut EventLog,
+        user: &mut dyn Observer,
+    ) {
+        let RuleKind::Dynamic(rule) = self.rule else {
+            unreachable!("checked by fixed_euler_applies")
+        };
+        let dt = self.dt;
+        let steps = self.steps_total;
+        let record_every = rec.record_every();
+        let limit2 = self.sc.solver.divergence_limit * self.sc.solver.divergence_limit;
+        let mat = |m: &auxlayer_core::Csr| -> [[f64; N]; N] {
+            let d = m.to_row_major();
+            let mut out = [[0.0; N]; N];
+            for (i, row) in out.iter_mut().enumerate() {
+                row.copy_from_slice(&d[i * N..(i + 1) * N]);
+            }
+            out
+        };
+        let arr = |v: &[f64]| -> [f64; N] { v[..N].try_into().expect("N entries") };
+        let fm = mat(self.sys.folded());
+        let hm = mat(&self.sys.law.h);
+        let (f, h) = self.sys.affine_inputs(&self.held);
+        let (mut fv, mut hv) = (arr(&f), arr(&h));
+        let (mut sx, mut sz) = (arr(&self.held.sent_x), arr(&self.held.sent_z));
+        let l = self.layout;
+        let mut x = arr(&self.y[l.x()]);
+        let mut z = arr(&self.y[l.z()]);
+        let (mut eta, mut nu) = (self.y[l.eta().start], self.y[l.nu().start]);
+        let write = |y: &mut [f64], x: &[f64; N], z: &[f64; N], eta: f64, nu: f64| {
+            y[..N].copy_from_slice(x);
+            y[N..2 * N].copy_from_slice(z);
+            y[2 * N] = eta;
+            y[2 * N + 1] = nu;
+        };
+        let progress_every = (steps / 200).max(1);
+        let (mut mx2, mut mz2) = (self.max_d2[0], self.max_d2[1]);
+        let mut min_int = self.observed.min_internal;
+        let (mut to_record, mut to_progress) = (record_every, progress_every);
+        for s in 0..steps {
+            let t = s as f64 * dt;
+            let last = s + 1 == steps;
+            let t_next = if last {
+                self.t_end
+            } else {
+                (s + 1) as f64 * dt
+            };
+            let hh = t_next - t;
+            let (mut dx, mut dz) = ([0.0; N], [0.0; N]);
+            let (mut ex2, mut ez2) = (0.0, 0.0);
+            for i in 0..N {
+                let (mut a, mut b) = (0.0, 0.0);
+                for j in 0..N {
+                    a += fm[i][j] * x[j];
+                    b += hm[i][j] * z[j];
+                }
+                dx[i] = fv[i] + a;
+                dz[i] = hv[i] + b;
+                ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
+                ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
+            }
+            let [deta, dnu] = rule.internal_rates(ex2, ez2, eta, nu);
+            let (mut dx2, mut dz2, mut y2) = (0.0, 0.0, 0.0);
+            for i in 0..N {
+                dx2 += dx[i] * dx[i];
+                dz2 += dz[i] * dz[i];
+                x[i] += hh * dx[i];
+                z[i] += hh * dz[i];
+                y2 += x[i] * x[i] + z[i] * z[i];
+            }
+            eta += hh * deta;
+            nu += hh * dnu;
+            y2 += eta * eta + nu * nu;
+            mx2 = mx2.max(dx2);
+            mz2 = mz2.max(dz2);
+            self.stats.steps += 1;
+            self.stats.rhs_evals += 1;
+            self.step_index = s + 1;
+            self.t = t_next;
+            if y2 <= limit2 {
+                min_int = min_int.min(eta).min(nu);
+            } else {
+                let mut y = std::mem::take(&mut self.y);
+                write(&mut y, &x, &z, eta, nu);
+                let ok = self.healthy(t_next, &y);
+                self.y = y;
+                if !ok {
+                    break;
+                }
+            }
+            let mut ok = true;
+            if !last {
+                let (mut ex2, mut ez2) = (0.0, 0.0);
+                for i in 0..N {
+                    ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
+                    ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
+                }
+                let c = rule.evaluate(&crate::trigger::Measures {
+                    t: t_next,
+                    ex2,
+                    ez2,
+                    eta,
+                    nu,
+                    last: self.held.last,
+                    ..Default::default()
+                });
+                if c[0].fires() || c[1].fires() {
+                    self.step_events.clear();
+                    let mut y = std::mem::take(&mut self.y);
+                    write(&mut y, &x, &z, eta, nu);
+                    for layer in Layer::BOTH {
+                        if ok && c[layer.index()].fires() {
+                            ok = self.transmit(layer, None, t_next, &y, Some(dt));
+                        }
+                    }
+                    self.y = y;
+                    for e in &self.step_events {
+                        rec.event(self, e);
+                        log.event(e);
+                        user.event(e);
+                    }
+                    let (f, h) = self.sys.affine_inputs(&self.held);
+                    fv = arr(&f);
+                    hv = arr(&h);
+                    sx = arr(&self.held.sent_x);
+                    sz = arr(&self.held.sent_z);
+                }
+            }
+            to_record -= 1;
+            if to_record == 0 || last || !ok {
+                to_record = record_every;
+                let mut y = std::mem::take(&mut self.y);
+                write(&mut y, &x, &z, eta, nu);
+                self.y = y;
+                rec.step(self);
+            }
+            if !ok {
+                break;
+            }
+            to_progress -= 1;
+            if to_progress == 0 {
+                to_progress = progress_every;
+                user.progress(t_next);
+            }
+        }
+        let mut y = std::mem::take(&mut self.y);
+        write(&mut y, &x, &z, eta, nu);
+        self.y = y;
+        self.max_d2 = [mx2, mz2];
+        self.observed.min_internal = min_int;
+        self.done = true;
+    }
 }
