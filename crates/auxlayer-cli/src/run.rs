@@ -129,9 +129,38 @@ fn remove_stale_outputs(dir: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
+/// The first Ctrl-C stops the simulation cleanly (it ends with `termination =
+/// "interrupted"` and what was simulated is written); a second one exits at once.
+pub fn interrupt_on_ctrl_c() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ctrlc::set_handler(|| {
+            use std::sync::atomic::Ordering;
+            if auxlayer::sim::INTERRUPT.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    });
+}
+
 /// Runs `auxlayer run`.
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
+    let estimate = output::estimated_trajectory_bytes(&sc);
+    if estimate > sc.output.max_bytes {
+        anyhow::bail!(
+            "trajectory.csv would take about {:.1} MB on the solver.record_dt grid alone, more than [output] max_bytes = {} bytes; record fewer agents ([output] agents = [1, 2, 3]), a coarser grid (record_dt), or raise max_bytes",
+            estimate as f64 / 1e6,
+            sc.output.max_bytes
+        );
+    }
+    if estimate > 1 << 30 {
+        eprintln!(
+            "note: trajectory.csv will take about {:.1} GB; [output] agents and record_dt reduce it",
+            estimate as f64 / 1e9
+        );
+    }
+    interrupt_on_ctrl_c();
     let progress = Progress::new(sc.t_end, &sc.name);
     let run = simulate_with(
         &sc,
@@ -150,10 +179,20 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         // Robot scenarios (the paper's experiment) also get the plane view and animation.
         files.extend(crate::robots::write_robot_outputs(&sc, &run, &a.out)?);
     }
+    if let Some(t) = run.trajectory.truncated_at {
+        eprintln!(
+            "warning: recording stopped at t = {t:.6}: trajectory.csv reached [output] max_bytes = {} bytes (the run went on; the summary covers all of it); record fewer agents, set [output] record_events = false, or raise max_bytes",
+            sc.output.max_bytes
+        );
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
+        eprintln!("wrote {} files to {}", files.len(), a.out.display());
     } else {
         print_summary(&summary);
+        if let Some(c) = crate::figures::bound_caveat(&summary) {
+            eprintln!("  {c}");
+        }
         for f in &files {
             eprintln!("  wrote {}", f.display());
         }

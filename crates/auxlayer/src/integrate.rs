@@ -279,6 +279,24 @@ impl RootIsolator {
         b
     }
 
+    /// A lower bound of the first root, without locating it: `None` when the polynomial
+    /// is negative on `[0, 1]` (every Bernstein coefficient negative), `Some(0)` when it
+    /// starts at or above zero, else `-b_0 / s` with `s` the largest slope from the first
+    /// coefficient to another (the polynomial lies below `b_0 + s theta`).
+    pub fn root_lower_bound(&self, samples: &[f64; DEGREE + 1]) -> Option<f64> {
+        if samples[0] >= 0.0 {
+            return Some(0.0);
+        }
+        let b = self.bernstein(samples);
+        if b.iter().all(|&c| c < 0.0) {
+            return None;
+        }
+        let slope = (1..=DEGREE)
+            .map(|k| (b[k] - b[0]) * DEGREE as f64 / k as f64)
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some((-b[0] / slope).clamp(0.0, 1.0))
+    }
+
     /// The smallest `theta` in `[0, 1]` where the polynomial is `>= 0`, if any, to within a
     /// few units in the last place.
     pub fn first_root(&self, samples: &[f64; DEGREE + 1]) -> Option<f64> {

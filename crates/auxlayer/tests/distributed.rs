@@ -137,7 +137,7 @@ fn distributed_reference_is_per_agent() {
         .filter(|p| p.0 > 0)
         .count();
     assert!(senders >= 3, "{:?}", r.per_agent(Side::Physical, 6));
-    // The ignored comparisons below have enough events to mean something.
+    // The comparisons below have enough events to mean something.
     for spec in specs() {
         let r = reference::simulate(
             &spec.model(),
@@ -184,25 +184,25 @@ fn specs() -> Vec<Spec> {
 }
 
 #[test]
-#[ignore = "needs trigger.kind = \"distributed\" (issue 7)"]
+
 fn distributed_matches_reference_ring_equal_frobenius() {
     check("ring 6, equal, frobenius", &specs()[0]);
 }
 
 #[test]
-#[ignore = "needs trigger.kind = \"distributed\" (issue 7)"]
+
 fn distributed_matches_reference_ring_per_agent_spectral() {
     check("ring 6, per-agent, spectral", &specs()[1]);
 }
 
 #[test]
-#[ignore = "needs trigger.kind = \"distributed\" (issue 7)"]
+
 fn distributed_matches_reference_paper_graph_equal_frobenius() {
     check("paper graph, equal, frobenius", &specs()[2]);
 }
 
 #[test]
-#[ignore = "needs trigger.kind = \"distributed\" (issue 7)"]
+
 fn distributed_matches_reference_paper_graph_per_agent_spectral() {
     check("paper graph, per-agent, spectral", &specs()[3]);
 }

@@ -46,7 +46,7 @@ mod observe;
 mod stepper;
 
 pub use observe::{EventLog, Extremes, Observer, Recorder};
-pub use stepper::{execute, Simulator, StepOutcome};
+pub use stepper::{execute, Simulator, StepOutcome, INTERRUPT};
 
 use crate::scenario::Scenario;
 use crate::trigger::{AgentId, Layer};
@@ -287,6 +287,9 @@ pub struct Trajectory {
     pub d_norm: Vec<f64>,
     /// What the rows hold.
     pub columns: Columns,
+    /// When recording stopped because `trajectory.csv` would exceed `[output]
+    /// max_bytes` (the run itself went on).
+    pub truncated_at: Option<f64>,
 }
 
 /// The layout of recorded rows: `x` and `z` of the recorded agents, the internal

@@ -33,6 +33,8 @@ pub struct Recorder {
     full: Vec<f64>,
     dbuf: Vec<f64>,
     max_d_norm: f64,
+    max_bytes: u64,
+    bytes: u64,
 }
 
 impl Recorder {
@@ -66,13 +68,22 @@ impl Recorder {
             full: vec![0.0; l.dim()],
             dbuf: vec![0.0; l.n],
             max_d_norm: 0.0,
+            max_bytes: sc.output.max_bytes,
+            bytes: 0,
         }
     }
 
     fn push(&mut self, sim: &Simulator, t: f64) {
-        if self.traj.t.last() == Some(&t) {
+        if self.traj.t.last() == Some(&t) || self.traj.truncated_at.is_some() {
             return;
         }
+        // About 20 bytes a number in trajectory.csv.
+        let row_bytes = 20 * (self.traj.columns.extra_start() + self.traj.columns.extra + 2) as u64;
+        if self.bytes + row_bytes > self.max_bytes {
+            self.traj.truncated_at = Some(t);
+            return;
+        }
+        self.bytes += row_bytes;
         let mut full = std::mem::take(&mut self.full);
         sim.state_at(t, &mut full);
         let l = sim.layout();

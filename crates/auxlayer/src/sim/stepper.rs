@@ -69,6 +69,9 @@ pub struct Simulator<'a> {
     nodes_y: Vec<Vec<f64>>,
     samples: Vec<[f64; DEGREE + 1]>,
     roots: Vec<f64>,
+    candidates: Vec<(f64, usize)>,
+    /// Smallest interval between two sends of one sender in the last step.
+    step_min_interval: f64,
     ybuf: Vec<f64>,
     y4: Vec<f64>,
     /// The layer-wide conditions on the 4th-order solution of the current step.
@@ -146,6 +149,8 @@ impl<'a> Simulator<'a> {
             nodes_y: Vec::new(),
             samples: vec![[0.0; DEGREE + 1]; channels],
             roots: vec![f64::INFINITY; channels],
+            candidates: Vec::with_capacity(channels),
+            step_min_interval: f64::INFINITY,
             ybuf: vec![0.0; dim],
             y4: vec![0.0; dim],
             g4: None,
@@ -544,6 +549,7 @@ impl<'a> Simulator<'a> {
         let li = layer.index();
         let s = agent.unwrap_or(0);
         let interval = t - self.last_send[li][s];
+        self.step_min_interval = self.step_min_interval.min(interval);
         self.last_send[li][s] = t;
         self.seq[li][s] += 1;
         self.sys.send(layer, agent, t, y, &mut self.held);
@@ -862,11 +868,40 @@ impl<'a> Simulator<'a> {
                 }
             }
         }
+        if self.batched {
+            for c in 0..channels {
+                self.roots[c] = self
+                    .iso
+                    .first_root(&self.samples[c])
+                    .unwrap_or(f64::INFINITY);
+            }
+            return;
+        }
+        // Only the earliest root matters (and those within the simultaneity tolerance of
+        // it): screen every condition by a lower bound of its first root, and locate in
+        // the order of the bounds until no other can come first.
+        self.candidates.clear();
         for c in 0..channels {
-            self.roots[c] = self
-                .iso
-                .first_root(&self.samples[c])
-                .unwrap_or(f64::INFINITY);
+            self.roots[c] = f64::INFINITY;
+            if let Some(lb) = self.iso.root_lower_bound(&self.samples[c]) {
+                self.candidates.push((lb, c));
+            }
+        }
+        if self.candidates.len() > 1 {
+            self.candidates
+                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
+        let tol = SIMULTANEOUS * (1.0 + self.t.abs() + h) / h;
+        let mut best = f64::INFINITY;
+        for k in 0..self.candidates.len() {
+            let (lb, c) = self.candidates[k];
+            if lb > best + tol {
+                break;
+            }
+            if let Some(r) = self.iso.first_root(&self.samples[c]) {
+                self.roots[c] = r;
+                best = best.min(r);
+            }
         }
     }
 
@@ -1131,6 +1166,7 @@ impl<'a> Simulator<'a> {
         let t0 = self.t;
         let mut ok = true;
         let mut residual = 0.0_f64;
+        self.step_min_interval = f64::INFINITY;
         // The state at each event: only the sender's components are needed.
         let mut y = std::mem::take(&mut self.y);
         for (theta, c) in list {
@@ -1152,6 +1188,11 @@ impl<'a> Simulator<'a> {
             ok = self.transmit(layer, Some(i), t_ev, &y, None);
         }
         self.stats.max_event_residual = self.stats.max_event_residual.max(residual);
+        // Each sender sends at most once a step: the next step is no longer than the
+        // shortest interval between two sends of one sender seen here.
+        if self.step_min_interval.is_finite() && self.step_min_interval > 0.0 {
+            self.h = self.h.min(self.step_min_interval);
+        }
         y.copy_from_slice(&self.st.ynew);
         self.y = y;
         self.t = t_new;
@@ -1215,23 +1256,15 @@ pub fn execute(
     let t_end = sim.scenario().t_end;
     let mut last_progress = 0usize;
     loop {
-        match sim.step() {
-            StepOutcome::Finished | StepOutcome::Stopped => {
-                for e in sim.step_events() {
-                    rec.event(sim, e);
-                    log.event(e);
-                    user.event(e);
-                }
-                break;
-            }
-            StepOutcome::Events => {
-                for e in sim.step_events() {
-                    rec.event(sim, e);
-                    log.event(e);
-                    user.event(e);
-                }
-            }
-            StepOutcome::Advanced | StepOutcome::Breakpoint => {}
+        let outcome = sim.step();
+        // Transmissions come with any outcome (at controller ticks with a breakpoint).
+        for e in sim.step_events() {
+            rec.event(sim, e);
+            log.event(e);
+            user.event(e);
+        }
+        if matches!(outcome, StepOutcome::Finished | StepOutcome::Stopped) {
+            break;
         }
         rec.step(sim);
         ext.step(sim);
