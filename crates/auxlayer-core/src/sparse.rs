@@ -193,14 +193,44 @@ impl Csr {
                 out[i] += scale * s;
             }
         } else {
+            let x = &x[..self.n];
             for (i, o) in out.iter_mut().enumerate().take(self.n) {
                 let (a, b) = (self.row_start[i], self.row_start[i + 1]);
                 let mut s = 0.0;
                 for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
-                    s += v * x[*c as usize];
+                    // SAFETY: every column index is below n (checked when the matrix is
+                    // built, `from_triplets`), and x has n entries (sliced above).
+                    s += v * unsafe { *x.get_unchecked(*c as usize) };
                 }
                 *o += scale * s;
             }
+        }
+    }
+
+    /// `out_x += self * x` and `out_z += self * z` in one pass over the entries (each row
+    /// summed in the same order as [`Csr::mul_add`], so the results are the same).
+    pub fn mul_add_pair(&self, x: &[f64], z: &[f64], out_x: &mut [f64], out_z: &mut [f64]) {
+        let n = self.n;
+        if self.diagonal.is_some() || n <= SMALL {
+            self.mul_add(1.0, x, out_x);
+            self.mul_add(1.0, z, out_z);
+            return;
+        }
+        let (x, z) = (&x[..n], &z[..n]);
+        let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
+        for i in 0..n {
+            let (a, b) = (self.row_start[i], self.row_start[i + 1]);
+            let (mut sx, mut sz) = (0.0, 0.0);
+            for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
+                let c = *c as usize;
+                // SAFETY: as in `mul_add_sized`: c < n = x.len() = z.len().
+                unsafe {
+                    sx += v * *x.get_unchecked(c);
+                    sz += v * *z.get_unchecked(c);
+                }
+            }
+            out_x[i] += 1.0 * sx;
+            out_z[i] += 1.0 * sz;
         }
     }
 

@@ -85,6 +85,9 @@ pub struct System<'a> {
     c_attack: Vec<f64>,
     affine_attack: bool,
     single_integrator: bool,
+    /// `H` equals `A` (the mirror design) and the attack is not folded: one pass computes
+    /// both layers' products.
+    pair: bool,
     x0: f64,
     /// The attack.
     pub attack: &'a dyn Attack,
@@ -139,6 +142,7 @@ impl<'a> System<'a> {
     pub fn new(sc: &'a Scenario) -> Self {
         let law = sc.law();
         let n = law.n();
+        let pair = sc.attack.affine().is_none() && law.h == law.a;
         let affine = sc.attack.affine();
         let (a_folded, c_attack) = match &affine {
             Some((m, c)) => (law.a.add(m), c.clone()),
@@ -154,6 +158,7 @@ impl<'a> System<'a> {
             a_folded,
             c_attack,
             affine_attack: affine.is_some(),
+            pair,
             single_integrator: sc.dynamics.is_single_integrator(),
             x0: sc.leader,
             attack: sc.attack.as_ref(),
@@ -387,6 +392,15 @@ impl<'a> System<'a> {
                 }
                 self.a_folded.mul_add_sized::<N>(1.0, x, &mut w.u);
             }
+            None if N == 0 && self.pair && held.u_hold.is_none() => {
+                // Both layers' products in one pass over A = H (large mirror designs).
+                self.attack.apply(t, x, &mut w.d);
+                for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
+                    *u = c + d;
+                }
+                dz.copy_from_slice(cz);
+                self.law.a.mul_add_pair(x, z, &mut w.u, dz);
+            }
             None => {
                 self.attack.apply(t, x, &mut w.d);
                 for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
@@ -400,8 +414,10 @@ impl<'a> System<'a> {
         } else {
             self.dynamics.apply(&w.u, x, extra, dx, dextra);
         }
-        dz.copy_from_slice(cz);
-        self.law.h.mul_add_sized::<N>(1.0, z, dz);
+        if !(N == 0 && self.pair && held.u_hold.is_none() && !self.affine_attack) {
+            dz.copy_from_slice(cz);
+            self.law.h.mul_add_sized::<N>(1.0, z, dz);
+        }
         if self.continuous {
             for (d, v) in deta.iter_mut().zip(eta) {
                 *d = -v;
