@@ -8,14 +8,18 @@
 //! - [`auth`]: HMAC-SHA256 per directed link, the replay window, the staleness bound;
 //! - [`config`]: the `[network]` section of a scenario file;
 //! - [`node`]: the nodes' state machines over the agent core (sans-IO), and a lock-step
-//!   driver in memory.
+//!   driver in memory;
+//! - [`agent`]: one agent as a node (`--split agents`), sans-IO, and its lock-step driver;
+//! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker.
 #![warn(missing_docs)]
 
+pub mod agent;
 pub mod auth;
 pub mod config;
 pub mod live;
 pub mod net;
 pub mod node;
 pub mod runtime;
+pub mod split;
 pub mod stats;
 pub mod wire;

@@ -546,6 +546,21 @@ impl AttackerCore {
         &self.links
     }
 
+    /// The value the attacker puts on the attacked link `from -> to` (0-based) when it
+    /// sees `value` on it at `t`: `x_j + d_ij`, as [`AttackerCore::inject`] does for a
+    /// bundle. For the attacks on the agents' aggregate, `d_i` is the model's, evaluated
+    /// on the values seen so far on every attacked link.
+    pub fn inject_link(&mut self, t: f64, from: usize, to: usize, value: f64) -> Option<f64> {
+        let k = self
+            .links()
+            .iter()
+            .position(|l| l.from == from && l.to == to)?;
+        let mut bundle: Vec<f64> = self.links.iter().map(|l| self.seen[l.from]).collect();
+        bundle[k] = value;
+        self.inject(t, &mut bundle);
+        Some(bundle[k])
+    }
+
     /// `x_j + d_ij` for each attacked link, from the values `x_j` seen on them. For the
     /// `links` attack `d_ij` is the link's own signal; otherwise the agent's aggregate
     /// `d_i` of the model is split evenly over its attacked incoming links, so that

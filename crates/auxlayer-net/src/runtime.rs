@@ -208,9 +208,9 @@ enum Src {
     Links,
 }
 
-type Outbox = Lossy<Delayed<Reorder<Duplicate<InProcess>>>>;
+pub(crate) type Outbox = Lossy<Delayed<Reorder<Duplicate<InProcess>>>>;
 
-fn outbox(net: &NetworkConfig, from: &str, to: &str, tick: f64) -> Outbox {
+pub(crate) fn outbox(net: &NetworkConfig, from: &str, to: &str, tick: f64) -> Outbox {
     let f = net.faults_of(from, to);
     let seed = net.seed_of(from, to);
     Lossy::new(
@@ -243,17 +243,17 @@ fn link_key(spec: &NodeSpec, from: Layer, to: Layer) -> Option<LinkKey> {
     })
 }
 
-fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
+pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
     move |e| format!("{what}: {e}")
 }
 
 /// Appends CSV lines to a node's log file.
-struct Log {
+pub(crate) struct Log {
     file: std::io::BufWriter<std::fs::File>,
 }
 
 impl Log {
-    fn open(path: &Path, header: &str, append: bool) -> Result<Self, String> {
+    pub(crate) fn open(path: &Path, header: &str, append: bool) -> Result<Self, String> {
         let exists = path.is_file();
         let f = std::fs::OpenOptions::new()
             .create(true)
@@ -270,15 +270,15 @@ impl Log {
         }
         Ok(log)
     }
-    fn line(&mut self, s: &str) {
+    pub(crate) fn line(&mut self, s: &str) {
         let _ = writeln!(self.file, "{s}");
     }
-    fn flush(&mut self) {
+    pub(crate) fn flush(&mut self) {
         let _ = self.file.flush();
     }
 }
 
-fn row(t: f64, vals: impl IntoIterator<Item = f64>) -> String {
+pub(crate) fn row(t: f64, vals: impl IntoIterator<Item = f64>) -> String {
     let mut s = format!("{t}");
     for v in vals {
         s.push(',');
@@ -300,7 +300,7 @@ fn last_row(path: &Path) -> Option<Vec<f64>> {
 
 /// Waits until every publisher has a matching subscriber (so that the initial samples
 /// are not lost), at most `limit`.
-fn wait_matched(
+pub(crate) fn wait_matched(
     pubs: &[(&zenoh::pubsub::Publisher<'_>, String)],
     limit: Duration,
 ) -> Result<(), String> {
@@ -331,11 +331,23 @@ fn agree_start(
     session: &zenoh::Session,
     startup: f64,
 ) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
-    match std::mem::replace(&mut spec.start, Start::Query) {
+    let start = std::mem::replace(&mut spec.start, Start::Query);
+    agree(start, spec.role, &spec.keys, session, startup)
+}
+
+/// Agrees on the shared start time as `start` says (see [`Start`]).
+pub(crate) fn agree(
+    start: Start,
+    role: Role,
+    keys: &Keys,
+    session: &zenoh::Session,
+    startup: f64,
+) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
+    match start {
         Start::At(ns) => Ok((ns, None)),
         Start::Handshake { ready, start } => {
             ready
-                .send((spec.role, startup))
+                .send((role, startup))
                 .map_err(|_| "the run was abandoned".to_string())?;
             let ns = start
                 .recv()
@@ -344,7 +356,7 @@ fn agree_start(
         }
         Start::Serve => {
             let ns = now_ns() + 300_000_000;
-            let key = spec.keys.start();
+            let key = keys.start();
             let q = session
                 .declare_queryable(key.clone())
                 .callback(move |query| {
@@ -357,7 +369,7 @@ fn agree_start(
             Ok((ns, Some(q)))
         }
         Start::Query => {
-            let key = spec.keys.start();
+            let key = keys.start();
             let t0 = std::time::Instant::now();
             loop {
                 let replies = session
@@ -559,7 +571,7 @@ fn publish(
     Ok(())
 }
 
-fn publish_status(p: &zenoh::pubsub::Publisher<'_>, s: &Status) {
+pub(crate) fn publish_status(p: &zenoh::pubsub::Publisher<'_>, s: &Status) {
     let _ = p
         .put(serde_json::to_vec(s).expect("status serializes"))
         .wait();

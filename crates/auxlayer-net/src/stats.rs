@@ -87,6 +87,13 @@ pub struct NodeStats {
     pub late_ticks: u64,
     /// Times the node (re)started.
     pub starts: u64,
+    /// In-layer link messages rejected by this node's checks (`--split agents`: the
+    /// auxiliary links are authenticated).
+    #[serde(default)]
+    pub link_rejected: Rejected,
+    /// In-layer link messages ignored as older than the value held (`--split agents`).
+    #[serde(default)]
+    pub link_out_of_order: u64,
 }
 
 /// The attacker's tries on authenticated links.
@@ -127,5 +134,7 @@ impl NodeStats {
         self.tries.replayed += o.tries.replayed;
         self.late_ticks += o.late_ticks;
         self.starts += o.starts;
+        self.link_rejected.add(&o.link_rejected);
+        self.link_out_of_order += o.link_out_of_order;
     }
 }
