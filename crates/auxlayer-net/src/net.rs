@@ -40,6 +40,8 @@ pub struct NetOptions {
     pub live: bool,
     /// How long a restarted node stays down, seconds of run time (default 0.5).
     pub downtime: Option<f64>,
+    /// `--split agents`: one node (zenoh session, thread) per agent of each layer.
+    pub split_agents: bool,
 }
 
 /// What `auxlayer net` produced.
@@ -94,6 +96,9 @@ pub fn has_attacker(ns: &NetScenario) -> bool {
 /// Runs every node on loopback and merges their logs (it does not write the outputs;
 /// see [`write_outputs`]).
 pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+    if opts.split_agents {
+        return run_net_agents(ns, opts);
+    }
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
     let net = ns.network.clone();
@@ -260,7 +265,19 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
             .collect();
         Latency::of(&mut all).p50 * 1e-6 * net.time_scale
     };
-    let prediction = prediction(&ns.text, &sc, &net, &run, median_latency_s)?;
+    let ticks = {
+        let settings = NodeSettings::of(&sc, &net);
+        let sc_arc =
+            Arc::new(load_text(&ns.text, Path::new("scenario.toml"), &sc.name, &[])?.scenario);
+        let ls = lockstep::run(sc_arc, settings, 1)?;
+        TickPrediction {
+            events: [ls.events[0].len(), ls.events[1].len()],
+            x: ls.x,
+            z: ls.z,
+            per_agent: None,
+        }
+    };
+    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
     summary["network"] = network;
     summary["prediction"] = prediction;
     Ok(NetOutcome {
@@ -481,6 +498,15 @@ fn rel(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The same nodes run in memory in lock step: what the networked run is compared with.
+struct TickPrediction {
+    events: [usize; 2],
+    x: Vec<f64>,
+    z: Vec<f64>,
+    /// `--split agents`: the events per agent, `{physical: [...], auxiliary: [...]}`.
+    per_agent: Option<Value>,
+}
+
 /// `prediction`: the simulator's summary for the same scenario (`auxlayer run`, with
 /// `[hardware] delay` set to the measured median latency in run time), the lock-step run
 /// of the same nodes in memory (rules checked at the ticks, delivery at the next tick),
@@ -488,9 +514,9 @@ fn rel(a: f64, b: f64) -> f64 {
 fn prediction(
     text: &str,
     sc: &auxlayer::Scenario,
-    net: &crate::config::NetworkConfig,
     run: &Run,
     median_latency_s: f64,
+    ls: TickPrediction,
 ) -> Result<Value, String> {
     let n = sc.agents();
     let mut overrides = Vec::new();
@@ -500,9 +526,6 @@ fn prediction(
     let with_delay = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)?.scenario;
     let sim = auxlayer::simulate(&with_delay);
     let sim_summary = auxlayer::metrics::summarize(&with_delay, &sim);
-    let settings = NodeSettings::of(sc, net);
-    let sc_arc = Arc::new(load_text(text, Path::new("scenario.toml"), &sc.name, &[])?.scenario);
-    let ls = lockstep::run(sc_arc, settings, 1)?;
     let got = counts(&run.events);
     let want = counts(&sim.events);
     let x_net = &run.y_final[..n.min(run.y_final.len())];
@@ -518,7 +541,8 @@ fn prediction(
         "delay_s": median_latency_s,
         "simulator": serde_json::to_value(&sim_summary).expect("serializes"),
         "ticks": {
-            "events": {"physical": ls.events[0].len(), "auxiliary": ls.events[1].len()},
+            "events": {"physical": ls.events[0], "auxiliary": ls.events[1]},
+            "per_agent": ls.per_agent,
             "x": ls.x,
             "z": ls.z,
             "x_avg": avg(&ls.x),
@@ -533,10 +557,10 @@ fn prediction(
                 "max_abs_x": maxdiff(x_net, &sim.y_final[..n]),
             },
             "ticks": {
-                "events_physical": got[0] as i64 - ls.events[0].len() as i64,
-                "events_auxiliary": got[1] as i64 - ls.events[1].len() as i64,
-                "events_physical_rel": rel(got[0] as f64, ls.events[0].len() as f64),
-                "events_auxiliary_rel": rel(got[1] as f64, ls.events[1].len() as f64),
+                "events_physical": got[0] as i64 - ls.events[0] as i64,
+                "events_auxiliary": got[1] as i64 - ls.events[1] as i64,
+                "events_physical_rel": rel(got[0] as f64, ls.events[0] as f64),
+                "events_auxiliary_rel": rel(got[1] as f64, ls.events[1] as f64),
                 "x_avg": avg(x_net) - avg(&ls.x),
                 "max_abs_x": maxdiff(x_net, &ls.x),
             },
@@ -573,4 +597,345 @@ pub fn write_outputs(
     )?;
     w(dir.join("scenario.toml"), text.to_string())?;
     Ok(files)
+}
+
+/// `auxlayer net --split agents`: one node (its own zenoh client session, a thread) per
+/// agent of each layer, plus the attacker relaying the attacked physical links; the
+/// agents' logs merged as for one node per layer, with the agent in the events and
+/// `events.<layer>.per_agent` in the summary.
+fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+    use crate::agent::{check_split, Topology};
+    use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
+    let t0 = Instant::now();
+    let sc = Arc::new(ns.scenario);
+    check_split(&sc)?;
+    if !opts.restart.is_empty() {
+        return Err(
+            "--restart is not supported with --split agents (one node per layer only)".into(),
+        );
+    }
+    let net = ns.network.clone();
+    let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
+    let endpoint = match &opts.listen {
+        Some(e) => e.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
+    let router = zenoh::open(zenoh_config(
+        "router",
+        std::slice::from_ref(&endpoint),
+        &[],
+    )?)
+    .wait()
+    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    let master = match &opts.key {
+        Some(k) => k.clone(),
+        None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
+    };
+    let log_dir = opts.out.join("nodes");
+    if log_dir.exists() {
+        std::fs::remove_dir_all(&log_dir)
+            .map_err(|e| format!("cannot clear {}: {e}", log_dir.display()))?;
+    }
+    let law = Arc::new(sc.law());
+    let topo = Arc::new(Topology::of(&law));
+    let n = sc.agents();
+    let ns_check = NetScenario {
+        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)
+            .map_err(|e| e.to_string())?,
+        network: net.clone(),
+        text: ns.text.clone(),
+    };
+    let attacker = has_attacker(&ns_check);
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let mut start_txs = Vec::new();
+    let mut handles = Vec::new();
+    let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
+    for layer in Layer::BOTH {
+        for i in 0..n {
+            let (stx, srx) = mpsc::channel();
+            start_txs.push(stx);
+            let spec = AgentSpec {
+                layer,
+                agent: i,
+                scenario: sc.clone(),
+                law: law.clone(),
+                topo: topo.clone(),
+                net: net.clone(),
+                keys: keys.clone(),
+                master: Some(master.clone()),
+                zenoh: client()?,
+                log_dir: log_dir.clone(),
+                start: Start::Handshake {
+                    ready: ready_tx.clone(),
+                    start: srx,
+                },
+            };
+            handles.push(
+                std::thread::Builder::new()
+                    .name(crate::split::agent_name(layer, i))
+                    .stack_size(1 << 20)
+                    .spawn(move || run_agent(spec))
+                    .map_err(|e| format!("cannot start a node thread: {e}"))?,
+            );
+        }
+    }
+    if attacker {
+        let (stx, srx) = mpsc::channel();
+        start_txs.push(stx);
+        let spec = AttackerSpec {
+            scenario: sc.clone(),
+            net: net.clone(),
+            keys: keys.clone(),
+            zenoh: client()?,
+            log_dir: log_dir.clone(),
+            start: Start::Handshake {
+                ready: ready_tx.clone(),
+                start: srx,
+            },
+        };
+        handles.push(std::thread::spawn(move || run_attacker(spec)));
+    }
+    drop(ready_tx);
+    let mut startup_s: f64 = 0.0;
+    for _ in 0..start_txs.len() {
+        match ready_rx.recv_timeout(Duration::from_secs(120)) {
+            Ok((_, s)) => startup_s = startup_s.max(s),
+            Err(_) => break,
+        }
+    }
+    let ready_at = t0.elapsed().as_secs_f64();
+    let start = now_ns() + 50_000_000;
+    for tx in &start_txs {
+        let _ = tx.send(start);
+    }
+    drop(start_txs);
+    let mut results = Vec::new();
+    for h in handles {
+        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
+    }
+    let _ = router.close().wait();
+    let mut per_node = Vec::new();
+    for r in results {
+        per_node.push(r?);
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    // Per layer, the agents' counters summed: the layer's traffic as with one node.
+    let mut stats: Vec<NodeStats> = Vec::new();
+    for layer in Layer::BOTH {
+        let mut agg = NodeStats {
+            node: layer.name().into(),
+            ..NodeStats::default()
+        };
+        for s in per_node
+            .iter()
+            .filter(|s| s.node.starts_with(&format!("{}-", layer.name())))
+        {
+            agg.absorb(s);
+            agg.startup_s = agg.startup_s.max(s.startup_s);
+        }
+        agg.starts = 1;
+        stats.push(agg);
+    }
+    if let Some(a) = per_node.iter().find(|s| s.node == "attacker") {
+        stats.push(a.clone());
+    }
+    let tick = tick_period(&sc, &net);
+    let (run, events) = merge_agents(&sc, &log_dir, tick)?;
+    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut summary = serde_json::to_value(&base).expect("summary serializes");
+    let mut network = network_section(&stats, &net, startup_s.max(ready_at), wall_s, tick, opts);
+    let link_lat = |l: &str| {
+        let s = stats_of(&stats, l).expect("both layers");
+        let mut v = s.link_rtt_us.clone();
+        json!({
+            "sent": s.links_sent,
+            "lost": s.links_lost,
+            "delivered": s.links_delivered,
+            "out_of_order": s.link_out_of_order,
+            "rejected": s.link_rejected,
+            "latency_us": Latency::of(&mut v),
+        })
+    };
+    network["links"] = link_lat("physical");
+    network["aux_links"] = link_lat("auxiliary");
+    network["split"] = json!({
+        "mode": "agents",
+        "agents_per_layer": n,
+        "nodes": per_node.len(),
+        "sessions": per_node.len() + 1,
+    });
+    network["nodes"] = json!(per_node
+        .iter()
+        .map(|s| json!({"node": s.node, "startup_s": s.startup_s, "sent": s.sent, "links_sent": s.links_sent}))
+        .collect::<Vec<_>>());
+    let median_latency_s = {
+        let mut all: Vec<f64> = stats
+            .iter()
+            .filter(|s| s.node != "attacker")
+            .flat_map(|s| s.latency_us.iter().copied())
+            .collect();
+        Latency::of(&mut all).p50 * 1e-6 * net.time_scale
+    };
+    let ticks = {
+        let settings = NodeSettings::of(&sc, &net);
+        let ls = crate::agent::lockstep::run(sc.clone(), settings)?;
+        let per = |l: Layer| -> Vec<usize> { ls.events[l.index()].iter().map(Vec::len).collect() };
+        TickPrediction {
+            events: [ls.count(Layer::Physical), ls.count(Layer::Auxiliary)],
+            per_agent: Some(json!({
+                "physical": per(Layer::Physical),
+                "auxiliary": per(Layer::Auxiliary),
+            })),
+            x: ls.x,
+            z: ls.z,
+        }
+    };
+    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
+    summary["network"] = network;
+    summary["prediction"] = prediction;
+    Ok(NetOutcome {
+        run,
+        summary,
+        base,
+        events,
+        wall_s,
+        startup_s: ready_at,
+    })
+}
+
+/// Merges the agent nodes' logs of `--split agents` (`<log_dir>/<layer>-<i>/`) into a
+/// [`Run`]: rows joined on the tick (every agent records on the same grid), events with
+/// their agent, per-agent counts and smallest intervals. `max ||x'||` and `max ||d||`
+/// are bounded above by the agents' own maxima (`sqrt(sum_i max |x_i'|^2)`): no node sees
+/// the whole layer at one instant.
+pub fn merge_agents(
+    sc: &auxlayer::Scenario,
+    log_dir: &Path,
+    tick: f64,
+) -> Result<(Run, Vec<SentEvent>), String> {
+    use crate::split::agent_name;
+    use auxlayer_core::AgentId;
+    let n = sc.agents();
+    let mut rows: [Vec<Vec<Vec<f64>>>; 2] = [Vec::new(), Vec::new()];
+    let mut fins: [Vec<NodeFinal>; 2] = [Vec::new(), Vec::new()];
+    let mut events = Vec::new();
+    let mut count: [Vec<u64>; 2] = [vec![0; n], vec![0; n]];
+    let mut min_interval: [Vec<f64>; 2] = [vec![f64::INFINITY; n], vec![f64::INFINITY; n]];
+    for layer in Layer::BOTH {
+        let li = layer.index();
+        for i in 0..n {
+            let dir = log_dir.join(agent_name(layer, i));
+            rows[li].push(read_csv(&dir.join("samples.csv"))?);
+            fins[li].push(read_json(&dir.join("final.json"))?);
+            let mut last = 0.0;
+            for e in read_csv(&dir.join("events.csv"))? {
+                if e[1] > 0.0 {
+                    events.push((e[0], layer, i as u32 + 1, e[1] as u64));
+                    count[li][i] += 1;
+                    min_interval[li][i] = min_interval[li][i].min(e[0] - last);
+                    last = e[0];
+                }
+            }
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let idx = |t: f64| (t / tick).round() as i64;
+    let (eta0, nu0) = if sc.trigger.is_per_agent() {
+        sc.internal_initial()
+    } else {
+        (sc.eta0, sc.nu0)
+    };
+    let mut traj = Trajectory {
+        columns: auxlayer::sim::Columns {
+            agents: (0..n).collect(),
+            internal: n,
+            extra: 0,
+            all: true,
+        },
+        ..Trajectory::default()
+    };
+    let mut ptr = [vec![0usize; n], vec![0usize; n]];
+    let grid: Vec<f64> = rows[0]
+        .first()
+        .map_or(Vec::new(), |r| r.iter().map(|r| r[0]).collect());
+    for &t in &grid {
+        let k = idx(t);
+        let mut y = vec![0.0; 4 * n];
+        let mut d2 = 0.0;
+        for layer in Layer::BOTH {
+            let li = layer.index();
+            let init = match layer {
+                Layer::Physical => (&sc.initial_x, eta0),
+                Layer::Auxiliary => (&sc.initial_z, nu0),
+            };
+            for i in 0..n {
+                let r = &rows[li][i];
+                let p = &mut ptr[li][i];
+                while *p + 1 < r.len() && idx(r[*p + 1][0]) <= k {
+                    *p += 1;
+                }
+                let (s, w, d) = match r.get(*p).filter(|r| idx(r[0]) <= k) {
+                    Some(r) => (r[1], r[2], r[3]),
+                    None => (init.0[i], init.1, 0.0),
+                };
+                y[li * n + i] = s;
+                y[2 * n + li * n + i] = w;
+                if layer == Layer::Physical {
+                    d2 += d * d;
+                }
+            }
+        }
+        traj.t.push(t);
+        traj.y.push(y);
+        traj.d_norm.push(d2.sqrt());
+    }
+    let completed = fins.iter().flatten().all(|f| f.completed);
+    let t_final = traj.t.last().copied().unwrap_or(0.0);
+    let y_final = traj.y.last().cloned().unwrap_or_default();
+    let rss = |v: &[NodeFinal], f: fn(&NodeFinal) -> f64| {
+        v.iter().map(|x| f(x) * f(x)).sum::<f64>().sqrt()
+    };
+    let run = Run {
+        trajectory: traj,
+        events: events
+            .iter()
+            .map(|e| Event {
+                t: e.0,
+                layer: e.1,
+                agent: Some(AgentId::new(e.2)),
+            })
+            .collect(),
+        senders: auxlayer::sim::SenderStats {
+            count,
+            min_interval,
+        },
+        stats: Stats::default(),
+        observed: Observed {
+            max_dx: rss(&fins[0], |f| f.max_rate),
+            max_dz: rss(&fins[1], |f| f.max_rate),
+            max_d_norm: rss(&fins[0], |f| f.max_d_norm),
+            min_internal: fins
+                .iter()
+                .flatten()
+                .map(|f| f.min_internal)
+                .fold(f64::INFINITY, f64::min),
+            max_abs_u: fins[0]
+                .iter()
+                .map(|f| f.max_abs_u.first().copied().unwrap_or(0.0))
+                .collect(),
+            saturated_time: vec![0.0; n],
+            max_rate: [
+                fins[0].iter().map(|f| f.max_rate).collect(),
+                fins[1].iter().map(|f| f.max_rate).collect(),
+            ],
+        },
+        termination: if completed {
+            Termination::Completed
+        } else {
+            Termination::NonFinite { t: t_final }
+        },
+        t_final,
+        y_final,
+    };
+    Ok((run, events))
 }
