@@ -43,6 +43,10 @@ pub struct NetArgs {
     /// No live view.
     #[arg(long)]
     pub quiet: bool,
+    /// `layers` (default): one node per layer; `agents`: one node (zenoh session) per
+    /// agent of each layer, exchanging link messages (per-agent rules only).
+    #[arg(long, value_name = "layers|agents", default_value = "layers")]
+    pub split: String,
     /// Scenario overrides (`network.*` keys too).
     #[command(flatten)]
     pub overrides: Overrides,
@@ -73,6 +77,13 @@ pub struct NodeArgs {
     /// Resume from the node's own log (after a crash).
     #[arg(long)]
     pub resume: bool,
+    /// `agents`: this node is one agent (`--agent I`) of its layer, or the per-link
+    /// attacker; `layers` (default): the whole layer.
+    #[arg(long, value_name = "layers|agents", default_value = "layers")]
+    pub split: String,
+    /// With `--split agents`: the agent, 1-based.
+    #[arg(long, value_name = "I")]
+    pub agent: Option<usize>,
     /// Scenario overrides.
     #[command(flatten)]
     pub overrides: Overrides,
@@ -90,6 +101,14 @@ pub struct WatchArgs {
     /// Stop after this many seconds (default: when every node says it is done).
     #[arg(long)]
     pub duration: Option<f64>,
+}
+
+fn split_agents(s: &str) -> Result<bool> {
+    match s {
+        "agents" => Ok(true),
+        "layers" => Ok(false),
+        other => bail!("--split {other:?}: expected \"agents\" or \"layers\""),
+    }
 }
 
 fn load(file: &std::path::Path, o: &Overrides) -> Result<config::NetScenario> {
@@ -116,6 +135,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         out: a.out.clone(),
         live: !a.quiet && !a.json,
         downtime: None,
+        split_agents: split_agents(&a.split)?,
     };
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
     let outcome = run_net(ns, &opts).map_err(|e| anyhow!(e))?;
@@ -192,6 +212,12 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         "router"
     };
     let keys = Keys::new(a.run.as_deref().unwrap_or(&ns.scenario.name));
+    if split_agents(&a.split)? {
+        return agent_node(a, role, ns, master, keys, mode);
+    }
+    if a.agent.is_some() {
+        bail!("--agent needs --split agents");
+    }
     let spec = NodeSpec {
         role,
         scenario: Arc::new(ns.scenario),
@@ -216,6 +242,79 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         stats.delivered,
         stats.rejected.total(),
         a.log.join(role.name()).display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `auxlayer node ... --split agents`: one agent (or the per-link attacker) of a
+/// deployment; physical agent 1 serves the start time, the others ask for it.
+fn agent_node(
+    a: &NodeArgs,
+    role: Role,
+    ns: config::NetScenario,
+    master: Option<MasterKey>,
+    keys: Keys,
+    mode: &str,
+) -> Result<ExitCode> {
+    use auxlayer_net::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
+    if a.resume {
+        bail!("--resume is not supported with --split agents");
+    }
+    let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?;
+    let sc = Arc::new(ns.scenario);
+    auxlayer_net::agent::check_split(&sc).map_err(|e| anyhow!(e))?;
+    let stats = match role.layer() {
+        None => {
+            if a.agent.is_some() {
+                bail!("the attacker is one node for every attacked link: no --agent");
+            }
+            run_attacker(AttackerSpec {
+                scenario: sc,
+                net: ns.network,
+                keys,
+                zenoh,
+                log_dir: a.log.clone(),
+                start: Start::Query,
+            })
+        }
+        Some(layer) => {
+            let n = sc.agents();
+            let i = match a.agent {
+                Some(i) if (1..=n).contains(&i) => i - 1,
+                Some(i) => bail!("--agent {i}: the layer has agents 1 to {n}"),
+                None => bail!("--split agents needs --agent I (1 to {n})"),
+            };
+            let law = Arc::new(sc.law());
+            let topo = Arc::new(auxlayer_net::agent::Topology::of(&law));
+            run_agent(AgentSpec {
+                layer,
+                agent: i,
+                start: if role == Role::Physical && i == 0 {
+                    Start::Serve
+                } else {
+                    Start::Query
+                },
+                scenario: sc,
+                law,
+                topo,
+                net: ns.network,
+                keys,
+                master,
+                zenoh,
+                log_dir: a.log.clone(),
+            })
+        }
+    }
+    .map_err(|e| anyhow!(e))?;
+    eprintln!(
+        "{}: sent {}, delivered {}, rejected {}, link messages {} sent / {} applied; log in {}",
+        stats.node,
+        stats.sent,
+        stats.delivered,
+        stats.rejected.total(),
+        stats.links_sent,
+        stats.links_delivered,
+        a.log.join(&stats.node).display()
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -91,9 +91,11 @@ fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
             format!("{count} unreachable, the first {unreachable:?}"),
             "a connected graph",
         ),
-        E::EdgeBeyondAgents { field, a, b, .. } => {
-            scenario(field, format!("[{a}, {b}]"), "edges between existing agents")
-        }
+        E::EdgeBeyondAgents { field, a, b, .. } => scenario(
+            field,
+            format!("[{a}, {b}]"),
+            "edges between existing agents",
+        ),
         E::NoPinned { field } => scenario(
             field,
             "[]".into(),
@@ -103,9 +105,7 @@ fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
         | E::Singular { .. }
         | E::Lemma1 { .. }
         | E::NotPositive { .. }
-        | E::Undecided { .. } => {
-            Failure::Design { message }
-        }
+        | E::Undecided { .. } => Failure::Design { message },
         E::Parse { message: inner, .. } => {
             let (key, expected) = match leading_key(inner) {
                 Some((k, rest)) => (Some(k), Some(rest)),
