@@ -2,8 +2,10 @@
 //! test binds 127.0.0.1 only and stops by itself (the runs are bounded by their horizon;
 //! the start-up waits have timeouts).
 
+use auxlayer_core::Layer;
 use auxlayer_net::config::load_text;
 use auxlayer_net::net::{run_net, NetOptions};
+use serde_json::Value;
 use std::path::Path;
 use std::time::Instant;
 
@@ -42,8 +44,31 @@ tick_rate = 200
 link_every = 5
 "#;
 
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn u(v: &Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+/// The runs take the machine's cores in turn: wall-clock timing is part of what they test.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// 50 agents per layer on a ring, the distributed rule, no attack: 100 agent nodes, each
+/// with its own zenoh session, plus the router. The run completes; every agent's node
+/// wrote its log; the merged events carry the agent and the summary has each agent's
+/// count. Event counts: within 5% per layer of the same agent cores run in memory in lock
+/// step (rules checked at the same ticks, every message applied at the next tick). The
+/// difference comes only from when messages are applied: on loopback a sample or link
+/// value arrives within a fraction of a tick (p50 about 1-2 ms of a 5 ms tick on two
+/// shared cores) instead of exactly one tick later, and each crossing of an agent's
+/// threshold moves by at most one tick; measured 0.1-0.6%, 5% leaves a margin for a
+/// loaded machine. Final state within 0.05 of the lock-step run (an O(tick) shift of a
+/// system whose fastest mode is about 4 /s: O(0.02), measured 0.006).
 #[test]
 fn fifty_agents_per_layer_each_its_own_node() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let ns = load_text(RING50, Path::new("ring50.toml"), "ring50", &[]).unwrap();
     let t0 = Instant::now();
@@ -58,19 +83,114 @@ fn fifty_agents_per_layer_each_its_own_node() {
     .unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let s = &o.summary;
-    eprintln!("wall {wall:.2} s, startup {:.2} s", o.startup_s);
-    eprintln!("{}", serde_json::to_string_pretty(&s["network"]).unwrap());
+    let net = &s["network"];
     eprintln!(
-        "{}",
-        serde_json::to_string_pretty(&s["prediction"]["ticks"]["events"]).unwrap()
-    );
-    eprintln!(
-        "{}",
-        serde_json::to_string_pretty(&s["prediction"]["differences"]).unwrap()
-    );
-    eprintln!(
-        "events {} {}",
-        s["events"]["physical"]["count"], s["events"]["auxiliary"]["count"]
+        "wall {wall:.2} s (start-up {:.2} s); events {} / {}, tick-checked {} / {}; messages: events {} / {}, links {} / {}; latency p50 {} / {} us",
+        o.startup_s,
+        s["events"]["physical"]["count"],
+        s["events"]["auxiliary"]["count"],
+        s["prediction"]["ticks"]["events"]["physical"],
+        s["prediction"]["ticks"]["events"]["auxiliary"],
+        net["physical"]["sent"],
+        net["auxiliary"]["sent"],
+        net["links"]["sent"],
+        net["aux_links"]["sent"],
+        net["physical"]["latency_us"]["p50"],
+        net["auxiliary"]["latency_us"]["p50"],
     );
     assert!(o.run.termination.completed());
+    assert!(wall < 60.0, "wall {wall}");
+    assert_eq!(u(&net["split"]["nodes"]), 100);
+    // Every agent's node logged its events; the merged events and the summary agree.
+    for (layer, lname) in [
+        (Layer::Physical, "physical"),
+        (Layer::Auxiliary, "auxiliary"),
+    ] {
+        let per = s["events"][lname]["per_agent"]
+            .as_array()
+            .expect("per_agent");
+        assert_eq!(per.len(), 50);
+        for i in 1..=50u32 {
+            let node = dir.path().join(format!("nodes/{lname}-{i}"));
+            for f in ["events.csv", "samples.csv", "stats.json", "final.json"] {
+                assert!(node.join(f).is_file(), "{} missing", node.join(f).display());
+            }
+            let logged = std::fs::read_to_string(node.join("events.csv"))
+                .unwrap()
+                .lines()
+                .skip(2) // header, initial sample
+                .count() as u64;
+            let merged = o.events.iter().filter(|e| e.1 == layer && e.2 == i).count() as u64;
+            assert_eq!(logged, merged, "{lname}-{i}");
+            assert_eq!(u(&per[i as usize - 1]["count"]), logged, "{lname}-{i}");
+        }
+        let rel = f(&s["prediction"]["differences"]["ticks"][format!("events_{lname}_rel")]);
+        assert!(rel.abs() <= 0.05, "{lname} events differ by {rel}");
+        // Nothing rejected, nothing lost on a clean loopback.
+        let rejected = &net[lname]["rejected"];
+        for k in ["forged", "malformed", "replayed", "stale"] {
+            assert_eq!(u(&rejected[k]), 0, "{lname} {k}");
+        }
+    }
+    assert!(o.events.iter().all(|e| (1..=50).contains(&e.2)));
+    let d = &s["prediction"]["differences"]["ticks"];
+    assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
+}
+
+/// The paper's offset attack on a ring of 10, injected by the attacker node on each
+/// attacked physical link `link/<j>/<i>` -> `relay/<j>/<i>`: the followers end where the
+/// simulator says (x_avg about -4.79 at beta = 1 with this design), the attacker's tries
+/// on the authenticated per-agent samples are all rejected (each try reaches every agent
+/// that uses the sample: three per try on the ring's mirror design).
+#[test]
+fn the_attack_on_single_links_in_flight() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let text = include_str!("../../../scenarios/bench/ring10-distributed.toml");
+    let ov = ["t_end=4.0", "network.time_scale=2", "network.tick_rate=500"];
+    let ov: Vec<String> = ov.iter().map(|s| s.to_string()).collect();
+    let ns = load_text(text, Path::new("ring10.toml"), "ring10", &ov).unwrap();
+    let o = run_net(
+        ns,
+        &NetOptions {
+            out: dir.path().to_path_buf(),
+            split_agents: true,
+            ..NetOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(o.run.termination.completed());
+    let s = &o.summary;
+    let a = &s["network"]["attacker"];
+    assert!(u(&a["tampered"]) > 1000, "{a}");
+    let x_avg = f(&s["final"]["x_avg"]);
+    let sim = f(&s["prediction"]["simulator"]["final"]["x_avg"]);
+    assert!(
+        (x_avg - sim).abs() < 0.05,
+        "x_avg {x_avg} vs simulator {sim}"
+    );
+    let tries = u(&a["tries_total"]);
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
+    assert!(tries > 0);
+    assert_eq!(rejected, 3 * tries, "{rej} vs {tries} tries");
+}
+
+/// A layer-wide rule needs the whole layer in one place: refused, with the reason.
+#[test]
+fn a_layer_wide_rule_is_refused() {
+    let text = include_str!("../../../scenarios/paper-simulation.toml");
+    let ns = load_text(text, Path::new("paper.toml"), "paper", &[]).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let e = run_net(
+        ns,
+        &NetOptions {
+            out: dir.path().to_path_buf(),
+            split_agents: true,
+            ..NetOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.contains("whole layer in one place"), "{e}");
+    assert!(e.contains("distributed"), "{e}");
 }
