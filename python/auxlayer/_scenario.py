@@ -216,23 +216,31 @@ class Result:
         ``eta``, ``nu``, ``d_norm`` (rows), ``x`` and ``z`` (rows x N), and for robots
         ``px``, ``py`` (rows x N); plus ``event_t`` (events)."""
         m = self.matrix()
-        n = self.scenario.agents
-        cols = self.columns
-        out = {
-            "t": m[:, 0],
-            "x": m[:, 1 : 1 + n],
-            "z": m[:, 1 + n : 1 + 2 * n],
-            "eta": m[:, 1 + 2 * n],
-            "nu": m[:, 2 + 2 * n],
-            "d_norm": m[:, -1],
-        }
-        extra = cols[3 + 2 * n : -1]
-        if extra and extra[0] == "px1":
-            base = 3 + 2 * n
-            out["px"] = m[:, base : base + 2 * n : 2]
-            out["py"] = m[:, base + 1 : base + 2 * n : 2]
-        elif extra:
-            out["extra"] = m[:, 3 + 2 * n : -1]
+        cols = list(self.columns)
+
+        def block(prefix: str) -> list:
+            # Columns `<prefix><i>` (recorded agents, in order); they are contiguous.
+            return [
+                k
+                for k, c in enumerate(cols)
+                if c.startswith(prefix) and c[len(prefix) :].isdigit()
+            ]
+
+        def span(idx: list) -> np.ndarray:
+            return m[:, idx[0] : idx[-1] + 1] if idx else m[:, 0:0]
+
+        out = {"t": m[:, 0], "x": span(block("x")), "z": span(block("z")), "d_norm": m[:, -1]}
+        # Internal variables: one per layer (`eta`, `nu`), one per recorded agent
+        # (`eta<i>`, `nu<i>`), or none (rules without them).
+        for name in ("eta", "nu"):
+            if name in cols:
+                out[name] = m[:, cols.index(name)]
+            elif block(name):
+                out[name] = span(block(name))
+        px, py = block("px"), block("py")
+        if px and py:
+            out["px"] = m[:, px]
+            out["py"] = m[:, py]
         out["event_t"] = np.frombuffer(self._native.event_times(), dtype=np.float64)
         return out
 
