@@ -17,7 +17,10 @@ CASES = [
     (["physical.pinned=[]"], auxlayer.ScenarioError, "physical.pinned", None, None),
     (["physical.edges=[[1,1],[1,2],[2,3],[3,4],[4,5]]"], auxlayer.ScenarioError, "physical.edges", "[1, 1]", None),
     (["physical.edges=[[1,2],[3,4],[4,5]]"], auxlayer.ScenarioError, "physical.edges", None, "a connected graph"),
-    (["physical.initial=[1.0, 2.0]"], auxlayer.ScenarioError, "physical.initial", None, None),
+    # Two initial values but edges naming agents up to 5: the edge is named (the fix of a
+    # message that used to blame connectivity).
+    (["physical.initial=[1.0, 2.0]"], auxlayer.ScenarioError, "physical.edges", None, None),
+    (["physical.initial=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]"], auxlayer.ScenarioError, "physical.initial", None, None),
     (["trigger.kind=\"sometimes\""], auxlayer.ScenarioError, "trigger.kind", None, None),
     (
         ['auxiliary.design="explicit"', f"auxiliary.H={IDENTITY}", f"auxiliary.K={IDENTITY}", f"auxiliary.G={IDENTITY}"],

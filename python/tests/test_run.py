@@ -43,9 +43,11 @@ def test_results_equal_the_cli_summary_trajectory_and_events(cli, tmp_path, path
     np.testing.assert_array_equal(np.array(rows, dtype=float), res.trajectory.to_numpy())
 
     header, rows = read_csv(out / "events.csv")
-    assert header == ["t", "layer"]
+    assert header == ["t", "layer", "agent"]
     np.testing.assert_array_equal([float(r[0]) for r in rows], res.events["t"].to_numpy())
     assert [r[1] for r in rows] == list(res.events["layer"])
+    # events.csv leaves the agent empty for a layer-wide sample; the DataFrame has 0.
+    assert [int(r[2]) if r[2] else 0 for r in rows] == list(res.events["agent"])
 
 
 def test_with_overrides_equals_the_same_keys_given_at_load():
