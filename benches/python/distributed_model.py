@@ -192,7 +192,7 @@ AUXILIARY_KEYS = {"beta", "design", "initial"}
 TRIGGER_KEYS = {"kind", "c1", "c2", "c3", "sigma1", "sigma2", "omega", "mu", "norm",
                 "split"}
 TRIGGER_OPTIONAL = {"eta0", "nu0"}
-OUTPUT_KEYS = {"record_events", "record_dt"}
+OUTPUT_KEYS = {"record_events", "record_dt", "agents"}
 
 
 def _check_keys(field, table, required, optional=frozenset()):
@@ -290,9 +290,9 @@ class Scenario:
         solver = doc["solver"]
         method = solver.get("method")
         if method == "adaptive":
-            _check_keys("solver", solver, {"method", "rtol", "atol"})
+            _check_keys("solver", solver, {"method", "rtol", "atol"}, {"max_events", "agent_events"})
         elif method == "euler":
-            _check_keys("solver", solver, {"method", "dt"})
+            _check_keys("solver", solver, {"method", "dt"}, {"max_events"})
         else:
             raise ValueError(f"solver.method: unknown {method!r} (adaptive, euler)")
         self.solver = dict(solver)
