@@ -284,3 +284,31 @@ fn shadow(spec: &Spec, run: &Run, h: f64) -> (f64, f64) {
     }
     (at_events, between)
 }
+
+/// Issue 11, item 1, with a sampled controller and measurement noise: the controller
+/// holds its input between ticks (200 Hz), with seeded noise on the measured x, and the
+/// rules are monitored continuously. Both methods integrate the same piecewise ODE, so
+/// Euler's counts converge to the adaptive ones as dt shrinks: the gap at dt = 1e-6 is
+/// within 1% and smaller than at dt = 1e-4.
+#[test]
+fn euler_with_controller_rate_and_noise_converges_to_adaptive() {
+    let spec = Spec {
+        t_end: 3.0,
+        hardware: "controller_rate = 200.0\nmeasurement_noise = 0.01\nnoise_seed = 3\n".into(),
+        ..Spec::paper()
+    };
+    let adaptive = simulate(&spec.scenario(&[]));
+    assert!(adaptive.termination.completed());
+    let (aa, ab) = counts(&adaptive);
+    assert!(aa > 50 && ab > 50, "{aa} / {ab} events");
+    let gap = |dt: &str| {
+        let e = simulate(&spec.scenario(&["solver.method=\"euler\"", &format!("solver.dt={dt}")]));
+        assert!(e.termination.completed(), "{}", e.termination.describe());
+        let (ea, eb) = counts(&e);
+        ((ea as f64 - aa as f64).abs() / aa as f64).max((eb as f64 - ab as f64).abs() / ab as f64)
+    };
+    let (coarse, fine) = (gap("1e-4"), gap("1e-6"));
+    eprintln!("adaptive {aa} / {ab}; gap at 1e-4 {coarse:e}, at 1e-6 {fine:e}");
+    assert!(fine <= 0.01, "dt = 1e-6: counts {:.2}% from adaptive", 100.0 * fine);
+    assert!(fine <= coarse, "no convergence: {coarse:e} at 1e-4, {fine:e} at 1e-6");
+}
