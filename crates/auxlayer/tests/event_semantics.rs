@@ -309,6 +309,13 @@ fn euler_with_controller_rate_and_noise_converges_to_adaptive() {
     };
     let (coarse, fine) = (gap("1e-4"), gap("1e-6"));
     eprintln!("adaptive {aa} / {ab}; gap at 1e-4 {coarse:e}, at 1e-6 {fine:e}");
-    assert!(fine <= 0.01, "dt = 1e-6: counts {:.2}% from adaptive", 100.0 * fine);
-    assert!(fine <= coarse, "no convergence: {coarse:e} at 1e-4, {fine:e} at 1e-6");
+    assert!(
+        fine <= 0.01,
+        "dt = 1e-6: counts {:.2}% from adaptive",
+        100.0 * fine
+    );
+    assert!(
+        fine <= coarse,
+        "no convergence: {coarse:e} at 1e-4, {fine:e} at 1e-6"
+    );
 }
