@@ -228,7 +228,7 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     let sc = match Scenario::from_path(&a.file, &a.overrides.set) {
         Ok(sc) => sc,
         Err(e) => {
-            eprintln!("hard failure: {e}");
+            eprintln!("error: {e}");
             return Ok(ExitCode::from(1));
         }
     };

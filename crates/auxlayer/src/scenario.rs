@@ -2079,14 +2079,40 @@ fn build_solver(
     })
 }
 
+/// A TOML syntax error with its line, column and the offending line of the file.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let reason = e.message().trim();
+    let reason = if reason.is_empty() {
+        "invalid syntax"
+    } else {
+        reason
+    };
+    match e.span() {
+        Some(span) => {
+            let start = span.start.min(text.len());
+            let line_no = text[..start].matches('\n').count() + 1;
+            let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+            let col = text[line_start..start].chars().count() + 1;
+            let line = text[line_start..].lines().next().unwrap_or("");
+            format!("not valid TOML at line {line_no}, column {col}: {reason}\n  {line_no} | {line}\n  {}^", " ".repeat(line_no.to_string().len() + 3 + col.saturating_sub(1)))
+        }
+        None => format!("not valid TOML: {reason}"),
+    }
+}
+
 /// Parses scenario text (from `origin`, for messages) and applies `key=value` overrides.
 pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<ScenarioFile> {
     let perr = |message: String| Error::Parse {
         path: origin.to_path_buf(),
         message,
     };
-    let mut value: toml::Value =
-        toml::from_str(text).map_err(|e| perr(format!("not valid TOML: {}", e.message())))?;
+    // Old Mac line endings (CR alone) would leave the parser without a line to point at.
+    let text: std::borrow::Cow<str> = if text.contains('\r') && !text.contains('\n') {
+        text.replace('\r', "\n").into()
+    } else {
+        text.into()
+    };
+    let mut value: toml::Value = toml::from_str(&text).map_err(|e| perr(toml_error(&text, &e)))?;
     for ov in overrides {
         apply_override(&mut value, ov).map_err(perr)?;
     }

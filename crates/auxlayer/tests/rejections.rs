@@ -743,3 +743,32 @@ fn bounded_random_parameters() {
     let m = reject(&["attack={kind=\"bounded-random\", bound=-1.0, period=0.5}"]);
     assert_eq!(m, "`attack.bound` = -1: expected a number >= 0");
 }
+
+/// Issue 10, item 8: a TOML syntax error says where (line, column) and shows the line;
+/// a file with CR-only line endings still gets a reason and a position.
+#[test]
+fn toml_syntax_errors_name_line_column_and_text() {
+    let dir = std::env::temp_dir().join(format!("auxlayer-syntax-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"x\"\nt_end = 1.0\n[physical\nedges = [[1,2]]\n",
+    )
+    .unwrap();
+    let msg = auxlayer::Scenario::from_path(&bad, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("line 3, column 10"), "{msg}");
+    assert!(msg.contains("3 | [physical"), "{msg}");
+    let cr = dir.join("cr.toml");
+    std::fs::write(&cr, "name = \"x\"\rt_end = [1.0\r").unwrap();
+    let msg = auxlayer::Scenario::from_path(&cr, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("line 3, column 1") && msg.contains("expected"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
