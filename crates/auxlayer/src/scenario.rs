@@ -2113,11 +2113,53 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
         text.into()
     };
     let mut value: toml::Value = toml::from_str(&text).map_err(|e| perr(toml_error(&text, &e)))?;
+    // Overrides that change a section's `kind`: an error in that section says so, since
+    // the keys written for the old kind may no longer apply.
+    let mut kind_notes: Vec<(String, String)> = Vec::new();
     for ov in overrides {
+        let before = value.clone();
         apply_override(&mut value, ov).map_err(perr)?;
+        if let Some((key, _)) = ov.split_once('=') {
+            let section = key.trim().strip_suffix(".kind").unwrap_or(key.trim());
+            let kind_of = |v: &toml::Value| {
+                v.get(section)
+                    .and_then(|t| t.get("kind"))
+                    .and_then(|k| k.as_str())
+                    .map(str::to_string)
+            };
+            if let (Some(old), Some(new)) = (kind_of(&before), kind_of(&value)) {
+                if old != new {
+                    let keys: Vec<String> = value
+                        .get(section)
+                        .and_then(|t| t.as_table())
+                        .map(|t| t.keys().filter(|k| *k != "kind").cloned().collect())
+                        .unwrap_or_default();
+                    kind_notes.push((
+                        section.to_string(),
+                        format!(
+                            " (note: --set {} changed {section}.kind from \"{old}\" to \"{new}\"; the section still holds the keys written for \"{old}\": {}; give the section whole, e.g. --set '{section}={{kind=\"{new}\", ...}}')",
+                            key.trim(),
+                            if keys.is_empty() { "none".to_string() } else { keys.join(", ") }
+                        ),
+                    ));
+                }
+            }
+        }
     }
+    let with_note = |message: String| {
+        let mut message = message;
+        for (section, note) in &kind_notes {
+            if message.contains(&format!("{section}."))
+                || message.contains(&format!("[{section}]"))
+                || message.contains(&format!("`{section}`"))
+            {
+                message.push_str(note);
+            }
+        }
+        message
+    };
     if let Some(message) = missing_keys(&value) {
-        return Err(perr(message));
+        return Err(perr(with_note(message)));
     }
     let de = value;
     serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
@@ -2149,9 +2191,9 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
             .map(|k| format!(" (set on the command line with --set {k}=...)"))
             .unwrap_or_default();
         if path == "." || path.is_empty() {
-            perr(format!("{message}{from_set}"))
+            perr(with_note(format!("{message}{from_set}")))
         } else {
-            perr(format!("`{path}`: {message}{from_set}"))
+            perr(with_note(format!("`{path}`: {message}{from_set}")))
         }
     })
 }

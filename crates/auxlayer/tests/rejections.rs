@@ -772,3 +772,19 @@ fn toml_syntax_errors_name_line_column_and_text() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 10, item 10: an override that changes a section's kind says so, and which keys
+/// of the old kind the section still holds.
+#[test]
+fn kind_changed_by_an_override_is_named_in_the_error() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper-simulation.toml");
+    let msg = auxlayer::Scenario::from_path(&path, &["trigger.kind=\"static\"".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("changed trigger.kind from \"dynamic\" to \"static\"")
+            && msg.contains("mu, omega, sigma1, sigma2"),
+        "{msg}"
+    );
+}
