@@ -281,6 +281,8 @@ fn agent_events(sc: &Scenario, run: &Run, layer: Layer) -> LayerEvents {
     LayerEvents {
         count: total as usize,
         min_interval: min.is_finite().then_some(min),
+        // Over all agents' sends: N t_final / count (it counts the time after each agent's
+        // last send as well, so it is at most a little high).
         mean_interval: (total > 0).then(|| span * counts.len() as f64 / total as f64),
         max_interval: None,
         respects_miet,

@@ -142,8 +142,8 @@ impl<'a> System<'a> {
     pub fn new(sc: &'a Scenario) -> Self {
         let law = sc.law();
         let n = law.n();
-        let pair = sc.attack.affine().is_none() && law.h == law.a;
         let affine = sc.attack.affine();
+        let pair = affine.is_none() && law.h == law.a;
         let (a_folded, c_attack) = match &affine {
             Some((m, c)) => (law.a.add(m), c.clone()),
             None => (law.a.clone(), vec![0.0; n]),

@@ -994,11 +994,8 @@ impl<'a> Simulator<'a> {
             let (i, li) = (c % n, c / n);
             let l = self.layout;
             let idx = [i, l.n + i, l.eta().start + i, l.nu().start + i];
-            let dense: Vec<f64> = idx
-                .iter()
-                .map(|&k| self.st.dense_component(theta, k))
-                .collect();
-            let herm: Vec<f64> = idx.iter().map(|&k| hermite(&self.st, &self.y, k)).collect();
+            let dense = idx.map(|k| self.st.dense_component(theta, k));
+            let herm = idx.map(|k| hermite(&self.st, &self.y, k));
             let last = [self.last_send[0][i], self.last_send[1][i]];
             let m = |v: &[f64]| crate::trigger::Measures {
                 t: t_ev,
