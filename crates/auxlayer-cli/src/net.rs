@@ -155,7 +155,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         let s = &outcome.summary;
         for layer in ["physical", "auxiliary"] {
             let l = &s["network"][layer];
-            eprintln!(
+            println!(
                 "  network {layer}: sent {}, delivered {}, lost {}, rejected {}, latency p50 {:.0} us, p99 {:.0} us",
                 l["sent"], l["delivered"], l["lost"],
                 l["rejected"]["forged"].as_u64().unwrap_or(0)
@@ -167,14 +167,14 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             );
         }
         let d = &s["prediction"]["differences"];
-        eprintln!(
+        println!(
             "  against the simulator: events {:+} / {:+}, x_avg {:+.4}; against the tick-checked prediction: events {:+} / {:+}, x_avg {:+.4}",
             d["simulator"]["events_physical"], d["simulator"]["events_auxiliary"],
             d["simulator"]["x_avg"].as_f64().unwrap_or(0.0),
             d["ticks"]["events_physical"], d["ticks"]["events_auxiliary"],
             d["ticks"]["x_avg"].as_f64().unwrap_or(0.0),
         );
-        eprintln!(
+        println!(
             "  wall time {:.2} s (start-up {:.2} s)",
             outcome.wall_s, outcome.startup_s
         );

@@ -1276,8 +1276,8 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
 
 /// Prints Table I and the claims.
 pub fn print_overview(res: &Results) {
-    eprintln!("Table I (smallest inter-event time, Euler dt = 1e-5):");
-    eprintln!(
+    println!("Table I (smallest inter-event time, Euler dt = 1e-5):");
+    println!(
         "  {:<10} {:>5} {:>9} {:>9} {:>9}",
         "layer", "beta", "paper", "ours", "rel"
     );
@@ -1288,7 +1288,7 @@ pub fn print_overview(res: &Results) {
         };
         for (k, name) in NAMES[1..].iter().enumerate() {
             let m = layer_events(&euler(res, name).summary, layer).min_interval;
-            eprintln!(
+            println!(
                 "  {:<10} {:>5} {:>9.5} {:>9} {:>9}",
                 layer.name(),
                 BETAS[k],
@@ -1299,7 +1299,7 @@ pub fn print_overview(res: &Results) {
         }
     }
     for c in claims(res) {
-        eprintln!(
+        println!(
             "  [{}] {}: {}",
             if c.holds { " ok " } else { "FAIL" },
             c.claim,

@@ -477,7 +477,7 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
         res.sim_seconds,
         rayon::current_num_threads()
     );
-    eprintln!("{}", report::verdict(&res, &tables.claims));
+    println!("{}", report::verdict(&res, &tables.claims));
     Ok(if failed.is_empty() {
         ExitCode::SUCCESS
     } else {

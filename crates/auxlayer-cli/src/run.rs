@@ -18,9 +18,11 @@ impl Progress {
     pub fn new(t_end: f64, label: &str) -> Self {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{prefix} [{bar:40}] t = {msg} s ({elapsed})")
-                .expect("valid template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{prefix} [{bar:40}] t = {msg} s ({elapsed}, about {eta} left)",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
         );
         bar.set_prefix(label.to_string());
         bar.set_message(format!("0 / {t_end}"));
@@ -41,43 +43,44 @@ impl Observer for RunProgress<'_> {
     }
 }
 
-/// Prints the key numbers of a summary for a person.
+/// Prints the key numbers of a summary for a person (on stdout: results go to stdout,
+/// progress, notes, warnings and the list of written files to stderr).
 pub fn print_summary(s: &Summary) {
     let ev = |e: &auxlayer::metrics::LayerEvents| match e.min_interval {
         Some(m) => format!("{} events, smallest interval {m:.4e} s", e.count),
         None => format!("{} events", e.count),
     };
-    eprintln!(
+    println!(
         "{} (beta = {}, trigger {}, {}): {}",
         s.name, s.beta, s.trigger, s.method, s.diagnosis
     );
-    eprintln!("  physical:  {}", ev(&s.events.physical));
-    eprintln!("  auxiliary: {}", ev(&s.events.auxiliary));
+    println!("  physical:  {}", ev(&s.events.physical));
+    println!("  auxiliary: {}", ev(&s.events.auxiliary));
     let tail = s
         .final_state
         .max_abs_error_last_tenth
         .map_or("n/a (the run stopped before it)".to_string(), |v| {
             format!("{v:.6}")
         });
-    eprintln!(
+    println!(
         "  final x_avg = {:.6}, x0 - x_avg = {:.6}, max |x_i - x0| over the last tenth = {tail}",
         s.final_state.x_avg, s.final_state.leader_minus_avg
     );
     if let (Some(bx), Some(bz)) = (s.bounds.miet_physical, s.bounds.miet_auxiliary) {
         match (s.trigger.as_str(), s.bounds.miet_static_direct) {
-            ("periodic", _) => eprintln!("  inter-event time: the period, {bx:.4e} s"),
-            ("static", Some(direct)) => eprintln!(
+            ("periodic", _) => println!("  inter-event time: the period, {bx:.4e} s"),
+            ("static", Some(direct)) => println!(
                 "  MIET bounds (with observed M_x = {:.4}, M_z = {:.4}): direct {direct:.4e} s (sound); the appendix's formula gives {bx:.4e} s (not sound in general)",
                 s.bounds.observed_max_dx, s.bounds.observed_max_dz
             ),
-            _ => eprintln!(
+            _ => println!(
                 "  MIET bounds (Theorem 2, with observed M_x = {:.4}, M_z = {:.4}): physical {bx:.4e} s, auxiliary {bz:.4e} s",
                 s.bounds.observed_max_dx, s.bounds.observed_max_dz
             ),
         }
     }
     for c in &s.conditions {
-        eprintln!(
+        println!(
             "  [{}] {}: {}",
             if c.holds { " ok " } else { "FAIL" },
             c.name,
@@ -143,6 +146,49 @@ pub fn interrupt_on_ctrl_c() {
     });
 }
 
+/// The cost of one Euler step per agent or edge, nanoseconds: a low and a high figure
+/// (measured here from 2.7 ns on the paper's 5 agents to 14-16 ns on rings and
+/// geometric graphs of 10^5 agents, `BENCHMARKS.md`); used only for the rough estimate
+/// below.
+const NS_PER_UNIT: (f64, f64) = (3.0, 20.0);
+
+/// A note on the work of a long Euler run, printed before it starts: its steps, its
+/// size, and a rough range of its duration, with the keys that bound it. `None` for a
+/// run expected under ten seconds (and for adaptive runs, whose steps are not known in
+/// advance: their progress bar shows the time left).
+pub fn work_note(sc: &Scenario) -> Option<String> {
+    let auxlayer::sim::Method::Euler { dt } = sc.solver.method else {
+        return None;
+    };
+    let steps = sc.t_end / dt;
+    let units = (sc.agents() + sc.graph.edges().len()) as f64;
+    let (lo, hi) = (
+        steps * units * NS_PER_UNIT.0 * 1e-9,
+        steps * units * NS_PER_UNIT.1 * 1e-9,
+    );
+    (lo >= 10.0).then(|| {
+        format!(
+            "note: {steps:.3e} Euler steps (t_end / solver.dt) over {} agents and {} edges: roughly {} to {} here; solver.max_wall_s = {} s bounds it, Ctrl-C stops it and writes what was simulated",
+            sc.agents(),
+            sc.graph.edges().len(),
+            duration(lo),
+            duration(hi),
+            sc.solver.max_wall_s
+        )
+    })
+}
+
+/// `s` seconds as text in the largest fitting unit.
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 /// Runs `auxlayer run`.
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
@@ -159,6 +205,9 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             "note: trajectory.csv will take about {:.1} GB; [output] agents and record_dt reduce it",
             estimate as f64 / 1e9
         );
+    }
+    if let Some(note) = work_note(&sc) {
+        eprintln!("{note}");
     }
     interrupt_on_ctrl_c();
     let progress = Progress::new(sc.t_end, &sc.name);
@@ -191,7 +240,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     } else {
         print_summary(&summary);
         if let Some(c) = crate::figures::bound_caveat(&summary) {
-            eprintln!("  {c}");
+            println!("  {c}");
         }
         for f in &files {
             eprintln!("  wrote {}", f.display());

@@ -35,9 +35,9 @@ const EXPERIMENT: [&str; 3] = [
 const EXPERIMENT_FIGURES: [&str; 2] = ["plane", "angles"];
 
 /// Runs `reproduce` once into a fresh folder under the target directory; returns the
-/// folder and what the command wrote on stderr.
-fn reproduced() -> &'static (PathBuf, String) {
-    static OUT: OnceLock<(PathBuf, String)> = OnceLock::new();
+/// folder, what the command wrote on stderr and what it wrote on stdout.
+fn reproduced() -> &'static (PathBuf, String, String) {
+    static OUT: OnceLock<(PathBuf, String, String)> = OnceLock::new();
     OUT.get_or_init(|| {
         let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-test");
         let _ = std::fs::remove_dir_all(&dir);
@@ -52,7 +52,8 @@ fn reproduced() -> &'static (PathBuf, String) {
             stderr.contains("reproduce took"),
             "no total time printed: {stderr}"
         );
-        (dir, stderr)
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        (dir, stderr, stdout)
     })
 }
 
@@ -606,8 +607,17 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
 
 #[test]
 fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
-    let stderr = &reproduced().1;
-    let last = stderr.lines().last().unwrap_or_default();
+    let (_, stderr, stdout) = reproduced();
+    // Results go to stdout, progress and the list of written files to stderr.
+    assert!(
+        stdout.starts_with("Table I (smallest inter-event time"),
+        "{stdout}"
+    );
+    assert!(
+        !stderr.contains("Table I") && !stderr.contains("verdict:"),
+        "{stderr}"
+    );
+    let last = stdout.lines().last().unwrap_or_default();
     assert!(
         last.starts_with("verdict: 11 of 12 claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
@@ -628,7 +638,7 @@ fn folders(dir: &Path) -> usize {
 
 #[test]
 fn closing_line_counts_the_experiment_folders_right() {
-    let (out, stderr) = reproduced();
+    let (out, stderr, _) = reproduced();
     let line = stderr
         .lines()
         .find(|l| l.starts_with("wrote "))

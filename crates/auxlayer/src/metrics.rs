@@ -85,8 +85,12 @@ pub struct BoundsSummary {
     pub g1: Option<f64>,
     /// Consensus ellipse semi-axis for `||z||`.
     pub g2: Option<f64>,
-    /// The attack bound used for them (given, or the observed maximum).
+    /// The bound on `||d||` that `g1`, `g2` and the conditions use: the trigger's
+    /// `attack_bound` when the scenario gives one, else the largest `||d||` observed.
     pub attack_bound: Option<f64>,
+    /// Where `attack_bound` comes from: `"given"` (the scenario) or `"observed"` (the
+    /// largest `||d(t)||` of this run).
+    pub attack_bound_source: Option<&'static str>,
 }
 
 /// The attack along the run.
@@ -359,6 +363,12 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
             g1: ellipse.map(|e| e.0),
             g2: ellipse.map(|e| e.1),
             attack_bound: theory::effective_attack_bound(sc, Some(obs.max_d_norm)),
+            attack_bound_source: theory::effective_attack_bound(sc, Some(obs.max_d_norm)).map(
+                |_| match theory::effective_attack_bound(sc, None) {
+                    Some(_) => "given",
+                    None => "observed",
+                },
+            ),
         },
         conditions: theory::conditions(sc, Some(obs.max_d_norm)),
         attack: AttackSummary {

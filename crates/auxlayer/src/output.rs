@@ -61,16 +61,61 @@ pub fn trajectory_columns(sc: &Scenario, run: &Run) -> (Vec<String>, Vec<usize>)
     (h, keep)
 }
 
+/// How times are written: on the Euler grid, `k * dt` with the decimals of `dt` (so
+/// `0.01143`, not `0.011430000000000001`); otherwise (or off the grid, at a breakpoint
+/// the Euler step was cut at) the shortest text that reads back as the same number.
+#[derive(Debug, Clone, Copy)]
+pub struct TimeText {
+    /// The Euler step and its number of decimals.
+    grid: Option<(f64, usize)>,
+}
+
+impl TimeText {
+    /// The time format of a scenario's runs.
+    pub fn of(sc: &Scenario) -> TimeText {
+        let grid = match sc.solver.method {
+            crate::sim::Method::Euler { dt } => decimals(dt).map(|d| (dt, d)),
+            crate::sim::Method::Adaptive { .. } => None,
+        };
+        TimeText { grid }
+    }
+
+    /// `t` as text.
+    pub fn format(&self, t: f64) -> String {
+        if let Some((dt, d)) = self.grid {
+            let k = (t / dt).round();
+            if (t - k * dt).abs() <= 1e-6 * dt {
+                let s = format!("{t:.d$}");
+                return if s.contains('.') {
+                    s.trim_end_matches('0').trim_end_matches('.').to_string()
+                } else {
+                    s
+                };
+            }
+        }
+        format!("{t}")
+    }
+}
+
+/// The number of decimals of `dt`'s shortest decimal text (`1e-5` -> 5, `0.0025` -> 4),
+/// or `None` when it has more than 15 (no grid worth rounding to).
+fn decimals(dt: f64) -> Option<usize> {
+    let s = format!("{dt}");
+    let d = s.split_once('.').map_or(0, |(_, frac)| frac.len());
+    (d <= 15 && !s.contains('e')).then_some(d)
+}
+
 /// Writes `trajectory.csv`.
 pub fn write_trajectory(path: &Path, sc: &Scenario, run: &Run) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(csv_err(path))?;
     let (header, keep) = trajectory_columns(sc, run);
     w.write_record(&header).map_err(csv_err(path))?;
     let tr = &run.trajectory;
+    let time = TimeText::of(sc);
     let mut row = Vec::new();
     for ((t, y), d) in tr.t.iter().zip(&tr.y).zip(&tr.d_norm) {
         row.clear();
-        row.push(format!("{t}"));
+        row.push(time.format(*t));
         row.extend(keep.iter().map(|&k| format!("{}", y[k])));
         row.push(format!("{d}"));
         w.write_record(&row).map_err(csv_err(path))?;
@@ -79,13 +124,14 @@ pub fn write_trajectory(path: &Path, sc: &Scenario, run: &Run) -> Result<()> {
 }
 
 /// Writes `events.csv` (`t, layer, agent`; `agent` is empty for a layer-wide sample).
-pub fn write_events(path: &Path, run: &Run) -> Result<()> {
+pub fn write_events(path: &Path, sc: &Scenario, run: &Run) -> Result<()> {
+    let time = TimeText::of(sc);
     let mut w = csv::Writer::from_path(path).map_err(csv_err(path))?;
     w.write_record(["t", "layer", "agent"])
         .map_err(csv_err(path))?;
     for e in &run.events {
         w.write_record([
-            format!("{}", e.t),
+            time.format(e.t),
             e.layer.name().to_string(),
             e.agent.map_or(String::new(), |a| a.to_string()),
         ])
@@ -115,7 +161,7 @@ pub fn write_run(dir: &Path, sc: &Scenario, run: &Run, summary: &Summary) -> Res
     write_trajectory(&tmp("trajectory.csv"), sc, run)?;
     files.push("trajectory.csv");
     if sc.output.events {
-        write_events(&tmp("events.csv"), run)?;
+        write_events(&tmp("events.csv"), sc, run)?;
         files.push("events.csv");
     }
     let json = serde_json::to_string_pretty(summary).expect("summary serializes");
@@ -142,4 +188,31 @@ pub fn write_run(dir: &Path, sc: &Scenario, run: &Run, summary: &Summary) -> Res
         out.push(fin);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_times_are_written_as_multiples_of_the_step() {
+        let on = TimeText {
+            grid: Some((1e-5, decimals(1e-5).unwrap())),
+        };
+        let t = 1143.0 * 1e-5;
+        assert_eq!(format!("{t}"), "0.011430000000000001");
+        assert_eq!(on.format(t), "0.01143");
+        assert_eq!(on.format(0.0), "0");
+        assert_eq!(on.format(20.0), "20");
+        assert_eq!(on.format(1_999_999.0 * 1e-5), "19.99999");
+        // Off the grid (a step cut at a breakpoint): the exact value.
+        assert_eq!(on.format(0.0114312345), "0.0114312345");
+        let quarter = TimeText {
+            grid: Some((0.0025, decimals(0.0025).unwrap())),
+        };
+        assert_eq!(quarter.format(7.0 * 0.0025), "0.0175");
+        assert_eq!(decimals(1e-20), None);
+        let adaptive = TimeText { grid: None };
+        assert_eq!(adaptive.format(t), "0.011430000000000001");
+    }
 }

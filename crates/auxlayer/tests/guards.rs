@@ -159,3 +159,43 @@ fn completed_runs_describe_themselves() {
     assert_eq!(run.termination.describe(), "completed");
     assert_eq!(run.t_final, 1.0);
 }
+
+/// `solver.max_steps` and `solver.max_wall_s` stop the adaptive step, the general Euler
+/// step and the fixed-size Euler loop alike (the last once ignored both: a run at
+/// `dt = 1e-8` went on for a minute past `max_wall_s = 2`).
+#[test]
+fn max_steps_and_max_wall_s_stop_every_loop() {
+    let loops = [
+        "solver.method=\"adaptive\"",
+        "solver={method=\"euler\", dt=1e-5, kernel=\"general\"}",
+        "solver={method=\"euler\", dt=1e-5, kernel=\"auto\"}",
+    ];
+    for method in loops {
+        let run = simulate(&paper(&[method, "solver.max_steps=1000"]));
+        match run.termination {
+            Termination::TooManySteps { t, limit } => {
+                assert_eq!(limit, 1000, "{method}");
+                assert_eq!(run.stats.steps, 1000, "{method}");
+                assert_eq!(run.t_final, t, "{method}");
+                assert!(t > 0.0 && t < 20.0, "{method}: {t}");
+                if method.contains("euler") {
+                    assert!((t - 1000.0 * 1e-5).abs() < 1e-12, "{method}: {t}");
+                }
+            }
+            ref other => panic!("{method}: expected TooManySteps, got {other:?}"),
+        }
+        let d = run.termination.describe();
+        assert!(d.contains("solver.max_steps = 1000"), "{d}");
+
+        // The clock is read every 1024 steps: a limit of a nanosecond stops at the first.
+        let run = simulate(&paper(&[method, "solver.max_wall_s=1e-9"]));
+        match run.termination {
+            Termination::WallTime { t, .. } => {
+                assert_eq!(run.stats.steps, 1024, "{method}");
+                assert_eq!(run.t_final, t, "{method}");
+            }
+            ref other => panic!("{method}: expected WallTime, got {other:?}"),
+        }
+        assert!(run.termination.describe().contains("solver.max_wall_s"));
+    }
+}

@@ -1341,6 +1341,10 @@ impl Simulator<'_> {
         let mut min_int = self.observed.min_internal;
         let (mut to_record, mut to_progress) = (record_every, progress_every);
         for s in 0..steps {
+            // The same guards as the general step: max_steps, Ctrl-C, max_wall_s.
+            if !self.within_limits() {
+                break;
+            }
             let t = s as f64 * dt;
             let last = s + 1 == steps;
             let t_next = if last {
