@@ -429,6 +429,29 @@ mod tests {
     use super::*;
     use crate::{AgentId, Layer, Source};
 
+    #[test]
+    fn residual_is_g_relative_to_the_threshold() {
+        let c = Check {
+            g: -0.5,
+            threshold: 2.0,
+        };
+        assert_eq!(c.residual(), 0.25);
+        let c = Check {
+            g: 3.0,
+            threshold: -4.0,
+        };
+        assert_eq!(c.residual(), 0.75);
+        // A zero threshold does not divide by zero.
+        let c = Check {
+            g: 1e-300,
+            threshold: 0.0,
+        };
+        assert!(c.residual().is_finite() && c.residual() > 1.0);
+        // Firing has the relative slack SIMULTANEOUS, and no more.
+        let at = |g: f64| Check { g, threshold: 2.0 }.fires();
+        assert!(at(0.0) && at(-SIMULTANEOUS * 2.0) && !at(-SIMULTANEOUS * 2.0 * 1.5));
+    }
+
     fn dynamic(scope: Scope) -> Dynamic {
         Dynamic {
             alpha_x: 0.1,
