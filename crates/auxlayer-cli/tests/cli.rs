@@ -1,0 +1,217 @@
+//! The command line as a user meets it: results on stdout, progress, notes, the list of
+//! written files and errors (each starting with `error:`) on stderr, for every command;
+//! the exit statuses of the README (0, 1, 2, 3); Euler times written as `k * dt`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
+
+fn paper() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-simulation.toml")
+}
+
+fn auxlayer(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run the binary")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn run_prints_its_results_on_stdout_and_the_files_it_wrote_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "t_end=2.0",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stdout.starts_with("paper-simulation (beta = 1"), "{stdout}");
+    assert!(stdout.contains("  physical:  ") && stdout.contains("[ ok ] Lemma 1"));
+    assert!(!stdout.contains("wrote"), "{stdout}");
+    assert!(stderr.contains(&format!("wrote {}", out.join("summary.json").display())));
+    assert!(!stderr.contains("physical:"), "{stderr}");
+}
+
+#[test]
+fn run_json_prints_only_json_on_stdout_and_says_where_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("json");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "t_end=2.0",
+        "--json",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("stdout is JSON alone");
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["events"], file["events"]);
+    assert_eq!(v["bounds"]["attack_bound_source"], "observed");
+    assert_eq!(
+        text(&o.stderr).trim_end(),
+        format!("wrote 4 files to {}", out.display())
+    );
+}
+
+#[test]
+fn check_prints_its_report_on_stdout() {
+    let o = auxlayer(&["check", paper().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    assert!(stdout.contains("Lemma 1"), "{stdout}");
+    let o = auxlayer(&["check", paper().to_str().unwrap(), "--json"]);
+    serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("check --json is JSON");
+}
+
+#[test]
+fn errors_start_with_error_and_exit_1_on_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\nt_end = -1.0\n").unwrap();
+    let out = dir.path().join("never");
+    let bad_s = bad.to_str().unwrap();
+    let out_s = out.to_str().unwrap();
+    let paper = paper();
+    let mut cases = vec![
+        vec!["run", bad_s, "--out", out_s],
+        vec!["check", bad_s],
+        vec![
+            "run",
+            paper.to_str().unwrap(),
+            "--set",
+            "t_end=oops",
+            "--out",
+            out_s,
+        ],
+    ];
+    if cfg!(feature = "net") {
+        cases.push(vec!["net", bad_s, "--out", out_s]);
+    }
+    for args in cases {
+        let o = auxlayer(&args);
+        let stderr = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+        assert!(o.stdout.is_empty(), "{args:?}: {}", text(&o.stdout));
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    assert!(!out.exists(), "a failed run wrote nothing");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        vec!["run"],
+        vec!["no-such-command"],
+        vec!["run", "x.toml", "--no-such-flag"],
+    ] {
+        let o = auxlayer(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).starts_with("error: "), "{args:?}");
+    }
+}
+
+#[test]
+fn a_run_stopped_by_a_guard_exits_3_with_the_diagnosis_and_writes_its_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stopped");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "solver.max_steps=100",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("error: the run stopped early: more than solver.max_steps = 100"),
+        "{stderr}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["termination"]["kind"], "too-many-steps");
+}
+
+#[test]
+fn euler_event_times_are_multiples_of_the_step_without_rounding_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("euler");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "solver={method=\"euler\", dt=1e-5}",
+        "--set",
+        "t_end=0.5",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let times: Vec<&str> = events
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert!(times.len() > 10, "{events}");
+    for t in &times {
+        let decimals = t.split_once('.').map_or(0, |(_, f)| f.len());
+        assert!(decimals <= 5, "{t} has more decimals than dt = 1e-5");
+        let k = t.parse::<f64>().unwrap() / 1e-5;
+        assert!((k - k.round()).abs() < 1e-6, "{t} is not k * dt");
+    }
+    let trajectory = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    for line in trajectory.lines().skip(1) {
+        let t = line.split(',').next().unwrap();
+        assert!(t.split_once('.').map_or(0, |(_, f)| f.len()) <= 5, "{t}");
+    }
+}
+
+#[test]
+fn a_long_euler_run_is_announced_with_its_work_and_bounded_by_max_wall_s() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("long");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "solver={method=\"euler\", dt=1e-8, max_wall_s=0.5}",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.starts_with(
+            "note: 2.000e9 Euler steps (t_end / solver.dt) over 5 agents and 5 edges: roughly"
+        ),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("solver.max_wall_s = 0.5 s bounds it"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("error: the run stopped early"), "{stderr}");
+}
