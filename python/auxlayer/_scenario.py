@@ -257,16 +257,18 @@ class Result:
     @property
     def events(self) -> "pandas.DataFrame":
         """The transmissions after ``t = 0``: columns ``t``, ``layer``
-        (``"physical"``/``"auxiliary"``) and ``agent`` (1-based; 0 for a layer-wide
-        rule)."""
+        (``"physical"``/``"auxiliary"``) and ``agent`` (1-based, pandas' nullable
+        ``Int64``: ``<NA>`` for a layer-wide rule's sample, as ``events.csv`` leaves it
+        empty and ``pandas.read_csv(..., dtype={"agent": "Int64"})`` reads it)."""
         if self._events is None:
             import pandas as pd
 
+            agents = np.asarray(self._native.event_agents(), dtype=np.int64)
             self._events = pd.DataFrame(
                 {
                     "t": np.frombuffer(self._native.event_times(), dtype=np.float64),
                     "layer": pd.Categorical(self._native.event_layers(), categories=["physical", "auxiliary"]),
-                    "agent": np.asarray(self._native.event_agents(), dtype=np.int64),
+                    "agent": pd.arrays.IntegerArray(agents, mask=agents == 0),
                 }
             )
         return self._events

@@ -7,10 +7,22 @@ import json
 import pickle
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import auxlayer
 from conftest import PAPER, SCENARIOS, run_cli, sets, without_times
+
+def grid_decimals(overrides):
+    """The decimals of an Euler run's step (its times are written as ``k * dt`` with
+    them), or None."""
+    from decimal import Decimal
+
+    if 'solver.method="euler"' not in overrides:
+        return None
+    dt = next(o.split("=", 1)[1] for o in overrides if o.startswith("solver.dt="))
+    return -Decimal(repr(float(dt))).as_tuple().exponent
+
 
 def read_csv(path):
     """Header and rows as text (float() of the text is exact, whatever the pandas)."""
@@ -38,16 +50,26 @@ def test_results_equal_the_cli_summary_trajectory_and_events(cli, tmp_path, path
     assert without_times(res.summary) == without_times(json.loads(p.stdout))
 
     # trajectory.csv is written with shortest round-trip floats: equal to the bit.
+    # Euler times are written as k * dt with the decimals of dt, the rest to the bit.
+    grid = grid_decimals(overrides)
+    on_grid = (lambda t: np.round(t, grid)) if grid is not None else (lambda t: t)
     header, rows = read_csv(out / "trajectory.csv")
     assert header == res.columns == list(res.trajectory.columns)
-    np.testing.assert_array_equal(np.array(rows, dtype=float), res.trajectory.to_numpy())
+    written = np.array(rows, dtype=float)
+    np.testing.assert_array_equal(written[:, 1:], res.trajectory.to_numpy()[:, 1:])
+    np.testing.assert_array_equal(written[:, 0], on_grid(res.trajectory["t"].to_numpy()))
+    if grid is not None:
+        assert max(len(r[0].partition(".")[2]) for r in rows) <= grid
 
     header, rows = read_csv(out / "events.csv")
     assert header == ["t", "layer", "agent"]
-    np.testing.assert_array_equal([float(r[0]) for r in rows], res.events["t"].to_numpy())
+    np.testing.assert_array_equal([float(r[0]) for r in rows], on_grid(res.events["t"].to_numpy()))
     assert [r[1] for r in rows] == list(res.events["layer"])
-    # events.csv leaves the agent empty for a layer-wide sample; the DataFrame has 0.
-    assert [int(r[2]) if r[2] else 0 for r in rows] == list(res.events["agent"])
+    # events.csv leaves the agent empty for a layer-wide sample; the DataFrame has <NA>.
+    assert [int(r[2]) if r[2] else None for r in rows] == [
+        None if pd.isna(a) else int(a) for a in res.events["agent"]
+    ]
+    assert str(res.events["agent"].dtype) == "Int64"
 
 
 def test_with_overrides_equals_the_same_keys_given_at_load():

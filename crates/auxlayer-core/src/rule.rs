@@ -430,6 +430,57 @@ mod tests {
     use crate::{AgentId, Layer, Source};
 
     #[test]
+    fn a_sender_counts_its_sends_and_remembers_the_last() {
+        let from = Source::Agent(AgentId::from_index(2));
+        let mut s = Sender::new(Layer::Auxiliary, from, 0.5, &[1.0, 2.0]);
+        assert_eq!((s.seq(), s.last_t(), s.sent()), (0, 0.5, &[1.0, 2.0][..]));
+        let first = s.initial_sample();
+        assert_eq!(
+            (first.seq, first.t, first.layer),
+            (0, 0.5, Layer::Auxiliary)
+        );
+        assert_eq!(s.error2(&[2.0, 4.0]), 5.0);
+        let sample = s.send(1.25, &[3.0, -1.0]);
+        assert_eq!((sample.seq, sample.t, sample.from), (1, 1.25, from));
+        assert_eq!(sample.values, [3.0, -1.0]);
+        s.send(2.0, &[0.0, 0.0]);
+        assert_eq!((s.seq(), s.last_t(), s.sent()), (2, 2.0, &[0.0, 0.0][..]));
+    }
+
+    #[test]
+    fn rule_kind_answers_as_the_rule_it_holds() {
+        let st = Static {
+            wx: 1.0,
+            wz: 2.0,
+            ax: 0.1,
+            az: 0.2,
+            kappa: 0.5,
+            omega: 1.0,
+        };
+        let kinds = [
+            (RuleKind::Continuous(Continuous), "continuous", false, false),
+            (
+                RuleKind::Periodic(Periodic { h: 0.1 }),
+                "periodic",
+                false,
+                false,
+            ),
+            (RuleKind::Static(st), "static", false, true),
+            (
+                RuleKind::Dynamic(dynamic(Scope::Layer)),
+                "dynamic",
+                true,
+                false,
+            ),
+        ];
+        for (k, name, internal, levels) in kinds {
+            assert_eq!(k.name(), name);
+            assert_eq!(k.has_internal(), internal, "{name}");
+            assert_eq!(k.needs_levels(), levels, "{name}");
+        }
+    }
+
+    #[test]
     fn residual_is_g_relative_to_the_threshold() {
         let c = Check {
             g: -0.5,
