@@ -37,7 +37,9 @@ def test_events_dataframe():
     res = auxlayer.Scenario.from_file(PAPER).run()
     ev = res.events
     assert list(ev.columns) == ["t", "layer", "agent"]
-    assert ev["t"].dtype == np.float64 and ev["agent"].dtype == np.int64
+    assert ev["t"].dtype == np.float64 and str(ev["agent"].dtype) == "Int64"
+    # The paper's rule is layer-wide: no agent (as events.csv leaves the field empty).
+    assert ev["agent"].isna().all()
     counts = ev["layer"].value_counts()
     assert counts["physical"] == res.summary["events"]["physical"]["count"]
     assert counts["auxiliary"] == res.summary["events"]["auxiliary"]["count"]
@@ -45,6 +47,13 @@ def test_events_dataframe():
     np.testing.assert_array_equal(res.arrays()["event_t"], ev["t"].to_numpy())
     per_layer = ev[ev["layer"] == "physical"]["t"].to_numpy()
     assert np.isclose(np.diff(np.concatenate([[0.0], per_layer])).min(), res.summary["events"]["physical"]["min_interval"])
+
+
+def test_per_agent_events_name_their_agent():
+    res = auxlayer.Scenario.from_file(PAPER, ['trigger.kind="distributed"', "t_end=2.0"]).run()
+    agents = res.events["agent"]
+    assert str(agents.dtype) == "Int64" and not agents.isna().any()
+    assert set(agents.astype(int)) <= set(range(1, 6)) and len(set(agents.astype(int))) > 1
 
 
 def test_robot_scenario_has_positions():
