@@ -1,0 +1,137 @@
+//! The theorems' conditions and the consensus ellipse, computed here by hand from the
+//! paper's formulas (with the design quantities `lmin(Q_x)`, `lmin(Q_z)`, `||P_x||`
+//! that `design.rs`'s tests check against the paper) and compared with `theory.rs`:
+//! Theorem 1's constraints at a gain where `c1 beta` and `c1 + beta` differ, the static
+//! trigger's ellipse (derived from [lyap_deriF] with [event2]), and the layer constants
+//! of the per-agent split when `eps` is given.
+
+mod common;
+
+use auxlayer::theory::{conditions, ellipse};
+use common::*;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * b.abs().max(1.0)
+}
+
+fn detail(sc: &auxlayer::Scenario, name: &str) -> (bool, String) {
+    let c = conditions(sc, None)
+        .into_iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no condition {name:?}"));
+    (c.holds, c.detail)
+}
+
+#[test]
+fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
+    let sc = paper(&["auxiliary.beta=2.5"]);
+    let d = &sc.design;
+    assert!((d.lmin_qx - 0.309004).abs() < 1e-6, "{}", d.lmin_qx);
+    // c3 + c1 beta = 0.1 + 0.04 * 2.5 = 0.2; c2 beta = 0.1.
+    let (holds, text) = detail(&sc, "c3 + c1*beta < lmin(Q_x)");
+    assert!(holds);
+    assert!(
+        text.starts_with("c3 + c1*beta = 0.200000 vs lmin(Q_x) = 0.309004"),
+        "{text}"
+    );
+    let (holds, text) = detail(&sc, "c2*beta < lmin(Q_z)");
+    assert!(holds);
+    assert!(
+        text.starts_with("c2*beta = 0.100000 vs lmin(Q_z) = 0.309004"),
+        "{text}"
+    );
+
+    // g_i^2 = (Omega + mu + ||P_x||^2 Dbar^2 / c3) / a_i, a_1 = lmin(Q_x) - c3 - c1 beta,
+    // a_2 = lmin(Q_z) - c2 beta; Omega = 1, mu = 0.27775 (the scenario), Dbar = 10.
+    let px2 = sc.norms.px * sc.norms.px;
+    let total = 1.0 + 0.27775 + px2 * 100.0 / 0.1;
+    let (a1, a2) = (d.lmin_qx - 0.2, d.lmin_qz - 0.1);
+    let (g1, g2) = ellipse(&sc, Some(10.0)).expect("the constraints hold");
+    assert!(
+        close(g1, (total / a1).sqrt()),
+        "{g1} vs {}",
+        (total / a1).sqrt()
+    );
+    assert!(
+        close(g2, (total / a2).sqrt()),
+        "{g2} vs {}",
+        (total / a2).sqrt()
+    );
+    // Past the constraint (c3 + c1 beta >= lmin(Q_x) at beta = 6): no ellipse.
+    let sc = paper(&["auxiliary.beta=6.0"]);
+    let (holds, text) = detail(&sc, "c3 + c1*beta < lmin(Q_x)");
+    assert!(
+        !holds && text.starts_with("c3 + c1*beta = 0.340000"),
+        "{text}"
+    );
+    assert_eq!(ellipse(&sc, Some(10.0)), None);
+}
+
+#[test]
+fn static_trigger_conditions_and_ellipse() {
+    let px2 = {
+        let sc = paper(&[]);
+        sc.norms.px * sc.norms.px
+    };
+    let (c3, dbar, kappa) = (0.1, 0.5, 0.25);
+    let term = px2 * dbar * dbar / c3;
+    let eps = 3.0 * term;
+    let trigger = format!(
+        "trigger={{kind=\"static\", c1=0.04, c2=0.04, c3={c3}, kappa={kappa}, eps={eps}, attack_bound={dbar}}}"
+    );
+    let sc = paper(&[&trigger]);
+    let (holds, text) = detail(&sc, "kappa in (0, 1)");
+    assert!(holds, "{text}");
+    let (holds, text) = detail(&sc, "eps > ||P_x||^2 Dbar^2 / c3");
+    assert!(holds, "{text}");
+    assert!(
+        text.contains(&format!("||P_x||^2 Dbar^2 / c3 = {term:.6}")),
+        "{text}"
+    );
+    // g_i^2 = (kappa eps + (1 - kappa) ||P_x||^2 Dbar^2 / c3) / ((1 - kappa) a_i).
+    let d = &sc.design;
+    let total = (kappa * eps + (1.0 - kappa) * term) / (1.0 - kappa);
+    let (a1, a2) = (d.lmin_qx - c3 - 0.04, d.lmin_qz - 0.04);
+    let (g1, g2) = ellipse(&sc, None).expect("the constraints hold");
+    assert!(
+        close(g1, (total / a1).sqrt()),
+        "{g1} vs {}",
+        (total / a1).sqrt()
+    );
+    assert!(
+        close(g2, (total / a2).sqrt()),
+        "{g2} vs {}",
+        (total / a2).sqrt()
+    );
+}
+
+#[test]
+fn per_agent_split_with_eps_uses_the_layer_s_constants() {
+    let px2 = {
+        let sc = paper(&[]);
+        sc.norms.px * sc.norms.px
+    };
+    let (c3, dbar, mu) = (0.1, 0.5, 0.2);
+    let term = px2 * dbar * dbar / c3;
+    let eps = term + 0.3; // each agent's Omega_i = eps - term = 0.3
+    let trigger = format!(
+        "trigger={{kind=\"distributed\", c1=0.04, c2=0.04, c3={c3}, sigma1=1.0, sigma2=1.0, eps={eps}, attack_bound={dbar}, mu={mu}, split=\"per-agent\"}}"
+    );
+    let sc = paper(&[&trigger]);
+    let n = 5.0;
+    let omega_i = eps - term;
+    // The layer's eps: the agents' conditions summed, eps + (N - 1) Omega_i.
+    let eps_layer = eps + (n - 1.0) * omega_i;
+    let (holds, text) = detail(&sc, "eps > ||P_x||^2 Dbar^2 / c3");
+    assert!(holds);
+    assert!(
+        text.starts_with(&format!("eps = {eps_layer:.6} vs")),
+        "{text}"
+    );
+    // g_i^2 = (N Omega_i + N mu + ||P_x||^2 Dbar^2 / c3) / a_i.
+    let d = &sc.design;
+    let total = n * omega_i + n * mu + term;
+    let (g1, g2) = ellipse(&sc, None).expect("the constraints hold");
+    assert!(close(g1, (total / (d.lmin_qx - 0.14)).sqrt()), "{g1}");
+    assert!(close(g2, (total / (d.lmin_qz - 0.04)).sqrt()), "{g2}");
+}
