@@ -5,18 +5,21 @@ use anyhow::{Context, Result};
 use auxlayer::metrics::{summarize, Summary};
 use auxlayer::sim::Observer;
 use auxlayer::{output, simulate_with, Scenario};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::process::ExitCode;
 
-/// A progress bar over simulated time (hidden when standard error is not a terminal).
+/// A progress bar over simulated time on stderr, shown once a run has taken a second
+/// (hidden when standard error is not a terminal).
 pub struct Progress {
     bar: ProgressBar,
+    started: std::time::Instant,
+    shown: std::cell::Cell<bool>,
 }
 
 impl Progress {
     /// A bar for a horizon of `t_end` seconds.
     pub fn new(t_end: f64, label: &str) -> Self {
-        let bar = ProgressBar::new(1000);
+        let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
         bar.set_style(
             ProgressStyle::with_template(
                 "{prefix} [{bar:40}] t = {msg} s ({elapsed}, about {eta} left)",
@@ -26,7 +29,11 @@ impl Progress {
         );
         bar.set_prefix(label.to_string());
         bar.set_message(format!("0 / {t_end}"));
-        Progress { bar }
+        Progress {
+            bar,
+            started: std::time::Instant::now(),
+            shown: std::cell::Cell::new(false),
+        }
     }
 }
 
@@ -38,8 +45,13 @@ pub struct RunProgress<'a> {
 
 impl Observer for RunProgress<'_> {
     fn progress(&mut self, t: f64) {
-        self.p.bar.set_position((t / self.t_end * 1000.0) as u64);
-        self.p.bar.set_message(format!("{t:.2} / {}", self.t_end));
+        let p = self.p;
+        if !p.shown.get() && p.started.elapsed().as_secs_f64() >= 1.0 {
+            p.shown.set(true);
+            p.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        p.bar.set_position((t / self.t_end * 1000.0) as u64);
+        p.bar.set_message(format!("{t:.2} / {}", self.t_end));
     }
 }
 
