@@ -135,3 +135,69 @@ fn per_agent_split_with_eps_uses_the_layer_s_constants() {
     assert!(close(g1, (total / (d.lmin_qx - 0.14)).sqrt()), "{g1}");
     assert!(close(g2, (total / (d.lmin_qz - 0.04)).sqrt()), "{g2}");
 }
+
+#[test]
+fn theorem_2_coefficients_and_bounds_of_the_dynamic_trigger() {
+    // sigma1 = 2, sigma2 = 0.5 and beta = 2.5, so that no factor is 1.
+    let sc = paper(&[
+        "auxiliary.beta=2.5",
+        "trigger.sigma1=2.0",
+        "trigger.sigma2=0.5",
+    ]);
+    let n = &sc.norms;
+    let (c1, c2, omega, mu, beta) = (0.04, 0.04, 1.0, 0.27775, 2.5);
+    // C_x = (1/2) sqrt(c2 Omega / (beta ||P_z G||^2 + sigma1 c2)), C_z likewise with c1, mu,
+    // ||P_x K|| and sigma2.
+    let cx = 0.5 * (c2 * omega / (beta * n.pz_g * n.pz_g + 2.0 * c2)).sqrt();
+    let cz = 0.5 * (c1 * mu / (beta * n.px_k * n.px_k + 0.5 * c1)).sqrt();
+    let (gx, gz) = auxlayer::theory::miet_coefficients(&sc).expect("dynamic");
+    assert!(
+        close(gx, cx) && close(gz, cz),
+        "({gx}, {gz}) vs ({cx}, {cz})"
+    );
+    let b = auxlayer::theory::miet(&sc, 3.0, 7.0);
+    assert!(close(b.physical.unwrap(), cx / 3.0));
+    assert!(close(b.auxiliary.unwrap(), cz / 7.0));
+    // No motion, no bound (rather than an infinite one).
+    let b = auxlayer::theory::miet(&sc, 0.0, 0.0);
+    assert_eq!((b.physical, b.auxiliary), (None, None));
+}
+
+#[test]
+fn static_trigger_bounds_the_appendix_s_and_the_direct_one() {
+    let px2 = {
+        let sc = paper(&[]);
+        sc.norms.px * sc.norms.px
+    };
+    // c1 != c2 and M_x != M_z, so that swapping any pair shows.
+    let (c1, c2, c3, dbar, kappa, beta) = (0.03, 0.05, 0.1, 0.5, 0.25, 2.0);
+    let eps = 3.0 * px2 * dbar * dbar / c3;
+    let trigger = format!(
+        "trigger={{kind=\"static\", c1={c1}, c2={c2}, c3={c3}, kappa={kappa}, eps={eps}, attack_bound={dbar}}}"
+    );
+    let sc = paper(&[&trigger, &format!("auxiliary.beta={beta}")]);
+    let n = &sc.norms;
+    let omega = eps - px2 * dbar * dbar / c3;
+    let (mx, mz) = (3.0, 7.0);
+    // a^2 = c2 kappa Omega / (beta ||P_z G||^2), b^2 = c1 kappa Omega / (beta ||P_x K||^2);
+    // the appendix: tau >= (a^2 + b^2) / (2 (M_x a + M_z b)); the direct bound:
+    // tau >= 1 / sqrt(M_x^2 / a^2 + M_z^2 / b^2).
+    let a2 = c2 * kappa * omega / (beta * n.pz_g * n.pz_g);
+    let b2 = c1 * kappa * omega / (beta * n.px_k * n.px_k);
+    let appendix = (a2 + b2) / (2.0 * (mx * a2.sqrt() + mz * b2.sqrt()));
+    let direct = 1.0 / (mx * mx / a2 + mz * mz / b2).sqrt();
+    let b = auxlayer::theory::miet(&sc, mx, mz);
+    assert!(
+        close(b.physical.unwrap(), appendix),
+        "{:?} vs {appendix}",
+        b.physical
+    );
+    assert_eq!(b.auxiliary, b.physical);
+    assert!(
+        close(b.static_direct.unwrap(), direct),
+        "{:?} vs {direct}",
+        b.static_direct
+    );
+    let b = auxlayer::theory::miet(&sc, 0.0, 0.0);
+    assert_eq!((b.physical, b.static_direct), (None, None));
+}
