@@ -319,3 +319,47 @@ fn euler_with_controller_rate_and_noise_converges_to_adaptive() {
         "no convergence: {coarse:e} at 1e-4, {fine:e} at 1e-6"
     );
 }
+
+/// `[hardware] events = "ticks"`: rules checked only at the controller's ticks (sampled
+/// event-triggered control). Every transmission is at a tick, a layer sends at most once
+/// per tick, and as the rate grows the counts approach those of continuous monitoring
+/// (at 10 kHz within 3%; at 100 Hz a tick sees a condition only after it has held for
+/// up to a period, so far fewer events).
+#[test]
+fn rules_checked_at_ticks_send_only_at_ticks_and_converge_to_continuous_monitoring() {
+    let counts = |rate: f64, events: &str| {
+        let (_, run, s) = run_paper(&[
+            &format!("hardware.controller_rate={rate}"),
+            &format!("hardware.events=\"{events}\""),
+        ]);
+        (run, s.events.physical.count, s.events.auxiliary.count)
+    };
+    for rate in [100.0, 10_000.0] {
+        let (run, px, pz) = counts(rate, "ticks");
+        assert!(px > 0 && pz > 0);
+        let period = 1.0 / rate;
+        let mut seen = std::collections::HashSet::new();
+        for e in &run.events {
+            let k = (e.t / period).round();
+            assert!(
+                (e.t - k * period).abs() < 1e-9,
+                "{rate} Hz: event at {}",
+                e.t
+            );
+            assert!(
+                seen.insert((k as u64, e.layer)),
+                "{rate} Hz: two sends at one tick"
+            );
+        }
+        let (_, cx, cz) = counts(rate, "continuous");
+        let rel = |a: usize, b: usize| (a as f64 - b as f64).abs() / b as f64;
+        if rate >= 10_000.0 {
+            assert!(
+                rel(px, cx) < 0.03 && rel(pz, cz) < 0.03,
+                "{px}/{pz} vs {cx}/{cz}"
+            );
+        } else {
+            assert!(px < cx && pz < cz, "{px}/{pz} vs {cx}/{cz}");
+        }
+    }
+}

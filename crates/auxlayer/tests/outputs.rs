@@ -135,3 +135,27 @@ fn robot_rows_hold_the_extra_states_after_the_internal_variables() {
     );
     assert_eq!(row[2 * n + 2..], run.y_final[l.extra()]);
 }
+
+/// Rows on the `record_dt` grid: interpolated from the dense output (adaptive), every
+/// `record_dt / dt` steps (Euler); the final state last.
+#[test]
+fn rows_are_recorded_on_the_record_dt_grid_by_both_methods() {
+    for method in [
+        "solver={method=\"adaptive\", record_dt=0.1}",
+        "solver={method=\"euler\", dt=1e-3, record_dt=0.1}",
+    ] {
+        let sc = paper(&[method, "t_end=2.0", "output.record_events=false"]);
+        let run = simulate(&sc);
+        assert!(run.termination.completed());
+        let t = &run.trajectory.t;
+        assert_eq!(t.len(), 21, "{method}: {t:?}");
+        for (k, t) in t.iter().enumerate() {
+            assert!(
+                (t - 0.1 * k as f64).abs() < 1e-9,
+                "{method}: row {k} at {t}"
+            );
+        }
+        let last = run.trajectory.y.last().unwrap();
+        assert_eq!(last[..10], run.y_final[..10], "{method}");
+    }
+}
