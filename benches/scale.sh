@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Scaling of the per-agent (distributed) trigger: random geometric graphs (mean degree
-# about 20) and rings, N = 10^3, 10^4, 10^5, T = 10 s, Euler dt = 1e-3 and adaptive;
+# about 20; numbered as drawn, and numbered cell by cell with `numbering = "cells"`) and
+# rings, N = 10^3, 10^4, 10^5, T = 10 s, Euler dt = 1e-3 and adaptive;
 # wall time, events and peak memory of `auxlayer run`, the solve time alone
 # (stats.solve_s), the bare sparse product of the same matrix (the floor), and the
 # scipy.sparse peer at N = 10^4. Writes benches/scale.json and benches/scale.png.
@@ -24,9 +25,15 @@ record() {
     first=0
     echo "$1" >> "$out"
 }
-for graph in rgg ring; do
+for graph in rgg rgg-cells ring; do
     for n in 1e3 1e4 1e5; do
         sc="scenarios/bench/$graph-$n.toml"
+        if [ "$graph" = rgg-cells ]; then
+            # The same random geometric graphs, agents numbered cell by cell (locality).
+            sc="$tmp/rgg-cells-$n.toml"
+            sed 's/seed = 1 }/seed = 1, numbering = "cells" }/' "scenarios/bench/rgg-$n.toml" > "$sc"
+            grep -q 'numbering = "cells"' "$sc"
+        fi
         agents=$(python3 -c "print(int(float('$n')))")
         for method in euler adaptive; do
             if [ "$method" = adaptive ] && [ "$agents" -gt "$adaptive_max" ]; then continue; fi
@@ -62,6 +69,9 @@ done
 echo "scipy.sparse peer, rgg N=1e4 ..." >&2
 peer=$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" benches/python/scipy_sparse_euler.py scenarios/bench/rgg-1e4.toml | grep '^{' | tail -n 1)
 record "{\"peer\": \"scipy.sparse\", \"graph\": \"rgg\", \"agents\": 10000, \"result\": $peer}"
+echo "scipy.sparse peer, rgg N=1e4, numbered by cells ..." >&2
+peer=$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" benches/python/scipy_sparse_euler.py "$tmp/rgg-cells-1e4.toml" | grep '^{' | tail -n 1)
+record "{\"peer\": \"scipy.sparse\", \"graph\": \"rgg-cells\", \"agents\": 10000, \"result\": $peer}"
 echo "]" >> "$out"
 "$py" benches/python/scale_plot.py "$out" "$root/benches/scale.png"
 echo "wrote $out and benches/scale.png" >&2

@@ -89,11 +89,21 @@ def random_geometric_points(n, seed):
     return SplitMix64(seed).f64_array(2 * n).reshape(n, 2)
 
 
-def random_geometric_edges(n, radius, seed):
-    """Edge {i, j} iff dx^2 + dy^2 < radius^2, with dx = px_i - px_j as the Rust code."""
+def random_geometric_edges(n, radius, seed, numbering="draw"):
+    """Edge {i, j} iff dx^2 + dy^2 < radius^2, with dx = px_i - px_j as the Rust code.
+    numbering = "cells" numbers the points cell by cell of the Rust generator's grid
+    (cells row by row, draw order within a cell), as `numbering = "cells"` does there."""
     if not (radius > 0.0 and math.isfinite(radius)):
         raise ValueError(f"random-geometric radius must be positive, got {radius}")
     pts = random_geometric_points(n, seed)
+    if numbering == "cells":
+        width = radius * (1.0 + 1e-9)
+        per_side = min(max(math.floor(1.0 / width), 1), max(math.ceil(math.sqrt(n)), 1))
+        cell_of = lambda v: np.minimum((v * float(per_side)).astype(np.int64), per_side - 1)
+        cell = cell_of(pts[:, 1]) * per_side + cell_of(pts[:, 0])
+        pts = pts[np.argsort(cell, kind="stable")]
+    elif numbering != "draw":
+        raise ValueError(f"physical.graph.numbering: unknown {numbering!r} (draw, cells)")
     # Candidate pairs from a k-d tree with a slightly larger radius, then the exact
     # strict test in the same floating-point operations as the Rust generator.
     pairs = cKDTree(pts).query_pairs(radius * (1.0 + 1e-9), output_type="ndarray")
@@ -114,9 +124,14 @@ def graph_edges(spec):
         n = int(spec["agents"])
         return (n, *ring_edges(n))
     if kind == "random-geometric":
-        _check_keys("physical.graph", spec, {"kind", "agents", "radius", "seed"})
+        _check_keys("physical.graph", spec, {"kind", "agents", "radius", "seed"}, {"numbering"})
         n = int(spec["agents"])
-        return (n, *random_geometric_edges(n, float(spec["radius"]), int(spec["seed"])))
+        return (
+            n,
+            *random_geometric_edges(
+                n, float(spec["radius"]), int(spec["seed"]), spec.get("numbering", "draw")
+            ),
+        )
     raise ValueError(f"physical.graph.kind: unknown {kind!r} (ring, random-geometric)")
 
 

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 rows = [r for r in json.load(open(sys.argv[1])) if "method" in r]
 fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-for graph, style in (("rgg", "o-"), ("ring", "s--")):
+for graph, style in (("rgg", "o-"), ("rgg-cells", "d-."), ("ring", "s--")):
     for method in ("euler", "adaptive"):
         pts = sorted((r["agents"], r) for r in rows if r["graph"] == graph and r["method"] == method)
         if not pts:

@@ -72,7 +72,29 @@ pub enum Generator {
         radius: f64,
         /// Seed of the generator.
         seed: u64,
+        /// How the agents are numbered (the same geometric graph either way).
+        #[serde(default, skip_serializing_if = "Numbering::is_draw")]
+        numbering: Numbering,
     },
+}
+
+/// How a random geometric graph numbers its agents.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Numbering {
+    /// Agent `i` is the `i`-th point drawn (neighbours have unrelated numbers).
+    #[default]
+    Draw,
+    /// Agents numbered cell by cell of the pair-finding grid (cells row by row, points
+    /// in a cell in draw order), so that neighbours have nearby numbers and the state
+    /// entries an agent reads lie close in memory: the same graph, relabelled.
+    Cells,
+}
+
+impl Numbering {
+    fn is_draw(&self) -> bool {
+        *self == Numbering::Draw
+    }
 }
 
 /// Default of `physical.max_agents`: the most agents a scenario may have unless it raises
@@ -277,6 +299,7 @@ impl Graph {
                 agents,
                 radius,
                 seed,
+                numbering,
             } => {
                 need(agents, 1)?;
                 if !(radius > 0.0 && radius.is_finite()) {
@@ -294,9 +317,15 @@ impl Graph {
                     area * pairs(agents),
                 )?;
                 let mut rng = SplitMix64::new(seed);
-                let pts: Vec<(f64, f64)> = (0..agents)
+                let mut pts: Vec<(f64, f64)> = (0..agents)
                     .map(|_| (rng.next_f64(), rng.next_f64()))
                     .collect();
+                if numbering == Numbering::Cells {
+                    let (_, cell) = cells(&pts, radius);
+                    let mut order: Vec<usize> = (0..agents).collect();
+                    order.sort_by_key(|&i| cell[i]);
+                    pts = order.iter().map(|&i| pts[i]).collect();
+                }
                 random_geometric_edges(&pts, radius, limits, field, &mut edges)?;
                 agents
             }
@@ -469,6 +498,22 @@ fn erdos_renyi_skipping(n: usize, p: f64, rng: &mut SplitMix64, edges: &mut Vec<
     edges.sort_unstable();
 }
 
+/// The pair-finding grid of a random geometric graph: cells per side, and each point's
+/// cell (row by row). Cells are no smaller than `radius` (slightly larger, so that
+/// rounding cannot hide a pair) and there are no more than about `N` of them.
+fn cells(pts: &[(f64, f64)], radius: f64) -> (usize, Vec<usize>) {
+    let n = pts.len();
+    let width = radius * (1.0 + 1e-9);
+    let per_side =
+        ((1.0 / width).floor() as usize).clamp(1, ((n as f64).sqrt().ceil() as usize).max(1));
+    let cell_of = |x: f64| ((x * per_side as f64) as usize).min(per_side - 1);
+    let cell = pts
+        .iter()
+        .map(|&(x, y)| cell_of(y) * per_side + cell_of(x))
+        .collect();
+    (per_side, cell)
+}
+
 /// Edges of the random geometric graph on `pts`: `dx^2 + dy^2 < radius^2`, with
 /// `dx = x_i - x_j`, `i < j`, as a comparison of all pairs computes them; pairs are only
 /// compared within neighbouring cells of a grid whose cells are no smaller than
@@ -482,18 +527,9 @@ fn random_geometric_edges(
 ) -> Result<()> {
     let n = pts.len();
     let r2 = radius * radius;
-    let width = radius * (1.0 + 1e-9);
-    // Cells per side: no more than 1 / width (cells no smaller than the radius) and no
-    // more than about sqrt(N) (memory O(N)).
-    let per_side =
-        ((1.0 / width).floor() as usize).clamp(1, ((n as f64).sqrt().ceil() as usize).max(1));
-    let cell_of = |x: f64| ((x * per_side as f64) as usize).min(per_side - 1);
+    let (per_side, cell) = cells(pts, radius);
     let cells = per_side * per_side;
     let mut start = vec![0usize; cells + 1];
-    let cell: Vec<usize> = pts
-        .iter()
-        .map(|&(x, y)| cell_of(y) * per_side + cell_of(x))
-        .collect();
     for &c in &cell {
         start[c + 1] += 1;
     }
@@ -652,11 +688,72 @@ mod tests {
     }
 
     #[test]
+    fn numbering_by_cells_relabels_the_same_graph_with_near_numbers() {
+        let spec = |numbering| Generator::RandomGeometric {
+            agents: 2000,
+            radius: 0.05,
+            seed: 5,
+            numbering,
+        };
+        let draw = Graph::generate(&spec(Numbering::Draw), "g").unwrap();
+        let by_cells = Graph::generate(&spec(Numbering::Cells), "g").unwrap();
+        assert_eq!(draw.len(), by_cells.len());
+        assert_eq!(draw.edges().len(), by_cells.edges().len());
+        // The same graph: equal degree sequences, and the relabelling found from the
+        // points maps one edge set onto the other.
+        let degrees = |g: &Graph| {
+            let mut d = vec![0usize; g.len()];
+            for &(i, j) in g.edges() {
+                d[i] += 1;
+                d[j] += 1;
+            }
+            d
+        };
+        let mut rng = SplitMix64::new(5);
+        let pts: Vec<(f64, f64)> = (0..2000)
+            .map(|_| (rng.next_f64(), rng.next_f64()))
+            .collect();
+        let (_, cell) = cells(&pts, 0.05);
+        let mut order: Vec<usize> = (0..2000).collect();
+        order.sort_by_key(|&i| cell[i]);
+        let mut new_of = vec![0; 2000];
+        for (new, &old) in order.iter().enumerate() {
+            new_of[old] = new;
+        }
+        let mut mapped: Vec<(usize, usize)> = draw
+            .edges()
+            .iter()
+            .map(|&(i, j)| {
+                let (a, b) = (new_of[i], new_of[j]);
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        mapped.sort_unstable();
+        assert_eq!(mapped, by_cells.edges());
+        let mut dd = degrees(&draw);
+        let mut dc = degrees(&by_cells);
+        dd.sort_unstable();
+        dc.sort_unstable();
+        assert_eq!(dd, dc);
+        // Neighbours' numbers: far apart when drawn, close when numbered by cells.
+        let spread = |g: &Graph| {
+            g.edges().iter().map(|&(i, j)| j - i).sum::<usize>() as f64 / g.edges().len() as f64
+        };
+        assert!(
+            spread(&draw) > 500.0 && spread(&by_cells) < 100.0,
+            "{} {}",
+            spread(&draw),
+            spread(&by_cells)
+        );
+    }
+
+    #[test]
     fn random_geometric_is_seeded() {
         let spec = Generator::RandomGeometric {
             agents: 20,
             radius: 0.4,
             seed: 3,
+            numbering: Numbering::Draw,
         };
         let a = Graph::generate(&spec, "g").unwrap();
         assert_eq!(a, Graph::generate(&spec, "g").unwrap());
@@ -664,6 +761,7 @@ mod tests {
             agents: 20,
             radius: 0.4,
             seed: 4,
+            numbering: Numbering::Draw,
         };
         assert_ne!(a, Graph::generate(&other, "g").unwrap());
     }

@@ -28,6 +28,7 @@ fn generator() -> impl Strategy<Value = Generator> {
                 agents,
                 radius,
                 seed,
+                numbering: Default::default(),
             }
         }),
     ]

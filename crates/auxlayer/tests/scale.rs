@@ -60,6 +60,7 @@ fn random_geometric_cells_give_the_all_pairs_edge_set() {
                 agents,
                 radius,
                 seed,
+                numbering: Default::default(),
             },
             "g",
         )
@@ -123,6 +124,7 @@ fn sparse_designs_agree_with_the_dense_ones_where_both_apply() {
             agents: 80,
             radius: 0.3,
             seed: 1,
+            numbering: Default::default(),
         },
     ] {
         let g = Graph::generate(&spec, "g").unwrap();
