@@ -166,13 +166,17 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
                 l["latency_us"]["p99"].as_f64().unwrap_or(0.0),
             );
         }
-        let d = &s["prediction"]["differences"];
+        let p = &s["prediction"];
+        let d = &p["differences"];
         println!(
-            "  against the simulator: events {:+} / {:+}, x_avg {:+.4}; against the tick-checked prediction: events {:+} / {:+}, x_avg {:+.4}",
-            d["simulator"]["events_physical"], d["simulator"]["events_auxiliary"],
-            d["simulator"]["x_avg"].as_f64().unwrap_or(0.0),
-            d["ticks"]["events_physical"], d["ticks"]["events_auxiliary"],
-            d["ticks"]["x_avg"].as_f64().unwrap_or(0.0),
+            "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): events {:+} / {:+} ({:+.1}% / {:+.1}%), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
+            1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
+            p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
+            d["events_physical"], d["events_auxiliary"],
+            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["x_avg"].as_f64().unwrap_or(f64::NAN),
+            d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
         );
         println!(
             "  wall time {:.2} s (start-up {:.2} s)",

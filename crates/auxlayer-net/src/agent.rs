@@ -21,11 +21,8 @@
 //! The row products read a dense vector of the layer (`view`) in which only row `i`'s
 //! entries are ever written: the agent's own value and what its neighbours sent. The
 //! other entries stay NaN, so a read outside the row would show in the result.
-//!
-//! [`lockstep`] runs every agent of both layers (and the attacker) in memory, each
-//! message applied at the next tick: the prediction the networked run is compared with.
 
-use crate::node::{ticks_until, AttackerCore, Ignored, Link, NodeSettings};
+use crate::node::{Ignored, NodeSettings};
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
 use auxlayer_core::{AgentId, ConsensusLaw, Csr, Layer, Sample, Sender, Source};
@@ -432,120 +429,5 @@ impl AgentNode {
         self.held[a.index()] = s.values[0];
         self.c = self.held_input();
         Ok(())
-    }
-}
-
-/// Every agent of both layers (and the attacker) in memory, in lock step: each message
-/// (event sample or link value) is applied at the tick after it was sent. The same agent
-/// cores as the networked `--split agents` run, deterministic.
-pub mod lockstep {
-    use super::*;
-
-    /// What a per-agent lock-step run produced.
-    #[derive(Debug, Clone)]
-    pub struct Outcome {
-        /// Event times per layer and agent: `[layer][agent]`.
-        pub events: [Vec<Vec<f64>>; 2],
-        /// Final `x`.
-        pub x: Vec<f64>,
-        /// Final `z`.
-        pub z: Vec<f64>,
-        /// Link messages sent (both layers).
-        pub link_messages: u64,
-    }
-
-    impl Outcome {
-        /// Events of a layer, all agents.
-        pub fn count(&self, layer: Layer) -> usize {
-            self.events[layer.index()].iter().map(Vec::len).sum()
-        }
-    }
-
-    enum Msg {
-        Event(Sample),
-        Link(Layer, usize, usize, u64, f64),
-    }
-
-    /// Runs a scenario to its end with one agent core per agent.
-    pub fn run(sc: Arc<Scenario>, s: NodeSettings) -> Result<Outcome, String> {
-        check_split(&sc)?;
-        let law = Arc::new(sc.law());
-        let topo = Topology::of(&law);
-        let n = law.n();
-        let mut agents: [Vec<AgentNode>; 2] = [Vec::new(), Vec::new()];
-        for layer in Layer::BOTH {
-            for i in 0..n {
-                agents[layer.index()].push(AgentNode::new(
-                    sc.clone(),
-                    law.clone(),
-                    &topo,
-                    layer,
-                    i,
-                    s,
-                )?);
-            }
-        }
-        let mut atk = AttackerCore::new(sc.clone());
-        let attacked: std::collections::HashSet<(usize, usize)> = if s.attack_local {
-            Default::default()
-        } else {
-            atk.links().iter().map(|l: &Link| (l.from, l.to)).collect()
-        };
-        let ticks = ticks_until(sc.t_end, s.tick);
-        let mut pending: Vec<Msg> = Vec::new();
-        let mut next: Vec<Msg> = Vec::new();
-        let mut events: [Vec<Vec<f64>>; 2] = [vec![Vec::new(); n], vec![Vec::new(); n]];
-        let mut link_messages = 0u64;
-        for k in 0..=ticks {
-            let t = k as f64 * s.tick;
-            for m in pending.drain(..) {
-                match m {
-                    Msg::Event(smp) => {
-                        let to = smp.layer.other().index();
-                        let j = smp.from.agent().map_or(0, |a| a.index());
-                        for &i in &topo.used_by[smp.layer.index()][j] {
-                            let a = &mut agents[to][i];
-                            a.advance(t);
-                            let _ = a.deliver(&smp);
-                        }
-                    }
-                    Msg::Link(layer, from, to, seq, v) => {
-                        let a = &mut agents[layer.index()][to];
-                        a.advance(t);
-                        let _ = a.deliver_link(from, seq, v);
-                    }
-                }
-            }
-            for layer in Layer::BOTH {
-                for i in 0..n {
-                    let out = agents[layer.index()][i].tick(t);
-                    if let Some(e) = out.event {
-                        if k > 0 {
-                            events[layer.index()][i].push(t);
-                        }
-                        next.push(Msg::Event(e));
-                    }
-                    if let Some((seq, v)) = out.link {
-                        for &j in &topo.heard_by[layer.index()][i] {
-                            link_messages += 1;
-                            let v = if layer == Layer::Physical && attacked.contains(&(i, j)) {
-                                atk.inject_link(t, i, j, v).unwrap_or(v)
-                            } else {
-                                v
-                            };
-                            next.push(Msg::Link(layer, i, j, seq, v));
-                        }
-                    }
-                }
-            }
-            std::mem::swap(&mut pending, &mut next);
-        }
-        let state = |l: Layer| agents[l.index()].iter().map(|a| a.state).collect();
-        Ok(Outcome {
-            events,
-            x: state(Layer::Physical),
-            z: state(Layer::Auxiliary),
-            link_messages,
-        })
     }
 }

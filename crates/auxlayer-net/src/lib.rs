@@ -7,9 +7,8 @@
 //! - [`wire`]: the message format and the key expressions (`docs/NETWORK.md`);
 //! - [`auth`]: HMAC-SHA256 per directed link, the replay window, the staleness bound;
 //! - [`config`]: the `[network]` section of a scenario file;
-//! - [`node`]: the nodes' state machines over the agent core (sans-IO), and a lock-step
-//!   driver in memory;
-//! - [`agent`]: one agent as a node (`--split agents`), sans-IO, and its lock-step driver;
+//! - [`node`]: the nodes' state machines over the agent core (sans-IO);
+//! - [`agent`]: one agent as a node (`--split agents`), sans-IO;
 //! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker.
 #![warn(missing_docs)]
 

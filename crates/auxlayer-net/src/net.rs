@@ -7,7 +7,7 @@
 use crate::auth::MasterKey;
 use crate::config::{load_text, NetScenario};
 use crate::live::LiveView;
-use crate::node::{lockstep, tick_period, NodeSettings};
+use crate::node::tick_period;
 use crate::runtime::{run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status};
 use crate::stats::{Latency, LayerNet, NodeStats};
 use crate::wire::{now_ns, Keys};
@@ -265,19 +265,13 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
             .collect();
         Latency::of(&mut all).p50 * 1e-6 * net.time_scale
     };
-    let ticks = {
-        let settings = NodeSettings::of(&sc, &net);
-        let sc_arc =
-            Arc::new(load_text(&ns.text, Path::new("scenario.toml"), &sc.name, &[])?.scenario);
-        let ls = lockstep::run(sc_arc, settings, 1)?;
-        TickPrediction {
-            events: [ls.events[0].len(), ls.events[1].len()],
-            x: ls.x,
-            z: ls.z,
-            per_agent: None,
-        }
-    };
-    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
+    let prediction = prediction(
+        &ns.text,
+        &sc,
+        &run,
+        tick_period(&sc, &net),
+        median_latency_s,
+    )?;
     summary["network"] = network;
     summary["prediction"] = prediction;
     Ok(NetOutcome {
@@ -498,37 +492,41 @@ fn rel(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The same nodes run in memory in lock step: what the networked run is compared with.
-struct TickPrediction {
-    events: [usize; 2],
-    x: Vec<f64>,
-    z: Vec<f64>,
-    /// `--split agents`: the events per agent, `{physical: [...], auxiliary: [...]}`.
-    per_agent: Option<Value>,
+/// The simulator's settings for the prediction of a networked run: the scenario with
+/// `[hardware] controller_rate` = the nodes' tick rate, `events = "ticks"` (rules checked
+/// at the controller's ticks only, as the nodes check them) and `delay` = the measured
+/// median one-way latency in run time (replacing the scenario's own: the nodes' messages
+/// take the network's delay, nothing else).
+pub fn prediction_overrides(tick: f64, median_latency_s: f64) -> Vec<String> {
+    vec![
+        format!("hardware.controller_rate={:e}", 1.0 / tick),
+        "hardware.events=\"ticks\"".to_string(),
+        format!("hardware.delay={:e}", median_latency_s.max(0.0)),
+    ]
 }
 
-/// `prediction`: the simulator's summary for the same scenario (`auxlayer run`, with
-/// `[hardware] delay` set to the measured median latency in run time), the lock-step run
-/// of the same nodes in memory (rules checked at the ticks, delivery at the next tick),
-/// and the differences in event counts and final state.
+/// `prediction`: the simulator's run (`auxlayer::simulate`) of the same scenario with
+/// the nodes' tick semantics ([`prediction_overrides`]), its summary, and the
+/// differences of the networked run from it in event counts (per layer, and per agent
+/// for a per-agent rule) and final state.
 fn prediction(
     text: &str,
     sc: &auxlayer::Scenario,
     run: &Run,
+    tick: f64,
     median_latency_s: f64,
-    ls: TickPrediction,
 ) -> Result<Value, String> {
     let n = sc.agents();
-    let mut overrides = Vec::new();
-    if median_latency_s > 0.0 && sc.hardware.delay == 0.0 {
-        overrides.push(format!("hardware.delay={median_latency_s:e}"));
-    }
-    let with_delay = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)?.scenario;
-    let sim = auxlayer::simulate(&with_delay);
-    let sim_summary = auxlayer::metrics::summarize(&with_delay, &sim);
+    let overrides = prediction_overrides(tick, median_latency_s);
+    let predicted = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)
+        .map_err(|e| format!("the simulator's prediction ({}): {e}", overrides.join(" ")))?
+        .scenario;
+    let sim = auxlayer::simulate(&predicted);
+    let sim_summary = auxlayer::metrics::summarize(&predicted, &sim);
     let got = counts(&run.events);
     let want = counts(&sim.events);
     let x_net = &run.y_final[..n.min(run.y_final.len())];
+    let x_sim = &sim.y_final[..n.min(sim.y_final.len())];
     let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let maxdiff = |a: &[f64], b: &[f64]| {
         a.iter()
@@ -536,35 +534,34 @@ fn prediction(
             .map(|(p, q)| (p - q).abs())
             .fold(0.0, f64::max)
     };
+    let mut differences = json!({
+        "events_physical": got[0] as i64 - want[0] as i64,
+        "events_auxiliary": got[1] as i64 - want[1] as i64,
+        "events_physical_rel": rel(got[0] as f64, want[0] as f64),
+        "events_auxiliary_rel": rel(got[1] as f64, want[1] as f64),
+        "x_avg": avg(x_net) - avg(x_sim),
+        "max_abs_x": maxdiff(x_net, x_sim),
+    });
+    if sc.trigger.is_per_agent() {
+        let per = |l: Layer| -> Vec<i64> {
+            let (a, b) = (&run.senders.count[l.index()], &sim.senders.count[l.index()]);
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| *p as i64 - *q as i64)
+                .collect()
+        };
+        differences["per_agent"] = json!({
+            "physical": per(Layer::Physical),
+            "auxiliary": per(Layer::Auxiliary),
+        });
+    }
     Ok(json!({
-        "note": "simulator: `auxlayer run` on the same scenario with [hardware] delay = the measured median latency (its event detectors monitor continuously; the option to check rules only at controller ticks is not in the library yet); ticks: the same nodes run in memory in lock step, rules checked at every tick, each message applied at the next tick",
+        "note": "the simulator (auxlayer::simulate) on the same scenario with [hardware] controller_rate = the nodes' tick rate, events = \"ticks\" (rules checked at the controller's ticks only) and delay = the measured median one-way latency in run time; differences = networked run minus prediction",
+        "overrides": overrides,
         "delay_s": median_latency_s,
+        "tick_s": tick,
         "simulator": serde_json::to_value(&sim_summary).expect("serializes"),
-        "ticks": {
-            "events": {"physical": ls.events[0], "auxiliary": ls.events[1]},
-            "per_agent": ls.per_agent,
-            "x": ls.x,
-            "z": ls.z,
-            "x_avg": avg(&ls.x),
-        },
-        "differences": {
-            "simulator": {
-                "events_physical": got[0] as i64 - want[0] as i64,
-                "events_auxiliary": got[1] as i64 - want[1] as i64,
-                "events_physical_rel": rel(got[0] as f64, want[0] as f64),
-                "events_auxiliary_rel": rel(got[1] as f64, want[1] as f64),
-                "x_avg": avg(x_net) - avg(&sim.y_final[..n]),
-                "max_abs_x": maxdiff(x_net, &sim.y_final[..n]),
-            },
-            "ticks": {
-                "events_physical": got[0] as i64 - ls.events[0] as i64,
-                "events_auxiliary": got[1] as i64 - ls.events[1] as i64,
-                "events_physical_rel": rel(got[0] as f64, ls.events[0] as f64),
-                "events_auxiliary_rel": rel(got[1] as f64, ls.events[1] as f64),
-                "x_avg": avg(x_net) - avg(&ls.x),
-                "max_abs_x": maxdiff(x_net, &ls.x),
-            },
-        },
+        "differences": differences,
     }))
 }
 
@@ -583,8 +580,10 @@ pub fn write_outputs(
     };
     let mut ev = String::from("t,layer,agent,seq\n");
     for (t, l, a, s) in &o.events {
+        // A layer-wide event has no agent: empty, as in `auxlayer run`'s events.csv
+        // (the wire's key expression says `all`).
         let agent = if *a == 0 {
-            "all".to_string()
+            String::new()
         } else {
             a.to_string()
         };
@@ -776,21 +775,13 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
             .collect();
         Latency::of(&mut all).p50 * 1e-6 * net.time_scale
     };
-    let ticks = {
-        let settings = NodeSettings::of(&sc, &net);
-        let ls = crate::agent::lockstep::run(sc.clone(), settings)?;
-        let per = |l: Layer| -> Vec<usize> { ls.events[l.index()].iter().map(Vec::len).collect() };
-        TickPrediction {
-            events: [ls.count(Layer::Physical), ls.count(Layer::Auxiliary)],
-            per_agent: Some(json!({
-                "physical": per(Layer::Physical),
-                "auxiliary": per(Layer::Auxiliary),
-            })),
-            x: ls.x,
-            z: ls.z,
-        }
-    };
-    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
+    let prediction = prediction(
+        &ns.text,
+        &sc,
+        &run,
+        tick_period(&sc, &net),
+        median_latency_s,
+    )?;
     summary["network"] = network;
     summary["prediction"] = prediction;
     Ok(NetOutcome {

@@ -1,5 +1,5 @@
-//! The nodes' state machines, sans-IO: no clock, no sockets. A driver (the zenoh runtime,
-//! or [`lockstep`] in memory) advances a node to a time, delivers the samples that arrived
+//! The nodes' state machines, sans-IO: no clock, no sockets. A driver (the zenoh runtime)
+//! advances a node to a time, delivers the samples that arrived
 //! and calls [`LayerNode::tick`] at every controller tick; the node says what to send.
 //!
 //! A [`LayerNode`] is one whole layer (one node per layer, the paper's two PCs). It runs
@@ -587,89 +587,10 @@ impl AttackerCore {
     }
 }
 
-/// Runs the two layer nodes (and the attacker, when the scenario has one) in memory in
-/// lock step: every message is delivered at the tick after it was sent (the smallest
-/// latency a tick-driven deployment has). The same semantics as the networked run,
-/// deterministic: what the tests compare the wire against.
-pub mod lockstep {
-    use super::*;
-
-    /// What a lock-step run produced.
-    #[derive(Debug, Clone)]
-    pub struct Outcome {
-        /// Event times per layer.
-        pub events: [Vec<f64>; 2],
-        /// Final `x`.
-        pub x: Vec<f64>,
-        /// Final `z`.
-        pub z: Vec<f64>,
-    }
-
-    /// Runs a scenario to its end; `delay_ticks` ticks between a send and its delivery.
-    pub fn run(sc: Arc<Scenario>, s: NodeSettings, delay_ticks: u64) -> Result<Outcome, String> {
-        let mut p = LayerNode::new(sc.clone(), Layer::Physical, s)?;
-        let mut a = LayerNode::new(sc.clone(), Layer::Auxiliary, s)?;
-        let mut atk = AttackerCore::new(sc.clone());
-        let ticks = ticks_until(sc.t_end, s.tick);
-        let mut queue: std::collections::VecDeque<(u64, u8, Sample)> = Default::default();
-        let mut events = [Vec::new(), Vec::new()];
-        for k in 0..=ticks {
-            let t = k as f64 * s.tick;
-            while queue.front().is_some_and(|q| q.0 <= k) {
-                let (_, to, smp) = queue.pop_front().expect("checked");
-                match to {
-                    0 => {
-                        p.advance(t);
-                        let _ = p.deliver(&smp);
-                    }
-                    1 => {
-                        a.advance(t);
-                        let _ = a.deliver(&smp);
-                    }
-                    _ => {
-                        p.advance(t);
-                        let _ = p.deliver_links(smp.seq, &smp.values);
-                    }
-                }
-            }
-            let op = p.tick(t);
-            let oa = a.tick(t);
-            if let Some(e) = op.event {
-                if k > 0 {
-                    events[0].push(t);
-                }
-                queue.push_back((k + delay_ticks.max(1), 1, e));
-            }
-            if let Some(e) = oa.event {
-                if k > 0 {
-                    events[1].push(t);
-                }
-                queue.push_back((k + delay_ticks.max(1), 0, e));
-            }
-            if let Some(mut v) = op.links {
-                atk.inject(t, &mut v);
-                let smp = Sample {
-                    from: Source::Layer,
-                    layer: Layer::Physical,
-                    seq: p.link_seq(),
-                    t,
-                    values: v,
-                };
-                queue.push_back((k + delay_ticks.max(1), 2, smp));
-            }
-        }
-        Ok(Outcome {
-            events,
-            x: p.state.clone(),
-            z: a.state.clone(),
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{load_text, NetworkConfig};
+    use crate::config::load_text;
     use std::path::Path;
 
     const PAPER: &str = include_str!("../../../scenarios/paper-simulation.toml");
@@ -681,14 +602,6 @@ mod tests {
                 .unwrap()
                 .scenario,
         )
-    }
-
-    fn settings(sc: &Scenario, local: bool) -> NodeSettings {
-        let mut net = NetworkConfig::default();
-        if local {
-            net.attack = crate::config::AttackMode::Local;
-        }
-        NodeSettings::of(sc, &net)
     }
 
     #[test]
@@ -708,31 +621,6 @@ mod tests {
         sc.attack.apply(0.3, &x, &mut d);
         for i in 0..5 {
             assert!((d[i] - d_links[i]).abs() < 1e-12, "{i}: {d:?} {d_links:?}");
-        }
-    }
-
-    #[test]
-    fn lockstep_matches_the_simulator() {
-        for beta in ["0.0", "1.0", "2.5"] {
-            let sc = paper(&[&format!("auxiliary.beta={beta}")]);
-            let sim = auxlayer::simulate(&sc);
-            let n = sc.agents();
-            let xs = &sim.y_final[..n];
-            let sim_avg = xs.iter().sum::<f64>() / n as f64;
-            for local in [true, false] {
-                let out = lockstep::run(sc.clone(), settings(&sc, local), 1).unwrap();
-                let avg = out.x.iter().sum::<f64>() / n as f64;
-                let count = |l: auxlayer_core::Layer| {
-                    sim.events.iter().filter(|e| e.layer == l).count() as f64
-                };
-                let (cp, ca) = (count(Layer::Physical), count(Layer::Auxiliary));
-                eprintln!(
-                    "beta {beta} local {local}: sim {cp}/{ca} x_avg {sim_avg:.4}; lockstep {}/{} x_avg {avg:.4}",
-                    out.events[0].len(),
-                    out.events[1].len()
-                );
-                assert!((avg - sim_avg).abs() < 0.05, "x_avg {avg} vs {sim_avg}");
-            }
         }
     }
 }

@@ -49,14 +49,18 @@ fn u(v: &Value) -> u64 {
     v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
 }
 
-/// The paper scenario over the network agrees with the prediction. Event counts: within
-/// 5% of the same rules checked at the controller ticks (the simulator's continuous
-/// event detectors see each crossing up to one tick, 1 ms, earlier, which gives about 10%
-/// more events; reported, not asserted). Final state: within 0.05 of the simulator. The
-/// tolerance: the network samples the rules and the relayed link values at the ticks and
-/// delivers after a latency of about one tick, an O(tick) perturbation of a system whose
-/// fastest mode is about 5 /s, so the equilibrium moves by O(5 * 1e-3); 0.05 leaves a
-/// factor of ten for a loaded machine.
+/// The paper scenario over the network agrees with the simulator's prediction: the same
+/// scenario run by `auxlayer::simulate` with the nodes' tick rate (1 kHz), the rules
+/// checked at the ticks only and the measured median latency as the inter-layer delay.
+/// Event counts within 5% per layer. Final state within 0.05 of the prediction. The
+/// tolerance: what the prediction does not model is O(tick) in time: the attack reaches
+/// the physical node through the relay every `link_every` = 5 ticks (5 ms) and after a
+/// latency, instead of continuously; each message's latency scatters around the median
+/// (p99 up to a few ms on a loaded machine) and a sample that arrives between ticks is
+/// applied at its arrival. Each of these perturbs the input by O(|d'| * 5 ms) on a system
+/// whose fastest mode is about 5 /s and whose attack (offset, |d| < 13) moves at most as
+/// fast as `x`, which shifts the state by O(5 * 5e-3 * 1) = O(0.025) at worst, and far
+/// less at the end of the run when `x` has settled: 0.05 is twice that bound.
 #[test]
 fn paper_scenario_over_the_network_agrees_with_the_prediction() {
     let _serial = serial();
@@ -65,15 +69,23 @@ fn paper_scenario_over_the_network_agrees_with_the_prediction() {
     assert!(o.run.termination.completed());
     let s = &o.summary;
     let d = &s["prediction"]["differences"];
+    eprintln!(
+        "events {} / {}, predicted {} / {} (delay {} s); differences {d}",
+        s["events"]["physical"]["count"],
+        s["events"]["auxiliary"]["count"],
+        s["prediction"]["simulator"]["events"]["physical"]["count"],
+        s["prediction"]["simulator"]["events"]["auxiliary"]["count"],
+        s["prediction"]["delay_s"],
+    );
     for l in ["physical", "auxiliary"] {
-        let rel = f(&d["ticks"][format!("events_{l}_rel")]);
+        let rel = f(&d[format!("events_{l}_rel")]);
         assert!(
             rel.abs() <= 0.05,
             "{l} events differ by {rel} from the tick-checked prediction"
         );
     }
-    assert!(f(&d["simulator"]["x_avg"]).abs() < 0.05, "{d}");
-    assert!(f(&d["simulator"]["max_abs_x"]) < 0.05, "{d}");
+    assert!(f(&d["x_avg"]).abs() < 0.05, "{d}");
+    assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
     let x_avg = f(&s["final"]["x_avg"]);
     assert!((x_avg + 3.27).abs() < 0.05, "x_avg {x_avg}");
     // Every message was delivered, none rejected but the attacker's tries.

@@ -58,14 +58,15 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// 50 agents per layer on a ring, the distributed rule, no attack: 100 agent nodes, each
 /// with its own zenoh session, plus the router. The run completes; every agent's node
 /// wrote its log; the merged events carry the agent and the summary has each agent's
-/// count. Event counts: within 5% per layer of the same agent cores run in memory in lock
-/// step (rules checked at the same ticks, every message applied at the next tick). The
-/// difference comes only from when messages are applied: on loopback a sample or link
-/// value arrives within a fraction of a tick (p50 about 1-2 ms of a 5 ms tick on two
-/// shared cores) instead of exactly one tick later, and each crossing of an agent's
-/// threshold moves by at most one tick; measured 0.1-0.6%, 5% leaves a margin for a
-/// loaded machine. Final state within 0.05 of the lock-step run (an O(tick) shift of a
-/// system whose fastest mode is about 4 /s: O(0.02), measured 0.006).
+/// count. Event counts: within 5% per layer of the simulator's prediction (the same
+/// per-agent rules checked at the same 200 Hz ticks, the measured median latency as the
+/// inter-layer delay). What the prediction does not model: the in-layer neighbours'
+/// values reach an agent every `link_every` = 5 ticks and after a latency (p50 about
+/// 2 ms on two shared cores), where the simulator couples them continuously, and each
+/// message's latency scatters around the median; each moves a crossing of an agent's
+/// threshold by about a tick. Measured 0.4% (physical) and 2.2% (auxiliary); 5% leaves a
+/// margin for a loaded machine. Final state within 0.05 of the prediction (an O(tick)
+/// shift of a system whose fastest mode is about 4 /s: O(0.02)).
 #[test]
 fn fifty_agents_per_layer_each_its_own_node() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -85,12 +86,12 @@ fn fifty_agents_per_layer_each_its_own_node() {
     let s = &o.summary;
     let net = &s["network"];
     eprintln!(
-        "wall {wall:.2} s (start-up {:.2} s); events {} / {}, tick-checked {} / {}; messages: events {} / {}, links {} / {}; latency p50 {} / {} us",
+        "wall {wall:.2} s (start-up {:.2} s); events {} / {}, predicted {} / {}; messages: events {} / {}, links {} / {}; latency p50 {} / {} us",
         o.startup_s,
         s["events"]["physical"]["count"],
         s["events"]["auxiliary"]["count"],
-        s["prediction"]["ticks"]["events"]["physical"],
-        s["prediction"]["ticks"]["events"]["auxiliary"],
+        s["prediction"]["simulator"]["events"]["physical"]["count"],
+        s["prediction"]["simulator"]["events"]["auxiliary"]["count"],
         net["physical"]["sent"],
         net["auxiliary"]["sent"],
         net["links"]["sent"],
@@ -124,7 +125,7 @@ fn fifty_agents_per_layer_each_its_own_node() {
             assert_eq!(logged, merged, "{lname}-{i}");
             assert_eq!(u(&per[i as usize - 1]["count"]), logged, "{lname}-{i}");
         }
-        let rel = f(&s["prediction"]["differences"]["ticks"][format!("events_{lname}_rel")]);
+        let rel = f(&s["prediction"]["differences"][format!("events_{lname}_rel")]);
         assert!(rel.abs() <= 0.05, "{lname} events differ by {rel}");
         // Nothing rejected, nothing lost on a clean loopback.
         let rejected = &net[lname]["rejected"];
@@ -133,7 +134,7 @@ fn fifty_agents_per_layer_each_its_own_node() {
         }
     }
     assert!(o.events.iter().all(|e| (1..=50).contains(&e.2)));
-    let d = &s["prediction"]["differences"]["ticks"];
+    let d = &s["prediction"]["differences"];
     assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
 }
 
