@@ -318,10 +318,18 @@ pub fn merge(
     let pf: NodeFinal = read_json(&log_dir.join("physical/final.json"))?;
     let af: NodeFinal = read_json(&log_dir.join("auxiliary/final.json"))?;
     let idx = |t: f64| (t / tick).round() as i64;
+    // A per-agent rule: each agent's internal variable, events and counts.
+    let per_agent = sc.trigger.is_per_agent();
+    let m = if per_agent { n } else { 1 };
+    let nu0 = if per_agent {
+        sc.internal_initial().1
+    } else {
+        sc.nu0
+    };
     let mut traj = Trajectory {
         columns: auxlayer::sim::Columns {
             agents: (0..n).collect(),
-            internal: 1,
+            internal: m,
             extra: sc.dynamics.extra_dim(),
             all: true,
         },
@@ -339,9 +347,12 @@ pub fn merge(
             Some(a) => y.extend_from_slice(&a[1..1 + n]),
             None => y.extend_from_slice(&sc.initial_z),
         }
-        y.push(r[1 + n]);
-        y.push(a.map_or(sc.nu0, |a| a[1 + n]));
-        y.extend_from_slice(&r[2 + 2 * n..r.len() - 1]);
+        y.extend_from_slice(&r[1 + n..1 + n + m]);
+        match a {
+            Some(a) => y.extend_from_slice(&a[1 + n..1 + n + m]),
+            None => y.extend(std::iter::repeat(nu0).take(m)),
+        }
+        y.extend_from_slice(&r[1 + 2 * n + m..r.len() - 1]);
         if traj.t.last().is_some_and(|t| *t >= r[0]) {
             continue;
         }
@@ -352,12 +363,30 @@ pub fn merge(
     let mut events = Vec::new();
     for layer in Layer::BOTH {
         for e in read_csv(&log_dir.join(format!("{}/events.csv", layer.name())))? {
-            if e[1] > 0.0 {
-                events.push((e[0], layer, 0u32, e[1] as u64));
+            // Layer-wide: `t,seq,v...`; per agent: `t,agent,seq,value`.
+            let (agent, seq) = if per_agent {
+                (e[1] as u32, e[2])
+            } else {
+                (0, e[1])
+            };
+            if seq > 0.0 {
+                events.push((e[0], layer, agent, seq as u64));
             }
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    // Per sender (the layer, or each agent): count and smallest interval.
+    let mut count: [Vec<u64>; 2] = [vec![0; m], vec![0; m]];
+    let mut min_interval: [Vec<f64>; 2] = [vec![f64::INFINITY; m], vec![f64::INFINITY; m]];
+    let mut last_t: [Vec<f64>; 2] = [vec![0.0; m], vec![0.0; m]];
+    for e in &events {
+        let (l, k) = (e.1.index(), (e.2 as usize).saturating_sub(1));
+        if k < m {
+            count[l][k] += 1;
+            min_interval[l][k] = min_interval[l][k].min(e.0 - last_t[l][k]);
+            last_t[l][k] = e.0;
+        }
+    }
     let completed = pf.completed && af.completed;
     let t_final = traj.t.last().copied().unwrap_or(0.0);
     let y_final = traj.y.last().cloned().unwrap_or_default();
@@ -368,20 +397,12 @@ pub fn merge(
             .map(|e| Event {
                 t: e.0,
                 layer: e.1,
-                agent: None,
+                agent: (e.2 > 0).then(|| auxlayer_core::AgentId::new(e.2)),
             })
             .collect(),
         senders: auxlayer::sim::SenderStats {
-            count: Layer::BOTH.map(|l| vec![events.iter().filter(|e| e.1 == l).count() as u64]),
-            min_interval: Layer::BOTH.map(|l| {
-                let mut last = 0.0;
-                let mut m = f64::INFINITY;
-                for e in events.iter().filter(|e| e.1 == l) {
-                    m = m.min(e.0 - last);
-                    last = e.0;
-                }
-                vec![m]
-            }),
+            count,
+            min_interval,
         },
         stats: Stats::default(),
         observed: Observed {

@@ -27,7 +27,7 @@
 
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
-use auxlayer_core::{ConsensusLaw, Layer, Sample, Sender, Source};
+use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Sender, Source};
 use std::sync::Arc;
 
 /// One directed physical link `from -> to` (0-based).
@@ -80,8 +80,10 @@ pub fn attacked_links(sc: &Scenario) -> Vec<Link> {
 /// What a tick produced.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TickOut {
-    /// An event: the sample to send to the other layer.
-    pub event: Option<Sample>,
+    /// The events: the samples to send to the other layer (at most one for a layer-wide
+    /// rule; with a per-agent rule, one per agent whose own condition holds, each of its
+    /// agent's value alone).
+    pub events: Vec<Sample>,
     /// Physical node with an attacker relay: the values of the attacked links (in the
     /// order of [`attacked_links`]).
     pub links: Option<Vec<f64>>,
@@ -113,12 +115,17 @@ pub struct LayerNode {
     pub state: Vec<f64>,
     /// Extra states of the agent dynamics (robots), physical only.
     pub extra: Vec<f64>,
-    /// `eta` or `nu`.
-    pub internal: f64,
-    sender: Sender,
+    /// `eta` or `nu`: one for a layer-wide rule, one per agent (`eta_i` or `nu_i`) for a
+    /// per-agent rule.
+    pub internal: Vec<f64>,
+    /// The senders: the layer's, or one per agent for a per-agent rule.
+    senders: Vec<Sender>,
+    /// The rule is per agent: each agent checks its own condition on its own terms.
+    per_agent: bool,
     /// The other layer's held sample (`zbar` or `xbar`).
     pub held: Vec<f64>,
-    held_seq: Option<u64>,
+    /// Sequence number of the held sample, per sender of the other layer.
+    held_seq: Vec<Option<u64>>,
     /// `cx` or `cz`.
     c: Vec<f64>,
     attack_local: bool,
@@ -211,17 +218,37 @@ impl LayerNode {
             Layer::Physical => sc.dynamics.initial_extra(&state),
             Layer::Auxiliary => Vec::new(),
         };
-        let internal = match layer {
-            Layer::Physical => sc.eta0,
-            Layer::Auxiliary => sc.nu0,
+        let per_agent = rule.is_per_agent();
+        let (eta0, nu0) = if per_agent {
+            sc.internal_initial()
+        } else {
+            (sc.eta0, sc.nu0)
         };
+        let w0 = match layer {
+            Layer::Physical => eta0,
+            Layer::Auxiliary => nu0,
+        };
+        let internal = vec![w0; if per_agent { n } else { 1 }];
         let attack_local = s.attack_local && layer == Layer::Physical;
         let relay = if layer == Layer::Physical && !s.attack_local {
             attacked_links(&sc)
         } else {
             Vec::new()
         };
-        let sender = Sender::new(layer, Source::Layer, 0.0, &state);
+        let senders: Vec<Sender> = if per_agent {
+            (0..n)
+                .map(|i| {
+                    Sender::new(
+                        layer,
+                        Source::Agent(AgentId::from_index(i)),
+                        0.0,
+                        &state[i..=i],
+                    )
+                })
+                .collect()
+        } else {
+            vec![Sender::new(layer, Source::Layer, 0.0, &state)]
+        };
         let h_max = s.tick / 4.0;
         let record_every = ((s.record_dt / s.tick).round() as u64).max(1);
         Ok(LayerNode {
@@ -230,8 +257,9 @@ impl LayerNode {
             rule,
             n,
             t: 0.0,
-            sender,
-            held_seq: None,
+            held_seq: vec![None; senders.len()],
+            senders,
+            per_agent,
             c,
             attack_local,
             relayed: vec![f64::NAN; relay.len()],
@@ -245,7 +273,7 @@ impl LayerNode {
             tick_index: 0,
             max_rate: 0.0,
             max_d_norm: 0.0,
-            min_internal: internal,
+            min_internal: w0,
             max_abs_u: vec![0.0; n],
             scratch: Scratch::default(),
             state,
@@ -261,14 +289,21 @@ impl LayerNode {
         &self.sc
     }
 
-    /// The sender (what was last sent, the sequence number).
-    pub fn sender(&self) -> &Sender {
-        &self.sender
+    /// The senders (what was last sent, the sequence numbers): the layer's, or one per
+    /// agent for a per-agent rule.
+    pub fn senders(&self) -> &[Sender] {
+        &self.senders
     }
 
-    /// The initial sample (sequence number 0).
-    pub fn initial_sample(&self) -> Sample {
-        self.sender.initial_sample()
+    /// Whether the rule is per agent (one sender, condition and internal variable per
+    /// agent).
+    pub fn per_agent(&self) -> bool {
+        self.per_agent
+    }
+
+    /// The initial samples (sequence number 0), one per sender.
+    pub fn initial_samples(&self) -> Vec<Sample> {
+        self.senders.iter().map(Sender::initial_sample).collect()
     }
 
     /// The attacked links this node relays through the attacker.
@@ -276,18 +311,26 @@ impl LayerNode {
         &self.relay
     }
 
-    /// Resumes a restarted node from a logged state: time, state, internal variable and
-    /// the sender's last sample (time, sequence number, value).
-    pub fn resume(&mut self, t: f64, state: &[f64], internal: f64, sent: (f64, u64, &[f64])) {
+    /// Resumes a restarted node from a logged state: time, state, internal variables and
+    /// each sender's last sample (time, sequence number, value), in the order of
+    /// [`LayerNode::senders`].
+    pub fn resume(
+        &mut self,
+        t: f64,
+        state: &[f64],
+        internal: &[f64],
+        sent: &[(f64, u64, Vec<f64>)],
+    ) {
         self.t = t;
         self.state.copy_from_slice(state);
-        self.internal = internal;
-        self.sender = Sender::new(self.layer, Source::Layer, sent.0, sent.2);
-        // Bring the sender's counter to the logged one.
-        while self.sender.seq() < sent.1 {
-            let v = self.sender.sent().to_vec();
-            let lt = self.sender.last_t();
-            self.sender.send(lt, &v);
+        self.internal.copy_from_slice(internal);
+        for (s, (lt, seq, v)) in self.senders.iter_mut().zip(sent) {
+            let from = s.initial_sample().from;
+            *s = Sender::new(self.layer, from, *lt, v);
+            // Bring the sender's counter to the logged one.
+            while s.seq() < *seq {
+                s.send(*lt, v);
+            }
         }
         self.tick_index = 0;
     }
@@ -314,28 +357,36 @@ impl LayerNode {
         }
     }
 
-    /// `dy = f(t, y)` for `y = [state, extra, internal]`.
+    /// `dy = f(t, y)` for `y = [state, extra, internal]` (`internal`: one value, or one
+    /// per agent for a per-agent rule).
     fn rates(&self, t: f64, y: &[f64], dy: &mut [f64], u: &mut [f64], d: &mut [f64]) {
         let n = self.n;
+        let m = self.internal.len();
         let (s, rest) = y.split_at(n);
         let (ds, drest) = dy.split_at_mut(n);
-        let e = &rest[..rest.len() - 1];
-        let (de, dint) = drest.split_at_mut(drest.len() - 1);
-        let err2 = self.sender.error2(s);
+        let (e, w) = rest.split_at(rest.len() - m);
+        let (de, dint) = drest.split_at_mut(drest.len() - m);
         match self.layer {
             Layer::Physical => {
                 self.input(t, s, u, d);
                 self.sc.dynamics.apply(u, s, e, ds, de);
-                dint[0] = self
-                    .rule
-                    .internal_rates(err2, 0.0, rest[rest.len() - 1], 0.0)[0];
             }
-            Layer::Auxiliary => {
-                self.law.auxiliary_rates(s, &self.c, ds);
-                dint[0] = self
-                    .rule
-                    .internal_rates(0.0, err2, 0.0, rest[rest.len() - 1])[1];
-            }
+            Layer::Auxiliary => self.law.auxiliary_rates(s, &self.c, ds),
+        }
+        let li = self.layer.index();
+        for (k, (dw, sender)) in dint.iter_mut().zip(&self.senders).enumerate() {
+            // A per-agent rule: agent k's own error and internal variable.
+            let err2 = if self.per_agent {
+                let e = s[k] - sender.sent()[0];
+                e * e
+            } else {
+                sender.error2(s)
+            };
+            let r = match self.layer {
+                Layer::Physical => self.rule.internal_rates(err2, 0.0, w[k], 0.0),
+                Layer::Auxiliary => self.rule.internal_rates(0.0, err2, 0.0, w[k]),
+            };
+            *dw = r[li];
         }
     }
 
@@ -345,7 +396,8 @@ impl LayerNode {
             return;
         }
         let n = self.n;
-        let dim = n + self.extra.len() + 1;
+        let m = self.internal.len();
+        let dim = n + self.extra.len() + m;
         let mut sc = std::mem::take(&mut self.scratch);
         sc.u.resize(n, 0.0);
         sc.d.resize(n, 0.0);
@@ -356,7 +408,7 @@ impl LayerNode {
         let mut y: Vec<f64> = Vec::with_capacity(dim);
         y.extend_from_slice(&self.state);
         y.extend_from_slice(&self.extra);
-        y.push(self.internal);
+        y.extend_from_slice(&self.internal);
         let steps = ((t - self.t) / self.h_max).ceil().max(1.0) as usize;
         let h = (t - self.t) / steps as f64;
         let mut tt = self.t;
@@ -381,9 +433,11 @@ impl LayerNode {
             tt += h;
         }
         self.state.copy_from_slice(&y[..n]);
-        self.extra.copy_from_slice(&y[n..dim - 1]);
-        self.internal = y[dim - 1].max(0.0);
-        self.min_internal = self.min_internal.min(y[dim - 1]);
+        self.extra.copy_from_slice(&y[n..dim - m]);
+        for (w, v) in self.internal.iter_mut().zip(&y[dim - m..]) {
+            self.min_internal = self.min_internal.min(*v);
+            *w = v.max(0.0);
+        }
         self.t = t;
         self.scratch = sc;
     }
@@ -391,10 +445,10 @@ impl LayerNode {
     /// `||d||` and `||state'||` now (for the records and the observed maxima).
     pub fn observe(&mut self) -> (f64, f64) {
         let n = self.n;
-        let dim = n + self.extra.len() + 1;
+        let dim = n + self.extra.len() + self.internal.len();
         let mut y = self.state.clone();
         y.extend_from_slice(&self.extra);
-        y.push(self.internal);
+        y.extend_from_slice(&self.internal);
         let (mut dy, mut u, mut d) = (vec![0.0; dim], vec![0.0; n], vec![0.0; n]);
         self.rates(self.t, &y, &mut dy, &mut u, &mut d);
         let rate = dy[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -425,30 +479,41 @@ impl LayerNode {
             self.input(t, &self.state, &mut u, &mut d);
             self.zoh = Some(u);
         }
-        let err2 = self.sender.error2(&self.state);
-        let i = self.layer.index();
-        let mut m = Measures {
-            t,
-            ..Measures::default()
-        };
-        m.last[i] = self.sender.last_t();
-        match self.layer {
-            Layer::Physical => {
-                m.ex2 = err2;
-                m.eta = self.internal;
+        let li = self.layer.index();
+        for k in 0..self.senders.len() {
+            let sender = &self.senders[k];
+            // Layer-wide: the layer's error and internal variable; per agent: agent k's
+            // own (as the simulator's `System::agent_measures`).
+            let (err2, value) = if self.per_agent {
+                let e = self.state[k] - sender.sent()[0];
+                (e * e, &self.state[k..=k])
+            } else {
+                (sender.error2(&self.state), &self.state[..])
+            };
+            let mut m = Measures {
+                t,
+                ..Measures::default()
+            };
+            m.last[li] = sender.last_t();
+            match self.layer {
+                Layer::Physical => {
+                    m.ex2 = err2;
+                    m.eta = self.internal[k];
+                }
+                Layer::Auxiliary => {
+                    m.ez2 = err2;
+                    m.nu = self.internal[k];
+                }
             }
-            Layer::Auxiliary => {
-                m.ez2 = err2;
-                m.nu = self.internal;
+            let fire = if self.rule.is_continuous() {
+                true
+            } else {
+                t > sender.last_t() && self.rule.evaluate(&m)[li].fires()
+            };
+            if fire {
+                let value = value.to_vec();
+                out.events.push(self.senders[k].send(t, &value));
             }
-        }
-        let fire = if self.rule.is_continuous() {
-            true
-        } else {
-            t > self.sender.last_t() && self.rule.evaluate(&m)[i].fires()
-        };
-        if fire {
-            out.event = Some(self.sender.send(t, &self.state.clone()));
         }
         if !self.relay.is_empty() && links_due {
             self.link_seq += 1;
@@ -468,13 +533,17 @@ impl LayerNode {
         if s.layer != self.layer.other() {
             return Err(Ignored::Shape);
         }
-        if self.held_seq.is_some_and(|h| s.seq <= h) {
-            return Err(Ignored::OutOfOrder);
-        }
-        match s.from {
-            Source::Layer if s.values.len() == self.n => {}
-            Source::Agent(a) if a.index() < self.n && s.values.len() == 1 => {}
+        // One held sequence number per sender of the other layer: the layer's, or each
+        // agent's for a per-agent rule.
+        let k = match s.from {
+            Source::Layer if !self.per_agent && s.values.len() == self.n => 0,
+            Source::Agent(a) if self.per_agent && a.index() < self.n && s.values.len() == 1 => {
+                a.index()
+            }
             _ => return Err(Ignored::Shape),
+        };
+        if self.held_seq[k].is_some_and(|h| s.seq <= h) {
+            return Err(Ignored::OutOfOrder);
         }
         let mut changed = Vec::new();
         s.apply_to(&mut self.held, &mut changed);
@@ -482,7 +551,7 @@ impl LayerNode {
             Layer::Physical => self.law.held_physical(&self.held, &mut self.c),
             Layer::Auxiliary => self.law.held_auxiliary(&self.held, &mut self.c),
         }
-        self.held_seq = Some(s.seq);
+        self.held_seq[k] = Some(s.seq);
         Ok(())
     }
 
@@ -499,14 +568,27 @@ impl LayerNode {
         Ok(())
     }
 
-    /// The sequence number of the held sample.
-    pub fn held_seq(&self) -> Option<u64> {
-        self.held_seq
+    /// The sequence numbers of the held sample, per sender of the other layer.
+    pub fn held_seq(&self) -> &[Option<u64>] {
+        &self.held_seq
     }
 
-    /// Sets the sequence number of the held sample (a restarted node accepts only newer).
-    pub fn set_held_seq(&mut self, seq: Option<u64>) {
-        self.held_seq = seq;
+    /// Restores the held sample from a log (a restart): the values, the law's held
+    /// inputs from them, and no sequence number (the next sample of each sender is
+    /// taken, whatever its number).
+    pub fn restore_held(&mut self, held: &[f64]) {
+        self.held.copy_from_slice(held);
+        match self.layer {
+            Layer::Physical => self.law.held_physical(&self.held, &mut self.c),
+            Layer::Auxiliary => self.law.held_auxiliary(&self.held, &mut self.c),
+        }
+        self.forget_held_seq();
+    }
+
+    /// Forgets the held samples' sequence numbers (a restarted node takes the next
+    /// sample of each sender, whatever its number).
+    pub fn forget_held_seq(&mut self) {
+        self.held_seq.iter_mut().for_each(|h| *h = None);
     }
 }
 

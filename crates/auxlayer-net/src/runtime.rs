@@ -161,7 +161,7 @@ pub struct NodeFinal {
     pub completed: bool,
     /// `x` or `z` (empty for the attacker).
     pub state: Vec<f64>,
-    /// `eta` or `nu`.
+    /// `eta` or `nu` (a layer node with a per-agent rule: the sum of its agents' `eta_i`).
     pub internal: f64,
     /// Largest `||state'||` at the ticks.
     pub max_rate: f64,
@@ -230,17 +230,29 @@ pub(crate) fn outbox(net: &NetworkConfig, from: &str, to: &str, tick: f64) -> Ou
     )
 }
 
-fn link_key(spec: &NodeSpec, from: Layer, to: Layer) -> Option<LinkKey> {
+/// The key of the directed link from `(from, agent)` (agent 0: the whole layer) to the
+/// other layer's node.
+fn link_key(spec: &NodeSpec, from: Layer, agent: u32, to: Layer) -> Option<LinkKey> {
     if !spec.net.authenticate {
         return None;
     }
     spec.master.as_ref().map(|m| {
         m.link_key(
             spec.keys.run(),
-            Endpoint::new(from, 0),
+            Endpoint::new(from, agent),
             Endpoint::new(to, 0),
         )
     })
+}
+
+/// The senders of a layer node: agent numbers on the wire (0: the layer, for a
+/// layer-wide rule; 1 to n, one per agent, for a per-agent rule).
+fn sender_numbers(sc: &Scenario) -> Vec<u32> {
+    if sc.trigger.is_per_agent() {
+        (1..=sc.agents() as u32).collect()
+    } else {
+        vec![0]
+    }
 }
 
 pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
@@ -285,6 +297,17 @@ pub(crate) fn row(t: f64, vals: impl IntoIterator<Item = f64>) -> String {
         s.push_str(&format!("{v}"));
     }
     s
+}
+
+/// The data lines of a CSV log, as numbers (lines that do not parse are skipped).
+fn read_rows(path: &Path) -> Vec<Vec<f64>> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    text.lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').map(|v| v.parse().ok()).collect())
+        .collect()
 }
 
 /// The last data line of a CSV log, as numbers.
@@ -431,17 +454,27 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     let relay = spec.role != Role::Attacker
         && spec.net.attack == crate::config::AttackMode::Relay
         && !crate::node::attacked_links(&sc).is_empty();
+    // With a per-agent rule every agent's samples have their own key (`<layer>/<i>`):
+    // the layer nodes and the attacker listen to all of them (`<layer>/*`, which also
+    // takes `<layer>/all`).
+    let samples_of = |l: Layer| {
+        if sc.trigger.is_per_agent() {
+            spec.keys.layer_all(l)
+        } else {
+            spec.keys.sample(l, 0)
+        }
+    };
     match spec.role {
         Role::Physical => {
-            subscribe(spec.keys.sample(Layer::Auxiliary, 0), || Src::Event)?;
+            subscribe(samples_of(Layer::Auxiliary), || Src::Event)?;
             if relay {
                 subscribe(spec.keys.relay(0, 0), || Src::Links)?;
             }
         }
-        Role::Auxiliary => subscribe(spec.keys.sample(Layer::Physical, 0), || Src::Event)?,
+        Role::Auxiliary => subscribe(samples_of(Layer::Physical), || Src::Event)?,
         Role::Attacker => {
             subscribe(spec.keys.link(0, 0), || Src::Links)?;
-            subscribe(spec.keys.sample(Layer::Auxiliary, 0), || Src::Event)?;
+            subscribe(samples_of(Layer::Auxiliary), || Src::Event)?;
         }
     }
     drop(tx);
@@ -493,14 +526,17 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
         }
         Role::Physical | Role::Auxiliary => {
             let layer = spec.role.layer().expect("a layer node");
-            let own_key = spec.keys.sample(layer, 0);
-            let event_pub = declare(own_key.clone())?;
+            let mut event_pubs = Vec::new();
+            for a in sender_numbers(&sc) {
+                let key = spec.keys.sample(layer, a);
+                event_pubs.push((declare(key.clone())?, key));
+            }
             let link_pub = if relay && layer == Layer::Physical {
                 Some(declare_with(spec.keys.link(0, 0), Priority::DataHigh)?)
             } else {
                 None
             };
-            let mut must = vec![(&event_pub, own_key)];
+            let mut must: Vec<_> = event_pubs.iter().map(|(p, k)| (p, k.clone())).collect();
             if let Some(l) = &link_pub {
                 must.push((l, spec.keys.link(0, 0)));
             }
@@ -516,7 +552,7 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
                 layer,
                 clock,
                 &rx,
-                &event_pub,
+                &event_pubs,
                 link_pub.as_ref(),
                 &status_pub,
                 &dir,
@@ -583,7 +619,7 @@ fn layer_loop(
     layer: Layer,
     clock: Clock,
     rx: &mpsc::Receiver<(u64, Src, Vec<u8>)>,
-    event_pub: &zenoh::pubsub::Publisher<'_>,
+    event_pubs: &[(zenoh::pubsub::Publisher<'_>, String)],
     link_pub: Option<&zenoh::pubsub::Publisher<'_>>,
     status_pub: &zenoh::pubsub::Publisher<'_>,
     dir: &Path,
@@ -594,8 +630,23 @@ fn layer_loop(
     let settings = NodeSettings::of(&sc, &spec.net);
     let tick = settings.tick;
     let mut node = LayerNode::new(sc.clone(), layer, settings)?;
-    let own_key = link_key(spec, layer, layer.other());
-    let mut receiver = Receiver::new(link_key(spec, layer.other(), layer), spec.net.max_age);
+    let per_agent = node.per_agent();
+    let numbers = sender_numbers(&sc);
+    // One key per sender of this node (the layer, or each agent), and one receiver (key,
+    // replay window) per sender of the other layer.
+    let own_keys: Vec<Option<LinkKey>> = numbers
+        .iter()
+        .map(|&a| link_key(spec, layer, a, layer.other()))
+        .collect();
+    let mut receivers: Vec<Receiver> = numbers
+        .iter()
+        .map(|&a| Receiver::new(link_key(spec, layer.other(), a, layer), spec.net.max_age))
+        .collect();
+    // The publisher and key of a sample, by its sender.
+    let sender_index = |s: &Sample| match s.from {
+        Source::Agent(a) if per_agent => a.index(),
+        _ => 0,
+    };
     let link_receiver = Receiver::new(None, spec.net.max_age);
     let (me, other) = (layer.name(), layer.other().name());
     let mut events_out = outbox(&spec.net, me, other, tick);
@@ -609,45 +660,53 @@ fn layer_loop(
         // Resume from the last logged state; the virtual (or physical) agents did not
         // move while the node was down. Sequence numbers continue from the log.
         let now = clock.t(now_ns()).max(0.0);
-        let last = last_row(&smp_path);
-        let ev = last_row(&ev_path);
-        if let Some(r) = last {
-            let state = &r[1..1 + n];
-            let internal = r[1 + n];
-            let held = &r[2 + n..2 + 2 * n];
-            let (st, seq, sent) = match &ev {
-                Some(e) => (e[0], e[1] as u64, e[2..2 + n].to_vec()),
-                None => (0.0, 0, state.to_vec()),
+        if let Some(r) = last_row(&smp_path) {
+            let m = node.internal.len();
+            let state = r[1..1 + n].to_vec();
+            let internal = r[1 + n..1 + n + m].to_vec();
+            let held = r[1 + n + m..1 + 2 * n + m].to_vec();
+            // Each sender's last logged sample (time, sequence number, value).
+            let mut sent: Vec<(f64, u64, Vec<f64>)> = if per_agent {
+                (0..n).map(|i| (0.0, 0, vec![state[i]])).collect()
+            } else {
+                vec![(0.0, 0, state.clone())]
             };
+            for e in read_rows(&ev_path) {
+                if per_agent && e.len() == 4 && e[1] >= 1.0 && (e[1] as usize) <= n {
+                    sent[e[1] as usize - 1] = (e[0], e[2] as u64, vec![e[3]]);
+                } else if !per_agent && e.len() == 2 + n {
+                    sent[0] = (e[0], e[1] as u64, e[2..].to_vec());
+                }
+            }
             first_tick = (now / tick).ceil() as u64;
             let t_resume = first_tick as f64 * tick;
-            node.resume(t_resume, state, internal, (st, seq, &sent));
-            node.held.copy_from_slice(held);
-            let held_v = node.held.clone();
-            let s = Sample {
-                from: Source::Layer,
-                layer: layer.other(),
-                seq: 0,
-                t: t_resume,
-                values: held_v,
-            };
-            node.set_held_seq(None);
-            let _ = node.deliver(&s);
-            node.set_held_seq(None);
+            node.resume(t_resume, &state, &internal, &sent);
+            node.restore_held(&held);
         }
     }
     let append = spec.resume;
-    let mut ev_log = Log::open(
-        &ev_path,
-        &format!(
+    // A layer-wide rule logs the layer's samples (`t,seq,v1,...`); a per-agent rule
+    // each agent's (`t,agent,seq,value`).
+    let ev_header = if per_agent {
+        "t,agent,seq,value".to_string()
+    } else {
+        format!(
             "t,seq,{}",
             (1..=n)
                 .map(|i| format!("v{i}"))
                 .collect::<Vec<_>>()
                 .join(",")
-        ),
-        append,
-    )?;
+        )
+    };
+    let mut ev_log = Log::open(&ev_path, &ev_header, append)?;
+    let log_event = |log: &mut Log, e: &Sample| {
+        let mut head = Vec::new();
+        if let Source::Agent(a) = e.from {
+            head.push(a.get() as f64);
+        }
+        head.push(e.seq as f64);
+        log.line(&row(e.t, head.into_iter().chain(e.values.iter().copied())));
+    };
     let extra_names = sc.dynamics.extra_names();
     let extra_n = if layer == Layer::Physical {
         extra_names.len()
@@ -656,7 +715,11 @@ fn layer_loop(
     };
     let mut header = vec!["t".to_string()];
     header.extend((1..=n).map(|i| format!("s{i}")));
-    header.push("internal".into());
+    if per_agent {
+        header.extend((1..=n).map(|i| format!("internal{i}")));
+    } else {
+        header.push("internal".into());
+    }
     header.extend((1..=n).map(|i| format!("held{i}")));
     if layer == Layer::Physical {
         header.extend(extra_names.iter().cloned());
@@ -665,13 +728,18 @@ fn layer_loop(
     let mut smp_log = Log::open(&smp_path, &header.join(","), append)?;
     let _ = extra_n;
     if !spec.resume {
-        let init = node.initial_sample();
-        publish(event_pub, own_key.as_ref(), Kind::Sample, &init, stats)?;
-        stats.sent += 1;
-        ev_log.line(&row(
-            0.0,
-            std::iter::once(0.0).chain(init.values.iter().copied()),
-        ));
+        for init in node.initial_samples() {
+            let k = sender_index(&init);
+            publish(
+                &event_pubs[k].0,
+                own_keys[k].as_ref(),
+                Kind::Sample,
+                &init,
+                stats,
+            )?;
+            stats.sent += 1;
+            log_event(&mut ev_log, &init);
+        }
         ev_log.flush();
     }
     let mut events_total = 0u64;
@@ -680,7 +748,7 @@ fn layer_loop(
     let mut completed = true;
     let handle = |node: &mut LayerNode,
                   stats: &mut NodeStats,
-                  receiver: &mut Receiver,
+                  receivers: &mut [Receiver],
                   link_receiver: &Receiver,
                   arr: u64,
                   src: Src,
@@ -688,7 +756,20 @@ fn layer_loop(
                   limit: f64| {
         let t_arr = clock.t(arr).clamp(node.t, limit.max(node.t));
         match src {
-            Src::Event => match receiver.accept(&bytes, t_arr) {
+            Src::Event => match Envelope::decode(&bytes)
+                .ok()
+                .and_then(|e| {
+                    // The sender's receiver: the layer's, or agent `from`'s.
+                    let k = if per_agent {
+                        (e.from as usize).checked_sub(1)?
+                    } else {
+                        0
+                    };
+                    receivers.get_mut(k)
+                })
+                .ok_or(Rejection::Malformed)
+                .and_then(|r| r.accept(&bytes, t_arr))
+            {
                 Err(r) => stats.rejected.count(r),
                 Ok(env) if env.kind != Kind::Sample || env.layer != layer.other() => {
                     stats.rejected.count(Rejection::Malformed)
@@ -736,7 +817,7 @@ fn layer_loop(
                     handle(
                         &mut node,
                         stats,
-                        &mut receiver,
+                        &mut receivers,
                         &link_receiver,
                         arr,
                         src,
@@ -753,7 +834,7 @@ fn layer_loop(
                 Ok((arr, src, bytes)) => handle(
                     &mut node,
                     stats,
-                    &mut receiver,
+                    &mut receivers,
                     &link_receiver,
                     arr,
                     src,
@@ -770,22 +851,19 @@ fn layer_loop(
         if k % record_every == 0 || k == ticks {
             let (dn, _) = node.observe();
             let mut vals: Vec<f64> = node.state.clone();
-            vals.push(node.internal);
+            vals.extend_from_slice(&node.internal);
             vals.extend_from_slice(&node.held);
             vals.extend_from_slice(&node.extra);
             vals.push(dn);
             smp_log.line(&row(tk, vals));
         }
-        if let Some(e) = out.event {
+        for e in out.events {
             events_total += 1;
-            ev_log.line(&row(
-                tk,
-                std::iter::once(e.seq as f64).chain(e.values.iter().copied()),
-            ));
-            ev_log.flush();
+            log_event(&mut ev_log, &e);
             stats.sent += 1;
             events_out.send(tk, e);
         }
+        ev_log.flush();
         if let Some(values) = out.links {
             stats.links_sent += 1;
             links_out.send(
@@ -802,7 +880,14 @@ fn layer_loop(
         due.clear();
         events_out.receive_due(tk, &mut due);
         for s in &due {
-            publish(event_pub, own_key.as_ref(), Kind::Sample, s, stats)?;
+            let k = sender_index(s);
+            publish(
+                &event_pubs[k].0,
+                own_keys[k].as_ref(),
+                Kind::Sample,
+                s,
+                stats,
+            )?;
         }
         if let Some(lp) = link_pub {
             due.clear();
@@ -845,7 +930,7 @@ fn layer_loop(
         t: node.t,
         completed,
         state: node.state.clone(),
-        internal: node.internal,
+        internal: node.internal.iter().sum(),
         max_rate: node.max_rate,
         max_d_norm: node.max_d_norm,
         min_internal: node.min_internal,

@@ -109,6 +109,13 @@ fn paper_scenario_over_the_network_agrees_with_the_prediction() {
     assert!(dir.path().join("trajectory.csv").is_file());
     let ev = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
     assert!(ev.starts_with("t,layer,agent,seq\n"));
+    // A layer-wide sample has no agent: the column is empty, as in `auxlayer run`.
+    let rows: Vec<Vec<&str>> = ev.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), o.events.len());
+    assert!(
+        rows.iter().all(|r| r.len() == 4 && r[2].is_empty()),
+        "{ev:.200}"
+    );
 }
 
 /// The attacker node's injection: without the auxiliary layer the followers go to
@@ -330,4 +337,115 @@ fn a_key_file_round_trips() {
     let p = dir.path().join("key");
     std::fs::write(&p, format!("{}\n", k.to_hex())).unwrap();
     assert_eq!(MasterKey::read(&p).unwrap(), k);
+}
+
+const RING6: &str = r#"
+name = "ring6-distributed"
+t_end = 4.0
+
+[physical]
+graph = { kind = "ring", agents = 6 }
+pinned = [1]
+leader = 1.0
+initial = { kind = "uniform", low = -1.0, high = 1.0, seed = 7 }
+
+[auxiliary]
+beta = 1.0
+design = "mirror"
+initial = 0.0
+
+[attack]
+kind = "offset"
+target = -5.0
+
+[trigger]
+kind = "distributed"
+c1 = 0.02
+c2 = 0.02
+c3 = 0.1
+sigma1 = 1.0
+sigma2 = 1.0
+omega = 0.01
+mu = 0.01
+norm = "spectral"
+split = "per-agent"
+
+[network]
+time_scale = 2
+"#;
+
+/// A per-agent rule with one node per layer: each layer node evaluates every agent's own
+/// condition (its own error, its own `eta_i` or `nu_i`), sends that agent's value alone
+/// on `<layer>/<i>`, and the receiver updates only that component of its held sample,
+/// as the simulator does. Compared with the simulator's tick-checked prediction (1 kHz
+/// ticks, the measured median latency as the delay). Tolerances: per layer, events
+/// within 5% (as for the paper scenario: the attack reaches the physical node every 5
+/// ticks through the relay and each latency scatters around the median, which moves a
+/// threshold crossing by about a tick); per agent, within 10% or 5 events, whichever is
+/// larger (an agent sends about a thousand times in 4 s, so one crossing moved by a tick
+/// out of a train of them is a few events). Final state within 0.05 (the O(tick)
+/// argument of the paper scenario's test). The attacker's tries on the per-agent
+/// auxiliary samples are all rejected.
+#[test]
+fn a_per_agent_rule_in_layer_nodes_agrees_with_the_prediction() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let ns = load_text(RING6, Path::new("ring6.toml"), "ring6", &[]).unwrap();
+    let o = run_net(ns, &opts(dir.path())).unwrap();
+    assert!(o.run.termination.completed());
+    let s = &o.summary;
+    let d = &s["prediction"]["differences"];
+    eprintln!(
+        "events {} / {}, predicted {} / {}; differences {d}",
+        s["events"]["physical"]["count"],
+        s["events"]["auxiliary"]["count"],
+        s["prediction"]["simulator"]["events"]["physical"]["count"],
+        s["prediction"]["simulator"]["events"]["auxiliary"]["count"],
+    );
+    for (layer, l) in [
+        (Layer::Physical, "physical"),
+        (Layer::Auxiliary, "auxiliary"),
+    ] {
+        let rel = f(&d[format!("events_{l}_rel")]);
+        assert!(rel.abs() <= 0.05, "{l} events differ by {rel}");
+        let per = s["events"][l]["per_agent"].as_array().expect("per_agent");
+        let diffs = d["per_agent"][l].as_array().expect("per-agent differences");
+        assert_eq!((per.len(), diffs.len()), (6, 6));
+        for i in 0..6 {
+            let got = u(&per[i]["count"]) as f64;
+            let diff = diffs[i].as_i64().unwrap() as f64;
+            let want = got - diff;
+            assert!(want > 20.0, "{l} agent {}: {want} predicted events", i + 1);
+            assert!(
+                diff.abs() <= (0.1 * want).max(5.0),
+                "{l} agent {}: {got} events, predicted {want}",
+                i + 1
+            );
+            // The merged events carry the agent; the node's log has them too.
+            let merged = o
+                .events
+                .iter()
+                .filter(|e| e.1 == layer && e.2 == i as u32 + 1)
+                .count() as f64;
+            assert_eq!(merged, got, "{l} agent {}", i + 1);
+        }
+        // Each message carries one agent's value.
+        assert_eq!(u(&s["network"][l]["sent"]), u(&s["events"][l]["count"]) + 6);
+    }
+    assert!(o.events.iter().all(|e| (1..=6).contains(&e.2)));
+    assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
+    // Every try that reached the physical node was rejected; the last one, sent on the
+    // last auxiliary sample, may find the physical node stopped (the attacker listens
+    // 0.2 s longer than the run).
+    let tries = u(&s["network"]["attacker"]["tries_total"]);
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
+    assert!(tries > 100, "{tries} tries");
+    assert!(
+        rejected <= tries && rejected + 1 >= tries,
+        "{tries} tries, {rej}"
+    );
+    assert_eq!(u(&rej["malformed"]), 0, "{rej}");
+    let log = std::fs::read_to_string(dir.path().join("nodes/physical/events.csv")).unwrap();
+    assert!(log.starts_with("t,agent,seq,value\n"), "{log:.60}");
 }
