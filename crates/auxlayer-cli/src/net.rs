@@ -261,9 +261,6 @@ fn agent_node(
     mode: &str,
 ) -> Result<ExitCode> {
     use auxlayer_net::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
-    if a.resume {
-        bail!("--resume is not supported with --split agents");
-    }
     let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?;
     let sc = Arc::new(ns.scenario);
     auxlayer_net::agent::check_split(&sc).map_err(|e| anyhow!(e))?;
@@ -271,6 +268,9 @@ fn agent_node(
         None => {
             if a.agent.is_some() {
                 bail!("the attacker is one node for every attacked link: no --agent");
+            }
+            if a.resume {
+                bail!("--resume: the attacker keeps no state to resume; start it again without --resume");
             }
             run_attacker(AttackerSpec {
                 scenario: sc,
@@ -306,6 +306,8 @@ fn agent_node(
                 master,
                 zenoh,
                 log_dir: a.log.clone(),
+                stop_at: None,
+                resume: a.resume,
             })
         }
     }

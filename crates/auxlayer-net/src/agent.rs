@@ -230,6 +230,47 @@ impl AgentNode {
         Ok(a)
     }
 
+    /// Resumes a restarted agent from its log at tick `first_tick` (time `t`): its state
+    /// and internal variable, its sender's last sample (time, sequence number, value),
+    /// the partners' held samples and the neighbours' last values (in the order of
+    /// [`AgentNode::partners`] and [`AgentNode::neighbours`]). The link messages'
+    /// numbers continue from those sent before `first_tick` (one every `link_every`
+    /// ticks from tick 0), so that the receivers take them; the next message of each
+    /// partner and neighbour is taken, whatever its number.
+    #[allow(clippy::too_many_arguments)]
+    pub fn resume(
+        &mut self,
+        first_tick: u64,
+        t: f64,
+        state: f64,
+        internal: f64,
+        sent: (f64, u64, f64),
+        held: &[f64],
+        heard: &[f64],
+    ) {
+        self.t = t;
+        self.state = state;
+        self.view[self.i] = state;
+        self.internal = internal;
+        let from = self.sender.initial_sample().from;
+        self.sender = Sender::new(self.layer, from, sent.0, &[sent.2]);
+        while self.sender.seq() < sent.1 {
+            self.sender.send(sent.0, &[sent.2]);
+        }
+        for (&j, &v) in self.partners.iter().zip(held) {
+            self.held[j] = v;
+        }
+        for (&j, &v) in self.neighbours.iter().zip(heard) {
+            self.view[j] = v;
+        }
+        self.partner_seq.iter_mut().for_each(|s| *s = None);
+        self.neighbour_seq.iter_mut().for_each(|s| *s = None);
+        self.c = self.held_input();
+        self.zoh = None;
+        self.tick_index = first_tick;
+        self.link_seq = first_tick.div_ceil(self.link_every);
+    }
+
     /// The sender.
     pub fn sender(&self) -> &Sender {
         &self.sender

@@ -46,10 +46,61 @@ impl LiveView {
         self.nodes.is_empty()
     }
 
+    /// The rows of the view: one per node; with one node per agent (`physical-3`), one
+    /// per layer, its agents summed: events, messages/s, delivered and rejected summed,
+    /// `t` the slowest agent's, latency p50 the median of the agents' p50 and p99 the
+    /// largest p99, `|x0 - x_avg|` from the physical agents' own states.
+    fn rows(&self) -> Vec<(Status, f64)> {
+        let mut out: Vec<(Status, f64)> = Vec::new();
+        let mut agents: BTreeMap<String, Vec<(&Status, f64)>> = BTreeMap::new();
+        for (s, _, rate) in self.nodes.values() {
+            match s.node.split_once('-') {
+                Some((layer, i))
+                    if (layer == "physical" || layer == "auxiliary")
+                        && i.parse::<u32>().is_ok() =>
+                {
+                    agents
+                        .entry(layer.to_string())
+                        .or_default()
+                        .push((s, *rate));
+                }
+                _ => out.push((s.clone(), *rate)),
+            }
+        }
+        for (layer, v) in agents {
+            let mut p50: Vec<f64> = v.iter().map(|(s, _)| s.p50_us).collect();
+            p50.sort_by(f64::total_cmp);
+            let states: Vec<f64> = v.iter().filter_map(|(s, _)| s.state).collect();
+            let leader = v.iter().find_map(|(s, _)| s.leader);
+            let err = match (leader, states.is_empty()) {
+                (Some(x0), false) => {
+                    Some((x0 - states.iter().sum::<f64>() / states.len() as f64).abs())
+                }
+                _ => None,
+            };
+            let agg = Status {
+                node: format!("{layer} ({})", v.len()),
+                t: v.iter().map(|(s, _)| s.t).fold(f64::INFINITY, f64::min),
+                t_end: v[0].0.t_end,
+                events: v.iter().map(|(s, _)| s.events).sum(),
+                sent: v.iter().map(|(s, _)| s.sent).sum(),
+                delivered: v.iter().map(|(s, _)| s.delivered).sum(),
+                rejected: v.iter().map(|(s, _)| s.rejected).sum(),
+                p50_us: p50[p50.len() / 2],
+                p99_us: v.iter().map(|(s, _)| s.p99_us).fold(0.0, f64::max),
+                consensus_error: err,
+                done: v.iter().all(|(s, _)| s.done),
+                ..Status::default()
+            };
+            out.push((agg, v.iter().map(|(_, r)| r).sum()));
+        }
+        out
+    }
+
     /// The view as lines of text.
     pub fn render(&self) -> Vec<String> {
         let mut out = vec![format!(
-            "{:<10} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
+            "{:<16} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
             "node",
             "t (s)",
             "events",
@@ -60,9 +111,9 @@ impl LiveView {
             "p99 us",
             "|x0-xavg|"
         )];
-        for (s, _, rate) in self.nodes.values() {
+        for (s, rate) in self.rows() {
             out.push(format!(
-                "{:<10} {:>8.2} {:>7} {:>9.0} {:>9} {:>8} {:>8.0} {:>8.0} {:>10}",
+                "{:<16} {:>8.2} {:>7} {:>9.0} {:>9} {:>8} {:>8.0} {:>8.0} {:>10}",
                 s.node,
                 s.t,
                 if s.node == "attacker" {

@@ -144,16 +144,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     }
     // Live view, fed by the status messages through the router's own session.
     let view = Arc::new(Mutex::new(LiveView::default()));
-    let v2 = view.clone();
-    let _status_sub = router
-        .declare_subscriber(format!("auxlayer/{}/status/*", keys.run()))
-        .callback(move |s| {
-            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
-                v2.lock().expect("view lock").update(st);
-            }
-        })
-        .wait()
-        .map_err(|e| format!("subscribing to the status: {e}"))?;
+    let _status_sub = subscribe_view(&router, &keys, &view)?;
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let start_ns = Arc::new(Mutex::new(0u64));
@@ -220,26 +211,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         let _ = tx.send(start);
     }
     let live = opts.live && std::io::stderr().is_terminal();
-    let mut results = Vec::new();
-    let mut shown = 0usize;
-    for h in handles {
-        while !h.is_finished() {
-            std::thread::sleep(Duration::from_millis(100));
-            if live {
-                let lines = view.lock().expect("view lock").render();
-                let mut err = std::io::stderr();
-                use std::io::Write;
-                if shown > 0 {
-                    let _ = write!(err, "\x1b[{shown}A");
-                }
-                for l in &lines {
-                    let _ = writeln!(err, "\x1b[2K{l}");
-                }
-                shown = lines.len();
-            }
-        }
-        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
-    }
+    let results = join_nodes(handles, live.then_some(&*view))?;
     let _ = router.close().wait();
     let mut stats = Vec::new();
     for r in results {
@@ -282,6 +254,53 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         wall_s,
         startup_s: ready_at,
     })
+}
+
+/// Joins the node threads; meanwhile, with `view`, redraws the live view on standard
+/// error ten times a second.
+fn join_nodes<T>(
+    handles: Vec<std::thread::JoinHandle<T>>,
+    view: Option<&Mutex<LiveView>>,
+) -> Result<Vec<T>, String> {
+    let mut results = Vec::new();
+    let mut shown = 0usize;
+    for h in handles {
+        while !h.is_finished() {
+            std::thread::sleep(Duration::from_millis(100));
+            if let Some(view) = view {
+                let lines = view.lock().expect("view lock").render();
+                let mut err = std::io::stderr();
+                use std::io::Write;
+                if shown > 0 {
+                    let _ = write!(err, "\x1b[{shown}A");
+                }
+                for l in &lines {
+                    let _ = writeln!(err, "\x1b[2K{l}");
+                }
+                shown = lines.len();
+            }
+        }
+        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
+    }
+    Ok(results)
+}
+
+/// Subscribes the live view to the run's status messages through `session`.
+fn subscribe_view(
+    session: &zenoh::Session,
+    keys: &Keys,
+    view: &Arc<Mutex<LiveView>>,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    let v2 = view.clone();
+    session
+        .declare_subscriber(keys.status("*"))
+        .callback(move |s| {
+            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
+                v2.lock().expect("view lock").update(st);
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribing to the status: {e}"))
 }
 
 fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
@@ -629,10 +648,19 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
     check_split(&sc)?;
-    if !opts.restart.is_empty() {
-        return Err(
-            "--restart is not supported with --split agents (one node per layer only)".into(),
-        );
+    // A restarted layer: every agent node of it stops at the time and starts again from
+    // its own log; the other nodes keep their last held samples meanwhile.
+    let mut restart_at: [Option<f64>; 2] = [None, None];
+    for (r, t) in &opts.restart {
+        match r.layer() {
+            Some(l) => restart_at[l.index()] = Some(*t),
+            None => {
+                return Err(format!(
+                    "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
+                    r.name()
+                ))
+            }
+        }
     }
     let net = ns.network.clone();
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
@@ -670,31 +698,63 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();
     let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
+    let view = Arc::new(Mutex::new(LiveView::default()));
+    let _status_sub = subscribe_view(&router, &keys, &view)?;
+    let start_ns = Arc::new(Mutex::new(0u64));
+    let downtime = opts.downtime.unwrap_or(0.5);
     for layer in Layer::BOTH {
         for i in 0..n {
             let (stx, srx) = mpsc::channel();
             start_txs.push(stx);
-            let spec = AgentSpec {
-                layer,
-                agent: i,
-                scenario: sc.clone(),
-                law: law.clone(),
-                topo: topo.clone(),
-                net: net.clone(),
-                keys: keys.clone(),
-                master: Some(master.clone()),
-                zenoh: client()?,
-                log_dir: log_dir.clone(),
-                start: Start::Handshake {
+            let restart = restart_at[layer.index()];
+            let make = {
+                let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
+                let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
+                let (log_dir, endpoint) = (log_dir.clone(), endpoint.clone());
+                move |start: Start,
+                      stop_at: Option<f64>,
+                      resume: bool|
+                      -> Result<AgentSpec, String> {
+                    Ok(AgentSpec {
+                        layer,
+                        agent: i,
+                        scenario: sc.clone(),
+                        law: law.clone(),
+                        topo: topo.clone(),
+                        net: net.clone(),
+                        keys: keys.clone(),
+                        master: Some(master.clone()),
+                        zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                        log_dir: log_dir.clone(),
+                        start,
+                        stop_at,
+                        resume,
+                    })
+                }
+            };
+            let first = make(
+                Start::Handshake {
                     ready: ready_tx.clone(),
                     start: srx,
                 },
-            };
+                restart,
+                false,
+            )?;
+            let start_ns = start_ns.clone();
+            let scale = net.time_scale;
             handles.push(
                 std::thread::Builder::new()
                     .name(crate::split::agent_name(layer, i))
                     .stack_size(1 << 20)
-                    .spawn(move || run_agent(spec))
+                    .spawn(move || -> Result<NodeStats, String> {
+                        let stats = run_agent(first)?;
+                        if restart.is_none() {
+                            return Ok(stats);
+                        }
+                        std::thread::sleep(Duration::from_secs_f64(downtime / scale));
+                        let at = *start_ns.lock().expect("start lock");
+                        run_agent(make(Start::At(at), None, true)?)
+                    })
                     .map_err(|e| format!("cannot start a node thread: {e}"))?,
             );
         }
@@ -725,14 +785,13 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     }
     let ready_at = t0.elapsed().as_secs_f64();
     let start = now_ns() + 50_000_000;
+    *start_ns.lock().expect("start lock") = start;
     for tx in &start_txs {
         let _ = tx.send(start);
     }
     drop(start_txs);
-    let mut results = Vec::new();
-    for h in handles {
-        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
-    }
+    let live = opts.live && std::io::stderr().is_terminal();
+    let results = join_nodes(handles, live.then_some(&*view))?;
     let _ = router.close().wait();
     let mut per_node = Vec::new();
     for r in results {
@@ -753,7 +812,11 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
             agg.absorb(s);
             agg.startup_s = agg.startup_s.max(s.startup_s);
         }
-        agg.starts = 1;
+        agg.starts = if restart_at[layer.index()].is_some() {
+            2
+        } else {
+            1
+        };
         stats.push(agg);
     }
     if let Some(a) = per_node.iter().find(|s| s.node == "attacker") {

@@ -201,6 +201,13 @@ pub struct Status {
     pub tampered: u64,
     /// Done.
     pub done: bool,
+    /// An agent node (`--split agents`): its own state `x_i` or `z_i` (the live view
+    /// averages the physical agents' to show the layer's `|x0 - x_avg|`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state: Option<f64>,
+    /// A physical agent node: the leader's `x0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader: Option<f64>,
 }
 
 enum Src {
@@ -300,7 +307,7 @@ pub(crate) fn row(t: f64, vals: impl IntoIterator<Item = f64>) -> String {
 }
 
 /// The data lines of a CSV log, as numbers (lines that do not parse are skipped).
-fn read_rows(path: &Path) -> Vec<Vec<f64>> {
+pub(crate) fn read_rows(path: &Path) -> Vec<Vec<f64>> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Vec::new();
     };
@@ -311,7 +318,7 @@ fn read_rows(path: &Path) -> Vec<Vec<f64>> {
 }
 
 /// The last data line of a CSV log, as numbers.
-fn last_row(path: &Path) -> Option<Vec<f64>> {
+pub(crate) fn last_row(path: &Path) -> Option<Vec<f64>> {
     let text = std::fs::read_to_string(path).ok()?;
     let line = text
         .lines()
@@ -917,6 +924,7 @@ fn layer_loop(
                     consensus_error: err,
                     tampered: 0,
                     done: k == ticks,
+                    ..Status::default()
                 },
             );
         }

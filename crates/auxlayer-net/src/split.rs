@@ -55,6 +55,10 @@ pub struct AgentSpec {
     pub log_dir: PathBuf,
     /// How the start time is agreed.
     pub start: Start,
+    /// Stop (as if the process died) at this run time.
+    pub stop_at: Option<f64>,
+    /// Resume from the agent's own log (a restart).
+    pub resume: bool,
 }
 
 enum In {
@@ -240,6 +244,11 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         must.push((p, k.clone()));
     }
     wait_matched(&must, Duration::from_secs(60))?;
+    let status_pub = session
+        .declare_publisher(keys.status(&name))
+        .congestion_control(CongestionControl::Drop)
+        .wait()
+        .map_err(zerr("declaring the status publisher"))?;
     let mut stats = NodeStats {
         node: name.clone(),
         starts: 1,
@@ -263,17 +272,64 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         .collect();
     let ticks = ticks_until(sc.t_end, tick);
     let record_every = ((settings.record_dt / tick).round() as u64).max(1);
-    let mut ev_log = Log::open(&dir.join("events.csv"), "t,seq,value", false)?;
-    let mut smp_log = Log::open(&dir.join("samples.csv"), "t,state,internal,d", false)?;
-    let init = node.initial_sample();
-    put(
-        &event_pub,
-        own_key.as_ref(),
-        &Envelope::sample(&init, now_ns()),
-        &mut stats,
-    )?;
-    stats.sent += 1;
-    ev_log.line(&row(0.0, [0.0, init.values[0]]));
+    let ev_path = dir.join("events.csv");
+    let smp_path = dir.join("samples.csv");
+    let mut first_tick = 0u64;
+    if spec.resume {
+        // Resume from the last logged row (the agent did not move while it was down):
+        // state, internal variable, partners' and neighbours' values; the sender from
+        // its last logged event.
+        let (np, nn) = (node.partners.len(), node.neighbours.len());
+        if let Some(r) = crate::runtime::last_row(&smp_path).filter(|r| r.len() == 4 + np + nn) {
+            let sent = crate::runtime::read_rows(&ev_path)
+                .last()
+                .filter(|e| e.len() == 3)
+                .map_or((0.0, 0, r[1]), |e| (e[0], e[1] as u64, e[2]));
+            let now = clock.t(now_ns()).max(0.0);
+            first_tick = (now / tick).ceil() as u64;
+            let t_resume = first_tick as f64 * tick;
+            node.resume(
+                first_tick,
+                t_resume,
+                r[1],
+                r[2],
+                sent,
+                &r[4..4 + np],
+                &r[4 + np..],
+            );
+        } else {
+            return Err(format!(
+                "{name}: cannot resume: no usable row in {}",
+                smp_path.display()
+            ));
+        }
+    }
+    let mut ev_log = Log::open(&ev_path, "t,seq,value", spec.resume)?;
+    // samples.csv: the agent's own terms, then what it holds (partners' samples, the
+    // neighbours' values), from which a restart resumes.
+    let mut smp_header = vec![
+        "t".to_string(),
+        "state".into(),
+        "internal".into(),
+        "d".into(),
+    ];
+    smp_header.extend(node.partners.iter().map(|j| format!("held{}", j + 1)));
+    smp_header.extend(node.neighbours.iter().map(|j| format!("heard{}", j + 1)));
+    let mut smp_log = Log::open(&smp_path, &smp_header.join(","), spec.resume)?;
+    if !spec.resume {
+        let init = node.initial_sample();
+        put(
+            &event_pub,
+            own_key.as_ref(),
+            &Envelope::sample(&init, now_ns()),
+            &mut stats,
+        )?;
+        stats.sent += 1;
+        ev_log.line(&row(0.0, [0.0, init.values[0]]));
+    }
+    let mut completed = true;
+    let mut events_total = node.sender().seq();
+    let mut last_status = Instant::now();
     let mut due = Vec::new();
     let mut handle = |node: &mut AgentNode,
                       stats: &mut NodeStats,
@@ -332,8 +388,12 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
             },
         }
     };
-    for k in 0..=ticks {
+    for k in first_tick..=ticks {
         let tk = k as f64 * tick;
+        if spec.stop_at.is_some_and(|s| tk >= s) {
+            completed = false;
+            break;
+        }
         let deadline = clock.ns_at(tk);
         loop {
             let now = now_ns();
@@ -357,9 +417,13 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         let out = node.tick(tk);
         if k % record_every == 0 || k == ticks {
             let (d, _) = node.observe();
-            smp_log.line(&row(tk, [node.state, node.internal, d]));
+            let mut vals = vec![node.state, node.internal, d];
+            vals.extend(node.partners.iter().map(|&j| node.held(j)));
+            vals.extend(node.neighbours.iter().map(|&j| node.heard(j)));
+            smp_log.line(&row(tk, vals));
         }
         if let Some(e) = out.event {
+            events_total += 1;
             ev_log.line(&row(tk, [e.seq as f64, e.values[0]]));
             stats.sent += 1;
             events_out.send(tk, e);
@@ -404,6 +468,29 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
                 put(p, key.as_ref(), &env, &mut stats)?;
             }
         }
+        if last_status.elapsed() > Duration::from_millis(250) || k == ticks {
+            last_status = Instant::now();
+            let mut lat = stats.latency_us.clone();
+            let l = crate::stats::Latency::of(&mut lat);
+            crate::runtime::publish_status(
+                &status_pub,
+                &crate::runtime::Status {
+                    node: name.clone(),
+                    t: tk,
+                    t_end: sc.t_end,
+                    events: events_total,
+                    sent: stats.sent + stats.links_sent,
+                    delivered: stats.delivered + stats.links_delivered,
+                    rejected: stats.rejected.total() + stats.link_rejected.total(),
+                    p50_us: l.p50,
+                    p99_us: l.p99,
+                    done: k == ticks,
+                    state: Some(node.state),
+                    leader: (layer == Layer::Physical).then_some(sc.leader),
+                    ..Default::default()
+                },
+            );
+        }
     }
     stats.lost += events_out.stats().lost;
     stats.links_lost += links_out.iter().map(|o| o.stats().lost).sum::<u64>();
@@ -414,7 +501,7 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
     let _ = session.close().wait();
     let fin = NodeFinal {
         t: node.t,
-        completed: true,
+        completed,
         state: vec![node.state],
         internal: node.internal,
         max_rate: node.max_rate,
@@ -422,7 +509,19 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         min_internal: node.min_internal,
         max_abs_u: vec![node.max_abs_u],
     };
-    write_json(&dir.join("stats.json"), &stats)?;
+    // With the counters of an earlier life of the node (a restart).
+    let stats_path = dir.join("stats.json");
+    if spec.resume {
+        if let Some(prev) = std::fs::read_to_string(&stats_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
+        {
+            let startup = stats.startup_s;
+            stats.absorb(&prev);
+            stats.startup_s = startup;
+        }
+    }
+    write_json(&stats_path, &stats)?;
     write_json(&dir.join("final.json"), &fin)?;
     Ok(stats)
 }

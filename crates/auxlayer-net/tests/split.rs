@@ -4,7 +4,8 @@
 
 use auxlayer_core::Layer;
 use auxlayer_net::config::load_text;
-use auxlayer_net::net::{run_net, NetOptions};
+use auxlayer_net::live::watch;
+use auxlayer_net::net::{free_port, parse_restart, run_net, NetOptions};
 use serde_json::Value;
 use std::path::Path;
 use std::time::Instant;
@@ -199,4 +200,174 @@ fn a_layer_wide_rule_is_refused() {
     .unwrap_err();
     assert!(e.contains("whole layer in one place"), "{e}");
     assert!(e.contains("distributed"), "{e}");
+}
+
+fn ring10(t_end: f64) -> String {
+    RING50
+        .replace("name = \"ring50-split\"", "name = \"ring10-split\"")
+        .replace("t_end = 2.0", &format!("t_end = {t_end}"))
+        .replace("agents = 50", "agents = 10")
+        .replace("[network]", "[network]\ntime_scale = 2")
+}
+
+fn rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+/// `--restart auxiliary@1s` with one node per agent: every virtual agent's node stops at
+/// 1 s of run time and starts again 0.5 s later from its own log; the physical agents
+/// keep their last held samples meanwhile. The run completes; every node's log is intact:
+/// the four files, rows in time order, the restarted agents' rows with the downtime's
+/// gap and nothing else missing, their sequence numbers continuing (so no receiver
+/// rejects their samples or link messages as replayed), and two starts in their stats.
+#[test]
+fn a_restart_of_a_layer_of_agent_nodes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let ns = load_text(&ring10(3.0), Path::new("ring10.toml"), "ring10", &[]).unwrap();
+    let o = run_net(
+        ns,
+        &NetOptions {
+            out: dir.path().to_path_buf(),
+            split_agents: true,
+            restart: vec![parse_restart("auxiliary@1s").unwrap()],
+            ..NetOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(o.run.termination.completed());
+    let s = &o.summary;
+    for lname in ["physical", "auxiliary"] {
+        for i in 1..=10 {
+            let node = dir.path().join(format!("nodes/{lname}-{i}"));
+            for file in ["events.csv", "samples.csv", "stats.json", "final.json"] {
+                assert!(
+                    node.join(file).is_file(),
+                    "{}/{file} missing",
+                    node.display()
+                );
+            }
+            let stats: Value =
+                serde_json::from_str(&std::fs::read_to_string(node.join("stats.json")).unwrap())
+                    .unwrap();
+            let fin: Value =
+                serde_json::from_str(&std::fs::read_to_string(node.join("final.json")).unwrap())
+                    .unwrap();
+            assert_eq!(fin["completed"], true, "{lname}-{i}");
+            let restarted = lname == "auxiliary";
+            assert_eq!(
+                u(&stats["starts"]),
+                if restarted { 2 } else { 1 },
+                "{lname}-{i}"
+            );
+            // Rows in time order; the only gap is the downtime, in the restarted layer.
+            let smp = rows(&node.join("samples.csv"));
+            let gaps: Vec<(f64, f64)> = smp
+                .windows(2)
+                .filter(|w| w[1][0] - w[0][0] > 0.05)
+                .map(|w| (w[0][0], w[1][0]))
+                .collect();
+            assert!(smp.windows(2).all(|w| w[1][0] > w[0][0]), "{lname}-{i}");
+            assert!((smp.last().unwrap()[0] - 3.0).abs() < 1e-9, "{lname}-{i}");
+            if restarted {
+                assert_eq!(gaps.len(), 1, "{lname}-{i}: {gaps:?}");
+                let (a, b) = gaps[0];
+                assert!(
+                    (0.9..1.0).contains(&a) && (1.4..1.9).contains(&b),
+                    "{lname}-{i}: {gaps:?}"
+                );
+            } else {
+                assert!(gaps.is_empty(), "{lname}-{i}: {gaps:?}");
+            }
+            // Sequence numbers 0, 1, 2, ... across the restart.
+            let ev = rows(&node.join("events.csv"));
+            for (k, e) in ev.iter().enumerate() {
+                assert_eq!(e[1] as usize, k, "{lname}-{i}: event {k}");
+            }
+            assert!(ev.len() > 5, "{lname}-{i}: {} events", ev.len());
+        }
+    }
+    // Nothing rejected: the restarted agents' samples and link messages continue their
+    // numbering; none is stale.
+    for l in ["physical", "auxiliary"] {
+        let rej = &s["network"][l]["rejected"];
+        for k in ["forged", "malformed", "replayed", "stale"] {
+            assert_eq!(u(&rej[k]), 0, "{l} {k}: {rej}");
+        }
+    }
+    let rej = &s["network"]["aux_links"]["rejected"];
+    for k in ["forged", "malformed", "replayed", "stale"] {
+        assert_eq!(u(&rej[k]), 0, "aux links {k}: {rej}");
+    }
+    assert!(o.run.y_final.iter().all(|v| v.is_finite()));
+}
+
+/// The live view with one node per agent: every agent node publishes its status, and
+/// `watch` (a subscriber only) shows one row per layer, its agents summed, with the
+/// physical layer's `|x0 - x_avg|` from the agents' own states.
+#[test]
+fn watch_shows_the_layers_of_agent_nodes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let ns = load_text(&ring10(2.0), Path::new("ring10.toml"), "ring10", &[]).unwrap();
+    let (ep, run) = (endpoint.clone(), "ring10-split".to_string());
+    let watcher = std::thread::spawn(move || {
+        let t0 = Instant::now();
+        let mut shown = Vec::new();
+        // The router opens when the run starts: try until it answers.
+        loop {
+            match watch(std::slice::from_ref(&ep), &run, Some(20.0), &mut |l| {
+                shown.push(l.to_vec())
+            }) {
+                Ok(last) if !shown.is_empty() => return (last, shown),
+                _ if t0.elapsed().as_secs() > 20 => return (Vec::new(), shown),
+                _ => std::thread::sleep(std::time::Duration::from_millis(50)),
+            }
+        }
+    });
+    let o = run_net(
+        ns,
+        &NetOptions {
+            out: dir.path().to_path_buf(),
+            split_agents: true,
+            listen: Some(endpoint),
+            ..NetOptions::default()
+        },
+    )
+    .unwrap();
+    let (last, shown) = watcher.join().unwrap();
+    eprintln!("{}", last.join("\n"));
+    assert!(o.run.termination.completed());
+    assert!(!shown.is_empty(), "watch showed nothing");
+    let row = |name: &str| -> Vec<String> {
+        last.iter()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("no row {name} in {last:?}"))
+            .split_whitespace()
+            .map(str::to_string)
+            .collect()
+    };
+    let events = |l: &str| u(&o.summary["events"][l]["count"]);
+    for (l, name) in [
+        ("physical", "physical (10)"),
+        ("auxiliary", "auxiliary (10)"),
+    ] {
+        let r = row(name);
+        // node (two words), t, events, ...: at the end, t = t_end and every event.
+        assert_eq!(r[2].parse::<f64>().unwrap(), 2.0, "{r:?}");
+        assert_eq!(r[3].parse::<u64>().unwrap(), events(l), "{r:?}");
+    }
+    let p = row("physical (10)");
+    let err: f64 = p.last().unwrap().parse().unwrap();
+    let want = (1.0 - f(&o.summary["final"]["x_avg"])).abs();
+    // Shown with four decimals.
+    assert!((err - want).abs() <= 5e-5 + 1e-12, "{err} vs {want}");
+    // No row per agent.
+    assert!(!last.iter().any(|l| l.starts_with("physical-")), "{last:?}");
 }
