@@ -1,0 +1,181 @@
+//! A deployment by hand: `auxlayer node physical`, `auxlayer node auxiliary` (listening on
+//! 127.0.0.1) and `auxlayer node attacker` as three processes of the binary, on the
+//! paper scenario. Binds 127.0.0.1 only; every child is killed if the test fails or
+//! runs out of time.
+#![cfg(feature = "net")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
+const PAPER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenarios/paper-simulation.toml"
+);
+
+/// The children, killed and reaped when dropped (a failed assertion, a timeout).
+struct Children(Vec<(String, Child)>);
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        for (_, c) in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn node(dir: &Path, role: &str, endpoint: (&str, &str)) -> Child {
+    let out = std::fs::File::create(dir.join(format!("{role}.out"))).unwrap();
+    let err = std::fs::File::create(dir.join(format!("{role}.err"))).unwrap();
+    Command::new(BIN)
+        .args(["node", role, PAPER, endpoint.0, endpoint.1])
+        .arg("--key")
+        .arg(dir.join("key"))
+        .arg("--log")
+        .arg(dir.join("logs"))
+        .args(["--set", "network.time_scale=10"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::from(out))
+        .stderr(Stdio::from(err))
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {BIN} node {role}: {e}"))
+}
+
+/// Events in a node's log (the header and the initial sample left out).
+fn events(log: &Path) -> usize {
+    let text = std::fs::read_to_string(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
+    text.lines()
+        .skip(2)
+        .filter(|l| !l.trim().is_empty())
+        .count()
+}
+
+fn latencies(stats: &Path) -> Vec<f64> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(stats).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", stats.display()));
+    v["latency_us"]
+        .as_array()
+        .expect("latency_us")
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// The three nodes finish, each with its log, and their event counts are within 5% of
+/// the simulator's prediction for them (the scenario with the nodes' 1 kHz ticks, rules
+/// checked at the ticks, and the measured median latency as the delay: the comparison
+/// `auxlayer net` makes, with the same tolerance, see the paper scenario's test in
+/// `crates/auxlayer-net/tests/net.rs`). The attacker's tries on the auxiliary samples are
+/// all rejected by the physical node.
+#[test]
+fn three_node_processes_by_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mut children = Children(Vec::new());
+    children.0.push((
+        "auxiliary".into(),
+        node(d, "auxiliary", ("--listen", &endpoint)),
+    ));
+    children.0.push((
+        "physical".into(),
+        node(d, "physical", ("--connect", &endpoint)),
+    ));
+    children.0.push((
+        "attacker".into(),
+        node(d, "attacker", ("--connect", &endpoint)),
+    ));
+    // 20 s of run time at time_scale 10: 2 s, plus the start-up; 60 s is a stall.
+    let t0 = Instant::now();
+    let mut done: Vec<Option<std::process::ExitStatus>> = vec![None; 3];
+    while done.iter().any(Option::is_none) {
+        for (k, (_, c)) in children.0.iter_mut().enumerate() {
+            if done[k].is_none() {
+                done[k] = c.try_wait().unwrap();
+            }
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            let stderr: Vec<String> = ["auxiliary", "physical", "attacker"]
+                .iter()
+                .map(|r| std::fs::read_to_string(d.join(format!("{r}.err"))).unwrap_or_default())
+                .collect();
+            panic!("the nodes did not finish in 60 s: {done:?}; stderr: {stderr:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for ((role, _), status) in children.0.iter().zip(&done) {
+        let err = std::fs::read_to_string(d.join(format!("{role}.err"))).unwrap();
+        assert!(status.unwrap().success(), "{role}: {status:?}\n{err}");
+    }
+    let logs: PathBuf = d.join("logs");
+    for role in ["physical", "auxiliary", "attacker"] {
+        assert!(logs.join(role).join("stats.json").is_file(), "{role} stats");
+        assert!(logs.join(role).join("final.json").is_file(), "{role} final");
+    }
+    let got = [
+        events(&logs.join("physical/events.csv")),
+        events(&logs.join("auxiliary/events.csv")),
+    ];
+    // The prediction: the same overrides as `auxlayer net`'s.
+    let mut lat: Vec<f64> = latencies(&logs.join("physical/stats.json"));
+    lat.extend(latencies(&logs.join("auxiliary/stats.json")));
+    lat.sort_by(f64::total_cmp);
+    assert!(!lat.is_empty());
+    let median_s = lat[lat.len() / 2] * 1e-6 * 10.0;
+    let text = std::fs::read_to_string(PAPER).unwrap();
+    let ov = auxlayer_net::net::prediction_overrides(1e-3, median_s);
+    let sc = auxlayer_net::config::load_text(&text, Path::new(PAPER), "paper", &ov)
+        .unwrap()
+        .scenario;
+    let sim = auxlayer::simulate(&sc);
+    let want = auxlayer_core_counts(&sim);
+    eprintln!("events {got:?}, predicted {want:?} (delay {median_s:e} s)");
+    for k in 0..2 {
+        let rel = (got[k] as f64 - want[k] as f64) / want[k] as f64;
+        assert!(
+            rel.abs() <= 0.05,
+            "layer {k}: {} events, predicted {}",
+            got[k],
+            want[k]
+        );
+    }
+    // The attacker's tries reached the physical node and were rejected.
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(logs.join("physical/stats.json")).unwrap())
+            .unwrap();
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(logs.join("attacker/stats.json")).unwrap())
+            .unwrap();
+    let tries: u64 = ["forged", "modified", "replayed"]
+        .iter()
+        .map(|k| a["tries"][k].as_u64().unwrap())
+        .sum();
+    let rej = &p["rejected"];
+    let rejected: u64 = ["forged", "replayed", "stale"]
+        .iter()
+        .map(|k| rej[k].as_u64().unwrap())
+        .sum();
+    assert!(tries > 10, "{a}");
+    assert!(
+        rejected <= tries && rejected + 1 >= tries,
+        "{tries} tries, {rej}"
+    );
+}
+
+fn auxlayer_core_counts(run: &auxlayer::sim::Run) -> [usize; 2] {
+    let c = |i: usize| run.events.iter().filter(|e| e.layer.index() == i).count();
+    [c(0), c(1)]
+}
