@@ -449,3 +449,59 @@ fn a_per_agent_rule_in_layer_nodes_agrees_with_the_prediction() {
     let log = std::fs::read_to_string(dir.path().join("nodes/physical/events.csv")).unwrap();
     assert!(log.starts_with("t,agent,seq,value\n"), "{log:.60}");
 }
+
+/// A restart of the auxiliary layer node with a per-agent rule: it resumes every agent's
+/// sender from its log (each agent's sequence numbers continue: 0, 1, 2, ... per agent
+/// across the restart) and its internal variables; the physical node rejects none of the
+/// restarted node's samples (no replay, no stale) and applies them all after the restart.
+#[test]
+fn a_restart_with_a_per_agent_rule_resumes_every_agent() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let ns = load_text(RING6, Path::new("ring6.toml"), "ring6", &[]).unwrap();
+    let mut o = opts(dir.path());
+    o.restart = vec![parse_restart("auxiliary@2s").unwrap()];
+    let out = run_net(ns, &o).unwrap();
+    assert!(out.run.termination.completed());
+    let s = &out.summary;
+    let text = std::fs::read_to_string(dir.path().join("nodes/auxiliary/events.csv")).unwrap();
+    let mut next = [0u64; 6];
+    let mut after = 0;
+    for l in text.lines().skip(1) {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let (t, agent, seq) = (v[0], v[1] as usize, v[2] as u64);
+        assert!((1..=6).contains(&agent), "{l}");
+        assert_eq!(seq, next[agent - 1], "agent {agent}: {l}");
+        next[agent - 1] += 1;
+        if t > 2.5 {
+            after += 1;
+        }
+    }
+    assert!(after > 100, "{after} events after the restart");
+    let smp = std::fs::read_to_string(dir.path().join("nodes/auxiliary/samples.csv")).unwrap();
+    assert!(
+        smp.starts_with("t,s1,s2,s3,s4,s5,s6,internal1,"),
+        "{smp:.80}"
+    );
+    let t: Vec<f64> = smp
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    let gap = t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    assert!(gap > 0.3 && gap < 1.0, "downtime {gap}");
+    // The physical node applied every auxiliary sample sent (but the last ones, which
+    // may arrive after it stopped, as in every run: see `all_delivered`) and rejected
+    // none but the attacker's tries.
+    let n = &s["network"]["auxiliary"];
+    all_delivered(n);
+    assert_eq!(u(&n["out_of_order"]), 0, "{n}");
+    let rej = &n["rejected"];
+    let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
+    let tries = u(&s["network"]["attacker"]["tries_total"]);
+    assert!(
+        rejected <= tries && rejected + 1 >= tries,
+        "{tries} tries, {rej}"
+    );
+}
