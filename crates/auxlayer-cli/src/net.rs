@@ -31,7 +31,8 @@ pub struct NetArgs {
     #[arg(long, value_name = "FILE")]
     pub key: Option<PathBuf>,
     /// Stop a node at a run time and start it again from its log, e.g. `auxiliary@5s`.
-    /// Repeatable.
+    /// Repeatable. With `--split agents`, `physical` or `auxiliary`: every agent node of
+    /// that layer.
     #[arg(long, value_name = "NODE@TIME")]
     pub restart: Vec<String>,
     /// Print the summary as JSON on standard output.

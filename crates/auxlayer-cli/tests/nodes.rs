@@ -84,12 +84,22 @@ fn three_node_processes_by_hand() {
     let key = Command::new(BIN).arg("keygen").output().unwrap();
     assert!(key.status.success());
     std::fs::write(d.join("key"), &key.stdout).unwrap();
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut children = Children(Vec::new());
     children.0.push((
         "auxiliary".into(),
         node(d, "auxiliary", ("--listen", &endpoint)),
     ));
+    // The others connect once the auxiliary node listens.
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "the auxiliary node does not listen on {endpoint} after 20 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     children.0.push((
         "physical".into(),
         node(d, "physical", ("--connect", &endpoint)),
