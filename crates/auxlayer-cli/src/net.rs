@@ -31,7 +31,8 @@ pub struct NetArgs {
     #[arg(long, value_name = "FILE")]
     pub key: Option<PathBuf>,
     /// Stop a node at a run time and start it again from its log, e.g. `auxiliary@5s`.
-    /// Repeatable.
+    /// Repeatable. With `--split agents`, `physical` or `auxiliary`: every agent node of
+    /// that layer.
     #[arg(long, value_name = "NODE@TIME")]
     pub restart: Vec<String>,
     /// Print the summary as JSON on standard output.
@@ -166,13 +167,17 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
                 l["latency_us"]["p99"].as_f64().unwrap_or(0.0),
             );
         }
-        let d = &s["prediction"]["differences"];
+        let p = &s["prediction"];
+        let d = &p["differences"];
         println!(
-            "  against the simulator: events {:+} / {:+}, x_avg {:+.4}; against the tick-checked prediction: events {:+} / {:+}, x_avg {:+.4}",
-            d["simulator"]["events_physical"], d["simulator"]["events_auxiliary"],
-            d["simulator"]["x_avg"].as_f64().unwrap_or(0.0),
-            d["ticks"]["events_physical"], d["ticks"]["events_auxiliary"],
-            d["ticks"]["x_avg"].as_f64().unwrap_or(0.0),
+            "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): events {:+} / {:+} ({:+.1}% / {:+.1}%), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
+            1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
+            p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
+            d["events_physical"], d["events_auxiliary"],
+            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["x_avg"].as_f64().unwrap_or(f64::NAN),
+            d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
         );
         println!(
             "  wall time {:.2} s (start-up {:.2} s)",
@@ -257,9 +262,6 @@ fn agent_node(
     mode: &str,
 ) -> Result<ExitCode> {
     use auxlayer_net::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
-    if a.resume {
-        bail!("--resume is not supported with --split agents");
-    }
     let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?;
     let sc = Arc::new(ns.scenario);
     auxlayer_net::agent::check_split(&sc).map_err(|e| anyhow!(e))?;
@@ -267,6 +269,9 @@ fn agent_node(
         None => {
             if a.agent.is_some() {
                 bail!("the attacker is one node for every attacked link: no --agent");
+            }
+            if a.resume {
+                bail!("--resume: the attacker keeps no state to resume; start it again without --resume");
             }
             run_attacker(AttackerSpec {
                 scenario: sc,
@@ -302,6 +307,8 @@ fn agent_node(
                 master,
                 zenoh,
                 log_dir: a.log.clone(),
+                stop_at: None,
+                resume: a.resume,
             })
         }
     }

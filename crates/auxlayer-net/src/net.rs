@@ -7,7 +7,7 @@
 use crate::auth::MasterKey;
 use crate::config::{load_text, NetScenario};
 use crate::live::LiveView;
-use crate::node::{lockstep, tick_period, NodeSettings};
+use crate::node::tick_period;
 use crate::runtime::{run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status};
 use crate::stats::{Latency, LayerNet, NodeStats};
 use crate::wire::{now_ns, Keys};
@@ -144,16 +144,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     }
     // Live view, fed by the status messages through the router's own session.
     let view = Arc::new(Mutex::new(LiveView::default()));
-    let v2 = view.clone();
-    let _status_sub = router
-        .declare_subscriber(format!("auxlayer/{}/status/*", keys.run()))
-        .callback(move |s| {
-            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
-                v2.lock().expect("view lock").update(st);
-            }
-        })
-        .wait()
-        .map_err(|e| format!("subscribing to the status: {e}"))?;
+    let _status_sub = subscribe_view(&router, &keys, &view)?;
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let start_ns = Arc::new(Mutex::new(0u64));
@@ -220,26 +211,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         let _ = tx.send(start);
     }
     let live = opts.live && std::io::stderr().is_terminal();
-    let mut results = Vec::new();
-    let mut shown = 0usize;
-    for h in handles {
-        while !h.is_finished() {
-            std::thread::sleep(Duration::from_millis(100));
-            if live {
-                let lines = view.lock().expect("view lock").render();
-                let mut err = std::io::stderr();
-                use std::io::Write;
-                if shown > 0 {
-                    let _ = write!(err, "\x1b[{shown}A");
-                }
-                for l in &lines {
-                    let _ = writeln!(err, "\x1b[2K{l}");
-                }
-                shown = lines.len();
-            }
-        }
-        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
-    }
+    let results = join_nodes(handles, live.then_some(&*view))?;
     let _ = router.close().wait();
     let mut stats = Vec::new();
     for r in results {
@@ -265,19 +237,13 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
             .collect();
         Latency::of(&mut all).p50 * 1e-6 * net.time_scale
     };
-    let ticks = {
-        let settings = NodeSettings::of(&sc, &net);
-        let sc_arc =
-            Arc::new(load_text(&ns.text, Path::new("scenario.toml"), &sc.name, &[])?.scenario);
-        let ls = lockstep::run(sc_arc, settings, 1)?;
-        TickPrediction {
-            events: [ls.events[0].len(), ls.events[1].len()],
-            x: ls.x,
-            z: ls.z,
-            per_agent: None,
-        }
-    };
-    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
+    let prediction = prediction(
+        &ns.text,
+        &sc,
+        &run,
+        tick_period(&sc, &net),
+        median_latency_s,
+    )?;
     summary["network"] = network;
     summary["prediction"] = prediction;
     Ok(NetOutcome {
@@ -288,6 +254,53 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         wall_s,
         startup_s: ready_at,
     })
+}
+
+/// Joins the node threads; meanwhile, with `view`, redraws the live view on standard
+/// error ten times a second.
+fn join_nodes<T>(
+    handles: Vec<std::thread::JoinHandle<T>>,
+    view: Option<&Mutex<LiveView>>,
+) -> Result<Vec<T>, String> {
+    let mut results = Vec::new();
+    let mut shown = 0usize;
+    for h in handles {
+        while !h.is_finished() {
+            std::thread::sleep(Duration::from_millis(100));
+            if let Some(view) = view {
+                let lines = view.lock().expect("view lock").render();
+                let mut err = std::io::stderr();
+                use std::io::Write;
+                if shown > 0 {
+                    let _ = write!(err, "\x1b[{shown}A");
+                }
+                for l in &lines {
+                    let _ = writeln!(err, "\x1b[2K{l}");
+                }
+                shown = lines.len();
+            }
+        }
+        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
+    }
+    Ok(results)
+}
+
+/// Subscribes the live view to the run's status messages through `session`.
+fn subscribe_view(
+    session: &zenoh::Session,
+    keys: &Keys,
+    view: &Arc<Mutex<LiveView>>,
+) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+    let v2 = view.clone();
+    session
+        .declare_subscriber(keys.status("*"))
+        .callback(move |s| {
+            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
+                v2.lock().expect("view lock").update(st);
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribing to the status: {e}"))
 }
 
 fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
@@ -324,10 +337,18 @@ pub fn merge(
     let pf: NodeFinal = read_json(&log_dir.join("physical/final.json"))?;
     let af: NodeFinal = read_json(&log_dir.join("auxiliary/final.json"))?;
     let idx = |t: f64| (t / tick).round() as i64;
+    // A per-agent rule: each agent's internal variable, events and counts.
+    let per_agent = sc.trigger.is_per_agent();
+    let m = if per_agent { n } else { 1 };
+    let nu0 = if per_agent {
+        sc.internal_initial().1
+    } else {
+        sc.nu0
+    };
     let mut traj = Trajectory {
         columns: auxlayer::sim::Columns {
             agents: (0..n).collect(),
-            internal: 1,
+            internal: m,
             extra: sc.dynamics.extra_dim(),
             all: true,
         },
@@ -345,9 +366,12 @@ pub fn merge(
             Some(a) => y.extend_from_slice(&a[1..1 + n]),
             None => y.extend_from_slice(&sc.initial_z),
         }
-        y.push(r[1 + n]);
-        y.push(a.map_or(sc.nu0, |a| a[1 + n]));
-        y.extend_from_slice(&r[2 + 2 * n..r.len() - 1]);
+        y.extend_from_slice(&r[1 + n..1 + n + m]);
+        match a {
+            Some(a) => y.extend_from_slice(&a[1 + n..1 + n + m]),
+            None => y.extend(std::iter::repeat(nu0).take(m)),
+        }
+        y.extend_from_slice(&r[1 + 2 * n + m..r.len() - 1]);
         if traj.t.last().is_some_and(|t| *t >= r[0]) {
             continue;
         }
@@ -358,12 +382,30 @@ pub fn merge(
     let mut events = Vec::new();
     for layer in Layer::BOTH {
         for e in read_csv(&log_dir.join(format!("{}/events.csv", layer.name())))? {
-            if e[1] > 0.0 {
-                events.push((e[0], layer, 0u32, e[1] as u64));
+            // Layer-wide: `t,seq,v...`; per agent: `t,agent,seq,value`.
+            let (agent, seq) = if per_agent {
+                (e[1] as u32, e[2])
+            } else {
+                (0, e[1])
+            };
+            if seq > 0.0 {
+                events.push((e[0], layer, agent, seq as u64));
             }
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    // Per sender (the layer, or each agent): count and smallest interval.
+    let mut count: [Vec<u64>; 2] = [vec![0; m], vec![0; m]];
+    let mut min_interval: [Vec<f64>; 2] = [vec![f64::INFINITY; m], vec![f64::INFINITY; m]];
+    let mut last_t: [Vec<f64>; 2] = [vec![0.0; m], vec![0.0; m]];
+    for e in &events {
+        let (l, k) = (e.1.index(), (e.2 as usize).saturating_sub(1));
+        if k < m {
+            count[l][k] += 1;
+            min_interval[l][k] = min_interval[l][k].min(e.0 - last_t[l][k]);
+            last_t[l][k] = e.0;
+        }
+    }
     let completed = pf.completed && af.completed;
     let t_final = traj.t.last().copied().unwrap_or(0.0);
     let y_final = traj.y.last().cloned().unwrap_or_default();
@@ -374,20 +416,12 @@ pub fn merge(
             .map(|e| Event {
                 t: e.0,
                 layer: e.1,
-                agent: None,
+                agent: (e.2 > 0).then(|| auxlayer_core::AgentId::new(e.2)),
             })
             .collect(),
         senders: auxlayer::sim::SenderStats {
-            count: Layer::BOTH.map(|l| vec![events.iter().filter(|e| e.1 == l).count() as u64]),
-            min_interval: Layer::BOTH.map(|l| {
-                let mut last = 0.0;
-                let mut m = f64::INFINITY;
-                for e in events.iter().filter(|e| e.1 == l) {
-                    m = m.min(e.0 - last);
-                    last = e.0;
-                }
-                vec![m]
-            }),
+            count,
+            min_interval,
         },
         stats: Stats::default(),
         observed: Observed {
@@ -498,37 +532,41 @@ fn rel(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The same nodes run in memory in lock step: what the networked run is compared with.
-struct TickPrediction {
-    events: [usize; 2],
-    x: Vec<f64>,
-    z: Vec<f64>,
-    /// `--split agents`: the events per agent, `{physical: [...], auxiliary: [...]}`.
-    per_agent: Option<Value>,
+/// The simulator's settings for the prediction of a networked run: the scenario with
+/// `[hardware] controller_rate` = the nodes' tick rate, `events = "ticks"` (rules checked
+/// at the controller's ticks only, as the nodes check them) and `delay` = the measured
+/// median one-way latency in run time (replacing the scenario's own: the nodes' messages
+/// take the network's delay, nothing else).
+pub fn prediction_overrides(tick: f64, median_latency_s: f64) -> Vec<String> {
+    vec![
+        format!("hardware.controller_rate={:e}", 1.0 / tick),
+        "hardware.events=\"ticks\"".to_string(),
+        format!("hardware.delay={:e}", median_latency_s.max(0.0)),
+    ]
 }
 
-/// `prediction`: the simulator's summary for the same scenario (`auxlayer run`, with
-/// `[hardware] delay` set to the measured median latency in run time), the lock-step run
-/// of the same nodes in memory (rules checked at the ticks, delivery at the next tick),
-/// and the differences in event counts and final state.
+/// `prediction`: the simulator's run (`auxlayer::simulate`) of the same scenario with
+/// the nodes' tick semantics ([`prediction_overrides`]), its summary, and the
+/// differences of the networked run from it in event counts (per layer, and per agent
+/// for a per-agent rule) and final state.
 fn prediction(
     text: &str,
     sc: &auxlayer::Scenario,
     run: &Run,
+    tick: f64,
     median_latency_s: f64,
-    ls: TickPrediction,
 ) -> Result<Value, String> {
     let n = sc.agents();
-    let mut overrides = Vec::new();
-    if median_latency_s > 0.0 && sc.hardware.delay == 0.0 {
-        overrides.push(format!("hardware.delay={median_latency_s:e}"));
-    }
-    let with_delay = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)?.scenario;
-    let sim = auxlayer::simulate(&with_delay);
-    let sim_summary = auxlayer::metrics::summarize(&with_delay, &sim);
+    let overrides = prediction_overrides(tick, median_latency_s);
+    let predicted = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)
+        .map_err(|e| format!("the simulator's prediction ({}): {e}", overrides.join(" ")))?
+        .scenario;
+    let sim = auxlayer::simulate(&predicted);
+    let sim_summary = auxlayer::metrics::summarize(&predicted, &sim);
     let got = counts(&run.events);
     let want = counts(&sim.events);
     let x_net = &run.y_final[..n.min(run.y_final.len())];
+    let x_sim = &sim.y_final[..n.min(sim.y_final.len())];
     let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let maxdiff = |a: &[f64], b: &[f64]| {
         a.iter()
@@ -536,35 +574,34 @@ fn prediction(
             .map(|(p, q)| (p - q).abs())
             .fold(0.0, f64::max)
     };
+    let mut differences = json!({
+        "events_physical": got[0] as i64 - want[0] as i64,
+        "events_auxiliary": got[1] as i64 - want[1] as i64,
+        "events_physical_rel": rel(got[0] as f64, want[0] as f64),
+        "events_auxiliary_rel": rel(got[1] as f64, want[1] as f64),
+        "x_avg": avg(x_net) - avg(x_sim),
+        "max_abs_x": maxdiff(x_net, x_sim),
+    });
+    if sc.trigger.is_per_agent() {
+        let per = |l: Layer| -> Vec<i64> {
+            let (a, b) = (&run.senders.count[l.index()], &sim.senders.count[l.index()]);
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| *p as i64 - *q as i64)
+                .collect()
+        };
+        differences["per_agent"] = json!({
+            "physical": per(Layer::Physical),
+            "auxiliary": per(Layer::Auxiliary),
+        });
+    }
     Ok(json!({
-        "note": "simulator: `auxlayer run` on the same scenario with [hardware] delay = the measured median latency (its event detectors monitor continuously; the option to check rules only at controller ticks is not in the library yet); ticks: the same nodes run in memory in lock step, rules checked at every tick, each message applied at the next tick",
+        "note": "the simulator (auxlayer::simulate) on the same scenario with [hardware] controller_rate = the nodes' tick rate, events = \"ticks\" (rules checked at the controller's ticks only) and delay = the measured median one-way latency in run time; differences = networked run minus prediction",
+        "overrides": overrides,
         "delay_s": median_latency_s,
+        "tick_s": tick,
         "simulator": serde_json::to_value(&sim_summary).expect("serializes"),
-        "ticks": {
-            "events": {"physical": ls.events[0], "auxiliary": ls.events[1]},
-            "per_agent": ls.per_agent,
-            "x": ls.x,
-            "z": ls.z,
-            "x_avg": avg(&ls.x),
-        },
-        "differences": {
-            "simulator": {
-                "events_physical": got[0] as i64 - want[0] as i64,
-                "events_auxiliary": got[1] as i64 - want[1] as i64,
-                "events_physical_rel": rel(got[0] as f64, want[0] as f64),
-                "events_auxiliary_rel": rel(got[1] as f64, want[1] as f64),
-                "x_avg": avg(x_net) - avg(&sim.y_final[..n]),
-                "max_abs_x": maxdiff(x_net, &sim.y_final[..n]),
-            },
-            "ticks": {
-                "events_physical": got[0] as i64 - ls.events[0] as i64,
-                "events_auxiliary": got[1] as i64 - ls.events[1] as i64,
-                "events_physical_rel": rel(got[0] as f64, ls.events[0] as f64),
-                "events_auxiliary_rel": rel(got[1] as f64, ls.events[1] as f64),
-                "x_avg": avg(x_net) - avg(&ls.x),
-                "max_abs_x": maxdiff(x_net, &ls.x),
-            },
-        },
+        "differences": differences,
     }))
 }
 
@@ -583,8 +620,10 @@ pub fn write_outputs(
     };
     let mut ev = String::from("t,layer,agent,seq\n");
     for (t, l, a, s) in &o.events {
+        // A layer-wide event has no agent: empty, as in `auxlayer run`'s events.csv
+        // (the wire's key expression says `all`).
         let agent = if *a == 0 {
-            "all".to_string()
+            String::new()
         } else {
             a.to_string()
         };
@@ -609,10 +648,19 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
     check_split(&sc)?;
-    if !opts.restart.is_empty() {
-        return Err(
-            "--restart is not supported with --split agents (one node per layer only)".into(),
-        );
+    // A restarted layer: every agent node of it stops at the time and starts again from
+    // its own log; the other nodes keep their last held samples meanwhile.
+    let mut restart_at: [Option<f64>; 2] = [None, None];
+    for (r, t) in &opts.restart {
+        match r.layer() {
+            Some(l) => restart_at[l.index()] = Some(*t),
+            None => {
+                return Err(format!(
+                    "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
+                    r.name()
+                ))
+            }
+        }
     }
     let net = ns.network.clone();
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
@@ -650,31 +698,63 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();
     let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
+    let view = Arc::new(Mutex::new(LiveView::default()));
+    let _status_sub = subscribe_view(&router, &keys, &view)?;
+    let start_ns = Arc::new(Mutex::new(0u64));
+    let downtime = opts.downtime.unwrap_or(0.5);
     for layer in Layer::BOTH {
         for i in 0..n {
             let (stx, srx) = mpsc::channel();
             start_txs.push(stx);
-            let spec = AgentSpec {
-                layer,
-                agent: i,
-                scenario: sc.clone(),
-                law: law.clone(),
-                topo: topo.clone(),
-                net: net.clone(),
-                keys: keys.clone(),
-                master: Some(master.clone()),
-                zenoh: client()?,
-                log_dir: log_dir.clone(),
-                start: Start::Handshake {
+            let restart = restart_at[layer.index()];
+            let make = {
+                let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
+                let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
+                let (log_dir, endpoint) = (log_dir.clone(), endpoint.clone());
+                move |start: Start,
+                      stop_at: Option<f64>,
+                      resume: bool|
+                      -> Result<AgentSpec, String> {
+                    Ok(AgentSpec {
+                        layer,
+                        agent: i,
+                        scenario: sc.clone(),
+                        law: law.clone(),
+                        topo: topo.clone(),
+                        net: net.clone(),
+                        keys: keys.clone(),
+                        master: Some(master.clone()),
+                        zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                        log_dir: log_dir.clone(),
+                        start,
+                        stop_at,
+                        resume,
+                    })
+                }
+            };
+            let first = make(
+                Start::Handshake {
                     ready: ready_tx.clone(),
                     start: srx,
                 },
-            };
+                restart,
+                false,
+            )?;
+            let start_ns = start_ns.clone();
+            let scale = net.time_scale;
             handles.push(
                 std::thread::Builder::new()
                     .name(crate::split::agent_name(layer, i))
                     .stack_size(1 << 20)
-                    .spawn(move || run_agent(spec))
+                    .spawn(move || -> Result<NodeStats, String> {
+                        let stats = run_agent(first)?;
+                        if restart.is_none() {
+                            return Ok(stats);
+                        }
+                        std::thread::sleep(Duration::from_secs_f64(downtime / scale));
+                        let at = *start_ns.lock().expect("start lock");
+                        run_agent(make(Start::At(at), None, true)?)
+                    })
                     .map_err(|e| format!("cannot start a node thread: {e}"))?,
             );
         }
@@ -705,14 +785,13 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     }
     let ready_at = t0.elapsed().as_secs_f64();
     let start = now_ns() + 50_000_000;
+    *start_ns.lock().expect("start lock") = start;
     for tx in &start_txs {
         let _ = tx.send(start);
     }
     drop(start_txs);
-    let mut results = Vec::new();
-    for h in handles {
-        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
-    }
+    let live = opts.live && std::io::stderr().is_terminal();
+    let results = join_nodes(handles, live.then_some(&*view))?;
     let _ = router.close().wait();
     let mut per_node = Vec::new();
     for r in results {
@@ -733,7 +812,11 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
             agg.absorb(s);
             agg.startup_s = agg.startup_s.max(s.startup_s);
         }
-        agg.starts = 1;
+        agg.starts = if restart_at[layer.index()].is_some() {
+            2
+        } else {
+            1
+        };
         stats.push(agg);
     }
     if let Some(a) = per_node.iter().find(|s| s.node == "attacker") {
@@ -776,21 +859,13 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
             .collect();
         Latency::of(&mut all).p50 * 1e-6 * net.time_scale
     };
-    let ticks = {
-        let settings = NodeSettings::of(&sc, &net);
-        let ls = crate::agent::lockstep::run(sc.clone(), settings)?;
-        let per = |l: Layer| -> Vec<usize> { ls.events[l.index()].iter().map(Vec::len).collect() };
-        TickPrediction {
-            events: [ls.count(Layer::Physical), ls.count(Layer::Auxiliary)],
-            per_agent: Some(json!({
-                "physical": per(Layer::Physical),
-                "auxiliary": per(Layer::Auxiliary),
-            })),
-            x: ls.x,
-            z: ls.z,
-        }
-    };
-    let prediction = prediction(&ns.text, &sc, &run, median_latency_s, ticks)?;
+    let prediction = prediction(
+        &ns.text,
+        &sc,
+        &run,
+        tick_period(&sc, &net),
+        median_latency_s,
+    )?;
     summary["network"] = network;
     summary["prediction"] = prediction;
     Ok(NetOutcome {
