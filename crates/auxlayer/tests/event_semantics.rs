@@ -363,3 +363,15 @@ fn rules_checked_at_ticks_send_only_at_ticks_and_converge_to_continuous_monitori
         }
     }
 }
+
+/// At the paper's tolerances (rtol = 1e-10) the dense output is already accurate at every
+/// event far below `event_rtol`: no step is retried for event accuracy, and the honest
+/// residual stays below `event_rtol`. (An overestimating accuracy check would retry
+/// steps here for nothing.)
+#[test]
+fn tight_tolerances_need_no_retries_for_event_accuracy() {
+    let (_, run, s) = run_paper(&[]);
+    assert_eq!(s.stats.refined, 0, "{:?}", s.stats);
+    assert!(run.stats.max_event_residual < 1e-6, "{:?}", run.stats);
+    assert!(run.stats.max_event_residual > 0.0, "{:?}", run.stats);
+}
