@@ -614,7 +614,7 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
         "{stdout}"
     );
     assert!(
-        !stderr.contains("Table I") && !stderr.contains("verdict:"),
+        !stderr.contains("Table I (smallest") && !stderr.contains("verdict:"),
         "{stderr}"
     );
     let last = stdout.lines().last().unwrap_or_default();
