@@ -488,4 +488,28 @@ mod tests {
         let r = iso.first_root(&sample(&w)).unwrap();
         assert!((r - 0.7).abs() < 1e-12, "{r}");
     }
+    #[test]
+    fn root_lower_bound_is_a_bound_and_exact_on_a_line() {
+        let iso = RootIsolator::new();
+        let sample = |p: &dyn Fn(f64) -> f64| {
+            let mut s = [0.0; DEGREE + 1];
+            for (v, &th) in s.iter_mut().zip(iso.nodes()) {
+                *v = p(th);
+            }
+            s
+        };
+        // A line through 0.4: every Bernstein slope is the line's, the bound is the root.
+        let line = |t: f64| 2.5 * (t - 0.4);
+        let b = iso.root_lower_bound(&sample(&line)).unwrap();
+        assert!((b - 0.4).abs() < 1e-12, "{b}");
+        // Curved: below the first root, and not far below it.
+        let w = |t: f64| (t - 0.7) * (1.0 + t.powi(7));
+        let b = iso.root_lower_bound(&sample(&w)).unwrap();
+        assert!(b <= 0.7 && b > 0.2, "{b}");
+        assert_eq!(
+            iso.root_lower_bound(&sample(&|t: f64| t - 1e-3 + 1.0)),
+            Some(0.0)
+        );
+        assert_eq!(iso.root_lower_bound(&sample(&|t: f64| -1.0 - t)), None);
+    }
 }
