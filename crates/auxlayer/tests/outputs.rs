@@ -58,7 +58,27 @@ fn per_agent_rule_records_each_chosen_agent_s_states_and_internal_variables() {
     assert_eq!(last_row(&run, &keep), want);
     // The internal variables are not all equal (they would be if a column were repeated).
     assert!(want[4] != want[5] && want[6] != want[7], "{want:?}");
-    assert_eq!(summarize(&sc, &run).trigger, "distributed");
+    let s = summarize(&sc, &run);
+    assert_eq!(s.trigger, "distributed");
+    // Each agent's Theorem 2 bound, from its own largest rate |x_i'| (|z_i'|): present,
+    // positive, and below the intervals of its own sends.
+    for layer in [&s.events.physical, &s.events.auxiliary] {
+        let agents = layer.per_agent.as_ref().expect("per-agent counts");
+        assert_eq!(agents.len(), 5);
+        for a in agents {
+            let miet = a
+                .miet
+                .unwrap_or_else(|| panic!("agent {}: no bound", a.agent));
+            assert!(miet > 0.0 && miet.is_finite(), "agent {}: {miet}", a.agent);
+            if let Some(m) = a.min_interval {
+                assert!(
+                    miet <= m,
+                    "agent {}: bound {miet} above interval {m}",
+                    a.agent
+                );
+            }
+        }
+    }
 }
 
 #[test]
