@@ -56,6 +56,15 @@ fn per_agent_rule_records_each_chosen_agent_s_states_and_internal_variables() {
         y[l.nu().start + 4],
     ];
     assert_eq!(last_row(&run, &keep), want);
+    // The offsets of a recorded row, for callers that read rows directly.
+    let c = &run.trajectory.columns;
+    let row = run.trajectory.y.last().unwrap();
+    assert_eq!(
+        (c.n(), c.internal, c.eta(), c.nu(), c.extra_start()),
+        (2, 2, 4, 6, 8)
+    );
+    assert_eq!(row[c.eta()..c.nu()], want[4..6]);
+    assert_eq!(row[c.nu()..c.extra_start()], want[6..8]);
     // The internal variables are not all equal (they would be if a column were repeated).
     assert!(want[4] != want[5] && want[6] != want[7], "{want:?}");
     let s = summarize(&sc, &run);
@@ -97,6 +106,10 @@ fn layer_wide_rule_records_eta_and_nu_once() {
     assert_eq!(row[..10], run.y_final[..10]);
     assert_eq!(row[10], run.y_final[l.eta().start]);
     assert_eq!(row[11], run.y_final[l.nu().start]);
+    let c = &run.trajectory.columns;
+    let y = run.trajectory.y.last().unwrap();
+    assert_eq!((c.eta(), c.nu(), c.extra_start()), (10, 11, 12));
+    assert_eq!((y[c.eta()], y[c.nu()]), (row[10], row[11]));
     assert!(row[10] > 0.0 && row[11] > 0.0 && row[10] != row[11]);
 }
 
