@@ -125,7 +125,9 @@ fn per_agent_split_with_eps_uses_the_layer_s_constants() {
     let (holds, text) = detail(&sc, "eps > ||P_x||^2 Dbar^2 / c3");
     assert!(holds);
     assert!(
-        text.starts_with(&format!("eps = {eps_layer:.6} vs")),
+        text.starts_with(&format!(
+            "eps = {eps_layer:.6} vs ||P_x||^2 Dbar^2 / c3 = {term:.6}"
+        )),
         "{text}"
     );
     // g_i^2 = (N Omega_i + N mu + ||P_x||^2 Dbar^2 / c3) / a_i.
