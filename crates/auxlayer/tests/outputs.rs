@@ -191,4 +191,21 @@ fn rows_are_recorded_on_the_record_dt_grid_by_both_methods() {
         let last = run.trajectory.y.last().unwrap();
         assert_eq!(last[..10], run.y_final[..10], "{method}");
     }
+    // Euler records at steps: every round(record_dt / dt) = round(10.5) = 11 steps when
+    // record_dt is not a multiple of dt, at the step's own time (never between steps).
+    let sc = paper(&[
+        "solver={method=\"euler\", dt=1e-3, record_dt=0.0105}",
+        "t_end=0.1",
+        "output.record_events=false",
+    ]);
+    let run = simulate(&sc);
+    let t = &run.trajectory.t;
+    let want: Vec<f64> = (0..=9)
+        .map(|k| (11 * k) as f64 * 1e-3)
+        .chain([0.1])
+        .collect();
+    assert_eq!(t.len(), want.len(), "{t:?}");
+    for (a, b) in t.iter().zip(&want) {
+        assert!((a - b).abs() < 1e-12, "{t:?}");
+    }
 }
