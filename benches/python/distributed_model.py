@@ -182,7 +182,10 @@ def spectral_norm(a):
     if n <= DENSE_EIG_MAX:
         return float(np.max(np.abs(np.linalg.eigvalsh(a.toarray()))))
     v0 = np.ones(n)  # a fixed start vector keeps the value reproducible run to run
-    vals = eigsh(a, k=1, which="LM", v0=v0, tol=0.0, return_eigenvectors=False)
+    # Three eigenvalues, not one: with k = 1 and this start vector, ARPACK returned the
+    # second largest |eigenvalue| (39.1504 instead of 39.2036) on rgg-1e4 numbered by
+    # cells, whose two largest are close.
+    vals = eigsh(a, k=3, which="LM", v0=v0, tol=0.0, return_eigenvectors=False)
     return float(np.abs(vals).max())
 
 
