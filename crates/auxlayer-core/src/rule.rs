@@ -474,9 +474,11 @@ mod tests {
             ),
         ];
         for (k, name, internal, levels) in kinds {
+            // Through the trait (generic callers), and the inherent method.
+            assert_eq!(EventRule::name(&k), name);
             assert_eq!(k.name(), name);
-            assert_eq!(k.has_internal(), internal, "{name}");
-            assert_eq!(k.needs_levels(), levels, "{name}");
+            assert_eq!(EventRule::has_internal(&k), internal, "{name}");
+            assert_eq!(EventRule::needs_levels(&k), levels, "{name}");
         }
     }
 
