@@ -229,14 +229,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         tick_period(&sc, &net),
         opts,
     );
-    let median_latency_s = {
-        let mut all: Vec<f64> = stats
-            .iter()
-            .filter(|s| s.node != "attacker")
-            .flat_map(|s| s.latency_us.iter().copied())
-            .collect();
-        Latency::of(&mut all).p50 * 1e-6 * net.time_scale
-    };
+    let median_latency_s = median_latency_s(&stats, net.time_scale);
     let prediction = prediction(
         &ns.text,
         &sc,
@@ -254,6 +247,17 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         wall_s,
         startup_s: ready_at,
     })
+}
+
+/// The median one-way latency of the layers' messages (the attacker's relay left out),
+/// in run time: the delay the simulator's prediction uses.
+fn median_latency_s(stats: &[NodeStats], time_scale: f64) -> f64 {
+    let mut all: Vec<f64> = stats
+        .iter()
+        .filter(|s| s.node != "attacker")
+        .flat_map(|s| s.latency_us.iter().copied())
+        .collect();
+    Latency::of(&mut all).p50 * 1e-6 * time_scale
 }
 
 /// Joins the node threads; meanwhile, with `view`, redraws the live view on standard
@@ -851,14 +855,7 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
         .iter()
         .map(|s| json!({"node": s.node, "startup_s": s.startup_s, "sent": s.sent, "links_sent": s.links_sent}))
         .collect::<Vec<_>>());
-    let median_latency_s = {
-        let mut all: Vec<f64> = stats
-            .iter()
-            .filter(|s| s.node != "attacker")
-            .flat_map(|s| s.latency_us.iter().copied())
-            .collect();
-        Latency::of(&mut all).p50 * 1e-6 * net.time_scale
-    };
+    let median_latency_s = median_latency_s(&stats, net.time_scale);
     let prediction = prediction(
         &ns.text,
         &sc,

@@ -991,30 +991,8 @@ fn attacker_loop(
                     // every tenth message it replays, modifies, or forges one.
                     captured += 1;
                     if captured % 10 == 0 {
-                        let tries: &mut Tries = &mut stats.tries;
-                        let out = match (captured / 10) % 3 {
-                            0 => {
-                                tries.replayed += 1;
-                                bytes.clone()
-                            }
-                            1 => {
-                                tries.modified += 1;
-                                let mut b = bytes.clone();
-                                // Zero the first value in place, keeping the tag.
-                                let at = b.len() - TAG_LEN - 8 * env.values.len();
-                                b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
-                                b
-                            }
-                            _ => {
-                                tries.forged += 1;
-                                env.seq += 1;
-                                env.values.iter_mut().for_each(|v| *v = 0.0);
-                                for b in env.tag.iter_mut() {
-                                    *b = rng.next_u64() as u8;
-                                }
-                                env.encode()
-                            }
-                        };
+                        let out =
+                            attack_try(captured, &bytes, &mut env, &mut stats.tries, &mut rng);
                         aux_pub.put(out).wait().map_err(zerr("trying"))?;
                     }
                 }
@@ -1041,4 +1019,39 @@ fn attacker_loop(
         completed: true,
         ..NodeFinal::default()
     })
+}
+
+/// The attacker's try on an authenticated message (the `captured`-th, a multiple of 10):
+/// in turn a replay of it as captured, a modification (its first value zeroed in place,
+/// the tag kept), or a forgery (the next sequence number, zero values, a random tag).
+/// Counts the try in `tries` and returns the bytes to send.
+pub(crate) fn attack_try(
+    captured: u64,
+    bytes: &[u8],
+    env: &mut Envelope,
+    tries: &mut Tries,
+    rng: &mut auxlayer_core::rng::SplitMix64,
+) -> Vec<u8> {
+    match (captured / 10) % 3 {
+        0 => {
+            tries.replayed += 1;
+            bytes.to_vec()
+        }
+        1 => {
+            tries.modified += 1;
+            let mut b = bytes.to_vec();
+            let at = b.len() - TAG_LEN - 8 * env.values.len();
+            b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
+            b
+        }
+        _ => {
+            tries.forged += 1;
+            env.seq += 1;
+            env.values.iter_mut().for_each(|v| *v = 0.0);
+            for b in env.tag.iter_mut() {
+                *b = rng.next_u64() as u8;
+            }
+            env.encode()
+        }
+    }
 }

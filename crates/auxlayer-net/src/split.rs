@@ -15,8 +15,8 @@ use crate::node::{attacked_links, ticks_until, AttackerCore, Ignored, NodeSettin
 use crate::runtime::{
     agree, outbox, row, wait_matched, zerr, Clock, Log, NodeFinal, Outbox, Role, Start,
 };
-use crate::stats::{NodeStats, Tries};
-use crate::wire::{now_ns, Envelope, Keys, Kind, TAG_LEN};
+use crate::stats::NodeStats;
+use crate::wire::{now_ns, Envelope, Keys, Kind};
 use auxlayer::Scenario;
 use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Source, Transport};
 use std::collections::HashSet;
@@ -647,29 +647,8 @@ pub fn run_attacker(spec: AttackerSpec) -> Result<NodeStats, String> {
         if captured % 10 != 0 {
             continue;
         }
-        let tries: &mut Tries = &mut stats.tries;
-        let out = match (captured / 10) % 3 {
-            0 => {
-                tries.replayed += 1;
-                bytes.clone()
-            }
-            1 => {
-                tries.modified += 1;
-                let mut b = bytes.clone();
-                let at = b.len() - TAG_LEN - 8 * env.values.len();
-                b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
-                b
-            }
-            _ => {
-                tries.forged += 1;
-                env.seq += 1;
-                env.values.iter_mut().for_each(|v| *v = 0.0);
-                for b in env.tag.iter_mut() {
-                    *b = rng.next_u64() as u8;
-                }
-                env.encode()
-            }
-        };
+        let out =
+            crate::runtime::attack_try(captured, &bytes, &mut env, &mut stats.tries, &mut rng);
         session.put(key, out).wait().map_err(zerr("trying"))?;
     }
     drop(subs);
