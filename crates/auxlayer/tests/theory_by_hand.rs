@@ -22,6 +22,12 @@ fn detail(sc: &auxlayer::Scenario, name: &str) -> (bool, String) {
     (c.holds, c.detail)
 }
 
+/// `||P_x||^2` of the paper's design (the triggers below do not change it).
+fn paper_px2() -> f64 {
+    let sc = paper(&[]);
+    sc.norms.px * sc.norms.px
+}
+
 #[test]
 fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
     let sc = paper(&["auxiliary.beta=2.5"]);
@@ -69,10 +75,7 @@ fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
 
 #[test]
 fn static_trigger_conditions_and_ellipse() {
-    let px2 = {
-        let sc = paper(&[]);
-        sc.norms.px * sc.norms.px
-    };
+    let px2 = paper_px2();
     let (c3, dbar, kappa) = (0.1, 0.5, 0.25);
     let term = px2 * dbar * dbar / c3;
     let eps = 3.0 * term;
@@ -107,10 +110,7 @@ fn static_trigger_conditions_and_ellipse() {
 
 #[test]
 fn per_agent_split_with_eps_uses_the_layer_s_constants() {
-    let px2 = {
-        let sc = paper(&[]);
-        sc.norms.px * sc.norms.px
-    };
+    let px2 = paper_px2();
     let (c3, dbar, mu) = (0.1, 0.5, 0.2);
     let term = px2 * dbar * dbar / c3;
     let eps = term + 0.3; // each agent's Omega_i = eps - term = 0.3
@@ -167,10 +167,7 @@ fn theorem_2_coefficients_and_bounds_of_the_dynamic_trigger() {
 
 #[test]
 fn static_trigger_bounds_the_appendix_s_and_the_direct_one() {
-    let px2 = {
-        let sc = paper(&[]);
-        sc.norms.px * sc.norms.px
-    };
+    let px2 = paper_px2();
     // c1 != c2 and M_x != M_z, so that swapping any pair shows.
     let (c1, c2, c3, dbar, kappa, beta) = (0.03, 0.05, 0.1, 0.5, 0.25, 2.0);
     let eps = 3.0 * px2 * dbar * dbar / c3;
