@@ -3,13 +3,24 @@
 //! Products sum each row's entries in ascending column order, which is the order a dense
 //! row-major product uses (its zero terms add nothing), so the results do not depend on
 //! the storage. Matrices up to [`SMALL`] x [`SMALL`] also keep their entries row-major
-//! for an unrolled product, and a diagonal matrix is multiplied as one.
+//! for an unrolled product, and a diagonal matrix is multiplied as one. Larger matrices
+//! are multiplied from a sliced copy (`Sliced`, built on the first product), whose rows
+//! are summed side by side.
+
+use std::sync::OnceLock;
 
 /// Size up to which a fully unrolled product is used.
 pub const SMALL: usize = 8;
 
+/// Rows per chunk of the sliced copy (summed side by side).
+const CHUNK: usize = 4;
+/// Rows sorted by length together before they are cut into chunks.
+const WINDOW: usize = 64;
+/// Smallest size multiplied from the sliced copy.
+const SLICED_MIN: usize = 2 * WINDOW;
+
 /// A square sparse matrix in compressed sparse rows.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Csr {
     n: usize,
     row_start: Vec<usize>,
@@ -19,6 +30,181 @@ pub struct Csr {
     small: Option<Vec<f64>>,
     /// The diagonal, when every other entry is zero.
     diagonal: Option<Vec<f64>>,
+    /// The sliced copy for products, for `n >= SLICED_MIN` (built on first use).
+    sliced: OnceLock<Sliced>,
+}
+
+impl PartialEq for Csr {
+    /// The same matrix (the caches are not compared).
+    fn eq(&self, other: &Self) -> bool {
+        self.n == other.n
+            && self.row_start == other.row_start
+            && self.col == other.col
+            && self.val == other.val
+    }
+}
+
+/// A sliced copy of a large matrix for its products (the SELL-C-sigma layout): the rows,
+/// sorted by length within windows of `WINDOW` rows, are cut into chunks of `CHUNK`
+/// rows; a chunk stores its rows' `k`-th entries together, `k = 0 .. width` (its longest
+/// row), the shorter rows padded with zeros in their own column. A product sums the rows
+/// of a chunk side by side: each row's sum is still taken over its entries in ascending
+/// column order, then the padding's exact zeros (`0 x_i`), so the numbers are those of a
+/// row at a time; but the chunk's sums are independent chains of additions the processor
+/// overlaps, and the loop over a chunk has one length for its rows instead of a
+/// mispredicted end per row. Measured on a random geometric graph of 10^4 agents, mean
+/// degree 20 (`BENCHMARKS.md`): 1.4x faster than a row at a time.
+#[derive(Debug, Clone)]
+struct Sliced {
+    /// The row of each slot `chunk * CHUNK + r`.
+    row: Vec<u32>,
+    /// Offset of each chunk's entries (one more than the chunks).
+    start: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+}
+
+impl Sliced {
+    fn new(m: &Csr) -> Self {
+        let chunks = m.n / CHUNK;
+        let covered = chunks * CHUNK;
+        let mut row: Vec<u32> = (0..covered as u32).collect();
+        for w in row.chunks_mut(WINDOW) {
+            w.sort_by_key(|&i| std::cmp::Reverse(m.row_len(i as usize)));
+        }
+        let mut start = Vec::with_capacity(chunks + 1);
+        start.push(0);
+        let mut col = Vec::with_capacity(m.nnz() + m.nnz() / 8);
+        let mut val = Vec::with_capacity(m.nnz() + m.nnz() / 8);
+        for slots in row.chunks_exact(CHUNK) {
+            let width = slots
+                .iter()
+                .map(|&i| m.row_len(i as usize))
+                .max()
+                .unwrap_or(0);
+            for k in 0..width {
+                for &i in slots {
+                    let i = i as usize;
+                    let e = m.row_start[i] + k;
+                    if e < m.row_start[i + 1] {
+                        col.push(m.col[e]);
+                        val.push(m.val[e]);
+                    } else {
+                        col.push(i as u32);
+                        val.push(0.0);
+                    }
+                }
+            }
+            start.push(col.len());
+        }
+        Sliced {
+            row,
+            start,
+            col,
+            val,
+        }
+    }
+
+    /// Rows covered (the others, fewer than `CHUNK`, are the last rows of the matrix).
+    fn covered(&self) -> usize {
+        self.row.len()
+    }
+
+    /// `out[i] += scale * (row i) . x` for the covered rows.
+    #[inline]
+    fn mul_add(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked above).
+            unsafe { self.mul_add_avx2(scale, x, out, n) };
+            return;
+        }
+        self.mul_add_portable(scale, x, out, n);
+    }
+
+    /// [`Sliced::mul_add_portable`] for AVX2 (as [`Sliced::mul_add_pair_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_add_avx2(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
+        self.mul_add_portable(scale, x, out, n);
+    }
+
+    #[inline(always)]
+    fn mul_add_portable(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
+        let (x, out) = (&x[..n], &mut out[..n]);
+        for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
+            let (a, b) = (self.start[c], self.start[c + 1]);
+            let (col, val) = (&self.col[a..b], &self.val[a..b]);
+            let mut s = [0.0; CHUNK];
+            for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
+                for r in 0..CHUNK {
+                    // SAFETY: every column index is below n (checked when the matrix is
+                    // built, `from_triplets`; padding uses the row's own index), and x
+                    // has n entries (sliced above).
+                    s[r] += vs[r] * unsafe { *x.get_unchecked(cs[r] as usize) };
+                }
+            }
+            for (r, &i) in slots.iter().enumerate() {
+                out[i as usize] += scale * s[r];
+            }
+        }
+    }
+
+    /// `out_x[i] += (row i) . x`, `out_z[i] += (row i) . z` for the covered rows, from
+    /// `xz[j] = [x_j, z_j]`.
+    #[inline]
+    fn mul_add_pair(&self, xz: &[[f64; 2]], out_x: &mut [f64], out_z: &mut [f64], n: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked above).
+            unsafe { self.mul_add_pair_avx2(xz, out_x, out_z, n) };
+            return;
+        }
+        self.mul_add_pair_portable(xz, out_x, out_z, n);
+    }
+
+    /// The same code compiled for AVX2's wider registers (the same operations in the
+    /// same order, without fused multiply-adds, so the same numbers): 1.2x faster on the
+    /// graph of 10^4 agents.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_add_pair_avx2(
+        &self,
+        xz: &[[f64; 2]],
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+        n: usize,
+    ) {
+        self.mul_add_pair_portable(xz, out_x, out_z, n);
+    }
+
+    #[inline(always)]
+    fn mul_add_pair_portable(
+        &self,
+        xz: &[[f64; 2]],
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+        n: usize,
+    ) {
+        let (xz, out_x, out_z) = (&xz[..n], &mut out_x[..n], &mut out_z[..n]);
+        for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
+            let (a, b) = (self.start[c], self.start[c + 1]);
+            let (col, val) = (&self.col[a..b], &self.val[a..b]);
+            let mut s = [[0.0; 2]; CHUNK];
+            for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
+                for r in 0..CHUNK {
+                    // SAFETY: as in `mul_add`.
+                    let p = unsafe { xz.get_unchecked(cs[r] as usize) };
+                    s[r][0] += vs[r] * p[0];
+                    s[r][1] += vs[r] * p[1];
+                }
+            }
+            for (r, &i) in slots.iter().enumerate() {
+                out_x[i as usize] += 1.0 * s[r][0];
+                out_z[i as usize] += 1.0 * s[r][1];
+            }
+        }
+    }
 }
 
 impl Csr {
@@ -75,6 +261,7 @@ impl Csr {
             val,
             small: None,
             diagonal: None,
+            sliced: OnceLock::new(),
         };
         let is_diagonal = (0..n).all(|i| m.row(i).all(|(j, _)| j == i));
         if is_diagonal {
@@ -193,44 +380,67 @@ impl Csr {
                 out[i] += scale * s;
             }
         } else {
-            let x = &x[..self.n];
-            for (i, o) in out.iter_mut().enumerate().take(self.n) {
-                let (a, b) = (self.row_start[i], self.row_start[i + 1]);
-                let mut s = 0.0;
-                for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
-                    // SAFETY: every column index is below n (checked when the matrix is
-                    // built, `from_triplets`), and x has n entries (sliced above).
-                    s += v * unsafe { *x.get_unchecked(*c as usize) };
-                }
-                *o += scale * s;
+            let n = self.n;
+            let mut i = 0;
+            if n >= SLICED_MIN {
+                let sliced = self.sliced.get_or_init(|| Sliced::new(self));
+                sliced.mul_add(scale, x, out, n);
+                i = sliced.covered();
+            }
+            let (x, out) = (&x[..n], &mut out[..n]);
+            while i < n {
+                out[i] += scale * self.row_dot_each(i, [x])[0];
+                i += 1;
             }
         }
     }
 
+    /// Row `i` times each of the `V` vectors, in ascending column order.
+    #[inline(always)]
+    fn row_dot_each<const V: usize>(&self, i: usize, xs: [&[f64]; V]) -> [f64; V] {
+        let (a, b) = (self.row_start[i], self.row_start[i + 1]);
+        let mut s = [0.0; V];
+        for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
+            for (sv, x) in s.iter_mut().zip(&xs) {
+                *sv += v * x[*c as usize];
+            }
+        }
+        s
+    }
+
     /// `out_x += self * x` and `out_z += self * z` in one pass over the entries (each row
     /// summed in the same order as [`Csr::mul_add`], so the results are the same).
-    pub fn mul_add_pair(&self, x: &[f64], z: &[f64], out_x: &mut [f64], out_z: &mut [f64]) {
+    /// `scratch` holds `x` and `z` interleaved, so that one load fetches both entries of
+    /// a column.
+    pub fn mul_add_pair(
+        &self,
+        x: &[f64],
+        z: &[f64],
+        scratch: &mut Vec<[f64; 2]>,
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+    ) {
         let n = self.n;
         if self.diagonal.is_some() || n <= SMALL {
             self.mul_add(1.0, x, out_x);
             self.mul_add(1.0, z, out_z);
             return;
         }
-        let (x, z) = (&x[..n], &z[..n]);
         let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
-        for i in 0..n {
-            let (a, b) = (self.row_start[i], self.row_start[i + 1]);
-            let (mut sx, mut sz) = (0.0, 0.0);
-            for (c, v) in self.col[a..b].iter().zip(&self.val[a..b]) {
-                let c = *c as usize;
-                // SAFETY: as in `mul_add_sized`: c < n = x.len() = z.len().
-                unsafe {
-                    sx += v * *x.get_unchecked(c);
-                    sz += v * *z.get_unchecked(c);
-                }
-            }
-            out_x[i] += 1.0 * sx;
-            out_z[i] += 1.0 * sz;
+        let mut i = 0;
+        if n >= SLICED_MIN {
+            scratch.clear();
+            scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
+            let sliced = self.sliced.get_or_init(|| Sliced::new(self));
+            sliced.mul_add_pair(scratch, out_x, out_z, n);
+            i = sliced.covered();
+        }
+        let (x, z) = (&x[..n], &z[..n]);
+        while i < n {
+            let s = self.row_dot_each(i, [x, z]);
+            out_x[i] += 1.0 * s[0];
+            out_z[i] += 1.0 * s[1];
+            i += 1;
         }
     }
 
@@ -303,6 +513,85 @@ mod tests {
             assert_eq!(a, b, "n = {n}");
             assert_eq!(m.to_row_major(), d);
         }
+    }
+
+    /// A row at a time in ascending column order: the reference for the sliced copy.
+    fn row_at_a_time(m: &Csr, scale: f64, x: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for (j, v) in m.row(i) {
+                s += v * x[j];
+            }
+            *o += scale * s;
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// The sliced copy (sizes from `SLICED_MIN` up, rows of any length, empty rows,
+        /// sizes not a multiple of `CHUNK` or `WINDOW`) gives the numbers of a row at a
+        /// time, for one vector and for two.
+        #[test]
+        fn sliced_products_equal_a_row_at_a_time_bit_for_bit(
+            n in SLICED_MIN - 3..SLICED_MIN + 300,
+            density in 0.0f64..0.2,
+            seed in 0u64..1 << 40,
+        ) {
+            let mut rng = crate::rng::SplitMix64::new(seed);
+            let mut trip = Vec::new();
+            for i in 0..n {
+                // Some rows empty, some long.
+                let p = if i % 17 == 3 { 0.0 } else if i % 29 == 5 { 0.9 } else { density };
+                for j in 0..n {
+                    if rng.next_f64() < p {
+                        trip.push((i, j, rng.next_normal()));
+                    }
+                }
+            }
+            let m = Csr::from_triplets(n, &trip);
+            let x: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+            let z: Vec<f64> = (0..n).map(|_| rng.next_normal() * 1e3).collect();
+            let start: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+            let (mut a, mut b) = (start.clone(), start.clone());
+            m.mul_add(-1.5, &x, &mut a);
+            row_at_a_time(&m, -1.5, &x, &mut b);
+            proptest::prop_assert_eq!(&a, &b);
+            let (mut px, mut pz) = (start.clone(), start.clone());
+            let (mut rx, mut rz) = (start.clone(), start);
+            m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
+            row_at_a_time(&m, 1.0, &x, &mut rx);
+            row_at_a_time(&m, 1.0, &z, &mut rz);
+            proptest::prop_assert_eq!(px, rx);
+            proptest::prop_assert_eq!(pz, rz);
+        }
+    }
+
+    #[test]
+    fn sliced_copy_pads_every_chunk_to_its_longest_row_and_covers_whole_chunks() {
+        let n = 2 * WINDOW + 3;
+        let trip: Vec<_> = (0..n)
+            .flat_map(|i| (0..=i % 7).map(move |k| (i, (i + k) % n, 1.0 + k as f64)))
+            .collect();
+        let m = Csr::from_triplets(n, &trip);
+        let s = Sliced::new(&m);
+        assert_eq!(s.covered(), n / CHUNK * CHUNK);
+        // Every row appears once; sorted by length within each window.
+        let mut rows = s.row.clone();
+        rows.sort_unstable();
+        assert_eq!(rows, (0..s.covered() as u32).collect::<Vec<_>>());
+        for w in s.row.chunks(WINDOW) {
+            assert!(w
+                .windows(2)
+                .all(|p| m.row_len(p[0] as usize) >= m.row_len(p[1] as usize)));
+        }
+        for (c, slots) in s.row.chunks_exact(CHUNK).enumerate() {
+            let width = slots.iter().map(|&i| m.row_len(i as usize)).max().unwrap();
+            assert_eq!(s.start[c + 1] - s.start[c], width * CHUNK);
+        }
+        // The cache is not part of equality.
+        let fresh = Csr::from_triplets(n, &trip);
+        m.mul_add(1.0, &vec![1.0; n], &mut vec![0.0; n]);
+        assert_eq!(m, fresh);
     }
 
     #[test]

@@ -135,6 +135,8 @@ pub struct Work {
     pub d: Vec<f64>,
     cx: Vec<f64>,
     cz: Vec<f64>,
+    /// `x` and `z` interleaved, for the product with both (`Csr::mul_add_pair`).
+    xz: Vec<[f64; 2]>,
 }
 
 impl<'a> System<'a> {
@@ -213,6 +215,7 @@ impl<'a> System<'a> {
         Work {
             u: vec![0.0; n],
             d: vec![0.0; n],
+            xz: Vec::new(),
             cx: vec![0.0; n],
             cz: vec![0.0; n],
         }
@@ -399,7 +402,7 @@ impl<'a> System<'a> {
                     *u = c + d;
                 }
                 dz.copy_from_slice(cz);
-                self.law.a.mul_add_pair(x, z, &mut w.u, dz);
+                self.law.a.mul_add_pair(x, z, &mut w.xz, &mut w.u, dz);
             }
             None => {
                 self.attack.apply(t, x, &mut w.d);
@@ -432,12 +435,16 @@ impl<'a> System<'a> {
             deta[0] = r[0];
             dnu[0] = r[1];
         } else {
-            for i in 0..n {
-                let ex = x[i] - held.sent_x[i];
-                let ez = z[i] - held.sent_z[i];
-                let r = trig.internal_rates(ex * ex, ez * ez, eta[i], nu[i]);
-                deta[i] = r[0];
-                dnu[i] = r[1];
+            let own = x
+                .iter()
+                .zip(&held.sent_x[..n])
+                .zip(z.iter().zip(&held.sent_z[..n]));
+            let internal = eta.iter().zip(nu).zip(deta.iter_mut().zip(dnu.iter_mut()));
+            for (((xi, sx), (zi, sz)), ((e, v), (de, dv))) in own.zip(internal) {
+                let (ex, ez) = (xi - sx, zi - sz);
+                let r = trig.internal_rates(ex * ex, ez * ez, *e, *v);
+                *de = r[0];
+                *dv = r[1];
             }
         }
     }
@@ -473,9 +480,26 @@ impl<'a> System<'a> {
         }
     }
 
+    /// What every agent sees in the state `y` at time `t` (per-agent rules), for a pass
+    /// over all agents.
+    #[inline(always)]
+    pub fn agent_view<'y>(&self, t: f64, y: &'y [f64], held: &'y Held) -> AgentView<'y> {
+        let l = self.layout;
+        let n = l.n;
+        AgentView {
+            t,
+            x: &y[l.x()],
+            z: &y[l.z()],
+            eta: &y[l.eta().start..l.eta().start + n],
+            nu: &y[l.nu().start..l.nu().start + n],
+            sent_x: &held.sent_x[..n],
+            sent_z: &held.sent_z[..n],
+        }
+    }
+
     /// What agent `i` sees (per-agent rules): its own sampling errors and internal
     /// variables; `last` holds the times of its own last sends.
-    #[inline]
+    #[inline(always)]
     pub fn agent_measures(
         &self,
         i: usize,
@@ -495,6 +519,38 @@ impl<'a> System<'a> {
             z2: 0.0,
             eta: y[l.eta().start + i],
             nu: y[l.nu().start + i],
+            last,
+        }
+    }
+}
+
+/// The slices of a state that the agents' own conditions read (see
+/// [`System::agent_view`]), all of length N.
+#[derive(Debug, Clone, Copy)]
+pub struct AgentView<'y> {
+    t: f64,
+    x: &'y [f64],
+    z: &'y [f64],
+    eta: &'y [f64],
+    nu: &'y [f64],
+    sent_x: &'y [f64],
+    sent_z: &'y [f64],
+}
+
+impl AgentView<'_> {
+    /// What agent `i` sees (as [`System::agent_measures`]).
+    #[inline(always)]
+    pub fn measures(&self, i: usize, last: [f64; 2]) -> Measures {
+        let ex = self.x[i] - self.sent_x[i];
+        let ez = self.z[i] - self.sent_z[i];
+        Measures {
+            t: self.t,
+            ex2: ex * ex,
+            ez2: ez * ez,
+            xt2: 0.0,
+            z2: 0.0,
+            eta: self.eta[i],
+            nu: self.nu[i],
             last,
         }
     }

@@ -56,6 +56,8 @@ pub struct Simulator<'a> {
     last_send: [Vec<f64>; 2],
     seq: [Vec<u64>; 2],
     consecutive: [Vec<u32>; 2],
+    /// The agents that fire at an Euler step (scratch).
+    firing: Vec<(u32, bool, bool)>,
     events_total: usize,
     step_events: Vec<Event>,
     // Adaptive.
@@ -137,6 +139,7 @@ impl<'a> Simulator<'a> {
             last_send: [vec![0.0; senders], vec![0.0; senders]],
             seq: [vec![0; senders], vec![0; senders]],
             consecutive: [vec![0; senders], vec![0; senders]],
+            firing: Vec::new(),
             events_total: 0,
             step_events: Vec::new(),
             st: Dopri5::new(if dt > 0.0 { 1 } else { dim }),
@@ -507,9 +510,19 @@ impl<'a> Simulator<'a> {
         if l.internal == 1 {
             o.min_internal = o.min_internal.min(y[l.eta().start]).min(y[l.nu().start]);
         } else {
-            for v in &y[l.eta().start..l.nu().end] {
-                o.min_internal = o.min_internal.min(*v);
+            // Per lane, then across the lanes: a minimum does not depend on the order.
+            let vals = &y[l.eta().start..l.nu().end];
+            let mut lanes = [o.min_internal; LANES];
+            let mut chunks = vals.chunks_exact(LANES);
+            for c in &mut chunks {
+                for k in 0..LANES {
+                    lanes[k] = lanes[k].min(c[k]);
+                }
             }
+            for v in chunks.remainder() {
+                lanes[0] = lanes[0].min(*v);
+            }
+            o.min_internal = lanes.iter().copied().fold(o.min_internal, f64::min);
         }
     }
 
@@ -655,23 +668,11 @@ impl<'a> Simulator<'a> {
             self.observe_input(h);
         }
         // One pass: the derivative's size, the Euler update and the state's size.
-        let (mut dx2, mut dz2, mut y2) = (0.0, 0.0, 0.0);
-        let (yx, yrest) = self.y.split_at_mut(n);
-        let (yz, yrest) = yrest.split_at_mut(n);
-        for (v, d) in yx.iter_mut().zip(&self.dy[..n]) {
-            dx2 += d * d;
-            *v += h * d;
-            y2 += *v * *v;
-        }
-        for (v, d) in yz.iter_mut().zip(&self.dy[n..2 * n]) {
-            dz2 += d * d;
-            *v += h * d;
-            y2 += *v * *v;
-        }
-        for (v, d) in yrest.iter_mut().zip(&self.dy[2 * n..]) {
-            *v += h * d;
-            y2 += *v * *v;
-        }
+        let (dx2, dz2, y2) = if N == 0 {
+            euler_update_lanes(&mut self.y, &self.dy, n, h)
+        } else {
+            euler_update_in_order(&mut self.y, &self.dy, n, h)
+        };
         self.max_d2[0] = self.max_d2[0].max(dx2);
         self.max_d2[1] = self.max_d2[1].max(dz2);
         self.stats.steps += 1;
@@ -695,16 +696,33 @@ impl<'a> Simulator<'a> {
         // nothing).
         if !self.continuous && !self.check_at_ticks && !last {
             if self.per_agent {
-                for i in 0..n {
-                    let lastsend = [self.last_send[0][i], self.last_send[1][i]];
-                    let c = rule
-                        .evaluate(&self.sys.agent_measures(i, t_next, &y, &self.held, lastsend));
-                    for layer in Layer::BOTH {
-                        if ok && c[layer.index()].fires() {
-                            ok = self.transmit(layer, Some(i), t_next, &y, Some(dt));
+                // Which agents fire, from what each sees before any of this step's sends
+                // (a send changes only the sender's own sample and its neighbours'
+                // inputs, never another agent's measures), then the sends in agent
+                // order, physical before auxiliary.
+                let mut firing = std::mem::take(&mut self.firing);
+                firing.clear();
+                {
+                    let view = self.sys.agent_view(t_next, &y, &self.held);
+                    let (ls_x, ls_z) = (&self.last_send[0][..n], &self.last_send[1][..n]);
+                    for (i, (&lx, &lz)) in ls_x.iter().zip(ls_z).enumerate() {
+                        let c = rule.evaluate(&view.measures(i, [lx, lz]));
+                        let (fx, fz) = (c[0].fires(), c[1].fires());
+                        if fx || fz {
+                            firing.push((i as u32, fx, fz));
                         }
                     }
                 }
+                for &(i, fx, fz) in &firing {
+                    let i = i as usize;
+                    if ok && fx {
+                        ok = self.transmit(Layer::Physical, Some(i), t_next, &y, Some(dt));
+                    }
+                    if ok && fz {
+                        ok = self.transmit(Layer::Auxiliary, Some(i), t_next, &y, Some(dt));
+                    }
+                }
+                self.firing = firing;
             } else {
                 let c = rule.evaluate(&self.sys.measures(rule, t_next, &y, &self.held));
                 let fire = if self.coupled {
@@ -1456,5 +1474,114 @@ impl Simulator<'_> {
         self.max_d2 = [mx2, mz2];
         self.observed.min_internal = min_int;
         self.done = true;
+    }
+}
+
+/// The Euler update `y += h dy` with `(||dx||^2, ||dz||^2, ||y||^2)` of the new state, each
+/// sum taken in index order (the fixed-size paths: bit-identical to the code they replace).
+#[inline(always)]
+fn euler_update_in_order(y: &mut [f64], dy: &[f64], n: usize, h: f64) -> (f64, f64, f64) {
+    let (mut dx2, mut dz2, mut y2) = (0.0, 0.0, 0.0);
+    let (yx, yrest) = y.split_at_mut(n);
+    let (yz, yrest) = yrest.split_at_mut(n);
+    for (v, d) in yx.iter_mut().zip(&dy[..n]) {
+        dx2 += d * d;
+        *v += h * d;
+        y2 += *v * *v;
+    }
+    for (v, d) in yz.iter_mut().zip(&dy[n..2 * n]) {
+        dz2 += d * d;
+        *v += h * d;
+        y2 += *v * *v;
+    }
+    for (v, d) in yrest.iter_mut().zip(&dy[2 * n..]) {
+        *v += h * d;
+        y2 += *v * *v;
+    }
+    (dx2, dz2, y2)
+}
+
+/// Partial sums per lane in [`euler_update_lanes`].
+const LANES: usize = 8;
+
+/// [`euler_update_in_order`] for any size, each sum split over [`LANES`] partial sums
+/// (the lanes of one vector register) that are added at the end: the update runs at the
+/// speed of memory instead of waiting for each addition of one long sum. The sums differ
+/// from the in-order ones only by rounding; they serve as the divergence guard and the
+/// largest derivative (`M_x`, `M_z`).
+///
+/// On x86-64 with AVX2 the same code runs compiled for AVX2's wider registers (the same
+/// operations in the same order, without fused multiply-adds: the same numbers).
+#[inline]
+fn euler_update_lanes(y: &mut [f64], dy: &[f64], n: usize, h: f64) -> (f64, f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked above).
+        return unsafe { euler_update_lanes_avx2(y, dy, n, h) };
+    }
+    euler_update_lanes_portable(y, dy, n, h)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn euler_update_lanes_avx2(y: &mut [f64], dy: &[f64], n: usize, h: f64) -> (f64, f64, f64) {
+    euler_update_lanes_portable(y, dy, n, h)
+}
+
+#[inline(always)]
+fn euler_update_lanes_portable(y: &mut [f64], dy: &[f64], n: usize, h: f64) -> (f64, f64, f64) {
+    #[inline(always)]
+    fn pass(y: &mut [f64], dy: &[f64], h: f64, d2: &mut [f64; LANES], y2: &mut [f64; LANES]) {
+        let mut yc = y.chunks_exact_mut(LANES);
+        let mut dc = dy.chunks_exact(LANES);
+        for (vs, ds) in (&mut yc).zip(&mut dc) {
+            for l in 0..LANES {
+                d2[l] += ds[l] * ds[l];
+                vs[l] += h * ds[l];
+                y2[l] += vs[l] * vs[l];
+            }
+        }
+        for (v, d) in yc.into_remainder().iter_mut().zip(dc.remainder()) {
+            d2[0] += d * d;
+            *v += h * d;
+            y2[0] += *v * *v;
+        }
+    }
+    let (mut dx2, mut dz2, mut rest2, mut y2) =
+        ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (yx, yrest) = y.split_at_mut(n);
+    let (yz, yrest) = yrest.split_at_mut(n);
+    pass(yx, &dy[..n], h, &mut dx2, &mut y2);
+    pass(yz, &dy[n..2 * n], h, &mut dz2, &mut y2);
+    pass(yrest, &dy[2 * n..], h, &mut rest2, &mut y2);
+    let sum = |a: [f64; LANES]| a.iter().sum::<f64>();
+    (sum(dx2), sum(dz2), sum(y2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_update_by_lanes_moves_the_state_as_in_order_and_sums_to_rounding() {
+        for n in [1, 7, 8, 9, 100, 1003] {
+            let len = 4 * n + 3;
+            let y0: Vec<f64> = (0..len)
+                .map(|k| ((k * 37 % 101) as f64 - 50.0) * 0.1)
+                .collect();
+            let dy: Vec<f64> = (0..len)
+                .map(|k| ((k * 53 % 89) as f64 - 44.0) * 0.3)
+                .collect();
+            let (mut a, mut b) = (y0.clone(), y0);
+            let s = euler_update_lanes(&mut a, &dy, n, 1e-3);
+            let r = euler_update_in_order(&mut b, &dy, n, 1e-3);
+            assert_eq!(a, b, "n = {n}");
+            for (u, v) in [(s.0, r.0), (s.1, r.1), (s.2, r.2)] {
+                assert!((u - v).abs() <= 1e-13 * v.abs(), "n = {n}: {u} vs {v}");
+            }
+            // Not a stale or partial sum: the squares of the new state.
+            let direct: f64 = b.iter().map(|v| v * v).sum();
+            assert!((s.2 - direct).abs() <= 1e-13 * direct);
+        }
     }
 }
