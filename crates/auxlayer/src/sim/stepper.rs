@@ -58,6 +58,8 @@ pub struct Simulator<'a> {
     consecutive: [Vec<u32>; 2],
     /// The agents that fire at an Euler step (scratch).
     firing: Vec<(u32, bool, bool)>,
+    /// The senders that fire at a located event (scratch).
+    fire: Vec<(Layer, Option<usize>)>,
     events_total: usize,
     step_events: Vec<Event>,
     // Adaptive.
@@ -140,6 +142,7 @@ impl<'a> Simulator<'a> {
             seq: [vec![0; senders], vec![0; senders]],
             consecutive: [vec![0; senders], vec![0; senders]],
             firing: Vec::new(),
+            fire: Vec::new(),
             events_total: 0,
             step_events: Vec::new(),
             st: Dopri5::new(if dt > 0.0 { 1 } else { dim }),
@@ -1098,7 +1101,8 @@ impl<'a> Simulator<'a> {
         let mut yev = std::mem::take(&mut self.ybuf);
         self.st.dense(theta_star.min(1.0), &mut yev);
         let n = self.layout.n;
-        let mut fire: Vec<(Layer, Option<usize>)> = Vec::new();
+        let mut fire = std::mem::take(&mut self.fire);
+        fire.clear();
         let close = |r: f64| r.is_finite() && (r - theta_star) * h <= SIMULTANEOUS * (1.0 + t_ev);
         let mut residual = 0.0_f64;
         if self.per_agent {
@@ -1139,11 +1143,12 @@ impl<'a> Simulator<'a> {
         self.ybuf = yev;
         let y = std::mem::take(&mut self.y);
         let mut ok = true;
-        for (layer, agent) in fire {
+        for &(layer, agent) in &fire {
             if ok {
                 ok = self.transmit(layer, agent, t_ev, &y, None);
             }
         }
+        self.fire = fire;
         self.y = y;
         if !ok {
             return StepOutcome::Stopped;
