@@ -7,6 +7,7 @@
 //! are multiplied from a sliced copy (`Sliced`, built on the first product), whose rows
 //! are summed side by side.
 
+use std::ops::Range;
 use std::sync::OnceLock;
 
 /// Size up to which a fully unrolled product is used.
@@ -150,17 +151,25 @@ impl Sliced {
         }
     }
 
-    /// `out_x[i] += (row i) . x`, `out_z[i] += (row i) . z` for the covered rows, from
-    /// `xz[j] = [x_j, z_j]`.
+    /// `out_x[i - row0] += (row i) . x`, `out_z[i - row0] += (row i) . z` for the rows
+    /// of the chunks `chunks` (whose rows are `row0 .. row0 + out_x.len()`: chunks of
+    /// whole windows cover contiguous rows), from `xz[j] = [x_j, z_j]`.
     #[inline]
-    fn mul_add_pair(&self, xz: &[[f64; 2]], out_x: &mut [f64], out_z: &mut [f64], n: usize) {
+    fn mul_add_pair(
+        &self,
+        xz: &[[f64; 2]],
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+        chunks: Range<usize>,
+        row0: usize,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { self.mul_add_pair_avx2(xz, out_x, out_z, n) };
+            unsafe { self.mul_add_pair_avx2(xz, out_x, out_z, chunks, row0) };
             return;
         }
-        self.mul_add_pair_portable(xz, out_x, out_z, n);
+        self.mul_add_pair_portable(xz, out_x, out_z, chunks, row0);
     }
 
     /// The same code compiled for AVX2's wider registers (the same operations in the
@@ -173,9 +182,10 @@ impl Sliced {
         xz: &[[f64; 2]],
         out_x: &mut [f64],
         out_z: &mut [f64],
-        n: usize,
+        chunks: Range<usize>,
+        row0: usize,
     ) {
-        self.mul_add_pair_portable(xz, out_x, out_z, n);
+        self.mul_add_pair_portable(xz, out_x, out_z, chunks, row0);
     }
 
     #[inline(always)]
@@ -184,26 +194,36 @@ impl Sliced {
         xz: &[[f64; 2]],
         out_x: &mut [f64],
         out_z: &mut [f64],
-        n: usize,
+        chunks: Range<usize>,
+        row0: usize,
     ) {
-        let (xz, out_x, out_z) = (&xz[..n], &mut out_x[..n], &mut out_z[..n]);
-        for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
+        assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
+        for c in chunks {
+            let slots = &self.row[c * CHUNK..(c + 1) * CHUNK];
             let (a, b) = (self.start[c], self.start[c + 1]);
             let (col, val) = (&self.col[a..b], &self.val[a..b]);
             let mut s = [[0.0; 2]; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
-                    // SAFETY: as in `mul_add`.
+                    // SAFETY: every column index is below n (checked when the matrix
+                    // is built, `from_triplets`; padding uses the row's own index), and
+                    // the caller passes `xz` of length n.
                     let p = unsafe { xz.get_unchecked(cs[r] as usize) };
                     s[r][0] += vs[r] * p[0];
                     s[r][1] += vs[r] * p[1];
                 }
             }
             for (r, &i) in slots.iter().enumerate() {
-                out_x[i as usize] += 1.0 * s[r][0];
-                out_z[i as usize] += 1.0 * s[r][1];
+                let i = i as usize - row0;
+                out_x[i] += 1.0 * s[r][0];
+                out_z[i] += 1.0 * s[r][1];
             }
         }
+    }
+
+    /// Number of chunks.
+    fn chunks(&self) -> usize {
+        self.row.len() / CHUNK
     }
 }
 
@@ -420,27 +440,54 @@ impl Csr {
         out_x: &mut [f64],
         out_z: &mut [f64],
     ) {
+        self.mul_add_pair_split(x, z, scratch, out_x, out_z, |a, b| {
+            a();
+            b();
+        });
+    }
+
+    /// [`Csr::mul_add_pair`] in two halves of the rows, which `join` runs (in parallel
+    /// if it has a thread pool: the core has none; the numbers are the same either way).
+    /// A matrix too small to split is multiplied in the first half.
+    pub fn mul_add_pair_split<J>(
+        &self,
+        x: &[f64],
+        z: &[f64],
+        scratch: &mut Vec<[f64; 2]>,
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+        join: J,
+    ) where
+        J: FnOnce(&mut (dyn FnMut() + Send), &mut (dyn FnMut() + Send)),
+    {
         let n = self.n;
-        if self.diagonal.is_some() || n <= SMALL {
+        if self.diagonal.is_some() || n < SLICED_MIN {
             self.mul_add(1.0, x, out_x);
             self.mul_add(1.0, z, out_z);
             return;
         }
+        scratch.clear();
+        scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
+        let xz = &scratch[..];
+        let sliced = self.sliced.get_or_init(|| Sliced::new(self));
+        let covered = sliced.covered();
         let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
-        let mut i = 0;
-        if n >= SLICED_MIN {
-            scratch.clear();
-            scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
-            let sliced = self.sliced.get_or_init(|| Sliced::new(self));
-            sliced.mul_add_pair(scratch, out_x, out_z, n);
-            i = sliced.covered();
+        // Split at a window's edge: each half's chunks cover contiguous rows.
+        let per_window = WINDOW / CHUNK;
+        let mid = sliced.chunks() / 2 / per_window * per_window;
+        let split = mid * CHUNK;
+        {
+            let (x1, x2) = out_x[..covered].split_at_mut(split);
+            let (z1, z2) = out_z[..covered].split_at_mut(split);
+            let mut first = || sliced.mul_add_pair(xz, x1, z1, 0..mid, 0);
+            let mut second = || sliced.mul_add_pair(xz, x2, z2, mid..sliced.chunks(), split);
+            join(&mut first, &mut second);
         }
         let (x, z) = (&x[..n], &z[..n]);
-        while i < n {
+        for i in covered..n {
             let s = self.row_dot_each(i, [x, z]);
             out_x[i] += 1.0 * s[0];
             out_z[i] += 1.0 * s[1];
-            i += 1;
         }
     }
 
@@ -557,12 +604,23 @@ mod tests {
             row_at_a_time(&m, -1.5, &x, &mut b);
             proptest::prop_assert_eq!(&a, &b);
             let (mut px, mut pz) = (start.clone(), start.clone());
+            let start2 = start.clone();
             let (mut rx, mut rz) = (start.clone(), start);
             m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
             row_at_a_time(&m, 1.0, &x, &mut rx);
             row_at_a_time(&m, 1.0, &z, &mut rz);
-            proptest::prop_assert_eq!(px, rx);
-            proptest::prop_assert_eq!(pz, rz);
+            proptest::prop_assert_eq!(&px, &rx);
+            proptest::prop_assert_eq!(&pz, &rz);
+            // In two halves, the second first and on another thread: the same numbers.
+            let (mut sx, mut sz) = (start2.clone(), start2);
+            m.mul_add_pair_split(&x, &z, &mut Vec::new(), &mut sx, &mut sz, |a, b| {
+                std::thread::scope(|scope| {
+                    scope.spawn(b).join().expect("second half");
+                    a();
+                });
+            });
+            proptest::prop_assert_eq!(sx, rx);
+            proptest::prop_assert_eq!(sz, rz);
         }
     }
 
