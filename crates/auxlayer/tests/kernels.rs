@@ -32,3 +32,43 @@ fn fixed_size_euler_loop_equals_the_general_step() {
         assert_eq!(fast.stats.steps, general.stats.steps);
     }
 }
+
+/// The divergence guard of the fixed-size loop (which sums `||y||^2` only when a bound
+/// on `||y||` nears the limit) stops at the step where the general step's guard stops,
+/// with the same state, for limits crossed early and late.
+#[test]
+fn fixed_size_euler_loop_diverges_where_the_general_step_does() {
+    // With d = 1e6 the state moves about 100 a step: limits between two steps' norms,
+    // some just under the step's norm (within 1%), test the bound's margin.
+    let fast_crossings = [905.0, 947.0, 985.0, 993.0, 998.5, 1003.0, 1097.0];
+    let cases = fast_crossings
+        .iter()
+        .map(|l| ("1e6".to_string(), format!("{l:?}")))
+        .chain([("50.0", "12.0"), ("3.0", "9.0")].map(|(d, l)| (d.to_string(), l.to_string())));
+    for (d, limit) in cases {
+        let base = [
+            "solver.method=\"euler\"".to_string(),
+            "solver.dt=1e-4".to_string(),
+            "t_end=20.0".to_string(),
+            format!("attack={{kind=\"constant\", d=[{d}, 0.0, 0.0, 0.0, 0.0]}}"),
+            format!("solver.divergence_limit={limit}"),
+        ];
+        let base: Vec<&str> = base.iter().map(String::as_str).collect();
+        let mut general_o = base.clone();
+        general_o.push("solver.kernel=\"general\"");
+        let fast = simulate(&paper(&base));
+        let general = simulate(&paper(&general_o));
+        assert_eq!(fast.termination, general.termination, "d = {d}");
+        assert!(
+            matches!(
+                fast.termination,
+                auxlayer::sim::Termination::Diverged { .. }
+            ),
+            "d = {d}: {:?}",
+            fast.termination
+        );
+        assert_eq!(fast.y_final, general.y_final, "d = {d}");
+        assert_eq!(fast.stats.steps, general.stats.steps, "d = {d}");
+        assert_eq!(fast.events, general.events, "d = {d}");
+    }
+}

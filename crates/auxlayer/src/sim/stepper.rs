@@ -1376,6 +1376,9 @@ impl Simulator<'_> {
         let mut min_int = self.observed.min_internal;
         let (mut to_record, mut to_progress) = (record_every, progress_every);
         let mut carried: Option<(f64, f64)> = None;
+        // A bound on `||y||` (see the divergence guard below); infinite: not yet taken.
+        let mut bound = f64::INFINITY;
+        let limit_margin = self.sc.solver.divergence_limit * (1.0 - 1e-6);
         for s in 0..steps {
             // The same guards as the general step: max_steps, Ctrl-C, max_wall_s.
             if !self.within_limits() {
@@ -1419,25 +1422,52 @@ impl Simulator<'_> {
                 }
             };
             let [deta, dnu] = rule.internal_rates(ex2, ez2, eta, nu);
-            let (mut dx2, mut dz2, mut y2) = (0.0, 0.0, 0.0);
+            let (mut dx2, mut dz2) = (0.0, 0.0);
             for i in 0..N {
                 dx2 += dx[i] * dx[i];
                 dz2 += dz[i] * dz[i];
                 x[i] += hh * dx[i];
                 z[i] += hh * dz[i];
-                y2 += x[i] * x[i] + z[i] * z[i];
             }
             eta += hh * deta;
             nu += hh * dnu;
-            y2 += eta * eta + nu * nu;
-            mx2 = mx2.max(dx2);
-            mz2 = mz2.max(dz2);
+            // The divergence guard `||y||^2 <= limit^2`, with the sum of squares taken
+            // only when a bound on `||y||` could exceed the limit: the step moves `y` by
+            // `hh ||y'||`, so `||y_new|| <= ||y|| + hh ||y'||`. The bound keeps a margin
+            // of 1e-6 for rounding, far above what 10^9 steps can build up, and is reset
+            // to the exact norm whenever that is taken; a NaN or an infinity in `y'`
+            // makes the bound NaN or infinite and so takes the sum.
+            bound += hh * (dx2 + dz2 + deta * deta + dnu * dnu).sqrt();
+            let y2 = if bound <= limit_margin {
+                0.0
+            } else {
+                let mut y2 = 0.0;
+                for i in 0..N {
+                    y2 += x[i] * x[i] + z[i] * z[i];
+                }
+                y2 += eta * eta + nu * nu;
+                bound = y2.sqrt();
+                y2
+            };
+            // As `f64::max` and `f64::min` (a NaN never replaces the running value, which
+            // is never NaN itself), in a compare instead of a NaN-aware select.
+            if dx2 > mx2 {
+                mx2 = dx2;
+            }
+            if dz2 > mz2 {
+                mz2 = dz2;
+            }
             self.stats.steps += 1;
             self.stats.rhs_evals += 1;
             self.step_index = s + 1;
             self.t = t_next;
             if y2 <= limit2 {
-                min_int = min_int.min(eta).min(nu);
+                if eta < min_int {
+                    min_int = eta;
+                }
+                if nu < min_int {
+                    min_int = nu;
+                }
             } else {
                 let mut y = std::mem::take(&mut self.y);
                 write(&mut y, &x, &z, eta, nu);
