@@ -440,26 +440,6 @@ impl Csr {
         out_x: &mut [f64],
         out_z: &mut [f64],
     ) {
-        self.mul_add_pair_split(x, z, scratch, out_x, out_z, |a, b| {
-            a();
-            b();
-        });
-    }
-
-    /// [`Csr::mul_add_pair`] in two halves of the rows, which `join` runs (in parallel
-    /// if it has a thread pool: the core has none; the numbers are the same either way).
-    /// A matrix too small to split is multiplied in the first half.
-    pub fn mul_add_pair_split<J>(
-        &self,
-        x: &[f64],
-        z: &[f64],
-        scratch: &mut Vec<[f64; 2]>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
-        join: J,
-    ) where
-        J: FnOnce(&mut (dyn FnMut() + Send), &mut (dyn FnMut() + Send)),
-    {
         let n = self.n;
         if self.diagonal.is_some() || n < SLICED_MIN {
             self.mul_add(1.0, x, out_x);
@@ -468,21 +448,16 @@ impl Csr {
         }
         scratch.clear();
         scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
-        let xz = &scratch[..];
         let sliced = self.sliced.get_or_init(|| Sliced::new(self));
         let covered = sliced.covered();
         let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
-        // Split at a window's edge: each half's chunks cover contiguous rows.
-        let per_window = WINDOW / CHUNK;
-        let mid = sliced.chunks() / 2 / per_window * per_window;
-        let split = mid * CHUNK;
-        {
-            let (x1, x2) = out_x[..covered].split_at_mut(split);
-            let (z1, z2) = out_z[..covered].split_at_mut(split);
-            let mut first = || sliced.mul_add_pair(xz, x1, z1, 0..mid, 0);
-            let mut second = || sliced.mul_add_pair(xz, x2, z2, mid..sliced.chunks(), split);
-            join(&mut first, &mut second);
-        }
+        sliced.mul_add_pair(
+            scratch,
+            &mut out_x[..covered],
+            &mut out_z[..covered],
+            0..sliced.chunks(),
+            0,
+        );
         let (x, z) = (&x[..n], &z[..n]);
         for i in covered..n {
             let s = self.row_dot_each(i, [x, z]);
@@ -604,23 +579,12 @@ mod tests {
             row_at_a_time(&m, -1.5, &x, &mut b);
             proptest::prop_assert_eq!(&a, &b);
             let (mut px, mut pz) = (start.clone(), start.clone());
-            let start2 = start.clone();
             let (mut rx, mut rz) = (start.clone(), start);
             m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
             row_at_a_time(&m, 1.0, &x, &mut rx);
             row_at_a_time(&m, 1.0, &z, &mut rz);
             proptest::prop_assert_eq!(&px, &rx);
             proptest::prop_assert_eq!(&pz, &rz);
-            // In two halves, the second first and on another thread: the same numbers.
-            let (mut sx, mut sz) = (start2.clone(), start2);
-            m.mul_add_pair_split(&x, &z, &mut Vec::new(), &mut sx, &mut sz, |a, b| {
-                std::thread::scope(|scope| {
-                    scope.spawn(b).join().expect("second half");
-                    a();
-                });
-            });
-            proptest::prop_assert_eq!(sx, rx);
-            proptest::prop_assert_eq!(sz, rz);
         }
     }
 

@@ -21,6 +21,10 @@ pub trait Attack: Send + Sync + std::fmt::Debug {
     fn affine(&self) -> Option<(Csr, Vec<f64>)> {
         None
     }
+    /// Whether `d = 0` always (the simulator then skips it).
+    fn is_zero(&self) -> bool {
+        false
+    }
 }
 
 /// No attack: `d = 0`.
@@ -33,6 +37,9 @@ impl Attack for NoAttack {
     }
     fn name(&self) -> &'static str {
         "none"
+    }
+    fn is_zero(&self) -> bool {
+        true
     }
 }
 

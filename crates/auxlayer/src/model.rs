@@ -397,20 +397,16 @@ impl<'a> System<'a> {
             }
             None if N == 0 && self.pair && held.u_hold.is_none() => {
                 // Both layers' products in one pass over A = H (large mirror designs).
-                self.attack.apply(t, x, &mut w.d);
-                for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
-                    *u = c + d;
+                if self.attack.is_zero() {
+                    w.u.copy_from_slice(cx);
+                } else {
+                    self.attack.apply(t, x, &mut w.d);
+                    for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
+                        *u = c + d;
+                    }
                 }
                 dz.copy_from_slice(cz);
-                if self.law.a.nnz() >= PARALLEL_NNZ {
-                    self.law
-                        .a
-                        .mul_add_pair_split(x, z, &mut w.xz, &mut w.u, dz, |a, b| {
-                            rayon::join(a, b);
-                        });
-                } else {
-                    self.law.a.mul_add_pair(x, z, &mut w.xz, &mut w.u, dz);
-                }
+                self.law.a.mul_add_pair(x, z, &mut w.xz, &mut w.u, dz);
             }
             None => {
                 self.attack.apply(t, x, &mut w.d);
@@ -531,11 +527,6 @@ impl<'a> System<'a> {
         }
     }
 }
-
-/// Stored entries from which the product with both layers runs in two halves on rayon's
-/// thread pool (`RAYON_NUM_THREADS=1`: one thread; the numbers are the same). Below it the
-/// hand-over costs more than the half product saves.
-pub const PARALLEL_NNZ: usize = 50_000;
 
 /// The slices of a state that the agents' own conditions read (see
 /// [`System::agent_view`]), all of length N.
