@@ -8,18 +8,31 @@ use auxlayer_net::auth::{Endpoint, MasterKey, Receiver};
 use auxlayer_net::config::load_text;
 use auxlayer_net::net::{free_port, run_net, NetOptions};
 use auxlayer_net::node::{LayerNode, NodeSettings};
-use auxlayer_net::runtime::zenoh_config;
+use auxlayer_net::runtime::{hub_config, node_config, wait_peers, zenoh_config, Clock, Inbox, Src};
 use auxlayer_net::stats::Latency;
 use auxlayer_net::wire::{now_ns, Envelope};
 use std::path::Path;
-use std::sync::{mpsc, Arc};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 const PAPER: &str = include_str!("../../../scenarios/paper-simulation.toml");
 
+/// The sessions of `auxlayer net`: its router and two nodes (connected to each other
+/// directly once the router has told them about each other).
 fn sessions() -> (zenoh::Session, zenoh::Session, zenoh::Session) {
+    let ep = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let router = zenoh::open(hub_config(&ep).unwrap()).wait().unwrap();
+    let c = || zenoh::open(node_config(&ep).unwrap()).wait().unwrap();
+    let (a, b) = (c(), c());
+    assert!(wait_peers(&a, 1, Duration::from_secs(5)));
+    assert!(wait_peers(&b, 1, Duration::from_secs(5)));
+    (router, a, b)
+}
+
+/// The former topology, for reference: two client sessions through the router.
+fn through_router() -> (zenoh::Session, zenoh::Session, zenoh::Session) {
     let ep = format!("tcp/127.0.0.1:{}", free_port().unwrap());
     let router = zenoh::open(zenoh_config("router", std::slice::from_ref(&ep), &[]).unwrap())
         .wait()
@@ -51,23 +64,42 @@ fn main() {
     let n = 5000;
     let gap = Duration::from_micros(200);
 
-    // Bare zenoh: put raw bytes, the receiving thread takes them off a channel.
-    let (tx, rx) = mpsc::channel::<(u64, Vec<u8>)>();
+    // Reference: bare zenoh, two client sessions through the router, the receiving
+    // thread takes the payload off a channel (the former path of a node).
+    let (_router0, a0, b0) = through_router();
+    let (tx, rx0) = mpsc::channel::<u64>();
+    let _sub0 = b0
+        .declare_subscriber("bench/bare0")
+        .callback(move |_| {
+            let _ = tx.send(now_ns());
+        })
+        .wait()
+        .unwrap();
+    let p0 = publisher(&a0, "bench/bare0");
+    let mut bare0 = Vec::with_capacity(n);
+
+    // Bare zenoh between two nodes of `auxlayer net`, timed in the subscriber's callback.
+    let (tx, bare_rx) = mpsc::channel::<u64>();
     let _sub = b
         .declare_subscriber("bench/bare")
         .callback(move |s| {
-            let _ = tx.send((now_ns(), s.payload().to_bytes().into_owned()));
+            let now = now_ns();
+            let mut x = [0u8; 8];
+            x.copy_from_slice(&s.payload().to_bytes()[..8]);
+            let _ = tx.send(now.saturating_sub(u64::from_le_bytes(x)));
         })
         .wait()
         .unwrap();
     let p = publisher(&a, "bench/bare");
-    let bare_rx = rx;
     let mut bare = Vec::with_capacity(n);
 
-    // Authenticated event messages, published, received, verified (tag, staleness,
-    // replay window) and applied to a layer node (its held sample and the law's inputs).
+    // Authenticated event messages, sealed and published as a node does, received,
+    // verified (tag, staleness, replay window) and applied to a physical layer node (its
+    // plant integrated to the arrival, its held sample, the law's inputs) in the
+    // subscriber's callback, by the node's own inbox: the latency is the node's own
+    // figure, publish to apply.
     let sc = Arc::new(load_text(PAPER, Path::new("p"), "p", &[]).unwrap().scenario);
-    let mut node = LayerNode::new(
+    let node = LayerNode::new(
         sc.clone(),
         Layer::Physical,
         NodeSettings::of(&sc, &Default::default()),
@@ -79,42 +111,69 @@ fn main() {
         Endpoint::new(Layer::Auxiliary, 0),
         Endpoint::new(Layer::Physical, 0),
     );
-    let mut recv = Receiver::new(Some(key.clone()), 0.5);
-    let (tx, rx) = mpsc::channel::<Vec<u8>>();
+    let clock = Clock {
+        start_ns: now_ns(),
+        scale: 1.0,
+    };
+    let mut inbox = Inbox::new(
+        node,
+        vec![Receiver::new(Some(key.clone()), 0.5)],
+        0.5,
+        clock,
+    );
+    inbox.limit = f64::INFINITY;
+    let inbox = Arc::new(Mutex::new(inbox));
+    let (tx, rx) = mpsc::channel::<()>();
+    let ib = inbox.clone();
     let _sub2 = b
         .declare_subscriber("bench/auth")
         .callback(move |s| {
-            let _ = tx.send(s.payload().to_bytes().into_owned());
+            let arr = now_ns();
+            let bytes = s.payload().to_bytes();
+            ib.lock().unwrap().handle(arr, Src::Event, &bytes);
+            let _ = tx.send(());
         })
         .wait()
         .unwrap();
     let p2 = publisher(&a, "bench/auth");
-    let mut auth = Vec::with_capacity(n);
-    // Interleaved, so that both see the same machine.
+    // Interleaved, so that all see the same machine.
     for k in 0..n as u64 {
         let sent = now_ns();
-        p.put(sent.to_le_bytes().to_vec()).wait().unwrap();
-        let _ = bare_rx.recv_timeout(Duration::from_secs(5)).unwrap();
-        bare.push(now_ns().saturating_sub(sent) as f64 * 1e-3);
+        p0.put(sent.to_le_bytes().to_vec()).wait().unwrap();
+        let _ = rx0.recv_timeout(Duration::from_secs(5)).unwrap();
+        bare0.push(now_ns().saturating_sub(sent) as f64 * 1e-3);
+        std::thread::sleep(gap);
+        p.put(now_ns().to_le_bytes().to_vec()).wait().unwrap();
+        bare.push(bare_rx.recv_timeout(Duration::from_secs(5)).unwrap() as f64 * 1e-3);
         std::thread::sleep(gap);
         let s = Sample {
             from: Source::Layer,
             layer: Layer::Auxiliary,
             seq: k + 1,
-            t: 0.0,
+            t: clock.t(now_ns()),
             values: vec![0.1 * k as f64; 5],
         };
         let env = Envelope::sample(&s, now_ns());
         p2.put(key.seal(&env)).wait().unwrap();
-        let bytes = rx.recv_timeout(Duration::from_secs(5)).unwrap();
-        let got = recv.accept(&bytes, 0.0).unwrap();
-        node.deliver(&got.to_sample()).unwrap();
-        auth.push(now_ns().saturating_sub(got.sent_ns) as f64 * 1e-3);
+        rx.recv_timeout(Duration::from_secs(5)).unwrap();
         std::thread::sleep(gap);
     }
-    let (lb, la) = (Latency::of(&mut bare), Latency::of(&mut auth));
+    let mut auth = {
+        let g = inbox.lock().unwrap();
+        assert_eq!(g.stats.delivered, n as u64, "every message applied");
+        g.stats.latency_us.clone()
+    };
+    let (l0, lb, la) = (
+        Latency::of(&mut bare0),
+        Latency::of(&mut bare),
+        Latency::of(&mut auth),
+    );
     println!(
-        "one-way latency, bare zenoh put/recv: p50 {:.1} us, p99 {:.1} us, max {:.0} us ({n} messages)",
+        "one-way latency, bare zenoh put/recv, two clients through a router, received on a thread (the former path): p50 {:.1} us, p99 {:.1} us, max {:.0} us ({n} messages)",
+        l0.p50, l0.p99, l0.max
+    );
+    println!(
+        "one-way latency, bare zenoh put/recv between two nodes of `auxlayer net`, in the callback: p50 {:.1} us, p99 {:.1} us, max {:.0} us",
         lb.p50, lb.p99, lb.max
     );
     println!(

@@ -8,7 +8,9 @@ use crate::auth::MasterKey;
 use crate::config::{load_text, NetScenario};
 use crate::live::LiveView;
 use crate::node::tick_period;
-use crate::runtime::{run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status};
+use crate::runtime::{
+    hub_config, node_config, run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status,
+};
 use crate::stats::{Latency, LayerNet, NodeStats};
 use crate::wire::{now_ns, Keys};
 use auxlayer::sim::{Event, Observed, Run, Stats, Termination, Trajectory};
@@ -107,13 +109,9 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         Some(e) => e.clone(),
         None => format!("tcp/127.0.0.1:{}", free_port()?),
     };
-    let router = zenoh::open(zenoh_config(
-        "router",
-        std::slice::from_ref(&endpoint),
-        &[],
-    )?)
-    .wait()
-    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    let router = zenoh::open(hub_config(&endpoint)?)
+        .wait()
+        .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
@@ -167,7 +165,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
                     net: net.clone(),
                     keys: keys.clone(),
                     master: Some(master.clone()),
-                    zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                    zenoh: node_config(&endpoint)?,
                     log_dir: log_dir.clone(),
                     start,
                     stop_at,

@@ -62,7 +62,7 @@ impl Role {
 }
 
 /// A zenoh configuration: mode, endpoints to listen on and to connect to, multicast
-/// scouting off (nothing leaves the endpoints named).
+/// scouting off (nothing leaves the endpoints named), gossip off.
 pub fn zenoh_config(
     mode: &str,
     listen: &[String],
@@ -76,6 +76,9 @@ pub fn zenoh_config(
     set(&mut c, "mode", format!("\"{mode}\""))?;
     set(&mut c, "scouting/multicast/enabled", "false".into())?;
     set(&mut c, "scouting/gossip/enabled", "false".into())?;
+    // Without multicast scouting there is nothing to wait for at open (a router waited
+    // 500 ms, a peer up to 500 ms).
+    set(&mut c, "scouting/delay", "0".into())?;
     let list = |v: &[String]| {
         format!(
             "[{}]",
@@ -88,6 +91,54 @@ pub fn zenoh_config(
     set(&mut c, "listen/endpoints", list(listen))?;
     set(&mut c, "connect/endpoints", list(connect))?;
     Ok(c)
+}
+
+/// The in-process router of `auxlayer net` (one node per layer): listens on `listen`,
+/// and tells the nodes connected to it about each other (gossip, over these unicast
+/// sessions only: multicast scouting stays off), so that they connect to each other.
+pub fn hub_config(listen: &str) -> Result<zenoh::Config, String> {
+    let mut c = zenoh_config("router", &[listen.to_string()], &[])?;
+    gossip(&mut c)?;
+    Ok(c)
+}
+
+/// A node of `auxlayer net` (one node per layer): a peer that connects to the router at
+/// `hub`, listens on a free loopback port, and connects directly to every other node it
+/// hears of from the router. A message between two nodes then takes one TCP hop, not two
+/// through the router (the router still serves the live view and `auxlayer watch`).
+pub fn node_config(hub: &str) -> Result<zenoh::Config, String> {
+    let mut c = zenoh_config("peer", &["tcp/127.0.0.1:0".to_string()], &[hub.to_string()])?;
+    gossip(&mut c)?;
+    Ok(c)
+}
+
+fn gossip(c: &mut zenoh::Config) -> Result<(), String> {
+    for (k, v) in [
+        ("scouting/gossip/enabled", "true"),
+        ("scouting/gossip/multihop", "false"),
+        (
+            "scouting/gossip/autoconnect",
+            "{ router: [], peer: [\"router\", \"peer\"] }",
+        ),
+    ] {
+        c.insert_json5(k, v)
+            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Waits (at most `limit`) until `session` is connected to `peers` other peers.
+pub fn wait_peers(session: &zenoh::Session, peers: usize, limit: Duration) -> bool {
+    let t0 = std::time::Instant::now();
+    loop {
+        if session.info().peers_zid().wait().count() >= peers {
+            return true;
+        }
+        if t0.elapsed() > limit {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
 }
 
 /// How a node learns the shared start time.
@@ -210,10 +261,126 @@ pub struct Status {
     pub leader: Option<f64>,
 }
 
-enum Src {
+/// What a subscription of a node carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Src {
+    /// Event messages (samples of the other layer).
     Event,
+    /// Link bundles (through the attacker).
     Links,
 }
+
+/// The receiving side of a layer node: the node's state and the checks of every sender
+/// into it. The subscribers' callbacks apply each message to it as it arrives, on the
+/// zenoh thread that read it off the socket (no hand-over to another thread: that
+/// wake-up was a large part of the latency); the tick loop locks it for its ticks.
+pub struct Inbox {
+    /// The node.
+    pub node: LayerNode,
+    /// One receiver (key, replay window, staleness) per sender of the other layer: the
+    /// layer's, or each agent's with a per-agent rule.
+    pub receivers: Vec<Receiver>,
+    /// The link bundles' (unauthenticated) receiver.
+    pub link_receiver: Receiver,
+    /// The run's clock.
+    pub clock: Clock,
+    /// A message is applied at its arrival time, at most at this run time (the tick due
+    /// next, before which the node does not move on).
+    pub limit: f64,
+    /// The receiving counters (delivered, rejected, out of order, latencies).
+    pub stats: NodeStats,
+}
+
+impl Inbox {
+    /// A node's inbox with its senders' receivers.
+    pub fn new(node: LayerNode, receivers: Vec<Receiver>, max_age: f64, clock: Clock) -> Self {
+        Inbox {
+            limit: node.t,
+            node,
+            receivers,
+            link_receiver: Receiver::new(None, max_age),
+            clock,
+            stats: NodeStats::default(),
+        }
+    }
+
+    /// Checks and applies a message that arrived at wall time `arr` (ns): its tag,
+    /// staleness, replay window and sequence number; then the node is integrated to the
+    /// arrival time and takes the sample (counted in `stats`, with its latency, publish
+    /// to apply).
+    pub fn handle(&mut self, arr: u64, src: Src, bytes: &[u8]) {
+        let node = &mut self.node;
+        let stats = &mut self.stats;
+        let layer = node.layer;
+        let per_agent = node.per_agent();
+        let t_arr = self.clock.t(arr).clamp(node.t, self.limit.max(node.t));
+        match src {
+            Src::Event => match Envelope::decode(bytes)
+                .ok()
+                .and_then(|e| {
+                    // The sender's receiver: the layer's, or agent `from`'s.
+                    let k = if per_agent {
+                        (e.from as usize).checked_sub(1)?
+                    } else {
+                        0
+                    };
+                    self.receivers.get_mut(k)
+                })
+                .ok_or(Rejection::Malformed)
+                .and_then(|r| r.accept(bytes, t_arr))
+            {
+                Err(r) => stats.rejected.count(r),
+                Ok(env) if env.kind != Kind::Sample || env.layer != layer.other() => {
+                    stats.rejected.count(Rejection::Malformed)
+                }
+                Ok(env) => {
+                    node.advance(t_arr);
+                    match node.deliver(&env.to_sample()) {
+                        Ok(()) => {
+                            stats.delivered += 1;
+                            stats
+                                .latency_us
+                                .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                        }
+                        Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
+                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
+                    }
+                }
+            },
+            Src::Links => {
+                let mut r = self.link_receiver.clone();
+                if let Ok(env) = r.accept(bytes, t_arr) {
+                    node.advance(t_arr);
+                    if node.deliver_links(env.seq, &env.values).is_ok() {
+                        stats.links_delivered += 1;
+                        stats
+                            .link_rtt_us
+                            .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Where a layer node's subscribers put what they receive: its inbox once the node
+/// runs; before (while the start is agreed), a queue that the node applies first.
+#[derive(Default)]
+pub(crate) struct Slot {
+    pending: Vec<(u64, Src, Vec<u8>)>,
+    inbox: Option<Inbox>,
+}
+
+impl Slot {
+    fn put(&mut self, arr: u64, src: Src, bytes: &[u8]) {
+        match &mut self.inbox {
+            Some(i) => i.handle(arr, src, bytes),
+            None => self.pending.push((arr, src, bytes.to_vec())),
+        }
+    }
+}
+
+type Shared = Arc<std::sync::Mutex<Slot>>;
 
 pub(crate) type Outbox = Lossy<Delayed<Reorder<Duplicate<InProcess>>>>;
 
@@ -442,15 +609,26 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     let session = zenoh::open(spec.zenoh.clone())
         .wait()
         .map_err(zerr("opening the zenoh session"))?;
+    // The attacker takes its messages off a channel; a layer node applies them in the
+    // subscriber's callback (to its inbox, `slot`).
     let (tx, rx) = mpsc::channel::<(u64, Src, Vec<u8>)>();
+    let slot: Shared = Arc::default();
     let mut subs = Vec::new();
+    let attacker = spec.role == Role::Attacker;
     let mut subscribe = |key: String, src: fn() -> Src| -> Result<(), String> {
         let tx = tx.clone();
+        let slot = slot.clone();
         let s = session
             .declare_subscriber(key.clone())
             .allowed_origin(zenoh::sample::Locality::Remote)
             .callback(move |sample| {
-                let _ = tx.send((now_ns(), src(), sample.payload().to_bytes().into_owned()));
+                let arr = now_ns();
+                if attacker {
+                    let _ = tx.send((arr, src(), sample.payload().to_bytes().into_owned()));
+                } else {
+                    let bytes = sample.payload().to_bytes();
+                    slot.lock().expect("inbox lock").put(arr, src(), &bytes);
+                }
             })
             .wait()
             .map_err(zerr("declaring a subscriber"))?;
@@ -558,7 +736,7 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
                 &spec,
                 layer,
                 clock,
-                &rx,
+                &slot,
                 &event_pubs,
                 link_pub.as_ref(),
                 &status_pub,
@@ -625,7 +803,7 @@ fn layer_loop(
     spec: &NodeSpec,
     layer: Layer,
     clock: Clock,
-    rx: &mpsc::Receiver<(u64, Src, Vec<u8>)>,
+    slot: &Shared,
     event_pubs: &[(zenoh::pubsub::Publisher<'_>, String)],
     link_pub: Option<&zenoh::pubsub::Publisher<'_>>,
     status_pub: &zenoh::pubsub::Publisher<'_>,
@@ -645,7 +823,7 @@ fn layer_loop(
         .iter()
         .map(|&a| link_key(spec, layer, a, layer.other()))
         .collect();
-    let mut receivers: Vec<Receiver> = numbers
+    let receivers: Vec<Receiver> = numbers
         .iter()
         .map(|&a| Receiver::new(link_key(spec, layer.other(), a, layer), spec.net.max_age))
         .collect();
@@ -654,7 +832,6 @@ fn layer_loop(
         Source::Agent(a) if per_agent => a.index(),
         _ => 0,
     };
-    let link_receiver = Receiver::new(None, spec.net.max_age);
     let (me, other) = (layer.name(), layer.other().name());
     let mut events_out = outbox(&spec.net, me, other, tick);
     let mut links_out = outbox(&spec.net, me, "attacker", tick);
@@ -753,62 +930,18 @@ fn layer_loop(
     let mut last_status = std::time::Instant::now();
     let mut due = Vec::new();
     let mut completed = true;
-    let handle = |node: &mut LayerNode,
-                  stats: &mut NodeStats,
-                  receivers: &mut [Receiver],
-                  link_receiver: &Receiver,
-                  arr: u64,
-                  src: Src,
-                  bytes: Vec<u8>,
-                  limit: f64| {
-        let t_arr = clock.t(arr).clamp(node.t, limit.max(node.t));
-        match src {
-            Src::Event => match Envelope::decode(&bytes)
-                .ok()
-                .and_then(|e| {
-                    // The sender's receiver: the layer's, or agent `from`'s.
-                    let k = if per_agent {
-                        (e.from as usize).checked_sub(1)?
-                    } else {
-                        0
-                    };
-                    receivers.get_mut(k)
-                })
-                .ok_or(Rejection::Malformed)
-                .and_then(|r| r.accept(&bytes, t_arr))
-            {
-                Err(r) => stats.rejected.count(r),
-                Ok(env) if env.kind != Kind::Sample || env.layer != layer.other() => {
-                    stats.rejected.count(Rejection::Malformed)
-                }
-                Ok(env) => {
-                    node.advance(t_arr);
-                    match node.deliver(&env.to_sample()) {
-                        Ok(()) => {
-                            stats.delivered += 1;
-                            stats
-                                .latency_us
-                                .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
-                        }
-                        Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
-                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
-                    }
-                }
-            },
-            Src::Links => {
-                let mut r = link_receiver.clone();
-                if let Ok(env) = r.accept(&bytes, t_arr) {
-                    node.advance(t_arr);
-                    if node.deliver_links(env.seq, &env.values).is_ok() {
-                        stats.links_delivered += 1;
-                        stats
-                            .link_rtt_us
-                            .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
-                    }
-                }
-            }
+    // From here on the subscribers' callbacks apply what arrives to the node (first what
+    // arrived while the start was agreed).
+    {
+        let mut inbox = Inbox::new(node, receivers, spec.net.max_age, clock);
+        inbox.limit = first_tick as f64 * tick;
+        let mut g = slot.lock().expect("inbox lock");
+        for (arr, src, bytes) in std::mem::take(&mut g.pending) {
+            inbox.handle(arr, src, &bytes);
         }
-    };
+        g.inbox = Some(inbox);
+    }
+    let tick_ns = (tick / clock.scale * 1e9) as u64;
     for k in first_tick..=ticks {
         let tk = k as f64 * tick;
         if spec.stop_at.is_some_and(|s| tk >= s) {
@@ -816,52 +949,38 @@ fn layer_loop(
             break;
         }
         let deadline = clock.ns_at(tk);
-        // Deliver what arrives until the tick is due.
-        loop {
-            let now = now_ns();
-            if now >= deadline {
-                while let Ok((arr, src, bytes)) = rx.try_recv() {
-                    handle(
-                        &mut node,
-                        stats,
-                        &mut receivers,
-                        &link_receiver,
-                        arr,
-                        src,
-                        bytes,
-                        tk,
-                    );
-                }
-                if now > deadline + (tick / clock.scale * 1e9) as u64 {
-                    stats.late_ticks += 1;
-                }
-                break;
-            }
-            match rx.recv_timeout(Duration::from_nanos(deadline - now)) {
-                Ok((arr, src, bytes)) => handle(
-                    &mut node,
-                    stats,
-                    &mut receivers,
-                    &link_receiver,
-                    arr,
-                    src,
-                    bytes,
-                    tk,
-                ),
-                Err(mpsc::RecvTimeoutError::Timeout) => {}
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    std::thread::sleep(Duration::from_nanos(deadline.saturating_sub(now_ns())))
-                }
-            }
+        // What arrives until the tick is due is applied meanwhile, in the callbacks.
+        let now = now_ns();
+        if now < deadline {
+            std::thread::sleep(Duration::from_nanos(deadline - now));
+        } else if now > deadline + tick_ns {
+            stats.late_ticks += 1;
         }
+        let mut g = slot.lock().expect("inbox lock");
+        let inbox = g.inbox.as_mut().expect("the node's inbox");
+        let node = &mut inbox.node;
         let out = node.tick(tk);
-        if k % record_every == 0 || k == ticks {
+        inbox.limit = tk + tick;
+        let record = (k % record_every == 0 || k == ticks).then(|| {
             let (dn, _) = node.observe();
             let mut vals: Vec<f64> = node.state.clone();
             vals.extend_from_slice(&node.internal);
             vals.extend_from_slice(&node.held);
             vals.extend_from_slice(&node.extra);
             vals.push(dn);
+            vals
+        });
+        let link_seq = node.link_seq();
+        let status =
+            (last_status.elapsed() > Duration::from_millis(250) || k == ticks).then(|| {
+                let mut lat = inbox.stats.latency_us.clone();
+                let l = crate::stats::Latency::of(&mut lat);
+                let err = (layer == Layer::Physical)
+                    .then(|| (sc.leader - node.state.iter().sum::<f64>() / n as f64).abs());
+                (l, err, inbox.stats.delivered, inbox.stats.rejected.total())
+            });
+        drop(g);
+        if let Some(vals) = record {
             smp_log.line(&row(tk, vals));
         }
         for e in out.events {
@@ -878,7 +997,7 @@ fn layer_loop(
                 Sample {
                     from: Source::Layer,
                     layer: Layer::Physical,
-                    seq: node.link_seq(),
+                    seq: link_seq,
                     t: tk,
                     values,
                 },
@@ -903,12 +1022,8 @@ fn layer_loop(
                 publish(lp, None, Kind::Link, s, stats)?;
             }
         }
-        if last_status.elapsed() > Duration::from_millis(250) || k == ticks {
+        if let Some((l, err, delivered, rejected)) = status {
             last_status = std::time::Instant::now();
-            let mut lat = stats.latency_us.clone();
-            let l = crate::stats::Latency::of(&mut lat);
-            let err = (layer == Layer::Physical)
-                .then(|| (sc.leader - node.state.iter().sum::<f64>() / n as f64).abs());
             publish_status(
                 status_pub,
                 &Status {
@@ -917,8 +1032,8 @@ fn layer_loop(
                     t_end: sc.t_end,
                     events: events_total,
                     sent: stats.sent,
-                    delivered: stats.delivered,
-                    rejected: stats.rejected.total(),
+                    delivered,
+                    rejected,
                     p50_us: l.p50,
                     p99_us: l.p99,
                     consensus_error: err,
@@ -933,6 +1048,18 @@ fn layer_loop(
     stats.links_lost += links_out.stats().lost;
     ev_log.flush();
     smp_log.flush();
+    // The node stops taking messages; its receiving counters join the sending ones.
+    let Inbox {
+        mut node,
+        stats: got,
+        ..
+    } = slot
+        .lock()
+        .expect("inbox lock")
+        .inbox
+        .take()
+        .expect("the node's inbox");
+    stats.absorb(&got);
     node.observe();
     Ok(NodeFinal {
         t: node.t,
