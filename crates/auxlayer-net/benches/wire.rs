@@ -4,7 +4,7 @@
 //! `cargo bench -p auxlayer-net --bench wire`
 
 use auxlayer_core::{Layer, Sample, Source};
-use auxlayer_net::auth::{Endpoint, MasterKey, Receiver};
+use auxlayer_net::auth::{Endpoint, LinkKey, MasterKey, Receiver};
 use auxlayer_net::config::load_text;
 use auxlayer_net::net::{free_port, run_net, NetOptions};
 use auxlayer_net::node::{LayerNode, NodeSettings};
@@ -31,17 +31,20 @@ fn sessions() -> (zenoh::Session, zenoh::Session, zenoh::Session) {
     (router, a, b)
 }
 
-/// The former topology, for reference: two client sessions through the router.
+/// For reference, the former configuration: two client sessions through the router,
+/// zenoh's default transport (QoS on, batching).
 fn through_router() -> (zenoh::Session, zenoh::Session, zenoh::Session) {
     let ep = format!("tcp/127.0.0.1:{}", free_port().unwrap());
-    let router = zenoh::open(zenoh_config("router", std::slice::from_ref(&ep), &[]).unwrap())
-        .wait()
-        .unwrap();
-    let c = || {
-        zenoh::open(zenoh_config("client", &[], std::slice::from_ref(&ep)).unwrap())
-            .wait()
-            .unwrap()
+    let former = |mode: &str, listen: &[String], connect: &[String]| {
+        let mut c = zenoh_config(mode, listen, connect).unwrap();
+        c.insert_json5("transport/unicast/lowlatency", "false")
+            .unwrap();
+        c.insert_json5("transport/unicast/qos/enabled", "true")
+            .unwrap();
+        zenoh::open(c).wait().unwrap()
     };
+    let router = former("router", std::slice::from_ref(&ep), &[]);
+    let c = || former("client", &[], std::slice::from_ref(&ep));
     (router, c(), c())
 }
 
@@ -57,6 +60,55 @@ fn publisher<'a>(s: &'a zenoh::Session, key: &'a str) -> zenoh::pubsub::Publishe
         std::thread::sleep(Duration::from_millis(2));
     }
     p
+}
+
+/// Messages per second from `a` to `b`: 200,000 authenticated messages put as fast as
+/// the sender can seal and put them, verified in the subscriber's callback.
+fn throughput(a: &zenoh::Session, b: &zenoh::Session, key: &LinkKey, name: &str) -> f64 {
+    let total = 200_000u64;
+    let (done_tx, done_rx) = mpsc::channel::<Instant>();
+    let recv = Mutex::new(Receiver::new(Some(key.clone()), 1e9));
+    let count = std::sync::atomic::AtomicU64::new(0);
+    let _sub = b
+        .declare_subscriber(name.to_string())
+        .callback(move |s| {
+            let ok = recv
+                .lock()
+                .unwrap()
+                .accept(&s.payload().to_bytes(), 0.0)
+                .is_ok();
+            if ok {
+                let c = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if c == total {
+                    let _ = done_tx.send(Instant::now());
+                }
+            }
+        })
+        .wait()
+        .unwrap();
+    let p = a
+        .declare_publisher(name.to_string())
+        .congestion_control(CongestionControl::Block)
+        .wait()
+        .unwrap();
+    while !p.matching_status().wait().unwrap().matching() {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let t0 = Instant::now();
+    for k in 0..total {
+        let s = Sample {
+            from: Source::Layer,
+            layer: Layer::Auxiliary,
+            seq: k + 1,
+            t: 0.0,
+            values: vec![1.0; 5],
+        };
+        p.put(key.seal(&Envelope::sample(&s, 0))).wait().unwrap();
+    }
+    let end = done_rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("every message within 60 s");
+    total as f64 / end.duration_since(t0).as_secs_f64()
 }
 
 fn main() {
@@ -169,7 +221,7 @@ fn main() {
         Latency::of(&mut auth),
     );
     println!(
-        "one-way latency, bare zenoh put/recv, two clients through a router, received on a thread (the former path): p50 {:.1} us, p99 {:.1} us, max {:.0} us ({n} messages)",
+        "one-way latency, bare zenoh put/recv, two clients through a router, received on a thread (the former configuration): p50 {:.1} us, p99 {:.1} us, max {:.0} us ({n} messages)",
         l0.p50, l0.p99, l0.max
     );
     println!(
@@ -183,57 +235,14 @@ fn main() {
 
     // Throughput: authenticated messages as fast as the sender can seal and put them;
     // the receiver verifies each one in the subscriber's callback.
-    let total = 200_000u64;
-    let (done_tx, done_rx) = mpsc::channel::<Instant>();
-    let key_rx = key.clone();
-    let recv2 = std::sync::Mutex::new(Receiver::new(Some(key_rx), 1e9));
-    let count = std::sync::atomic::AtomicU64::new(0);
-    let _sub3 = b
-        .declare_subscriber("bench/throughput")
-        .callback(move |s| {
-            let ok = recv2
-                .lock()
-                .unwrap()
-                .accept(&s.payload().to_bytes(), 0.0)
-                .is_ok();
-            if ok {
-                let c = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if c == total {
-                    let _ = done_tx.send(Instant::now());
-                }
-            }
-        })
-        .wait()
-        .unwrap();
-    let p3 = a
-        .declare_publisher("bench/throughput")
-        .congestion_control(CongestionControl::Block)
-        .wait()
-        .unwrap();
-    while !p3.matching_status().wait().unwrap().matching() {
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let t0 = Instant::now();
-    for k in 0..total {
-        let s = Sample {
-            from: Source::Layer,
-            layer: Layer::Auxiliary,
-            seq: k + 1,
-            t: 0.0,
-            values: vec![1.0; 5],
-        };
-        p3.put(key.seal(&Envelope::sample(&s, 0))).wait().unwrap();
-    }
-    match done_rx.recv_timeout(Duration::from_secs(60)) {
-        Ok(end) => {
-            let secs = end.duration_since(t0).as_secs_f64();
-            println!(
-                "throughput, authenticated 5-value messages (99 bytes) between two sessions: {:.0} messages/s ({total} in {secs:.2} s)",
-                total as f64 / secs
-            );
-        }
-        Err(_) => println!("throughput: not every message arrived within 60 s"),
-    }
+    let t = throughput(&a, &b, &key, "bench/throughput");
+    println!(
+        "throughput, authenticated 5-value messages (99 bytes) between two nodes of `auxlayer net`: {t:.0} messages/s"
+    );
+    let t = throughput(&a0, &b0, &key, "bench/throughput0");
+    println!(
+        "throughput, the same through the router in the former configuration: {t:.0} messages/s"
+    );
 
     // `auxlayer net` on the paper scenario at time_scale = 10.
     for _ in 0..3 {

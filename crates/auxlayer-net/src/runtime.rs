@@ -79,6 +79,13 @@ pub fn zenoh_config(
     // Without multicast scouting there is nothing to wait for at open (a router waited
     // 500 ms, a peer up to 500 ms).
     set(&mut c, "scouting/delay", "0".into())?;
+    // zenoh's low-latency unicast transport: a put is written to the socket by the
+    // thread that puts it (no hand-over to a transmission thread, no batching). It
+    // needs QoS off (priorities are then not used) and is negotiated: a session whose
+    // peer does not ask for it (e.g. a zenoh program with the default configuration)
+    // gets the default transport.
+    set(&mut c, "transport/unicast/lowlatency", "true".into())?;
+    set(&mut c, "transport/unicast/qos/enabled", "false".into())?;
     let list = |v: &[String]| {
         format!(
             "[{}]",
@@ -119,6 +126,11 @@ fn gossip(c: &mut zenoh::Config) -> Result<(), String> {
         (
             "scouting/gossip/autoconnect",
             "{ router: [], peer: [\"router\", \"peer\"] }",
+        ),
+        // Of two peers, one connects to the other (not both at once).
+        (
+            "scouting/gossip/autoconnect_strategy",
+            "{ peer: { to_router: \"always\", to_peer: \"greater-zid\" } }",
         ),
     ] {
         c.insert_json5(k, v)
