@@ -1,7 +1,9 @@
 //! `auxlayer net`: every node of a run on loopback in one command. An in-process zenoh
 //! router listens on `tcp/127.0.0.1:<free port>` (or `--listen`); each node is a thread
-//! with its own client session; the nodes agree on a start time, run, and write their
-//! logs; then the logs are merged into the outputs of `auxlayer run`, with `network` and
+//! with its own session: with one node per layer a peer that the router introduces to
+//! the other nodes (they then connect to each other directly), with `--split agents` a
+//! client of the router. The nodes agree on a start time, run, and write their logs;
+//! then the logs are merged into the outputs of `auxlayer run`, with `network` and
 //! `prediction` in `summary.json`.
 
 use crate::auth::MasterKey;
@@ -102,6 +104,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         return run_net_agents(ns, opts);
     }
     let t0 = Instant::now();
+    crate::runtime::fits_in_a_message(&ns.scenario, &ns.network)?;
     let sc = Arc::new(ns.scenario);
     let net = ns.network.clone();
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));

@@ -153,6 +153,32 @@ pub fn wait_peers(session: &zenoh::Session, peers: usize, limit: Duration) -> bo
     }
 }
 
+/// The most values one message may carry: a layer-wide sample has one per agent, a link
+/// bundle one per attacked link; with the envelope and zenoh's headers the message must
+/// fit in one batch of the low-latency transport (65,535 bytes), which does not
+/// fragment.
+pub const MAX_VALUES: usize = 8000;
+
+/// Whether every message of the run fits in one zenoh message (see [`MAX_VALUES`]).
+pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<(), String> {
+    let samples = if sc.trigger.is_per_agent() {
+        1
+    } else {
+        sc.agents()
+    };
+    let largest = if net.attack == crate::config::AttackMode::Relay {
+        samples.max(crate::node::attacked_links(sc).len())
+    } else {
+        samples
+    };
+    if largest > MAX_VALUES {
+        return Err(format!(
+            "a message of this run carries up to {largest} values; one zenoh message (64 KiB, not fragmented by the low-latency transport) holds at most {MAX_VALUES}"
+        ));
+    }
+    Ok(())
+}
+
 /// How a node learns the shared start time.
 pub enum Start {
     /// Known (a restarted node in `auxlayer net`).
@@ -651,6 +677,7 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     let relay = spec.role != Role::Attacker
         && spec.net.attack == crate::config::AttackMode::Relay
         && !crate::node::attacked_links(&sc).is_empty();
+    fits_in_a_message(&sc, &spec.net)?;
     // With a per-agent rule every agent's samples have their own key (`<layer>/<i>`):
     // the layer nodes and the attacker listen to all of them (`<layer>/*`, which also
     // takes `<layer>/all`).
