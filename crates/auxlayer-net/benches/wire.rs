@@ -1,6 +1,10 @@
-//! Loopback figures for BENCHMARKS.md: one-way latency publish-to-apply with
-//! authentication beside a bare zenoh put/recv, throughput of authenticated messages
-//! between two sessions, and `auxlayer net` on the paper scenario at time_scale = 10.
+//! Loopback figures for BENCHMARKS.md, on the sessions of `auxlayer net` (its router and
+//! two node sessions, connected directly, on zenoh's low-latency transport): one-way
+//! latency publish-to-apply with authentication (the node's own inbox, in the
+//! subscriber's callback) beside a bare zenoh put/recv between the same sessions and,
+//! for reference, in the former configuration (two clients through the router, the
+//! default transport, a receiving thread); throughput of authenticated messages in both;
+//! and `auxlayer net` on the paper scenario at time_scale = 10.
 //! `cargo bench -p auxlayer-net --bench wire`
 
 use auxlayer_core::{Layer, Sample, Source};
