@@ -1,14 +1,18 @@
 //! `auxlayer net`: every node of a run on loopback in one command. An in-process zenoh
 //! router listens on `tcp/127.0.0.1:<free port>` (or `--listen`); each node is a thread
-//! with its own client session; the nodes agree on a start time, run, and write their
-//! logs; then the logs are merged into the outputs of `auxlayer run`, with `network` and
+//! with its own session: with one node per layer a peer that the router introduces to
+//! the other nodes (they then connect to each other directly), with `--split agents` a
+//! client of the router. The nodes agree on a start time, run, and write their logs;
+//! then the logs are merged into the outputs of `auxlayer run`, with `network` and
 //! `prediction` in `summary.json`.
 
 use crate::auth::MasterKey;
 use crate::config::{load_text, NetScenario};
 use crate::live::LiveView;
 use crate::node::tick_period;
-use crate::runtime::{run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status};
+use crate::runtime::{
+    hub_config, node_config, run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status,
+};
 use crate::stats::{Latency, LayerNet, NodeStats};
 use crate::wire::{now_ns, Keys};
 use auxlayer::sim::{Event, Observed, Run, Stats, Termination, Trajectory};
@@ -100,6 +104,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         return run_net_agents(ns, opts);
     }
     let t0 = Instant::now();
+    crate::runtime::fits_in_a_message(&ns.scenario, &ns.network)?;
     let sc = Arc::new(ns.scenario);
     let net = ns.network.clone();
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
@@ -107,13 +112,9 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         Some(e) => e.clone(),
         None => format!("tcp/127.0.0.1:{}", free_port()?),
     };
-    let router = zenoh::open(zenoh_config(
-        "router",
-        std::slice::from_ref(&endpoint),
-        &[],
-    )?)
-    .wait()
-    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    let router = zenoh::open(hub_config(&endpoint)?)
+        .wait()
+        .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
@@ -167,7 +168,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
                     net: net.clone(),
                     keys: keys.clone(),
                     master: Some(master.clone()),
-                    zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                    zenoh: node_config(&endpoint)?,
                     log_dir: log_dir.clone(),
                     start,
                     stop_at,
