@@ -154,10 +154,13 @@ impl Sliced {
     /// `out_x[i - row0] += (row i) . x`, `out_z[i - row0] += (row i) . z` for the rows
     /// of the chunks `chunks` (whose rows are `row0 .. row0 + out_x.len()`: chunks of
     /// whole windows cover contiguous rows), from `xz[j] = [x_j, z_j]`.
+    /// With `base`, the rows are written `out = base + (row . x)` instead of added to
+    /// (the same numbers as a copy of `base` followed by the addition).
     #[inline]
     fn mul_add_pair(
         &self,
         xz: &[[f64; 2]],
+        base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
         chunks: Range<usize>,
@@ -166,10 +169,10 @@ impl Sliced {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { self.mul_add_pair_avx2(xz, out_x, out_z, chunks, row0) };
+            unsafe { self.mul_add_pair_avx2(xz, base, out_x, out_z, chunks, row0) };
             return;
         }
-        self.mul_add_pair_portable(xz, out_x, out_z, chunks, row0);
+        self.mul_add_pair_portable(xz, base, out_x, out_z, chunks, row0);
     }
 
     /// The same code compiled for AVX2's wider registers (the same operations in the
@@ -180,18 +183,20 @@ impl Sliced {
     unsafe fn mul_add_pair_avx2(
         &self,
         xz: &[[f64; 2]],
+        base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
         chunks: Range<usize>,
         row0: usize,
     ) {
-        self.mul_add_pair_portable(xz, out_x, out_z, chunks, row0);
+        self.mul_add_pair_portable(xz, base, out_x, out_z, chunks, row0);
     }
 
     #[inline(always)]
     fn mul_add_pair_portable(
         &self,
         xz: &[[f64; 2]],
+        base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
         chunks: Range<usize>,
@@ -215,8 +220,16 @@ impl Sliced {
             }
             for (r, &i) in slots.iter().enumerate() {
                 let i = i as usize - row0;
-                out_x[i] += 1.0 * s[r][0];
-                out_z[i] += 1.0 * s[r][1];
+                match base {
+                    Some((bx, bz)) => {
+                        out_x[i] = bx[i] + 1.0 * s[r][0];
+                        out_z[i] = bz[i] + 1.0 * s[r][1];
+                    }
+                    None => {
+                        out_x[i] += 1.0 * s[r][0];
+                        out_z[i] += 1.0 * s[r][1];
+                    }
+                }
             }
         }
     }
@@ -440,12 +453,46 @@ impl Csr {
         out_x: &mut [f64],
         out_z: &mut [f64],
     ) {
+        self.pair_product(x, z, scratch, None, out_x, out_z);
+    }
+
+    /// `out_x = base_x + self * x` and `out_z = base_z + self * z`: the numbers of
+    /// copying the bases into the outputs and calling [`Csr::mul_add_pair`], without the
+    /// two copies.
+    #[allow(clippy::too_many_arguments)]
+    pub fn mul_pair_onto(
+        &self,
+        x: &[f64],
+        z: &[f64],
+        scratch: &mut Vec<[f64; 2]>,
+        base_x: &[f64],
+        base_z: &[f64],
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+    ) {
+        self.pair_product(x, z, scratch, Some((base_x, base_z)), out_x, out_z);
+    }
+
+    fn pair_product(
+        &self,
+        x: &[f64],
+        z: &[f64],
+        scratch: &mut Vec<[f64; 2]>,
+        base: Option<(&[f64], &[f64])>,
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+    ) {
         let n = self.n;
         if self.diagonal.is_some() || n < SLICED_MIN {
+            if let Some((bx, bz)) = base {
+                out_x[..n].copy_from_slice(&bx[..n]);
+                out_z[..n].copy_from_slice(&bz[..n]);
+            }
             self.mul_add(1.0, x, out_x);
             self.mul_add(1.0, z, out_z);
             return;
         }
+        let base = base.map(|(bx, bz)| (&bx[..n], &bz[..n]));
         scratch.clear();
         scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
         let sliced = self.sliced.get_or_init(|| Sliced::new(self));
@@ -453,6 +500,7 @@ impl Csr {
         let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
         sliced.mul_add_pair(
             scratch,
+            base,
             &mut out_x[..covered],
             &mut out_z[..covered],
             0..sliced.chunks(),
@@ -461,8 +509,16 @@ impl Csr {
         let (x, z) = (&x[..n], &z[..n]);
         for i in covered..n {
             let s = self.row_dot_each(i, [x, z]);
-            out_x[i] += 1.0 * s[0];
-            out_z[i] += 1.0 * s[1];
+            match base {
+                Some((bx, bz)) => {
+                    out_x[i] = bx[i] + 1.0 * s[0];
+                    out_z[i] = bz[i] + 1.0 * s[1];
+                }
+                None => {
+                    out_x[i] += 1.0 * s[0];
+                    out_z[i] += 1.0 * s[1];
+                }
+            }
         }
     }
 
@@ -585,6 +641,14 @@ mod tests {
             row_at_a_time(&m, 1.0, &z, &mut rz);
             proptest::prop_assert_eq!(&px, &rx);
             proptest::prop_assert_eq!(&pz, &rz);
+            // Onto bases: the same numbers as a copy and the addition.
+            let (bx, bz): (Vec<f64>, Vec<f64>) = (x.iter().map(|v| v * 0.5).collect(), z.clone());
+            let (mut ox, mut oz) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+            m.mul_pair_onto(&x, &z, &mut Vec::new(), &bx, &bz, &mut ox, &mut oz);
+            let (mut cx, mut cz) = (bx.clone(), bz.clone());
+            m.mul_add_pair(&x, &z, &mut Vec::new(), &mut cx, &mut cz);
+            proptest::prop_assert_eq!(ox, cx);
+            proptest::prop_assert_eq!(oz, cz);
         }
     }
 

@@ -88,6 +88,8 @@ pub struct System<'a> {
     /// `H` equals `A` (the mirror design) and the attack is not folded: one pass computes
     /// both layers' products.
     pair: bool,
+    /// Whether `Work::u` is read after an evaluation (input limits are tracked).
+    keep_u: bool,
     x0: f64,
     /// The attack.
     pub attack: &'a dyn Attack,
@@ -129,7 +131,9 @@ pub struct Held {
 /// the last evaluation afterwards.
 #[derive(Debug, Clone)]
 pub struct Work {
-    /// Commanded physical input of the last evaluation.
+    /// Commanded physical input of the last evaluation (not written when nothing reads
+    /// it: single integrators without input limits on a large mirror design, whose
+    /// derivative `x'` is that input).
     pub u: Vec<f64>,
     /// The attack of the last evaluation (only when it is not folded into the system).
     pub d: Vec<f64>,
@@ -161,6 +165,7 @@ impl<'a> System<'a> {
             c_attack,
             affine_attack: affine.is_some(),
             pair,
+            keep_u: (0..n).any(|i| sc.dynamics.input_limit(i).is_some()),
             single_integrator: sc.dynamics.is_single_integrator(),
             x0: sc.leader,
             attack: sc.attack.as_ref(),
@@ -387,6 +392,7 @@ impl<'a> System<'a> {
         } else {
             (&held.cx, &held.cz)
         };
+        let mut u_in_dx = false;
         match &held.u_hold {
             Some(u) => w.u.copy_from_slice(u),
             None if self.affine_attack => {
@@ -394,6 +400,18 @@ impl<'a> System<'a> {
                     *u = c + ca;
                 }
                 self.a_folded.mul_add_sized::<N>(1.0, x, &mut w.u);
+            }
+            None if N == 0
+                && self.pair
+                && self.single_integrator
+                && !self.keep_u
+                && self.attack.is_zero() =>
+            {
+                // Both layers' products in one pass over A = H (large mirror designs),
+                // written onto the held inputs straight into the derivative (`u = x'`
+                // for single integrators, and nothing reads `u` without input limits).
+                self.law.a.mul_pair_onto(x, z, &mut w.xz, cx, cz, dx, dz);
+                u_in_dx = true;
             }
             None if N == 0 && self.pair && held.u_hold.is_none() => {
                 // Both layers' products in one pass over A = H (large mirror designs).
@@ -416,7 +434,8 @@ impl<'a> System<'a> {
                 self.law.a.mul_add_sized::<N>(1.0, x, &mut w.u);
             }
         }
-        if self.single_integrator {
+        if u_in_dx {
+        } else if self.single_integrator {
             dx.copy_from_slice(&w.u);
         } else {
             self.dynamics.apply(&w.u, x, extra, dx, dextra);
