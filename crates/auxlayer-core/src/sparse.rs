@@ -7,7 +7,6 @@
 //! are multiplied from a sliced copy (`Sliced`, built on the first product), whose rows
 //! are summed side by side.
 
-use std::ops::Range;
 use std::sync::OnceLock;
 
 /// Size up to which a fully unrolled product is used.
@@ -151,9 +150,8 @@ impl Sliced {
         }
     }
 
-    /// `out_x[i - row0] += (row i) . x`, `out_z[i - row0] += (row i) . z` for the rows
-    /// of the chunks `chunks` (whose rows are `row0 .. row0 + out_x.len()`: chunks of
-    /// whole windows cover contiguous rows), from `xz[j] = [x_j, z_j]`.
+    /// `out_x[i] += (row i) . x`, `out_z[i] += (row i) . z` for the covered rows, from
+    /// `xz[j] = [x_j, z_j]`.
     /// With `base`, the rows are written `out = base + (row . x)` instead of added to
     /// (the same numbers as a copy of `base` followed by the addition).
     #[inline]
@@ -163,16 +161,14 @@ impl Sliced {
         base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
-        chunks: Range<usize>,
-        row0: usize,
     ) {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { self.mul_add_pair_avx2(xz, base, out_x, out_z, chunks, row0) };
+            unsafe { self.mul_add_pair_avx2(xz, base, out_x, out_z) };
             return;
         }
-        self.mul_add_pair_portable(xz, base, out_x, out_z, chunks, row0);
+        self.mul_add_pair_portable(xz, base, out_x, out_z);
     }
 
     /// The same code compiled for AVX2's wider registers (the same operations in the
@@ -186,10 +182,8 @@ impl Sliced {
         base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
-        chunks: Range<usize>,
-        row0: usize,
     ) {
-        self.mul_add_pair_portable(xz, base, out_x, out_z, chunks, row0);
+        self.mul_add_pair_portable(xz, base, out_x, out_z);
     }
 
     #[inline(always)]
@@ -199,12 +193,9 @@ impl Sliced {
         base: Option<(&[f64], &[f64])>,
         out_x: &mut [f64],
         out_z: &mut [f64],
-        chunks: Range<usize>,
-        row0: usize,
     ) {
         assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
-        for c in chunks {
-            let slots = &self.row[c * CHUNK..(c + 1) * CHUNK];
+        for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
             let (col, val) = (&self.col[a..b], &self.val[a..b]);
             let mut s = [[0.0; 2]; CHUNK];
@@ -219,7 +210,7 @@ impl Sliced {
                 }
             }
             for (r, &i) in slots.iter().enumerate() {
-                let i = i as usize - row0;
+                let i = i as usize;
                 match base {
                     Some((bx, bz)) => {
                         out_x[i] = bx[i] + 1.0 * s[r][0];
@@ -232,11 +223,6 @@ impl Sliced {
                 }
             }
         }
-    }
-
-    /// Number of chunks.
-    fn chunks(&self) -> usize {
-        self.row.len() / CHUNK
     }
 }
 
@@ -498,14 +484,7 @@ impl Csr {
         let sliced = self.sliced.get_or_init(|| Sliced::new(self));
         let covered = sliced.covered();
         let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
-        sliced.mul_add_pair(
-            scratch,
-            base,
-            &mut out_x[..covered],
-            &mut out_z[..covered],
-            0..sliced.chunks(),
-            0,
-        );
+        sliced.mul_add_pair(scratch, base, &mut out_x[..covered], &mut out_z[..covered]);
         let (x, z) = (&x[..n], &z[..n]);
         for i in covered..n {
             let s = self.row_dot_each(i, [x, z]);
