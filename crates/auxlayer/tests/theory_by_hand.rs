@@ -14,6 +14,14 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * b.abs().max(1.0)
 }
 
+/// The ellipse's semi-axes are `g_i = sqrt(total / a_i)`.
+fn assert_semi_axes(g: (f64, f64), total: f64, a: (f64, f64)) {
+    for (gi, ai) in [(g.0, a.0), (g.1, a.1)] {
+        let want = (total / ai).sqrt();
+        assert!(close(gi, want), "{gi} vs {want}");
+    }
+}
+
 fn detail(sc: &auxlayer::Scenario, name: &str) -> (bool, String) {
     let c = conditions(sc, None)
         .into_iter()
@@ -53,16 +61,7 @@ fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
     let total = 1.0 + 0.27775 + px2 * 100.0 / 0.1;
     let (a1, a2) = (d.lmin_qx - 0.2, d.lmin_qz - 0.1);
     let (g1, g2) = ellipse(&sc, Some(10.0)).expect("the constraints hold");
-    assert!(
-        close(g1, (total / a1).sqrt()),
-        "{g1} vs {}",
-        (total / a1).sqrt()
-    );
-    assert!(
-        close(g2, (total / a2).sqrt()),
-        "{g2} vs {}",
-        (total / a2).sqrt()
-    );
+    assert_semi_axes((g1, g2), total, (a1, a2));
     // Past the constraint (c3 + c1 beta >= lmin(Q_x) at beta = 6): no ellipse.
     let sc = paper(&["auxiliary.beta=6.0"]);
     let (holds, text) = detail(&sc, "c3 + c1*beta < lmin(Q_x)");
@@ -96,16 +95,7 @@ fn static_trigger_conditions_and_ellipse() {
     let total = (kappa * eps + (1.0 - kappa) * term) / (1.0 - kappa);
     let (a1, a2) = (d.lmin_qx - c3 - 0.04, d.lmin_qz - 0.04);
     let (g1, g2) = ellipse(&sc, None).expect("the constraints hold");
-    assert!(
-        close(g1, (total / a1).sqrt()),
-        "{g1} vs {}",
-        (total / a1).sqrt()
-    );
-    assert!(
-        close(g2, (total / a2).sqrt()),
-        "{g2} vs {}",
-        (total / a2).sqrt()
-    );
+    assert_semi_axes((g1, g2), total, (a1, a2));
 }
 
 #[test]
