@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 pub const SMALL: usize = 8;
 
 /// Rows per chunk of the sliced copy (summed side by side).
-const CHUNK: usize = 4;
+const CHUNK: usize = 8;
 /// Rows sorted by length together before they are cut into chunks.
 const WINDOW: usize = 64;
 /// Smallest size multiplied from the sliced copy.
@@ -53,7 +53,10 @@ impl PartialEq for Csr {
 /// row at a time; but the chunk's sums are independent chains of additions the processor
 /// overlaps, and the loop over a chunk has one length for its rows instead of a
 /// mispredicted end per row. Measured on a random geometric graph of 10^4 agents, mean
-/// degree 20 (`BENCHMARKS.md`): 1.4x faster than a row at a time.
+/// degree 20 (`BENCHMARKS.md`): 1.4x faster than a row at a time with chunks of four
+/// rows. Chunks of eight rows keep four independent `[x, z]` sums in flight in the AVX2
+/// pair product; compiled from the portable code they were slower (the compiler put
+/// shuffles into every chain), hence the hand-written AVX2 kernel.
 #[derive(Debug, Clone)]
 struct Sliced {
     /// The row of each slot `chunk * CHUNK + r`.
@@ -61,7 +64,17 @@ struct Sliced {
     /// Offset of each chunk's entries (one more than the chunks).
     start: Vec<usize>,
     col: Vec<u32>,
-    val: Vec<f64>,
+    val: Values,
+}
+
+/// The entries of the sliced copy: in single precision when every entry is a single
+/// precision number (the graph designs' small integers are), which makes the stream read
+/// by a product a third shorter. The conversion back to `f64` is exact, so the products'
+/// numbers do not change.
+#[derive(Debug, Clone)]
+enum Values {
+    F64(Vec<f64>),
+    F32(Vec<f32>),
 }
 
 impl Sliced {
@@ -97,6 +110,11 @@ impl Sliced {
             }
             start.push(col.len());
         }
+        let val = if val.iter().all(|&v| f64::from(v as f32) == v) {
+            Values::F32(val.iter().map(|&v| v as f32).collect())
+        } else {
+            Values::F64(val)
+        };
         Sliced {
             row,
             start,
@@ -131,17 +149,32 @@ impl Sliced {
 
     #[inline(always)]
     fn mul_add_portable(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
+        match &self.val {
+            Values::F64(v) => self.mul_add_with(v, scale, x, out, n),
+            Values::F32(v) => self.mul_add_with(v, scale, x, out, n),
+        }
+    }
+
+    #[inline(always)]
+    fn mul_add_with<V: Copy + Into<f64>>(
+        &self,
+        val: &[V],
+        scale: f64,
+        x: &[f64],
+        out: &mut [f64],
+        n: usize,
+    ) {
         let (x, out) = (&x[..n], &mut out[..n]);
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
-            let (col, val) = (&self.col[a..b], &self.val[a..b]);
+            let (col, val) = (&self.col[a..b], &val[a..b]);
             let mut s = [0.0; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
                     // SAFETY: every column index is below n (checked when the matrix is
                     // built, `from_triplets`; padding uses the row's own index), and x
                     // has n entries (sliced above).
-                    s[r] += vs[r] * unsafe { *x.get_unchecked(cs[r] as usize) };
+                    s[r] += vs[r].into() * unsafe { *x.get_unchecked(cs[r] as usize) };
                 }
             }
             for (r, &i) in slots.iter().enumerate() {
@@ -171,9 +204,12 @@ impl Sliced {
         self.mul_add_pair_portable(xz, base, out_x, out_z);
     }
 
-    /// The same code compiled for AVX2's wider registers (the same operations in the
-    /// same order, without fused multiply-adds, so the same numbers): 1.2x faster on the
-    /// graph of 10^4 agents.
+    /// [`Sliced::mul_add_pair_portable`] written with AVX2 operations: a chunk's eight
+    /// rows are four registers of `[x, z]` sums (two rows each), every entry's value is
+    /// multiplied with the `[x_j, z_j]` pair of its column and added in the rows' order,
+    /// without fused multiply-adds, so the numbers are those of the portable code. The
+    /// four sums are independent chains, which the compiler's own vectorisation of the
+    /// portable code did not give (it interleaved shuffles into each chain).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn mul_add_pair_avx2(
@@ -183,7 +219,82 @@ impl Sliced {
         out_x: &mut [f64],
         out_z: &mut [f64],
     ) {
-        self.mul_add_pair_portable(xz, base, out_x, out_z);
+        match &self.val {
+            Values::F64(v) => self.pair_avx2::<false>(v.as_ptr().cast(), xz, base, out_x, out_z),
+            Values::F32(v) => self.pair_avx2::<true>(v.as_ptr().cast(), xz, base, out_x, out_z),
+        }
+    }
+
+    /// The AVX2 pair product over the entries at `val` (`f32` when `SINGLE`, else
+    /// `f64`, one per column index).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pair_avx2<const SINGLE: bool>(
+        &self,
+        val: *const u8,
+        xz: &[[f64; 2]],
+        base: Option<(&[f64], &[f64])>,
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+    ) {
+        use std::arch::x86_64::*;
+        const _: () = assert!(CHUNK == 8, "four registers of two rows");
+        assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
+        let p = xz.as_ptr().cast::<f64>();
+        for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
+            let (a, b) = (self.start[c], self.start[c + 1]);
+            let col = &self.col[a..b];
+            let mut acc = [_mm256_setzero_pd(); 4];
+            let mut k = 0;
+            while k < col.len() {
+                // SAFETY: `k + CHUNK <= col.len()` (chunks hold whole groups of CHUNK
+                // entries), the values have as many entries as the column indices,
+                // every column index is below n (checked when the matrix is built;
+                // padding uses the row's own index) and `xz` has n pairs (asserted).
+                let e = a + k;
+                let cs = col.as_ptr().add(k);
+                let (v0, v1) = if SINGLE {
+                    let v = val.cast::<f32>().add(e);
+                    (
+                        _mm256_cvtps_pd(_mm_loadu_ps(v)),
+                        _mm256_cvtps_pd(_mm_loadu_ps(v.add(4))),
+                    )
+                } else {
+                    let v = val.cast::<f64>().add(e);
+                    (_mm256_loadu_pd(v), _mm256_loadu_pd(v.add(4)))
+                };
+                let vv = [
+                    _mm256_permute4x64_pd::<0b01_01_00_00>(v0),
+                    _mm256_permute4x64_pd::<0b11_11_10_10>(v0),
+                    _mm256_permute4x64_pd::<0b01_01_00_00>(v1),
+                    _mm256_permute4x64_pd::<0b11_11_10_10>(v1),
+                ];
+                for (q, (s, v)) in acc.iter_mut().zip(vv).enumerate() {
+                    let lo = _mm_loadu_pd(p.add(2 * *cs.add(2 * q) as usize));
+                    let hi = _mm_loadu_pd(p.add(2 * *cs.add(2 * q + 1) as usize));
+                    let pair = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi);
+                    *s = _mm256_add_pd(*s, _mm256_mul_pd(v, pair));
+                }
+                k += CHUNK;
+            }
+            let mut sums = [[0.0f64; 2]; CHUNK];
+            for (q, s) in acc.iter().enumerate() {
+                _mm256_storeu_pd(sums.as_mut_ptr().add(2 * q).cast::<f64>(), *s);
+            }
+            for (r, &i) in slots.iter().enumerate() {
+                let i = i as usize;
+                match base {
+                    Some((bx, bz)) => {
+                        out_x[i] = bx[i] + 1.0 * sums[r][0];
+                        out_z[i] = bz[i] + 1.0 * sums[r][1];
+                    }
+                    None => {
+                        out_x[i] += 1.0 * sums[r][0];
+                        out_z[i] += 1.0 * sums[r][1];
+                    }
+                }
+            }
+        }
     }
 
     #[inline(always)]
@@ -194,10 +305,25 @@ impl Sliced {
         out_x: &mut [f64],
         out_z: &mut [f64],
     ) {
+        match &self.val {
+            Values::F64(v) => self.mul_add_pair_with(v, xz, base, out_x, out_z),
+            Values::F32(v) => self.mul_add_pair_with(v, xz, base, out_x, out_z),
+        }
+    }
+
+    #[inline(always)]
+    fn mul_add_pair_with<V: Copy + Into<f64>>(
+        &self,
+        val: &[V],
+        xz: &[[f64; 2]],
+        base: Option<(&[f64], &[f64])>,
+        out_x: &mut [f64],
+        out_z: &mut [f64],
+    ) {
         assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
-            let (col, val) = (&self.col[a..b], &self.val[a..b]);
+            let (col, val) = (&self.col[a..b], &val[a..b]);
             let mut s = [[0.0; 2]; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
@@ -205,8 +331,9 @@ impl Sliced {
                     // is built, `from_triplets`; padding uses the row's own index), and
                     // the caller passes `xz` of length n.
                     let p = unsafe { xz.get_unchecked(cs[r] as usize) };
-                    s[r][0] += vs[r] * p[0];
-                    s[r][1] += vs[r] * p[1];
+                    let v: f64 = vs[r].into();
+                    s[r][0] += v * p[0];
+                    s[r][1] += v * p[1];
                 }
             }
             for (r, &i) in slots.iter().enumerate() {
@@ -586,13 +713,16 @@ mod tests {
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
         /// The sliced copy (sizes from `SLICED_MIN` up, rows of any length, empty rows,
-        /// sizes not a multiple of `CHUNK` or `WINDOW`) gives the numbers of a row at a
-        /// time, for one vector and for two.
+        /// sizes not a multiple of `CHUNK` or `WINDOW`, entries in double precision or
+        /// small integers kept in single precision) gives the numbers of a row at a
+        /// time, for one vector and for two, by the code chosen at run time and by the
+        /// portable code.
         #[test]
         fn sliced_products_equal_a_row_at_a_time_bit_for_bit(
             n in SLICED_MIN - 3..SLICED_MIN + 300,
             density in 0.0f64..0.2,
             seed in 0u64..1 << 40,
+            integers in proptest::bool::ANY,
         ) {
             let mut rng = crate::rng::SplitMix64::new(seed);
             let mut trip = Vec::new();
@@ -601,7 +731,8 @@ mod tests {
                 let p = if i % 17 == 3 { 0.0 } else if i % 29 == 5 { 0.9 } else { density };
                 for j in 0..n {
                     if rng.next_f64() < p {
-                        trip.push((i, j, rng.next_normal()));
+                        let v = rng.next_normal();
+                        trip.push((i, j, if integers { (4.0 * v).round() } else { v }));
                     }
                 }
             }
@@ -620,6 +751,23 @@ mod tests {
             row_at_a_time(&m, 1.0, &z, &mut rz);
             proptest::prop_assert_eq!(&px, &rx);
             proptest::prop_assert_eq!(&pz, &rz);
+            if let Some(sl) = m.sliced.get() {
+                let single = matches!(sl.val, Values::F32(_));
+                proptest::prop_assert!(single == integers || (!integers && m.nnz() == 0));
+                // The portable code (on a processor with AVX2 the dispatch never runs it).
+                let xz: Vec<[f64; 2]> = x.iter().zip(&z).map(|(&a, &b)| [a, b]).collect();
+                let (mut qx, mut qz) = (vec![0.0; n], vec![0.0; n]);
+                let c = sl.covered();
+                sl.mul_add_pair_portable(&xz, None, &mut qx[..c], &mut qz[..c]);
+                let (mut sx, mut sz) = (vec![0.0; n], vec![0.0; n]);
+                row_at_a_time(&m, 1.0, &x, &mut sx);
+                row_at_a_time(&m, 1.0, &z, &mut sz);
+                proptest::prop_assert_eq!(&qx[..c], &sx[..c]);
+                proptest::prop_assert_eq!(&qz[..c], &sz[..c]);
+                let mut q = vec![0.0; n];
+                sl.mul_add_portable(1.0, &x, &mut q, n);
+                proptest::prop_assert_eq!(&q[..c], &sx[..c]);
+            }
             // Onto bases: the same numbers as a copy and the addition.
             let (bx, bz): (Vec<f64>, Vec<f64>) = (x.iter().map(|v| v * 0.5).collect(), z.clone());
             let (mut ox, mut oz) = (vec![f64::NAN; n], vec![f64::NAN; n]);
