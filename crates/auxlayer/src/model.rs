@@ -328,6 +328,41 @@ impl<'a> System<'a> {
         u
     }
 
+    /// Whether [`System::products`] and one pass over the agents give the derivative:
+    /// a per-agent rule (one `eta_i`, `nu_i` per agent), single integrators on a large
+    /// mirror design (`H = A`) without an attack, nothing reading the commanded input,
+    /// no controller input held.
+    pub fn products_then_agents(&self, held: &Held) -> bool {
+        let l = self.layout;
+        self.pair
+            && self.single_integrator
+            && !self.keep_u
+            && self.attack.is_zero()
+            && !self.continuous
+            && l.n > 1
+            && l.internal == l.n
+            && l.extra == 0
+            && held.u_hold.is_none()
+    }
+
+    /// The `x'` and `z'` parts of the derivative under [`System::products_then_agents`]:
+    /// the held inputs plus `A x` and `A z`, the numbers [`System::rhs`] writes there;
+    /// the internal rates are left to the caller.
+    #[inline]
+    pub fn products(&self, y: &[f64], held: &Held, dy: &mut [f64], w: &mut Work) {
+        let n = self.layout.n;
+        let (dx, drest) = dy.split_at_mut(n);
+        self.law.a.mul_pair_onto(
+            &y[..n],
+            &y[n..2 * n],
+            &mut w.xz,
+            &held.cx,
+            &held.cz,
+            dx,
+            &mut drest[..n],
+        );
+    }
+
     /// Evaluates `dy = f(t, y)` with the held samples.
     #[inline]
     pub fn rhs(&self, t: f64, y: &[f64], held: &Held, dy: &mut [f64], w: &mut Work) {

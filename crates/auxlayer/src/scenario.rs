@@ -837,9 +837,10 @@ pub struct SolverFile {
     /// exact up to 64 agents, batched above).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent_events: Option<String>,
-    /// `"auto"` (default): small Euler runs of the common case use the fixed-size loop;
-    /// `"general"`: always the general step (the same numbers, slower; for checking and
-    /// profiling).
+    /// `"auto"` (default): small Euler runs of the common case use the fixed-size loop,
+    /// and Euler runs of a per-agent rule on a mirror design one pass over the agents
+    /// after the products; `"general"`: always the general step (the same numbers,
+    /// slower; for checking and profiling).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kernel: Option<String>,
 }

@@ -1,6 +1,7 @@
 //! The fixed-size Euler loop (`solver.kernel = "auto"`, N <= 8, layer-wide dynamic rule,
-//! affine right-hand side) computes exactly what the general step computes
-//! (`solver.kernel = "general"`): the same events, trajectory and maxima, bit for bit.
+//! affine right-hand side) and the one-pass Euler step of per-agent rules compute
+//! exactly what the general step computes (`solver.kernel = "general"`): the same
+//! events, trajectory and maxima, bit for bit.
 use auxlayer::{simulate, Scenario};
 
 fn paper(overrides: &[&str]) -> Scenario {
@@ -70,5 +71,41 @@ fn fixed_size_euler_loop_diverges_where_the_general_step_does() {
         assert_eq!(fast.y_final, general.y_final, "d = {d}");
         assert_eq!(fast.stats.steps, general.stats.steps, "d = {d}");
         assert_eq!(fast.events, general.events, "d = {d}");
+    }
+}
+
+/// The per-agent Euler step as the products and one pass over the agents (internal
+/// rates, update, conditions) gives the general step's events, states and maxima bit for
+/// bit: a random geometric graph of 1000 agents (not a multiple of the pass's lanes plus
+/// a remainder: 1003 agents too), with and without recorded rows at events.
+#[test]
+fn one_pass_agent_step_equals_the_general_step() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/bench/rgg-1e3.toml");
+    for (agents, record_events) in [("1000", "false"), ("1003", "true")] {
+        let ov = |general: bool| -> Scenario {
+            let mut o = vec![
+                "t_end=1.5".to_string(),
+                format!("physical.graph.agents={agents}"),
+                format!("output.record_events={record_events}"),
+            ];
+            if general {
+                o.push("solver.kernel=\"general\"".into());
+            }
+            Scenario::from_path(&path, &o).unwrap()
+        };
+        let fast = simulate(&ov(false));
+        let general = simulate(&ov(true));
+        assert!(fast.events.len() > 1000, "{}", fast.events.len());
+        assert_eq!(fast.events, general.events, "N = {agents}");
+        assert_eq!(fast.y_final, general.y_final, "N = {agents}");
+        assert_eq!(fast.trajectory.t, general.trajectory.t);
+        assert_eq!(fast.trajectory.y, general.trajectory.y);
+        assert_eq!(fast.observed.max_dx, general.observed.max_dx);
+        assert_eq!(fast.observed.max_dz, general.observed.max_dz);
+        assert_eq!(fast.observed.min_internal, general.observed.min_internal);
+        assert_eq!(fast.senders.count, general.senders.count);
+        assert_eq!(fast.senders.min_interval, general.senders.min_interval);
+        assert_eq!(fast.stats.steps, general.stats.steps);
     }
 }

@@ -42,6 +42,7 @@
 //! and restart it with a fresh derivative; breakpoints closer than a few units in the
 //! last place to the current time count as reached.
 
+mod agent_pass;
 mod observe;
 mod stepper;
 
@@ -98,8 +99,10 @@ pub struct SolverConfig {
     /// How a per-agent rule's events are processed in adaptive mode.
     pub agent_events: AgentEvents,
     /// Whether small Euler runs of the common case (layer-wide dynamic rule, affine
-    /// right-hand side, no hardware effects, up to 8 agents) use the fixed-size loop
-    /// (`solver.kernel = "auto"`); it computes the same numbers as the general step.
+    /// right-hand side, no hardware effects, up to 8 agents) use the fixed-size loop,
+    /// and Euler runs of a per-agent rule on a mirror design without attack one pass
+    /// over the agents after the products (`solver.kernel = "auto"`); both compute the
+    /// same numbers as the general step.
     pub fixed_size_kernel: bool,
 }
 

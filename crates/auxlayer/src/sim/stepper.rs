@@ -665,13 +665,53 @@ impl<'a> Simulator<'a> {
         }
         let l = self.layout;
         let n = l.n;
-        self.sys
-            .rhs_with::<N, R>(rule, t, &self.y, &self.held, &mut self.dy, &mut self.work);
+        // Per-agent rules on large designs: the products, then one pass over the agents
+        // for their internal rates, updates and conditions (`agent_pass`); the agents
+        // that fire are in `firing`, acted on below once the state is known healthy.
+        let fused = N == 0
+            && self.per_agent
+            && self.sc.solver.fixed_size_kernel
+            && !self.continuous
+            && !self.check_at_ticks
+            && self.limits.is_none()
+            && self.sys.products_then_agents(&self.held);
+        let mut firing = std::mem::take(&mut self.firing);
+        firing.clear();
+        if fused {
+            self.sys
+                .products(&self.y, &self.held, &mut self.dy, &mut self.work);
+        } else {
+            self.sys
+                .rhs_with::<N, R>(rule, t, &self.y, &self.held, &mut self.dy, &mut self.work);
+        }
         if self.limits.is_some() {
             self.observe_input(h);
         }
         // One pass: the derivative's size, the Euler update and the state's size.
-        let (dx2, dz2, y2, min_internal) = if N == 0 {
+        let (dx2, dz2, y2, min_internal) = if fused {
+            let (yx, rest) = self.y.split_at_mut(n);
+            let (yz, rest) = rest.split_at_mut(n);
+            let (yeta, ynu) = rest.split_at_mut(n);
+            let (dx, rest) = self.dy.split_at_mut(n);
+            let (dz, rest) = rest.split_at_mut(n);
+            let (deta, dnu) = rest.split_at_mut(n);
+            let agents = super::agent_pass::Agents {
+                x: yx,
+                z: yz,
+                eta: yeta,
+                nu: &mut ynu[..n],
+                dx,
+                dz,
+                deta,
+                dnu: &mut dnu[..n],
+                sent_x: &self.held.sent_x[..n],
+                sent_z: &self.held.sent_z[..n],
+                last_x: &self.last_send[0][..n],
+                last_z: &self.last_send[1][..n],
+            };
+            let s = super::agent_pass::euler_agents(rule, t_next, h, agents, &mut firing);
+            (s.dx2, s.dz2, s.y2, Some(s.min_internal))
+        } else if N == 0 {
             let s = euler_update_lanes(&mut self.y, &self.dy, n, l.internal, h);
             (s.dx2, s.dz2, s.y2, Some(s.min_internal))
         } else {
@@ -697,6 +737,7 @@ impl<'a> Simulator<'a> {
         };
         if !healthy {
             self.y = y;
+            self.firing = firing;
             return StepOutcome::Stopped;
         }
         let mut ok = true;
@@ -708,9 +749,7 @@ impl<'a> Simulator<'a> {
                 // (a send changes only the sender's own sample and its neighbours'
                 // inputs, never another agent's measures), then the sends in agent
                 // order, physical before auxiliary.
-                let mut firing = std::mem::take(&mut self.firing);
-                firing.clear();
-                {
+                if !fused {
                     let view = self.sys.agent_view(t_next, &y, &self.held);
                     let (ls_x, ls_z) = (&self.last_send[0][..n], &self.last_send[1][..n]);
                     for (i, (&lx, &lz)) in ls_x.iter().zip(ls_z).enumerate() {
@@ -730,7 +769,6 @@ impl<'a> Simulator<'a> {
                         ok = self.transmit(Layer::Auxiliary, Some(i), t_next, &y, Some(dt));
                     }
                 }
-                self.firing = firing;
             } else {
                 let c = rule.evaluate(&self.sys.measures(rule, t_next, &y, &self.held));
                 let fire = if self.coupled {
@@ -751,6 +789,7 @@ impl<'a> Simulator<'a> {
             }
         }
         self.y = y;
+        self.firing = firing;
         if !ok {
             return StepOutcome::Stopped;
         }
@@ -1573,16 +1612,16 @@ fn euler_update_in_order(y: &mut [f64], dy: &[f64], n: usize, h: f64) -> (f64, f
 }
 
 /// Partial sums per lane in [`euler_update_lanes`].
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// What [`euler_update_lanes`] returns besides the new state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct UpdateSums {
-    dx2: f64,
-    dz2: f64,
-    y2: f64,
+pub(super) struct UpdateSums {
+    pub dx2: f64,
+    pub dz2: f64,
+    pub y2: f64,
     /// The smallest internal variable of the new state (`+inf` with none).
-    min_internal: f64,
+    pub min_internal: f64,
 }
 
 /// [`euler_update_in_order`] for any size, each sum split over [`LANES`] partial sums
