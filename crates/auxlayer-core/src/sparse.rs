@@ -5,7 +5,8 @@
 //! the storage. Matrices up to [`SMALL`] x [`SMALL`] also keep their entries row-major
 //! for an unrolled product, and a diagonal matrix is multiplied as one. Larger matrices
 //! are multiplied from a sliced copy (`Sliced`, built on the first product), whose rows
-//! are summed side by side.
+//! are summed side by side; pair products of large matrices read their vectors in an
+//! order of locality (`locality_order`).
 
 use std::sync::OnceLock;
 
@@ -32,6 +33,9 @@ pub struct Csr {
     diagonal: Option<Vec<f64>>,
     /// The sliced copy for products, for `n >= SLICED_MIN` (built on first use).
     sliced: OnceLock<Sliced>,
+    /// The sliced copy for pair products, its columns in an order of locality when
+    /// that helps (built on first use).
+    paired: OnceLock<Sliced>,
 }
 
 impl PartialEq for Csr {
@@ -61,6 +65,13 @@ impl PartialEq for Csr {
 struct Sliced {
     /// The row of each slot `chunk * CHUNK + r`.
     row: Vec<u32>,
+    /// The rows in no chunk (fewer than `CHUNK`), multiplied one at a time.
+    rest: Vec<u32>,
+    /// For pair products: the vectors' entries in this order (position `q` holds entry
+    /// `order[q]`), which the column indices refer to. `None`: the natural order.
+    order: Option<Vec<u32>>,
+    /// With an order: the slot of each row (`u32::MAX` for the rows in `rest`).
+    slot_of: Vec<u32>,
     /// Offset of each chunk's entries (one more than the chunks).
     start: Vec<usize>,
     col: Vec<u32>,
@@ -78,10 +89,22 @@ enum Values {
 }
 
 impl Sliced {
-    fn new(m: &Csr) -> Self {
+    /// The sliced copy of `m`, its rows taken in `order` and its column indices
+    /// referring to positions in it (`None`: the natural order).
+    fn new(m: &Csr, order: Option<Vec<u32>>) -> Self {
         let chunks = m.n / CHUNK;
         let covered = chunks * CHUNK;
-        let mut row: Vec<u32> = (0..covered as u32).collect();
+        let seq: Vec<u32> = order.clone().unwrap_or_else(|| (0..m.n as u32).collect());
+        let mut pos = Vec::new();
+        if let Some(o) = &order {
+            pos = vec![0u32; m.n];
+            for (q, &i) in o.iter().enumerate() {
+                pos[i as usize] = q as u32;
+            }
+        }
+        let at = |j: u32| if pos.is_empty() { j } else { pos[j as usize] };
+        let rest = seq[covered..].to_vec();
+        let mut row = seq[..covered].to_vec();
         for w in row.chunks_mut(WINDOW) {
             w.sort_by_key(|&i| std::cmp::Reverse(m.row_len(i as usize)));
         }
@@ -100,10 +123,10 @@ impl Sliced {
                     let i = i as usize;
                     let e = m.row_start[i] + k;
                     if e < m.row_start[i + 1] {
-                        col.push(m.col[e]);
+                        col.push(at(m.col[e]));
                         val.push(m.val[e]);
                     } else {
-                        col.push(i as u32);
+                        col.push(at(i as u32));
                         val.push(0.0);
                     }
                 }
@@ -115,15 +138,25 @@ impl Sliced {
         } else {
             Values::F64(val)
         };
+        let mut slot_of = Vec::new();
+        if order.is_some() {
+            slot_of = vec![u32::MAX; m.n];
+            for (k, &i) in row.iter().enumerate() {
+                slot_of[i as usize] = k as u32;
+            }
+        }
         Sliced {
             row,
+            rest,
+            order,
+            slot_of,
             start,
             col,
             val,
         }
     }
 
-    /// Rows covered (the others, fewer than `CHUNK`, are the last rows of the matrix).
+    /// Rows in chunks.
     fn covered(&self) -> usize {
         self.row.len()
     }
@@ -188,20 +221,14 @@ impl Sliced {
     /// With `base`, the rows are written `out = base + (row . x)` instead of added to
     /// (the same numbers as a copy of `base` followed by the addition).
     #[inline]
-    fn mul_add_pair(
-        &self,
-        xz: &[[f64; 2]],
-        base: Option<(&[f64], &[f64])>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
-    ) {
+    fn mul_add_pair(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { self.mul_add_pair_avx2(xz, base, out_x, out_z) };
+            unsafe { self.mul_add_pair_avx2(xz, out) };
             return;
         }
-        self.mul_add_pair_portable(xz, base, out_x, out_z);
+        self.mul_add_pair_portable(xz, out);
     }
 
     /// [`Sliced::mul_add_pair_portable`] written with AVX2 operations: a chunk's eight
@@ -212,16 +239,10 @@ impl Sliced {
     /// portable code did not give (it interleaved shuffles into each chain).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn mul_add_pair_avx2(
-        &self,
-        xz: &[[f64; 2]],
-        base: Option<(&[f64], &[f64])>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
-    ) {
+    unsafe fn mul_add_pair_avx2(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
         match &self.val {
-            Values::F64(v) => self.pair_avx2::<false>(v.as_ptr().cast(), xz, base, out_x, out_z),
-            Values::F32(v) => self.pair_avx2::<true>(v.as_ptr().cast(), xz, base, out_x, out_z),
+            Values::F64(v) => self.pair_avx2::<false>(v.as_ptr().cast(), xz, out),
+            Values::F32(v) => self.pair_avx2::<true>(v.as_ptr().cast(), xz, out),
         }
     }
 
@@ -233,13 +254,12 @@ impl Sliced {
         &self,
         val: *const u8,
         xz: &[[f64; 2]],
-        base: Option<(&[f64], &[f64])>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
+        out: &mut PairOut<'_>,
     ) {
         use std::arch::x86_64::*;
         const _: () = assert!(CHUNK == 8, "four registers of two rows");
-        assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
+        let n = self.row.len() + self.rest.len();
+        assert!(xz.len() >= n && out.fits(n, self.row.len()));
         let p = xz.as_ptr().cast::<f64>();
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
@@ -281,33 +301,17 @@ impl Sliced {
             for (q, s) in acc.iter().enumerate() {
                 _mm256_storeu_pd(sums.as_mut_ptr().add(2 * q).cast::<f64>(), *s);
             }
-            for (r, &i) in slots.iter().enumerate() {
-                let i = i as usize;
-                match base {
-                    Some((bx, bz)) => {
-                        out_x[i] = bx[i] + 1.0 * sums[r][0];
-                        out_z[i] = bz[i] + 1.0 * sums[r][1];
-                    }
-                    None => {
-                        out_x[i] += 1.0 * sums[r][0];
-                        out_z[i] += 1.0 * sums[r][1];
-                    }
-                }
+            for (r, (&i, sum)) in slots.iter().zip(sums).enumerate() {
+                out.put(c * CHUNK + r, i as usize, sum);
             }
         }
     }
 
     #[inline(always)]
-    fn mul_add_pair_portable(
-        &self,
-        xz: &[[f64; 2]],
-        base: Option<(&[f64], &[f64])>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
-    ) {
+    fn mul_add_pair_portable(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
         match &self.val {
-            Values::F64(v) => self.mul_add_pair_with(v, xz, base, out_x, out_z),
-            Values::F32(v) => self.mul_add_pair_with(v, xz, base, out_x, out_z),
+            Values::F64(v) => self.mul_add_pair_with(v, xz, out),
+            Values::F32(v) => self.mul_add_pair_with(v, xz, out),
         }
     }
 
@@ -316,11 +320,10 @@ impl Sliced {
         &self,
         val: &[V],
         xz: &[[f64; 2]],
-        base: Option<(&[f64], &[f64])>,
-        out_x: &mut [f64],
-        out_z: &mut [f64],
+        out: &mut PairOut<'_>,
     ) {
-        assert!(xz.len() >= self.covered() && out_z.len() == out_x.len());
+        let n = self.row.len() + self.rest.len();
+        assert!(xz.len() >= n && out.fits(n, self.row.len()));
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
             let (col, val) = (&self.col[a..b], &val[a..b]);
@@ -336,21 +339,120 @@ impl Sliced {
                     s[r][1] += v * p[1];
                 }
             }
-            for (r, &i) in slots.iter().enumerate() {
-                let i = i as usize;
-                match base {
-                    Some((bx, bz)) => {
-                        out_x[i] = bx[i] + 1.0 * s[r][0];
-                        out_z[i] = bz[i] + 1.0 * s[r][1];
-                    }
-                    None => {
-                        out_x[i] += 1.0 * s[r][0];
-                        out_z[i] += 1.0 * s[r][1];
-                    }
-                }
+            for (r, (&i, sum)) in slots.iter().zip(s).enumerate() {
+                out.put(c * CHUNK + r, i as usize, sum);
             }
         }
     }
+}
+
+/// Where the row sums of a pair product go.
+enum PairOut<'a> {
+    /// `x[i] += sum_x`, `z[i] += sum_z` for row `i`.
+    Add { x: &'a mut [f64], z: &'a mut [f64] },
+    /// `x[i] = bx[i] + sum_x`, `z[i] = bz[i] + sum_z` for row `i`.
+    Onto {
+        bx: &'a [f64],
+        bz: &'a [f64],
+        x: &'a mut [f64],
+        z: &'a mut [f64],
+    },
+    /// The sums of each slot in slot order (written one after the other, where the rows
+    /// of an order of locality are scattered).
+    Slots(&'a mut [[f64; 2]]),
+}
+
+impl PairOut<'_> {
+    /// Whether rows `0 .. n` (or `slots` slots) fit.
+    fn fits(&self, n: usize, slots: usize) -> bool {
+        match self {
+            PairOut::Add { x, z } => x.len() >= n && z.len() >= n,
+            PairOut::Onto { bx, bz, x, z } => [bx.len(), bz.len(), x.len(), z.len()]
+                .iter()
+                .all(|&l| l >= n),
+            PairOut::Slots(s) => s.len() >= slots,
+        }
+    }
+
+    #[inline(always)]
+    fn put(&mut self, slot: usize, row: usize, s: [f64; 2]) {
+        match self {
+            PairOut::Add { x, z } => {
+                x[row] += 1.0 * s[0];
+                z[row] += 1.0 * s[1];
+            }
+            PairOut::Onto { bx, bz, x, z } => {
+                x[row] = bx[row] + 1.0 * s[0];
+                z[row] = bz[row] + 1.0 * s[1];
+            }
+            PairOut::Slots(out) => out[slot] = s,
+        }
+    }
+}
+
+/// Smallest size for which pair products read their vectors in an order of locality
+/// (`[x_j, z_j]` pairs of 512 KiB and more).
+const LOCALITY_MIN: usize = 1 << 15;
+
+/// An order of the rows in which a row's columns lie close to it (breadth first from
+/// the lowest unvisited index, neighbours by ascending number of entries, as
+/// Cuthill-McKee), when it brings them at least four times closer on average than the
+/// natural order; `None` otherwise (the natural order is already local, as on a ring or
+/// a graph numbered cell by cell, or the matrix is small).
+///
+/// A pair product reads `[x_j, z_j]` for every entry: with the columns of a row far
+/// apart (a random geometric graph numbered as drawn), each read is a cache miss. In this
+/// order consecutive rows read nearby memory; it costs a gather of the vectors into the
+/// order and a pass that puts the sums in place. The sums do not change: each row still
+/// adds its entries in ascending column order; only where `x_j` is read from moves.
+/// Measured on the random geometric graph of 10^5 agents numbered as drawn (Euler, 10^4
+/// steps): 35.5 s without, 29.6 s with (BENCHMARKS.md); at 10^4 agents, whose vectors
+/// fit in the processor's second-level cache, it did not pay, hence [`LOCALITY_MIN`].
+fn locality_order(m: &Csr) -> Option<Vec<u32>> {
+    let n = m.n;
+    if n < LOCALITY_MIN {
+        return None;
+    }
+    let mut order: Vec<u32> = Vec::with_capacity(n);
+    let mut seen = vec![false; n];
+    let mut next = Vec::new();
+    for s in 0..n {
+        if seen[s] {
+            continue;
+        }
+        seen[s] = true;
+        let mut head = order.len();
+        order.push(s as u32);
+        while head < order.len() {
+            let i = order[head] as usize;
+            head += 1;
+            next.clear();
+            next.extend(
+                m.col[m.row_start[i]..m.row_start[i + 1]]
+                    .iter()
+                    .map(|&j| j as usize)
+                    .filter(|&j| !seen[j]),
+            );
+            next.sort_by_key(|&j| (m.row_len(j), j));
+            for &j in &next {
+                seen[j] = true;
+                order.push(j as u32);
+            }
+        }
+    }
+    let mut pos = vec![0usize; n];
+    for (q, &i) in order.iter().enumerate() {
+        pos[i as usize] = q;
+    }
+    let (mut natural, mut ordered) = (0.0, 0.0);
+    for i in 0..n {
+        for &j in &m.col[m.row_start[i]..m.row_start[i + 1]] {
+            let j = j as usize;
+            natural += i.abs_diff(j) as f64;
+            ordered += pos[i].abs_diff(pos[j]) as f64;
+        }
+    }
+    (4.0 * ordered < natural).then_some(order)
 }
 
 impl Csr {
@@ -408,6 +510,7 @@ impl Csr {
             small: None,
             diagonal: None,
             sliced: OnceLock::new(),
+            paired: OnceLock::new(),
         };
         let is_diagonal = (0..n).all(|i| m.row(i).all(|(j, _)| j == i));
         if is_diagonal {
@@ -527,16 +630,18 @@ impl Csr {
             }
         } else {
             let n = self.n;
-            let mut i = 0;
-            if n >= SLICED_MIN {
-                let sliced = self.sliced.get_or_init(|| Sliced::new(self));
-                sliced.mul_add(scale, x, out, n);
-                i = sliced.covered();
-            }
             let (x, out) = (&x[..n], &mut out[..n]);
-            while i < n {
-                out[i] += scale * self.row_dot_each(i, [x])[0];
-                i += 1;
+            if n >= SLICED_MIN {
+                let sliced = self.sliced.get_or_init(|| Sliced::new(self, None));
+                sliced.mul_add(scale, x, out, n);
+                for &i in &sliced.rest {
+                    let i = i as usize;
+                    out[i] += scale * self.row_dot_each(i, [x])[0];
+                }
+            } else {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o += scale * self.row_dot_each(i, [x])[0];
+                }
             }
         }
     }
@@ -605,26 +710,44 @@ impl Csr {
             self.mul_add(1.0, z, out_z);
             return;
         }
-        let base = base.map(|(bx, bz)| (&bx[..n], &bz[..n]));
-        scratch.clear();
-        scratch.extend(x[..n].iter().zip(&z[..n]).map(|(&a, &b)| [a, b]));
-        let sliced = self.sliced.get_or_init(|| Sliced::new(self));
-        let covered = sliced.covered();
-        let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
-        sliced.mul_add_pair(scratch, base, &mut out_x[..covered], &mut out_z[..covered]);
         let (x, z) = (&x[..n], &z[..n]);
-        for i in covered..n {
-            let s = self.row_dot_each(i, [x, z]);
-            match base {
-                Some((bx, bz)) => {
-                    out_x[i] = bx[i] + 1.0 * s[0];
-                    out_z[i] = bz[i] + 1.0 * s[1];
-                }
-                None => {
-                    out_x[i] += 1.0 * s[0];
-                    out_z[i] += 1.0 * s[1];
+        let (out_x, out_z) = (&mut out_x[..n], &mut out_z[..n]);
+        let mut out = match base {
+            Some((bx, bz)) => PairOut::Onto {
+                bx: &bx[..n],
+                bz: &bz[..n],
+                x: out_x,
+                z: out_z,
+            },
+            None => PairOut::Add { x: out_x, z: out_z },
+        };
+        let sliced = self
+            .paired
+            .get_or_init(|| Sliced::new(self, locality_order(self)));
+        scratch.clear();
+        match &sliced.order {
+            None => {
+                scratch.extend(x.iter().zip(z).map(|(&a, &b)| [a, b]));
+                sliced.mul_add_pair(scratch, &mut out);
+            }
+            Some(o) => {
+                // The vectors in the order of locality; the sums in slot order, then
+                // put in place in the rows' own order (sequential writes).
+                let covered = sliced.covered();
+                scratch.extend(o.iter().map(|&j| [x[j as usize], z[j as usize]]));
+                scratch.resize(n + covered, [0.0; 2]);
+                let (xz, sums) = scratch.split_at_mut(n);
+                sliced.mul_add_pair(xz, &mut PairOut::Slots(sums));
+                for (i, &k) in sliced.slot_of.iter().enumerate() {
+                    if k != u32::MAX {
+                        out.put(0, i, sums[k as usize]);
+                    }
                 }
             }
+        }
+        for &i in &sliced.rest {
+            let i = i as usize;
+            out.put(0, i, self.row_dot_each(i, [x, z]));
         }
     }
 
@@ -751,14 +874,14 @@ mod tests {
             row_at_a_time(&m, 1.0, &z, &mut rz);
             proptest::prop_assert_eq!(&px, &rx);
             proptest::prop_assert_eq!(&pz, &rz);
-            if let Some(sl) = m.sliced.get() {
+            if let Some(sl) = m.paired.get() {
                 let single = matches!(sl.val, Values::F32(_));
                 proptest::prop_assert!(single == integers || (!integers && m.nnz() == 0));
                 // The portable code (on a processor with AVX2 the dispatch never runs it).
                 let xz: Vec<[f64; 2]> = x.iter().zip(&z).map(|(&a, &b)| [a, b]).collect();
                 let (mut qx, mut qz) = (vec![0.0; n], vec![0.0; n]);
                 let c = sl.covered();
-                sl.mul_add_pair_portable(&xz, None, &mut qx[..c], &mut qz[..c]);
+                sl.mul_add_pair_portable(&xz, &mut PairOut::Add { x: &mut qx, z: &mut qz });
                 let (mut sx, mut sz) = (vec![0.0; n], vec![0.0; n]);
                 row_at_a_time(&m, 1.0, &x, &mut sx);
                 row_at_a_time(&m, 1.0, &z, &mut sz);
@@ -779,6 +902,67 @@ mod tests {
         }
     }
 
+    /// A banded matrix with its rows and columns relabelled at random: the natural
+    /// order is far from local, the breadth-first one is, and the pair product in it
+    /// (sums in slot order, put in place afterwards) gives the numbers of a row at a
+    /// time. A band in its own order keeps the natural order.
+    #[test]
+    fn pair_products_in_an_order_of_locality_equal_a_row_at_a_time_bit_for_bit() {
+        let n = LOCALITY_MIN + 37;
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let mut label: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            label.swap(i, (rng.next_f64() * (i + 1) as f64) as usize % (i + 1));
+        }
+        let band = |relabel: bool, rng: &mut crate::rng::SplitMix64| {
+            let mut trip = Vec::new();
+            for i in 0..n {
+                for j in i.saturating_sub(4)..(i + 5).min(n) {
+                    if j == i || rng.next_f64() < 0.7 {
+                        let (a, b) = if relabel {
+                            (label[i], label[j])
+                        } else {
+                            (i, j)
+                        };
+                        trip.push((a, b, rng.next_normal()));
+                    }
+                }
+            }
+            Csr::from_triplets(n, &trip)
+        };
+        assert!(locality_order(&band(false, &mut rng)).is_none());
+        let m = band(true, &mut rng);
+        let order = locality_order(&m).expect("an order of locality");
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>());
+        let x: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+        let z: Vec<f64> = (0..n).map(|_| rng.next_normal() * 1e3).collect();
+        let base: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+        let (mut rx, mut rz) = (base.clone(), base.clone());
+        row_at_a_time(&m, 1.0, &x, &mut rx);
+        row_at_a_time(&m, 1.0, &z, &mut rz);
+        let (mut px, mut pz) = (base.clone(), base.clone());
+        m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
+        assert_eq!(px, rx);
+        assert_eq!(pz, rz);
+        // The portable code, sums in slot order (the dispatch runs the AVX2 code here).
+        let sl = m.paired.get().unwrap();
+        let o = sl.order.as_ref().expect("built in the order of locality");
+        let xz: Vec<[f64; 2]> = o.iter().map(|&j| [x[j as usize], z[j as usize]]).collect();
+        let mut sums = vec![[f64::NAN; 2]; sl.covered()];
+        sl.mul_add_pair_portable(&xz, &mut PairOut::Slots(&mut sums));
+        for (k, &i) in sl.row.iter().enumerate() {
+            let i = i as usize;
+            assert_eq!(base[i] + 1.0 * sums[k][0], rx[i]);
+            assert_eq!(base[i] + 1.0 * sums[k][1], rz[i]);
+        }
+        let (mut ox, mut oz) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+        m.mul_pair_onto(&x, &z, &mut Vec::new(), &base, &base, &mut ox, &mut oz);
+        assert_eq!(ox, rx);
+        assert_eq!(oz, rz);
+    }
+
     #[test]
     fn sliced_copy_pads_every_chunk_to_its_longest_row_and_covers_whole_chunks() {
         let n = 2 * WINDOW + 3;
@@ -786,7 +970,7 @@ mod tests {
             .flat_map(|i| (0..=i % 7).map(move |k| (i, (i + k) % n, 1.0 + k as f64)))
             .collect();
         let m = Csr::from_triplets(n, &trip);
-        let s = Sliced::new(&m);
+        let s = Sliced::new(&m, None);
         assert_eq!(s.covered(), n / CHUNK * CHUNK);
         // Every row appears once; sorted by length within each window.
         let mut rows = s.row.clone();

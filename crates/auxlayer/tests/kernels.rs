@@ -80,8 +80,8 @@ fn fixed_size_euler_loop_diverges_where_the_general_step_does() {
 /// a remainder: 1003 agents too), with and without recorded rows at events.
 #[test]
 fn one_pass_agent_step_equals_the_general_step() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios/bench/rgg-1e3.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/bench/rgg-1e3.toml");
     for (agents, record_events) in [("1000", "false"), ("1003", "true")] {
         let ov = |general: bool| -> Scenario {
             let mut o = vec![
