@@ -74,8 +74,35 @@ struct Sliced {
     slot_of: Vec<u32>,
     /// Offset of each chunk's entries (one more than the chunks).
     start: Vec<usize>,
-    col: Vec<u32>,
+    col: Cols,
     val: Values,
+}
+
+/// The column indices of the sliced copy: 16 bits wide up to 2^16 rows (a shorter
+/// stream for a product to read), else 32.
+#[derive(Debug, Clone)]
+enum Cols {
+    U16(Vec<u16>),
+    U32(Vec<u32>),
+}
+
+/// A column index of the sliced copy.
+trait Index: Copy {
+    fn at(self) -> usize;
+}
+
+impl Index for u16 {
+    #[inline(always)]
+    fn at(self) -> usize {
+        usize::from(self)
+    }
+}
+
+impl Index for u32 {
+    #[inline(always)]
+    fn at(self) -> usize {
+        self as usize
+    }
 }
 
 /// The entries of the sliced copy: in single precision when every entry is a single
@@ -133,6 +160,11 @@ impl Sliced {
             }
             start.push(col.len());
         }
+        let col = if m.n <= 1 << 16 {
+            Cols::U16(col.iter().map(|&j| j as u16).collect())
+        } else {
+            Cols::U32(col)
+        };
         let val = if val.iter().all(|&v| f64::from(v as f32) == v) {
             Values::F32(val.iter().map(|&v| v as f32).collect())
         } else {
@@ -182,16 +214,19 @@ impl Sliced {
 
     #[inline(always)]
     fn mul_add_portable(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
-        match &self.val {
-            Values::F64(v) => self.mul_add_with(v, scale, x, out, n),
-            Values::F32(v) => self.mul_add_with(v, scale, x, out, n),
+        match (&self.val, &self.col) {
+            (Values::F64(v), Cols::U16(c)) => self.mul_add_with(v, c, scale, x, out, n),
+            (Values::F64(v), Cols::U32(c)) => self.mul_add_with(v, c, scale, x, out, n),
+            (Values::F32(v), Cols::U16(c)) => self.mul_add_with(v, c, scale, x, out, n),
+            (Values::F32(v), Cols::U32(c)) => self.mul_add_with(v, c, scale, x, out, n),
         }
     }
 
     #[inline(always)]
-    fn mul_add_with<V: Copy + Into<f64>>(
+    fn mul_add_with<V: Copy + Into<f64>, C: Index>(
         &self,
         val: &[V],
+        col: &[C],
         scale: f64,
         x: &[f64],
         out: &mut [f64],
@@ -200,14 +235,14 @@ impl Sliced {
         let (x, out) = (&x[..n], &mut out[..n]);
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
-            let (col, val) = (&self.col[a..b], &val[a..b]);
+            let (col, val) = (&col[a..b], &val[a..b]);
             let mut s = [0.0; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
                     // SAFETY: every column index is below n (checked when the matrix is
                     // built, `from_triplets`; padding uses the row's own index), and x
                     // has n entries (sliced above).
-                    s[r] += vs[r].into() * unsafe { *x.get_unchecked(cs[r] as usize) };
+                    s[r] += vs[r].into() * unsafe { *x.get_unchecked(cs[r].at()) };
                 }
             }
             for (r, &i) in slots.iter().enumerate() {
@@ -240,9 +275,19 @@ impl Sliced {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn mul_add_pair_avx2(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
-        match &self.val {
-            Values::F64(v) => self.pair_avx2::<false>(v.as_ptr().cast(), xz, out),
-            Values::F32(v) => self.pair_avx2::<true>(v.as_ptr().cast(), xz, out),
+        match (&self.val, &self.col) {
+            (Values::F64(v), Cols::U16(c)) => {
+                self.pair_avx2::<false, _>(v.as_ptr().cast(), c, xz, out)
+            }
+            (Values::F64(v), Cols::U32(c)) => {
+                self.pair_avx2::<false, _>(v.as_ptr().cast(), c, xz, out)
+            }
+            (Values::F32(v), Cols::U16(c)) => {
+                self.pair_avx2::<true, _>(v.as_ptr().cast(), c, xz, out)
+            }
+            (Values::F32(v), Cols::U32(c)) => {
+                self.pair_avx2::<true, _>(v.as_ptr().cast(), c, xz, out)
+            }
         }
     }
 
@@ -250,9 +295,10 @@ impl Sliced {
     /// `f64`, one per column index).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn pair_avx2<const SINGLE: bool>(
+    unsafe fn pair_avx2<const SINGLE: bool, C: Index>(
         &self,
         val: *const u8,
+        col: &[C],
         xz: &[[f64; 2]],
         out: &mut PairOut<'_>,
     ) {
@@ -263,7 +309,7 @@ impl Sliced {
         let p = xz.as_ptr().cast::<f64>();
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
-            let col = &self.col[a..b];
+            let col = &col[a..b];
             let mut acc = [_mm256_setzero_pd(); 4];
             let mut k = 0;
             while k < col.len() {
@@ -290,8 +336,8 @@ impl Sliced {
                     _mm256_permute4x64_pd::<0b11_11_10_10>(v1),
                 ];
                 for (q, (s, v)) in acc.iter_mut().zip(vv).enumerate() {
-                    let lo = _mm_loadu_pd(p.add(2 * *cs.add(2 * q) as usize));
-                    let hi = _mm_loadu_pd(p.add(2 * *cs.add(2 * q + 1) as usize));
+                    let lo = _mm_loadu_pd(p.add(2 * (*cs.add(2 * q)).at()));
+                    let hi = _mm_loadu_pd(p.add(2 * (*cs.add(2 * q + 1)).at()));
                     let pair = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi);
                     *s = _mm256_add_pd(*s, _mm256_mul_pd(v, pair));
                 }
@@ -309,16 +355,19 @@ impl Sliced {
 
     #[inline(always)]
     fn mul_add_pair_portable(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
-        match &self.val {
-            Values::F64(v) => self.mul_add_pair_with(v, xz, out),
-            Values::F32(v) => self.mul_add_pair_with(v, xz, out),
+        match (&self.val, &self.col) {
+            (Values::F64(v), Cols::U16(c)) => self.mul_add_pair_with(v, c, xz, out),
+            (Values::F64(v), Cols::U32(c)) => self.mul_add_pair_with(v, c, xz, out),
+            (Values::F32(v), Cols::U16(c)) => self.mul_add_pair_with(v, c, xz, out),
+            (Values::F32(v), Cols::U32(c)) => self.mul_add_pair_with(v, c, xz, out),
         }
     }
 
     #[inline(always)]
-    fn mul_add_pair_with<V: Copy + Into<f64>>(
+    fn mul_add_pair_with<V: Copy + Into<f64>, C: Index>(
         &self,
         val: &[V],
+        col: &[C],
         xz: &[[f64; 2]],
         out: &mut PairOut<'_>,
     ) {
@@ -326,14 +375,14 @@ impl Sliced {
         assert!(xz.len() >= n && out.fits(n, self.row.len()));
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
-            let (col, val) = (&self.col[a..b], &val[a..b]);
+            let (col, val) = (&col[a..b], &val[a..b]);
             let mut s = [[0.0; 2]; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
                     // SAFETY: every column index is below n (checked when the matrix
                     // is built, `from_triplets`; padding uses the row's own index), and
                     // the caller passes `xz` of length n.
-                    let p = unsafe { xz.get_unchecked(cs[r] as usize) };
+                    let p = unsafe { xz.get_unchecked(cs[r].at()) };
                     let v: f64 = vs[r].into();
                     s[r][0] += v * p[0];
                     s[r][1] += v * p[1];
@@ -961,6 +1010,31 @@ mod tests {
         m.mul_pair_onto(&x, &z, &mut Vec::new(), &base, &base, &mut ox, &mut oz);
         assert_eq!(ox, rx);
         assert_eq!(oz, rz);
+    }
+
+    /// Above 2^16 rows the column indices are 32 bits wide: products as a row at a time.
+    #[test]
+    fn wide_column_indices_give_the_numbers_of_a_row_at_a_time() {
+        let n = (1 << 16) + 9;
+        let mut rng = crate::rng::SplitMix64::new(5);
+        let trip: Vec<_> = (0..n)
+            .flat_map(|i| [(i, i, -3.0), (i, (i + 1) % n, 1.0), (i, (i * 7919) % n, 0.5)])
+            .collect();
+        let m = Csr::from_triplets(n, &trip);
+        let x: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+        let z: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
+        let (mut a, mut b) = (vec![0.5; n], vec![0.5; n]);
+        m.mul_add(1.0, &x, &mut a);
+        row_at_a_time(&m, 1.0, &x, &mut b);
+        assert_eq!(a, b);
+        assert!(matches!(m.sliced.get().unwrap().col, Cols::U32(_)));
+        let (mut px, mut pz) = (vec![0.5; n], vec![0.5; n]);
+        m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
+        let mut rz = vec![0.5; n];
+        row_at_a_time(&m, 1.0, &z, &mut rz);
+        assert_eq!(px, b);
+        assert_eq!(pz, rz);
+        assert!(matches!(m.paired.get().unwrap().col, Cols::U32(_)));
     }
 
     #[test]
