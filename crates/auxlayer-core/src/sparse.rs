@@ -72,14 +72,17 @@ struct Sliced {
     order: Option<Vec<u32>>,
     /// With an order: the slot of each row (`u32::MAX` for the rows in `rest`).
     slot_of: Vec<u32>,
+    /// Each chunk's column indices are offsets from its entry here.
+    base: Vec<u32>,
     /// Offset of each chunk's entries (one more than the chunks).
     start: Vec<usize>,
     col: Cols,
     val: Values,
 }
 
-/// The column indices of the sliced copy: 16 bits wide up to 2^16 rows (a shorter
-/// stream for a product to read), else 32.
+/// The column indices of the sliced copy, as offsets from their chunk's base: 16 bits
+/// wide when every chunk's columns span less than 2^16 (a shorter stream for a product
+/// to read), else 32.
 #[derive(Debug, Clone)]
 enum Cols {
     U16(Vec<u16>),
@@ -160,10 +163,25 @@ impl Sliced {
             }
             start.push(col.len());
         }
-        let col = if m.n <= 1 << 16 {
-            Cols::U16(col.iter().map(|&j| j as u16).collect())
+        // 16-bit indices from each chunk's smallest column when every chunk's columns
+        // span less than 2^16 (always up to 2^16 rows; in an order of locality too).
+        let bases: Vec<u32> = start
+            .windows(2)
+            .map(|w| col[w[0]..w[1]].iter().copied().min().unwrap_or(0))
+            .collect();
+        let narrow = start.windows(2).zip(&bases).all(|(w, &b)| {
+            col[w[0]..w[1]]
+                .iter()
+                .all(|&j| j - b <= u32::from(u16::MAX))
+        });
+        let (col, base) = if narrow {
+            let mut idx = Vec::with_capacity(col.len());
+            for (w, &b) in start.windows(2).zip(&bases) {
+                idx.extend(col[w[0]..w[1]].iter().map(|&j| (j - b) as u16));
+            }
+            (Cols::U16(idx), bases)
         } else {
-            Cols::U32(col)
+            (Cols::U32(col), vec![0; chunks])
         };
         let val = if val.iter().all(|&v| f64::from(v as f32) == v) {
             Values::F32(val.iter().map(|&v| v as f32).collect())
@@ -182,6 +200,7 @@ impl Sliced {
             rest,
             order,
             slot_of,
+            base,
             start,
             col,
             val,
@@ -236,12 +255,13 @@ impl Sliced {
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
             let (col, val) = (&col[a..b], &val[a..b]);
+            let x = &x[self.base[c] as usize..];
             let mut s = [0.0; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
-                    // SAFETY: every column index is below n (checked when the matrix is
-                    // built, `from_triplets`; padding uses the row's own index), and x
-                    // has n entries (sliced above).
+                    // SAFETY: every column (the chunk's base plus the offset) is below n
+                    // (checked when the matrix is built, `from_triplets`; padding uses
+                    // the row's own index), and x has n entries (sliced above).
                     s[r] += vs[r].into() * unsafe { *x.get_unchecked(cs[r].at()) };
                 }
             }
@@ -310,13 +330,15 @@ impl Sliced {
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
             let col = &col[a..b];
+            let pc = p.add(2 * self.base[c] as usize);
             let mut acc = [_mm256_setzero_pd(); 4];
             let mut k = 0;
             while k < col.len() {
                 // SAFETY: `k + CHUNK <= col.len()` (chunks hold whole groups of CHUNK
                 // entries), the values have as many entries as the column indices,
-                // every column index is below n (checked when the matrix is built;
-                // padding uses the row's own index) and `xz` has n pairs (asserted).
+                // every column (the chunk's base plus the offset) is below n (checked
+                // when the matrix is built; padding uses the row's own index) and `xz`
+                // has n pairs (asserted).
                 let e = a + k;
                 let cs = col.as_ptr().add(k);
                 let (v0, v1) = if SINGLE {
@@ -336,8 +358,8 @@ impl Sliced {
                     _mm256_permute4x64_pd::<0b11_11_10_10>(v1),
                 ];
                 for (q, (s, v)) in acc.iter_mut().zip(vv).enumerate() {
-                    let lo = _mm_loadu_pd(p.add(2 * (*cs.add(2 * q)).at()));
-                    let hi = _mm_loadu_pd(p.add(2 * (*cs.add(2 * q + 1)).at()));
+                    let lo = _mm_loadu_pd(pc.add(2 * (*cs.add(2 * q)).at()));
+                    let hi = _mm_loadu_pd(pc.add(2 * (*cs.add(2 * q + 1)).at()));
                     let pair = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi);
                     *s = _mm256_add_pd(*s, _mm256_mul_pd(v, pair));
                 }
@@ -376,6 +398,7 @@ impl Sliced {
         for (c, slots) in self.row.chunks_exact(CHUNK).enumerate() {
             let (a, b) = (self.start[c], self.start[c + 1]);
             let (col, val) = (&col[a..b], &val[a..b]);
+            let xz = &xz[self.base[c] as usize..];
             let mut s = [[0.0; 2]; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
@@ -1012,29 +1035,59 @@ mod tests {
         assert_eq!(oz, rz);
     }
 
-    /// Above 2^16 rows the column indices are 32 bits wide: products as a row at a time.
+    /// Above 2^16 rows: 32-bit column indices where a chunk's columns span 2^16 or more
+    /// (a ring's first chunk reaches its last agent; a relabelled band as numbered),
+    /// 16-bit offsets from each chunk's base where they do not (the band in its order of
+    /// locality); products as a row at a time in every case.
     #[test]
-    fn wide_column_indices_give_the_numbers_of_a_row_at_a_time() {
-        let n = (1 << 16) + 9;
+    fn column_indices_of_any_width_give_the_numbers_of_a_row_at_a_time() {
+        let n = (1 << 17) + 9;
         let mut rng = crate::rng::SplitMix64::new(5);
-        let trip: Vec<_> = (0..n)
-            .flat_map(|i| [(i, i, -3.0), (i, (i + 1) % n, 1.0), (i, (i * 7919) % n, 0.5)])
-            .collect();
-        let m = Csr::from_triplets(n, &trip);
+        let ring = |i: usize| {
+            [
+                (i, i, -3.0),
+                (i, (i + 1) % n, 1.0),
+                (i, (i + n - 1) % n, 1.0),
+            ]
+        };
+        // A symmetric band (a ring with second neighbours) with its agents relabelled at
+        // random: far apart as numbered, close in the breadth-first order.
+        let mut label: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            label.swap(i, (rng.next_f64() * (i + 1) as f64) as usize % (i + 1));
+        }
+        let band = |i: usize| {
+            [0, 1, 2, n - 1, n - 2].map(|d| {
+                (
+                    label[i],
+                    label[(i + d) % n],
+                    if d == 0 { -4.0 } else { 1.0 },
+                )
+            })
+        };
+        let cases: [(Vec<_>, bool); 2] = [
+            ((0..n).flat_map(ring).collect(), false),
+            ((0..n).flat_map(band).collect(), true),
+        ];
         let x: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
         let z: Vec<f64> = (0..n).map(|_| rng.next_normal()).collect();
-        let (mut a, mut b) = (vec![0.5; n], vec![0.5; n]);
-        m.mul_add(1.0, &x, &mut a);
-        row_at_a_time(&m, 1.0, &x, &mut b);
-        assert_eq!(a, b);
-        assert!(matches!(m.sliced.get().unwrap().col, Cols::U32(_)));
-        let (mut px, mut pz) = (vec![0.5; n], vec![0.5; n]);
-        m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
-        let mut rz = vec![0.5; n];
-        row_at_a_time(&m, 1.0, &z, &mut rz);
-        assert_eq!(px, b);
-        assert_eq!(pz, rz);
-        assert!(matches!(m.paired.get().unwrap().col, Cols::U32(_)));
+        for (trip, reordered) in cases {
+            let m = Csr::from_triplets(n, &trip);
+            let (mut a, mut rx) = (vec![0.5; n], vec![0.5; n]);
+            m.mul_add(1.0, &x, &mut a);
+            row_at_a_time(&m, 1.0, &x, &mut rx);
+            assert_eq!(a, rx);
+            assert!(matches!(m.sliced.get().unwrap().col, Cols::U32(_)));
+            let (mut px, mut pz) = (vec![0.5; n], vec![0.5; n]);
+            m.mul_add_pair(&x, &z, &mut Vec::new(), &mut px, &mut pz);
+            let mut rz = vec![0.5; n];
+            row_at_a_time(&m, 1.0, &z, &mut rz);
+            assert_eq!(px, rx);
+            assert_eq!(pz, rz);
+            let paired = m.paired.get().unwrap();
+            assert_eq!(paired.order.is_some(), reordered);
+            assert_eq!(matches!(paired.col, Cols::U16(_)), reordered);
+        }
     }
 
     #[test]
