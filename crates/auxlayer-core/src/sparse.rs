@@ -796,19 +796,21 @@ impl Csr {
         let sliced = self
             .paired
             .get_or_init(|| Sliced::new(self, locality_order(self)));
-        scratch.clear();
         match &sliced.order {
             None => {
+                scratch.clear();
                 scratch.extend(x.iter().zip(z).map(|(&a, &b)| [a, b]));
                 sliced.mul_add_pair(scratch, &mut out);
             }
             Some(o) => {
                 // The vectors in the order of locality; the sums in slot order, then
                 // put in place in the rows' own order (sequential writes).
-                let covered = sliced.covered();
-                scratch.extend(o.iter().map(|&j| [x[j as usize], z[j as usize]]));
-                scratch.resize(n + covered, [0.0; 2]);
+                // (Resized, not refilled: after the first product the length is right.)
+                scratch.resize(n + sliced.covered(), [0.0; 2]);
                 let (xz, sums) = scratch.split_at_mut(n);
+                for (p, &j) in xz.iter_mut().zip(o) {
+                    *p = [x[j as usize], z[j as usize]];
+                }
                 sliced.mul_add_pair(xz, &mut PairOut::Slots(sums));
                 for (i, &k) in sliced.slot_of.iter().enumerate() {
                     if k != u32::MAX {
