@@ -33,9 +33,9 @@ pub struct Csr {
     diagonal: Option<Vec<f64>>,
     /// The sliced copy for products, for `n >= SLICED_MIN` (built on first use).
     sliced: OnceLock<Sliced>,
-    /// The sliced copy for pair products, its columns in an order of locality when
-    /// that helps (built on first use).
-    paired: OnceLock<Sliced>,
+    /// The sliced copy for pair products in an order of locality, when that helps
+    /// (decided on first use; `None`: pair products use `sliced`).
+    paired: OnceLock<Option<Sliced>>,
 }
 
 impl PartialEq for Csr {
@@ -183,7 +183,10 @@ impl Sliced {
         } else {
             (Cols::U32(col), vec![0; chunks])
         };
-        let val = if val.iter().all(|&v| f64::from(v as f32) == v) {
+        // (Single precision only for normal numbers and zeros: a subnormal f32 would be
+        // flushed where denormals are treated as zero.)
+        let single = |v: f64| f64::from(v as f32) == v && (v == 0.0 || (v as f32).is_normal());
+        let val = if val.iter().all(|&v| single(v)) {
             Values::F32(val.iter().map(|&v| v as f32).collect())
         } else {
             Values::F64(val)
@@ -224,7 +227,8 @@ impl Sliced {
         self.mul_add_portable(scale, x, out, n);
     }
 
-    /// [`Sliced::mul_add_portable`] for AVX2 (as [`Sliced::mul_add_pair_avx2`]).
+    /// [`Sliced::mul_add_portable`] compiled for AVX2's wider registers (the same
+    /// operations in the same order, without fused multiply-adds: the same numbers).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn mul_add_avx2(&self, scale: f64, x: &[f64], out: &mut [f64], n: usize) {
@@ -260,8 +264,9 @@ impl Sliced {
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
                     // SAFETY: every column (the chunk's base plus the offset) is below n
-                    // (checked when the matrix is built, `from_triplets`; padding uses
-                    // the row's own index), and x has n entries (sliced above).
+                    // (asserted when the matrix is built, `from_triplets`; padding uses
+                    // the row's own index), and `x` (from the chunk's base) holds entries
+                    // base .. n (sliced above).
                     s[r] += vs[r].into() * unsafe { *x.get_unchecked(cs[r].at()) };
                 }
             }
@@ -271,10 +276,9 @@ impl Sliced {
         }
     }
 
-    /// `out_x[i] += (row i) . x`, `out_z[i] += (row i) . z` for the covered rows, from
-    /// `xz[j] = [x_j, z_j]`.
-    /// With `base`, the rows are written `out = base + (row . x)` instead of added to
-    /// (the same numbers as a copy of `base` followed by the addition).
+    /// The sums `(row i) . x` and `(row i) . z` of the covered rows, put into `out`; `xz`
+    /// holds `[x_j, z_j]` at the positions the column indices refer to (entry `j` at
+    /// position `j`, or at its position in the order of locality).
     #[inline]
     fn mul_add_pair(&self, xz: &[[f64; 2]], out: &mut PairOut<'_>) {
         #[cfg(target_arch = "x86_64")]
@@ -336,9 +340,9 @@ impl Sliced {
             while k < col.len() {
                 // SAFETY: `k + CHUNK <= col.len()` (chunks hold whole groups of CHUNK
                 // entries), the values have as many entries as the column indices,
-                // every column (the chunk's base plus the offset) is below n (checked
-                // when the matrix is built; padding uses the row's own index) and `xz`
-                // has n pairs (asserted).
+                // every column (the chunk's base plus the offset) is below n (asserted
+                // when the matrix is built, `from_triplets`; padding uses the row's own
+                // index) and `xz` has n pairs (asserted).
                 let e = a + k;
                 let cs = col.as_ptr().add(k);
                 let (v0, v1) = if SINGLE {
@@ -402,9 +406,10 @@ impl Sliced {
             let mut s = [[0.0; 2]; CHUNK];
             for (cs, vs) in col.chunks_exact(CHUNK).zip(val.chunks_exact(CHUNK)) {
                 for r in 0..CHUNK {
-                    // SAFETY: every column index is below n (checked when the matrix
-                    // is built, `from_triplets`; padding uses the row's own index), and
-                    // the caller passes `xz` of length n.
+                    // SAFETY: every column (the chunk's base plus the offset) is below n
+                    // (asserted when the matrix is built, `from_triplets`; padding uses
+                    // the row's own index), and `xz` (from the chunk's base) holds pairs
+                    // base .. n (n asserted above).
                     let p = unsafe { xz.get_unchecked(cs[r].at()) };
                     let v: f64 = vs[r].into();
                     s[r][0] += v * p[0];
@@ -530,7 +535,16 @@ fn locality_order(m: &Csr) -> Option<Vec<u32>> {
 impl Csr {
     /// An `n x n` matrix from `(row, column, value)` triplets (0-based; duplicates are
     /// summed; exact zeros are dropped).
+    ///
+    /// # Panics
+    /// If a row or column is not below `n` (the products read the vectors without
+    /// bounds checks, relying on this), or `n` exceeds `u32::MAX`.
     pub fn from_triplets(n: usize, triplets: &[(usize, usize, f64)]) -> Self {
+        assert!(u32::try_from(n).is_ok(), "at most u32::MAX rows");
+        assert!(
+            triplets.iter().all(|&(i, j, _)| i < n && j < n),
+            "every triplet lies within the {n} x {n} matrix"
+        );
         let mut t: Vec<(usize, usize, f64)> = triplets.to_vec();
         t.sort_by_key(|e| (e.0, e.1));
         let mut rows: Vec<(usize, usize, f64)> = Vec::with_capacity(t.len());
@@ -734,7 +748,8 @@ impl Csr {
     /// `out_x += self * x` and `out_z += self * z` in one pass over the entries (each row
     /// summed in the same order as [`Csr::mul_add`], so the results are the same).
     /// `scratch` holds `x` and `z` interleaved, so that one load fetches both entries of
-    /// a column.
+    /// a column (in the order of locality for large graphs numbered far from it, followed
+    /// by the rows' sums); it is kept between calls to save its allocation.
     pub fn mul_add_pair(
         &self,
         x: &[f64],
@@ -793,9 +808,13 @@ impl Csr {
             },
             None => PairOut::Add { x: out_x, z: out_z },
         };
-        let sliced = self
+        let ordered = self
             .paired
-            .get_or_init(|| Sliced::new(self, locality_order(self)));
+            .get_or_init(|| locality_order(self).map(|o| Sliced::new(self, Some(o))));
+        let sliced = match ordered {
+            Some(sliced) => sliced,
+            None => self.sliced.get_or_init(|| Sliced::new(self, None)),
+        };
         match &sliced.order {
             None => {
                 scratch.clear();
@@ -948,7 +967,8 @@ mod tests {
             row_at_a_time(&m, 1.0, &z, &mut rz);
             proptest::prop_assert_eq!(&px, &rx);
             proptest::prop_assert_eq!(&pz, &rz);
-            if let Some(sl) = m.paired.get() {
+            if let Some(sl) = m.sliced.get() {
+                proptest::prop_assert!(m.paired.get().unwrap().is_none());
                 let single = matches!(sl.val, Values::F32(_));
                 proptest::prop_assert!(single == integers || (!integers && m.nnz() == 0));
                 // The portable code (on a processor with AVX2 the dispatch never runs it).
@@ -1021,7 +1041,7 @@ mod tests {
         assert_eq!(px, rx);
         assert_eq!(pz, rz);
         // The portable code, sums in slot order (the dispatch runs the AVX2 code here).
-        let sl = m.paired.get().unwrap();
+        let sl = m.paired.get().unwrap().as_ref().unwrap();
         let o = sl.order.as_ref().expect("built in the order of locality");
         let xz: Vec<[f64; 2]> = o.iter().map(|&j| [x[j as usize], z[j as usize]]).collect();
         let mut sums = vec![[f64::NAN; 2]; sl.covered()];
@@ -1047,7 +1067,7 @@ mod tests {
         let mut rng = crate::rng::SplitMix64::new(5);
         let ring = |i: usize| {
             [
-                (i, i, -3.0),
+                (i, i, -3.1),
                 (i, (i + 1) % n, 1.0),
                 (i, (i + n - 1) % n, 1.0),
             ]
@@ -1086,9 +1106,27 @@ mod tests {
             row_at_a_time(&m, 1.0, &z, &mut rz);
             assert_eq!(px, rx);
             assert_eq!(pz, rz);
-            let paired = m.paired.get().unwrap();
-            assert_eq!(paired.order.is_some(), reordered);
-            assert_eq!(matches!(paired.col, Cols::U16(_)), reordered);
+            let ordered = m.paired.get().unwrap().as_ref();
+            assert_eq!(ordered.is_some(), reordered);
+            let used = ordered.or(m.sliced.get()).unwrap();
+            assert_eq!(matches!(used.col, Cols::U16(_)), reordered);
+            // The portable code with both outputs (the dispatch runs the AVX2 code here).
+            if !reordered {
+                let xz: Vec<[f64; 2]> = x.iter().zip(&z).map(|(&a, &b)| [a, b]).collect();
+                let (mut ox, mut oz) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+                let half = vec![0.5; n];
+                let mut out = PairOut::Onto {
+                    bx: &half,
+                    bz: &half,
+                    x: &mut ox,
+                    z: &mut oz,
+                };
+                used.mul_add_pair_portable(&xz, &mut out);
+                for &i in &used.row {
+                    let i = i as usize;
+                    assert_eq!((ox[i], oz[i]), (rx[i], rz[i]));
+                }
+            }
         }
     }
 

@@ -329,9 +329,9 @@ impl<'a> System<'a> {
     }
 
     /// Whether [`System::products`] and one pass over the agents give the derivative:
-    /// a per-agent rule (one `eta_i`, `nu_i` per agent), single integrators on a large
-    /// mirror design (`H = A`) without an attack, nothing reading the commanded input,
-    /// no controller input held.
+    /// a per-agent rule (one `eta_i`, `nu_i` per agent, at least two agents), single
+    /// integrators on a mirror design (`H = A`) without an attack, no input limits
+    /// (nothing reads the commanded input), no controller input held.
     pub fn products_then_agents(&self, held: &Held) -> bool {
         let l = self.layout;
         self.pair

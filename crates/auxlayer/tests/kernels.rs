@@ -76,26 +76,37 @@ fn fixed_size_euler_loop_diverges_where_the_general_step_does() {
 
 /// The per-agent Euler step as the products and one pass over the agents (internal
 /// rates, update, conditions) gives the general step's events, states and maxima bit for
-/// bit: a random geometric graph of 1000 agents (not a multiple of the pass's lanes plus
-/// a remainder: 1003 agents too), with and without recorded rows at events.
+/// bit: a random geometric graph of 1000 agents (whole blocks of the pass's 8 lanes) and
+/// of 1003 (a remainder of 3), with and without recorded rows at events, and with a
+/// transport delay (held inputs change at deliveries between steps).
 #[test]
 fn one_pass_agent_step_equals_the_general_step() {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/bench/rgg-1e3.toml");
-    for (agents, record_events) in [("1000", "false"), ("1003", "true")] {
+    for (agents, record_events, delay) in [
+        ("1000", "false", "0.0"),
+        ("1003", "true", "0.0"),
+        ("1000", "false", "0.0025"),
+    ] {
         let ov = |general: bool| -> Scenario {
             let mut o = vec![
                 "t_end=1.5".to_string(),
                 format!("physical.graph.agents={agents}"),
                 format!("output.record_events={record_events}"),
+                format!("hardware.delay={delay}"),
             ];
             if general {
                 o.push("solver.kernel=\"general\"".into());
             }
             Scenario::from_path(&path, &o).unwrap()
         };
-        let fast = simulate(&ov(false));
-        let general = simulate(&ov(true));
+        let (fast_sc, general_sc) = (ov(false), ov(true));
+        // The one-pass step applies to this scenario (else this compares the general
+        // step with itself).
+        let sim = auxlayer::sim::Simulator::new(&fast_sc);
+        assert!(sim.per_agent() && sim.system().products_then_agents(sim.held()));
+        let fast = simulate(&fast_sc);
+        let general = simulate(&general_sc);
         assert!(fast.events.len() > 1000, "{}", fast.events.len());
         assert_eq!(fast.events, general.events, "N = {agents}");
         assert_eq!(fast.y_final, general.y_final, "N = {agents}");

@@ -100,9 +100,10 @@ pub struct SolverConfig {
     pub agent_events: AgentEvents,
     /// Whether small Euler runs of the common case (layer-wide dynamic rule, affine
     /// right-hand side, no hardware effects, up to 8 agents) use the fixed-size loop,
-    /// and Euler runs of a per-agent rule on a mirror design without attack one pass
-    /// over the agents after the products (`solver.kernel = "auto"`); both compute the
-    /// same numbers as the general step.
+    /// and Euler runs of a per-agent rule with single integrators on a mirror design
+    /// without attack, input limits, sampled controller or checks at controller ticks
+    /// one pass over the agents after the products (`solver.kernel = "auto"`); both
+    /// compute the same numbers as the general step.
     pub fixed_size_kernel: bool,
 }
 
