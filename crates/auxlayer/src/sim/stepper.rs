@@ -78,7 +78,8 @@ pub struct Simulator<'a> {
     step_min_interval: f64,
     ybuf: Vec<f64>,
     y4: Vec<f64>,
-    /// The layer-wide conditions on the 4th-order solution of the current step.
+    /// The layer-wide conditions on the 4th-order solution of the current step (taken
+    /// once per accepted step by [`Simulator::conditions_4th_order`]).
     g4: Option<[Check; 2]>,
     // Euler.
     dt: f64,
@@ -953,6 +954,10 @@ impl<'a> Simulator<'a> {
             };
             rule.evaluate(&m)[layer]
         } else {
+            // Both layers' conditions come from one state: taken once per step.
+            if let Some(g4) = self.g4 {
+                return g4[channel];
+            }
             for (b, (yn, e)) in self
                 .y4
                 .iter_mut()
@@ -960,7 +965,9 @@ impl<'a> Simulator<'a> {
             {
                 *b = yn - e;
             }
-            rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held))[channel]
+            let g4 = rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held));
+            self.g4 = Some(g4);
+            g4[channel]
         }
     }
 
