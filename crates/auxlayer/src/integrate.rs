@@ -287,7 +287,14 @@ impl RootIsolator {
         if samples[0] >= 0.0 {
             return Some(0.0);
         }
-        let b = self.bernstein(samples);
+        Self::lower_bound_of(&self.bernstein(samples))
+    }
+
+    /// [`Self::root_lower_bound`] from the Bernstein coefficients ([`Self::bernstein`]).
+    pub fn lower_bound_of(b: &[f64; DEGREE + 1]) -> Option<f64> {
+        if b[0] >= 0.0 {
+            return Some(0.0);
+        }
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
@@ -303,7 +310,16 @@ impl RootIsolator {
         if samples[0] >= 0.0 {
             return Some(0.0);
         }
-        let b = self.bernstein(samples);
+        self.first_root_of(samples, &self.bernstein(samples))
+    }
+
+    /// [`Self::first_root`] with the samples' Bernstein coefficients `b` already taken
+    /// ([`Self::bernstein`]), so that a caller who screened by [`Self::lower_bound_of`]
+    /// does not convert twice.
+    pub fn first_root_of(&self, samples: &[f64; DEGREE + 1], b: &[f64; DEGREE + 1]) -> Option<f64> {
+        if samples[0] >= 0.0 {
+            return Some(0.0);
+        }
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
@@ -319,7 +335,7 @@ impl RootIsolator {
                 t1
             }
         });
-        search(&b, 0.0, 1.0, 0, hint)
+        search(b, 0.0, 1.0, 0, hint)
     }
 }
 

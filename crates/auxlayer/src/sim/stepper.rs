@@ -72,6 +72,8 @@ pub struct Simulator<'a> {
     g_start_valid: bool,
     nodes_y: Vec<Vec<f64>>,
     samples: Vec<[f64; DEGREE + 1]>,
+    /// The samples' Bernstein coefficients (scratch).
+    bern: Vec<[f64; DEGREE + 1]>,
     roots: Vec<f64>,
     candidates: Vec<(f64, usize)>,
     /// Smallest interval between two sends of one sender in the last step.
@@ -155,6 +157,7 @@ impl<'a> Simulator<'a> {
             g_start_valid: false,
             nodes_y: Vec::new(),
             samples: vec![[0.0; DEGREE + 1]; channels],
+            bern: vec![[0.0; DEGREE + 1]; channels],
             roots: vec![f64::INFINITY; channels],
             candidates: Vec::with_capacity(channels),
             step_min_interval: f64::INFINITY,
@@ -907,10 +910,13 @@ impl<'a> Simulator<'a> {
         // Only the earliest root matters (and those within the simultaneity tolerance of
         // it): screen every condition by a lower bound of its first root, and locate in
         // the order of the bounds until no other can come first.
+        // The Bernstein coefficients are taken once per condition, for the bound and the
+        // location.
         self.candidates.clear();
         for c in 0..channels {
             self.roots[c] = f64::INFINITY;
-            if let Some(lb) = self.iso.root_lower_bound(&self.samples[c]) {
+            self.bern[c] = self.iso.bernstein(&self.samples[c]);
+            if let Some(lb) = RootIsolator::lower_bound_of(&self.bern[c]) {
                 self.candidates.push((lb, c));
             }
         }
@@ -925,7 +931,7 @@ impl<'a> Simulator<'a> {
             if lb > best + tol {
                 break;
             }
-            if let Some(r) = self.iso.first_root(&self.samples[c]) {
+            if let Some(r) = self.iso.first_root_of(&self.samples[c], &self.bern[c]) {
                 self.roots[c] = r;
                 best = best.min(r);
             }
