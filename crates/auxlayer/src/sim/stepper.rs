@@ -83,6 +83,10 @@ pub struct Simulator<'a> {
     /// The layer-wide conditions on the 4th-order solution of the current step (taken
     /// once per accepted step by [`Simulator::conditions_4th_order`]).
     g4: Option<[Check; 2]>,
+    /// The layer-wide conditions at the step's earliest root, `(theta, checks)`, with
+    /// `ybuf` holding the dense output there (taken for the interpolation check and
+    /// reused for the event).
+    at_root: Option<(f64, [Check; 2])>,
     // Euler.
     dt: f64,
     step_index: u64,
@@ -164,6 +168,7 @@ impl<'a> Simulator<'a> {
             ybuf: vec![0.0; dim],
             y4: vec![0.0; dim],
             g4: None,
+            at_root: None,
             dt,
             step_index: 0,
             steps_total,
@@ -830,6 +835,7 @@ impl<'a> Simulator<'a> {
             }
             self.st.accept(self.t, &self.y, h_try);
             self.g4 = None;
+            self.at_root = None;
             if channels > 0 {
                 self.sample_conditions(rule, channels, h_try);
                 // Event accuracy: every condition's local error, and the interpolation
@@ -1051,8 +1057,10 @@ impl<'a> Simulator<'a> {
             for k in 0..self.y4.len() {
                 self.y4[k] = hermite(&self.st, &self.y, k);
             }
+            let at_root = rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held));
+            self.at_root = Some((theta, at_root));
             (
-                rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held))[c],
+                at_root[c],
                 rule.evaluate(&self.sys.measures(rule, t_ev, &self.y4, &self.held))[c],
             )
         };
@@ -1116,8 +1124,16 @@ impl<'a> Simulator<'a> {
         t_ev: f64,
         h: f64,
     ) -> StepOutcome {
+        let theta_ev = theta_star.min(1.0);
+        // The interpolation check may have left the state and the conditions here.
+        let at_root = self
+            .at_root
+            .take()
+            .and_then(|(th, c)| (th == theta_ev).then_some(c));
         let mut yev = std::mem::take(&mut self.ybuf);
-        self.st.dense(theta_star.min(1.0), &mut yev);
+        if at_root.is_none() {
+            self.st.dense(theta_ev, &mut yev);
+        }
         let n = self.layout.n;
         let mut fire = std::mem::take(&mut self.fire);
         fire.clear();
@@ -1136,7 +1152,8 @@ impl<'a> Simulator<'a> {
                 }
             }
         } else {
-            let c = rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held));
+            let c = at_root
+                .unwrap_or_else(|| rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held)));
             let mut f = [false; 2];
             for k in 0..channels {
                 f[k] = close(self.roots[k]) || c[k].fires();
