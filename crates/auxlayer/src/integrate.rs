@@ -100,8 +100,20 @@ impl Dopri5 {
         atol: f64,
     ) -> f64 {
         let n = self.dim;
+        // Every slice cut to `n` up front, so that the loops below run without bounds
+        // checks (and are vectorised); each component's arithmetic is unchanged.
+        let y = &y[..n];
         let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
-        let yt = &mut self.ytmp;
+        let (k1, k2, k3, k4, k5, k6, k7) = (
+            &mut k1[..n],
+            &mut k2[..n],
+            &mut k3[..n],
+            &mut k4[..n],
+            &mut k5[..n],
+            &mut k6[..n],
+            &mut k7[..n],
+        );
+        let yt = &mut self.ytmp[..n];
         for i in 0..n {
             yt[i] = y[i] + h * A21 * k1[i];
         }
@@ -123,17 +135,18 @@ impl Dopri5 {
                 y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         f(t + h, yt, k6);
-        let yn = &mut self.ynew;
+        let yn = &mut self.ynew[..n];
         for i in 0..n {
             yn[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         f(t + h, yn, k7);
         let mut err = 0.0;
+        let errs = &mut self.err[..n];
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            self.err[i] = e;
+            errs[i] = e;
             let sc = atol + rtol * y[i].abs().max(yn[i].abs());
             err += (e / sc) * (e / sc);
         }
@@ -142,11 +155,14 @@ impl Dopri5 {
 
     /// Prepares the dense output of the step just attempted (call after accepting it).
     pub fn accept(&mut self, t: f64, y: &[f64], h: f64) {
+        let n = self.dim;
         let [k1, _k2, k3, k4, k5, k6, k7] = &self.k;
-        for i in 0..self.dim {
-            let ydiff = self.ynew[i] - y[i];
+        let (k1, k3, k4, k5, k6, k7) = (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
+        let (y, ynew, rcont) = (&y[..n], &self.ynew[..n], &mut self.rcont[..n]);
+        for i in 0..n {
+            let ydiff = ynew[i] - y[i];
             let bspl = h * k1[i] - ydiff;
-            self.rcont[i] = [
+            rcont[i] = [
                 y[i],
                 ydiff,
                 bspl,
