@@ -167,7 +167,7 @@ pub fn oscillation(d: &Done) -> f64 {
 }
 
 /// Rows of the recorded grid (`t = k record_dt`), keyed by `k`.
-fn grid(d: &Done) -> HashMap<i64, &Vec<f64>> {
+fn grid(d: &Done) -> HashMap<i64, &[f64]> {
     let dt = d.sc.solver.record_dt;
     let mut m = HashMap::new();
     for (t, y) in d.run.trajectory.t.iter().zip(&d.run.trajectory.y) {

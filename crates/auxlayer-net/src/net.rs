@@ -381,7 +381,7 @@ pub fn merge(
             continue;
         }
         traj.t.push(r[0]);
-        traj.y.push(y);
+        traj.y.push(&y);
         traj.d_norm.push(r[r.len() - 1]);
     }
     let mut events = Vec::new();
@@ -413,7 +413,7 @@ pub fn merge(
     }
     let completed = pf.completed && af.completed;
     let t_final = traj.t.last().copied().unwrap_or(0.0);
-    let y_final = traj.y.last().cloned().unwrap_or_default();
+    let y_final = traj.y.last().map(<[f64]>::to_vec).unwrap_or_default();
     let run = Run {
         trajectory: traj,
         events: events
@@ -959,12 +959,12 @@ pub fn merge_agents(
             }
         }
         traj.t.push(t);
-        traj.y.push(y);
+        traj.y.push(&y);
         traj.d_norm.push(d2.sqrt());
     }
     let completed = fins.iter().flatten().all(|f| f.completed);
     let t_final = traj.t.last().copied().unwrap_or(0.0);
-    let y_final = traj.y.last().cloned().unwrap_or_default();
+    let y_final = traj.y.last().map(<[f64]>::to_vec).unwrap_or_default();
     let rss = |v: &[NodeFinal], f: fn(&NodeFinal) -> f64| {
         v.iter().map(|x| f(x) * f(x)).sum::<f64>().sqrt()
     };

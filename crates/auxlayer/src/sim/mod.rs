@@ -282,7 +282,7 @@ pub struct Trajectory {
     /// Times.
     pub t: Vec<f64>,
     /// State rows, laid out as [`Trajectory::columns`] says.
-    pub y: Vec<Vec<f64>>,
+    pub y: Rows,
     /// `||d||` at each row.
     pub d_norm: Vec<f64>,
     /// What the rows hold.
@@ -291,6 +291,138 @@ pub struct Trajectory {
     /// max_bytes` (the run itself went on).
     pub truncated_at: Option<f64>,
 }
+
+/// Rows of equal length stored one after the other in one vector (no allocation per
+/// row). Indexing gives a row as a slice; iteration goes over the rows.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Rows {
+    data: Vec<f64>,
+    width: usize,
+    len: usize,
+}
+
+impl Rows {
+    /// No rows yet, each of `width` numbers.
+    pub fn with_width(width: usize) -> Self {
+        Rows {
+            width,
+            ..Rows::default()
+        }
+    }
+
+    /// Numbers per row (set by the first row pushed).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Appends a row.
+    ///
+    /// # Panics
+    ///
+    /// When `row` is not as long as the rows before it.
+    pub fn push(&mut self, row: &[f64]) {
+        if self.len == 0 {
+            self.width = row.len();
+        }
+        assert_eq!(row.len(), self.width, "a row of {} numbers", self.width);
+        self.data.extend_from_slice(row);
+        self.len += 1;
+    }
+
+    /// Appends a row written by `fill` into a slice of [`Rows::width`] numbers (zeros
+    /// on entry).
+    pub fn push_with(&mut self, fill: impl FnOnce(&mut [f64])) {
+        let start = self.data.len();
+        self.data.resize(start + self.width, 0.0);
+        fill(&mut self.data[start..]);
+        self.len += 1;
+    }
+
+    /// Row `k`, if there is one.
+    pub fn get(&self, k: usize) -> Option<&[f64]> {
+        (k < self.len).then(|| &self.data[k * self.width..(k + 1) * self.width])
+    }
+
+    /// The last row.
+    pub fn last(&self) -> Option<&[f64]> {
+        self.len.checked_sub(1).and_then(|k| self.get(k))
+    }
+
+    /// The rows in order.
+    pub fn iter(&self) -> RowsIter<'_> {
+        RowsIter {
+            rows: self,
+            front: 0,
+            back: self.len,
+        }
+    }
+
+    /// Every number, row after row.
+    pub fn as_flat(&self) -> &[f64] {
+        &self.data
+    }
+}
+
+impl std::ops::Index<usize> for Rows {
+    type Output = [f64];
+    fn index(&self, k: usize) -> &[f64] {
+        self.get(k)
+            .unwrap_or_else(|| panic!("row {k} of {} rows", self.len))
+    }
+}
+
+impl<'a> IntoIterator for &'a Rows {
+    type Item = &'a [f64];
+    type IntoIter = RowsIter<'a>;
+    fn into_iter(self) -> RowsIter<'a> {
+        self.iter()
+    }
+}
+
+/// The rows of a [`Rows`], in order.
+#[derive(Debug, Clone)]
+pub struct RowsIter<'a> {
+    rows: &'a Rows,
+    front: usize,
+    back: usize,
+}
+
+impl<'a> Iterator for RowsIter<'a> {
+    type Item = &'a [f64];
+    fn next(&mut self) -> Option<&'a [f64]> {
+        if self.front >= self.back {
+            return None;
+        }
+        self.front += 1;
+        self.rows.get(self.front - 1)
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.back - self.front;
+        (n, Some(n))
+    }
+}
+
+impl DoubleEndedIterator for RowsIter<'_> {
+    fn next_back(&mut self) -> Option<Self::Item> {
+        if self.front >= self.back {
+            return None;
+        }
+        self.back -= 1;
+        self.rows.get(self.back)
+    }
+}
+
+impl ExactSizeIterator for RowsIter<'_> {}
 
 /// The layout of recorded rows: `x` and `z` of the recorded agents, the internal
 /// variables (one per layer, or one per recorded agent), then the extra states.

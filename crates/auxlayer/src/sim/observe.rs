@@ -5,7 +5,7 @@
 //! plot, a network bridge, a Python callback).
 
 use super::stepper::Simulator;
-use super::{Columns, Event, Observed, SenderStats, Trajectory};
+use super::{Columns, Event, Observed, Rows, SenderStats, Trajectory};
 use crate::linalg::norm2;
 use crate::scenario::Scenario;
 use crate::trigger::Layer;
@@ -50,14 +50,16 @@ impl Recorder {
             super::Method::Euler { dt } => ((sc.solver.record_dt / dt).round() as u64).max(1),
             super::Method::Adaptive { .. } => 1,
         };
+        let columns = Columns {
+            internal: if l.internal == 1 { 1 } else { agents.len() },
+            agents,
+            extra: l.extra,
+            all,
+        };
         Recorder {
             traj: Trajectory {
-                columns: Columns {
-                    internal: if l.internal == 1 { 1 } else { agents.len() },
-                    agents,
-                    extra: l.extra,
-                    all,
-                },
+                y: Rows::with_width(columns.extra_start() + columns.extra),
+                columns,
                 ..Trajectory::default()
             },
             record_dt: sc.solver.record_dt,
@@ -84,33 +86,43 @@ impl Recorder {
             return;
         }
         self.bytes += row_bytes;
-        let mut full = std::mem::take(&mut self.full);
-        sim.state_at(t, &mut full);
         let l = sim.layout();
         let c = &self.traj.columns;
-        let row = if c.all {
-            full.clone()
+        let attack = &sim.system().attack;
+        if c.all {
+            // The row is the whole state: written in place.
+            self.traj.y.push_with(|row| sim.state_at(t, row));
+            let row = self.traj.y.last().expect("a row was just pushed");
+            attack.apply(t, &row[l.x()], &mut self.dbuf);
         } else {
-            let mut row = Vec::with_capacity(c.extra_start() + c.extra);
-            row.extend(c.agents.iter().map(|&i| full[i]));
-            row.extend(c.agents.iter().map(|&i| full[l.n + i]));
-            if l.internal == 1 {
-                row.push(full[l.eta().start]);
-                row.push(full[l.nu().start]);
-            } else {
-                row.extend(c.agents.iter().map(|&i| full[l.eta().start + i]));
-                row.extend(c.agents.iter().map(|&i| full[l.nu().start + i]));
-            }
-            row.extend_from_slice(&full[l.extra()]);
-            row
-        };
-        sim.system().attack.apply(t, &full[l.x()], &mut self.dbuf);
+            let full = &mut self.full;
+            sim.state_at(t, full);
+            self.traj.y.push_with(|row| {
+                let (xz, rest) = row.split_at_mut(2 * c.n());
+                let (xs, zs) = xz.split_at_mut(c.n());
+                for ((x, z), &i) in xs.iter_mut().zip(zs.iter_mut()).zip(&c.agents) {
+                    *x = full[i];
+                    *z = full[l.n + i];
+                }
+                let (internal, extra) = rest.split_at_mut(2 * c.internal);
+                if l.internal == 1 {
+                    internal[0] = full[l.eta().start];
+                    internal[1] = full[l.nu().start];
+                } else {
+                    let (eta, nu) = internal.split_at_mut(c.internal);
+                    for ((e, v), &i) in eta.iter_mut().zip(nu.iter_mut()).zip(&c.agents) {
+                        *e = full[l.eta().start + i];
+                        *v = full[l.nu().start + i];
+                    }
+                }
+                extra.copy_from_slice(&full[l.extra()]);
+            });
+            attack.apply(t, &full[l.x()], &mut self.dbuf);
+        }
         let dn = norm2(&self.dbuf).sqrt();
         self.max_d_norm = self.max_d_norm.max(dn);
         self.traj.t.push(t);
-        self.traj.y.push(row);
         self.traj.d_norm.push(dn);
-        self.full = full;
     }
 
     fn record_time(&self, k: usize) -> f64 {
