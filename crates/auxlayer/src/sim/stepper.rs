@@ -1381,91 +1381,101 @@ impl Simulator<'_> {
             }
             out
         };
-        let arr = |v: &[f64]| -> [f64; N] { v[..N].try_into().expect("N entries") };
-        let transpose = |m: [[f64; N]; N]| -> [[f64; N]; N] {
-            let mut t = [[0.0; N]; N];
-            for (i, row) in m.iter().enumerate() {
-                for (j, v) in row.iter().enumerate() {
-                    t[j][i] = *v;
+        // Agent i's physical and auxiliary numbers side by side, `[x_i, z_i]`: the two
+        // layers' formulas are the same, so each operation below works on both lanes of
+        // a pair at once (one vector instruction) and each lane computes exactly what
+        // the general step computes for its layer, in the same order.
+        let pairs = |a: &[f64], b: &[f64]| -> [[f64; 2]; N] {
+            let mut out = [[0.0; 2]; N];
+            for (i, p) in out.iter_mut().enumerate() {
+                *p = [a[i], b[i]];
+            }
+            out
+        };
+        // `m[j][i] = [F_ij, H_ij]`: column j of both matrices, row by row.
+        let (fm, hm) = (mat(self.sys.folded()), mat(&self.sys.law.h));
+        let mut m = [[[0.0; 2]; N]; N];
+        for (j, col) in m.iter_mut().enumerate() {
+            for (i, p) in col.iter_mut().enumerate() {
+                *p = [fm[i][j], hm[i][j]];
+            }
+        }
+        let (f, h) = self.sys.affine_inputs(&self.held);
+        let mut inputs = pairs(&f, &h);
+        let mut sent = pairs(&self.held.sent_x, &self.held.sent_z);
+        let l = self.layout;
+        let mut w = pairs(&self.y[l.x()], &self.y[l.z()]);
+        let mut q = [self.y[l.eta().start], self.y[l.nu().start]];
+        let write = |y: &mut [f64], w: &[[f64; 2]; N], q: [f64; 2]| {
+            for (i, p) in w.iter().enumerate() {
+                y[i] = p[0];
+                y[N + i] = p[1];
+            }
+            y[2 * N] = q[0];
+            y[2 * N + 1] = q[1];
+        };
+        // `sum_i (w_i - s_i)^2` per lane, in index order: `[||e_x||^2, ||e_z||^2]`.
+        let errors = |w: &[[f64; 2]; N], s: &[[f64; 2]; N]| -> [f64; 2] {
+            let mut e2 = [0.0; 2];
+            for i in 0..N {
+                for k in 0..2 {
+                    e2[k] += (w[i][k] - s[i][k]) * (w[i][k] - s[i][k]);
                 }
             }
-            t
-        };
-        let fmt = transpose(mat(self.sys.folded()));
-        let hmt = transpose(mat(&self.sys.law.h));
-        let (f, h) = self.sys.affine_inputs(&self.held);
-        let (mut fv, mut hv) = (arr(&f), arr(&h));
-        let (mut sx, mut sz) = (arr(&self.held.sent_x), arr(&self.held.sent_z));
-        let l = self.layout;
-        let mut x = arr(&self.y[l.x()]);
-        let mut z = arr(&self.y[l.z()]);
-        let (mut eta, mut nu) = (self.y[l.eta().start], self.y[l.nu().start]);
-        let write = |y: &mut [f64], x: &[f64; N], z: &[f64; N], eta: f64, nu: f64| {
-            y[..N].copy_from_slice(x);
-            y[N..2 * N].copy_from_slice(z);
-            y[2 * N] = eta;
-            y[2 * N + 1] = nu;
+            e2
         };
         let progress_every = (steps / 200).max(1);
         let (mut mx2, mut mz2) = (self.max_d2[0], self.max_d2[1]);
         let mut min_int = self.observed.min_internal;
         let (mut to_record, mut to_progress) = (record_every, progress_every);
-        let mut carried: Option<(f64, f64)> = None;
+        let mut carried: Option<[f64; 2]> = None;
         // A bound on `||y||` (see the divergence guard below); infinite: not yet taken.
         let mut bound = f64::INFINITY;
         let limit_margin = self.sc.solver.divergence_limit * (1.0 - 1e-6);
+        // The step's start time `s dt`, the previous step's end, and `s + 1` as a float
+        // (exact below 2^53): no conversion from an integer per step.
+        let (mut t, mut s_next) = (0.0 * dt, 1.0_f64);
         for s in 0..steps {
             // The same guards as the general step: max_steps, Ctrl-C, max_wall_s.
             if !self.within_limits() {
                 break;
             }
-            let t = s as f64 * dt;
             let last = s + 1 == steps;
-            let t_next = if last {
-                self.t_end
-            } else {
-                (s + 1) as f64 * dt
-            };
+            let t_next = if last { self.t_end } else { s_next * dt };
+            s_next += 1.0;
             let hh = t_next - t;
             // The products column by column: every row's sum still runs over j in
-            // ascending order (the same numbers), but the rows are the lanes of vector
-            // operations.
-            let (mut a, mut b) = ([0.0; N], [0.0; N]);
+            // ascending order (the same numbers), with the rows of both matrices as the
+            // lanes of vector operations.
+            let mut d = [[0.0; 2]; N];
             for j in 0..N {
-                let (xj, zj) = (x[j], z[j]);
+                let wj = w[j];
                 for i in 0..N {
-                    a[i] += fmt[j][i] * xj;
-                    b[i] += hmt[j][i] * zj;
+                    for k in 0..2 {
+                        d[i][k] += m[j][i][k] * wj[k];
+                    }
                 }
             }
-            let (mut dx, mut dz) = ([0.0; N], [0.0; N]);
             for i in 0..N {
-                dx[i] = fv[i] + a[i];
-                dz[i] = hv[i] + b[i];
+                for k in 0..2 {
+                    d[i][k] += inputs[i][k];
+                }
             }
             // The sampling errors of this state: those of the last step's conditions
             // when nothing was sent since (the same sums of the same numbers).
-            let (ex2, ez2) = match carried.take() {
-                Some(e) => e,
-                None => {
-                    let (mut ex2, mut ez2) = (0.0, 0.0);
-                    for i in 0..N {
-                        ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
-                        ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
-                    }
-                    (ex2, ez2)
-                }
-            };
-            let [deta, dnu] = rule.internal_rates(ex2, ez2, eta, nu);
-            let (mut dx2, mut dz2) = (0.0, 0.0);
+            let e2 = carried.take().unwrap_or_else(|| errors(&w, &sent));
+            let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
+            let mut d2 = [0.0; 2];
             for i in 0..N {
-                dx2 += dx[i] * dx[i];
-                dz2 += dz[i] * dz[i];
-                x[i] += hh * dx[i];
-                z[i] += hh * dz[i];
+                for k in 0..2 {
+                    d2[k] += d[i][k] * d[i][k];
+                    w[i][k] += hh * d[i][k];
+                }
             }
-            eta += hh * deta;
-            nu += hh * dnu;
+            let [dx2, dz2] = d2;
+            q[0] += hh * deta;
+            q[1] += hh * dnu;
+            let [eta, nu] = q;
             // The divergence guard `||y||^2 <= limit^2`, with the sum of squares taken
             // only when a bound on `||y||` could exceed the limit: the step moves `y` by
             // `hh ||y'||`, so `||y_new|| <= ||y|| + hh ||y'||`. The bound keeps a margin
@@ -1477,8 +1487,8 @@ impl Simulator<'_> {
                 0.0
             } else {
                 let mut y2 = 0.0;
-                for i in 0..N {
-                    y2 += x[i] * x[i] + z[i] * z[i];
+                for p in &w {
+                    y2 += p[0] * p[0] + p[1] * p[1];
                 }
                 y2 += eta * eta + nu * nu;
                 bound = y2.sqrt();
@@ -1496,6 +1506,7 @@ impl Simulator<'_> {
             self.stats.rhs_evals += 1;
             self.step_index = s + 1;
             self.t = t_next;
+            t = t_next;
             if y2 <= limit2 {
                 if eta < min_int {
                     min_int = eta;
@@ -1505,7 +1516,7 @@ impl Simulator<'_> {
                 }
             } else {
                 let mut y = std::mem::take(&mut self.y);
-                write(&mut y, &x, &z, eta, nu);
+                write(&mut y, &w, q);
                 let ok = self.healthy(t_next, &y);
                 self.y = y;
                 if !ok {
@@ -1514,26 +1525,22 @@ impl Simulator<'_> {
             }
             let mut ok = true;
             if !last {
-                let (mut ex2, mut ez2) = (0.0, 0.0);
-                for i in 0..N {
-                    ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
-                    ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
-                }
+                let e2 = errors(&w, &sent);
                 let c = rule.evaluate(&crate::trigger::Measures {
                     t: t_next,
-                    ex2,
-                    ez2,
+                    ex2: e2[0],
+                    ez2: e2[1],
                     eta,
                     nu,
                     last: self.held.last,
                     ..Default::default()
                 });
-                carried = Some((ex2, ez2));
+                carried = Some(e2);
                 if c[0].fires() || c[1].fires() {
                     carried = None;
                     self.step_events.clear();
                     let mut y = std::mem::take(&mut self.y);
-                    write(&mut y, &x, &z, eta, nu);
+                    write(&mut y, &w, q);
                     for layer in Layer::BOTH {
                         if ok && c[layer.index()].fires() {
                             ok = self.transmit(layer, None, t_next, &y, Some(dt));
@@ -1546,17 +1553,15 @@ impl Simulator<'_> {
                         user.event(e);
                     }
                     let (f, h) = self.sys.affine_inputs(&self.held);
-                    fv = arr(&f);
-                    hv = arr(&h);
-                    sx = arr(&self.held.sent_x);
-                    sz = arr(&self.held.sent_z);
+                    inputs = pairs(&f, &h);
+                    sent = pairs(&self.held.sent_x, &self.held.sent_z);
                 }
             }
             to_record -= 1;
             if to_record == 0 || last || !ok {
                 to_record = record_every;
                 let mut y = std::mem::take(&mut self.y);
-                write(&mut y, &x, &z, eta, nu);
+                write(&mut y, &w, q);
                 self.y = y;
                 rec.step(self);
             }
@@ -1570,7 +1575,7 @@ impl Simulator<'_> {
             }
         }
         let mut y = std::mem::take(&mut self.y);
-        write(&mut y, &x, &z, eta, nu);
+        write(&mut y, &w, q);
         self.y = y;
         self.max_d2 = [mx2, mz2];
         self.observed.min_internal = min_int;
