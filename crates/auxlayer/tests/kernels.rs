@@ -72,3 +72,68 @@ fn fixed_size_euler_loop_diverges_where_the_general_step_does() {
         assert_eq!(fast.events, general.events, "d = {d}");
     }
 }
+
+/// Progress times and events as an observer sees them.
+#[derive(Default)]
+struct Seen {
+    progress: Vec<f64>,
+    events: Vec<f64>,
+}
+
+impl auxlayer::sim::Observer for Seen {
+    fn progress(&mut self, t: f64) {
+        self.progress.push(t);
+    }
+    fn event(&mut self, e: &auxlayer::sim::Event) {
+        self.events.push(e.t);
+    }
+}
+
+/// The fixed-size loop runs most steps in an inner loop between the steps at which a row
+/// is recorded, progress is reported or a guard can act: it stops at `max_steps` and
+/// records where the general step does, and reports progress on its own grid of steps,
+/// whatever falls on which step.
+#[test]
+fn fixed_size_euler_loop_records_reports_and_stops_where_the_general_step_does() {
+    let cases = [
+        ("30000", "0.01"),
+        ("1", "0.01"),
+        ("1023", "0.01"),
+        ("1024", "0.0037"),
+        ("1025", "1e-4"),
+        ("2049", "2e-4"),
+        ("29999", "0.05"),
+    ];
+    for (max_steps, record_dt) in cases {
+        let base = [
+            "solver.method=\"euler\"".to_string(),
+            "solver.dt=1e-4".to_string(),
+            "t_end=3.0".to_string(),
+            format!("solver.max_steps={max_steps}"),
+            format!("solver.record_dt={record_dt}"),
+        ];
+        let base: Vec<&str> = base.iter().map(String::as_str).collect();
+        let mut general_o = base.clone();
+        general_o.push("solver.kernel=\"general\"");
+        let (mut seen_fast, mut seen_general) = (Seen::default(), Seen::default());
+        let fast = auxlayer::simulate_with(&paper(&base), &mut seen_fast);
+        let general = auxlayer::simulate_with(&paper(&general_o), &mut seen_general);
+        let case = format!("max_steps = {max_steps}, record_dt = {record_dt}");
+        assert_eq!(fast.termination, general.termination, "{case}");
+        assert_eq!(fast.stats.steps, general.stats.steps, "{case}");
+        assert_eq!(fast.t_final, general.t_final, "{case}");
+        assert_eq!(fast.y_final, general.y_final, "{case}");
+        assert_eq!(fast.events, general.events, "{case}");
+        assert_eq!(fast.trajectory.t, general.trajectory.t, "{case}");
+        assert_eq!(fast.trajectory.y, general.trajectory.y, "{case}");
+        assert_eq!(seen_fast.events, seen_general.events, "{case}");
+        // The fixed-size loop reports progress every (steps / 200) = 150 steps.
+        assert_eq!(seen_fast.progress.len(), fast.stats.steps / 150, "{case}");
+        for (k, t) in seen_fast.progress.iter().enumerate() {
+            assert!(
+                (t - (k + 1) as f64 * 150.0 * 1e-4).abs() < 1e-9,
+                "{case}: {t}"
+            );
+        }
+    }
+}

@@ -1435,10 +1435,109 @@ impl Simulator<'_> {
         // The step's start time `s dt`, the previous step's end, and `s + 1` as a float
         // (exact below 2^53): no conversion from an integer per step.
         let (mut t, mut s_next) = (0.0 * dt, 1.0_f64);
-        for s in 0..steps {
+        let mut s = 0;
+        while s < steps {
             // The same guards as the general step: max_steps, Ctrl-C, max_wall_s.
             if !self.within_limits() {
                 break;
+            }
+            // Plain steps first: steps that are not the last, at which no row is recorded
+            // and no progress reported, and at whose start (after this one) the guards
+            // cannot stop the run (`within_limits` acts only at multiples of 1024 steps
+            // and at `max_steps`). Each is computed as below; it is kept when its
+            // conditions do not fire and its state needs no divergence check, otherwise
+            // it is dropped and taken again by the full step after the loop (the same
+            // numbers). The loop calls nothing, so the state stays in registers.
+            let done = self.stats.steps as u64;
+            let guard = (done / 1024 + 1) * 1024;
+            let guard = guard.min(self.sc.solver.max_steps.max(done + 1));
+            let plain = (guard - done)
+                .min(steps - 1 - s)
+                .min(to_record - 1)
+                .min(to_progress - 1);
+            let mut kept = 0;
+            while kept < plain {
+                let t_next = s_next * dt;
+                let hh = t_next - t;
+                let mut d = [[0.0; 2]; N];
+                for j in 0..N {
+                    let wj = w[j];
+                    for i in 0..N {
+                        for k in 0..2 {
+                            d[i][k] += m[j][i][k] * wj[k];
+                        }
+                    }
+                }
+                for i in 0..N {
+                    for k in 0..2 {
+                        d[i][k] += inputs[i][k];
+                    }
+                }
+                let e2 = carried.unwrap_or_else(|| errors(&w, &sent));
+                let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
+                let (mut wn, mut d2) = (w, [0.0; 2]);
+                for i in 0..N {
+                    for k in 0..2 {
+                        d2[k] += d[i][k] * d[i][k];
+                        wn[i][k] += hh * d[i][k];
+                    }
+                }
+                let [dx2, dz2] = d2;
+                let qn = [q[0] + hh * deta, q[1] + hh * dnu];
+                let [eta, nu] = qn;
+                let mut bn = bound + hh * (dx2 + dz2 + deta * deta + dnu * dnu).sqrt();
+                if bn > limit_margin {
+                    let mut y2 = 0.0;
+                    for p in &wn {
+                        y2 += p[0] * p[0] + p[1] * p[1];
+                    }
+                    y2 += eta * eta + nu * nu;
+                    if !(y2 <= limit2) {
+                        break;
+                    }
+                    bn = y2.sqrt();
+                }
+                let e2n = errors(&wn, &sent);
+                let c = rule.evaluate(&crate::trigger::Measures {
+                    t: t_next,
+                    ex2: e2n[0],
+                    ez2: e2n[1],
+                    eta,
+                    nu,
+                    last: self.held.last,
+                    ..Default::default()
+                });
+                if c[0].fires() || c[1].fires() {
+                    break;
+                }
+                // Kept: what the full step does for a step without transmissions.
+                if dx2 > mx2 {
+                    mx2 = dx2;
+                }
+                if dz2 > mz2 {
+                    mz2 = dz2;
+                }
+                if eta < min_int {
+                    min_int = eta;
+                }
+                if nu < min_int {
+                    min_int = nu;
+                }
+                (w, q, bound, carried, t) = (wn, qn, bn, Some(e2n), t_next);
+                s_next += 1.0;
+                kept += 1;
+            }
+            if kept > 0 {
+                s += kept;
+                self.stats.steps += kept as usize;
+                self.stats.rhs_evals += kept as usize;
+                self.step_index = s;
+                self.t = t;
+                to_record -= kept;
+                to_progress -= kept;
+                if kept == plain {
+                    continue;
+                }
             }
             let last = s + 1 == steps;
             let t_next = if last { self.t_end } else { s_next * dt };
@@ -1573,6 +1672,7 @@ impl Simulator<'_> {
                 to_progress = progress_every;
                 user.progress(t_next);
             }
+            s += 1;
         }
         let mut y = std::mem::take(&mut self.y);
         write(&mut y, &w, q);
