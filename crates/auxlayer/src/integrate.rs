@@ -395,14 +395,23 @@ fn search(c: &[f64; DEGREE + 1], lo: f64, hi: f64, depth: u32, hint: Option<f64>
 }
 
 /// Value and derivative of a Bernstein polynomial at `s` (one de Casteljau pass).
+///
+/// Each level is computed from a copy of the one before, over all `DEGREE` entries: its
+/// entries do not depend on each other, so a level runs as a few vector operations. The
+/// entries a level needs (`0..=DEGREE - r`) are the same numbers as in the triangle
+/// computed in place; those past it are convex combinations of the coefficients (finite,
+/// never read for the result).
+#[inline]
 fn value_and_slope(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64) {
+    let t = 1.0 - s;
     let mut w = *c;
-    for r in 1..DEGREE {
-        for i in 0..=DEGREE - r {
-            w[i] = (1.0 - s) * w[i] + s * w[i + 1];
+    for _ in 1..DEGREE {
+        let prev = w;
+        for i in 0..DEGREE {
+            w[i] = t * prev[i] + s * prev[i + 1];
         }
     }
-    ((1.0 - s) * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]))
+    (t * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]))
 }
 
 /// Root of a Bernstein polynomial on [0, 1] with `f(0) < 0 <= f(1)` by Newton's method
