@@ -100,8 +100,20 @@ impl Dopri5 {
         atol: f64,
     ) -> f64 {
         let n = self.dim;
+        // Every slice cut to `n` up front, so that the loops below run without bounds
+        // checks (and are vectorised); each component's arithmetic is unchanged.
+        let y = &y[..n];
         let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
-        let yt = &mut self.ytmp;
+        let (k1, k2, k3, k4, k5, k6, k7) = (
+            &mut k1[..n],
+            &mut k2[..n],
+            &mut k3[..n],
+            &mut k4[..n],
+            &mut k5[..n],
+            &mut k6[..n],
+            &mut k7[..n],
+        );
+        let yt = &mut self.ytmp[..n];
         for i in 0..n {
             yt[i] = y[i] + h * A21 * k1[i];
         }
@@ -123,17 +135,18 @@ impl Dopri5 {
                 y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         f(t + h, yt, k6);
-        let yn = &mut self.ynew;
+        let yn = &mut self.ynew[..n];
         for i in 0..n {
             yn[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         f(t + h, yn, k7);
         let mut err = 0.0;
+        let errs = &mut self.err[..n];
         for i in 0..n {
             let e =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            self.err[i] = e;
+            errs[i] = e;
             let sc = atol + rtol * y[i].abs().max(yn[i].abs());
             err += (e / sc) * (e / sc);
         }
@@ -142,11 +155,14 @@ impl Dopri5 {
 
     /// Prepares the dense output of the step just attempted (call after accepting it).
     pub fn accept(&mut self, t: f64, y: &[f64], h: f64) {
+        let n = self.dim;
         let [k1, _k2, k3, k4, k5, k6, k7] = &self.k;
-        for i in 0..self.dim {
-            let ydiff = self.ynew[i] - y[i];
+        let (k1, k3, k4, k5, k6, k7) = (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
+        let (y, ynew, rcont) = (&y[..n], &self.ynew[..n], &mut self.rcont[..n]);
+        for i in 0..n {
+            let ydiff = ynew[i] - y[i];
             let bspl = h * k1[i] - ydiff;
-            self.rcont[i] = [
+            rcont[i] = [
                 y[i],
                 ydiff,
                 bspl,
@@ -287,7 +303,14 @@ impl RootIsolator {
         if samples[0] >= 0.0 {
             return Some(0.0);
         }
-        let b = self.bernstein(samples);
+        Self::lower_bound_of(&self.bernstein(samples))
+    }
+
+    /// [`Self::root_lower_bound`] from the Bernstein coefficients ([`Self::bernstein`]).
+    pub fn lower_bound_of(b: &[f64; DEGREE + 1]) -> Option<f64> {
+        if b[0] >= 0.0 {
+            return Some(0.0);
+        }
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
@@ -303,7 +326,16 @@ impl RootIsolator {
         if samples[0] >= 0.0 {
             return Some(0.0);
         }
-        let b = self.bernstein(samples);
+        self.first_root_of(samples, &self.bernstein(samples))
+    }
+
+    /// [`Self::first_root`] with the samples' Bernstein coefficients `b` already taken
+    /// ([`Self::bernstein`]), so that a caller who screened by [`Self::lower_bound_of`]
+    /// does not convert twice.
+    pub fn first_root_of(&self, samples: &[f64; DEGREE + 1], b: &[f64; DEGREE + 1]) -> Option<f64> {
+        if samples[0] >= 0.0 {
+            return Some(0.0);
+        }
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
@@ -319,7 +351,7 @@ impl RootIsolator {
                 t1
             }
         });
-        search(&b, 0.0, 1.0, 0, hint)
+        search(b, 0.0, 1.0, 0, hint)
     }
 }
 
@@ -363,14 +395,23 @@ fn search(c: &[f64; DEGREE + 1], lo: f64, hi: f64, depth: u32, hint: Option<f64>
 }
 
 /// Value and derivative of a Bernstein polynomial at `s` (one de Casteljau pass).
+///
+/// Each level is computed from a copy of the one before, over all `DEGREE` entries: its
+/// entries do not depend on each other, so a level runs as a few vector operations. The
+/// entries a level needs (`0..=DEGREE - r`) are the same numbers as in the triangle
+/// computed in place; those past it are convex combinations of the coefficients (finite,
+/// never read for the result).
+#[inline]
 fn value_and_slope(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64) {
+    let t = 1.0 - s;
     let mut w = *c;
-    for r in 1..DEGREE {
-        for i in 0..=DEGREE - r {
-            w[i] = (1.0 - s) * w[i] + s * w[i + 1];
+    for _ in 1..DEGREE {
+        let prev = w;
+        for i in 0..DEGREE {
+            w[i] = t * prev[i] + s * prev[i + 1];
         }
     }
-    ((1.0 - s) * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]))
+    (t * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]))
 }
 
 /// Root of a Bernstein polynomial on [0, 1] with `f(0) < 0 <= f(1)` by Newton's method

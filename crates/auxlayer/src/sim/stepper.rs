@@ -72,14 +72,21 @@ pub struct Simulator<'a> {
     g_start_valid: bool,
     nodes_y: Vec<Vec<f64>>,
     samples: Vec<[f64; DEGREE + 1]>,
+    /// The samples' Bernstein coefficients (scratch).
+    bern: Vec<[f64; DEGREE + 1]>,
     roots: Vec<f64>,
     candidates: Vec<(f64, usize)>,
     /// Smallest interval between two sends of one sender in the last step.
     step_min_interval: f64,
     ybuf: Vec<f64>,
     y4: Vec<f64>,
-    /// The layer-wide conditions on the 4th-order solution of the current step.
+    /// The layer-wide conditions on the 4th-order solution of the current step (taken
+    /// once per accepted step by [`Simulator::conditions_4th_order`]).
     g4: Option<[Check; 2]>,
+    /// The layer-wide conditions at the step's earliest root, `(theta, checks)`, with
+    /// `ybuf` holding the dense output there (taken for the interpolation check and
+    /// reused for the event).
+    at_root: Option<(f64, [Check; 2])>,
     // Euler.
     dt: f64,
     step_index: u64,
@@ -154,12 +161,14 @@ impl<'a> Simulator<'a> {
             g_start_valid: false,
             nodes_y: Vec::new(),
             samples: vec![[0.0; DEGREE + 1]; channels],
+            bern: vec![[0.0; DEGREE + 1]; channels],
             roots: vec![f64::INFINITY; channels],
             candidates: Vec::with_capacity(channels),
             step_min_interval: f64::INFINITY,
             ybuf: vec![0.0; dim],
             y4: vec![0.0; dim],
             g4: None,
+            at_root: None,
             dt,
             step_index: 0,
             steps_total,
@@ -865,6 +874,7 @@ impl<'a> Simulator<'a> {
             }
             self.st.accept(self.t, &self.y, h_try);
             self.g4 = None;
+            self.at_root = None;
             if channels > 0 {
                 self.sample_conditions(rule, channels, h_try);
                 // Event accuracy: every condition's local error, and the interpolation
@@ -945,10 +955,13 @@ impl<'a> Simulator<'a> {
         // Only the earliest root matters (and those within the simultaneity tolerance of
         // it): screen every condition by a lower bound of its first root, and locate in
         // the order of the bounds until no other can come first.
+        // The Bernstein coefficients are taken once per condition, for the bound and the
+        // location.
         self.candidates.clear();
         for c in 0..channels {
             self.roots[c] = f64::INFINITY;
-            if let Some(lb) = self.iso.root_lower_bound(&self.samples[c]) {
+            self.bern[c] = self.iso.bernstein(&self.samples[c]);
+            if let Some(lb) = RootIsolator::lower_bound_of(&self.bern[c]) {
                 self.candidates.push((lb, c));
             }
         }
@@ -963,7 +976,7 @@ impl<'a> Simulator<'a> {
             if lb > best + tol {
                 break;
             }
-            if let Some(r) = self.iso.first_root(&self.samples[c]) {
+            if let Some(r) = self.iso.first_root_of(&self.samples[c], &self.bern[c]) {
                 self.roots[c] = r;
                 best = best.min(r);
             }
@@ -992,6 +1005,10 @@ impl<'a> Simulator<'a> {
             };
             rule.evaluate(&m)[layer]
         } else {
+            // Both layers' conditions come from one state: taken once per step.
+            if let Some(g4) = self.g4 {
+                return g4[channel];
+            }
             for (b, (yn, e)) in self
                 .y4
                 .iter_mut()
@@ -999,7 +1016,9 @@ impl<'a> Simulator<'a> {
             {
                 *b = yn - e;
             }
-            rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held))[channel]
+            let g4 = rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held));
+            self.g4 = Some(g4);
+            g4[channel]
         }
     }
 
@@ -1077,8 +1096,10 @@ impl<'a> Simulator<'a> {
             for k in 0..self.y4.len() {
                 self.y4[k] = hermite(&self.st, &self.y, k);
             }
+            let at_root = rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held));
+            self.at_root = Some((theta, at_root));
             (
-                rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held))[c],
+                at_root[c],
                 rule.evaluate(&self.sys.measures(rule, t_ev, &self.y4, &self.held))[c],
             )
         };
@@ -1142,8 +1163,16 @@ impl<'a> Simulator<'a> {
         t_ev: f64,
         h: f64,
     ) -> StepOutcome {
+        let theta_ev = theta_star.min(1.0);
+        // The interpolation check may have left the state and the conditions here.
+        let at_root = self
+            .at_root
+            .take()
+            .and_then(|(th, c)| (th == theta_ev).then_some(c));
         let mut yev = std::mem::take(&mut self.ybuf);
-        self.st.dense(theta_star.min(1.0), &mut yev);
+        if at_root.is_none() {
+            self.st.dense(theta_ev, &mut yev);
+        }
         let n = self.layout.n;
         let mut fire = std::mem::take(&mut self.fire);
         fire.clear();
@@ -1162,7 +1191,8 @@ impl<'a> Simulator<'a> {
                 }
             }
         } else {
-            let c = rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held));
+            let c = at_root
+                .unwrap_or_else(|| rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held)));
             let mut f = [false; 2];
             for k in 0..channels {
                 f[k] = close(self.roots[k]) || c[k].fires();
@@ -1390,91 +1420,200 @@ impl Simulator<'_> {
             }
             out
         };
-        let arr = |v: &[f64]| -> [f64; N] { v[..N].try_into().expect("N entries") };
-        let transpose = |m: [[f64; N]; N]| -> [[f64; N]; N] {
-            let mut t = [[0.0; N]; N];
-            for (i, row) in m.iter().enumerate() {
-                for (j, v) in row.iter().enumerate() {
-                    t[j][i] = *v;
+        // Agent i's physical and auxiliary numbers side by side, `[x_i, z_i]`: the two
+        // layers' formulas are the same, so each operation below works on both lanes of
+        // a pair at once (one vector instruction) and each lane computes exactly what
+        // the general step computes for its layer, in the same order.
+        let pairs = |a: &[f64], b: &[f64]| -> [[f64; 2]; N] {
+            let mut out = [[0.0; 2]; N];
+            for (i, p) in out.iter_mut().enumerate() {
+                *p = [a[i], b[i]];
+            }
+            out
+        };
+        // `m[j][i] = [F_ij, H_ij]`: column j of both matrices, row by row.
+        let (fm, hm) = (mat(self.sys.folded()), mat(&self.sys.law.h));
+        let mut m = [[[0.0; 2]; N]; N];
+        for (j, col) in m.iter_mut().enumerate() {
+            for (i, p) in col.iter_mut().enumerate() {
+                *p = [fm[i][j], hm[i][j]];
+            }
+        }
+        let (f, h) = self.sys.affine_inputs(&self.held);
+        let mut inputs = pairs(&f, &h);
+        let mut sent = pairs(&self.held.sent_x, &self.held.sent_z);
+        let l = self.layout;
+        let mut w = pairs(&self.y[l.x()], &self.y[l.z()]);
+        let mut q = [self.y[l.eta().start], self.y[l.nu().start]];
+        let write = |y: &mut [f64], w: &[[f64; 2]; N], q: [f64; 2]| {
+            for (i, p) in w.iter().enumerate() {
+                y[i] = p[0];
+                y[N + i] = p[1];
+            }
+            y[2 * N] = q[0];
+            y[2 * N + 1] = q[1];
+        };
+        // `sum_i (w_i - s_i)^2` per lane, in index order: `[||e_x||^2, ||e_z||^2]`.
+        let errors = |w: &[[f64; 2]; N], s: &[[f64; 2]; N]| -> [f64; 2] {
+            let mut e2 = [0.0; 2];
+            for i in 0..N {
+                for k in 0..2 {
+                    e2[k] += (w[i][k] - s[i][k]) * (w[i][k] - s[i][k]);
                 }
             }
-            t
-        };
-        let fmt = transpose(mat(self.sys.folded()));
-        let hmt = transpose(mat(&self.sys.law.h));
-        let (f, h) = self.sys.affine_inputs(&self.held);
-        let (mut fv, mut hv) = (arr(&f), arr(&h));
-        let (mut sx, mut sz) = (arr(&self.held.sent_x), arr(&self.held.sent_z));
-        let l = self.layout;
-        let mut x = arr(&self.y[l.x()]);
-        let mut z = arr(&self.y[l.z()]);
-        let (mut eta, mut nu) = (self.y[l.eta().start], self.y[l.nu().start]);
-        let write = |y: &mut [f64], x: &[f64; N], z: &[f64; N], eta: f64, nu: f64| {
-            y[..N].copy_from_slice(x);
-            y[N..2 * N].copy_from_slice(z);
-            y[2 * N] = eta;
-            y[2 * N + 1] = nu;
+            e2
         };
         let progress_every = (steps / 200).max(1);
         let (mut mx2, mut mz2) = (self.max_d2[0], self.max_d2[1]);
         let mut min_int = self.observed.min_internal;
         let (mut to_record, mut to_progress) = (record_every, progress_every);
-        let mut carried: Option<(f64, f64)> = None;
+        let mut carried: Option<[f64; 2]> = None;
         // A bound on `||y||` (see the divergence guard below); infinite: not yet taken.
         let mut bound = f64::INFINITY;
         let limit_margin = self.sc.solver.divergence_limit * (1.0 - 1e-6);
-        for s in 0..steps {
+        // The step's start time `s dt`, the previous step's end, and `s + 1` as a float
+        // (exact below 2^53): no conversion from an integer per step.
+        let (mut t, mut s_next) = (0.0 * dt, 1.0_f64);
+        let mut s = 0;
+        while s < steps {
             // The same guards as the general step: max_steps, Ctrl-C, max_wall_s.
             if !self.within_limits() {
                 break;
             }
-            let t = s as f64 * dt;
-            let last = s + 1 == steps;
-            let t_next = if last {
-                self.t_end
-            } else {
-                (s + 1) as f64 * dt
-            };
-            let hh = t_next - t;
-            // The products column by column: every row's sum still runs over j in
-            // ascending order (the same numbers), but the rows are the lanes of vector
-            // operations.
-            let (mut a, mut b) = ([0.0; N], [0.0; N]);
-            for j in 0..N {
-                let (xj, zj) = (x[j], z[j]);
+            // Plain steps first: steps that are not the last, at which no row is recorded
+            // and no progress reported, and at whose start (after this one) the guards
+            // cannot stop the run (`within_limits` acts only at multiples of 1024 steps
+            // and at `max_steps`). Each is computed as below; it is kept when its
+            // conditions do not fire and its state needs no divergence check, otherwise
+            // it is dropped and taken again by the full step after the loop (the same
+            // numbers). The loop calls nothing, so the state stays in registers.
+            let done = self.stats.steps as u64;
+            let guard = (done / 1024 + 1) * 1024;
+            let guard = guard.min(self.sc.solver.max_steps.max(done + 1));
+            let plain = (guard - done)
+                .min(steps - 1 - s)
+                .min(to_record - 1)
+                .min(to_progress - 1);
+            let mut kept = 0;
+            while kept < plain {
+                let t_next = s_next * dt;
+                let hh = t_next - t;
+                let mut d = [[0.0; 2]; N];
+                for j in 0..N {
+                    let wj = w[j];
+                    for i in 0..N {
+                        for k in 0..2 {
+                            d[i][k] += m[j][i][k] * wj[k];
+                        }
+                    }
+                }
                 for i in 0..N {
-                    a[i] += fmt[j][i] * xj;
-                    b[i] += hmt[j][i] * zj;
+                    for k in 0..2 {
+                        d[i][k] += inputs[i][k];
+                    }
+                }
+                let e2 = carried.unwrap_or_else(|| errors(&w, &sent));
+                let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
+                let (mut wn, mut d2) = (w, [0.0; 2]);
+                for i in 0..N {
+                    for k in 0..2 {
+                        d2[k] += d[i][k] * d[i][k];
+                        wn[i][k] += hh * d[i][k];
+                    }
+                }
+                let [dx2, dz2] = d2;
+                let qn = [q[0] + hh * deta, q[1] + hh * dnu];
+                let [eta, nu] = qn;
+                let mut bn = bound + hh * (dx2 + dz2 + deta * deta + dnu * dnu).sqrt();
+                if bn > limit_margin {
+                    let mut y2 = 0.0;
+                    for p in &wn {
+                        y2 += p[0] * p[0] + p[1] * p[1];
+                    }
+                    y2 += eta * eta + nu * nu;
+                    if !(y2 <= limit2) {
+                        break;
+                    }
+                    bn = y2.sqrt();
+                }
+                let e2n = errors(&wn, &sent);
+                let c = rule.evaluate(&crate::trigger::Measures {
+                    t: t_next,
+                    ex2: e2n[0],
+                    ez2: e2n[1],
+                    eta,
+                    nu,
+                    last: self.held.last,
+                    ..Default::default()
+                });
+                if c[0].fires() || c[1].fires() {
+                    break;
+                }
+                // Kept: what the full step does for a step without transmissions.
+                if dx2 > mx2 {
+                    mx2 = dx2;
+                }
+                if dz2 > mz2 {
+                    mz2 = dz2;
+                }
+                if eta < min_int {
+                    min_int = eta;
+                }
+                if nu < min_int {
+                    min_int = nu;
+                }
+                (w, q, bound, carried, t) = (wn, qn, bn, Some(e2n), t_next);
+                s_next += 1.0;
+                kept += 1;
+            }
+            if kept > 0 {
+                s += kept;
+                self.stats.steps += kept as usize;
+                self.stats.rhs_evals += kept as usize;
+                self.step_index = s;
+                self.t = t;
+                to_record -= kept;
+                to_progress -= kept;
+                if kept == plain {
+                    continue;
                 }
             }
-            let (mut dx, mut dz) = ([0.0; N], [0.0; N]);
+            let last = s + 1 == steps;
+            let t_next = if last { self.t_end } else { s_next * dt };
+            s_next += 1.0;
+            let hh = t_next - t;
+            // The products column by column: every row's sum still runs over j in
+            // ascending order (the same numbers), with the rows of both matrices as the
+            // lanes of vector operations.
+            let mut d = [[0.0; 2]; N];
+            for j in 0..N {
+                let wj = w[j];
+                for i in 0..N {
+                    for k in 0..2 {
+                        d[i][k] += m[j][i][k] * wj[k];
+                    }
+                }
+            }
             for i in 0..N {
-                dx[i] = fv[i] + a[i];
-                dz[i] = hv[i] + b[i];
+                for k in 0..2 {
+                    d[i][k] += inputs[i][k];
+                }
             }
             // The sampling errors of this state: those of the last step's conditions
             // when nothing was sent since (the same sums of the same numbers).
-            let (ex2, ez2) = match carried.take() {
-                Some(e) => e,
-                None => {
-                    let (mut ex2, mut ez2) = (0.0, 0.0);
-                    for i in 0..N {
-                        ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
-                        ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
-                    }
-                    (ex2, ez2)
-                }
-            };
-            let [deta, dnu] = rule.internal_rates(ex2, ez2, eta, nu);
-            let (mut dx2, mut dz2) = (0.0, 0.0);
+            let e2 = carried.take().unwrap_or_else(|| errors(&w, &sent));
+            let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
+            let mut d2 = [0.0; 2];
             for i in 0..N {
-                dx2 += dx[i] * dx[i];
-                dz2 += dz[i] * dz[i];
-                x[i] += hh * dx[i];
-                z[i] += hh * dz[i];
+                for k in 0..2 {
+                    d2[k] += d[i][k] * d[i][k];
+                    w[i][k] += hh * d[i][k];
+                }
             }
-            eta += hh * deta;
-            nu += hh * dnu;
+            let [dx2, dz2] = d2;
+            q[0] += hh * deta;
+            q[1] += hh * dnu;
+            let [eta, nu] = q;
             // The divergence guard `||y||^2 <= limit^2`, with the sum of squares taken
             // only when a bound on `||y||` could exceed the limit: the step moves `y` by
             // `hh ||y'||`, so `||y_new|| <= ||y|| + hh ||y'||`. The bound keeps a margin
@@ -1486,8 +1625,8 @@ impl Simulator<'_> {
                 0.0
             } else {
                 let mut y2 = 0.0;
-                for i in 0..N {
-                    y2 += x[i] * x[i] + z[i] * z[i];
+                for p in &w {
+                    y2 += p[0] * p[0] + p[1] * p[1];
                 }
                 y2 += eta * eta + nu * nu;
                 bound = y2.sqrt();
@@ -1505,6 +1644,7 @@ impl Simulator<'_> {
             self.stats.rhs_evals += 1;
             self.step_index = s + 1;
             self.t = t_next;
+            t = t_next;
             if y2 <= limit2 {
                 if eta < min_int {
                     min_int = eta;
@@ -1514,7 +1654,7 @@ impl Simulator<'_> {
                 }
             } else {
                 let mut y = std::mem::take(&mut self.y);
-                write(&mut y, &x, &z, eta, nu);
+                write(&mut y, &w, q);
                 let ok = self.healthy(t_next, &y);
                 self.y = y;
                 if !ok {
@@ -1523,26 +1663,22 @@ impl Simulator<'_> {
             }
             let mut ok = true;
             if !last {
-                let (mut ex2, mut ez2) = (0.0, 0.0);
-                for i in 0..N {
-                    ex2 += (x[i] - sx[i]) * (x[i] - sx[i]);
-                    ez2 += (z[i] - sz[i]) * (z[i] - sz[i]);
-                }
+                let e2 = errors(&w, &sent);
                 let c = rule.evaluate(&crate::trigger::Measures {
                     t: t_next,
-                    ex2,
-                    ez2,
+                    ex2: e2[0],
+                    ez2: e2[1],
                     eta,
                     nu,
                     last: self.held.last,
                     ..Default::default()
                 });
-                carried = Some((ex2, ez2));
+                carried = Some(e2);
                 if c[0].fires() || c[1].fires() {
                     carried = None;
                     self.step_events.clear();
                     let mut y = std::mem::take(&mut self.y);
-                    write(&mut y, &x, &z, eta, nu);
+                    write(&mut y, &w, q);
                     for layer in Layer::BOTH {
                         if ok && c[layer.index()].fires() {
                             ok = self.transmit(layer, None, t_next, &y, Some(dt));
@@ -1555,17 +1691,15 @@ impl Simulator<'_> {
                         user.event(e);
                     }
                     let (f, h) = self.sys.affine_inputs(&self.held);
-                    fv = arr(&f);
-                    hv = arr(&h);
-                    sx = arr(&self.held.sent_x);
-                    sz = arr(&self.held.sent_z);
+                    inputs = pairs(&f, &h);
+                    sent = pairs(&self.held.sent_x, &self.held.sent_z);
                 }
             }
             to_record -= 1;
             if to_record == 0 || last || !ok {
                 to_record = record_every;
                 let mut y = std::mem::take(&mut self.y);
-                write(&mut y, &x, &z, eta, nu);
+                write(&mut y, &w, q);
                 self.y = y;
                 rec.step(self);
             }
@@ -1577,9 +1711,10 @@ impl Simulator<'_> {
                 to_progress = progress_every;
                 user.progress(t_next);
             }
+            s += 1;
         }
         let mut y = std::mem::take(&mut self.y);
-        write(&mut y, &x, &z, eta, nu);
+        write(&mut y, &w, q);
         self.y = y;
         self.max_d2 = [mx2, mz2];
         self.observed.min_internal = min_int;
