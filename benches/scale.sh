@@ -60,15 +60,23 @@ print(json.dumps({
     "per_agent_second_us": 1e6 * s["stats"]["solve_s"] / (int(sys.argv[3]) * s["t_final"]) if s["t_final"] > 0 else None,
     "product_s": floor["product_s"], "nnz": floor["nnz"],
     "step_over_product": s["stats"]["solve_s"] / steps / floor["product_s"] if steps else None,
+    "pair_s": floor["pair_s"],
+    "step_over_pair": s["stats"]["solve_s"] / steps / floor["pair_s"] if steps else None,
 }))
 PY
 )"
         done
     done
 done
-echo "scipy.sparse peer, rgg N=1e4 ..." >&2
-peer=$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" benches/python/scipy_sparse_euler.py scenarios/bench/rgg-1e4.toml | grep '^{' | tail -n 1)
-record "{\"peer\": \"scipy.sparse\", \"graph\": \"rgg\", \"agents\": 10000, \"result\": $peer}"
+# The peer and our run alternately, three times each: this machine's speed drifts by
+# tens of percent from minute to minute, so compare neighbours in time.
+for rep in 1 2 3; do
+    echo "scipy.sparse peer and ours, rgg N=1e4, round $rep ..." >&2
+    peer=$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" benches/python/scipy_sparse_euler.py scenarios/bench/rgg-1e4.toml | grep '^{' | tail -n 1)
+    record "{\"peer\": \"scipy.sparse\", \"graph\": \"rgg\", \"agents\": 10000, \"round\": $rep, \"result\": $peer}"
+    ours=$("$bin" run scenarios/bench/rgg-1e4.toml --out "$tmp/run" --no-plots --json | python3 -c 'import json,sys; s=json.load(sys.stdin); print(json.dumps({"solve_s": s["stats"]["solve_s"], "events_physical": s["events"]["physical"]["count"], "events_auxiliary": s["events"]["auxiliary"]["count"]}))')
+    record "{\"ours\": \"auxlayer\", \"graph\": \"rgg\", \"agents\": 10000, \"round\": $rep, \"result\": $ours}"
+done
 echo "scipy.sparse peer, rgg N=1e4, numbered by cells ..." >&2
 peer=$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" benches/python/scipy_sparse_euler.py "$tmp/rgg-cells-1e4.toml" | grep '^{' | tail -n 1)
 record "{\"peer\": \"scipy.sparse\", \"graph\": \"rgg-cells\", \"agents\": 10000, \"result\": $peer}"
