@@ -23,20 +23,30 @@ if [ "${QUICK:-0}" = "1" ]; then
     echo "QUICK=1: the NumPy Euler baseline runs to t_end = 2 and its time is scaled by 10." >&2
 fi
 
-echo "Rust harness (cargo bench -p auxlayer --bench paper_timing)..." >&2
-# Cargo may print other lines on stdout; the harness's result is the last JSON line.
-rust_json="$(cd "$root" && cargo bench -p auxlayer --bench paper_timing -- --json \
-    | grep '^{' | tail -n 1 || true)"
-if [ -z "$rust_json" ]; then
-    echo "error: the Rust harness printed no JSON line" >&2
-    exit 1
-fi
+# The Rust harness runs three times, before SciPy, between and after NumPy, and the
+# median is compared: this machine's speed drifts by tens of percent within minutes.
+rust_run() {
+    echo "Rust harness (cargo bench -p auxlayer --bench paper_timing)..." >&2
+    # Cargo may print other lines on stdout; the harness's result is the last JSON line.
+    local line
+    line="$(cd "$root" && cargo bench -p auxlayer --bench paper_timing -- --json \
+        | grep '^{' | tail -n 1 || true)"
+    if [ -z "$line" ]; then
+        echo "error: the Rust harness printed no JSON line" >&2
+        exit 1
+    fi
+    echo "$line"
+}
+rust_1="$(rust_run)"
 
 echo "SciPy DOP853 baseline..." >&2
 scipy_json="$(pyrun "$py_dir/scipy_baseline.py")"
+rust_2="$(rust_run)"
 
 echo "NumPy forward Euler baseline..." >&2
 euler_json="$(pyrun "$py_dir/numpy_euler.py" --t-end "$euler_t_end")"
+rust_3="$(rust_run)"
 
-pyrun "$py_dir/report.py" --rust "$rust_json" --scipy "$scipy_json" \
-    --euler "$euler_json" --euler-t-end "$euler_t_end" --out "$root/benches/results.md"
+pyrun "$py_dir/report.py" --rust "$rust_1" --rust "$rust_2" --rust "$rust_3" \
+    --scipy "$scipy_json" --euler "$euler_json" --euler-t-end "$euler_t_end" \
+    --out "$root/benches/results.md"

@@ -5,6 +5,7 @@ with the NumPy one. Prints a Markdown table and writes it to --out.
 """
 
 import argparse
+import statistics
 import json
 
 from model import T_END
@@ -23,7 +24,9 @@ def row(cells):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rust", required=True, help="JSON line of the Rust harness")
+    parser.add_argument("--rust", required=True, action="append",
+                        help="JSON line of the Rust harness (repeat it: the median of the "
+                             "runs is compared)")
     parser.add_argument("--scipy", required=True, help="JSON line of scipy_baseline.py")
     parser.add_argument("--euler", required=True, help="JSON line of numpy_euler.py")
     parser.add_argument("--euler-t-end", type=float, default=T_END,
@@ -32,7 +35,13 @@ def main():
     parser.add_argument("--out", required=True, help="Markdown file to write")
     args = parser.parse_args()
 
-    rust = json.loads(args.rust)
+    runs = [json.loads(r) for r in args.rust]
+    for m in ("adaptive", "euler"):
+        counts = {(r[m]["physical_events"], r[m]["auxiliary_events"]) for r in runs}
+        if len(counts) != 1:
+            raise SystemExit(f"error: the Rust runs disagree on the {m} event counts: {counts}")
+    rust = {m: dict(runs[0][m], seconds=statistics.median(r[m]["seconds"] for r in runs))
+            for m in ("adaptive", "euler")}
     scipy = json.loads(args.scipy)
     euler = json.loads(args.euler)
     scale = T_END / args.euler_t_end
@@ -70,6 +79,13 @@ def main():
         "Euler: dt = 1e-5. Python times are the median of "
         f"{scipy['repeats']} (SciPy) and {euler['repeats']} (NumPy) runs.",
     ]
+    if len(runs) > 1:
+        notes.append(
+            f"Rust times are the median of {len(runs)} harness runs spread over the "
+            "measurement (before SciPy, between, after NumPy): adaptive "
+            + ", ".join(f"{r['adaptive']['seconds'] * 1e3:.2f}" for r in runs)
+            + " ms; Euler "
+            + ", ".join(f"{r['euler']['seconds'] * 1e3:.1f}" for r in runs) + " ms.")
     if scaled:
         notes.append(
             f"QUICK: numpy-euler ran to t_end = {args.euler_t_end:g} and its time is "
