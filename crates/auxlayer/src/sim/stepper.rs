@@ -1463,6 +1463,45 @@ impl Simulator<'_> {
             }
             e2
         };
+        // The derivative `[x_i', z_i']`, the products column by column: every row's sum
+        // still runs over j in ascending order (the same numbers), with the rows of both
+        // matrices as the lanes of vector operations.
+        let derivative = |w: &[[f64; 2]; N], inputs: &[[f64; 2]; N]| -> [[f64; 2]; N] {
+            let mut d = [[0.0; 2]; N];
+            for j in 0..N {
+                let wj = w[j];
+                for i in 0..N {
+                    for k in 0..2 {
+                        d[i][k] += m[j][i][k] * wj[k];
+                    }
+                }
+            }
+            for i in 0..N {
+                for k in 0..2 {
+                    d[i][k] += inputs[i][k];
+                }
+            }
+            d
+        };
+        // The Euler update of `w` by `hh d`, with `[||x'||^2, ||z'||^2]`.
+        let update = |w: &mut [[f64; 2]; N], d: &[[f64; 2]; N], hh: f64| -> [f64; 2] {
+            let mut d2 = [0.0; 2];
+            for i in 0..N {
+                for k in 0..2 {
+                    d2[k] += d[i][k] * d[i][k];
+                    w[i][k] += hh * d[i][k];
+                }
+            }
+            d2
+        };
+        // `||y||^2` of the state `w`, `(eta, nu)`.
+        let norm2 = |w: &[[f64; 2]; N], eta: f64, nu: f64| -> f64 {
+            let mut y2 = 0.0;
+            for p in w {
+                y2 += p[0] * p[0] + p[1] * p[1];
+            }
+            y2 + (eta * eta + nu * nu)
+        };
         let progress_every = (steps / 200).max(1);
         let (mut mx2, mut mz2) = (self.max_d2[0], self.max_d2[1]);
         let mut min_int = self.observed.min_internal;
@@ -1498,39 +1537,16 @@ impl Simulator<'_> {
             while kept < plain {
                 let t_next = s_next * dt;
                 let hh = t_next - t;
-                let mut d = [[0.0; 2]; N];
-                for j in 0..N {
-                    let wj = w[j];
-                    for i in 0..N {
-                        for k in 0..2 {
-                            d[i][k] += m[j][i][k] * wj[k];
-                        }
-                    }
-                }
-                for i in 0..N {
-                    for k in 0..2 {
-                        d[i][k] += inputs[i][k];
-                    }
-                }
+                let d = derivative(&w, &inputs);
                 let e2 = carried.unwrap_or_else(|| errors(&w, &sent));
                 let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
-                let (mut wn, mut d2) = (w, [0.0; 2]);
-                for i in 0..N {
-                    for k in 0..2 {
-                        d2[k] += d[i][k] * d[i][k];
-                        wn[i][k] += hh * d[i][k];
-                    }
-                }
-                let [dx2, dz2] = d2;
+                let mut wn = w;
+                let [dx2, dz2] = update(&mut wn, &d, hh);
                 let qn = [q[0] + hh * deta, q[1] + hh * dnu];
                 let [eta, nu] = qn;
                 let mut bn = bound + hh * (dx2 + dz2 + deta * deta + dnu * dnu).sqrt();
                 if bn > limit_margin {
-                    let mut y2 = 0.0;
-                    for p in &wn {
-                        y2 += p[0] * p[0] + p[1] * p[1];
-                    }
-                    y2 += eta * eta + nu * nu;
+                    let y2 = norm2(&wn, eta, nu);
                     if !(y2 <= limit2) {
                         break;
                     }
@@ -1582,35 +1598,12 @@ impl Simulator<'_> {
             let t_next = if last { self.t_end } else { s_next * dt };
             s_next += 1.0;
             let hh = t_next - t;
-            // The products column by column: every row's sum still runs over j in
-            // ascending order (the same numbers), with the rows of both matrices as the
-            // lanes of vector operations.
-            let mut d = [[0.0; 2]; N];
-            for j in 0..N {
-                let wj = w[j];
-                for i in 0..N {
-                    for k in 0..2 {
-                        d[i][k] += m[j][i][k] * wj[k];
-                    }
-                }
-            }
-            for i in 0..N {
-                for k in 0..2 {
-                    d[i][k] += inputs[i][k];
-                }
-            }
+            let d = derivative(&w, &inputs);
             // The sampling errors of this state: those of the last step's conditions
             // when nothing was sent since (the same sums of the same numbers).
             let e2 = carried.take().unwrap_or_else(|| errors(&w, &sent));
             let [deta, dnu] = rule.internal_rates(e2[0], e2[1], q[0], q[1]);
-            let mut d2 = [0.0; 2];
-            for i in 0..N {
-                for k in 0..2 {
-                    d2[k] += d[i][k] * d[i][k];
-                    w[i][k] += hh * d[i][k];
-                }
-            }
-            let [dx2, dz2] = d2;
+            let [dx2, dz2] = update(&mut w, &d, hh);
             q[0] += hh * deta;
             q[1] += hh * dnu;
             let [eta, nu] = q;
@@ -1624,11 +1617,7 @@ impl Simulator<'_> {
             let y2 = if bound <= limit_margin {
                 0.0
             } else {
-                let mut y2 = 0.0;
-                for p in &w {
-                    y2 += p[0] * p[0] + p[1] * p[1];
-                }
-                y2 += eta * eta + nu * nu;
+                let y2 = norm2(&w, eta, nu);
                 bound = y2.sqrt();
                 y2
             };
