@@ -27,7 +27,7 @@ pub struct Csr {
     row_start: Vec<usize>,
     col: Vec<u32>,
     val: Vec<f64>,
-    /// Row-major entries, for `n <= SMALL`.
+    /// Column-major entries, for `n <= SMALL` (see [`Csr::mul_add_sized`]).
     small: Option<Vec<f64>>,
     /// The diagonal, when every other entry is zero.
     diagonal: Option<Vec<f64>>,
@@ -606,7 +606,7 @@ impl Csr {
             let mut d = vec![0.0; n * n];
             for i in 0..n {
                 for (j, v) in m.row(i) {
-                    d[i * n + j] = v;
+                    d[j * n + i] = v;
                 }
             }
             m.small = Some(d);
@@ -706,13 +706,20 @@ impl Csr {
                 .expect("small matrices keep a dense copy");
             let x: &[f64; N] = x[..N].try_into().expect("length checked");
             let out: &mut [f64; N] = (&mut out[..N]).try_into().expect("length checked");
-            for i in 0..N {
-                let row: &[f64; N] = data[i * N..(i + 1) * N].try_into().expect("length checked");
-                let mut s = 0.0;
-                for j in 0..N {
-                    s += row[j] * x[j];
+            // Column by column, so that the rows' sums run side by side (vector lanes);
+            // each row is still summed from +0.0 over ascending columns, as a row-by-row
+            // dot product would (the zeros of the dense copy add nothing to a sum that
+            // started at +0.0, whatever its sign).
+            let data = &data[..N * N];
+            let mut s = [0.0; N];
+            for (j, &xj) in x.iter().enumerate() {
+                let col: &[f64; N] = data[j * N..(j + 1) * N].try_into().expect("length checked");
+                for i in 0..N {
+                    s[i] += col[i] * xj;
                 }
-                out[i] += scale * s;
+            }
+            for i in 0..N {
+                out[i] += scale * s[i];
             }
         } else {
             let n = self.n;

@@ -423,18 +423,22 @@ impl<'a> System<'a> {
         let (cx, cz) = if self.continuous {
             self.law.held_physical(z, &mut w.cx);
             self.law.held_auxiliary(x, &mut w.cz);
-            (&w.cx, &w.cz)
+            (&w.cx[..n], &w.cz[..n])
         } else {
-            (&held.cx, &held.cz)
+            (&held.cx[..n], &held.cz[..n])
         };
+        // Every vector cut to `n` here: for a size known at compile time the loops and
+        // copies below are then unrolled, without bounds checks or calls to `memcpy`.
+        let c_attack = &self.c_attack[..if self.affine_attack { n } else { 0 }];
         let mut u_in_dx = false;
         match &held.u_hold {
             Some(u) => w.u.copy_from_slice(u),
             None if self.affine_attack => {
-                for ((u, c), ca) in w.u.iter_mut().zip(cx).zip(&self.c_attack) {
+                let u = &mut w.u[..n];
+                for ((u, c), ca) in u.iter_mut().zip(cx).zip(c_attack) {
                     *u = c + ca;
                 }
-                self.a_folded.mul_add_sized::<N>(1.0, x, &mut w.u);
+                self.a_folded.mul_add_sized::<N>(1.0, x, u);
             }
             None if N == 0
                 && self.pair
@@ -471,7 +475,7 @@ impl<'a> System<'a> {
         }
         if u_in_dx {
         } else if self.single_integrator {
-            dx.copy_from_slice(&w.u);
+            dx.copy_from_slice(&w.u[..n]);
         } else {
             self.dynamics.apply(&w.u, x, extra, dx, dextra);
         }
@@ -516,6 +520,25 @@ impl<'a> System<'a> {
         y: &[f64],
         held: &Held,
     ) -> Measures {
+        self.measures_sized::<0, T>(trig, t, y, held)
+    }
+
+    /// [`System::measures`] for a size `N` known at compile time (`0`: any).
+    #[inline(always)]
+    pub fn measures_sized<const N: usize, T: EventRule + ?Sized>(
+        &self,
+        trig: &T,
+        t: f64,
+        y: &[f64],
+        held: &Held,
+    ) -> Measures {
+        let dist2 = |a: &[f64], b: &[f64]| {
+            if N == 0 {
+                dist2_small(a, b)
+            } else {
+                dist2_sized::<N>(a, b)
+            }
+        };
         let l = self.layout;
         let (x, z) = (&y[l.x()], &y[l.z()]);
         let (xt2, z2) = if trig.needs_levels() {
@@ -528,8 +551,8 @@ impl<'a> System<'a> {
         };
         Measures {
             t,
-            ex2: dist2_small(x, &held.sent_x),
-            ez2: dist2_small(z, &held.sent_z),
+            ex2: dist2(x, &held.sent_x),
+            ez2: dist2(z, &held.sent_z),
             xt2,
             z2,
             eta: y[l.eta().start],

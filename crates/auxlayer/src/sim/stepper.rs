@@ -369,7 +369,20 @@ impl<'a> Simulator<'a> {
                 _ => self.euler_step::<0, R>(rule),
             }
         } else {
-            self.adaptive_step(rule)
+            if self.layout.internal > 1 {
+                return self.adaptive_step::<0, R>(rule);
+            }
+            match self.layout.n {
+                1 => self.adaptive_step::<1, R>(rule),
+                2 => self.adaptive_step::<2, R>(rule),
+                3 => self.adaptive_step::<3, R>(rule),
+                4 => self.adaptive_step::<4, R>(rule),
+                5 => self.adaptive_step::<5, R>(rule),
+                6 => self.adaptive_step::<6, R>(rule),
+                7 => self.adaptive_step::<7, R>(rule),
+                8 => self.adaptive_step::<8, R>(rule),
+                _ => self.adaptive_step::<0, R>(rule),
+            }
         }
     }
 
@@ -810,7 +823,7 @@ impl<'a> Simulator<'a> {
 
     // ----- adaptive -------------------------------------------------------------------
 
-    fn adaptive_step<R: EventRule>(&mut self, rule: &R) -> StepOutcome {
+    fn adaptive_step<const N: usize, R: EventRule>(&mut self, rule: &R) -> StepOutcome {
         let channels = if self.continuous || self.check_at_ticks {
             0
         } else if self.per_agent {
@@ -843,7 +856,7 @@ impl<'a> Simulator<'a> {
             let (sys, held, t, y, work) = (&self.sys, &self.held, self.t, &self.y, &mut self.work);
             let err = self.st.attempt(
                 &mut |tt: f64, yy: &[f64], dy: &mut [f64]| {
-                    sys.rhs_for(rule, tt, yy, held, dy, work)
+                    sys.rhs_with::<N, R>(rule, tt, yy, held, dy, work)
                 },
                 t,
                 y,
@@ -876,12 +889,12 @@ impl<'a> Simulator<'a> {
             self.g4 = None;
             self.at_root = None;
             if channels > 0 {
-                self.sample_conditions(rule, channels, h_try);
+                self.sample_conditions::<N, R>(rule, channels, h_try);
                 // Event accuracy: every condition's local error, and the interpolation
                 // error at the step's first root, below event_rtol of its threshold.
                 let fac = match (
-                    self.event_accuracy(rule, channels),
-                    self.interpolation_accuracy(rule, channels, h_try),
+                    self.event_accuracy::<N, R>(rule, channels),
+                    self.interpolation_accuracy::<N, R>(rule, channels, h_try),
                 ) {
                     (Some(a), Some(b)) => Some(a.min(b)),
                     (a, b) => a.or(b),
@@ -898,7 +911,7 @@ impl<'a> Simulator<'a> {
             }
             self.stats.steps += 1;
             self.h = next_step(h_try, err);
-            return self.advance(
+            return self.advance::<N, R>(
                 rule,
                 channels,
                 h_try,
@@ -910,7 +923,7 @@ impl<'a> Simulator<'a> {
 
     /// Samples every condition at the isolation nodes of the accepted step and isolates
     /// each one's first root (`self.roots`, `INFINITY` when none).
-    fn sample_conditions<R: EventRule>(&mut self, rule: &R, channels: usize, h: f64) {
+    fn sample_conditions<const N: usize, R: EventRule>(&mut self, rule: &R, channels: usize, h: f64) {
         let n = self.layout.n;
         let nodes = *self.iso.nodes();
         for (j, &th) in nodes.iter().enumerate() {
@@ -937,7 +950,7 @@ impl<'a> Simulator<'a> {
                     self.samples[n + i][j] = c[1].g;
                 }
             } else {
-                let c = rule.evaluate(&self.sys.measures(rule, tt, yj, &self.held));
+                let c = rule.evaluate(&self.sys.measures_sized::<N, R>(rule, tt, yj, &self.held));
                 for (k, ck) in c.iter().enumerate().take(channels) {
                     self.samples[k][j] = ck.g;
                 }
@@ -985,7 +998,7 @@ impl<'a> Simulator<'a> {
 
     /// The conditions' values on the 4th-order solution at the step's end, and their
     /// thresholds: `(g4, threshold)` per channel.
-    fn conditions_4th_order<R: EventRule>(&mut self, rule: &R, channel: usize) -> Check {
+    fn conditions_4th_order<const N: usize, R: EventRule>(&mut self, rule: &R, channel: usize) -> Check {
         let t_new = self.st.t_old + self.st.h_old;
         let n = self.layout.n;
         if self.per_agent {
@@ -1016,7 +1029,7 @@ impl<'a> Simulator<'a> {
             {
                 *b = yn - e;
             }
-            let g4 = rule.evaluate(&self.sys.measures(rule, t_new, &self.y4, &self.held));
+            let g4 = rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_new, &self.y4, &self.held));
             self.g4 = Some(g4);
             g4[channel]
         }
@@ -1026,11 +1039,11 @@ impl<'a> Simulator<'a> {
     /// 5th- minus the 4th-order solution) exceeds `event_rtol` times its threshold: the
     /// step is retried `factor` times shorter. Every condition is checked on every step,
     /// so that the conditions are as accurate between events as at them.
-    fn event_accuracy<R: EventRule>(&mut self, rule: &R, channels: usize) -> Option<f64> {
+    fn event_accuracy<const N: usize, R: EventRule>(&mut self, rule: &R, channels: usize) -> Option<f64> {
         let rtol = self.sc.solver.event_rtol;
         let mut fac: Option<f64> = None;
         for c in 0..channels {
-            let g4 = self.conditions_4th_order(rule, c);
+            let g4 = self.conditions_4th_order::<N, R>(rule, c);
             let dg = (self.samples[c][DEGREE] - g4.g).abs();
             let allowed = rtol * g4.threshold.abs();
             if dg > allowed {
@@ -1045,7 +1058,7 @@ impl<'a> Simulator<'a> {
     /// dense output and on the cubic Hermite interpolant of the step's end points differ
     /// by more than `event_rtol` times its threshold (an estimate of the interpolation
     /// error, conservative: the Hermite interpolant is one order less accurate).
-    fn interpolation_accuracy<R: EventRule>(
+    fn interpolation_accuracy<const N: usize, R: EventRule>(
         &mut self,
         rule: &R,
         channels: usize,
@@ -1096,11 +1109,11 @@ impl<'a> Simulator<'a> {
             for k in 0..self.y4.len() {
                 self.y4[k] = hermite(&self.st, &self.y, k);
             }
-            let at_root = rule.evaluate(&self.sys.measures(rule, t_ev, &self.ybuf, &self.held));
+            let at_root = rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &self.ybuf, &self.held));
             self.at_root = Some((theta, at_root));
             (
                 at_root[c],
-                rule.evaluate(&self.sys.measures(rule, t_ev, &self.y4, &self.held))[c],
+                rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &self.y4, &self.held))[c],
             )
         };
         let dg = (gd.g - gh.g).abs();
@@ -1109,7 +1122,7 @@ impl<'a> Simulator<'a> {
     }
 
     /// After an accepted step: transmissions and the new state.
-    fn advance<R: EventRule>(
+    fn advance<const N: usize, R: EventRule>(
         &mut self,
         rule: &R,
         channels: usize,
@@ -1128,9 +1141,9 @@ impl<'a> Simulator<'a> {
         };
         if theta_star.is_finite() && !self.at_end(t_star) {
             if self.batched {
-                return self.advance_batched(rule, channels, h, t_new);
+                return self.advance_batched::<N, R>(rule, channels, h, t_new);
             }
-            return self.advance_to_event(rule, channels, theta_star, t_star, h);
+            return self.advance_to_event::<N, R>(rule, channels, theta_star, t_star, h);
         }
         self.observe_input(h);
         self.t = t_new;
@@ -1155,7 +1168,7 @@ impl<'a> Simulator<'a> {
 
     /// The exact rule: the step ends at the earliest root; every condition that holds
     /// there (or whose own root is within [`SIMULTANEOUS`]) transmits.
-    fn advance_to_event<R: EventRule>(
+    fn advance_to_event<const N: usize, R: EventRule>(
         &mut self,
         rule: &R,
         channels: usize,
@@ -1185,19 +1198,19 @@ impl<'a> Simulator<'a> {
                 for layer in Layer::BOTH {
                     let k = layer.index() * n + i;
                     if close(self.roots[k]) || c[layer.index()].fires() {
-                        residual = residual.max(self.honest_residual(rule, k, c[layer.index()]));
+                        residual = residual.max(self.honest_residual::<N, R>(rule, k, c[layer.index()]));
                         fire.push((layer, Some(i)));
                     }
                 }
             }
         } else {
             let c = at_root
-                .unwrap_or_else(|| rule.evaluate(&self.sys.measures(rule, t_ev, &yev, &self.held)));
+                .unwrap_or_else(|| rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &yev, &self.held)));
             let mut f = [false; 2];
             for k in 0..channels {
                 f[k] = close(self.roots[k]) || c[k].fires();
                 if f[k] {
-                    residual = residual.max(self.honest_residual(rule, k, c[k]));
+                    residual = residual.max(self.honest_residual::<N, R>(rule, k, c[k]));
                 }
             }
             if self.coupled {
@@ -1233,8 +1246,8 @@ impl<'a> Simulator<'a> {
 
     /// `|g| / threshold` at an event on the interpolant plus the embedded error estimate
     /// of `g` (the honest residual on the true solution).
-    fn honest_residual<R: EventRule>(&mut self, rule: &R, channel: usize, at_event: Check) -> f64 {
-        let g4 = self.conditions_4th_order(rule, channel);
+    fn honest_residual<const N: usize, R: EventRule>(&mut self, rule: &R, channel: usize, at_event: Check) -> f64 {
+        let g4 = self.conditions_4th_order::<N, R>(rule, channel);
         let dg = (self.samples[channel][DEGREE] - g4.g).abs();
         self.stats.max_interpolant_residual =
             self.stats.max_interpolant_residual.max(at_event.residual());
@@ -1243,7 +1256,7 @@ impl<'a> Simulator<'a> {
 
     /// The batched rule: every agent's first crossing in the step, in time order, each
     /// with the state at its own time; the step is kept whole.
-    fn advance_batched<R: EventRule>(
+    fn advance_batched<const N: usize, R: EventRule>(
         &mut self,
         rule: &R,
         channels: usize,
@@ -1278,7 +1291,7 @@ impl<'a> Simulator<'a> {
             y[int] = self.st.dense_component(th, int);
             let last = [self.last_send[0][i], self.last_send[1][i]];
             let chk = rule.evaluate(&self.sys.agent_measures(i, t_ev, &y, &self.held, last))[li];
-            residual = residual.max(self.honest_residual(rule, c, chk));
+            residual = residual.max(self.honest_residual::<N, R>(rule, c, chk));
             ok = self.transmit(layer, Some(i), t_ev, &y, None);
         }
         self.stats.max_event_residual = self.stats.max_event_residual.max(residual);
