@@ -923,7 +923,12 @@ impl<'a> Simulator<'a> {
 
     /// Samples every condition at the isolation nodes of the accepted step and isolates
     /// each one's first root (`self.roots`, `INFINITY` when none).
-    fn sample_conditions<const N: usize, R: EventRule>(&mut self, rule: &R, channels: usize, h: f64) {
+    fn sample_conditions<const N: usize, R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+        h: f64,
+    ) {
         let n = self.layout.n;
         let nodes = *self.iso.nodes();
         for (j, &th) in nodes.iter().enumerate() {
@@ -998,7 +1003,11 @@ impl<'a> Simulator<'a> {
 
     /// The conditions' values on the 4th-order solution at the step's end, and their
     /// thresholds: `(g4, threshold)` per channel.
-    fn conditions_4th_order<const N: usize, R: EventRule>(&mut self, rule: &R, channel: usize) -> Check {
+    fn conditions_4th_order<const N: usize, R: EventRule>(
+        &mut self,
+        rule: &R,
+        channel: usize,
+    ) -> Check {
         let t_new = self.st.t_old + self.st.h_old;
         let n = self.layout.n;
         if self.per_agent {
@@ -1029,7 +1038,11 @@ impl<'a> Simulator<'a> {
             {
                 *b = yn - e;
             }
-            let g4 = rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_new, &self.y4, &self.held));
+            let g4 = rule.evaluate(
+                &self
+                    .sys
+                    .measures_sized::<N, R>(rule, t_new, &self.y4, &self.held),
+            );
             self.g4 = Some(g4);
             g4[channel]
         }
@@ -1039,7 +1052,11 @@ impl<'a> Simulator<'a> {
     /// 5th- minus the 4th-order solution) exceeds `event_rtol` times its threshold: the
     /// step is retried `factor` times shorter. Every condition is checked on every step,
     /// so that the conditions are as accurate between events as at them.
-    fn event_accuracy<const N: usize, R: EventRule>(&mut self, rule: &R, channels: usize) -> Option<f64> {
+    fn event_accuracy<const N: usize, R: EventRule>(
+        &mut self,
+        rule: &R,
+        channels: usize,
+    ) -> Option<f64> {
         let rtol = self.sc.solver.event_rtol;
         let mut fac: Option<f64> = None;
         for c in 0..channels {
@@ -1109,11 +1126,19 @@ impl<'a> Simulator<'a> {
             for k in 0..self.y4.len() {
                 self.y4[k] = hermite(&self.st, &self.y, k);
             }
-            let at_root = rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &self.ybuf, &self.held));
+            let at_root = rule.evaluate(
+                &self
+                    .sys
+                    .measures_sized::<N, R>(rule, t_ev, &self.ybuf, &self.held),
+            );
             self.at_root = Some((theta, at_root));
             (
                 at_root[c],
-                rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &self.y4, &self.held))[c],
+                rule.evaluate(
+                    &self
+                        .sys
+                        .measures_sized::<N, R>(rule, t_ev, &self.y4, &self.held),
+                )[c],
             )
         };
         let dg = (gd.g - gh.g).abs();
@@ -1198,14 +1223,20 @@ impl<'a> Simulator<'a> {
                 for layer in Layer::BOTH {
                     let k = layer.index() * n + i;
                     if close(self.roots[k]) || c[layer.index()].fires() {
-                        residual = residual.max(self.honest_residual::<N, R>(rule, k, c[layer.index()]));
+                        residual =
+                            residual.max(self.honest_residual::<N, R>(rule, k, c[layer.index()]));
                         fire.push((layer, Some(i)));
                     }
                 }
             }
         } else {
-            let c = at_root
-                .unwrap_or_else(|| rule.evaluate(&self.sys.measures_sized::<N, R>(rule, t_ev, &yev, &self.held)));
+            let c = at_root.unwrap_or_else(|| {
+                rule.evaluate(
+                    &self
+                        .sys
+                        .measures_sized::<N, R>(rule, t_ev, &yev, &self.held),
+                )
+            });
             let mut f = [false; 2];
             for k in 0..channels {
                 f[k] = close(self.roots[k]) || c[k].fires();
@@ -1246,7 +1277,12 @@ impl<'a> Simulator<'a> {
 
     /// `|g| / threshold` at an event on the interpolant plus the embedded error estimate
     /// of `g` (the honest residual on the true solution).
-    fn honest_residual<const N: usize, R: EventRule>(&mut self, rule: &R, channel: usize, at_event: Check) -> f64 {
+    fn honest_residual<const N: usize, R: EventRule>(
+        &mut self,
+        rule: &R,
+        channel: usize,
+        at_event: Check,
+    ) -> f64 {
         let g4 = self.conditions_4th_order::<N, R>(rule, channel);
         let dg = (self.samples[channel][DEGREE] - g4.g).abs();
         self.stats.max_interpolant_residual =
