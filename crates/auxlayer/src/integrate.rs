@@ -17,8 +17,11 @@ pub struct Dopri5 {
     ytmp: Vec<f64>,
     /// Solution at the end of the last attempted step.
     pub ynew: Vec<f64>,
-    /// Dense-output coefficients, five per component, stored together per component.
-    rcont: Vec<[f64; 5]>,
+    /// Dense-output coefficients, five per component, stored by coefficient: the `j`-th of
+    /// component `i` is `rcont[j][i]`. [`Self::dense`] then reads each coefficient of
+    /// neighbouring components from contiguous memory and evaluates them in the lanes of a
+    /// vector register (stored per component, they took a load per lane).
+    rcont: [Vec<f64>; 5],
     /// Embedded error estimate of each component in the last attempted step
     /// (5th- minus 4th-order solution).
     pub err: Vec<f64>,
@@ -81,7 +84,7 @@ impl Dopri5 {
             ytmp: v(),
             ynew: v(),
             err: v(),
-            rcont: vec![[0.0; 5]; dim],
+            rcont: [v(), v(), v(), v(), v()],
             t_old: 0.0,
             h_old: 0.0,
         }
@@ -114,42 +117,35 @@ impl Dopri5 {
             &mut k7[..n],
         );
         let yt = &mut self.ytmp[..n];
-        for i in 0..n {
-            yt[i] = y[i] + h * A21 * k1[i];
+        // `h * A21 * k1[i]` is `(h * A21) * k1[i]`: the product taken once is the same.
+        let h21 = h * A21;
+        for (o, (&y, &k)) in yt.iter_mut().zip(y.iter().zip(k1.iter())) {
+            *o = y + h21 * k;
         }
         f(t + C2 * h, yt, k2);
-        for i in 0..n {
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-        }
+        stage(yt, y, h, [A31, A32], [k1, k2]);
         f(t + C3 * h, yt, k3);
-        for i in 0..n {
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        }
+        stage(yt, y, h, [A41, A42, A43], [k1, k2, k3]);
         f(t + C4 * h, yt, k4);
-        for i in 0..n {
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        }
+        stage(yt, y, h, [A51, A52, A53, A54], [k1, k2, k3, k4]);
         f(t + C5 * h, yt, k5);
-        for i in 0..n {
-            yt[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        }
+        stage(yt, y, h, [A61, A62, A63, A64, A65], [k1, k2, k3, k4, k5]);
         f(t + h, yt, k6);
         let yn = &mut self.ynew[..n];
-        for i in 0..n {
-            yn[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-        }
+        stage(yn, y, h, [A71, A73, A74, A75, A76], [k1, k3, k4, k5, k6]);
         f(t + h, yn, k7);
-        let mut err = 0.0;
-        let errs = &mut self.err[..n];
-        for i in 0..n {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            errs[i] = e;
-            let sc = atol + rtol * y[i].abs().max(yn[i].abs());
-            err += (e / sc) * (e / sc);
-        }
+        // The scaled squares `(e / sc)^2` into `ytmp` (free now) in one vectorised pass,
+        // then summed from `0.0` in the order of the components, as one loop did.
+        let q = yt;
+        error_terms(
+            &mut self.err[..n],
+            q,
+            (y, yn),
+            h,
+            (rtol, atol),
+            [k1, k3, k4, k5, k6, k7],
+        );
+        let err = q.iter().fold(0.0, |acc, &q| acc + q);
         (err / n as f64).sqrt()
     }
 
@@ -158,28 +154,34 @@ impl Dopri5 {
         let n = self.dim;
         let [k1, _k2, k3, k4, k5, k6, k7] = &self.k;
         let (k1, k3, k4, k5, k6, k7) = (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
-        let (y, ynew, rcont) = (&y[..n], &self.ynew[..n], &mut self.rcont[..n]);
-        for i in 0..n {
-            let ydiff = ynew[i] - y[i];
-            let bspl = h * k1[i] - ydiff;
-            rcont[i] = [
-                y[i],
-                ydiff,
-                bspl,
-                ydiff - h * k7[i] - bspl,
-                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]),
-            ];
-        }
+        let (y, ynew) = (&y[..n], &self.ynew[..n]);
+        let [r0, r1, r2, r3, r4] = &mut self.rcont;
+        dense_coefficients(
+            &mut r0[..n],
+            r1,
+            r2,
+            r3,
+            r4,
+            (y, ynew),
+            h,
+            [k1, k3, k4, k5, k6, k7],
+        );
         self.t_old = t;
         self.h_old = h;
     }
 
     /// Interpolates components `0..out.len()` at `theta = (t - t_old) / h_old` in `[0, 1]`.
+    ///
+    /// The coefficient rows are zipped rather than cut to a length (one comparison each
+    /// instead of a bounds check); the loop runs over neighbouring components as vector
+    /// lanes.
     #[inline]
     pub fn dense(&self, theta: f64, out: &mut [f64]) {
         let t1 = 1.0 - theta;
-        for (o, r) in out.iter_mut().zip(&self.rcont) {
-            *o = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
+        let [r0, r1, r2, r3, r4] = &self.rcont;
+        let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
+        for (o, ((((a, b), c), d), e)) in out.iter_mut().zip(rows) {
+            *o = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
         }
     }
 
@@ -187,14 +189,99 @@ impl Dopri5 {
     #[inline]
     pub fn dense_component(&self, theta: f64, i: usize) -> f64 {
         let t1 = 1.0 - theta;
-        let r = &self.rcont[i];
-        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
+        let [r0, r1, r2, r3, r4] = &self.rcont;
+        r0[i] + theta * (r1[i] + t1 * (r2[i] + theta * (r3[i] + t1 * r4[i])))
     }
 
     /// Moves the end-of-step derivative into `k[0]` (first same as last).
     pub fn fsal(&mut self) {
         let (first, rest) = self.k.split_at_mut(1);
         first[0].copy_from_slice(&rest[5]);
+    }
+}
+
+/// `a[0] * k[0][i] + a[1] * k[1][i] + ...`, summed from the left: a row of the tableau
+/// as written out in full, `A41 * k1[i] + A42 * k2[i] + A43 * k3[i]`.
+#[inline(always)]
+fn weighted<const S: usize>(a: &[f64; S], k: &[&[f64]; S], i: usize) -> f64 {
+    let mut sum = a[0] * k[0][i];
+    for s in 1..S {
+        sum += a[s] * k[s][i];
+    }
+    sum
+}
+
+/// The slices cut to length `n`, so that indexing them below `n` needs no bounds checks.
+#[inline(always)]
+fn cut<const S: usize>(mut k: [&[f64]; S], n: usize) -> [&[f64]; S] {
+    for ks in &mut k {
+        *ks = &ks[..n];
+    }
+    k
+}
+
+/// A stage's argument, `out[i] = y[i] + h * (a[0] * k[0][i] + ...)`.
+///
+/// A function of its own so that `out`, a parameter, is known not to overlap the stages
+/// it is computed from: the loop is vectorised without run-time overlap checks.
+#[inline(always)]
+fn stage<const S: usize>(out: &mut [f64], y: &[f64], h: f64, a: [f64; S], k: [&[f64]; S]) {
+    let n = out.len();
+    let (y, k) = (&y[..n], cut(k, n));
+    for i in 0..n {
+        out[i] = y[i] + h * weighted(&a, &k, i);
+    }
+}
+
+/// The embedded error estimate `errs[i] = h * (E1 * k1[i] + E3 * k3[i] + ...)` and each
+/// component's scaled square `q[i] = (errs[i] / sc_i)^2`, with `sc_i = atol + rtol *
+/// max(|y_i|, |ynew_i|)` (a separate function for the same reason as [`stage`]).
+#[inline(always)]
+fn error_terms(
+    errs: &mut [f64],
+    q: &mut [f64],
+    (y, yn): (&[f64], &[f64]),
+    h: f64,
+    (rtol, atol): (f64, f64),
+    k: [&[f64]; 6],
+) {
+    let n = errs.len();
+    let (q, y, yn, k) = (&mut q[..n], &y[..n], &yn[..n], cut(k, n));
+    for i in 0..n {
+        let e = h * weighted(&[E1, E3, E4, E5, E6, E7], &k, i);
+        errs[i] = e;
+        let sc = atol + rtol * y[i].abs().max(yn[i].abs());
+        q[i] = (e / sc) * (e / sc);
+    }
+}
+
+/// The dense-output coefficients of each component (Hairer's continuous extension), one
+/// slice per coefficient: `r[0][i]`, ..., `r[4][i]` (each output a parameter of its own,
+/// for the same reason as [`stage`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn dense_coefficients(
+    r0: &mut [f64],
+    r1: &mut [f64],
+    r2: &mut [f64],
+    r3: &mut [f64],
+    r4: &mut [f64],
+    (y, ynew): (&[f64], &[f64]),
+    h: f64,
+    k: [&[f64]; 6],
+) {
+    let n = r0.len();
+    let (r1, r2, r3, r4) = (&mut r1[..n], &mut r2[..n], &mut r3[..n], &mut r4[..n]);
+    let (y, ynew, k) = (&y[..n], &ynew[..n], cut(k, n));
+    let [k1, _, _, _, _, k7] = k;
+    for i in 0..n {
+        let ydiff = ynew[i] - y[i];
+        let bspl = h * k1[i] - ydiff;
+        r0[i] = y[i];
+        r1[i] = ydiff;
+        r2[i] = bspl;
+        r3[i] = ydiff - h * k7[i] - bspl;
+        r4[i] = h * weighted(&[D1, D3, D4, D5, D6, D7], &k, i);
     }
 }
 
@@ -237,8 +324,19 @@ pub const DEGREE: usize = 8;
 #[derive(Debug, Clone)]
 pub struct RootIsolator {
     nodes: [f64; DEGREE + 1],
-    to_bernstein: [[f64; DEGREE + 1]; DEGREE + 1],
+    /// The interior rows `1..DEGREE` of the inverse collocation matrix, stored by sample:
+    /// `by_sample[j].0[k - 1]` is entry `(k, j)`. The end rows are not needed, the end
+    /// coefficients being the end samples.
+    by_sample: [Column; DEGREE + 1],
 }
+
+/// The `DEGREE - 1` interior entries of a column of the inverse collocation matrix, and one
+/// of padding (zero), aligned: a column is four aligned vector registers, each multiplied
+/// straight from memory. (Seven unaligned lanes took more instructions than eight aligned
+/// ones; the padding lane's products are never read.)
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(align(16))]
+struct Column([f64; DEGREE]);
 
 impl Default for RootIsolator {
     fn default() -> Self {
@@ -266,16 +364,13 @@ impl RootIsolator {
         let inv = v
             .try_inverse()
             .expect("Bernstein collocation matrix is invertible");
-        let mut to_bernstein = [[0.0; DEGREE + 1]; DEGREE + 1];
-        for (k, row) in to_bernstein.iter_mut().enumerate() {
-            for (j, e) in row.iter_mut().enumerate() {
-                *e = inv[(k, j)];
+        let mut by_sample = [Column::default(); DEGREE + 1];
+        for (j, column) in by_sample.iter_mut().enumerate() {
+            for (k, e) in column.0.iter_mut().enumerate().take(DEGREE - 1) {
+                *e = inv[(k + 1, j)];
             }
         }
-        RootIsolator {
-            nodes,
-            to_bernstein,
-        }
+        RootIsolator { nodes, by_sample }
     }
 
     /// The sample nodes in `[0, 1]` (first 0, last 1).
@@ -284,13 +379,27 @@ impl RootIsolator {
     }
 
     /// Bernstein coefficients of the polynomial through `samples` at [`Self::nodes`].
+    ///
+    /// Each interior coefficient `k` is the sum of `m[k][j] * samples[j]` over `j` in
+    /// ascending order, the first product being the start (a sum started from `-0.0`, as
+    /// `Iterator::sum` does, gives the same bits: `-0.0 + p == p` for every `p`). The
+    /// matrix is stored by sample, so the interior coefficients are accumulated side by
+    /// side, a column at a time (as vector lanes); the end coefficients are the end
+    /// samples themselves.
+    #[inline]
     pub fn bernstein(&self, samples: &[f64; DEGREE + 1]) -> [f64; DEGREE + 1] {
-        let mut b = [0.0; DEGREE + 1];
-        for (bk, row) in b.iter_mut().zip(&self.to_bernstein) {
-            *bk = row.iter().zip(samples).map(|(a, s)| a * s).sum();
+        let mut acc = [0.0; DEGREE];
+        for (a, &m) in acc.iter_mut().zip(&self.by_sample[0].0) {
+            *a = m * samples[0];
         }
-        // The end values are the samples themselves.
+        for (column, &s) in self.by_sample[1..].iter().zip(&samples[1..]) {
+            for (a, &m) in acc.iter_mut().zip(&column.0) {
+                *a += m * s;
+            }
+        }
+        let mut b = [0.0; DEGREE + 1];
         b[0] = samples[0];
+        b[1..DEGREE].copy_from_slice(&acc[..DEGREE - 1]);
         b[DEGREE] = samples[DEGREE];
         b
     }
@@ -314,9 +423,12 @@ impl RootIsolator {
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
+        // The largest slope by compare-and-select, `if v > m { v } else { m }`: the same
+        // number as `f64::max` (a NaN slope is skipped by both, and no slope is `-0`:
+        // `b[k] - b[0]` is `+0` when they are equal).
         let slope = (1..=DEGREE)
             .map(|k| (b[k] - b[0]) * DEGREE as f64 / k as f64)
-            .fold(f64::NEG_INFINITY, f64::max);
+            .fold(f64::NEG_INFINITY, |m, v| if v > m { v } else { m });
         Some((-b[0] / slope).clamp(0.0, 1.0))
     }
 
@@ -422,7 +534,18 @@ fn newton_bisect(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
     let secant = if fb > fa { -fa / (fb - fa) } else { 0.5 };
     let mut s = hint.filter(|h| *h > 0.0 && *h < 1.0).unwrap_or(secant);
     // Below this the polynomial's value is rounding noise (a few ulps of its coefficients).
-    let noise = 16.0 * f64::EPSILON * c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    // The largest magnitude taken as `if a > m { a } else { m }`: the same number as
+    // `m.max(a)` from `m = 0` (a NaN is skipped by both, and no magnitude is `-0`), in one
+    // compare-and-select each instead of `f64::max`'s NaN handling.
+    let largest = c.iter().fold(0.0_f64, |m, v| {
+        let a = v.abs();
+        if a > m {
+            a
+        } else {
+            m
+        }
+    });
+    let noise = 16.0 * f64::EPSILON * largest;
     for _ in 0..60 {
         let (f, df) = value_and_slope(c, s);
         if f.abs() <= noise {
@@ -552,5 +675,272 @@ mod tests {
             Some(0.0)
         );
         assert_eq!(iso.root_lower_bound(&sample(&|t: f64| -1.0 - t)), None);
+    }
+
+    /// Deterministic pseudo-random numbers (xorshift64*) for the bit-for-bit comparisons.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+            u as f64 / (1u64 << 53) as f64
+        }
+
+        /// Values of mixed signs and magnitudes, with some exact zeros of either sign.
+        fn value(&mut self) -> f64 {
+            let (r, scale) = (self.next(), 10f64.powi((self.next() * 12.0) as i32 - 6));
+            match (self.next() * 20.0) as u32 {
+                0 => 0.0,
+                1 => -0.0,
+                _ => (2.0 * r - 1.0) * scale,
+            }
+        }
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// The integrator as it was written before its loops were arranged for vectorisation:
+    /// one loop per stage over the components, the dense-output coefficients stored per
+    /// component.
+    struct Reference {
+        k: [Vec<f64>; 7],
+        ynew: Vec<f64>,
+        err: Vec<f64>,
+        rcont: Vec<[f64; 5]>,
+    }
+
+    impl Reference {
+        fn new(n: usize) -> Self {
+            let v = || vec![0.0; n];
+            Reference {
+                k: [v(), v(), v(), v(), v(), v(), v()],
+                ynew: v(),
+                err: v(),
+                rcont: vec![[0.0; 5]; n],
+            }
+        }
+
+        #[allow(clippy::needless_range_loop)]
+        fn attempt<F: FnMut(f64, &[f64], &mut [f64])>(
+            &mut self,
+            f: &mut F,
+            (t, y, h): (f64, &[f64], f64),
+            rtol: f64,
+            atol: f64,
+        ) -> f64 {
+            let n = y.len();
+            let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+            let mut yt = vec![0.0; n];
+            for i in 0..n {
+                yt[i] = y[i] + h * A21 * k1[i];
+            }
+            f(t + C2 * h, &yt, k2);
+            for i in 0..n {
+                yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+            }
+            f(t + C3 * h, &yt, k3);
+            for i in 0..n {
+                yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+            }
+            f(t + C4 * h, &yt, k4);
+            for i in 0..n {
+                yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+            }
+            f(t + C5 * h, &yt, k5);
+            for i in 0..n {
+                yt[i] = y[i]
+                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            }
+            f(t + h, &yt, k6);
+            let yn = &mut self.ynew;
+            for i in 0..n {
+                yn[i] = y[i]
+                    + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            }
+            f(t + h, yn, k7);
+            let mut err = 0.0;
+            for i in 0..n {
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                self.err[i] = e;
+                let sc = atol + rtol * y[i].abs().max(yn[i].abs());
+                err += (e / sc) * (e / sc);
+            }
+            (err / n as f64).sqrt()
+        }
+
+        fn accept(&mut self, y: &[f64], h: f64) {
+            let [k1, _k2, k3, k4, k5, k6, k7] = &self.k;
+            for i in 0..y.len() {
+                let ydiff = self.ynew[i] - y[i];
+                let bspl = h * k1[i] - ydiff;
+                self.rcont[i] = [
+                    y[i],
+                    ydiff,
+                    bspl,
+                    ydiff - h * k7[i] - bspl,
+                    h * (D1 * k1[i]
+                        + D3 * k3[i]
+                        + D4 * k4[i]
+                        + D5 * k5[i]
+                        + D6 * k6[i]
+                        + D7 * k7[i]),
+                ];
+            }
+        }
+
+        fn dense(&self, theta: f64, out: &mut [f64]) {
+            let t1 = 1.0 - theta;
+            for (o, r) in out.iter_mut().zip(&self.rcont) {
+                *o = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
+            }
+        }
+    }
+
+    #[test]
+    fn dopri5_matches_the_per_component_loops_bit_for_bit() {
+        for n in [1, 5, 12, 13] {
+            // A nonlinear system coupling every component to its neighbours.
+            let mut f = |t: f64, y: &[f64], dy: &mut [f64]| {
+                for i in 0..y.len() {
+                    let next = y[(i + 1) % y.len()];
+                    dy[i] = -0.7 * y[i] + (t + next).sin() - 0.1 * y[i] * y[i] * next;
+                }
+            };
+            let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ n as u64);
+            let (mut s, mut r) = (Dopri5::new(n), Reference::new(n));
+            let mut y: Vec<f64> = (0..n).map(|_| rng.value()).collect();
+            let (mut t, mut h) = (0.3, 0.05);
+            f(t, &y, &mut s.k[0]);
+            r.k[0].copy_from_slice(&s.k[0]);
+            for _ in 0..40 {
+                let err = s.attempt(&mut f, t, &y, h, 1e-7, 1e-9);
+                let err_ref = r.attempt(&mut f, (t, &y, h), 1e-7, 1e-9);
+                assert_eq!(err.to_bits(), err_ref.to_bits(), "n {n}");
+                assert!(same_bits(&s.ynew, &r.ynew) && same_bits(&s.err, &r.err));
+                for (a, b) in s.k.iter().zip(&r.k) {
+                    assert!(same_bits(a, b));
+                }
+                if err <= 1.0 {
+                    s.accept(t, &y, h);
+                    r.accept(&y, h);
+                    for theta in [0.0, 0.1, 0.5, 0.77, 1.0, rng.next()] {
+                        // Shorter, equal and longer outputs than the system.
+                        for len in [n / 2, n, n + 3] {
+                            let (mut a, mut b) = (vec![7.0; len], vec![7.0; len]);
+                            s.dense(theta, &mut a);
+                            r.dense(theta, &mut b);
+                            assert!(same_bits(&a, &b), "n {n} theta {theta} len {len}");
+                        }
+                        let mut all = vec![0.0; n];
+                        r.dense(theta, &mut all);
+                        for (i, v) in all.iter().enumerate() {
+                            assert_eq!(s.dense_component(theta, i).to_bits(), v.to_bits());
+                        }
+                    }
+                    t += h;
+                    y.copy_from_slice(&s.ynew);
+                    s.fsal();
+                    let last = r.k[6].clone();
+                    r.k[0].copy_from_slice(&last);
+                }
+                h = next_step(h, err);
+            }
+        }
+    }
+
+    #[test]
+    fn bernstein_is_the_row_sums_bit_for_bit() {
+        let iso = RootIsolator::new();
+        // The full inverse collocation matrix, rebuilt as `RootIsolator::new` builds it.
+        let nodes = *iso.nodes();
+        let v = DMatrix::from_fn(DEGREE + 1, DEGREE + 1, |j, k| {
+            binomial(DEGREE, k)
+                * nodes[j].powi(k as i32)
+                * (1.0 - nodes[j]).powi((DEGREE - k) as i32)
+        });
+        let inv = v.try_inverse().unwrap();
+        let mut rng = Rng(12345);
+        for _ in 0..2000 {
+            let samples: [f64; DEGREE + 1] = std::array::from_fn(|_| rng.value());
+            let mut b = [0.0; DEGREE + 1];
+            for (k, bk) in b.iter_mut().enumerate() {
+                *bk = (0..=DEGREE).map(|j| inv[(k, j)] * samples[j]).sum();
+            }
+            b[0] = samples[0];
+            b[DEGREE] = samples[DEGREE];
+            assert!(same_bits(&iso.bernstein(&samples), &b), "{samples:?}");
+        }
+    }
+
+    /// Root finding as it was written with `f64::max` for the noise level.
+    fn newton_bisect_reference(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
+        let (mut a, mut b) = (0.0_f64, 1.0_f64);
+        let (fa, fb) = (c[0], c[DEGREE]);
+        let secant = if fb > fa { -fa / (fb - fa) } else { 0.5 };
+        let mut s = hint.filter(|h| *h > 0.0 && *h < 1.0).unwrap_or(secant);
+        let noise = 16.0 * f64::EPSILON * c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for _ in 0..60 {
+            let (f, df) = value_and_slope(c, s);
+            if f.abs() <= noise {
+                return s;
+            }
+            if f > 0.0 {
+                b = s;
+            } else {
+                a = s;
+            }
+            let step = f / df;
+            if step.abs() <= 1e-14 {
+                return s - step;
+            }
+            let mut next = s - step;
+            if !(next > a && next < b) {
+                next = 0.5 * (a + b);
+            }
+            if b - a <= 1e-15 {
+                return next;
+            }
+            s = next;
+        }
+        s
+    }
+
+    #[test]
+    fn root_search_matches_f64_max_bit_for_bit() {
+        let mut rng = Rng(777);
+        let mut specials = [f64::NAN, f64::INFINITY, -f64::INFINITY, -0.0, 0.0].into_iter();
+        for round in 0..3000 {
+            // Negative first, one or more changes of sign after; now and then a special value.
+            let mut c: [f64; DEGREE + 1] = std::array::from_fn(|_| rng.value());
+            c[0] = -c[0].abs() - 1e-3;
+            c[DEGREE] = c[DEGREE].abs();
+            if round % 7 == 0 {
+                let k = 1 + (rng.next() * (DEGREE - 1) as f64) as usize;
+                c[k] = specials.next().unwrap_or(c[k]);
+            }
+            let hint = Some(rng.next());
+            let (x, y) = (newton_bisect(&c, hint), newton_bisect_reference(&c, hint));
+            assert_eq!(x.to_bits(), y.to_bits(), "{c:?}");
+            let reference = if c.iter().all(|&v| v < 0.0) {
+                None
+            } else {
+                let slope = (1..=DEGREE)
+                    .map(|k| (c[k] - c[0]) * DEGREE as f64 / k as f64)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                Some((-c[0] / slope).clamp(0.0, 1.0))
+            };
+            let bound = RootIsolator::lower_bound_of(&c);
+            assert_eq!(
+                bound.map(f64::to_bits),
+                reference.map(f64::to_bits),
+                "{c:?}"
+            );
+        }
     }
 }
