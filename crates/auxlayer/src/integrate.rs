@@ -19,9 +19,9 @@ pub struct Dopri5 {
     pub ynew: Vec<f64>,
     /// Dense-output coefficients, five per component, stored by coefficient: the `j`-th of
     /// component `i` is `rcont[j][i]`. [`Self::dense`] then reads each coefficient of
-    /// neighbouring components from contiguous memory and evaluates them in the lanes of a
-    /// vector register (stored per component, they took a load per lane).
-    rcont: [Vec<f64>; 5],
+    /// neighbouring components from contiguous, aligned memory and evaluates them in the
+    /// lanes of a vector register (stored per component, they took a load per lane).
+    rcont: [AlignedRow; 5],
     /// Embedded error estimate of each component in the last attempted step
     /// (5th- minus 4th-order solution).
     pub err: Vec<f64>,
@@ -71,6 +71,66 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+use aligned::AlignedRow;
+
+/// Storage for the dense-output coefficients, in a module of its own so that the length
+/// of its buffer, which its `unsafe` relies on, is set in one place.
+mod aligned {
+    /// `len` numbers stored in pairs aligned to 16 bytes, read and written as a slice of
+    /// `f64`.
+    ///
+    /// A loop over aligned slices, vectorised two lanes at a time, takes its operands
+    /// straight from memory (with SSE2 an arithmetic instruction reads memory only at an
+    /// aligned address; an unaligned operand needs a load of its own). [`super::Dopri5::dense`],
+    /// called at every isolation node of every step, reads five such rows: 12 instructions
+    /// for a pair of components instead of 16.
+    #[derive(Debug, Clone)]
+    pub(super) struct AlignedRow {
+        /// `len.div_ceil(2)` pairs, set by [`AlignedRow::zeros`] and never resized; the
+        /// second lane of the last pair is unused when `len` is odd.
+        pairs: Vec<Pair>,
+        len: usize,
+    }
+
+    /// Two `f64` side by side, aligned to 16 bytes (one vector register).
+    #[derive(Debug, Clone, Copy)]
+    #[repr(C, align(16))]
+    struct Pair([f64; 2]);
+
+    impl AlignedRow {
+        pub(super) fn zeros(len: usize) -> Self {
+            AlignedRow {
+                pairs: vec![Pair([0.0; 2]); len.div_ceil(2)],
+                len,
+            }
+        }
+
+        #[inline(always)]
+        pub(super) fn as_slice(&self) -> &[f64] {
+            let p = self.pairs.as_ptr().cast::<f64>();
+            // SAFETY: `Pair` is `repr(C)` around `[f64; 2]`, 16 bytes without padding, so
+            // the `pairs` are `2 * pairs.len() >= len` initialised `f64` in a row, borrowed
+            // for as long as `self` is. Their address is a multiple of
+            // `align_of::<Pair>() == 16`, as a `Vec`'s pointer is aligned for its element
+            // type (also when it holds none).
+            unsafe {
+                std::hint::assert_unchecked(p.addr() % std::mem::align_of::<Pair>() == 0);
+                std::slice::from_raw_parts(p, self.len)
+            }
+        }
+
+        #[inline(always)]
+        pub(super) fn as_mut_slice(&mut self) -> &mut [f64] {
+            let p = self.pairs.as_mut_ptr().cast::<f64>();
+            // SAFETY: as in `as_slice`, borrowed mutably for as long as `self` is.
+            unsafe {
+                std::hint::assert_unchecked(p.addr() % std::mem::align_of::<Pair>() == 0);
+                std::slice::from_raw_parts_mut(p, self.len)
+            }
+        }
+    }
+}
+
 /// Order of the error estimator used in step-size control.
 pub const ERROR_ORDER: f64 = 5.0;
 
@@ -84,7 +144,7 @@ impl Dopri5 {
             ytmp: v(),
             ynew: v(),
             err: v(),
-            rcont: [v(), v(), v(), v(), v()],
+            rcont: std::array::from_fn(|_| AlignedRow::zeros(dim)),
             t_old: 0.0,
             h_old: 0.0,
         }
@@ -157,11 +217,11 @@ impl Dopri5 {
         let (y, ynew) = (&y[..n], &self.ynew[..n]);
         let [r0, r1, r2, r3, r4] = &mut self.rcont;
         dense_coefficients(
-            &mut r0[..n],
-            r1,
-            r2,
-            r3,
-            r4,
+            &mut r0.as_mut_slice()[..n],
+            r1.as_mut_slice(),
+            r2.as_mut_slice(),
+            r3.as_mut_slice(),
+            r4.as_mut_slice(),
             (y, ynew),
             h,
             [k1, k3, k4, k5, k6, k7],
@@ -179,6 +239,13 @@ impl Dopri5 {
     pub fn dense(&self, theta: f64, out: &mut [f64]) {
         let t1 = 1.0 - theta;
         let [r0, r1, r2, r3, r4] = &self.rcont;
+        let (r0, r1, r2, r3, r4) = (
+            r0.as_slice(),
+            r1.as_slice(),
+            r2.as_slice(),
+            r3.as_slice(),
+            r4.as_slice(),
+        );
         let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
         for (o, ((((a, b), c), d), e)) in out.iter_mut().zip(rows) {
             *o = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
@@ -190,6 +257,13 @@ impl Dopri5 {
     pub fn dense_component(&self, theta: f64, i: usize) -> f64 {
         let t1 = 1.0 - theta;
         let [r0, r1, r2, r3, r4] = &self.rcont;
+        let (r0, r1, r2, r3, r4) = (
+            r0.as_slice(),
+            r1.as_slice(),
+            r2.as_slice(),
+            r3.as_slice(),
+            r4.as_slice(),
+        );
         r0[i] + theta * (r1[i] + t1 * (r2[i] + theta * (r3[i] + t1 * r4[i])))
     }
 
