@@ -252,6 +252,37 @@ impl Dopri5 {
         }
     }
 
+    /// [`Self::dense`] of every component at each of `thetas`, into consecutive rows of
+    /// `out` (`K` rows of `stride >= dim` numbers; the same numbers as `K` calls).
+    ///
+    /// Each evaluation is a chain of eight dependent operations; one `theta` at a time,
+    /// the processor waits on those chains, while every `theta` of a component at once
+    /// gives it `K` chains to overlap.
+    #[inline]
+    pub fn dense_nodes<const K: usize>(&self, thetas: &[f64; K], out: &mut [f64], stride: usize) {
+        let n = self.dim;
+        assert!(
+            stride >= n && out.len() >= K * stride,
+            "room for K rows of the state"
+        );
+        let t1 = thetas.map(|t| 1.0 - t);
+        let [r0, r1, r2, r3, r4] = &self.rcont;
+        let (r0, r1, r2, r3, r4) = (
+            &r0.as_slice()[..n],
+            &r1.as_slice()[..n],
+            &r2.as_slice()[..n],
+            &r3.as_slice()[..n],
+            &r4.as_slice()[..n],
+        );
+        for i in 0..n {
+            let (a, b, c, d, e) = (r0[i], r1[i], r2[i], r3[i], r4[i]);
+            for k in 0..K {
+                let (theta, t1) = (thetas[k], t1[k]);
+                out[k * stride + i] = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
+            }
+        }
+    }
+
     /// Interpolates component `i` at `theta` in `[0, 1]`.
     #[inline]
     pub fn dense_component(&self, theta: f64, i: usize) -> f64 {
@@ -489,6 +520,14 @@ impl RootIsolator {
         Self::lower_bound_of(&self.bernstein(samples))
     }
 
+    /// Whether the polynomial with Bernstein coefficients `b` can be `>= 0` somewhere
+    /// on `[0, 1]` (not every coefficient negative): exactly when
+    /// [`Self::lower_bound_of`] is `Some`.
+    #[inline]
+    pub fn may_cross(b: &[f64; DEGREE + 1]) -> bool {
+        !b.iter().all(|&c| c < 0.0)
+    }
+
     /// [`Self::root_lower_bound`] from the Bernstein coefficients ([`Self::bernstein`]).
     pub fn lower_bound_of(b: &[f64; DEGREE + 1]) -> Option<f64> {
         if b[0] >= 0.0 {
@@ -587,17 +626,31 @@ fn search(c: &[f64; DEGREE + 1], lo: f64, hi: f64, depth: u32, hint: Option<f64>
 /// entries a level needs (`0..=DEGREE - r`) are the same numbers as in the triangle
 /// computed in place; those past it are convex combinations of the coefficients (finite,
 /// never read for the result).
-#[inline]
+#[cfg(test)]
 fn value_and_slope(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64) {
+    let (f, df, _) = value_slope_curvature(c, s);
+    (f, df)
+}
+
+/// [`value_and_slope`] and the second derivative, from the level before the last two
+/// (`f'' = DEGREE (DEGREE - 1) (w_2 - 2 w_1 + w_0)` there); value and slope are the
+/// same numbers.
+#[inline]
+fn value_slope_curvature(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64, f64) {
     let t = 1.0 - s;
     let mut w = *c;
-    for _ in 1..DEGREE {
+    for _ in 1..DEGREE - 1 {
         let prev = w;
         for i in 0..DEGREE {
             w[i] = t * prev[i] + s * prev[i + 1];
         }
     }
-    (t * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]))
+    let d2f = (DEGREE * (DEGREE - 1)) as f64 * (w[2] - 2.0 * w[1] + w[0]);
+    let prev = w;
+    for i in 0..DEGREE {
+        w[i] = t * prev[i] + s * prev[i + 1];
+    }
+    (t * w[0] + s * w[1], DEGREE as f64 * (w[1] - w[0]), d2f)
 }
 
 /// Root of a Bernstein polynomial on [0, 1] with `f(0) < 0 <= f(1)` by Newton's method
@@ -621,7 +674,7 @@ fn newton_bisect(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
     });
     let noise = 16.0 * f64::EPSILON * largest;
     for _ in 0..60 {
-        let (f, df) = value_and_slope(c, s);
+        let (f, df, d2f) = value_slope_curvature(c, s);
         if f.abs() <= noise {
             return s;
         }
@@ -635,10 +688,19 @@ fn newton_bisect(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
             return s - step;
         }
         let mut next = s - step;
-        if !(next > a && next < b) {
+        let newton = next > a && next < b;
+        if !newton {
             next = 0.5 * (a + b);
         }
         if b - a <= 1e-15 {
+            return next;
+        }
+        // After a Newton step the value is about `f'' step^2 / 2` (the step removed the
+        // linear term): when that is below half the noise level, the next pass would
+        // find `|f(next)| <= noise` and return `next`, so it is returned without that
+        // pass. (Where rounding would have taken one more step, that step is below the
+        // noise level's resolution in `s`.)
+        if newton && (d2f * step * step).abs() <= noise {
             return next;
         }
         s = next;
@@ -952,7 +1014,9 @@ mod tests {
         }
     }
 
-    /// Root finding as it was written with `f64::max` for the noise level.
+    /// Root finding as it was written: `f64::max` for the noise level, and a last pass
+    /// that confirms `|f(next)| <= noise` where the code under test stops on the
+    /// predicted value `f'' step^2 / 2`.
     fn newton_bisect_reference(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
         let (mut a, mut b) = (0.0_f64, 1.0_f64);
         let (fa, fb) = (c[0], c[DEGREE]);

@@ -70,7 +70,7 @@ pub struct Simulator<'a> {
     iso: RootIsolator,
     g_start: Vec<f64>,
     g_start_valid: bool,
-    nodes_y: Vec<Vec<f64>>,
+    nodes_y: Vec<f64>,
     samples: Vec<[f64; DEGREE + 1]>,
     /// The samples' Bernstein coefficients (scratch).
     bern: Vec<[f64; DEGREE + 1]>,
@@ -192,7 +192,7 @@ impl<'a> Simulator<'a> {
         };
         sim.process_breakpoints(0.0);
         if dt == 0.0 {
-            sim.nodes_y = vec![vec![0.0; dim]; DEGREE + 1];
+            sim.nodes_y = vec![0.0; dim * (DEGREE + 1)];
             let (sys, held) = (&sim.sys, &sim.held);
             sys.rhs(0.0, &sim.y, held, &mut sim.st.k[0], &mut sim.work);
             sim.stats.rhs_evals += 1;
@@ -931,6 +931,10 @@ impl<'a> Simulator<'a> {
     ) {
         let n = self.layout.n;
         let nodes = *self.iso.nodes();
+        // The states at the interior nodes, all at once (`nodes_y`, a row per node).
+        let dim = self.layout.dim();
+        let inner: &[f64; DEGREE - 1] = nodes[1..DEGREE].try_into().expect("DEGREE - 1 nodes");
+        self.st.dense_nodes(inner, &mut self.nodes_y[dim..], dim);
         for (j, &th) in nodes.iter().enumerate() {
             if j == 0 && self.g_start_valid {
                 for c in 0..channels {
@@ -943,8 +947,7 @@ impl<'a> Simulator<'a> {
             } else if j == DEGREE {
                 &self.st.ynew
             } else {
-                self.st.dense(th, &mut self.nodes_y[j]);
-                &self.nodes_y[j]
+                &self.nodes_y[j * dim..(j + 1) * dim]
             };
             let tt = self.t + th * h;
             if self.per_agent {
@@ -975,17 +978,28 @@ impl<'a> Simulator<'a> {
         // the order of the bounds until no other can come first.
         // The Bernstein coefficients are taken once per condition, for the bound and the
         // location.
+        // A lone candidate is located without its bound (it would only order it).
         self.candidates.clear();
         for c in 0..channels {
             self.roots[c] = f64::INFINITY;
             self.bern[c] = self.iso.bernstein(&self.samples[c]);
-            if let Some(lb) = RootIsolator::lower_bound_of(&self.bern[c]) {
-                self.candidates.push((lb, c));
+            if RootIsolator::may_cross(&self.bern[c]) {
+                self.candidates.push((0.0, c));
             }
         }
         if self.candidates.len() > 1 {
-            self.candidates
-                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for (lb, c) in self.candidates.iter_mut() {
+                *lb = RootIsolator::lower_bound_of(&self.bern[*c]).unwrap_or(0.0);
+            }
+            let order =
+                |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+            if self.candidates.len() == 2 {
+                if order(&self.candidates[1], &self.candidates[0]).is_lt() {
+                    self.candidates.swap(0, 1);
+                }
+            } else {
+                self.candidates.sort_unstable_by(order);
+            }
         }
         let tol = SIMULTANEOUS * (1.0 + self.t.abs() + h) / h;
         let mut best = f64::INFINITY;
