@@ -90,10 +90,11 @@ impl Recorder {
         let c = &self.traj.columns;
         let attack = &sim.system().attack;
         if c.all {
-            // The row is the whole state: written in place.
+            // The row is the whole state: written in place, its attack's size taken at
+            // the end ([`Recorder::end`]).
             self.traj.y.push_with(|row| sim.state_at(t, row));
-            let row = self.traj.y.last().expect("a row was just pushed");
-            attack.apply(t, &row[l.x()], &mut self.dbuf);
+            self.traj.t.push(t);
+            return;
         } else {
             let full = &mut self.full;
             sim.state_at(t, full);
@@ -178,9 +179,22 @@ impl Recorder {
         }
     }
 
-    /// At the end: the final row.
+    /// At the end: the final row, and the attack's size in the rows that hold whole
+    /// states (taken here in one pass over the rows, which do not depend on each other,
+    /// rather than one at a time between steps).
     pub fn end(&mut self, sim: &Simulator) {
         self.push(sim, sim.t());
+        if self.traj.columns.all {
+            let (x, attack) = (sim.layout().x(), &sim.system().attack);
+            let first = self.traj.d_norm.len();
+            for (k, &t) in self.traj.t.iter().enumerate().skip(first) {
+                let row = self.traj.y.get(k).expect("a row per time");
+                attack.apply(t, &row[x.clone()], &mut self.dbuf);
+                let dn = norm2(&self.dbuf).sqrt();
+                self.max_d_norm = self.max_d_norm.max(dn);
+                self.traj.d_norm.push(dn);
+            }
+        }
     }
 
     /// Moves the observed attack size into `observed`.
