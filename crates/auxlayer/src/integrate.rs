@@ -253,11 +253,9 @@ impl Dopri5 {
     }
 
     /// [`Self::dense`] of every component at each of `thetas`, into consecutive rows of
-    /// `out` (`K` rows of `stride >= dim` numbers; the same numbers as `K` calls).
-    ///
-    /// Each evaluation is a chain of eight dependent operations; one `theta` at a time,
-    /// the processor waits on those chains, while every `theta` of a component at once
-    /// gives it `K` chains to overlap.
+    /// `out` (`K` rows of `stride >= dim` numbers; the same numbers as `K` calls). The
+    /// rows do not depend on each other, and one loop over them, with nothing between,
+    /// lets the processor overlap their chains of eight dependent operations.
     #[inline]
     pub fn dense_nodes<const K: usize>(&self, thetas: &[f64; K], out: &mut [f64], stride: usize) {
         let n = self.dim;
@@ -274,11 +272,11 @@ impl Dopri5 {
             &r3.as_slice()[..n],
             &r4.as_slice()[..n],
         );
-        for i in 0..n {
-            let (a, b, c, d, e) = (r0[i], r1[i], r2[i], r3[i], r4[i]);
-            for k in 0..K {
-                let (theta, t1) = (thetas[k], t1[k]);
-                out[k * stride + i] = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
+        for (k, row) in out.chunks_exact_mut(stride).take(K).enumerate() {
+            let (theta, t1) = (thetas[k], t1[k]);
+            let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
+            for (o, ((((a, b), c), d), e)) in row[..n].iter_mut().zip(rows) {
+                *o = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
             }
         }
     }

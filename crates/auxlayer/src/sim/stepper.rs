@@ -1137,8 +1137,18 @@ impl<'a> Simulator<'a> {
             (rule.evaluate(&m(&dense))[li], rule.evaluate(&m(&herm))[li])
         } else {
             self.st.dense(theta, &mut self.ybuf);
-            for k in 0..self.y4.len() {
-                self.y4[k] = hermite(&self.st, &self.y, k);
+            // As `hermite` for every component, over slices cut to one length (no
+            // bounds checks; the same operations in the same order).
+            let d = self.y4.len();
+            let (y0, k0, yn, k6) = (
+                &self.y[..d],
+                &self.st.k[0][..d],
+                &self.st.ynew[..d],
+                &self.st.k[6][..d],
+            );
+            let (h10h, h11h) = (h10 * h, h11 * h);
+            for ((((o, y0), k0), yn), k6) in self.y4.iter_mut().zip(y0).zip(k0).zip(yn).zip(k6) {
+                *o = h00 * y0 + h10h * k0 + h01 * yn + h11h * k6;
             }
             let at_root = rule.evaluate(
                 &self
