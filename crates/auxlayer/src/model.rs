@@ -431,8 +431,20 @@ impl<'a> System<'a> {
         // copies below are then unrolled, without bounds checks or calls to `memcpy`.
         let c_attack = &self.c_attack[..if self.affine_attack { n } else { 0 }];
         let mut u_in_dx = false;
+        let mut u_from_dx = false;
         match &held.u_hold {
             Some(u) => w.u.copy_from_slice(u),
+            None if self.affine_attack && self.single_integrator => {
+                // `u = x'`: computed in the derivative; `u` (which only the observers
+                // read) is copied from it at the end, once those stores are done, so
+                // that nothing reads them back while they are still in flight.
+                for ((d, c), ca) in dx.iter_mut().zip(cx).zip(c_attack) {
+                    *d = c + ca;
+                }
+                self.a_folded.mul_add_sized::<N>(1.0, x, dx);
+                u_in_dx = true;
+                u_from_dx = true;
+            }
             None if self.affine_attack => {
                 let u = &mut w.u[..n];
                 for ((u, c), ca) in u.iter_mut().zip(cx).zip(c_attack) {
@@ -508,6 +520,9 @@ impl<'a> System<'a> {
                 *de = r[0];
                 *dv = r[1];
             }
+        }
+        if u_from_dx {
+            w.u[..n].copy_from_slice(dx);
         }
     }
 
