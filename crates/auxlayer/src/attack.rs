@@ -69,8 +69,8 @@ impl Offset {
 
 impl Attack for Offset {
     fn apply(&self, _t: f64, x: &[f64], d: &mut [f64]) {
-        for i in 0..d.len() {
-            d[i] = self.target - x[i] - self.b[i] * self.x0;
+        for ((d, x), b) in d.iter_mut().zip(x).zip(&self.b) {
+            *d = self.target - x - b * self.x0;
         }
         self.minus_a.mul_add(1.0, x, d);
     }

@@ -537,8 +537,18 @@ impl RootIsolator {
         // The largest slope by compare-and-select, `if v > m { v } else { m }`: the same
         // number as `f64::max` (a NaN slope is skipped by both, and no slope is `-0`:
         // `b[k] - b[0]` is `+0` when they are equal).
+        // Dividing by 1, 2, 4 or 8 is multiplying by its exact inverse (the same number):
+        // four divisions fewer.
+        const INV: [f64; DEGREE + 1] = [0.0, 1.0, 0.5, 0.0, 0.25, 0.0, 0.0, 0.0, 0.125];
         let slope = (1..=DEGREE)
-            .map(|k| (b[k] - b[0]) * DEGREE as f64 / k as f64)
+            .map(|k| {
+                let v = (b[k] - b[0]) * DEGREE as f64;
+                if k.is_power_of_two() {
+                    v * INV[k]
+                } else {
+                    v / k as f64
+                }
+            })
             .fold(f64::NEG_INFINITY, |m, v| if v > m { v } else { m });
         Some((-b[0] / slope).clamp(0.0, 1.0))
     }

@@ -840,7 +840,7 @@ impl<'a> Simulator<'a> {
             let ulps = 8.0 * f64::EPSILON * self.t.abs().max(1.0);
             if stop < self.t_end && stop - self.t <= ulps {
                 self.process_breakpoints(stop.max(self.t));
-                self.restart();
+                self.restart::<N, R>(rule);
                 return StepOutcome::Breakpoint;
             }
             let to_stop = stop - self.t;
@@ -1205,7 +1205,7 @@ impl<'a> Simulator<'a> {
         if on_breakpoint {
             // The right-hand side changes here: restart from a fresh derivative.
             self.process_breakpoints(self.t);
-            self.restart();
+            self.restart::<N, R>(rule);
             return StepOutcome::Breakpoint;
         }
         self.st.fsal();
@@ -1295,7 +1295,7 @@ impl<'a> Simulator<'a> {
         if !ok {
             return StepOutcome::Stopped;
         }
-        self.restart();
+        self.restart::<N, R>(rule);
         StepOutcome::Events
     }
 
@@ -1370,13 +1370,15 @@ impl<'a> Simulator<'a> {
         if self.next_break.is_some_and(|b| b <= t_new) {
             self.process_breakpoints(self.t);
         }
-        self.restart();
+        self.restart::<N, R>(rule);
         StepOutcome::Events
     }
 
-    /// A fresh derivative after the right-hand side changed, and the next breakpoint.
-    fn restart(&mut self) {
-        self.sys.rhs(
+    /// A fresh derivative after the right-hand side changed, and the next breakpoint (for
+    /// the adaptive step's size and rule, known at compile time).
+    fn restart<const N: usize, R: EventRule>(&mut self, rule: &R) {
+        self.sys.rhs_with::<N, R>(
+            rule,
             self.t,
             &self.y,
             &self.held,
