@@ -69,6 +69,7 @@ impl Offset {
 
 impl Attack for Offset {
     fn apply(&self, _t: f64, x: &[f64], d: &mut [f64]) {
+        debug_assert!(x.len() >= d.len() && self.b.len() == d.len());
         for ((d, x), b) in d.iter_mut().zip(x).zip(&self.b) {
             *d = self.target - x - b * self.x0;
         }

@@ -563,8 +563,8 @@ impl RootIsolator {
     }
 
     /// [`Self::first_root`] with the samples' Bernstein coefficients `b` already taken
-    /// ([`Self::bernstein`]), so that a caller who screened by [`Self::lower_bound_of`]
-    /// does not convert twice.
+    /// ([`Self::bernstein`]), so that a caller who screened them ([`Self::may_cross`],
+    /// [`Self::lower_bound_of`]) does not convert twice.
     pub fn first_root_of(&self, samples: &[f64; DEGREE + 1], b: &[f64; DEGREE + 1]) -> Option<f64> {
         if samples[0] >= 0.0 {
             return Some(0.0);
@@ -627,22 +627,22 @@ fn search(c: &[f64; DEGREE + 1], lo: f64, hi: f64, depth: u32, hint: Option<f64>
     search(&l, lo, mid, depth + 1, None).or_else(|| search(&r, mid, hi, depth + 1, None))
 }
 
-/// Value and derivative of a Bernstein polynomial at `s` (one de Casteljau pass).
-///
-/// Each level is computed from a copy of the one before, over all `DEGREE` entries: its
-/// entries do not depend on each other, so a level runs as a few vector operations. The
-/// entries a level needs (`0..=DEGREE - r`) are the same numbers as in the triangle
-/// computed in place; those past it are convex combinations of the coefficients (finite,
-/// never read for the result).
+/// Value and derivative of a Bernstein polynomial at `s` (the reference loop's).
 #[cfg(test)]
 fn value_and_slope(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64) {
     let (f, df, _) = value_slope_curvature(c, s);
     (f, df)
 }
 
-/// [`value_and_slope`] and the second derivative, from the level before the last two
-/// (`f'' = DEGREE (DEGREE - 1) (w_2 - 2 w_1 + w_0)` there); value and slope are the
-/// same numbers.
+/// Value, derivative and second derivative of a Bernstein polynomial at `s` (one de
+/// Casteljau pass; `f'' = DEGREE (DEGREE - 1) (w_2 - 2 w_1 + w_0)` at the level before
+/// the last two).
+///
+/// Each level is computed from a copy of the one before, over all `DEGREE` entries: its
+/// entries do not depend on each other, so a level runs as a few vector operations. The
+/// entries a level needs (`0..=DEGREE - r`) are the same numbers as in the triangle
+/// computed in place; those past it are convex combinations of the coefficients (finite,
+/// never read for the result).
 #[inline]
 fn value_slope_curvature(c: &[f64; DEGREE + 1], s: f64) -> (f64, f64, f64) {
     let t = 1.0 - s;
@@ -703,12 +703,14 @@ fn newton_bisect(c: &[f64; DEGREE + 1], hint: Option<f64>) -> f64 {
         if b - a <= 1e-15 {
             return next;
         }
-        // After a Newton step the value is about `f'' step^2 / 2` (the step removed the
-        // linear term): when that is below half the noise level, the next pass would
-        // find `|f(next)| <= noise` and return `next`, so it is returned without that
-        // pass. (Where rounding would have taken one more step, that step is below the
-        // noise level's resolution in `s`.)
-        if newton && (d2f * step * step).abs() <= noise {
+        // After a small Newton step the value is about `f'' step^2 / 2` (the step
+        // removed the linear term): when that is below half the noise level, the next
+        // pass would find `|f(next)| <= noise` and return `next`, so it is returned
+        // without that pass. The higher terms are below a quarter of the noise level
+        // only for steps up to about 1.6e-6 (the cubic one is at most
+        // `2688 max|c| |step|^3 / 6`), so larger steps (near an inflection, where `f''`
+        // vanishes) always take the pass.
+        if newton && step.abs() <= 1e-6 && (d2f * step * step).abs() <= noise {
             return next;
         }
         s = next;
@@ -1055,6 +1057,27 @@ mod tests {
             s = next;
         }
         s
+    }
+
+    #[test]
+    fn newton_near_an_inflection_takes_its_confirming_pass() {
+        // f'' vanishes at s = 0.5, where the first Newton step (0.1) is large: the
+        // predicted value f'' step^2 / 2 is rounding only, and the step must not be
+        // taken as the root.
+        let f = |s: f64| (s - 0.5).powi(3) + 0.01 * (s - 0.5) + 0.001;
+        let iso = RootIsolator::new();
+        let b = iso.bernstein(&iso.nodes().map(f));
+        let (mut lo, mut hi) = (0.0_f64, 0.5_f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let r = newton_bisect(&b, Some(0.5));
+        assert!((r - hi).abs() < 1e-12, "root {r}, expected {hi}");
     }
 
     #[test]

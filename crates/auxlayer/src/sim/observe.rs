@@ -181,7 +181,8 @@ impl Recorder {
 
     /// At the end: the final row, and the attack's size in the rows that hold whole
     /// states (taken here in one pass over the rows, which do not depend on each other,
-    /// rather than one at a time between steps).
+    /// rather than one at a time between steps). Required before
+    /// [`Recorder::into_trajectory`].
     pub fn end(&mut self, sim: &Simulator) {
         self.push(sim, sim.t());
         if self.traj.columns.all {
@@ -204,6 +205,11 @@ impl Recorder {
 
     /// The recorded trajectory.
     pub fn into_trajectory(self) -> Trajectory {
+        debug_assert_eq!(
+            self.traj.d_norm.len(),
+            self.traj.t.len(),
+            "Recorder::end completes the rows"
+        );
         self.traj
     }
 }
