@@ -258,26 +258,12 @@ impl Dopri5 {
     /// lets the processor overlap their chains of eight dependent operations.
     #[inline]
     pub fn dense_nodes<const K: usize>(&self, thetas: &[f64; K], out: &mut [f64], stride: usize) {
-        let n = self.dim;
         assert!(
-            stride >= n && out.len() >= K * stride,
+            stride >= self.dim && out.len() >= K * stride,
             "room for K rows of the state"
         );
-        let t1 = thetas.map(|t| 1.0 - t);
-        let [r0, r1, r2, r3, r4] = &self.rcont;
-        let (r0, r1, r2, r3, r4) = (
-            &r0.as_slice()[..n],
-            &r1.as_slice()[..n],
-            &r2.as_slice()[..n],
-            &r3.as_slice()[..n],
-            &r4.as_slice()[..n],
-        );
-        for (k, row) in out.chunks_exact_mut(stride).take(K).enumerate() {
-            let (theta, t1) = (thetas[k], t1[k]);
-            let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4);
-            for (o, ((((a, b), c), d), e)) in row[..n].iter_mut().zip(rows) {
-                *o = a + theta * (b + t1 * (c + theta * (d + t1 * e)));
-            }
+        for (row, &theta) in out.chunks_exact_mut(stride).zip(thetas) {
+            self.dense(theta, &mut row[..self.dim]);
         }
     }
 

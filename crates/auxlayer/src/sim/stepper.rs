@@ -353,36 +353,31 @@ impl<'a> Simulator<'a> {
 
     #[inline]
     fn step_with<R: EventRule>(&mut self, rule: &R) -> StepOutcome {
-        if self.dt > 0.0 {
-            if self.layout.internal > 1 {
-                return self.euler_step::<0, R>(rule);
-            }
-            match self.layout.n {
-                1 => self.euler_step::<1, R>(rule),
-                2 => self.euler_step::<2, R>(rule),
-                3 => self.euler_step::<3, R>(rule),
-                4 => self.euler_step::<4, R>(rule),
-                5 => self.euler_step::<5, R>(rule),
-                6 => self.euler_step::<6, R>(rule),
-                7 => self.euler_step::<7, R>(rule),
-                8 => self.euler_step::<8, R>(rule),
-                _ => self.euler_step::<0, R>(rule),
-            }
+        // Up to 8 agents with a layer-wide rule: a copy compiled for the size (`0`: any).
+        let n = if self.layout.internal > 1 {
+            0
         } else {
-            if self.layout.internal > 1 {
-                return self.adaptive_step::<0, R>(rule);
-            }
-            match self.layout.n {
-                1 => self.adaptive_step::<1, R>(rule),
-                2 => self.adaptive_step::<2, R>(rule),
-                3 => self.adaptive_step::<3, R>(rule),
-                4 => self.adaptive_step::<4, R>(rule),
-                5 => self.adaptive_step::<5, R>(rule),
-                6 => self.adaptive_step::<6, R>(rule),
-                7 => self.adaptive_step::<7, R>(rule),
-                8 => self.adaptive_step::<8, R>(rule),
-                _ => self.adaptive_step::<0, R>(rule),
-            }
+            self.layout.n
+        };
+        match n {
+            1 => self.step_sized::<1, R>(rule),
+            2 => self.step_sized::<2, R>(rule),
+            3 => self.step_sized::<3, R>(rule),
+            4 => self.step_sized::<4, R>(rule),
+            5 => self.step_sized::<5, R>(rule),
+            6 => self.step_sized::<6, R>(rule),
+            7 => self.step_sized::<7, R>(rule),
+            8 => self.step_sized::<8, R>(rule),
+            _ => self.step_sized::<0, R>(rule),
+        }
+    }
+
+    #[inline(always)]
+    fn step_sized<const N: usize, R: EventRule>(&mut self, rule: &R) -> StepOutcome {
+        if self.dt > 0.0 {
+            self.euler_step::<N, R>(rule)
+        } else {
+            self.adaptive_step::<N, R>(rule)
         }
     }
 
