@@ -986,15 +986,8 @@ impl<'a> Simulator<'a> {
             for (lb, c) in self.candidates.iter_mut() {
                 *lb = RootIsolator::lower_bound_of(&self.bern[*c]).unwrap_or(0.0);
             }
-            let order =
-                |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-            if self.candidates.len() == 2 {
-                if order(&self.candidates[1], &self.candidates[0]).is_lt() {
-                    self.candidates.swap(0, 1);
-                }
-            } else {
-                self.candidates.sort_unstable_by(order);
-            }
+            self.candidates
+                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         }
         let tol = SIMULTANEOUS * (1.0 + self.t.abs() + h) / h;
         let mut best = f64::INFINITY;
