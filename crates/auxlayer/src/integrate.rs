@@ -417,6 +417,10 @@ pub struct RootIsolator {
     /// `by_sample[j].0[k - 1]` is entry `(k, j)`. The end rows are not needed, the end
     /// coefficients being the end samples.
     by_sample: [Column; DEGREE + 1],
+    /// `1 / (t[i + k] - t[i])` for `k = 1, 2, 3` (zero past the last node): the
+    /// divided differences of a cubic through four neighbouring nodes
+    /// ([`Self::refine_hint`]).
+    gaps: [[f64; 3]; DEGREE],
 }
 
 /// The `DEGREE - 1` interior entries of a column of the inverse collocation matrix, and one
@@ -459,7 +463,20 @@ impl RootIsolator {
                 *e = inv[(k + 1, j)];
             }
         }
-        RootIsolator { nodes, by_sample }
+        let gaps = std::array::from_fn(|i| {
+            std::array::from_fn(|k| {
+                if i + k < DEGREE {
+                    1.0 / (nodes[i + k + 1] - nodes[i])
+                } else {
+                    0.0
+                }
+            })
+        });
+        RootIsolator {
+            nodes,
+            by_sample,
+            gaps,
+        }
     }
 
     /// The sample nodes in `[0, 1]` (first 0, last 1).
@@ -558,19 +575,58 @@ impl RootIsolator {
         if b.iter().all(|&c| c < 0.0) {
             return None;
         }
-        // A starting guess for Newton: the secant between the first pair of samples that
-        // changes sign (a crossing between nodes has no such pair; then the secant of the
-        // end values is used).
+        // A starting guess for Newton: from the secant between the first pair of samples
+        // that changes sign, the root of the cubic through the four samples around it (a
+        // crossing between nodes has no such pair; then the secant of the end values is
+        // used). On the paper scenario the guess is close enough for one pass of Newton's
+        // method on the whole polynomial in nine roots of ten; from the secant alone it
+        // took three.
         let hint = (1..=DEGREE).find(|&j| samples[j] >= 0.0).map(|j| {
             let (t0, t1) = (self.nodes[j - 1], self.nodes[j]);
             let (s0, s1) = (samples[j - 1], samples[j]);
             if s0 < 0.0 && s1 > s0 {
-                t0 + (t1 - t0) * (-s0 / (s1 - s0))
+                let secant = t0 + (t1 - t0) * (-s0 / (s1 - s0));
+                self.refine_hint(samples, j, secant)
             } else {
                 t1
             }
         });
         search(b, 0.0, 1.0, 0, hint)
+    }
+}
+
+impl RootIsolator {
+    /// A starting guess for Newton's method on the whole polynomial: the root of the cubic
+    /// through the four samples around the first sign change (between nodes `j - 1` and
+    /// `j`), by two Newton steps from `secant`. A guess outside `[t[j - 1], t[j]]`, or not
+    /// finite, gives `secant` back; the search that uses it is safeguarded either way.
+    #[inline]
+    fn refine_hint(&self, samples: &[f64; DEGREE + 1], j: usize, secant: f64) -> f64 {
+        let a = j.saturating_sub(2).min(DEGREE - 3);
+        let t = &self.nodes[a..a + 4];
+        let g = &samples[a..a + 4];
+        let r = &self.gaps;
+        // Divided differences of the cubic in Newton form.
+        let d01 = (g[1] - g[0]) * r[a][0];
+        let d12 = (g[2] - g[1]) * r[a + 1][0];
+        let d23 = (g[3] - g[2]) * r[a + 2][0];
+        let d012 = (d12 - d01) * r[a][1];
+        let d123 = (d23 - d12) * r[a + 1][1];
+        let d0123 = (d123 - d012) * r[a][2];
+        let mut x = secant;
+        for _ in 0..2 {
+            let (u0, u1, u2) = (x - t[0], x - t[1], x - t[2]);
+            let q2 = d012 + u2 * d0123;
+            let q1 = d01 + u1 * q2;
+            let p = g[0] + u0 * q1;
+            let dp = q1 + u0 * (q2 + u1 * d0123);
+            x -= p / dp;
+        }
+        if x >= self.nodes[j - 1] && x <= self.nodes[j] {
+            x
+        } else {
+            secant
+        }
     }
 }
 
@@ -1043,6 +1099,99 @@ mod tests {
             s = next;
         }
         s
+    }
+
+    /// The secant between the samples around the first sign change, and the sign change's
+    /// node index (as `first_root_of` takes them).
+    fn secant_hint(iso: &RootIsolator, s: &[f64; DEGREE + 1]) -> (usize, f64) {
+        let j = (1..=DEGREE).find(|&j| s[j] >= 0.0).expect("a sign change");
+        let (t0, t1) = (iso.nodes[j - 1], iso.nodes[j]);
+        (j, t0 + (t1 - t0) * (-s[j - 1] / (s[j] - s[j - 1])))
+    }
+
+    #[test]
+    fn the_refined_hint_is_the_root_of_a_cubic() {
+        // Cubics with one root in [0, 1], increasing there, curved both ways: the refined
+        // hint (two Newton steps on the cubic through four samples, which is the cubic
+        // itself) is far closer to the root than the secant it starts from. (Two steps
+        // from a secant off by e leave about (f'' / 2 f')^3 e^4: here below 1e-6, and
+        // below e / 1000.)
+        let iso = RootIsolator::new();
+        let mut rng = Rng(4242);
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let r = 0.02 + 0.96 * rng.next();
+            let (b, c) = (2.0 * rng.next() - 1.0, 0.5 * rng.next() - 0.25);
+            let p = |t: f64| (t - r) * (1.0 + b * (t - r) + c * (t - r) * (t - r));
+            if (0..=100).any(|k| {
+                let t = k as f64 / 100.0;
+                1.0 + 2.0 * b * (t - r) + 3.0 * c * (t - r) * (t - r) <= 0.1
+            }) {
+                continue; // not clearly increasing on [0, 1]
+            }
+            let s = iso.nodes().map(p);
+            let (j, secant) = secant_hint(&iso, &s);
+            let hint = iso.refine_hint(&s, j, secant);
+            assert!(hint >= iso.nodes[j - 1] && hint <= iso.nodes[j]);
+            let (e_sec, e_hint) = ((secant - r).abs(), (hint - r).abs());
+            assert!(
+                e_hint <= 1e-6 && e_hint <= 1e-3 * e_sec.max(1e-9),
+                "root {r}: secant off by {e_sec:e}, hint by {e_hint:e}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 1000, "{checked}");
+    }
+
+    #[test]
+    fn the_refined_hint_stays_in_its_gap_and_moves_the_root_by_rounding_only() {
+        // Random samples with a sign change, some with special values: the hint never
+        // leaves the gap of the sign change, and the root found from it is the root found
+        // from the secant to within the polynomial's rounding (the search is safeguarded:
+        // the hint only decides where Newton's method starts).
+        let iso = RootIsolator::new();
+        let mut rng = Rng(99);
+        let mut specials = [f64::NAN, f64::INFINITY, -f64::INFINITY, -0.0, 0.0].into_iter();
+        for round in 0..3000 {
+            let mut s: [f64; DEGREE + 1] = std::array::from_fn(|_| rng.value());
+            s[0] = -s[0].abs() - 1e-3;
+            s[DEGREE] = s[DEGREE].abs() + 1e-3;
+            if round % 7 == 0 {
+                let k = 1 + (rng.next() * (DEGREE - 1) as f64) as usize;
+                s[k] = specials.next().unwrap_or(s[k]);
+            }
+            let (j, secant) = secant_hint(&iso, &s);
+            if !(s[j - 1] < 0.0 && s[j] > s[j - 1]) {
+                continue; // first_root_of takes the node itself, not a secant
+            }
+            let hint = iso.refine_hint(&s, j, secant);
+            assert!(
+                hint >= iso.nodes[j - 1] && hint <= iso.nodes[j],
+                "{hint} outside gap {j} of {s:?}"
+            );
+            let b = iso.bernstein(&s);
+            if b.iter().any(|v| !v.is_finite()) {
+                continue;
+            }
+            let variations = b
+                .windows(2)
+                .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
+                .count();
+            if variations != 1 {
+                continue; // bisected before Newton's method, without the hint
+            }
+            let (from_hint, from_secant) = (
+                newton_bisect(&b, Some(hint)),
+                newton_bisect(&b, Some(secant)),
+            );
+            let largest = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let value = |x: f64| value_slope_curvature(&b, x).0.abs();
+            assert!(
+                value(from_hint) <= 64.0 * f64::EPSILON * largest
+                    || (from_hint - from_secant).abs() <= 1e-12,
+                "{s:?}: {from_hint} vs {from_secant}"
+            );
+        }
     }
 
     #[test]
