@@ -23,9 +23,19 @@ if [ "${QUICK:-0}" = "1" ]; then
     echo "QUICK=1: the NumPy Euler baseline runs to t_end = 2 and its time is scaled by 10." >&2
 fi
 
-# The Rust harness runs three times, before SciPy, between and after NumPy, and the
-# median is compared: this machine's speed drifts by tens of percent within minutes.
+# Two sides measured minutes apart see different machines: this one's speed drifts by
+# tens of percent within minutes (both baselines and the harness alike). So the adaptive
+# comparison is paired: ROUNDS (default 5) rounds of one Rust harness run and one SciPy
+# run back to back, the ratio taken within each round and the median ratio reported.
+# Every measurement starts after a pause (SETTLE_S seconds, default 3): in the seconds
+# right after the 30-second NumPy run the adaptive harness (then 51 runs, 75 ms) ran
+# 2.05 ms where it ran 1.46-1.49 ms before it and 5 s after it (BENCHMARKS.md). Each
+# harness run times a window of at least 1.5 s, as long as one SciPy run.
+settle() {
+    sleep "${SETTLE_S:-3}"
+}
 rust_run() {
+    settle
     echo "Rust harness (cargo bench -p auxlayer --bench paper_timing)..." >&2
     # Cargo may print other lines on stdout; the harness's result is the last JSON line.
     local line
@@ -37,16 +47,22 @@ rust_run() {
     fi
     echo "$line"
 }
-rust_1="$(rust_run)"
+# Built first, so that no measurement follows a compilation.
+(cd "$root" && cargo bench -p auxlayer --bench paper_timing --no-run >&2)
 
-echo "SciPy DOP853 baseline..." >&2
-scipy_json="$(pyrun "$py_dir/scipy_baseline.py")"
-rust_2="$(rust_run)"
+report_args=()
+for k in $(seq "${ROUNDS:-5}"); do
+    report_args+=(--rust "$(rust_run)")
+    settle
+    echo "SciPy DOP853 baseline (round $k)..." >&2
+    report_args+=(--scipy "$(pyrun "$py_dir/scipy_baseline.py" --repeat 1)")
+done
 
+settle
 echo "NumPy forward Euler baseline..." >&2
 euler_json="$(pyrun "$py_dir/numpy_euler.py" --t-end "$euler_t_end")"
-rust_3="$(rust_run)"
+report_args+=(--rust "$(rust_run)")
 
-pyrun "$py_dir/report.py" --rust "$rust_1" --rust "$rust_2" --rust "$rust_3" \
-    --scipy "$scipy_json" --euler "$euler_json" --euler-t-end "$euler_t_end" \
-    --out "$root/benches/results.md"
+pyrun "$py_dir/report.py" "${report_args[@]}" \
+    --euler "$euler_json" --euler-t-end "$euler_t_end" \
+    --settle "${SETTLE_S:-3}" --out "$root/benches/results.md"

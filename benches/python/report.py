@@ -2,6 +2,10 @@
 
 Pairs the Rust adaptive integrator with SciPy's DOP853 and the Rust forward Euler
 with the NumPy one. Prints a Markdown table and writes it to --out.
+
+The k-th --scipy line is paired with the k-th --rust line (run back to back): the
+adaptive ratio is the median of the ratios within those pairs. The Euler ratio is the
+NumPy time over the median of all Rust runs.
 """
 
 import argparse
@@ -27,12 +31,16 @@ def main():
     parser.add_argument("--rust", required=True, action="append",
                         help="JSON line of the Rust harness (repeat it: the median of the "
                              "runs is compared)")
-    parser.add_argument("--scipy", required=True, help="JSON line of scipy_baseline.py")
+    parser.add_argument("--scipy", required=True, action="append",
+                        help="JSON line of scipy_baseline.py (repeat it: the k-th is "
+                             "paired with the k-th --rust line)")
     parser.add_argument("--euler", required=True, help="JSON line of numpy_euler.py")
     parser.add_argument("--euler-t-end", type=float, default=T_END,
                         help="horizon the NumPy Euler baseline ran to; a shorter one "
                              "has its time scaled up to the full horizon")
     parser.add_argument("--out", required=True, help="Markdown file to write")
+    parser.add_argument("--settle", type=float, default=0.0,
+                        help="pause before every measurement, seconds (for the notes)")
     args = parser.parse_args()
 
     runs = [json.loads(r) for r in args.rust]
@@ -42,7 +50,17 @@ def main():
             raise SystemExit(f"error: the Rust runs disagree on the {m} event counts: {counts}")
     rust = {m: dict(runs[0][m], seconds=statistics.median(r[m]["seconds"] for r in runs))
             for m in ("adaptive", "euler")}
-    scipy = json.loads(args.scipy)
+    scipy_runs = [json.loads(r) for r in args.scipy]
+    if len(scipy_runs) > len(runs):
+        raise SystemExit(f"error: {len(scipy_runs)} SciPy runs but only {len(runs)} Rust runs "
+                         "to pair them with")
+    counts = {(r["physical_events"], r["auxiliary_events"]) for r in scipy_runs}
+    if len(counts) != 1:
+        raise SystemExit(f"error: the SciPy runs disagree on the event counts: {counts}")
+    scipy = dict(scipy_runs[0], seconds=statistics.median(r["seconds"] for r in scipy_runs),
+                 repeats=sum(r["repeats"] for r in scipy_runs))
+    paired = [s["seconds"] / r["adaptive"]["seconds"] for s, r in zip(scipy_runs, runs)]
+    adaptive_ratio = statistics.median(paired)
     euler = json.loads(args.euler)
     scale = T_END / args.euler_t_end
     scaled = scale != 1.0
@@ -56,7 +74,7 @@ def main():
                       rust["adaptive"]["auxiliary_events"], "", "", ""]))
     lines.append(row(["scipy-dop853", f"{scipy['seconds']:.4f}",
                       scipy["physical_events"], scipy["auxiliary_events"],
-                      f"{scipy['seconds'] / rust['adaptive']['seconds']:.1f}x",
+                      f"{adaptive_ratio:.1f}x",
                       percent_diff(scipy["physical_events"],
                                    rust["adaptive"]["physical_events"]),
                       percent_diff(scipy["auxiliary_events"],
@@ -79,13 +97,21 @@ def main():
         "Euler: dt = 1e-5. Python times are the median of "
         f"{scipy['repeats']} (SciPy) and {euler['repeats']} (NumPy) runs.",
     ]
+    notes.append(
+        f"SciPy against Rust adaptive: the median of {len(paired)} paired rounds (one Rust "
+        "harness run, then one SciPy run, the ratio taken within the round): "
+        + ", ".join(f"{s['seconds']:.3f} s / {r['adaptive']['seconds'] * 1e3:.2f} ms = {p:.0f}x"
+                    for s, r, p in zip(scipy_runs, runs, paired)) + ".")
     if len(runs) > 1:
         notes.append(
             f"Rust times are the median of {len(runs)} harness runs spread over the "
-            "measurement (before SciPy, between, after NumPy): adaptive "
+            "measurement (one a round, and one after NumPy), each the mean over a window of "
+            "at least 1.5 s of back-to-back simulations: adaptive "
             + ", ".join(f"{r['adaptive']['seconds'] * 1e3:.2f}" for r in runs)
             + " ms; Euler "
             + ", ".join(f"{r['euler']['seconds'] * 1e3:.1f}" for r in runs) + " ms.")
+    if args.settle > 0:
+        notes.append(f"Every measurement started after a pause of {args.settle:g} s.")
     if scaled:
         notes.append(
             f"QUICK: numpy-euler ran to t_end = {args.euler_t_end:g} and its time is "

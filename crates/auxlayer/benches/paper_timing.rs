@@ -4,6 +4,13 @@
 //! `cargo bench -p auxlayer --bench paper_timing` prints a table;
 //! `cargo bench -p auxlayer --bench paper_timing -- --json` prints one JSON line, which
 //! `benches/compare.sh` reads to set the numbers beside the SciPy and NumPy baselines.
+//!
+//! Each mode runs back to back for at least 1.5 s (and at least 7 runs), and the reported
+//! time is the window's mean (its length over the number of runs): one measurement over
+//! a window as long as one run of the SciPy baseline, which takes about 1.5 s. This
+//! machine slows down by a quarter in bursts of a few hundred milliseconds, so a window of
+//! 75 ms (51 adaptive runs, the earlier protocol) could fall wholly inside one. The median
+//! and the extremes of the single runs are printed beside it.
 use auxlayer::metrics::summarize;
 use auxlayer::{simulate, Scenario};
 use std::path::Path;
@@ -21,6 +28,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 struct Timing {
     seconds: f64,
+    median: f64,
     min: f64,
     max: f64,
     physical: usize,
@@ -28,7 +36,11 @@ struct Timing {
     runs: usize,
 }
 
-fn time(path: &Path, overrides: &[String], runs: usize) -> Timing {
+/// Runs back to back for at least this long (and at least [`MIN_RUNS`] runs).
+const WINDOW_S: f64 = 1.5;
+const MIN_RUNS: usize = 7;
+
+fn time(path: &Path, overrides: &[String]) -> Timing {
     let sc = Scenario::from_path(path, overrides).expect("paper scenario is valid");
     // Warm-up run, also the one whose events are reported.
     let run = simulate(&sc);
@@ -38,19 +50,20 @@ fn time(path: &Path, overrides: &[String], runs: usize) -> Timing {
         run.termination.describe()
     );
     let s = summarize(&sc, &run);
-    let times: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            let r = simulate(&sc);
-            let el = t.elapsed().as_secs_f64();
-            assert_eq!(r.events.len(), run.events.len());
-            el
-        })
-        .collect();
+    let mut times = Vec::new();
+    let window = Instant::now();
+    while times.len() < MIN_RUNS || window.elapsed().as_secs_f64() < WINDOW_S {
+        let t = Instant::now();
+        let r = simulate(&sc);
+        times.push(t.elapsed().as_secs_f64());
+        assert_eq!(r.events.len(), run.events.len());
+    }
+    let runs = times.len();
     Timing {
+        seconds: window.elapsed().as_secs_f64() / runs as f64,
         min: times.iter().copied().fold(f64::INFINITY, f64::min),
         max: times.iter().copied().fold(0.0, f64::max),
-        seconds: median(times),
+        median: median(times),
         physical: s.events.physical.count,
         auxiliary: s.events.auxiliary.count,
         runs,
@@ -60,11 +73,10 @@ fn time(path: &Path, overrides: &[String], runs: usize) -> Timing {
 fn main() {
     let json = std::env::args().any(|a| a == "--json");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-simulation.toml");
-    let adaptive = time(&path, &[], 51);
+    let adaptive = time(&path, &[]);
     let euler = time(
         &path,
         &["solver.method=\"euler\"".into(), "solver.dt=1e-5".into()],
-        7,
     );
     if json {
         println!(
@@ -72,14 +84,15 @@ fn main() {
             adaptive.seconds, adaptive.physical, adaptive.auxiliary, euler.seconds, euler.physical, euler.auxiliary
         );
     } else {
-        println!("paper scenario, N = 5, T = 20, dynamic trigger, beta = 1 (median of the runs; min .. max)");
+        println!("paper scenario, N = 5, T = 20, dynamic trigger, beta = 1 (mean over a window of >= {WINDOW_S} s; median, min .. max of the runs)");
         for (name, t) in [
             ("adaptive rtol 1e-10", &adaptive),
             ("euler dt 1e-5", &euler),
         ] {
             println!(
-                "{name:>20}: {:>10.3} ms ({:.3} .. {:.3}), {} runs, events {} / {}",
+                "{name:>20}: {:>10.3} ms (median {:.3}, {:.3} .. {:.3}), {} runs, events {} / {}",
                 t.seconds * 1e3,
+                t.median * 1e3,
                 t.min * 1e3,
                 t.max * 1e3,
                 t.runs,
