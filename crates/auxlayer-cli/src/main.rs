@@ -4,6 +4,10 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    if let Err(message) = auxlayer::processor_supported() {
+        eprintln!("error: {message}");
+        return ExitCode::from(1);
+    }
     let cli = Cli::parse();
     match execute(cli) {
         Ok(code) => code,
