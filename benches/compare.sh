@@ -61,6 +61,8 @@ done
 settle
 echo "NumPy forward Euler baseline..." >&2
 euler_json="$(pyrun "$py_dir/numpy_euler.py" --t-end "$euler_t_end")"
+# Two seconds more than the usual pause: the harness was back to its speed 5 s after NumPy.
+sleep 2
 report_args+=(--rust "$(rust_run)")
 
 pyrun "$py_dir/report.py" "${report_args[@]}" \

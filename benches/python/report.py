@@ -61,6 +61,9 @@ def main():
                  repeats=sum(r["repeats"] for r in scipy_runs))
     paired = [s["seconds"] / r["adaptive"]["seconds"] for s, r in zip(scipy_runs, runs)]
     adaptive_ratio = statistics.median(paired)
+    # The adaptive row shows the median of the Rust runs that were paired with SciPy's.
+    rust["adaptive"]["seconds"] = statistics.median(
+        r["adaptive"]["seconds"] for r in runs[:len(scipy_runs)])
     euler = json.loads(args.euler)
     scale = T_END / args.euler_t_end
     scaled = scale != 1.0
@@ -99,7 +102,8 @@ def main():
     ]
     notes.append(
         f"SciPy against Rust adaptive: the median of {len(paired)} paired rounds (one Rust "
-        "harness run, then one SciPy run, the ratio taken within the round): "
+        "harness run, then one SciPy run, the ratio taken within the round; the seconds "
+        "columns are the medians of those runs): "
         + ", ".join(f"{s['seconds']:.3f} s / {r['adaptive']['seconds'] * 1e3:.2f} ms = {p:.0f}x"
                     for s, r, p in zip(scipy_runs, runs, paired)) + ".")
     if len(runs) > 1:

@@ -76,6 +76,8 @@ def main():
     parser.add_argument("--t-end", type=float, default=model.T_END, help="horizon")
     args = parser.parse_args()
 
+    # One short untimed run first, as the Rust harness warms up before it times.
+    simulate(min(1.0, args.t_end))
     times = []
     for _ in range(args.repeat):
         start = time.perf_counter()

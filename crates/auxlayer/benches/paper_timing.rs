@@ -6,7 +6,8 @@
 //! `benches/compare.sh` reads to set the numbers beside the SciPy and NumPy baselines.
 //!
 //! Each mode runs back to back for at least 1.5 s (and at least 7 runs), and the reported
-//! time is the window's mean (its length over the number of runs): one measurement over
+//! time is the window's mean (its length over the number of runs, each run's result
+//! checked and dropped inside it, as a caller would): one measurement over
 //! a window as long as one run of the SciPy baseline, which takes about 1.5 s. This
 //! machine slows down by a quarter in bursts of a few hundred milliseconds, so a window of
 //! 75 ms (51 adaptive runs, the earlier protocol) could fall wholly inside one. The median

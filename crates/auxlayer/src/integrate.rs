@@ -1144,6 +1144,77 @@ mod tests {
     }
 
     #[test]
+    fn the_refined_hint_is_two_newton_steps_on_the_cubic_through_the_four_samples() {
+        // An independent reference: the cubic through nodes a..=a + 3 around the sign
+        // change in Lagrange form (a = j - 2, kept inside the nodes), two Newton steps on
+        // it from the secant, the gap's fallback. Smooth polynomials of degree 6 with one
+        // root, so that the four nodes taken decide the cubic.
+        let iso = RootIsolator::new();
+        let mut rng = Rng(2024);
+        let t = iso.nodes;
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let r = 0.01 + 0.98 * rng.next();
+            let (b, c, d) = (
+                rng.next() - 0.5,
+                2.0 * rng.next() - 1.0,
+                4.0 * rng.next() - 2.0,
+            );
+            let f = |x: f64| {
+                let u = x - r;
+                u * (1.0 + b * u + c * u.powi(3) + d * u.powi(5))
+            };
+            let s = t.map(f);
+            let Some(j) = (1..=DEGREE).find(|&j| s[j] >= 0.0) else {
+                continue;
+            };
+            if !(s[j - 1] < 0.0 && s[j] > s[j - 1]) {
+                continue;
+            }
+            let (_, secant) = secant_hint(&iso, &s);
+            let a = j.saturating_sub(2).min(DEGREE - 3);
+            let lagrange = |x: f64| {
+                let (mut p, mut dp) = (0.0, 0.0);
+                for i in a..a + 4 {
+                    let others: Vec<usize> = (a..a + 4).filter(|&k| k != i).collect();
+                    let den: f64 = others.iter().map(|&k| t[i] - t[k]).product();
+                    let num: f64 = others.iter().map(|&k| x - t[k]).product();
+                    let dnum: f64 = others
+                        .iter()
+                        .map(|&m| {
+                            others
+                                .iter()
+                                .filter(|&&k| k != m)
+                                .map(|&k| x - t[k])
+                                .product::<f64>()
+                        })
+                        .sum();
+                    p += s[i] * num / den;
+                    dp += s[i] * dnum / den;
+                }
+                (p, dp)
+            };
+            let mut x = secant;
+            for _ in 0..2 {
+                let (p, dp) = lagrange(x);
+                x -= p / dp;
+            }
+            let reference = if x >= t[j - 1] && x <= t[j] {
+                x
+            } else {
+                secant
+            };
+            let hint = iso.refine_hint(&s, j, secant);
+            assert!(
+                (hint - reference).abs() <= 1e-12,
+                "root {r}, gap {j}: hint {hint}, reference {reference}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 1500, "{checked}");
+    }
+
+    #[test]
     fn the_refined_hint_stays_in_its_gap_and_moves_the_root_by_rounding_only() {
         // Random samples with a sign change, some with special values: the hint never
         // leaves the gap of the sign change, and the root found from it is the root found
@@ -1151,18 +1222,26 @@ mod tests {
         // the hint only decides where Newton's method starts).
         let iso = RootIsolator::new();
         let mut rng = Rng(99);
-        let mut specials = [f64::NAN, f64::INFINITY, -f64::INFINITY, -0.0, 0.0].into_iter();
+        let mut specials = [f64::NAN, f64::INFINITY, -f64::INFINITY, -0.0, 0.0]
+            .into_iter()
+            .cycle();
+        let mut special_in_window = 0;
         for round in 0..3000 {
             let mut s: [f64; DEGREE + 1] = std::array::from_fn(|_| rng.value());
             s[0] = -s[0].abs() - 1e-3;
             s[DEGREE] = s[DEGREE].abs() + 1e-3;
-            if round % 7 == 0 {
-                let k = 1 + (rng.next() * (DEGREE - 1) as f64) as usize;
-                s[k] = specials.next().unwrap_or(s[k]);
-            }
             let (j, secant) = secant_hint(&iso, &s);
             if !(s[j - 1] < 0.0 && s[j] > s[j - 1]) {
                 continue; // first_root_of takes the node itself, not a secant
+            }
+            if round % 3 == 0 {
+                // A special value among the cubic's four samples, away from the two that
+                // bracket the sign change (which the secant is taken from).
+                let a = j.saturating_sub(2).min(DEGREE - 3);
+                if let Some(k) = (a..a + 4).find(|&k| k != j - 1 && k != j) {
+                    s[k] = specials.next().expect("cycled");
+                    special_in_window += 1;
+                }
             }
             let hint = iso.refine_hint(&s, j, secant);
             assert!(
@@ -1192,6 +1271,7 @@ mod tests {
                 "{s:?}: {from_hint} vs {from_secant}"
             );
         }
+        assert!(special_in_window > 500, "{special_in_window}");
     }
 
     #[test]

@@ -38,35 +38,55 @@ pub use scenario::{Scenario, ScenarioFile};
 pub use sim::{simulate, simulate_with, Run};
 
 /// `Err` with a message when this processor lacks an instruction set the library was
-/// compiled for. On x86-64 the workspace builds for AVX2 (`.cargo/config.toml`); such a
-/// build on a processor without it would stop at its first AVX2 instruction, so the
-/// binaries and the Python module ask first and say what to do instead.
+/// compiled for. On x86-64 Linux the workspace builds for AVX2 (`.cargo/config.toml`),
+/// and the CLI and the Python module ask this first. It catches processors with AVX but
+/// without AVX2 (and systems that do not save the AVX registers); on a processor without
+/// any AVX, code compiled this way may stop at an illegal instruction before it gets
+/// here (this function is compiled for AVX2 too).
 pub fn processor_supported() -> std::result::Result<(), String> {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
-        // `is_x86_feature_detected!` answers `true` without asking when the feature is
-        // enabled at compile time: ask the processor (cpuid leaf 7, EBX bit 5; leaf 1,
-        // ECX bits 27 and 28 for AVX with the operating system's register saving).
-        #[allow(unused_unsafe)]
-        // SAFETY: `cpuid` exists on every x86-64 processor; leaf 7 is read only when
-        // leaf 0 says it exists.
-        let avx2 = unsafe {
-            use std::arch::x86_64::{__cpuid, __cpuid_count};
-            let max_leaf = __cpuid(0).eax;
-            let leaf1 = __cpuid(1).ecx;
-            let os_avx = leaf1 & (1 << 27) != 0 && leaf1 & (1 << 28) != 0;
-            os_avx && max_leaf >= 7 && __cpuid_count(7, 0).ebx & (1 << 5) != 0
-        };
-        if !avx2 {
+        if !avx2_usable() {
             return Err(
                 "this build of auxlayer uses AVX2 instructions, which this processor \
-                        lacks: rebuild it without them, `RUSTFLAGS=\"\" cargo build --release` \
-                        (README, \"Building\")"
+                        (or its operating system) does not support: build it without them, \
+                        with RUSTFLAGS=\"\" before every cargo command and before \
+                        `pip install ./python` (README)"
                     .to_string(),
             );
         }
     }
     Ok(())
+}
+
+/// Whether the processor has AVX2 and the operating system saves the AVX registers.
+/// `is_x86_feature_detected!` answers `true` without asking when the feature is enabled
+/// at compile time, so this asks the processor: cpuid leaf 7 EBX bit 5 (AVX2), leaf 1 ECX
+/// bits 27 (OSXSAVE) and 28 (AVX), and XCR0 bits 1 and 2 (SSE and AVX state saved).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+fn avx2_usable() -> bool {
+    use std::arch::x86_64::{__cpuid, __cpuid_count};
+    #[allow(unused_unsafe)]
+    // SAFETY: `cpuid` exists on every x86-64 processor; leaf 7 is read only when leaf 0
+    // says it exists.
+    let (max_leaf, leaf1) = unsafe { (__cpuid(0).eax, __cpuid(1).ecx) };
+    if leaf1 & (1 << 27) == 0 || leaf1 & (1 << 28) == 0 || max_leaf < 7 {
+        return false;
+    }
+    let (lo, _hi): (u32, u32);
+    // SAFETY: `xgetbv` with ECX = 0 reads XCR0; it exists when OSXSAVE is set (checked
+    // above). It touches no memory.
+    unsafe {
+        std::arch::asm!("xgetbv", in("ecx") 0u32, out("eax") lo, out("edx") _hi,
+            options(nomem, nostack, preserves_flags));
+    }
+    if lo & 0b110 != 0b110 {
+        return false;
+    }
+    #[allow(unused_unsafe)]
+    // SAFETY: as above (leaf 7 exists).
+    let leaf7 = unsafe { __cpuid_count(7, 0).ebx };
+    leaf7 & (1 << 5) != 0
 }
 
 #[cfg(test)]
