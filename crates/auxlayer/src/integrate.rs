@@ -593,9 +593,7 @@ impl RootIsolator {
         });
         search(b, 0.0, 1.0, 0, hint)
     }
-}
 
-impl RootIsolator {
     /// A starting guess for Newton's method on the whole polynomial: the root of the cubic
     /// through the four samples around the first sign change (between nodes `j - 1` and
     /// `j`), by two Newton steps from `secant`. A guess outside `[t[j - 1], t[j]]`, or not
