@@ -1,7 +1,8 @@
 //! A Python program that knows only `docs/NETWORK.md` (tests/python/decode.py, with
 //! `eclipse-zenoh` from PyPI) subscribes to a run, decodes its messages and checks their
 //! tags. Needs the venv of `tests/python/setup-venv.sh` (`target/py-zenoh`, or the
-//! interpreter in `AUXLAYER_PYTHON`); without it the test says so and passes.
+//! interpreter in `AUXLAYER_PYTHON`); without it the test says so and passes, unless
+//! `AUXLAYER_REQUIRE_PYTHON` is set (as `scripts/test.sh` and CI do): then it fails.
 
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config::load_text;
@@ -21,6 +22,10 @@ fn python() -> Option<PathBuf> {
 #[test]
 fn python_decodes_the_wire_format_from_the_documentation() {
     let Some(py) = python() else {
+        assert!(
+            std::env::var("AUXLAYER_REQUIRE_PYTHON").map_or(true, |v| v.is_empty() || v == "0"),
+            "AUXLAYER_REQUIRE_PYTHON is set but no Python with eclipse-zenoh was found (run crates/auxlayer-net/tests/python/setup-venv.sh): the wire format cannot be checked"
+        );
         eprintln!(
             "skipped: no Python with eclipse-zenoh (run crates/auxlayer-net/tests/python/setup-venv.sh)"
         );
