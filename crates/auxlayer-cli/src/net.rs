@@ -187,6 +187,11 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             eprintln!("  wrote {}", f.display());
         }
     }
+    if let Some(ws) = outcome.summary["network"]["warnings"].as_array() {
+        for w in ws.iter().filter_map(|w| w.as_str()) {
+            eprintln!("warning: {w}");
+        }
+    }
     if outcome.run.termination.completed() {
         Ok(ExitCode::SUCCESS)
     } else {

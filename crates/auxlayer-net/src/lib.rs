@@ -9,13 +9,17 @@
 //! - [`config`]: the `[network]` section of a scenario file;
 //! - [`node`]: the nodes' state machines over the agent core (sans-IO);
 //! - [`agent`]: one agent as a node (`--split agents`), sans-IO;
-//! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker.
+//! - [`agent_port`]: an agent node's acceptance, sending and logging, sans-IO;
+//! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker;
+//! - [`memory`]: the in-memory driver of the agent nodes (virtual time, deterministic).
 #![warn(missing_docs)]
 
 pub mod agent;
+pub mod agent_port;
 pub mod auth;
 pub mod config;
 pub mod live;
+pub mod memory;
 pub mod net;
 pub mod node;
 pub mod runtime;

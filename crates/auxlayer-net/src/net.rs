@@ -13,7 +13,7 @@ use crate::node::tick_period;
 use crate::runtime::{
     hub_config, node_config, run_node, zenoh_config, NodeFinal, NodeSpec, Role, Start, Status,
 };
-use crate::stats::{Latency, LayerNet, NodeStats};
+use crate::stats::{Latency, Lateness, LayerNet, NodeStats, KEPT_LATE_FRACTION};
 use crate::wire::{now_ns, Keys};
 use auxlayer::sim::{Event, Observed, Run, Stats, Termination, Trajectory};
 use auxlayer_core::Layer;
@@ -46,6 +46,10 @@ pub struct NetOptions {
     pub downtime: Option<f64>,
     /// `--split agents`: one node (zenoh session, thread) per agent of each layer.
     pub split_agents: bool,
+    /// With `split_agents`: run every node in memory instead of on zenoh, in virtual
+    /// time, each message arriving this many seconds of run time after it was sent
+    /// (`crate::memory`): deterministic, every tick on time.
+    pub in_memory: Option<f64>,
 }
 
 /// What `auxlayer net` produced.
@@ -508,6 +512,9 @@ fn network_section(
     out["startup_s"] = json!(startup_s);
     out["wall_s"] = json!(wall_s);
     out["late_ticks"] = json!(stats.iter().map(|s| s.late_ticks).sum::<u64>());
+    let (timing, warnings) = timing_section(stats, tick, net.time_scale);
+    out["timing"] = timing;
+    out["warnings"] = json!(warnings);
     out["restarts"] = json!(opts
         .restart
         .iter()
@@ -518,6 +525,48 @@ fn network_section(
         .map(|s| json!({"node": s.node, "starts": s.starts, "startup_s": s.startup_s}))
         .collect::<Vec<_>>());
     out
+}
+
+/// `network.timing`: how late the layers' nodes ran their ticks (the attacker, which
+/// relays what arrives, has no deadlines of its own), whether they kept the tick rate
+/// ([`Lateness::kept`]), and the warnings a run that did not must print.
+fn timing_section(stats: &[NodeStats], tick: f64, time_scale: f64) -> (Value, Vec<String>) {
+    let mut l = Lateness::default();
+    for s in stats.iter().filter(|s| s.node != "attacker") {
+        l.add(&s.lateness);
+    }
+    let tick_wall_us = tick / time_scale * 1e6;
+    let kept = l.kept();
+    let mut warnings = Vec::new();
+    if !kept {
+        warnings.push(format!(
+            "the nodes could not keep their tick rate: {} of {} ticks ({:.1}%) started more than one tick ({:.0} us of wall time) late, {} more than ten ticks late, the latest by {:.1} ms; the prediction assumes every tick on time, so the run's differences from it measure this machine's scheduling as well as the network (lower network.tick_rate or network.time_scale, or run on fewer busy cores)",
+            l.over_one,
+            l.ticks,
+            100.0 * l.late_fraction(),
+            tick_wall_us,
+            l.over_ten,
+            l.max_us * 1e-3,
+        ));
+    }
+    let mean = if l.ticks == 0 {
+        0.0
+    } else {
+        l.sum_us / l.ticks as f64
+    };
+    let v = json!({
+        "ticks": l.ticks,
+        "tick_wall_us": tick_wall_us,
+        "late_ticks": l.over_one,
+        "late_fraction": l.late_fraction(),
+        "late_by_a_tenth": l.over_tenth,
+        "late_by_ten_ticks": l.over_ten,
+        "mean_late_us": mean,
+        "max_late_us": l.max_us,
+        "kept": kept,
+        "kept_means": format!("at most {}% of the ticks more than one tick late", KEPT_LATE_FRACTION * 100.0),
+    });
+    (v, warnings)
 }
 
 fn counts(events: &[Event]) -> [usize; 2] {
@@ -649,7 +698,6 @@ pub fn write_outputs(
 /// `events.<layer>.per_agent` in the summary.
 fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
     use crate::agent::{check_split, Topology};
-    use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
     check_split(&sc)?;
@@ -669,17 +717,6 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     }
     let net = ns.network.clone();
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
-    let endpoint = match &opts.listen {
-        Some(e) => e.clone(),
-        None => format!("tcp/127.0.0.1:{}", free_port()?),
-    };
-    let router = zenoh::open(zenoh_config(
-        "router",
-        std::slice::from_ref(&endpoint),
-        &[],
-    )?)
-    .wait()
-    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
@@ -699,109 +736,38 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
         text: ns.text.clone(),
     };
     let attacker = has_attacker(&ns_check);
-    let (ready_tx, ready_rx) = mpsc::channel();
-    let mut start_txs = Vec::new();
-    let mut handles = Vec::new();
-    let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
-    let view = Arc::new(Mutex::new(LiveView::default()));
-    let _status_sub = subscribe_view(&router, &keys, &view)?;
-    let start_ns = Arc::new(Mutex::new(0u64));
-    let downtime = opts.downtime.unwrap_or(0.5);
-    for layer in Layer::BOTH {
-        for i in 0..n {
-            let (stx, srx) = mpsc::channel();
-            start_txs.push(stx);
-            let restart = restart_at[layer.index()];
-            let make = {
-                let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
-                let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
-                let (log_dir, endpoint) = (log_dir.clone(), endpoint.clone());
-                move |start: Start,
-                      stop_at: Option<f64>,
-                      resume: bool|
-                      -> Result<AgentSpec, String> {
-                    Ok(AgentSpec {
-                        layer,
-                        agent: i,
-                        scenario: sc.clone(),
-                        law: law.clone(),
-                        topo: topo.clone(),
-                        net: net.clone(),
-                        keys: keys.clone(),
-                        master: Some(master.clone()),
-                        zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
-                        log_dir: log_dir.clone(),
-                        start,
-                        stop_at,
-                        resume,
-                    })
-                }
-            };
-            let first = make(
-                Start::Handshake {
-                    ready: ready_tx.clone(),
-                    start: srx,
-                },
-                restart,
-                false,
+    let (per_node, startup_s, ready_at) = match opts.in_memory {
+        Some(latency) => {
+            if !opts.restart.is_empty() {
+                return Err("--restart needs the networked nodes: the in-memory driver runs every node to the end".into());
+            }
+            let per_node = crate::memory::run_agents(
+                sc.clone(),
+                law,
+                &topo,
+                &net,
+                &keys,
+                &master,
+                &log_dir,
+                attacker,
+                latency,
             )?;
-            let start_ns = start_ns.clone();
-            let scale = net.time_scale;
-            handles.push(
-                std::thread::Builder::new()
-                    .name(crate::split::agent_name(layer, i))
-                    .stack_size(1 << 20)
-                    .spawn(move || -> Result<NodeStats, String> {
-                        let stats = run_agent(first)?;
-                        if restart.is_none() {
-                            return Ok(stats);
-                        }
-                        std::thread::sleep(Duration::from_secs_f64(downtime / scale));
-                        let at = *start_ns.lock().expect("start lock");
-                        run_agent(make(Start::At(at), None, true)?)
-                    })
-                    .map_err(|e| format!("cannot start a node thread: {e}"))?,
-            );
+            (per_node, 0.0, t0.elapsed().as_secs_f64())
         }
-    }
-    if attacker {
-        let (stx, srx) = mpsc::channel();
-        start_txs.push(stx);
-        let spec = AttackerSpec {
-            scenario: sc.clone(),
-            net: net.clone(),
-            keys: keys.clone(),
-            zenoh: client()?,
-            log_dir: log_dir.clone(),
-            start: Start::Handshake {
-                ready: ready_tx.clone(),
-                start: srx,
-            },
-        };
-        handles.push(std::thread::spawn(move || run_attacker(spec)));
-    }
-    drop(ready_tx);
-    let mut startup_s: f64 = 0.0;
-    for _ in 0..start_txs.len() {
-        match ready_rx.recv_timeout(Duration::from_secs(120)) {
-            Ok((_, s)) => startup_s = startup_s.max(s),
-            Err(_) => break,
-        }
-    }
-    let ready_at = t0.elapsed().as_secs_f64();
-    let start = now_ns() + 50_000_000;
-    *start_ns.lock().expect("start lock") = start;
-    for tx in &start_txs {
-        let _ = tx.send(start);
-    }
-    drop(start_txs);
-    let live = opts.live && std::io::stderr().is_terminal();
-    let results = join_nodes(handles, live.then_some(&*view))?;
-    let _ = router.close().wait();
-    let mut per_node = Vec::new();
-    for r in results {
-        per_node.push(r?);
-    }
+        None => agents_on_zenoh(AgentsRun {
+            sc: &sc,
+            law,
+            topo,
+            net: &net,
+            keys: &keys,
+            master: &master,
+            log_dir: &log_dir,
+            attacker,
+            restart_at,
+            opts,
+            t0,
+        })?,
+    };
     let wall_s = t0.elapsed().as_secs_f64();
     // Per layer, the agents' counters summed: the layer's traffic as with one node.
     let mut stats: Vec<NodeStats> = Vec::new();
@@ -874,6 +840,157 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
         wall_s,
         startup_s: ready_at,
     })
+}
+
+/// What [`agents_on_zenoh`] needs.
+struct AgentsRun<'a> {
+    sc: &'a Arc<auxlayer::Scenario>,
+    law: Arc<auxlayer_core::ConsensusLaw>,
+    topo: Arc<crate::agent::Topology>,
+    net: &'a crate::config::NetworkConfig,
+    keys: &'a Keys,
+    master: &'a MasterKey,
+    log_dir: &'a Path,
+    attacker: bool,
+    restart_at: [Option<f64>; 2],
+    opts: &'a NetOptions,
+    t0: Instant,
+}
+
+/// `--split agents` on zenoh: a router, one thread and client session per agent node
+/// (and the attacker), the start agreed, the nodes joined. Returns every node's counters,
+/// the slowest node's start-up and the wall time at which all were ready.
+fn agents_on_zenoh(r: AgentsRun<'_>) -> Result<(Vec<NodeStats>, f64, f64), String> {
+    use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
+    let AgentsRun {
+        sc,
+        law,
+        topo,
+        net,
+        keys,
+        master,
+        log_dir,
+        attacker,
+        restart_at,
+        opts,
+        t0,
+    } = r;
+    let n = sc.agents();
+    let endpoint = match &opts.listen {
+        Some(e) => e.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
+    let router = zenoh::open(zenoh_config(
+        "router",
+        std::slice::from_ref(&endpoint),
+        &[],
+    )?)
+    .wait()
+    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    let (ready_tx, ready_rx) = mpsc::channel();
+    let mut start_txs = Vec::new();
+    let mut handles = Vec::new();
+    let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
+    let view = Arc::new(Mutex::new(LiveView::default()));
+    let _status_sub = subscribe_view(&router, keys, &view)?;
+    let start_ns = Arc::new(Mutex::new(0u64));
+    let downtime = opts.downtime.unwrap_or(0.5);
+    for layer in Layer::BOTH {
+        for i in 0..n {
+            let (stx, srx) = mpsc::channel();
+            start_txs.push(stx);
+            let restart = restart_at[layer.index()];
+            let make = {
+                let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
+                let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
+                let (log_dir, endpoint) = (log_dir.to_path_buf(), endpoint.clone());
+                move |start: Start,
+                      stop_at: Option<f64>,
+                      resume: bool|
+                      -> Result<AgentSpec, String> {
+                    Ok(AgentSpec {
+                        layer,
+                        agent: i,
+                        scenario: sc.clone(),
+                        law: law.clone(),
+                        topo: topo.clone(),
+                        net: net.clone(),
+                        keys: keys.clone(),
+                        master: Some(master.clone()),
+                        zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                        log_dir: log_dir.clone(),
+                        start,
+                        stop_at,
+                        resume,
+                    })
+                }
+            };
+            let first = make(
+                Start::Handshake {
+                    ready: ready_tx.clone(),
+                    start: srx,
+                },
+                restart,
+                false,
+            )?;
+            let start_ns = start_ns.clone();
+            let scale = net.time_scale;
+            handles.push(
+                std::thread::Builder::new()
+                    .name(crate::split::agent_name(layer, i))
+                    .stack_size(1 << 20)
+                    .spawn(move || -> Result<NodeStats, String> {
+                        let stats = run_agent(first)?;
+                        if restart.is_none() {
+                            return Ok(stats);
+                        }
+                        std::thread::sleep(Duration::from_secs_f64(downtime / scale));
+                        let at = *start_ns.lock().expect("start lock");
+                        run_agent(make(Start::At(at), None, true)?)
+                    })
+                    .map_err(|e| format!("cannot start a node thread: {e}"))?,
+            );
+        }
+    }
+    if attacker {
+        let (stx, srx) = mpsc::channel();
+        start_txs.push(stx);
+        let spec = AttackerSpec {
+            scenario: sc.clone(),
+            net: net.clone(),
+            keys: keys.clone(),
+            zenoh: client()?,
+            log_dir: log_dir.to_path_buf(),
+            start: Start::Handshake {
+                ready: ready_tx.clone(),
+                start: srx,
+            },
+        };
+        handles.push(std::thread::spawn(move || run_attacker(spec)));
+    }
+    drop(ready_tx);
+    let mut startup_s: f64 = 0.0;
+    for _ in 0..start_txs.len() {
+        match ready_rx.recv_timeout(Duration::from_secs(120)) {
+            Ok((_, s)) => startup_s = startup_s.max(s),
+            Err(_) => break,
+        }
+    }
+    let ready_at = t0.elapsed().as_secs_f64();
+    let start = now_ns() + 50_000_000;
+    *start_ns.lock().expect("start lock") = start;
+    for tx in &start_txs {
+        let _ = tx.send(start);
+    }
+    drop(start_txs);
+    let live = opts.live && std::io::stderr().is_terminal();
+    let results = join_nodes(handles, live.then_some(&*view))?;
+    let _ = router.close().wait();
+    let mut per_node = Vec::new();
+    for r in results {
+        per_node.push(r?);
+    }
+    Ok((per_node, startup_s, ready_at))
 }
 
 /// Merges the agent nodes' logs of `--split agents` (`<log_dir>/<layer>-<i>/`) into a

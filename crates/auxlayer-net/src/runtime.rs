@@ -262,6 +262,31 @@ pub struct NodeFinal {
     pub max_abs_u: Vec<f64>,
 }
 
+impl NodeFinal {
+    /// Takes in the figures of an earlier life of the same node (a restart): the run's
+    /// maxima and minima cover the whole run, not only the time since the restart.
+    pub fn absorb_earlier(&mut self, prev: &NodeFinal) {
+        self.max_rate = self.max_rate.max(prev.max_rate);
+        self.max_d_norm = self.max_d_norm.max(prev.max_d_norm);
+        self.min_internal = self.min_internal.min(prev.min_internal);
+        if self.max_abs_u.len() == prev.max_abs_u.len() {
+            for (m, p) in self.max_abs_u.iter_mut().zip(&prev.max_abs_u) {
+                *m = m.max(*p);
+            }
+        }
+    }
+
+    /// Reads `final.json` of a node's earlier life and takes it in, if there is one.
+    pub(crate) fn absorb_file(&mut self, path: &Path) {
+        if let Some(prev) = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<NodeFinal>(&t).ok())
+        {
+            self.absorb_earlier(&prev);
+        }
+    }
+}
+
 /// Live status a node publishes on `auxlayer/<run>/status/<node>` (JSON), about four
 /// times a second of wall clock.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -786,7 +811,10 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     };
     drop(subs);
     let _ = session.close().wait();
-    let fin = result?;
+    let mut fin = result?;
+    if spec.resume {
+        fin.absorb_file(&dir.join("final.json"));
+    }
     // Merge with the counters of an earlier life.
     let stats_path = dir.join("stats.json");
     if spec.resume {
@@ -989,10 +1017,10 @@ fn layer_loop(
         }
         let deadline = clock.ns_at(tk);
         // What arrives until the tick is due is applied meanwhile, in the callbacks.
-        let now = now_ns();
-        if now < deadline {
-            std::thread::sleep(Duration::from_nanos(deadline - now));
-        } else if now > deadline + tick_ns {
+        wait_until(deadline);
+        let late = now_ns().saturating_sub(deadline);
+        stats.lateness.tick(late, tick_ns);
+        if late > tick_ns {
             stats.late_ticks += 1;
         }
         let mut g = slot.lock().expect("inbox lock");
@@ -1110,6 +1138,29 @@ fn layer_loop(
         min_internal: node.min_internal,
         max_abs_u: node.max_abs_u.clone(),
     })
+}
+
+/// How long before a deadline [`wait_until`] stops sleeping and yields the processor in
+/// a loop instead: an operating-system sleep ends 0.1 to 2 ms late on a shared machine,
+/// more than a tick at high tick rates.
+const SPIN_NS: u64 = 300_000;
+
+/// Waits until the wall-clock `deadline` (ns): sleeps while it is more than [`SPIN_NS`]
+/// away, then yields in a loop (other threads run meanwhile; the node wakes within a
+/// scheduling quantum of the deadline rather than a sleep's overshoot).
+pub(crate) fn wait_until(deadline: u64) {
+    loop {
+        let now = now_ns();
+        if now >= deadline {
+            return;
+        }
+        let left = deadline - now;
+        if left > SPIN_NS {
+            std::thread::sleep(Duration::from_nanos(left - SPIN_NS));
+        } else {
+            std::thread::yield_now();
+        }
+    }
 }
 
 fn attacker_loop(

@@ -85,6 +85,9 @@ pub struct NodeStats {
     pub startup_s: f64,
     /// Ticks processed later than their wall-clock time by more than one tick.
     pub late_ticks: u64,
+    /// How late the node's ticks ran (every tick, wall clock).
+    #[serde(default)]
+    pub lateness: Lateness,
     /// Times the node (re)started.
     pub starts: u64,
     /// In-layer link messages rejected by this node's checks (`--split agents`: the
@@ -94,6 +97,99 @@ pub struct NodeStats {
     /// In-layer link messages ignored as older than the value held (`--split agents`).
     #[serde(default)]
     pub link_out_of_order: u64,
+}
+
+/// How late a node's ticks ran against their deadlines (wall clock), counted over
+/// every tick: the figures that say whether a run kept its tick rate.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Lateness {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that started more than a tenth of a tick after their deadline.
+    pub over_tenth: u64,
+    /// Ticks that started more than one tick after their deadline (`late_ticks`).
+    pub over_one: u64,
+    /// Ticks that started more than ten ticks after their deadline.
+    pub over_ten: u64,
+    /// The sum of every tick's lateness, microseconds (0 for a tick on time).
+    pub sum_us: f64,
+    /// The largest lateness, microseconds.
+    pub max_us: f64,
+}
+
+impl Lateness {
+    /// Counts one tick that started `late_ns` after its deadline (0: on time), with
+    /// ticks `tick_ns` apart.
+    pub fn tick(&mut self, late_ns: u64, tick_ns: u64) {
+        self.ticks += 1;
+        let (late, tick) = (late_ns as f64, tick_ns.max(1) as f64);
+        self.over_tenth += u64::from(late > 0.1 * tick);
+        self.over_one += u64::from(late > tick);
+        self.over_ten += u64::from(late > 10.0 * tick);
+        self.sum_us += late * 1e-3;
+        self.max_us = self.max_us.max(late * 1e-3);
+    }
+
+    /// Adds another node's (or an earlier life's) counts.
+    pub fn add(&mut self, o: &Lateness) {
+        self.ticks += o.ticks;
+        self.over_tenth += o.over_tenth;
+        self.over_one += o.over_one;
+        self.over_ten += o.over_ten;
+        self.sum_us += o.sum_us;
+        self.max_us = self.max_us.max(o.max_us);
+    }
+
+    /// The fraction of ticks more than one tick late.
+    pub fn late_fraction(&self) -> f64 {
+        if self.ticks == 0 {
+            0.0
+        } else {
+            self.over_one as f64 / self.ticks as f64
+        }
+    }
+
+    /// Whether the ticks were kept: at most [`KEPT_LATE_FRACTION`] of them more than one
+    /// tick late.
+    pub fn kept(&self) -> bool {
+        self.late_fraction() <= KEPT_LATE_FRACTION
+    }
+}
+
+/// A run keeps its tick rate when at most this fraction of its ticks start more than
+/// one tick late. The prediction of a networked run assumes every tick on time; beyond
+/// this, the differences from it measure the machine's scheduling as much as the network.
+pub const KEPT_LATE_FRACTION: f64 = 0.01;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lateness_counts_by_threshold_and_merges() {
+        let mut a = Lateness::default();
+        // Ticks 1 ms apart: on time, 0.05 ms, 0.2 ms, 1.5 ms, 12 ms late.
+        for late_us in [0u64, 50, 200, 1_500, 12_000] {
+            a.tick(late_us * 1_000, 1_000_000);
+        }
+        assert_eq!(
+            (a.ticks, a.over_tenth, a.over_one, a.over_ten),
+            (5, 3, 2, 1)
+        );
+        assert_eq!(a.max_us, 12_000.0);
+        assert!((a.sum_us - 13_750.0).abs() < 1e-9);
+        assert!((a.late_fraction() - 0.4).abs() < 1e-12);
+        assert!(!a.kept());
+        let mut b = Lateness::default();
+        for _ in 0..995 {
+            b.tick(0, 1_000_000);
+        }
+        b.add(&a);
+        // 2 late of 1000: above 1%? No: 0.2%.
+        assert_eq!(b.ticks, 1000);
+        assert!(b.kept());
+        assert_eq!(Lateness::default().late_fraction(), 0.0);
+    }
 }
 
 /// The attacker's tries on authenticated links.
@@ -133,6 +229,7 @@ impl NodeStats {
         self.tries.modified += o.tries.modified;
         self.tries.replayed += o.tries.replayed;
         self.late_ticks += o.late_ticks;
+        self.lateness.add(&o.lateness);
         self.starts += o.starts;
         self.link_rejected.add(&o.link_rejected);
         self.link_out_of_order += o.link_out_of_order;

@@ -56,6 +56,40 @@ fn u(v: &Value) -> u64 {
 /// The runs take the machine's cores in turn: wall-clock timing is part of what they test.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// Whether the run kept its tick rate (`network.timing.kept`: at most 1% of the ticks
+/// more than one tick late). The prediction assumes every tick on time; on a busy
+/// machine the nodes fall behind, and then the run must say so (a warning in the
+/// summary, printed by `auxlayer net`: checked here) and its numbers are compared with
+/// the prediction only where scheduling cannot move them. Either way the test asserts
+/// something: the agreement, or the diagnosis.
+fn kept(s: &Value) -> bool {
+    let t = &s["network"]["timing"];
+    let kept = t["kept"]
+        .as_bool()
+        .unwrap_or_else(|| panic!("no timing.kept: {t}"));
+    let late = f(&t["late_fraction"]);
+    assert_eq!(kept, late <= 0.01, "{t}");
+    assert!(u(&t["ticks"]) > 0, "{t}");
+    let warned = s["network"]["warnings"]
+        .as_array()
+        .expect("network.warnings")
+        .iter()
+        .any(|w| {
+            w.as_str()
+                .unwrap_or("")
+                .contains("could not keep their tick rate")
+        });
+    assert_eq!(
+        kept, !warned,
+        "kept {kept} but warnings {}",
+        s["network"]["warnings"]
+    );
+    if !kept {
+        eprintln!("the nodes fell behind their ticks ({t}): the comparison with the prediction is skipped, the warning checked");
+    }
+    kept
+}
+
 /// 50 agents per layer on a ring, the distributed rule, no attack: 100 agent nodes, each
 /// with its own zenoh session, plus the router. The run completes; every agent's node
 /// wrote its log; the merged events carry the agent and the summary has each agent's
@@ -103,6 +137,7 @@ fn fifty_agents_per_layer_each_its_own_node() {
     assert!(o.run.termination.completed());
     assert!(wall < 60.0, "wall {wall}");
     assert_eq!(u(&net["split"]["nodes"]), 100);
+    let on_time = kept(s);
     // Every agent's node logged its events; the merged events and the summary agree.
     for (layer, lname) in [
         (Layer::Physical, "physical"),
@@ -127,16 +162,24 @@ fn fifty_agents_per_layer_each_its_own_node() {
             assert_eq!(u(&per[i as usize - 1]["count"]), logged, "{lname}-{i}");
         }
         let rel = f(&s["prediction"]["differences"][format!("events_{lname}_rel")]);
-        assert!(rel.abs() <= 0.05, "{lname} events differ by {rel}");
-        // Nothing rejected, nothing lost on a clean loopback.
+        if on_time {
+            assert!(rel.abs() <= 0.05, "{lname} events differ by {rel}");
+        }
+        // Nothing forged, malformed or replayed on a clean loopback; nothing stale while
+        // the nodes keep their ticks (a node that falls behind reads old messages late).
         let rejected = &net[lname]["rejected"];
-        for k in ["forged", "malformed", "replayed", "stale"] {
+        for k in ["forged", "malformed", "replayed"] {
             assert_eq!(u(&rejected[k]), 0, "{lname} {k}");
+        }
+        if on_time {
+            assert_eq!(u(&rejected["stale"]), 0, "{lname} stale");
         }
     }
     assert!(o.events.iter().all(|e| (1..=50).contains(&e.2)));
     let d = &s["prediction"]["differences"];
-    assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
+    if on_time {
+        assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
+    }
 }
 
 /// The paper's offset attack on a ring of 10, injected by the attacker node on each
@@ -150,7 +193,10 @@ fn the_attack_on_single_links_in_flight() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let text = include_str!("../../../scenarios/bench/ring10-distributed.toml");
-    let ov = ["t_end=4.0", "network.time_scale=2", "network.tick_rate=500"];
+    // 4 ms of wall time per tick: 20 agent nodes and the attacker on two cores keep
+    // their ticks at this rate on an otherwise idle machine (at 1 ms per tick, 16% of
+    // the ticks ran late); the in-memory test above checks the same run's numbers.
+    let ov = ["t_end=4.0", "network.time_scale=1", "network.tick_rate=250"];
     let ov: Vec<String> = ov.iter().map(|s| s.to_string()).collect();
     let ns = load_text(text, Path::new("ring10.toml"), "ring10", &ov).unwrap();
     let o = run_net(
@@ -168,19 +214,33 @@ fn the_attack_on_single_links_in_flight() {
     assert!(u(&a["tampered"]) > 1000, "{a}");
     let x_avg = f(&s["final"]["x_avg"]);
     let sim = f(&s["prediction"]["simulator"]["final"]["x_avg"]);
-    assert!(
-        (x_avg - sim).abs() < 0.05,
-        "x_avg {x_avg} vs simulator {sim}"
+    eprintln!(
+        "x_avg {x_avg} vs simulator {sim}; timing {}",
+        s["network"]["timing"]
     );
+    let on_time = kept(s);
+    if on_time {
+        assert!(
+            (x_avg - sim).abs() < 0.05,
+            "x_avg {x_avg} vs simulator {sim}"
+        );
+    }
     let tries = u(&a["tries_total"]);
     let rej = &s["network"]["auxiliary"]["rejected"];
-    let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
+    let (tagged, stale) = (u(&rej["forged"]) + u(&rej["replayed"]), u(&rej["stale"]));
     assert!(tries > 0);
-    // The last tries may reach receivers that have already stopped at the horizon.
-    assert!(
-        rejected <= 3 * tries && rejected + 9 >= 3 * tries,
-        "{rej} vs {tries} tries"
-    );
+    // The last tries may reach receivers that have already stopped at the horizon. A
+    // node that falls behind also finds genuine samples stale: then only the tries that
+    // failed their tag or replay check are bounded by the tries.
+    if on_time {
+        let rejected = tagged + stale;
+        assert!(
+            rejected <= 3 * tries && rejected + 9 >= 3 * tries,
+            "{rej} vs {tries} tries"
+        );
+    } else {
+        assert!(tagged <= 3 * tries, "{rej} vs {tries} tries");
+    }
 }
 
 /// A layer-wide rule needs the whole layer in one place: refused, with the reason.
@@ -370,4 +430,101 @@ fn watch_shows_the_layers_of_agent_nodes() {
     assert!((err - want).abs() <= 5e-5 + 1e-12, "{err} vs {want}");
     // No row per agent.
     assert!(!last.iter().any(|l| l.starts_with("physical-")), "{last:?}");
+}
+
+/// The in-memory driver: the nodes of `--split agents`, their checks, fault injection and
+/// logs, in one thread in virtual time (every tick on time, every message `latency`
+/// after it was sent). Where timing is not the subject, this is the networked run's
+/// deterministic form.
+fn in_memory(
+    text: &str,
+    overrides: &[&str],
+    latency: f64,
+) -> (auxlayer_net::net::NetOutcome, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let ns = load_text(text, Path::new("scenario.toml"), "scenario", &ov).unwrap();
+    let o = run_net(
+        ns,
+        &NetOptions {
+            out: dir.path().to_path_buf(),
+            split_agents: true,
+            in_memory: Some(latency),
+            ..NetOptions::default()
+        },
+    )
+    .unwrap();
+    (o, dir)
+}
+
+/// The 50-agent ring in memory, 1 ms of latency: event counts within 5% per layer of the
+/// simulator's prediction (the same ticks, the same delay), final state within 0.05 (the
+/// tolerances and their reasons as for the networked run above: the in-layer values every
+/// `link_every` = 5 ticks are what the prediction does not model), nothing rejected,
+/// every tick on time. The run is deterministic: a second run gives the same events and
+/// final state, bit for bit.
+#[test]
+fn fifty_agents_per_layer_in_memory_agree_with_the_prediction() {
+    let (o, dir) = in_memory(RING50, &[], 1e-3);
+    let s = &o.summary;
+    assert!(o.run.termination.completed());
+    assert_eq!(u(&s["network"]["split"]["nodes"]), 100);
+    assert!(s["network"]["timing"]["kept"].as_bool().unwrap());
+    assert_eq!(f(&s["prediction"]["delay_s"]), 1e-3);
+    let d = &s["prediction"]["differences"];
+    eprintln!("in memory: differences {d}");
+    for l in ["physical", "auxiliary"] {
+        let rel = f(&d[format!("events_{l}_rel")]);
+        assert!(rel.abs() <= 0.05, "{l} events differ by {rel}");
+        let rejected = &s["network"][l]["rejected"];
+        for k in ["forged", "malformed", "replayed", "stale"] {
+            assert_eq!(u(&rejected[k]), 0, "{l} {k}");
+        }
+        // Nothing lost, nothing out of order on a bus without faults.
+        let n = &s["network"][l];
+        assert_eq!((u(&n["lost"]), u(&n["out_of_order"])), (0, 0), "{n}");
+    }
+    assert!(f(&d["max_abs_x"]) < 0.05, "{d}");
+    for f in ["events.csv", "samples.csv", "stats.json", "final.json"] {
+        assert!(
+            dir.path().join("nodes/physical-50").join(f).is_file(),
+            "{f}"
+        );
+    }
+    let (again, _dir2) = in_memory(RING50, &[], 1e-3);
+    assert_eq!(again.events, o.events);
+    assert_eq!(again.run.y_final, o.run.y_final);
+}
+
+/// The paper's offset attack on a ring of 10 in memory, injected by the attacker on each
+/// attacked link: the followers end where the simulator says (within 0.05, as on the
+/// network), near the attack's pull (`x_avg` about -4.8 at beta = 1 with this design),
+/// and every try of the attacker on the authenticated samples is rejected: each try
+/// reaches the physical agents that use the sample (three on the ring's mirror design),
+/// but the tries sent in the last `latency` of the run, still in flight at the end.
+#[test]
+fn the_attack_on_single_links_in_memory_moves_the_followers_where_the_simulator_says() {
+    let text = include_str!("../../../scenarios/bench/ring10-distributed.toml");
+    let (o, _dir) = in_memory(text, &["t_end=4.0", "network.tick_rate=500"], 1e-3);
+    let s = &o.summary;
+    assert!(o.run.termination.completed());
+    let a = &s["network"]["attacker"];
+    assert!(u(&a["tampered"]) > 1000, "{a}");
+    let x_avg = f(&s["final"]["x_avg"]);
+    let sim = f(&s["prediction"]["simulator"]["final"]["x_avg"]);
+    eprintln!("in memory: x_avg {x_avg}, simulator {sim}");
+    assert!(
+        (x_avg - sim).abs() < 0.05,
+        "x_avg {x_avg} vs simulator {sim}"
+    );
+    assert!(x_avg < -4.0, "{x_avg}");
+    let tries = u(&a["tries_total"]);
+    let rej = &s["network"]["auxiliary"]["rejected"];
+    let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
+    assert!(tries > 10, "{a}");
+    assert!(
+        rejected <= 3 * tries && rejected + 9 >= 3 * tries,
+        "{rej} vs {tries} tries"
+    );
+    assert_eq!(u(&rej["malformed"]), 0, "{rej}");
 }

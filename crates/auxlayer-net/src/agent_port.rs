@@ -1,0 +1,793 @@
+//! One agent node of `--split agents` without its I/O: what it listens to, how it
+//! accepts what arrives (decode, tag, staleness, replay window, shape, each rejection
+//! counted), what it publishes at a tick (its event samples and link values, through the
+//! seeded fault injection, sealed with the link keys) and what it logs. It never reads a
+//! clock and owns no socket: the zenoh driver ([`crate::split`]) and the in-memory
+//! driver ([`crate::memory`]) both run it, so a deterministic run in memory exercises
+//! the same acceptance and sending code as a deployment.
+
+use crate::agent::{AgentNode, Topology};
+use crate::auth::{Endpoint, LinkKey, MasterKey, Receiver, Rejection};
+use crate::config::{AttackMode, NetworkConfig};
+use crate::node::{attacked_links, AttackerCore, Ignored, NodeSettings};
+use crate::runtime::{outbox, NodeFinal, Outbox};
+use crate::stats::NodeStats;
+use crate::wire::{Envelope, Keys, Kind};
+use auxlayer::Scenario;
+use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Source, Transport};
+use std::collections::HashSet;
+use std::path::Path;
+use std::sync::Arc;
+
+/// What a subscription of an agent node carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum In {
+    /// A partner's event sample (index in the agent's partners).
+    Event(usize),
+    /// A neighbour's link value (index in the agent's neighbours).
+    Link(usize),
+}
+
+/// Which of the node's publishers a message goes out on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Out {
+    /// The agent's event samples (`auxlayer/<run>/<layer>/<i>`).
+    Event,
+    /// The link to the `k`-th agent that hears this one ([`AgentPort::link_topics`]).
+    Link(usize),
+}
+
+/// A message to publish.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outgoing {
+    /// The publisher.
+    pub to: Out,
+    /// The encoded (and, on an authenticated link, sealed) message.
+    pub bytes: Vec<u8>,
+}
+
+/// What a tick of the node logs.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TickLog {
+    /// An event: (sequence number, value sent), for `events.csv`.
+    pub event: Option<(u64, f64)>,
+}
+
+/// The key of agent `j`'s event samples to the other layer: the directed link from
+/// `(layer, j)` to the other layer (`.../<layer>/<j>/<other>/all`).
+pub fn event_key(
+    net: &NetworkConfig,
+    master: Option<&MasterKey>,
+    run: &str,
+    layer: Layer,
+    j: usize,
+) -> Option<LinkKey> {
+    key_of(
+        net,
+        master,
+        run,
+        Endpoint::new(layer, j as u32 + 1),
+        Endpoint::new(layer.other(), 0),
+    )
+}
+
+fn key_of(
+    net: &NetworkConfig,
+    master: Option<&MasterKey>,
+    run: &str,
+    from: Endpoint,
+    to: Endpoint,
+) -> Option<LinkKey> {
+    if !net.authenticate {
+        return None;
+    }
+    master.map(|m| m.link_key(run, from, to))
+}
+
+/// One agent node's state, checks and outboxes.
+pub struct AgentPort {
+    /// The agent.
+    pub node: AgentNode,
+    /// Its name and log directory: `physical-3`.
+    pub name: String,
+    /// Counters (sending and receiving), written to `stats.json`.
+    pub stats: NodeStats,
+    /// Event samples sent, the initial one included.
+    pub events_total: u64,
+    layer: Layer,
+    me1: u32,
+    link_kind: Kind,
+    relay: bool,
+    attacked: HashSet<(usize, usize)>,
+    partner_rx: Vec<Receiver>,
+    link_rx: Vec<Receiver>,
+    own_key: Option<LinkKey>,
+    heard_by: Vec<usize>,
+    out_keys: Vec<Option<LinkKey>>,
+    events_out: Outbox,
+    links_out: Vec<Outbox>,
+    due: Vec<Sample>,
+}
+
+impl AgentPort {
+    /// Agent `i` (0-based) of `layer` at `t = 0`; `master` is required when the run
+    /// authenticates.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        sc: Arc<Scenario>,
+        law: Arc<ConsensusLaw>,
+        topo: &Topology,
+        layer: Layer,
+        i: usize,
+        net: &NetworkConfig,
+        master: Option<&MasterKey>,
+        run: &str,
+    ) -> Result<Self, String> {
+        if net.authenticate && master.is_none() {
+            return Err(
+                "[network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)"
+                    .into(),
+            );
+        }
+        let settings = NodeSettings::of(&sc, net);
+        let tick = settings.tick;
+        let relay = layer == Layer::Physical && net.attack == AttackMode::Relay;
+        let attacked = if relay {
+            attacked_links(&sc).iter().map(|l| (l.from, l.to)).collect()
+        } else {
+            HashSet::new()
+        };
+        let node = AgentNode::new(sc, law, topo, layer, i, settings)?;
+        let other = layer.other();
+        let partner_rx = node
+            .partners
+            .iter()
+            .map(|&j| Receiver::new(event_key(net, master, run, other, j), net.max_age))
+            .collect();
+        let aux_link_key = |from: usize, to: usize| {
+            (layer == Layer::Auxiliary)
+                .then(|| {
+                    key_of(
+                        net,
+                        master,
+                        run,
+                        Endpoint::new(Layer::Auxiliary, from as u32 + 1),
+                        Endpoint::new(Layer::Auxiliary, to as u32 + 1),
+                    )
+                })
+                .flatten()
+        };
+        let link_rx = node
+            .neighbours
+            .iter()
+            .map(|&j| Receiver::new(aux_link_key(j, i), net.max_age))
+            .collect();
+        let heard_by = topo.heard_by[layer.index()][i].clone();
+        let out_keys = heard_by.iter().map(|&j| aux_link_key(i, j)).collect();
+        let me1 = i as u32 + 1;
+        let links_out = heard_by
+            .iter()
+            .map(|&j| outbox(net, &me1.to_string(), &(j + 1).to_string(), tick))
+            .collect();
+        Ok(AgentPort {
+            name: crate::split::agent_name(layer, i),
+            stats: NodeStats {
+                node: crate::split::agent_name(layer, i),
+                starts: 1,
+                ..NodeStats::default()
+            },
+            events_total: node.sender().seq(),
+            own_key: event_key(net, master, run, layer, i),
+            node,
+            layer,
+            me1,
+            link_kind: match layer {
+                Layer::Physical => Kind::Link,
+                Layer::Auxiliary => Kind::AuxLink,
+            },
+            relay,
+            attacked,
+            partner_rx,
+            link_rx,
+            heard_by,
+            out_keys,
+            events_out: outbox(net, layer.name(), other.name(), tick),
+            links_out,
+            due: Vec::new(),
+        })
+    }
+
+    /// The key expressions the node subscribes to, with what each carries: its partners'
+    /// samples, and its neighbours' values (a physical link under attack through the
+    /// attacker's relay key).
+    pub fn subscriptions(&self, keys: &Keys) -> Vec<(String, In)> {
+        let other = self.layer.other();
+        let i = self.node.i;
+        let mut subs: Vec<(String, In)> = self
+            .node
+            .partners
+            .iter()
+            .enumerate()
+            .map(|(k, &j)| (keys.sample(other, j as u32 + 1), In::Event(k)))
+            .collect();
+        for (k, &j) in self.node.neighbours.iter().enumerate() {
+            let key = match self.layer {
+                Layer::Physical if self.relay && self.attacked.contains(&(j, i)) => {
+                    keys.relay(j as u32 + 1, self.me1)
+                }
+                Layer::Physical => keys.link(j as u32 + 1, self.me1),
+                Layer::Auxiliary => keys.auxlink(j as u32 + 1, self.me1),
+            };
+            subs.push((key, In::Link(k)));
+        }
+        subs
+    }
+
+    /// The key expression of the node's event samples ([`Out::Event`]).
+    pub fn event_topic(&self, keys: &Keys) -> String {
+        keys.sample(self.layer, self.me1)
+    }
+
+    /// The key expressions of its outgoing links, in the order of [`Out::Link`].
+    pub fn link_topics(&self, keys: &Keys) -> Vec<String> {
+        self.heard_by
+            .iter()
+            .map(|&j| match self.layer {
+                Layer::Physical => keys.link(self.me1, j as u32 + 1),
+                Layer::Auxiliary => keys.auxlink(self.me1, j as u32 + 1),
+            })
+            .collect()
+    }
+
+    fn seal(&mut self, key: Option<&LinkKey>, env: &Envelope) -> Vec<u8> {
+        let bytes = match key {
+            Some(k) => k.seal(env),
+            None => env.encode(),
+        };
+        self.stats.bytes += bytes.len() as u64;
+        bytes
+    }
+
+    /// The initial sample (sequence number 0), sealed, stamped with `now_ns`; counted.
+    pub fn initial(&mut self, now_ns: u64) -> (Sample, Outgoing) {
+        let init = self.node.initial_sample();
+        let key = self.own_key.clone();
+        let bytes = self.seal(key.as_ref(), &Envelope::sample(&init, now_ns));
+        self.stats.sent += 1;
+        (
+            init,
+            Outgoing {
+                to: Out::Event,
+                bytes,
+            },
+        )
+    }
+
+    /// Checks and applies a message that arrived at run time `t_arr` (applied at most at
+    /// `limit`, the tick due next, and never before the node's own time), handled at
+    /// wall time `now_ns` (its latency, from the sender's stamp).
+    pub fn handle(&mut self, t_arr: f64, limit: f64, now_ns: u64, src: In, bytes: &[u8]) {
+        let node = &mut self.node;
+        let stats = &mut self.stats;
+        let t_arr = t_arr.clamp(node.t, limit.max(node.t));
+        let other = self.layer.other();
+        match src {
+            In::Event(k) => match self.partner_rx[k].accept(bytes, t_arr) {
+                Err(r) => stats.rejected.count(r),
+                Ok(env)
+                    if env.kind != Kind::Sample
+                        || env.layer != other
+                        || env.from as usize != node.partners[k] + 1 =>
+                {
+                    stats.rejected.count(Rejection::Malformed)
+                }
+                Ok(env) => {
+                    node.advance(t_arr);
+                    match node.deliver(&env.to_sample()) {
+                        Ok(()) => {
+                            stats.delivered += 1;
+                            stats
+                                .latency_us
+                                .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                        }
+                        Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
+                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
+                    }
+                }
+            },
+            In::Link(k) => match self.link_rx[k].accept(bytes, t_arr) {
+                Err(r) => stats.link_rejected.count(r),
+                Ok(env)
+                    if env.kind != self.link_kind
+                        || env.layer != self.layer
+                        || env.from as usize != node.neighbours[k] + 1
+                        || env.to != self.me1
+                        || env.values.len() != 1 =>
+                {
+                    stats.link_rejected.count(Rejection::Malformed)
+                }
+                Ok(env) => {
+                    node.advance(t_arr);
+                    match node.deliver_link(node.neighbours[k], env.seq, env.values[0]) {
+                        Ok(()) => {
+                            stats.links_delivered += 1;
+                            stats
+                                .link_rtt_us
+                                .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                        }
+                        Err(_) => stats.link_out_of_order += 1,
+                    }
+                }
+            },
+        }
+    }
+
+    /// The controller tick at run time `tk` (wall time `now_ns`): the node's own tick,
+    /// then what is due to go out through the fault injection, sealed, into `out`.
+    pub fn tick(&mut self, tk: f64, now_ns: u64, out: &mut Vec<Outgoing>) -> TickLog {
+        let t = self.node.tick(tk);
+        let mut log = TickLog::default();
+        if let Some(e) = t.event {
+            self.events_total += 1;
+            log.event = Some((e.seq, e.values[0]));
+            self.stats.sent += 1;
+            self.events_out.send(tk, e);
+        }
+        if let Some((seq, v)) = t.link {
+            let from = Source::Agent(AgentId::from_index(self.node.i));
+            for ob in self.links_out.iter_mut() {
+                self.stats.links_sent += 1;
+                ob.send(
+                    tk,
+                    Sample {
+                        from,
+                        layer: self.layer,
+                        seq,
+                        t: tk,
+                        values: vec![v],
+                    },
+                );
+            }
+        }
+        let mut due = std::mem::take(&mut self.due);
+        due.clear();
+        self.events_out.receive_due(tk, &mut due);
+        let key = self.own_key.clone();
+        for s in &due {
+            let bytes = self.seal(key.as_ref(), &Envelope::sample(s, now_ns));
+            out.push(Outgoing {
+                to: Out::Event,
+                bytes,
+            });
+        }
+        for k in 0..self.links_out.len() {
+            due.clear();
+            self.links_out[k].receive_due(tk, &mut due);
+            let key = self.out_keys[k].clone();
+            let to = self.heard_by[k] as u32 + 1;
+            for s in &due {
+                let mut env = Envelope::sample(s, now_ns);
+                env.kind = self.link_kind;
+                env.to = to;
+                let bytes = self.seal(key.as_ref(), &env);
+                out.push(Outgoing {
+                    to: Out::Link(k),
+                    bytes,
+                });
+            }
+        }
+        self.due = due;
+        log
+    }
+
+    /// The header of the node's `samples.csv`: the agent's own terms, then what it holds
+    /// (partners' samples, the neighbours' values), from which a restart resumes.
+    pub fn samples_header(&self) -> String {
+        let mut h = vec![
+            "t".to_string(),
+            "state".into(),
+            "internal".into(),
+            "d".into(),
+        ];
+        h.extend(self.node.partners.iter().map(|j| format!("held{}", j + 1)));
+        h.extend(
+            self.node
+                .neighbours
+                .iter()
+                .map(|j| format!("heard{}", j + 1)),
+        );
+        h.join(",")
+    }
+
+    /// A row of `samples.csv` (after the time).
+    pub fn record(&mut self) -> Vec<f64> {
+        let node = &mut self.node;
+        let (d, _) = node.observe();
+        let mut vals = vec![node.state, node.internal, d];
+        vals.extend(node.partners.iter().map(|&j| node.held(j)));
+        vals.extend(node.neighbours.iter().map(|&j| node.heard(j)));
+        vals
+    }
+
+    /// Resumes from the node's own logs in `dir` at the first tick at or after run time
+    /// `now` (a restart): the last row of `samples.csv` and the last event. Returns that
+    /// first tick.
+    pub fn resume_from(&mut self, dir: &Path, now: f64, tick: f64) -> Result<u64, String> {
+        let (np, nn) = (self.node.partners.len(), self.node.neighbours.len());
+        let smp_path = dir.join("samples.csv");
+        let Some(r) = crate::runtime::last_row(&smp_path).filter(|r| r.len() == 4 + np + nn) else {
+            return Err(format!(
+                "{}: cannot resume: no usable row in {}",
+                self.name,
+                smp_path.display()
+            ));
+        };
+        let sent = crate::runtime::read_rows(&dir.join("events.csv"))
+            .last()
+            .filter(|e| e.len() == 3)
+            .map_or((0.0, 0, r[1]), |e| (e[0], e[1] as u64, e[2]));
+        let first_tick = (now.max(0.0) / tick).ceil() as u64;
+        let t_resume = first_tick as f64 * tick;
+        self.node.resume(
+            first_tick,
+            t_resume,
+            r[1],
+            r[2],
+            sent,
+            &r[4..4 + np],
+            &r[4 + np..],
+        );
+        self.events_total = self.node.sender().seq();
+        Ok(first_tick)
+    }
+
+    /// The end of the node's run: what was lost in its outboxes joins its counters; its
+    /// final figures (with those of an earlier life when `resume`) and counters are
+    /// written to `dir` (`final.json`, `stats.json`).
+    pub fn finish(
+        mut self,
+        dir: &Path,
+        completed: bool,
+        resume: bool,
+    ) -> Result<NodeStats, String> {
+        self.stats.lost += self.events_out.stats().lost;
+        self.stats.links_lost += self.links_out.iter().map(|o| o.stats().lost).sum::<u64>();
+        let node = &mut self.node;
+        node.observe();
+        let mut fin = NodeFinal {
+            t: node.t,
+            completed,
+            state: vec![node.state],
+            internal: node.internal,
+            max_rate: node.max_rate,
+            max_d_norm: node.max_d,
+            min_internal: node.min_internal,
+            max_abs_u: vec![node.max_abs_u],
+        };
+        let mut stats = self.stats;
+        let stats_path = dir.join("stats.json");
+        if resume {
+            fin.absorb_file(&dir.join("final.json"));
+            if let Some(prev) = std::fs::read_to_string(&stats_path)
+                .ok()
+                .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
+            {
+                let startup = stats.startup_s;
+                stats.absorb(&prev);
+                stats.startup_s = startup;
+            }
+        }
+        crate::split::write_json(&stats_path, &stats)?;
+        crate::split::write_json(&dir.join("final.json"), &fin)?;
+        Ok(stats)
+    }
+}
+
+/// The attacker of `--split agents` without its I/O: on every attacked physical link
+/// `j -> i` it takes what `j` sends on `link/<j>/<i>`, adds `d_ij` and hands the result
+/// to `relay/<j>/<i>`; on the authenticated auxiliary samples it can only try: every
+/// tenth one it captures it replays, modifies or forges, in turn.
+pub struct LinkAttackerPort {
+    core: AttackerCore,
+    links: Vec<crate::node::Link>,
+    captured: u64,
+    rng: auxlayer_core::rng::SplitMix64,
+    /// Its counters (`tampered`, `tries`, relayed as `links_sent`, bytes).
+    pub stats: NodeStats,
+}
+
+impl LinkAttackerPort {
+    /// The attacker of the scenario's attacked links; `seed` is `[network] seed`.
+    pub fn new(sc: Arc<Scenario>, seed: u64) -> Self {
+        let core = AttackerCore::new(sc);
+        LinkAttackerPort {
+            links: core.links().to_vec(),
+            core,
+            captured: 0,
+            rng: auxlayer_core::rng::SplitMix64::new(seed ^ 0xA77AC),
+            stats: NodeStats {
+                node: "attacker".into(),
+                starts: 1,
+                ..NodeStats::default()
+            },
+        }
+    }
+
+    /// The links it listens on (`link/<j>/<i>`), by link index.
+    pub fn link_topics(&self, keys: &Keys) -> Vec<String> {
+        self.links
+            .iter()
+            .map(|l| keys.link(l.from as u32 + 1, l.to as u32 + 1))
+            .collect()
+    }
+
+    /// Where it relays each link (`relay/<j>/<i>`), by link index.
+    pub fn relay_topics(&self, keys: &Keys) -> Vec<String> {
+        self.links
+            .iter()
+            .map(|l| keys.relay(l.from as u32 + 1, l.to as u32 + 1))
+            .collect()
+    }
+
+    /// A message on attacked link `k`: the tampered message to relay, if it is one.
+    pub fn handle_link(&mut self, k: usize, bytes: &[u8]) -> Option<Vec<u8>> {
+        let mut env = Envelope::decode(bytes).ok()?;
+        let l = *self.links.get(k)?;
+        if env.values.len() != 1 {
+            return None;
+        }
+        let v = self.core.inject_link(env.t, l.from, l.to, env.values[0])?;
+        env.values[0] = v;
+        self.stats.tampered += 1;
+        let out = env.encode();
+        self.stats.bytes += out.len() as u64;
+        self.stats.links_sent += 1;
+        Some(out)
+    }
+
+    /// An auxiliary sample it captured: its try, to put on the same key, every tenth.
+    pub fn handle_sample(&mut self, bytes: &[u8]) -> Option<Vec<u8>> {
+        let mut env = Envelope::decode(bytes).ok()?;
+        self.captured += 1;
+        if self.captured % 10 != 0 {
+            return None;
+        }
+        Some(crate::runtime::attack_try(
+            self.captured,
+            bytes,
+            &mut env,
+            &mut self.stats.tries,
+            &mut self.rng,
+        ))
+    }
+
+    /// Writes `stats.json` and `final.json` (the attacker has no state) into `dir`.
+    pub fn finish(self, dir: &Path, t_end: f64) -> Result<NodeStats, String> {
+        crate::split::write_json(&dir.join("stats.json"), &self.stats)?;
+        crate::split::write_json(
+            &dir.join("final.json"),
+            &NodeFinal {
+                t: t_end,
+                completed: true,
+                ..NodeFinal::default()
+            },
+        )?;
+        Ok(self.stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The acceptance of an agent node, in memory, without zenoh: every kind of message
+    //! an outsider or the network can hand it, and what it counts.
+    use super::*;
+    use crate::wire::TAG_LEN;
+
+    const RING4: &str = r#"
+name = "ring4"
+t_end = 1.0
+[physical]
+graph = { kind = "ring", agents = 4 }
+pinned = [1]
+leader = 1.0
+initial = [0.1, 0.2, 0.3, 0.4]
+[auxiliary]
+beta = 1.0
+design = "mirror"
+initial = 0.0
+[attack]
+kind = "none"
+[trigger]
+kind = "distributed"
+c1 = 0.02
+c2 = 0.02
+c3 = 0.1
+sigma1 = 1.0
+sigma2 = 1.0
+omega = 0.1
+mu = 0.1
+norm = "spectral"
+split = "per-agent"
+"#;
+
+    struct World {
+        sc: Arc<Scenario>,
+        law: Arc<ConsensusLaw>,
+        topo: Topology,
+        net: NetworkConfig,
+        master: MasterKey,
+    }
+
+    fn world() -> World {
+        let ns = crate::config::load_text(RING4, Path::new("ring4.toml"), "ring4", &[]).unwrap();
+        assert!(ns.network.authenticate, "the default authenticates");
+        let sc = Arc::new(ns.scenario);
+        let law = Arc::new(sc.law());
+        World {
+            topo: Topology::of(&law),
+            sc,
+            law,
+            net: ns.network,
+            master: MasterKey::from_bytes([7; 32]),
+        }
+    }
+
+    fn port(w: &World, layer: Layer, i: usize) -> AgentPort {
+        AgentPort::new(
+            w.sc.clone(),
+            w.law.clone(),
+            &w.topo,
+            layer,
+            i,
+            &w.net,
+            Some(&w.master),
+            "ring4",
+        )
+        .unwrap()
+    }
+
+    /// Physical agent 1 and its first auxiliary partner, with the index of that partner
+    /// in agent 1's subscriptions.
+    fn pair(w: &World) -> (AgentPort, AgentPort, usize) {
+        let p = port(w, Layer::Physical, 0);
+        let j = p.node.partners[0];
+        (p, port(w, Layer::Auxiliary, j), 0)
+    }
+
+    fn seal(w: &World, from: Layer, j: usize, env: &Envelope) -> Vec<u8> {
+        event_key(&w.net, Some(&w.master), "ring4", from, j)
+            .unwrap()
+            .seal(env)
+    }
+
+    #[test]
+    fn a_genuine_sample_is_applied_and_its_latency_counted() {
+        let w = world();
+        let (mut p, mut a, k) = pair(&w);
+        let (_, o) = a.initial(1_000);
+        assert_eq!(o.to, Out::Event);
+        p.handle(0.0, 0.0, 3_000, In::Event(k), &o.bytes);
+        assert_eq!(p.stats.delivered, 1);
+        assert_eq!(p.stats.latency_us, vec![2.0]);
+        assert_eq!(p.stats.rejected.total(), 0);
+    }
+
+    #[test]
+    fn forged_modified_replayed_stale_and_malformed_are_rejected_and_counted() {
+        let w = world();
+        let (mut p, mut a, k) = pair(&w);
+        let j = p.node.partners[0];
+        let (_, o) = a.initial(0);
+        p.handle(0.0, 0.0, 0, In::Event(k), &o.bytes);
+        // Replayed: the same bytes again.
+        p.handle(0.0, 0.0, 0, In::Event(k), &o.bytes);
+        assert_eq!(p.stats.rejected.replayed, 1);
+        // Modified: one value byte changed, the tag kept.
+        let mut m = o.bytes.clone();
+        let at = m.len() - TAG_LEN - 8;
+        m[at] ^= 1;
+        p.handle(0.0, 0.0, 0, In::Event(k), &m);
+        // Forged: a new message with a made-up tag.
+        let mut env = Envelope::decode(&o.bytes).unwrap();
+        env.seq = 5;
+        env.tag = [9; TAG_LEN];
+        p.handle(0.0, 0.0, 0, In::Event(k), &env.encode());
+        assert_eq!(p.stats.rejected.forged, 2);
+        // Stale: genuinely sealed, but sent long before the receiver's clock.
+        let mut old = Envelope::decode(&o.bytes).unwrap();
+        old.seq = 6;
+        old.t = -10.0;
+        p.handle(
+            0.5,
+            0.5,
+            0,
+            In::Event(k),
+            &seal(&w, Layer::Auxiliary, j, &old),
+        );
+        assert_eq!(p.stats.rejected.stale, 1);
+        // Malformed: not a message at all; and a sealed message of the wrong kind.
+        p.handle(0.5, 0.5, 0, In::Event(k), &[1, 2, 3]);
+        let mut wrong = Envelope::decode(&o.bytes).unwrap();
+        wrong.seq = 7;
+        wrong.t = 0.5;
+        wrong.kind = Kind::Link;
+        p.handle(
+            0.5,
+            0.5,
+            0,
+            In::Event(k),
+            &seal(&w, Layer::Auxiliary, j, &wrong),
+        );
+        assert_eq!(p.stats.rejected.malformed, 2);
+        // None of them moved what the agent holds, and the genuine one was applied once.
+        assert_eq!(p.stats.delivered, 1);
+        assert_eq!(p.node.held(j), 0.0);
+    }
+
+    #[test]
+    fn an_older_sample_after_a_newer_one_is_ignored_as_out_of_order() {
+        let w = world();
+        let (mut p, _a, k) = pair(&w);
+        let j = p.node.partners[0];
+        let sample = |seq: u64, v: f64| {
+            seal(
+                &w,
+                Layer::Auxiliary,
+                j,
+                &Envelope::sample(
+                    &Sample {
+                        from: Source::Agent(AgentId::from_index(j)),
+                        layer: Layer::Auxiliary,
+                        seq,
+                        t: 0.1 * seq as f64,
+                        values: vec![v],
+                    },
+                    0,
+                ),
+            )
+        };
+        p.handle(0.3, 0.3, 0, In::Event(k), &sample(3, 0.75));
+        p.handle(0.3, 0.3, 0, In::Event(k), &sample(2, 0.5));
+        assert_eq!((p.stats.delivered, p.stats.out_of_order), (1, 1));
+        assert_eq!(p.node.held(j), 0.75);
+    }
+
+    #[test]
+    fn a_message_is_applied_at_its_arrival_within_the_tick() {
+        let w = world();
+        let (mut p, mut a, k) = pair(&w);
+        let (_, o) = a.initial(0);
+        // Arrived "after" the tick due next: applied at that tick, not later.
+        p.handle(0.7, 0.25, 0, In::Event(k), &o.bytes);
+        assert_eq!(p.node.t, 0.25);
+        // Arrived before the node's own time: applied now, not in the past.
+        let (_, o2) = port(&w, Layer::Auxiliary, p.node.partners[0]).initial(0);
+        p.handle(0.1, 0.5, 0, In::Event(k), &o2.bytes);
+        assert_eq!(p.node.t, 0.25);
+    }
+
+    #[test]
+    fn an_auxiliary_link_checks_its_own_key_and_sender() {
+        let w = world();
+        let mut z = port(&w, Layer::Auxiliary, 0);
+        let from = z.node.neighbours[0];
+        let mut src = port(&w, Layer::Auxiliary, from);
+        // The neighbour's link messages at its first tick.
+        let mut out = Vec::new();
+        src.tick(0.0, 0, &mut out);
+        let to_z = src.heard_by.iter().position(|&h| h == 0).unwrap();
+        let msg = out
+            .iter()
+            .find(|o| o.to == Out::Link(to_z))
+            .expect("a link value at tick 0");
+        z.handle(0.0, 0.0, 0, In::Link(0), &msg.bytes);
+        assert_eq!(z.stats.links_delivered, 1);
+        z.handle(0.0, 0.0, 0, In::Link(0), &msg.bytes);
+        assert_eq!(z.stats.link_rejected.replayed, 1);
+        // The same bytes on another neighbour's subscription: that link's key rejects it.
+        if z.node.neighbours.len() > 1 {
+            z.handle(0.0, 0.0, 0, In::Link(1), &msg.bytes);
+            assert_eq!(z.stats.link_rejected.forged, 1);
+        }
+    }
+}
