@@ -11,6 +11,7 @@
 //! - [`agent`]: one agent as a node (`--split agents`), sans-IO;
 //! - [`agent_port`]: an agent node's acceptance, sending and logging, sans-IO;
 //! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker;
+//! - [`probe`]: the bare-zenoh latency baseline measured beside a run;
 //! - [`memory`]: the in-memory driver of the agent nodes (virtual time, deterministic).
 #![warn(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod live;
 pub mod memory;
 pub mod net;
 pub mod node;
+pub mod probe;
 pub mod runtime;
 pub mod split;
 pub mod stats;

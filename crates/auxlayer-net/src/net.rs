@@ -215,8 +215,10 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     for tx in &start_txs {
         let _ = tx.send(start);
     }
+    let probe = start_probe(node_config(&endpoint)?, node_config(&endpoint)?, &keys, &sc, &net);
     let live = opts.live && std::io::stderr().is_terminal();
     let results = join_nodes(handles, live.then_some(&*view))?;
+    let baseline = probe.and_then(|p| p.finish().ok());
     let _ = router.close().wait();
     let mut stats = Vec::new();
     for r in results {
@@ -226,7 +228,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     let (run, events) = merge(&sc, &log_dir, tick_period(&sc, &net))?;
     let base = auxlayer::metrics::summarize(&sc, &run);
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
-    let network = network_section(
+    let mut network = network_section(
         &stats,
         &net,
         startup_s.max(ready_at),
@@ -234,6 +236,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         tick_period(&sc, &net),
         opts,
     );
+    add_baseline(&mut network, baseline.as_ref());
     let median_latency_s = median_latency_s(&stats, net.time_scale);
     let prediction = prediction(
         &ns.text,
@@ -736,7 +739,7 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
         text: ns.text.clone(),
     };
     let attacker = has_attacker(&ns_check);
-    let (per_node, startup_s, ready_at) = match opts.in_memory {
+    let (per_node, startup_s, ready_at, baseline) = match opts.in_memory {
         Some(latency) => {
             if !opts.restart.is_empty() {
                 return Err("--restart needs the networked nodes: the in-memory driver runs every node to the end".into());
@@ -752,7 +755,7 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
                 attacker,
                 latency,
             )?;
-            (per_node, 0.0, t0.elapsed().as_secs_f64())
+            (per_node, 0.0, t0.elapsed().as_secs_f64(), None)
         }
         None => agents_on_zenoh(AgentsRun {
             sc: &sc,
@@ -798,6 +801,7 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     let base = auxlayer::metrics::summarize(&sc, &run);
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(&stats, &net, startup_s.max(ready_at), wall_s, tick, opts);
+    add_baseline(&mut network, baseline.as_ref());
     let link_lat = |l: &str| {
         let s = stats_of(&stats, l).expect("both layers");
         let mut v = s.link_rtt_us.clone();
@@ -860,7 +864,10 @@ struct AgentsRun<'a> {
 /// `--split agents` on zenoh: a router, one thread and client session per agent node
 /// (and the attacker), the start agreed, the nodes joined. Returns every node's counters,
 /// the slowest node's start-up and the wall time at which all were ready.
-fn agents_on_zenoh(r: AgentsRun<'_>) -> Result<(Vec<NodeStats>, f64, f64), String> {
+#[allow(clippy::type_complexity)]
+fn agents_on_zenoh(
+    r: AgentsRun<'_>,
+) -> Result<(Vec<NodeStats>, f64, f64, Option<crate::probe::Baseline>), String> {
     use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
     let AgentsRun {
         sc,
@@ -983,14 +990,64 @@ fn agents_on_zenoh(r: AgentsRun<'_>) -> Result<(Vec<NodeStats>, f64, f64), Strin
         let _ = tx.send(start);
     }
     drop(start_txs);
+    let probe = start_probe(client()?, client()?, keys, sc, net);
     let live = opts.live && std::io::stderr().is_terminal();
     let results = join_nodes(handles, live.then_some(&*view))?;
+    let baseline = probe.and_then(|p| p.finish().ok());
     let _ = router.close().wait();
     let mut per_node = Vec::new();
     for r in results {
         per_node.push(r?);
     }
-    Ok((per_node, startup_s, ready_at))
+    Ok((per_node, startup_s, ready_at, baseline))
+}
+
+/// Starts the bare-zenoh probe beside the nodes (`crate::probe`): a message every 5 ms
+/// of wall time for the run's duration, at most 4,000; `None` if its sessions could not
+/// open (the summary then has no baseline).
+fn start_probe(
+    a: zenoh::Config,
+    b: zenoh::Config,
+    keys: &Keys,
+    sc: &auxlayer::Scenario,
+    net: &crate::config::NetworkConfig,
+) -> Option<crate::probe::BareProbe> {
+    let wall = sc.t_end / net.time_scale;
+    let max = ((wall / 5e-3).ceil() as usize).clamp(1, 4000);
+    crate::probe::start(
+        a,
+        b,
+        crate::probe::key(keys.run()),
+        Duration::from_millis(5),
+        max,
+    )
+    .ok()
+}
+
+/// `network.bare_zenoh` (what zenoh alone took between two sessions like the nodes',
+/// during the run) and `network.latency_vs_bare` (each layer's event latency p50 and p99
+/// over the baseline's p50).
+fn add_baseline(network: &mut Value, b: Option<&crate::probe::Baseline>) {
+    let Some(b) = b.filter(|b| b.messages > 0 && b.latency_us.p50 > 0.0) else {
+        network["bare_zenoh"] = Value::Null;
+        network["latency_vs_bare"] = Value::Null;
+        return;
+    };
+    network["bare_zenoh"] = json!({
+        "messages": b.messages,
+        "latency_us": b.latency_us,
+        "what": "one-way latency of timestamped messages between two extra sessions configured like the nodes', on the same router, during the run",
+    });
+    let ratio = |l: &str, q: &str| {
+        network[l]["latency_us"][q]
+            .as_f64()
+            .map(|v| v / b.latency_us.p50)
+    };
+    network["latency_vs_bare"] = json!({
+        "physical": { "p50": ratio("physical", "p50"), "p99": ratio("physical", "p99") },
+        "auxiliary": { "p50": ratio("auxiliary", "p50"), "p99": ratio("auxiliary", "p99") },
+        "note": "each layer's event latency percentiles over the bare-zenoh median",
+    });
 }
 
 /// Merges the agent nodes' logs of `--split agents` (`<log_dir>/<layer>-<i>/`) into a
