@@ -1,0 +1,292 @@
+//! The scenario file as written ([`ScenarioFile`]) and its sections other than the
+//! layers' and the trigger's: output, dynamics, hardware, attack and solver.
+
+use super::layers::{AuxiliaryFile, PhysicalFile};
+use super::tagged::tagged_section;
+use super::trigger::TriggerFile;
+use crate::robot::UnicycleFile;
+use serde::{Deserialize, Serialize};
+
+/// A scenario file as written (the contract: keys may be added, never renamed).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Name used in outputs; defaults to the file's stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Horizon, seconds.
+    pub t_end: f64,
+    /// The physical layer.
+    pub physical: PhysicalFile,
+    /// The auxiliary layer.
+    pub auxiliary: AuxiliaryFile,
+    /// The attack (default: none).
+    #[serde(default)]
+    pub attack: AttackFile,
+    /// The inter-layer trigger.
+    pub trigger: TriggerFile,
+    /// Solver settings (defaults documented on [`SolverFile`]).
+    #[serde(default)]
+    pub solver: SolverFile,
+    /// Agent dynamics (default: single integrators, the paper's model).
+    #[serde(default, skip_serializing_if = "DynamicsFile::is_default")]
+    pub dynamics: DynamicsFile,
+    /// Hardware effects, each off by default.
+    #[serde(default, skip_serializing_if = "HardwareFile::is_default")]
+    pub hardware: HardwareFile,
+    /// What a run records (defaults documented on [`OutputFile`]).
+    #[serde(default, skip_serializing_if = "OutputFile::is_default")]
+    pub output: OutputFile,
+    /// Settings of the networked runtime, kept as written (it validates its own keys).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<toml::Table>,
+}
+
+/// `[output]`: what a run records. Defaults: `record_events = true`, every agent,
+/// `events = true`, `max_bytes = 1073741824` (1 GiB); `record_dt` may be given here
+/// instead of in `[solver]` (not in both).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Add a trajectory row at every event (besides the `record_dt` grid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record_events: Option<bool>,
+    /// The agents whose states are recorded (numbered from 1; default: all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agents: Option<Vec<usize>>,
+    /// Write `events.csv`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub events: Option<bool>,
+    /// Largest trajectory size, bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_bytes: Option<u64>,
+    /// Recording interval, seconds (as `solver.record_dt`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record_dt: Option<f64>,
+}
+
+impl OutputFile {
+    fn is_default(&self) -> bool {
+        *self == OutputFile::default()
+    }
+}
+
+/// `[dynamics]`, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum DynamicsFile {
+    /// `x_i' = u_i`.
+    #[default]
+    SingleIntegrator,
+    /// Robots on circles (see [`crate::robot`]).
+    Unicycle(UnicycleFile),
+}
+
+impl DynamicsFile {
+    fn is_default(&self) -> bool {
+        *self == DynamicsFile::SingleIntegrator
+    }
+}
+
+/// `[hardware]`: what a real implementation adds. Every effect is off by default.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HardwareFile {
+    /// The physical layer's controller runs at this rate, Hz: it measures `x`, computes
+    /// the input and holds it until the next cycle (zero-order hold).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_rate: Option<f64>,
+    /// Standard deviation of the noise on each measured `x_i` (same unit as `x`), seeded;
+    /// needs `controller_rate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measurement_noise: Option<f64>,
+    /// Seed of the measurement noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_seed: Option<u64>,
+    /// Transport delay of every inter-layer message, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay: Option<f64>,
+    /// `"continuous"` (default: the rules are monitored continuously, as in the paper's
+    /// analysis) or `"ticks"` (checked at the controller's ticks only; needs
+    /// `controller_rate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub events: Option<String>,
+}
+
+impl HardwareFile {
+    fn is_default(&self) -> bool {
+        *self == HardwareFile::default()
+    }
+}
+
+tagged_section!(DynamicsFile, ["unicycle" => Unicycle(UnicycleFile)], ["single-integrator" => SingleIntegrator]);
+
+/// `[attack]`, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum AttackFile {
+    /// No attack.
+    #[default]
+    None,
+    /// The paper's attack with target `x_ad`.
+    Offset(OffsetAttack),
+    /// A constant vector.
+    Constant(ConstantAttack),
+    /// Per-agent sinusoids.
+    Sinusoid(SinusoidAttack),
+    /// Directed links `from -> to`.
+    Links(LinksAttack),
+    /// Seeded piecewise-constant random signal with `||d|| <= bound`.
+    BoundedRandom(BoundedRandomAttack),
+}
+
+/// `kind = "offset"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffsetAttack {
+    /// `x_ad`.
+    pub target: f64,
+}
+
+/// `kind = "constant"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstantAttack {
+    /// One value per agent.
+    pub d: Vec<f64>,
+}
+
+/// `kind = "sinusoid"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidAttack {
+    /// Amplitudes.
+    pub amplitude: Vec<f64>,
+    /// Angular frequencies, rad/s.
+    pub frequency: Vec<f64>,
+    /// Phases, rad.
+    pub phase: Vec<f64>,
+}
+
+/// `kind = "links"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinksAttack {
+    /// The attacked links.
+    pub links: Vec<LinkFile>,
+}
+
+/// `kind = "bounded-random"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundedRandomAttack {
+    /// Bound on `||d||`.
+    pub bound: f64,
+    /// Switching period, seconds.
+    pub period: f64,
+    /// Seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// One attacked link.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFile {
+    /// Sender j (from 1).
+    pub from: usize,
+    /// Receiver i (from 1).
+    pub to: usize,
+    /// Constant injection.
+    #[serde(default)]
+    pub bias: f64,
+    /// Sinusoid amplitude.
+    #[serde(default)]
+    pub amplitude: f64,
+    /// Sinusoid angular frequency, rad/s.
+    #[serde(default)]
+    pub frequency: f64,
+    /// Sinusoid phase, rad.
+    #[serde(default)]
+    pub phase: f64,
+}
+
+tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack)], ["none" => None]);
+
+/// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
+/// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events = 1000000`,
+/// `min_interval = 1e-9`, `divergence_limit = 1e8`, `event_rtol = 1e-6`,
+/// `max_steps = 1e9`, `max_wall_s = 86400`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
+/// method and `dt` to Euler; a file may keep both, so that `--set solver.method=euler`
+/// switches methods without editing it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverFile {
+    /// `"adaptive"` or `"euler"`.
+    #[serde(default = "default_method")]
+    pub method: String,
+    /// Relative tolerance (adaptive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (adaptive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
+    /// Step (Euler).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Recording interval, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record_dt: Option<f64>,
+    /// Stop when the transmissions exceed this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_events: Option<usize>,
+    /// Practical-Zeno floor on inter-event times, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_interval: Option<f64>,
+    /// Stop when a state's magnitude exceeds this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence_limit: Option<f64>,
+    /// Event accuracy relative to the threshold (adaptive), in (0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub event_rtol: Option<f64>,
+    /// Stop after this many steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u64>,
+    /// Stop after this much wall-clock time, seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_s: Option<f64>,
+    /// Per-agent events in adaptive mode: `"exact"`, `"batched"` or `"auto"` (default:
+    /// exact up to 64 agents, batched above).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent_events: Option<String>,
+    /// `"auto"` (default): small Euler runs of the common case use the fixed-size loop,
+    /// and Euler runs of a per-agent rule on a mirror design one pass over the agents
+    /// after the products; `"general"`: always the general step (the same numbers,
+    /// slower; for checking and profiling).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
+}
+
+fn default_method() -> String {
+    "adaptive".into()
+}
+
+impl Default for SolverFile {
+    fn default() -> Self {
+        SolverFile {
+            method: default_method(),
+            rtol: None,
+            atol: None,
+            dt: None,
+            record_dt: None,
+            max_events: None,
+            min_interval: None,
+            divergence_limit: None,
+            event_rtol: None,
+            max_steps: None,
+            max_wall_s: None,
+            agent_events: None,
+            kernel: None,
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! Scenario text: TOML parsing with messages that point at the line, `key=value`
+//! overrides (`--set`), and every missing required key reported at once.
+
+use super::file::ScenarioFile;
+use super::layers::INITIAL_FORMS;
+use super::tagged::{clean_message, FIELD_MARK};
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// A TOML syntax error with its line, column and the offending line of the file.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let reason = e.message().trim();
+    let reason = if reason.is_empty() {
+        "invalid syntax"
+    } else {
+        reason
+    };
+    match e.span() {
+        Some(span) => {
+            let start = span.start.min(text.len());
+            let line_no = text[..start].matches('\n').count() + 1;
+            let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+            let col = text[line_start..start].chars().count() + 1;
+            let line = text[line_start..].lines().next().unwrap_or("");
+            format!("not valid TOML at line {line_no}, column {col}: {reason}\n  {line_no} | {line}\n  {}^", " ".repeat(line_no.to_string().len() + 3 + col.saturating_sub(1)))
+        }
+        None => format!("not valid TOML: {reason}"),
+    }
+}
+
+/// Parses scenario text (from `origin`, for messages) and applies `key=value` overrides.
+pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<ScenarioFile> {
+    let perr = |message: String| Error::Parse {
+        path: origin.to_path_buf(),
+        message,
+    };
+    // Old Mac line endings (CR alone) would leave the parser without a line to point at.
+    let text: std::borrow::Cow<str> = if text.contains('\r') && !text.contains('\n') {
+        text.replace('\r', "\n").into()
+    } else {
+        text.into()
+    };
+    let mut value: toml::Value = toml::from_str(&text).map_err(|e| perr(toml_error(&text, &e)))?;
+    // Overrides that change a section's `kind`: an error in that section says so, since
+    // the keys written for the old kind may no longer apply.
+    let mut kind_notes: Vec<(String, String)> = Vec::new();
+    for ov in overrides {
+        let before = value.clone();
+        apply_override(&mut value, ov).map_err(perr)?;
+        if let Some((key, _)) = ov.split_once('=') {
+            let section = key.trim().strip_suffix(".kind").unwrap_or(key.trim());
+            let kind_of = |v: &toml::Value| {
+                v.get(section)
+                    .and_then(|t| t.get("kind"))
+                    .and_then(|k| k.as_str())
+                    .map(str::to_string)
+            };
+            if let (Some(old), Some(new)) = (kind_of(&before), kind_of(&value)) {
+                if old != new {
+                    let keys: Vec<String> = value
+                        .get(section)
+                        .and_then(|t| t.as_table())
+                        .map(|t| t.keys().filter(|k| *k != "kind").cloned().collect())
+                        .unwrap_or_default();
+                    kind_notes.push((
+                        section.to_string(),
+                        format!(
+                            " (note: --set {} changed {section}.kind from \"{old}\" to \"{new}\"; the section still holds the keys written for \"{old}\": {}; give the section whole, e.g. --set '{section}={{kind=\"{new}\", ...}}')",
+                            key.trim(),
+                            if keys.is_empty() { "none".to_string() } else { keys.join(", ") }
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let with_note = |message: String| {
+        let mut message = message;
+        for (section, note) in &kind_notes {
+            if message.contains(&format!("{section}."))
+                || message.contains(&format!("[{section}]"))
+                || message.contains(&format!("`{section}`"))
+            {
+                message.push_str(note);
+            }
+        }
+        message
+    };
+    if let Some(message) = missing_keys(&value) {
+        return Err(perr(with_note(message)));
+    }
+    let de = value;
+    serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
+        let mut path = e.path().to_string();
+        let mut message = clean_message(&e.into_inner().to_string());
+        // A section selected by `kind` reports the key inside it between two marks.
+        let parts: Vec<&str> = message.split(FIELD_MARK).collect();
+        if parts.len() == 3 {
+            let inner = parts[1];
+            if !inner.is_empty() && inner != "." {
+                path = if path == "." || path.is_empty() {
+                    inner.to_string()
+                } else {
+                    format!("{path}.{inner}")
+                };
+            }
+            message = format!("{}{}", parts[0], parts[2]);
+        }
+        // Name the override when the key it set is the one at fault.
+        let from_set = overrides
+            .iter()
+            .filter_map(|o| o.split_once('=').map(|(k, _)| k.trim()))
+            .find(|k| {
+                !path.is_empty()
+                    && (path == *k
+                        || path.starts_with(&format!("{k}."))
+                        || k.starts_with(&format!("{path}.")))
+            })
+            .map(|k| format!(" (set on the command line with --set {k}=...)"))
+            .unwrap_or_default();
+        if path == "." || path.is_empty() {
+            perr(with_note(format!("{message}{from_set}")))
+        } else {
+            perr(with_note(format!("`{path}`: {message}{from_set}")))
+        }
+    })
+}
+
+/// What each required key expects, per section (the keys serde would report one at a time).
+fn required_keys(section: &str, kind: Option<&str>) -> &'static [(&'static str, &'static str)] {
+    const C: (&str, &str) = ("c1", "a positive number");
+    const C2: (&str, &str) = ("c2", "a positive number");
+    const C3: (&str, &str) = ("c3", "a positive number");
+    match (section, kind) {
+        ("", _) => &[
+            ("t_end", "the horizon, seconds: a positive number"),
+            ("physical", "the section [physical]"),
+            ("auxiliary", "the section [auxiliary]"),
+            ("trigger", "the section [trigger]"),
+        ],
+        ("physical", _) => &[
+            (
+                "pinned",
+                "the agents that hear the leader, numbered from 1, e.g. [1]",
+            ),
+            ("leader", "the leader state x0: a number"),
+        ],
+        ("auxiliary", _) => &[
+            ("beta", "the inter-layer gain beta >= 0"),
+            ("design", "\"mirror\", \"graph\" or \"explicit\""),
+        ],
+        ("trigger", None) => &[(
+            "kind",
+            "one of \"continuous\", \"periodic\", \"static\", \"dynamic\", \"distributed\"",
+        )],
+        ("trigger", Some("periodic")) => &[("h", "the period, seconds: a positive number")],
+        ("trigger", Some("static")) => &[
+            C,
+            C2,
+            C3,
+            ("kappa", "a number in (0, 1)"),
+            ("eps", "a positive number > ||P_x||^2 Dbar^2 / c3"),
+            (
+                "attack_bound",
+                "Dbar, the designer's bound on ||d||: a number >= 0",
+            ),
+        ],
+        ("trigger", Some("dynamic" | "distributed")) => &[
+            C,
+            C2,
+            C3,
+            ("sigma1", "a positive number"),
+            ("sigma2", "a positive number"),
+        ],
+        ("attack", Some("offset")) => &[("target", "the attacker's target x_ad: a number")],
+        ("attack", Some("constant")) => &[("d", "one value per agent")],
+        ("attack", Some("sinusoid")) => &[
+            ("amplitude", "one value per agent"),
+            ("frequency", "one value per agent, rad/s"),
+            ("phase", "one value per agent, rad"),
+        ],
+        ("attack", Some("links")) => &[("links", "a list like [{ from = 1, to = 2, bias = 0.5 }]")],
+        ("attack", Some("bounded-random")) => &[
+            ("bound", "the bound on ||d||: a number >= 0"),
+            ("period", "the switching period, seconds: a positive number"),
+        ],
+        ("dynamics", Some("unicycle")) => &[("radii", "one circle radius per robot, m")],
+        _ => &[],
+    }
+}
+
+/// How many agents the raw `[physical]` table gives, when it says.
+fn raw_agent_count(physical: &toml::Table) -> Option<i64> {
+    let int = |v: Option<&toml::Value>| v.and_then(toml::Value::as_integer);
+    if let Some(n) = int(physical.get("agents")) {
+        return Some(n);
+    }
+    if let Some(toml::Value::Table(g)) = physical.get("graph") {
+        return int(g.get("agents")).or_else(|| Some(int(g.get("rows"))? * int(g.get("cols"))?));
+    }
+    if let Some(toml::Value::Array(e)) = physical.get("edges") {
+        return e
+            .iter()
+            .filter_map(toml::Value::as_array)
+            .flatten()
+            .filter_map(toml::Value::as_integer)
+            .max();
+    }
+    None
+}
+
+/// Every missing required key of every section, at once, with what each expects; a
+/// missing section says so and what it needs. `None` when nothing required is missing.
+fn missing_keys(root: &toml::Value) -> Option<String> {
+    let root = root.as_table()?;
+    let mut parts: Vec<String> = Vec::new();
+    let list = |missing: &[(String, String)]| {
+        missing
+            .iter()
+            .map(|(k, what)| format!("missing field `{k}` ({what})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut top: Vec<(String, String)> = Vec::new();
+    for (key, what) in required_keys("", None) {
+        if root.contains_key(*key) {
+            continue;
+        }
+        if ["physical", "auxiliary", "trigger"].contains(key) {
+            let needs: Vec<String> = required_keys(key, None)
+                .iter()
+                .map(|(k, w)| format!("`{k}` ({w})"))
+                .chain((*key == "physical").then(|| {
+                    format!("`edges` or `graph` (the graph), `initial` ({INITIAL_FORMS})")
+                }))
+                .collect();
+            parts.push(format!(
+                "section `[{key}]` is missing: it needs {}",
+                needs.join(", ")
+            ));
+        } else {
+            top.push((key.to_string(), what.to_string()));
+        }
+    }
+    if !top.is_empty() {
+        parts.insert(0, list(&top));
+    }
+    for section in ["physical", "auxiliary", "trigger", "attack", "dynamics"] {
+        let Some(toml::Value::Table(t)) = root.get(section) else {
+            continue;
+        };
+        let kind = t.get("kind").and_then(toml::Value::as_str);
+        if matches!(section, "attack" | "dynamics") && kind.is_none() {
+            continue;
+        }
+        let mut missing: Vec<(String, String)> = required_keys(section, kind)
+            .iter()
+            .filter(|(k, _)| !t.contains_key(*k))
+            .map(|(k, w)| (k.to_string(), w.to_string()))
+            .collect();
+        if section == "trigger" && kind.is_none() && t.is_empty() {
+            missing.clear();
+        }
+        if section == "physical" {
+            if !t.contains_key("initial") {
+                let how_many = match raw_agent_count(t) {
+                    Some(n) => format!("{n} values, one per agent: "),
+                    None => "one value per agent: ".to_string(),
+                };
+                missing.push(("initial".into(), format!("{how_many}{INITIAL_FORMS}")));
+            }
+            if !missing.is_empty() && !t.contains_key("edges") && !t.contains_key("graph") {
+                missing.push((
+                    "edges".into(),
+                    "an edge list like [[1, 2], [2, 3]], or `graph`, a generator like { kind = \"ring\", agents = 8 }".into(),
+                ));
+            }
+        }
+        if !missing.is_empty() {
+            parts.push(format!("`{section}`: {}", list(&missing)));
+        }
+    }
+    (!parts.is_empty()).then(|| parts.join("; "))
+}
+
+/// Applies one `dotted.key=value` override to a TOML table.
+pub fn apply_override(root: &mut toml::Value, ov: &str) -> std::result::Result<(), String> {
+    let (key, raw) = ov
+        .split_once('=')
+        .ok_or_else(|| format!("override `{ov}`: expected KEY=VALUE, e.g. auxiliary.beta=2.5"))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").expect("the key was just written"),
+        // A bare word (euler, mirror, ring) is taken as a string; anything else must be TOML.
+        Err(_) if !raw.is_empty() && raw.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) => {
+            toml::Value::String(raw.to_string())
+        }
+        Err(e) => {
+            return Err(format!(
+                "override `{ov}`: the value `{raw}` is not valid TOML ({}); write numbers as 2.5, lists as [1, 2], strings as '\"text\"'",
+                e.message().trim()
+            ))
+        }
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!(
+            "override `{ov}`: the key `{key}` has an empty part"
+        ));
+    }
+    let mut cur = root;
+    for part in &parts[..parts.len() - 1] {
+        let table = cur.as_table_mut().ok_or_else(|| {
+            format!("override `{ov}`: `{part}` is inside a value that is not a table")
+        })?;
+        cur = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    }
+    let table = cur
+        .as_table_mut()
+        .ok_or_else(|| format!("override `{ov}`: the parent of `{key}` is not a table"))?;
+    table.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}

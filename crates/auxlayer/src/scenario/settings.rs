@@ -1,0 +1,260 @@
+//! The validated run settings: how to integrate ([`SolverConfig`]), what to record
+//! ([`Recording`]) and the hardware effects ([`Hardware`]), each built once from its
+//! section.
+
+use super::checks::{non_negative, positive};
+use super::file::{HardwareFile, OutputFile, SolverFile};
+use crate::error::{Error, Result};
+use crate::sim::{AgentEvents, Method, Recording, SolverConfig};
+use serde::Serialize;
+
+/// Validated hardware effects.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Hardware {
+    /// Controller period, seconds (`None`: continuous control).
+    pub controller_period: Option<f64>,
+    /// Measurement noise standard deviation.
+    pub noise_std: f64,
+    /// Noise seed.
+    pub noise_seed: u64,
+    /// Inter-layer transport delay, seconds.
+    pub delay: f64,
+    /// Rules checked only at controller ticks (sampled event-triggered control, as a
+    /// deployed controller does), instead of continuously.
+    pub events_at_ticks: bool,
+}
+
+pub(super) fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
+    let controller_period = match f.controller_rate {
+        None => None,
+        Some(rate) => {
+            let rate = positive("hardware.controller_rate", rate)?;
+            if t_end * rate > 1e8 {
+                return Err(Error::invalid(
+                    "hardware.controller_rate",
+                    rate,
+                    "at most 1e8 controller cycles over t_end",
+                ));
+            }
+            Some(1.0 / rate)
+        }
+    };
+    let noise_std = non_negative(
+        "hardware.measurement_noise",
+        f.measurement_noise.unwrap_or(0.0),
+    )?;
+    if noise_std > 0.0 && controller_period.is_none() {
+        return Err(Error::invalid(
+            "hardware.measurement_noise",
+            noise_std,
+            "hardware.controller_rate as well: the noise is drawn once per controller cycle",
+        ));
+    }
+    let events_at_ticks = match f.events.as_deref() {
+        None | Some("continuous") => false,
+        Some("ticks") => {
+            if controller_period.is_none() {
+                return Err(Error::invalid(
+                    "hardware.events",
+                    "\"ticks\"",
+                    "hardware.controller_rate as well: the rules are checked at the controller's ticks",
+                ));
+            }
+            true
+        }
+        Some(other) => {
+            return Err(Error::invalid(
+                "hardware.events",
+                format!("\"{other}\""),
+                "\"continuous\" (the rules are monitored continuously) or \"ticks\" (checked at the controller's ticks)",
+            ))
+        }
+    };
+    Ok(Hardware {
+        controller_period,
+        events_at_ticks,
+        noise_std,
+        noise_seed: f.noise_seed.unwrap_or(0),
+        delay: {
+            let d = non_negative("hardware.delay", f.delay.unwrap_or(0.0))?;
+            if d >= t_end {
+                return Err(Error::invalid(
+                    "hardware.delay",
+                    d,
+                    format!("a delay shorter than t_end = {t_end}: no message would ever arrive"),
+                ));
+            }
+            d
+        },
+    })
+}
+
+/// Agents up to which `agent_events = "auto"` processes per-agent events exactly.
+pub const AGENT_EVENTS_EXACT_MAX: usize = 64;
+
+pub(super) fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
+    let defaults = Recording::default();
+    let agents = match &f.agents {
+        None => None,
+        Some(list) => {
+            if list.is_empty() {
+                return Err(Error::invalid(
+                    "output.agents",
+                    "[]",
+                    "at least one agent (numbered from 1), or no key to record every agent",
+                ));
+            }
+            let mut seen = vec![false; n];
+            let mut out = Vec::with_capacity(list.len());
+            for &a in list {
+                if a == 0 || a > n {
+                    return Err(Error::AgentOutOfRange {
+                        field: "output.agents".into(),
+                        agent: a,
+                        n,
+                    });
+                }
+                if seen[a - 1] {
+                    return Err(Error::invalid("output.agents", a, "each agent listed once"));
+                }
+                seen[a - 1] = true;
+                out.push(a - 1);
+            }
+            Some(out)
+        }
+    };
+    let max_bytes = f.max_bytes.unwrap_or(defaults.max_bytes);
+    if max_bytes == 0 {
+        return Err(Error::invalid(
+            "output.max_bytes",
+            0,
+            "a positive size in bytes",
+        ));
+    }
+    Ok(Recording {
+        record_events: f.record_events.unwrap_or(defaults.record_events),
+        agents,
+        events: f.events.unwrap_or(defaults.events),
+        max_bytes,
+    })
+}
+
+pub(super) fn build_solver(
+    f: &SolverFile,
+    output_record_dt: Option<f64>,
+    t_end: f64,
+    n: usize,
+) -> Result<SolverConfig> {
+    let method = match f.method.as_str() {
+        "adaptive" => {
+            let rtol = positive("solver.rtol", f.rtol.unwrap_or(1e-10))?;
+            let atol = positive("solver.atol", f.atol.unwrap_or(1e-12))?;
+            if rtol < 1e-14 {
+                return Err(Error::invalid(
+                    "solver.rtol",
+                    rtol,
+                    "rtol >= 1e-14 (below that, rounding dominates)",
+                ));
+            }
+            Method::Adaptive { rtol, atol }
+        }
+        "euler" => {
+            let dt = positive("solver.dt", f.dt.unwrap_or(1e-5))?;
+            if dt > t_end {
+                return Err(Error::invalid(
+                    "solver.dt",
+                    dt,
+                    format!("a step no longer than t_end = {t_end}"),
+                ));
+            }
+            if t_end / dt > 1e10 {
+                return Err(Error::invalid(
+                    "solver.dt",
+                    dt,
+                    "at most 1e10 steps over t_end",
+                ));
+            }
+            Method::Euler { dt }
+        }
+        other => {
+            return Err(Error::invalid(
+                "solver.method",
+                format!("\"{other}\""),
+                "\"adaptive\" or \"euler\"",
+            ))
+        }
+    };
+    let (record_key, record_dt) = match (f.record_dt, output_record_dt) {
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(
+                "output.record_dt",
+                "(given with solver.record_dt)",
+                "record_dt in one place: [output] or [solver], not both",
+            ))
+        }
+        (None, Some(v)) => ("output.record_dt", v),
+        (v, None) => ("solver.record_dt", v.unwrap_or(0.01)),
+    };
+    let record_dt = positive(record_key, record_dt)?;
+    if t_end / record_dt > 1e7 {
+        return Err(Error::invalid(
+            record_key,
+            record_dt,
+            format!(
+                "at most 1e7 recorded rows over t_end = {t_end} (t_end / record_dt = {:.3e}): raise {record_key} or shorten t_end",
+                t_end / record_dt
+            ),
+        ));
+    }
+    let max_events = f.max_events.unwrap_or(1_000_000);
+    if max_events == 0 {
+        return Err(Error::invalid("solver.max_events", 0, "a positive count"));
+    }
+    Ok(SolverConfig {
+        method,
+        record_dt,
+        max_events,
+        min_interval: non_negative("solver.min_interval", f.min_interval.unwrap_or(1e-9))?,
+        divergence_limit: positive("solver.divergence_limit", f.divergence_limit.unwrap_or(1e8))?,
+        event_rtol: {
+            let v = positive("solver.event_rtol", f.event_rtol.unwrap_or(1e-6))?;
+            if v >= 1.0 {
+                return Err(Error::invalid(
+                    "solver.event_rtol",
+                    v,
+                    "a relative accuracy in (0, 1)",
+                ));
+            }
+            v
+        },
+        max_steps: match f.max_steps.unwrap_or(1_000_000_000) {
+            0 => return Err(Error::invalid("solver.max_steps", 0, "a positive count")),
+            v => v,
+        },
+        max_wall_s: positive("solver.max_wall_s", f.max_wall_s.unwrap_or(86_400.0))?,
+        agent_events: match f.agent_events.as_deref().unwrap_or("auto") {
+            "exact" => AgentEvents::Exact,
+            "batched" => AgentEvents::Batched,
+            "auto" if n <= AGENT_EVENTS_EXACT_MAX => AgentEvents::Exact,
+            "auto" => AgentEvents::Batched,
+            other => {
+                return Err(Error::invalid(
+                    "solver.agent_events",
+                    format!("\"{other}\""),
+                    format!("\"exact\", \"batched\" or \"auto\" (exact up to {AGENT_EVENTS_EXACT_MAX} agents, batched above)"),
+                ))
+            }
+        },
+        fixed_size_kernel: match f.kernel.as_deref().unwrap_or("auto") {
+            "auto" => true,
+            "general" => false,
+            other => {
+                return Err(Error::invalid(
+                    "solver.kernel",
+                    format!("\"{other}\""),
+                    "\"auto\" (the fixed-size Euler loop where it applies) or \"general\"",
+                ))
+            }
+        },
+    })
+}

@@ -1,0 +1,51 @@
+//! Sections selected by `kind` (`[trigger]`, `[attack]`, `[dynamics]`): their
+//! deserializer, and how its errors carry the key inside the section to the message
+//! that names it.
+
+/// Deserializes a section selected by `kind` so that errors name the field inside it.
+macro_rules! tagged_section {
+    ($enum:ident, [$($name:literal => $variant:ident($ty:ty)),* $(,)?], [$($unit:literal => $uvariant:ident),* $(,)?]) => {
+        impl<'de> serde::Deserialize<'de> for $enum {
+            fn deserialize<D: serde::Deserializer<'de>>(de: D) -> std::result::Result<Self, D::Error> {
+                use serde::de::Error as _;
+                use $crate::scenario::tagged::{nested_error, FIELD_MARK};
+                let mut table = <toml::Table as serde::Deserialize>::deserialize(de)?;
+                let names: &[&str] = &[$($unit,)* $($name,)*];
+                let expected = names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ");
+                let kind = match table.remove("kind") {
+                    Some(toml::Value::String(k)) => k,
+                    Some(other) => return Err(D::Error::custom(format!("{FIELD_MARK}kind{FIELD_MARK}{other}: expected one of {expected}"))),
+                    None => return Err(D::Error::custom(format!("missing `kind`: expected one of {expected}"))),
+                };
+                match kind.as_str() {
+                    $($unit => match table.keys().next() {
+                        Some(k) => Err(D::Error::custom(format!("{FIELD_MARK}{k}{FIELD_MARK}unknown field: kind = \"{}\" takes no other keys", $unit))),
+                        None => Ok($enum::$uvariant),
+                    },)*
+                    $($name => serde_path_to_error::deserialize::<_, $ty>(toml::Value::Table(table))
+                        .map($enum::$variant)
+                        .map_err(|e| D::Error::custom(nested_error(e))),)*
+                    other => Err(D::Error::custom(format!("{FIELD_MARK}kind{FIELD_MARK}unknown kind \"{other}\": expected one of {expected}"))),
+                }
+            }
+        }
+    };
+}
+
+pub(super) use tagged_section;
+
+/// Separates a nested key path from its message inside a custom serde error.
+pub(super) const FIELD_MARK: char = '\u{1f}';
+
+pub(super) fn nested_error(e: serde_path_to_error::Error<toml::de::Error>) -> String {
+    let path = e.path().to_string();
+    format!(
+        "{FIELD_MARK}{path}{FIELD_MARK}{}",
+        clean_message(&e.into_inner().to_string())
+    )
+}
+
+/// The first line of a TOML deserializer message (it appends "in `key`" lines of its own).
+pub(super) fn clean_message(m: &str) -> String {
+    m.lines().next().unwrap_or("").trim().to_string()
+}
