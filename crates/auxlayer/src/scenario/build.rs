@@ -11,7 +11,9 @@ use super::file::{
 use super::layers::{initial_values, layer_graph};
 use super::parse::parse_file;
 use super::rule::build_trigger;
-use super::settings::{build_hardware, build_output, build_solver, Hardware};
+use super::settings::{
+    build_hardware, build_output, build_solver, Hardware, Recording, SolverConfig,
+};
 use super::trigger::{Split, TriggerParams};
 use crate::attack::{self, Attack, LinkInjection};
 use crate::design::{pinned_system_matrix, DesignNorms, LayerDesign, DENSE_MAX};
@@ -20,7 +22,6 @@ use crate::error::{Error, Result};
 use crate::graph::{pinned_vector, Graph, Limits};
 use crate::linalg::MatrixNorm;
 use crate::robot::{Unicycle, UnicycleFile};
-use crate::sim::SolverConfig;
 use crate::trigger::RuleKind;
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -67,7 +68,7 @@ pub struct Scenario {
     /// Solver settings.
     pub solver: SolverConfig,
     /// What the run records (`[output]`).
-    pub output: crate::sim::Recording,
+    pub output: Recording,
     /// `[network]` as written, for the networked runtime (which validates its keys).
     pub network: Option<toml::Table>,
     /// The file it came from (after overrides).

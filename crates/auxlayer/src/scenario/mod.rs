@@ -27,7 +27,9 @@ pub use file::{
 };
 pub use layers::{AuxiliaryFile, InitialRule, PhysicalFile};
 pub use parse::{apply_override, parse_file};
-pub use settings::{Hardware, AGENT_EVENTS_EXACT_MAX};
+pub use settings::{
+    AgentEvents, Hardware, Method, Recording, SolverConfig, AGENT_EVENTS_EXACT_MAX,
+};
 pub use trigger::{
     AttackTerm, DistributedTrigger, DynamicTrigger, PeriodicTrigger, Split, StaticTrigger,
     TriggerFile, TriggerParams,

@@ -51,97 +51,12 @@ pub use stepper::{execute, Simulator, StepOutcome, INTERRUPT};
 
 use crate::scenario::Scenario;
 use crate::trigger::{AgentId, Layer};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
+
+// The validated solver and recording settings, defined with the scenario that builds them.
+pub use crate::scenario::{AgentEvents, Method, Recording, SolverConfig};
 
 pub use crate::trigger::SIMULTANEOUS;
-
-/// How to integrate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "method", rename_all = "kebab-case")]
-pub enum Method {
-    /// Dormand-Prince 5(4) with error control, dense output and exact event location.
-    Adaptive {
-        /// Relative tolerance.
-        rtol: f64,
-        /// Absolute tolerance.
-        atol: f64,
-    },
-    /// Forward Euler with a fixed step (the paper's method).
-    Euler {
-        /// Step, seconds.
-        dt: f64,
-    },
-}
-
-/// Solver settings, validated.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SolverConfig {
-    /// Integration method.
-    pub method: Method,
-    /// Recording interval of the trajectory, seconds (events are recorded as well).
-    pub record_dt: f64,
-    /// The run stops when the total number of transmissions (both layers, the initial
-    /// ones excluded) exceeds this.
-    pub max_events: usize,
-    /// The run stops ("practical Zeno") when two transmissions of one layer are closer
-    /// than this, seconds.
-    pub min_interval: f64,
-    /// The run stops when a state's magnitude exceeds this.
-    pub divergence_limit: f64,
-    /// Event accuracy (adaptive): a step with an event is refined until the dense
-    /// output's estimated error in each trigger function is below `event_rtol` times its
-    /// threshold.
-    pub event_rtol: f64,
-    /// The run stops after this many steps.
-    pub max_steps: u64,
-    /// The run stops after this much wall-clock time, seconds.
-    pub max_wall_s: f64,
-    /// How a per-agent rule's events are processed in adaptive mode.
-    pub agent_events: AgentEvents,
-    /// Whether small Euler runs of the common case (layer-wide dynamic rule, affine
-    /// right-hand side, no hardware effects, up to 8 agents) use the fixed-size loop,
-    /// and Euler runs of a per-agent rule with single integrators on a mirror design
-    /// without attack, input limits, sampled controller or checks at controller ticks
-    /// one pass over the agents after the products (`solver.kernel = "auto"`); both
-    /// compute the same numbers as the general step.
-    pub fixed_size_kernel: bool,
-}
-
-/// How the adaptive method processes the events of a per-agent rule.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AgentEvents {
-    /// Each event ends the step there and integration restarts (the reference; O(N)
-    /// work per event).
-    Exact,
-    /// The first crossing of every agent in an accepted step is located and the step's
-    /// events are applied in time order at its end (O(degree) per event).
-    Batched,
-}
-
-/// What a run records, validated (`[output]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Recording {
-    /// Add a trajectory row at every event (besides the `record_dt` grid).
-    pub record_events: bool,
-    /// The agents (0-based) whose states are recorded; `None`: all.
-    pub agents: Option<Vec<usize>>,
-    /// Keep the event log (`events.csv`).
-    pub events: bool,
-    /// Largest trajectory size, bytes (estimated before the run).
-    pub max_bytes: u64,
-}
-
-impl Default for Recording {
-    fn default() -> Self {
-        Recording {
-            record_events: true,
-            agents: None,
-            events: true,
-            max_bytes: 1 << 30,
-        }
-    }
-}
 
 /// One transmission.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
