@@ -28,8 +28,9 @@ pub enum TriggerFile {
     Static(StaticTrigger),
     /// The dynamic trigger [event_separate].
     Dynamic(DynamicTrigger),
-    /// The dynamic trigger applied by every agent to its own state (issue 7): the keys
-    /// of `dynamic` and `split`.
+    /// The dynamic trigger applied by every agent to its own state, each agent with its
+    /// own condition and internal variable (docs/DISTRIBUTED.md): the keys of `dynamic`
+    /// and `split`.
     Distributed(DistributedTrigger),
 }
 
