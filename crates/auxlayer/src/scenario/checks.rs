@@ -106,3 +106,60 @@ pub(super) fn norm_square_finite(field: &str, v: &[f64]) -> Result<()> {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The field an `Error::Invalid` names.
+    fn field_of(e: Error) -> String {
+        match e {
+            Error::Invalid { field, .. } => field,
+            other => panic!("expected Error::Invalid, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn ranges_reject_nan_and_the_boundary() {
+        assert!(positive("p", 0.0).is_err());
+        assert!(positive("p", f64::NAN).is_err());
+        assert_eq!(positive("p", 2.5).unwrap(), 2.5);
+        assert_eq!(non_negative("n", 0.0).unwrap(), 0.0);
+        assert!(non_negative("n", -1e-300).is_err());
+        assert!(finite("f", f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn vector_names_the_agent_of_a_bad_value() {
+        assert!(vector("v", &[1.0, 2.0], 3).is_err());
+        let e = vector("v", &[1.0, f64::NAN, 3.0], 3).unwrap_err();
+        assert_eq!(field_of(e), "v[1] (agent 2)");
+        assert_eq!(vector("v", &[1.0, 2.0], 2).unwrap(), vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn matrix_is_read_by_rows_and_needs_its_shape() {
+        let m = matrix("m", &[vec![1.0, 2.0], vec![3.0, 4.0]], 2).unwrap();
+        assert_eq!(m[(0, 1)], 2.0);
+        assert_eq!(m[(1, 0)], 3.0);
+        assert!(matrix("m", &[vec![1.0, 2.0], vec![3.0]], 2).is_err());
+        let e = matrix("m", &[vec![1.0, 2.0], vec![f64::NAN, 4.0]], 2).unwrap_err();
+        assert_eq!(field_of(e), "m[1][0] (row 2, column 1)");
+    }
+
+    #[test]
+    fn squares_must_stay_finite() {
+        // f64::MAX is about 1.797e308: 1e154 squared fits, 2e154 squared does not.
+        assert_eq!(square_finite("s", 1e154).unwrap(), 1e154);
+        assert!(square_finite("s", -2e154).is_err());
+        assert!(norm_square_finite("d", &[3.0, 4.0]).is_ok());
+        // Each entry squares finitely, the sum of the squares (2e308) does not.
+        assert!(norm_square_finite("d", &[1e154, 1e154]).is_err());
+    }
+
+    #[test]
+    fn unused_fails_only_when_present() {
+        assert!(unused("k", false, "with x").is_ok());
+        assert_eq!(field_of(unused("k", true, "with x").unwrap_err()), "k");
+    }
+}
