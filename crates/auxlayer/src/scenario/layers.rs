@@ -423,3 +423,109 @@ pub(super) fn initial_values(
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(s: &str) -> std::result::Result<(Vec<f64>, Option<InitialRule>), String> {
+        let mut t: toml::Table = toml::from_str(&format!("v = {s}")).unwrap();
+        read_initial(t.remove("v").unwrap())
+    }
+
+    #[test]
+    fn initial_forms() {
+        assert_eq!(read("[1, 2.5]").unwrap(), (vec![1.0, 2.5], None));
+        assert_eq!(read("3").unwrap(), (vec![], Some(InitialRule::Scalar(3.0))));
+        assert_eq!(
+            read("{ kind = \"uniform\", low = -1, high = 1 }").unwrap(),
+            (
+                vec![],
+                Some(InitialRule::Uniform {
+                    low: -1.0,
+                    high: 1.0,
+                    seed: 0
+                })
+            )
+        );
+    }
+
+    #[test]
+    fn initial_errors_name_the_key_inside() {
+        let e = read("[1, \"a\"]").unwrap_err();
+        assert!(
+            e.starts_with(&format!("{FIELD_MARK}initial[1]{FIELD_MARK}")),
+            "{e}"
+        );
+        let e = read("{ kind = \"uniform\", low = 0 }").unwrap_err();
+        assert!(e.contains("missing field `high`"), "{e}");
+        let e = read("{ kind = \"uniform\", low = 0, high = 1, step = 2 }").unwrap_err();
+        assert!(
+            e.starts_with(&format!("{FIELD_MARK}initial.step{FIELD_MARK}")),
+            "{e}"
+        );
+        let e = read("{ kind = \"normal\" }").unwrap_err();
+        assert!(e.contains("expected \"uniform\""), "{e}");
+    }
+
+    #[test]
+    fn written_initial_reads_back() {
+        for rule in [
+            InitialRule::Scalar(-0.5),
+            InitialRule::Uniform {
+                low: 1.0,
+                high: 2.0,
+                seed: 7,
+            },
+        ] {
+            let v = write_initial(vec![], Some(rule.clone()));
+            assert_eq!(read_initial(v).unwrap(), (vec![], Some(rule)));
+        }
+        let v = write_initial(vec![1.0, 2.0], None);
+        assert_eq!(read_initial(v).unwrap(), (vec![1.0, 2.0], None));
+    }
+
+    #[test]
+    fn initial_values_of_each_form() {
+        let scalar = InitialRule::Scalar(2.0);
+        assert_eq!(
+            initial_values("i", None, Some(&scalar), 3).unwrap(),
+            vec![2.0; 3]
+        );
+        let uniform = InitialRule::Uniform {
+            low: 1.0,
+            high: 3.0,
+            seed: 42,
+        };
+        let v = initial_values("i", None, Some(&uniform), 50).unwrap();
+        assert!(v.iter().all(|&x| (1.0..3.0).contains(&x)), "{v:?}");
+        let backwards = InitialRule::Uniform {
+            low: 3.0,
+            high: 1.0,
+            seed: 0,
+        };
+        assert!(initial_values("i", None, Some(&backwards), 2).is_err());
+        assert!(initial_values("i", Some(&[]), None, 2).is_err());
+        assert!(initial_values("i", Some(&[1.0]), None, 2).is_err());
+    }
+
+    #[test]
+    fn edges_and_graph_are_exclusive() {
+        let limits = Limits {
+            max_agents: 10,
+            max_edges: 100,
+        };
+        let edges = Some(vec![[1, 2], [2, 3]]);
+        let g = layer_graph(&edges, None, &None, "physical", &limits, Some(3)).unwrap();
+        assert_eq!(g.len(), 3);
+        assert!(layer_graph(&None, None, &None, "physical", &limits, None).is_err());
+        // An edge naming agent 3 with two initial values.
+        match layer_graph(&edges, None, &None, "physical", &limits, Some(2)) {
+            Err(Error::EdgeBeyondAgents { agent: 3, n: 2, .. }) => {}
+            other => panic!("expected EdgeBeyondAgents, got {other:?}"),
+        }
+        // Agent 11 is beyond max_agents = 10.
+        let wide = Some(vec![[1, 11]]);
+        assert!(layer_graph(&wide, None, &None, "physical", &limits, None).is_err());
+    }
+}
