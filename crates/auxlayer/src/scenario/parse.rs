@@ -324,3 +324,126 @@ pub fn apply_override(root: &mut toml::Value, ov: &str) -> std::result::Result<(
     table.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn empty() -> toml::Value {
+        toml::Value::Table(toml::Table::new())
+    }
+
+    #[test]
+    fn override_makes_the_tables_on_its_path() {
+        let mut v = empty();
+        apply_override(&mut v, "a.b.c = 2.5").unwrap();
+        assert_eq!(v["a"]["b"]["c"], toml::Value::Float(2.5));
+        apply_override(&mut v, "a.list=[1, 2]").unwrap();
+        assert_eq!(
+            v["a"]["list"],
+            toml::Value::Array(vec![toml::Value::Integer(1), toml::Value::Integer(2)])
+        );
+    }
+
+    #[test]
+    fn override_takes_a_bare_word_as_a_string() {
+        let mut v = empty();
+        apply_override(&mut v, "solver.method=euler").unwrap();
+        assert_eq!(v["solver"]["method"].as_str(), Some("euler"));
+        apply_override(&mut v, "solver.method='adaptive'").unwrap();
+        assert_eq!(v["solver"]["method"].as_str(), Some("adaptive"));
+    }
+
+    #[test]
+    fn override_errors() {
+        let mut v = empty();
+        let e = apply_override(&mut v, "solver.method").unwrap_err();
+        assert!(e.contains("expected KEY=VALUE"), "{e}");
+        let e = apply_override(&mut v, "a..b=1").unwrap_err();
+        assert!(e.contains("empty part"), "{e}");
+        let e = apply_override(&mut v, "a=1 2").unwrap_err();
+        assert!(e.contains("is not valid TOML"), "{e}");
+        apply_override(&mut v, "t=3").unwrap();
+        let e = apply_override(&mut v, "t.x=1").unwrap_err();
+        assert!(e.contains("the parent of `t.x` is not a table"), "{e}");
+    }
+
+    #[test]
+    fn agent_count_from_the_raw_section() {
+        let t = |s: &str| toml::from_str::<toml::Table>(s).unwrap();
+        assert_eq!(raw_agent_count(&t("agents = 7\nedges = [[1, 9]]")), Some(7));
+        assert_eq!(
+            raw_agent_count(&t("graph = { kind = \"grid\", rows = 3, cols = 4 }")),
+            Some(12)
+        );
+        assert_eq!(raw_agent_count(&t("edges = [[1, 2], [2, 5]]")), Some(5));
+        assert_eq!(raw_agent_count(&t("leader = 1.0")), None);
+    }
+
+    #[test]
+    fn missing_keys_reports_every_section_at_once() {
+        let m = missing_keys(&empty()).unwrap();
+        assert!(m.starts_with("missing field `t_end`"), "{m}");
+        for section in ["physical", "auxiliary", "trigger"] {
+            assert!(
+                m.contains(&format!("section `[{section}]` is missing")),
+                "{m}"
+            );
+        }
+        let v: toml::Value = toml::from_str(
+            "t_end = 1.0\n[physical]\nedges = [[1, 2]]\npinned = [1]\nleader = 0.0\n\
+             initial = 0.5\n[auxiliary]\nbeta = 1.0\ndesign = \"mirror\"\n\
+             [trigger]\nkind = \"periodic\"\n",
+        )
+        .unwrap();
+        let m = missing_keys(&v).unwrap();
+        assert!(m.starts_with("`trigger`: missing field `h`"), "{m}");
+    }
+
+    const SMALL: &str = "t_end = 1.0\n[physical]\nedges = [[1, 2]]\npinned = [1]\n\
+        leader = 0.0\ninitial = [0.0, 1.0]\n[auxiliary]\nbeta = 1.0\ndesign = \"mirror\"\n\
+        [trigger]\nkind = \"dynamic\"\nc1 = 1.0\nc2 = 1.0\nc3 = 1.0\nsigma1 = 1.0\n\
+        sigma2 = 1.0\nomega = 1.0\nmu = 1.0\n";
+
+    #[test]
+    fn parse_applies_overrides_before_reading() {
+        let f = parse_file(SMALL, Path::new("s.toml"), &["t_end=2.5".into()]).unwrap();
+        assert_eq!(f.t_end, 2.5);
+        assert_eq!(f.physical.initial, [0.0, 1.0]);
+    }
+
+    #[test]
+    fn parse_error_names_the_override_at_fault() {
+        let e = parse_file(SMALL, Path::new("s.toml"), &["t_end=\"x\"".into()]).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("`t_end`: "), "{m}");
+        assert!(
+            m.contains("(set on the command line with --set t_end=...)"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn parse_error_notes_a_changed_kind() {
+        let e = parse_file(
+            SMALL,
+            Path::new("s.toml"),
+            &["trigger.kind=periodic".into()],
+        )
+        .unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("missing field `h`"), "{m}");
+        assert!(
+            m.contains("changed trigger.kind from \"dynamic\" to \"periodic\""),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn syntax_error_points_at_its_line() {
+        let e = parse_file("t_end = 1.0\nleader = ?\n", Path::new("s.toml"), &[]).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("not valid TOML at line 2, column"), "{m}");
+        assert!(m.contains("  2 | leader = ?"), "{m}");
+    }
+}
