@@ -345,3 +345,102 @@ pub(super) fn build_solver(
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agent_events_auto_switches_above_the_exact_max() {
+        let f = SolverFile::default();
+        let at = |n| build_solver(&f, None, 10.0, n).unwrap().agent_events;
+        assert_eq!(at(AGENT_EVENTS_EXACT_MAX), AgentEvents::Exact);
+        assert_eq!(at(AGENT_EVENTS_EXACT_MAX + 1), AgentEvents::Batched);
+        let f = SolverFile {
+            agent_events: Some("exact".into()),
+            ..SolverFile::default()
+        };
+        assert_eq!(
+            build_solver(&f, None, 10.0, 1000).unwrap().agent_events,
+            AgentEvents::Exact
+        );
+    }
+
+    #[test]
+    fn solver_defaults_and_record_dt_in_one_place() {
+        let f = SolverFile::default();
+        let s = build_solver(&f, None, 10.0, 4).unwrap();
+        assert_eq!(
+            s.method,
+            Method::Adaptive {
+                rtol: 1e-10,
+                atol: 1e-12
+            }
+        );
+        assert_eq!(s.record_dt, 0.01);
+        assert_eq!(build_solver(&f, Some(0.5), 10.0, 4).unwrap().record_dt, 0.5);
+        let both = SolverFile {
+            record_dt: Some(0.1),
+            ..SolverFile::default()
+        };
+        assert!(build_solver(&both, Some(0.5), 10.0, 4).is_err());
+    }
+
+    #[test]
+    fn euler_step_no_longer_than_the_horizon() {
+        let f = SolverFile {
+            method: "euler".into(),
+            dt: Some(2.0),
+            ..SolverFile::default()
+        };
+        assert!(build_solver(&f, None, 1.0, 4).is_err());
+        assert_eq!(
+            build_solver(&f, None, 2.0, 4).unwrap().method,
+            Method::Euler { dt: 2.0 }
+        );
+    }
+
+    #[test]
+    fn output_agents_are_numbered_from_one_and_listed_once() {
+        let with = |agents: Vec<usize>| OutputFile {
+            agents: Some(agents),
+            ..OutputFile::default()
+        };
+        let r = build_output(&with(vec![3, 1]), 3).unwrap();
+        assert_eq!(r.agents, Some(vec![2, 0]));
+        assert!(r.record_events && r.events);
+        assert!(build_output(&with(vec![1, 1]), 3).is_err());
+        assert!(build_output(&with(vec![0]), 3).is_err());
+        assert!(build_output(&with(vec![4]), 3).is_err());
+        assert!(build_output(&with(vec![]), 3).is_err());
+    }
+
+    #[test]
+    fn hardware_noise_and_ticks_need_a_controller() {
+        let noisy = HardwareFile {
+            measurement_noise: Some(0.1),
+            ..HardwareFile::default()
+        };
+        assert!(build_hardware(&noisy, 10.0).is_err());
+        let ticks = HardwareFile {
+            events: Some("ticks".into()),
+            ..HardwareFile::default()
+        };
+        assert!(build_hardware(&ticks, 10.0).is_err());
+        let h = build_hardware(
+            &HardwareFile {
+                controller_rate: Some(100.0),
+                ..noisy
+            },
+            10.0,
+        )
+        .unwrap();
+        assert_eq!(h.controller_period, Some(0.01));
+        assert_eq!(h.noise_std, 0.1);
+        let late = HardwareFile {
+            delay: Some(10.0),
+            ..HardwareFile::default()
+        };
+        assert!(build_hardware(&late, 10.0).is_err());
+    }
+}
