@@ -1,0 +1,36 @@
+//! Scenario files: the raw TOML data ([`ScenarioFile`]) and its validation, once, into a
+//! [`Scenario`] that nothing downstream re-validates.
+//!
+//! Unknown keys are errors. Any key can be overridden before validation with
+//! `section.key=value` (the value is TOML: `2.5`, `"euler"`, `[1, 2]`).
+//!
+//! The pieces, each depending only on those listed before it: the checks every section
+//! uses (`checks`); the deserializer of the sections selected by `kind` (`tagged`); the
+//! sections as written (`trigger`, `layers`, then `file` with [`ScenarioFile`]); the text
+//! parser and its overrides (`parse`); the validated settings (`settings`), the trigger's
+//! event rule (`rule`) and the [`Scenario`] built from them all (`build`).
+
+mod build;
+mod checks;
+mod file;
+mod layers;
+mod parse;
+mod rule;
+mod settings;
+mod tagged;
+mod trigger;
+
+pub use build::Scenario;
+pub use file::{
+    AttackFile, BoundedRandomAttack, ConstantAttack, DynamicsFile, HardwareFile, LinkFile,
+    LinksAttack, OffsetAttack, OutputFile, ScenarioFile, SinusoidAttack, SolverFile,
+};
+pub use layers::{AuxiliaryFile, InitialRule, PhysicalFile};
+pub use parse::{apply_override, parse_file};
+pub use settings::{
+    AgentEvents, Hardware, Method, Recording, SolverConfig, AGENT_EVENTS_EXACT_MAX,
+};
+pub use trigger::{
+    AttackTerm, DistributedTrigger, DynamicTrigger, PeriodicTrigger, Split, StaticTrigger,
+    TriggerFile, TriggerParams,
+};
