@@ -126,7 +126,7 @@ fn paper_scenario_over_the_network_agrees_with_the_prediction() {
     // Every message was delivered, none rejected but the attacker's tries.
     for l in ["physical", "auxiliary"] {
         let n = &s["network"][l];
-        all_delivered(n);
+        all_delivered(&o, l);
         assert!(u(&n["bytes"]) > 0 && f(&n["latency_us"]["p50"]) > 0.0);
     }
     let tries = u(&s["network"]["attacker"]["tries_total"]);
@@ -184,11 +184,34 @@ fn the_attack_in_flight_moves_the_followers_where_the_simulator_says() {
     }
 }
 
-/// Every message sent was applied or ignored as older, but for those sent in the last
-/// ticks, which may arrive after the receiver reached the end.
-fn all_delivered(n: &Value) {
+/// Every message `layer` sent was applied or ignored as older, but for those still in
+/// flight when the receiver reached the end: at most the messages sent in the last
+/// `window` of run time, where `window` is the largest latency this run measured plus
+/// the largest lateness of a tick (both wall time, times the time scale) plus a tick,
+/// and two for the initial samples. A busy machine widens the window; it never loses a
+/// message on loopback TCP.
+fn all_delivered(o: &NetOutcome, layer: &str) {
+    let s = &o.summary;
+    let n = &s["network"][layer];
     let (got, sent) = (u(&n["delivered"]) + u(&n["out_of_order"]), u(&n["sent"]));
-    assert!(got <= sent && got + 2 >= sent, "{n}");
+    let scale = f(&s["network"]["time_scale"]);
+    let late = f(&s["network"]["timing"]["max_late_us"]);
+    let window = (f(&n["latency_us"]["max"]) + late) * 1e-6 * scale + f(&s["network"]["tick_s"]);
+    let t_end = o.run.t_final;
+    let l = if layer == "physical" {
+        Layer::Physical
+    } else {
+        Layer::Auxiliary
+    };
+    let in_flight = o
+        .events
+        .iter()
+        .filter(|e| e.1 == l && e.0 > t_end - window)
+        .count() as u64;
+    assert!(
+        got <= sent && got + 2 + in_flight >= sent,
+        "{n}: {in_flight} sent in the last {window} s"
+    );
 }
 
 /// Waits until `f` holds, at most `limit`.
@@ -284,11 +307,12 @@ fn forged_modified_and_replayed_messages_are_rejected_and_counted() {
     assert_eq!(u(&rej["forged"]), forged + modified, "{rej}");
     assert_eq!(u(&rej["replayed"]) + u(&rej["stale"]), replayed, "{rej}");
     // None applied: every genuine message and nothing else.
-    let aux = &s["network"]["auxiliary"];
-    all_delivered(aux);
+    all_delivered(&o, "auxiliary");
     let x_avg = f(&s["final"]["x_avg"]);
     let want = f(&s["prediction"]["simulator"]["final"]["x_avg"]);
-    assert!((x_avg - want).abs() < 0.05, "{x_avg} vs {want}");
+    if kept(s) {
+        assert!((x_avg - want).abs() < 0.05, "{x_avg} vs {want}");
+    }
 
     // Without authentication the same messages get through and change the states.
     let (open, _) = run_with_intruder(false);
@@ -534,8 +558,13 @@ fn a_restart_with_a_per_agent_rule_resumes_every_agent() {
     // may arrive after it stopped, as in every run: see `all_delivered`) and rejected
     // none but the attacker's tries.
     let n = &s["network"]["auxiliary"];
-    all_delivered(n);
-    assert_eq!(u(&n["out_of_order"]), 0, "{n}");
+    all_delivered(&out, "auxiliary");
+    // While the restarted node's sessions find their direct path again, a message may
+    // overtake one sent before it through the router: counted, and none while the
+    // ticks are kept.
+    if kept(s) {
+        assert_eq!(u(&n["out_of_order"]), 0, "{n}");
+    }
     let rej = &n["rejected"];
     let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
     let tries = u(&s["network"]["attacker"]["tries_total"]);

@@ -81,8 +81,21 @@ fn max_events_stops_the_run() {
         let sc = paper(&[method, "solver.max_events=10"]);
         let run = simulate(&sc);
         match run.termination {
-            Termination::TooManyEvents { t, limit } => {
+            Termination::TooManyEvents {
+                t,
+                limit,
+                senders,
+                busiest,
+            } => {
                 assert_eq!(limit, 10);
+                // The layer-wide rule: one sender per layer; the busiest sent most.
+                assert_eq!(senders, 2);
+                let count = |l| run.events.iter().filter(|e| e.layer == l).count() as u64;
+                let most = count(busiest.0);
+                assert_eq!(busiest.1, None);
+                assert!(most >= count(busiest.0.other()), "{busiest:?}");
+                // Its count includes the initial sample.
+                assert_eq!(busiest.2, most, "{busiest:?}");
                 // Stops at the first transmission beyond the limit.
                 assert_eq!(run.events.len(), 11, "{method}");
                 assert_eq!(run.events.last().unwrap().t, t);
@@ -198,4 +211,45 @@ fn max_steps_and_max_wall_s_stop_every_loop() {
         }
         assert!(run.termination.describe().contains("solver.max_wall_s"));
     }
+}
+
+/// The robots under an offset attack of target 1e154: every state stays finite (the
+/// inputs saturate), but the attack's norm overflows (three components near 1e154
+/// square to more than f64::MAX). The run said "completed" with exit 0 and wrote
+/// infinities and nulls; now it ends as an overflow that names the figure.
+#[test]
+fn an_overflowing_figure_ends_the_run_with_a_diagnosis() {
+    let text = include_str!("../../../scenarios/paper-robots-attack.toml");
+    let file = auxlayer::scenario::parse_file(
+        text,
+        std::path::Path::new("robots.toml"),
+        &["attack.target=1e154".to_string(), "t_end=1.0".to_string()],
+    )
+    .unwrap();
+    let sc = auxlayer::Scenario::from_file(file, "robots").unwrap();
+    let run = simulate(&sc);
+    assert!(
+        run.y_final.iter().all(|v| v.is_finite()),
+        "{:?}",
+        run.y_final
+    );
+    match &run.termination {
+        Termination::Overflow { what, value } => {
+            assert!(what.contains("||d||"), "{what}");
+            assert!(!value.is_finite());
+        }
+        other => panic!("expected an overflow, got {other:?}"),
+    }
+    assert!(!run.termination.completed());
+    let d = run.termination.describe();
+    assert!(d.contains("overflowed double precision"), "{d}");
+    // The same attack at a size double precision can square completes.
+    let file = auxlayer::scenario::parse_file(
+        text,
+        std::path::Path::new("robots.toml"),
+        &["attack.target=1e6".to_string(), "t_end=1.0".to_string()],
+    )
+    .unwrap();
+    let sc = auxlayer::Scenario::from_file(file, "robots").unwrap();
+    assert!(simulate(&sc).termination.completed());
 }

@@ -788,3 +788,44 @@ fn kind_changed_by_an_override_is_named_in_the_error() {
         "{msg}"
     );
 }
+
+// ---- attacks the integrator cannot resolve ------------------------------------------
+
+/// A piecewise-constant attack that switches every 1e-9 s (2e10 switches over 20 s) or
+/// every 1e-300 s, and a sinusoid of 1e300 rad/s, never ended: refused at start, naming
+/// the key, the count and the limit key.
+#[test]
+fn attacks_with_more_features_than_the_integrator_can_resolve() {
+    for period in ["1e-9", "1e-300"] {
+        let m = reject(&[&format!(
+            "attack={{kind=\"bounded-random\", bound=1.0, period={period}, seed=1}}"
+        )]);
+        has(
+            &m,
+            &[
+                "`attack.period`",
+                "solver.max_breakpoints = 1e6",
+                "switches over t_end = 20",
+            ],
+        );
+    }
+    let m = reject(&[
+        "attack={kind=\"sinusoid\", amplitude=[1.0, 1.0, 1.0, 1.0, 1.0], frequency=[1.0, 1e300, 1.0, 1.0, 1.0], phase=[0.0, 0.0, 0.0, 0.0, 0.0]}",
+    ]);
+    has(
+        &m,
+        &[
+            "`attack.frequency[1]`",
+            "1e300",
+            "periods",
+            "max_breakpoints",
+        ],
+    );
+    // Below the limit it runs; the limit is a key.
+    let ok = ["attack={kind=\"bounded-random\", bound=1.0, period=1e-4, seed=1}"];
+    paper(&ok);
+    let m = reject(&[ok[0], "solver.max_breakpoints=1e5"]);
+    has(&m, &["`attack.period`", "solver.max_breakpoints = 1e5"]);
+    let m = reject(&["solver.max_breakpoints=0"]);
+    has(&m, &["`solver.max_breakpoints`"]);
+}

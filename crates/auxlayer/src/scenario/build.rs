@@ -280,7 +280,9 @@ impl Scenario {
         let (trigger, trigger_params, norm, eta0, nu0) =
             build_trigger(&file.trigger, &design, beta, &aux.design)?;
         let norms = design.try_norms(norm)?;
-        let solver = build_solver(&file.solver, file.output.record_dt, t_end, n)?;
+        let senders = if trigger.is_per_agent() { 2 * n } else { 2 };
+        let solver = build_solver(&file.solver, file.output.record_dt, t_end, n, senders)?;
+        attack_features(&file.attack, t_end, solver.max_breakpoints)?;
         let output = build_output(&file.output, n)?;
         let robots = match &file.dynamics {
             DynamicsFile::SingleIntegrator => None,
@@ -435,6 +437,56 @@ fn build_attack(
             seed: *seed,
         }),
     })
+}
+
+/// Refuses an attack that asks the integrator to resolve more than `limit` switches
+/// (a piecewise-constant attack: `t_end / period`) or sinusoid periods
+/// (`|frequency| t_end / 2 pi`) over the horizon: such a run would not end in any
+/// useful time, or would compute noise (a sine of 1e300 t).
+fn attack_features(f: &AttackFile, t_end: f64, limit: f64) -> Result<()> {
+    let periods = |w: f64| w.abs() * t_end / std::f64::consts::TAU;
+    let (key, value, count, what) = match f {
+        AttackFile::BoundedRandom(a) => (
+            "attack.period".to_string(),
+            a.period,
+            t_end / a.period,
+            "switches",
+        ),
+        AttackFile::Sinusoid(a) => match a
+            .frequency
+            .iter()
+            .enumerate()
+            .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
+        {
+            Some((i, &w)) => (format!("attack.frequency[{i}]"), w, periods(w), "periods"),
+            None => return Ok(()),
+        },
+        AttackFile::Links(a) => match a
+            .links
+            .iter()
+            .enumerate()
+            .max_by(|x, y| x.1.frequency.abs().total_cmp(&y.1.frequency.abs()))
+        {
+            Some((k, l)) => (
+                format!("attack.links[{k}].frequency"),
+                l.frequency,
+                periods(l.frequency),
+                "periods",
+            ),
+            None => return Ok(()),
+        },
+        _ => return Ok(()),
+    };
+    if count > limit {
+        return Err(Error::invalid(
+            key,
+            format!("{value:e}"),
+            format!(
+                "at most solver.max_breakpoints = {limit:e} attack {what} over t_end = {t_end} (this gives {count:.3e}): a slower attack, a shorter horizon, or a larger solver.max_breakpoints"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn build_unicycle(f: &UnicycleFile, n: usize) -> Result<Unicycle> {

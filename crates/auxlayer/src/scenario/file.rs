@@ -214,9 +214,10 @@ pub struct LinkFile {
 tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack)], ["none" => None]);
 
 /// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
-/// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events = 1000000`,
+/// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events` = 10,000 per sender and at
+/// least 1,000,000 ([`super::settings::default_max_events`]),
 /// `min_interval = 1e-9`, `divergence_limit = 1e8`, `event_rtol = 1e-6`,
-/// `max_steps = 1e9`, `max_wall_s = 86400`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
+/// `max_steps = 1e9`, `max_wall_s = 86400`, `max_breakpoints = 1e6`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
 /// method and `dt` to Euler; a file may keep both, so that `--set solver.method=euler`
 /// switches methods without editing it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -255,6 +256,11 @@ pub struct SolverFile {
     /// Stop after this much wall-clock time, seconds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_wall_s: Option<f64>,
+    /// The most attack features over the horizon the integrator is asked to resolve:
+    /// switches of a piecewise-constant attack (`t_end / period`) and periods of a
+    /// sinusoid (`|frequency| t_end / 2 pi`). Refused at start above it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_breakpoints: Option<f64>,
     /// Per-agent events in adaptive mode: `"exact"`, `"batched"` or `"auto"` (default:
     /// exact up to 64 agents, batched above).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -285,6 +291,7 @@ impl Default for SolverFile {
             event_rtol: None,
             max_steps: None,
             max_wall_s: None,
+            max_breakpoints: None,
             agent_events: None,
             kernel: None,
         }

@@ -48,6 +48,9 @@ pub struct SolverConfig {
     pub max_steps: u64,
     /// The run stops after this much wall-clock time, seconds.
     pub max_wall_s: f64,
+    /// The most attack switches or sinusoid periods over the horizon (checked when the
+    /// scenario is built).
+    pub max_breakpoints: f64,
     /// How a per-agent rule's events are processed in adaptive mode.
     pub agent_events: AgentEvents,
     /// Whether small Euler runs of the common case (layer-wide dynamic rule, affine
@@ -226,11 +229,32 @@ pub(super) fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
     })
 }
 
+/// The default of `solver.max_events` for every sender: a run whose senders each send
+/// more than this has an event rate worth a look (the paper scenario sends about 1,100
+/// per layer).
+pub const MAX_EVENTS_PER_SENDER: usize = 10_000;
+
+/// The default of `solver.max_breakpoints`: a million switches or periods of the
+/// attack over the horizon (each costs the adaptive method a restart or a few steps).
+pub const DEFAULT_MAX_BREAKPOINTS: f64 = 1e6;
+
+/// The smallest default of `solver.max_events`.
+pub const MAX_EVENTS_FLOOR: usize = 1_000_000;
+
+/// The default of `solver.max_events` for a run with `senders` senders (2 for the
+/// layer-wide rules, 2 N for a per-agent rule): [`MAX_EVENTS_PER_SENDER`] each, at least
+/// [`MAX_EVENTS_FLOOR`]. A fixed count stopped healthy large runs: 10^5 agents sending
+/// 80 times a second each reach 10^6 transmissions in 0.06 s.
+pub fn default_max_events(senders: usize) -> usize {
+    MAX_EVENTS_FLOOR.max(MAX_EVENTS_PER_SENDER.saturating_mul(senders))
+}
+
 pub(super) fn build_solver(
     f: &SolverFile,
     output_record_dt: Option<f64>,
     t_end: f64,
     n: usize,
+    senders: usize,
 ) -> Result<SolverConfig> {
     let method = match f.method.as_str() {
         "adaptive" => {
@@ -293,7 +317,7 @@ pub(super) fn build_solver(
             ),
         ));
     }
-    let max_events = f.max_events.unwrap_or(1_000_000);
+    let max_events = f.max_events.unwrap_or_else(|| default_max_events(senders));
     if max_events == 0 {
         return Err(Error::invalid("solver.max_events", 0, "a positive count"));
     }
@@ -319,6 +343,10 @@ pub(super) fn build_solver(
             v => v,
         },
         max_wall_s: positive("solver.max_wall_s", f.max_wall_s.unwrap_or(86_400.0))?,
+        max_breakpoints: positive(
+            "solver.max_breakpoints",
+            f.max_breakpoints.unwrap_or(DEFAULT_MAX_BREAKPOINTS),
+        )?,
         agent_events: match f.agent_events.as_deref().unwrap_or("auto") {
             "exact" => AgentEvents::Exact,
             "batched" => AgentEvents::Batched,
@@ -353,7 +381,7 @@ mod tests {
     #[test]
     fn agent_events_auto_switches_above_the_exact_max() {
         let f = SolverFile::default();
-        let at = |n| build_solver(&f, None, 10.0, n).unwrap().agent_events;
+        let at = |n| build_solver(&f, None, 10.0, n, 2).unwrap().agent_events;
         assert_eq!(at(AGENT_EVENTS_EXACT_MAX), AgentEvents::Exact);
         assert_eq!(at(AGENT_EVENTS_EXACT_MAX + 1), AgentEvents::Batched);
         let f = SolverFile {
@@ -361,7 +389,7 @@ mod tests {
             ..SolverFile::default()
         };
         assert_eq!(
-            build_solver(&f, None, 10.0, 1000).unwrap().agent_events,
+            build_solver(&f, None, 10.0, 1000, 2).unwrap().agent_events,
             AgentEvents::Exact
         );
     }
@@ -369,7 +397,7 @@ mod tests {
     #[test]
     fn solver_defaults_and_record_dt_in_one_place() {
         let f = SolverFile::default();
-        let s = build_solver(&f, None, 10.0, 4).unwrap();
+        let s = build_solver(&f, None, 10.0, 4, 2).unwrap();
         assert_eq!(
             s.method,
             Method::Adaptive {
@@ -378,12 +406,36 @@ mod tests {
             }
         );
         assert_eq!(s.record_dt, 0.01);
-        assert_eq!(build_solver(&f, Some(0.5), 10.0, 4).unwrap().record_dt, 0.5);
+        assert_eq!(
+            build_solver(&f, Some(0.5), 10.0, 4, 2).unwrap().record_dt,
+            0.5
+        );
         let both = SolverFile {
             record_dt: Some(0.1),
             ..SolverFile::default()
         };
-        assert!(build_solver(&both, Some(0.5), 10.0, 4).is_err());
+        assert!(build_solver(&both, Some(0.5), 10.0, 4, 2).is_err());
+    }
+
+    #[test]
+    fn max_events_scales_with_the_senders() {
+        let f = SolverFile::default();
+        let at = |senders| build_solver(&f, None, 10.0, 4, senders).unwrap().max_events;
+        assert_eq!(at(2), 1_000_000);
+        assert_eq!(at(100), 1_000_000);
+        assert_eq!(at(101), 1_010_000);
+        // 10^5 agents with a per-agent rule: 2 * 10^5 senders.
+        assert_eq!(at(200_000), 2_000_000_000);
+        let given = SolverFile {
+            max_events: Some(7),
+            ..SolverFile::default()
+        };
+        assert_eq!(
+            build_solver(&given, None, 10.0, 4, 200_000)
+                .unwrap()
+                .max_events,
+            7
+        );
     }
 
     #[test]
@@ -393,9 +445,9 @@ mod tests {
             dt: Some(2.0),
             ..SolverFile::default()
         };
-        assert!(build_solver(&f, None, 1.0, 4).is_err());
+        assert!(build_solver(&f, None, 1.0, 4, 2).is_err());
         assert_eq!(
-            build_solver(&f, None, 2.0, 4).unwrap().method,
+            build_solver(&f, None, 2.0, 4, 2).unwrap().method,
             Method::Euler { dt: 2.0 }
         );
     }

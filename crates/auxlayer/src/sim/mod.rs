@@ -95,6 +95,11 @@ pub enum Termination {
         t: f64,
         /// The limit.
         limit: usize,
+        /// How many senders there are (2 for the layer-wide rules, 2 N per agent).
+        senders: usize,
+        /// The sender that sent most: its layer, its agent (a per-agent rule) and its
+        /// count.
+        busiest: (Layer, Option<AgentId>, u64),
     },
     /// Two transmissions of one layer closer than the floor.
     Zeno {
@@ -119,6 +124,15 @@ pub enum Termination {
         agent: Option<AgentId>,
         /// The step.
         dt: f64,
+    },
+    /// The run reached its horizon with finite states, but a figure computed from them
+    /// is not a number (an attack too large for double precision to square, say): no
+    /// output of it can be trusted.
+    Overflow {
+        /// Which figure.
+        what: &'static str,
+        /// Its value (infinite or NaN).
+        value: f64,
     },
     /// The adaptive step size fell below what floating point can resolve.
     StepSizeTooSmall {
@@ -164,9 +178,22 @@ impl Termination {
             Termination::Diverged { t, magnitude, limit } => format!(
                 "diverged at t = {t:.6}: |state| = {magnitude:.3e} exceeds solver.divergence_limit = {limit:.1e}"
             ),
-            Termination::TooManyEvents { t, limit } => format!(
-                "more than solver.max_events = {limit} transmissions by t = {t:.6}; the event rate is running away (raise max_events if this is expected)"
-            ),
+            Termination::TooManyEvents { t, limit, senders, busiest: (layer, agent, count) } => {
+                let mean = *limit as f64 / (*senders).max(1) as f64;
+                format!(
+                    "more than solver.max_events = {limit} transmissions by t = {t:.6} from {senders} senders ({mean:.0} each on average, {:.3e} per sender per second); the busiest, the {} layer{}, sent {count} ({:.3e} per second, one every {:.3e} s on average){}; raise solver.max_events if this rate is expected",
+                    mean / t.max(f64::MIN_POSITIVE),
+                    layer.name(),
+                    agent.map_or(String::new(), |a| format!("'s agent {a}")),
+                    *count as f64 / t.max(f64::MIN_POSITIVE),
+                    t / (*count).max(1) as f64,
+                    if *count as f64 > 4.0 * mean.max(1.0) {
+                        " — far above the others: that sender's rule is running away"
+                    } else {
+                        " — the senders share the load: the whole run sends at this rate, not one runaway sender"
+                    },
+                )
+            }
             Termination::Zeno { t, layer, agent, interval, floor } => format!(
                 "practical Zeno at t = {t:.9}: two {} transmissions{} {interval:.3e} s apart, below solver.min_interval = {floor:.1e} s",
                 layer.name(),
@@ -176,6 +203,9 @@ impl Termination {
                 "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {dt:e}); its inter-event times are below the step: reduce solver.dt (or beta)",
                 layer.name(),
                 agent.map_or(String::new(), |a| format!(" (agent {a})"))
+            ),
+            Termination::Overflow { what, value } => format!(
+                "{what} is {value} although every state stayed finite: a number of the run overflowed double precision (an attack or gain near 1e154 squares to infinity); make the scenario's magnitudes smaller"
             ),
             Termination::StepSizeTooSmall { t, h } => format!(
                 "step size {h:.3e} too small at t = {t:.9}; the right-hand side is too stiff or discontinuous for the tolerances"
@@ -456,6 +486,32 @@ pub fn simulate(sc: &Scenario) -> Run {
     simulate_with(sc, &mut ())
 }
 
+/// The first figure of a completed run that is not a finite number, as a termination:
+/// a run whose states stayed finite can still overflow in what is computed from them.
+pub fn overflow(observed: &Observed, y_final: &[f64]) -> Option<Termination> {
+    let scalars = [
+        ("the largest ||x'|| (M_x)", observed.max_dx),
+        ("the largest ||z'|| (M_z)", observed.max_dz),
+        ("the attack's largest norm ||d||", observed.max_d_norm),
+        ("the smallest internal variable", observed.min_internal),
+    ];
+    let lists = [
+        ("the final state", y_final),
+        ("the largest |u_i|", &observed.max_abs_u[..]),
+        ("the largest |x_i'|", &observed.max_rate[0][..]),
+        ("the largest |z_i'|", &observed.max_rate[1][..]),
+    ];
+    scalars
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+        .or_else(|| {
+            lists
+                .into_iter()
+                .find_map(|(what, v)| v.iter().find(|x| !x.is_finite()).map(|&x| (what, x)))
+        })
+        .map(|(what, value)| Termination::Overflow { what, value })
+}
+
 /// Simulates a scenario, reporting progress (and events) to `observer`.
 pub fn simulate_with(sc: &Scenario, observer: &mut dyn Observer) -> Run {
     let start = std::time::Instant::now();
@@ -470,6 +526,10 @@ pub fn simulate_with(sc: &Scenario, observer: &mut dyn Observer) -> Run {
     ext.finish(&mut observed);
     rec.finish(&mut observed);
     let (events, senders) = log.finish();
+    let termination = match termination {
+        Termination::Completed => overflow(&observed, &y_final).unwrap_or(termination),
+        other => other,
+    };
     Run {
         trajectory: rec.into_trajectory(),
         events,

@@ -622,9 +622,20 @@ impl<'a> Simulator<'a> {
         });
         self.events_total += 1;
         if self.events_total > self.sc.solver.max_events {
+            let mut busiest = (Layer::Physical, None, 0u64);
+            for l in [Layer::Physical, Layer::Auxiliary] {
+                for (k, &c) in self.seq[l.index()].iter().enumerate() {
+                    if c > busiest.2 {
+                        let a = (self.seq[l.index()].len() > 1).then(|| AgentId::from_index(k));
+                        busiest = (l, a, c);
+                    }
+                }
+            }
             self.termination = Termination::TooManyEvents {
                 t,
                 limit: self.sc.solver.max_events,
+                senders: self.seq[0].len() + self.seq[1].len(),
+                busiest,
             };
             return false;
         }
