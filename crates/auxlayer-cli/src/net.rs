@@ -48,6 +48,12 @@ pub struct NetArgs {
     /// agent of each layer, exchanging link messages (per-agent rules only).
     #[arg(long, value_name = "layers|agents", default_value = "layers")]
     pub split: String,
+    /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
+    /// time, each message arriving LATENCY seconds of run time after it was sent. The
+    /// nodes' checks, faults and logs are those of the networked run; no clock, no
+    /// scheduling: the same result on any machine (a dry run of a deployment).
+    #[arg(long, value_name = "LATENCY")]
+    pub in_memory: Option<f64>,
     /// Scenario overrides (`network.*` keys too).
     #[command(flatten)]
     pub overrides: Overrides,
@@ -137,7 +143,11 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         live: !a.quiet && !a.json,
         downtime: None,
         split_agents: split_agents(&a.split)?,
+        in_memory: a.in_memory,
     };
+    if opts.in_memory.is_some() && !opts.split_agents {
+        bail!("--in-memory runs the nodes of --split agents: add --split agents");
+    }
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
     let outcome = run_net(ns, &opts).map_err(|e| anyhow!(e))?;
     let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(|e| anyhow!(e))?;
