@@ -205,7 +205,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     if outcome.run.termination.completed() {
         Ok(ExitCode::SUCCESS)
     } else {
-        eprintln!("error: a node did not reach the end of the run");
+        eprintln!("error: {}", outcome.run.termination.describe());
         Ok(ExitCode::from(3))
     }
 }

@@ -51,6 +51,8 @@ pub struct Outgoing {
 pub struct TickLog {
     /// An event: (sequence number, value sent), for `events.csv`.
     pub event: Option<(u64, f64)>,
+    /// The agent's state left `solver.divergence_limit`: the node stops here.
+    pub diverged: bool,
 }
 
 /// The key of agent `j`'s event samples to the other layer: the directed link from
@@ -107,6 +109,9 @@ pub struct AgentPort {
     events_out: Outbox,
     links_out: Vec<Outbox>,
     due: Vec<Sample>,
+    link_period: f64,
+    divergence_limit: f64,
+    diverged: Option<[f64; 2]>,
 }
 
 impl AgentPort {
@@ -131,6 +136,8 @@ impl AgentPort {
         }
         let settings = NodeSettings::of(&sc, net);
         let tick = settings.tick;
+        let link_every = settings.link_every;
+        let sc_limit = sc.solver.divergence_limit;
         let relay = layer == Layer::Physical && net.attack == AttackMode::Relay;
         let attacked = if relay {
             attacked_links(&sc).iter().map(|l| (l.from, l.to)).collect()
@@ -194,6 +201,9 @@ impl AgentPort {
             events_out: outbox(net, layer.name(), other.name(), tick),
             links_out,
             due: Vec::new(),
+            link_period: link_every as f64 * tick,
+            divergence_limit: sc_limit,
+            diverged: None,
         })
     }
 
@@ -267,6 +277,8 @@ impl AgentPort {
     /// `limit`, the tick due next, and never before the node's own time), handled at
     /// wall time `now_ns` (its latency, from the sender's stamp).
     pub fn handle(&mut self, t_arr: f64, limit: f64, now_ns: u64, src: In, bytes: &[u8]) {
+        let t_raw = t_arr;
+        let max_link = self.max_link_seq(t_raw);
         let node = &mut self.node;
         let stats = &mut self.stats;
         let t_arr = t_arr.clamp(node.t, limit.max(node.t));
@@ -291,7 +303,9 @@ impl AgentPort {
                                 .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
                         }
                         Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
-                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
+                        Err(Ignored::Shape | Ignored::Ahead) => {
+                            stats.rejected.count(Rejection::Malformed)
+                        }
                     }
                 }
             },
@@ -302,10 +316,17 @@ impl AgentPort {
                         || env.layer != self.layer
                         || env.from as usize != node.neighbours[k] + 1
                         || env.to != self.me1
-                        || env.values.len() != 1 =>
+                        || env.values.len() != 1
+                        || !env.values[0].is_finite() =>
                 {
                     stats.link_rejected.count(Rejection::Malformed)
                 }
+                // A neighbour sends one link message every `link_every` ticks from tick
+                // 0 (numbers 1, 2, ...): by run time `t` (the arrival, unclamped: a node
+                // behind its ticks must not refuse a sender that is on time) none has
+                // sent more than `t / (link_every tick) + 1`. One numbered beyond would
+                // make every later genuine message look older: refused.
+                Ok(env) if env.seq > max_link => stats.link_rejected.count(Rejection::Ahead),
                 Ok(env) => {
                     node.advance(t_arr);
                     match node.deliver_link(node.neighbours[k], env.seq, env.values[0]) {
@@ -322,11 +343,23 @@ impl AgentPort {
         }
     }
 
+    /// The largest link-message number a genuine neighbour can have sent by run time
+    /// `t`: one every `link_every` ticks from tick 0, with one of slack.
+    fn max_link_seq(&self, t: f64) -> u64 {
+        let period = self.link_period.max(f64::MIN_POSITIVE);
+        (t.max(0.0) / period).floor() as u64 + 2
+    }
+
     /// The controller tick at run time `tk` (wall time `now_ns`): the node's own tick,
     /// then what is due to go out through the fault injection, sealed, into `out`.
     pub fn tick(&mut self, tk: f64, now_ns: u64, out: &mut Vec<Outgoing>) -> TickLog {
         let t = self.node.tick(tk);
         let mut log = TickLog::default();
+        if let Some(m) = crate::runtime::diverged(&[self.node.state], self.divergence_limit) {
+            self.diverged = Some([tk, m]);
+            log.diverged = true;
+            return log;
+        }
         if let Some(e) = t.event {
             self.events_total += 1;
             log.event = Some((e.seq, e.values[0]));
@@ -463,6 +496,7 @@ impl AgentPort {
             max_d_norm: node.max_d,
             min_internal: node.min_internal,
             max_abs_u: vec![node.max_abs_u],
+            diverged: self.diverged,
         };
         let mut stats = self.stats;
         let stats_path = dir.join("stats.json");
@@ -577,13 +611,10 @@ impl LinkAttackerPort {
 }
 
 #[cfg(test)]
-mod tests {
-    //! The acceptance of an agent node, in memory, without zenoh: every kind of message
-    //! an outsider or the network can hand it, and what it counts.
+mod tests_support {
     use super::*;
-    use crate::wire::TAG_LEN;
 
-    const RING4: &str = r#"
+    pub const RING4: &str = r#"
 name = "ring4"
 t_end = 1.0
 [physical]
@@ -610,15 +641,15 @@ norm = "spectral"
 split = "per-agent"
 "#;
 
-    struct World {
-        sc: Arc<Scenario>,
-        law: Arc<ConsensusLaw>,
-        topo: Topology,
-        net: NetworkConfig,
-        master: MasterKey,
+    pub struct World {
+        pub sc: Arc<Scenario>,
+        pub law: Arc<ConsensusLaw>,
+        pub topo: Topology,
+        pub net: NetworkConfig,
+        pub master: MasterKey,
     }
 
-    fn world() -> World {
+    pub fn world() -> World {
         let ns = crate::config::load_text(RING4, Path::new("ring4.toml"), "ring4", &[]).unwrap();
         assert!(ns.network.authenticate, "the default authenticates");
         let sc = Arc::new(ns.scenario);
@@ -632,7 +663,7 @@ split = "per-agent"
         }
     }
 
-    fn port(w: &World, layer: Layer, i: usize) -> AgentPort {
+    pub fn port(w: &World, layer: Layer, i: usize) -> AgentPort {
         AgentPort::new(
             w.sc.clone(),
             w.law.clone(),
@@ -645,6 +676,15 @@ split = "per-agent"
         )
         .unwrap()
     }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The acceptance of an agent node, in memory, without zenoh: every kind of message
+    //! an outsider or the network can hand it, and what it counts.
+    use super::tests_support::*;
+    use super::*;
+    use crate::wire::TAG_LEN;
 
     /// Physical agent 1 and its first auxiliary partner, with the index of that partner
     /// in agent 1's subscriptions.
@@ -789,5 +829,45 @@ split = "per-agent"
             z.handle(0.0, 0.0, 0, In::Link(1), &msg.bytes);
             assert_eq!(z.stats.link_rejected.forged, 1);
         }
+    }
+}
+
+#[cfg(test)]
+mod latch {
+    //! One made-up link message must not latch a receiver.
+    use super::tests_support::*;
+    use super::*;
+
+    /// Physical agent 1's unauthenticated link from a neighbour: a message numbered
+    /// 2^64 - 1 is refused as ahead of every genuine sender and counted; the genuine
+    /// messages after it are still applied (taken, it made every later one look older).
+    #[test]
+    fn a_link_message_numbered_far_ahead_is_refused_and_counted() {
+        let w = world();
+        let mut p = port(&w, Layer::Physical, 0);
+        let j = p.node.neighbours[0];
+        let msg = |seq: u64, v: f64, t: f64| {
+            let mut env = Envelope::sample(
+                &Sample {
+                    from: Source::Agent(AgentId::from_index(j)),
+                    layer: Layer::Physical,
+                    seq,
+                    t,
+                    values: vec![v],
+                },
+                0,
+            );
+            env.kind = Kind::Link;
+            env.to = 1;
+            env.encode()
+        };
+        p.handle(0.1, 0.1, 0, In::Link(0), &msg(u64::MAX, 882.9, 0.1));
+        assert_eq!(p.stats.link_rejected.ahead, 1);
+        p.handle(0.1, 0.1, 0, In::Link(0), &msg(1, 0.25, 0.1));
+        assert_eq!(p.stats.links_delivered, 1);
+        assert_eq!(p.node.heard(j), 0.25);
+        // A value that is not a number is malformed.
+        p.handle(0.1, 0.1, 0, In::Link(0), &msg(2, f64::NAN, 0.1));
+        assert_eq!(p.stats.link_rejected.malformed, 1);
     }
 }

@@ -219,6 +219,9 @@ pub enum Rejection {
     Replayed,
     /// Its sample time is older than the staleness bound.
     Stale,
+    /// Its sequence number is ahead of what any genuine sender can have reached by
+    /// then: taken, it would make every later genuine message look older (a latch).
+    Ahead,
 }
 
 /// Counters of rejected messages.
@@ -232,6 +235,9 @@ pub struct Rejected {
     pub replayed: u64,
     /// Stale.
     pub stale: u64,
+    /// Ahead of every genuine sender ([`Rejection::Ahead`]).
+    #[serde(default)]
+    pub ahead: u64,
 }
 
 impl Rejected {
@@ -242,12 +248,13 @@ impl Rejected {
             Rejection::Forged => self.forged += 1,
             Rejection::Replayed => self.replayed += 1,
             Rejection::Stale => self.stale += 1,
+            Rejection::Ahead => self.ahead += 1,
         }
     }
 
     /// All of them.
     pub fn total(&self) -> u64 {
-        self.malformed + self.forged + self.replayed + self.stale
+        self.malformed + self.forged + self.replayed + self.stale + self.ahead
     }
 
     /// Adds another's counts.
@@ -256,6 +263,7 @@ impl Rejected {
         self.forged += o.forged;
         self.replayed += o.replayed;
         self.stale += o.stale;
+        self.ahead += o.ahead;
     }
 }
 

@@ -190,7 +190,11 @@ pub fn run_agents(
     let record_every = ((settings.record_dt / tick).round() as u64).max(1);
     let tick_ns = wall_ns(tick);
     let mut out = Vec::new();
+    let mut stopped = false;
     for k in 0..=ticks {
+        if stopped {
+            break;
+        }
         let tk = k as f64 * tick;
         while let Some((arr, f)) = bus.next_due(tk) {
             for s in bus.subs[f.key].clone() {
@@ -214,6 +218,10 @@ pub fn run_agents(
             port.stats.lateness.tick(0, tick_ns);
             out.clear();
             let log = port.tick(tk, wall_ns(tk), &mut out);
+            if log.diverged {
+                stopped = true;
+                continue;
+            }
             if k % record_every == 0 || k == ticks {
                 let vals = port.record();
                 logs[p].1.line(&row(tk, vals));
@@ -235,7 +243,8 @@ pub fn run_agents(
         ev.flush();
         smp.flush();
         let dir = log_dir.join(&port.name);
-        stats.push(port.finish(&dir, true, false)?);
+        let completed = !stopped;
+        stats.push(port.finish(&dir, completed, false)?);
     }
     if let Some(a) = att {
         let dir = log_dir.join("attacker");

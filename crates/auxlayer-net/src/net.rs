@@ -455,15 +455,34 @@ pub fn merge(
             saturated_time: vec![0.0; n],
             max_rate: Default::default(),
         },
-        termination: if completed {
-            Termination::Completed
-        } else {
-            Termination::NonFinite { t: t_final }
-        },
+        termination: termination_of(sc, [&pf, &af], completed, t_final),
         t_final,
         y_final,
     };
     Ok((run, events))
+}
+
+/// The termination of a merged run from its nodes' finals: a node that stopped on a
+/// diverging state makes the run diverged there; one that stopped otherwise, stopped.
+fn termination_of<'a>(
+    sc: &auxlayer::Scenario,
+    finals: impl IntoIterator<Item = &'a NodeFinal>,
+    completed: bool,
+    t_final: f64,
+) -> Termination {
+    let first = finals
+        .into_iter()
+        .filter_map(|f| f.diverged)
+        .min_by(|a, b| a[0].total_cmp(&b[0]));
+    match first {
+        Some([t, magnitude]) => Termination::Diverged {
+            t,
+            magnitude,
+            limit: sc.solver.divergence_limit,
+        },
+        None if completed => Termination::Completed,
+        None => Termination::NodeStopped { t: t_final },
+    }
 }
 
 fn stats_of<'a>(stats: &'a [NodeStats], node: &str) -> Option<&'a NodeStats> {
@@ -1182,11 +1201,7 @@ pub fn merge_agents(
                 fins[1].iter().map(|f| f.max_rate).collect(),
             ],
         },
-        termination: if completed {
-            Termination::Completed
-        } else {
-            Termination::NonFinite { t: t_final }
-        },
+        termination: termination_of(sc, fins.iter().flatten(), completed, t_final),
         t_final,
         y_final,
     };

@@ -98,6 +98,8 @@ pub enum Ignored {
     OutOfOrder,
     /// Wrong shape (values of another layer or size).
     Shape,
+    /// A sequence number no genuine sender can have reached yet.
+    Ahead,
 }
 
 /// One whole layer: the agent core of every agent of it, driven as one node.
@@ -522,7 +524,7 @@ impl LayerNode {
         out
     }
 
-    /// The sequence number of the next link bundle.
+    /// The sequence number of the last link bundle sent (0: none yet).
     pub fn link_seq(&self) -> u64 {
         self.link_seq
     }
@@ -559,6 +561,11 @@ impl LayerNode {
     pub fn deliver_links(&mut self, seq: u64, values: &[f64]) -> Result<(), Ignored> {
         if values.len() != self.relay.len() {
             return Err(Ignored::Shape);
+        }
+        // The bundles are this node's own, relayed: one numbered beyond those it has
+        // sent is made up, and taken it would latch every later genuine one as older.
+        if seq > self.link_seq {
+            return Err(Ignored::Ahead);
         }
         if self.relayed_seq.is_some_and(|h| seq <= h) {
             return Err(Ignored::OutOfOrder);
@@ -684,6 +691,35 @@ mod tests {
                 .unwrap()
                 .scenario,
         )
+    }
+
+    /// The physical node's relayed link bundles are its own: one numbered beyond the
+    /// bundles it has sent is refused (one message numbered 2^64 - 1 on `relay/all/all`
+    /// used to latch the layer: every later genuine bundle counted as older), and the
+    /// genuine ones after it are taken.
+    #[test]
+    fn a_relayed_bundle_numbered_beyond_those_sent_is_refused() {
+        let sc = paper(&[]);
+        let net = crate::config::NetworkConfig::default();
+        let mut node =
+            LayerNode::new(sc.clone(), Layer::Physical, NodeSettings::of(&sc, &net)).unwrap();
+        let m = node.relay_links().len();
+        assert!(m > 0);
+        assert_eq!(
+            node.deliver_links(u64::MAX, &vec![882.9; m]),
+            Err(Ignored::Ahead)
+        );
+        assert_eq!(node.deliver_links(1, &vec![0.5; m]), Err(Ignored::Ahead));
+        let mut k = 0;
+        while node.link_seq() == 0 {
+            node.tick(k as f64 * 1e-3);
+            k += 1;
+        }
+        assert_eq!(node.deliver_links(1, &vec![0.5; m]), Ok(()));
+        assert_eq!(
+            node.deliver_links(1, &vec![0.5; m]),
+            Err(Ignored::OutOfOrder)
+        );
     }
 
     #[test]

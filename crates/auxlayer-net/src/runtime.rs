@@ -241,7 +241,8 @@ impl Clock {
     }
 }
 
-/// A node's final state (`final.json`).
+/// A node's final state (`final.json`). JSON has no NaN or infinity (they are written
+/// as `null`); such a value reads back as NaN.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NodeFinal {
     /// Time reached.
@@ -249,17 +250,55 @@ pub struct NodeFinal {
     /// Completed the horizon.
     pub completed: bool,
     /// `x` or `z` (empty for the attacker).
+    #[serde(deserialize_with = "vec_or_nan")]
     pub state: Vec<f64>,
     /// `eta` or `nu` (a layer node with a per-agent rule: the sum of its agents' `eta_i`).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub internal: f64,
     /// Largest `||state'||` at the ticks.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub max_rate: f64,
     /// Largest `||d||` at the ticks.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub max_d_norm: f64,
     /// Smallest internal variable.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub min_internal: f64,
     /// Largest `|u_i|`.
+    #[serde(deserialize_with = "vec_or_nan")]
     pub max_abs_u: Vec<f64>,
+    /// The node stopped because a state left `solver.divergence_limit` (or stopped
+    /// being a number): `[t, largest magnitude]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged: Option<[f64; 2]>,
+}
+
+fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn vec_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect())
+}
+
+/// The largest magnitude of `state` when it exceeds `limit` or is not a number: the
+/// node stops there (an unbounded value injected on a link, say), as the simulator
+/// stops a diverging run.
+pub fn diverged(state: &[f64], limit: f64) -> Option<f64> {
+    let m = state
+        .iter()
+        .map(|v| {
+            if v.is_finite() {
+                v.abs()
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0, f64::max);
+    (m > limit).then_some(m)
 }
 
 impl NodeFinal {
@@ -406,19 +445,34 @@ impl Inbox {
                                 .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
                         }
                         Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
-                        Err(Ignored::Shape) => stats.rejected.count(Rejection::Malformed),
+                        Err(Ignored::Shape | Ignored::Ahead) => {
+                            stats.rejected.count(Rejection::Malformed)
+                        }
                     }
                 }
             },
             Src::Links => {
                 let mut r = self.link_receiver.clone();
-                if let Ok(env) = r.accept(bytes, t_arr) {
-                    node.advance(t_arr);
-                    if node.deliver_links(env.seq, &env.values).is_ok() {
-                        stats.links_delivered += 1;
-                        stats
-                            .link_rtt_us
-                            .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                match r.accept(bytes, t_arr) {
+                    Err(e) => stats.link_rejected.count(e),
+                    Ok(env)
+                        if env.kind != Kind::Link || !env.values.iter().all(|v| v.is_finite()) =>
+                    {
+                        stats.link_rejected.count(Rejection::Malformed)
+                    }
+                    Ok(env) => {
+                        node.advance(t_arr);
+                        match node.deliver_links(env.seq, &env.values) {
+                            Ok(()) => {
+                                stats.links_delivered += 1;
+                                stats
+                                    .link_rtt_us
+                                    .push(now_ns().saturating_sub(env.sent_ns) as f64 * 1e-3);
+                            }
+                            Err(Ignored::OutOfOrder) => stats.link_out_of_order += 1,
+                            Err(Ignored::Ahead) => stats.link_rejected.count(Rejection::Ahead),
+                            Err(Ignored::Shape) => stats.link_rejected.count(Rejection::Malformed),
+                        }
                     }
                 }
             }
@@ -997,6 +1051,7 @@ fn layer_loop(
     let mut last_status = std::time::Instant::now();
     let mut due = Vec::new();
     let mut completed = true;
+    let mut diverged_at = None;
     // From here on the subscribers' callbacks apply what arrives to the node (first what
     // arrived while the start was agreed).
     {
@@ -1027,6 +1082,12 @@ fn layer_loop(
         let inbox = g.inbox.as_mut().expect("the node's inbox");
         let node = &mut inbox.node;
         let out = node.tick(tk);
+        if let Some(m) = diverged(&node.state, sc.solver.divergence_limit) {
+            diverged_at = Some([tk, m]);
+            completed = false;
+            drop(g);
+            break;
+        }
         inbox.limit = tk + tick;
         let record = (k % record_every == 0 || k == ticks).then(|| {
             let (dn, _) = node.observe();
@@ -1137,6 +1198,7 @@ fn layer_loop(
         max_d_norm: node.max_d_norm,
         min_internal: node.min_internal,
         max_abs_u: node.max_abs_u.clone(),
+        diverged: diverged_at,
     })
 }
 

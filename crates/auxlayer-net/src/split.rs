@@ -201,6 +201,10 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         }
         outgoing.clear();
         let log = port.tick(tk, now_ns(), &mut outgoing);
+        if log.diverged {
+            completed = false;
+            break;
+        }
         if k % record_every == 0 || k == ticks {
             let vals = port.record();
             smp_log.line(&row(tk, vals));

@@ -528,3 +528,43 @@ fn the_attack_on_single_links_in_memory_moves_the_followers_where_the_simulator_
     );
     assert_eq!(u(&rej["malformed"]), 0, "{rej}");
 }
+
+/// An unbounded value on a link (here the attacker's: a bias of 1e150 on one physical
+/// link) drives the receiving agent past `solver.divergence_limit`: the node stops
+/// there, the run ends as diverged with its summary and outputs written (it used to end
+/// with exit 1, "invalid type: null, expected f64", and no summary).
+#[test]
+fn an_unbounded_link_value_ends_the_run_as_diverged_with_a_summary() {
+    let text = include_str!("../../../scenarios/bench/ring10-distributed.toml");
+    let (o, dir) = in_memory(
+        text,
+        &[
+            "t_end=2.0",
+            "network.tick_rate=200",
+            "attack={kind=\"links\", links=[{from=2, to=3, bias=1e150, amplitude=0.0, frequency=0.0, phase=0.0}]}",
+        ],
+        1e-3,
+    );
+    match &o.run.termination {
+        auxlayer::sim::Termination::Diverged {
+            t,
+            magnitude,
+            limit,
+        } => {
+            assert!(*t < 0.1, "{t}");
+            assert!(magnitude > limit, "{magnitude} vs {limit}");
+        }
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+    let ns = load_text(text, Path::new("ring10.toml"), "ring10", &[]).unwrap();
+    let files = auxlayer_net::net::write_outputs(dir.path(), &ns.scenario, "", &o).unwrap();
+    assert!(!files.is_empty());
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert!(
+        s["diagnosis"].as_str().unwrap().contains("diverged"),
+        "{}",
+        s["diagnosis"]
+    );
+}

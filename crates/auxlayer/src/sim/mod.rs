@@ -125,6 +125,12 @@ pub enum Termination {
         /// The step.
         dt: f64,
     },
+    /// A networked run: a node stopped before the horizon (it was stopped, crashed or
+    /// lost its peers); the merged run ends where that node's log ends.
+    NodeStopped {
+        /// Where the node's log ends, seconds of run time.
+        t: f64,
+    },
     /// The run reached its horizon with finite states, but a figure computed from them
     /// is not a number (an attack too large for double precision to square, say): no
     /// output of it can be trusted.
@@ -203,6 +209,9 @@ impl Termination {
                 "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {dt:e}); its inter-event times are below the step: reduce solver.dt (or beta)",
                 layer.name(),
                 agent.map_or(String::new(), |a| format!(" (agent {a})"))
+            ),
+            Termination::NodeStopped { t } => format!(
+                "a networked node stopped at t = {t:.6} before the horizon (stopped, crashed or cut off from its peers): the merged run ends there; see the nodes' logs"
             ),
             Termination::Overflow { what, value } => format!(
                 "{what} is {value} although every state stayed finite: a number of the run overflowed double precision (an attack or gain near 1e154 squares to infinity); make the scenario's magnitudes smaller"
