@@ -215,7 +215,13 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     for tx in &start_txs {
         let _ = tx.send(start);
     }
-    let probe = start_probe(node_config(&endpoint)?, node_config(&endpoint)?, &keys, &sc, &net);
+    let probe = start_probe(
+        node_config(&endpoint)?,
+        node_config(&endpoint)?,
+        &keys,
+        &sc,
+        &net,
+    );
     let live = opts.live && std::io::stderr().is_terminal();
     let results = join_nodes(handles, live.then_some(&*view))?;
     let baseline = probe.and_then(|p| p.finish().ok());
