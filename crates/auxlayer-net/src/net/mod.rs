@@ -1,0 +1,25 @@
+//! `auxlayer net`: every node of a run on loopback in one command. An in-process zenoh
+//! router listens on `tcp/127.0.0.1:<free port>` (or `--listen`); each node is a thread
+//! with its own session: with one node per layer a peer that the router introduces to
+//! the other nodes (they then connect to each other directly), with `--split agents` a
+//! client of the router. The nodes agree on a start time, run, and write their logs;
+//! then the logs are merged into the outputs of `auxlayer run`, with `network` and
+//! `prediction` in `summary.json`.
+//!
+//! The folder: [`options`](self) (what `auxlayer net` takes and returns), `launch` (one
+//! node per layer), `agents` (one node per agent, on zenoh or in memory), `merge` (the
+//! nodes' logs into a run), `summary` (`network`, `prediction`, the outputs).
+
+mod agents;
+mod launch;
+mod merge;
+mod nodes;
+mod options;
+mod summary;
+#[cfg(test)]
+mod tests;
+
+pub use launch::run_net;
+pub use merge::{merge, merge_agents};
+pub use options::{free_port, has_attacker, parse_restart, NetOptions, NetOutcome, SentEvent};
+pub use summary::{prediction_overrides, write_outputs};
