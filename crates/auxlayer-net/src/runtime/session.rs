@@ -1,0 +1,340 @@
+//! Sessions and the start: the zenoh configurations of the nodes and the router, the
+//! checks that sessions are matched, the agreement on a start time, the run's clock.
+
+use crate::auth::MasterKey;
+use crate::config::NetworkConfig;
+use crate::wire::{now_ns, Keys};
+use auxlayer::Scenario;
+use auxlayer_core::Layer;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::Duration;
+use zenoh::Wait;
+
+/// Which node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// The physical layer (the plant and its controller).
+    Physical,
+    /// The auxiliary layer (the virtual agents).
+    Auxiliary,
+    /// The attacker (a relay on the physical links).
+    Attacker,
+}
+
+impl Role {
+    /// Name as on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Physical => "physical",
+            Role::Auxiliary => "auxiliary",
+            Role::Attacker => "attacker",
+        }
+    }
+
+    /// The role named `s`.
+    pub fn from_name(s: &str) -> Option<Role> {
+        match s {
+            "physical" => Some(Role::Physical),
+            "auxiliary" => Some(Role::Auxiliary),
+            "attacker" => Some(Role::Attacker),
+            _ => None,
+        }
+    }
+
+    /// The layer of a layer node.
+    pub fn layer(self) -> Option<Layer> {
+        match self {
+            Role::Physical => Some(Layer::Physical),
+            Role::Auxiliary => Some(Layer::Auxiliary),
+            Role::Attacker => None,
+        }
+    }
+}
+
+/// A zenoh configuration: mode, endpoints to listen on and to connect to, multicast
+/// scouting off (nothing leaves the endpoints named), gossip off.
+pub fn zenoh_config(
+    mode: &str,
+    listen: &[String],
+    connect: &[String],
+) -> Result<zenoh::Config, String> {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v)
+            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))
+    };
+    set(&mut c, "mode", format!("\"{mode}\""))?;
+    set(&mut c, "scouting/multicast/enabled", "false".into())?;
+    set(&mut c, "scouting/gossip/enabled", "false".into())?;
+    // Without multicast scouting there is nothing to wait for at open (a router waited
+    // 500 ms, a peer up to 500 ms).
+    set(&mut c, "scouting/delay", "0".into())?;
+    // zenoh's low-latency unicast transport: a put is written to the socket by the
+    // thread that puts it (no hand-over to a transmission thread, no batching). It
+    // needs QoS off (priorities are then not used) and is negotiated: a session whose
+    // peer does not ask for it (e.g. a zenoh program with the default configuration)
+    // gets the default transport.
+    set(&mut c, "transport/unicast/lowlatency", "true".into())?;
+    set(&mut c, "transport/unicast/qos/enabled", "false".into())?;
+    let list = |v: &[String]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|e| format!("\"{e}\""))
+                .collect::<Vec<_>>()
+                .join(",")
+        )
+    };
+    set(&mut c, "listen/endpoints", list(listen))?;
+    set(&mut c, "connect/endpoints", list(connect))?;
+    Ok(c)
+}
+
+/// The in-process router of `auxlayer net` (one node per layer): listens on `listen`,
+/// and tells the nodes connected to it about each other (gossip, over these unicast
+/// sessions only: multicast scouting stays off), so that they connect to each other.
+pub fn hub_config(listen: &str) -> Result<zenoh::Config, String> {
+    let mut c = zenoh_config("router", &[listen.to_string()], &[])?;
+    gossip(&mut c)?;
+    Ok(c)
+}
+
+/// A node of `auxlayer net` (one node per layer): a peer that connects to the router at
+/// `hub`, listens on a free loopback port, and connects directly to every other node it
+/// hears of from the router. A message between two nodes then takes one TCP hop, not two
+/// through the router (the router still serves the live view and `auxlayer watch`).
+pub fn node_config(hub: &str) -> Result<zenoh::Config, String> {
+    let mut c = zenoh_config("peer", &["tcp/127.0.0.1:0".to_string()], &[hub.to_string()])?;
+    gossip(&mut c)?;
+    Ok(c)
+}
+
+pub(super) fn gossip(c: &mut zenoh::Config) -> Result<(), String> {
+    for (k, v) in [
+        ("scouting/gossip/enabled", "true"),
+        ("scouting/gossip/multihop", "false"),
+        (
+            "scouting/gossip/autoconnect",
+            "{ router: [], peer: [\"router\", \"peer\"] }",
+        ),
+        // Of two peers, one connects to the other (not both at once).
+        (
+            "scouting/gossip/autoconnect_strategy",
+            "{ peer: { to_router: \"always\", to_peer: \"greater-zid\" } }",
+        ),
+    ] {
+        c.insert_json5(k, v)
+            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Waits (at most `limit`) until `session` is connected to `peers` other peers.
+pub fn wait_peers(session: &zenoh::Session, peers: usize, limit: Duration) -> bool {
+    let t0 = std::time::Instant::now();
+    loop {
+        if session.info().peers_zid().wait().count() >= peers {
+            return true;
+        }
+        if t0.elapsed() > limit {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// The most values one message may carry: a layer-wide sample has one per agent, a link
+/// bundle one per attacked link; with the envelope and zenoh's headers the message must
+/// fit in one batch of the low-latency transport (65,535 bytes), which does not
+/// fragment.
+pub const MAX_VALUES: usize = 8000;
+
+/// Whether every message of the run fits in one zenoh message (see [`MAX_VALUES`]).
+pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<(), String> {
+    let samples = if sc.trigger.is_per_agent() {
+        1
+    } else {
+        sc.agents()
+    };
+    let largest = if net.attack == crate::config::AttackMode::Relay {
+        samples.max(crate::node::attacked_links(sc).len())
+    } else {
+        samples
+    };
+    if largest > MAX_VALUES {
+        return Err(format!(
+            "a message of this run carries up to {largest} values; one zenoh message (64 KiB, not fragmented by the low-latency transport) holds at most {MAX_VALUES}"
+        ));
+    }
+    Ok(())
+}
+
+/// How a node learns the shared start time.
+pub enum Start {
+    /// Known (a restarted node in `auxlayer net`).
+    At(u64),
+    /// Says it is ready on `ready` and waits for the start time on `start` (`net`).
+    Handshake {
+        /// Ready, with the seconds it took to open and match.
+        ready: mpsc::Sender<(Role, f64)>,
+        /// The start time, ns since the UNIX epoch.
+        start: mpsc::Receiver<u64>,
+    },
+    /// Chooses it once its publishers are matched and answers queries for it (the
+    /// physical node of a deployment started by hand).
+    Serve,
+    /// Asks for it until answered (the other nodes started by hand).
+    Query,
+}
+
+/// The clock of a run: `t = (wall - start) * time_scale`.
+#[derive(Debug, Clone, Copy)]
+pub struct Clock {
+    /// Start, ns since the UNIX epoch.
+    pub start_ns: u64,
+    /// Speed-up.
+    pub scale: f64,
+}
+
+impl Clock {
+    /// Run time at wall time `ns`.
+    pub fn t(&self, ns: u64) -> f64 {
+        (ns as f64 - self.start_ns as f64) * 1e-9 * self.scale
+    }
+    /// Wall time of run time `t`.
+    pub fn ns_at(&self, t: f64) -> u64 {
+        (self.start_ns as f64 + t / self.scale * 1e9) as u64
+    }
+}
+
+pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
+    move |e| format!("{what}: {e}")
+}
+
+/// Waits until every publisher has a matching subscriber (so that the initial samples
+/// are not lost), at most `limit`.
+pub(crate) fn wait_matched(
+    pubs: &[(&zenoh::pubsub::Publisher<'_>, String)],
+    limit: Duration,
+) -> Result<(), String> {
+    let t0 = std::time::Instant::now();
+    for (p, key) in pubs {
+        loop {
+            let m = p
+                .matching_status()
+                .wait()
+                .map_err(zerr("matching status"))?;
+            if m.matching() {
+                break;
+            }
+            if t0.elapsed() > limit {
+                return Err(format!(
+                    "no subscriber for {key} after {:.0} s: is the node that receives it running and connected?",
+                    limit.as_secs_f64()
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn agree_start(
+    spec: &mut NodeSpec,
+    session: &zenoh::Session,
+    startup: f64,
+) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
+    let start = std::mem::replace(&mut spec.start, Start::Query);
+    agree(start, spec.role, &spec.keys, session, startup)
+}
+
+/// Agrees on the shared start time as `start` says (see [`Start`]).
+pub(crate) fn agree(
+    start: Start,
+    role: Role,
+    keys: &Keys,
+    session: &zenoh::Session,
+    startup: f64,
+) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
+    match start {
+        Start::At(ns) => Ok((ns, None)),
+        Start::Handshake { ready, start } => {
+            ready
+                .send((role, startup))
+                .map_err(|_| "the run was abandoned".to_string())?;
+            let ns = start
+                .recv()
+                .map_err(|_| "the run was abandoned before it started".to_string())?;
+            Ok((ns, None))
+        }
+        Start::Serve => {
+            let ns = now_ns() + 300_000_000;
+            let key = keys.start();
+            let q = session
+                .declare_queryable(key.clone())
+                .callback(move |query| {
+                    let _ = query
+                        .reply(query.key_expr().clone(), ns.to_le_bytes().to_vec())
+                        .wait();
+                })
+                .wait()
+                .map_err(zerr("declaring the start queryable"))?;
+            Ok((ns, Some(q)))
+        }
+        Start::Query => {
+            let key = keys.start();
+            let t0 = std::time::Instant::now();
+            loop {
+                let replies = session
+                    .get(key.clone())
+                    .timeout(Duration::from_millis(500))
+                    .wait()
+                    .map_err(zerr("asking for the start time"))?;
+                while let Ok(r) = replies.recv() {
+                    if let Ok(s) = r.result() {
+                        let b = s.payload().to_bytes();
+                        if b.len() == 8 {
+                            let mut a = [0u8; 8];
+                            a.copy_from_slice(&b);
+                            return Ok((u64::from_le_bytes(a), None));
+                        }
+                    }
+                }
+                if t0.elapsed() > Duration::from_secs(60) {
+                    return Err(format!(
+                        "no answer on {key} after 60 s: is the physical node running?"
+                    ));
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+    }
+}
+
+/// Everything a node needs.
+pub struct NodeSpec {
+    /// Which node.
+    pub role: Role,
+    /// The scenario.
+    pub scenario: Arc<Scenario>,
+    /// `[network]`.
+    pub net: NetworkConfig,
+    /// The run's key expressions.
+    pub keys: Keys,
+    /// The master key (required when `authenticate`).
+    pub master: Option<MasterKey>,
+    /// The zenoh session's configuration.
+    pub zenoh: zenoh::Config,
+    /// Where the node writes its log (`<dir>/<role>/`).
+    pub log_dir: PathBuf,
+    /// How the start time is agreed.
+    pub start: Start,
+    /// Stop (as if the process died) at this run time.
+    pub stop_at: Option<f64>,
+    /// Resume from the node's own log (a restart).
+    pub resume: bool,
+}

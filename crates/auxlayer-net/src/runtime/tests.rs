@@ -1,0 +1,66 @@
+//! The fault injection of a link's outbox.
+use super::inbox::*;
+use crate::config::NetworkConfig;
+use auxlayer_core::AgentId;
+use auxlayer_core::{Layer, Sample, Source, Transport};
+
+/// Catches `[network] jitter` dropped on its way to a link's fault injection (every
+/// sample then takes exactly `delay`): the outbox of a link without its own entry
+/// holds each sample back between `delay` and `delay + jitter`, by amounts that vary
+/// over most of that range.
+#[test]
+fn global_jitter_varies_the_outbox_delay() {
+    let (delay, jitter): (f64, f64) = (0.05, 0.2);
+    let net: NetworkConfig = toml::from_str(&format!(
+        "delay = {delay}\njitter = {jitter}\nseed = 3\nlinks = [{{ from = 1, to = 2, loss = 0.5 }}]"
+    ))
+    .unwrap();
+    let mut out = outbox(&net, "physical", "auxiliary", 1e-3);
+    let count = 200u64;
+    for seq in 0..count {
+        out.send(
+            0.0,
+            Sample {
+                from: Source::Agent(AgentId::new(1)),
+                layer: Layer::Physical,
+                seq,
+                t: 0.0,
+                values: vec![0.0],
+            },
+        );
+    }
+    // Poll on a grid of 1 ms: the delay of a sample is the first poll that returns it.
+    let step: f64 = 1e-3;
+    let mut delays = Vec::new();
+    let mut got = Vec::new();
+    for k in 0..=((delay + jitter) / step).ceil() as usize + 2 {
+        let t = k as f64 * step;
+        out.receive_due(t, &mut got);
+        delays.extend(std::iter::repeat_n(t, got.len()));
+        got.clear();
+    }
+    assert_eq!(delays.len() as u64, count, "every sample delivered");
+    let (lo, hi) = delays
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &d| {
+            (lo.min(d), hi.max(d))
+        });
+    assert!(
+        lo >= delay - 1e-12,
+        "a sample came after {lo} < delay {delay}"
+    );
+    assert!(
+        hi <= delay + jitter + step + 1e-12,
+        "a sample came after {hi} > delay + jitter"
+    );
+    assert!(
+        hi - lo > 0.75 * jitter,
+        "delays only span [{lo}, {hi}] with jitter {jitter}"
+    );
+    let distinct = {
+        let mut d: Vec<u64> = delays.iter().map(|d| (d / step).round() as u64).collect();
+        d.dedup();
+        d.len()
+    };
+    assert!(distinct > 50, "only {distinct} distinct delays");
+}
