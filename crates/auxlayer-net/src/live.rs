@@ -5,15 +5,77 @@ use crate::runtime::Status;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-/// The latest status of every node, and the message rates.
-#[derive(Debug, Default)]
+/// The most nodes a live view keeps by default (`auxlayer watch`, which does not know
+/// the deployment's size): status messages of further names are counted, not kept.
+pub const MAX_NODES: usize = 20_000;
+
+/// The latest status of every node, and the message rates. Status messages are not
+/// authenticated: the view keeps only well-formed node names (`physical`, `auxiliary`,
+/// `attacker`, `physical-<i>`, `auxiliary-<i>` with `i` from 1 to the limit's agents), at
+/// most [`LiveView::limit`] of them, and counts what it ignored, so that an outsider
+/// can neither grow it without bound nor write to the terminal through a name.
+#[derive(Debug)]
 pub struct LiveView {
     nodes: BTreeMap<String, (Status, Instant, f64)>,
+    limit: usize,
+    agents: Option<usize>,
+    /// Status messages ignored: a malformed or unknown node name, or beyond the limit.
+    pub ignored: u64,
+}
+
+impl Default for LiveView {
+    fn default() -> Self {
+        LiveView {
+            nodes: BTreeMap::new(),
+            limit: MAX_NODES,
+            agents: None,
+            ignored: 0,
+        }
+    }
+}
+
+/// Whether `name` is a node name the view shows (agent numbers up to `agents` when it
+/// is known).
+pub fn valid_node_name(name: &str, agents: Option<usize>) -> bool {
+    match name {
+        "physical" | "auxiliary" | "attacker" => true,
+        _ => match name.split_once('-') {
+            Some(("physical" | "auxiliary", i)) => {
+                i.len() <= 9
+                    && !i.starts_with('0')
+                    && i.bytes().all(|b| b.is_ascii_digit())
+                    && i.parse::<usize>()
+                        .is_ok_and(|i| i >= 1 && agents.is_none_or(|n| i <= n))
+            }
+            _ => false,
+        },
+    }
 }
 
 impl LiveView {
+    /// The view of a run whose size is known: `agents` per layer (at most `2 agents + 3`
+    /// nodes are kept).
+    pub fn for_agents(agents: usize) -> Self {
+        LiveView {
+            limit: 2 * agents + 3,
+            agents: Some(agents),
+            ..LiveView::default()
+        }
+    }
+
+    /// The most nodes kept.
+    pub fn limit(&self) -> usize {
+        self.limit
+    }
+
     /// A status arrived.
     pub fn update(&mut self, s: Status) {
+        if !valid_node_name(&s.node, self.agents)
+            || (!self.nodes.contains_key(&s.node) && self.nodes.len() >= self.limit)
+        {
+            self.ignored += 1;
+            return;
+        }
         let now = Instant::now();
         let rate = match self.nodes.get(&s.node) {
             Some((old, at, rate)) => {
@@ -129,7 +191,76 @@ impl LiveView {
                 s.consensus_error.map_or("".into(), |e| format!("{e:.4}")),
             ));
         }
+        if self.ignored > 0 {
+            out.push(format!(
+                "({} status messages ignored: malformed or unknown node names, or more nodes than {})",
+                self.ignored, self.limit
+            ));
+        }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(node: &str) -> Status {
+        Status {
+            node: node.into(),
+            ..Status::default()
+        }
+    }
+
+    /// 300,000 made-up names grew `net`'s view from 16 to 196 MB; a name with escape
+    /// codes reached the terminal raw. Both are ignored and counted now.
+    #[test]
+    fn made_up_node_names_are_ignored_and_counted() {
+        let mut v = LiveView::for_agents(3);
+        for n in [
+            "physical",
+            "auxiliary",
+            "attacker",
+            "physical-1",
+            "auxiliary-3",
+        ] {
+            v.update(status(n));
+        }
+        for n in [
+            "physical-4",
+            "physical-0",
+            "physical-01",
+            "\x1b[2Jphysical",
+            "physical-1\x1b[31m",
+            "router",
+            "",
+        ] {
+            v.update(status(n));
+        }
+        assert_eq!(v.nodes.len(), 5);
+        assert_eq!(v.ignored, 7);
+        for i in 0..300_000 {
+            v.update(status(&format!("physical-{i}")));
+        }
+        assert_eq!(
+            v.nodes.len(),
+            2 * 3 + 3 - 2,
+            "within the limit of {}",
+            v.limit()
+        );
+        assert!(v.nodes.len() <= v.limit());
+        assert!(v
+            .render()
+            .last()
+            .unwrap()
+            .contains("status messages ignored"));
+        // Without a known size: valid names up to MAX_NODES.
+        let mut w = LiveView::default();
+        for i in 1..=(MAX_NODES + 10) {
+            w.update(status(&format!("auxiliary-{i}")));
+        }
+        assert_eq!(w.nodes.len(), MAX_NODES);
+        assert_eq!(w.ignored, 10);
     }
 }
 

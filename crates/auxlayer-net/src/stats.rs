@@ -97,6 +97,10 @@ pub struct NodeStats {
     /// In-layer link messages ignored as older than the value held (`--split agents`).
     #[serde(default)]
     pub link_out_of_order: u64,
+    /// Messages that arrived before the node's start and were dropped: beyond the
+    /// bounded queue of a layer node (see `runtime::Slot`).
+    #[serde(default)]
+    pub dropped_before_start: u64,
 }
 
 /// How late a node's ticks ran against their deadlines (wall clock), counted over
@@ -233,5 +237,6 @@ impl NodeStats {
         self.starts += o.starts;
         self.link_rejected.add(&o.link_rejected);
         self.link_out_of_order += o.link_out_of_order;
+        self.dropped_before_start += o.dropped_before_start;
     }
 }

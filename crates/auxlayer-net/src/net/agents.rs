@@ -222,7 +222,7 @@ fn agents_on_zenoh(
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();
     let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
-    let view = Arc::new(Mutex::new(LiveView::default()));
+    let view = Arc::new(Mutex::new(LiveView::for_agents(sc.agents())));
     let _status_sub = subscribe_view(&router, keys, &view)?;
     let start_ns = Arc::new(Mutex::new(0u64));
     let downtime = opts.downtime.unwrap_or(0.5);

@@ -63,6 +63,7 @@ pub(super) fn network_section(
     out["startup_s"] = json!(startup_s);
     out["wall_s"] = json!(wall_s);
     out["late_ticks"] = json!(stats.iter().map(|s| s.late_ticks).sum::<u64>());
+    out["dropped_before_start"] = json!(stats.iter().map(|s| s.dropped_before_start).sum::<u64>());
     let (timing, warnings) = timing_section(stats, tick, net.time_scale);
     out["timing"] = timing;
     out["warnings"] = json!(warnings);

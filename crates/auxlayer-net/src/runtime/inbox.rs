@@ -128,18 +128,50 @@ impl Inbox {
 }
 
 /// Where a layer node's subscribers put what they receive: its inbox once the node
-/// runs; before (while the start is agreed), a queue that the node applies first.
+/// runs; before (while the start is agreed), a queue that the node applies first. The
+/// queue is bounded (anyone can publish on the node's keys before the run starts: 800
+/// messages of 1 MB were all kept): at most `max_pending` messages and
+/// [`PENDING_BYTES`] bytes, none larger than one zenoh batch; the rest is dropped and
+/// counted.
 #[derive(Default)]
 pub(crate) struct Slot {
     pub(super) pending: Vec<(u64, Src, Vec<u8>)>,
     pub(super) inbox: Option<Inbox>,
+    pub(super) max_pending: usize,
+    pending_bytes: usize,
+    /// Messages dropped before the start.
+    pub(super) dropped: u64,
 }
 
+/// The most bytes a layer node keeps of what arrives before its start.
+pub(crate) const PENDING_BYTES: usize = 16 << 20;
+
+/// The largest message a node takes (one batch of zenoh's low-latency transport).
+pub(crate) const MAX_MESSAGE: usize = 65_535;
+
 impl Slot {
+    /// An empty slot that keeps at most `max_pending` messages before the start (what
+    /// the genuine senders send before it: their initial samples and a few bundles).
+    pub(super) fn new(max_pending: usize) -> Self {
+        Slot {
+            max_pending,
+            ..Slot::default()
+        }
+    }
+
     pub(super) fn put(&mut self, arr: u64, src: Src, bytes: &[u8]) {
         match &mut self.inbox {
             Some(i) => i.handle(arr, src, bytes),
-            None => self.pending.push((arr, src, bytes.to_vec())),
+            None if bytes.len() > MAX_MESSAGE
+                || self.pending.len() >= self.max_pending
+                || self.pending_bytes + bytes.len() > PENDING_BYTES =>
+            {
+                self.dropped += 1
+            }
+            None => {
+                self.pending_bytes += bytes.len();
+                self.pending.push((arr, src, bytes.to_vec()))
+            }
         }
     }
 }

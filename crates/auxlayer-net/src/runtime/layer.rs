@@ -60,7 +60,10 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     // The attacker takes its messages off a channel; a layer node applies them in the
     // subscriber's callback (to its inbox, `slot`).
     let (tx, rx) = mpsc::channel::<(u64, Src, Vec<u8>)>();
-    let slot: Shared = Arc::default();
+    // Before the start a genuine peer sends its initial samples (one per sender) and a
+    // few link bundles.
+    let max_pending = 4 * spec.scenario.agents() + 64;
+    let slot: Shared = Arc::new(std::sync::Mutex::new(Slot::new(max_pending)));
     let mut subs = Vec::new();
     let attacker = spec.role == Role::Attacker;
     let mut subscribe = |key: String, src: fn() -> Src| -> Result<(), String> {
@@ -386,6 +389,7 @@ pub(super) fn layer_loop(
         for (arr, src, bytes) in std::mem::take(&mut g.pending) {
             inbox.handle(arr, src, &bytes);
         }
+        inbox.stats.dropped_before_start += g.dropped;
         g.inbox = Some(inbox);
     }
     let tick_ns = (tick / clock.scale * 1e9) as u64;

@@ -64,3 +64,25 @@ fn global_jitter_varies_the_outbox_delay() {
     };
     assert!(distinct > 50, "only {distinct} distinct delays");
 }
+
+/// What arrives before a layer node starts is queued, but bounded: 800 messages of 1 MB
+/// used to be kept (820 MB); now too large, too many or too much is dropped and counted.
+#[test]
+fn the_queue_before_the_start_is_bounded_and_counts_what_it_drops() {
+    let mut slot = Slot::new(10);
+    slot.put(0, Src::Event, &vec![0u8; MAX_MESSAGE + 1]);
+    assert_eq!((slot.pending.len(), slot.dropped), (0, 1));
+    for _ in 0..800 {
+        slot.put(0, Src::Event, &[1u8; 100]);
+    }
+    assert_eq!(slot.pending.len(), 10);
+    assert_eq!(slot.dropped, 791);
+    let mut big = Slot::new(1_000_000);
+    for _ in 0..800 {
+        big.put(0, Src::Links, &vec![2u8; MAX_MESSAGE]);
+    }
+    let kept: usize = big.pending.iter().map(|p| p.2.len()).sum();
+    assert!(kept <= PENDING_BYTES, "{kept}");
+    assert_eq!(big.pending.len() as u64 + big.dropped, 800);
+    assert!(big.dropped > 500);
+}
