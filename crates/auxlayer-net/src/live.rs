@@ -45,7 +45,7 @@ pub fn valid_node_name(name: &str, agents: Option<usize>) -> bool {
                     && !i.starts_with('0')
                     && i.bytes().all(|b| b.is_ascii_digit())
                     && i.parse::<usize>()
-                        .is_ok_and(|i| i >= 1 && agents.is_none_or(|n| i <= n))
+                        .is_ok_and(|i| i >= 1 && agents.map_or(true, |n| i <= n))
             }
             _ => false,
         },
@@ -201,6 +201,52 @@ impl LiveView {
     }
 }
 
+/// Subscribes (never publishes) to the status of run `run` (`*`: any) through
+/// `connect`, and calls `show` with the view about twice a second, until every layer
+/// node is done or `duration` seconds have passed. Returns the last view.
+pub fn watch(
+    connect: &[String],
+    run: &str,
+    duration: Option<f64>,
+    show: &mut dyn FnMut(&[String]),
+) -> Result<Vec<String>, String> {
+    use std::sync::mpsc;
+    use std::time::Duration;
+    use zenoh::Wait;
+    let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
+    let session = zenoh::open(cfg)
+        .wait()
+        .map_err(|e| format!("connecting to {connect:?}: {e}"))?;
+    let (tx, rx) = mpsc::channel::<Status>();
+    let sub = session
+        .declare_subscriber(format!("auxlayer/{run}/status/*"))
+        .callback(move |s| {
+            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
+                let _ = tx.send(st);
+            }
+        })
+        .wait()
+        .map_err(|e| format!("subscribing: {e}"))?;
+    let t0 = Instant::now();
+    let mut view = LiveView::default();
+    let mut last = Instant::now();
+    loop {
+        if let Ok(s) = rx.recv_timeout(Duration::from_millis(100)) {
+            view.update(s);
+        }
+        if last.elapsed() > Duration::from_millis(500) && !view.is_empty() {
+            last = Instant::now();
+            show(&view.render());
+        }
+        if view.all_done() || duration.is_some_and(|d| t0.elapsed().as_secs_f64() > d) {
+            break;
+        }
+    }
+    drop(sub);
+    let _ = session.close().wait();
+    Ok(view.render())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,50 +308,4 @@ mod tests {
         assert_eq!(w.nodes.len(), MAX_NODES);
         assert_eq!(w.ignored, 10);
     }
-}
-
-/// Subscribes (never publishes) to the status of run `run` (`*`: any) through
-/// `connect`, and calls `show` with the view about twice a second, until every layer
-/// node is done or `duration` seconds have passed. Returns the last view.
-pub fn watch(
-    connect: &[String],
-    run: &str,
-    duration: Option<f64>,
-    show: &mut dyn FnMut(&[String]),
-) -> Result<Vec<String>, String> {
-    use std::sync::mpsc;
-    use std::time::Duration;
-    use zenoh::Wait;
-    let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
-    let session = zenoh::open(cfg)
-        .wait()
-        .map_err(|e| format!("connecting to {connect:?}: {e}"))?;
-    let (tx, rx) = mpsc::channel::<Status>();
-    let sub = session
-        .declare_subscriber(format!("auxlayer/{run}/status/*"))
-        .callback(move |s| {
-            if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
-                let _ = tx.send(st);
-            }
-        })
-        .wait()
-        .map_err(|e| format!("subscribing: {e}"))?;
-    let t0 = Instant::now();
-    let mut view = LiveView::default();
-    let mut last = Instant::now();
-    loop {
-        if let Ok(s) = rx.recv_timeout(Duration::from_millis(100)) {
-            view.update(s);
-        }
-        if last.elapsed() > Duration::from_millis(500) && !view.is_empty() {
-            last = Instant::now();
-            show(&view.render());
-        }
-        if view.all_done() || duration.is_some_and(|d| t0.elapsed().as_secs_f64() > d) {
-            break;
-        }
-    }
-    drop(sub);
-    let _ = session.close().wait();
-    Ok(view.render())
 }
