@@ -48,6 +48,7 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
     };
+    let _claim = OutLock::claim(&opts.out)?;
     let log_dir = opts.out.join("nodes");
     if log_dir.exists() {
         std::fs::remove_dir_all(&log_dir)

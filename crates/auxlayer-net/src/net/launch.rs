@@ -40,6 +40,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
     };
+    let _claim = OutLock::claim(&opts.out)?;
     let log_dir = opts.out.join("nodes");
     if log_dir.exists() {
         std::fs::remove_dir_all(&log_dir)

@@ -21,5 +21,7 @@ mod tests;
 
 pub use launch::run_net;
 pub use merge::{merge, merge_agents};
-pub use options::{free_port, has_attacker, parse_restart, NetOptions, NetOutcome, SentEvent};
+pub use options::{
+    free_port, has_attacker, parse_restart, NetOptions, NetOutcome, OutLock, SentEvent,
+};
 pub use summary::{prediction_overrides, write_outputs};

@@ -6,7 +6,7 @@ use crate::runtime::Role;
 use auxlayer::sim::Run;
 use auxlayer_core::Layer;
 use serde_json::Value;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// An event with its sender: (t, layer, agent (0: all), seq).
 pub type SentEvent = (f64, Layer, u32, u64);
@@ -83,4 +83,61 @@ pub fn parse_restart(s: &str) -> Result<(Role, f64), String> {
 pub fn has_attacker(ns: &NetScenario) -> bool {
     ns.network.attack == crate::config::AttackMode::Relay
         && !crate::node::attacked_links(&ns.scenario).is_empty()
+}
+
+/// A claim on an output directory for the length of one `auxlayer net`: two runs with
+/// the same `--out` merged each other's node logs into one "completed" summary. The
+/// claim is the file `<out>/.auxlayer-net.lock` holding the process id, created only if
+/// absent and removed when the claim is dropped. A claim left by a process that no
+/// longer runs (killed) is taken over.
+#[derive(Debug)]
+pub struct OutLock {
+    path: PathBuf,
+}
+
+impl OutLock {
+    /// Claims `out` (creating it), or says which process holds it.
+    pub fn claim(out: &Path) -> Result<Self, String> {
+        std::fs::create_dir_all(out)
+            .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+        let path = out.join(".auxlayer-net.lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(OutLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim();
+                    let alive = !pid.is_empty()
+                        && (pid == std::process::id().to_string()
+                            || Path::new(&format!("/proc/{pid}")).exists()
+                            || !Path::new("/proc/self").exists());
+                    if alive {
+                        return Err(format!(
+                            "another auxlayer net (process {pid}) is writing to {}: give this run another --out (or, if no such run is going, remove {})",
+                            out.display(),
+                            path.display()
+                        ));
+                    }
+                    // Left by a process that has ended: take it over.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(format!("cannot create {}: {e}", path.display())),
+            }
+        }
+        Err(format!("cannot claim {}", path.display()))
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }

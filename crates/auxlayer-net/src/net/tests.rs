@@ -39,3 +39,28 @@ fn the_prediction_delay_is_the_wall_median_in_run_time() {
         assert!((delay - want).abs() <= 1e-15, "hardware.delay={delay}");
     }
 }
+
+/// Two runs with one `--out` merged each other's logs into one "completed" summary:
+/// the second is now refused while the first holds the directory, and may go once the
+/// first has let it go (or has died).
+#[test]
+fn an_output_directory_is_claimed_by_one_run_at_a_time() {
+    use super::options::OutLock;
+    let dir = std::env::temp_dir().join(format!("auxlayer-outlock-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let first = OutLock::claim(&dir).unwrap();
+    let e = OutLock::claim(&dir).unwrap_err();
+    assert!(e.contains("another auxlayer net"), "{e}");
+    assert!(e.contains(&std::process::id().to_string()), "{e}");
+    drop(first);
+    let again = OutLock::claim(&dir).unwrap();
+    drop(again);
+    // A claim left by a process that has ended is taken over (Linux: /proc).
+    if std::path::Path::new("/proc/self").exists() {
+        std::fs::write(dir.join(".auxlayer-net.lock"), "4294967295").unwrap();
+        let taken = OutLock::claim(&dir).unwrap();
+        drop(taken);
+    }
+    assert!(!dir.join(".auxlayer-net.lock").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
