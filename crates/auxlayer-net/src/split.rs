@@ -244,7 +244,11 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
     smp_log.flush();
     drop(subs);
     let _ = session.close().wait();
-    port.finish(&dir, completed, spec.resume)
+    let stats = port.finish(&dir, completed, spec.resume)?;
+    match stats.key_mismatch() {
+        Some(e) => Err(e),
+        None => Ok(stats),
+    }
 }
 
 /// Everything the per-link attacker needs.

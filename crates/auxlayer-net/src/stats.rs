@@ -169,6 +169,23 @@ pub const KEPT_LATE_FRACTION: f64 = 0.01;
 mod tests {
     use super::*;
 
+    /// A node with the wrong key rejected every message as forged and its run ended
+    /// with exit 0; it is an error now, and genuine traffic beside an outsider's forged
+    /// messages is not.
+    #[test]
+    fn a_node_that_applied_nothing_but_rejected_forged_messages_has_the_wrong_key() {
+        let mut s = NodeStats {
+            node: "physical".into(),
+            ..NodeStats::default()
+        };
+        assert_eq!(s.key_mismatch(), None);
+        s.rejected.forged = 120;
+        let e = s.key_mismatch().unwrap();
+        assert!(e.contains("master key") && e.contains("120 forged"), "{e}");
+        s.delivered = 3;
+        assert_eq!(s.key_mismatch(), None);
+    }
+
     #[test]
     fn lateness_counts_by_threshold_and_merges() {
         let mut a = Lateness::default();
@@ -215,6 +232,18 @@ impl Tries {
 }
 
 impl NodeStats {
+    /// When every message from the other layer failed its tag and none was applied: the
+    /// nodes do not share the master key (a deployment started with two key files).
+    /// Such a node has run on its initial held samples only, and its run means nothing.
+    pub fn key_mismatch(&self) -> Option<String> {
+        (self.delivered == 0 && self.rejected.forged > 0).then(|| {
+            format!(
+                "{}: every message of the other layer failed its tag ({} forged, none applied): the nodes do not share the master key (give every node the same --key file)",
+                self.node, self.rejected.forged
+            )
+        })
+    }
+
     /// Adds the counters of an earlier life of the same node (a restart).
     pub fn absorb(&mut self, o: &NodeStats) {
         self.sent += o.sent;

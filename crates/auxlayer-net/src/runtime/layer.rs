@@ -226,6 +226,9 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
         serde_json::to_string_pretty(&fin).expect("final serializes"),
     )
     .map_err(|e| format!("cannot write {}: {e}", fin_path.display()))?;
+    if let Some(e) = stats.key_mismatch() {
+        return Err(e);
+    }
     Ok(stats)
 }
 
