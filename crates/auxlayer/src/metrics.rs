@@ -164,14 +164,18 @@ pub struct Summary {
 fn robot_summary(sc: &Scenario, run: &Run) -> Option<RobotSummary> {
     let r = sc.robots.as_ref()?;
     let n = sc.agents();
-    let base = 2 * n + 2;
+    // The robots' planar positions are the extra states, which every row holds whole,
+    // after the recorded agents' states and internal variables (`output.agents` may
+    // record fewer agents; the distributed rule has one internal variable per agent).
+    let base = run.trajectory.columns.extra_start();
     let t = run.t_final.max(f64::MIN_POSITIVE);
     let max_radius_error = (0..n)
         .map(|i| {
             run.trajectory
                 .y
                 .iter()
-                .map(|y| (y[base + 2 * i].hypot(y[base + 2 * i + 1]) - r.radii[i]).abs())
+                .filter_map(|y| Some((*y.get(base + 2 * i)?, *y.get(base + 2 * i + 1)?)))
+                .map(|(px, py)| (px.hypot(py) - r.radii[i]).abs())
                 .fold(0.0, f64::max)
         })
         .collect();

@@ -345,3 +345,24 @@ fn sampling_at_a_high_rate_approaches_continuous_control() {
         assert!((x - sc.leader).abs() < 0.02, "1000 Hz, robot {i}: x = {x}");
     }
 }
+
+/// `output.agents = [1, 2]` on the robots panicked in the summary (it read the robots'
+/// positions at a fixed offset of the full state): the offset is the recorded rows' own,
+/// and the radius errors are those of the full recording.
+#[test]
+fn a_partial_recording_of_the_robots_summarizes_like_the_full_one() {
+    let text = include_str!("../../../scenarios/paper-robots-attack.toml");
+    let run_with = |extra: &[&str]| {
+        let mut ov: Vec<String> = vec!["t_end=2.0".into()];
+        ov.extend(extra.iter().map(|s| s.to_string()));
+        let f = auxlayer::scenario::parse_file(text, std::path::Path::new("r.toml"), &ov).unwrap();
+        let sc = auxlayer::Scenario::from_file(f, "r").unwrap();
+        let run = auxlayer::simulate(&sc);
+        auxlayer::metrics::summarize(&sc, &run)
+    };
+    let full = run_with(&[]);
+    let part = run_with(&["output.agents=[1, 2]"]);
+    let (a, b) = (full.robots.unwrap(), part.robots.unwrap());
+    assert_eq!(a.max_radius_error, b.max_radius_error);
+    assert!(a.max_radius_error.iter().all(|e| e.is_finite()));
+}
