@@ -232,6 +232,10 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(1));
         }
     };
+    if let Err(e) = crate::check_network(&sc, &a.file) {
+        eprintln!("error: {e}");
+        return Ok(ExitCode::from(1));
+    }
     let report = design_report(&sc);
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

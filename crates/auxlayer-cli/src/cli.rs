@@ -47,8 +47,19 @@ pub struct Overrides {
     /// Override a scenario key before validation, e.g. `--set auxiliary.beta=2.5`,
     /// `--set solver.method='"euler"'` or `--set physical.initial=[0,0,0,0,0]`
     /// (values are TOML; a bare word is taken as a string). Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = key_value)]
     pub set: Vec<String>,
+}
+
+/// A `--set` argument has a key, `=` and a value (a usage error otherwise, exit 2).
+fn key_value(s: &str) -> Result<String, String> {
+    match s.split_once('=') {
+        Some((k, _)) if !k.trim().is_empty() => Ok(s.to_string()),
+        _ => Err(format!(
+            "expected KEY=VALUE, e.g. --set auxiliary.beta=2.5 or --set {}=VALUE",
+            if s.trim().is_empty() { "KEY" } else { s.trim() }
+        )),
+    }
 }
 
 /// `auxlayer run`.

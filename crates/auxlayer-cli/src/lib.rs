@@ -15,6 +15,25 @@ pub mod run;
 use anyhow::Result;
 use std::process::ExitCode;
 
+/// The scenario's `[network]` section checked by the networked runtime's own parser, as
+/// `net` and `node` read it: with the runtime built in (feature `net`), an unknown key or
+/// a bad value there is an error for `run` and `check` too. Without it the section is
+/// kept as written, unread.
+pub fn check_network(sc: &auxlayer::Scenario, file: &std::path::Path) -> Result<(), String> {
+    #[cfg(feature = "net")]
+    {
+        let section = sc.network.clone().map(toml::Value::Table);
+        auxlayer_net::config::parse_network(section.as_ref())
+            .map(|_| ())
+            .map_err(|e| format!("{}: {e}", file.display()))
+    }
+    #[cfg(not(feature = "net"))]
+    {
+        let _ = (sc, file);
+        Ok(())
+    }
+}
+
 /// Runs a parsed command line; returns the exit code.
 pub fn execute(cli: cli::Cli) -> Result<ExitCode> {
     match cli.command {

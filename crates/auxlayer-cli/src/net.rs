@@ -45,7 +45,8 @@ pub struct NetArgs {
     #[arg(long)]
     pub quiet: bool,
     /// `layers` (default): one node per layer; `agents`: one node (zenoh session) per
-    /// agent of each layer, exchanging link messages (per-agent rules only).
+    /// agent of each layer, exchanging link messages (rules each agent can check alone:
+    /// `distributed`, `periodic` and `continuous`).
     #[arg(long, value_name = "layers|agents", default_value = "layers")]
     pub split: String,
     /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
@@ -72,7 +73,8 @@ pub struct NodeArgs {
     /// Endpoints to connect to, e.g. `tcp/aux-pc:7447`.
     #[arg(long, value_name = "ENDPOINT")]
     pub connect: Vec<String>,
-    /// Master key file (needed when `[network] authenticate = true`, the default).
+    /// Master key file (needed by the physical and auxiliary nodes when `[network]
+    /// authenticate = true`, the default; the attacker has none and ignores it).
     #[arg(long, value_name = "FILE")]
     pub key: Option<PathBuf>,
     /// Run name in the key expressions (default: the scenario's name).
@@ -118,8 +120,14 @@ fn split_agents(s: &str) -> Result<bool> {
     }
 }
 
+/// An error of the networked runtime, without the source locations zenoh puts in its
+/// messages.
+fn net_err(e: String) -> anyhow::Error {
+    anyhow!(auxlayer_net::runtime::without_source_paths(&e))
+}
+
 fn load(file: &std::path::Path, o: &Overrides) -> Result<config::NetScenario> {
-    config::load(file, &o.set).map_err(|e| anyhow!(e))
+    config::load(file, &o.set).map_err(net_err)
 }
 
 /// Runs `auxlayer net`.
@@ -130,7 +138,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         listen: a.listen.clone(),
         run: a.run.clone(),
         key: match &a.key {
-            Some(p) => Some(MasterKey::read(p).map_err(|e| anyhow!(e))?),
+            Some(p) => Some(MasterKey::read(p).map_err(net_err)?),
             None => None,
         },
         restart: a
@@ -138,7 +146,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             .iter()
             .map(|r| parse_restart(r))
             .collect::<Result<_, _>>()
-            .map_err(|e| anyhow!(e))?,
+            .map_err(net_err)?,
         out: a.out.clone(),
         live: !a.quiet && !a.json,
         downtime: None,
@@ -149,8 +157,8 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         bail!("--in-memory runs the nodes of --split agents: add --split agents");
     }
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
-    let outcome = run_net(ns, &opts).map_err(|e| anyhow!(e))?;
-    let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(|e| anyhow!(e))?;
+    let outcome = run_net(ns, &opts).map_err(net_err)?;
+    let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(net_err)?;
     if !a.no_plots {
         files.extend(crate::run::write_plots(
             &a.out,
@@ -177,17 +185,9 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
                 l["latency_us"]["p99"].as_f64().unwrap_or(0.0),
             );
         }
-        let p = &s["prediction"];
-        let d = &p["differences"];
         println!(
-            "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): events {:+} / {:+} ({:+.1}% / {:+.1}%), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
-            1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
-            p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
-            d["events_physical"], d["events_auxiliary"],
-            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
-            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
-            d["x_avg"].as_f64().unwrap_or(f64::NAN),
-            d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
+            "{}",
+            prediction_line(&s["prediction"], &outcome.base.trigger)
         );
         println!(
             "  wall time {:.2} s (start-up {:.2} s)",
@@ -210,6 +210,55 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     }
 }
 
+/// The summary's line on the simulator's prediction. The event counts are compared in
+/// percent only where that means something: not when the prediction has no events, and
+/// not for the rules whose sends are set by the clock rather than by a condition
+/// (`continuous` sends at every tick, `periodic` every period, under `--split agents`
+/// once per agent); then the line gives both counts and says why.
+pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
+    let d = &p["differences"];
+    let diff = |l: &str| d[format!("events_{l}")].as_i64().unwrap_or(0);
+    let want = |l: &str| p["simulator"]["events"][l]["count"].as_i64().unwrap_or(0);
+    let layers = ["physical", "auxiliary"];
+    let why = match trigger {
+        "continuous" => Some(
+            "the continuous rule sends at every tick, and the simulator's continuous coupling has no events"
+                .to_string(),
+        ),
+        "periodic" => Some(
+            "the periodic rule's sends are set by its period (under --split agents each agent sends its own), not by a condition"
+                .to_string(),
+        ),
+        _ if layers.iter().any(|l| want(l) == 0) => {
+            Some("the prediction has no events to compare with".to_string())
+        }
+        _ => None,
+    };
+    let events = match why {
+        None => format!(
+            "events {:+} / {:+} ({:+.1}% / {:+.1}%)",
+            diff("physical"),
+            diff("auxiliary"),
+            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+        ),
+        Some(why) => format!(
+            "events {} / {}, predicted {} / {} (no percentage: {why})",
+            want("physical") + diff("physical"),
+            want("auxiliary") + diff("auxiliary"),
+            want("physical"),
+            want("auxiliary"),
+        ),
+    };
+    format!(
+        "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): {events}, x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
+        1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
+        p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
+        d["x_avg"].as_f64().unwrap_or(f64::NAN),
+        d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
+    )
+}
+
 /// Runs `auxlayer node`.
 pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     let role = Role::from_name(&a.role).ok_or_else(|| {
@@ -222,9 +271,10 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         bail!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
     }
     let ns = load(&a.file, &a.overrides)?;
+    // The attacker knows the wire and nothing else: it is never given the key.
     let master = match &a.key {
-        Some(p) => Some(MasterKey::read(p).map_err(|e| anyhow!(e))?),
-        None => None,
+        Some(p) if role != Role::Attacker => Some(MasterKey::read(p).map_err(net_err)?),
+        _ => None,
     };
     let mode = if a.listen.is_empty() {
         "client"
@@ -238,13 +288,17 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     if a.agent.is_some() {
         bail!("--agent needs --split agents");
     }
+    eprintln!(
+        "{}",
+        waiting_line(role.name(), waits_for(role, &ns), &a.listen, &a.connect)
+    );
     let spec = NodeSpec {
         role,
         scenario: Arc::new(ns.scenario),
         net: ns.network,
         keys,
         master,
-        zenoh: zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?,
+        zenoh: zenoh_config(mode, &a.listen, &a.connect).map_err(net_err)?,
         log_dir: a.log.clone(),
         start: if role == Role::Physical {
             Start::Serve
@@ -254,7 +308,7 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         stop_at: None,
         resume: a.resume,
     };
-    let stats = run_node(spec).map_err(|e| anyhow!(e))?;
+    let stats = run_node(spec).map_err(net_err)?;
     eprintln!(
         "{}: sent {}, delivered {}, rejected {}; log in {}",
         role.name(),
@@ -264,6 +318,33 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         a.log.join(role.name()).display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// What a node of one node per layer waits for before the run starts: the physical
+/// node for the subscribers of what it sends (then it sets the start time), the others
+/// for the physical node and that start time.
+fn waits_for(role: Role, ns: &config::NetScenario) -> &'static str {
+    match role {
+        Role::Physical if auxlayer_net::net::has_attacker(ns) => {
+            "the auxiliary node and the attacker (it then sets the start time)"
+        }
+        Role::Physical => "the auxiliary node (it then sets the start time)",
+        Role::Auxiliary => "the physical node and the start time",
+        Role::Attacker => "the physical node and the start time",
+    }
+}
+
+/// The line a node prints on standard error before it waits, e.g. `physical: waiting for
+/// the auxiliary node (it then sets the start time), listening on tcp/0.0.0.0:7447`.
+pub fn waiting_line(node: &str, what: &str, listen: &[String], connect: &[String]) -> String {
+    let mut on = Vec::new();
+    if !listen.is_empty() {
+        on.push(format!("listening on {}", listen.join(", ")));
+    }
+    if !connect.is_empty() {
+        on.push(format!("connected to {}", connect.join(", ")));
+    }
+    format!("{node}: waiting for {what}; {}", on.join(", "))
 }
 
 /// `auxlayer node ... --split agents`: one agent (or the per-link attacker) of a
@@ -277,9 +358,21 @@ fn agent_node(
     mode: &str,
 ) -> Result<ExitCode> {
     use auxlayer_net::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
-    let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(|e| anyhow!(e))?;
+    let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(net_err)?;
     let sc = Arc::new(ns.scenario);
-    auxlayer_net::agent::check_split(&sc).map_err(|e| anyhow!(e))?;
+    auxlayer_net::agent::check_split(&sc).map_err(net_err)?;
+    let who = match (role.layer(), a.agent) {
+        (Some(_), Some(i)) => format!("{} agent {i}", role.name()),
+        _ => role.name().to_string(),
+    };
+    let what = match role {
+        Role::Physical if a.agent == Some(1) => {
+            "the nodes of its neighbours and of the auxiliary layer (it then sets the start time)"
+        }
+        Role::Attacker => "the physical agents' nodes and the start time",
+        _ => "the nodes of its neighbours and of the other layer, and the start time",
+    };
+    let waiting = waiting_line(&who, what, &a.listen, &a.connect);
     let stats = match role.layer() {
         None => {
             if a.agent.is_some() {
@@ -288,6 +381,7 @@ fn agent_node(
             if a.resume {
                 bail!("--resume: the attacker keeps no state to resume; start it again without --resume");
             }
+            eprintln!("{waiting}");
             run_attacker(AttackerSpec {
                 scenario: sc,
                 net: ns.network,
@@ -306,6 +400,7 @@ fn agent_node(
             };
             let law = Arc::new(sc.law());
             let topo = Arc::new(auxlayer_net::agent::Topology::of(&law));
+            eprintln!("{waiting}");
             run_agent(AgentSpec {
                 layer,
                 agent: i,
@@ -327,7 +422,7 @@ fn agent_node(
             })
         }
     }
-    .map_err(|e| anyhow!(e))?;
+    .map_err(net_err)?;
     eprintln!(
         "{}: sent {}, delivered {}, rejected {}, link messages {} sent / {} applied; log in {}",
         stats.node,
@@ -349,7 +444,7 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
         }
         println!();
     })
-    .map_err(|e| anyhow!(e))?;
+    .map_err(net_err)?;
     for l in last {
         println!("{l}");
     }
@@ -361,4 +456,77 @@ pub fn keygen() -> Result<ExitCode> {
     let k = MasterKey::generate().context("reading the system's random generator")?;
     println!("{}", k.to_hex());
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn prediction(got: [i64; 2], want: [i64; 2]) -> serde_json::Value {
+        let rel = |g: i64, w: i64| {
+            if w == 0 {
+                serde_json::Value::Null
+            } else {
+                json!((g - w) as f64 / w as f64)
+            }
+        };
+        json!({
+            "tick_s": 1e-3,
+            "delay_s": 1e-4,
+            "simulator": {"events": {
+                "physical": {"count": want[0]},
+                "auxiliary": {"count": want[1]},
+            }},
+            "differences": {
+                "events_physical": got[0] - want[0],
+                "events_auxiliary": got[1] - want[1],
+                "events_physical_rel": rel(got[0], want[0]),
+                "events_auxiliary_rel": rel(got[1], want[1]),
+                "x_avg": 0.0,
+                "max_abs_x": 0.0,
+            },
+        })
+    }
+
+    #[test]
+    fn a_condition_rule_is_compared_in_percent() {
+        let l = prediction_line(&prediction([203, 98], [200, 100]), "dynamic");
+        assert!(l.contains("events +3 / -2 (+1.5% / -2.0%)"), "{l}");
+    }
+
+    #[test]
+    fn clock_driven_rules_and_empty_predictions_give_counts_and_why() {
+        let l = prediction_line(&prediction([10000, 10000], [0, 0]), "continuous");
+        assert!(!l.contains('%') && !l.contains("NaN"), "{l}");
+        assert!(
+            l.contains("events 10000 / 10000, predicted 0 / 0 (no percentage: the continuous rule sends at every tick"),
+            "{l}"
+        );
+        let l = prediction_line(&prediction([1005, 1005], [201, 201]), "periodic");
+        assert!(!l.contains('%'), "{l}");
+        assert!(
+            l.contains("events 1005 / 1005, predicted 201 / 201 (no percentage: the periodic rule"),
+            "{l}"
+        );
+        let l = prediction_line(&prediction([4, 0], [0, 0]), "dynamic");
+        assert!(
+            l.contains("predicted 0 / 0 (no percentage: the prediction has no events"),
+            "{l}"
+        );
+    }
+
+    #[test]
+    fn a_waiting_node_says_what_it_waits_for_and_where() {
+        let l = waiting_line(
+            "physical",
+            "the auxiliary node (it then sets the start time)",
+            &[],
+            &["tcp/aux-pc:7447".into()],
+        );
+        assert_eq!(
+            l,
+            "physical: waiting for the auxiliary node (it then sets the start time); connected to tcp/aux-pc:7447"
+        );
+    }
 }

@@ -204,6 +204,7 @@ fn duration(s: f64) -> String {
 /// Runs `auxlayer run`.
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
+    crate::check_network(&sc, &a.file).map_err(anyhow::Error::msg)?;
     let estimate = output::estimated_trajectory_bytes(&sc);
     if estimate > sc.output.max_bytes {
         anyhow::bail!(

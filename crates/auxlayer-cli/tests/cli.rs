@@ -121,6 +121,8 @@ fn usage_errors_exit_2() {
         vec!["run"],
         vec!["no-such-command"],
         vec!["run", "x.toml", "--no-such-flag"],
+        vec!["run", "x.toml", "--set", "t_end"],
+        vec!["check", "x.toml", "--set", "=2"],
     ] {
         let o = auxlayer(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
@@ -214,4 +216,91 @@ fn a_long_euler_run_is_announced_with_its_work_and_bounded_by_max_wall_s() {
         "{stderr}"
     );
     assert!(stderr.contains("error: the run stopped early"), "{stderr}");
+}
+
+#[test]
+fn a_set_without_a_value_says_what_it_expects() {
+    let o = auxlayer(&["check", paper().to_str().unwrap(), "--set", "t_end"]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("'t_end'"), "{stderr}");
+    assert!(stderr.contains("expected KEY=VALUE"), "{stderr}");
+}
+
+/// With the networked runtime built in, `run` and `check` read `[network]` as `net`
+/// does: an unknown key or a bad value is invalid input (exit 1), named with its value
+/// and what was expected, and nothing is written.
+#[test]
+#[cfg(feature = "net")]
+fn run_and_check_reject_bad_network_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never");
+    let paper = paper();
+    let cases = [
+        (
+            "network.bogus=1",
+            "network.bogus = 1: unknown key; expected one of",
+        ),
+        (
+            "network.loss=2",
+            "network.loss = 2: expected a probability in [0, 1]",
+        ),
+        (
+            "network.tick_rate=\"abc\"",
+            "network.tick_rate = \"abc\": expected a positive number",
+        ),
+        (
+            "network.attack=\"remote\"",
+            "network.attack = \"remote\": expected \"relay\" or \"local\"",
+        ),
+    ];
+    for (set, want) in cases {
+        for cmd in ["run", "check", "net"] {
+            let mut args = vec![cmd, paper.to_str().unwrap(), "--set", set];
+            if cmd != "check" {
+                args.extend(["--out", out.to_str().unwrap()]);
+            }
+            let o = auxlayer(&args);
+            let stderr = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+            assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+            assert!(stderr.contains(want), "{args:?}: {stderr}");
+        }
+    }
+    assert!(!out.exists(), "a rejected run wrote nothing");
+    // A valid section passes.
+    let o = auxlayer(&[
+        "check",
+        paper.to_str().unwrap(),
+        "--set",
+        "network.loss=0.3",
+        "--set",
+        "network.tick_rate=200",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+/// A zenoh error (here: an address the machine does not have) reads without zenoh's
+/// source files from the build machine's cargo registry.
+#[test]
+#[cfg(feature = "net")]
+fn network_errors_name_no_source_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = auxlayer(&[
+        "net",
+        paper().to_str().unwrap(),
+        "--listen",
+        "tcp/192.0.2.1:7447",
+        "--quiet",
+        "--out",
+        dir.path().join("net").to_str().unwrap(),
+    ]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("opening the router on tcp/192.0.2.1:7447"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains(".cargo/registry"), "{stderr}");
+    assert!(!stderr.contains(".rs:"), "{stderr}");
 }

@@ -1,7 +1,7 @@
 //! A deployment by hand: `auxlayer node physical`, `auxlayer node auxiliary` (listening on
-//! 127.0.0.1) and `auxlayer node attacker` as three processes of the binary, on the
-//! paper scenario. Binds 127.0.0.1 only; every child is killed if the test fails or
-//! runs out of time.
+//! 127.0.0.1) and `auxlayer node attacker` (without the key) as three processes of the
+//! binary, on the paper scenario. Binds 127.0.0.1 only; every child is killed if the test
+//! fails or runs out of time.
 #![cfg(feature = "net")]
 
 use std::path::{Path, PathBuf};
@@ -37,11 +37,13 @@ fn free_port() -> u16 {
 fn node(dir: &Path, role: &str, endpoint: (&str, &str)) -> Child {
     let out = std::fs::File::create(dir.join(format!("{role}.out"))).unwrap();
     let err = std::fs::File::create(dir.join(format!("{role}.err"))).unwrap();
-    Command::new(BIN)
-        .args(["node", role, PAPER, endpoint.0, endpoint.1])
-        .arg("--key")
-        .arg(dir.join("key"))
-        .arg("--log")
+    let mut cmd = Command::new(BIN);
+    cmd.args(["node", role, PAPER, endpoint.0, endpoint.1]);
+    // The attacker knows the wire and nothing else: it runs without the key.
+    if role != "attacker" {
+        cmd.arg("--key").arg(dir.join("key"));
+    }
+    cmd.arg("--log")
         .arg(dir.join("logs"))
         .args(["--set", "network.time_scale=10"])
         .stdin(Stdio::null())
@@ -129,6 +131,23 @@ fn three_node_processes_by_hand() {
     for ((role, _), status) in children.0.iter().zip(&done) {
         let err = std::fs::read_to_string(d.join(format!("{role}.err"))).unwrap();
         assert!(status.unwrap().success(), "{role}: {status:?}\n{err}");
+        // Each node said what it waited for, and where, before the run.
+        let first = err.lines().next().unwrap_or_default();
+        let (what, on) = match role.as_str() {
+            "physical" => (
+                "the auxiliary node and the attacker (it then sets the start time)",
+                format!("connected to {endpoint}"),
+            ),
+            "auxiliary" => (
+                "the physical node and the start time",
+                format!("listening on {endpoint}"),
+            ),
+            _ => (
+                "the physical node and the start time",
+                format!("connected to {endpoint}"),
+            ),
+        };
+        assert_eq!(first, format!("{role}: waiting for {what}; {on}"), "{err}");
     }
     let logs: PathBuf = d.join("logs");
     for role in ["physical", "auxiliary", "attacker"] {

@@ -188,6 +188,9 @@ impl NetworkConfig {
         if let Some(r) = self.record_dt {
             pos("record_dt", r)?;
         }
+        if self.link_every == 0 {
+            return Err("network.link_every = 0: expected a whole number of ticks >= 1".into());
+        }
         let check = |prefix: &str, f: &Faults| -> Result<(), String> {
             for (k, v) in [
                 ("loss", f.loss),
@@ -249,6 +252,66 @@ impl NetworkConfig {
     }
 }
 
+/// The keys of `[network]`, each with what it expects.
+const KEYS: &[(&str, &str)] = &[
+    ("time_scale", "a positive number (the wall-clock speed-up)"),
+    (
+        "tick_rate",
+        "a positive number (controller ticks per second of run time)",
+    ),
+    ("authenticate", "true or false"),
+    ("max_age", "a positive number of seconds"),
+    ("link_every", "a whole number of ticks >= 1"),
+    ("attack", "\"relay\" or \"local\""),
+    ("record_dt", "a positive number of seconds"),
+    ("loss", "a probability in [0, 1]"),
+    ("delay", "seconds >= 0"),
+    ("jitter", "seconds >= 0"),
+    ("reorder", "a probability in [0, 1]"),
+    ("duplicate", "a probability in [0, 1]"),
+    ("seed", "a whole number >= 0"),
+    (
+        "links",
+        "a list of tables { from, to, loss, delay, jitter, reorder, duplicate }",
+    ),
+];
+
+/// Reads and checks a scenario's `[network]` section (`None`: the defaults). Every
+/// message names the key (`network.<key>`), the value and what was expected.
+pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig, String> {
+    let Some(v) = net else {
+        return Ok(NetworkConfig::default());
+    };
+    let names = || KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ");
+    let table = v
+        .as_table()
+        .ok_or_else(|| format!("network = {v}: expected a table of the keys {}", names()))?;
+    for (k, val) in table {
+        let Some((_, expected)) = KEYS.iter().find(|(name, _)| name == k) else {
+            return Err(format!(
+                "network.{k} = {val}: unknown key; expected one of {}",
+                names()
+            ));
+        };
+        // Each key alone, so that a wrong type is reported with its key.
+        let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
+        if let Err(e) = one.try_into::<NetworkConfig>() {
+            let detail = if k == "links" {
+                format!(" ({})", e.message())
+            } else {
+                String::new()
+            };
+            return Err(format!("network.{k} = {val}: expected {expected}{detail}"));
+        }
+    }
+    let network: NetworkConfig = v
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("[network]: {}", e.message()))?;
+    network.validate()?;
+    Ok(network)
+}
+
 /// A scenario with its network settings.
 #[derive(Debug)]
 pub struct NetScenario {
@@ -287,15 +350,7 @@ pub fn load_text(
     }
     let table = value.as_table_mut().expect("a TOML document is a table");
     let net = table.remove("network");
-    let network: NetworkConfig = match &net {
-        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| {
-            format!("{}: [network]: {}", origin.display(), e.message())
-        })?,
-        None => NetworkConfig::default(),
-    };
-    network
-        .validate()
-        .map_err(|e| format!("{}: {e}", origin.display()))?;
+    let network = parse_network(net.as_ref()).map_err(|e| format!("{}: {e}", origin.display()))?;
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[]).map_err(|e| e.to_string())?;
     let scenario = Scenario::from_file(file, default_name).map_err(|e| e.to_string())?;
@@ -368,5 +423,36 @@ mod tests {
         assert!(bad("time_scale = 0.0").contains("network.time_scale"));
         assert!(bad("speed = 2").contains("speed"));
         assert!(bad("links = [{ from = 0, to = 2 }]").contains("network.links[0].from"));
+        assert!(bad("link_every = 0").contains("network.link_every = 0"));
+    }
+
+    #[test]
+    fn a_wrong_type_names_the_key_the_value_and_what_was_expected() {
+        let bad = |extra: &str| {
+            load_text(
+                PAPER,
+                Path::new("p.toml"),
+                "p",
+                &[format!("network.{extra}")],
+            )
+            .unwrap_err()
+        };
+        let e = bad("tick_rate=\"abc\"");
+        assert!(
+            e.contains("network.tick_rate = \"abc\": expected a positive number"),
+            "{e}"
+        );
+        let e = bad("attack=\"remote\"");
+        assert!(
+            e.contains("network.attack = \"remote\": expected \"relay\" or \"local\""),
+            "{e}"
+        );
+        let e = bad("bogus=1");
+        assert!(
+            e.contains("network.bogus = 1: unknown key; expected one of time_scale,"),
+            "{e}"
+        );
+        let e = bad("links=[{from=1,to=2,speed=3}]");
+        assert!(e.contains("network.links = ") && e.contains("speed"), "{e}");
     }
 }

@@ -148,7 +148,9 @@ pub fn watch(
     let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
     let session = zenoh::open(cfg)
         .wait()
-        .map_err(|e| format!("connecting to {connect:?}: {e}"))?;
+        .map_err(crate::runtime::zerr_owned(format!(
+            "connecting to {connect:?}"
+        )))?;
     let (tx, rx) = mpsc::channel::<Status>();
     let sub = session
         .declare_subscriber(format!("auxlayer/{run}/status/*"))

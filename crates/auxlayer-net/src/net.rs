@@ -118,7 +118,9 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     };
     let router = zenoh::open(hub_config(&endpoint)?)
         .wait()
-        .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+        .map_err(crate::runtime::zerr_owned(format!(
+            "opening the router on {endpoint}"
+        )))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
@@ -171,7 +173,8 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
                     scenario: sc.clone(),
                     net: net.clone(),
                     keys: keys.clone(),
-                    master: Some(master.clone()),
+                    // The attacker holds no key: it knows only the wire.
+                    master: (role != Role::Attacker).then(|| master.clone()),
                     zenoh: node_config(&endpoint)?,
                     log_dir: log_dir.clone(),
                     start,
@@ -232,7 +235,8 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let (run, events) = merge(&sc, &log_dir, tick_period(&sc, &net))?;
-    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut base = auxlayer::metrics::summarize(&sc, &run);
+    base.method = nodes_method(tick_period(&sc, &net));
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(
         &stats,
@@ -602,6 +606,18 @@ fn counts(events: &[Event]) -> [usize; 2] {
     [c(Layer::Physical), c(Layer::Auxiliary)]
 }
 
+/// How the nodes integrated (the summary's `method`): not the scenario's solver, which
+/// only the prediction uses, but a fixed-step RK4 between the controller ticks.
+pub fn nodes_method(tick: f64) -> String {
+    let hz = 1.0 / tick;
+    let hz = if (hz - hz.round()).abs() < 1e-6 * hz.max(1.0) {
+        format!("{:.0}", hz.round())
+    } else {
+        format!("{hz:.3}")
+    };
+    format!("rk4 between ticks at {hz} Hz")
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     if b == 0.0 {
         if a == 0.0 {
@@ -823,7 +839,8 @@ fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, Stri
     }
     let tick = tick_period(&sc, &net);
     let (run, events) = merge_agents(&sc, &log_dir, tick)?;
-    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut base = auxlayer::metrics::summarize(&sc, &run);
+    base.method = nodes_method(tick);
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(&stats, &net, startup_s.max(ready_at), wall_s, tick, opts);
     add_baseline(&mut network, baseline.as_ref());
@@ -918,7 +935,9 @@ fn agents_on_zenoh(
         &[],
     )?)
     .wait()
-    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    .map_err(crate::runtime::zerr_owned(format!(
+        "opening the router on {endpoint}"
+    )))?;
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();

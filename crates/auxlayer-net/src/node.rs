@@ -201,7 +201,7 @@ impl LayerNode {
         let rule = sc.trigger;
         if rule.needs_levels() {
             return Err(format!(
-                "trigger.kind = \"{}\" needs both layers' states in one place; a networked run supports \"dynamic\", \"periodic\" and \"continuous\"",
+                "trigger.kind = \"{}\" needs both layers' states in one place; a networked run supports \"dynamic\", \"distributed\", \"periodic\" and \"continuous\"",
                 rule.name()
             ));
         }

@@ -547,7 +547,44 @@ fn sender_numbers(sc: &Scenario) -> Vec<u32> {
 }
 
 pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
-    move |e| format!("{what}: {e}")
+    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
+}
+
+/// [`zerr`] with an owned description.
+pub(crate) fn zerr_owned(what: String) -> impl Fn(zenoh::Error) -> String {
+    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
+}
+
+/// A message without the source locations zenoh appends to its errors (` at
+/// /home/u/.cargo/registry/src/.../tcp.rs:61.`): they name files of the build machine,
+/// not anything the user can act on.
+pub fn without_source_paths(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find(" at ") {
+        let after = &rest[i + 4..];
+        let end = after
+            .find(|c: char| c.is_whitespace() || c == ']' || c == ')')
+            .unwrap_or(after.len());
+        let token = &after[..end];
+        let located = token
+            .trim_end_matches('.')
+            .rsplit_once(':')
+            .is_some_and(|(file, line)| {
+                file.ends_with(".rs")
+                    && !line.is_empty()
+                    && line.bytes().all(|b| b.is_ascii_digit())
+            });
+        if located || token.contains(".cargo/registry") {
+            out.push_str(&rest[..i]);
+            rest = &after[end..];
+        } else {
+            out.push_str(&rest[..i + 4]);
+            rest = after;
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Appends CSV lines to a node's log file.
@@ -718,10 +755,15 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     let opened = std::time::Instant::now();
     let dir = spec.log_dir.join(spec.role.name());
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    if spec.net.authenticate && spec.master.is_none() {
-        return Err(
-            "[network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)".into(),
-        );
+    if spec.role == Role::Attacker {
+        // The attacker knows the wire and nothing else: it relays the physical links and
+        // tries forged and replayed messages, with no key.
+        spec.master = None;
+    } else if spec.net.authenticate && spec.master.is_none() {
+        return Err(format!(
+            "the {} node: [network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)",
+            spec.role.name()
+        ));
     }
     let session = zenoh::open(spec.zenoh.clone())
         .wait()
@@ -1399,5 +1441,23 @@ mod outbox_tests {
             d.len()
         };
         assert!(distinct > 50, "only {distinct} distinct delays");
+    }
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::without_source_paths;
+
+    /// Catches zenoh's source locations (files of the cargo registry on the build
+    /// machine) left in a message: the message keeps its words and loses the paths.
+    #[test]
+    fn zenoh_source_locations_are_removed() {
+        let zenoh = "Can not create a new TCP listener bound to tcp/1.2.3.4:7447: [1.2.3.4:7447: Cannot assign requested address (os error 99) at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-commons-1.10.2/src/tcp.rs:61.] at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-tcp-1.10.2/src/unicast.rs:338.";
+        assert_eq!(
+            without_source_paths(zenoh),
+            "Can not create a new TCP listener bound to tcp/1.2.3.4:7447: [1.2.3.4:7447: Cannot assign requested address (os error 99)]"
+        );
+        let plain = "no answer at the start key: is the physical node running?";
+        assert_eq!(without_source_paths(plain), plain);
     }
 }
