@@ -275,9 +275,16 @@ class Result:
 
     def plot(self, path: Optional[PathLike] = None) -> "Figure":
         """Draws the states ``x_i``, ``z_i`` and the leader against time, and the
-        events of each layer, with matplotlib (an optional dependency); saves to
-        ``path`` when given. Returns the figure."""
-        import matplotlib.pyplot as plt
+        events of each layer, with matplotlib (an optional dependency: ``pip install
+        "./python[plot]"``); saves to ``path`` when given. Returns the figure."""
+        try:
+            import matplotlib.pyplot as plt
+        except ModuleNotFoundError as e:
+            raise ModuleNotFoundError(
+                'Result.plot() needs matplotlib, an optional dependency of auxlayer: '
+                'pip install "./python[plot]" (from the repository) or pip install matplotlib',
+                name=e.name,
+            ) from e
 
         a = self.arrays()
         fig, (ax1, ax2, ax3) = plt.subplots(

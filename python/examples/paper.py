@@ -1,6 +1,6 @@
 """The paper's simulation section from Python, notebook style (each `# %%` is a cell).
 
-Run as a script from anywhere in a clone:
+Run as a script from anywhere in a clone, with matplotlib (`pip install "./python[plot]"`):
 
     python python/examples/paper.py --out tradeoff.png
 
@@ -16,7 +16,10 @@ import argparse
 import pathlib
 import time
 
-import matplotlib
+try:
+    import matplotlib
+except ModuleNotFoundError as e:
+    raise SystemExit('this example draws with matplotlib: pip install "./python[plot]"') from e
 
 matplotlib.use("Agg")  # files only; in a notebook, drop this line
 import matplotlib.pyplot as plt

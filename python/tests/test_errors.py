@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 import auxlayer
@@ -29,6 +31,15 @@ CASES = [
 ]
 
 
+def in_cli_terms(message: str) -> str:
+    """A Python message as the command line words it (`--set KEY=...` for a key of the
+    overrides)."""
+    message = re.sub(r' \(set in the overrides as "([^"]+)"\)', r" (set on the command line with --set \1=...)", message)
+    return message.replace("(note: the override ", "(note: --set ").replace(
+        "give the section whole in the overrides, e.g. '", "give the section whole, e.g. --set '"
+    )
+
+
 @pytest.mark.parametrize("overrides,exc,key,value,expected", CASES, ids=lambda c: str(c))
 def test_bad_input_raises_with_its_key_and_the_cli_message(cli, overrides, exc, key, value, expected):
     args = []
@@ -38,7 +49,7 @@ def test_bad_input_raises_with_its_key_and_the_cli_message(cli, overrides, exc, 
     assert p.returncode == 1
     with pytest.raises(exc) as e:
         auxlayer.Scenario.from_file(PAPER, overrides)
-    assert p.stderr.strip() == f"error: {e.value}"
+    assert p.stderr.strip() == f"error: {in_cli_terms(str(e.value))}"
     if exc is auxlayer.ScenarioError:
         assert e.value.key == key
         if value is not None:
@@ -87,10 +98,17 @@ def test_a_missing_file_raises_os_error_with_the_cli_message(cli, tmp_path):
     p = run_cli(cli, "run", str(missing), "--no-plots")
     with pytest.raises(OSError) as e:
         auxlayer.Scenario.from_file(missing)
-    assert p.stderr.strip() == f"error: {e.value}"
+    assert p.stderr.strip() == f"error: {in_cli_terms(str(e.value))}"
 
 
 def test_a_bad_override_string_raises():
     with pytest.raises(auxlayer.ScenarioError) as e:
         auxlayer.Scenario.from_file(PAPER, ["auxiliary.beta"])
     assert "expected KEY=VALUE" in str(e.value)
+
+
+def test_a_message_names_a_key_of_the_overrides_not_a_command_line_flag():
+    with pytest.raises(auxlayer.ScenarioError) as e:
+        auxlayer.Scenario.from_file(PAPER, {"auxiliary.betta": 2.0})
+    assert '(set in the overrides as "auxiliary.betta")' in str(e.value)
+    assert "--set" not in str(e.value) and "command line" not in str(e.value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import pickle
+import sys
 
 import numpy as np
 import pandas as pd
@@ -157,3 +158,12 @@ def test_check_equals_cli_check_json(cli):
 def test_solve_time_is_reported():
     res = auxlayer.Scenario.from_file(PAPER).run()
     assert 0.0 < res.solve_s < 10.0
+
+
+def test_plot_without_matplotlib_says_how_to_install_it(monkeypatch):
+    res = auxlayer.Scenario.from_file(PAPER, {"t_end": 1.0}).run()
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
+    with pytest.raises(ModuleNotFoundError) as e:
+        res.plot()
+    assert 'pip install "./python[plot]"' in str(e.value)

@@ -45,6 +45,27 @@ pub enum Failure {
     },
 }
 
+/// A library message as Python says it: the library names an override as the command
+/// line writes it (`--set KEY=...`); from Python it is a key of the overrides.
+fn in_python_terms(message: &str) -> String {
+    const SET: &str = " (set on the command line with --set ";
+    let mut m = message.to_string();
+    if let Some(i) = m.find(SET) {
+        let rest = &m[i + SET.len()..];
+        if let Some(end) = rest.find("=...)") {
+            let key = rest[..end].to_string();
+            m.replace_range(
+                i..i + SET.len() + end + "=...)".len(),
+                &format!(" (set in the overrides as \"{key}\")"),
+            );
+        }
+    }
+    m.replace("(note: --set ", "(note: the override ").replace(
+        "give the section whole, e.g. --set '",
+        "give the section whole in the overrides, e.g. '",
+    )
+}
+
 /// The text of the leading `` `key`: `` of a message and the rest, if it starts so.
 fn leading_key(message: &str) -> Option<(String, String)> {
     let rest = message.strip_prefix('`')?;
@@ -56,7 +77,7 @@ fn leading_key(message: &str) -> Option<(String, String)> {
 /// Sorts a library error; `overrides` name the value of a key set by an override.
 fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
     use auxlayer::Error as E;
-    let message = e.to_string();
+    let message = in_python_terms(&e.to_string());
     let scenario = |key: &str, value: String, expected: &str| Failure::Scenario {
         message: message.clone(),
         key: Some(key.to_string()),
@@ -376,9 +397,20 @@ mod tests {
             .load()
             .unwrap_err();
         match err {
-            Failure::Scenario { key, value, .. } => {
+            Failure::Scenario {
+                key,
+                value,
+                message,
+                ..
+            } => {
                 assert_eq!(key.as_deref(), Some("auxiliary.betta"));
                 assert_eq!(value.as_deref(), Some("2.0"));
+                // In Python's terms: a key of the overrides, not a command-line flag.
+                assert!(
+                    message.contains("(set in the overrides as \"auxiliary.betta\")"),
+                    "{message}"
+                );
+                assert!(!message.contains("--set") && !message.contains("command line"));
             }
             other => panic!("{other:?}"),
         }
