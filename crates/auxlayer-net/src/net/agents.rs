@@ -123,7 +123,8 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
     }
     let tick = tick_period(&sc, &net);
     let (run, events) = merge_agents(&sc, &log_dir, tick)?;
-    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut base = auxlayer::metrics::summarize(&sc, &run);
+    base.method = nodes_method(tick);
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(&stats, &net, startup_s.max(ready_at), wall_s, tick, opts);
     add_baseline(&mut network, baseline.as_ref());
@@ -218,7 +219,9 @@ fn agents_on_zenoh(
         &[],
     )?)
     .wait()
-    .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+    .map_err(crate::runtime::zerr_owned(format!(
+        "opening the router on {endpoint}"
+    )))?;
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();

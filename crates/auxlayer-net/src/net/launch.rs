@@ -35,7 +35,9 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     };
     let router = zenoh::open(hub_config(&endpoint)?)
         .wait()
-        .map_err(|e| format!("opening the router on {endpoint}: {e}"))?;
+        .map_err(crate::runtime::zerr_owned(format!(
+            "opening the router on {endpoint}"
+        )))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
         None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
@@ -89,7 +91,8 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
                     scenario: sc.clone(),
                     net: net.clone(),
                     keys: keys.clone(),
-                    master: Some(master.clone()),
+                    // The attacker holds no key: it knows only the wire.
+                    master: (role != Role::Attacker).then(|| master.clone()),
                     zenoh: node_config(&endpoint)?,
                     log_dir: log_dir.clone(),
                     start,
@@ -150,7 +153,8 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let (run, events) = merge(&sc, &log_dir, tick_period(&sc, &net))?;
-    let base = auxlayer::metrics::summarize(&sc, &run);
+    let mut base = auxlayer::metrics::summarize(&sc, &run);
+    base.method = nodes_method(tick_period(&sc, &net));
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(
         &stats,

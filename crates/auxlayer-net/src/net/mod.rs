@@ -24,4 +24,4 @@ pub use merge::{merge, merge_agents};
 pub use options::{
     free_port, has_attacker, parse_restart, NetOptions, NetOutcome, OutLock, SentEvent,
 };
-pub use summary::{prediction_overrides, write_outputs};
+pub use summary::{nodes_method, prediction_overrides, write_outputs};

@@ -130,6 +130,18 @@ pub(super) fn counts(events: &[Event]) -> [usize; 2] {
     [c(Layer::Physical), c(Layer::Auxiliary)]
 }
 
+/// How the nodes integrated (the summary's `method`): not the scenario's solver, which
+/// only the prediction uses, but a fixed-step RK4 between the controller ticks.
+pub fn nodes_method(tick: f64) -> String {
+    let hz = 1.0 / tick;
+    let hz = if (hz - hz.round()).abs() < 1e-6 * hz.max(1.0) {
+        format!("{:.0}", hz.round())
+    } else {
+        format!("{hz:.3}")
+    };
+    format!("rk4 between ticks at {hz} Hz")
+}
+
 pub(super) fn rel(a: f64, b: f64) -> f64 {
     if b == 0.0 {
         if a == 0.0 {

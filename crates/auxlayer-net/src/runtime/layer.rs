@@ -49,10 +49,15 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     let opened = std::time::Instant::now();
     let dir = spec.log_dir.join(spec.role.name());
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    if spec.net.authenticate && spec.master.is_none() {
-        return Err(
-            "[network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)".into(),
-        );
+    if spec.role == Role::Attacker {
+        // The attacker knows the wire and nothing else: it relays the physical links and
+        // tries forged and replayed messages, with no key.
+        spec.master = None;
+    } else if spec.net.authenticate && spec.master.is_none() {
+        return Err(format!(
+            "the {} node: [network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)",
+            spec.role.name()
+        ));
     }
     let session = zenoh::open(spec.zenoh.clone())
         .wait()

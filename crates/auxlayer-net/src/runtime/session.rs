@@ -212,7 +212,44 @@ impl Clock {
 }
 
 pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
-    move |e| format!("{what}: {e}")
+    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
+}
+
+/// [`zerr`] with an owned description.
+pub(crate) fn zerr_owned(what: String) -> impl Fn(zenoh::Error) -> String {
+    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
+}
+
+/// A message without the source locations zenoh appends to its errors (` at
+/// /home/u/.cargo/registry/src/.../tcp.rs:61.`): they name files of the build machine,
+/// not anything the user can act on.
+pub fn without_source_paths(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find(" at ") {
+        let after = &rest[i + 4..];
+        let end = after
+            .find(|c: char| c.is_whitespace() || c == ']' || c == ')')
+            .unwrap_or(after.len());
+        let token = &after[..end];
+        let located = token
+            .trim_end_matches('.')
+            .rsplit_once(':')
+            .is_some_and(|(file, line)| {
+                file.ends_with(".rs")
+                    && !line.is_empty()
+                    && line.bytes().all(|b| b.is_ascii_digit())
+            });
+        if located || token.contains(".cargo/registry") {
+            out.push_str(&rest[..i]);
+            rest = &after[end..];
+        } else {
+            out.push_str(&rest[..i + 4]);
+            rest = after;
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Waits until every publisher has a matching subscriber (so that the initial samples

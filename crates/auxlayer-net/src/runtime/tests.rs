@@ -86,3 +86,17 @@ fn the_queue_before_the_start_is_bounded_and_counts_what_it_drops() {
     assert_eq!(big.pending.len() as u64 + big.dropped, 800);
     assert!(big.dropped > 500);
 }
+
+/// Catches zenoh's source locations (files of the cargo registry on the build machine)
+/// left in a message: the message keeps its words and loses the paths.
+#[test]
+fn zenoh_source_locations_are_removed() {
+    use super::session::without_source_paths;
+    let zenoh = "Can not create a new TCP listener bound to tcp/1.2.3.4:7447: [1.2.3.4:7447: Cannot assign requested address (os error 99) at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-commons-1.10.2/src/tcp.rs:61.] at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-tcp-1.10.2/src/unicast.rs:338.";
+    assert_eq!(
+        without_source_paths(zenoh),
+        "Can not create a new TCP listener bound to tcp/1.2.3.4:7447: [1.2.3.4:7447: Cannot assign requested address (os error 99)]"
+    );
+    let plain = "no answer at the start key: is the physical node running?";
+    assert_eq!(without_source_paths(plain), plain);
+}
