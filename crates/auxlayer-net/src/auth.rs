@@ -101,6 +101,16 @@ impl MasterKey {
     }
 }
 
+impl MasterKey {
+    /// The key of a run's start time (the physical node's answer on
+    /// `auxlayer/<run>/start`): `HMAC-SHA256(master, "auxlayer/1/<run>/start")`.
+    pub fn start_key(&self, run: &str) -> LinkKey {
+        let mut mac = HmacSha256::new_from_slice(&self.0).expect("any key length");
+        mac.update(format!("auxlayer/1/{run}/start").as_bytes());
+        LinkKey(mac.finalize().into_bytes().into())
+    }
+}
+
 /// The key of one directed link.
 #[derive(Clone, PartialEq, Eq)]
 pub struct LinkKey([u8; 32]);
@@ -125,6 +135,13 @@ impl LinkKey {
         let tag = self.mac(&bytes[..body]).finalize().into_bytes();
         bytes[body..].copy_from_slice(&tag);
         bytes
+    }
+
+    /// `body` followed by its tag: HMAC-SHA256 over `body`.
+    pub fn seal_bytes(&self, body: &[u8]) -> Vec<u8> {
+        let mut out = body.to_vec();
+        out.extend_from_slice(&self.mac(body).finalize().into_bytes());
+        out
     }
 
     /// Whether the tag at the end of `bytes` is right (constant-time comparison).

@@ -14,7 +14,7 @@ use crate::agent_port::{AgentPort, In, LinkAttackerPort, Out, Outgoing};
 use crate::auth::MasterKey;
 use crate::config::NetworkConfig;
 use crate::node::{ticks_until, NodeSettings};
-use crate::runtime::{agree, row, wait_matched, zerr, Clock, Log, Role, Start};
+use crate::runtime::{agree, row, wait_matched, zerr, Clock, Log, Role, Start, StartAuth};
 use crate::stats::NodeStats;
 use crate::wire::{now_ns, Keys};
 use auxlayer::Scenario;
@@ -137,7 +137,12 @@ pub fn run_agent(spec: AgentSpec) -> Result<NodeStats, String> {
         Layer::Physical => Role::Physical,
         Layer::Auxiliary => Role::Auxiliary,
     };
-    let (start_ns, _q) = agree(spec.start, role, keys, &session, port.stats.startup_s)?;
+    let auth = StartAuth {
+        master: spec.master.as_ref(),
+        required: net.authenticate && spec.master.is_some(),
+        wall_s: sc.t_end / net.time_scale,
+    };
+    let (start_ns, _q) = agree(spec.start, role, keys, &session, port.stats.startup_s, auth)?;
     let clock = Clock {
         start_ns,
         scale: net.time_scale,
@@ -329,12 +334,19 @@ pub fn run_attacker(spec: AttackerSpec) -> Result<NodeStats, String> {
     let must: Vec<_> = pubs.iter().map(|(p, k)| (p, k.clone())).collect();
     wait_matched(&must, Duration::from_secs(60))?;
     port.stats.startup_s = opened.elapsed().as_secs_f64();
+    // The attacker has no key: it takes the start time as it comes.
+    let auth = StartAuth {
+        master: None,
+        required: false,
+        wall_s: sc.t_end / spec.net.time_scale,
+    };
     let (start_ns, _q) = agree(
         spec.start,
         Role::Attacker,
         keys,
         &session,
         port.stats.startup_s,
+        auth,
     )?;
     let clock = Clock {
         start_ns,

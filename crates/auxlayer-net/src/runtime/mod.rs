@@ -21,8 +21,8 @@ pub(crate) use files::{last_row, publish_status, read_rows, row, Log};
 pub(crate) use inbox::{outbox, Outbox};
 pub use inbox::{Inbox, Src};
 pub use layer::run_node;
-pub use session::without_source_paths;
 pub(crate) use session::{agree, wait_matched, zerr, zerr_owned};
+pub use session::{check_start, without_source_paths, StartAuth, MAX_START_AHEAD_S};
 pub use session::{
     fits_in_a_message, hub_config, node_config, wait_peers, zenoh_config, Clock, NodeSpec, Role,
     Start, MAX_VALUES,

@@ -286,7 +286,58 @@ pub(super) fn agree_start(
     startup: f64,
 ) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
     let start = std::mem::replace(&mut spec.start, Start::Query);
-    agree(start, spec.role, &spec.keys, session, startup)
+    let auth = StartAuth {
+        master: spec.master.as_ref(),
+        required: spec.net.authenticate && spec.master.is_some(),
+        wall_s: spec.scenario.t_end / spec.net.time_scale,
+    };
+    agree(start, spec.role, &spec.keys, session, startup, auth)
+}
+
+/// How a node checks the start time it is given by a query.
+#[derive(Debug, Clone, Copy)]
+pub struct StartAuth<'a> {
+    /// The master key: the answer must carry the tag of the run's start key
+    /// ([`MasterKey::start_key`]) when `required`, and the physical node tags its answer
+    /// with it.
+    pub master: Option<&'a MasterKey>,
+    /// Whether the answer must be tagged (`[network] authenticate` and a key).
+    pub required: bool,
+    /// The run's length in wall time, seconds: a start so far in the past that the run
+    /// would be over is refused.
+    pub wall_s: f64,
+}
+
+/// The farthest in the future a start time may lie: the physical node chooses one 0.3 s
+/// ahead of its clock, the clocks of a deployment agree within seconds.
+pub const MAX_START_AHEAD_S: f64 = 60.0;
+
+/// Checks an answer to the start query at wall time `now` (ns): its tag when required,
+/// and a start time neither more than [`MAX_START_AHEAD_S`] ahead nor so far behind that
+/// the run would be over (an outsider's answer hung a node, or raced it to a wrong state).
+pub fn check_start(b: &[u8], run: &str, now: u64, auth: &StartAuth<'_>) -> Result<u64, String> {
+    let ns = match (b.len(), auth.master) {
+        (40, Some(m)) if m.start_key(run).verify(b) => &b[..8],
+        (40, Some(_)) => return Err("its tag does not verify (another key, or forged)".into()),
+        (8, _) if !auth.required => b,
+        (8, _) => return Err("it carries no tag and this run authenticates".into()),
+        (40, None) => &b[..8],
+        (n, _) => return Err(format!("{n} bytes, not a start time")),
+    };
+    let ns = u64::from_le_bytes(ns.try_into().expect("8 bytes"));
+    let ahead = (ns as f64 - now as f64) * 1e-9;
+    if ahead > MAX_START_AHEAD_S {
+        return Err(format!(
+            "a start {ahead:.1} s ahead of this node's clock (at most {MAX_START_AHEAD_S} s)"
+        ));
+    }
+    if -ahead > auth.wall_s + 1.0 {
+        return Err(format!(
+            "a start {:.1} s in the past: the run ({:.1} s of wall time) would be over",
+            -ahead, auth.wall_s
+        ));
+    }
+    Ok(ns)
 }
 
 /// Agrees on the shared start time as `start` says (see [`Start`]).
@@ -296,6 +347,7 @@ pub(crate) fn agree(
     keys: &Keys,
     session: &zenoh::Session,
     startup: f64,
+    auth: StartAuth<'_>,
 ) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
     match start {
         Start::At(ns) => Ok((ns, None)),
@@ -311,12 +363,14 @@ pub(crate) fn agree(
         Start::Serve => {
             let ns = now_ns() + 300_000_000;
             let key = keys.start();
+            let answer = match auth.master {
+                Some(m) => m.start_key(keys.run()).seal_bytes(&ns.to_le_bytes()),
+                None => ns.to_le_bytes().to_vec(),
+            };
             let q = session
                 .declare_queryable(key.clone())
                 .callback(move |query| {
-                    let _ = query
-                        .reply(query.key_expr().clone(), ns.to_le_bytes().to_vec())
-                        .wait();
+                    let _ = query.reply(query.key_expr().clone(), answer.clone()).wait();
                 })
                 .wait()
                 .map_err(zerr("declaring the start queryable"))?;
@@ -325,6 +379,7 @@ pub(crate) fn agree(
         Start::Query => {
             let key = keys.start();
             let t0 = std::time::Instant::now();
+            let mut refused = 0u64;
             loop {
                 let replies = session
                     .get(key.clone())
@@ -333,11 +388,14 @@ pub(crate) fn agree(
                     .map_err(zerr("asking for the start time"))?;
                 while let Ok(r) = replies.recv() {
                     if let Ok(s) = r.result() {
-                        let b = s.payload().to_bytes();
-                        if b.len() == 8 {
-                            let mut a = [0u8; 8];
-                            a.copy_from_slice(&b);
-                            return Ok((u64::from_le_bytes(a), None));
+                        match check_start(&s.payload().to_bytes(), keys.run(), now_ns(), &auth) {
+                            Ok(ns) => return Ok((ns, None)),
+                            Err(e) => {
+                                refused += 1;
+                                if refused == 1 {
+                                    eprintln!("{}: refused an answer on {key}: {e}", role.name());
+                                }
+                            }
                         }
                     }
                 }

@@ -100,3 +100,61 @@ fn zenoh_source_locations_are_removed() {
     let plain = "no answer at the start key: is the physical node running?";
     assert_eq!(without_source_paths(plain), plain);
 }
+
+/// The start time a node takes from a query: tagged by the run's start key when the run
+/// authenticates, and bounded in time whatever the key (an outsider answering first
+/// cannot make a node wait for hours or start a run that is already over).
+#[test]
+fn a_start_time_is_checked_before_it_is_taken() {
+    use super::session::{check_start, StartAuth, MAX_START_AHEAD_S};
+    use crate::auth::MasterKey;
+    let master = MasterKey::from_bytes([7; 32]);
+    let other = MasterKey::from_bytes([8; 32]);
+    let now: u64 = 1_000_000_000_000;
+    let start = now + 300_000_000;
+    let auth = StartAuth {
+        master: Some(&master),
+        required: true,
+        wall_s: 10.0,
+    };
+    let good = master.start_key("r").seal_bytes(&start.to_le_bytes());
+    assert_eq!(check_start(&good, "r", now, &auth), Ok(start));
+    // The tag binds the run's name and the key.
+    assert!(check_start(&good, "s", now, &auth)
+        .unwrap_err()
+        .contains("tag"));
+    let forged = other.start_key("r").seal_bytes(&start.to_le_bytes());
+    assert!(check_start(&forged, "r", now, &auth)
+        .unwrap_err()
+        .contains("tag"));
+    let mut flipped = good.clone();
+    flipped[0] ^= 1;
+    assert!(check_start(&flipped, "r", now, &auth).is_err());
+    // An untagged answer is refused when the run authenticates, taken when it does not.
+    let bare = start.to_le_bytes();
+    assert!(check_start(&bare, "r", now, &auth)
+        .unwrap_err()
+        .contains("no tag"));
+    let open = StartAuth {
+        master: None,
+        required: false,
+        wall_s: 10.0,
+    };
+    assert_eq!(check_start(&bare, "r", now, &open), Ok(start));
+    assert!(check_start(&[0; 5], "r", now, &open)
+        .unwrap_err()
+        .contains("5 bytes"));
+    // Bounded in time: not more than MAX_START_AHEAD_S ahead, not after the run's end.
+    let far = now + ((MAX_START_AHEAD_S + 1.0) * 1e9) as u64;
+    assert!(check_start(&far.to_le_bytes(), "r", now, &open)
+        .unwrap_err()
+        .contains("ahead"));
+    let near = now + ((MAX_START_AHEAD_S - 1.0) * 1e9) as u64;
+    assert!(check_start(&near.to_le_bytes(), "r", now, &open).is_ok());
+    let over = now - 12_000_000_000;
+    assert!(check_start(&over.to_le_bytes(), "r", now, &open)
+        .unwrap_err()
+        .contains("over"));
+    let late = now - 5_000_000_000;
+    assert!(check_start(&late.to_le_bytes(), "r", now, &open).is_ok());
+}
