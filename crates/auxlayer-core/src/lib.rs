@@ -23,6 +23,7 @@
 
 pub mod agent;
 pub mod law;
+pub mod protocol;
 pub mod rng;
 pub mod rule;
 pub mod sample;
@@ -31,6 +32,7 @@ pub mod transport;
 
 pub use agent::{AgentId, Layer};
 pub use law::ConsensusLaw;
+pub use protocol::{Broadcast, Plain, Protocol, Received, WMsr};
 pub use rule::{Check, EventRule, Measures, RuleKind, Scope, Sender, SIMULTANEOUS};
 pub use sample::{Sample, Source};
 pub use sparse::Csr;

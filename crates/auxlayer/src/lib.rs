@@ -26,10 +26,12 @@ pub mod linalg;
 pub mod metrics;
 pub mod model;
 pub mod output;
+pub mod protocol;
 pub use auxlayer_core::rng;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod single;
 pub mod theory;
 pub mod trigger;
 

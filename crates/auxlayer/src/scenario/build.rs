@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::graph::{pinned_vector, Graph, Limits};
 use crate::linalg::MatrixNorm;
 use crate::robot::{Unicycle, UnicycleFile};
+use crate::protocol::ProtocolSpec;
 use crate::trigger::RuleKind;
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -69,6 +70,8 @@ pub struct Scenario {
     pub solver: SolverConfig,
     /// What the run records (`[output]`).
     pub output: Recording,
+    /// The consensus protocol (`[protocol]`).
+    pub protocol: ProtocolSpec,
     /// `[network]` as written, for the networked runtime (which validates its keys).
     pub network: Option<toml::Table>,
     /// The file it came from (after overrides).
@@ -293,6 +296,17 @@ impl Scenario {
             Some(r) => Box::new(r.clone()),
         };
         let hardware = build_hardware(&file.hardware, t_end)?;
+        let protocol = ProtocolSpec::from_file(&file.protocol)?;
+        if !protocol.is_auxiliary() && !file.hardware.is_default() {
+            return Err(Error::invalid(
+                "hardware",
+                "(given)",
+                format!(
+                    "no [hardware] effects with protocol.kind = \"{}\": they are modelled for the auxiliary layer only",
+                    protocol.kind
+                ),
+            ));
+        }
         Ok(Scenario {
             name,
             t_end,
@@ -314,6 +328,7 @@ impl Scenario {
             hardware,
             solver,
             output,
+            protocol,
             network: file.network.clone(),
             file,
         })

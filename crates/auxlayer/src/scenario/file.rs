@@ -4,6 +4,7 @@
 use super::layers::{AuxiliaryFile, PhysicalFile};
 use super::tagged::tagged_section;
 use super::trigger::TriggerFile;
+use crate::protocol::ProtocolFile;
 use crate::robot::UnicycleFile;
 use serde::{Deserialize, Serialize};
 
@@ -37,6 +38,9 @@ pub struct ScenarioFile {
     /// What a run records (defaults documented on [`OutputFile`]).
     #[serde(default, skip_serializing_if = "OutputFile::is_default")]
     pub output: OutputFile,
+    /// The consensus protocol (default: the paper's auxiliary layer).
+    #[serde(default, skip_serializing_if = "ProtocolFile::is_default")]
+    pub protocol: ProtocolFile,
     /// Settings of the networked runtime, kept as written (it validates its own keys).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<toml::Table>,
@@ -114,7 +118,7 @@ pub struct HardwareFile {
 }
 
 impl HardwareFile {
-    fn is_default(&self) -> bool {
+    pub(crate) fn is_default(&self) -> bool {
         *self == HardwareFile::default()
     }
 }

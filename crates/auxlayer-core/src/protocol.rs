@@ -1,0 +1,252 @@
+//! The protocol seam: how a follower computes its input from what it receives.
+//!
+//! A follower `i` receives on each physical link from a neighbour `j` a value `r_ij`
+//! (`x_j + d_ij` under attack, or `xhat_j + d_ij` when `j` broadcasts on events), with the
+//! link's weight `a_ij`, and it is pinned to the leader with gain `b_i`. A [`Protocol`]
+//! turns `(x_i, [(j, a_ij, r_ij)], b_i, x0)` into the input `u_i`; the leader's link is
+//! trusted and never trimmed. Nothing here reads a clock or a socket: the simulator and
+//! the networked nodes call the same code.
+//!
+//! Two protocols live here: [`Plain`] (leader-follower consensus with no defence, the
+//! paper's single layer) and [`WMsr`] (the weighted mean-subsequence-reduced rule of
+//! LeBlanc, Zhang, Koutsoukos and Sundaram, IEEE JSAC 2013). Its event-triggered form
+//! (Wang and Ishii) is [`WMsr`] with a [`Broadcast`] rule deciding when an agent sends.
+//! The paper's auxiliary layer is a protocol with a second layer of its own
+//! ([`crate::ConsensusLaw`]); it does not pass through this trait.
+
+use std::fmt::Debug;
+
+/// One value a follower received on a physical link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Received {
+    /// The sending neighbour, 0-based.
+    pub from: u32,
+    /// The link's weight `a_ij`.
+    pub weight: f64,
+    /// The value received, `r_ij`.
+    pub value: f64,
+}
+
+/// How a follower computes its input from its own state and what it received.
+pub trait Protocol: Debug + Send + Sync {
+    /// The name a scenario gives it (`[protocol] kind`).
+    fn name(&self) -> &str;
+
+    /// Marks which received values the follower uses: `keep[k]` for `received[k]`
+    /// (all of them unless the protocol discards some). `received` may be reordered;
+    /// `keep` is indexed in its order after the call.
+    fn select(&self, own: f64, received: &mut [Received], keep: &mut [bool]) {
+        let _ = (own, received);
+        keep.fill(true);
+    }
+
+    /// The input `u_i = sum_{j kept} a_ij (r_ij - x_i) + b_i (x0 - x_i)`; `scratch` has
+    /// room for one flag per received value.
+    fn input(
+        &self,
+        own: f64,
+        received: &mut [Received],
+        pin: f64,
+        leader: f64,
+        scratch: &mut Vec<bool>,
+    ) -> f64 {
+        scratch.clear();
+        scratch.resize(received.len(), true);
+        self.select(own, received, scratch);
+        let mut u = 0.0;
+        for (r, &k) in received.iter().zip(scratch.iter()) {
+            if k {
+                u += r.weight * (r.value - own);
+            }
+        }
+        u + pin * (leader - own)
+    }
+
+    /// The rule deciding when an agent broadcasts its state, if the protocol is
+    /// event-triggered (`None`: every receiver sees the sender's current state).
+    fn broadcast(&self) -> Option<Broadcast> {
+        None
+    }
+}
+
+/// Leader-follower consensus with no defence: every received value is used.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Plain;
+
+impl Protocol for Plain {
+    fn name(&self) -> &str {
+        "none"
+    }
+}
+
+/// W-MSR with parameter `f`: of the received values strictly greater than the
+/// follower's own state the `f` largest are discarded (all of them if there are fewer
+/// than `f`), and likewise of the values strictly smaller the `f` smallest; values equal
+/// to its own state are kept. With a [`Broadcast`] rule it is event-triggered W-MSR.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WMsr {
+    /// Values discarded on each side.
+    pub f: usize,
+    /// The broadcast rule of the event-triggered form.
+    pub broadcast: Option<Broadcast>,
+}
+
+impl WMsr {
+    /// The kept values form one run of the sorted received values: `[lo, hi)` after
+    /// [`sort_received`].
+    pub fn kept_range(f: usize, own: f64, sorted: &[Received]) -> (usize, usize) {
+        let below = sorted.partition_point(|r| r.value < own);
+        let above = sorted.len() - sorted.partition_point(|r| r.value <= own);
+        (below.min(f), sorted.len() - above.min(f))
+    }
+}
+
+/// Sorts received values by value (ties by sender), O(d log d).
+pub fn sort_received(received: &mut [Received]) {
+    received.sort_unstable_by(|a, b| a.value.total_cmp(&b.value).then(a.from.cmp(&b.from)));
+}
+
+impl Protocol for WMsr {
+    fn name(&self) -> &str {
+        if self.broadcast.is_some() {
+            "et-w-msr"
+        } else {
+            "w-msr"
+        }
+    }
+
+    fn select(&self, own: f64, received: &mut [Received], keep: &mut [bool]) {
+        sort_received(received);
+        let (lo, hi) = Self::kept_range(self.f, own, received);
+        for (k, slot) in keep.iter_mut().enumerate() {
+            *slot = (lo..hi).contains(&k);
+        }
+    }
+
+    fn input(
+        &self,
+        own: f64,
+        received: &mut [Received],
+        pin: f64,
+        leader: f64,
+        _scratch: &mut Vec<bool>,
+    ) -> f64 {
+        sort_received(received);
+        let (lo, hi) = Self::kept_range(self.f, own, received);
+        let mut u = 0.0;
+        for r in &received[lo..hi] {
+            u += r.weight * (r.value - own);
+        }
+        u + pin * (leader - own)
+    }
+
+    fn broadcast(&self) -> Option<Broadcast> {
+        self.broadcast
+    }
+}
+
+/// When an agent broadcasts under event-triggered W-MSR: as soon as
+/// `|x_j - xhat_j| >= c0 + c1 exp(-alpha t)`, `xhat_j` its last broadcast value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Broadcast {
+    /// Constant part of the threshold.
+    pub c0: f64,
+    /// Decaying part of the threshold at `t = 0`.
+    pub c1: f64,
+    /// Decay rate of the threshold, 1/s.
+    pub alpha: f64,
+}
+
+impl Broadcast {
+    /// The threshold at time `t`.
+    pub fn threshold(&self, t: f64) -> f64 {
+        self.c0 + self.c1 * (-self.alpha * t).exp()
+    }
+
+    /// The condition's value `|x - xhat| - threshold(t)`: the agent broadcasts when it
+    /// is `>= 0`.
+    pub fn condition(&self, t: f64, x: f64, xhat: f64) -> f64 {
+        (x - xhat).abs() - self.threshold(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rx(values: &[f64]) -> Vec<Received> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, &value)| Received {
+                from: k as u32,
+                weight: 1.0,
+                value,
+            })
+            .collect()
+    }
+
+    fn kept(f: usize, own: f64, values: &[f64]) -> Vec<f64> {
+        let mut r = rx(values);
+        let mut keep = vec![false; r.len()];
+        WMsr { f, broadcast: None }.select(own, &mut r, &mut keep);
+        let mut v: Vec<f64> = r.iter().zip(&keep).filter(|(_, &k)| k).map(|(r, _)| r.value).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    }
+
+    #[test]
+    fn w_msr_trims_the_f_extremes_on_each_side_of_its_own_value() {
+        assert_eq!(kept(1, 0.0, &[3.0, -1.0, 2.0, -4.0, 1.0]), vec![-1.0, 1.0, 2.0]);
+        assert_eq!(kept(2, 0.0, &[3.0, -1.0, 2.0, -4.0, 1.0]), vec![1.0]);
+    }
+
+    #[test]
+    fn w_msr_discards_all_of_one_side_when_it_holds_fewer_than_f() {
+        // Above 0: only 5 (fewer than f = 2): discarded. Below: -1, -2, -3: -3, -2 go.
+        assert_eq!(kept(2, 0.0, &[5.0, -1.0, -2.0, -3.0]), vec![-1.0]);
+    }
+
+    #[test]
+    fn w_msr_keeps_ties_with_its_own_value() {
+        assert_eq!(kept(1, 2.0, &[2.0, 2.0, 2.0]), vec![2.0, 2.0, 2.0]);
+        assert_eq!(kept(1, 2.0, &[2.0, 9.0, 2.0, -9.0]), vec![2.0, 2.0]);
+        assert_eq!(kept(5, 2.0, &[2.0, 9.0]), vec![2.0]);
+    }
+
+    #[test]
+    fn w_msr_input_sums_the_kept_links_and_the_trusted_leader() {
+        let p = WMsr { f: 1, broadcast: None };
+        let mut r = rx(&[10.0, 1.0, 0.5]);
+        // own 0: above are 10, 1, 0.5 -> the largest (10) goes; kept 1, 0.5.
+        let u = p.input(0.0, &mut r, 2.0, 3.0, &mut Vec::new());
+        assert_eq!(u, 0.5 + 1.0 + 2.0 * 3.0);
+        // The default `input` (through `select`) agrees with the sorted fast path.
+        let mut r2 = rx(&[10.0, 1.0, 0.5]);
+        let mut keep = Vec::new();
+        keep.resize(3, true);
+        p.select(0.0, &mut r2, &mut keep);
+        let slow: f64 = r2.iter().zip(&keep).filter(|(_, &k)| k).map(|(r, _)| r.value).sum();
+        assert_eq!(slow + 6.0, u);
+    }
+
+    #[test]
+    fn plain_uses_every_value() {
+        let mut r = rx(&[10.0, 1.0, 0.5]);
+        let u = Plain.input(1.0, &mut r, 1.0, 0.0, &mut Vec::new());
+        assert_eq!(u, 9.0 + 0.0 - 0.5 - 1.0);
+    }
+
+    #[test]
+    fn broadcast_threshold_decays_to_c0() {
+        let b = Broadcast {
+            c0: 0.001,
+            c1: 0.5,
+            alpha: 0.5,
+        };
+        assert_eq!(b.threshold(0.0), 0.501);
+        assert!((b.threshold(100.0) - 0.001).abs() < 1e-12);
+        assert!(b.condition(0.0, 0.6, 0.0) > 0.0);
+        assert!(b.condition(0.0, 0.4, 0.0) < 0.0);
+    }
+}

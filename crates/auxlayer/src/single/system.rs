@@ -1,0 +1,175 @@
+//! The right-hand side of a single-layer protocol: each follower's input from the values
+//! it receives on its physical links.
+//!
+//! # The per-link view of an attack given per agent
+//! An attack kind of the scenario (`offset`, `constant`, `sinusoid`, `bounded-random`,
+//! `links`) gives the aggregate `d_i` that enters follower `i`'s input
+//! (`d_i = sum_j a_ij d_ij`). Under a protocol that looks at each link it is spread
+//! evenly over the links into `i`: `d_ij = d_i / sum_j a_ij`, so the receiver gets
+//! `r_ij = v_j + d_ij` (`v_j = x_j`, or `xhat_j` under event-triggered broadcasts) on
+//! every link, and the sum of what it receives is what the paper's aggregated model
+//! adds. A follower with no neighbour gets `d_i` added to its input (no link carries it).
+//! `kind = "none"` keeps the aggregated form `u = A x + B x0 + d` (the same numbers
+//! summed in another order).
+
+use crate::attack::Attack;
+use crate::dynamics::AgentDynamics;
+use auxlayer_core::protocol::{Protocol, Received};
+use auxlayer_core::Csr;
+
+/// A single-layer system: graph, pins, leader, attack, protocol and dynamics.
+#[derive(Debug)]
+pub struct SingleSystem<'a> {
+    /// Followers.
+    pub n: usize,
+    /// `A = -(L + B)`: its off-diagonal entries are the link weights `a_ij`.
+    pub a: &'a Csr,
+    /// Pinning gains `b_i`.
+    pub pin: &'a [f64],
+    /// Leader state `x0`.
+    pub x0: f64,
+    /// The attack (aggregate per follower).
+    pub attack: &'a dyn Attack,
+    /// The protocol.
+    pub protocol: &'a dyn Protocol,
+    /// The agent dynamics.
+    pub dynamics: &'a dyn AgentDynamics,
+    /// `sum_j a_ij` per follower.
+    pub weight_sum: Vec<f64>,
+    /// Whether the aggregated form applies (`kind = "none"`).
+    pub plain: bool,
+}
+
+/// Scratch space of one evaluation.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    /// The attack of the last evaluation.
+    pub d: Vec<f64>,
+    /// The inputs of the last evaluation.
+    pub u: Vec<f64>,
+    received: Vec<Received>,
+    keep: Vec<bool>,
+}
+
+impl<'a> SingleSystem<'a> {
+    /// The system over `a`'s graph.
+    pub fn new(
+        a: &'a Csr,
+        pin: &'a [f64],
+        x0: f64,
+        attack: &'a dyn Attack,
+        protocol: &'a dyn Protocol,
+        dynamics: &'a dyn AgentDynamics,
+    ) -> Self {
+        let n = a.n();
+        let weight_sum = (0..n)
+            .map(|i| a.row(i).filter(|&(j, _)| j != i).map(|(_, w)| w).sum())
+            .collect();
+        SingleSystem {
+            n,
+            a,
+            pin,
+            x0,
+            attack,
+            protocol,
+            dynamics,
+            weight_sum,
+            plain: protocol.name() == "none",
+        }
+    }
+
+    /// Scratch space for [`SingleSystem::rhs`].
+    pub fn scratch(&self) -> Scratch {
+        Scratch {
+            d: vec![0.0; self.n],
+            u: vec![0.0; self.n],
+            received: Vec::new(),
+            keep: Vec::new(),
+        }
+    }
+
+    /// What follower `i` receives from each neighbour when the neighbours' values are
+    /// `v` and the attack is `d`.
+    fn receive(&self, i: usize, v: &[f64], d: &[f64], out: &mut Vec<Received>) {
+        out.clear();
+        let share = if self.weight_sum[i] > 0.0 {
+            d[i] / self.weight_sum[i]
+        } else {
+            0.0
+        };
+        for (j, w) in self.a.row(i) {
+            if j != i {
+                out.push(Received {
+                    from: j as u32,
+                    weight: w,
+                    value: v[j] + share,
+                });
+            }
+        }
+    }
+
+    /// The inputs `u` for states `y = [x, extra]` at `t`; neighbours are seen at `v`
+    /// (`x` itself for a continuous protocol, the last broadcasts otherwise).
+    pub fn inputs(&self, t: f64, x: &[f64], v: &[f64], s: &mut Scratch) {
+        let n = self.n;
+        self.attack.apply(t, x, &mut s.d);
+        if self.plain {
+            for i in 0..n {
+                s.u[i] = self.pin[i] * self.x0 + s.d[i];
+            }
+            self.a.mul_add(1.0, x, &mut s.u);
+            return;
+        }
+        let Scratch {
+            d,
+            u,
+            received,
+            keep,
+        } = s;
+        for i in 0..n {
+            self.receive(i, v, d, received);
+            let mut ui = self
+                .protocol
+                .input(x[i], received, self.pin[i], self.x0, keep);
+            if self.weight_sum[i] == 0.0 {
+                ui += d[i];
+            }
+            u[i] = ui;
+        }
+    }
+
+    /// `dy = f(t, y)`; `v` as in [`SingleSystem::inputs`] (`None`: `x`).
+    pub fn rhs(&self, t: f64, y: &[f64], v: Option<&[f64]>, dy: &mut [f64], s: &mut Scratch) {
+        let n = self.n;
+        let (x, extra) = y.split_at(n);
+        self.inputs(t, x, v.unwrap_or(x), s);
+        let (dx, dextra) = dy.split_at_mut(n);
+        if self.dynamics.is_single_integrator() {
+            dx.copy_from_slice(&s.u);
+        } else {
+            self.dynamics.apply(&s.u, x, extra, dx, dextra);
+        }
+    }
+
+    /// Whether some follower uses a compromised value at `t`: one received on a link
+    /// that carries a nonzero share of the attack, kept by the protocol.
+    pub fn trusts_compromised(&self, t: f64, x: &[f64], v: &[f64], s: &mut Scratch) -> bool {
+        self.attack.apply(t, x, &mut s.d);
+        let Scratch {
+            d, received, keep, ..
+        } = s;
+        for i in 0..self.n {
+            if d[i] == 0.0 || self.weight_sum[i] == 0.0 {
+                continue;
+            }
+            self.receive(i, v, d, received);
+            keep.clear();
+            keep.resize(received.len(), true);
+            self.protocol.select(x[i], received, keep);
+            if keep.iter().any(|&k| k) {
+                return true;
+            }
+        }
+        false
+    }
+}
