@@ -25,6 +25,9 @@ pub enum Command {
     Check(CheckArgs),
     /// Reproduce the paper's simulation section: figures, Table I and report.html.
     Reproduce(ReproduceArgs),
+    /// Run one scenario under several consensus protocols (auxiliary layer, W-MSR, ET-W-MSR,
+    /// no defence) and write compare.csv, compare.md and compare.png.
+    Compare(CompareArgs),
     /// Search c1, c2, c3, Omega and the initial states that bring Table I closest to the paper.
     Calibrate(CalibrateArgs),
     /// Run the layers as networked nodes on loopback (zenoh), with the attacker in flight.
@@ -74,6 +77,34 @@ pub struct RunArgs {
     #[arg(long)]
     pub json: bool,
     /// Do not draw plots (CSV and JSON only).
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Scenario overrides.
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// `auxlayer compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The scenario file (TOML); its `[protocol]` parameters (f, c0, c1, alpha) are used
+    /// by every protocol that has them.
+    pub file: PathBuf,
+    /// Comma-separated protocols: auxiliary, none, w-msr, et-w-msr or a registered one
+    /// (default: the four built-in ones).
+    #[arg(long, value_name = "LIST")]
+    pub protocols: Option<String>,
+    /// Output directory.
+    #[arg(long, short, default_value = "results/compare")]
+    pub out: PathBuf,
+    /// The band of the settling time: the first time from which max_i |x_i - x0| stays
+    /// within it.
+    #[arg(long, default_value_t = auxlayer::compare::DEFAULT_BAND)]
+    pub band: f64,
+    /// Print the table as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw compare.png / compare.svg.
     #[arg(long)]
     pub no_plots: bool,
     /// Scenario overrides.

@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod check;
 pub mod cli;
+pub mod compare;
 pub mod figures;
 #[cfg(feature = "net")]
 pub mod net;
@@ -41,6 +42,7 @@ pub fn execute(cli: cli::Cli) -> Result<ExitCode> {
         cli::Command::Check(a) => check::check(&a),
         cli::Command::Reproduce(a) => reproduce::reproduce(&a),
         cli::Command::Calibrate(a) => calibrate::calibrate(&a),
+        cli::Command::Compare(a) => compare::compare(&a),
         #[cfg(feature = "net")]
         cli::Command::Net(a) => net::net(&a),
         #[cfg(feature = "net")]

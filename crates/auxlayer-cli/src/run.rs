@@ -205,6 +205,9 @@ fn duration(s: f64) -> String {
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
     crate::check_network(&sc, &a.file).map_err(anyhow::Error::msg)?;
+    if !sc.protocol.is_auxiliary() {
+        return crate::compare::run_single(a, &sc);
+    }
     let estimate = output::estimated_trajectory_bytes(&sc);
     if estimate > sc.output.max_bytes {
         anyhow::bail!(

@@ -190,14 +190,22 @@ mod tests {
         let mut r = rx(values);
         let mut keep = vec![false; r.len()];
         WMsr { f, broadcast: None }.select(own, &mut r, &mut keep);
-        let mut v: Vec<f64> = r.iter().zip(&keep).filter(|(_, &k)| k).map(|(r, _)| r.value).collect();
+        let mut v: Vec<f64> = r
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(r, _)| r.value)
+            .collect();
         v.sort_by(f64::total_cmp);
         v
     }
 
     #[test]
     fn w_msr_trims_the_f_extremes_on_each_side_of_its_own_value() {
-        assert_eq!(kept(1, 0.0, &[3.0, -1.0, 2.0, -4.0, 1.0]), vec![-1.0, 1.0, 2.0]);
+        assert_eq!(
+            kept(1, 0.0, &[3.0, -1.0, 2.0, -4.0, 1.0]),
+            vec![-1.0, 1.0, 2.0]
+        );
         assert_eq!(kept(2, 0.0, &[3.0, -1.0, 2.0, -4.0, 1.0]), vec![1.0]);
     }
 
@@ -216,7 +224,10 @@ mod tests {
 
     #[test]
     fn w_msr_input_sums_the_kept_links_and_the_trusted_leader() {
-        let p = WMsr { f: 1, broadcast: None };
+        let p = WMsr {
+            f: 1,
+            broadcast: None,
+        };
         let mut r = rx(&[10.0, 1.0, 0.5]);
         // own 0: above are 10, 1, 0.5 -> the largest (10) goes; kept 1, 0.5.
         let u = p.input(0.0, &mut r, 2.0, 3.0, &mut Vec::new());
@@ -226,7 +237,12 @@ mod tests {
         let mut keep = Vec::new();
         keep.resize(3, true);
         p.select(0.0, &mut r2, &mut keep);
-        let slow: f64 = r2.iter().zip(&keep).filter(|(_, &k)| k).map(|(r, _)| r.value).sum();
+        let slow: f64 = r2
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(r, _)| r.value)
+            .sum();
         assert_eq!(slow + 6.0, u);
     }
 

@@ -16,6 +16,11 @@ pub trait Attack: Send + Sync + std::fmt::Debug {
     }
     /// Name as written in scenario files.
     fn name(&self) -> &'static str;
+    /// The injections per directed link, when the attack is given per link (protocols
+    /// that look at each link then see them as given instead of an even share of `d_i`).
+    fn per_link(&self) -> Option<&[LinkInjection]> {
+        None
+    }
     /// `Some((M, c))` when `d(x, t) = M x + c` for all `t` (the simulator then folds the
     /// attack into the system matrix); `None` otherwise.
     fn affine(&self) -> Option<(Csr, Vec<f64>)> {
@@ -162,6 +167,9 @@ impl Attack for Links {
     }
     fn name(&self) -> &'static str {
         "links"
+    }
+    fn per_link(&self) -> Option<&[LinkInjection]> {
+        Some(&self.links)
     }
 }
 

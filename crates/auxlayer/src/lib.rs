@@ -17,6 +17,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod attack;
+pub mod compare;
 pub mod design;
 pub mod dynamics;
 pub mod error;

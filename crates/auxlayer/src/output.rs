@@ -7,14 +7,14 @@ use crate::scenario::Scenario;
 use crate::sim::Run;
 use std::path::{Path, PathBuf};
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |cause| Error::Io {
         path: path.to_path_buf(),
         cause,
     }
 }
 
-fn csv_err(path: &Path) -> impl Fn(csv::Error) -> Error + '_ {
+pub(crate) fn csv_err(path: &Path) -> impl Fn(csv::Error) -> Error + '_ {
     move |e| Error::Io {
         path: path.to_path_buf(),
         cause: std::io::Error::other(e.to_string()),

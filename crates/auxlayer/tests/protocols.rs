@@ -7,8 +7,8 @@
 mod common;
 
 use auxlayer::protocol::register;
-use auxlayer::single::simulate_single;
 use auxlayer::sim::Termination;
+use auxlayer::single::simulate_single;
 use auxlayer_core::protocol::{Protocol, Received};
 use common::{paper, scenario};
 use std::sync::Arc;
@@ -60,7 +60,11 @@ fn w_msr_with_f_above_every_degree_keeps_only_the_leaders_pull() {
     let run = single(&sc);
     let x0 = sc.leader;
     let exact = x0 + (sc.initial_x[0] - x0) * (-3.0f64).exp();
-    assert!((run.y_final[0] - exact).abs() < 1e-8, "{} vs {exact}", run.y_final[0]);
+    assert!(
+        (run.y_final[0] - exact).abs() < 1e-8,
+        "{} vs {exact}",
+        run.y_final[0]
+    );
     for i in 1..5 {
         assert_eq!(run.y_final[i], sc.initial_x[i], "agent {}", i + 1);
     }

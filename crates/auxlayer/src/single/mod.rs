@@ -24,9 +24,11 @@
 //! limit, `max_steps`, `max_events`, `max_wall_s`, and (Euler) an agent broadcasting at
 //! [`crate::sim::EULER_ZENO_STEPS`] consecutive steps.
 
+pub mod output;
 mod run;
 pub mod system;
 
+pub use output::{write_single, SingleSummary};
 pub use run::simulate_single;
 
 use crate::sim::{Rows, Termination};

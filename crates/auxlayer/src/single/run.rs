@@ -235,7 +235,11 @@ impl<'s, 'a> Runner<'s, 'a> {
                 t,
                 limit: self.sc.solver.max_events,
                 senders: self.n,
-                busiest: (Layer::Physical, Some(AgentId::new(busiest as u32 + 1)), count),
+                busiest: (
+                    Layer::Physical,
+                    Some(AgentId::new(busiest as u32 + 1)),
+                    count,
+                ),
             });
         }
         if matches!(self.sc.solver.method, Method::Adaptive { .. })
@@ -262,7 +266,10 @@ impl<'s, 'a> Runner<'s, 'a> {
         } else {
             &self.y[..n]
         };
-        if self.sys.trusts_compromised(self.t, &self.y[..n], v, &mut self.s) {
+        if self
+            .sys
+            .trusts_compromised(self.t, &self.y[..n], v, &mut self.s)
+        {
             self.stats.trusted_compromised_s += h;
         }
     }
@@ -363,7 +370,10 @@ impl<'s, 'a> Runner<'s, 'a> {
                     self.derivative(&mut dp);
                     continue;
                 }
-                return Termination::StepSizeTooSmall { t: self.t, h: h_try };
+                return Termination::StepSizeTooSmall {
+                    t: self.t,
+                    h: h_try,
+                };
             }
             let err = {
                 let sys = self.sys;
@@ -386,7 +396,9 @@ impl<'s, 'a> Runner<'s, 'a> {
             dp.accept(self.t, &self.y, h_try);
             self.stats.steps += 1;
             // The first broadcast inside the step, if any.
-            let crossing = self.broadcast.and_then(|b| first_crossing(&dp, b, &self.xhat, n));
+            let crossing = self
+                .broadcast
+                .and_then(|b| first_crossing(&dp, b, &self.xhat, n));
             let (t_stop, theta) = match crossing {
                 Some(theta) => (self.t + theta * h_try, theta),
                 None => (end, 1.0),
@@ -445,7 +457,8 @@ impl<'s, 'a> Runner<'s, 'a> {
 /// bisected; the returned `theta` is on the side where the condition holds.
 fn first_crossing(dp: &Dopri5, b: Broadcast, xhat: &[f64], n: usize) -> Option<f64> {
     let (t0, h) = (dp.t_old, dp.h_old);
-    let g = |theta: f64, j: usize| b.condition(t0 + theta * h, dp.dense_component(theta, j), xhat[j]);
+    let g =
+        |theta: f64, j: usize| b.condition(t0 + theta * h, dp.dense_component(theta, j), xhat[j]);
     let mut best: Option<f64> = None;
     for j in 0..n {
         let limit = best.unwrap_or(1.0);

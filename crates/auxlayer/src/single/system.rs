@@ -9,6 +9,8 @@
 //! `r_ij = v_j + d_ij` (`v_j = x_j`, or `xhat_j` under event-triggered broadcasts) on
 //! every link, and the sum of what it receives is what the paper's aggregated model
 //! adds. A follower with no neighbour gets `d_i` added to its input (no link carries it).
+//! The `links` kind is given per link: each receiver gets exactly the injections written
+//! for its links (`r_ij = v_j + d_ij`), the others nothing.
 //! `kind = "none"` keeps the aggregated form `u = A x + B x0 + d` (the same numbers
 //! summed in another order).
 
@@ -38,6 +40,9 @@ pub struct SingleSystem<'a> {
     pub weight_sum: Vec<f64>,
     /// Whether the aggregated form applies (`kind = "none"`).
     pub plain: bool,
+    /// Per receiver, the attack's injections on its links `(from, index)` when the
+    /// attack is given per link.
+    links_into: Option<Vec<Vec<(usize, usize)>>>,
 }
 
 /// Scratch space of one evaluation.
@@ -65,7 +70,15 @@ impl<'a> SingleSystem<'a> {
         let weight_sum = (0..n)
             .map(|i| a.row(i).filter(|&(j, _)| j != i).map(|(_, w)| w).sum())
             .collect();
+        let links_into = attack.per_link().map(|links| {
+            let mut into = vec![Vec::new(); n];
+            for (k, l) in links.iter().enumerate() {
+                into[l.to].push((l.from, k));
+            }
+            into
+        });
         SingleSystem {
+            links_into,
             n,
             a,
             pin,
@@ -88,14 +101,14 @@ impl<'a> SingleSystem<'a> {
         }
     }
 
-    /// What follower `i` receives from each neighbour when the neighbours' values are
-    /// `v` and the attack is `d`.
-    fn receive(&self, i: usize, v: &[f64], d: &[f64], out: &mut Vec<Received>) {
+    /// What follower `i` receives from each neighbour at `t` when the neighbours'
+    /// values are `v` and the attack is `d`.
+    fn receive(&self, t: f64, i: usize, v: &[f64], d: &[f64], out: &mut Vec<Received>) {
         out.clear();
-        let share = if self.weight_sum[i] > 0.0 {
-            d[i] / self.weight_sum[i]
-        } else {
-            0.0
+        let share = match &self.links_into {
+            Some(_) => 0.0,
+            None if self.weight_sum[i] > 0.0 => d[i] / self.weight_sum[i],
+            None => 0.0,
         };
         for (j, w) in self.a.row(i) {
             if j != i {
@@ -105,6 +118,26 @@ impl<'a> SingleSystem<'a> {
                     value: v[j] + share,
                 });
             }
+        }
+        if let (Some(into), Some(links)) = (&self.links_into, self.attack.per_link()) {
+            for &(from, k) in &into[i] {
+                let l = &links[k];
+                let dij = l.bias + l.amplitude * (l.frequency * t + l.phase).sin();
+                if let Some(r) = out.iter_mut().find(|r| r.from as usize == from) {
+                    r.value += dij;
+                }
+            }
+        }
+    }
+
+    /// Whether the link `j -> i` carries an attack at `t` (given `d`).
+    fn attacked(&self, t: f64, i: usize, j: usize, d: &[f64]) -> bool {
+        match (&self.links_into, self.attack.per_link()) {
+            (Some(into), Some(links)) => into[i].iter().any(|&(from, k)| {
+                let l = &links[k];
+                from == j && l.bias + l.amplitude * (l.frequency * t + l.phase).sin() != 0.0
+            }),
+            _ => d[i] != 0.0,
         }
     }
 
@@ -127,7 +160,7 @@ impl<'a> SingleSystem<'a> {
             keep,
         } = s;
         for i in 0..n {
-            self.receive(i, v, d, received);
+            self.receive(t, i, v, d, received);
             let mut ui = self
                 .protocol
                 .input(x[i], received, self.pin[i], self.x0, keep);
@@ -152,21 +185,25 @@ impl<'a> SingleSystem<'a> {
     }
 
     /// Whether some follower uses a compromised value at `t`: one received on a link
-    /// that carries a nonzero share of the attack, kept by the protocol.
+    /// that carries a nonzero attack, kept by the protocol.
     pub fn trusts_compromised(&self, t: f64, x: &[f64], v: &[f64], s: &mut Scratch) -> bool {
         self.attack.apply(t, x, &mut s.d);
         let Scratch {
             d, received, keep, ..
         } = s;
         for i in 0..self.n {
-            if d[i] == 0.0 || self.weight_sum[i] == 0.0 {
+            if d[i] == 0.0 && self.links_into.is_none() {
                 continue;
             }
-            self.receive(i, v, d, received);
+            self.receive(t, i, v, d, received);
             keep.clear();
             keep.resize(received.len(), true);
             self.protocol.select(x[i], received, keep);
-            if keep.iter().any(|&k| k) {
+            if received
+                .iter()
+                .zip(keep.iter())
+                .any(|(r, &k)| k && self.attacked(t, i, r.from as usize, d))
+            {
                 return true;
             }
         }

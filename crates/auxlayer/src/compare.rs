@@ -1,0 +1,187 @@
+//! One scenario under several protocols: the same graph, attack, initial state, horizon
+//! and solver, run in parallel, and the figures a comparison needs.
+//!
+//! How messages are counted: `events` are the event-triggered transmissions (the
+//! auxiliary layer's inter-layer samples of both layers, or ET-W-MSR's broadcasts);
+//! `link_messages` are the values sent between neighbours on the physical links: for a
+//! link used continuously (the auxiliary layer's physical layer, `none`, `w-msr`) one
+//! per directed link and accepted step, for ET-W-MSR one per broadcast and neighbour.
+
+use crate::error::Result;
+use crate::protocol::BUILT_IN;
+use crate::scenario::Scenario;
+use crate::sim::Termination;
+use crate::single::output::mean_last_tenth;
+use crate::single::simulate_single;
+use serde::Serialize;
+
+/// The default band of [`Outcome::settle_time`].
+pub const DEFAULT_BAND: f64 = 0.05;
+
+/// One protocol's run, in the figures of a comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// The protocol.
+    pub protocol: String,
+    /// `max_i |x_i - x0|` at the end of the run.
+    pub final_error: f64,
+    /// Its mean over the records of the last tenth of the horizon.
+    pub mean_error_last_tenth: Option<f64>,
+    /// The first record time from which the tracking error stays within the band to the
+    /// end (`None`: it ends outside).
+    pub settle_time: Option<f64>,
+    /// Event-triggered transmissions.
+    pub events: u64,
+    /// Values sent on the physical links (see the module documentation).
+    pub link_messages: u64,
+    /// Fraction of the horizon during which some follower used an attacked value
+    /// (`None` for the auxiliary layer, which trims nothing).
+    pub trusted_compromised_fraction: Option<f64>,
+    /// Why the run ended.
+    pub termination: Termination,
+    /// Record times.
+    #[serde(skip)]
+    pub t: Vec<f64>,
+    /// The tracking error at each record time.
+    #[serde(skip)]
+    pub error: Vec<f64>,
+}
+
+/// The time from which `error` stays within `band` to the end.
+pub fn settle_time(t: &[f64], error: &[f64], band: f64) -> Option<f64> {
+    match error.iter().rposition(|e| !(*e <= band)) {
+        None => t.first().copied(),
+        Some(k) if k + 1 < t.len() => Some(t[k + 1]),
+        Some(_) => None,
+    }
+}
+
+/// Runs `sc` under the protocol `kind` (its other sections unchanged).
+pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
+    let mut file = sc.file.clone();
+    file.protocol.kind = Some(kind.to_string());
+    let sc = Scenario::from_file(file, &sc.name)?;
+    let n = sc.agents();
+    let x0 = sc.leader;
+    Ok(match sc.protocol.single() {
+        None => {
+            let run = crate::simulate(&sc);
+            let cols = &run.trajectory.columns;
+            let k = cols.n();
+            let error: Vec<f64> = run
+                .trajectory
+                .y
+                .iter()
+                .map(|row| row[..k].iter().map(|x| (x - x0).abs()).fold(0.0, f64::max))
+                .collect();
+            let t = run.trajectory.t.clone();
+            let directed: u64 = 2 * sc.graph.edges().len() as u64;
+            Outcome {
+                protocol: kind.to_string(),
+                final_error: run.y_final[..n]
+                    .iter()
+                    .map(|x| (x - x0).abs())
+                    .fold(0.0, f64::max),
+                mean_error_last_tenth: mean_last_tenth(&t, &error, sc.t_end),
+                settle_time: settle_time(&t, &error, band),
+                events: run.senders.count.iter().flatten().sum(),
+                link_messages: run.stats.steps as u64 * directed,
+                trusted_compromised_fraction: None,
+                termination: run.termination,
+                t,
+                error,
+            }
+        }
+        Some(p) => {
+            let run = simulate_single(&sc, p.as_ref());
+            Outcome {
+                protocol: kind.to_string(),
+                final_error: run.final_error(x0, n),
+                mean_error_last_tenth: mean_last_tenth(&run.t, &run.tracking, sc.t_end),
+                settle_time: settle_time(&run.t, &run.tracking, band),
+                events: run.broadcasts(),
+                link_messages: run.stats.link_messages,
+                trusted_compromised_fraction: Some(run.stats.trusted_compromised_s / sc.t_end),
+                termination: run.termination,
+                t: run.t,
+                error: run.tracking,
+            }
+        }
+    })
+}
+
+/// Runs `sc` under each protocol of `kinds`, in parallel (one thread each), in order.
+pub fn compare(sc: &Scenario, kinds: &[String], band: f64) -> Result<Vec<Outcome>> {
+    for k in kinds {
+        sc.protocol.with_kind(k)?;
+    }
+    std::thread::scope(|s| {
+        let handles: Vec<_> = kinds
+            .iter()
+            .map(|k| s.spawn(move || run_protocol(sc, k, band)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a protocol's run panicked"))
+            .collect()
+    })
+}
+
+/// The protocols `compare` runs when none are named.
+pub fn default_kinds() -> Vec<String> {
+    BUILT_IN.iter().map(|s| s.to_string()).collect()
+}
+
+/// `compare.csv`'s rows (and `compare.md`'s table): header, then one row per protocol.
+pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
+    let mut rows = vec![[
+        "protocol",
+        "final_error",
+        "mean_error_last_tenth",
+        "settle_time",
+        "events",
+        "link_messages",
+        "trusted_compromised_fraction",
+        "termination",
+    ]
+    .map(String::from)
+    .to_vec()];
+    for o in outcomes {
+        rows.push(vec![
+            o.protocol.clone(),
+            format!("{:.6e}", o.final_error),
+            opt(o.mean_error_last_tenth),
+            opt(o.settle_time),
+            o.events.to_string(),
+            o.link_messages.to_string(),
+            o.trusted_compromised_fraction
+                .map_or(String::new(), |v| format!("{v:.4}")),
+            match &o.termination {
+                Termination::Completed => "completed".into(),
+                t => t.describe(),
+            },
+        ]);
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settle_time_is_where_the_error_enters_the_band_for_good() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            settle_time(&t, &[1.0, 0.01, 0.5, 0.01, 0.0], 0.05),
+            Some(3.0)
+        );
+        assert_eq!(settle_time(&t, &[0.0; 5], 0.05), Some(0.0));
+        assert_eq!(settle_time(&t, &[0.0, 0.0, 0.0, 0.0, 1.0], 0.05), None);
+        assert_eq!(
+            settle_time(&t, &[0.0, f64::NAN, 0.0, 0.0, 0.0], 0.05),
+            Some(2.0)
+        );
+    }
+}
