@@ -1,9 +1,13 @@
 //! `auxlayer check`.
 use crate::cli::CheckArgs;
 use anyhow::Result;
+use auxlayer::robustness::{
+    robustness, robustness_wrt_pinned, w_msr_condition, Robustness, WMsrCondition,
+};
 use auxlayer::scenario::TriggerParams;
 use auxlayer::theory::{design_report, DesignReport};
 use auxlayer::Scenario;
+use serde::Serialize;
 use std::fmt::Write;
 use std::process::ExitCode;
 
@@ -223,6 +227,94 @@ fn trigger_line(t: &TriggerParams) -> String {
     }
 }
 
+/// The graph's robustness and what W-MSR needs of it (`graph` in `check --json`).
+#[derive(Debug, Serialize)]
+pub struct GraphReport {
+    /// The largest `r` for which the physical graph is `r`-robust.
+    pub robustness: Robustness,
+    /// The largest `r` for which it is strongly `r`-robust w.r.t. the pinned agents.
+    pub robustness_wrt_pinned: Robustness,
+    /// W-MSR's condition for the scenario's `[protocol] f`.
+    pub w_msr: WMsrCondition,
+    /// Whether `f` was given (else the default 1).
+    pub f_given: bool,
+}
+
+#[derive(Serialize)]
+struct CheckJson<'a> {
+    #[serde(flatten)]
+    report: &'a DesignReport,
+    graph: &'a GraphReport,
+}
+
+/// The graph's robustness for `sc`.
+pub fn graph_report(sc: &Scenario) -> GraphReport {
+    let pinned: Vec<usize> = sc
+        .design
+        .b
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b != 0.0)
+        .map(|(i, _)| i)
+        .collect();
+    let strong = robustness_wrt_pinned(&sc.graph, &pinned);
+    GraphReport {
+        robustness: robustness(&sc.graph),
+        robustness_wrt_pinned: strong,
+        w_msr: w_msr_condition(&sc.graph, strong, sc.protocol.f),
+        f_given: sc.protocol.f_given,
+    }
+}
+
+/// The graph part of the report as text.
+pub fn format_graph(g: &GraphReport) -> String {
+    let w = &g.w_msr;
+    let mut s = format!(
+        "graph: r-robust with r = {}; strongly r-robust w.r.t. the pinned agents with r = {}\n",
+        g.robustness.describe(),
+        g.robustness_wrt_pinned.describe()
+    );
+    let verdict = |h: Option<bool>| match h {
+        Some(true) => " ok ",
+        Some(false) => "FAIL",
+        None => " ?? ",
+    };
+    let f = format!(
+        "f = {}{}",
+        w.f,
+        if g.f_given {
+            ""
+        } else {
+            ", the default: protocol.f not given"
+        }
+    );
+    s += &format!(
+        "  [{}] W-MSR ({f}) without faults needs strongly {}-robust w.r.t. the pinned agents\n",
+        verdict(w.holds_without_faults),
+        w.needs_without_faults
+    );
+    s += &format!(
+        "  [{}] W-MSR ({f}) with up to f faulty neighbours per agent needs strongly {}-robust\n",
+        verdict(w.holds_with_faults),
+        w.needs_with_faults
+    );
+    if !w.agents_at_most_f_neighbours.is_empty() {
+        let list = &w.agents_at_most_f_neighbours;
+        let shown: Vec<String> = list.iter().take(20).map(|a| a.to_string()).collect();
+        s += &format!(
+            "  note: agent{} {}{} ha{} at most f = {} neighbours: W-MSR may discard all {} receive{} (the leader's link aside)\n",
+            if list.len() > 1 { "s" } else { "" },
+            shown.join(", "),
+            if list.len() > 20 { ", ..." } else { "" },
+            if list.len() > 1 { "ve" } else { "s" },
+            w.f,
+            if list.len() > 1 { "they" } else { "it" },
+            if list.len() > 1 { "" } else { "s" },
+        );
+    }
+    s
+}
+
 /// Runs `auxlayer check`.
 pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     let sc = match Scenario::from_path(&a.file, &a.overrides.set) {
@@ -237,10 +329,18 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     }
     let report = design_report(&sc);
+    let graph = graph_report(&sc);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&CheckJson {
+                report: &report,
+                graph: &graph,
+            })?
+        );
     } else {
         print!("{}", format_report(&report));
+        print!("{}", format_graph(&graph));
     }
     let failed = report.conditions.iter().filter(|c| !c.holds).count();
     if failed > 0 {

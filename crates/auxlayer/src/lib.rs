@@ -30,6 +30,7 @@ pub mod output;
 pub mod protocol;
 pub use auxlayer_core::rng;
 pub mod robot;
+pub mod robustness;
 pub mod scenario;
 pub mod sim;
 pub mod single;

@@ -1,0 +1,140 @@
+//! `auxlayer compare`, `run` of a single-layer protocol and the graph part of `check`,
+//! end to end, with the claims of the comparison scenarios checked on their numbers.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name)
+}
+
+fn rows(path: &Path) -> Vec<csv::StringRecord> {
+    csv::Reader::from_path(path)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap())
+        .collect()
+}
+
+fn final_error(rows: &[csv::StringRecord], protocol: &str) -> f64 {
+    rows.iter().find(|r| &r[0] == protocol).unwrap()[1]
+        .parse()
+        .unwrap()
+}
+
+/// On a graph strongly 3-robust with respect to its pinned agents, with one agent's
+/// outgoing values all raised by 25, W-MSR with f = 1 reaches the band around the
+/// leader; no defence and the auxiliary layer (a bounded-attack design, here far
+/// outside its region) do not.
+#[test]
+fn w_msr_reaches_the_leader_on_a_robust_graph_with_a_compromised_agent() {
+    let out = tempfile::tempdir().unwrap();
+    let st = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("compare/ring10-compromised.toml"))
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let r = rows(&out.path().join("compare.csv"));
+    assert_eq!(r.len(), 4);
+    assert!(final_error(&r, "w-msr") < 0.05);
+    assert!(final_error(&r, "et-w-msr") < 0.05);
+    assert!(final_error(&r, "none") > 10.0);
+    assert!(final_error(&r, "auxiliary") > 10.0);
+    // W-MSR never used the compromised values; no defence always did.
+    let trusted = |p: &str| -> f64 { r.iter().find(|x| &x[0] == p).unwrap()[6].parse().unwrap() };
+    assert_eq!(trusted("w-msr"), 0.0);
+    assert_eq!(trusted("none"), 1.0);
+    for f in ["compare.md", "compare.png", "compare.svg"] {
+        assert!(out.path().join(f).is_file(), "{f}");
+    }
+}
+
+/// On the paper's graph and attack W-MSR with f = 1 does not reach the leader: agents 4
+/// and 5 (one neighbour each) keep their initial states.
+#[test]
+fn w_msr_on_the_papers_graph_freezes_agents_four_and_five() {
+    let out = tempfile::tempdir().unwrap();
+    let st = Command::new(BIN)
+        .args(["run", "--no-plots", "--set", "protocol.kind=\"w-msr\""])
+        .arg(scenario("compare/paper-attack.toml"))
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["protocol"]["kind"], "w-msr");
+    let x = s["final_state"]["x"].as_array().unwrap();
+    assert_eq!(x[3].as_f64(), Some(4.0));
+    assert_eq!(x[4].as_f64(), Some(5.0));
+    assert!(s["final_state"]["max_abs_error"].as_f64().unwrap() > 1.0);
+    let t = rows(&out.path().join("trajectory.csv"));
+    assert!(t.len() > 10);
+    assert!(String::from_utf8_lossy(&st.stderr).contains("[auxiliary] and [trigger] are not used"));
+}
+
+#[test]
+fn check_reports_robustness_and_what_w_msr_needs() {
+    let st = Command::new(BIN)
+        .args(["check", "--json"])
+        .arg(scenario("paper-simulation.toml"))
+        .output()
+        .unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+    assert_eq!(j["graph"]["robustness_wrt_pinned"]["upper"], 1);
+    assert_eq!(j["graph"]["w_msr"]["holds_without_faults"], false);
+    assert_eq!(
+        j["graph"]["w_msr"]["agents_at_most_f_neighbours"],
+        serde_json::json!([4, 5])
+    );
+    let st = Command::new(BIN)
+        .arg("check")
+        .arg(scenario("compare/ring10-compromised.toml"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        text.contains("strongly r-robust w.r.t. the pinned agents with r = 3"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_protocol_input_names_the_key() {
+    for (set, key) in [
+        ("protocol.f=-1", "protocol.f"),
+        ("protocol.kind=\"wmsr\"", "protocol.kind"),
+        ("protocol.f=1.5", "protocol.f"),
+    ] {
+        let st = Command::new(BIN)
+            .args(["run", "--set", set])
+            .arg(scenario("paper-simulation.toml"))
+            .output()
+            .unwrap();
+        assert_eq!(st.status.code(), Some(1), "{set}");
+        assert!(String::from_utf8_lossy(&st.stderr).contains(key), "{set}");
+    }
+    let st = Command::new(BIN)
+        .args(["compare", "--protocols", "auxiliary,bogus"])
+        .arg(scenario("paper-simulation.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("bogus"));
+}
