@@ -206,6 +206,19 @@ fn sweep(
         .map_err(|f| raise(py, f))
 }
 
+/// `auxlayer compare`: the scenario under each protocol, as JSON text.
+#[pyfunction]
+fn compare(
+    py: Python<'_>,
+    scenario: &NativeScenario,
+    protocols: Vec<String>,
+    band: f64,
+) -> PyResult<String> {
+    let source = &scenario.source;
+    py.detach(|| library::compare(source, &protocols, band))
+        .map_err(|f| raise(py, f))
+}
+
 /// `auxlayer reproduce`; returns whether every run completed.
 #[pyfunction]
 #[pyo3(signature = (out, sweep_points, scenarios=None))]
@@ -234,6 +247,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeScenario>()?;
     m.add_class::<NativeRun>()?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(toml_from_json, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

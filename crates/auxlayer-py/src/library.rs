@@ -281,9 +281,13 @@ impl Loaded {
         serde_json::to_string(&report).expect("the design report serializes")
     }
 
-    /// Simulates and summarizes.
+    /// Simulates and summarizes (a single-layer protocol as `auxlayer run` writes it:
+    /// columns `t, x1..xN, [extra], tracking_error, d_norm`).
     pub fn run(&self) -> RunData {
         let sc = &self.sc;
+        if let Some(p) = sc.protocol.single() {
+            return single_run(sc, p.as_ref());
+        }
         let run = auxlayer::simulate(sc);
         let solve_s = run.stats.solve_s;
         let summary = auxlayer::metrics::summarize(sc, &run);
@@ -312,6 +316,41 @@ impl Loaded {
             solve_s,
         }
     }
+}
+
+fn single_run(sc: &Scenario, p: &dyn auxlayer_core::protocol::Protocol) -> RunData {
+    let run = auxlayer::single::simulate_single(sc, p);
+    let summary = auxlayer::single::SingleSummary::of(sc, &run);
+    let mut columns = vec!["t".to_string()];
+    columns.extend(run.agents.iter().map(|i| format!("x{}", i + 1)));
+    columns.extend(sc.dynamics.extra_names());
+    columns.extend(["tracking_error".to_string(), "d_norm".to_string()]);
+    let mut trajectory = Vec::with_capacity(run.t.len() * columns.len());
+    for (k, t) in run.t.iter().enumerate() {
+        trajectory.push(*t);
+        trajectory.extend_from_slice(&run.rows[k]);
+        trajectory.push(run.tracking[k]);
+        trajectory.push(run.d_norm[k]);
+    }
+    RunData {
+        summary_json: serde_json::to_string(&summary).expect("the summary serializes"),
+        columns,
+        rows: run.t.len(),
+        trajectory,
+        event_t: run.events.iter().map(|e| e.0).collect(),
+        event_layer: run.events.iter().map(|_| "physical").collect(),
+        event_agent: run.events.iter().map(|e| e.1 as u32 + 1).collect(),
+        solve_s: run.stats.solve_s,
+    }
+}
+
+/// `auxlayer compare`'s table of `base` under each protocol of `kinds`: JSON text, a
+/// list of one object per protocol.
+pub fn compare(base: &Source, kinds: &[String], band: f64) -> Result<String, Failure> {
+    let loaded = base.load()?;
+    let out = auxlayer::compare::compare(&loaded.sc, kinds, band)
+        .map_err(|e| failure(e, &base.overrides))?;
+    Ok(serde_json::to_string(&out).expect("the comparison serializes"))
 }
 
 /// Runs `base` with each set of extra overrides, in parallel on rayon's pool; returns
