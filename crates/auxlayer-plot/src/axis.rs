@@ -120,12 +120,12 @@ impl Axis {
     pub fn format(&self, v: f64, n: usize) -> String {
         if self.log {
             // One notation for every label of the axis: plain when all ticks read well
-            // that way, otherwise powers of ten for all of them (1e-6, 2e-5, 1e-4, ...).
+            // that way, otherwise powers of ten for all of them (10⁻⁶, 2×10⁻⁵, 10⁻⁴, ...).
             let plain = self.ticks(n).iter().all(|t| (1e-3..1e5).contains(&t.abs()));
             if plain {
                 fmt_sig(v)
             } else {
-                fmt_exp(v, 2)
+                fmt_pow10(v)
             }
         } else {
             fmt_step(v, nice_step(self.hi - self.lo, n.max(2)))
@@ -225,6 +225,38 @@ pub(crate) fn fmt_sig(v: f64) -> String {
         trim_zeros(format!("{:.*}", decimals, v))
     } else {
         fmt_exp(v, 2)
+    }
+}
+
+/// Writes `v` as a power of ten with a superscript exponent: `10⁻²`, `5×10⁻³`, `-2×10⁴`.
+pub(crate) fn fmt_pow10(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return fmt_sig(v);
+    }
+    let e = v.abs().log10().floor() as i32;
+    let mut mant = v / pow10(e);
+    // 9.9999 rounds up to the next decade.
+    if (mant.abs() * 100.0).round() >= 1000.0 {
+        mant /= 10.0;
+        return fmt_pow10_parts(mant, e + 1);
+    }
+    fmt_pow10_parts(mant, e)
+}
+
+fn fmt_pow10_parts(mant: f64, e: i32) -> String {
+    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let mut exp = String::new();
+    if e < 0 {
+        exp.push('⁻');
+    }
+    for d in e.unsigned_abs().to_string().bytes() {
+        exp.push(SUP[usize::from(d - b'0')]);
+    }
+    let m = trim_zeros(format!("{:.2}", mant));
+    match m.as_str() {
+        "1" => format!("10{exp}"),
+        "-1" => format!("-10{exp}"),
+        _ => format!("{m}×10{exp}"),
     }
 }
 
@@ -329,8 +361,8 @@ mod tests {
         let a = Axis::log(1.0, 1e6);
         assert_eq!(a.ticks(8), vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6]);
         // 1e6 needs a power of ten, so every label of the axis uses one.
-        assert_eq!(a.format(1e3, 8), "1e3");
-        assert_eq!(a.format(1e6, 8), "1e6");
+        assert_eq!(a.format(1e3, 8), "10³");
+        assert_eq!(a.format(1e6, 8), "10⁶");
         let b = Axis::log(2.0, 8.0);
         assert!(b.ticks(8).len() >= 3, "{:?}", b.ticks(8));
         let c = Axis::log(150.0, 3200.0);
@@ -352,10 +384,25 @@ mod tests {
             decades
         );
         let labels = a.tick_labels(8);
-        assert!(labels.iter().all(|l| l.starts_with("1e-")), "{labels:?}");
+        assert!(labels.iter().all(|l| l.starts_with("10⁻")), "{labels:?}");
+        assert_eq!(labels[0], "10⁻¹²");
         // A narrow range stays plain.
         let b = Axis::log(15.0, 12_000.0);
         assert!(b.tick_labels(8).iter().all(|l| !l.contains('e')));
+    }
+
+    #[test]
+    fn powers_of_ten_are_written_with_superscripts() {
+        assert_eq!(fmt_pow10(1e-2), "10⁻²");
+        assert_eq!(fmt_pow10(5e-3), "5×10⁻³");
+        assert_eq!(fmt_pow10(2e5), "2×10⁵");
+        assert_eq!(fmt_pow10(-1e10), "-10¹⁰");
+        assert_eq!(fmt_pow10(9.999e-4), "10⁻³");
+        // A log axis spanning 1e-3 to 1e-1 needs the notation: no "1e-2" or "5e-3".
+        let a = Axis::log(4e-4, 2e-2);
+        let labels = a.tick_labels(8);
+        assert!(labels.iter().all(|l| !l.contains('e')), "{labels:?}");
+        assert!(labels.iter().any(|l| l.contains("×10⁻")), "{labels:?}");
     }
 
     #[test]

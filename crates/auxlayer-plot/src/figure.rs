@@ -2,6 +2,7 @@
 
 use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
+use crate::layout::{PanelLayout, PixelBox};
 use crate::model::{Figure, Legend, Marker, Panel, RefLine, Series, Style};
 use crate::paint::{de, font, palette, Anchor, DrawResult, Painter, PALETTE};
 use plotters::coord::Shift;
@@ -144,8 +145,36 @@ pub(crate) fn panel_bounds(fig: &Figure) -> Vec<PanelBounds> {
         .collect()
 }
 
-/// The legend entries of a panel, in drawing order, with their colours.
+/// Colour of the reference lines.
+const REF_COLOR: RGBColor = RGBColor(80, 80, 80);
+
+/// Line style of a panel's `k`-th reference line: they differ when several are drawn.
+fn ref_style(k: usize) -> Style {
+    [Style::Dashed, Style::Dotted, Style::DashDot][k % 3]
+}
+
+/// Whether a panel names its reference lines in its legend beside the plot (rather than
+/// beside the lines, where they would hide data).
+fn refs_in_legend(panel: &Panel) -> bool {
+    panel.legend == Legend::Right
+}
+
+/// The legend entries of a panel, in drawing order, with their colours; with the legend
+/// beside the plot, the labelled reference lines follow the series.
 fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
+    let refs = panel
+        .ref_lines
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| refs_in_legend(panel) && !r.label.is_empty())
+        .map(|(k, r)| Entry {
+            text: r.label.clone(),
+            color: REF_COLOR,
+            style: ref_style(k),
+            width: m.px(2.0),
+            marker: None,
+        })
+        .collect::<Vec<_>>();
     panel
         .all_series()
         .zip(assign_colors(panel))
@@ -162,6 +191,7 @@ fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
                 marker: s.marker,
             })
         })
+        .chain(refs)
         .collect()
 }
 
@@ -308,11 +338,11 @@ struct PanelAxes {
     n_y: usize,
 }
 
-/// Draws the whole figure on `root`.
+/// Draws the whole figure on `root`; returns what each panel drew where.
 pub(crate) fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
-) -> DrawResult {
+) -> DrawResult<Vec<PanelLayout>> {
     let (w, _) = fig.pixel_size();
     let m = Metrics::for_width(w);
     let painter = Painter::new(root);
@@ -378,10 +408,22 @@ pub(crate) fn render<DB: DrawingBackend>(
         legend: legend_w,
     };
     let last = fig.panels.len() - 1;
+    let mut drawn = Vec::with_capacity(fig.panels.len());
     for (i, ((panel, area), ax)) in fig.panels.iter().zip(&areas).zip(&axes).enumerate() {
-        draw_panel(&painter, area, panel, fig, &xa, ax, &layout, i == last, &m)?;
+        drawn.push(draw_panel(
+            &painter,
+            area,
+            panel,
+            fig,
+            &xa,
+            ax,
+            &layout,
+            (i == 0, i == last),
+            &m,
+        )?);
     }
-    root.present().map_err(de)
+    root.present().map_err(de)?;
+    Ok(drawn)
 }
 
 /// Label-area widths shared by the panels, and the room kept right of them for legends.
@@ -400,14 +442,16 @@ fn draw_panel<DB: DrawingBackend>(
     xa: &Axis,
     axes: &PanelAxes,
     layout: &Layout,
-    bottom: bool,
+    (first, bottom): (bool, bool),
     m: &Metrics,
-) -> DrawResult {
+) -> DrawResult<PanelLayout> {
+    let mut out = PanelLayout::default();
     let (aw, _) = area.dim_in_pixel();
     let (ya, y2a, n_y) = (axes.y, axes.y2, axes.n_y);
     let y2 = panel.y2.as_ref();
     let n_x = ((f64::from(aw) / (130.0 * m.s)) as usize).clamp(3, 12);
-    let bottom_area = m.tick * 1.6 + if bottom { m.label * 1.6 } else { 0.0 };
+    let x_desc = bottom || fig.x_label_each;
+    let bottom_area = m.tick * 1.6 + if x_desc { m.label * 1.6 } else { 0.0 };
 
     // The caption is drawn over the plot area (not over the whole panel, whose right
     // part may hold the legend), so room is kept for it above.
@@ -415,7 +459,10 @@ fn draw_panel<DB: DrawingBackend>(
         Some(t) => Some((t, painter.text_size(t, m.label)?)),
         None => None,
     };
-    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| th + 8.0 * m.s);
+    // Below another panel, the caption keeps well clear of that panel's tick labels, so
+    // that it reads as this panel's title and not as the x axis label of the one above.
+    let above = if first { 8.0 * m.s } else { 30.0 * m.s };
+    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| above + th);
     let mut builder = ChartBuilder::on(area);
     builder
         .margin_top(top.round() as u32)
@@ -453,7 +500,7 @@ fn draw_panel<DB: DrawingBackend>(
             .axis_style(BLACK.stroke_width(m.px(1.0)))
             .set_all_tick_mark_size(m.px(6.0))
             .max_light_lines(10);
-        if bottom {
+        if x_desc {
             mesh.x_desc(fig.x_label.as_str());
         }
         mesh.draw().map_err(de)?;
@@ -493,7 +540,8 @@ fn draw_panel<DB: DrawingBackend>(
         }
     });
     let rect = left.rect();
-    if let Some((t, (tw, _))) = caption {
+    out.plot = Some(PixelBox::from(rect));
+    if let Some((t, (tw, th))) = caption {
         let (xr, yr) = area.get_pixel_range();
         let (al, ar) = (f64::from(xr.start), f64::from(xr.end));
         let half = tw / 2.0 + 4.0 * m.s;
@@ -503,19 +551,15 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             (al + ar) / 2.0
         };
-        painter.text(
-            t,
-            (cx, f64::from(yr.start) + 8.0 * m.s),
-            m.label,
-            Anchor::TopCenter,
-        )?;
+        let at = (cx, f64::from(yr.start) + above);
+        painter.text(t, at, m.label, Anchor::TopCenter)?;
+        out.title = Some(PixelBox::from(Anchor::TopCenter.boxed(at, tw, th)));
     }
 
     // Reference lines under the data (over it when stems would hide them: a bound under
     // dense event stems), their labels over it.
-    let ref_color = RGBColor(80, 80, 80).mix(1.0);
+    let ref_color = REF_COLOR.mix(1.0);
     let ref_w = m.px(2.0);
-    let ref_pat = [9.0 * m.s, 6.0 * m.s];
     let segs: Vec<(&RefLine, Pt, Pt)> = panel
         .ref_lines
         .iter()
@@ -534,8 +578,16 @@ fn draw_panel<DB: DrawingBackend>(
     let mut shown: Vec<usize> = Vec::new();
     let mut ref_drawn: Vec<Vec<Pt>> = Vec::new();
     let mut draw_refs = |shown: &mut Vec<usize>| -> DrawResult {
-        for (k, &(_, a, b)) in segs.iter().enumerate() {
-            let drawn = painter.polyline(&[a, b], ref_color, ref_w, Some(&ref_pat), &rect)?;
+        for (k, &(r, a, b)) in segs.iter().enumerate() {
+            let style = ref_style(
+                panel
+                    .ref_lines
+                    .iter()
+                    .position(|x| std::ptr::eq(x, r))
+                    .unwrap_or(k),
+            );
+            let pat = pattern(style, ref_w, m.s);
+            let drawn = painter.polyline(&[a, b], ref_color, ref_w, pat.as_deref(), &rect)?;
             if drawn.is_empty() {
                 continue;
             }
@@ -557,7 +609,16 @@ fn draw_panel<DB: DrawingBackend>(
             &left
         };
         let width = m.px(f64::from(s.width.max(1)));
+        let start = occupied.len();
         draw_series(painter, s, mapper, &rect, color, width, m, &mut occupied)?;
+        if s.style == Style::Stems {
+            out.stems.extend(
+                occupied[start..]
+                    .iter()
+                    .filter(|p| p.len() == 2)
+                    .map(|p| [p[0], p[1]]),
+            );
+        }
         if let Some(marker) = s.marker {
             draw_markers(
                 painter,
@@ -575,11 +636,12 @@ fn draw_panel<DB: DrawingBackend>(
     if refs_over {
         draw_refs(&mut shown)?;
     }
+    out.data = occupied.clone();
     let ref_labels: Vec<(&RefLine, Pt, Pt)> = shown.iter().map(|&k| segs[k]).collect();
     let entries = legend_entries(panel, m);
 
     for (r, a, b) in ref_labels {
-        if r.label.is_empty() {
+        if r.label.is_empty() || refs_in_legend(panel) {
             continue;
         }
         let size = m.legend * 0.9;
@@ -622,11 +684,15 @@ fn draw_panel<DB: DrawingBackend>(
         let (at, anchor) = best.map_or(spots[0], |(_, at, an)| (at, an));
         let bx = painter.boxed_text(&r.label, at, size, anchor)?;
         occupied.extend(geom::rect_marks(&bx));
+        out.ref_labels.push(PixelBox::from(bx));
     }
 
     if !entries.is_empty() {
         match panel.legend {
-            Legend::Inside => draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?,
+            Legend::Inside => {
+                let at = draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?;
+                out.legend = Some(PixelBox::from(at));
+            }
             Legend::Right => {
                 let (bw, bh) = legend_size(painter, &entries, m)?;
                 let (xr, _) = area.get_pixel_range();
@@ -638,11 +704,12 @@ fn draw_panel<DB: DrawingBackend>(
                     bottom: rect.top + bh,
                 };
                 draw_legend_at(painter, &entries, &at, m)?;
+                out.legend = Some(PixelBox::from(at));
             }
             Legend::Hidden => {}
         }
     }
-    Ok(())
+    Ok(out)
 }
 
 /// Points of a series at which its markers go: every shown point of a short series,
@@ -821,7 +888,19 @@ fn draw_series<DB: DrawingBackend>(
                     tips.push((px, py));
                 }
             }
+            // Where stems stand closer than a few pixels they would merge into a filled
+            // area: there only their tips are drawn, and a stem only where it stands apart.
+            let has: Vec<bool> = ext
+                .iter()
+                .map(|&(up, down)| (up - base).abs() >= 0.5 || (down - base).abs() >= 0.5)
+                .collect();
+            let gap = stem_gap(m);
             for (c, &(up, down)) in ext.iter().enumerate() {
+                let lo = c.saturating_sub(gap);
+                let hi = (c + gap).min(cols - 1);
+                if !has[c] || (lo..=hi).any(|k| k != c && has[k]) {
+                    continue;
+                }
                 let x = rect.left + c as f64;
                 for tip in [up, down] {
                     if (tip - base).abs() >= 0.5 {
@@ -833,10 +912,16 @@ fn draw_series<DB: DrawingBackend>(
             let r = (2.0 + f64::from(width)) * m.s.max(0.75);
             for p in dedupe_cap(tips) {
                 painter.circle(p, r, rgba, true, 1)?;
+                occupied.push(vec![p]);
             }
         }
     }
     Ok(())
+}
+
+/// Closest two stems stand, in pixel columns, before only their tips are drawn.
+pub(crate) fn stem_gap(m: &Metrics) -> usize {
+    (3.0 * m.s).round().max(3.0) as usize
 }
 
 fn distinct_pixels(mapper: &Mapper, s: &Series, rect: &Rect) -> Vec<Pt> {
@@ -868,7 +953,7 @@ fn draw_legend<DB: DrawingBackend>(
     occupied: &[Vec<Pt>],
     refs: &[Vec<Pt>],
     m: &Metrics,
-) -> DrawResult {
+) -> DrawResult<Rect> {
     let (bw, bh) = legend_size(painter, entries, m)?;
     let boxr = geom::place_box(rect, bw, bh, 10.0 * m.s, |b| {
         // Hiding a reference line matters less than hiding data.
@@ -878,7 +963,8 @@ fn draw_legend<DB: DrawingBackend>(
             .sum::<f64>()
             + 0.3 * refs.iter().map(|p| geom::covered_length(p, b)).sum::<f64>()
     });
-    draw_legend_at(painter, entries, &boxr, m)
+    draw_legend_at(painter, entries, &boxr, m)?;
+    Ok(boxr)
 }
 
 /// Draws the legend box `boxr` with its entries.

@@ -34,6 +34,7 @@ mod error;
 mod figure;
 mod geom;
 mod gifenc;
+mod layout;
 mod model;
 mod paint;
 mod plane;
@@ -41,6 +42,7 @@ mod text;
 
 pub use error::PlotError;
 pub use figure::{PanelBounds, MAX_MARKERS};
+pub use layout::{FigureLayout, PanelLayout, PixelBox, TextBox};
 pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
 pub use plane::{Frame, PlaneScene, Pose, DEFAULT_PLANE_SIZE};
@@ -125,8 +127,10 @@ pub fn save(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     fig.validate()?;
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
-    png_of(&png, fig.pixel_size(), |root| figure::render(root, fig))?;
-    let text = svg_of(fig.pixel_size(), |root| figure::render(root, fig))?;
+    png_of(&png, fig.pixel_size(), |root| {
+        figure::render(root, fig).map(drop)
+    })?;
+    let text = svg_of(fig.pixel_size(), |root| figure::render(root, fig).map(drop))?;
     write_svg(&svg, &text)?;
     Ok(vec![png, svg])
 }
@@ -135,7 +139,27 @@ pub fn save(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
 pub fn to_svg_string(fig: &Figure) -> Result<String, PlotError> {
     ensure_font()?;
     fig.validate()?;
-    svg_of(fig.pixel_size(), |root| figure::render(root, fig))
+    svg_of(fig.pixel_size(), |root| figure::render(root, fig).map(drop))
+}
+
+/// Where the figure's PNG puts each text, and per panel its plot area, caption, legend,
+/// reference labels, data and stems (see [`FigureLayout`]), drawn in memory.
+pub fn layout(fig: &Figure) -> Result<FigureLayout, PlotError> {
+    ensure_font()?;
+    fig.validate()?;
+    let (w, h) = fig.pixel_size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    let texts = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let panels = {
+        let backend = layout::Record {
+            inner: Crisp(BitMapBackend::with_buffer(&mut rgb, (w, h))),
+            texts: texts.clone(),
+        };
+        let root = backend.into_drawing_area();
+        figure::render(&root, fig).map_err(|e| PlotError::render("layout", e))?
+    };
+    let texts = texts.take();
+    Ok(FigureLayout { texts, panels })
 }
 
 /// The axes of every panel as they are drawn, with the box the data spans on them, so

@@ -326,6 +326,8 @@ pub struct Figure {
     pub height: u32,
     /// Fixed x range shared by all panels; `None` fits the data.
     pub x_range: Option<(f64, f64)>,
+    /// Whether every panel gets the x axis label (by default only the bottom one).
+    pub x_label_each: bool,
 }
 
 /// Default figure width in pixels.
@@ -341,7 +343,16 @@ impl Figure {
             width: DEFAULT_WIDTH,
             height: 0,
             x_range: None,
+            x_label_each: false,
         }
+    }
+
+    /// Writes the x axis label under every panel, not only under the bottom one (for
+    /// panels far apart, whose shared axis would otherwise go unnamed on the upper ones).
+    #[must_use]
+    pub fn x_label_each(mut self, each: bool) -> Self {
+        self.x_label_each = each;
+        self
     }
 
     /// Adds a panel below the existing ones.

@@ -1,0 +1,182 @@
+//! Layout on the geometry the pictures are drawn with: captions belong to their panel,
+//! legends and labels stay off the data, dense stems do not merge into an area.
+
+use auxlayer_plot::{layout, Figure, FigureLayout, Legend, Panel, PixelBox, Series};
+
+/// Three stacked panels with captions, on a shared x axis.
+fn stacked() -> Figure {
+    let x: Vec<f64> = (0..=60).map(|k| f64::from(k) * 0.1).collect();
+    let panel = |name: &str, f: fn(f64) -> f64| {
+        Panel::new(format!("{name} [-]"))
+            .title(format!("The {name} against beta"))
+            .legend(Legend::Right)
+            .series(Series::line(
+                name,
+                x.clone(),
+                x.iter().map(|&v| f(v)).collect::<Vec<_>>(),
+            ))
+    };
+    Figure::new("Trade-off", "inter-layer gain beta [-]")
+        .panel(panel("events", |b| 10.0 + b * b).log_y(true))
+        .panel(panel("error", |b| 12.0 - 2.0 * b))
+        .panel(panel("difference", |b| (b * 2.0).sin()))
+        .size(1200, 1400)
+}
+
+/// The texts drawn inside `area` (wholly or partly), by their strings.
+fn texts_in<'a>(lay: &'a FigureLayout, area: &PixelBox) -> Vec<&'a str> {
+    lay.texts
+        .iter()
+        .filter(|t| t.area.overlaps(area))
+        .map(|t| t.text.as_str())
+        .collect()
+}
+
+#[test]
+fn a_caption_sits_nearer_its_own_plot_than_the_tick_labels_above() {
+    let fig = stacked();
+    let lay = layout(&fig).unwrap();
+    assert_eq!(lay.panels.len(), 3);
+    for k in 1..lay.panels.len() {
+        let p = &lay.panels[k];
+        let (title, plot) = (p.title.unwrap(), p.plot.unwrap());
+        // Nothing else drawn over the caption.
+        let over: Vec<&str> = lay
+            .texts
+            .iter()
+            .filter(|t| t.area.overlaps(&title) && !t.text.starts_with("The "))
+            .map(|t| t.text.as_str())
+            .collect();
+        assert!(over.is_empty(), "panel {k}: {over:?} over its caption");
+        // The nearest text above it (the upper panel's tick labels or axis label) is at
+        // least twice as far as its own plot below it.
+        let above = lay
+            .texts
+            .iter()
+            .filter(|t| {
+                t.area.bottom <= title.top + 0.5
+                    && t.area.right > title.left
+                    && t.area.left < title.right
+            })
+            .map(|t| t.area.bottom)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let gap_above = title.top - above;
+        let gap_below = plot.top - title.bottom;
+        assert!(gap_below > 0.0, "panel {k}: caption inside its plot");
+        assert!(
+            gap_above >= 2.0 * gap_below,
+            "panel {k}: {gap_above:.0} px to the text above, {gap_below:.0} px to its plot"
+        );
+    }
+}
+
+#[test]
+fn every_panel_can_name_the_shared_x_axis() {
+    let label = "inter-layer gain beta [-]";
+    let count = |f: &Figure| {
+        layout(f)
+            .unwrap()
+            .texts
+            .iter()
+            .filter(|t| t.text == label)
+            .count()
+    };
+    assert_eq!(count(&stacked()), 1);
+    assert_eq!(count(&stacked().x_label_each(true)), 3);
+}
+
+/// A panel of stems: `n` events in `(from, to]` of 20 s, with two bounds drawn as lines.
+fn events_within(n: usize, legend: Legend, from: f64, to: f64) -> Figure {
+    let t: Vec<f64> = (1..=n)
+        .map(|k| from + (to - from) * k as f64 / n as f64)
+        .collect();
+    let iv: Vec<f64> = t
+        .iter()
+        .map(|t| 0.004 + 0.001 * (t * 3.0).sin().abs() + 0.0005 * t)
+        .collect();
+    Figure::new("Events", "time t [s]").panel(
+        Panel::new("inter-event time [s]")
+            .title("Events")
+            .log_y(true)
+            .legend(legend)
+            .series(Series::stems("both layers", t, iv))
+            .vline(0.0, "")
+            .vline(20.0, "")
+            .hline(0.0041, "direct bound 4.1e-3 s")
+            .hline(0.0030, "appendix bound 3.0e-3 s"),
+    )
+}
+
+fn events(n: usize, legend: Legend) -> Figure {
+    events_within(n, legend, 0.0, 20.0)
+}
+
+#[test]
+fn dense_stems_do_not_merge_into_an_area_and_keep_every_tip() {
+    for n in [40, 2000] {
+        let fig = events(n, Legend::Right);
+        let lay = layout(&fig).unwrap();
+        let p = &lay.panels[0];
+        let mut xs: Vec<f64> = p.stems.iter().map(|s| s[0].0).collect();
+        xs.sort_by(f64::total_cmp);
+        for w in xs.windows(2) {
+            assert!(
+                w[1] - w[0] >= 3.0,
+                "{n} events: stems {:.0} and {:.0} px apart",
+                w[0],
+                w[1]
+            );
+        }
+        let tips = p.data.iter().filter(|d| d.len() == 1).count();
+        let plot = p.plot.unwrap();
+        // Every event shows (one tip per distinct pixel).
+        assert!(
+            tips >= n.min(plot.right as usize - plot.left as usize) / 2,
+            "{n}: {tips} tips"
+        );
+        if n == 40 {
+            assert_eq!(p.stems.len(), 40, "sparse stems are all drawn");
+        }
+    }
+}
+
+#[test]
+fn bound_labels_are_named_in_the_legend_beside_the_plot_not_over_the_stems() {
+    let fig = events(300, Legend::Right);
+    let lay = layout(&fig).unwrap();
+    let p = &lay.panels[0];
+    let plot = p.plot.unwrap();
+    assert!(p.ref_labels.is_empty(), "{:?}", p.ref_labels);
+    let legend = p.legend.unwrap();
+    assert!(!legend.overlaps(&plot));
+    let names = texts_in(&lay, &legend);
+    for want in [
+        "both layers",
+        "direct bound 4.1e-3 s",
+        "appendix bound 3.0e-3 s",
+    ] {
+        assert!(names.contains(&want), "{want} not in the legend: {names:?}");
+    }
+    // No text inside the plot area over a stem or a tip.
+    for t in lay.texts.iter().filter(|t| t.area.overlaps(&plot)) {
+        let hit: f64 = p.data.iter().map(|d| t.area.covered(d)).sum();
+        assert_eq!(hit, 0.0, "{:?} over the data", t.text);
+    }
+}
+
+#[test]
+fn labels_inside_the_plot_avoid_the_stems_where_there_is_room() {
+    let fig = events_within(60, Legend::Hidden, 6.0, 14.0);
+    let lay = layout(&fig).unwrap();
+    let p = &lay.panels[0];
+    assert_eq!(p.ref_labels.len(), 2);
+    for b in &p.ref_labels {
+        for s in &p.stems {
+            assert_eq!(
+                b.covered(&[s[0], s[1]]),
+                0.0,
+                "label {b:?} over the stem {s:?}"
+            );
+        }
+    }
+}
