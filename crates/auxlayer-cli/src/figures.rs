@@ -43,16 +43,68 @@ pub fn column(run: &Run, j: usize) -> Vec<f64> {
     run.trajectory.y.iter().map(|y| y[j]).collect()
 }
 
-/// Event times (after t = 0) and the inter-event time ending at each.
+/// Event times (after t = 0) and the inter-event time ending at each: the time since the
+/// layer's previous transmission.
 pub fn inter_event(run: &Run, layer: Layer) -> (Vec<f64>, Vec<f64>) {
     let times = transmission_times(run, layer);
     times.windows(2).map(|w| (w[1], w[1] - w[0])).unzip()
 }
 
+/// Per-agent rules: each transmission's time and the time since the same agent's
+/// previous transmission (every agent's first interval starts at t = 0), the intervals
+/// whose smallest is the summary's `min_interval`.
+pub fn own_inter_event(run: &Run, layer: Layer) -> (Vec<f64>, Vec<f64>) {
+    let mut last: Vec<f64> = Vec::new();
+    run.events
+        .iter()
+        .filter(|e| e.layer == layer)
+        .map(|e| {
+            let i = e.agent.map_or(0, |a| a.index());
+            if last.len() <= i {
+                last.resize(i + 1, 0.0);
+            }
+            let iv = e.t - last[i];
+            last[i] = e.t;
+            (e.t, iv)
+        })
+        .unzip()
+}
+
+/// The unit of the states: radians for robots (angular positions), none otherwise.
+pub fn state_unit(sc: &Scenario) -> &'static str {
+    if sc.robots.is_some() {
+        "rad"
+    } else {
+        "-"
+    }
+}
+
+/// A value for a legend: six significant digits, trailing zeros dropped (`7.33861`,
+/// `5.78319` for 5.783185307179586, `-5`).
+pub fn legend_value(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 /// The physical states with `x_avg` dash-dotted, the leader and the attacker's target.
 pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
     let t = &run.trajectory.t;
-    let mut p = Panel::new("physical state x_i [-]").title("Physical layer: states x_i");
+    let unit = state_unit(sc);
+    let mut p =
+        Panel::new(format!("physical state x_i [{unit}]")).title("Physical layer: states x_i");
     for i in 0..sc.agents() {
         p = p.series(Series::line(format!("x{}", i + 1), t.clone(), column(run, i)).color(i % 6));
     }
@@ -67,7 +119,11 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
     let span = vec![0.0, t.last().copied().unwrap_or(sc.t_end)];
     p = p.series(
         Series::line(
-            format!("leader x0 = {}", sc.leader),
+            format!(
+                "leader x0 = {}{}",
+                legend_value(sc.leader),
+                unit_suffix(unit)
+            ),
             span.clone(),
             vec![sc.leader; 2],
         )
@@ -78,7 +134,11 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
     if let Some(target) = attack_target(sc) {
         p = p.series(
             Series::line(
-                format!("attacker's target x_ad = {target}"),
+                format!(
+                    "attacker's target x_ad = {}{}",
+                    legend_value(target),
+                    unit_suffix(unit)
+                ),
                 span,
                 vec![target; 2],
             )
@@ -96,13 +156,23 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
 pub fn aux_panel(sc: &Scenario, run: &Run) -> Panel {
     let n = sc.agents();
     let t = &run.trajectory.t;
-    let mut p = Panel::new("auxiliary state z_i [-]").title("Auxiliary layer: states z_i");
+    let unit = state_unit(sc);
+    let mut p =
+        Panel::new(format!("auxiliary state z_i [{unit}]")).title("Auxiliary layer: states z_i");
     for i in 0..n {
         p = p.series(
             Series::line(format!("z{}", i + 1), t.clone(), column(run, n + i)).color(i % 6),
         );
     }
     p.legend(Legend::Right)
+}
+
+fn unit_suffix(unit: &str) -> String {
+    if unit == "-" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
 }
 
 /// The names of the theory's conditions that failed for a run.
@@ -136,12 +206,10 @@ pub fn bound_mark(s: &Summary) -> &'static str {
     }
 }
 
-fn seconds(v: f64) -> String {
-    if v >= 0.01 {
-        format!("{v:.4} s")
-    } else {
-        format!("{v:.3e} s")
-    }
+/// A duration in seconds, in one notation whatever its size (four significant digits,
+/// scientific), so that the numbers of one title read alike.
+pub fn seconds(v: f64) -> String {
+    format!("{v:.3e} s")
 }
 
 /// How an event panel draws the inter-event times.
@@ -167,8 +235,13 @@ pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary, axis: EventAxis) -> V
     };
     let mark = bound_mark(s);
     let mut out = Vec::new();
+    let per_agent = sc.trigger.is_per_agent();
     for &layer in layers {
-        let (t, iv) = inter_event(run, layer);
+        let (t, iv) = if per_agent {
+            own_inter_event(run, layer)
+        } else {
+            inter_event(run, layer)
+        };
         if t.is_empty() {
             continue;
         }
@@ -194,8 +267,13 @@ pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary, axis: EventAxis) -> V
             "Theorem 2 bound"
         };
         let direct = s.bounds.miet_static_direct.filter(|_| coupled);
+        let interval = if per_agent {
+            "smallest interval between two sends of one agent"
+        } else {
+            "smallest interval"
+        };
         let mut title = format!(
-            "{name}: {} events, smallest interval {}",
+            "{name}: {} events, {interval} {}",
             ev.count,
             ev.min_interval.map_or("-".into(), seconds)
         );
@@ -208,7 +286,15 @@ pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary, axis: EventAxis) -> V
             }
         }
         let label = if coupled { "both layers" } else { layer.name() };
-        let mut p = Panel::new("inter-event time [s]")
+        let (y_label, label) = if per_agent {
+            (
+                "time since the agent's previous send [s]",
+                format!("{label}, each agent's own"),
+            )
+        } else {
+            ("inter-event time [s]", label.to_string())
+        };
+        let mut p = Panel::new(y_label)
             .title(title)
             .legend(Legend::Right)
             .series(Series::stems(label, t, iv).color(layer_color(layer)));

@@ -249,6 +249,44 @@ pub struct Claim {
     pub holds: bool,
     /// The numbers.
     pub detail: String,
+    /// For a theorem: whether every condition it rests on holds in the runs. When one
+    /// fails, what the runs show is consistent with it but not guaranteed by it.
+    pub guaranteed: bool,
+}
+
+impl Claim {
+    /// The verdict as the numbers give it: `yes`, `no`, or `not guaranteed` (observed,
+    /// while a condition of the theorem fails).
+    pub fn verdict(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "no",
+            (true, false) => "not guaranteed",
+            (true, true) => "yes",
+        }
+    }
+
+    /// Whether the claim is confirmed by the runs.
+    pub fn confirmed(&self) -> bool {
+        self.holds && self.guaranteed
+    }
+
+    /// The tag printed before a claim on the terminal.
+    pub fn tag(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "FAIL",
+            (true, false) => "n.g.",
+            (true, true) => " ok ",
+        }
+    }
+
+    /// The CSS class of the verdict on the page.
+    fn class(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "fail",
+            (true, false) => "warn",
+            (true, true) => "ok",
+        }
+    }
 }
 
 /// The paper's qualitative claims, checked on the Euler runs and on the sweep.
@@ -262,6 +300,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         .map(|x| (x - target).abs())
         .fold(0.0, f64::max);
     out.push(Claim {
+        guaranteed: true,
         claim: "Without the auxiliary layer every agent goes to x_ad = -5".into(),
         holds: dev < 1e-3,
         detail: format!("max_i |x_i(t_end) - x_ad| = {dev:.3e}"),
@@ -276,6 +315,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         .collect();
     let tails: Vec<f64> = main.iter().map(|d| tail_error(d).abs()).collect();
     out.push(Claim {
+        guaranteed: true,
         claim: "|x0 - x_avg| becomes smaller as beta grows (beta = 0, 1, 2.5, 5)".into(),
         holds: strictly(&finals, true) && strictly(&tails, true),
         detail: format!(
@@ -296,6 +336,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
     let sweep_tail: Vec<f64> = sweep.iter().map(|d| tail_error(d).abs()).collect();
     let ff = falling_fraction(&sweep_tail);
     out.push(Claim {
+        guaranteed: true,
         claim: format!("|x0 - x_avg| falls with beta over the sweep ({} values in [0, 6])", sweep.len()),
         holds: ff > 0.9,
         detail: format!("{:.1}% of the pairs beta_i < beta_j have a smaller mean |x0 - x_avg| over the last tenth at beta_j", 100.0 * ff),
@@ -306,6 +347,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             .map(|d| layer_events(&d.summary, layer).count as f64)
             .collect();
         out.push(Claim {
+            guaranteed: true,
             claim: format!(
                 "More {} events as beta grows (beta = 1, 2.5, 5)",
                 layer.name()
@@ -326,6 +368,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             })
             .collect();
         out.push(Claim {
+            guaranteed: true,
             claim: format!(
                 "The smallest {} inter-event time falls as beta grows (Table I)",
                 layer.name()
@@ -343,6 +386,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             .collect();
         let f = falling_fraction(&sweep_counts);
         out.push(Claim {
+            guaranteed: true,
             claim: format!(
                 "More {} events as beta grows over the sweep (beta > 0)",
                 layer.name()
@@ -356,6 +400,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
     }
     let osc: Vec<f64> = main[1..].iter().map(|d| oscillation(d)).collect();
     out.push(Claim {
+        guaranteed: true,
         claim: "More oscillation as beta grows (beta = 1, 2.5, 5)".into(),
         holds: strictly(&osc, false),
         detail: format!(
@@ -371,6 +416,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             && d.summary.events.auxiliary.respects_miet != Some(false)
     });
     out.push(Claim {
+        guaranteed: main[1..].iter().all(|d| bound_caveat(&d.summary).is_none()),
         claim: "Theorem 2: no two events of a layer closer than its MIET bound (with the observed M_x, M_z)".into(),
         holds: respects,
         detail: main[1..]
@@ -399,6 +445,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         .map(|d| d.summary.final_state.ellipse_value)
         .collect();
     out.push(Claim {
+        guaranteed: true,
         claim: "Theorem 1: the states end inside the ellipse ||xt||^2/g1^2 + ||z||^2/g2^2 < 1 (g1, g2 from eps + mu)".into(),
         holds: ell.iter().all(|v| v.is_some_and(|v| v < 1.0)),
         detail: format!(
@@ -644,7 +691,8 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .panel(ev)
         .panel(er)
         .panel(diff)
-        .size(1200, 1400),
+        .x_label_each(true)
+        .size(1200, 1450),
     ));
     // 6. Static against dynamic.
     let mut err = Panel::new("x0 - x_avg(t) [-]")
@@ -658,6 +706,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .title("Cumulative inter-layer events: static (both layers at once), dynamic (physical + auxiliary)")
         .log_y(true)
         .legend(Legend::Right);
+    let mut gaps = Vec::new();
     for (k, b) in BETAS.iter().enumerate() {
         let dy = euler(res, NAMES[k + 1]);
         let st = res.get(&format!("static-beta{b}-euler"));
@@ -687,7 +736,13 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         }
         // (x0 - x_avg,static) - (x0 - x_avg,dynamic) = x_avg,dynamic - x_avg,static.
         let (t, dd) = mean_difference(dy, st);
-        gap = gap.series(Series::line(format!("beta = {b}"), t, dd).color(beta_color(k + 1)));
+        gaps.push(Series::line(format!("beta = {b}"), t, dd).color(beta_color(k + 1)));
+    }
+    // The widest curve first, so that each narrower one is drawn over it (beta = 1's
+    // small difference would otherwise hide under beta = 5's oscillation).
+    gaps.sort_by(|a, b| spread(&b.y).total_cmp(&spread(&a.y)));
+    for s in gaps {
+        gap = gap.series(s);
     }
     let st1 = res.get("static-beta1-euler");
     let mut f6 = Figure::new(
@@ -701,9 +756,9 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     .size(1200, 1750);
     for p in event_panels(&st1.sc, &st1.run, &st1.summary, EventAxis::Log) {
         f6 = f6.panel(p.title(format!(
-            "Static trigger, beta = 1: {} events (both layers at once), smallest interval {} s",
+            "Static trigger, beta = 1: {} events (both layers at once), smallest interval {}",
             st1.summary.events.physical.count,
-            s5(st1.summary.events.physical.min_interval),
+            st1.summary.events.physical.min_interval.map_or("-".into(), figures::seconds),
         )));
     }
     out.push(("fig6-static-trigger".to_string(), f6));
@@ -738,6 +793,21 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     ));
     debug_assert_eq!(out.len(), FIGURE_COUNT);
     Ok(out)
+}
+
+/// The range of the finite values of a series.
+pub fn spread(y: &[f64]) -> f64 {
+    let (lo, hi) = y
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    if hi >= lo {
+        hi - lo
+    } else {
+        0.0
+    }
 }
 
 /// Cumulative count of transmissions (all layers) against time.
@@ -847,7 +917,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         out,
         "table1.md",
         &format!(
-            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger [event_separate] on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
+            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger (one triggering condition per layer) on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
             t1.md()
         ),
     )?;
@@ -967,7 +1037,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(
         out,
         "static.md",
-        &format!("# The static trigger [event2] beside the dynamic trigger (Euler dt = 1e-5)\n\nThe static trigger fires both layers at once, so its two event counts are equal. The appendix bound is the paper's; the direct bound is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", st.md()),
+        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = 1e-5)\n\nThe static trigger fires both layers at once, so its two event counts are equal. The appendix bound is the paper's; the direct bound is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", st.md()),
     )?;
 
     // Integrators.
@@ -1151,7 +1221,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     let cl = claims(res);
     let mut ct = Table::new(&["claim", "holds", "detail"]);
     for c in &cl {
-        ct.row(vec![c.claim.clone(), yes(c.holds).into(), c.detail.clone()]);
+        ct.row(vec![c.claim.clone(), c.verdict().into(), c.detail.clone()]);
     }
     write(out, "claims.csv", &ct.csv())?;
 
@@ -1235,8 +1305,29 @@ fn experiment_table(res: &Results) -> Table {
 pub fn verdict(res: &Results, claims: &[Claim]) -> String {
     let failed: Vec<&Claim> = claims.iter().filter(|c| !c.holds).collect();
     let n = claims.len();
+    let hold = claims.iter().filter(|c| c.confirmed()).count();
+    let open: Vec<&str> = claims
+        .iter()
+        .filter(|c| c.holds && !c.guaranteed)
+        .map(|c| c.claim.split(':').next().unwrap_or(&c.claim))
+        .collect();
+    let open = match open.len() {
+        0 => String::new(),
+        1 => format!(
+            ", {} is observed but not guaranteed (a condition it rests on fails)",
+            open[0]
+        ),
+        k => format!(
+            ", {k} are observed but not guaranteed ({}: a condition they rest on fails)",
+            open.join(", ")
+        ),
+    };
     if failed.is_empty() {
-        return format!("verdict: all {n} checked claims of the paper hold in these runs.");
+        return if open.is_empty() {
+            format!("verdict: all {n} checked claims of the paper hold in these runs.")
+        } else {
+            format!("verdict: {hold} of {n} claims hold{open}.")
+        };
     }
     let main: Vec<&Done> = NAMES[1..].iter().map(|n| euler(res, n)).collect();
     let eps_fails = main.iter().any(|d| {
@@ -1258,13 +1349,12 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
             })
             .fold(0.0, f64::max);
         return format!(
-            "verdict: {} of {n} claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
-            n - 1,
+            "verdict: {hold} of {n} claims hold{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
             paper::EPS
         );
     }
     format!(
-        "verdict: {} of {n} claims FAIL unexpectedly ({}); see report.html and claims.csv.",
+        "verdict: {} of {n} claims FAIL unexpectedly ({}){open}; see report.html and claims.csv.",
         failed.len(),
         failed
             .iter()
@@ -1299,12 +1389,7 @@ pub fn print_overview(res: &Results) {
         }
     }
     for c in claims(res) {
-        println!(
-            "  [{}] {}: {}",
-            if c.holds { " ok " } else { "FAIL" },
-            c.claim,
-            c.detail
-        );
+        println!("  [{}] {}: {}", c.tag(), c.claim, c.detail);
     }
 }
 
@@ -1313,11 +1398,12 @@ pub fn print_overview(res: &Results) {
 
 const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
 h1{font-size:1.7em}h2{margin-top:2em;border-bottom:1px solid #ccc;padding-bottom:.2em}
-figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}
+figure{margin:1.5em 0;break-inside:avoid;page-break-inside:avoid}figure svg{width:100%;height:auto;border:1px solid #eee}
 figcaption{font-size:.92em;color:#444;margin-top:.4em}
 table{border-collapse:collapse;margin:1em 0;font-size:.88em;display:block;overflow-x:auto;max-width:100%}td,th{border:1px solid #bbb;padding:.25em .5em;text-align:left;vertical-align:top}
 th{background:#f2f2f2}pre{background:#f7f7f7;padding:.8em;font-size:.8em;white-space:pre-wrap;overflow-wrap:anywhere}
-code{background:#f2f2f2;padding:0 .2em}.ok{color:#067d3a;font-weight:bold}.fail{color:#b00020;font-weight:bold}
+code{background:#f2f2f2;padding:0 .2em}.ok{color:#067d3a;font-weight:bold}.fail{color:#b00020;font-weight:bold}.warn{color:#8a5a00;font-weight:bold}
+h2,h3{break-after:avoid;page-break-after:avoid}
 figure.plane{max-width:900px;margin-left:auto;margin-right:auto}";
 
 fn figure_html(svgs: &[(String, String)], stem: &str, caption: &str) -> String {
@@ -1344,8 +1430,8 @@ fn claims_html(cl: &[Claim]) -> String {
             s,
             "<tr><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
             esc(&c.claim),
-            if c.holds { "ok" } else { "fail" },
-            yes(c.holds),
+            c.class(),
+            c.verdict(),
             esc(&c.detail)
         );
     }
@@ -1681,7 +1767,7 @@ pub fn write_html(
         "<h1>Event-triggered resilient consensus with an auxiliary layer: the paper's simulation section, reproduced</h1>\n\
 <p>Purohit and Jain, \"On Event-Triggered Resilient Consensus Using Auxiliary Layer\", Section \"Simulation Example\". \
 Five followers on the paper's graph, leader <code>x0 = 7.33861</code>, the offset attack with <code>x_ad = -5</code>, the mirror design <code>H = K = G = A</code>, \
-the dynamic trigger [event_separate] with <code>sigma1 = sigma2 = 1</code>, <code>eps = 186.39439</code>, <code>mu = 0.27775</code>, and forward Euler with <code>dt = 1e-5</code>, as in the paper; \
+the dynamic trigger (one triggering condition per layer, each with its internal variable) with <code>sigma1 = sigma2 = 1</code>, <code>eps = 186.39439</code>, <code>mu = 0.27775</code>, and forward Euler with <code>dt = 1e-5</code>, as in the paper; \
 every run is repeated with the adaptive Dormand-Prince 5(4) integrator with exact event location. \
 The values the paper does not give were calibrated (section <a href=\"#calibration\">Calibration</a>). \
 The paper's experiment, three robots on circles, is simulated in the section <a href=\"#experiment\">The experiment, in simulation</a>.</p>\n\
@@ -1714,7 +1800,7 @@ Everything on this page is in the output folder as files: figures (PNG, SVG), <c
     h += &figure_html(svgs, "fig3-error", "Figure 3 (paper Fig. \"Error\"): <code>x0 - x_avg(t)</code> for beta = 0, 1, 2.5 and 5. The error shrinks as beta grows, as the paper says; it does not vanish: see <a href=\"#steady\">the steady state</a>.");
     h += &figure_html(svgs, "fig4-table1", "Figure 4: Table I drawn: the paper's smallest inter-event times (large markers), ours (lines) and the Theorem 2 lower bounds with the observed <code>M_x</code>, <code>M_z</code> (dotted).");
     h += &figure_html(svgs, "fig5-tradeoff", &format!("Figure 5 (the remark on the selection of beta): event counts of both layers and the final <code>|x0 - x_avg|</code> against beta, {} values in [0, 6], adaptive integrator, the constants <code>c1, c2, c3</code> of Table I's beta = 5 column for every beta (they satisfy the constraints for beta up to {:.2}; beyond, marked, the theorem no longer applies), at beta = 0 no inter-layer link. The dotted line is the equilibrium of the attacked system with continuous coupling. Rerun one point: <code>auxlayer run scenarios/sweep.toml --set auxiliary.beta=BETA</code>.", res.sweep_points, sweep_constraint_limit(res).unwrap_or(f64::NAN)));
-    h += &figure_html(svgs, "fig6-static-trigger", &format!("Figure 6: the state-based trigger [event2] (both layers at once, <code>kappa = {}</code>, the same <code>c1, c2, c3</code>, <code>eps</code> as stated and the <code>Dbar</code> that gives the same <code>Omega</code>) beside the dynamic one: error, cumulative events, and the static trigger's events at beta = 1 with its two MIET bounds. Rerun: <code>auxlayer run scenarios/static-beta1.toml</code>.", paper::STATIC_KAPPA));
+    h += &figure_html(svgs, "fig6-static-trigger", &format!("Figure 6: the static, state-based trigger (one condition for both layers, so that both send at once, <code>kappa = {}</code>, the same <code>c1, c2, c3</code>, <code>eps</code> as stated and the <code>Dbar</code> that gives the same <code>Omega</code>) beside the dynamic one: error, cumulative events, and the static trigger's events at beta = 1 with its two MIET bounds. Rerun: <code>auxlayer run scenarios/static-beta1.toml</code>.", paper::STATIC_KAPPA));
     h += &figure_html(svgs, "fig7-integrators", "Figure 7: the paper's forward Euler (<code>dt = 1e-5</code>) against the adaptive integrator: the largest state difference over time and the difference of their mean states <code>x_avg</code>.");
 
     h += "<h2 id=\"table1\">Table I: smallest inter-event time against beta</h2>\n";
@@ -1919,7 +2005,7 @@ The bound that does follow, from <code>||e_x|| &lt;= M_x tau</code>, <code>||e_z
     li(format!("<b id=\"steady\">The steady state is far from the leader for small beta.</b> With continuous coupling the attacked system has the equilibrium <code>x* = (I - beta^2 A)^-1 (x_ad 1 + beta^2 b x0)</code> (mirror design; from <code>x' = x_ad 1 - x + beta A z</code>, <code>z' = A z - beta A x - beta b x0</code>, since the attack cancels <code>A x + B x0</code>), which tends to <code>x0 1</code> only as beta grows (<code>A^-1 b = -1</code>), like 1/beta^2. At beta = 1 its mean is {b1_avg}: the agents settle closer to the attacker's target than to the leader, and the auxiliary states settle at <code>z* = beta (x* - x0 1)</code>, not at 0. The event-triggered runs oscillate around it: {}. The paper's claim that the error shrinks with beta holds; the claim of practical consensus at <code>x0</code> holds only in the loose sense of Theorem 1. (<code>steady-state.csv</code>)", steady_rows.join("; ")));
     li("<b>The appendix's MIET bound for the static trigger</b> is not sound (see <a href=\"#static\">above</a>); we report it beside the direct bound, which is.".into());
     li("<b>Theorem 2's bounds</b> need <code>M_x &gt;= ||x'||</code>, <code>M_z &gt;= ||z'||</code>, \"arbitrarily large constants\" in the paper; we use the maxima observed along each run, which makes the bounds as large as they can soundly be for that run.".into());
-    li("<b>Typos we read through</b> (SPEC): [sys_singlelayer] with <code>l_ij</code> is anti-consensus, the intent is the adjacency weight; [err_dynamics_z] should read <code>2 ||e_z|| M_z</code>; the <code>Dbar</code> terms are written inconsistently (<code>Dbar</code> or <code>Dbar^2</code>, <code>||P_x||</code> or <code>||P_z G||</code>), we use <code>||P_x||^2 Dbar^2 / c3</code>, the one the proof supports.".into());
+    li("<b>Typos we read through</b> in the paper: the single-layer system's equation, written with the Laplacian entry <code>l_ij</code>, is anti-consensus, the intent is the adjacency weight <code>a_ij</code>; the bound on the derivative of the auxiliary layer's squared sampling error should read <code>2 ||e_z|| M_z</code>; the <code>Dbar</code> terms are written inconsistently (<code>Dbar</code> or <code>Dbar^2</code>, <code>||P_x||</code> or <code>||P_z G||</code>), we use <code>||P_x||^2 Dbar^2 / c3</code>, the one the proof supports.".into());
     li("<b>beta = 5</b> appears in Table I but the paper shows figures only for beta = 1 and 2.5; Figure 2 here has all three.".into());
     li("<b>The integrator</b>: the paper's forward Euler detects events only at step ends, so each inter-event time is rounded up to a multiple of <code>dt</code>; Table I's five significant digits are at that resolution (1e-5 s). The adaptive integrator agrees on the smallest intervals to about that resolution (table above).".into());
     li("<b>Oscillation</b>: the paper's \"more oscillation with beta\" is checked with the total variation of <code>x_avg</code> per second over the second half of the run.".into());

@@ -582,7 +582,7 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
             &format!("static-beta{b}.toml"),
             &res.get(&format!("static-beta{b}-euler")).job.file,
             &format!(
-                "Figure 6 and the static-trigger table: the static trigger [event2] at beta = {b}."
+                "Figure 6 and the static-trigger table: the static (state-based) trigger at beta = {b}."
             ),
             "",
         )?;

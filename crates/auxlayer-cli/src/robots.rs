@@ -16,8 +16,8 @@ use auxlayer::theory;
 use auxlayer::trigger::Layer;
 use auxlayer::{Run, Scenario};
 use auxlayer_plot::{
-    plane_svg_string, save, save_animation, save_plane, to_svg_string, Figure, Frame, Panel,
-    PlaneScene, Pose, Series, Style,
+    plane_svg_string, save, save_animation, save_plane, to_svg_string, Figure, Frame, Legend,
+    Panel, PlaneScene, Pose, Series, Style,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -155,6 +155,7 @@ fn inter_event(run: &Run, layer: Layer) -> (Vec<f64>, Vec<f64>) {
 fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
     let mut states = Panel::new("angular position x_i [rad]")
         .title("Angular positions (real-valued, not wrapped)")
+        .legend(Legend::Right)
         .hline(sc.leader, format!("leader x0 = {:.4} rad", sc.leader));
     if let Some(xad) = attack_target(sc) {
         states = states.hline(xad, format!("attacker's target x_ad = {} rad", short(xad)));
@@ -200,6 +201,7 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
                 "Events of the {name}: {count}, smallest interval {smallest:.3e} s"
             ))
             .log_y(true)
+            .legend(Legend::Right)
             .series(Series::stems(format!("{} events", layer.name()), t, dt).color(n + k));
         if let Some(b) = bound.filter(|b| *b > 0.0 && b.is_finite()) {
             panel = panel.hline(b, format!("MIET bound {b:.2e} s (observed M){mark}"));
@@ -297,6 +299,15 @@ pub fn write_robot_outputs(sc: &Scenario, run: &Run, dir: &Path) -> Result<Vec<P
     write_csv(&csv, &tr)?;
     files.push(csv);
     Ok(files)
+}
+
+/// The plane view and the figure of angular positions with events, as plot data (`None`
+/// without robots).
+pub fn robot_figures(sc: &Scenario, run: &Run) -> Result<Option<(PlaneScene, Figure)>> {
+    let Some(tr) = Tracks::new(sc, run)? else {
+        return Ok(None);
+    };
+    Ok(Some((plane_scene(sc, &tr), angles_figure(sc, run, &tr))))
 }
 
 /// The experiment's figures as inline SVG documents with their titles (plane view, then

@@ -429,6 +429,23 @@ fn report_renders_in_headless_chromium_with_every_figure() {
         o
     };
     let dom = String::from_utf8(browse(&["--dump-dom"]).stdout).unwrap();
+    assert_prose_has_no_raw_tags(&dom);
+    // The claims table: a verdict never says more than the numbers beside it.
+    let claims = &dom[dom.find("id=\"claims\"").expect("a claims section")..];
+    let claims = &claims[..claims.find("</table>").expect("a claims table")];
+    for row in claims.split("<tr>").skip(2) {
+        if row.contains("not guaranteed: ") {
+            assert!(
+                !row.contains("<td class=\"ok\">yes</td>"),
+                "a claim marked as holding beside numbers that say not guaranteed: {row}"
+            );
+        }
+    }
+    // Printed, a figure is never split across pages.
+    assert!(
+        html.contains("figure{margin:1.5em 0;break-inside:avoid"),
+        "no break-inside rule for figures"
+    );
     assert!(
         dom.contains("Where this differs from the paper"),
         "the page did not load"
@@ -481,9 +498,54 @@ fn report_renders_in_headless_chromium_with_every_figure() {
     );
 }
 
+/// The page's prose (outside figures, code and preformatted blocks) names no equation by
+/// a raw tag the reader cannot resolve ("[event_separate]", "(SPEC)").
+fn assert_prose_has_no_raw_tags(dom: &str) {
+    let mut prose = String::new();
+    let mut rest = dom;
+    // Cut out <svg>, <code> and <pre> elements.
+    while !rest.is_empty() {
+        let next = ["<svg", "<code", "<pre"]
+            .iter()
+            .filter_map(|t| rest.find(t).map(|i| (i, *t)))
+            .min();
+        match next {
+            Some((i, t)) => {
+                prose.push_str(&rest[..i]);
+                let close = format!("</{}>", &t[1..]);
+                rest = rest[i..]
+                    .find(&close)
+                    .map_or("", |j| &rest[i + j + close.len()..]);
+            }
+            None => {
+                prose.push_str(rest);
+                rest = "";
+            }
+        }
+    }
+    assert!(!prose.contains("SPEC"), "SPEC in the page");
+    let b = prose.as_bytes();
+    for (i, _) in prose.match_indices('[') {
+        let tag: String = prose[i + 1..]
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+            .collect();
+        let end = i + 1 + tag.len();
+        if tag.len() >= 3 && b.get(end) == Some(&b']') {
+            let from = prose[..i]
+                .char_indices()
+                .rev()
+                .nth(60)
+                .map_or(0, |(k, _)| k);
+            panic!("raw tag [{tag}] in: ...{}...", &prose[from..end + 1]);
+        }
+    }
+}
+
 /// The claims, in the order `claims.csv` lists them, with the verdict each must have:
-/// all hold except Theorem 1's ellipse, whose assumption on `eps` the paper's example
-/// violates.
+/// all hold except the two theorems, whose assumption on `eps` the paper's example
+/// violates (Theorem 1's ellipse fails, Theorem 2's bounds are respected but not
+/// guaranteed).
 const CLAIMS: [(&str, &str); 12] = [
     (
         "Without the auxiliary layer every agent goes to x_ad = -5",
@@ -513,9 +575,10 @@ const CLAIMS: [(&str, &str); 12] = [
     ),
     ("More auxiliary events as beta grows over the sweep", "yes"),
     ("More oscillation as beta grows (beta = 1, 2.5, 5)", "yes"),
+    // Observed, but its bounds rest on the assumption on eps, which fails.
     (
         "Theorem 2: no two events of a layer closer than its MIET bound",
-        "yes",
+        "not guaranteed",
     ),
     ("Theorem 1: the states end inside the ellipse", "no"),
 ];
@@ -547,6 +610,12 @@ fn claims_csv_has_each_claim_s_verdict(out: &Path) {
         }
     }
     assert!(t2.contains("not guaranteed"), "{t2}");
+    // No verdict says more than its own numbers: "yes" never beside "not guaranteed".
+    for row in &rows {
+        if row[2].contains("not guaranteed") {
+            assert_ne!(row[1], "yes", "{}: {}", row[0], row[2]);
+        }
+    }
 }
 
 /// `static.csv`: for each beta a dynamic and a static row; the static trigger fires both
@@ -619,7 +688,7 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
     );
     let last = stdout.lines().last().unwrap_or_default();
     assert!(
-        last.starts_with("verdict: 11 of 12 claims hold; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
+        last.starts_with("verdict: 10 of 12 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
     );
     assert!(
@@ -919,5 +988,148 @@ fn run_event_plot_is_logarithmic_with_the_theorem_2_bound_drawn() {
                 bound.label
             );
         }
+    }
+}
+
+/// Whether `t` holds a number in the e notation of a computer ("1e-2", "4.629e-3").
+fn has_e_notation(t: &str) -> bool {
+    let b = t.as_bytes();
+    (1..b.len().saturating_sub(1)).any(|i| {
+        b[i] == b'e'
+            && b[i - 1].is_ascii_digit()
+            && (b[i + 1].is_ascii_digit()
+                || (b[i + 1] == b'-' && b.get(i + 2).is_some_and(u8::is_ascii_digit)))
+    })
+}
+
+#[test]
+fn report_figures_keep_captions_legends_and_labels_in_their_place() {
+    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    for (stem, fig) in &figs {
+        let lay = auxlayer_plot::layout(fig).unwrap();
+        for (k, p) in lay.panels.iter().enumerate() {
+            let plot = p.plot.unwrap();
+            // A caption below another panel reads as this panel's: nothing over it, and
+            // the text above it at least twice as far as its own plot.
+            if let (Some(title), true) = (p.title, k > 0) {
+                let text = fig.panels[k].title.as_deref().unwrap();
+                let over: Vec<&str> = lay
+                    .texts
+                    .iter()
+                    .filter(|t| t.area.overlaps(&title) && t.text != text)
+                    .map(|t| t.text.as_str())
+                    .collect();
+                assert!(
+                    over.is_empty(),
+                    "{stem} panel {k}: {over:?} over its caption"
+                );
+                let above = lay
+                    .texts
+                    .iter()
+                    .filter(|t| {
+                        t.area.bottom <= title.top + 0.5
+                            && t.area.right > title.left
+                            && t.area.left < title.right
+                    })
+                    .map(|t| t.area.bottom)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert!(
+                    title.top - above >= 2.0 * (plot.top - title.bottom),
+                    "{stem} panel {k}: the caption {text:?} sits nearer the tick labels above than its plot"
+                );
+            }
+            // No legend over data, no label over a stem or a curve.
+            if let Some(l) = p.legend {
+                let hidden: f64 = p.data.iter().map(|d| l.covered(d)).sum();
+                assert_eq!(hidden, 0.0, "{stem} panel {k}: the legend hides data");
+            }
+            for t in lay.texts.iter().filter(|t| t.area.overlaps(&plot)) {
+                let hit: f64 = p.data.iter().map(|d| t.area.covered(d)).sum();
+                assert_eq!(hit, 0.0, "{stem} panel {k}: {:?} over the data", t.text);
+            }
+            // Stems stand apart; where they would merge only their tips are drawn.
+            let mut xs: Vec<f64> = p.stems.iter().map(|s| s[0].0).collect();
+            xs.sort_by(f64::total_cmp);
+            assert!(
+                xs.windows(2).all(|w| w[1] - w[0] >= 3.0),
+                "{stem} panel {k}: stems merge into an area"
+            );
+        }
+        // Powers of ten, not "1e-2", on the axes; one notation for the seconds of a title.
+        for t in &lay.texts {
+            let tick = t.text.len() < 12;
+            assert!(
+                !(tick && has_e_notation(&t.text)),
+                "{stem}: tick label {:?}",
+                t.text
+            );
+        }
+        for title in fig.panels.iter().filter_map(|p| p.title.as_deref()) {
+            let secs: Vec<&str> = title
+                .split(' ')
+                .collect::<Vec<_>>()
+                .windows(2)
+                .filter(|w| w[1].starts_with('s') && w[0].starts_with(|c: char| c.is_ascii_digit()))
+                .map(|w| w[0])
+                .collect();
+            let e = secs.iter().filter(|v| v.contains('e')).count();
+            assert!(
+                e == 0 || e == secs.len(),
+                "{stem}: mixed formats in {title:?}"
+            );
+        }
+    }
+    let fig = |stem: &str| &figs.iter().find(|(s, _)| s == stem).unwrap().1;
+    // Fig. 5: every panel names beta.
+    let f5 = auxlayer_plot::layout(fig("fig5-tradeoff")).unwrap();
+    let named = f5
+        .texts
+        .iter()
+        .filter(|t| t.text == "inter-layer gain beta [-]")
+        .count();
+    assert_eq!(named, 3, "each panel of Fig. 5 names its x axis");
+    // Fig. 6: in the difference panel each curve is drawn over the wider ones.
+    let gap = &fig("fig6-static-trigger").panels[1].series;
+    let spread: Vec<f64> = gap
+        .iter()
+        .map(|s| auxlayer_cli::report::spread(&s.y))
+        .collect();
+    assert!(spread.windows(2).all(|w| w[0] >= w[1]), "{spread:?}");
+    assert_eq!(gap.last().unwrap().label.as_deref(), Some("beta = 1"));
+}
+
+#[test]
+fn distributed_event_plot_draws_the_intervals_its_title_names() {
+    use auxlayer::{simulate, Scenario};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sc = Scenario::from_path(
+        &root.join("scenarios/bench/ring10-distributed.toml"),
+        &["t_end=2.0".to_string()],
+    )
+    .unwrap();
+    let run = simulate(&sc);
+    let s = auxlayer::metrics::summarize(&sc, &run);
+    let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+    let (_, events) = figs.iter().find(|(n, _)| *n == "events").unwrap();
+    assert_eq!(events.panels.len(), 2);
+    for (p, ev) in events
+        .panels
+        .iter()
+        .zip([&s.events.physical, &s.events.auxiliary])
+    {
+        let drawn = p.series[0].y.iter().copied().fold(f64::INFINITY, f64::min);
+        let min = ev.min_interval.unwrap();
+        // The smallest stem is the smallest interval the title gives, which is each
+        // agent's own (the summary's min_interval).
+        assert_eq!(drawn, min, "{:?}", p.title);
+        let title = p.title.as_deref().unwrap();
+        assert!(
+            title.contains(&format!(
+                "smallest interval between two sends of one agent {}",
+                auxlayer_cli::figures::seconds(min)
+            )),
+            "{title}"
+        );
+        assert_eq!(p.series[0].y.len(), ev.count, "one stem per transmission");
     }
 }

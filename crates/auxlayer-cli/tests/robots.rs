@@ -132,3 +132,54 @@ fn scenarios_without_robots_write_nothing() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     assert!(robot_figures_svg(&sc, &run).unwrap().is_empty());
 }
+
+#[test]
+fn robot_figures_keep_legends_and_labels_off_the_data_and_state_angles_in_rad() {
+    use auxlayer_cli::robots::robot_figures;
+    let sc = scenario("paper-robots-saturation", &[]);
+    let run = simulate(&sc);
+    let (plane, angles) = robot_figures(&sc, &run).unwrap().unwrap();
+    // The plane view: the legend hides no path (robot 3's overshoot included).
+    let lay = auxlayer_plot::plane_layout(&plane).unwrap();
+    let legend = lay.legend.expect("a legend");
+    let hidden: f64 = lay.data.iter().map(|d| legend.covered(d)).sum();
+    assert_eq!(hidden, 0.0, "the legend hides {hidden:.0} px of paths");
+    // The angles: no text inside a plot area over a stem, a tip or a curve.
+    let lay = auxlayer_plot::layout(&angles).unwrap();
+    for (k, p) in lay.panels.iter().enumerate() {
+        let plot = p.plot.unwrap();
+        for t in lay.texts.iter().filter(|t| t.area.overlaps(&plot)) {
+            let hit: f64 = p.data.iter().map(|d| t.area.covered(d)).sum();
+            assert_eq!(hit, 0.0, "panel {k}: {:?} over the data", t.text);
+        }
+        if let Some(l) = p.legend {
+            assert!(!l.overlaps(&plot), "panel {k}: legend over the plot");
+        }
+    }
+    assert!(
+        angles.panels[1..].iter().any(|p| p
+            .ref_lines
+            .iter()
+            .any(|r| r.label.starts_with("MIET bound"))),
+        "no MIET bound drawn"
+    );
+    // The run's states figure: angles in rad, the leader's value rounded.
+    let s = auxlayer::metrics::summarize(&sc, &run);
+    let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+    let states = &figs.iter().find(|(n, _)| *n == "states").unwrap().1;
+    for p in &states.panels {
+        assert!(p.y_label.ends_with("[rad]"), "{}", p.y_label);
+    }
+    let leader = states.panels[0]
+        .series
+        .iter()
+        .filter_map(|s| s.label.as_deref())
+        .find(|l| l.starts_with("leader x0 = "))
+        .unwrap();
+    let value = leader["leader x0 = ".len()..].trim_end_matches(" rad");
+    assert!(value.len() <= 8, "{leader}");
+    assert!(
+        (value.parse::<f64>().unwrap() - sc.leader).abs() < 1e-5,
+        "{leader}"
+    );
+}

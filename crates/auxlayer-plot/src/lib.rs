@@ -177,8 +177,12 @@ pub fn save_plane(scene: &PlaneScene, stem: &Path) -> Result<Vec<PathBuf>, PlotE
     model::check_size(side, side, 200, 200)?;
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
-    png_of(&png, (side, side), |root| plane::render_plane(root, scene))?;
-    let text = svg_of((side, side), |root| plane::render_plane(root, scene))?;
+    png_of(&png, (side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })?;
+    let text = svg_of((side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })?;
     write_svg(&svg, &text)?;
     Ok(vec![png, svg])
 }
@@ -188,7 +192,20 @@ pub fn plane_svg_string(scene: &PlaneScene) -> Result<String, PlotError> {
     ensure_font()?;
     let side = plane::plane_side(scene.size);
     model::check_size(side, side, 200, 200)?;
-    svg_of((side, side), |root| plane::render_plane(root, scene))
+    svg_of((side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })
+}
+
+/// Where a plane view puts its plot area, legend and drawn paths and arrows (see
+/// [`PanelLayout`]; its title, ref labels and stems are left empty), drawn in memory.
+pub fn plane_layout(scene: &PlaneScene) -> Result<PanelLayout, PlotError> {
+    ensure_font()?;
+    let side = plane::plane_side(scene.size);
+    model::check_size(side, side, 200, 200)?;
+    let mut rgb = vec![0u8; side as usize * side as usize * 3];
+    let root = Crisp(BitMapBackend::with_buffer(&mut rgb, (side, side))).into_drawing_area();
+    plane::render_plane(&root, scene).map_err(|e| PlotError::render("plane layout", e))
 }
 
 /// Writes an animated GIF (looping) of robots on the circles, one picture per frame, with

@@ -3,6 +3,7 @@
 use crate::axis::{fit_range, Axis};
 use crate::figure::Metrics;
 use crate::geom::{self, Mapper, Pt, Rect};
+use crate::layout::{PanelLayout, PixelBox};
 use crate::paint::{de, font, palette, tint, Anchor, DrawResult, Painter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -150,6 +151,7 @@ fn draw_frame<DB: DrawingBackend>(
     title_left: bool,
     back: &Backdrop<'_>,
     reach: f64,
+    legend_w: f64,
     m: &Metrics,
 ) -> DrawResult<Drawn> {
     let circles = back.circles;
@@ -179,7 +181,7 @@ fn draw_frame<DB: DrawingBackend>(
     let bottom_area = (m.tick * 1.6 + m.label * 1.6).round() as u32;
     let configure = |b: &mut ChartBuilder<'_, '_, DB>| {
         b.margin_top(m.px(8.0))
-            .margin_right(m.px(24.0))
+            .margin_right((24.0 * m.s + legend_w).round() as u32)
             .margin_left(m.px(8.0))
             .margin_bottom(m.px(8.0))
             .x_label_area_size(bottom_area)
@@ -554,14 +556,31 @@ fn plane_metrics(side: u32) -> Metrics {
 fn render_scene<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     scene: &PlaneScene,
-) -> DrawResult {
+) -> DrawResult<PanelLayout> {
     let m = plane_metrics(side(scene.size));
     let painter = Painter::new(root);
     let poses: Vec<&Pose> = scene.starts.iter().chain(&scene.ends).collect();
     let reach = extent(&scene.circles, scene.paths.iter().flatten(), &poses);
     let back = Backdrop::of(scene);
-    let Drawn { mapper, rect, rays } =
-        draw_frame(root, &painter, &scene.title, false, &back, reach, &m)?;
+    // The legend goes beside the plane, where it hides no path (an overshoot beyond the
+    // circles included); the plane keeps equal scales in the narrower area.
+    let entries = legend_entries(&scene.labels, true, &back);
+    let lay = if entries.is_empty() {
+        None
+    } else {
+        Some(legend_layout(&painter, &entries, &m)?)
+    };
+    let legend_w = lay.as_ref().map_or(0.0, |l| l.w + 8.0 * m.s);
+    let Drawn { mapper, rect, rays } = draw_frame(
+        root,
+        &painter,
+        &scene.title,
+        false,
+        &back,
+        reach,
+        legend_w,
+        &m,
+    )?;
     // The rays count as drawn, so that no label is written over them.
     let mut occupied: Vec<Vec<Pt>> = rays;
     let width = m.px(2.0);
@@ -593,14 +612,26 @@ fn render_scene<DB: DrawingBackend>(
         }
     }
     let centre = mapper.map(0.0, 0.0);
+    let data = occupied.clone();
     place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
-    let entries = legend_entries(&scene.labels, true, &back);
-    if !entries.is_empty() {
-        let lay = legend_layout(&painter, &entries, &m)?;
-        let at = legend_spot(&rect, &lay, &occupied, &m);
+    let mut out = PanelLayout {
+        plot: Some(PixelBox::from(rect)),
+        data,
+        ..PanelLayout::default()
+    };
+    if let Some(lay) = lay {
+        let left = rect.right + 24.0 * m.s;
+        let at = Rect {
+            left,
+            top: rect.top,
+            right: left + lay.w,
+            bottom: rect.top + lay.h,
+        };
         draw_legend(&painter, &entries, &lay, &at, &m)?;
+        out.legend = Some(PixelBox::from(at));
     }
-    root.present().map_err(de)
+    root.present().map_err(de)?;
+    Ok(out)
 }
 
 /// Drops points closer than half a pixel to the previous kept one.
@@ -660,7 +691,7 @@ impl<'a> Animation<'a> {
         };
         let back = Backdrop::of(self.scene);
         let Drawn { mapper, rect, rays } =
-            draw_frame(root, &painter, &t, true, &back, self.reach, &m)?;
+            draw_frame(root, &painter, &t, true, &back, self.reach, 0.0, &m)?;
         let first = k.saturating_sub(self.trail);
         for i in 0..frame.poses.len() {
             let pts: Vec<Pt> = self.frames[first..=k]
@@ -744,7 +775,7 @@ impl<'a> Animation<'a> {
 pub(crate) fn render_plane<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     scene: &PlaneScene,
-) -> DrawResult {
+) -> DrawResult<PanelLayout> {
     render_scene(root, scene)
 }
 

@@ -180,3 +180,57 @@ fn labels_inside_the_plot_avoid_the_stems_where_there_is_room() {
         }
     }
 }
+
+/// Three robots on circles; the outer one overshoots its circle towards the top right,
+/// where a legend inside the plane would go.
+fn robots() -> auxlayer_plot::PlaneScene {
+    use auxlayer_plot::{PlaneScene, Pose};
+    let arc = |r: f64, a0: f64, a1: f64, bulge: f64| -> Vec<(f64, f64)> {
+        (0..=200)
+            .map(|k| {
+                let s = k as f64 / 200.0;
+                let a = a0 + (a1 - a0) * s;
+                let r = r * (1.0 + bulge * (std::f64::consts::PI * s).sin());
+                (r * a.cos(), r * a.sin())
+            })
+            .collect()
+    };
+    PlaneScene {
+        title: "Robots".into(),
+        circles: vec![0.5, 0.9, 1.3],
+        paths: vec![
+            arc(0.5, 0.0, 5.0, 0.0),
+            arc(0.9, 1.0, 5.5, 0.0),
+            arc(1.3, -0.4, 1.3, 0.12),
+        ],
+        starts: vec![Pose::new(0.5, 0.0, 1.57); 3],
+        ends: vec![Pose::new(0.5, 0.0, 1.57); 3],
+        labels: vec!["robot 1".into(), "robot 2".into(), "robot 3".into()],
+        leader_angle: Some(-0.5),
+        target_angle: Some(0.5),
+        unit: "m".into(),
+        size: 900,
+    }
+}
+
+#[test]
+fn the_plane_legend_hides_no_path() {
+    let lay = auxlayer_plot::plane_layout(&robots()).unwrap();
+    let legend = lay.legend.unwrap();
+    let hidden: f64 = lay
+        .data
+        .iter()
+        .map(|d| legend.inflate(2.0).covered(d))
+        .sum();
+    assert_eq!(
+        hidden, 0.0,
+        "the legend {legend:?} hides {hidden:.0} px of paths"
+    );
+    // The whole overshoot is inside the plot area.
+    let plot = lay.plot.unwrap();
+    assert!(lay
+        .data
+        .iter()
+        .flatten()
+        .all(|p| plot.inflate(1.0).contains(*p)));
+}
