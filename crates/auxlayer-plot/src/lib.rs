@@ -30,18 +30,22 @@
 #![warn(missing_docs)]
 
 mod axis;
+mod bounds;
 mod error;
 mod figure;
 mod geom;
 mod gifenc;
 mod layout;
+mod legend;
 mod model;
 mod paint;
 mod plane;
+mod series;
 mod text;
 
+pub use bounds::PanelBounds;
 pub use error::PlotError;
-pub use figure::{PanelBounds, MAX_MARKERS};
+pub use figure::MAX_MARKERS;
 pub use layout::{FigureLayout, PanelLayout, PixelBox, TextBox};
 pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
@@ -165,7 +169,7 @@ pub fn layout(fig: &Figure) -> Result<FigureLayout, PlotError> {
 /// The axes of every panel as they are drawn, with the box the data spans on them, so
 /// that a test can check that the data fills the plot (see [`PanelBounds::fill`]).
 pub fn bounds(fig: &Figure) -> Vec<PanelBounds> {
-    figure::panel_bounds(fig)
+    bounds::panel_bounds(fig)
 }
 
 /// Writes a plane view as `stem.png` and `stem.svg` and returns both paths.
