@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import math
 import os
 from typing import TYPE_CHECKING, Any, Dict, Iterable, List, Mapping, Optional, Union
@@ -154,6 +155,13 @@ class Scenario:
         return f"<auxlayer.Scenario {self.name!r}: {self.agents} agents{extra}>"
 
 
+def _is_robot(scenario: Scenario) -> bool:
+    """Whether the agents are robots on circles (their states are angles, in rad)."""
+    text = scenario.to_toml()
+    section = re.search(r"^\[dynamics\]\s*$(.*?)(?=^\[|\Z)", text, re.M | re.S)
+    return bool(section and re.search(r"^\s*kind\s*=\s*\"unicycle\"", section.group(1), re.M))
+
+
 def _from_toml_named(text: str, name: str) -> Scenario:
     return Scenario.from_toml(text, name)
 
@@ -287,26 +295,44 @@ class Result:
             ) from e
 
         a = self.arrays()
+        s = self.summary
+        n = self.scenario.agents
+        unit = "rad" if _is_robot(self.scenario) else "-"
+        suffix = " rad" if unit == "rad" else ""
         fig, (ax1, ax2, ax3) = plt.subplots(
-            3, 1, sharex=True, figsize=(7, 7), gridspec_kw={"height_ratios": [3, 3, 1]}
+            3, 1, sharex=True, figsize=(9, 7), gridspec_kw={"height_ratios": [3, 3, 1]},
+            constrained_layout=True,
         )
-        leader = self.summary["final"]["leader_minus_avg"] + self.summary["final"]["x_avg"]
-        for i in range(self.scenario.agents):
-            ax1.plot(a["t"], a["x"][:, i], lw=1, label=f"x{i + 1}")
-            ax2.plot(a["t"], a["z"][:, i], lw=1, label=f"z{i + 1}")
-        ax1.axhline(leader, color="k", ls="--", lw=1, label="x0")
-        ax1.set_ylabel("physical x")
-        ax2.set_ylabel("auxiliary z")
-        ax1.legend(loc="upper right", fontsize="small", ncol=2)
+        leader = s["final"]["leader_minus_avg"] + s["final"]["x_avg"]
+        labelled = n <= 10  # beyond, a legend of every agent would be longer than the plot
+        for i in range(n):
+            ax1.plot(a["t"], a["x"][:, i], lw=1, label=f"x{i + 1}" if labelled else None)
+            ax2.plot(a["t"], a["z"][:, i], lw=1, label=f"z{i + 1}" if labelled else None)
+        ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {leader:.6g}{suffix}")
+        ax1.set_ylabel(f"physical state x_i [{unit}]")
+        ax2.set_ylabel(f"auxiliary state z_i [{unit}]")
+        for ax in (ax1, ax2):
+            if ax.get_legend_handles_labels()[0]:
+                # Beside the plot, where it hides no curve.
+                ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                          fontsize="small")
         ev = self.events
         for k, layer in enumerate(["physical", "auxiliary"]):
             t = ev["t"][ev["layer"] == layer]
             ax3.plot(t, np.full(len(t), k), "|", ms=8)
-        ax3.set_yticks([0, 1], ["physical", "auxiliary"])
+        ax3.set_yticks([0, 1])
+        ax3.set_yticklabels(["physical", "auxiliary"])
         ax3.set_ylim(-0.5, 1.5)
-        ax3.set_xlabel("t (s)")
-        ax1.set_title(f"{self.scenario.name}: {self.diagnosis}")
-        fig.tight_layout()
+        ax3.set_ylabel("events")
+        ax3.set_xlabel("time t [s]")
+        e = s["events"]
+        title = (
+            f"{self.scenario.name}: beta = {s['beta']:g}, {s['trigger']} trigger, "
+            f"{e['physical']['count']} physical and {e['auxiliary']['count']} auxiliary events"
+        )
+        if not self.completed:
+            title += f"\n{self.diagnosis}"
+        fig.suptitle(title, fontsize="medium")
         if path is not None:
             fig.savefig(os.fspath(path))
         return fig

@@ -80,17 +80,19 @@ for c in failing:  # why conditions_held is False for beta > 0
     print(f"  fails at beta = 2.5: {c['name']}: {c['detail']}")
 
 # %% One figure: events and the consensus error against beta
-fig, ax1 = plt.subplots(figsize=(7, 4))
+fig, ax1 = plt.subplots(figsize=(8, 5), constrained_layout=True)
 ax1.plot(sweep["auxiliary.beta"], sweep["events.physical.count"], label="physical events")
 ax1.plot(sweep["auxiliary.beta"], sweep["events.auxiliary.count"], label="auxiliary events")
-ax1.set_xlabel("beta")
-ax1.set_ylabel("events over 20 s")
+ax1.set_xlabel("inter-layer gain beta [-]")
+ax1.set_ylabel(f"events in {res.summary['t_end']:g} s [-]")  # the beta = 5 run's horizon
 ax2 = ax1.twinx()
 ax2.semilogy(sweep["auxiliary.beta"], sweep["|x0 - x_avg|"], "k--", label="|x0 - x_avg| at t_end")
-ax2.set_ylabel("|x0 - x_avg|")
+ax2.set_ylabel("|x0 - x_avg| at t_end [-]")
 lines = ax1.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
-ax1.legend(lines, [ln.get_label() for ln in lines], loc="center right")
-ax1.set_title("Events against accuracy over beta (Table I's beta = 5 constants)")
-fig.tight_layout()
+# Above the plot, where it hides no curve.
+ax1.legend(lines, [ln.get_label() for ln in lines], loc="lower left", bbox_to_anchor=(0.0, 1.02, 1.0, 0.1),
+           mode="expand", ncol=3, borderaxespad=0.0, frameon=False)
+fig.suptitle(f"Events against accuracy over beta ({len(sweep)} runs, Table I's beta = 5 constants, adaptive integrator)",
+             fontsize="medium")
 fig.savefig(args.out, dpi=120)
 print(f"\nwrote {args.out}")

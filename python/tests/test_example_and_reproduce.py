@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 import auxlayer
 from conftest import REPO
 
@@ -28,3 +30,59 @@ def test_reproduce_writes_the_report(tmp_path):
         assert (out / f).is_file(), f
     assert len(list(out.glob("fig*.png"))) >= 5
     assert len((out / "sweep.csv").read_text().strip().splitlines()) == 1 + 3
+
+
+def _legends_clear_of_axes(fig):
+    """Every legend of the figure lies outside every axes' plot area (where it would hide
+    curves), in display coordinates."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [ax.get_window_extent(renderer) for ax in fig.axes]
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert legends, "no legend"
+    for leg in legends:
+        lb = leg.get_window_extent(renderer)
+        for ab in boxes:
+            assert not lb.overlaps(ab), f"legend {lb} over the axes {ab}"
+
+
+def test_example_figure_keeps_its_legend_off_the_curves_and_names_units(tmp_path, monkeypatch):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import runpy
+
+    fig_path = tmp_path / "tradeoff.png"
+    monkeypatch.setattr(sys, "argv", ["paper.py", "--out", str(fig_path), "--points", "13"])
+    g = runpy.run_path(str(REPO / "python" / "examples" / "paper.py"), run_name="__main__")
+    fig = g["fig"]
+    _legends_clear_of_axes(fig)
+    for ax in fig.axes:
+        assert ax.get_ylabel().endswith("]"), ax.get_ylabel()
+    assert fig.axes[0].get_xlabel() == "inter-layer gain beta [-]"
+    assert "beta" in fig._suptitle.get_text()
+
+
+def test_result_plot_keeps_legends_off_the_curves_and_says_what_ran(tmp_path):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import auxlayer
+
+    res = auxlayer.Scenario.from_file(REPO / "scenarios" / "paper" / "beta1.toml", {"t_end": 4.0}).run()
+    fig = res.plot(tmp_path / "run.png")
+    _legends_clear_of_axes(fig)
+    x, z, ev = fig.axes[:3]
+    assert x.get_ylabel() == "physical state x_i [-]"
+    assert z.get_ylabel() == "auxiliary state z_i [-]"
+    assert ev.get_xlabel() == "time t [s]"
+    title = fig._suptitle.get_text()
+    assert title != "completed" and "completed" not in title, title
+    assert "beta = 1" in title and "events" in title, title
+    labels = x.get_legend_handles_labels()[1]
+    leader = next(lb for lb in labels if lb.startswith("leader x0 = "))
+    assert len(leader) <= len("leader x0 = ") + 8, leader
+
+    robots = auxlayer.Scenario.from_file(REPO / "scenarios" / "paper-robots-attack.toml", {"t_end": 2.0}).run()
+    fig = robots.plot()
+    assert fig.axes[0].get_ylabel() == "physical state x_i [rad]"
+    leader = next(lb for lb in fig.axes[0].get_legend_handles_labels()[1] if lb.startswith("leader"))
+    assert leader.endswith(" rad") and len(leader) <= len("leader x0 = ") + 8 + 4, leader
