@@ -1,0 +1,313 @@
+//! The paper's claims, checked on the runs, and the verdict `reproduce` ends with.
+
+use super::*;
+
+/// One checked claim of the paper.
+#[derive(Debug, Clone)]
+pub struct Claim {
+    /// What the paper says.
+    pub claim: String,
+    /// Whether our runs show it.
+    pub holds: bool,
+    /// The numbers.
+    pub detail: String,
+    /// For a theorem: whether every condition it rests on holds in the runs. When one
+    /// fails, what the runs show is consistent with it but not guaranteed by it.
+    pub guaranteed: bool,
+}
+
+impl Claim {
+    /// The verdict as the numbers give it: `yes`, `no`, or `not guaranteed` (observed,
+    /// while a condition of the theorem fails).
+    pub fn verdict(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "no",
+            (true, false) => "not guaranteed",
+            (true, true) => "yes",
+        }
+    }
+
+    /// Whether the claim is confirmed by the runs.
+    pub fn confirmed(&self) -> bool {
+        self.holds && self.guaranteed
+    }
+
+    /// The tag printed before a claim on the terminal.
+    pub fn tag(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "FAIL",
+            (true, false) => "n.g.",
+            (true, true) => " ok ",
+        }
+    }
+
+    /// The CSS class of the verdict on the page.
+    pub(super) fn class(&self) -> &'static str {
+        match (self.holds, self.guaranteed) {
+            (false, _) => "fail",
+            (true, false) => "warn",
+            (true, true) => "ok",
+        }
+    }
+}
+
+/// The paper's qualitative claims, checked on the Euler runs and on the sweep.
+pub fn claims(res: &Results) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let b0 = res.get("beta0-euler");
+    let n = b0.sc.agents();
+    let target = attack_target(&b0.sc).unwrap_or(f64::NAN);
+    let dev = b0.run.y_final[..n]
+        .iter()
+        .map(|x| (x - target).abs())
+        .fold(0.0, f64::max);
+    out.push(Claim {
+        guaranteed: true,
+        claim: "Without the auxiliary layer every agent goes to x_ad = -5".into(),
+        holds: dev < 1e-3,
+        detail: format!("max_i |x_i(t_end) - x_ad| = {dev:.3e}"),
+    });
+    let main: Vec<&Done> = NAMES
+        .iter()
+        .map(|n| res.get(&format!("{n}-euler")))
+        .collect();
+    let finals: Vec<f64> = main
+        .iter()
+        .map(|d| d.summary.final_state.leader_minus_avg.abs())
+        .collect();
+    let tails: Vec<f64> = main.iter().map(|d| tail_error(d).abs()).collect();
+    out.push(Claim {
+        guaranteed: true,
+        claim: "|x0 - x_avg| becomes smaller as beta grows (beta = 0, 1, 2.5, 5)".into(),
+        holds: strictly(&finals, true) && strictly(&tails, true),
+        detail: format!(
+            "at t_end: {}; mean over the last tenth: {}",
+            finals
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            tails
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    });
+    let sweep = res.sweep();
+    let sweep_tail: Vec<f64> = sweep.iter().map(|d| tail_error(d).abs()).collect();
+    let ff = falling_fraction(&sweep_tail);
+    out.push(Claim {
+        guaranteed: true,
+        claim: format!("|x0 - x_avg| falls with beta over the sweep ({} values in [0, 6])", sweep.len()),
+        holds: ff > 0.9,
+        detail: format!("{:.1}% of the pairs beta_i < beta_j have a smaller mean |x0 - x_avg| over the last tenth at beta_j", 100.0 * ff),
+    });
+    for layer in Layer::BOTH {
+        let counts: Vec<f64> = main[1..]
+            .iter()
+            .map(|d| layer_events(&d.summary, layer).count as f64)
+            .collect();
+        out.push(Claim {
+            guaranteed: true,
+            claim: format!(
+                "More {} events as beta grows (beta = 1, 2.5, 5)",
+                layer.name()
+            ),
+            holds: strictly(&counts, false),
+            detail: counts
+                .iter()
+                .map(|v| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+        let mins: Vec<f64> = main[1..]
+            .iter()
+            .map(|d| {
+                layer_events(&d.summary, layer)
+                    .min_interval
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+        out.push(Claim {
+            guaranteed: true,
+            claim: format!(
+                "The smallest {} inter-event time falls as beta grows (Table I)",
+                layer.name()
+            ),
+            holds: strictly(&mins, true),
+            detail: mins
+                .iter()
+                .map(|v| format!("{v:.5} s"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+        let sweep_counts: Vec<f64> = sweep[1..]
+            .iter()
+            .map(|d| -(layer_events(&d.summary, layer).count as f64))
+            .collect();
+        let f = falling_fraction(&sweep_counts);
+        out.push(Claim {
+            guaranteed: true,
+            claim: format!(
+                "More {} events as beta grows over the sweep (beta > 0)",
+                layer.name()
+            ),
+            holds: f > 0.9,
+            detail: format!(
+                "{:.1}% of the pairs beta_i < beta_j have more events at beta_j",
+                100.0 * f
+            ),
+        });
+    }
+    let osc: Vec<f64> = main[1..].iter().map(|d| oscillation(d)).collect();
+    out.push(Claim {
+        guaranteed: true,
+        claim: "More oscillation as beta grows (beta = 1, 2.5, 5)".into(),
+        holds: strictly(&osc, false),
+        detail: format!(
+            "total variation of x_avg per second over the second half: {}",
+            osc.iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    });
+    let respects = main[1..].iter().all(|d| {
+        d.summary.events.physical.respects_miet != Some(false)
+            && d.summary.events.auxiliary.respects_miet != Some(false)
+    });
+    out.push(Claim {
+        guaranteed: main[1..].iter().all(|d| bound_caveat(&d.summary).is_none()),
+        claim: "Theorem 2: no two events of a layer closer than its MIET bound (with the observed M_x, M_z)".into(),
+        holds: respects,
+        detail: main[1..]
+            .iter()
+            .map(|d| {
+                format!(
+                    "beta = {}: {} >= {}, {} >= {}",
+                    d.job.beta,
+                    s5(d.summary.events.physical.min_interval),
+                    s5(d.summary.bounds.miet_physical),
+                    s5(d.summary.events.auxiliary.min_interval),
+                    s5(d.summary.bounds.miet_auxiliary)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+            + &main[1..]
+                .iter()
+                .filter_map(|d| {
+                    bound_caveat(&d.summary).map(|c| format!("; beta = {}: {c}", d.job.beta))
+                })
+                .collect::<String>(),
+    });
+    let ell: Vec<Option<f64>> = main[1..]
+        .iter()
+        .map(|d| d.summary.final_state.ellipse_value)
+        .collect();
+    out.push(Claim {
+        guaranteed: true,
+        claim: "Theorem 1: the states end inside the ellipse ||xt||^2/g1^2 + ||z||^2/g2^2 < 1 (g1, g2 from eps + mu)".into(),
+        holds: ell.iter().all(|v| v.is_some_and(|v| v < 1.0)),
+        detail: format!(
+            "value at t_end for beta = 1, 2.5, 5: {}",
+            ell.iter().map(|v| v.map_or("-".into(), |v| format!("{v:.4}"))).collect::<Vec<_>>().join(", ")
+        ),
+    });
+    out
+}
+
+/// The one-line verdict `reproduce` ends with: how many of the paper's claims hold and,
+/// when the only failure is Theorem 1's ellipse while its assumption on `eps` fails, why
+/// that failure is expected.
+pub fn verdict(res: &Results, claims: &[Claim]) -> String {
+    let failed: Vec<&Claim> = claims.iter().filter(|c| !c.holds).collect();
+    let n = claims.len();
+    let hold = claims.iter().filter(|c| c.confirmed()).count();
+    let open: Vec<&str> = claims
+        .iter()
+        .filter(|c| c.holds && !c.guaranteed)
+        .map(|c| c.claim.split(':').next().unwrap_or(&c.claim))
+        .collect();
+    let open = match open.len() {
+        0 => String::new(),
+        1 => format!(
+            ", {} is observed but not guaranteed (a condition it rests on fails)",
+            open[0]
+        ),
+        k => format!(
+            ", {k} are observed but not guaranteed ({}: a condition they rest on fails)",
+            open.join(", ")
+        ),
+    };
+    if failed.is_empty() {
+        return if open.is_empty() {
+            format!("verdict: all {n} checked claims of the paper hold in these runs.")
+        } else {
+            format!("verdict: {hold} of {n} claims hold{open}.")
+        };
+    }
+    let main: Vec<&Done> = NAMES[1..].iter().map(|n| euler(res, n)).collect();
+    let eps_fails = main.iter().any(|d| {
+        d.summary
+            .conditions
+            .iter()
+            .any(|c| c.name.starts_with("eps >") && !c.holds)
+    });
+    if failed.len() == 1 && failed[0].claim.starts_with("Theorem 1") && eps_fails {
+        let dmax = main
+            .iter()
+            .map(|d| d.summary.attack.max_norm)
+            .fold(0.0, f64::max);
+        let covered = main
+            .iter()
+            .filter_map(|d| match &d.job.file.trigger {
+                TriggerFile::Dynamic(t) => Some((paper::EPS * t.c3).sqrt() / d.sc.norms.px),
+                _ => None,
+            })
+            .fold(0.0, f64::max);
+        return format!(
+            "verdict: {hold} of {n} claims hold{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
+            paper::EPS
+        );
+    }
+    format!(
+        "verdict: {} of {n} claims FAIL unexpectedly ({}){open}; see report.html and claims.csv.",
+        failed.len(),
+        failed
+            .iter()
+            .map(|c| c.claim.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    )
+}
+
+/// Prints Table I and the claims.
+pub fn print_overview(res: &Results) {
+    println!("Table I (smallest inter-event time, Euler dt = 1e-5):");
+    println!(
+        "  {:<10} {:>5} {:>9} {:>9} {:>9}",
+        "layer", "beta", "paper", "ours", "rel"
+    );
+    for layer in Layer::BOTH {
+        let table = match layer {
+            Layer::Physical => TABLE1_PHYSICAL,
+            Layer::Auxiliary => TABLE1_AUXILIARY,
+        };
+        for (k, name) in NAMES[1..].iter().enumerate() {
+            let m = layer_events(&euler(res, name).summary, layer).min_interval;
+            println!(
+                "  {:<10} {:>5} {:>9.5} {:>9} {:>9}",
+                layer.name(),
+                BETAS[k],
+                table[k],
+                s5(m),
+                pct(m.map(|v| v / table[k] - 1.0))
+            );
+        }
+    }
+    for c in claims(res) {
+        println!("  [{}] {}: {}", c.tag(), c.claim, c.detail);
+    }
+}

@@ -1,0 +1,254 @@
+//! The outputs of `auxlayer reproduce`: the figures, the tables (CSV, Markdown, HTML), the
+//! design checks, the checks of the paper's claims, the experiment's numbers and
+//! `report.html`.
+
+use crate::calibrate::Calibration;
+use crate::check::format_report;
+use crate::figures::{
+    self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
+};
+use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
+use crate::reproduce::{steady_state, Done, Group, Results, EXPERIMENT_TITLES, NAMES, WRAPPED_ID};
+use anyhow::{Context, Result};
+use auxlayer::metrics::{LayerEvents, Summary};
+use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BASE};
+use auxlayer::scenario::TriggerFile;
+use auxlayer::theory::design_report;
+use auxlayer::trigger::Layer;
+use auxlayer_plot::{Figure, Legend, Marker, Panel, Series, Style};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+mod claims;
+mod page;
+mod plots;
+mod tables;
+
+pub use claims::{claims, print_overview, verdict, Claim};
+pub use page::{write_html, ExperimentSvgs};
+pub use plots::{figures, spread};
+pub use tables::{write_tables, Tables};
+
+#[allow(unused_imports)]
+use {claims::*, page::*, plots::*, tables::*};
+
+/// Number of figures `reproduce` draws.
+pub const FIGURE_COUNT: usize = 9;
+
+// ---------------------------------------------------------------------------------------
+// Small formatting helpers.
+
+pub(super) fn s5(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.abs() >= 1e-3 || v == 0.0 => format!("{v:.5}"),
+        Some(v) => format!("{v:.3e}"),
+        None => "-".into(),
+    }
+}
+
+pub(super) fn pct(v: Option<f64>) -> String {
+    crate::calibrate::percent(v)
+}
+
+pub(super) fn yes(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+/// Whether a run's MIET bounds are guaranteed: `yes`, or `no (<condition> fails)`.
+pub(super) fn guaranteed(s: &Summary) -> String {
+    bound_caveat(s).map_or("yes".into(), |c| {
+        format!("no ({})", c.trim_start_matches("not guaranteed: "))
+    })
+}
+
+pub(super) fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A table written as CSV, Markdown and HTML from the same cells.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn new(header: &[&str]) -> Self {
+        Table {
+            header: header.iter().map(|s| s.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    fn row(&mut self, cells: Vec<String>) {
+        self.rows.push(cells);
+    }
+
+    /// CSV text.
+    pub fn csv(&self) -> String {
+        let cell = |c: &String| {
+            if c.contains([',', '"', '\n']) {
+                format!("\"{}\"", c.replace('"', "\"\""))
+            } else {
+                c.clone()
+            }
+        };
+        let mut s = String::new();
+        for r in std::iter::once(&self.header).chain(&self.rows) {
+            s += &r.iter().map(cell).collect::<Vec<_>>().join(",");
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Markdown text.
+    pub fn md(&self) -> String {
+        let line = |r: &Vec<String>| format!("| {} |\n", r.join(" | "));
+        let mut s = line(&self.header);
+        s += &format!("|{}\n", "---|".repeat(self.header.len()));
+        for r in &self.rows {
+            s += &line(r);
+        }
+        s
+    }
+
+    /// HTML text.
+    pub fn html(&self) -> String {
+        let mut s = String::from("<table>\n<thead><tr>");
+        for h in &self.header {
+            let _ = write!(s, "<th>{}</th>", esc(h));
+        }
+        s += "</tr></thead>\n<tbody>\n";
+        for r in &self.rows {
+            s += "<tr>";
+            for c in r {
+                let _ = write!(s, "<td>{}</td>", esc(c));
+            }
+            s += "</tr>\n";
+        }
+        s + "</tbody>\n</table>\n"
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Derived numbers.
+
+pub(super) fn layer_events(s: &Summary, layer: Layer) -> &LayerEvents {
+    match layer {
+        Layer::Physical => &s.events.physical,
+        Layer::Auxiliary => &s.events.auxiliary,
+    }
+}
+
+/// Mean of `x0 - x_avg` over the last tenth of the horizon.
+pub fn tail_error(d: &Done) -> f64 {
+    let avg = x_avg(&d.sc, &d.run);
+    let t = &d.run.trajectory.t;
+    let start = 0.9 * d.sc.t_end;
+    let v: Vec<f64> = t
+        .iter()
+        .zip(&avg)
+        .filter(|(t, _)| **t >= start)
+        .map(|(_, a)| d.sc.leader - a)
+        .collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Total variation of `x_avg` per second over the second half of the horizon (a measure
+/// of the oscillation the paper describes).
+pub fn oscillation(d: &Done) -> f64 {
+    let avg = x_avg(&d.sc, &d.run);
+    let t = &d.run.trajectory.t;
+    let half = 0.5 * d.sc.t_end;
+    let mut tv = 0.0;
+    for k in 1..t.len() {
+        if t[k - 1] >= half {
+            tv += (avg[k] - avg[k - 1]).abs();
+        }
+    }
+    tv / (d.sc.t_end - half)
+}
+
+/// Rows of the recorded grid (`t = k record_dt`), keyed by `k`.
+pub(super) fn grid(d: &Done) -> HashMap<i64, &[f64]> {
+    let dt = d.sc.solver.record_dt;
+    let mut m = HashMap::new();
+    for (t, y) in d.run.trajectory.t.iter().zip(&d.run.trajectory.y) {
+        let k = (t / dt).round();
+        if (t / dt - k).abs() < 1e-6 {
+            m.insert(k as i64, y);
+        }
+    }
+    m
+}
+
+/// `(t, max_i |x_i^a - x_i^b|, max_i |z_i^a - z_i^b|)` on the common recorded grid.
+pub fn state_difference(a: &Done, b: &Done) -> Vec<(f64, f64, f64)> {
+    let n = a.sc.agents();
+    let (ga, gb) = (grid(a), grid(b));
+    let mut keys: Vec<i64> = ga.keys().filter(|k| gb.contains_key(k)).copied().collect();
+    keys.sort_unstable();
+    keys.into_iter()
+        .map(|k| {
+            let (ya, yb) = (ga[&k], gb[&k]);
+            let dx = (0..n).map(|i| (ya[i] - yb[i]).abs()).fold(0.0, f64::max);
+            let dz = (n..2 * n)
+                .map(|i| (ya[i] - yb[i]).abs())
+                .fold(0.0, f64::max);
+            (k as f64 * a.sc.solver.record_dt, dx, dz)
+        })
+        .collect()
+}
+
+/// `(t, x_avg^a - x_avg^b)` on the common recorded grid.
+pub fn mean_difference(a: &Done, b: &Done) -> (Vec<f64>, Vec<f64>) {
+    let n = a.sc.agents() as f64;
+    let (ga, gb) = (grid(a), grid(b));
+    let mut keys: Vec<i64> = ga.keys().filter(|k| gb.contains_key(k)).copied().collect();
+    keys.sort_unstable();
+    let m = a.sc.agents();
+    keys.into_iter()
+        .map(|k| {
+            let d: f64 = (0..m).map(|i| ga[&k][i] - gb[&k][i]).sum::<f64>() / n;
+            (k as f64 * a.sc.solver.record_dt, d)
+        })
+        .unzip()
+}
+
+/// Fraction of pairs `i < j` with `v[j] < v[i]` (1: strictly falling, 0: rising).
+pub fn falling_fraction(v: &[f64]) -> f64 {
+    let mut pairs = 0usize;
+    let mut falling = 0usize;
+    for i in 0..v.len() {
+        for j in i + 1..v.len() {
+            pairs += 1;
+            falling += usize::from(v[j] < v[i]);
+        }
+    }
+    falling as f64 / pairs.max(1) as f64
+}
+
+pub(super) fn strictly(v: &[f64], falling: bool) -> bool {
+    v.windows(2)
+        .all(|w| if falling { w[1] < w[0] } else { w[1] > w[0] })
+}
+
+/// The beta beyond which the sweep's constants break `c3 + c1 beta < lmin(Q_x)` or
+/// `c2 beta < lmin(Q_z)`.
+pub fn sweep_constraint_limit(res: &Results) -> Option<f64> {
+    let TriggerFile::Dynamic(d) = &res.set.files[3].trigger else {
+        return None;
+    };
+    let sc = &res.get("beta5-euler").sc;
+    Some(((sc.design.lmin_qx - d.c3) / d.c1).min(sc.design.lmin_qz / d.c2))
+}
