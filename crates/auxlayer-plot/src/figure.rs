@@ -2,8 +2,13 @@
 
 use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
-use crate::model::{Figure, Legend, Marker, Panel, RefLine, Series, Style};
+use crate::layout::{PanelLayout, PixelBox};
+use crate::legend::{
+    draw_legend, draw_legend_at, legend_entries, legend_size, ref_style, refs_in_legend, REF_COLOR,
+};
+use crate::model::{Figure, Legend, Panel, RefLine, Series, Style};
 use crate::paint::{de, font, palette, Anchor, DrawResult, Painter, PALETTE};
+use crate::series::{draw_markers, draw_series};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::HashSet;
@@ -38,156 +43,9 @@ impl Metrics {
     }
 }
 
-/// Legend entry: text, colour, style, line width in pixels and marker.
-struct Entry {
-    text: String,
-    color: RGBColor,
-    style: Style,
-    width: u32,
-    marker: Option<Marker>,
-}
-
-/// The ranges of one panel as drawn: its axes and the box the data spans on them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PanelBounds {
-    /// The x axis, `(lo, hi)`.
-    pub x_axis: (f64, f64),
-    /// The left y axis, `(lo, hi)`.
-    pub y_axis: (f64, f64),
-    /// Whether the left y axis is logarithmic.
-    pub log_y: bool,
-    /// Smallest and largest x of the shown points of the left-axis series, and of the
-    /// vertical reference lines (`None` without any series point).
-    pub data_x: Option<(f64, f64)>,
-    /// Smallest and largest y of the same points (a stem counts from its base) and of
-    /// the horizontal reference lines.
-    pub data_y: Option<(f64, f64)>,
-}
-
-impl PanelBounds {
-    /// The fractions of the x and the y axis that the data's bounding box spans, each in
-    /// the axis' own scale (decades on a logarithmic axis); 0 without data.
-    pub fn fill(&self) -> (f64, f64) {
-        let frac = |axis: Axis, d: Option<(f64, f64)>| {
-            d.map_or(0.0, |(lo, hi)| {
-                let f = axis.frac(hi) - axis.frac(lo);
-                if f.is_finite() {
-                    f
-                } else {
-                    0.0
-                }
-            })
-        };
-        let x = Axis::linear(self.x_axis.0, self.x_axis.1);
-        let y = if self.log_y {
-            Axis::log(self.y_axis.0, self.y_axis.1)
-        } else {
-            Axis::linear(self.y_axis.0, self.y_axis.1)
-        };
-        (frac(x, self.data_x), frac(y, self.data_y))
-    }
-}
-
-/// The axes of every panel as [`render`] draws them, with the box of their data.
-pub(crate) fn panel_bounds(fig: &Figure) -> Vec<PanelBounds> {
-    let xa = x_range(fig);
-    fig.panels
-        .iter()
-        .map(|panel| {
-            let ya = y_range(
-                panel.series.iter(),
-                &panel.ref_lines,
-                panel.y_range,
-                panel.log_y,
-                &xa,
-            );
-            let (mut x0, mut x1, mut y0, mut y1) = (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            );
-            for s in &panel.series {
-                let stems = s.style == Style::Stems && !ya.log;
-                for (x, y) in series_points(s) {
-                    if x < xa.lo || x > xa.hi || (ya.log && y <= 0.0) {
-                        continue;
-                    }
-                    let y = y.clamp(ya.lo, ya.hi);
-                    (x0, x1) = (x0.min(x), x1.max(x));
-                    (y0, y1) = (y0.min(y), y1.max(y));
-                    if stems {
-                        let base = 0.0f64.clamp(ya.lo, ya.hi);
-                        (y0, y1) = (y0.min(base), y1.max(base));
-                    }
-                }
-            }
-            // Reference lines are content too (a bound drawn far below the data).
-            for r in panel.ref_lines.iter().filter(|r| r.value.is_finite()) {
-                if r.horizontal && (!ya.log || r.value > 0.0) {
-                    let v = r.value.clamp(ya.lo, ya.hi);
-                    (y0, y1) = (y0.min(v), y1.max(v));
-                } else if !r.horizontal && x0 <= x1 {
-                    let v = r.value.clamp(xa.lo, xa.hi);
-                    (x0, x1) = (x0.min(v), x1.max(v));
-                }
-            }
-            let some = |lo: f64, hi: f64| (lo <= hi).then_some((lo, hi));
-            PanelBounds {
-                x_axis: (xa.lo, xa.hi),
-                y_axis: (ya.lo, ya.hi),
-                log_y: ya.log,
-                data_x: some(x0, x1),
-                data_y: some(y0, y1),
-            }
-        })
-        .collect()
-}
-
-/// The legend entries of a panel, in drawing order, with their colours.
-fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
-    panel
-        .all_series()
-        .zip(assign_colors(panel))
-        .filter_map(|((s, on_right), color)| {
-            s.label.as_ref().map(|l| Entry {
-                text: if on_right {
-                    format!("{l} (right axis)")
-                } else {
-                    l.clone()
-                },
-                color,
-                style: s.style,
-                width: m.px(f64::from(s.width.max(1))),
-                marker: s.marker,
-            })
-        })
-        .collect()
-}
-
-/// Size of a legend box: width, height.
-fn legend_size<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    entries: &[Entry],
-    m: &Metrics,
-) -> DrawResult<(f64, f64)> {
-    let size = m.legend;
-    let pad = 10.0 * m.s;
-    let sample = 38.0 * m.s;
-    let row = size * 1.45;
-    let mut text_w: f64 = 0.0;
-    for e in entries {
-        text_w = text_w.max(painter.text_size(&e.text, size)?.0);
-    }
-    Ok((
-        pad * 3.0 + sample + text_w,
-        pad * 2.0 + row * entries.len() as f64 - (row - size),
-    ))
-}
-
 /// Colours for the series of a panel (left then right axis): explicit indices are kept,
 /// the others take the next palette entry not used explicitly.
-fn assign_colors(panel: &Panel) -> Vec<RGBColor> {
+pub(crate) fn assign_colors(panel: &Panel) -> Vec<RGBColor> {
     let explicit: HashSet<usize> = panel
         .all_series()
         .filter_map(|(s, _)| s.color.map(|c| c % PALETTE.len()))
@@ -224,14 +82,14 @@ pub(crate) fn pattern(style: Style, w: u32, s: f64) -> Option<Vec<f64>> {
     }
 }
 
-fn series_points(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
+pub(crate) fn series_points(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
     s.x.iter()
         .zip(&s.y)
         .map(|(&x, &y)| (x, y))
         .filter(|(x, y)| x.is_finite() && y.is_finite())
 }
 
-fn x_range(fig: &Figure) -> Axis {
+pub(crate) fn x_range(fig: &Figure) -> Axis {
     if let Some((lo, hi)) = fig.x_range {
         let (lo, hi) = fit_range(lo, hi, false, false);
         return Axis::linear(lo, hi);
@@ -259,7 +117,7 @@ fn x_range(fig: &Figure) -> Axis {
     Axis::linear(lo, hi)
 }
 
-fn y_range<'a>(
+pub(crate) fn y_range<'a>(
     series: impl Iterator<Item = &'a Series>,
     refs: &[RefLine],
     fixed: Option<(f64, f64)>,
@@ -308,11 +166,11 @@ struct PanelAxes {
     n_y: usize,
 }
 
-/// Draws the whole figure on `root`.
+/// Draws the whole figure on `root`; returns what each panel drew where.
 pub(crate) fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
-) -> DrawResult {
+) -> DrawResult<Vec<PanelLayout>> {
     let (w, _) = fig.pixel_size();
     let m = Metrics::for_width(w);
     let painter = Painter::new(root);
@@ -378,10 +236,22 @@ pub(crate) fn render<DB: DrawingBackend>(
         legend: legend_w,
     };
     let last = fig.panels.len() - 1;
+    let mut drawn = Vec::with_capacity(fig.panels.len());
     for (i, ((panel, area), ax)) in fig.panels.iter().zip(&areas).zip(&axes).enumerate() {
-        draw_panel(&painter, area, panel, fig, &xa, ax, &layout, i == last, &m)?;
+        drawn.push(draw_panel(
+            &painter,
+            area,
+            panel,
+            fig,
+            &xa,
+            ax,
+            &layout,
+            (i == 0, i == last),
+            &m,
+        )?);
     }
-    root.present().map_err(de)
+    root.present().map_err(de)?;
+    Ok(drawn)
 }
 
 /// Label-area widths shared by the panels, and the room kept right of them for legends.
@@ -400,14 +270,16 @@ fn draw_panel<DB: DrawingBackend>(
     xa: &Axis,
     axes: &PanelAxes,
     layout: &Layout,
-    bottom: bool,
+    (first, bottom): (bool, bool),
     m: &Metrics,
-) -> DrawResult {
+) -> DrawResult<PanelLayout> {
+    let mut out = PanelLayout::default();
     let (aw, _) = area.dim_in_pixel();
     let (ya, y2a, n_y) = (axes.y, axes.y2, axes.n_y);
     let y2 = panel.y2.as_ref();
     let n_x = ((f64::from(aw) / (130.0 * m.s)) as usize).clamp(3, 12);
-    let bottom_area = m.tick * 1.6 + if bottom { m.label * 1.6 } else { 0.0 };
+    let x_desc = bottom || fig.x_label_each;
+    let bottom_area = m.tick * 1.6 + if x_desc { m.label * 1.6 } else { 0.0 };
 
     // The caption is drawn over the plot area (not over the whole panel, whose right
     // part may hold the legend), so room is kept for it above.
@@ -415,7 +287,10 @@ fn draw_panel<DB: DrawingBackend>(
         Some(t) => Some((t, painter.text_size(t, m.label)?)),
         None => None,
     };
-    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| th + 8.0 * m.s);
+    // Below another panel, the caption keeps well clear of that panel's tick labels, so
+    // that it reads as this panel's title and not as the x axis label of the one above.
+    let above = if first { 8.0 * m.s } else { 30.0 * m.s };
+    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| above + th);
     let mut builder = ChartBuilder::on(area);
     builder
         .margin_top(top.round() as u32)
@@ -453,7 +328,7 @@ fn draw_panel<DB: DrawingBackend>(
             .axis_style(BLACK.stroke_width(m.px(1.0)))
             .set_all_tick_mark_size(m.px(6.0))
             .max_light_lines(10);
-        if bottom {
+        if x_desc {
             mesh.x_desc(fig.x_label.as_str());
         }
         mesh.draw().map_err(de)?;
@@ -493,7 +368,8 @@ fn draw_panel<DB: DrawingBackend>(
         }
     });
     let rect = left.rect();
-    if let Some((t, (tw, _))) = caption {
+    out.plot = Some(PixelBox::from(rect));
+    if let Some((t, (tw, th))) = caption {
         let (xr, yr) = area.get_pixel_range();
         let (al, ar) = (f64::from(xr.start), f64::from(xr.end));
         let half = tw / 2.0 + 4.0 * m.s;
@@ -503,19 +379,15 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             (al + ar) / 2.0
         };
-        painter.text(
-            t,
-            (cx, f64::from(yr.start) + 8.0 * m.s),
-            m.label,
-            Anchor::TopCenter,
-        )?;
+        let at = (cx, f64::from(yr.start) + above);
+        painter.text(t, at, m.label, Anchor::TopCenter)?;
+        out.title = Some(PixelBox::from(Anchor::TopCenter.boxed(at, tw, th)));
     }
 
     // Reference lines under the data (over it when stems would hide them: a bound under
     // dense event stems), their labels over it.
-    let ref_color = RGBColor(80, 80, 80).mix(1.0);
+    let ref_color = REF_COLOR.mix(1.0);
     let ref_w = m.px(2.0);
-    let ref_pat = [9.0 * m.s, 6.0 * m.s];
     let segs: Vec<(&RefLine, Pt, Pt)> = panel
         .ref_lines
         .iter()
@@ -534,8 +406,16 @@ fn draw_panel<DB: DrawingBackend>(
     let mut shown: Vec<usize> = Vec::new();
     let mut ref_drawn: Vec<Vec<Pt>> = Vec::new();
     let mut draw_refs = |shown: &mut Vec<usize>| -> DrawResult {
-        for (k, &(_, a, b)) in segs.iter().enumerate() {
-            let drawn = painter.polyline(&[a, b], ref_color, ref_w, Some(&ref_pat), &rect)?;
+        for (k, &(r, a, b)) in segs.iter().enumerate() {
+            let style = ref_style(
+                panel
+                    .ref_lines
+                    .iter()
+                    .position(|x| std::ptr::eq(x, r))
+                    .unwrap_or(k),
+            );
+            let pat = pattern(style, ref_w, m.s);
+            let drawn = painter.polyline(&[a, b], ref_color, ref_w, pat.as_deref(), &rect)?;
             if drawn.is_empty() {
                 continue;
             }
@@ -557,7 +437,16 @@ fn draw_panel<DB: DrawingBackend>(
             &left
         };
         let width = m.px(f64::from(s.width.max(1)));
+        let start = occupied.len();
         draw_series(painter, s, mapper, &rect, color, width, m, &mut occupied)?;
+        if s.style == Style::Stems {
+            out.stems.extend(
+                occupied[start..]
+                    .iter()
+                    .filter(|p| p.len() == 2)
+                    .map(|p| [p[0], p[1]]),
+            );
+        }
         if let Some(marker) = s.marker {
             draw_markers(
                 painter,
@@ -575,11 +464,12 @@ fn draw_panel<DB: DrawingBackend>(
     if refs_over {
         draw_refs(&mut shown)?;
     }
+    out.data = occupied.clone();
     let ref_labels: Vec<(&RefLine, Pt, Pt)> = shown.iter().map(|&k| segs[k]).collect();
     let entries = legend_entries(panel, m);
 
     for (r, a, b) in ref_labels {
-        if r.label.is_empty() {
+        if r.label.is_empty() || refs_in_legend(panel) {
             continue;
         }
         let size = m.legend * 0.9;
@@ -622,11 +512,15 @@ fn draw_panel<DB: DrawingBackend>(
         let (at, anchor) = best.map_or(spots[0], |(_, at, an)| (at, an));
         let bx = painter.boxed_text(&r.label, at, size, anchor)?;
         occupied.extend(geom::rect_marks(&bx));
+        out.ref_labels.push(PixelBox::from(bx));
     }
 
     if !entries.is_empty() {
         match panel.legend {
-            Legend::Inside => draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?,
+            Legend::Inside => {
+                let at = draw_legend(painter, &entries, &rect, &occupied, &ref_drawn, m)?;
+                out.legend = Some(PixelBox::from(at));
+            }
             Legend::Right => {
                 let (bw, bh) = legend_size(painter, &entries, m)?;
                 let (xr, _) = area.get_pixel_range();
@@ -638,289 +532,10 @@ fn draw_panel<DB: DrawingBackend>(
                     bottom: rect.top + bh,
                 };
                 draw_legend_at(painter, &entries, &at, m)?;
+                out.legend = Some(PixelBox::from(at));
             }
             Legend::Hidden => {}
         }
     }
-    Ok(())
-}
-
-/// Points of a series at which its markers go: every shown point of a short series,
-/// otherwise points at least `gap` pixels apart along x, starting `phase` (a fraction of
-/// `gap`) in, so that the markers of coinciding curves do not hide each other.
-fn marker_points(mapper: &Mapper, s: &Series, rect: &Rect, gap: f64, phase: f64) -> Vec<Pt> {
-    let pts = distinct_pixels(mapper, s, rect);
-    if pts.len() <= 30 {
-        return pts;
-    }
-    let mut out: Vec<Pt> = Vec::new();
-    let mut next = pts.first().map_or(0.0, |p| p.0) + phase * gap;
-    for p in pts {
-        if p.0 >= next {
-            out.push(p);
-            next = p.0 + gap;
-        }
-    }
-    out
-}
-
-/// The outline of a marker centred on `c` with "radius" `r`.
-fn marker_shape(marker: Marker, c: Pt, r: f64) -> Option<Vec<Pt>> {
-    match marker {
-        Marker::Circle => None,
-        Marker::Square => {
-            let q = r * 0.85;
-            Some(vec![
-                (c.0 - q, c.1 - q),
-                (c.0 + q, c.1 - q),
-                (c.0 + q, c.1 + q),
-                (c.0 - q, c.1 + q),
-            ])
-        }
-        Marker::Triangle => Some(vec![
-            (c.0, c.1 - 1.15 * r),
-            (c.0 + r, c.1 + 0.6 * r),
-            (c.0 - r, c.1 + 0.6 * r),
-        ]),
-        Marker::Diamond => Some(vec![
-            (c.0, c.1 - 1.2 * r),
-            (c.0 + r, c.1),
-            (c.0, c.1 + 1.2 * r),
-            (c.0 - r, c.1),
-        ]),
-    }
-}
-
-/// Draws one hollow marker (white inside, outlined in `color`).
-fn draw_marker<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    marker: Marker,
-    c: Pt,
-    color: RGBColor,
-    m: &Metrics,
-) -> DrawResult {
-    let r = 6.0 * m.s.max(0.75);
-    let w = m.px(2.0);
-    match marker_shape(marker, c, r) {
-        None => {
-            painter.circle(c, r, WHITE.mix(1.0), true, 1)?;
-            painter.circle(c, r, color.mix(1.0), false, w)?;
-        }
-        Some(shape) => {
-            painter.polygon(&shape, WHITE.mix(1.0))?;
-            let mut outline = shape.clone();
-            outline.push(shape[0]);
-            let clip = Rect {
-                left: f64::MIN,
-                top: f64::MIN,
-                right: f64::MAX,
-                bottom: f64::MAX,
-            };
-            painter.polyline(&outline, color.mix(1.0), w, None, &clip)?;
-        }
-    }
-    Ok(())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn draw_markers<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    s: &Series,
-    mapper: &Mapper,
-    rect: &Rect,
-    color: RGBColor,
-    marker: Marker,
-    index: usize,
-    m: &Metrics,
-    occupied: &mut Vec<Vec<Pt>>,
-) -> DrawResult {
-    let gap = 48.0 * m.s;
-    let phase = (index % 3) as f64 / 3.0;
-    let points = if s.style == Style::Markers {
-        distinct_pixels(mapper, s, rect)
-    } else {
-        marker_points(mapper, s, rect, gap, phase)
-    };
-    for p in points {
-        draw_marker(painter, marker, p, color, m)?;
-        occupied.extend(geom::rect_marks(
-            &Rect {
-                left: p.0,
-                top: p.1,
-                right: p.0,
-                bottom: p.1,
-            }
-            .inflate(6.0 * m.s),
-        ));
-    }
-    Ok(())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn draw_series<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    s: &Series,
-    mapper: &Mapper,
-    rect: &Rect,
-    color: RGBColor,
-    width: u32,
-    m: &Metrics,
-    occupied: &mut Vec<Vec<Pt>>,
-) -> DrawResult {
-    let rgba = color.mix(1.0);
-    match s.style {
-        Style::Solid | Style::Dashed | Style::DashDot | Style::Dotted => {
-            let pat = pattern(s.style, width, m.s);
-            for poly in geom::to_polylines(mapper, &s.x, &s.y) {
-                let poly = geom::decimate(&poly);
-                if poly.len() == 1 {
-                    // An isolated point between gaps: show it as a dot.
-                    if rect.contains(poly[0]) {
-                        painter.circle(poly[0], f64::from(width), rgba, true, 1)?;
-                        occupied.push(poly);
-                    }
-                    continue;
-                }
-                let drawn = painter.polyline(&poly, rgba, width, pat.as_deref(), rect)?;
-                occupied.extend(drawn);
-            }
-        }
-        Style::Markers if s.marker.is_some() => {}
-        Style::Markers => {
-            let r = (2.0 + f64::from(width)) * m.s.max(0.75);
-            for p in distinct_pixels(mapper, s, rect) {
-                painter.circle(p, r, rgba, true, 1)?;
-                occupied.push(vec![p]);
-            }
-        }
-        Style::Stems => {
-            let base = if mapper.y.log {
-                rect.bottom
-            } else {
-                mapper
-                    .map_y(0.0)
-                    .unwrap_or(rect.bottom)
-                    .clamp(rect.top, rect.bottom)
-            };
-            // One stem per pixel column and direction, to the farthest tip.
-            let cols = (rect.width().ceil() as usize) + 1;
-            let mut ext: Vec<(f64, f64)> = vec![(base, base); cols];
-            let mut tips = Vec::new();
-            for (x, y) in series_points(s) {
-                let Some((px, py)) = mapper.map(x, y) else {
-                    continue;
-                };
-                if px < rect.left || px > rect.right {
-                    continue;
-                }
-                let c = ((px - rect.left).round() as usize).min(cols - 1);
-                let pyc = py.clamp(rect.top, rect.bottom);
-                ext[c].0 = ext[c].0.min(pyc);
-                ext[c].1 = ext[c].1.max(pyc);
-                if py >= rect.top && py <= rect.bottom {
-                    tips.push((px, py));
-                }
-            }
-            for (c, &(up, down)) in ext.iter().enumerate() {
-                let x = rect.left + c as f64;
-                for tip in [up, down] {
-                    if (tip - base).abs() >= 0.5 {
-                        painter.line((x, base), (x, tip), rgba, width)?;
-                        occupied.push(vec![(x, base), (x, tip)]);
-                    }
-                }
-            }
-            let r = (2.0 + f64::from(width)) * m.s.max(0.75);
-            for p in dedupe_cap(tips) {
-                painter.circle(p, r, rgba, true, 1)?;
-            }
-        }
-    }
-    Ok(())
-}
-
-fn distinct_pixels(mapper: &Mapper, s: &Series, rect: &Rect) -> Vec<Pt> {
-    let pts = series_points(s)
-        .filter_map(|(x, y)| mapper.map(x, y))
-        .filter(|p| rect.contains(*p))
-        .collect();
-    dedupe_cap(pts)
-}
-
-/// Keeps one point per pixel, in order, and at most [`MAX_MARKERS`] (evenly strided).
-fn dedupe_cap(pts: Vec<Pt>) -> Vec<Pt> {
-    let mut seen = HashSet::new();
-    let uniq: Vec<Pt> = pts
-        .into_iter()
-        .filter(|p| seen.insert((p.0.round() as i64, p.1.round() as i64)))
-        .collect();
-    if uniq.len() <= MAX_MARKERS {
-        return uniq;
-    }
-    let stride = uniq.len().div_ceil(MAX_MARKERS);
-    uniq.into_iter().step_by(stride).collect()
-}
-
-fn draw_legend<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    entries: &[Entry],
-    rect: &Rect,
-    occupied: &[Vec<Pt>],
-    refs: &[Vec<Pt>],
-    m: &Metrics,
-) -> DrawResult {
-    let (bw, bh) = legend_size(painter, entries, m)?;
-    let boxr = geom::place_box(rect, bw, bh, 10.0 * m.s, |b| {
-        // Hiding a reference line matters less than hiding data.
-        occupied
-            .iter()
-            .map(|p| geom::covered_length(p, b))
-            .sum::<f64>()
-            + 0.3 * refs.iter().map(|p| geom::covered_length(p, b)).sum::<f64>()
-    });
-    draw_legend_at(painter, entries, &boxr, m)
-}
-
-/// Draws the legend box `boxr` with its entries.
-fn draw_legend_at<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    entries: &[Entry],
-    boxr: &Rect,
-    m: &Metrics,
-) -> DrawResult {
-    let size = m.legend;
-    let pad = 10.0 * m.s;
-    let sample = 38.0 * m.s;
-    let row = size * 1.45;
-    let (x, y) = (boxr.left, boxr.top);
-    painter.rect(boxr, WHITE.mix(0.85), Some(RGBColor(0, 0, 0).mix(0.35)))?;
-    for (k, e) in entries.iter().enumerate() {
-        let cy = y + pad + row * k as f64 + size / 2.0;
-        let (sx0, sx1) = (x + pad, x + pad + sample);
-        let c = e.color.mix(1.0);
-        let clip = boxr.inflate(1000.0);
-        match e.style {
-            Style::Markers => {
-                if e.marker.is_none() {
-                    let r = (2.0 + f64::from(e.width)) * m.s.max(0.75);
-                    painter.circle(((sx0 + sx1) / 2.0, cy), r, c, true, 1)?;
-                }
-            }
-            Style::Stems => {
-                let r = (2.0 + f64::from(e.width)) * m.s.max(0.75);
-                let xm = (sx0 + sx1) / 2.0;
-                painter.line((xm, cy + size * 0.45), (xm, cy - size * 0.3), c, e.width)?;
-                painter.circle((xm, cy - size * 0.3), r, c, true, 1)?;
-            }
-            _ => {
-                let pat = pattern(e.style, e.width, m.s);
-                painter.polyline(&[(sx0, cy), (sx1, cy)], c, e.width, pat.as_deref(), &clip)?;
-            }
-        }
-        if let Some(marker) = e.marker {
-            draw_marker(painter, marker, ((sx0 + sx1) / 2.0, cy), e.color, m)?;
-        }
-        painter.text(&e.text, (sx1 + pad, cy), size, Anchor::CenterLeft)?;
-    }
-    Ok(())
+    Ok(out)
 }

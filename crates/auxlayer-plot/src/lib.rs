@@ -30,17 +30,23 @@
 #![warn(missing_docs)]
 
 mod axis;
+mod bounds;
 mod error;
 mod figure;
 mod geom;
 mod gifenc;
+mod layout;
+mod legend;
 mod model;
 mod paint;
 mod plane;
+mod series;
 mod text;
 
+pub use bounds::PanelBounds;
 pub use error::PlotError;
-pub use figure::{PanelBounds, MAX_MARKERS};
+pub use figure::MAX_MARKERS;
+pub use layout::{FigureLayout, PanelLayout, PixelBox, TextBox};
 pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
 pub use plane::{Frame, PlaneScene, Pose, DEFAULT_PLANE_SIZE};
@@ -125,8 +131,10 @@ pub fn save(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     fig.validate()?;
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
-    png_of(&png, fig.pixel_size(), |root| figure::render(root, fig))?;
-    let text = svg_of(fig.pixel_size(), |root| figure::render(root, fig))?;
+    png_of(&png, fig.pixel_size(), |root| {
+        figure::render(root, fig).map(drop)
+    })?;
+    let text = svg_of(fig.pixel_size(), |root| figure::render(root, fig).map(drop))?;
     write_svg(&svg, &text)?;
     Ok(vec![png, svg])
 }
@@ -135,13 +143,33 @@ pub fn save(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
 pub fn to_svg_string(fig: &Figure) -> Result<String, PlotError> {
     ensure_font()?;
     fig.validate()?;
-    svg_of(fig.pixel_size(), |root| figure::render(root, fig))
+    svg_of(fig.pixel_size(), |root| figure::render(root, fig).map(drop))
+}
+
+/// Where the figure's PNG puts each text, and per panel its plot area, caption, legend,
+/// reference labels, data and stems (see [`FigureLayout`]), drawn in memory.
+pub fn layout(fig: &Figure) -> Result<FigureLayout, PlotError> {
+    ensure_font()?;
+    fig.validate()?;
+    let (w, h) = fig.pixel_size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    let texts = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let panels = {
+        let backend = layout::Record {
+            inner: Crisp(BitMapBackend::with_buffer(&mut rgb, (w, h))),
+            texts: texts.clone(),
+        };
+        let root = backend.into_drawing_area();
+        figure::render(&root, fig).map_err(|e| PlotError::render("layout", e))?
+    };
+    let texts = texts.take();
+    Ok(FigureLayout { texts, panels })
 }
 
 /// The axes of every panel as they are drawn, with the box the data spans on them, so
 /// that a test can check that the data fills the plot (see [`PanelBounds::fill`]).
 pub fn bounds(fig: &Figure) -> Vec<PanelBounds> {
-    figure::panel_bounds(fig)
+    bounds::panel_bounds(fig)
 }
 
 /// Writes a plane view as `stem.png` and `stem.svg` and returns both paths.
@@ -153,8 +181,12 @@ pub fn save_plane(scene: &PlaneScene, stem: &Path) -> Result<Vec<PathBuf>, PlotE
     model::check_size(side, side, 200, 200)?;
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
-    png_of(&png, (side, side), |root| plane::render_plane(root, scene))?;
-    let text = svg_of((side, side), |root| plane::render_plane(root, scene))?;
+    png_of(&png, (side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })?;
+    let text = svg_of((side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })?;
     write_svg(&svg, &text)?;
     Ok(vec![png, svg])
 }
@@ -164,7 +196,20 @@ pub fn plane_svg_string(scene: &PlaneScene) -> Result<String, PlotError> {
     ensure_font()?;
     let side = plane::plane_side(scene.size);
     model::check_size(side, side, 200, 200)?;
-    svg_of((side, side), |root| plane::render_plane(root, scene))
+    svg_of((side, side), |root| {
+        plane::render_plane(root, scene).map(drop)
+    })
+}
+
+/// Where a plane view puts its plot area, legend and drawn paths and arrows (see
+/// [`PanelLayout`]; its title, ref labels and stems are left empty), drawn in memory.
+pub fn plane_layout(scene: &PlaneScene) -> Result<PanelLayout, PlotError> {
+    ensure_font()?;
+    let side = plane::plane_side(scene.size);
+    model::check_size(side, side, 200, 200)?;
+    let mut rgb = vec![0u8; side as usize * side as usize * 3];
+    let root = Crisp(BitMapBackend::with_buffer(&mut rgb, (side, side))).into_drawing_area();
+    plane::render_plane(&root, scene).map_err(|e| PlotError::render("plane layout", e))
 }
 
 /// Writes an animated GIF (looping) of robots on the circles, one picture per frame, with
