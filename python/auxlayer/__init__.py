@@ -21,7 +21,7 @@ from 1. Errors are :class:`ScenarioError` (with ``.key``, ``.value``, ``.expecte
 from ._errors import AuxlayerError, DesignError, GuardError, ScenarioError
 from ._native import __version__
 from ._scenario import Result, Scenario, check, toml_value
-from ._sweep import flatten, reproduce, sweep
+from ._sweep import PROTOCOLS, compare, flatten, reproduce, sweep
 
 __all__ = [
     "AuxlayerError",
@@ -31,7 +31,9 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "__version__",
+    "PROTOCOLS",
     "check",
+    "compare",
     "flatten",
     "reproduce",
     "sweep",

@@ -123,3 +123,28 @@ def reproduce(
     if not complete:
         warnings.warn("reproduce: some runs stopped early (see report.html)", RuntimeWarning, stacklevel=2)
     return out
+
+
+#: The protocols ``compare`` runs when none are named.
+PROTOCOLS = ("auxiliary", "none", "w-msr", "et-w-msr")
+
+
+def compare(
+    scenario: Scenario, protocols: Optional[Sequence[str]] = None, *, band: float = 0.05
+) -> "pandas.DataFrame":
+    """Runs ``scenario`` under each protocol (same graph, attack, initial state, horizon
+    and solver; in parallel in Rust), as ``auxlayer compare``, and returns one row per
+    protocol: ``final_error`` and ``mean_error_last_tenth`` (``max_i |x_i - x0|``),
+    ``settle_time`` (from when it stays within ``band``), ``events``,
+    ``link_messages``, ``trusted_compromised_fraction`` and ``termination`` (its kind).
+    The scenario's ``[protocol]`` parameters (``f``, ``c0``, ``c1``, ``alpha``) are used by
+    every protocol that has them."""
+    import pandas as pd
+
+    kinds = list(PROTOCOLS if protocols is None else protocols)
+    if not kinds:
+        raise ValueError("protocols is empty: name at least one, e.g. ['auxiliary', 'w-msr']")
+    rows = json.loads(_native.compare(scenario._native, kinds, float(band)))
+    for r in rows:
+        r["termination"] = r["termination"]["kind"]
+    return pd.DataFrame(rows)
