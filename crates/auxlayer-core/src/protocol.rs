@@ -106,6 +106,40 @@ pub fn sort_received(received: &mut [Received]) {
     received.sort_unstable_by(|a, b| a.value.total_cmp(&b.value).then(a.from.cmp(&b.from)));
 }
 
+/// Reorders `received` so that W-MSR's kept values are `received[lo..hi]`, in O(d):
+/// a three-way partition around `own` (below, equal, above), then a selection of the `f`
+/// smallest below and the `f` largest above (values equal to a trimmed one are
+/// interchangeable: the sum over the kept ones is the same whichever goes).
+pub fn trim(f: usize, own: f64, received: &mut [Received]) -> (usize, usize) {
+    let d = received.len();
+    // Dutch-flag partition: [0, lt) below, [lt, i) equal, [gt, d) above.
+    let (mut lt, mut i, mut gt) = (0, 0, d);
+    while i < gt {
+        let v = received[i].value;
+        if v < own {
+            received.swap(lt, i);
+            lt += 1;
+            i += 1;
+        } else if v > own {
+            gt -= 1;
+            received.swap(i, gt);
+        } else {
+            i += 1;
+        }
+    }
+    let by_value = |a: &Received, b: &Received| a.value.total_cmp(&b.value);
+    let (nb, na) = (lt, d - gt);
+    let lo = nb.min(f);
+    if lo > 0 && lo < nb {
+        received[..nb].select_nth_unstable_by(lo, by_value);
+    }
+    let cut = na.min(f);
+    if cut > 0 && cut < na {
+        received[gt..].select_nth_unstable_by(na - cut, by_value);
+    }
+    (lo, d - cut)
+}
+
 impl Protocol for WMsr {
     fn name(&self) -> &str {
         if self.broadcast.is_some() {
@@ -116,8 +150,7 @@ impl Protocol for WMsr {
     }
 
     fn select(&self, own: f64, received: &mut [Received], keep: &mut [bool]) {
-        sort_received(received);
-        let (lo, hi) = Self::kept_range(self.f, own, received);
+        let (lo, hi) = trim(self.f, own, received);
         for (k, slot) in keep.iter_mut().enumerate() {
             *slot = (lo..hi).contains(&k);
         }
@@ -131,8 +164,7 @@ impl Protocol for WMsr {
         leader: f64,
         _scratch: &mut Vec<bool>,
     ) -> f64 {
-        sort_received(received);
-        let (lo, hi) = Self::kept_range(self.f, own, received);
+        let (lo, hi) = trim(self.f, own, received);
         let mut u = 0.0;
         for r in &received[lo..hi] {
             u += r.weight * (r.value - own);
@@ -244,6 +276,28 @@ mod tests {
             .map(|(r, _)| r.value)
             .sum();
         assert_eq!(slow + 6.0, u);
+    }
+
+    /// The O(d) trimming keeps the same multiset as sorting and cutting, on seeded
+    /// random neighbourhoods with ties.
+    #[test]
+    fn trimming_in_linear_time_keeps_what_sorting_keeps() {
+        let mut rng = crate::rng::SplitMix64::new(7);
+        for _ in 0..2000 {
+            let d = (rng.next_u64() % 12) as usize;
+            let f = (rng.next_u64() % 4) as usize;
+            let vals: Vec<f64> = (0..d).map(|_| (rng.next_u64() % 7) as f64 - 3.0).collect();
+            let own = (rng.next_u64() % 7) as f64 - 3.0;
+            let mut a = rx(&vals);
+            let (lo, hi) = trim(f, own, &mut a);
+            let mut fast: Vec<f64> = a[lo..hi].iter().map(|r| r.value).collect();
+            fast.sort_by(f64::total_cmp);
+            let mut b = rx(&vals);
+            sort_received(&mut b);
+            let (lo, hi) = WMsr::kept_range(f, own, &b);
+            let slow: Vec<f64> = b[lo..hi].iter().map(|r| r.value).collect();
+            assert_eq!(fast, slow, "f = {f}, own = {own}, values {vals:?}");
+        }
     }
 
     #[test]
