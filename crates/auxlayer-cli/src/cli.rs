@@ -76,6 +76,10 @@ pub struct RunArgs {
     /// Do not draw plots (CSV and JSON only).
     #[arg(long)]
     pub no_plots: bool,
+    /// Also write the run as an MCAP recording of ROS 2 messages (for Foxglove,
+    /// Lichtblick, PlotJuggler, Rerun); overrides `[output] mcap`.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
     /// Scenario overrides.
     #[command(flatten)]
     pub overrides: Overrides,

@@ -4,6 +4,7 @@ pub mod calibrate;
 pub mod check;
 pub mod cli;
 pub mod figures;
+pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;
 pub mod paper;

@@ -41,6 +41,10 @@ pub struct NetArgs {
     /// Do not draw plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Also write the merged run as an MCAP recording of ROS 2 messages, stamped with
+    /// the wall clock of the run; overrides `[output] mcap`.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
     /// No live view.
     #[arg(long)]
     pub quiet: bool,
@@ -159,6 +163,16 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
     let outcome = run_net(ns, &opts).map_err(net_err)?;
     let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(net_err)?;
+    if let Some(path) = crate::mcap::target(a.mcap.as_deref(), &sc, &a.out) {
+        let clock = match outcome.clock {
+            Some((start_ns, time_scale)) => auxlayer_ros::LogClock::Wall {
+                start_ns,
+                time_scale,
+            },
+            None => auxlayer_ros::LogClock::Epoch,
+        };
+        files.push(crate::mcap::write(&path, &sc, &outcome.run, &outcome.events, clock)?);
+    }
     if !a.no_plots {
         files.extend(crate::run::write_plots(
             &a.out,

@@ -236,6 +236,11 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     remove_stale_outputs(&a.out)?;
     let mut files = output::write_run(&a.out, &sc, &run, &summary)
         .with_context(|| format!("writing results to {}", a.out.display()))?;
+    if let Some(path) = crate::mcap::target(a.mcap.as_deref(), &sc, &a.out) {
+        let events = auxlayer_ros::number_events(&run);
+        let clock = auxlayer_ros::LogClock::Epoch;
+        files.push(crate::mcap::write(&path, &sc, &run, &events, clock)?);
+    }
     if !a.no_plots {
         files.extend(write_plots(&a.out, &sc, &run, &summary)?);
         // Robot scenarios (the paper's experiment) also get the plane view and animation.

@@ -64,7 +64,7 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
         text: ns.text.clone(),
     };
     let attacker = has_attacker(&ns_check);
-    let (per_node, startup_s, ready_at, baseline) = match opts.in_memory {
+    let (per_node, startup_s, ready_at, baseline, start) = match opts.in_memory {
         Some(latency) => {
             if !opts.restart.is_empty() {
                 return Err("--restart needs the networked nodes: the in-memory driver runs every node to the end".into());
@@ -80,7 +80,7 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
                 attacker,
                 latency,
             )?;
-            (per_node, 0.0, t0.elapsed().as_secs_f64(), None)
+            (per_node, 0.0, t0.elapsed().as_secs_f64(), None, None)
         }
         None => agents_on_zenoh(AgentsRun {
             sc: &sc,
@@ -169,6 +169,7 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
         events,
         wall_s,
         startup_s: ready_at,
+        clock: start.map(|s| (s, net.time_scale)),
     })
 }
 
@@ -189,11 +190,20 @@ struct AgentsRun<'a> {
 
 /// `--split agents` on zenoh: a router, one thread and client session per agent node
 /// (and the attacker), the start agreed, the nodes joined. Returns every node's counters,
-/// the slowest node's start-up and the wall time at which all were ready.
+/// the slowest node's start-up, the wall time at which all were ready and the start time.
 #[allow(clippy::type_complexity)]
 fn agents_on_zenoh(
     r: AgentsRun<'_>,
-) -> Result<(Vec<NodeStats>, f64, f64, Option<crate::probe::Baseline>), String> {
+) -> Result<
+    (
+        Vec<NodeStats>,
+        f64,
+        f64,
+        Option<crate::probe::Baseline>,
+        Option<u64>,
+    ),
+    String,
+> {
     use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
     let AgentsRun {
         sc,
@@ -327,5 +337,5 @@ fn agents_on_zenoh(
     for r in results {
         per_node.push(r?);
     }
-    Ok((per_node, startup_s, ready_at, baseline))
+    Ok((per_node, startup_s, ready_at, baseline, Some(start)))
 }

@@ -182,5 +182,6 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         events,
         wall_s,
         startup_s: ready_at,
+        clock: Some((start, net.time_scale)),
     })
 }

@@ -51,6 +51,9 @@ pub struct NetOutcome {
     pub wall_s: f64,
     /// Wall-clock seconds until every node was matched and ready.
     pub startup_s: f64,
+    /// The wall clock of the run: its start (ns since the UNIX epoch) and
+    /// `[network] time_scale`; `None` for the in-memory driver, which has no clock.
+    pub clock: Option<(u64, f64)>,
 }
 
 /// A free TCP port on 127.0.0.1.

@@ -43,8 +43,8 @@ pub struct ScenarioFile {
 }
 
 /// `[output]`: what a run records. Defaults: `record_events = true`, every agent,
-/// `events = true`, `max_bytes = 1073741824` (1 GiB); `record_dt` may be given here
-/// instead of in `[solver]` (not in both).
+/// `events = true`, `max_bytes = 1073741824` (1 GiB), no `mcap` recording; `record_dt`
+/// may be given here instead of in `[solver]` (not in both).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputFile {
@@ -63,6 +63,10 @@ pub struct OutputFile {
     /// Recording interval, seconds (as `solver.record_dt`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub record_dt: Option<f64>,
+    /// Also write the run as an MCAP recording (ROS 2 messages) to this file, relative
+    /// to the output directory unless absolute.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mcap: Option<String>,
 }
 
 impl OutputFile {

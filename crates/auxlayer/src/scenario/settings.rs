@@ -85,6 +85,9 @@ pub struct Recording {
     pub events: bool,
     /// Largest trajectory size, bytes (estimated before the run).
     pub max_bytes: u64,
+    /// The MCAP recording to write, as given (relative to the output directory unless
+    /// absolute); `None`: none.
+    pub mcap: Option<std::path::PathBuf>,
 }
 
 impl Default for Recording {
@@ -94,6 +97,7 @@ impl Default for Recording {
             agents: None,
             events: true,
             max_bytes: 1 << 30,
+            mcap: None,
         }
     }
 }
@@ -221,11 +225,23 @@ pub(super) fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
             "a positive size in bytes",
         ));
     }
+    let mcap = match &f.mcap {
+        None => None,
+        Some(p) if p.trim().is_empty() || !p.ends_with(".mcap") || p.ends_with("/.mcap") => {
+            return Err(Error::invalid(
+                "output.mcap",
+                format!("{p:?}"),
+                "a file name ending in .mcap (relative to the output directory unless absolute)",
+            ))
+        }
+        Some(p) => Some(std::path::PathBuf::from(p)),
+    };
     Ok(Recording {
         record_events: f.record_events.unwrap_or(defaults.record_events),
         agents,
         events: f.events.unwrap_or(defaults.events),
         max_bytes,
+        mcap,
     })
 }
 
