@@ -204,6 +204,14 @@ class Result:
         """Trajectory columns: ``t, x1..xN, z1..zN, eta, nu, [px1, py1, ...], d_norm``."""
         return list(self._native.columns)
 
+    def to_mcap(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes the run as an MCAP recording of ROS 2 messages (the topics of
+        ``auxlayer run --mcap``: both layers' states, the internal variables, the
+        attack's magnitude, the events and, for robots, ``/robot<i>/pose``), which
+        Foxglove, Lichtblick, PlotJuggler and Rerun open. Log times are the UNIX epoch
+        plus the run time."""
+        self.scenario._native.write_mcap(self._native, os.fspath(path))
+
     def matrix(self) -> np.ndarray:
         """The trajectory as one float64 array, ``rows x len(columns)``."""
         if self._matrix is None:

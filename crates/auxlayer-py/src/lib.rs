@@ -8,7 +8,7 @@
 
 pub mod library;
 
-use library::{Failure, Loaded, Reproduced, RunData, Source};
+use library::{Failure, KeptRun, Loaded, Reproduced, RunData, Source};
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::PyByteArray;
@@ -124,9 +124,15 @@ impl NativeScenario {
     /// Simulates, with the GIL released.
     fn run(&self, py: Python<'_>) -> NativeRun {
         let loaded = &self.loaded;
-        NativeRun {
-            data: py.detach(|| loaded.run()),
-        }
+        let (data, kept) = py.detach(|| loaded.run_kept());
+        NativeRun { data, kept }
+    }
+
+    /// Writes `run` (a run of this scenario) as an MCAP recording, with the GIL released.
+    fn write_mcap(&self, py: Python<'_>, run: &NativeRun, path: PathBuf) -> PyResult<()> {
+        let loaded = &self.loaded;
+        py.detach(|| loaded.write_mcap(&run.kept, &path))
+            .map_err(|f| raise(py, f))
     }
 }
 
@@ -144,6 +150,7 @@ fn f64_bytes<'py>(py: Python<'py>, values: &[f64]) -> PyResult<Bound<'py, PyByte
 #[pyclass(module = "auxlayer._native", frozen)]
 pub struct NativeRun {
     data: RunData,
+    kept: KeptRun,
 }
 
 #[pymethods]

@@ -283,6 +283,11 @@ impl Loaded {
 
     /// Simulates and summarizes.
     pub fn run(&self) -> RunData {
+        self.run_kept().0
+    }
+
+    /// Simulates; returns the run's data and the run itself (for [`Loaded::write_mcap`]).
+    pub fn run_kept(&self) -> (RunData, KeptRun) {
         let sc = &self.sc;
         let run = auxlayer::simulate(sc);
         let solve_s = run.stats.solve_s;
@@ -297,7 +302,7 @@ impl Loaded {
             trajectory.push(*d);
         }
         debug_assert_eq!(trajectory.len(), tr.t.len() * width);
-        RunData {
+        let data = RunData {
             summary_json: serde_json::to_string(&summary).expect("the summary serializes"),
             columns,
             rows: tr.t.len(),
@@ -310,9 +315,32 @@ impl Loaded {
                 .map(|e| e.agent.map_or(0, |a| a.get()))
                 .collect(),
             solve_s,
-        }
+        };
+        (data, KeptRun(run))
+    }
+
+    /// Writes a run of this scenario as an MCAP recording (the topics of `auxlayer run
+    /// --mcap`, log times the UNIX epoch plus the run time).
+    pub fn write_mcap(&self, kept: &KeptRun, path: &Path) -> Result<(), Failure> {
+        let events = auxlayer_ros::number_events(&kept.0);
+        let extra = auxlayer_ros::RunMessages {
+            events: &events,
+            clock: auxlayer_ros::LogClock::Epoch,
+        };
+        auxlayer_ros::write_run(path, &self.sc, &kept.0, extra).map_err(|e| match e {
+            auxlayer_ros::RecordError::Io { .. } => Failure::Io {
+                message: e.to_string(),
+            },
+            _ => Failure::Other {
+                message: e.to_string(),
+            },
+        })
     }
 }
+
+/// A simulated run, kept for writing it out later.
+#[derive(Debug)]
+pub struct KeptRun(auxlayer::Run);
 
 /// Runs `base` with each set of extra overrides, in parallel on rayon's pool; returns
 /// each run's `summary.json` content in the order of `sets`.

@@ -197,3 +197,17 @@ fn bad_buffers_are_errors() {
     ));
     assert!(CdrReader::new(&[0, 1]).is_err());
 }
+
+/// A unicycle command (v = 0.25, w = -0.5) as `rosbags` serializes it (pinned the same
+/// in `python/tests/test_mcap.py`).
+const TWIST_BYTES: &str = "00010000000000000000d03f0000000000000000000000000000000000000000000000000000000000000000000000000000e0bf";
+
+#[test]
+fn a_twist_is_what_rosbags_writes() {
+    let hex: String = Twist::unicycle(0.25, -0.5)
+        .encode()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(hex, TWIST_BYTES);
+}
