@@ -171,7 +171,13 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             },
             None => auxlayer_ros::LogClock::Epoch,
         };
-        files.push(crate::mcap::write(&path, &sc, &outcome.run, &outcome.events, clock)?);
+        files.push(crate::mcap::write(
+            &path,
+            &sc,
+            &outcome.run,
+            &outcome.events,
+            clock,
+        )?);
     }
     if !a.no_plots {
         files.extend(crate::run::write_plots(

@@ -193,12 +193,14 @@ impl<'a> CdrReader<'a> {
         let n = self.u32()? as usize;
         let bytes = self.take(n)?;
         match bytes.split_last() {
-            Some((0, s)) => std::str::from_utf8(s)
-                .map(str::to_string)
-                .map_err(|_| CdrError::String {
-                    offset,
-                    what: "not UTF-8",
-                }),
+            Some((0, s)) => {
+                std::str::from_utf8(s)
+                    .map(str::to_string)
+                    .map_err(|_| CdrError::String {
+                        offset,
+                        what: "not UTF-8",
+                    })
+            }
             _ => Err(CdrError::String {
                 offset,
                 what: "not terminated by a NUL",

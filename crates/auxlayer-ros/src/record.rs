@@ -231,7 +231,9 @@ pub fn write_run(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    let name = path.file_name().map_or("run.mcap".into(), |n| n.to_os_string());
+    let name = path
+        .file_name()
+        .map_or("run.mcap".into(), |n| n.to_os_string());
     let mut tmp_name = std::ffi::OsString::from(".");
     tmp_name.push(&name);
     tmp_name.push(".partial");
@@ -297,7 +299,8 @@ fn write_messages<W: Write + Seek>(
         Some(_) => {
             let mut v = Vec::new();
             for (k, &i) in c.agents.iter().enumerate() {
-                let ch = out.channel::<Pose2D>(&format!("/robot{}/pose", i + 1), &BTreeMap::new())?;
+                let ch =
+                    out.channel::<Pose2D>(&format!("/robot{}/pose", i + 1), &BTreeMap::new())?;
                 v.push((k, c.extra_start() + 2 * i, ch));
             }
             v
@@ -322,7 +325,11 @@ fn write_messages<W: Write + Seek>(
         kept.clear();
         kept.extend(keep.iter().map(|&k| y[k]));
         for ((_, range), &ch) in topics.iter().zip(&channels) {
-            out.write(ch, log, &Float64MultiArray::vector(kept[range.clone()].to_vec()))?;
+            out.write(
+                ch,
+                log,
+                &Float64MultiArray::vector(kept[range.clone()].to_vec()),
+            )?;
         }
         out.write(attack, log, &Float64MultiArray::vector(vec![d]))?;
         for &(k, p, ch) in &robots {

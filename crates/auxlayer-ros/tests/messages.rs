@@ -63,7 +63,10 @@ fn schemas_are_self_contained() {
         s,
         format!("geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n{sep}\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n")
     );
-    assert_eq!(types::POSE2D.ros2msg(), "float64 x\nfloat64 y\nfloat64 theta\n");
+    assert_eq!(
+        types::POSE2D.ros2msg(),
+        "float64 x\nfloat64 y\nfloat64 theta\n"
+    );
 }
 
 #[test]

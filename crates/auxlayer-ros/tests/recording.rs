@@ -10,8 +10,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 fn robots() -> Scenario {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios/paper-robots-attack.toml");
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-robots-attack.toml");
     // A shorter horizon keeps the test quick; the rows are still the run's.
     Scenario::from_path(&p, &["t_end=8.0".to_string()]).expect("the scenario loads")
 }
@@ -26,7 +26,11 @@ fn read(path: &std::path::Path) -> (Topics, BTreeMap<String, (String, String, St
     let mut kinds = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
         kinds.insert(
             m.channel.topic.clone(),
             (
@@ -118,7 +122,10 @@ fn a_recording_holds_every_row_event_and_pose() {
     let attack = &topics["/auxlayer/attack"];
     assert_eq!(attack.len(), rows);
     for (k, (_, _, _, data)) in attack.iter().enumerate() {
-        assert_eq!(Float64MultiArray::decode(data).unwrap().data, [tr.d_norm[k]]);
+        assert_eq!(
+            Float64MultiArray::decode(data).unwrap().data,
+            [tr.d_norm[k]]
+        );
     }
     for i in 0..n {
         let msgs = &topics[&format!("/robot{}/pose", i + 1)];
