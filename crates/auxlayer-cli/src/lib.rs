@@ -5,6 +5,7 @@ pub mod check;
 pub mod cli;
 pub mod compare;
 pub mod figures;
+pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;
 pub mod paper;

@@ -284,9 +284,14 @@ impl Loaded {
     /// Simulates and summarizes (a single-layer protocol as `auxlayer run` writes it:
     /// columns `t, x1..xN, [extra], tracking_error, d_norm`).
     pub fn run(&self) -> RunData {
+        self.run_kept().0
+    }
+
+    /// Simulates; returns the run's data and the run itself (for [`Loaded::write_mcap`]).
+    pub fn run_kept(&self) -> (RunData, KeptRun) {
         let sc = &self.sc;
         if let Some(p) = sc.protocol.single() {
-            return single_run(sc, p.as_ref());
+            return (single_run(sc, p.as_ref()), KeptRun(None));
         }
         let run = auxlayer::simulate(sc);
         let solve_s = run.stats.solve_s;
@@ -301,7 +306,7 @@ impl Loaded {
             trajectory.push(*d);
         }
         debug_assert_eq!(trajectory.len(), tr.t.len() * width);
-        RunData {
+        let data = RunData {
             summary_json: serde_json::to_string(&summary).expect("the summary serializes"),
             columns,
             rows: tr.t.len(),
@@ -314,7 +319,34 @@ impl Loaded {
                 .map(|e| e.agent.map_or(0, |a| a.get()))
                 .collect(),
             solve_s,
-        }
+        };
+        (data, KeptRun(Some(run)))
+    }
+
+    /// Writes a run of this scenario as an MCAP recording (the topics of `auxlayer run
+    /// --mcap`, log times the UNIX epoch plus the run time).
+    pub fn write_mcap(&self, kept: &KeptRun, path: &Path) -> Result<(), Failure> {
+        let Some(run) = &kept.0 else {
+            return Err(Failure::Other {
+                message: format!(
+                    "MCAP recordings are written for the auxiliary layer's runs; protocol.kind = \"{}\" has none yet",
+                    self.sc.protocol.kind
+                ),
+            });
+        };
+        let events = auxlayer_ros::number_events(run);
+        let extra = auxlayer_ros::RunMessages {
+            events: &events,
+            clock: auxlayer_ros::LogClock::Epoch,
+        };
+        auxlayer_ros::write_run(path, &self.sc, run, extra).map_err(|e| match e {
+            auxlayer_ros::RecordError::Io { .. } => Failure::Io {
+                message: e.to_string(),
+            },
+            _ => Failure::Other {
+                message: e.to_string(),
+            },
+        })
     }
 }
 
@@ -352,6 +384,11 @@ pub fn compare(base: &Source, kinds: &[String], band: f64) -> Result<String, Fai
         .map_err(|e| failure(e, &base.overrides))?;
     Ok(serde_json::to_string(&out).expect("the comparison serializes"))
 }
+
+/// A simulated run, kept for writing it out later (`None`: a single-layer protocol's
+/// run, which has no MCAP recording yet).
+#[derive(Debug)]
+pub struct KeptRun(Option<auxlayer::Run>);
 
 /// Runs `base` with each set of extra overrides, in parallel on rayon's pool; returns
 /// each run's `summary.json` content in the order of `sets`.
