@@ -8,7 +8,7 @@
 //! is what it saves. The numbers are those of the general step's formulas, one agent at a
 //! time; only `||y||^2` (the divergence guard) adds its terms in another order.
 
-use super::stepper::{UpdateSums, LANES};
+use super::lanes::{UpdateSums, LANES};
 
 const _: () = assert!(LANES == 8, "the flags of a block are read as one u64");
 use crate::trigger::{EventRule, Measures};

@@ -43,11 +43,14 @@
 //! last place to the current time count as reached.
 
 mod agent_pass;
+mod execute;
+mod lanes;
 mod observe;
-mod stepper;
+mod simulator;
 
+pub use execute::execute;
 pub use observe::{EventLog, Extremes, Observer, Recorder};
-pub use stepper::{execute, Simulator, StepOutcome, INTERRUPT};
+pub use simulator::{Simulator, StepOutcome, INTERRUPT};
 
 use crate::scenario::Scenario;
 use crate::trigger::{AgentId, Layer};

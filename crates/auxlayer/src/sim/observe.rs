@@ -4,7 +4,7 @@
 //! rates, and a user's [`Observer`] gets progress and events (a progress bar, a live
 //! plot, a network bridge, a Python callback).
 
-use super::stepper::Simulator;
+use super::simulator::Simulator;
 use super::{Columns, Event, Observed, Rows, SenderStats, Trajectory};
 use crate::linalg::norm2;
 use crate::scenario::Scenario;
