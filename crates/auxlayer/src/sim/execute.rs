@@ -21,8 +21,8 @@ pub fn execute(
     ext.step(sim);
     if sim.fixed_euler_applies() {
         let mut sink = Observers {
-            rec: &mut **rec,
-            log: &mut **log,
+            rec,
+            log,
             user: &mut **user,
         };
         match sim.layout().n {
