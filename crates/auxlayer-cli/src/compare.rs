@@ -94,7 +94,6 @@ fn plot_single(dir: &Path, sc: &Scenario, run: &SingleRun) -> Result<Vec<PathBuf
     let fig = Figure::new(title, TIME).panel(panel);
     auxlayer_plot::save(&fig, &dir.join("states"))
         .with_context(|| format!("drawing states in {}", dir.display()))
-        .map_err(Into::into)
 }
 
 fn plot_compare(
@@ -118,7 +117,6 @@ fn plot_compare(
     .panel(panel);
     auxlayer_plot::save(&fig, &dir.join("compare"))
         .with_context(|| format!("drawing compare in {}", dir.display()))
-        .map_err(Into::into)
 }
 
 fn markdown(sc: &Scenario, rows: &[Vec<String>], band: f64) -> String {

@@ -49,7 +49,7 @@ pub struct Outcome {
 
 /// The time from which `error` stays within `band` to the end.
 pub fn settle_time(t: &[f64], error: &[f64], band: f64) -> Option<f64> {
-    match error.iter().rposition(|e| !(*e <= band)) {
+    match error.iter().rposition(|e| e.is_nan() || *e > band) {
         None => t.first().copied(),
         Some(k) if k + 1 < t.len() => Some(t[k + 1]),
         Some(_) => None,

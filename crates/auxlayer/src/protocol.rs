@@ -109,7 +109,7 @@ impl ProtocolSpec {
                 None => Ok(default),
                 Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
                 Some(v) => Err(Error::invalid(
-                    &format!("protocol.{key}"),
+                    format!("protocol.{key}"),
                     v,
                     "a finite number >= 0",
                 )),

@@ -45,7 +45,7 @@ fn robustness_matches_brute_force_on_random_graphs() {
         }
         for a in 0..n {
             for b in a + 1..n {
-                if !edges.contains(&[a + 1, b + 1]) && rng.next_u64() % 2 == 0 {
+                if !edges.contains(&[a + 1, b + 1]) && rng.next_u64().is_multiple_of(2) {
                     edges.push([a + 1, b + 1]);
                 }
             }

@@ -384,7 +384,7 @@ impl<'s, 'a> Runner<'s, 'a> {
                 dp.attempt(&mut f, self.t, &self.y, h_try, rtol, atol)
             };
             self.stats.rhs_evals += 6;
-            if !(err <= 1.0) {
+            if err.is_nan() || err > 1.0 {
                 self.stats.rejected += 1;
                 h = if err.is_finite() {
                     next_step(h_try, err)
