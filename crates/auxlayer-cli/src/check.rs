@@ -1,9 +1,7 @@
 //! `auxlayer check`.
 use crate::cli::CheckArgs;
 use anyhow::Result;
-use auxlayer::robustness::{
-    robustness, robustness_wrt_pinned, w_msr_condition, Robustness, WMsrCondition,
-};
+use auxlayer::robustness::{graph_report, GraphReport};
 use auxlayer::scenario::TriggerParams;
 use auxlayer::theory::{design_report, DesignReport};
 use auxlayer::Scenario;
@@ -227,43 +225,11 @@ fn trigger_line(t: &TriggerParams) -> String {
     }
 }
 
-/// The graph's robustness and what W-MSR needs of it (`graph` in `check --json`).
-#[derive(Debug, Serialize)]
-pub struct GraphReport {
-    /// The largest `r` for which the physical graph is `r`-robust.
-    pub robustness: Robustness,
-    /// The largest `r` for which it is strongly `r`-robust w.r.t. the pinned agents.
-    pub robustness_wrt_pinned: Robustness,
-    /// W-MSR's condition for the scenario's `[protocol] f`.
-    pub w_msr: WMsrCondition,
-    /// Whether `f` was given (else the default 1).
-    pub f_given: bool,
-}
-
 #[derive(Serialize)]
 struct CheckJson<'a> {
     #[serde(flatten)]
     report: &'a DesignReport,
     graph: &'a GraphReport,
-}
-
-/// The graph's robustness for `sc`.
-pub fn graph_report(sc: &Scenario) -> GraphReport {
-    let pinned: Vec<usize> = sc
-        .design
-        .b
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| **b != 0.0)
-        .map(|(i, _)| i)
-        .collect();
-    let strong = robustness_wrt_pinned(&sc.graph, &pinned);
-    GraphReport {
-        robustness: robustness(&sc.graph),
-        robustness_wrt_pinned: strong,
-        w_msr: w_msr_condition(&sc.graph, strong, sc.protocol.f),
-        f_given: sc.protocol.f_given,
-    }
 }
 
 /// The graph part of the report as text.

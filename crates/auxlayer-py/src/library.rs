@@ -278,7 +278,10 @@ impl Loaded {
     /// `auxlayer check --json`'s content.
     pub fn check_json(&self) -> String {
         let report = auxlayer::theory::design_report(&self.sc);
-        serde_json::to_string(&report).expect("the design report serializes")
+        let mut v = serde_json::to_value(&report).expect("the design report serializes");
+        let graph = auxlayer::robustness::graph_report(&self.sc);
+        v["graph"] = serde_json::to_value(&graph).expect("the graph report serializes");
+        v.to_string()
     }
 
     /// Simulates and summarizes (a single-layer protocol as `auxlayer run` writes it:

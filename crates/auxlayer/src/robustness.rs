@@ -18,6 +18,7 @@
 
 use crate::graph::Graph;
 use crate::rng::SplitMix64;
+use crate::scenario::Scenario;
 use serde::Serialize;
 
 /// The most agents for which robustness is computed exactly.
@@ -256,6 +257,38 @@ pub fn w_msr_condition(g: &Graph, r: Robustness, f: usize) -> WMsrCondition {
         holds_with_faults: decide(2 * f + 1),
         holds_without_faults: decide(f + 1),
         agents_at_most_f_neighbours: agents,
+    }
+}
+
+/// The graph's robustness and what W-MSR needs of it (`graph` in `check --json`).
+#[derive(Debug, Serialize)]
+pub struct GraphReport {
+    /// The largest `r` for which the physical graph is `r`-robust.
+    pub robustness: Robustness,
+    /// The largest `r` for which it is strongly `r`-robust w.r.t. the pinned agents.
+    pub robustness_wrt_pinned: Robustness,
+    /// W-MSR's condition for the scenario's `[protocol] f`.
+    pub w_msr: WMsrCondition,
+    /// Whether `f` was given (else the default 1).
+    pub f_given: bool,
+}
+
+/// The graph's robustness for `sc`.
+pub fn graph_report(sc: &Scenario) -> GraphReport {
+    let pinned: Vec<usize> = sc
+        .design
+        .b
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b != 0.0)
+        .map(|(i, _)| i)
+        .collect();
+    let strong = robustness_wrt_pinned(&sc.graph, &pinned);
+    GraphReport {
+        robustness: robustness(&sc.graph),
+        robustness_wrt_pinned: strong,
+        w_msr: w_msr_condition(&sc.graph, strong, sc.protocol.f),
+        f_given: sc.protocol.f_given,
     }
 }
 
