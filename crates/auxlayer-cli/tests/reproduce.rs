@@ -531,7 +531,9 @@ fn assert_prose_has_no_raw_tags(dom: &str) {
             .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
             .collect();
         let end = i + 1 + tag.len();
-        if tag.len() >= 3 && b.get(end) == Some(&b']') {
+        // Units in brackets ("[rad]", "[deg]") are words the reader knows, not tags.
+        let unit = matches!(tag.as_str(), "rad" | "deg");
+        if tag.len() >= 3 && !unit && b.get(end) == Some(&b']') {
             let from = prose[..i]
                 .char_indices()
                 .rev()
