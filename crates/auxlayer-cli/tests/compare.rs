@@ -137,4 +137,14 @@ fn bad_protocol_input_names_the_key() {
         .unwrap();
     assert_eq!(st.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&st.stderr).contains("bogus"));
+    // Hardware effects are modelled for the auxiliary layer only: compare refuses to run
+    // a single-layer protocol without them rather than drop them silently.
+    let st = Command::new(BIN)
+        .args(["compare", "--protocols", "auxiliary,w-msr", "--no-plots"])
+        .args(["--set", "hardware.controller_rate=100.0"])
+        .arg(scenario("paper-simulation.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("hardware"));
 }

@@ -56,16 +56,23 @@ pub fn settle_time(t: &[f64], error: &[f64], band: f64) -> Option<f64> {
     }
 }
 
-/// Runs `sc` under the protocol `kind` (its other sections unchanged).
+/// Runs `sc` under the protocol `kind` (its other sections unchanged; the validated
+/// scenario is used as it is: the protocol's kind changes nothing else in it).
 pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
-    let mut file = sc.file.clone();
-    file.protocol.kind = Some(kind.to_string());
-    let sc = Scenario::from_file(file, &sc.name)?;
+    let spec = sc.protocol.with_kind(kind)?;
+    let single = spec.single();
+    if single.is_some() && !sc.file.hardware.is_default() {
+        return Err(crate::Error::invalid(
+            "hardware",
+            "(given)",
+            format!("no [hardware] effects with protocol {kind:?}: they are modelled for the auxiliary layer only"),
+        ));
+    }
     let n = sc.agents();
     let x0 = sc.leader;
-    Ok(match sc.protocol.single() {
+    Ok(match single {
         None => {
-            let run = crate::simulate(&sc);
+            let run = crate::simulate(sc);
             let cols = &run.trajectory.columns;
             let k = cols.n();
             let error: Vec<f64> = run
@@ -93,7 +100,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
             }
         }
         Some(p) => {
-            let run = simulate_single(&sc, p.as_ref());
+            let run = simulate_single(sc, p.as_ref());
             Outcome {
                 protocol: kind.to_string(),
                 final_error: run.final_error(x0, n),

@@ -65,16 +65,11 @@ impl Robustness {
 fn reach_table(adj: &[u32], n: usize) -> Vec<u8> {
     let mut reach = vec![0u8; 1 << n];
     for s in 1u32..(1 << n) {
-        let v = s.trailing_zeros() as usize;
-        let rest = s & (s - 1);
-        let own = (adj[v] & !s).count_ones() as u8;
-        // reach(s) = max(own of v, max over the others of their count outside s): the
-        // others' counts depend on s, so recompute over every member.
-        let mut best = own;
-        let mut m = rest;
+        let mut best = 0u8;
+        let mut m = s;
         while m != 0 {
-            let u = m.trailing_zeros() as usize;
-            best = best.max((adj[u] & !s).count_ones() as u8);
+            let v = m.trailing_zeros() as usize;
+            best = best.max((adj[v] & !s).count_ones() as u8);
             m &= m - 1;
         }
         reach[s as usize] = best;

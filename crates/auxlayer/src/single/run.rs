@@ -211,10 +211,9 @@ impl<'s, 'a> Runner<'s, 'a> {
     /// Agent `j` broadcasts at `t`: `Some` ends the run (too many events, Zeno).
     fn fire(&mut self, j: usize, t: f64, value: f64) -> Option<Termination> {
         self.xhat[j] = value;
+        // From the initial broadcast at t = 0 on: every interval counts.
         let interval = t - self.last_event[j];
-        if self.per_agent[j] > 0 || self.last_event[j] == 0.0 {
-            self.min_interval[j] = self.min_interval[j].min(interval);
-        }
+        self.min_interval[j] = self.min_interval[j].min(interval);
         self.last_event[j] = t;
         self.per_agent[j] += 1;
         self.stats.link_messages += self.degree[j];
