@@ -127,7 +127,7 @@ impl ConsensusLaw {
 mod tests {
     use super::*;
 
-    /// The paper's A (SPEC section 8) and the mirror design.
+    /// The paper's A (MODEL.md §8) and the mirror design.
     fn paper() -> ConsensusLaw {
         let l = [
             [3., -1., -1., 0., -1.],

@@ -1,4 +1,4 @@
-//! Differential-drive robots held on concentric circles (the paper's experiment, SPEC 9).
+//! Differential-drive robots held on concentric circles (the paper's experiment, MODEL.md §9).
 //!
 //! Robot i moves on a circle of radius `r_i` about the origin. Its angular position is the
 //! consensus state `x_i`; its heading is `th_i = x_i + pi/2` (tangent to the circle), and

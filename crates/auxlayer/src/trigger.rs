@@ -1,4 +1,4 @@
-//! Event-triggering policies for the inter-layer links (SPEC sections 4-6).
+//! Event-triggering policies for the inter-layer links (MODEL.md §4-§6).
 //!
 //! The rules themselves live in the sans-IO agent core ([`auxlayer_core::rule`]), so that
 //! the simulator, a networked node and the Python package decide sends with the same

@@ -154,7 +154,7 @@ fn offset_attack_equilibrium_mirror_design() {
         let b = format!("auxiliary.beta={beta}");
         let sc = paper_continuous(&["t_end=200.0", &b]);
         let y = check(&sc, Affine::Offset(-5.0));
-        // SPEC 8: x0 - x_avg shrinks as beta grows.
+        // MODEL.md §8: x0 - x_avg shrinks as beta grows.
         let n = sc.agents();
         let gap = (sc.leader - y[..n].iter().sum::<f64>() / n as f64).abs();
         assert!(
@@ -195,7 +195,7 @@ fn constant_attack_equilibrium() {
 
 #[test]
 fn without_auxiliary_layer_offset_attack_drives_every_agent_to_target() {
-    // SPEC 8: beta = 0, x_i' = x_ad - x_i, so every agent converges to x_ad = -5; z decays by H.
+    // MODEL.md §8: beta = 0, x_i' = x_ad - x_i, so every agent converges to x_ad = -5; z decays by H.
     for trigger in ["trigger={kind=\"continuous\"}", "trigger.kind=\"dynamic\""] {
         let sc = paper(&[
             trigger,

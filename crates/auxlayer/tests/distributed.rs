@@ -1,4 +1,4 @@
-//! The per-agent ("distributed") dynamic trigger of issue 7, item 3, against the RK4
+//! The per-agent ("distributed") dynamic trigger (docs/DISTRIBUTED.md) against the RK4
 //! reference of `common/reference.rs` (per-agent `eta_i`, `nu_i`, per-agent conditions, a
 //! send updates only the sender's component of the held sample, everyone sends at t = 0
 //! uncounted). Ignored until `trigger.kind = "distributed"` exists; the comparison reads

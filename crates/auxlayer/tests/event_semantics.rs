@@ -1,4 +1,4 @@
-//! Regression tests named after issue 11's items on event semantics: Euler with a transport
+//! Regression tests of the event semantics: Euler with a transport
 //! delay, short attack periods, the event at `t_end`, and event accuracy on the true
 //! solution at loose tolerances. Each compares with an independent source: the RK4
 //! reference of `common/reference.rs`, the adaptive method, or a count by hand.
@@ -17,7 +17,7 @@ fn counts(run: &Run) -> (usize, usize) {
     )
 }
 
-/// Issue 11, item 1: with `hardware.delay` Euler must converge to the adaptive result.
+/// With `hardware.delay` Euler must converge to the adaptive result.
 /// At dt = 1e-6 Euler's event times are within a few dt of the exact ones, so over 5 s
 /// (about 550/900 events) the counts agree within 1%; the adaptive run itself agrees
 /// with the delay-aware RK4 reference (counts exactly, times 1e-6, state 1e-8: the
@@ -54,7 +54,7 @@ fn euler_with_delay_converges_to_adaptive() {
     }
 }
 
-/// Issue 11, item 2: the adaptive method completes on piecewise-constant random attacks
+/// The adaptive method completes on piecewise-constant random attacks
 /// with short switching periods (each switch is a breakpoint).
 #[test]
 fn bounded_random_short_period_completes() {
@@ -72,7 +72,7 @@ fn bounded_random_short_period_completes() {
     }
 }
 
-/// Issue 11, item 4: a transmission at exactly `t_end` changes nothing and is not
+/// A transmission at exactly `t_end` changes nothing and is not
 /// counted. Periodic, h = 0.1, t_end = 1: events at 0.1, ..., 0.9, i.e. 9 per layer (by
 /// hand; the reference agrees), for the adaptive method and Euler.
 #[test]
@@ -107,7 +107,7 @@ fn periodic_event_at_t_end_not_counted() {
     }
 }
 
-/// Issue 11, item 4, for the state-based triggers: take the k-th physical event of a
+/// A transmission at exactly `t_end`, for the state-based triggers: take the k-th physical event of a
 /// long Euler run (a grid point), rerun with `t_end` set to it. Euler's steps up to there
 /// are the same, so the event falls exactly on `t_end` and must not be counted: the
 /// layer's count is k - 1.
@@ -150,7 +150,7 @@ fn state_trigger_event_at_t_end_not_counted() {
     }
 }
 
-/// Issue 11, item 3: at loose state tolerances the reported events must still be exact on
+/// At loose state tolerances the reported events must still be exact on
 /// the true solution. Five agents, fast sinusoidal link attacks (1,000 to 2,300 rad/s).
 ///
 /// How the true `g` is obtained (a "shadow" pass): for each interval between two
@@ -285,7 +285,7 @@ fn shadow(spec: &Spec, run: &Run, h: f64) -> (f64, f64) {
     (at_events, between)
 }
 
-/// Issue 11, item 1, with a sampled controller and measurement noise: the controller
+/// Euler against adaptive with `hardware.delay`, with a sampled controller and measurement noise: the controller
 /// holds its input between ticks (200 Hz), with seeded noise on the measured x, and the
 /// rules are monitored continuously. Both methods integrate the same piecewise ODE, so
 /// Euler's counts converge to the adaptive ones as dt shrinks: the gap at dt = 1e-6 is

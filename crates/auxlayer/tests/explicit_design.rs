@@ -81,7 +81,7 @@ atol = 1e-12
     )
 }
 
-/// `[x', z']` with the held samples, dense, written from SPEC's law:
+/// `[x', z']` with the held samples, dense, written from the law of MODEL.md §4:
 /// `x' = A x + beta K zbar + b x0`, `z' = H z - beta G xbar + beta (G 1) x0` (`H = A`).
 type M = [[f64; N]; N];
 

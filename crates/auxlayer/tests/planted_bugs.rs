@@ -1,5 +1,5 @@
 //! Tests that pin the numbers a plausible bug in the core would change, each against an
-//! independent source: the RK4 reference of `common/reference.rs` (written from SPEC.md,
+//! independent source: the RK4 reference of `common/reference.rs` (written from docs/MODEL.md,
 //! no simulator code), a hand computation or a closed form. Named after what they protect.
 //!
 //! Tolerances against the RK4 reference: the simulator runs at rtol = 1e-10,
@@ -122,11 +122,11 @@ fn static_trigger_weights_match_spec_on_graph_design() {
     assert!(run.events.len() > 50, "{} events", run.events.len());
 }
 
-/// Forward Euler against the reference's own Euler (SPEC formulas, the simulator's
+/// Forward Euler against the reference's own Euler (MODEL.md's formulas, the simulator's
 /// documented step rule): the same post-step event times and the same final state up to
 /// rounding. Rounding: ~1e-16 relative per operation over 2e4 steps of a contracting
 /// system with |state| < 10 stays below 1e-12 (observed about 1e-14). Events at t_end are
-/// left out here (issue 11, item 4 has its own test). Runs the fixed-size loop (dynamic
+/// left out here (the event at `t_end` has its own test in event_semantics.rs). Runs the fixed-size loop (dynamic
 /// trigger) and the general loop (static trigger).
 #[test]
 fn euler_takes_every_step_like_the_reference_euler() {
@@ -176,10 +176,10 @@ fn euler_takes_every_step_like_the_reference_euler() {
     }
 }
 
-/// Theorem 1 (SPEC 6): `g1 = sqrt((eps + mu) / (lmin(Q_x) - c3 - c1 beta))`,
+/// Theorem 1 (MODEL.md §6): `g1 = sqrt((eps + mu) / (lmin(Q_x) - c3 - c1 beta))`,
 /// `g2 = sqrt((eps + mu) / (lmin(Q_z) - c2 beta))`, by hand for the paper scenario with the
 /// paper's eps. With the mirror design and a symmetric A, `P_x = P_z = I` and
-/// `Q_x = Q_z = -2 A`, whose smallest eigenvalue is 0.30900 (SPEC 8).
+/// `Q_x = Q_z = -2 A`, whose smallest eigenvalue is 0.30900 (MODEL.md §8).
 #[test]
 fn ellipse_semi_axes_by_hand() {
     let (eps, mu, c1, c2, c3, beta) = (186.39439, 0.27775, 0.04, 0.04, 0.1, 1.0);

@@ -382,7 +382,7 @@ fn keys_of_another_design_name_the_design_that_uses_them() {
 #[test]
 fn wrong_length_initial_vectors() {
     // Too few values while an edge names agent 5 (and `agents` is not given): the edge
-    // is named (issue 10, item 11).
+    // is named.
     let m = reject(&["physical.initial=[1.0, 2.0, 3.0, 4.0]"]);
     assert_eq!(
         m,
@@ -616,7 +616,7 @@ fn eps_too_small_for_attack_bound_dynamic() {
 
 #[test]
 fn eps_too_small_for_attack_bound_static() {
-    // The static trigger needs eps > ||P_x||^2 Dbar^2 / c3 as well (SPEC 5); with
+    // The static trigger needs eps > ||P_x||^2 Dbar^2 / c3 as well (MODEL.md §5); with
     // Dbar = 1 the bound is 50, so eps = 1 leaves a negative threshold constant.
     let t = STATIC.replace("attack_bound=0.0", "attack_bound=1.0");
     let m = reject(&[&t]);
@@ -744,7 +744,7 @@ fn bounded_random_parameters() {
     assert_eq!(m, "`attack.bound` = -1: expected a number >= 0");
 }
 
-/// Issue 10, item 8: a TOML syntax error says where (line, column) and shows the line;
+/// A TOML syntax error says where (line, column) and shows the line;
 /// a file with CR-only line endings still gets a reason and a position.
 #[test]
 fn toml_syntax_errors_name_line_column_and_text() {
@@ -773,7 +773,7 @@ fn toml_syntax_errors_name_line_column_and_text() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Issue 10, item 10: an override that changes a section's kind says so, and which keys
+/// An override that changes a section's kind says so, and which keys
 /// of the old kind the section still holds.
 #[test]
 fn kind_changed_by_an_override_is_named_in_the_error() {

@@ -1,4 +1,4 @@
-//! The experiment's robots (SPEC 9): three unicycles held on concentric circles. Each
+//! The experiment's robots (MODEL.md §9): three unicycles held on concentric circles. Each
 //! robot stays on its circle, the robots reach the leader's angular position without an
 //! attack, saturation keeps every applied turn rate within its limit, and a controller
 //! sampled at a high rate approaches continuous control.

@@ -1,4 +1,4 @@
-//! The scale-ready model (issue 7, items 3-4; issue 10, items 1-4, 9, 11, 12): graph
+//! The scale-ready model: graph
 //! generators in O(N + edges) with the edge sets of the all-pairs loops, sparse designs
 //! against the dense ones, no hang on designs that used to hang, size limits before any
 //! allocation, bounded messages, finite norms, the distributed trigger's keys and
@@ -109,7 +109,7 @@ fn erdos_renyi_draws_every_pair_below_the_threshold_and_skips_above() {
     assert!(g.edges().windows(2).all(|w| w[0] < w[1] && w[0].0 < w[0].1));
 }
 
-// ---- sparse designs against the dense ones -----------------------------------------
+// ---- sparse designs against the dense ones ------------------------------------------
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
@@ -213,7 +213,7 @@ fn above_the_threshold_the_scenario_is_sparse_and_states_its_methods() {
     assert!(report.edges.is_none() && report.edge_count == 1200);
 }
 
-// ---- no hang (issue 10, item 1) -----------------------------------------------------
+// ---- no hang ------------------------------------------------------------------------
 
 #[test]
 fn complete_and_star_graphs_validate_without_hanging() {
@@ -244,7 +244,7 @@ fn a_zero_k_is_rejected_as_not_invertible_without_hanging() {
     );
 }
 
-// ---- size limits before allocation (issue 10, item 2) ------------------------------
+// ---- size limits before allocation --------------------------------------------------
 
 #[test]
 fn huge_sizes_are_rejected_before_anything_is_allocated() {
@@ -298,7 +298,7 @@ fn the_agent_limit_is_raisable() {
     scenario(&text, &["physical.max_agents=20"]);
 }
 
-// ---- bounded messages (issue 10, items 3 and 11) -----------------------------------
+// ---- bounded messages ---------------------------------------------------------------
 
 #[test]
 fn unreachable_agents_are_counted_and_the_first_few_shown() {
@@ -318,7 +318,7 @@ fn an_edge_beyond_the_initial_values_names_the_edge() {
     );
 }
 
-// ---- finite norms and attack values (issue 10, item 4) -----------------------------
+// ---- finite norms and attack values -------------------------------------------------
 
 #[test]
 fn overflowing_design_norms_and_attack_values_are_rejected_with_the_key() {
@@ -346,7 +346,7 @@ fn overflowing_design_norms_and_attack_values_are_rejected_with_the_key() {
     assert_eq!(auxlayer::linalg::scaled_norm(&[3.0, 4.0]), 5.0);
 }
 
-// ---- missing keys (issue 10, item 9) ------------------------------------------------
+// ---- missing keys -------------------------------------------------------------------
 
 #[test]
 fn every_missing_key_of_a_section_is_reported_at_once() {
@@ -379,7 +379,7 @@ fn every_missing_key_of_a_section_is_reported_at_once() {
     assert!(m.contains("`auxiliary`: missing field `beta`"), "{m}");
 }
 
-// ---- initial states (issue 10, item 12) ---------------------------------------------
+// ---- initial states -----------------------------------------------------------------
 
 #[test]
 fn initial_states_take_a_list_a_scalar_or_a_seeded_generator() {
@@ -418,7 +418,7 @@ fn initial_states_take_a_list_a_scalar_or_a_seeded_generator() {
     );
 }
 
-// ---- [output], solver and hardware keys, [network] --------------------------------
+// ---- [output], solver and hardware keys, [network] ----------------------------------
 
 #[test]
 fn output_section_solver_keys_hardware_events_and_network() {

@@ -62,7 +62,7 @@ fn pins(trigger: &str, betas: &[&str]) -> Vec<Pin> {
 #[test]
 fn paper_dynamic_trigger_event_statistics() {
     let p = pins("", &["1.0", "2.5", "5.0"]);
-    // SPEC 8: more events and smaller minimum inter-event times as beta grows.
+    // MODEL.md §8: more events and smaller minimum inter-event times as beta grows.
     for w in p.windows(2) {
         for (a, b) in [
             (&w[0].physical, &w[1].physical),
@@ -134,7 +134,7 @@ fn periodic_trigger_transmits_floor_t_end_over_h_times() {
 #[test]
 fn periodic_trigger_does_not_count_the_event_due_at_t_end() {
     // t_end = 20 is a multiple of h: the 400th transmission would fall on t_end itself,
-    // where it changes nothing, so it is not counted (issue 11, item 4): 399.
+    // where it changes nothing, so it is not counted: 399.
     assert_periodic_counts("20.0", 399);
 }
 

@@ -147,7 +147,7 @@ pub enum TriggerSpec {
         nu0: f64,
         /// Matrix norm.
         norm: &'static str,
-        /// `Some(split)`: the per-agent `kind = "distributed"` (issue 7).
+        /// `Some(split)`: the per-agent `kind = "distributed"` (docs/DISTRIBUTED.md).
         split: Option<&'static str>,
     },
 }
@@ -351,7 +351,7 @@ impl Spec {
         }
     }
 
-    /// The reference's rule with the constants of SPEC 5 and 6.
+    /// The reference's rule with the constants of MODEL.md §5 and §6.
     pub fn rule(&self) -> reference::Rule {
         let m = self.model();
         match self.trigger {

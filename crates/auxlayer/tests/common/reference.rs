@@ -1,18 +1,18 @@
 //! An independent reference for the event-triggered two-layer system, written from
-//! `SPEC.md` alone (it uses no simulator code; matrices, norms and Lyapunov matrices are
+//! `docs/MODEL.md` alone (it uses no simulator code; matrices, norms and Lyapunov matrices are
 //! recomputed here with `nalgebra`):
 //!
 //! ```text
-//! x'   = A x + beta K xbar_z + B x0 + d(x, t)        (SPEC 4; zbar held)
+//! x'   = A x + beta K xbar_z + B x0 + d(x, t)        (MODEL.md §4; zbar held)
 //! z'   = H z - beta G xbar + beta D x0               (xbar held)
-//! eta' = -eta + sigma1 ||x - xs||^2,  nu' = -nu + sigma2 ||z - zs||^2   (SPEC 6)
+//! eta' = -eta + sigma1 ||x - xs||^2,  nu' = -nu + sigma2 ||z - zs||^2   (MODEL.md §6)
 //! ```
 //!
 //! `xs`, `zs` are the values a sender last transmitted (its trigger compares with them),
 //! `xbar`, `zbar` the values its receivers last got (they enter the dynamics); with a
 //! transport delay `tau` a sample sent at `t` is delivered at `t + tau`, otherwise both are
 //! the same. Every layer (or agent) transmits at `t = 0` (not counted); a transmission at
-//! exactly `t_end` is not counted either (issue 11, item 4).
+//! exactly `t_end` is not counted either (it changes nothing).
 //!
 //! [`simulate`] integrates with a fixed-step classical Runge-Kutta method (RK4). Steps are
 //! cut at deliveries and periodic sampling instants. After each step every trigger function
@@ -42,7 +42,7 @@ pub enum Side {
     Auxiliary,
 }
 
-/// An FDI attack `d(x, t)` (SPEC 2).
+/// An FDI attack `d(x, t)` (MODEL.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Attack {
     /// `d = 0`.
@@ -122,7 +122,7 @@ pub fn laplacian(n: usize, edges: &[[usize; 2]]) -> DMatrix<f64> {
     l
 }
 
-/// The Lyapunov matrix of Zhang et al. (SPEC 3): `P = diag(chi_i / zeta_i)`,
+/// The Lyapunov matrix of Zhang et al. (MODEL.md §3): `P = diag(chi_i / zeta_i)`,
 /// `zeta = M^-1 1`, `chi = M^-T 1`.
 pub fn zhang(m: &DMatrix<f64>) -> DMatrix<f64> {
     let n = m.nrows();
@@ -167,7 +167,7 @@ fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
 }
 
 impl Model {
-    /// The mirror design `H = K = G = A` (SPEC 3, Remark 2) on a physical graph.
+    /// The mirror design `H = K = G = A` (MODEL.md §3, Remark 2) on a physical graph.
     pub fn mirror(
         edges: &[[usize; 2]],
         pinned: &[usize],
@@ -309,7 +309,7 @@ impl Model {
     }
 }
 
-/// A triggering rule with its constants computed from SPEC (sections 5, 6 and issue 7).
+/// A triggering rule with its constants computed from MODEL.md §5 and §6 and docs/DISTRIBUTED.md.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Rule {
     /// Both layers every `h` seconds.
@@ -333,7 +333,7 @@ pub enum Rule {
         omega: f64,
     },
     /// [event_separate], one condition per layer; with `per_agent`, one per agent
-    /// (issue 7, item 3) with the constants given per agent.
+    /// (docs/DISTRIBUTED.md) with the constants given per agent.
     Dynamic {
         /// `c2 / (beta ||P_z G||^2 + sigma1 c2)`.
         alpha_x: f64,
@@ -356,7 +356,7 @@ pub enum Rule {
     },
 }
 
-/// Constants of the dynamic trigger from SPEC 6.
+/// Constants of the dynamic trigger from MODEL.md §6.
 #[allow(clippy::too_many_arguments)]
 pub fn dynamic_rule(
     m: &Model,
@@ -384,7 +384,7 @@ pub fn dynamic_rule(
     }
 }
 
-/// The per-agent rule of issue 7 (item 3): `split = "equal"` divides Omega, mu, eta0 and
+/// The per-agent rule of docs/DISTRIBUTED.md: `split = "equal"` divides Omega, mu, eta0 and
 /// nu0 by N; `"per-agent"` keeps Omega and mu (and divides the initial internal values, as
 /// "equal" does; the tests use eta0 = nu0 = 0 there, where the two readings agree).
 #[allow(clippy::too_many_arguments)]
@@ -426,7 +426,7 @@ pub fn distributed_rule(
     }
 }
 
-/// Constants of the static trigger from SPEC 5.
+/// Constants of the static trigger from MODEL.md §5.
 #[allow(clippy::too_many_arguments)]
 pub fn static_rule(
     m: &Model,
