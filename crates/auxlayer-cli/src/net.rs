@@ -186,6 +186,11 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             &outcome.run,
             &outcome.base,
         )?);
+        files.extend(crate::robots::write_robot_outputs(
+            &sc,
+            &outcome.run,
+            &a.out,
+        )?);
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&outcome.summary)?);

@@ -183,3 +183,63 @@ fn robot_figures_keep_legends_and_labels_off_the_data_and_state_angles_in_rad() 
         "{leader}"
     );
 }
+
+/// `net` writes the experiment's outputs too, from the merged run: the same files as
+/// `run`, and `robots.csv` has one row per row of `trajectory.csv` with the same angular
+/// positions.
+#[test]
+#[cfg(feature = "net")]
+fn net_writes_the_robot_outputs_from_the_merged_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("net");
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-robots-attack.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_auxlayer"))
+        .args([
+            "net",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--set", "t_end=1.0"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for want in [
+        "plane.png",
+        "plane.svg",
+        "angles.png",
+        "angles.svg",
+        "robots.gif",
+    ] {
+        let f = out.join(want);
+        assert!(
+            std::fs::metadata(&f)
+                .map(|m| m.len() > 100)
+                .unwrap_or(false),
+            "{} missing or nearly empty",
+            f.display()
+        );
+    }
+    let read = |name: &str| -> (Vec<String>, Vec<Vec<f64>>) {
+        let mut r = csv::Reader::from_path(out.join(name)).unwrap();
+        let head = r.headers().unwrap().iter().map(str::to_string).collect();
+        let rows = r
+            .records()
+            .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (head, rows)
+    };
+    let (th, trajectory) = read("trajectory.csv");
+    let (rh, robots) = read("robots.csv");
+    assert_eq!(robots.len(), trajectory.len());
+    assert!(!robots.is_empty());
+    for i in 1..=3 {
+        let a = th.iter().position(|h| *h == format!("x{i}")).unwrap();
+        let b = rh.iter().position(|h| *h == format!("x{i}")).unwrap();
+        for (t, r) in trajectory.iter().zip(&robots) {
+            assert_eq!(t[0], r[0]);
+            assert_eq!(t[a], r[b], "x{i} at t = {}", t[0]);
+        }
+    }
+}
