@@ -67,6 +67,36 @@ pub trait Protocol: Debug + Send + Sync {
     fn broadcast(&self) -> Option<Broadcast> {
         None
     }
+
+    /// [`Protocol::input`] read straight from a row of the link weights, for a caller
+    /// that would otherwise gather the row into [`Received`] values: the neighbour in
+    /// column `row.cols[k]` (the entry at `row.own` is the follower itself and is
+    /// skipped) is received at `v[col] + share` with weight `row.weights[k]`. `None`: the
+    /// protocol has no such path, and the caller gathers. An implementation must give
+    /// what `input` gives on the gathered values, up to the order of the sum.
+    fn input_from_row(
+        &self,
+        own: f64,
+        row: Row<'_>,
+        v: &[f64],
+        share: f64,
+        pin: f64,
+        leader: f64,
+    ) -> Option<f64> {
+        let _ = (own, row, v, share, pin, leader);
+        None
+    }
+}
+
+/// One row of the link weights, as [`Protocol::input_from_row`] reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    /// The neighbours' columns, 0-based.
+    pub cols: &'a [u32],
+    /// The link weights `a_ij`, one per column.
+    pub weights: &'a [f64],
+    /// The follower's own column, skipped.
+    pub own: usize,
 }
 
 /// Leader-follower consensus with no defence: every received value is used.
@@ -140,6 +170,95 @@ pub fn trim(f: usize, own: f64, received: &mut [Received]) -> (usize, usize) {
     (lo, d - cut)
 }
 
+/// The largest `f` for which W-MSR finds what it discards in one pass, without
+/// reordering what it received (larger `f` partitions: [`trim`]).
+pub const STREAM_MAX_F: usize = 4;
+
+/// The positions (in the order received) of the values W-MSR discards, found in one
+/// pass for `f <= STREAM_MAX_F`: of the values strictly above `own` the `f` largest (all
+/// of them if fewer), of those strictly below the `f` smallest. Among equal values the
+/// one received first is discarded first. The comparisons that decide a discard are
+/// rarely true after the first few links, so the pass runs without the mispredicted
+/// branches of a partition around `own`, and the kept values are then summed in the order received
+/// (never as a total minus the discarded ones, which would cancel digits when an
+/// attacker's value is large).
+#[derive(Debug, Clone, Copy)]
+struct Discarded {
+    at: [usize; 2 * STREAM_MAX_F],
+    len: usize,
+}
+
+impl Discarded {
+    fn find(f: usize, own: f64, received: &[Received]) -> Option<Self> {
+        if f > STREAM_MAX_F {
+            return None;
+        }
+        let mut d = Discarded {
+            at: [usize::MAX; 2 * STREAM_MAX_F],
+            len: 0,
+        };
+        if f == 0 {
+            return Some(d);
+        }
+        // `hi`: the f largest above own so far; a value enters when it beats `hi_bar`
+        // (own until f are held, then the smallest held, at `hi[hi_min]`). `lo` and
+        // `lo_bar` the same below. After the first few links a value rarely enters, so
+        // both tests are predictable branches.
+        let mut hi = [(0.0f64, 0usize); STREAM_MAX_F];
+        let mut lo = [(0.0f64, 0usize); STREAM_MAX_F];
+        let (mut nhi, mut nlo, mut hi_min, mut lo_max) = (0, 0, 0, 0);
+        let (mut hi_bar, mut lo_bar) = (own, own);
+        for (k, r) in received.iter().enumerate() {
+            let v = r.value;
+            if v > hi_bar {
+                if nhi < f {
+                    hi[nhi] = (v, k);
+                    nhi += 1;
+                } else {
+                    hi[hi_min] = (v, k);
+                }
+                if nhi == f {
+                    hi_min = extreme(&hi[..f], |a, b| a < b);
+                    hi_bar = hi[hi_min].0;
+                }
+            }
+            if v < lo_bar {
+                if nlo < f {
+                    lo[nlo] = (v, k);
+                    nlo += 1;
+                } else {
+                    lo[lo_max] = (v, k);
+                }
+                if nlo == f {
+                    lo_max = extreme(&lo[..f], |a, b| a > b);
+                    lo_bar = lo[lo_max].0;
+                }
+            }
+        }
+        for &(_, k) in hi[..nhi].iter().chain(&lo[..nlo]) {
+            d.at[d.len] = k;
+            d.len += 1;
+        }
+        Some(d)
+    }
+
+    fn contains(&self, k: usize) -> bool {
+        self.at[..self.len].contains(&k)
+    }
+}
+
+/// The position in `set` of the value that is first by `before` (the last such
+/// position among equal values, so that the value received first stays discarded).
+fn extreme(set: &[(f64, usize)], before: impl Fn(f64, f64) -> bool) -> usize {
+    let mut m = 0;
+    for (p, &(v, _)) in set.iter().enumerate().skip(1) {
+        if !before(set[m].0, v) {
+            m = p;
+        }
+    }
+    m
+}
+
 impl Protocol for WMsr {
     fn name(&self) -> &str {
         if self.broadcast.is_some() {
@@ -150,6 +269,12 @@ impl Protocol for WMsr {
     }
 
     fn select(&self, own: f64, received: &mut [Received], keep: &mut [bool]) {
+        if let Some(d) = Discarded::find(self.f, own, received) {
+            for (k, slot) in keep.iter_mut().enumerate() {
+                *slot = !d.contains(k);
+            }
+            return;
+        }
         let (lo, hi) = trim(self.f, own, received);
         for (k, slot) in keep.iter_mut().enumerate() {
             *slot = (lo..hi).contains(&k);
@@ -164,10 +289,18 @@ impl Protocol for WMsr {
         leader: f64,
         _scratch: &mut Vec<bool>,
     ) -> f64 {
-        let (lo, hi) = trim(self.f, own, received);
         let mut u = 0.0;
-        for r in &received[lo..hi] {
-            u += r.weight * (r.value - own);
+        if let Some(d) = Discarded::find(self.f, own, received) {
+            for (k, r) in received.iter().enumerate() {
+                if !d.contains(k) {
+                    u += r.weight * (r.value - own);
+                }
+            }
+        } else {
+            let (lo, hi) = trim(self.f, own, received);
+            for r in &received[lo..hi] {
+                u += r.weight * (r.value - own);
+            }
         }
         u + pin * (leader - own)
     }
@@ -175,6 +308,105 @@ impl Protocol for WMsr {
     fn broadcast(&self) -> Option<Broadcast> {
         self.broadcast
     }
+
+    /// One pass over the row for `f <= STREAM_MAX_F`: the sum of every link's term, the
+    /// sum of their magnitudes, and the discarded values found as in `Discarded::find`;
+    /// the input is the total less the discarded terms. That difference cancels digits
+    /// only when the discarded terms outweigh the kept ones (an attacker's large value):
+    /// then, and only then, a second pass sums the kept terms alone, so the result is
+    /// always within a few roundings of the direct sum of the kept terms.
+    fn input_from_row(
+        &self,
+        own: f64,
+        row: Row<'_>,
+        v: &[f64],
+        share: f64,
+        pin: f64,
+        leader: f64,
+    ) -> Option<f64> {
+        let f = self.f;
+        if f > STREAM_MAX_F {
+            return None;
+        }
+        // (value, weight, position) of the discarded candidates, as in Discarded::find.
+        let mut hi = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
+        let mut lo = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
+        let (mut nhi, mut nlo, mut hi_min, mut lo_max) = (0, 0, 0, 0);
+        let (mut hi_bar, mut lo_bar) = (own, own);
+        let (mut total, mut magnitude) = (0.0, 0.0);
+        for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+            let c = c as usize;
+            if c == row.own {
+                continue;
+            }
+            let r = v[c] + share;
+            let term = w * (r - own);
+            total += term;
+            magnitude += term.abs();
+            if f == 0 {
+                continue;
+            }
+            if r > hi_bar {
+                if nhi < f {
+                    hi[nhi] = (r, w, k);
+                    nhi += 1;
+                } else {
+                    hi[hi_min] = (r, w, k);
+                }
+                if nhi == f {
+                    hi_min = extreme3(&hi[..f], |a, b| a < b);
+                    hi_bar = hi[hi_min].0;
+                }
+            }
+            if r < lo_bar {
+                if nlo < f {
+                    lo[nlo] = (r, w, k);
+                    nlo += 1;
+                } else {
+                    lo[lo_max] = (r, w, k);
+                }
+                if nlo == f {
+                    lo_max = extreme3(&lo[..f], |a, b| a > b);
+                    lo_bar = lo[lo_max].0;
+                }
+            }
+        }
+        let discarded = hi[..nhi].iter().chain(&lo[..nlo]);
+        let (mut cut, mut cut_magnitude) = (0.0, 0.0);
+        for &(r, w, _) in discarded.clone() {
+            let term = w * (r - own);
+            cut += term;
+            cut_magnitude += term.abs();
+        }
+        let u = if cut_magnitude <= magnitude - cut_magnitude {
+            total - cut
+        } else {
+            let mut at = [usize::MAX; 2 * STREAM_MAX_F];
+            for (slot, &(_, _, k)) in at.iter_mut().zip(discarded) {
+                *slot = k;
+            }
+            let mut kept = 0.0;
+            for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+                let c = c as usize;
+                if c != row.own && !at.contains(&k) {
+                    kept += w * (v[c] + share - own);
+                }
+            }
+            kept
+        };
+        Some(u + pin * (leader - own))
+    }
+}
+
+/// [`extreme`] over `(value, weight, position)` triples.
+fn extreme3(set: &[(f64, f64, usize)], before: impl Fn(f64, f64) -> bool) -> usize {
+    let mut m = 0;
+    for (p, &(v, _, _)) in set.iter().enumerate().skip(1) {
+        if !before(set[m].0, v) {
+            m = p;
+        }
+    }
+    m
 }
 
 /// When an agent broadcasts under event-triggered W-MSR: as soon as
@@ -298,6 +530,118 @@ mod tests {
             let slow: Vec<f64> = b[lo..hi].iter().map(|r| r.value).collect();
             assert_eq!(fast, slow, "f = {f}, own = {own}, values {vals:?}");
         }
+    }
+
+    /// The one-pass search discards the same multiset as sorting and cutting, on seeded
+    /// random neighbourhoods with ties, and the input it gives equals the partitioned
+    /// one's up to the order of the sum.
+    #[test]
+    fn the_one_pass_discard_keeps_what_sorting_keeps() {
+        let mut rng = crate::rng::SplitMix64::new(11);
+        for _ in 0..4000 {
+            let d = (rng.next_u64() % 14) as usize;
+            let f = (rng.next_u64() % (STREAM_MAX_F as u64 + 1)) as usize;
+            let vals: Vec<f64> = (0..d).map(|_| (rng.next_u64() % 7) as f64 - 3.0).collect();
+            let own = (rng.next_u64() % 7) as f64 - 3.0;
+            let a = rx(&vals);
+            let disc = Discarded::find(f, own, &a).expect("f <= STREAM_MAX_F");
+            let mut fast: Vec<f64> = (0..d)
+                .filter(|&k| !disc.contains(k))
+                .map(|k| vals[k])
+                .collect();
+            fast.sort_by(f64::total_cmp);
+            let mut b = rx(&vals);
+            sort_received(&mut b);
+            let (lo, hi) = WMsr::kept_range(f, own, &b);
+            let slow: Vec<f64> = b[lo..hi].iter().map(|r| r.value).collect();
+            assert_eq!(fast, slow, "f = {f}, own = {own}, values {vals:?}");
+            // Both sides of the input agree.
+            let p = WMsr { f, broadcast: None };
+            let u = p.input(own, &mut rx(&vals), 1.0, 0.5, &mut Vec::new());
+            let want: f64 = slow.iter().map(|v| v - own).sum::<f64>() + (0.5 - own);
+            assert!(
+                (u - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                "{u} vs {want}"
+            );
+        }
+        // Above STREAM_MAX_F the partition decides.
+        assert!(Discarded::find(STREAM_MAX_F + 1, 0.0, &rx(&[1.0])).is_none());
+    }
+
+    /// A huge attacked value is discarded without cancelling the digits of the others.
+    #[test]
+    fn a_huge_discarded_value_leaves_the_kept_sum_exact() {
+        let p = WMsr {
+            f: 1,
+            broadcast: None,
+        };
+        let u = p.input(0.0, &mut rx(&[1e300, 0.1, 0.2]), 0.0, 0.0, &mut Vec::new());
+        assert_eq!(u, 0.1 + 0.2);
+    }
+
+    /// Reading the row directly gives what gathering and `input` give, up to the order
+    /// of the sum, on seeded random rows with ties, a self entry, a share and huge
+    /// attacked values (the second pass).
+    #[test]
+    fn input_from_a_row_equals_input_on_the_gathered_values() {
+        let mut rng = crate::rng::SplitMix64::new(5);
+        for case in 0..4000 {
+            let n = 1 + (rng.next_u64() % 14) as usize;
+            let i = (rng.next_u64() % n as u64) as usize;
+            let f = (rng.next_u64() % (STREAM_MAX_F as u64 + 1)) as usize;
+            let cols: Vec<u32> = (0..n as u32).filter(|_| rng.next_u64() % 3 != 0).collect();
+            let weights: Vec<f64> = cols
+                .iter()
+                .map(|_| 0.5 + (rng.next_u64() % 3) as f64)
+                .collect();
+            let mut v: Vec<f64> = (0..n).map(|_| (rng.next_u64() % 7) as f64 - 3.0).collect();
+            if case % 5 == 0 {
+                v[(rng.next_u64() % n as u64) as usize] = 1e12;
+            }
+            let share = if case % 2 == 0 { 0.25 } else { 0.0 };
+            let own = v[i];
+            let p = WMsr { f, broadcast: None };
+            let row = Row {
+                cols: &cols,
+                weights: &weights,
+                own: i,
+            };
+            let fast = p.input_from_row(own, row, &v, share, 1.0, 2.0).unwrap();
+            let mut gathered: Vec<Received> = cols
+                .iter()
+                .zip(&weights)
+                .filter(|(&c, _)| c as usize != i)
+                .map(|(&c, &w)| Received {
+                    from: c,
+                    weight: w,
+                    value: v[c as usize] + share,
+                })
+                .collect();
+            let slow = p.input(own, &mut gathered, 1.0, 2.0, &mut Vec::new());
+            let scale: f64 = 1.0
+                + cols
+                    .iter()
+                    .zip(&weights)
+                    .filter(|(&c, _)| c as usize != i)
+                    .map(|(&c, &w)| (w * (v[c as usize] + share - own)).abs())
+                    .filter(|t| *t < 1e9)
+                    .sum::<f64>();
+            assert!(
+                (fast - slow).abs() <= 1e-12 * scale,
+                "case {case}: {fast} vs {slow}"
+            );
+        }
+        let row = Row {
+            cols: &[0],
+            weights: &[1.0],
+            own: 0,
+        };
+        assert!(WMsr {
+            f: STREAM_MAX_F + 1,
+            broadcast: None
+        }
+        .input_from_row(0.0, row, &[0.0], 0.0, 0.0, 0.0)
+        .is_none());
     }
 
     #[test]

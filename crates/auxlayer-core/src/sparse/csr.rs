@@ -151,6 +151,14 @@ impl Csr {
             .map(|(&c, &v)| (c as usize, v))
     }
 
+    /// Row `i` as its columns and values (columns ascending), for loops that read a row
+    /// without an iterator.
+    #[inline]
+    pub fn row_parts(&self, i: usize) -> (&[u32], &[f64]) {
+        let (a, b) = (self.row_start[i], self.row_start[i + 1]);
+        (&self.col[a..b], &self.val[a..b])
+    }
+
     /// Number of entries in row `i`.
     pub fn row_len(&self, i: usize) -> usize {
         self.row_start[i + 1] - self.row_start[i]
