@@ -252,8 +252,8 @@ impl NetworkConfig {
     }
 }
 
-/// The keys of `[network]`, each with what it expects.
-const KEYS: &[(&str, &str)] = &[
+/// The keys of `[network]`, each with what it expects (`docs/SCENARIO.md` lists them).
+pub const KEYS: &[(&str, &str)] = &[
     ("time_scale", "a positive number (the wall-clock speed-up)"),
     (
         "tick_rate",

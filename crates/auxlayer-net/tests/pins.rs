@@ -205,3 +205,34 @@ fn global_network_faults_reach_every_link() {
     .unwrap();
     assert_eq!(ns.network.faults_of("physical", "auxiliary").jitter, 0.3);
 }
+
+/// `docs/SCENARIO.md`'s `[network]` rows are the parser's keys: every key of
+/// `config::KEYS` has a row and every row is a key, and the same for the keys of one
+/// entry of `network.links` (taken from the parser's message for an unknown one).
+#[test]
+fn the_scenario_key_table_lists_every_network_key() {
+    use auxlayer_net::config::{parse_network, KEYS};
+    use std::collections::BTreeSet;
+    let doc = include_str!("../../../docs/SCENARIO.md");
+    let rows: BTreeSet<String> = doc
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `network."))
+        .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
+        .collect();
+    let mut keys: BTreeSet<String> = KEYS.iter().map(|(k, _)| k.to_string()).collect();
+    let probe: toml::Value =
+        toml::from_str("links = [{ from = \"physical\", to = \"auxiliary\", zz_not_a_key = 1 }]")
+            .unwrap();
+    let e = parse_network(Some(&probe)).expect_err("an unknown key in a link");
+    let at = e
+        .find("expected one of")
+        .expect("the link's keys are listed");
+    let link_keys: Vec<&str> = e[at..].split('`').skip(1).step_by(2).collect();
+    assert!(link_keys.contains(&"loss"), "{e}");
+    keys.extend(link_keys.iter().map(|k| format!("links[].{k}")));
+    assert_eq!(
+        rows, keys,
+        "docs/SCENARIO.md's [network] rows against the parser's keys"
+    );
+}

@@ -250,6 +250,10 @@ fn documented() -> BTreeSet<(String, String)> {
         let key = backticked(cells[1]);
         let kinds = backticked(cells[2]);
         assert_eq!(key.len(), 1, "one key per row: {line}");
+        // `[network]` is the networked runtime's: its own test checks those rows.
+        if key[0].starts_with("network.") {
+            continue;
+        }
         if kinds.is_empty() {
             out.insert((key[0].clone(), String::new()));
         }
