@@ -1,8 +1,9 @@
 //! The ranges a figure's panels are drawn with and the box their data spans on them.
 
 use crate::axis::Axis;
-use crate::figure::{series_points, x_range, y_range};
+use crate::figure::{x_range, y_range};
 use crate::model::{Figure, Style};
+use crate::style::series_points;
 
 /// The ranges of one panel as drawn: its axes and the box the data spans on them.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,11 +1,11 @@
 //! A panel's legend: its entries (the labelled series, and the reference lines when the
 //! legend stands beside the plot), its size, where it goes and how it is drawn.
 
-use crate::figure::{assign_colors, pattern, Metrics};
 use crate::geom::{self, Pt, Rect};
 use crate::model::{Legend, Marker, Panel, Style};
 use crate::paint::{Anchor, DrawResult, Painter};
 use crate::series::draw_marker;
+use crate::style::{assign_colors, pattern, Metrics};
 use plotters::prelude::*;
 
 /// Legend entry: text, colour, style, line width in pixels and marker.

@@ -41,15 +41,16 @@ mod model;
 mod paint;
 mod plane;
 mod series;
+mod style;
 mod text;
 
 pub use bounds::PanelBounds;
 pub use error::PlotError;
-pub use figure::MAX_MARKERS;
 pub use layout::{FigureLayout, PanelLayout, PixelBox, TextBox};
 pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
 pub use plane::{Frame, PlaneScene, Pose, DEFAULT_PLANE_SIZE};
+pub use style::MAX_MARKERS;
 
 use plotters::prelude::*;
 use plotters::style::register_font;

@@ -1,10 +1,10 @@
 //! Plane views of robots moving on concentric circles: still pictures and animations.
 
 use crate::axis::{fit_range, Axis};
-use crate::figure::Metrics;
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::layout::{PanelLayout, PixelBox};
 use crate::paint::{de, font, palette, tint, Anchor, DrawResult, Painter};
+use crate::style::Metrics;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,9 +1,9 @@
 //! Drawing a series on a panel: lines, markers and event stems, noting what they cover.
 
-use crate::figure::{pattern, series_points, Metrics, MAX_MARKERS};
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::model::{Marker, Series, Style};
 use crate::paint::{DrawResult, Painter};
+use crate::style::{pattern, series_points, Metrics, MAX_MARKERS};
 use plotters::prelude::*;
 use std::collections::HashSet;
 
