@@ -2,7 +2,7 @@
 //! accepts what arrives (decode, tag, staleness, replay window, shape, each rejection
 //! counted), what it publishes at a tick (its event samples and link values, through the
 //! seeded fault injection, sealed with the link keys) and what it logs. It never reads a
-//! clock and owns no socket: the zenoh driver ([`crate::split`]) and the in-memory
+//! clock and owns no socket: the zenoh driver (`crate::split`) and the in-memory
 //! driver ([`crate::memory`]) both run it, so a deterministic run in memory exercises
 //! the same acceptance and sending code as a deployment.
 
@@ -84,6 +84,17 @@ fn key_of(
         return None;
     }
     master.map(|m| m.link_key(run, from, to))
+}
+
+/// The name of agent `i`'s (0-based) node and log directory: `physical-3`.
+pub fn agent_name(layer: Layer, i: usize) -> String {
+    format!("{}-{}", layer.name(), i + 1)
+}
+
+/// Writes `v` as pretty JSON to `path`.
+pub(crate) fn write_json<T: serde::Serialize>(path: &std::path::Path, v: &T) -> Result<(), String> {
+    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// One agent node's state, checks and outboxes.
@@ -177,9 +188,9 @@ impl AgentPort {
             .map(|&j| outbox(net, &me1.to_string(), &(j + 1).to_string(), tick))
             .collect();
         Ok(AgentPort {
-            name: crate::split::agent_name(layer, i),
+            name: agent_name(layer, i),
             stats: NodeStats {
-                node: crate::split::agent_name(layer, i),
+                node: agent_name(layer, i),
                 starts: 1,
                 ..NodeStats::default()
             },
@@ -511,8 +522,8 @@ impl AgentPort {
                 stats.startup_s = startup;
             }
         }
-        crate::split::write_json(&stats_path, &stats)?;
-        crate::split::write_json(&dir.join("final.json"), &fin)?;
+        write_json(&stats_path, &stats)?;
+        write_json(&dir.join("final.json"), &fin)?;
         Ok(stats)
     }
 }
@@ -597,8 +608,8 @@ impl LinkAttackerPort {
 
     /// Writes `stats.json` and `final.json` (the attacker has no state) into `dir`.
     pub fn finish(self, dir: &Path, t_end: f64) -> Result<NodeStats, String> {
-        crate::split::write_json(&dir.join("stats.json"), &self.stats)?;
-        crate::split::write_json(
+        write_json(&dir.join("stats.json"), &self.stats)?;
+        write_json(
             &dir.join("final.json"),
             &NodeFinal {
                 t: t_end,

@@ -9,7 +9,7 @@
 //! every other link on the link key itself.
 
 use crate::agent::Topology;
-pub use crate::agent_port::event_key;
+pub use crate::agent_port::{agent_name, event_key};
 use crate::agent_port::{AgentPort, In, LinkAttackerPort, Out, Outgoing};
 use crate::auth::MasterKey;
 use crate::config::NetworkConfig;
@@ -24,11 +24,6 @@ use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
-
-/// The name of agent `i`'s (0-based) node and log directory: `physical-3`.
-pub fn agent_name(layer: Layer, i: usize) -> String {
-    format!("{}-{}", layer.name(), i + 1)
-}
 
 /// Everything an agent node needs.
 pub struct AgentSpec {
@@ -58,11 +53,6 @@ pub struct AgentSpec {
     pub stop_at: Option<f64>,
     /// Resume from the agent's own log (a restart).
     pub resume: bool,
-}
-
-pub(crate) fn write_json<T: serde::Serialize>(path: &std::path::Path, v: &T) -> Result<(), String> {
-    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Runs one agent node to the end of the run; returns its counters (also in
