@@ -187,13 +187,3 @@ pub enum CalibrationMode {
     /// A set per gain, each within that gain's constraints.
     PerBeta,
 }
-
-impl CalibrationMode {
-    /// Name as written on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            CalibrationMode::Shared => "shared",
-            CalibrationMode::PerBeta => "per-beta",
-        }
-    }
-}

@@ -1,10 +1,10 @@
 //! `auxlayer compare`, and `auxlayer run` of a single-layer protocol.
 use crate::cli::{CompareArgs, RunArgs};
-use crate::figures::TIME;
 use anyhow::{Context, Result};
 use auxlayer::compare::{compare as run_all, default_kinds, table, Outcome};
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
+use auxlayer_paper::figures::TIME;
 use auxlayer_plot::{Figure, Legend, Panel, Series};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

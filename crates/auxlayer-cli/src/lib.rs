@@ -4,14 +4,10 @@ pub mod calibrate;
 pub mod check;
 pub mod cli;
 pub mod compare;
-pub mod figures;
 pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;
-pub mod paper;
-pub mod report;
 pub mod reproduce;
-pub mod robots;
 pub mod run;
 
 use anyhow::Result;

@@ -1,10 +1,10 @@
 //! `auxlayer run`.
 use crate::cli::RunArgs;
-use crate::figures;
 use anyhow::{Context, Result};
 use auxlayer::metrics::{summarize, Summary};
 use auxlayer::sim::Observer;
 use auxlayer::{output, simulate_with, Scenario};
+use auxlayer_paper::figures;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::process::ExitCode;
 
@@ -247,7 +247,9 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     if !a.no_plots {
         files.extend(write_plots(&a.out, &sc, &run, &summary)?);
         // Robot scenarios (the paper's experiment) also get the plane view and animation.
-        files.extend(crate::robots::write_robot_outputs(&sc, &run, &a.out)?);
+        files.extend(auxlayer_paper::robots::write_robot_outputs(
+            &sc, &run, &a.out,
+        )?);
     }
     if let Some(t) = run.trajectory.truncated_at {
         eprintln!(
@@ -260,7 +262,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         eprintln!("wrote {} files to {}", files.len(), a.out.display());
     } else {
         print_summary(&summary);
-        if let Some(c) = crate::figures::bound_caveat(&summary) {
+        if let Some(c) = auxlayer_paper::figures::bound_caveat(&summary) {
             println!("  {c}");
         }
         for f in &files {

@@ -748,8 +748,8 @@ fn report_figures_fit_the_page_and_the_design_checks_wrap() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/calibration.json"),
     )
     .unwrap();
-    let cal: auxlayer_cli::calibrate::Calibration = serde_json::from_str(&shipped).unwrap();
-    assert!(html.contains(&auxlayer_cli::calibrate::loss_text(&cal)));
+    let cal: auxlayer_paper::calibrate::Calibration = serde_json::from_str(&shipped).unwrap();
+    assert!(html.contains(&auxlayer_paper::calibrate::loss_text(&cal)));
     assert!(html.contains("not guaranteed"));
 }
 
@@ -816,11 +816,11 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
         }
         // The losses in the report's precision.
         let path = dir.path().join(sub).join("calibration.json");
-        let cal: auxlayer_cli::calibrate::Calibration =
+        let cal: auxlayer_paper::calibrate::Calibration =
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(
-            stdout.contains(&auxlayer_cli::calibrate::loss_text(&cal)),
+            stdout.contains(&auxlayer_paper::calibrate::loss_text(&cal)),
             "{stdout}"
         );
         json(&path)
@@ -847,8 +847,8 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
 }
 
 /// The simulations of `reproduce`, in process (for the figure models).
-fn results() -> &'static auxlayer_cli::reproduce::Results {
-    use auxlayer_cli::reproduce::{self, Results};
+fn results() -> &'static auxlayer_paper::reproduce::Results {
+    use auxlayer_paper::reproduce::{self, Results};
     use rayon::prelude::*;
     static RES: OnceLock<Results> = OnceLock::new();
     RES.get_or_init(|| {
@@ -885,7 +885,7 @@ fn assert_fills(name: &str, fig: &auxlayer_plot::Figure, min: f64) {
 #[test]
 fn every_figure_s_data_fills_most_of_its_plot_area() {
     use auxlayer_plot::{Legend, Style};
-    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
     assert_eq!(figs.len(), FIGURES.len());
     for (stem, fig) in &figs {
         assert!(FIGURES.contains(&stem.as_str()), "{stem}");
@@ -965,7 +965,7 @@ fn run_event_plot_is_logarithmic_with_the_theorem_2_bound_drawn() {
         .unwrap();
         let run = simulate(&sc);
         let s = auxlayer::metrics::summarize(&sc, &run);
-        let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+        let figs = auxlayer_paper::figures::run_figures(&sc, &run, &s);
         let (_, states) = figs.iter().find(|(n, _)| *n == "states").unwrap();
         assert_fills(file, states, 0.7);
         for p in &states.panels {
@@ -1006,7 +1006,7 @@ fn has_e_notation(t: &str) -> bool {
 
 #[test]
 fn report_figures_keep_captions_legends_and_labels_in_their_place() {
-    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
     for (stem, fig) in &figs {
         let lay = auxlayer_plot::layout(fig).unwrap();
         for (k, p) in lay.panels.iter().enumerate() {
@@ -1094,7 +1094,7 @@ fn report_figures_keep_captions_legends_and_labels_in_their_place() {
     let gap = &fig("fig6-static-trigger").panels[1].series;
     let spread: Vec<f64> = gap
         .iter()
-        .map(|s| auxlayer_cli::report::spread(&s.y))
+        .map(|s| auxlayer_paper::report::spread(&s.y))
         .collect();
     assert!(spread.windows(2).all(|w| w[0] >= w[1]), "{spread:?}");
     assert_eq!(gap.last().unwrap().label.as_deref(), Some("beta = 1"));
@@ -1111,7 +1111,7 @@ fn distributed_event_plot_draws_the_intervals_its_title_names() {
     .unwrap();
     let run = simulate(&sc);
     let s = auxlayer::metrics::summarize(&sc, &run);
-    let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+    let figs = auxlayer_paper::figures::run_figures(&sc, &run, &s);
     let (_, events) = figs.iter().find(|(n, _)| *n == "events").unwrap();
     assert_eq!(events.panels.len(), 2);
     for (p, ev) in events
@@ -1128,7 +1128,7 @@ fn distributed_event_plot_draws_the_intervals_its_title_names() {
         assert!(
             title.contains(&format!(
                 "smallest interval between two sends of one agent {}",
-                auxlayer_cli::figures::seconds(min)
+                auxlayer_paper::figures::seconds(min)
             )),
             "{title}"
         );

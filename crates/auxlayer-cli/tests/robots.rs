@@ -1,7 +1,7 @@
 //! The outputs of a robot scenario: plane view, angles with events, animation and poses.
 
 use auxlayer::{simulate, Scenario};
-use auxlayer_cli::robots::{robot_figures_svg, write_robot_outputs, ANIMATION_FRAMES};
+use auxlayer_paper::robots::{robot_figures_svg, write_robot_outputs, ANIMATION_FRAMES};
 use std::path::{Path, PathBuf};
 
 fn scenario(name: &str, overrides: &[&str]) -> Scenario {
@@ -135,7 +135,7 @@ fn scenarios_without_robots_write_nothing() {
 
 #[test]
 fn robot_figures_keep_legends_and_labels_off_the_data_and_state_angles_in_rad() {
-    use auxlayer_cli::robots::robot_figures;
+    use auxlayer_paper::robots::robot_figures;
     let sc = scenario("paper-robots-saturation", &[]);
     let run = simulate(&sc);
     let (plane, angles) = robot_figures(&sc, &run).unwrap().unwrap();
@@ -165,7 +165,7 @@ fn robot_figures_keep_legends_and_labels_off_the_data_and_state_angles_in_rad() 
     );
     // The run's states figure: angles in rad, the leader's value rounded.
     let s = auxlayer::metrics::summarize(&sc, &run);
-    let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+    let figs = auxlayer_paper::figures::run_figures(&sc, &run, &s);
     let states = &figs.iter().find(|(n, _)| *n == "states").unwrap().1;
     for p in &states.panels {
         assert!(p.y_label.ends_with("[rad]"), "{}", p.y_label);

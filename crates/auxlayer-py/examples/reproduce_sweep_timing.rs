@@ -4,7 +4,7 @@
 //! repetition and the median, in seconds, as JSON (read by python/benches/bench.py).
 //!
 //! `cargo run --release -p auxlayer-py --example reproduce_sweep_timing -- [points] [repeats]`
-use auxlayer_cli::reproduce::{execute, jobs, load_paper_set, Group};
+use auxlayer_paper::reproduce::{execute, jobs, load_paper_set, Group};
 use rayon::prelude::*;
 use std::time::Instant;
 

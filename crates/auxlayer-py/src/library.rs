@@ -1,16 +1,16 @@
-//! Every call this crate makes into the `auxlayer` library (and the CLI's `reproduce`),
+//! Every call this crate makes into the `auxlayer` library (and `auxlayer-paper`'s `reproduce`),
 //! in one place. The rest of the crate sees only the owned, plain types below, so a
 //! change of the library's API is adapted here alone.
 //!
 //! Library items used: `scenario::parse_file`, `Scenario::from_file`, `Scenario::{name,
 //! agents, dynamics.extra_names, file}`, `simulate`, `Run::{trajectory, events}`,
 //! `metrics::summarize`, `theory::design_report`, `output::trajectory_header`, `Error`
-//! and its variants; from the CLI, `reproduce::reproduce` with `cli::ReproduceArgs`.
+//! and its variants; from `auxlayer-paper`, `reproduce::reproduce` with `reproduce::Options`
+//! and `Silent` (no progress is shown).
 
 use auxlayer::scenario::{parse_file, Scenario, ScenarioFile};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 /// What went wrong, sorted into the Python exceptions it becomes; `message` is the
 /// library's own (what the CLI prints).
@@ -421,18 +421,30 @@ pub fn reproduce(
     sweep_points: usize,
     scenarios: Option<&Path>,
 ) -> Result<Reproduced, Failure> {
-    let args = auxlayer_cli::cli::ReproduceArgs {
+    let opts = auxlayer_paper::reproduce::Options {
         out: out.to_path_buf(),
         sweep_points,
         scenarios: scenarios.map(Path::to_path_buf),
     };
-    match auxlayer_cli::reproduce::reproduce(&args) {
-        Ok(code) if code == ExitCode::SUCCESS => Ok(Reproduced::Completed),
+    match auxlayer_paper::reproduce::reproduce(&opts, &auxlayer_paper::Silent) {
+        Ok(r) if r.stopped_early().is_empty() => Ok(Reproduced::Completed),
         Ok(_) => Ok(Reproduced::SomeStoppedEarly),
         Err(e) => Err(Failure::Other {
-            message: format!("{e:#}"),
+            message: error_chain(&e),
         }),
     }
+}
+
+/// An error and its sources, `outer: inner: ...` (what the CLI prints after `error:`).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut source = e.source();
+    while let Some(inner) = source {
+        s.push_str(": ");
+        s.push_str(&inner.to_string());
+        source = inner.source();
+    }
+    s
 }
 
 #[cfg(test)]

@@ -3,13 +3,13 @@
 //! `report.html`.
 
 use crate::calibrate::Calibration;
-use crate::check::format_report;
+use crate::check_text::format_report;
+use crate::error::{Context, Result};
 use crate::figures::{
     self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
 };
 use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
 use crate::reproduce::{steady_state, Done, Group, Results, EXPERIMENT_TITLES, NAMES, WRAPPED_ID};
-use anyhow::{Context, Result};
 use auxlayer::metrics::{LayerEvents, Summary};
 use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BASE};
 use auxlayer::scenario::TriggerFile;
@@ -25,7 +25,7 @@ mod page;
 mod plots;
 mod tables;
 
-pub use claims::{claims, print_overview, verdict, Claim};
+pub use claims::{claims, overview, verdict, Claim};
 pub use page::{write_html, ExperimentSvgs};
 pub use plots::{figures, spread};
 pub use tables::{write_tables, Tables};

@@ -2,7 +2,7 @@
 //! `dt`, its `lmin(Q_x)`), the parameters it leaves out ([`PaperParams`], found by
 //! `auxlayer calibrate`), and the scenario files built from them.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use auxlayer::scenario::{self, AttackTerm, DynamicTrigger, ScenarioFile, SolverFile, TriggerFile};
 use auxlayer::Scenario;
 use serde::{Deserialize, Serialize};

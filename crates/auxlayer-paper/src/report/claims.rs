@@ -283,13 +283,15 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
     )
 }
 
-/// Prints Table I and the claims.
-pub fn print_overview(res: &Results) {
-    println!("Table I (smallest inter-event time, Euler dt = 1e-5):");
-    println!(
-        "  {:<10} {:>5} {:>9} {:>9} {:>9}",
-        "layer", "beta", "paper", "ours", "rel"
-    );
+/// Table I and the claims as the terminal shows them, one line each.
+pub fn overview(res: &Results) -> Vec<String> {
+    let mut lines = vec![
+        "Table I (smallest inter-event time, Euler dt = 1e-5):".to_string(),
+        format!(
+            "  {:<10} {:>5} {:>9} {:>9} {:>9}",
+            "layer", "beta", "paper", "ours", "rel"
+        ),
+    ];
     for layer in Layer::BOTH {
         let table = match layer {
             Layer::Physical => TABLE1_PHYSICAL,
@@ -297,17 +299,18 @@ pub fn print_overview(res: &Results) {
         };
         for (k, name) in NAMES[1..].iter().enumerate() {
             let m = layer_events(&euler(res, name).summary, layer).min_interval;
-            println!(
+            lines.push(format!(
                 "  {:<10} {:>5} {:>9.5} {:>9} {:>9}",
                 layer.name(),
                 BETAS[k],
                 table[k],
                 s5(m),
                 pct(m.map(|v| v / table[k] - 1.0))
-            );
+            ));
         }
     }
     for c in claims(res) {
-        println!("  [{}] {}: {}", c.tag(), c.claim, c.detail);
+        lines.push(format!("  [{}] {}: {}", c.tag(), c.claim, c.detail));
     }
+    lines
 }

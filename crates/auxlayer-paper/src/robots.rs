@@ -8,7 +8,7 @@
 //! orientation, tangent to its circle) is wrapped to `[0, 2 pi)` only where it is shown
 //! or written.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use auxlayer::metrics::transmission_times;
 use auxlayer::robot::Unicycle;
 use auxlayer::scenario::AttackFile;

@@ -1,0 +1,271 @@
+//! The text of `auxlayer check`: a design report and a graph report as the terminal and
+//! `design-check.txt` show them.
+use auxlayer::robustness::GraphReport;
+use auxlayer::scenario::TriggerParams;
+use auxlayer::theory::DesignReport;
+use std::fmt::Write;
+
+/// The report as text.
+pub fn format_report(r: &DesignReport) -> String {
+    let mut s = String::new();
+    let pinned = if r.pinned.len() <= 20 {
+        format!("{:?}", r.pinned)
+    } else {
+        format!("{} agents", r.pinned.len())
+    };
+    match &r.edges {
+        Some(edges) => {
+            let _ = writeln!(
+                s,
+                "scenario {}: {} agents, edges {:?}, pinned {pinned}, leader x0 = {}",
+                r.name, r.agents, edges, r.leader
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "scenario {}: {} agents, {} edges, pinned {pinned}, leader x0 = {}",
+                r.name, r.agents, r.edge_count, r.leader
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "design: {:?}, beta = {}{}",
+        r.design,
+        r.beta,
+        if r.sparse {
+            " (sparse: no dense matrix above 500 agents)"
+        } else {
+            ""
+        }
+    );
+    for (m, a) in &r.spectral_abscissa {
+        match a {
+            Some(a) => {
+                let _ = writeln!(
+                    s,
+                    "  [ ok ] {m} is Hurwitz: largest real part of its eigenvalues {a:.6}"
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  [ ok ] {m} is Hurwitz by construction (symmetric negative definite; see methods)"
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  lmin(Q_x) = {:.6}, lmin(Q_z) = {:.6}",
+        r.lmin_qx, r.lmin_qz
+    );
+    let diag = |v: &[f64]| {
+        format!(
+            "{:?}",
+            v.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>()
+        )
+    };
+    if r.px_diagonal.is_empty() {
+        let _ = writeln!(
+            s,
+            "  P_x = P_z = I ({} agents; D = G 1 not listed)",
+            r.agents
+        );
+    } else {
+        let _ = writeln!(s, "  P_x = diag{}", diag(&r.px_diagonal));
+        let _ = writeln!(s, "  P_z = diag{}", diag(&r.pz_diagonal));
+        let _ = writeln!(s, "  D = G 1 = {:?}", r.d);
+    }
+    let _ = writeln!(
+        s,
+        "  {} norms: ||P_x|| = {:.6}, ||P_x K|| = {:.6}, ||P_z G|| = {:.6}",
+        r.norm, r.norms.px, r.norms.px_k, r.norms.pz_g
+    );
+    let _ = writeln!(s, "methods:");
+    for m in &r.methods {
+        let _ = writeln!(
+            s,
+            "  {}: {}; accuracy: {}",
+            m.quantity, m.method, m.accuracy
+        );
+    }
+    let _ = writeln!(s, "trigger: {}", trigger_line(&r.trigger));
+    if let Some(p) = &r.per_agent {
+        let _ = writeln!(
+            s,
+            "  per agent (split = {}): Omega_i = {:.6e}, mu_i = {:.6e}, eta_i(0) = {:.6e}, nu_i(0) = {:.6e}; {}",
+            p.split,
+            p.omega_i,
+            p.mu_i,
+            p.eta0_i,
+            p.nu0_i,
+            if p.split == "equal" {
+                format!("the agents' conditions sum to the layer's, so Theorem 1 holds with the layer's Omega and mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
+            } else {
+                format!("Theorem 1 holds with N Omega and N mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
+            }
+        );
+    }
+    let hw = &r.hardware;
+    let mut effects = Vec::new();
+    if let Some(p) = hw.controller_period {
+        effects.push(format!(
+            "sampled controller at {:.6} Hz (zero-order hold)",
+            1.0 / p
+        ));
+    }
+    if hw.noise_std > 0.0 {
+        effects.push(format!(
+            "measurement noise std {} (seed {})",
+            hw.noise_std, hw.noise_seed
+        ));
+    }
+    if hw.delay > 0.0 {
+        effects.push(format!("inter-layer delay {} s", hw.delay));
+    }
+    let _ = writeln!(
+        s,
+        "dynamics: {}; hardware effects: {}",
+        r.dynamics,
+        if effects.is_empty() {
+            "none".to_string()
+        } else {
+            effects.join(", ")
+        }
+    );
+    let _ = writeln!(s, "conditions:");
+    for c in &r.conditions {
+        let _ = writeln!(
+            s,
+            "  [{}] {}: {}",
+            if c.holds { " ok " } else { "FAIL" },
+            c.name,
+            c.detail
+        );
+    }
+    let _ = writeln!(s, "bounds:");
+    match r.miet_coefficients {
+        Some((cx, cz)) if r.per_agent.is_some() => {
+            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {cx:.6e} / M_x,i, tau_z,i >= {cz:.6e} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima)");
+        }
+        Some((cx, cz)) => {
+            let _ = writeln!(s, "  Theorem 2: tau_x >= {cx:.6e} / M_x, tau_z >= {cz:.6e} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M)");
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "  MIET: see `auxlayer run` (the bound needs the observed M_x, M_z)"
+            );
+        }
+    }
+    match r.ellipse {
+        Some((g1, g2)) => {
+            let _ = writeln!(
+                s,
+                "  Theorem 1: the states enter ||x - x0 1||^2/{g1:.6}^2 + ||z||^2/{g2:.6}^2 < 1"
+            );
+        }
+        None => {
+            let _ = writeln!(s, "  consensus ellipse: needs attack_bound (or a run: `auxlayer run` uses the largest ||d|| observed)");
+        }
+    }
+    s
+}
+
+fn trigger_line(t: &TriggerParams) -> String {
+    match t {
+        TriggerParams::Continuous => "continuous coupling (no events)".into(),
+        TriggerParams::Periodic { h } => format!("periodic, both layers every {h} s"),
+        TriggerParams::Static {
+            c1,
+            c2,
+            c3,
+            kappa,
+            eps,
+            attack_bound,
+            omega,
+        } => {
+            format!("static: c1 = {c1}, c2 = {c2}, c3 = {c3}, kappa = {kappa}, eps = {eps}, attack_bound = {attack_bound}, eps - ||P_x||^2 Dbar^2/c3 = {omega:.6}")
+        }
+        TriggerParams::Dynamic {
+            c1,
+            c2,
+            c3,
+            sigma1,
+            sigma2,
+            omega,
+            mu,
+            eps,
+            attack_bound,
+            attack_term,
+            split,
+        } => {
+            let kind = match split {
+                None => "dynamic".to_string(),
+                Some(sp) => format!(
+                    "distributed (per agent, split = {}; Omega and mu are the layer's)",
+                    sp.name()
+                ),
+            };
+            let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {omega:.6}, mu = {mu:.6}, attack term in the {attack_term:?} condition");
+            if let Some(e) = eps {
+                s += &format!(", eps = {e}");
+            }
+            if let Some(d) = attack_bound {
+                s += &format!(", attack_bound = {d}");
+            }
+            s
+        }
+    }
+}
+
+/// The graph part of the report as text.
+pub fn format_graph(g: &GraphReport) -> String {
+    let w = &g.w_msr;
+    let mut s = format!(
+        "graph: r-robust with r = {}; strongly r-robust w.r.t. the pinned agents with r = {}\n",
+        g.robustness.describe(),
+        g.robustness_wrt_pinned.describe()
+    );
+    let verdict = |h: Option<bool>| match h {
+        Some(true) => " ok ",
+        Some(false) => "FAIL",
+        None => " ?? ",
+    };
+    let f = format!(
+        "f = {}{}",
+        w.f,
+        if g.f_given {
+            ""
+        } else {
+            ", the default: protocol.f not given"
+        }
+    );
+    s += &format!(
+        "  [{}] W-MSR ({f}) without faults needs strongly {}-robust w.r.t. the pinned agents\n",
+        verdict(w.holds_without_faults),
+        w.needs_without_faults
+    );
+    s += &format!(
+        "  [{}] W-MSR ({f}) with up to f faulty neighbours per agent needs strongly {}-robust\n",
+        verdict(w.holds_with_faults),
+        w.needs_with_faults
+    );
+    if !w.agents_at_most_f_neighbours.is_empty() {
+        let list = &w.agents_at_most_f_neighbours;
+        let shown: Vec<String> = list.iter().take(20).map(|a| a.to_string()).collect();
+        s += &format!(
+            "  note: agent{} {}{} ha{} at most f = {} neighbours: W-MSR may discard all {} receive{} (the leader's link aside)\n",
+            if list.len() > 1 { "s" } else { "" },
+            shown.join(", "),
+            if list.len() > 20 { ", ..." } else { "" },
+            if list.len() > 1 { "ve" } else { "s" },
+            w.f,
+            if list.len() > 1 { "they" } else { "it" },
+            if list.len() > 1 { "" } else { "s" },
+        );
+    }
+    s
+}
