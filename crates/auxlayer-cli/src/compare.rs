@@ -4,13 +4,11 @@ use anyhow::{Context, Result};
 use auxlayer::compare::{compare as run_all, default_kinds, table, Outcome};
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
+use auxlayer_paper::against::error_panel;
 use auxlayer_paper::figures::TIME;
 use auxlayer_plot::{Figure, Legend, Panel, Series};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// The smallest tracking error drawn on the log axis (an exact zero has no logarithm).
-const FLOOR: f64 = 1e-16;
 
 /// `auxlayer run` of a scenario whose `[protocol] kind` is a single-layer protocol.
 pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
@@ -102,14 +100,7 @@ fn plot_compare(
     outcomes: &[Outcome],
     band: f64,
 ) -> Result<Vec<PathBuf>> {
-    let mut panel = Panel::new("max_i |x_i - x0|")
-        .log_y(true)
-        .legend(Legend::Right);
-    for (c, o) in outcomes.iter().enumerate() {
-        let y: Vec<f64> = o.error.iter().map(|e| e.max(FLOOR)).collect();
-        panel = panel.series(Series::line(o.protocol.clone(), o.t.clone(), y).color(c));
-    }
-    let panel = panel.hline(band, format!("band {band}"));
+    let panel = error_panel("max_i |x_i - x0|", outcomes, band);
     let fig = Figure::new(
         format!("{}: tracking error under each protocol", sc.name),
         TIME,

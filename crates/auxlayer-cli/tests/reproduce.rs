@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 
 const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
 
-const FIGURES: [&str; 9] = [
+const FIGURES: [&str; 10] = [
     "fig1-no-auxiliary-layer",
     "fig2-beta1",
     "fig2-beta2.5",
@@ -22,6 +22,7 @@ const FIGURES: [&str; 9] = [
     "fig5-tradeoff",
     "fig6-static-trigger",
     "fig7-integrators",
+    "fig8-against-wmsr",
 ];
 
 /// The robot scenarios of the experiment (their folders under `experiment/`).
@@ -122,6 +123,8 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
         "integrators.md",
         "steady-state.csv",
         "claims.csv",
+        "against-wmsr.csv",
+        "against-wmsr.md",
         "design-check.txt",
         "experiment.csv",
         "report.html",
@@ -455,6 +458,10 @@ fn report_renders_in_headless_chromium_with_every_figure() {
         "no experiment section"
     );
     assert!(dom.contains("What differs from the paper's experiment"));
+    assert!(
+        dom.contains("<h2 id=\"against-wmsr\">Against W-MSR</h2>"),
+        "no section Against W-MSR"
+    );
     let experiment: Vec<String> = EXPERIMENT
         .iter()
         .flat_map(|e| EXPERIMENT_FIGURES.map(|f| format!("experiment-{e}-{f}")))
@@ -545,10 +552,10 @@ fn assert_prose_has_no_raw_tags(dom: &str) {
 }
 
 /// The claims, in the order `claims.csv` lists them, with the verdict each must have:
-/// all hold except the two theorems, whose assumption on `eps` the paper's example
+/// all hold (the paper's and those of the section "Against W-MSR") except the two theorems, whose assumption on `eps` the paper's example
 /// violates (Theorem 1's ellipse fails, Theorem 2's bounds are respected but not
 /// guaranteed).
-const CLAIMS: [(&str, &str); 12] = [
+const CLAIMS: [(&str, &str); 16] = [
     (
         "Without the auxiliary layer every agent goes to x_ad = -5",
         "yes",
@@ -583,6 +590,23 @@ const CLAIMS: [(&str, &str); 12] = [
         "not guaranteed",
     ),
     ("Theorem 1: the states end inside the ellipse", "no"),
+    // Against W-MSR: on the paper's graph W-MSR's condition fails; on the ring it holds.
+    (
+        "On the paper's graph and attack (paper-attack), W-MSR with f = 1 does not reach the leader",
+        "yes",
+    ),
+    (
+        "On the paper's graph and attack (paper-attack), the auxiliary layer ends closer to the leader than no defence",
+        "yes",
+    ),
+    (
+        "On ring10-compromised, where W-MSR's condition holds, W-MSR with f = 1 reaches the leader",
+        "yes",
+    ),
+    (
+        "On ring10-compromised, without defence the followers do not reach the leader",
+        "yes",
+    ),
 ];
 
 /// Each claim of `claims.csv` has the verdict it must have, so a claim turning to "no"
@@ -690,7 +714,7 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
     );
     let last = stdout.lines().last().unwrap_or_default();
     assert!(
-        last.starts_with("verdict: 10 of 12 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
+        last.starts_with("verdict: 14 of 16 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
     );
     assert!(
@@ -864,6 +888,7 @@ fn results() -> &'static auxlayer_paper::reproduce::Results {
             done,
             sweep_points: 61,
             sim_seconds: 0.0,
+            against: auxlayer_paper::against::run().unwrap(),
         }
     })
 }

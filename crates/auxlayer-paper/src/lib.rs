@@ -7,6 +7,7 @@
 //! The `auxlayer` binary and the Python module both call it; neither progress bars nor
 //! printing live here: a long call reports its steps through [`Progress`] and returns the
 //! lines a terminal shows.
+pub mod against;
 pub mod calibrate;
 pub mod check_text;
 mod error;

@@ -8,7 +8,7 @@
 use crate::calibrate::Calibration;
 use crate::error::{bail, Context, Error, Result};
 use crate::paper::{self, Integrator, PaperParams, BETAS};
-use crate::{figures, report, robots, Progress};
+use crate::{against, figures, report, robots, Progress};
 use auxlayer::metrics::{summarize, Summary};
 use auxlayer::scenario::{self, ScenarioFile, StaticTrigger, TriggerFile};
 use auxlayer::sim::Run;
@@ -232,13 +232,6 @@ pub fn jobs(set: &PaperSet, sweep_points: usize) -> Result<Vec<Job>> {
     Ok(out)
 }
 
-/// What each experiment scenario shows, in the order of [`paper::EXPERIMENT`].
-pub const EXPERIMENT_TITLES: [&str; 3] = [
-    "Without attack",
-    "Under the offset attack",
-    "Large beta, actuator saturation",
-];
-
 /// Id of the attacked experiment with the target read modulo 2 pi.
 pub const WRAPPED_ID: &str = "paper-robots-attack-wrapped-target";
 
@@ -330,6 +323,8 @@ pub struct Results {
     pub sweep_points: usize,
     /// Wall time of all simulations, seconds.
     pub sim_seconds: f64,
+    /// The scenarios of the section "Against W-MSR" under every protocol.
+    pub against: Vec<against::Compared>,
 }
 
 impl Results {
@@ -401,10 +396,10 @@ impl Reproduction {
     }
 }
 
-/// Steps `reproduce` reports through [`Progress`]: one per run, figure and experiment
-/// scenario, and one for the page.
+/// Steps `reproduce` reports through [`Progress`]: one per run, scenario compared,
+/// figure and experiment scenario, and one for the page.
 pub fn steps(jobs: usize) -> u64 {
-    (jobs + report::FIGURE_COUNT + paper::EXPERIMENT.len() + 1) as u64
+    (jobs + against::CASES.len() + report::FIGURE_COUNT + paper::EXPERIMENT.len() + 1) as u64
 }
 
 /// Runs the paper's simulation section and writes everything into `opts.out`.
@@ -431,14 +426,28 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
     progress.begin(steps(jobs.len()));
     progress.message(&format!("simulating {} runs", jobs.len()));
     let t_sim = Instant::now();
-    let mut done: Vec<Done> = jobs
-        .into_par_iter()
-        .map(|j| {
-            let r = execute(j);
-            progress.advance(1);
-            r
-        })
-        .collect::<Result<_>>()?;
+    let (done, compared) = rayon::join(
+        || {
+            jobs.into_par_iter()
+                .map(|j| {
+                    let r = execute(j);
+                    progress.advance(1);
+                    r
+                })
+                .collect::<Result<Vec<Done>>>()
+        },
+        || {
+            against::CASES
+                .par_iter()
+                .map(|c| {
+                    let r = against::run_case(*c);
+                    progress.advance(1);
+                    r
+                })
+                .collect::<Result<Vec<_>>>()
+        },
+    );
+    let (mut done, against) = (done?, compared?);
     let sim_seconds = t_sim.elapsed().as_secs_f64();
     done.sort_by_key(|d| order.iter().position(|id| *id == d.job.id));
     let res = Results {
@@ -446,6 +455,7 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
         done,
         sweep_points: opts.sweep_points,
         sim_seconds,
+        against,
     };
 
     progress.message("writing results and figures");

@@ -215,6 +215,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             ell.iter().map(|v| v.map_or("-".into(), |v| format!("{v:.4}"))).collect::<Vec<_>>().join(", ")
         ),
     });
+    out.extend(against_claims(&res.against));
     out
 }
 

@@ -9,7 +9,7 @@ use crate::figures::{
     self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
 };
 use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
-use crate::reproduce::{steady_state, Done, Group, Results, EXPERIMENT_TITLES, NAMES, WRAPPED_ID};
+use crate::reproduce::{steady_state, Done, Group, Results, NAMES, WRAPPED_ID};
 use auxlayer::metrics::{LayerEvents, Summary};
 use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BASE};
 use auxlayer::scenario::TriggerFile;
@@ -20,21 +20,23 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+mod against;
 mod claims;
 mod page;
 mod plots;
 mod tables;
 
+pub use against::{against_claims, against_table, FIGURE as AGAINST_FIGURE};
 pub use claims::{claims, overview, verdict, Claim};
-pub use page::{write_html, ExperimentSvgs};
+pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
 pub use plots::{figures, spread};
 pub use tables::{write_tables, Tables};
 
 #[allow(unused_imports)]
-use {claims::*, page::*, plots::*, tables::*};
+use {against::*, claims::*, page::*, plots::*, tables::*};
 
 /// Number of figures `reproduce` draws.
-pub const FIGURE_COUNT: usize = 9;
+pub const FIGURE_COUNT: usize = 10;
 
 // ---------------------------------------------------------------------------------------
 // Small formatting helpers.

@@ -334,6 +334,10 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             .panel(diff)
             .panel(avg),
     ));
+    out.push((
+        AGAINST_FIGURE.to_string(),
+        crate::against::figure(&res.against),
+    ));
     debug_assert_eq!(out.len(), FIGURE_COUNT);
     Ok(out)
 }

@@ -22,6 +22,9 @@ pub struct Tables {
     pub design_check: String,
     /// The experiment's robots (`experiment.csv`).
     pub experiment: Table,
+    /// Every protocol on the scenarios of the section "Against W-MSR"
+    /// (`against-wmsr.csv`).
+    pub against: Table,
 }
 
 pub(super) fn write(out: &Path, name: &str, text: &str) -> Result<()> {
@@ -30,7 +33,7 @@ pub(super) fn write(out: &Path, name: &str, text: &str) -> Result<()> {
 }
 
 /// Writes table1.csv/md, sweep.csv, static.csv/md, integrators.csv/md, steady-state.csv,
-/// design-check.txt and claims.csv; returns them for the page.
+/// design-check.txt, claims.csv and against-wmsr.csv/md; returns them for the page.
 pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     // Table I.
     let mut t1 = Table::new(&[
@@ -396,6 +399,10 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     }
     write(out, "claims.csv", &ct.csv())?;
 
+    let ag = against_table(&res.against);
+    write(out, "against-wmsr.csv", &ag.csv())?;
+    write(out, "against-wmsr.md", &ag.md())?;
+
     Ok(Tables {
         table1: t1,
         sweep: sw,
@@ -406,6 +413,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         claims: cl,
         design_check: dc,
         experiment: ex,
+        against: ag,
     })
 }
 

@@ -1,0 +1,121 @@
+//! The runs of the report's section "Against W-MSR": `auxlayer compare` (the library's
+//! `compare`) on the paper's graph and attack, where W-MSR's condition fails, and on a
+//! graph where it holds with a compromised agent. The scenarios are listed once, in
+//! [`CASES`].
+
+use crate::error::{Context, Result};
+use crate::figures::TIME;
+use auxlayer::compare::{compare, default_kinds, Outcome, DEFAULT_BAND};
+use auxlayer::robustness::{graph_report, GraphReport};
+use auxlayer::scenario::parse_file;
+use auxlayer::Scenario;
+use auxlayer_plot::{Figure, Legend, Panel, Series};
+use std::path::Path;
+
+/// What a scenario of the section stands for, and so which claims are checked on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The paper's graph and attack: W-MSR's condition on the graph fails.
+    PaperAttack,
+    /// A graph where W-MSR's condition holds, with compromised agents.
+    ConditionHolds,
+}
+
+/// One scenario of the section.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    /// Its path in the repository.
+    pub path: &'static str,
+    /// Its text (built in).
+    pub text: &'static str,
+    /// What it stands for.
+    pub role: Role,
+}
+
+/// The scenarios of the section "Against W-MSR", in the order of the page.
+pub const CASES: [Case; 2] = [
+    Case {
+        path: "scenarios/compare/paper-attack.toml",
+        text: include_str!("../../../scenarios/compare/paper-attack.toml"),
+        role: Role::PaperAttack,
+    },
+    Case {
+        path: "scenarios/compare/ring10-compromised.toml",
+        text: include_str!("../../../scenarios/compare/ring10-compromised.toml"),
+        role: Role::ConditionHolds,
+    },
+];
+
+/// The band of the settling time: reaching the leader is staying within it to the end.
+pub const BAND: f64 = DEFAULT_BAND;
+
+/// The smallest tracking error drawn on the log axis (an exact zero has no logarithm).
+pub const FLOOR: f64 = 1e-16;
+
+/// One scenario under every built-in protocol.
+pub struct Compared {
+    /// The scenario it ran.
+    pub case: Case,
+    /// The validated scenario.
+    pub sc: Scenario,
+    /// Its graph's robustness and W-MSR's condition, as `auxlayer check` reports them.
+    pub graph: GraphReport,
+    /// One outcome per protocol, in the order of [`default_kinds`].
+    pub outcomes: Vec<Outcome>,
+}
+
+impl Compared {
+    /// The outcome of one protocol.
+    pub fn outcome(&self, protocol: &str) -> Option<&Outcome> {
+        self.outcomes.iter().find(|o| o.protocol == protocol)
+    }
+}
+
+/// Runs one scenario of the section under every built-in protocol.
+pub fn run_case(case: Case) -> Result<Compared> {
+    let origin = Path::new(case.path);
+    let stem = origin
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(case.path);
+    let file = parse_file(case.text, origin, &[])
+        .with_context(|| format!("the built-in {}", case.path))?;
+    let sc = Scenario::from_file(file, stem).with_context(|| format!("scenario {stem}"))?;
+    let outcomes = compare(&sc, &default_kinds(), BAND)
+        .with_context(|| format!("comparing the protocols on {stem}"))?;
+    Ok(Compared {
+        case,
+        graph: graph_report(&sc),
+        sc,
+        outcomes,
+    })
+}
+
+/// Runs every scenario of [`CASES`], in order.
+pub fn run() -> Result<Vec<Compared>> {
+    CASES.iter().map(|c| run_case(*c)).collect()
+}
+
+/// The tracking error `max_i |x_i - x0|` of each protocol over time, on a log axis, with
+/// the band.
+pub fn error_panel(title: &str, outcomes: &[Outcome], band: f64) -> Panel {
+    let mut panel = Panel::new(title).log_y(true).legend(Legend::Right);
+    for (c, o) in outcomes.iter().enumerate() {
+        let y: Vec<f64> = o.error.iter().map(|e| e.max(FLOOR)).collect();
+        panel = panel.series(Series::line(o.protocol.clone(), o.t.clone(), y).color(c));
+    }
+    panel.hline(band, format!("band {band}"))
+}
+
+/// The section's figure: one panel per scenario.
+pub fn figure(compared: &[Compared]) -> Figure {
+    let mut fig = Figure::new("Against W-MSR: tracking error under each protocol", TIME);
+    for c in compared {
+        fig = fig.panel(error_panel(
+            &format!("{}: max_i |x_i - x0|", c.sc.name),
+            &c.outcomes,
+            BAND,
+        ));
+    }
+    fig
+}

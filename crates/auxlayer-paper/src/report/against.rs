@@ -1,0 +1,149 @@
+//! The section "Against W-MSR": its table, its claims and its slots on the page.
+
+use super::*;
+use crate::against::{Compared, Role, BAND};
+use auxlayer::compare::Outcome;
+use minijinja::Value;
+
+/// The stem of the section's figure.
+pub const FIGURE: &str = "fig8-against-wmsr";
+
+/// Every protocol's outcome on every scenario of the section (`against-wmsr.csv`): the
+/// columns of `compare.csv` after the scenario's name.
+pub fn against_table(compared: &[Compared]) -> Table {
+    let mut t = Table::default();
+    for c in compared {
+        let rows = auxlayer::compare::table(&c.outcomes);
+        if t.header.is_empty() {
+            t.header = std::iter::once("scenario".to_string())
+                .chain(rows[0].iter().cloned())
+                .collect();
+        }
+        for r in &rows[1..] {
+            t.row(
+                std::iter::once(c.sc.name.clone())
+                    .chain(r.iter().cloned())
+                    .collect(),
+            );
+        }
+    }
+    t
+}
+
+/// Whether a protocol's tracking error stays within the band to the end.
+fn reaches(o: Option<&Outcome>) -> bool {
+    o.is_some_and(|o| o.settle_time.is_some() && o.termination.completed())
+}
+
+/// `final max_i |x_i - x0| = ...` of a protocol, or why there is none.
+fn final_error(c: &Compared, protocol: &str) -> String {
+    c.outcome(protocol)
+        .map_or(format!("{protocol}: not run"), |o| {
+            format!(
+                "{protocol}: final {:.3e}{}",
+                o.final_error,
+                o.settle_time.map_or(String::new(), |t| format!(
+                    " (within {BAND} from t = {t} s)"
+                ))
+            )
+        })
+}
+
+/// The robustness of a scenario's graph and W-MSR's condition, in words.
+fn condition(c: &Compared) -> String {
+    let w = &c.graph.w_msr;
+    format!(
+        "strongly r-robust w.r.t. the pinned agents with r = {}; W-MSR with f = {} needs r >= {}",
+        c.graph.robustness_wrt_pinned.describe(),
+        w.f,
+        w.needs_with_faults
+    )
+}
+
+/// The claims of the section, decided from the runs of each scenario by its role.
+pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
+    let mut out = Vec::new();
+    for c in compared {
+        let name = &c.sc.name;
+        let f = c.graph.w_msr.f;
+        let numbers = ["auxiliary", "none", "w-msr", "et-w-msr"]
+            .iter()
+            .map(|p| final_error(c, p))
+            .collect::<Vec<_>>()
+            .join("; ");
+        match c.case.role {
+            Role::PaperAttack => {
+                let fails = c.graph.w_msr.holds_with_faults == Some(false);
+                out.push(Claim {
+                    guaranteed: true,
+                    claim: format!("On the paper's graph and attack ({name}), W-MSR with f = {f} does not reach the leader"),
+                    holds: !reaches(c.outcome("w-msr")) && fails,
+                    detail: format!("{}; {numbers}", condition(c)),
+                });
+                let (aux, none) = (c.outcome("auxiliary"), c.outcome("none"));
+                out.push(Claim {
+                    guaranteed: true,
+                    claim: format!("On the paper's graph and attack ({name}), the auxiliary layer ends closer to the leader than no defence"),
+                    holds: matches!((aux, none), (Some(a), Some(n)) if a.final_error < n.final_error),
+                    detail: numbers,
+                });
+            }
+            Role::ConditionHolds => {
+                out.push(Claim {
+                    // W-MSR's guarantee needs the graph's condition; without it, reaching
+                    // the leader is observed, not guaranteed.
+                    guaranteed: c.graph.w_msr.holds_with_faults == Some(true),
+                    claim: format!("On {name}, where W-MSR's condition holds, W-MSR with f = {f} reaches the leader"),
+                    holds: reaches(c.outcome("w-msr")),
+                    detail: format!("{}; {}", condition(c), final_error(c, "w-msr")),
+                });
+                out.push(Claim {
+                    guaranteed: true,
+                    claim: format!(
+                        "On {name}, without defence the followers do not reach the leader"
+                    ),
+                    holds: c.outcome("none").is_some_and(|o| o.settle_time.is_none()),
+                    detail: final_error(c, "none"),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The slots of the section.
+pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) -> Value {
+    let svg = svgs
+        .iter()
+        .find(|(s, _)| s == FIGURE)
+        .map_or(String::new(), |(_, v)| svg_only(v).to_string());
+    let cases: Vec<Value> = res
+        .against
+        .iter()
+        .map(|c| {
+            Value::from_iter([
+                ("name", Value::from_safe_string(esc(&c.sc.name))),
+                ("path", Value::from_safe_string(esc(c.case.path))),
+                ("agents", Value::from(c.sc.agents())),
+                (
+                    "role",
+                    Value::from(match c.case.role {
+                        Role::PaperAttack => "paper",
+                        Role::ConditionHolds => "holds",
+                    }),
+                ),
+                ("condition", Value::from_safe_string(esc(&condition(c)))),
+                (
+                    "holds",
+                    Value::from(c.graph.w_msr.holds_with_faults == Some(true)),
+                ),
+            ])
+        })
+        .collect();
+    Value::from_iter([
+        ("cases", Value::from(cases)),
+        ("band", Value::from_safe_string(format!("{BAND}"))),
+        ("figure", Value::from_safe_string(svg)),
+        ("table", Value::from_safe_string(tables.against.html())),
+    ])
+}

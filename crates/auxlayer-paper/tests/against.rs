@@ -1,0 +1,111 @@
+//! The claims of the section "Against W-MSR" are decided from the runs: they hold on the
+//! shipped scenarios, and change when the numbers they read change.
+use auxlayer_paper::against::{self, Compared, Role, CASES};
+use auxlayer_paper::report::{against_claims, against_table};
+use std::sync::OnceLock;
+
+fn runs() -> &'static [Compared] {
+    static RUNS: OnceLock<Vec<Compared>> = OnceLock::new();
+    RUNS.get_or_init(|| against::run().unwrap())
+}
+
+fn verdicts(c: &[Compared]) -> Vec<&'static str> {
+    against_claims(c).iter().map(|c| c.verdict()).collect()
+}
+
+/// A copy of the runs (outcomes and graph reports), with `f` applied to the case of `role`.
+fn changed(role: Role, f: impl Fn(&mut Compared)) -> Vec<Compared> {
+    CASES
+        .iter()
+        .map(|case| {
+            let mut c = against::run_case(*case).unwrap();
+            if case.role == role {
+                f(&mut c);
+            }
+            c
+        })
+        .collect()
+}
+
+fn outcome<'a>(c: &'a mut Compared, p: &str) -> &'a mut auxlayer::compare::Outcome {
+    c.outcomes.iter_mut().find(|o| o.protocol == p).unwrap()
+}
+
+#[test]
+fn the_section_runs_one_scenario_of_each_role_with_every_protocol() {
+    let r = runs();
+    assert_eq!(r.len(), CASES.len());
+    assert!(r.iter().any(|c| c.case.role == Role::PaperAttack));
+    assert!(r.iter().any(|c| c.case.role == Role::ConditionHolds));
+    for c in r {
+        let names: Vec<&str> = c.outcomes.iter().map(|o| o.protocol.as_str()).collect();
+        assert_eq!(names, ["auxiliary", "none", "w-msr", "et-w-msr"]);
+    }
+    // The table has a row per protocol and scenario, after a header of compare.csv's
+    // columns with the scenario's name first.
+    let t = against_table(r);
+    assert_eq!(t.header[0], "scenario");
+    assert_eq!(t.header[1], "protocol");
+    assert_eq!(t.rows.len(), 4 * CASES.len());
+}
+
+#[test]
+fn on_the_shipped_scenarios_every_claim_of_the_section_holds() {
+    let r = runs();
+    // W-MSR's condition, as `auxlayer check` computes it: it fails on the paper's graph
+    // and holds on the ring.
+    for c in r {
+        let holds = c.graph.w_msr.holds_with_faults;
+        match c.case.role {
+            Role::PaperAttack => assert_eq!(holds, Some(false), "{}", c.sc.name),
+            Role::ConditionHolds => assert_eq!(holds, Some(true), "{}", c.sc.name),
+        }
+    }
+    let claims = against_claims(r);
+    assert_eq!(claims.len(), 4);
+    for c in &claims {
+        assert_eq!(c.verdict(), "yes", "{}: {}", c.claim, c.detail);
+    }
+}
+
+#[test]
+fn w_msr_reaching_the_leader_on_the_paper_s_graph_fails_its_claim() {
+    let c = changed(Role::PaperAttack, |c| {
+        let o = outcome(c, "w-msr");
+        o.settle_time = Some(1.0);
+    });
+    assert_eq!(verdicts(&c), ["no", "yes", "yes", "yes"]);
+}
+
+#[test]
+fn the_auxiliary_layer_no_closer_than_no_defence_fails_its_claim() {
+    let c = changed(Role::PaperAttack, |c| {
+        let none = outcome(c, "none").final_error;
+        outcome(c, "auxiliary").final_error = none;
+    });
+    assert_eq!(verdicts(&c), ["yes", "no", "yes", "yes"]);
+}
+
+#[test]
+fn w_msr_ending_outside_the_band_on_the_ring_fails_its_claim() {
+    let c = changed(Role::ConditionHolds, |c| {
+        outcome(c, "w-msr").settle_time = None;
+    });
+    assert_eq!(verdicts(&c), ["yes", "yes", "no", "yes"]);
+}
+
+#[test]
+fn w_msr_on_a_graph_without_its_condition_is_not_guaranteed() {
+    let c = changed(Role::ConditionHolds, |c| {
+        c.graph.w_msr.holds_with_faults = Some(false);
+    });
+    assert_eq!(verdicts(&c), ["yes", "yes", "not guaranteed", "yes"]);
+}
+
+#[test]
+fn no_defence_reaching_the_leader_on_the_ring_fails_its_claim() {
+    let c = changed(Role::ConditionHolds, |c| {
+        outcome(c, "none").settle_time = Some(3.0);
+    });
+    assert_eq!(verdicts(&c), ["yes", "yes", "yes", "no"]);
+}
