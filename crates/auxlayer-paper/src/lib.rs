@@ -16,6 +16,7 @@ pub mod paper;
 pub mod report;
 pub mod reproduce;
 pub mod robots;
+pub mod runs;
 
 pub use error::{Context, Error, Result};
 

@@ -9,7 +9,7 @@ use crate::figures::{
     self, attack_target, bound_caveat, bound_mark, event_panels, x_avg, EventAxis, BLACK, TIME,
 };
 use crate::paper::{self, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
-use crate::reproduce::{steady_state, Done, Group, Results, NAMES, WRAPPED_ID};
+use crate::runs::{steady_state, Done, Group, Results, NAMES, WRAPPED_ID};
 use auxlayer::metrics::{LayerEvents, Summary};
 use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BASE};
 use auxlayer::scenario::TriggerFile;
