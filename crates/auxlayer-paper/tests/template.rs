@@ -73,9 +73,9 @@ fn slots(outside: &str) -> Value {
         "against": {
             "cases": [
                 {"name": "paper-attack", "path": "scenarios/compare/paper-attack.toml", "agents": 5,
-                 "role": "paper", "condition": "r = 1", "holds": false},
+                 "role": "paper", "condition": "r = 1", "holds": false, "beta": "1"},
                 {"name": "ring10", "path": "scenarios/compare/ring10.toml", "agents": 10,
-                 "role": "holds", "condition": "r = 3", "holds": true}
+                 "role": "holds", "condition": "r = 3", "holds": true, "beta": "1"}
             ],
             "band": "0.05", "figure": "<svg id=\"fig8\"></svg>",
             "table": "<table id=\"against-t\"></table>"

@@ -126,6 +126,10 @@ pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) 
                 ("path", Value::from_safe_string(esc(c.case.path))),
                 ("agents", Value::from(c.sc.agents())),
                 (
+                    "beta",
+                    Value::from_safe_string(format!("{}", c.sc.file.auxiliary.beta)),
+                ),
+                (
                     "role",
                     Value::from(match c.case.role {
                         Role::PaperAttack => "paper",
