@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 
 const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
 
-const FIGURES: [&str; 9] = [
+const FIGURES: [&str; 10] = [
     "fig1-no-auxiliary-layer",
     "fig2-beta1",
     "fig2-beta2.5",
@@ -22,6 +22,7 @@ const FIGURES: [&str; 9] = [
     "fig5-tradeoff",
     "fig6-static-trigger",
     "fig7-integrators",
+    "fig8-against-wmsr",
 ];
 
 /// The robot scenarios of the experiment (their folders under `experiment/`).
@@ -122,6 +123,8 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
         "integrators.md",
         "steady-state.csv",
         "claims.csv",
+        "against-wmsr.csv",
+        "against-wmsr.md",
         "design-check.txt",
         "experiment.csv",
         "report.html",
@@ -455,6 +458,10 @@ fn report_renders_in_headless_chromium_with_every_figure() {
         "no experiment section"
     );
     assert!(dom.contains("What differs from the paper's experiment"));
+    assert!(
+        dom.contains("<h2 id=\"against-wmsr\">Against W-MSR</h2>"),
+        "no section Against W-MSR"
+    );
     let experiment: Vec<String> = EXPERIMENT
         .iter()
         .flat_map(|e| EXPERIMENT_FIGURES.map(|f| format!("experiment-{e}-{f}")))
@@ -545,10 +552,10 @@ fn assert_prose_has_no_raw_tags(dom: &str) {
 }
 
 /// The claims, in the order `claims.csv` lists them, with the verdict each must have:
-/// all hold except the two theorems, whose assumption on `eps` the paper's example
+/// all hold (the paper's and those of the section "Against W-MSR") except the two theorems, whose assumption on `eps` the paper's example
 /// violates (Theorem 1's ellipse fails, Theorem 2's bounds are respected but not
 /// guaranteed).
-const CLAIMS: [(&str, &str); 12] = [
+const CLAIMS: [(&str, &str); 16] = [
     (
         "Without the auxiliary layer every agent goes to x_ad = -5",
         "yes",
@@ -583,6 +590,23 @@ const CLAIMS: [(&str, &str); 12] = [
         "not guaranteed",
     ),
     ("Theorem 1: the states end inside the ellipse", "no"),
+    // Against W-MSR: on the paper's graph W-MSR's condition fails; on the ring it holds.
+    (
+        "On the paper's graph and attack (paper-attack), W-MSR with f = 1 does not reach the leader",
+        "yes",
+    ),
+    (
+        "On the paper's graph and attack (paper-attack), the auxiliary layer ends closer to the leader than no defence",
+        "yes",
+    ),
+    (
+        "On ring10-compromised, where W-MSR's condition holds, W-MSR with f = 1 reaches the leader",
+        "yes",
+    ),
+    (
+        "On ring10-compromised, without defence the followers do not reach the leader",
+        "yes",
+    ),
 ];
 
 /// Each claim of `claims.csv` has the verdict it must have, so a claim turning to "no"
@@ -690,7 +714,7 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
     );
     let last = stdout.lines().last().unwrap_or_default();
     assert!(
-        last.starts_with("verdict: 10 of 12 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
+        last.starts_with("verdict: 14 of 16 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
     );
     assert!(
@@ -748,8 +772,8 @@ fn report_figures_fit_the_page_and_the_design_checks_wrap() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper/calibration.json"),
     )
     .unwrap();
-    let cal: auxlayer_cli::calibrate::Calibration = serde_json::from_str(&shipped).unwrap();
-    assert!(html.contains(&auxlayer_cli::calibrate::loss_text(&cal)));
+    let cal: auxlayer_paper::calibrate::Calibration = serde_json::from_str(&shipped).unwrap();
+    assert!(html.contains(&auxlayer_paper::calibrate::loss_text(&cal)));
     assert!(html.contains("not guaranteed"));
 }
 
@@ -816,11 +840,11 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
         }
         // The losses in the report's precision.
         let path = dir.path().join(sub).join("calibration.json");
-        let cal: auxlayer_cli::calibrate::Calibration =
+        let cal: auxlayer_paper::calibrate::Calibration =
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(
-            stdout.contains(&auxlayer_cli::calibrate::loss_text(&cal)),
+            stdout.contains(&auxlayer_paper::calibrate::loss_text(&cal)),
             "{stdout}"
         );
         json(&path)
@@ -847,8 +871,8 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
 }
 
 /// The simulations of `reproduce`, in process (for the figure models).
-fn results() -> &'static auxlayer_cli::reproduce::Results {
-    use auxlayer_cli::reproduce::{self, Results};
+fn results() -> &'static auxlayer_paper::reproduce::Results {
+    use auxlayer_paper::reproduce::{self, Results};
     use rayon::prelude::*;
     static RES: OnceLock<Results> = OnceLock::new();
     RES.get_or_init(|| {
@@ -864,6 +888,7 @@ fn results() -> &'static auxlayer_cli::reproduce::Results {
             done,
             sweep_points: 61,
             sim_seconds: 0.0,
+            against: auxlayer_paper::against::run().unwrap(),
         }
     })
 }
@@ -885,7 +910,7 @@ fn assert_fills(name: &str, fig: &auxlayer_plot::Figure, min: f64) {
 #[test]
 fn every_figure_s_data_fills_most_of_its_plot_area() {
     use auxlayer_plot::{Legend, Style};
-    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
     assert_eq!(figs.len(), FIGURES.len());
     for (stem, fig) in &figs {
         assert!(FIGURES.contains(&stem.as_str()), "{stem}");
@@ -965,7 +990,7 @@ fn run_event_plot_is_logarithmic_with_the_theorem_2_bound_drawn() {
         .unwrap();
         let run = simulate(&sc);
         let s = auxlayer::metrics::summarize(&sc, &run);
-        let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+        let figs = auxlayer_paper::figures::run_figures(&sc, &run, &s);
         let (_, states) = figs.iter().find(|(n, _)| *n == "states").unwrap();
         assert_fills(file, states, 0.7);
         for p in &states.panels {
@@ -1006,7 +1031,7 @@ fn has_e_notation(t: &str) -> bool {
 
 #[test]
 fn report_figures_keep_captions_legends_and_labels_in_their_place() {
-    let figs = auxlayer_cli::report::figures(results()).unwrap();
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
     for (stem, fig) in &figs {
         let lay = auxlayer_plot::layout(fig).unwrap();
         for (k, p) in lay.panels.iter().enumerate() {
@@ -1094,7 +1119,7 @@ fn report_figures_keep_captions_legends_and_labels_in_their_place() {
     let gap = &fig("fig6-static-trigger").panels[1].series;
     let spread: Vec<f64> = gap
         .iter()
-        .map(|s| auxlayer_cli::report::spread(&s.y))
+        .map(|s| auxlayer_paper::report::spread(&s.y))
         .collect();
     assert!(spread.windows(2).all(|w| w[0] >= w[1]), "{spread:?}");
     assert_eq!(gap.last().unwrap().label.as_deref(), Some("beta = 1"));
@@ -1111,7 +1136,7 @@ fn distributed_event_plot_draws_the_intervals_its_title_names() {
     .unwrap();
     let run = simulate(&sc);
     let s = auxlayer::metrics::summarize(&sc, &run);
-    let figs = auxlayer_cli::figures::run_figures(&sc, &run, &s);
+    let figs = auxlayer_paper::figures::run_figures(&sc, &run, &s);
     let (_, events) = figs.iter().find(|(n, _)| *n == "events").unwrap();
     assert_eq!(events.panels.len(), 2);
     for (p, ev) in events
@@ -1128,7 +1153,7 @@ fn distributed_event_plot_draws_the_intervals_its_title_names() {
         assert!(
             title.contains(&format!(
                 "smallest interval between two sends of one agent {}",
-                auxlayer_cli::figures::seconds(min)
+                auxlayer_paper::figures::seconds(min)
             )),
             "{title}"
         );
