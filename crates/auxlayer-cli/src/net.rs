@@ -186,7 +186,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             &outcome.run,
             &outcome.base,
         )?);
-        files.extend(crate::robots::write_robot_outputs(
+        files.extend(auxlayer_paper::robots::write_robot_outputs(
             &sc,
             &outcome.run,
             &a.out,
