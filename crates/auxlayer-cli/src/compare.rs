@@ -13,7 +13,7 @@ use std::process::ExitCode;
 /// `auxlayer run` of a scenario whose `[protocol] kind` is a single-layer protocol.
 pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
     let p = sc.protocol.single().expect("a single-layer protocol");
-    crate::run::interrupt_on_ctrl_c();
+    crate::common::interrupt_on_ctrl_c();
     let run = simulate_single(sc, p.as_ref());
     let summary = SingleSummary::of(sc, &run);
     let mut files = write_single(&a.out, sc, &run, &summary)

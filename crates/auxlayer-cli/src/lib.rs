@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod check;
 pub mod cli;
+pub mod common;
 pub mod compare;
 pub mod mcap;
 #[cfg(feature = "net")]

@@ -180,7 +180,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         )?);
     }
     if !a.no_plots {
-        files.extend(crate::run::write_plots(
+        files.extend(crate::common::write_plots(
             &a.out,
             &sc,
             &outcome.run,
@@ -195,7 +195,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&outcome.summary)?);
     } else {
-        crate::run::print_summary(&outcome.base);
+        crate::common::print_summary(&outcome.base);
         let s = &outcome.summary;
         for layer in ["physical", "auxiliary"] {
             let l = &s["network"][layer];
