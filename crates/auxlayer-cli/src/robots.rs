@@ -122,6 +122,10 @@ fn attack_words(sc: &Scenario) -> String {
         AttackFile::Sinusoid(_) => "sinusoidal attack".into(),
         AttackFile::Links(_) => "attack on links".into(),
         AttackFile::BoundedRandom(_) => "bounded random attack".into(),
+        AttackFile::Replay(_) => "replay attack".into(),
+        AttackFile::Dos(_) => "denial of service".into(),
+        AttackFile::Byzantine(_) => "byzantine agents".into(),
+        AttackFile::Ramp(_) => "ramp attack".into(),
     }
 }
 

@@ -68,6 +68,20 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
             format!("no [hardware] effects with protocol {kind:?}: they are modelled for the auxiliary layer only"),
         ));
     }
+    if single.is_none() && !sc.file.implied.is_empty() {
+        let missing: Vec<String> = sc.file.implied.iter().map(|s| format!("[{s}]")).collect();
+        return Err(crate::Error::invalid(
+            sc.file.implied[0].as_str(),
+            "(missing)",
+            format!(
+                "the section{} {} for protocol \"auxiliary\" (the file gives a single-layer protocol.kind, which does not need {}); add {} or leave \"auxiliary\" out of the protocols compared",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join(" and "),
+                if missing.len() > 1 { "them" } else { "it" },
+                if missing.len() > 1 { "them" } else { "it" },
+            ),
+        ));
+    }
     let n = sc.agents();
     let x0 = sc.leader;
     Ok(match single {
@@ -75,11 +89,20 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
             let run = crate::simulate(sc);
             let cols = &run.trajectory.columns;
             let k = cols.n();
+            let compromised = sc.attack.compromised();
+            let honest = |(_, i): &(&f64, &usize)| !compromised.contains(i);
             let error: Vec<f64> = run
                 .trajectory
                 .y
                 .iter()
-                .map(|row| row[..k].iter().map(|x| (x - x0).abs()).fold(0.0, f64::max))
+                .map(|row| {
+                    row[..k]
+                        .iter()
+                        .zip(&cols.agents)
+                        .filter(honest)
+                        .map(|(x, _)| (x - x0).abs())
+                        .fold(0.0, f64::max)
+                })
                 .collect();
             let t = run.trajectory.t.clone();
             let directed: u64 = 2 * sc.graph.edges().len() as u64;
@@ -87,7 +110,9 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 protocol: kind.to_string(),
                 final_error: run.y_final[..n]
                     .iter()
-                    .map(|x| (x - x0).abs())
+                    .enumerate()
+                    .filter(|(i, _)| !compromised.contains(i))
+                    .map(|(_, x)| (x - x0).abs())
                     .fold(0.0, f64::max),
                 mean_error_last_tenth: mean_last_tenth(&t, &error, sc.t_end),
                 settle_time: settle_time(&t, &error, band),

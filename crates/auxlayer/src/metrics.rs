@@ -315,7 +315,9 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
             .flat_map(|(_, y)| {
                 y[..run.trajectory.columns.n()]
                     .iter()
-                    .map(|v| (v - sc.leader).abs())
+                    .zip(&run.trajectory.columns.agents)
+                    .filter(|(_, i)| !sc.attack.compromised().contains(i))
+                    .map(|(v, _)| (v - sc.leader).abs())
             })
             .fold(0.0, f64::max)
     });

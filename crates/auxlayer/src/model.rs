@@ -13,7 +13,7 @@
 //! agent core's sparse rows ([`auxlayer_core::ConsensusLaw`]), so a per-agent sample
 //! changes the held inputs in O(degree).
 
-use crate::attack::Attack;
+use crate::attack::{apply_with, Attack, Memory};
 use crate::dynamics::AgentDynamics;
 use crate::linalg::norm2;
 use crate::scenario::Scenario;
@@ -93,6 +93,9 @@ pub struct System<'a> {
     x0: f64,
     /// The attack.
     pub attack: &'a dyn Attack,
+    /// What the attack remembers of the run (attacks that depend on the past; the
+    /// simulator feeds it after each accepted step).
+    pub memory: Option<Memory>,
     /// The event rule.
     pub trigger: &'a RuleKind,
     /// The agent dynamics.
@@ -169,10 +172,17 @@ impl<'a> System<'a> {
             single_integrator: sc.dynamics.is_single_integrator(),
             x0: sc.leader,
             attack: sc.attack.as_ref(),
+            memory: sc.attack.memory(),
             trigger: &sc.trigger,
             dynamics: sc.dynamics.as_ref(),
             continuous: sc.trigger.is_continuous(),
         }
+    }
+
+    /// `d(x, t)` with the run's memory (see [`System::memory`]).
+    #[inline]
+    pub fn attack_into(&self, t: f64, x: &[f64], d: &mut [f64]) {
+        apply_with(self.attack, self.memory.as_ref(), t, x, d);
     }
 
     /// Where the parts of the state vector live.
@@ -320,7 +330,7 @@ impl<'a> System<'a> {
         } else {
             u.copy_from_slice(&held.cx);
         }
-        self.attack.apply(t, x, &mut w.d);
+        self.attack_into(t, x, &mut w.d);
         for (ui, di) in u.iter_mut().zip(&w.d) {
             *ui += di;
         }
@@ -469,7 +479,7 @@ impl<'a> System<'a> {
                 if self.attack.is_zero() {
                     w.u.copy_from_slice(cx);
                 } else {
-                    self.attack.apply(t, x, &mut w.d);
+                    self.attack_into(t, x, &mut w.d);
                     for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
                         *u = c + d;
                     }
@@ -478,7 +488,7 @@ impl<'a> System<'a> {
                 self.law.a.mul_add_pair(x, z, &mut w.xz, &mut w.u, dz);
             }
             None => {
-                self.attack.apply(t, x, &mut w.d);
+                self.attack_into(t, x, &mut w.d);
                 for ((u, c), d) in w.u.iter_mut().zip(cx).zip(&w.d) {
                     *u = c + d;
                 }

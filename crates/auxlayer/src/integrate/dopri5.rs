@@ -222,6 +222,13 @@ impl Dopri5 {
         }
     }
 
+    /// The five dense-output coefficients of component `i` of the last accepted step
+    /// (`[r0, .., r4]`: the value at `theta` is
+    /// `r0 + theta (r1 + (1 - theta) (r2 + theta (r3 + (1 - theta) r4)))`).
+    pub fn coefficients(&self, i: usize) -> [f64; 5] {
+        std::array::from_fn(|k| self.rcont[k].as_slice()[i])
+    }
+
     /// Interpolates component `i` at `theta` in `[0, 1]`.
     #[inline]
     pub fn dense_component(&self, theta: f64, i: usize) -> f64 {

@@ -9,6 +9,7 @@ use super::file::{
     ScenarioFile, SinusoidAttack,
 };
 use super::layers::{initial_values, layer_graph};
+use super::link_attacks;
 use super::parse::parse_file;
 use super::rule::build_trigger;
 use super::settings::{
@@ -279,13 +280,19 @@ impl Scenario {
         };
         drop(a_dense);
 
-        let attack = build_attack(&file.attack, &graph, &design.sparse.a, &b_vec, leader)?;
         let (trigger, trigger_params, norm, eta0, nu0) =
             build_trigger(&file.trigger, &design, beta, &aux.design)?;
         let norms = design.try_norms(norm)?;
         let senders = if trigger.is_per_agent() { 2 * n } else { 2 };
         let solver = build_solver(&file.solver, file.output.record_dt, t_end, n, senders)?;
         attack_features(&file.attack, t_end, solver.max_breakpoints)?;
+        let attack = match &file.attack {
+            AttackFile::Replay(f) => link_attacks::replay(f, &graph, t_end, &solver)?,
+            AttackFile::Dos(f) => link_attacks::dos(f, &graph, t_end, &solver)?,
+            AttackFile::Byzantine(f) => link_attacks::byzantine(f, &graph)?,
+            AttackFile::Ramp(f) => link_attacks::ramp(f, &graph)?,
+            other => build_attack(other, &graph, &design.sparse.a, &b_vec, leader)?,
+        };
         let output = build_output(&file.output, n)?;
         let robots = match &file.dynamics {
             DynamicsFile::SingleIntegrator => None,
@@ -451,6 +458,12 @@ fn build_attack(
             period: positive("attack.period", *period)?,
             seed: *seed,
         }),
+        AttackFile::Replay(_)
+        | AttackFile::Dos(_)
+        | AttackFile::Byzantine(_)
+        | AttackFile::Ramp(_) => {
+            unreachable!("the attacks given per link are built in `link_attacks`")
+        }
     })
 }
 

@@ -19,7 +19,7 @@ pub struct ScenarioFile {
     pub t_end: f64,
     /// The physical layer.
     pub physical: PhysicalFile,
-    /// The auxiliary layer.
+    /// The auxiliary layer (required for the auxiliary layer only).
     pub auxiliary: AuxiliaryFile,
     /// The attack (default: none).
     #[serde(default)]
@@ -44,6 +44,11 @@ pub struct ScenarioFile {
     /// Settings of the networked runtime, kept as written (it validates its own keys).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<toml::Table>,
+    /// The sections (`auxiliary`, `trigger`) the file did not give, filled because a
+    /// single-layer protocol does not use them (see [`super::parse_file`]); the
+    /// auxiliary layer refuses to run on them.
+    #[serde(skip)]
+    pub implied: Vec<String>,
 }
 
 /// `[output]`: what a run records. Defaults: `record_events = true`, every agent,
@@ -146,6 +151,109 @@ pub enum AttackFile {
     Links(LinksAttack),
     /// Seeded piecewise-constant random signal with `||d|| <= bound`.
     BoundedRandom(BoundedRandomAttack),
+    /// Links replaying what they carried during a recorded window.
+    Replay(ReplayAttack),
+    /// Links delivering nothing during attack windows (the receivers hold).
+    Dos(DosAttack),
+    /// Compromised agents sending the attacker's values.
+    Byzantine(ByzantineAttack),
+    /// A ramp `min(slope t, cap)` on links.
+    Ramp(RampAttack),
+}
+
+/// A directed link `from -> to` (agents from 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkEnds {
+    /// Sender j (from 1).
+    pub from: usize,
+    /// Receiver i (from 1).
+    pub to: usize,
+}
+
+/// `kind = "replay"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReplayAttack {
+    /// The attacked links.
+    pub links: Vec<LinkEnds>,
+    /// Start of the recorded window, seconds.
+    pub record_from: f64,
+    /// End of the recorded window, seconds.
+    pub record_to: f64,
+    /// When the replay starts, seconds (`>= record_to`).
+    pub start: f64,
+}
+
+/// `kind = "dos"`: periodic windows (`duration`, `offset`) or seeded random ones
+/// (`max_fraction`, `seed`), one per `period`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DosAttack {
+    /// The attacked links (default: every directed link of the physical graph).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<Vec<LinkEnds>>,
+    /// Period of the windows (periodic), or length of the frames each holding one
+    /// random window, seconds.
+    pub period: f64,
+    /// Length of each window, seconds (periodic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Start of the first window, seconds (periodic; default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
+    /// Largest fraction of each frame under attack (random windows), in [0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_fraction: Option<f64>,
+    /// Seed of the random windows (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// `kind = "byzantine"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ByzantineAttack {
+    /// What each compromised agent sends to whom (a later entry for the same receiver
+    /// wins).
+    pub agents: Vec<ByzantineEntry>,
+}
+
+/// One entry of `kind = "byzantine"`: `agent` sends `value + slope t` to `to`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ByzantineEntry {
+    /// The compromised agent (from 1).
+    pub agent: usize,
+    /// `"all"` (every neighbour) or a list of neighbours (from 1).
+    pub to: Receivers,
+    /// The value sent at `t = 0`.
+    pub value: f64,
+    /// Its rate of change, per second (default 0).
+    #[serde(default)]
+    pub slope: f64,
+}
+
+/// The receivers of a byzantine entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Receivers {
+    /// `"all"`.
+    Word(String),
+    /// Agents from 1.
+    List(Vec<usize>),
+}
+
+/// `kind = "ramp"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RampAttack {
+    /// The attacked links.
+    pub links: Vec<LinkEnds>,
+    /// Slope, state units per second (nonzero).
+    pub slope: f64,
+    /// Cap, state units (nonzero, with the sign of the slope).
+    pub cap: f64,
 }
 
 /// `kind = "offset"`.
@@ -219,7 +327,7 @@ pub struct LinkFile {
     pub phase: f64,
 }
 
-tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack)], ["none" => None]);
+tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack), "replay" => Replay(ReplayAttack), "dos" => Dos(DosAttack), "byzantine" => Byzantine(ByzantineAttack), "ramp" => Ramp(RampAttack)], ["none" => None]);
 
 /// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
 /// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events` = 10,000 per sender and at

@@ -14,6 +14,7 @@ mod build;
 mod checks;
 mod file;
 mod layers;
+mod link_attacks;
 mod parse;
 mod rule;
 mod settings;
@@ -22,10 +23,12 @@ mod trigger;
 
 pub use build::Scenario;
 pub use file::{
-    AttackFile, BoundedRandomAttack, ConstantAttack, DynamicsFile, HardwareFile, LinkFile,
-    LinksAttack, OffsetAttack, OutputFile, ScenarioFile, SinusoidAttack, SolverFile,
+    AttackFile, BoundedRandomAttack, ByzantineAttack, ByzantineEntry, ConstantAttack, DosAttack,
+    DynamicsFile, HardwareFile, LinkEnds, LinkFile, LinksAttack, OffsetAttack, OutputFile,
+    RampAttack, Receivers, ReplayAttack, ScenarioFile, SinusoidAttack, SolverFile,
 };
 pub use layers::{AuxiliaryFile, InitialRule, PhysicalFile};
+pub use link_attacks::MAX_REPLAY_SENDERS;
 pub use parse::{apply_override, parse_file};
 pub use settings::{
     AgentEvents, Hardware, Method, Recording, SolverConfig, AGENT_EVENTS_EXACT_MAX,

@@ -86,11 +86,12 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
         }
         message
     };
+    let implied = imply_unused_layers(&mut value);
     if let Some(message) = missing_keys(&value) {
         return Err(perr(with_note(message)));
     }
     let de = value;
-    serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
+    let mut file = serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
         let mut path = e.path().to_string();
         let mut message = clean_message(&e.into_inner().to_string());
         // A section selected by `kind` reports the key inside it between two marks.
@@ -123,7 +124,37 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
         } else {
             perr(with_note(format!("`{path}`: {message}{from_set}")))
         }
-    })
+    })?;
+    file.implied = implied;
+    Ok(file)
+}
+
+/// `[auxiliary]` and `[trigger]` are required for the auxiliary layer only: with a
+/// single-layer `protocol.kind` a missing one is filled with the least section that
+/// validates (`beta = 1, design = "mirror"`; `kind = "continuous"`), which nothing of
+/// that protocol reads. Returns the sections filled so (the run notes them, and the
+/// auxiliary layer refuses to run on them).
+fn imply_unused_layers(root: &mut toml::Value) -> Vec<String> {
+    let single = root
+        .get("protocol")
+        .and_then(|p| p.get("kind"))
+        .and_then(toml::Value::as_str)
+        .is_some_and(|k| k != "auxiliary");
+    let Some(table) = root.as_table_mut().filter(|_| single) else {
+        return Vec::new();
+    };
+    let mut implied = Vec::new();
+    for (section, body) in [
+        ("auxiliary", "beta = 1.0\ndesign = \"mirror\""),
+        ("trigger", "kind = \"continuous\""),
+    ] {
+        if !table.contains_key(section) {
+            let t: toml::Table = toml::from_str(body).expect("a valid section");
+            table.insert(section.to_string(), toml::Value::Table(t));
+            implied.push(section.to_string());
+        }
+    }
+    implied
 }
 
 /// What each required key expects, per section (the keys serde would report one at a time).
@@ -183,6 +214,28 @@ fn required_keys(section: &str, kind: Option<&str>) -> &'static [(&'static str, 
         ("attack", Some("bounded-random")) => &[
             ("bound", "the bound on ||d||: a number >= 0"),
             ("period", "the switching period, seconds: a positive number"),
+        ],
+        ("attack", Some("replay")) => &[
+            ("links", "a list like [{ from = 1, to = 2 }]"),
+            ("record_from", "start of the recorded window, seconds"),
+            ("record_to", "end of the recorded window, seconds"),
+            (
+                "start",
+                "when the replay starts, seconds: at or after record_to",
+            ),
+        ],
+        ("attack", Some("dos")) => &[("period", "the windows' period, seconds: a positive number")],
+        ("attack", Some("byzantine")) => &[(
+            "agents",
+            "a list like [{ agent = 6, to = \"all\", value = 25.0 }]",
+        )],
+        ("attack", Some("ramp")) => &[
+            ("links", "a list like [{ from = 1, to = 2 }]"),
+            ("slope", "the ramp's slope, per second: a nonzero number"),
+            (
+                "cap",
+                "the ramp's cap: a nonzero number with the sign of the slope",
+            ),
         ],
         ("dynamics", Some("unicycle")) => &[("radii", "one circle radius per robot, m")],
         _ => &[],

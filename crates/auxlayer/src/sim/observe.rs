@@ -88,7 +88,7 @@ impl Recorder {
         self.bytes += row_bytes;
         let l = sim.layout();
         let c = &self.traj.columns;
-        let attack = &sim.system().attack;
+        let sys = sim.system();
         if c.all {
             // The row is the whole state: written in place, its attack's size taken at
             // the end ([`Recorder::end`]).
@@ -118,7 +118,7 @@ impl Recorder {
                 }
                 extra.copy_from_slice(&full[l.extra()]);
             });
-            attack.apply(t, &full[l.x()], &mut self.dbuf);
+            sys.attack_into(t, &full[l.x()], &mut self.dbuf);
         }
         let dn = norm2(&self.dbuf).sqrt();
         self.max_d_norm = self.max_d_norm.max(dn);
@@ -186,11 +186,11 @@ impl Recorder {
     pub fn end(&mut self, sim: &Simulator) {
         self.push(sim, sim.t());
         if self.traj.columns.all {
-            let (x, attack) = (sim.layout().x(), &sim.system().attack);
+            let (x, sys) = (sim.layout().x(), sim.system());
             let first = self.traj.d_norm.len();
             for (k, &t) in self.traj.t.iter().enumerate().skip(first) {
                 let row = self.traj.y.get(k).expect("a row per time");
-                attack.apply(t, &row[x.clone()], &mut self.dbuf);
+                sys.attack_into(t, &row[x.clone()], &mut self.dbuf);
                 let dn = norm2(&self.dbuf).sqrt();
                 self.max_d_norm = self.max_d_norm.max(dn);
                 self.traj.d_norm.push(dn);

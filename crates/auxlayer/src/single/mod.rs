@@ -45,7 +45,8 @@ pub struct SingleRun {
     pub rows: Rows,
     /// The recorded agents, 0-based.
     pub agents: Vec<usize>,
-    /// `max_i |x_i - x0|` over every follower at each record time.
+    /// `max_i |x_i - x0|` over every follower that is not compromised, at each record
+    /// time.
     pub tracking: Vec<f64>,
     /// `||d||` at each record time.
     pub d_norm: Vec<f64>,
@@ -65,6 +66,8 @@ pub struct SingleRun {
     pub y_final: Vec<f64>,
     /// When recording stopped because the trajectory would exceed `[output] max_bytes`.
     pub truncated_at: Option<f64>,
+    /// The compromised followers, 0-based (left out of the tracking errors).
+    pub compromised: Vec<usize>,
 }
 
 /// Counters of a single-layer run.
@@ -93,11 +96,14 @@ impl SingleRun {
         self.per_agent.iter().sum()
     }
 
-    /// The final tracking error `max_i |x_i - x0|`.
+    /// The final tracking error `max_i |x_i - x0|` over the followers that are not
+    /// compromised.
     pub fn final_error(&self, x0: f64, n: usize) -> f64 {
         self.y_final[..n]
             .iter()
-            .map(|x| (x - x0).abs())
+            .enumerate()
+            .filter(|(i, _)| !self.compromised.contains(i))
+            .map(|(_, x)| (x - x0).abs())
             .fold(0.0, f64::max)
     }
 }

@@ -137,9 +137,19 @@ impl SingleSummary {
 
 /// What the scenario gives that `protocol` does not use.
 pub fn notes(sc: &Scenario, protocol: &str) -> Vec<String> {
-    let mut v = vec![format!(
-        "[auxiliary] and [trigger] are not used by protocol {protocol:?} (one layer, no virtual agents)"
-    )];
+    let given: Vec<&str> = ["auxiliary", "trigger"]
+        .into_iter()
+        .filter(|s| !sc.file.implied.iter().any(|i| i == s))
+        .collect();
+    let mut v = Vec::new();
+    if !given.is_empty() {
+        let sections: Vec<String> = given.iter().map(|s| format!("[{s}]")).collect();
+        v.push(format!(
+            "{} {} not used by protocol {protocol:?} (one layer, no virtual agents)",
+            sections.join(" and "),
+            if given.len() > 1 { "are" } else { "is" }
+        ));
+    }
     if protocol.contains("w-msr") && !sc.protocol.f_given {
         v.push("protocol.f not given: W-MSR uses f = 1".into());
     }

@@ -3,6 +3,7 @@
 
 use super::system::{Scratch, SingleSystem};
 use super::{SingleRun, SingleStats};
+use crate::attack::Step;
 use crate::integrate::{initial_step, next_step, Dopri5};
 use crate::scenario::{Method, Scenario};
 use crate::sim::{Rows, Termination, EULER_ZENO_STEPS, SIMULTANEOUS};
@@ -58,6 +59,7 @@ pub fn simulate_single(sc: &Scenario, protocol: &dyn Protocol) -> SingleRun {
         t_final: run.t,
         y_final,
         truncated_at: run.rec.truncated_at,
+        compromised: sc.attack.compromised().to_vec(),
     }
 }
 
@@ -143,8 +145,52 @@ impl<'s, 'a> Runner<'s, 'a> {
             },
             wall: Instant::now(),
         };
+        let x = r.y[..n].to_vec();
+        let c = |j: usize| [x[j], 0.0, 0.0, 0.0, 0.0];
+        r.sys.observe(
+            &mut r.s,
+            &Step {
+                t_start: 0.0,
+                t_end: 0.0,
+                t_old: 0.0,
+                h_old: 0.0,
+                coeff: &c,
+            },
+        );
         r.record(0.0);
         r
+    }
+
+    /// Hands the attack the step `[t_start, t]` of the sent values: the held broadcasts
+    /// under an event-triggered protocol, else the states (`dense`: the adaptive step's
+    /// coefficients; `None`: the straight line from `y0`).
+    fn observe(&mut self, t_start: f64, y0: &[f64], dense: Option<&Dopri5>) {
+        if self.s.memory.is_none() {
+            return;
+        }
+        let (t_end, y, xhat) = (self.t, &self.y, &self.xhat);
+        let event_triggered = self.broadcast.is_some();
+        let c = |j: usize| {
+            if event_triggered {
+                [xhat[j], 0.0, 0.0, 0.0, 0.0]
+            } else if let Some(dp) = dense {
+                dp.coefficients(j)
+            } else {
+                [y0[j], y[j] - y0[j], 0.0, 0.0, 0.0]
+            }
+        };
+        let (t_old, h_old) = match dense {
+            Some(dp) if !event_triggered => (dp.t_old, dp.h_old),
+            _ => (t_start, t_end - t_start),
+        };
+        let step = Step {
+            t_start,
+            t_end,
+            t_old,
+            h_old,
+            coeff: &c,
+        };
+        self.sys.observe(&mut self.s, &step);
     }
 
     fn record_state(&mut self, t: f64, y: &[f64]) {
@@ -161,8 +207,12 @@ impl<'s, 'a> Runner<'s, 'a> {
         row.extend_from_slice(&y[n..]);
         rec.rows.push(&row);
         rec.tracking
-            .push(y[..n].iter().map(|x| (x - x0).abs()).fold(0.0, f64::max));
-        self.sys.attack.apply(t, &y[..n], &mut self.s.d);
+            .push(if self.sys.compromised.iter().any(|&c| c) {
+                self.sys.tracking_error(&y[..n])
+            } else {
+                y[..n].iter().map(|x| (x - x0).abs()).fold(0.0, f64::max)
+            });
+        self.sys.attack_into(t, &y[..n], &mut self.s);
         rec.d_norm
             .push(self.s.d.iter().map(|d| d * d).sum::<f64>().sqrt());
     }
@@ -300,10 +350,15 @@ impl<'s, 'a> Runner<'s, 'a> {
             let v = self.broadcast.is_some().then_some(&self.xhat[..]);
             self.sys.rhs(self.t, &self.y, v, &mut dy, &mut self.s);
             self.stats.rhs_evals += 1;
+            let (t_start, y0) = match self.s.memory {
+                Some(_) => (self.t, self.y[..n].to_vec()),
+                None => (self.t, Vec::new()),
+            };
             for (y, d) in self.y.iter_mut().zip(&dy) {
                 *y += h * d;
             }
             self.t = end;
+            self.observe(t_start, &y0, None);
             self.stats.steps += 1;
             if self.broadcast.is_none() {
                 self.stats.link_messages += self.directed_links;
@@ -314,6 +369,9 @@ impl<'s, 'a> Runner<'s, 'a> {
             if let Some(b) = self.broadcast {
                 if self.t < t_end {
                     for j in 0..n {
+                        if self.sys.compromised[j] {
+                            continue;
+                        }
                         if b.condition(self.t, self.y[j], self.xhat[j]) >= 0.0 {
                             let value = self.y[j];
                             if let Some(stop) = self.fire(j, self.t, value) {
@@ -397,7 +455,7 @@ impl<'s, 'a> Runner<'s, 'a> {
             // The first broadcast inside the step, if any.
             let crossing = self
                 .broadcast
-                .and_then(|b| first_crossing(&dp, b, &self.xhat, n));
+                .and_then(|b| first_crossing(&dp, b, &self.xhat, &self.sys.compromised));
             let (t_stop, theta) = match crossing {
                 Some(theta) => (self.t + theta * h_try, theta),
                 None => (end, 1.0),
@@ -420,13 +478,18 @@ impl<'s, 'a> Runner<'s, 'a> {
             } else {
                 self.y.copy_from_slice(&dp.ynew);
             }
+            let t_start = self.t;
             self.t = if theta < 1.0 { t_stop } else { end };
+            self.observe(t_start, &[], Some(&dp));
             if let Some(stop) = self.guard() {
                 return stop;
             }
             let mut fresh = breakpoint;
             if let (Some(b), true) = (self.broadcast, self.t < t_end) {
                 for j in 0..n {
+                    if self.sys.compromised[j] {
+                        continue;
+                    }
                     let thr = b.threshold(self.t);
                     if b.condition(self.t, self.y[j], self.xhat[j]) >= -SIMULTANEOUS * thr {
                         let value = self.y[j];
@@ -454,12 +517,12 @@ impl<'s, 'a> Runner<'s, 'a> {
 /// The earliest `theta` in `(0, 1]` of the step where some agent's broadcast condition
 /// holds on the dense output: sampled at [`NODES`] points, the first sign change
 /// bisected; the returned `theta` is on the side where the condition holds.
-fn first_crossing(dp: &Dopri5, b: Broadcast, xhat: &[f64], n: usize) -> Option<f64> {
+fn first_crossing(dp: &Dopri5, b: Broadcast, xhat: &[f64], skip: &[bool]) -> Option<f64> {
     let (t0, h) = (dp.t_old, dp.h_old);
     let g =
         |theta: f64, j: usize| b.condition(t0 + theta * h, dp.dense_component(theta, j), xhat[j]);
     let mut best: Option<f64> = None;
-    for j in 0..n {
+    for j in (0..skip.len()).filter(|&j| !skip[j]) {
         let limit = best.unwrap_or(1.0);
         let mut lo = 0.0;
         for k in 1..=NODES {

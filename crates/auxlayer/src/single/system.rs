@@ -9,12 +9,14 @@
 //! `r_ij = v_j + d_ij` (`v_j = x_j`, or `xhat_j` under event-triggered broadcasts) on
 //! every link, and the sum of what it receives is what the paper's aggregated model
 //! adds. A follower with no neighbour gets `d_i` added to its input (no link carries it).
-//! The `links` kind is given per link: each receiver gets exactly the injections written
-//! for its links (`r_ij = v_j + d_ij`), the others nothing.
+//! The kinds given per link (`links`, `replay`, `dos`, `byzantine`, `ramp`) say what
+//! each attacked link carries ([`Attack::received`]): each receiver gets exactly that on
+//! its attacked links (`r_ij = v_j + d_ij` for `links` and `ramp`, the held or replayed
+//! value, the attacker's value), and `v_j` on the others.
 //! `kind = "none"` keeps the aggregated form `u = A x + B x0 + d` (the same numbers
 //! summed in another order).
 
-use crate::attack::Attack;
+use crate::attack::{apply_with, Attack, Memory, Step};
 use crate::dynamics::AgentDynamics;
 use auxlayer_core::protocol::{Protocol, Received};
 use auxlayer_core::Csr;
@@ -43,6 +45,9 @@ pub struct SingleSystem<'a> {
     /// Per receiver, the attack's injections on its links `(from, index)` when the
     /// attack is given per link.
     links_into: Option<Vec<Vec<(usize, usize)>>>,
+    /// Per follower, whether it is compromised (it never broadcasts, and is left out of
+    /// the tracking error).
+    pub compromised: Vec<bool>,
 }
 
 /// Scratch space of one evaluation.
@@ -54,6 +59,8 @@ pub struct Scratch {
     pub u: Vec<f64>,
     received: Vec<Received>,
     keep: Vec<bool>,
+    /// What the attack remembers of the run (attacks that depend on the past).
+    pub memory: Option<Memory>,
 }
 
 impl<'a> SingleSystem<'a> {
@@ -70,14 +77,19 @@ impl<'a> SingleSystem<'a> {
         let weight_sum = (0..n)
             .map(|i| a.row(i).filter(|&(j, _)| j != i).map(|(_, w)| w).sum())
             .collect();
-        let links_into = attack.per_link().map(|links| {
+        let links_into = attack.link_ends().map(|links| {
             let mut into = vec![Vec::new(); n];
-            for (k, l) in links.iter().enumerate() {
-                into[l.to].push((l.from, k));
+            for (k, &(from, to)) in links.iter().enumerate() {
+                into[to].push((from, k));
             }
             into
         });
+        let mut compromised = vec![false; n];
+        for &j in attack.compromised() {
+            compromised[j] = true;
+        }
         SingleSystem {
+            compromised,
             links_into,
             n,
             a,
@@ -98,12 +110,42 @@ impl<'a> SingleSystem<'a> {
             u: vec![0.0; self.n],
             received: Vec::new(),
             keep: Vec::new(),
+            memory: self.attack.memory(),
         }
+    }
+
+    /// Hands the attack an accepted step of the sent values (attacks that remember).
+    pub fn observe(&self, s: &mut Scratch, step: &Step) {
+        if let Some(m) = &mut s.memory {
+            self.attack.observe(m, step);
+        }
+    }
+
+    /// `d(x, t)` with the run's memory.
+    pub fn attack_into(&self, t: f64, x: &[f64], s: &mut Scratch) {
+        apply_with(self.attack, s.memory.as_ref(), t, x, &mut s.d);
+    }
+
+    /// `max_i |x_i - x0|` over the followers that are not compromised.
+    pub fn tracking_error(&self, x: &[f64]) -> f64 {
+        x.iter()
+            .zip(&self.compromised)
+            .filter(|(_, &c)| !c)
+            .map(|(x, _)| (x - self.x0).abs())
+            .fold(0.0, f64::max)
     }
 
     /// What follower `i` receives from each neighbour at `t` when the neighbours'
     /// values are `v` and the attack is `d`.
-    fn receive(&self, t: f64, i: usize, v: &[f64], d: &[f64], out: &mut Vec<Received>) {
+    fn receive(
+        &self,
+        t: f64,
+        i: usize,
+        v: &[f64],
+        d: &[f64],
+        memory: Option<&Memory>,
+        out: &mut Vec<Received>,
+    ) {
         out.clear();
         let share = match &self.links_into {
             Some(_) => 0.0,
@@ -119,12 +161,10 @@ impl<'a> SingleSystem<'a> {
                 });
             }
         }
-        if let (Some(into), Some(links)) = (&self.links_into, self.attack.per_link()) {
+        if let Some(into) = &self.links_into {
             for &(from, k) in &into[i] {
-                let l = &links[k];
-                let dij = l.bias + l.amplitude * (l.frequency * t + l.phase).sin();
                 if let Some(r) = out.iter_mut().find(|r| r.from as usize == from) {
-                    r.value += dij;
+                    r.value = self.attack.received(t, k, r.value, memory);
                 }
             }
         }
@@ -132,12 +172,11 @@ impl<'a> SingleSystem<'a> {
 
     /// Whether the link `j -> i` carries an attack at `t` (given `d`).
     fn attacked(&self, t: f64, i: usize, j: usize, d: &[f64]) -> bool {
-        match (&self.links_into, self.attack.per_link()) {
-            (Some(into), Some(links)) => into[i].iter().any(|&(from, k)| {
-                let l = &links[k];
-                from == j && l.bias + l.amplitude * (l.frequency * t + l.phase).sin() != 0.0
-            }),
-            _ => d[i] != 0.0,
+        match &self.links_into {
+            Some(into) => into[i]
+                .iter()
+                .any(|&(from, k)| from == j && self.attack.link_active(t, k)),
+            None => d[i] != 0.0,
         }
     }
 
@@ -145,7 +184,7 @@ impl<'a> SingleSystem<'a> {
     /// (`x` itself for a continuous protocol, the last broadcasts otherwise).
     pub fn inputs(&self, t: f64, x: &[f64], v: &[f64], s: &mut Scratch) {
         let n = self.n;
-        self.attack.apply(t, x, &mut s.d);
+        apply_with(self.attack, s.memory.as_ref(), t, x, &mut s.d);
         if self.plain {
             for i in 0..n {
                 s.u[i] = self.pin[i] * self.x0 + s.d[i];
@@ -158,9 +197,10 @@ impl<'a> SingleSystem<'a> {
             u,
             received,
             keep,
+            memory,
         } = s;
         for i in 0..n {
-            self.receive(t, i, v, d, received);
+            self.receive(t, i, v, d, memory.as_ref(), received);
             let mut ui = self
                 .protocol
                 .input(x[i], received, self.pin[i], self.x0, keep);
@@ -187,15 +227,19 @@ impl<'a> SingleSystem<'a> {
     /// Whether some follower uses a compromised value at `t`: one received on a link
     /// that carries a nonzero attack, kept by the protocol.
     pub fn trusts_compromised(&self, t: f64, x: &[f64], v: &[f64], s: &mut Scratch) -> bool {
-        self.attack.apply(t, x, &mut s.d);
+        apply_with(self.attack, s.memory.as_ref(), t, x, &mut s.d);
         let Scratch {
-            d, received, keep, ..
+            d,
+            received,
+            keep,
+            memory,
+            ..
         } = s;
         for i in 0..self.n {
             if d[i] == 0.0 && self.links_into.is_none() {
                 continue;
             }
-            self.receive(t, i, v, d, received);
+            self.receive(t, i, v, d, memory.as_ref(), received);
             keep.clear();
             keep.resize(received.len(), true);
             self.protocol.select(x[i], received, keep);

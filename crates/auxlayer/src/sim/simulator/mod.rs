@@ -199,6 +199,10 @@ impl<'a> Simulator<'a> {
             layout,
             sys,
         };
+        if sim.sys.memory.is_some() {
+            let x = sim.y[sim.layout.x()].to_vec();
+            sim.observe_attack(0.0, &x);
+        }
         sim.process_breakpoints(0.0);
         if dt == 0.0 {
             sim.nodes_y = vec![0.0; dim * (DEGREE + 1)];
@@ -323,16 +327,58 @@ impl<'a> Simulator<'a> {
             self.done = true;
             return StepOutcome::Stopped;
         }
+        let before = self
+            .sys
+            .memory
+            .is_some()
+            .then(|| (self.t, self.y[self.layout.x()].to_vec()));
         let out = match self.rule {
             RuleKind::Dynamic(r) => self.step_with(&r),
             RuleKind::Static(r) => self.step_with(&r),
             RuleKind::Periodic(r) => self.step_with(&r),
             RuleKind::Continuous(r) => self.step_with(&r),
         };
+        if let Some((t0, x0)) = before {
+            if self.t > t0 {
+                self.observe_attack(t0, &x0);
+            }
+        }
         if out == StepOutcome::Stopped {
             self.done = true;
         }
         out
+    }
+
+    /// Hands an attack that remembers the step `[t_start, t]` of the physical states:
+    /// the adaptive step's dense output, or the straight line from `x_start` (Euler, and
+    /// the zero-length step at the start).
+    fn observe_attack(&mut self, t_start: f64, x_start: &[f64]) {
+        let Some(mut memory) = self.sys.memory.take() else {
+            return;
+        };
+        let (x, st) = (&self.y[self.layout.x()], &self.st);
+        let dense = self.dt == 0.0 && self.t > t_start;
+        let c = |j: usize| {
+            if dense {
+                st.coefficients(j)
+            } else {
+                [x_start[j], x[j] - x_start[j], 0.0, 0.0, 0.0]
+            }
+        };
+        let (t_old, h_old) = if dense {
+            (st.t_old, st.h_old)
+        } else {
+            (t_start, self.t - t_start)
+        };
+        let step = crate::attack::Step {
+            t_start,
+            t_end: self.t,
+            t_old,
+            h_old,
+            coeff: &c,
+        };
+        self.sys.attack.observe(&mut memory, &step);
+        self.sys.memory = Some(memory);
     }
 
     fn within_limits(&mut self) -> bool {

@@ -1,6 +1,13 @@
-//! False-data-injection attacks (SPEC section 2). An attack is a pure function of time and
-//! the physical state: `d(x, t)`, the aggregate effect on each agent of the values injected
-//! on its incoming links. The networked runtime evaluates the same functions.
+//! False-data-injection attacks. An attack is a function of time and the physical state:
+//! `d(x, t)`, the aggregate effect on each agent of the values injected on its incoming
+//! links. The networked runtime evaluates the same functions. The attacks given per link
+//! whose value may depend on the past (`replay`, `dos`, `byzantine`, `ramp`) are in
+//! [`link`]: they also say what each link carries ([`Attack::received`]), and those that
+//! remember read a [`Memory`] the simulator feeds.
+
+pub mod link;
+
+pub use link::{Byzantine, Dos, Memory, Ramp, Replay, Step};
 
 use crate::rng::hash_uniform;
 use auxlayer_core::Csr;
@@ -29,6 +36,44 @@ pub trait Attack: Send + Sync + std::fmt::Debug {
     /// Whether `d = 0` always (the simulator then skips it).
     fn is_zero(&self) -> bool {
         false
+    }
+    /// The attacked directed links `(from, to)`, 0-based, when the attack is given per
+    /// link: link `k` of the list carries [`Attack::received`]`(t, k, ..)`, the others
+    /// what their sender sends.
+    fn link_ends(&self) -> Option<Vec<(usize, usize)>> {
+        None
+    }
+    /// What the receiver gets on link `k` of [`Attack::link_ends`] at `t` when its sender
+    /// sends `sent`.
+    fn received(&self, _t: f64, _k: usize, sent: f64, _memory: Option<&Memory>) -> f64 {
+        sent
+    }
+    /// Whether link `k` of [`Attack::link_ends`] carries an altered value at `t`.
+    fn link_active(&self, _t: f64, _k: usize) -> bool {
+        false
+    }
+    /// The compromised agents, 0-based (left out of every tracking error; they never
+    /// broadcast under an event-triggered protocol: the attacker sends for them).
+    fn compromised(&self) -> &[usize] {
+        &[]
+    }
+    /// A fresh memory for one run, for an attack whose value depends on the past.
+    fn memory(&self) -> Option<Memory> {
+        None
+    }
+    /// Takes what the attack remembers of an accepted step of the senders' values.
+    fn observe(&self, _memory: &mut Memory, _step: &Step) {}
+    /// `d(x, t)` given the run's memory.
+    fn apply_remembered(&self, t: f64, x: &[f64], _memory: &Memory, d: &mut [f64]) {
+        self.apply(t, x, d);
+    }
+}
+
+/// `d(x, t)` from the run's memory when there is one.
+pub fn apply_with(attack: &dyn Attack, memory: Option<&Memory>, t: f64, x: &[f64], d: &mut [f64]) {
+    match memory {
+        Some(m) => attack.apply_remembered(t, x, m, d),
+        None => attack.apply(t, x, d),
     }
 }
 
@@ -151,6 +196,13 @@ pub struct LinkInjection {
     pub phase: f64,
 }
 
+impl LinkInjection {
+    /// `d_ij(t)`.
+    pub fn at(&self, t: f64) -> f64 {
+        self.bias + self.amplitude * (self.frequency * t + self.phase).sin()
+    }
+}
+
 /// Attacks on individual directed links, aggregated as `d_i = sum_j a_ij d_ij` (unit weights).
 #[derive(Debug, Clone)]
 pub struct Links {
@@ -170,6 +222,15 @@ impl Attack for Links {
     }
     fn per_link(&self) -> Option<&[LinkInjection]> {
         Some(&self.links)
+    }
+    fn link_ends(&self) -> Option<Vec<(usize, usize)>> {
+        Some(self.links.iter().map(|l| (l.from, l.to)).collect())
+    }
+    fn received(&self, t: f64, k: usize, sent: f64, _memory: Option<&Memory>) -> f64 {
+        sent + self.links[k].at(t)
+    }
+    fn link_active(&self, t: f64, k: usize) -> bool {
+        self.links[k].at(t) != 0.0
     }
 }
 
