@@ -13,6 +13,7 @@ import auxlayer
 from conftest import PAPER, SCENARIOS
 
 RING = SCENARIOS / "compare" / "ring10-compromised.toml"
+BYZANTINE = SCENARIOS / "compare" / "ring10-byzantine.toml"
 
 
 def graph(path):
@@ -30,9 +31,10 @@ def graph(path):
     return adj, pin, p["leader"], np.array(p["initial"], float), sc.get("attack", {})
 
 
-def received(adj, pin, x0, x, v, attack):
+def received(adj, pin, x0, x, v, attack, t=0.0):
     """r[i, j]: what follower i receives from neighbour j (NaN where no link): the
-    per-agent attack spread evenly over i's links, a links attack as written."""
+    per-agent attack spread evenly over i's links, a links attack as written, a
+    byzantine agent's value + slope t to each receiver (a later entry wins)."""
     n = len(x)
     r = np.where(adj > 0, v[None, :], np.nan)
     kind = attack.get("kind", "none")
@@ -47,7 +49,20 @@ def received(adj, pin, x0, x, v, attack):
         for link in attack["links"]:
             i, j = link["to"] - 1, link["from"] - 1
             r[i, j] += link.get("bias", 0.0)
+    elif kind == "byzantine":
+        for e in attack["agents"]:
+            j = e["agent"] - 1
+            to = np.flatnonzero(adj[j]) if e["to"] == "all" else [i - 1 for i in e["to"]]
+            for i in to:
+                r[i, j] = e["value"] + e.get("slope", 0.0) * t
     return r
+
+
+def compromised(attack):
+    """The byzantine agents, 0-based."""
+    if attack.get("kind") != "byzantine":
+        return []
+    return sorted({e["agent"] - 1 for e in attack["agents"]})
 
 
 def w_msr_input(own, values, f):
@@ -74,7 +89,7 @@ def reference(path, kind, f, dt, t_end, c=(0.001, 0.5, 0.5)):
             end = t_end
         h = end - t
         v = xhat if kind == "et-w-msr" else x
-        r = received(adj, pin, x0, x, v, attack)
+        r = received(adj, pin, x0, x, v, attack, t)
         u = np.zeros(n)
         for i in range(n):
             vals = r[i][~np.isnan(r[i])]
@@ -88,6 +103,7 @@ def reference(path, kind, f, dt, t_end, c=(0.001, 0.5, 0.5)):
         if kind == "et-w-msr" and t < t_end:
             thr = c0 + c1 * np.exp(-alpha * t)
             fire = np.abs(x - xhat) - thr >= 0
+            fire[compromised(attack)] = False
             xhat[fire] = x[fire]
             counts += fire
     return x, counts
@@ -100,6 +116,9 @@ CASES = [
     (RING, "w-msr", 1),
     (RING, "et-w-msr", 1),
     (RING, "w-msr", 2),
+    (BYZANTINE, "w-msr", 1),
+    (BYZANTINE, "et-w-msr", 1),
+    (BYZANTINE, "none", 1),
 ]
 
 
@@ -137,3 +156,15 @@ def test_compare_returns_a_table_per_protocol():
     assert (df["termination"] == "completed").all()
     with pytest.raises(auxlayer.ScenarioError):
         auxlayer.compare(sc, ["bogus"])
+
+
+def test_compare_leaves_the_byzantine_agent_out_of_the_error():
+    sc = auxlayer.Scenario.from_file(BYZANTINE)
+    df = auxlayer.compare(sc, ["auxiliary", "w-msr", "none"])
+    err = dict(zip(df["protocol"], df["final_error"]))
+    assert err["w-msr"] < 0.05 < err["none"]
+    res = auxlayer.Scenario.from_file(BYZANTINE, {"protocol.kind": "none"}).run()
+    x = np.array(res.summary["final_state"]["x"])
+    x0 = res.summary["leader"]
+    honest = np.abs(np.delete(x, 5) - x0).max()
+    assert res.summary["final_state"]["max_abs_error"] == honest

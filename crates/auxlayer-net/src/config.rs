@@ -354,6 +354,13 @@ pub fn load_text(
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[]).map_err(|e| e.to_string())?;
     let scenario = Scenario::from_file(file, default_name).map_err(|e| e.to_string())?;
+    if scenario.attack.memory().is_some() {
+        return Err(format!(
+            "{}: `attack.kind` = \"{}\": expected an attack the networked runtime runs (this one reads the links' past values, which only the simulator remembers; run it with `auxlayer run` or `compare`)",
+            origin.display(),
+            scenario.attack.name()
+        ));
+    }
     if let Some(v) = net {
         table_insert(&mut value, v);
     }

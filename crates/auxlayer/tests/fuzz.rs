@@ -35,6 +35,9 @@ fn seeds() -> Vec<String> {
         "paper-robots-attack.toml",
         "bench/ring10-distributed.toml",
         "paper/beta5.toml",
+        "compare/ring10-byzantine.toml",
+        "compare/ring10-dos.toml",
+        "compare/ring10-replay.toml",
     ]
     .iter()
     .map(|f| std::fs::read_to_string(root.join(f)).expect("a shipped scenario"))
@@ -147,6 +150,14 @@ const VALUES: &[&str] = &[
     "\"links\"",
     "[{ from = 1, to = 2, bias = 0.0, amplitude = 1e8, frequency = 1e3, phase = 0.0 }]",
     "\"constant\"",
+    "\"replay\"",
+    "\"dos\"",
+    "\"byzantine\"",
+    "\"ramp\"",
+    "\"all\"",
+    "[{ from = 1, to = 2 }]",
+    "[{ agent = 2, to = \"all\", value = 25.0 }, { agent = 2, to = [1], value = -1e300, slope = 0.1 }]",
+    "[{ agent = 0, to = [1], value = 1.0 }]",
     "\"euler\"",
     "\"graph\"",
     "\"explicit\"",

@@ -61,9 +61,40 @@ impl Step<'_> {
     }
 }
 
-/// What an attack that depends on the past remembers during one run.
+/// What an attack that depends on the past remembers during one run, and where the run
+/// is: `since` is the end of the last accepted step, the start of the one being taken.
+///
+/// Steps end on every switch (a breakpoint), so all of a step's evaluations lie in the
+/// piece of the attack that holds `since`: at `t >= since` the attack is evaluated in
+/// that piece (a stage at the step's end sees the piece's left limit, a step that starts
+/// on a switch sees the new piece), at `t < since` (a recorded time of the past) in the
+/// piece that holds `t`.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Memory {
+pub struct Memory {
+    /// Start of the step being taken.
+    pub since: f64,
+    /// What the attack keeps.
+    pub recall: Recall,
+}
+
+impl Memory {
+    fn new(recall: Recall) -> Self {
+        Memory { since: 0.0, recall }
+    }
+
+    /// The time whose piece an evaluation at `t` is in.
+    fn piece(&self, t: f64) -> f64 {
+        if t >= self.since {
+            self.since
+        } else {
+            t
+        }
+    }
+}
+
+/// What each kind that remembers keeps.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Recall {
     /// `dos`: the windows whose start values are held (ascending), and the senders'
     /// values then (kept for every window, so that the attack can be evaluated again at
     /// any past time, as the recorder does at the end).
@@ -224,13 +255,13 @@ impl Dos {
 
     /// The held value of sender `s` at `t`, when `t` is in a window already captured.
     fn held(&self, t: f64, s: usize, memory: Option<&Memory>) -> Option<f64> {
-        match (self.window(t), memory) {
-            (Some(k), Some(Memory::Hold { windows, values })) => {
-                let c = windows.binary_search(&k).ok()?;
-                Some(values[c * self.senders.len() + s])
-            }
-            _ => None,
-        }
+        let m = memory?;
+        let Recall::Hold { windows, values } = &m.recall else {
+            return None;
+        };
+        let k = self.window(m.piece(t))?;
+        let c = windows.binary_search(&k).ok()?;
+        Some(values[c * self.senders.len() + s])
     }
 }
 
@@ -263,15 +294,16 @@ impl Attack for Dos {
         self.window(t).is_some()
     }
     fn memory(&self) -> Option<Memory> {
-        Some(Memory::Hold {
+        Some(Memory::new(Recall::Hold {
             windows: Vec::new(),
             values: Vec::new(),
-        })
+        }))
     }
     /// Captures the senders' values at the start of the window the step ends in (a
     /// window's start is a breakpoint, so a step ends there).
     fn observe(&self, memory: &mut Memory, step: &Step) {
-        let Memory::Hold { windows, values } = memory else {
+        memory.since = step.t_end;
+        let Recall::Hold { windows, values } = &mut memory.recall else {
             return;
         };
         let Some(k) = self.window(step.t_end) else {
@@ -300,7 +332,7 @@ pub struct Replay {
     pub start: f64,
     senders: Vec<usize>,
     sender_of: Vec<usize>,
-    /// The loop's restarts `start + k (record_to - record_from)` before the horizon.
+    /// The loop's restarts `start + k (record_to - record_from)` up to the horizon.
     wraps: Vec<f64>,
     /// `record_from`, `record_to` and the restarts, ascending.
     breaks: Vec<f64>,
@@ -322,7 +354,7 @@ impl Replay {
         let mut k = 0u64;
         loop {
             let w = start + k as f64 * len;
-            if w >= t_end && k > 0 {
+            if w > t_end && k > 0 {
                 break;
             }
             wraps.push(w);
@@ -351,14 +383,19 @@ impl Replay {
 
     /// The replayed time `t'` at `t` (`None` before `start`).
     pub fn replayed(&self, t: f64) -> Option<f64> {
-        let k = self.wraps.partition_point(|&w| w <= t).checked_sub(1)?;
+        self.replayed_in(t, t)
+    }
+
+    /// The replayed time at `t` in the loop that holds `piece`.
+    fn replayed_in(&self, t: f64, piece: f64) -> Option<f64> {
+        let k = self.wraps.partition_point(|&w| w <= piece).checked_sub(1)?;
         let tp = self.record_from + (t - self.wraps[k]);
         Some(tp.min(self.record_to))
     }
 
     /// Sender `s`'s recorded value at `tp`.
     fn tape(&self, tp: f64, s: usize, memory: Option<&Memory>) -> Option<f64> {
-        let Some(Memory::Tape { segments, coeffs }) = memory else {
+        let Some(Recall::Tape { segments, coeffs }) = memory.map(|m| &m.recall) else {
             return None;
         };
         let k = segments.partition_point(|g| g[0] <= tp).checked_sub(1)?;
@@ -372,7 +409,8 @@ impl Replay {
     }
 
     fn replayed_value(&self, t: f64, s: usize, memory: Option<&Memory>) -> Option<f64> {
-        self.tape(self.replayed(t)?, s, memory)
+        let tp = self.replayed_in(t, memory?.piece(t))?;
+        self.tape(tp, s, memory)
     }
 }
 
@@ -383,7 +421,7 @@ impl Attack for Replay {
     }
     fn apply_remembered(&self, t: f64, x: &[f64], memory: &Memory, d: &mut [f64]) {
         d.fill(0.0);
-        let Some(tp) = self.replayed(t) else {
+        let Some(tp) = self.replayed_in(t, memory.piece(t)) else {
             return;
         };
         for (k, &(j, i)) in self.links.iter().enumerate() {
@@ -409,15 +447,16 @@ impl Attack for Replay {
         t >= self.start
     }
     fn memory(&self) -> Option<Memory> {
-        Some(Memory::Tape {
+        Some(Memory::new(Recall::Tape {
             segments: Vec::new(),
             coeffs: Vec::new(),
-        })
+        }))
     }
     /// Appends the step to the tape when it overlaps the recorded window (whose ends are
     /// breakpoints, so the segments tile it exactly).
     fn observe(&self, memory: &mut Memory, step: &Step) {
-        let Memory::Tape { segments, coeffs } = memory else {
+        memory.since = step.t_end;
+        let Recall::Tape { segments, coeffs } = &mut memory.recall else {
             return;
         };
         if step.t_end <= step.t_start
@@ -481,21 +520,27 @@ mod tests {
         };
         dos.observe(&mut m, &step);
         assert_eq!(dos.received(1.5, 0, 7.0, Some(&m)), 6.0);
-        assert_eq!(dos.received(2.0, 0, 7.0, Some(&m)), 7.0);
+        // The step from 1 ends on the window's end: its last stage sees the held value.
+        assert_eq!(dos.received(2.0, 0, 7.0, Some(&m)), 6.0);
         let mut d = [0.0; 2];
         dos.apply_remembered(1.5, &[9.0, 0.0], &m, &mut d);
         assert_eq!(d, [0.0, 6.0 - 9.0]);
-        // The next window is not held with the first one's values.
-        assert_eq!(dos.received(3.5, 0, 7.0, Some(&m)), 7.0);
-        let c = |_: usize| line(2.0, 3.0);
-        let step = Step {
-            t_start: 2.0,
-            t_end: 3.0,
-            t_old: 2.0,
-            h_old: 1.0,
-            coeff: &c,
-        };
-        dos.observe(&mut m, &step);
+        for (a, b) in [(1.0, 2.0), (2.0, 3.0)] {
+            let c = move |_: usize| line(a, b);
+            let step = Step {
+                t_start: a,
+                t_end: b,
+                t_old: a,
+                h_old: b - a,
+                coeff: &c,
+            };
+            dos.observe(&mut m, &step);
+            if a == 1.0 {
+                // The step from 2 starts outside the window: the link delivers.
+                assert_eq!(dos.received(2.0, 0, 7.0, Some(&m)), 7.0);
+            }
+        }
+        // The second window holds its own start value; the first is kept for the past.
         assert_eq!(dos.received(3.5, 0, 7.0, Some(&m)), 3.0);
         assert_eq!(dos.received(1.5, 0, 7.0, Some(&m)), 6.0);
     }
@@ -510,7 +555,14 @@ mod tests {
         assert_eq!(rp.next_breakpoint(2.0), Some(3.0));
         assert_eq!(rp.next_breakpoint(3.0), Some(4.0));
         let mut m = rp.memory().unwrap();
-        for (a, b) in [(0.0, 1.0), (1.0, 1.5), (1.5, 2.0), (2.0, 3.0)] {
+        for (a, b) in [
+            (0.0, 1.0),
+            (1.0, 1.5),
+            (1.5, 2.0),
+            (2.0, 3.0),
+            (3.0, 4.0),
+            (4.0, 5.0),
+        ] {
             // The sender's value is 10 t, given as straight lines.
             let c = move |_: usize| line(10.0 * a, 10.0 * b);
             let step = Step {
@@ -522,7 +574,7 @@ mod tests {
             };
             rp.observe(&mut m, &step);
         }
-        let Memory::Tape { segments, .. } = &m else {
+        let Recall::Tape { segments, .. } = &m.recall else {
             panic!("a tape")
         };
         assert_eq!(segments.len(), 2);

@@ -7,7 +7,7 @@
 
 pub mod link;
 
-pub use link::{Byzantine, Dos, Memory, Ramp, Replay, Step};
+pub use link::{Byzantine, Dos, Memory, Ramp, Recall, Replay, Step};
 
 use crate::rng::hash_uniform;
 use auxlayer_core::Csr;

@@ -161,14 +161,14 @@ impl<'s, 'a> Runner<'s, 'a> {
         r
     }
 
-    /// Hands the attack the step `[t_start, t]` of the sent values: the held broadcasts
+    /// Hands the attack the step `[t_start, t_end]` of the sent values: the held broadcasts
     /// under an event-triggered protocol, else the states (`dense`: the adaptive step's
     /// coefficients; `None`: the straight line from `y0`).
-    fn observe(&mut self, t_start: f64, y0: &[f64], dense: Option<&Dopri5>) {
+    fn observe(&mut self, t_start: f64, t_end: f64, y0: &[f64], dense: Option<&Dopri5>) {
         if self.s.memory.is_none() {
             return;
         }
-        let (t_end, y, xhat) = (self.t, &self.y, &self.xhat);
+        let (y, xhat) = (&self.y, &self.xhat);
         let event_triggered = self.broadcast.is_some();
         let c = |j: usize| {
             if event_triggered {
@@ -358,7 +358,7 @@ impl<'s, 'a> Runner<'s, 'a> {
                 *y += h * d;
             }
             self.t = end;
-            self.observe(t_start, &y0, None);
+            self.observe(t_start, end, &y0, None);
             self.stats.steps += 1;
             if self.broadcast.is_none() {
                 self.stats.link_messages += self.directed_links;
@@ -464,6 +464,8 @@ impl<'s, 'a> Runner<'s, 'a> {
             if self.broadcast.is_none() {
                 self.stats.link_messages += self.directed_links;
             }
+            // The attack's memory takes the step before the records inside it are taken.
+            self.observe(self.t, t_stop, &[], Some(&dp));
             // Record the grid times the step covers.
             while self.rec.next <= t_stop && self.rec.next < t_end {
                 let th = (self.rec.next - self.t) / h_try;
@@ -478,9 +480,7 @@ impl<'s, 'a> Runner<'s, 'a> {
             } else {
                 self.y.copy_from_slice(&dp.ynew);
             }
-            let t_start = self.t;
             self.t = if theta < 1.0 { t_stop } else { end };
-            self.observe(t_start, &[], Some(&dp));
             if let Some(stop) = self.guard() {
                 return stop;
             }
