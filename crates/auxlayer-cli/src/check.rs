@@ -294,6 +294,14 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
         eprintln!("error: {e}");
         return Ok(ExitCode::from(1));
     }
+    if !sc.file.implied.is_empty() {
+        let sections: Vec<String> = sc.file.implied.iter().map(|s| format!("[{s}]")).collect();
+        eprintln!(
+            "note: {} not given (protocol.kind = {:?} does not use them): the design report below is of the placeholders beta = 1, design = \"mirror\", trigger continuous",
+            sections.join(" and "),
+            sc.protocol.kind
+        );
+    }
     let report = design_report(&sc);
     let graph = graph_report(&sc);
     if a.json {

@@ -60,6 +60,55 @@ fn w_msr_reaches_the_leader_on_a_robust_graph_with_a_compromised_agent() {
     }
 }
 
+/// `compare FILE --protocols auxiliary,w-msr,none` on `scenarios/compare/NAME`: the
+/// rows of `compare.csv`.
+fn compare_three(name: &str) -> Vec<csv::StringRecord> {
+    let out = tempfile::tempdir().unwrap();
+    let st = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario(&format!("compare/{name}")))
+        .args(["--protocols", "auxiliary,w-msr,none", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    rows(&out.path().join("compare.csv"))
+}
+
+fn column(r: &[csv::StringRecord], protocol: &str, k: usize) -> f64 {
+    r.iter().find(|x| &x[0] == protocol).unwrap()[k]
+        .parse()
+        .unwrap()
+}
+
+/// The attacks given per link on the same robust graph: W-MSR trims a byzantine agent
+/// and a replayed one (its error is that of the honest agents only), no defence follows
+/// them; a DoS misleads no one, and the protocols that settle without it still end near
+/// the leader.
+#[test]
+fn the_link_attack_comparisons_say_what_their_files_claim() {
+    let r = compare_three("ring10-byzantine.toml");
+    assert!(column(&r, "w-msr", 1) < 0.05);
+    assert!(column(&r, "none", 1) > 10.0);
+    assert!(column(&r, "auxiliary", 1) > 5.0);
+    assert_eq!(column(&r, "w-msr", 6), 0.0);
+    assert_eq!(column(&r, "none", 6), 1.0);
+    let r = compare_three("ring10-replay.toml");
+    assert!(column(&r, "w-msr", 1) < 0.05);
+    assert!(column(&r, "none", 1) > 0.1);
+    assert_eq!(column(&r, "w-msr", 6), 0.0);
+    let r = compare_three("ring10-dos.toml");
+    assert!(column(&r, "auxiliary", 1) < 0.05);
+    assert!(column(&r, "none", 1) < 0.05);
+    assert!(column(&r, "w-msr", 1) < 0.1);
+    // Half of the time every link between followers is in a window.
+    assert!((column(&r, "none", 6) - 0.5).abs() < 0.01);
+}
+
 /// On the paper's graph and attack W-MSR with f = 1 does not reach the leader: agents 4
 /// and 5 (one neighbour each) keep their initial states.
 #[test]

@@ -574,6 +574,12 @@ fn bad_new_attacks_are_refused_naming_the_key() {
         "cap",
         "missing",
     );
+    // A replay tape of 5e7 Euler steps (2 GB) is refused, with the numbers.
+    expect(
+        "kind = \"replay\"\nlinks = [{ from = 1, to = 2 }]\nrecord_from = 0.0\nrecord_to = 5.0\nstart = 5.0\n[solver]\nmethod = \"euler\"\ndt = 1e-7",
+        "attack.record_to",
+        "MiB",
+    );
 }
 
 #[test]

@@ -490,12 +490,12 @@ fn unknown_trigger_kind() {
 
 #[test]
 fn unknown_attack_kind_and_enum_values() {
-    let m = reject(&["attack.kind=\"replay\""]);
+    let m = reject(&["attack.kind=\"teleport\""]);
     has(
         &m,
         &[
             "`attack.kind`",
-            "\"replay\"",
+            "\"teleport\"",
             "\"offset\"",
             "\"bounded-random\"",
         ],

@@ -68,7 +68,8 @@ impl Step<'_> {
 /// piece of the attack that holds `since`: at `t >= since` the attack is evaluated in
 /// that piece (a stage at the step's end sees the piece's left limit, a step that starts
 /// on a switch sees the new piece), at `t < since` (a recorded time of the past) in the
-/// piece that holds `t`.
+/// piece that holds `t`. A switch within 16 units in the last place after `since` counts
+/// as passed, as the simulators count such a breakpoint as reached.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Memory {
     /// Start of the step being taken.
@@ -84,11 +85,7 @@ impl Memory {
 
     /// The time whose piece an evaluation at `t` is in.
     fn piece(&self, t: f64) -> f64 {
-        if t >= self.since {
-            self.since
-        } else {
-            t
-        }
+        t.min(self.since + 16.0 * f64::EPSILON * self.since.abs().max(1.0))
     }
 }
 

@@ -285,14 +285,14 @@ impl Scenario {
         let norms = design.try_norms(norm)?;
         let senders = if trigger.is_per_agent() { 2 * n } else { 2 };
         let solver = build_solver(&file.solver, file.output.record_dt, t_end, n, senders)?;
+        let attack = build_attack(
+            &file.attack,
+            &graph,
+            (&design.sparse.a, &b_vec, leader),
+            t_end,
+            &solver,
+        )?;
         attack_features(&file.attack, t_end, solver.max_breakpoints)?;
-        let attack = match &file.attack {
-            AttackFile::Replay(f) => link_attacks::replay(f, &graph, t_end, &solver)?,
-            AttackFile::Dos(f) => link_attacks::dos(f, &graph, t_end, &solver)?,
-            AttackFile::Byzantine(f) => link_attacks::byzantine(f, &graph)?,
-            AttackFile::Ramp(f) => link_attacks::ramp(f, &graph)?,
-            other => build_attack(other, &graph, &design.sparse.a, &b_vec, leader)?,
-        };
         let output = build_output(&file.output, n)?;
         let robots = match &file.dynamics {
             DynamicsFile::SingleIntegrator => None,
@@ -383,12 +383,14 @@ impl Scenario {
     }
 }
 
+/// The attack of `f`; `(a, b, x0)` are the system matrix, the pinning and the leader
+/// (the offset attack's).
 fn build_attack(
     f: &AttackFile,
     graph: &Graph,
-    a: &auxlayer_core::Csr,
-    b: &[f64],
-    x0: f64,
+    (a, b, x0): (&auxlayer_core::Csr, &[f64], f64),
+    t_end: f64,
+    solver: &SolverConfig,
 ) -> Result<Box<dyn Attack>> {
     let n = graph.len();
     Ok(match f {
@@ -458,12 +460,10 @@ fn build_attack(
             period: positive("attack.period", *period)?,
             seed: *seed,
         }),
-        AttackFile::Replay(_)
-        | AttackFile::Dos(_)
-        | AttackFile::Byzantine(_)
-        | AttackFile::Ramp(_) => {
-            unreachable!("the attacks given per link are built in `link_attacks`")
-        }
+        AttackFile::Replay(f) => link_attacks::replay(f, graph, t_end, solver)?,
+        AttackFile::Dos(f) => link_attacks::dos(f, graph, t_end, solver)?,
+        AttackFile::Byzantine(f) => link_attacks::byzantine(f, graph)?,
+        AttackFile::Ramp(f) => link_attacks::ramp(f, graph)?,
     })
 }
 

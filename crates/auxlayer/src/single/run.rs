@@ -423,7 +423,9 @@ impl<'s, 'a> Runner<'s, 'a> {
             let h_try = end - self.t;
             if h_try <= 4.0 * f64::EPSILON * self.t.abs().max(1.0) {
                 if end >= t_end || breakpoint {
+                    let (t_start, y0) = (self.t, self.y[..n].to_vec());
                     self.t = end;
+                    self.observe(t_start, end, &y0, None);
                     self.derivative(&mut dp);
                     continue;
                 }
