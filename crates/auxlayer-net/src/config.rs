@@ -395,6 +395,19 @@ mod tests {
     }
 
     #[test]
+    fn attacks_that_read_the_past_are_refused_naming_the_key() {
+        for attack in [
+            "attack={kind=\"dos\", period=2.0, duration=1.0}",
+            "attack={kind=\"replay\", links=[{from=1, to=2}], record_from=0.0, record_to=1.0, start=2.0}",
+        ] {
+            let e = load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).unwrap_err();
+            assert!(e.contains("`attack.kind`") && e.contains("only the simulator"), "{e}");
+        }
+        let ramp = "attack={kind=\"ramp\", links=[{from=1, to=2}], slope=1.0, cap=2.0}";
+        assert!(load_text(PAPER, Path::new("p.toml"), "p", &[ramp.into()]).is_ok());
+    }
+
+    #[test]
     fn network_keys_and_overrides() {
         let text = format!(
             "{PAPER}\n[network]\ntime_scale = 10.0\nloss = 0.3\nlinks = [{{ from = \"physical\", to = \"auxiliary\", delay = 0.05 }}]\n"
