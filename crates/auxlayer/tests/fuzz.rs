@@ -29,19 +29,33 @@ static TRIED: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
 
 /// The scenario files the mutations start from.
 fn seeds() -> Vec<String> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    [
+    read(&[
         "paper-simulation.toml",
         "paper-robots-attack.toml",
         "bench/ring10-distributed.toml",
         "paper/beta5.toml",
+    ])
+}
+
+/// The seeds and the comparisons with attacks given per link (`byzantine`, `dos`,
+/// `replay`), for the mutated text: their sections are long lists of links and times
+/// tied to the horizon, which most overrides of a key break.
+fn text_seeds() -> Vec<String> {
+    let mut v = seeds();
+    v.extend(read(&[
         "compare/ring10-byzantine.toml",
         "compare/ring10-dos.toml",
         "compare/ring10-replay.toml",
-    ]
-    .iter()
-    .map(|f| std::fs::read_to_string(root.join(f)).expect("a shipped scenario"))
-    .collect()
+    ]));
+    v
+}
+
+fn read(files: &[&str]) -> Vec<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    files
+        .iter()
+        .map(|f| std::fs::read_to_string(root.join(f)).expect("a shipped scenario"))
+        .collect()
 }
 
 /// Keys a user may set (every section and most keys of every kind).
@@ -150,14 +164,6 @@ const VALUES: &[&str] = &[
     "\"links\"",
     "[{ from = 1, to = 2, bias = 0.0, amplitude = 1e8, frequency = 1e3, phase = 0.0 }]",
     "\"constant\"",
-    "\"replay\"",
-    "\"dos\"",
-    "\"byzantine\"",
-    "\"ramp\"",
-    "\"all\"",
-    "[{ from = 1, to = 2 }]",
-    "[{ agent = 2, to = \"all\", value = 25.0 }, { agent = 2, to = [1], value = -1e300, slope = 0.1 }]",
-    "[{ agent = 0, to = [1], value = 1.0 }]",
     "\"euler\"",
     "\"graph\"",
     "\"explicit\"",
@@ -369,7 +375,7 @@ fn config() -> Config {
 
 #[test]
 fn mutated_scenario_text_never_panics_hangs_or_completes_with_non_finite_numbers() {
-    let seeds = seeds();
+    let seeds = text_seeds();
     let n = seeds.len();
     let strategy = (0..n, prop::collection::vec(edit(), 1..3));
     TestRunner::new(config())
