@@ -354,6 +354,13 @@ pub fn load_text(
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[]).map_err(|e| e.to_string())?;
     let scenario = Scenario::from_file(file, default_name).map_err(|e| e.to_string())?;
+    if scenario.attack.memory().is_some() {
+        return Err(format!(
+            "{}: `attack.kind` = \"{}\": expected an attack the networked runtime runs (this one reads the links' past values, which only the simulator remembers; run it with `auxlayer run` or `compare`)",
+            origin.display(),
+            scenario.attack.name()
+        ));
+    }
     if let Some(v) = net {
         table_insert(&mut value, v);
     }
@@ -385,6 +392,19 @@ mod tests {
         assert_eq!(s.network.time_scale, 1.0);
         assert!(s.network.authenticate);
         assert_eq!(s.scenario.name, "paper-simulation");
+    }
+
+    #[test]
+    fn attacks_that_read_the_past_are_refused_naming_the_key() {
+        for attack in [
+            "attack={kind=\"dos\", period=2.0, duration=1.0}",
+            "attack={kind=\"replay\", links=[{from=1, to=2}], record_from=0.0, record_to=1.0, start=2.0}",
+        ] {
+            let e = load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).unwrap_err();
+            assert!(e.contains("`attack.kind`") && e.contains("only the simulator"), "{e}");
+        }
+        let ramp = "attack={kind=\"ramp\", links=[{from=1, to=2}], slope=1.0, cap=2.0}";
+        assert!(load_text(PAPER, Path::new("p.toml"), "p", &[ramp.into()]).is_ok());
     }
 
     #[test]
