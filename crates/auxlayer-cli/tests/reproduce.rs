@@ -600,11 +600,11 @@ const CLAIMS: [(&str, &str); 16] = [
         "yes",
     ),
     (
-        "On ring10-compromised, where W-MSR's condition holds, W-MSR with f = 1 reaches the leader",
+        "On ring10-byzantine, where W-MSR's condition holds, W-MSR with f = 1 reaches the leader",
         "yes",
     ),
     (
-        "On ring10-compromised, without defence the followers do not reach the leader",
+        "On ring10-byzantine, without defence the followers do not reach the leader",
         "yes",
     ),
 ];

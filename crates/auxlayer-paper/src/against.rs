@@ -40,8 +40,8 @@ pub const CASES: [Case; 2] = [
         role: Role::PaperAttack,
     },
     Case {
-        path: "scenarios/compare/ring10-compromised.toml",
-        text: include_str!("../../../scenarios/compare/ring10-compromised.toml"),
+        path: "scenarios/compare/ring10-byzantine.toml",
+        text: include_str!("../../../scenarios/compare/ring10-byzantine.toml"),
         role: Role::ConditionHolds,
     },
 ];

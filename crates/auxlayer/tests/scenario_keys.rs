@@ -169,6 +169,13 @@ fn accepted() -> BTreeSet<(String, String)> {
         ),
         (("attack", "links"), "links = []"),
         (("attack", "bounded-random"), "bound = 1.0\nperiod = 1.0"),
+        (("attack", "ramp"), "links = []\nslope = 1.0\ncap = 1.0"),
+        (("attack", "byzantine"), "agents = []"),
+        (("attack", "dos"), "period = 1.0"),
+        (
+            ("attack", "replay"),
+            "links = []\nrecord_from = 0.0\nrecord_to = 1.0\nstart = 1.0",
+        ),
         (("dynamics", "single-integrator"), ""),
         (("dynamics", "unicycle"), "radii = [1.0]"),
         (("graph", "complete"), "agents = 5"),
@@ -213,6 +220,21 @@ fn accepted() -> BTreeSet<(String, String)> {
                 toml::Value::Array(vec![
                     toml::Value::Table(table("from = 1\nto = 2")).tap_extend(link)
                 ]),
+            );
+            root.insert("attack".into(), toml::Value::Table(t));
+        }),
+    );
+    add(
+        "attack.agents[]",
+        "",
+        keys_of(|root, entry| {
+            let mut t = table("kind = \"byzantine\"");
+            t.insert(
+                "agents".into(),
+                toml::Value::Array(vec![toml::Value::Table(table(
+                    "agent = 1\nto = \"all\"\nvalue = 1.0",
+                ))
+                .tap_extend(entry)]),
             );
             root.insert("attack".into(), toml::Value::Table(t));
         }),

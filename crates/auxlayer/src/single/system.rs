@@ -18,7 +18,7 @@
 
 use crate::attack::{apply_with, Attack, Memory, Step};
 use crate::dynamics::AgentDynamics;
-use auxlayer_core::protocol::{Protocol, Received};
+use auxlayer_core::protocol::{Protocol, Received, Row};
 use auxlayer_core::Csr;
 
 /// A single-layer system: graph, pins, leader, attack, protocol and dynamics.
@@ -200,10 +200,31 @@ impl<'a> SingleSystem<'a> {
             memory,
         } = s;
         for i in 0..n {
-            self.receive(t, i, v, d, memory.as_ref(), received);
-            let mut ui = self
-                .protocol
-                .input(x[i], received, self.pin[i], self.x0, keep);
+            // Read the row directly when no link into `i` carries an attack of its own
+            // (the protocol may offer that path; the same input, without gathering).
+            let direct = match &self.links_into {
+                None if self.weight_sum[i] > 0.0 => Some(d[i] / self.weight_sum[i]),
+                Some(into) if into[i].is_empty() => Some(0.0),
+                _ => None,
+            };
+            let fast = direct.and_then(|share| {
+                let (cols, weights) = self.a.row_parts(i);
+                let row = Row {
+                    cols,
+                    weights,
+                    own: i,
+                };
+                self.protocol
+                    .input_from_row(x[i], row, v, share, self.pin[i], self.x0)
+            });
+            let mut ui = match fast {
+                Some(ui) => ui,
+                None => {
+                    self.receive(t, i, v, d, memory.as_ref(), received);
+                    self.protocol
+                        .input(x[i], received, self.pin[i], self.x0, keep)
+                }
+            };
             if self.weight_sum[i] == 0.0 {
                 ui += d[i];
             }
