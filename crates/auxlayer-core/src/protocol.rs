@@ -328,6 +328,9 @@ impl Protocol for WMsr {
         if f > STREAM_MAX_F {
             return None;
         }
+        if f == 1 {
+            return Some(input_f1(own, row, v, share) + pin * (leader - own));
+        }
         // (value, weight, position) of the discarded candidates, as in Discarded::find.
         let mut hi = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
         let mut lo = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
@@ -396,6 +399,47 @@ impl Protocol for WMsr {
         };
         Some(u + pin * (leader - own))
     }
+}
+
+/// [`WMsr::input_from_row`] for `f = 1`, without a branch per link: the largest value
+/// above `own` and the smallest below are kept by selects (the first received among
+/// equal ones), and start at `own` with weight 0, so that a side with no value
+/// contributes nothing.
+fn input_f1(own: f64, row: Row<'_>, v: &[f64], share: f64) -> f64 {
+    let (mut total, mut magnitude) = (0.0, 0.0);
+    let (mut hi_v, mut hi_w, mut hi_k) = (own, 0.0, usize::MAX);
+    let (mut lo_v, mut lo_w, mut lo_k) = (own, 0.0, usize::MAX);
+    for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+        let c = c as usize;
+        if c == row.own {
+            continue;
+        }
+        let r = v[c] + share;
+        let term = w * (r - own);
+        total += term;
+        magnitude += term.abs();
+        let up = r > hi_v;
+        hi_v = if up { r } else { hi_v };
+        hi_w = if up { w } else { hi_w };
+        hi_k = if up { k } else { hi_k };
+        let down = r < lo_v;
+        lo_v = if down { r } else { lo_v };
+        lo_w = if down { w } else { lo_w };
+        lo_k = if down { k } else { lo_k };
+    }
+    let (cut_hi, cut_lo) = (hi_w * (hi_v - own), lo_w * (lo_v - own));
+    let cut_magnitude = cut_hi.abs() + cut_lo.abs();
+    if cut_magnitude <= magnitude - cut_magnitude {
+        return total - (cut_hi + cut_lo);
+    }
+    let mut kept = 0.0;
+    for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+        let c = c as usize;
+        if c != row.own && k != hi_k && k != lo_k {
+            kept += w * (v[c] + share - own);
+        }
+    }
+    kept
 }
 
 /// [`extreme`] over `(value, weight, position)` triples.

@@ -24,8 +24,16 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Inputs that were accepted and simulated, and all inputs, per test.
-static SIMULATED: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
-static TRIED: [AtomicUsize; 2] = [AtomicUsize::new(0), AtomicUsize::new(0)];
+static SIMULATED: [AtomicUsize; 3] = [
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+];
+static TRIED: [AtomicUsize; 3] = [
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+];
 
 /// The scenario files the mutations start from.
 fn seeds() -> Vec<String> {
@@ -132,6 +140,12 @@ const KEYS: &[&str] = &[
     "output.events",
     "output.max_bytes",
     "physical.max_agents",
+    "protocol",
+    "protocol.kind",
+    "protocol.f",
+    "protocol.c0",
+    "protocol.c1",
+    "protocol.alpha",
 ];
 
 /// Values of every TOML type, with the extremes that broke earlier versions.
@@ -164,6 +178,14 @@ const VALUES: &[&str] = &[
     "\"links\"",
     "[{ from = 1, to = 2, bias = 0.0, amplitude = 1e8, frequency = 1e3, phase = 0.0 }]",
     "\"constant\"",
+    "\"w-msr\"",
+    "\"et-w-msr\"",
+    "\"none\"",
+    "\"auxiliary\"",
+    "\"ramp\"",
+    "\"byzantine\"",
+    "\"dos\"",
+    "\"replay\"",
     "\"euler\"",
     "\"graph\"",
     "\"explicit\"",
@@ -423,4 +445,96 @@ fn overrides_of_any_key_with_any_value_never_panic_hang_or_complete_with_non_fin
         })
         .unwrap();
     reaches_the_simulator(1);
+}
+
+/// The scenarios of `scenarios/compare/` (single-layer protocols, attacks on links).
+fn protocol_seeds() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/compare");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("scenarios/compare")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| std::fs::read_to_string(f).expect("a shipped scenario"))
+        .collect()
+}
+
+/// As [`check_input`], with the scenario run under each protocol as `compare` runs it:
+/// no panic, an error that is a bounded message, and a completed run with a finite
+/// tracking error.
+fn check_protocols(text: &str, overrides: &[String]) -> Result<(), TestCaseError> {
+    TRIED[2].fetch_add(1, Ordering::Relaxed);
+    let mut ov = overrides.to_vec();
+    ov.extend(BOUNDS.iter().map(|s| s.to_string()));
+    let sc = match parse_file(text, Path::new("fuzz.toml"), &ov)
+        .and_then(|f| Scenario::from_file(f, "fuzz"))
+    {
+        Ok(sc) => sc,
+        Err(e) => {
+            let msg = e.to_string();
+            prop_assert!(!msg.trim().is_empty());
+            prop_assert!(msg.len() <= MAX_MESSAGE, "an error of {} bytes", msg.len());
+            return Ok(());
+        }
+    };
+    SIMULATED[2].fetch_add(1, Ordering::Relaxed);
+    for kind in ["none", "w-msr", "et-w-msr"] {
+        match auxlayer::compare::run_protocol(&sc, kind, 0.05) {
+            Err(e) => prop_assert!(!e.to_string().trim().is_empty()),
+            Ok(o) => {
+                if o.termination.completed() {
+                    prop_assert!(
+                        o.final_error.is_finite(),
+                        "{kind}: a completed run with final error {}",
+                        o.final_error
+                    );
+                    prop_assert!(
+                        o.error.iter().all(|e| e.is_finite()),
+                        "{kind}: non-finite error"
+                    );
+                } else {
+                    prop_assert!(!o.termination.describe().is_empty());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn the_protocols_under_any_override_never_panic_hang_or_complete_with_non_finite_numbers() {
+    let seeds = protocol_seeds();
+    let n = seeds.len();
+    let own: Vec<Vec<String>> = seeds.iter().map(|t| dotted_keys(t)).collect();
+    let set = (any::<usize>(), 0..KEYS.len(), any::<bool>(), value());
+    let strategy = (
+        0..n,
+        prop::collection::vec(set, 0..3),
+        prop::collection::vec(edit(), 0..2),
+    );
+    let mut cfg = config();
+    // Each case runs three protocols: a third of the cases of the other campaigns.
+    cfg.cases = (cfg.cases / 3).max(1);
+    TestRunner::new(cfg)
+        .run(&strategy, |(k, sets, edits)| {
+            let text = edits.iter().fold(seeds[k].clone(), |t, e| apply(&t, e));
+            let overrides: Vec<String> = sets
+                .iter()
+                .map(|&(i, j, mine, v)| {
+                    let key = if mine {
+                        &own[k][i % own[k].len()]
+                    } else {
+                        KEYS[j]
+                    };
+                    format!("{key}={v}")
+                })
+                .collect();
+            check_protocols(&text, &overrides)
+        })
+        .unwrap();
+    reaches_the_simulator(2);
 }
