@@ -168,14 +168,28 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&outcomes)?);
     } else {
-        let widths: Vec<usize> = (0..rows[0].len())
-            .map(|c| rows.iter().map(|r| r[c].len()).max().unwrap_or(0))
+        // The termination column in a word (its reason follows on stderr), so that a
+        // run that stopped early is not read as a result.
+        let shown: Vec<Vec<String>> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let mut r = r.clone();
+                if let Some(last) = r.last_mut() {
+                    if k > 0 && last != "completed" {
+                        *last = "STOPPED EARLY".into();
+                    }
+                }
+                r
+            })
             .collect();
-        for r in &rows[..] {
+        let widths: Vec<usize> = (0..shown[0].len())
+            .map(|c| shown.iter().map(|r| r[c].len()).max().unwrap_or(0))
+            .collect();
+        for r in &shown {
             let cells: Vec<String> = r
                 .iter()
                 .zip(&widths)
-                .take(7)
                 .map(|(c, w)| format!("{c:>w$}"))
                 .collect();
             println!("{}", cells.join("  "));

@@ -197,3 +197,34 @@ fn bad_protocol_input_names_the_key() {
     assert_eq!(st.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&st.stderr).contains("hardware"));
 }
+
+/// A protocol whose run stopped early says so in the table on stdout, not only in the
+/// CSV and on stderr, and the command ends with status 3.
+#[test]
+fn a_run_that_stopped_early_is_marked_in_the_printed_table() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("paper-simulation.toml"))
+        .args(["--protocols", "auxiliary,none", "--no-plots", "--out"])
+        .arg(out.path())
+        .args(["--set", "solver.max_events=100"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = |p: &str| {
+        stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with(p))
+            .unwrap_or_else(|| panic!("no row {p}: {stdout}"))
+            .to_string()
+    };
+    assert!(line("auxiliary").ends_with("STOPPED EARLY"), "{stdout}");
+    assert!(line("none").ends_with("completed"), "{stdout}");
+}

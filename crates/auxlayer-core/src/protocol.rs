@@ -407,9 +407,9 @@ impl Protocol for WMsr {
 /// contributes nothing.
 fn input_f1(own: f64, row: Row<'_>, v: &[f64], share: f64) -> f64 {
     let (mut total, mut magnitude) = (0.0, 0.0);
-    let (mut hi_v, mut hi_w, mut hi_k) = (own, 0.0, usize::MAX);
-    let (mut lo_v, mut lo_w, mut lo_k) = (own, 0.0, usize::MAX);
-    for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+    let (mut hi_v, mut hi_w) = (own, 0.0);
+    let (mut lo_v, mut lo_w) = (own, 0.0);
+    for (&c, &w) in row.cols.iter().zip(row.weights) {
         let c = c as usize;
         if c == row.own {
             continue;
@@ -421,22 +421,31 @@ fn input_f1(own: f64, row: Row<'_>, v: &[f64], share: f64) -> f64 {
         let up = r > hi_v;
         hi_v = if up { r } else { hi_v };
         hi_w = if up { w } else { hi_w };
-        hi_k = if up { k } else { hi_k };
         let down = r < lo_v;
         lo_v = if down { r } else { lo_v };
         lo_w = if down { w } else { lo_w };
-        lo_k = if down { k } else { lo_k };
     }
     let (cut_hi, cut_lo) = (hi_w * (hi_v - own), lo_w * (lo_v - own));
     let cut_magnitude = cut_hi.abs() + cut_lo.abs();
     if cut_magnitude <= magnitude - cut_magnitude {
         return total - (cut_hi + cut_lo);
     }
+    // The discarded ones are the first received at the extremes (the selects above keep
+    // the first of equal values).
+    let (mut skip_hi, mut skip_lo) = (hi_v > own, lo_v < own);
     let mut kept = 0.0;
-    for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
+    for (&c, &w) in row.cols.iter().zip(row.weights) {
         let c = c as usize;
-        if c != row.own && k != hi_k && k != lo_k {
-            kept += w * (v[c] + share - own);
+        if c == row.own {
+            continue;
+        }
+        let r = v[c] + share;
+        if skip_hi && r == hi_v {
+            skip_hi = false;
+        } else if skip_lo && r == lo_v {
+            skip_lo = false;
+        } else {
+            kept += w * (r - own);
         }
     }
     kept
