@@ -5,6 +5,8 @@ pub mod check;
 pub mod cli;
 pub mod compare;
 pub mod figures;
+#[cfg(feature = "foxglove")]
+pub mod foxglove;
 pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;

@@ -59,6 +59,12 @@ pub struct NetArgs {
     /// scheduling: the same result on any machine (a dry run of a deployment).
     #[arg(long, value_name = "LATENCY")]
     pub in_memory: Option<f64>,
+    /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
+    /// address is printed on standard error): the channels of the MCAP recording, as
+    /// the layer nodes send them (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
+    #[cfg(feature = "foxglove")]
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
     /// Scenario overrides (`network.*` keys too).
     #[command(flatten)]
     pub overrides: Overrides,
@@ -114,6 +120,12 @@ pub struct WatchArgs {
     /// Stop after this many seconds (default: when every node says it is done).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
+    /// address is printed on standard error): the channels of the MCAP recording, as
+    /// the layer nodes send them; advertised when the first arrives (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
+    #[cfg(feature = "foxglove")]
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
 }
 
 fn split_agents(s: &str) -> Result<bool> {
@@ -156,12 +168,41 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         downtime: None,
         split_agents: split_agents(&a.split)?,
         in_memory: a.in_memory,
+        feed: None,
     };
     if opts.in_memory.is_some() && !opts.split_agents {
         bail!("--in-memory runs the nodes of --split agents: add --split agents");
     }
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
-    let outcome = run_net(ns, &opts).map_err(net_err)?;
+    #[cfg(feature = "foxglove")]
+    let mut opts = opts;
+    #[cfg(feature = "foxglove")]
+    let server = match &a.foxglove {
+        Some(_) if opts.split_agents => {
+            bail!("--foxglove serves the layer nodes' feed: it needs --split layers")
+        }
+        Some(addr) => {
+            let s = crate::foxglove::LiveServer::start(
+                addr,
+                Some(auxlayer_ros::live::Shape::of(&ns.scenario)),
+            )?;
+            eprintln!("foxglove: serving {}", s.url);
+            opts.feed = Some(s.sink());
+            Some(s)
+        }
+        None => None,
+    };
+    let outcome = run_net(ns, &opts);
+    #[cfg(feature = "foxglove")]
+    if let Some(s) = server {
+        opts.feed = None;
+        let served = s.finish();
+        eprintln!(
+            "foxglove: {} messages served, {} feed messages dropped",
+            served.messages, served.dropped
+        );
+    }
+    let outcome = outcome.map_err(net_err)?;
     let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(net_err)?;
     if let Some(path) = crate::mcap::target(a.mcap.as_deref(), &sc, &a.out) {
         let clock = match outcome.clock {
@@ -458,13 +499,40 @@ fn agent_node(
 
 /// Runs `auxlayer watch`: subscribes to the nodes' status and prints the live view.
 pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
-    let last = auxlayer_net::live::watch(&a.connect, &a.run, a.duration, &mut |lines| {
-        for l in lines {
-            println!("{l}");
+    #[cfg(feature = "foxglove")]
+    let server = match &a.foxglove {
+        Some(addr) => {
+            let s = crate::foxglove::LiveServer::start(addr, None)?;
+            eprintln!("foxglove: serving {}", s.url);
+            Some(s)
         }
-        println!();
-    })
-    .map_err(net_err)?;
+        None => None,
+    };
+    #[cfg(feature = "foxglove")]
+    let feed = server.as_ref().map(|s| s.sink());
+    #[cfg(not(feature = "foxglove"))]
+    let feed = None;
+    let last = auxlayer_net::live::watch_feed(
+        &a.connect,
+        &a.run,
+        a.duration,
+        &mut |lines| {
+            for l in lines {
+                println!("{l}");
+            }
+            println!();
+        },
+        feed,
+    );
+    #[cfg(feature = "foxglove")]
+    if let Some(s) = server {
+        let served = s.finish();
+        eprintln!(
+            "foxglove: {} messages served, {} feed messages dropped",
+            served.messages, served.dropped
+        );
+    }
+    let last = last.map_err(net_err)?;
     for l in last {
         println!("{l}");
     }

@@ -11,6 +11,7 @@
 //! - [`agent`]: one agent as a node (`--split agents`), sans-IO;
 //! - [`agent_port`]: an agent node's acceptance, sending and logging, sans-IO;
 //! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker;
+//! - [`feed`]: a layer node's rows and events for the live viewers (Foxglove);
 //! - [`probe`]: the bare-zenoh latency baseline measured beside a run;
 //! - [`memory`]: the in-memory driver of the agent nodes (virtual time, deterministic).
 #![warn(missing_docs)]
@@ -19,6 +20,7 @@ pub mod agent;
 pub mod agent_port;
 pub mod auth;
 pub mod config;
+pub mod feed;
 pub mod live;
 pub mod memory;
 pub mod net;

@@ -210,6 +210,18 @@ pub fn watch(
     duration: Option<f64>,
     show: &mut dyn FnMut(&[String]),
 ) -> Result<Vec<String>, String> {
+    watch_feed(connect, run, duration, show, None)
+}
+
+/// [`watch`], and with `feed` the layer nodes' feed (`crate::feed`) handed to it as it
+/// arrives.
+pub fn watch_feed(
+    connect: &[String],
+    run: &str,
+    duration: Option<f64>,
+    show: &mut dyn FnMut(&[String]),
+    feed: Option<crate::feed::FeedSink>,
+) -> Result<Vec<String>, String> {
     use std::sync::mpsc;
     use std::time::Duration;
     use zenoh::Wait;
@@ -229,6 +241,14 @@ pub fn watch(
         })
         .wait()
         .map_err(|e| format!("subscribing: {e}"))?;
+    let _feed_sub = match &feed {
+        Some(sink) => Some(crate::feed::subscribe(
+            &session,
+            format!("auxlayer/{run}/feed/*"),
+            sink,
+        )?),
+        None => None,
+    };
     let t0 = Instant::now();
     let mut view = LiveView::default();
     let mut last = Instant::now();

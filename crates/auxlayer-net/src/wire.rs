@@ -196,6 +196,12 @@ impl Keys {
         format!("auxlayer/{}/status/{node}", self.run)
     }
 
+    /// `auxlayer/<run>/feed/<node>`: a layer node's recorded rows and sent events
+    /// (postcard, `crate::feed`), for the live viewers.
+    pub fn feed(&self, node: &str) -> String {
+        format!("auxlayer/{}/feed/{node}", self.run)
+    }
+
     /// `auxlayer/<run>/**`.
     pub fn everything(&self) -> String {
         format!("auxlayer/{}/**", self.run)

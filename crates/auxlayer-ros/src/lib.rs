@@ -1,12 +1,13 @@
 //! ROS 2 messages for auxlayer, without a ROS install: a CDR writer and reader
 //! ([`cdr`]), the message types as ROS 2 describes them with their `ros2msg` schemas
 //! and RIHS01 type hashes ([`types`]), the messages as Rust values ([`msg`]), and MCAP
-//! recordings of a run ([`record`]) that Foxglove, Lichtblick, PlotJuggler and Rerun
+//! recordings of a run ([`record`]) and the same channels for a live server ([`live`]) that Foxglove, Lichtblick, PlotJuggler and Rerun
 //! open.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod cdr;
+pub mod live;
 pub mod msg;
 pub mod record;
 pub mod types;

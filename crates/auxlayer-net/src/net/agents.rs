@@ -25,6 +25,11 @@ use zenoh::Wait;
 /// `events.<layer>.per_agent` in the summary.
 pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
     use crate::agent::{check_split, Topology};
+    if opts.feed.is_some() {
+        return Err(
+            "the live feed (--foxglove) comes from the layer nodes: it needs --split layers".into(),
+        );
+    }
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
     check_split(&sc)?;

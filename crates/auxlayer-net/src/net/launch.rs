@@ -70,6 +70,10 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     // Live view, fed by the status messages through the router's own session.
     let view = Arc::new(Mutex::new(LiveView::for_agents(sc.agents())));
     let _status_sub = subscribe_view(&router, &keys, &view)?;
+    let _feed_sub = match &opts.feed {
+        Some(sink) => Some(crate::feed::subscribe(&router, keys.feed("*"), sink)?),
+        None => None,
+    };
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let start_ns = Arc::new(Mutex::new(0u64));

@@ -34,6 +34,9 @@ pub struct NetOptions {
     /// time, each message arriving this many seconds of run time after it was sent
     /// (`crate::memory`): deterministic, every tick on time.
     pub in_memory: Option<f64>,
+    /// Where the layer nodes' feed goes (`crate::feed`: their rows and events, live),
+    /// for a viewer; one node per layer only.
+    pub feed: Option<crate::feed::FeedSink>,
 }
 
 /// What `auxlayer net` produced.

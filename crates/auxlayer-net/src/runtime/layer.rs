@@ -6,6 +6,7 @@ use super::files::*;
 use super::inbox::*;
 use super::session::*;
 use crate::auth::{Endpoint, LinkKey, Receiver};
+use crate::feed::{FeedBuffer, Layout};
 use crate::node::{ticks_until, LayerNode, NodeSettings};
 use crate::stats::NodeStats;
 use crate::wire::{now_ns, Envelope, Kind};
@@ -137,6 +138,11 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
         .congestion_control(CongestionControl::Drop)
         .wait()
         .map_err(zerr("declaring the status publisher"))?;
+    let feed_pub = session
+        .declare_publisher(spec.keys.feed(spec.role.name()))
+        .congestion_control(CongestionControl::Drop)
+        .wait()
+        .map_err(zerr("declaring the feed publisher"))?;
     let mut stats = NodeStats {
         node: spec.role.name().into(),
         starts: 1,
@@ -196,7 +202,7 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
                 &slot,
                 &event_pubs,
                 link_pub.as_ref(),
-                &status_pub,
+                (&status_pub, &feed_pub),
                 &dir,
                 &mut stats,
             )
@@ -263,7 +269,7 @@ pub(super) fn layer_loop(
     slot: &Shared,
     event_pubs: &[(zenoh::pubsub::Publisher<'_>, String)],
     link_pub: Option<&zenoh::pubsub::Publisher<'_>>,
-    status_pub: &zenoh::pubsub::Publisher<'_>,
+    (status_pub, feed_pub): (&zenoh::pubsub::Publisher<'_>, &zenoh::pubsub::Publisher<'_>),
     dir: &Path,
     stats: &mut NodeStats,
 ) -> Result<NodeFinal, String> {
@@ -367,7 +373,6 @@ pub(super) fn layer_loop(
     }
     header.push("d_norm".into());
     let mut smp_log = Log::open(&smp_path, &header.join(","), append)?;
-    let _ = extra_n;
     if !spec.resume {
         for init in node.initial_samples() {
             let k = sender_index(&init);
@@ -385,6 +390,18 @@ pub(super) fn layer_loop(
     }
     let mut events_total = 0u64;
     let mut last_status = std::time::Instant::now();
+    // The live viewers' feed: collected only while something subscribes to it (looked
+    // up at each status), published with the status.
+    let mut feed = FeedBuffer::new(
+        spec.role.name(),
+        Layout::of(&sc),
+        clock.start_ns,
+        clock.scale,
+    );
+    let listening =
+        |p: &zenoh::pubsub::Publisher<'_>| p.matching_status().wait().is_ok_and(|m| m.matching());
+    feed.listening = listening(feed_pub);
+    let feed_internal = Layout::of(&sc).internal;
     let mut due = Vec::new();
     let mut completed = true;
     let mut diverged_at = None;
@@ -446,10 +463,25 @@ pub(super) fn layer_loop(
             });
         drop(g);
         if let Some(vals) = record {
+            feed.row(|| {
+                // `t`, the state, the internal variables (if the rule has any), the
+                // extra states, `d_norm`: the logged row without the held samples.
+                let m = vals.len() - 1 - 2 * n - extra_n;
+                let mut r = Vec::with_capacity(vals.len() + 1 - n);
+                r.push(tk);
+                r.extend_from_slice(&vals[..n + feed_internal.min(m)]);
+                r.extend_from_slice(&vals[2 * n + m..]);
+                r
+            });
             smp_log.line(&row(tk, vals));
         }
         for e in out.events {
             events_total += 1;
+            let agent = match e.from {
+                Source::Agent(a) => a.get(),
+                Source::Layer => 0,
+            };
+            feed.event(e.t, agent, e.seq);
             log_event(&mut ev_log, &e);
             stats.sent += 1;
             events_out.send(tk, e);
@@ -507,6 +539,10 @@ pub(super) fn layer_loop(
                     ..Status::default()
                 },
             );
+            if let Some(f) = feed.take() {
+                let _ = feed_pub.put(f.encode()).wait();
+            }
+            feed.listening = listening(feed_pub);
         }
     }
     stats.lost += events_out.stats().lost;

@@ -1,0 +1,214 @@
+//! `--foxglove ADDR` of `net` and `watch`: a live Foxglove WebSocket server
+//! (`foxglove.sdk.v1`) with the channels of the MCAP recording (`cdr` messages,
+//! `ros2msg` schemas: crate `auxlayer-ros`), fed by the layer nodes' feed
+//! (`auxlayer_net::feed`) as it arrives. The feed's callback only hands the bytes to a
+//! bounded channel; a thread of its own decodes them and logs the messages, so neither the
+//! nodes nor the middleware wait for the server or its clients.
+
+use anyhow::{bail, Result};
+use auxlayer_net::feed::{Feed, FeedSink, Layout};
+use auxlayer_ros::live::{ChannelSpec, LiveChannels, Outgoing, Shape};
+use auxlayer_ros::LogClock;
+use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// Feed messages waiting for the server's thread; beyond, they are dropped (and counted).
+const QUEUE: usize = 256;
+
+/// `HOST:PORT` (port 0: any free port).
+pub fn parse_addr(addr: &str) -> Result<(String, u16)> {
+    let expected = "expected HOST:PORT, e.g. 127.0.0.1:8765 (port 0: any free port)";
+    let Some((host, port)) = addr.rsplit_once(':') else {
+        bail!("--foxglove {addr:?}: {expected}");
+    };
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    if host.is_empty() {
+        bail!("--foxglove {addr:?}: the host is missing; {expected}");
+    }
+    let Ok(port) = port.parse::<u16>() else {
+        bail!("--foxglove {addr:?}: {port:?} is not a port (0 to 65535); {expected}");
+    };
+    Ok((host.to_string(), port))
+}
+
+/// What the server did, for the command's last lines.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Served {
+    /// Messages logged to the channels.
+    pub messages: u64,
+    /// Feed messages dropped: the queue was full, or they did not fit the channels.
+    pub dropped: u64,
+}
+
+/// A running server and the thread that feeds it.
+pub struct LiveServer {
+    tx: mpsc::SyncSender<Option<Vec<u8>>>,
+    dropped: Arc<AtomicU64>,
+    thread: JoinHandle<u64>,
+    server: foxglove::WebSocketServerHandle,
+    /// The address it listens on, `ws://HOST:PORT`.
+    pub url: String,
+}
+
+fn channels(ctx: &Arc<Context>, live: &LiveChannels) -> Result<Vec<Arc<RawChannel>>> {
+    live.specs()
+        .iter()
+        .map(|s: &ChannelSpec| {
+            ChannelBuilder::new(&s.topic)
+                .message_encoding(ChannelSpec::ENCODING)
+                .schema(Schema::new(
+                    s.message.name,
+                    ChannelSpec::SCHEMA_ENCODING,
+                    s.message.ros2msg().into_bytes(),
+                ))
+                .metadata(s.metadata.clone())
+                .context(ctx)
+                .build_raw()
+                .map_err(|e| anyhow::anyhow!("the Foxglove channel {}: {e}", s.topic))
+        })
+        .collect()
+}
+
+fn shape_of(l: &Layout) -> Shape {
+    Shape {
+        agents: l.agents,
+        internal: l.internal,
+        extra: l.extra.clone(),
+        robots: l.robots,
+    }
+}
+
+/// The server's thread: advertises the channels (at once when the shape is known, else
+/// from the first feed message) and logs every row and event it is handed.
+struct Publisher {
+    ctx: Arc<Context>,
+    live: Option<(LiveChannels, Vec<Arc<RawChannel>>)>,
+    out: Vec<Outgoing>,
+    messages: u64,
+}
+
+impl Publisher {
+    fn advertise(&mut self, shape: Shape) -> Result<()> {
+        let live = LiveChannels::new(shape);
+        let chans = channels(&self.ctx, &live)?;
+        self.live = Some((live, chans));
+        Ok(())
+    }
+
+    /// Logs one feed message; false if it does not fit the advertised channels.
+    fn take(&mut self, bytes: &[u8]) -> bool {
+        let Ok(feed) = Feed::decode(bytes) else {
+            return false;
+        };
+        let Some(layer) = feed.layer().filter(|_| feed.well_formed()) else {
+            return false;
+        };
+        if self.live.is_none() && self.advertise(shape_of(&feed.layout)).is_err() {
+            return false;
+        }
+        let Some((live, chans)) = &self.live else {
+            return false;
+        };
+        if *live.shape() != shape_of(&feed.layout) {
+            return false;
+        }
+        let clock = LogClock::Wall {
+            start_ns: feed.start_ns,
+            time_scale: feed.time_scale,
+        };
+        self.out.clear();
+        let mut events = feed.events.iter().peekable();
+        for r in &feed.rows {
+            // Events up to the row first, so that messages come in time order.
+            while let Some(&e) = events.next_if(|e| e.0 <= r[0]) {
+                self.out.extend(live.event(layer, e, clock));
+            }
+            live.row(layer, r, clock, &mut self.out);
+        }
+        for &e in events {
+            self.out.extend(live.event(layer, e, clock));
+        }
+        for (ch, log_time, data) in self.out.drain(..) {
+            chans[ch].log_with_meta(&data, PartialMetadata::with_log_time(log_time));
+            self.messages += 1;
+        }
+        true
+    }
+}
+
+impl LiveServer {
+    /// Starts the server on `addr` (`HOST:PORT`). With `shape`, the channels are
+    /// advertised at once; without (`watch`), from the first feed message.
+    pub fn start(addr: &str, shape: Option<Shape>) -> Result<Self> {
+        let (host, port) = parse_addr(addr)?;
+        let ctx = Context::new();
+        let server = WebSocketServer::new()
+            .name(concat!("auxlayer ", env!("CARGO_PKG_VERSION")))
+            .bind(host.clone(), port)
+            .context(&ctx)
+            .start_blocking()
+            .map_err(|e| anyhow::anyhow!("--foxglove {addr}: cannot serve there: {e}"))?;
+        let url = format!("ws://{host}:{}", server.port());
+        let mut publisher = Publisher {
+            ctx,
+            live: None,
+            out: Vec::new(),
+            messages: 0,
+        };
+        if let Some(s) = shape {
+            publisher.advertise(s)?;
+        }
+        // `None` ends the thread (a sink may outlive the run inside the middleware).
+        let (tx, rx) = mpsc::sync_channel::<Option<Vec<u8>>>(QUEUE);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let d2 = dropped.clone();
+        let thread = std::thread::spawn(move || {
+            while let Ok(Some(bytes)) = rx.recv() {
+                if !publisher.take(&bytes) {
+                    d2.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            publisher.messages
+        });
+        Ok(LiveServer {
+            tx,
+            dropped,
+            thread,
+            server,
+            url,
+        })
+    }
+
+    /// Where the feed goes: a bounded queue to the server's thread, never waited on.
+    pub fn sink(&self) -> FeedSink {
+        let tx = self.tx.clone();
+        let dropped = self.dropped.clone();
+        FeedSink(Arc::new(move |bytes: &[u8]| {
+            if tx.try_send(Some(bytes.to_vec())).is_err() {
+                dropped.fetch_add(1, Ordering::Relaxed);
+            }
+        }))
+    }
+
+    /// Logs what is still queued, then stops the server (feed messages handed to a sink
+    /// afterwards are dropped).
+    pub fn finish(self) -> Served {
+        let LiveServer {
+            tx,
+            dropped,
+            thread,
+            server,
+            ..
+        } = self;
+        let _ = tx.send(None);
+        let messages = thread.join().unwrap_or(0);
+        server.stop().wait_blocking();
+        Served {
+            messages,
+            dropped: dropped.load(Ordering::Relaxed),
+        }
+    }
+}
