@@ -14,6 +14,7 @@ import queue
 import re
 import struct
 import subprocess
+import socket
 import threading
 import time
 from typing import Dict, List, Tuple
@@ -23,6 +24,7 @@ import pytest
 from conftest import SCENARIOS
 
 ws_client = pytest.importorskip("websockets.sync.client")
+ws_exceptions = pytest.importorskip("websockets.exceptions")
 rosbags_typesys = pytest.importorskip("rosbags.typesys")
 mcap_reader = pytest.importorskip("mcap.reader")
 
@@ -69,60 +71,71 @@ def recorded(path: pathlib.Path) -> Dict[Tuple[str, int], List[bytes]]:
     return out
 
 
-def test_a_live_client_receives_every_channel_consistent_with_the_run(cli, tmp_path):
-    out = tmp_path / "out"
-    mcap_path = tmp_path / "run.mcap"
-    proc = subprocess.Popen(
-        [
-            str(cli), "net", str(ROBOTS), "--out", str(out), "--no-plots", "--quiet",
-            "--mcap", str(mcap_path), "--foxglove", "127.0.0.1:0",
-            "--set", f"t_end={T_END}", "--set", f"network.time_scale={TIME_SCALE}",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    err: "queue.Queue[str]" = queue.Queue()
-    threading.Thread(target=lines_of, args=(proc.stderr, err), daemon=True).start()
-    stderr: List[str] = []
-    url = None
-    t0 = time.monotonic()
-    while url is None:
-        assert time.monotonic() - t0 < 60, "no server address: " + "".join(stderr)
-        try:
-            line = err.get(timeout=1)
-        except queue.Empty:
-            assert proc.poll() is None, "net ended: " + "".join(stderr)
-            continue
-        stderr.append(line)
-        m = re.match(r"foxglove: serving (ws://\S+)", line)
-        if m:
-            url = m.group(1)
+class Command:
+    """A command of the binary run in the background, its standard error read as it
+    comes."""
 
+    def __init__(self, args: List[str]):
+        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self.err: "queue.Queue[str]" = queue.Queue()
+        self.lines: List[str] = []
+        self.reader = threading.Thread(target=lines_of, args=(self.proc.stderr, self.err), daemon=True)
+        self.reader.start()
+
+    def server_url(self) -> str:
+        """The address the command's Foxglove server prints."""
+        t0 = time.monotonic()
+        while True:
+            assert time.monotonic() - t0 < 60, "no server address: " + "".join(self.lines)
+            try:
+                line = self.err.get(timeout=1)
+            except queue.Empty:
+                assert self.proc.poll() is None, "the command ended: " + "".join(self.lines)
+                continue
+            self.lines.append(line)
+            m = re.match(r"foxglove: serving (ws://\S+)", line)
+            if m:
+                return m.group(1)
+
+    def finish(self, serves: bool = True) -> List[str]:
+        """Waits for the command; its standard error. It must succeed, and its server
+        (if it `serves`) must have dropped nothing."""
+        self.proc.wait(timeout=120)
+        self.reader.join(timeout=60)
+        while not self.err.empty():
+            self.lines.append(self.err.get())
+        assert self.proc.returncode == 0, "".join(self.lines)
+        if not serves:
+            return self.lines
+        served = [l for l in self.lines if l.startswith("foxglove: ") and "served" in l]
+        assert served and served[0].rstrip().endswith(", 0 feed messages dropped"), served
+        return self.lines
+
+
+def collect(url: str, out: pathlib.Path) -> Tuple[Dict[int, dict], Dict[str, List[Tuple[int, bytes]]]]:
+    """Connects to the server, subscribes to every channel as soon as it is advertised,
+    and takes every message until the server closes the connection (the end of the
+    run): the channels by id, and per topic (log time, payload)."""
     channels: Dict[int, dict] = {}
     received: Dict[str, List[Tuple[int, bytes]]] = {}
+    by_sub: Dict[int, dict] = {}
     with ws_client.connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=20, max_size=None) as ws:
         assert ws.subprotocol == "foxglove.sdk.v1"
         info = json.loads(ws.recv(timeout=20))
         assert info["op"] == "serverInfo", info
-        # The channels are advertised at once, before the nodes send anything.
-        while True:
-            m = ws.recv(timeout=20)
-            assert isinstance(m, str), "a message before the advertisement"
-            m = json.loads(m)
-            if m["op"] == "advertise":
-                channels.update({c["id"]: c for c in m["channels"]})
-                break
-        subs = [{"id": i, "channelId": cid} for i, cid in enumerate(sorted(channels))]
-        by_sub = {s["id"]: channels[s["channelId"]] for s in subs}
-        ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
-        # Until the run ends (the server then closes the connection).
         while True:
             try:
                 m = ws.recv(timeout=60)
-            except Exception:  # closed at the end of the run
+            except ws_exceptions.ConnectionClosed:
                 break
             if isinstance(m, str):
+                m = json.loads(m)
+                if m["op"] == "advertise":
+                    new = [c for c in m["channels"] if c["id"] not in channels]
+                    channels.update({c["id"]: c for c in new})
+                    subs = [{"id": len(by_sub) + i, "channelId": c["id"]} for i, c in enumerate(new)]
+                    by_sub.update({s["id"]: channels[s["channelId"]] for s in subs})
+                    ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
                 continue
             assert m[0] == 1, f"opcode {m[0]}"
             if not received:
@@ -130,13 +143,61 @@ def test_a_live_client_receives_every_channel_consistent_with_the_run(cli, tmp_p
                 assert not (out / "trajectory.csv").exists()
             sub, log_time = struct.unpack_from("<IQ", m, 1)
             received.setdefault(by_sub[sub]["topic"], []).append((log_time, bytes(m[13:])))
-    rest, _ = proc.communicate(timeout=120)
-    while not err.empty():
-        stderr.append(err.get())
-    assert proc.returncode == 0, "".join(stderr)
-    served = [l for l in stderr if l.startswith("foxglove: ") and "served" in l]
-    assert served and served[0].rstrip().endswith(", 0 feed messages dropped"), served
+    return channels, received
 
+
+def net_args(cli, out: pathlib.Path, mcap_path: pathlib.Path) -> List[str]:
+    return [
+        str(cli), "net", str(ROBOTS), "--out", str(out), "--no-plots", "--quiet",
+        "--mcap", str(mcap_path),
+        "--set", f"t_end={T_END}", "--set", f"network.time_scale={TIME_SCALE}",
+    ]
+
+
+def test_net_serves_every_channel_live_consistent_with_the_run(cli, tmp_path):
+    out = tmp_path / "out"
+    mcap_path = tmp_path / "run.mcap"
+    net = Command(net_args(cli, out, mcap_path) + ["--foxglove", "127.0.0.1:0"])
+    channels, received = collect(net.server_url(), out)
+    net.finish()
+    check(out, mcap_path, channels, received)
+
+
+def test_watch_serves_a_deployment_it_joins(cli, tmp_path):
+    out = tmp_path / "out"
+    mcap_path = tmp_path / "run.mcap"
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    endpoint = f"tcp/127.0.0.1:{port}"
+    net = Command(net_args(cli, out, mcap_path) + ["--listen", endpoint, "--run", "live"])
+    t0 = time.monotonic()
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            break
+        except OSError:
+            assert time.monotonic() - t0 < 60, "the router did not come up"
+            assert net.proc.poll() is None, "net ended"
+            time.sleep(0.05)
+    # `watch` learns the channels from the first feed message, then advertises them.
+    watch = Command([str(cli), "watch", "--connect", endpoint, "--run", "live", "--foxglove", "127.0.0.1:0"])
+    channels, received = collect(watch.server_url(), out)
+    watch.finish()
+    net.finish(serves=False)
+    check(out, mcap_path, channels, received)
+
+
+def check(
+    out: pathlib.Path,
+    mcap_path: pathlib.Path,
+    channels: Dict[int, dict],
+    received: Dict[str, List[Tuple[int, bytes]]],
+) -> None:
+    """The channels are the recording's, every one got messages, and each message
+    decodes (rosbags, the advertised schema) to values of the run's trajectory.csv and
+    events.csv, byte for byte the recording's at the same log time; from its first
+    message on, each channel missed nothing."""
     topics = {c["topic"]: c for c in channels.values()}
     want = {
         "/auxlayer/physical/state", "/auxlayer/auxiliary/state",
@@ -196,6 +257,17 @@ def test_a_live_client_receives_every_channel_consistent_with_the_run(cli, tmp_p
     assert matched >= 10 * len(want)
 
     print({t: len(v) for t, v in received.items()}, len(rows), "rows,", len(ev_rows), "events")
+    # Nothing lost: from its first message on, a channel has every row and event of the
+    # run (a client that joins late misses only the beginning).
+    for topic in want - {"/auxlayer/events"}:
+        first = (received[topic][0][0] - start) * TIME_SCALE / 1e9
+        assert len(received[topic]) == sum(1 for t in times if t > first - 1e-6), topic
+    for layer in ("physical", "auxiliary"):
+        got = sorted((e.t, e.agent, e.sequence) for _, e in events if e.layer == layer)
+        assert got, layer
+        assert got == sorted(
+            (t, agent, seq) for t, l, agent, seq in logged if l == layer and t >= got[0][0]
+        ), layer
     # And byte for byte the messages of the run's recording at the same log times.
     rec = recorded(mcap_path)
     for topic, msgs in received.items():

@@ -34,6 +34,17 @@ pub fn parse_addr(addr: &str) -> Result<(String, u16)> {
     Ok((host.to_string(), port))
 }
 
+/// The most messages queued for one client (beyond, the oldest are dropped): a feed
+/// message of the layer nodes comes as a burst of a quarter second's rows times the
+/// channels, and a client must be able to fall a few bursts behind. About 256 MB of
+/// arrays at most, between 1,024 and 65,536 messages; 16,384 while the shape is unknown.
+pub fn backlog(shape: Option<&Shape>) -> usize {
+    match shape {
+        Some(s) => ((256 << 20) / (8 * (s.agents + 8))).clamp(1024, 65_536),
+        None => 16_384,
+    }
+}
+
 /// What the server did, for the command's last lines.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Served {
@@ -147,6 +158,7 @@ impl LiveServer {
         let ctx = Context::new();
         let server = WebSocketServer::new()
             .name(concat!("auxlayer ", env!("CARGO_PKG_VERSION")))
+            .message_backlog_size(backlog(shape.as_ref()))
             .bind(host.clone(), port)
             .context(&ctx)
             .start_blocking()
