@@ -224,3 +224,37 @@ impl LiveServer {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn addresses_are_host_and_port() {
+        assert_eq!(
+            parse_addr("127.0.0.1:8765").unwrap(),
+            ("127.0.0.1".into(), 8765)
+        );
+        assert_eq!(parse_addr("[::1]:0").unwrap(), ("::1".into(), 0));
+        assert_eq!(
+            parse_addr("localhost:9000").unwrap(),
+            ("localhost".into(), 9000)
+        );
+        for bad in ["8765", ":8765", "host:", "host:65536", "host:-1"] {
+            assert!(parse_addr(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_backlog_holds_bursts_within_a_memory_bound() {
+        let shape = |agents| Shape {
+            agents,
+            internal: 1,
+            extra: vec![],
+            robots: false,
+        };
+        assert_eq!(backlog(Some(&shape(3))), 65_536);
+        assert_eq!(backlog(Some(&shape(100_000))), 1024);
+        assert_eq!(backlog(None), 16_384);
+    }
+}
