@@ -26,10 +26,12 @@ type Channel = (
     String,
     BTreeMap<String, String>,
 );
+/// Messages by topic: (log time, data).
+type Messages = BTreeMap<String, Vec<(u64, Vec<u8>)>>;
 
 /// The recording's channels in id order: topic, schema name, schema encoding, schema
 /// text, message encoding, metadata; and its messages by topic: (log time, data).
-fn recording(sc: &Scenario, run: &Run) -> (Vec<Channel>, BTreeMap<String, Vec<(u64, Vec<u8>)>>) {
+fn recording(sc: &Scenario, run: &Run) -> (Vec<Channel>, Messages) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
     let events = number_events(run);
@@ -56,7 +58,7 @@ fn recording(sc: &Scenario, run: &Run) -> (Vec<Channel>, BTreeMap<String, Vec<(u
             )
         })
         .collect();
-    let mut messages: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+    let mut messages = Messages::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         messages
@@ -119,7 +121,7 @@ fn check(sc: &Scenario, topics: usize) {
     assert_eq!(live_channels(&live), recorded);
     assert_eq!(recorded.len(), topics);
     // Every row's messages, then every event's: those of the recording.
-    let mut got: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+    let mut got = Messages::new();
     let mut out = Vec::new();
     for k in 0..run.trajectory.t.len() {
         for layer in [Layer::Physical, Layer::Auxiliary] {
