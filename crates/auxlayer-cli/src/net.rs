@@ -501,6 +501,11 @@ fn agent_node(
 pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     #[cfg(feature = "foxglove")]
     let server = match &a.foxglove {
+        // The feed does not say which run it is of: the server serves one.
+        Some(_) if a.run.contains(['*', '$', '?', '#', '/']) => bail!(
+            "--foxglove serves one run: give --run NAME (the run's name, not {:?})",
+            a.run
+        ),
         Some(addr) => {
             let s = crate::foxglove::LiveServer::start(addr, None)?;
             eprintln!("foxglove: serving {}", s.url);

@@ -55,10 +55,24 @@ fn an_address_that_is_not_host_port_is_refused_before_the_run() {
         "watch",
         "--connect",
         "tcp/127.0.0.1:9",
+        "--run",
+        "r",
         "--foxglove",
         "localhost",
     ]);
     refused(&o, &["\"localhost\"", "expected HOST:PORT"]);
+}
+
+#[test]
+fn watch_serves_one_named_run() {
+    let o = auxlayer(&[
+        "watch",
+        "--connect",
+        "tcp/127.0.0.1:9",
+        "--foxglove",
+        "127.0.0.1:0",
+    ]);
+    refused(&o, &["serves one run: give --run NAME", "\"*\""]);
 }
 
 #[test]
@@ -77,7 +91,15 @@ fn a_port_in_use_is_refused_before_the_run() {
     ]);
     refused(&o, &[&addr, "cannot serve there", "in use"]);
     assert!(!out.exists());
-    let o = auxlayer(&["watch", "--connect", "tcp/127.0.0.1:9", "--foxglove", &addr]);
+    let o = auxlayer(&[
+        "watch",
+        "--connect",
+        "tcp/127.0.0.1:9",
+        "--run",
+        "r",
+        "--foxglove",
+        &addr,
+    ]);
     refused(&o, &[&addr, "in use"]);
 }
 

@@ -1,8 +1,10 @@
 //! The data feed of a layer node: the rows it recorded and the events it sent since its
 //! last status, published with the status (about four times a second of wall clock) on
-//! `auxlayer/<run>/feed/<node>` while something subscribes to it. It is what `auxlayer
-//! net --foxglove` and `auxlayer watch --foxglove` serve live; a node with no subscriber
-//! collects nothing and publishes nothing.
+//! `auxlayer/<run>/feed/<node>`. It is what `auxlayer net --foxglove` and `auxlayer watch
+//! --foxglove` serve live. A node always sends it: copying a recorded row costs less than
+//! writing it to `samples.csv`, which the node does anyway, and a message holds at most
+//! [`MAX_VALUES`] values. (Sending it only while a subscriber matches was tried: the
+//! middleware's matching status of a subscriber behind the router was not always seen.)
 //!
 //! A message is a [`Feed`] as postcard (`docs/NETWORK.md`); it is not authenticated
 //! (like the status, it is for viewing, never applied to a node).
@@ -116,8 +118,6 @@ impl Feed {
 pub(crate) struct FeedBuffer {
     feed: Feed,
     values: usize,
-    /// Whether a subscriber listened at the last look.
-    pub(crate) listening: bool,
 }
 
 impl FeedBuffer {
@@ -131,7 +131,6 @@ impl FeedBuffer {
                 ..Feed::default()
             },
             values: 0,
-            listening: false,
         }
     }
 
@@ -144,19 +143,16 @@ impl FeedBuffer {
         true
     }
 
-    /// A recorded row (when someone listens).
-    pub(crate) fn row(&mut self, row: impl FnOnce() -> Vec<f64>) {
-        if self.listening {
-            let r = row();
-            if self.room(r.len()) {
-                self.feed.rows.push(r);
-            }
+    /// A recorded row.
+    pub(crate) fn row(&mut self, row: Vec<f64>) {
+        if self.room(row.len()) {
+            self.feed.rows.push(row);
         }
     }
 
-    /// An event sent (when someone listens).
+    /// An event sent.
     pub(crate) fn event(&mut self, t: f64, agent: u32, seq: u64) {
-        if self.listening && self.room(3) {
+        if self.room(3) {
             self.feed.events.push((t, agent, seq));
         }
     }
@@ -225,13 +221,10 @@ mod tests {
     }
 
     #[test]
-    fn a_buffer_collects_only_while_someone_listens_and_starts_again() {
+    fn a_buffer_gives_what_came_since_the_last_message() {
         let mut b = FeedBuffer::new("physical", layout(), 7, 2.0);
-        b.row(|| vec![0.0, 1.0, 2.0, 3.0, 0.0]);
-        b.event(0.0, 0, 1);
         assert_eq!(b.take(), None);
-        b.listening = true;
-        b.row(|| vec![0.1, 1.0, 2.0, 3.0, 0.5]);
+        b.row(vec![0.1, 1.0, 2.0, 3.0, 0.5]);
         b.event(0.1, 0, 2);
         let f = b.take().unwrap();
         assert_eq!(f.rows, vec![vec![0.1, 1.0, 2.0, 3.0, 0.5]]);
@@ -244,11 +237,10 @@ mod tests {
     #[test]
     fn beyond_the_cap_rows_are_counted_not_kept() {
         let mut b = FeedBuffer::new("auxiliary", layout(), 0, 1.0);
-        b.listening = true;
         let row = vec![0.0; 1 << 19];
-        b.row(|| row.clone());
-        b.row(|| row.clone());
-        b.row(|| row.clone());
+        b.row(row.clone());
+        b.row(row.clone());
+        b.row(row.clone());
         let f = b.take().unwrap();
         assert_eq!((f.rows.len(), f.dropped), (2, 1));
         assert!(!f.well_formed(), "rows of the wrong length are caught");

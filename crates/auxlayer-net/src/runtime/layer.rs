@@ -390,17 +390,13 @@ pub(super) fn layer_loop(
     }
     let mut events_total = 0u64;
     let mut last_status = std::time::Instant::now();
-    // The live viewers' feed: collected only while something subscribes to it (looked
-    // up at each status), published with the status.
+    // The live viewers' feed (`crate::feed`), published with the status.
     let mut feed = FeedBuffer::new(
         spec.role.name(),
         Layout::of(&sc),
         clock.start_ns,
         clock.scale,
     );
-    let listening =
-        |p: &zenoh::pubsub::Publisher<'_>| p.matching_status().wait().is_ok_and(|m| m.matching());
-    feed.listening = listening(feed_pub);
     let feed_internal = Layout::of(&sc).internal;
     let mut due = Vec::new();
     let mut completed = true;
@@ -463,16 +459,14 @@ pub(super) fn layer_loop(
             });
         drop(g);
         if let Some(vals) = record {
-            feed.row(|| {
-                // `t`, the state, the internal variables (if the rule has any), the
-                // extra states, `d_norm`: the logged row without the held samples.
-                let m = vals.len() - 1 - 2 * n - extra_n;
-                let mut r = Vec::with_capacity(vals.len() + 1 - n);
-                r.push(tk);
-                r.extend_from_slice(&vals[..n + feed_internal.min(m)]);
-                r.extend_from_slice(&vals[2 * n + m..]);
-                r
-            });
+            // `t`, the state, the internal variables (if the rule has any), the extra
+            // states, `d_norm`: the logged row without the held samples.
+            let m = vals.len() - 1 - 2 * n - extra_n;
+            let mut r = Vec::with_capacity(vals.len() + 1 - n);
+            r.push(tk);
+            r.extend_from_slice(&vals[..n + feed_internal.min(m)]);
+            r.extend_from_slice(&vals[2 * n + m..]);
+            feed.row(r);
             smp_log.line(&row(tk, vals));
         }
         for e in out.events {
@@ -521,6 +515,11 @@ pub(super) fn layer_loop(
         }
         if let Some((l, err, delivered, rejected)) = status {
             last_status = std::time::Instant::now();
+            // The feed before the status: a viewer that stops at the last status has
+            // the last rows.
+            if let Some(f) = feed.take() {
+                let _ = feed_pub.put(f.encode()).wait();
+            }
             publish_status(
                 status_pub,
                 &Status {
@@ -539,10 +538,6 @@ pub(super) fn layer_loop(
                     ..Status::default()
                 },
             );
-            if let Some(f) = feed.take() {
-                let _ = feed_pub.put(f.encode()).wait();
-            }
-            feed.listening = listening(feed_pub);
         }
     }
     stats.lost += events_out.stats().lost;
