@@ -79,7 +79,8 @@ def main():
     def on_sample(sample):
         key = str(sample.key_expr)
         family = key.split("/")[2]
-        if family in ("status", "start"):
+        # The status (JSON), the start and the viewers' feed (postcard) are not envelopes.
+        if family in ("status", "start", "feed"):
             return
         b = bytes(sample.payload.to_bytes())
         with lock:
