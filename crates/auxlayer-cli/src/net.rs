@@ -1,132 +1,14 @@
 //! `auxlayer net`, `node`, `watch` and `keygen`: the networked runtime (crate
 //! `auxlayer-net`) on the command line.
-use crate::cli::Overrides;
+use crate::cli::{NetArgs, NodeArgs, Overrides, WatchArgs};
 use anyhow::{anyhow, bail, Context, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config;
 use auxlayer_net::net::{parse_restart, run_net, write_outputs, NetOptions};
 use auxlayer_net::runtime::{run_node, zenoh_config, NodeSpec, Role, Start};
 use auxlayer_net::wire::Keys;
-use clap::Args;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-
-/// `auxlayer net`.
-#[derive(Debug, Args)]
-pub struct NetArgs {
-    /// The scenario file (TOML, with an optional `[network]` section).
-    pub file: PathBuf,
-    /// Output directory (the nodes' own logs go to `<out>/nodes/`).
-    #[arg(long, short, default_value = "results/net")]
-    pub out: PathBuf,
-    /// The router's endpoint, e.g. `tcp/127.0.0.1:7447` (default: a free port on
-    /// 127.0.0.1), so that others (`watch`, a script) can join the run.
-    #[arg(long, value_name = "ENDPOINT")]
-    pub listen: Option<String>,
-    /// Run name in the key expressions (default: the scenario's name).
-    #[arg(long)]
-    pub run: Option<String>,
-    /// Master key file (from `auxlayer keygen`); default: a fresh key for this run.
-    #[arg(long, value_name = "FILE")]
-    pub key: Option<PathBuf>,
-    /// Stop a node at a run time and start it again from its log, e.g. `auxiliary@5s`.
-    /// Repeatable. With `--split agents`, `physical` or `auxiliary`: every agent node of
-    /// that layer.
-    #[arg(long, value_name = "NODE@TIME")]
-    pub restart: Vec<String>,
-    /// Print the summary as JSON on standard output.
-    #[arg(long)]
-    pub json: bool,
-    /// Do not draw plots.
-    #[arg(long)]
-    pub no_plots: bool,
-    /// Also write the merged run as an MCAP recording of ROS 2 messages, stamped with
-    /// the wall clock of the run; overrides `[output] mcap`.
-    #[arg(long, value_name = "FILE")]
-    pub mcap: Option<PathBuf>,
-    /// No live view.
-    #[arg(long)]
-    pub quiet: bool,
-    /// `layers` (default): one node per layer; `agents`: one node (zenoh session) per
-    /// agent of each layer, exchanging link messages (rules each agent can check alone:
-    /// `distributed`, `periodic` and `continuous`).
-    #[arg(long, value_name = "layers|agents", default_value = "layers")]
-    pub split: String,
-    /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
-    /// time, each message arriving LATENCY seconds of run time after it was sent. The
-    /// nodes' checks, faults and logs are those of the networked run; no clock, no
-    /// scheduling: the same result on any machine (a dry run of a deployment).
-    #[arg(long, value_name = "LATENCY")]
-    pub in_memory: Option<f64>,
-    /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
-    /// address is printed on standard error): the channels of the MCAP recording, as
-    /// the layer nodes send them (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
-    #[cfg(feature = "foxglove")]
-    #[arg(long, value_name = "HOST:PORT")]
-    pub foxglove: Option<String>,
-    /// Scenario overrides (`network.*` keys too).
-    #[command(flatten)]
-    pub overrides: Overrides,
-}
-
-/// `auxlayer node`.
-#[derive(Debug, Args)]
-pub struct NodeArgs {
-    /// Which node: physical, auxiliary or attacker.
-    pub role: String,
-    /// The scenario file.
-    pub file: PathBuf,
-    /// Endpoints to listen on (this node is then a zenoh router), e.g. `tcp/0.0.0.0:7447`.
-    #[arg(long, value_name = "ENDPOINT")]
-    pub listen: Vec<String>,
-    /// Endpoints to connect to, e.g. `tcp/aux-pc:7447`.
-    #[arg(long, value_name = "ENDPOINT")]
-    pub connect: Vec<String>,
-    /// Master key file (needed by the physical and auxiliary nodes when `[network]
-    /// authenticate = true`, the default; the attacker has none and ignores it).
-    #[arg(long, value_name = "FILE")]
-    pub key: Option<PathBuf>,
-    /// Run name in the key expressions (default: the scenario's name).
-    #[arg(long)]
-    pub run: Option<String>,
-    /// Where the node writes its log (`<dir>/<node>/`).
-    #[arg(long, default_value = "results/nodes")]
-    pub log: PathBuf,
-    /// Resume from the node's own log (after a crash).
-    #[arg(long)]
-    pub resume: bool,
-    /// `agents`: this node is one agent (`--agent I`) of its layer, or the per-link
-    /// attacker; `layers` (default): the whole layer.
-    #[arg(long, value_name = "layers|agents", default_value = "layers")]
-    pub split: String,
-    /// With `--split agents`: the agent, 1-based.
-    #[arg(long, value_name = "I")]
-    pub agent: Option<usize>,
-    /// Scenario overrides.
-    #[command(flatten)]
-    pub overrides: Overrides,
-}
-
-/// `auxlayer watch`.
-#[derive(Debug, Args)]
-pub struct WatchArgs {
-    /// Endpoint of a node or router of the run, e.g. `tcp/127.0.0.1:7447`.
-    #[arg(long, value_name = "ENDPOINT", required = true)]
-    pub connect: Vec<String>,
-    /// The run's name.
-    #[arg(long, default_value = "*")]
-    pub run: String,
-    /// Stop after this many seconds (default: when every node says it is done).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
-    /// address is printed on standard error): the channels of the MCAP recording, as
-    /// the layer nodes send them; advertised when the first arrives (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
-    #[cfg(feature = "foxglove")]
-    #[arg(long, value_name = "HOST:PORT")]
-    pub foxglove: Option<String>,
-}
 
 fn split_agents(s: &str) -> Result<bool> {
     match s {
