@@ -404,15 +404,28 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     let feed = server.as_ref().map(|s| s.sink());
     #[cfg(not(feature = "foxglove"))]
     let feed = None;
+    // On a terminal the view is redrawn in place (the cursor goes back up over the last
+    // one); into a file or a pipe each refresh is appended as a block.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stdout());
+    let mut drawn = 0usize;
     let last = auxlayer_net::live::watch_feed(
         &a.connect,
         &a.run,
         a.duration,
         &mut |lines| {
-            for l in lines {
-                println!("{l}");
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            if tty && drawn > 0 {
+                let _ = write!(out, "\x1b[{drawn}A\x1b[J");
             }
-            println!();
+            for l in lines {
+                let _ = writeln!(out, "{l}");
+            }
+            if !tty {
+                let _ = writeln!(out);
+            }
+            let _ = out.flush();
+            drawn = lines.len();
         },
         feed,
     );
@@ -425,6 +438,9 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
         );
     }
     let last = last.map_err(net_err)?;
+    if tty && drawn > 0 {
+        print!("\x1b[{drawn}A\x1b[J");
+    }
     for l in last {
         println!("{l}");
     }

@@ -77,8 +77,8 @@ fn latencies(stats: &Path) -> Vec<f64> {
 /// the simulator's prediction for them (the scenario with the nodes' 1 kHz ticks, rules
 /// checked at the ticks, and the measured median latency as the delay: the comparison
 /// `auxlayer net` makes, with the same tolerance, see the paper scenario's test in
-/// `crates/auxlayer-net/tests/net.rs`). The attacker's tries on the auxiliary samples are
-/// all rejected by the physical node.
+/// `crates/auxlayer-net/tests/net.rs`). The attacker's tries on the auxiliary samples that
+/// reach the physical node are rejected by it.
 #[test]
 fn three_node_processes_by_hand() {
     let dir = tempfile::tempdir().unwrap();
@@ -193,18 +193,113 @@ fn three_node_processes_by_hand() {
         .map(|k| a["tries"][k].as_u64().unwrap())
         .sum();
     let rej = &p["rejected"];
-    let rejected: u64 = ["forged", "replayed", "stale"]
-        .iter()
-        .map(|k| rej[k].as_u64().unwrap())
-        .sum();
+    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap();
     assert!(tries > 10, "{a}");
+    // What holds whatever the scheduling: only the attacker makes bad tags and replays
+    // (authenticated links, no duplicating fault), so the physical node's rejections of
+    // those kinds are at most the attacker's tries of them, and some were rejected. How
+    // many tries arrive before the physical node stops depends on the machine's load
+    // (a try sent after its last tick is never seen), so no lower bound is set on that.
+    let bad_tags = n(rej, "forged");
     assert!(
-        rejected <= tries && rejected + 1 >= tries,
-        "{tries} tries, {rej}"
+        bad_tags <= n(&a["tries"], "forged") + n(&a["tries"], "modified"),
+        "{rej} against the tries {a}"
+    );
+    assert!(
+        n(rej, "replayed") <= n(&a["tries"], "replayed"),
+        "{rej} against {a}"
+    );
+    assert!(
+        bad_tags + n(rej, "replayed") >= 1,
+        "no try was rejected: {rej}, {a}"
     );
 }
 
 fn auxlayer_core_counts(run: &auxlayer::sim::Run) -> [usize; 2] {
     let c = |i: usize| run.events.iter().filter(|e| e.layer.index() == i).count();
     [c(0), c(1)]
+}
+
+/// Two nodes started with different key files: the auxiliary node refuses every start
+/// time the physical node offers and ends with an error naming the key within seconds
+/// (not a hang), and the physical node, which then hears nothing of the other layer,
+/// ends with an error too instead of a run alone with exit 0.
+#[test]
+fn nodes_with_different_keys_both_end_with_an_error_that_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for name in ["key", "key2"] {
+        let key = Command::new(BIN).arg("keygen").output().unwrap();
+        assert!(key.status.success());
+        std::fs::write(d.join(name), &key.stdout).unwrap();
+    }
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let start = |role: &str, flag: &str, key: &str| {
+        let out = std::fs::File::create(d.join(format!("{role}.out"))).unwrap();
+        let err = std::fs::File::create(d.join(format!("{role}.err"))).unwrap();
+        let mut cmd = Command::new(BIN);
+        cmd.args(["node", role, PAPER, flag, &endpoint]);
+        if !key.is_empty() {
+            cmd.arg("--key").arg(d.join(key));
+        }
+        cmd.arg("--log")
+            .arg(d.join("logs"))
+            .args(["--set", "network.time_scale=10"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(out))
+            .stderr(Stdio::from(err))
+            .spawn()
+            .unwrap()
+    };
+    let mut children = Children(vec![(
+        "auxiliary".into(),
+        start("auxiliary", "--listen", "key"),
+    )]);
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no listener on {endpoint}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    children
+        .0
+        .push(("physical".into(), start("physical", "--connect", "key2")));
+    children
+        .0
+        .push(("attacker".into(), start("attacker", "--connect", "")));
+    let t0 = Instant::now();
+    let mut done: Vec<Option<std::process::ExitStatus>> = vec![None; 2];
+    while done.iter().any(Option::is_none) {
+        for (k, (_, c)) in children.0.iter_mut().take(2).enumerate() {
+            if done[k].is_none() {
+                done[k] = c.try_wait().unwrap();
+            }
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(50),
+            "still running after 50 s: {done:?}; auxiliary: {}",
+            std::fs::read_to_string(d.join("auxiliary.err")).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let err = |role: &str| std::fs::read_to_string(d.join(format!("{role}.err"))).unwrap();
+    assert!(
+        !done[0].unwrap().success(),
+        "auxiliary: {}",
+        err("auxiliary")
+    );
+    assert!(
+        err("auxiliary").contains("another master key"),
+        "{}",
+        err("auxiliary")
+    );
+    assert!(!done[1].unwrap().success(), "physical: {}", err("physical"));
+    assert!(
+        err("physical").contains("no message of the other layer"),
+        "{}",
+        err("physical")
+    );
 }

@@ -186,6 +186,25 @@ mod tests {
         assert_eq!(s.key_mismatch(), None);
     }
 
+    /// A node that applied nothing of the other layer and rejected nothing heard
+    /// nothing of it; one message applied, or one rejected, is not that.
+    #[test]
+    fn a_node_that_applied_and_rejected_nothing_heard_nothing() {
+        let mut s = NodeStats {
+            node: "physical".into(),
+            ..NodeStats::default()
+        };
+        assert!(s
+            .heard_nothing()
+            .unwrap()
+            .contains("no message of the other layer"));
+        s.rejected.forged = 1;
+        assert_eq!(s.heard_nothing(), None);
+        s.rejected.forged = 0;
+        s.delivered = 1;
+        assert_eq!(s.heard_nothing(), None);
+    }
+
     #[test]
     fn lateness_counts_by_threshold_and_merges() {
         let mut a = Lateness::default();
@@ -240,6 +259,21 @@ impl NodeStats {
             format!(
                 "{}: every message of the other layer failed its tag ({} forged, none applied): the nodes do not share the master key (give every node the same --key file)",
                 self.node, self.rejected.forged
+            )
+        })
+    }
+
+    /// When a node that ran the whole run (one life, no restart) applied no message of
+    /// the other layer and rejected none: it heard nothing of the other layer at all
+    /// (the other node never started, or joined another router or run name, or never
+    /// got the start time). Such a run is the node alone on its initial held samples.
+    pub fn heard_nothing(&self) -> Option<String> {
+        let r = &self.rejected;
+        let rejected = r.malformed + r.forged + r.replayed + r.stale + r.ahead;
+        (self.delivered == 0 && rejected == 0 && self.out_of_order == 0).then(|| {
+            format!(
+                "{}: no message of the other layer arrived during the whole run: it ran alone on its initial held samples (is the other node running, on the same router, with the same run name and --key?)",
+                self.node
             )
         })
     }

@@ -240,6 +240,11 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
     if let Some(e) = stats.key_mismatch() {
         return Err(e);
     }
+    if spec.role != Role::Attacker && !spec.resume && spec.stop_at.is_none() {
+        if let Some(e) = stats.heard_nothing() {
+            return Err(e);
+        }
+    }
     Ok(stats)
 }
 

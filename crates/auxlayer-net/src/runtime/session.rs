@@ -308,6 +308,10 @@ pub struct StartAuth<'a> {
     pub wall_s: f64,
 }
 
+/// How long a node asking for the start time keeps going when every answer it gets is
+/// refused, seconds.
+pub const START_REFUSED_S: u64 = 10;
+
 /// The farthest in the future a start time may lie: the physical node chooses one 0.3 s
 /// ahead of its clock, the clocks of a deployment agree within seconds.
 pub const MAX_START_AHEAD_S: f64 = 60.0;
@@ -398,6 +402,13 @@ pub(crate) fn agree(
                             }
                         }
                     }
+                }
+                // Answers came, and every one was refused: after a while that is the
+                // physical node answering with another key, not an outsider racing it.
+                if refused > 0 && t0.elapsed() > Duration::from_secs(START_REFUSED_S) {
+                    return Err(format!(
+                        "every answer on {key} for {START_REFUSED_S} s was refused ({refused} answers; the first: see above): the physical node answers with another master key (give every node the same --key file), or only an outsider answers"
+                    ));
                 }
                 if t0.elapsed() > Duration::from_secs(60) {
                     return Err(format!(
