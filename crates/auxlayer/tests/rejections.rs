@@ -517,7 +517,17 @@ fn missing_and_mistyped_keys() {
     let m = reject(&["trigger={kind=\"periodic\"}"]);
     has(&m, &["`trigger`", "missing field `h`"]);
     let m = reject(&["t_end=\"long\""]);
-    has(&m, &["`t_end`", "string \"long\"", "expected f64"]);
+    has(&m, &["`t_end`", "string \"long\"", "expected a number"]);
+    assert!(!m.contains("f64"), "a Rust type in {m}");
+    let m = reject(&["auxiliary.beta=\"abc\""]);
+    has(&m, &["`auxiliary.beta`", "expected a number"]);
+    let m = reject(&["output.events=2"]);
+    has(&m, &["`output.events`", "expected true or false"]);
+    let m = reject(&["physical.max_agents=-3"]);
+    assert!(
+        !m.contains("usize") && !m.contains("u64"),
+        "a Rust type in {m}"
+    );
 }
 
 #[test]

@@ -47,5 +47,25 @@ pub(super) fn nested_error(e: serde_path_to_error::Error<toml::de::Error>) -> St
 
 /// The first line of a TOML deserializer message (it appends "in `key`" lines of its own).
 pub(super) fn clean_message(m: &str) -> String {
-    m.lines().next().unwrap_or("").trim().to_string()
+    let m = m.lines().next().unwrap_or("").trim();
+    // serde names Rust types; a scenario's reader knows TOML's.
+    let mut out = m.to_string();
+    for (rust, words) in [
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected a boolean", "expected true or false"),
+    ] {
+        if let Some(k) = out.find(rust) {
+            let end = k + rust.len();
+            // Only the whole word (`expected f64`, not `expected f64s`).
+            if !out[end..].starts_with(|c: char| c.is_ascii_alphanumeric()) {
+                out.replace_range(k..end, words);
+            }
+        }
+    }
+    out
 }
