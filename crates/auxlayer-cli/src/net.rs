@@ -137,6 +137,15 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
             "{}",
             prediction_line(&s["prediction"], &outcome.base.trigger)
         );
+        if let Some(rs) = s["network"]["restarts"].as_array() {
+            for r in rs {
+                println!(
+                    "  restarted {} at t = {} s (from its log)",
+                    r["node"].as_str().unwrap_or("?"),
+                    r["at"]
+                );
+            }
+        }
         println!(
             "  wall time {:.2} s (start-up {:.2} s)",
             outcome.wall_s, outcome.startup_s

@@ -637,3 +637,17 @@ fn a_restarted_run_reports_the_extremes_of_the_whole_run() {
         assert_eq!(u(&node["starts"]), 2, "{n}");
     }
 }
+
+/// A restart at or after the horizon was accepted and did nothing: it is refused before
+/// any node starts, naming the flag, the time and the horizon.
+#[test]
+fn a_restart_outside_the_run_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (at, split) in [("auxiliary@50s", false), ("physical@20s", true)] {
+        let mut o = opts(dir.path());
+        o.restart = vec![parse_restart(at).unwrap()];
+        o.split_agents = split;
+        let e = run_net(scenario(&[]), &o).err().expect("refused");
+        assert!(e.contains("--restart") && e.contains("t_end = 20"), "{e}");
+    }
+}

@@ -21,6 +21,15 @@ use zenoh::Wait;
 /// Runs every node on loopback and merges their logs (it does not write the outputs;
 /// see [`write_outputs`]).
 pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+    for (r, t) in &opts.restart {
+        if !(*t > 0.0 && *t < ns.scenario.t_end) {
+            return Err(format!(
+                "--restart {}@{t}s: a restart is at a run time in (0, t_end = {} s): the node would not be running then",
+                r.name(),
+                ns.scenario.t_end
+            ));
+        }
+    }
     if opts.split_agents {
         return run_net_agents(ns, opts);
     }
