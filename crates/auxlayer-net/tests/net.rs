@@ -647,7 +647,9 @@ fn a_restart_outside_the_run_is_refused() {
         let mut o = opts(dir.path());
         o.restart = vec![parse_restart(at).unwrap()];
         o.split_agents = split;
-        let e = run_net(scenario(&[]), &o).err().expect("refused");
+        let Err(e) = run_net(scenario(&[]), &o) else {
+            panic!("{at} was not refused");
+        };
         assert!(e.contains("--restart") && e.contains("t_end = 20"), "{e}");
     }
 }
