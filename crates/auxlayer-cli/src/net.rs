@@ -299,7 +299,7 @@ pub fn waiting_line(node: &str, what: &str, listen: &[String], connect: &[String
         on.push(format!("listening on {}", listen.join(", ")));
     }
     if !connect.is_empty() {
-        on.push(format!("connected to {}", connect.join(", ")));
+        on.push(format!("connecting to {}", connect.join(", ")));
     }
     format!("{node}: waiting for {what}; {}", on.join(", "))
 }
@@ -531,7 +531,7 @@ mod tests {
         );
         assert_eq!(
             l,
-            "physical: waiting for the auxiliary node (it then sets the start time); connected to tcp/aux-pc:7447"
+            "physical: waiting for the auxiliary node (it then sets the start time); connecting to tcp/aux-pc:7447"
         );
     }
 }

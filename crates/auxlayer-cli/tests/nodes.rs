@@ -136,7 +136,7 @@ fn three_node_processes_by_hand() {
         let (what, on) = match role.as_str() {
             "physical" => (
                 "the auxiliary node and the attacker (it then sets the start time)",
-                format!("connected to {endpoint}"),
+                format!("connecting to {endpoint}"),
             ),
             "auxiliary" => (
                 "the physical node and the start time",
@@ -144,7 +144,7 @@ fn three_node_processes_by_hand() {
             ),
             _ => (
                 "the physical node and the start time",
-                format!("connected to {endpoint}"),
+                format!("connecting to {endpoint}"),
             ),
         };
         assert_eq!(first, format!("{role}: waiting for {what}; {on}"), "{err}");
