@@ -123,8 +123,8 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         for layer in ["physical", "auxiliary"] {
             let l = &s["network"][layer];
             println!(
-                "  network {layer}: sent {}, delivered {}, lost {}, rejected {}, latency p50 {:.0} us, p99 {:.0} us",
-                l["sent"], l["delivered"], l["lost"],
+                "  network {layer}: sent {}, delivered {}, out of order {}, lost {}, rejected {}, latency p50 {:.0} us, p99 {:.0} us",
+                l["sent"], l["delivered"], l["out_of_order"].as_u64().unwrap_or(0), l["lost"],
                 l["rejected"]["forged"].as_u64().unwrap_or(0)
                     + l["rejected"]["replayed"].as_u64().unwrap_or(0)
                     + l["rejected"]["stale"].as_u64().unwrap_or(0)
