@@ -2,8 +2,8 @@
 //! event to the observers.
 
 use super::observe::{EventLog, Extremes, Observer, Recorder};
+use super::run::Event;
 use super::simulator::{EulerSink, Simulator, StepOutcome};
-use super::Event;
 
 /// Runs `sim` to the end, handing every step and event to the recorder, the event log,
 /// the extremes and `user` (progress at most 200 times a run, every event).

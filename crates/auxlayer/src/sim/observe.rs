@@ -4,8 +4,8 @@
 //! rates, and a user's [`Observer`] gets progress and events (a progress bar, a live
 //! plot, a network bridge, a Python callback).
 
+use super::run::{Columns, Event, Observed, Rows, SenderStats, Trajectory};
 use super::simulator::Simulator;
-use super::{Columns, Event, Observed, Rows, SenderStats, Trajectory};
 use crate::linalg::norm2;
 use crate::scenario::Scenario;
 use crate::trigger::Layer;
@@ -47,8 +47,10 @@ impl Recorder {
         };
         let all = agents.len() == l.n && agents.iter().enumerate().all(|(k, &i)| k == i);
         let record_every = match sc.solver.method {
-            super::Method::Euler { dt } => ((sc.solver.record_dt / dt).round() as u64).max(1),
-            super::Method::Adaptive { .. } => 1,
+            crate::scenario::Method::Euler { dt } => {
+                ((sc.solver.record_dt / dt).round() as u64).max(1)
+            }
+            crate::scenario::Method::Adaptive { .. } => 1,
         };
         let columns = Columns {
             internal: if l.internal == 1 { 1 } else { agents.len() },

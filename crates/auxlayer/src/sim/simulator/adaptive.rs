@@ -3,7 +3,7 @@
 
 use super::{Simulator, StepOutcome};
 use crate::integrate::{next_step, Dopri5, RootIsolator, DEGREE, ERROR_ORDER};
-use crate::sim::Termination;
+use crate::sim::run::Termination;
 use crate::trigger::{Check, EventRule, SIMULTANEOUS};
 
 impl Simulator<'_> {

@@ -2,7 +2,7 @@
 //! dynamic rule, an affine right-hand side) and the sink it reports to.
 
 use super::Simulator;
-use crate::sim::Event;
+use crate::sim::run::Event;
 use crate::trigger::{EventRule, Layer, RuleKind};
 
 /// Where the fixed-size Euler loop reports (the shape of rapier's `EventHandler`): what the

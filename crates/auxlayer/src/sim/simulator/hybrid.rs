@@ -5,7 +5,7 @@ use super::Simulator;
 use crate::linalg::norm2;
 use crate::rng::SplitMix64;
 use crate::sim::lanes::LANES;
-use crate::sim::{Event, Termination, EULER_ZENO_STEPS};
+use crate::sim::run::{Event, Termination, EULER_ZENO_STEPS};
 use crate::trigger::{AgentId, EventRule, Layer};
 use auxlayer_core::{Sample, Source};
 
