@@ -1,4 +1,4 @@
-//! The consensus law of both layers [system_event_triggered], as sparse rows:
+//! The consensus law of both layers `[system_event_triggered]`, as sparse rows:
 //!
 //! ```text
 //! x_i' = (A x)_i + beta (K zbar)_i + b_i x0 + d_i      (physical agent i)

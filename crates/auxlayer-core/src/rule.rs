@@ -158,7 +158,7 @@ impl EventRule for Periodic {
     }
 }
 
-/// The state-based rule [event2]: one condition for both layers,
+/// The state-based rule `[event2]`: one condition for both layers,
 /// `wz ||e_z||^2 + wx ||e_x||^2 >= kappa (ax ||xt||^2 + az ||z||^2 + omega)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Static {
@@ -197,7 +197,7 @@ impl EventRule for Static {
     }
 }
 
-/// The dynamic rule [aux_dynamics], [event_separate]: `||e_x||^2 >= alpha_x (eta + omega)`
+/// The dynamic rule `[aux_dynamics]`, `[event_separate]`: `||e_x||^2 >= alpha_x (eta + omega)`
 /// for the physical side and `||e_z||^2 >= alpha_z (nu + mu)` for the auxiliary side, with
 /// `eta' = -eta + sigma1 ||e_x||^2`, `nu' = -nu + sigma2 ||e_z||^2`.
 ///

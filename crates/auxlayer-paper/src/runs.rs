@@ -146,7 +146,7 @@ pub fn load_paper_set(dir: Option<&Path>) -> Result<PaperSet> {
     })
 }
 
-/// The static trigger [event2] on a dynamic-trigger scenario: the same `c1, c2, c3`,
+/// The static trigger `[event2]` on a dynamic-trigger scenario: the same `c1, c2, c3`,
 /// `eps` as stated, `kappa` = [`paper::STATIC_KAPPA`] and the `Dbar` for which
 /// `eps - ||P_x||^2 Dbar^2 / c3` equals the dynamic trigger's `Omega`.
 pub fn static_from(dynamic: &ScenarioFile, px_norm: f64) -> Result<ScenarioFile> {

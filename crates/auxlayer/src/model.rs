@@ -1,4 +1,4 @@
-//! The equations: the hybrid two-layer system [system_event_triggered] with held samples,
+//! The equations: the hybrid two-layer system `[system_event_triggered]` with held samples,
 //!
 //! ```text
 //! x'   = A x + beta K zbar + B x0 + d(x, t)     (through the agent dynamics)

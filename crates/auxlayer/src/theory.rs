@@ -1,5 +1,5 @@
 //! The theorems' conditions and bounds, computed for a scenario and set beside what a run
-//! observed: the constraints on `c1, c2, c3` [lyap_deriF], `eps` against the attack bound
+//! observed: the constraints on `c1, c2, c3` `[lyap_deriF]`, `eps` against the attack bound
 //! (Assumption 1), the consensus ellipse of Theorem 1 and the MIET bounds of Theorem 2 and
 //! of the appendix.
 
@@ -221,7 +221,7 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
 ///
 /// Dynamic trigger (Theorem 1): `g_i^2 = (Omega + mu + ||P_x||^2 Dbar^2 / c3) / a_i`, which is
 /// `(eps + mu) / a_i` in the paper's form; when `eps` is stated beside `Omega`, that `eps`
-/// is used. Static trigger (derived from [lyap_deriF] with [event2]):
+/// is used. Static trigger (derived from `[lyap_deriF]` with `[event2]`):
 /// `g_i^2 = (kappa eps + (1 - kappa) ||P_x||^2 Dbar^2 / c3) / ((1 - kappa) a_i)`.
 /// Here `a_1 = lmin(Q_x) - c3 - c1 beta`, `a_2 = lmin(Q_z) - c2 beta`. `None` when a
 /// constraint fails or the attack bound is unknown.

@@ -104,7 +104,7 @@ fn static_trigger(norm: &'static str) -> TriggerSpec {
     }
 }
 
-/// [event2]: `wx = (beta/c2) ||P_z G||^2` weighs `||e_x||^2`, `wz = (beta/c1) ||P_x K||^2`
+/// `[event2]`: `wx = (beta/c2) ||P_z G||^2` weighs `||e_x||^2`, `wz = (beta/c1) ||P_x K||^2`
 /// weighs `||e_z||^2`; with c1 != c2 and a design of the auxiliary layer's own graph.
 #[test]
 fn static_trigger_weights_match_spec_on_graph_design() {

@@ -2,7 +2,7 @@
 //! paper's formulas (with the design quantities `lmin(Q_x)`, `lmin(Q_z)`, `||P_x||`
 //! that `design.rs`'s tests check against the paper) and compared with `theory.rs`:
 //! Theorem 1's constraints at a gain where `c1 beta` and `c1 + beta` differ, the static
-//! trigger's ellipse (derived from [lyap_deriF] with [event2]), and the layer constants
+//! trigger's ellipse (derived from `[lyap_deriF]` with `[event2]`), and the layer constants
 //! of the per-agent split when `eps` is given.
 
 mod common;

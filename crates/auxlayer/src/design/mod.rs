@@ -1,13 +1,13 @@
 //! The layer design: the physical matrix `A = -(L_x + B)`, the auxiliary-layer matrices
 //! `H, K, G`, the vector `D = G 1`, the Lyapunov matrices of Zhang et al. and the
-//! quantities the theorems use (the paper's Section II: [sys_single_vector],
-//! [system_init], [lyap_matrix] and Lemma 1, [condition_matrices]).
+//! quantities the theorems use (the paper's Section II: `[sys_single_vector]`,
+//! `[system_init]`, `[lyap_matrix]` and Lemma 1, `[condition_matrices]`).
 //!
 //! Two paths compute the same quantities:
 //!
 //! - **dense** (up to [`DENSE_MAX`] agents, and every `explicit` design): nalgebra's
 //!   decompositions, each with an iteration cap (a matrix they cannot handle ends in
-//!   [`Error::Undecided`], never a hang); a symmetric matrix goes to the symmetric
+//!   [`crate::Error::Undecided`], never a hang); a symmetric matrix goes to the symmetric
 //!   eigensolver; `K` and `G` are checked invertible before any eigenvalue is computed;
 //! - **sparse** (`mirror` and `graph` designs above [`DENSE_MAX`] agents): no `n x n`
 //!   dense matrix is allocated. `A = -(L_x + B)` and `H = -(L_z + W)` are symmetric

@@ -331,7 +331,7 @@ tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Con
 
 /// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
 /// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events` = 10,000 per sender and at
-/// least 1,000,000 ([`super::settings::default_max_events`]),
+/// least 1,000,000 (`default_max_events` in the settings),
 /// `min_interval = 1e-9`, `divergence_limit = 1e8`, `event_rtol = 1e-6`,
 /// `max_steps = 1e9`, `max_wall_s = 86400`, `max_breakpoints = 1e6`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
 /// method and `dt` to Euler; a file may keep both, so that `--set solver.method=euler`

@@ -5,7 +5,7 @@ use super::tagged::tagged_section;
 use crate::linalg::MatrixNorm;
 use serde::{Deserialize, Serialize};
 
-/// Which layer's condition absorbs the attack term (the remark after [event_separate]).
+/// Which layer's condition absorbs the attack term (the remark after `[event_separate]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AttackTerm {
@@ -24,9 +24,9 @@ pub enum TriggerFile {
     Continuous,
     /// Both layers transmit every `h` seconds.
     Periodic(PeriodicTrigger),
-    /// The state-based trigger [event2].
+    /// The state-based trigger `[event2]`.
     Static(StaticTrigger),
-    /// The dynamic trigger [event_separate].
+    /// The dynamic trigger `[event_separate]`.
     Dynamic(DynamicTrigger),
     /// The dynamic trigger applied by every agent to its own state, each agent with its
     /// own condition and internal variable (docs/DISTRIBUTED.md): the keys of `dynamic`

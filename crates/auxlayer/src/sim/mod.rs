@@ -7,7 +7,7 @@
 //! Euler), the *state* (time, state vector, held samples, senders), and a
 //! [`Simulator`] whose [`Simulator::step`] advances one step and says why it stopped
 //! ([`StepOutcome`]). [`execute`] owns the loop and hands every step and event to
-//! observers outside it ([`observe`]: the recorder, the event log, the extremes, the
+//! observers outside it (`observe.rs`: the recorder, the event log, the extremes, the
 //! progress hook); [`simulate`] wires the usual ones. The event rules are the agent
 //! core's ([`auxlayer_core::rule`]), called as their concrete types: the stepping code
 //! is one generic loop, monomorphised per rule kind.

@@ -317,7 +317,7 @@ pub enum Rule {
         /// Period.
         h: f64,
     },
-    /// [event2]: `wz ||e_z||^2 + wx ||e_x||^2 >= kappa (ax ||xt||^2 + az ||z||^2 + omega)`.
+    /// `[event2]`: `wz ||e_z||^2 + wx ||e_x||^2 >= kappa (ax ||xt||^2 + az ||z||^2 + omega)`.
     Static {
         /// `(beta / c2) ||P_z G||^2`.
         wx: f64,
@@ -332,7 +332,7 @@ pub enum Rule {
         /// `eps - ||P_x||^2 Dbar^2 / c3`.
         omega: f64,
     },
-    /// [event_separate], one condition per layer; with `per_agent`, one per agent
+    /// `[event_separate]`, one condition per layer; with `per_agent`, one per agent
     /// (docs/DISTRIBUTED.md) with the constants given per agent.
     Dynamic {
         /// `c2 / (beta ||P_z G||^2 + sigma1 c2)`.
