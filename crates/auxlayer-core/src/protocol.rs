@@ -309,12 +309,9 @@ impl Protocol for WMsr {
         self.broadcast
     }
 
-    /// One pass over the row for `f <= STREAM_MAX_F`: the sum of every link's term, the
-    /// sum of their magnitudes, and the discarded values found as in `Discarded::find`;
-    /// the input is the total less the discarded terms. That difference cancels digits
-    /// only when the discarded terms outweigh the kept ones (an attacker's large value):
-    /// then, and only then, a second pass sums the kept terms alone, so the result is
-    /// always within a few roundings of the direct sum of the kept terms.
+    /// One pass over the row for `f = 1` (the common case; [`input_f1`]), and the plain
+    /// sum for `f = 0`. Larger `f` returns `None`: the caller gathers the row and
+    /// [`Protocol::input`] finds the discarded values with `Discarded::find`.
     fn input_from_row(
         &self,
         own: f64,
@@ -324,78 +321,16 @@ impl Protocol for WMsr {
         pin: f64,
         leader: f64,
     ) -> Option<f64> {
-        let f = self.f;
-        if f > STREAM_MAX_F {
-            return None;
-        }
-        if f == 1 {
-            return Some(input_f1(own, row, v, share) + pin * (leader - own));
-        }
-        // (value, weight, position) of the discarded candidates, as in Discarded::find.
-        let mut hi = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
-        let mut lo = [(0.0f64, 0.0f64, 0usize); STREAM_MAX_F];
-        let (mut nhi, mut nlo, mut hi_min, mut lo_max) = (0, 0, 0, 0);
-        let (mut hi_bar, mut lo_bar) = (own, own);
-        let (mut total, mut magnitude) = (0.0, 0.0);
-        for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
-            let c = c as usize;
-            if c == row.own {
-                continue;
-            }
-            let r = v[c] + share;
-            let term = w * (r - own);
-            total += term;
-            magnitude += term.abs();
-            if f == 0 {
-                continue;
-            }
-            if r > hi_bar {
-                if nhi < f {
-                    hi[nhi] = (r, w, k);
-                    nhi += 1;
-                } else {
-                    hi[hi_min] = (r, w, k);
-                }
-                if nhi == f {
-                    hi_min = extreme3(&hi[..f], |a, b| a < b);
-                    hi_bar = hi[hi_min].0;
-                }
-            }
-            if r < lo_bar {
-                if nlo < f {
-                    lo[nlo] = (r, w, k);
-                    nlo += 1;
-                } else {
-                    lo[lo_max] = (r, w, k);
-                }
-                if nlo == f {
-                    lo_max = extreme3(&lo[..f], |a, b| a > b);
-                    lo_bar = lo[lo_max].0;
-                }
-            }
-        }
-        let discarded = hi[..nhi].iter().chain(&lo[..nlo]);
-        let (mut cut, mut cut_magnitude) = (0.0, 0.0);
-        for &(r, w, _) in discarded.clone() {
-            let term = w * (r - own);
-            cut += term;
-            cut_magnitude += term.abs();
-        }
-        let u = if cut_magnitude <= magnitude - cut_magnitude {
-            total - cut
-        } else {
-            let mut at = [usize::MAX; 2 * STREAM_MAX_F];
-            for (slot, &(_, _, k)) in at.iter_mut().zip(discarded) {
-                *slot = k;
-            }
-            let mut kept = 0.0;
-            for (k, (&c, &w)) in row.cols.iter().zip(row.weights).enumerate() {
-                let c = c as usize;
-                if c != row.own && !at.contains(&k) {
-                    kept += w * (v[c] + share - own);
-                }
-            }
-            kept
+        let u = match self.f {
+            0 => row
+                .cols
+                .iter()
+                .zip(row.weights)
+                .filter(|(&c, _)| c as usize != row.own)
+                .map(|(&c, &w)| w * (v[c as usize] + share - own))
+                .sum(),
+            1 => input_f1(own, row, v, share),
+            _ => return None,
         };
         Some(u + pin * (leader - own))
     }
@@ -449,17 +384,6 @@ fn input_f1(own: f64, row: Row<'_>, v: &[f64], share: f64) -> f64 {
         }
     }
     kept
-}
-
-/// [`extreme`] over `(value, weight, position)` triples.
-fn extreme3(set: &[(f64, f64, usize)], before: impl Fn(f64, f64) -> bool) -> usize {
-    let mut m = 0;
-    for (p, &(v, _, _)) in set.iter().enumerate().skip(1) {
-        if !before(set[m].0, v) {
-            m = p;
-        }
-    }
-    m
 }
 
 /// When an agent broadcasts under event-triggered W-MSR: as soon as
@@ -659,7 +583,10 @@ mod tests {
                 weights: &weights,
                 own: i,
             };
-            let fast = p.input_from_row(own, row, &v, share, 1.0, 2.0).unwrap();
+            let Some(fast) = p.input_from_row(own, row, &v, share, 1.0, 2.0) else {
+                assert!(f >= 2, "f = {f} has a row path");
+                continue;
+            };
             let mut gathered: Vec<Received> = cols
                 .iter()
                 .zip(&weights)
