@@ -20,8 +20,8 @@ fn split_agents(s: &str) -> Result<bool> {
 
 /// An error of the networked runtime, without the source locations zenoh puts in its
 /// messages.
-fn net_err(e: String) -> anyhow::Error {
-    anyhow!(auxlayer_net::runtime::without_source_paths(&e))
+fn net_err(e: auxlayer_net::NetError) -> anyhow::Error {
+    anyhow!(auxlayer_net::runtime::without_source_paths(&e.to_string()))
 }
 
 fn load(file: &std::path::Path, o: &Overrides) -> Result<config::NetScenario> {

@@ -10,9 +10,10 @@
 use auxlayer_core::{Layer, Sample, Source};
 use auxlayer_net::auth::{Endpoint, LinkKey, MasterKey, Receiver};
 use auxlayer_net::config::load_text;
+use auxlayer_net::inbox::{Inbox, Src};
 use auxlayer_net::net::{free_port, run_net, NetOptions};
 use auxlayer_net::node::{LayerNode, NodeSettings};
-use auxlayer_net::runtime::{hub_config, node_config, wait_peers, zenoh_config, Clock, Inbox, Src};
+use auxlayer_net::runtime::{hub_config, node_config, wait_peers, zenoh_config, Clock};
 use auxlayer_net::stats::Latency;
 use auxlayer_net::wire::{now_ns, Envelope};
 use std::path::Path;
@@ -171,13 +172,7 @@ fn main() {
         start_ns: now_ns(),
         scale: 1.0,
     };
-    let mut inbox = Inbox::new(
-        node,
-        vec![Receiver::new(Some(key.clone()), 0.5)],
-        0.5,
-        clock,
-    );
-    inbox.limit = f64::INFINITY;
+    let inbox = Inbox::new(node, vec![Receiver::new(Some(key.clone()), 0.5)], 0.5);
     let inbox = Arc::new(Mutex::new(inbox));
     let (tx, rx) = mpsc::channel::<()>();
     let ib = inbox.clone();
@@ -186,7 +181,9 @@ fn main() {
         .callback(move |s| {
             let arr = now_ns();
             let bytes = s.payload().to_bytes();
-            ib.lock().unwrap().handle(arr, Src::Event, &bytes);
+            ib.lock()
+                .unwrap()
+                .handle(clock.t(arr), f64::INFINITY, now_ns(), Src::Event, &bytes);
             let _ = tx.send(());
         })
         .wait()

@@ -22,6 +22,7 @@
 //! entries are ever written: the agent's own value and what its neighbours sent. The
 //! other entries stay NaN, so a read outside the row would show in the result.
 
+use crate::error::{NetError, Result};
 use crate::node::{Ignored, NodeSettings};
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
@@ -29,19 +30,19 @@ use auxlayer_core::{AgentId, ConsensusLaw, Csr, Layer, Sample, Sender, Source};
 use std::sync::Arc;
 
 /// Whether the scenario can run with one node per agent; the reason when not.
-pub fn check_split(sc: &Scenario) -> Result<(), String> {
+pub fn check_split(sc: &Scenario) -> Result<()> {
     let r = sc.trigger;
     if !(r.is_per_agent() || r.is_continuous() || matches!(r, RuleKind::Periodic(_))) {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "--split agents: trigger.kind = \"{}\" is a layer-wide rule: its condition is over the whole layer's state, which needs the whole layer in one place; with one node per agent use the per-agent rule (trigger.kind = \"distributed\"), \"periodic\" or \"continuous\", or run one node per layer (without --split)",
             r.name()
-        ));
+        )));
     }
     if !sc.dynamics.is_single_integrator() {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "--split agents: the agent dynamics \"{}\" are integrated for the whole layer at once; one node per agent supports single integrators only",
             sc.dynamics.name()
-        ));
+        )));
     }
     Ok(())
 }
@@ -161,14 +162,14 @@ impl AgentNode {
         layer: Layer,
         i: usize,
         s: NodeSettings,
-    ) -> Result<Self, String> {
+    ) -> Result<Self> {
         check_split(&sc)?;
         let n = law.n();
         if i >= n {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "agent {} does not exist: the layer has {n} agents",
                 i + 1
-            ));
+            )));
         }
         let li = layer.index();
         let (own, other) = match layer {

@@ -9,14 +9,19 @@
 use crate::agent::{AgentNode, Topology};
 use crate::auth::{Endpoint, LinkKey, MasterKey, Receiver, Rejection};
 use crate::config::{AttackMode, NetworkConfig};
-use crate::node::{attacked_links, AttackerCore, Ignored, NodeSettings};
-use crate::runtime::{outbox, NodeFinal, Outbox};
+use crate::error::{NetError, Result};
+use crate::inbox::{outbox, Outbox};
+use crate::node::{attacked_links, ticks_until, Ignored, NodeSettings};
+use crate::port::{
+    Arrival, Flow, Headers, Lines, Port, Publication, Put, Role, Schedule, Subscription, To,
+    Urgency,
+};
+use crate::record::{diverged, row, NodeFinal, Status};
 use crate::stats::NodeStats;
 use crate::wire::{Envelope, Keys, Kind};
 use auxlayer::Scenario;
 use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Source, Transport};
 use std::collections::HashSet;
-use std::path::Path;
 use std::sync::Arc;
 
 /// What a subscription of an agent node carries.
@@ -92,11 +97,6 @@ pub fn agent_name(layer: Layer, i: usize) -> String {
 }
 
 /// Writes `v` as pretty JSON to `path`.
-pub(crate) fn write_json<T: serde::Serialize>(path: &std::path::Path, v: &T) -> Result<(), String> {
-    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
 /// One agent node's state, checks and outboxes.
 pub struct AgentPort {
     /// The agent.
@@ -123,6 +123,12 @@ pub struct AgentPort {
     link_period: f64,
     divergence_limit: f64,
     diverged: Option<[f64; 2]>,
+    tick: f64,
+    ticks: u64,
+    record_every: u64,
+    t_end: f64,
+    leader: f64,
+    sent: Vec<Outgoing>,
 }
 
 impl AgentPort {
@@ -138,17 +144,20 @@ impl AgentPort {
         net: &NetworkConfig,
         master: Option<&MasterKey>,
         run: &str,
-    ) -> Result<Self, String> {
+    ) -> Result<Self> {
         if net.authenticate && master.is_none() {
-            return Err(
+            return Err(NetError::Config(
                 "[network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`)"
                     .into(),
-            );
+            ));
         }
         let settings = NodeSettings::of(&sc, net);
         let tick = settings.tick;
         let link_every = settings.link_every;
         let sc_limit = sc.solver.divergence_limit;
+        let (t_end, leader) = (sc.t_end, sc.leader);
+        let ticks = ticks_until(t_end, tick);
+        let record_every = ((settings.record_dt / tick).round() as u64).max(1);
         let relay = layer == Layer::Physical && net.attack == AttackMode::Relay;
         let attacked = if relay {
             attacked_links(&sc).iter().map(|l| (l.from, l.to)).collect()
@@ -215,6 +224,12 @@ impl AgentPort {
             link_period: link_every as f64 * tick,
             divergence_limit: sc_limit,
             diverged: None,
+            tick,
+            ticks,
+            record_every,
+            t_end,
+            leader,
+            sent: Vec::new(),
         })
     }
 
@@ -287,7 +302,7 @@ impl AgentPort {
     /// Checks and applies a message that arrived at run time `t_arr` (applied at most at
     /// `limit`, the tick due next, and never before the node's own time), handled at
     /// wall time `now_ns` (its latency, from the sender's stamp).
-    pub fn handle(&mut self, t_arr: f64, limit: f64, now_ns: u64, src: In, bytes: &[u8]) {
+    pub fn accept(&mut self, t_arr: f64, limit: f64, now_ns: u64, src: In, bytes: &[u8]) {
         let t_raw = t_arr;
         let max_link = self.max_link_seq(t_raw);
         let node = &mut self.node;
@@ -363,10 +378,10 @@ impl AgentPort {
 
     /// The controller tick at run time `tk` (wall time `now_ns`): the node's own tick,
     /// then what is due to go out through the fault injection, sealed, into `out`.
-    pub fn tick(&mut self, tk: f64, now_ns: u64, out: &mut Vec<Outgoing>) -> TickLog {
+    pub fn step(&mut self, tk: f64, now_ns: u64, out: &mut Vec<Outgoing>) -> TickLog {
         let t = self.node.tick(tk);
         let mut log = TickLog::default();
-        if let Some(m) = crate::runtime::diverged(&[self.node.state], self.divergence_limit) {
+        if let Some(m) = diverged(&[self.node.state], self.divergence_limit) {
             self.diverged = Some([tk, m]);
             log.diverged = true;
             return log;
@@ -453,23 +468,27 @@ impl AgentPort {
         vals
     }
 
-    /// Resumes from the node's own logs in `dir` at the first tick at or after run time
-    /// `now` (a restart): the last row of `samples.csv` and the last event. Returns that
+    /// Resumes at the first tick at or after run time `now` (a restart) from its logs:
+    /// the last row of `samples.csv` and the last event of `events.csv`. Returns that
     /// first tick.
-    pub fn resume_from(&mut self, dir: &Path, now: f64, tick: f64) -> Result<u64, String> {
+    pub fn resume_rows(
+        &mut self,
+        now: f64,
+        samples: Option<&[f64]>,
+        events: &[Vec<f64>],
+    ) -> Result<u64> {
         let (np, nn) = (self.node.partners.len(), self.node.neighbours.len());
-        let smp_path = dir.join("samples.csv");
-        let Some(r) = crate::runtime::last_row(&smp_path).filter(|r| r.len() == 4 + np + nn) else {
-            return Err(format!(
-                "{}: cannot resume: no usable row in {}",
-                self.name,
-                smp_path.display()
-            ));
+        let Some(r) = samples.filter(|r| r.len() == 4 + np + nn) else {
+            return Err(NetError::Format(format!(
+                "{}: cannot resume: no usable row in its samples.csv",
+                self.name
+            )));
         };
-        let sent = crate::runtime::read_rows(&dir.join("events.csv"))
+        let sent = events
             .last()
             .filter(|e| e.len() == 3)
             .map_or((0.0, 0, r[1]), |e| (e[0], e[1] as u64, e[2]));
+        let tick = self.tick;
         let first_tick = (now.max(0.0) / tick).ceil() as u64;
         let t_resume = first_tick as f64 * tick;
         self.node.resume(
@@ -485,20 +504,14 @@ impl AgentPort {
         Ok(first_tick)
     }
 
-    /// The end of the node's run: what was lost in its outboxes joins its counters; its
-    /// final figures (with those of an earlier life when `resume`) and counters are
-    /// written to `dir` (`final.json`, `stats.json`).
-    pub fn finish(
-        mut self,
-        dir: &Path,
-        completed: bool,
-        resume: bool,
-    ) -> Result<NodeStats, String> {
+    /// The end of the node's life: what was lost in its outboxes joins its counters;
+    /// its counters and final figures.
+    pub fn end(mut self, completed: bool) -> (NodeStats, NodeFinal) {
         self.stats.lost += self.events_out.stats().lost;
         self.stats.links_lost += self.links_out.iter().map(|o| o.stats().lost).sum::<u64>();
         let node = &mut self.node;
         node.observe();
-        let mut fin = NodeFinal {
+        let fin = NodeFinal {
             t: node.t,
             completed,
             state: vec![node.state],
@@ -509,115 +522,151 @@ impl AgentPort {
             max_abs_u: vec![node.max_abs_u],
             diverged: self.diverged,
         };
-        let mut stats = self.stats;
-        let stats_path = dir.join("stats.json");
-        if resume {
-            fin.absorb_file(&dir.join("final.json"));
-            if let Some(prev) = std::fs::read_to_string(&stats_path)
-                .ok()
-                .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
-            {
-                let startup = stats.startup_s;
-                stats.absorb(&prev);
-                stats.startup_s = startup;
-            }
-        }
-        write_json(&stats_path, &stats)?;
-        write_json(&dir.join("final.json"), &fin)?;
-        Ok(stats)
+        (self.stats, fin)
     }
 }
 
-/// The attacker of `--split agents` without its I/O: on every attacked physical link
-/// `j -> i` it takes what `j` sends on `link/<j>/<i>`, adds `d_ij` and hands the result
-/// to `relay/<j>/<i>`; on the authenticated auxiliary samples it can only try: every
-/// tenth one it captures it replays, modifies or forges, in turn.
-pub struct LinkAttackerPort {
-    core: AttackerCore,
-    links: Vec<crate::node::Link>,
-    captured: u64,
-    rng: auxlayer_core::rng::SplitMix64,
-    /// Its counters (`tampered`, `tries`, relayed as `links_sent`, bytes).
-    pub stats: NodeStats,
+impl Port for AgentPort {
+    type Src = In;
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn role(&self) -> Role {
+        match self.layer {
+            Layer::Physical => Role::Physical,
+            Layer::Auxiliary => Role::Auxiliary,
+        }
+    }
+
+    fn subscriptions(&self, keys: &Keys) -> Vec<Subscription<In>> {
+        AgentPort::subscriptions(self, keys)
+            .into_iter()
+            .map(|(key, src)| Subscription {
+                key,
+                src,
+                remote_only: true,
+            })
+            .collect()
+    }
+
+    /// The event samples first ([`Out::Event`]), then the links in [`Out::Link`]'s
+    /// order.
+    fn publications(&self, keys: &Keys) -> Vec<Publication> {
+        let mut pubs = vec![Publication {
+            key: self.event_topic(keys),
+            urgency: Urgency::Events,
+            must_match: true,
+        }];
+        pubs.extend(self.link_topics(keys).into_iter().map(|key| Publication {
+            key,
+            urgency: Urgency::Links,
+            must_match: true,
+        }));
+        pubs
+    }
+
+    fn schedule(&self) -> Schedule {
+        Schedule {
+            tick: self.tick,
+            ticks: self.ticks,
+            paced: true,
+        }
+    }
+
+    fn max_pending(&self) -> usize {
+        // Before the start: each partner's initial sample and a few link messages of
+        // each neighbour.
+        4 * (self.node.partners.len() + self.node.neighbours.len()) + 64
+    }
+
+    fn headers(&self) -> Option<Headers> {
+        Some(Headers {
+            events: "t,seq,value".into(),
+            samples: self.samples_header(),
+        })
+    }
+
+    fn resume(&mut self, now: f64, samples: Option<&[f64]>, events: &[Vec<f64>]) -> Result<u64> {
+        self.resume_rows(now, samples, events)
+    }
+
+    fn begin(&mut self, now_ns: u64, out: &mut Vec<Put>, lines: &mut Lines) {
+        let (init, o) = self.initial(now_ns);
+        out.push(put(o));
+        lines.events.push(row(0.0, [0.0, init.values[0]]));
+    }
+
+    fn handle(&mut self, m: Arrival<'_, In>, _out: &mut Vec<Put>) {
+        self.accept(m.t, m.limit, m.now_ns, m.src, m.bytes);
+    }
+
+    fn tick(
+        &mut self,
+        k: u64,
+        tk: f64,
+        now_ns: u64,
+        out: &mut Vec<Put>,
+        lines: &mut Lines,
+    ) -> Flow {
+        let mut sent = std::mem::take(&mut self.sent);
+        sent.clear();
+        let log = self.step(tk, now_ns, &mut sent);
+        if log.diverged {
+            self.sent = sent;
+            return Flow::Stop;
+        }
+        if k % self.record_every == 0 || k == self.ticks {
+            let vals = self.record();
+            lines.samples.push(row(tk, vals));
+        }
+        if let Some((seq, v)) = log.event {
+            lines.events.push(row(tk, [seq as f64, v]));
+        }
+        out.extend(sent.drain(..).map(put));
+        self.sent = sent;
+        Flow::Continue
+    }
+
+    fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
+        let stats = &self.stats;
+        let mut lat = stats.latency_us.clone();
+        let l = crate::stats::Latency::of(&mut lat);
+        Status {
+            node: self.name.clone(),
+            t: tk,
+            t_end: self.t_end,
+            events: self.events_total,
+            sent: stats.sent + stats.links_sent,
+            delivered: stats.delivered + stats.links_delivered,
+            rejected: stats.rejected.total() + stats.link_rejected.total(),
+            p50_us: l.p50,
+            p99_us: l.p99,
+            done,
+            state: Some(self.node.state),
+            leader: (self.layer == Layer::Physical).then_some(self.leader),
+            ..Default::default()
+        }
+    }
+
+    fn stats_mut(&mut self) -> &mut NodeStats {
+        &mut self.stats
+    }
+
+    fn finish(self, completed: bool) -> (NodeStats, NodeFinal) {
+        self.end(completed)
+    }
 }
 
-impl LinkAttackerPort {
-    /// The attacker of the scenario's attacked links; `seed` is `[network] seed`.
-    pub fn new(sc: Arc<Scenario>, seed: u64) -> Self {
-        let core = AttackerCore::new(sc);
-        LinkAttackerPort {
-            links: core.links().to_vec(),
-            core,
-            captured: 0,
-            rng: auxlayer_core::rng::SplitMix64::new(seed ^ 0xA77AC),
-            stats: NodeStats {
-                node: "attacker".into(),
-                starts: 1,
-                ..NodeStats::default()
-            },
-        }
-    }
-
-    /// The links it listens on (`link/<j>/<i>`), by link index.
-    pub fn link_topics(&self, keys: &Keys) -> Vec<String> {
-        self.links
-            .iter()
-            .map(|l| keys.link(l.from as u32 + 1, l.to as u32 + 1))
-            .collect()
-    }
-
-    /// Where it relays each link (`relay/<j>/<i>`), by link index.
-    pub fn relay_topics(&self, keys: &Keys) -> Vec<String> {
-        self.links
-            .iter()
-            .map(|l| keys.relay(l.from as u32 + 1, l.to as u32 + 1))
-            .collect()
-    }
-
-    /// A message on attacked link `k`: the tampered message to relay, if it is one.
-    pub fn handle_link(&mut self, k: usize, bytes: &[u8]) -> Option<Vec<u8>> {
-        let mut env = Envelope::decode(bytes).ok()?;
-        let l = *self.links.get(k)?;
-        if env.values.len() != 1 {
-            return None;
-        }
-        let v = self.core.inject_link(env.t, l.from, l.to, env.values[0])?;
-        env.values[0] = v;
-        self.stats.tampered += 1;
-        let out = env.encode();
-        self.stats.bytes += out.len() as u64;
-        self.stats.links_sent += 1;
-        Some(out)
-    }
-
-    /// An auxiliary sample it captured: its try, to put on the same key, every tenth.
-    pub fn handle_sample(&mut self, bytes: &[u8]) -> Option<Vec<u8>> {
-        let mut env = Envelope::decode(bytes).ok()?;
-        self.captured += 1;
-        if self.captured % 10 != 0 {
-            return None;
-        }
-        Some(crate::runtime::attack_try(
-            self.captured,
-            bytes,
-            &mut env,
-            &mut self.stats.tries,
-            &mut self.rng,
-        ))
-    }
-
-    /// Writes `stats.json` and `final.json` (the attacker has no state) into `dir`.
-    pub fn finish(self, dir: &Path, t_end: f64) -> Result<NodeStats, String> {
-        write_json(&dir.join("stats.json"), &self.stats)?;
-        write_json(
-            &dir.join("final.json"),
-            &NodeFinal {
-                t: t_end,
-                completed: true,
-                ..NodeFinal::default()
-            },
-        )?;
-        Ok(self.stats)
+/// An agent node's message as the driver publishes it.
+fn put(o: Outgoing) -> Put {
+    Put {
+        to: match o.to {
+            Out::Event => To::Pub(0),
+            Out::Link(k) => To::Pub(1 + k),
+        },
+        bytes: o.bytes,
     }
 }
 

@@ -2,6 +2,7 @@
 
 mod support {
     use super::super::*;
+    use std::path::Path;
 
     pub const RING4: &str = r#"
 name = "ring4"
@@ -94,7 +95,7 @@ mod acceptance {
         let (mut p, mut a, k) = pair(&w);
         let (_, o) = a.initial(1_000);
         assert_eq!(o.to, Out::Event);
-        p.handle(0.0, 0.0, 3_000, In::Event(k), &o.bytes);
+        p.accept(0.0, 0.0, 3_000, In::Event(k), &o.bytes);
         assert_eq!(p.stats.delivered, 1);
         assert_eq!(p.stats.latency_us, vec![2.0]);
         assert_eq!(p.stats.rejected.total(), 0);
@@ -106,26 +107,26 @@ mod acceptance {
         let (mut p, mut a, k) = pair(&w);
         let j = p.node.partners[0];
         let (_, o) = a.initial(0);
-        p.handle(0.0, 0.0, 0, In::Event(k), &o.bytes);
+        p.accept(0.0, 0.0, 0, In::Event(k), &o.bytes);
         // Replayed: the same bytes again.
-        p.handle(0.0, 0.0, 0, In::Event(k), &o.bytes);
+        p.accept(0.0, 0.0, 0, In::Event(k), &o.bytes);
         assert_eq!(p.stats.rejected.replayed, 1);
         // Modified: one value byte changed, the tag kept.
         let mut m = o.bytes.clone();
         let at = m.len() - TAG_LEN - 8;
         m[at] ^= 1;
-        p.handle(0.0, 0.0, 0, In::Event(k), &m);
+        p.accept(0.0, 0.0, 0, In::Event(k), &m);
         // Forged: a new message with a made-up tag.
         let mut env = Envelope::decode(&o.bytes).unwrap();
         env.seq = 5;
         env.tag = [9; TAG_LEN];
-        p.handle(0.0, 0.0, 0, In::Event(k), &env.encode());
+        p.accept(0.0, 0.0, 0, In::Event(k), &env.encode());
         assert_eq!(p.stats.rejected.forged, 2);
         // Stale: genuinely sealed, but sent long before the receiver's clock.
         let mut old = Envelope::decode(&o.bytes).unwrap();
         old.seq = 6;
         old.t = -10.0;
-        p.handle(
+        p.accept(
             0.5,
             0.5,
             0,
@@ -134,12 +135,12 @@ mod acceptance {
         );
         assert_eq!(p.stats.rejected.stale, 1);
         // Malformed: not a message at all; and a sealed message of the wrong kind.
-        p.handle(0.5, 0.5, 0, In::Event(k), &[1, 2, 3]);
+        p.accept(0.5, 0.5, 0, In::Event(k), &[1, 2, 3]);
         let mut wrong = Envelope::decode(&o.bytes).unwrap();
         wrong.seq = 7;
         wrong.t = 0.5;
         wrong.kind = Kind::Link;
-        p.handle(
+        p.accept(
             0.5,
             0.5,
             0,
@@ -174,8 +175,8 @@ mod acceptance {
                 ),
             )
         };
-        p.handle(0.3, 0.3, 0, In::Event(k), &sample(3, 0.75));
-        p.handle(0.3, 0.3, 0, In::Event(k), &sample(2, 0.5));
+        p.accept(0.3, 0.3, 0, In::Event(k), &sample(3, 0.75));
+        p.accept(0.3, 0.3, 0, In::Event(k), &sample(2, 0.5));
         assert_eq!((p.stats.delivered, p.stats.out_of_order), (1, 1));
         assert_eq!(p.node.held(j), 0.75);
     }
@@ -186,11 +187,11 @@ mod acceptance {
         let (mut p, mut a, k) = pair(&w);
         let (_, o) = a.initial(0);
         // Arrived "after" the tick due next: applied at that tick, not later.
-        p.handle(0.7, 0.25, 0, In::Event(k), &o.bytes);
+        p.accept(0.7, 0.25, 0, In::Event(k), &o.bytes);
         assert_eq!(p.node.t, 0.25);
         // Arrived before the node's own time: applied now, not in the past.
         let (_, o2) = port(&w, Layer::Auxiliary, p.node.partners[0]).initial(0);
-        p.handle(0.1, 0.5, 0, In::Event(k), &o2.bytes);
+        p.accept(0.1, 0.5, 0, In::Event(k), &o2.bytes);
         assert_eq!(p.node.t, 0.25);
     }
 
@@ -202,19 +203,19 @@ mod acceptance {
         let mut src = port(&w, Layer::Auxiliary, from);
         // The neighbour's link messages at its first tick.
         let mut out = Vec::new();
-        src.tick(0.0, 0, &mut out);
+        src.step(0.0, 0, &mut out);
         let to_z = src.heard_by.iter().position(|&h| h == 0).unwrap();
         let msg = out
             .iter()
             .find(|o| o.to == Out::Link(to_z))
             .expect("a link value at tick 0");
-        z.handle(0.0, 0.0, 0, In::Link(0), &msg.bytes);
+        z.accept(0.0, 0.0, 0, In::Link(0), &msg.bytes);
         assert_eq!(z.stats.links_delivered, 1);
-        z.handle(0.0, 0.0, 0, In::Link(0), &msg.bytes);
+        z.accept(0.0, 0.0, 0, In::Link(0), &msg.bytes);
         assert_eq!(z.stats.link_rejected.replayed, 1);
         // The same bytes on another neighbour's subscription: that link's key rejects it.
         if z.node.neighbours.len() > 1 {
-            z.handle(0.0, 0.0, 0, In::Link(1), &msg.bytes);
+            z.accept(0.0, 0.0, 0, In::Link(1), &msg.bytes);
             assert_eq!(z.stats.link_rejected.forged, 1);
         }
     }
@@ -248,13 +249,13 @@ mod latch {
             env.to = 1;
             env.encode()
         };
-        p.handle(0.1, 0.1, 0, In::Link(0), &msg(u64::MAX, 882.9, 0.1));
+        p.accept(0.1, 0.1, 0, In::Link(0), &msg(u64::MAX, 882.9, 0.1));
         assert_eq!(p.stats.link_rejected.ahead, 1);
-        p.handle(0.1, 0.1, 0, In::Link(0), &msg(1, 0.25, 0.1));
+        p.accept(0.1, 0.1, 0, In::Link(0), &msg(1, 0.25, 0.1));
         assert_eq!(p.stats.links_delivered, 1);
         assert_eq!(p.node.heard(j), 0.25);
         // A value that is not a number is malformed.
-        p.handle(0.1, 0.1, 0, In::Link(0), &msg(2, f64::NAN, 0.1));
+        p.accept(0.1, 0.1, 0, In::Link(0), &msg(2, f64::NAN, 0.1));
         assert_eq!(p.stats.link_rejected.malformed, 1);
     }
 }

@@ -1,6 +1,7 @@
 //! Authentication: HMAC-SHA256 tags with one key per directed link, derived from a master
 //! key; a per-sender replay window (RFC 6479) and a staleness bound on the sample time.
 
+use crate::error::{NetError, Result};
 use crate::wire::{Envelope, TAG_LEN};
 use auxlayer_core::Layer;
 use hmac::{Hmac, Mac};
@@ -55,13 +56,13 @@ impl MasterKey {
     }
 
     /// Parses 64 hex digits (surrounding white space ignored).
-    pub fn from_hex(s: &str) -> Result<Self, String> {
+    pub fn from_hex(s: &str) -> Result<Self> {
         let s = s.trim();
         if s.len() != 64 || !s.bytes().all(|c| c.is_ascii_hexdigit()) {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "a key is 64 hex digits (as `auxlayer keygen` writes); got {} characters",
                 s.len()
-            ));
+            )));
         }
         let mut k = [0u8; 32];
         for (i, b) in k.iter_mut().enumerate() {
@@ -71,10 +72,10 @@ impl MasterKey {
     }
 
     /// Reads a key file.
-    pub fn read(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read the key file {}: {e}", path.display()))?;
-        Self::from_hex(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn read(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).map_err(NetError::io("read the key file", path))?;
+        Self::from_hex(&text).map_err(|e| NetError::Config(format!("{}: {e}", path.display())))
     }
 
     /// The key of the directed link `from -> to` of run `run`:

@@ -4,6 +4,7 @@
 //! `[network]` from the TOML (after applying the `--set` overrides, which may name
 //! `network.*` keys) and hands the rest to `auxlayer::scenario::parse_file`.
 
+use crate::error::{NetError, Result};
 use auxlayer::scenario::{apply_override, parse_file};
 use auxlayer::Scenario;
 use serde::{Deserialize, Serialize};
@@ -174,12 +175,14 @@ impl NetworkConfig {
     }
 
     /// Checks the values; the message names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         let pos = |k: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("network.{k} = {v}: expected a positive number"))
+                Err(NetError::Config(format!(
+                    "network.{k} = {v}: expected a positive number"
+                )))
             }
         };
         pos("time_scale", self.time_scale)?;
@@ -189,23 +192,27 @@ impl NetworkConfig {
             pos("record_dt", r)?;
         }
         if self.link_every == 0 {
-            return Err("network.link_every = 0: expected a whole number of ticks >= 1".into());
+            return Err(NetError::Config(
+                "network.link_every = 0: expected a whole number of ticks >= 1".into(),
+            ));
         }
-        let check = |prefix: &str, f: &Faults| -> Result<(), String> {
+        let check = |prefix: &str, f: &Faults| -> Result<()> {
             for (k, v) in [
                 ("loss", f.loss),
                 ("reorder", f.reorder),
                 ("duplicate", f.duplicate),
             ] {
                 if !(0.0..=1.0).contains(&v) {
-                    return Err(format!(
+                    return Err(NetError::Config(format!(
                         "{prefix}{k} = {v}: expected a probability in [0, 1]"
-                    ));
+                    )));
                 }
             }
             for (k, v) in [("delay", f.delay), ("jitter", f.jitter)] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!("{prefix}{k} = {v}: expected seconds >= 0"));
+                    return Err(NetError::Config(format!(
+                        "{prefix}{k} = {v}: expected seconds >= 0"
+                    )));
                 }
             }
             Ok(())
@@ -220,9 +227,9 @@ impl NetworkConfig {
                     _ => false,
                 };
                 if !ok {
-                    return Err(format!(
+                    return Err(NetError::Config(format!(
                         "network.links[{i}].{k} = {v}: expected an agent number (>= 1) or \"physical\" / \"auxiliary\""
-                    ));
+                    )));
                 }
             }
         }
@@ -278,20 +285,23 @@ pub const KEYS: &[(&str, &str)] = &[
 
 /// Reads and checks a scenario's `[network]` section (`None`: the defaults). Every
 /// message names the key (`network.<key>`), the value and what was expected.
-pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig, String> {
+pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
     let Some(v) = net else {
         return Ok(NetworkConfig::default());
     };
     let names = || KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ");
-    let table = v
-        .as_table()
-        .ok_or_else(|| format!("network = {v}: expected a table of the keys {}", names()))?;
+    let table = v.as_table().ok_or_else(|| {
+        NetError::Config(format!(
+            "network = {v}: expected a table of the keys {}",
+            names()
+        ))
+    })?;
     for (k, val) in table {
         let Some((_, expected)) = KEYS.iter().find(|(name, _)| name == k) else {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "network.{k} = {val}: unknown key; expected one of {}",
                 names()
-            ));
+            )));
         };
         // Each key alone, so that a wrong type is reported with its key.
         let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
@@ -301,13 +311,15 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig, String>
             } else {
                 String::new()
             };
-            return Err(format!("network.{k} = {val}: expected {expected}{detail}"));
+            return Err(NetError::Config(format!(
+                "network.{k} = {val}: expected {expected}{detail}"
+            )));
         }
     }
     let network: NetworkConfig = v
         .clone()
         .try_into()
-        .map_err(|e: toml::de::Error| format!("[network]: {}", e.message()))?;
+        .map_err(|e: toml::de::Error| NetError::Config(format!("[network]: {}", e.message())))?;
     network.validate()?;
     Ok(network)
 }
@@ -326,9 +338,8 @@ pub struct NetScenario {
 
 /// Reads a scenario file with an optional `[network]` section. `overrides` may name
 /// `network.*` keys as well as the library's.
-pub fn load(path: &Path, overrides: &[String]) -> Result<NetScenario, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn load(path: &Path, overrides: &[String]) -> Result<NetScenario> {
+    let text = std::fs::read_to_string(path).map_err(NetError::io("read", &path))?;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -342,24 +353,31 @@ pub fn load_text(
     origin: &Path,
     default_name: &str,
     overrides: &[String],
-) -> Result<NetScenario, String> {
-    let mut value: toml::Value = toml::from_str(text)
-        .map_err(|e| format!("{}: not valid TOML: {}", origin.display(), e.message()))?;
+) -> Result<NetScenario> {
+    let mut value: toml::Value = toml::from_str(text).map_err(|e| {
+        NetError::Config(format!(
+            "{}: not valid TOML: {}",
+            origin.display(),
+            e.message()
+        ))
+    })?;
     for ov in overrides {
-        apply_override(&mut value, ov).map_err(|e| format!("{}: {e}", origin.display()))?;
+        apply_override(&mut value, ov)
+            .map_err(|e| NetError::Config(format!("{}: {e}", origin.display())))?;
     }
     let table = value.as_table_mut().expect("a TOML document is a table");
     let net = table.remove("network");
-    let network = parse_network(net.as_ref()).map_err(|e| format!("{}: {e}", origin.display()))?;
+    let network = parse_network(net.as_ref())
+        .map_err(|e| NetError::Config(format!("{}: {e}", origin.display())))?;
     let rest = toml::to_string(&value).expect("a TOML value serializes");
-    let file = parse_file(&rest, origin, &[]).map_err(|e| e.to_string())?;
-    let scenario = Scenario::from_file(file, default_name).map_err(|e| e.to_string())?;
+    let file = parse_file(&rest, origin, &[])?;
+    let scenario = Scenario::from_file(file, default_name)?;
     if scenario.attack.memory().is_some() {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "{}: `attack.kind` = \"{}\": expected an attack the networked runtime runs (this one reads the links' past values, which only the simulator remembers; run it with `auxlayer run` or `compare`)",
             origin.display(),
             scenario.attack.name()
-        ));
+        )));
     }
     if let Some(v) = net {
         table_insert(&mut value, v);
@@ -400,7 +418,7 @@ mod tests {
             "attack={kind=\"dos\", period=2.0, duration=1.0}",
             "attack={kind=\"replay\", links=[{from=1, to=2}], record_from=0.0, record_to=1.0, start=2.0}",
         ] {
-            let e = load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).unwrap_err();
+            let e = load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).unwrap_err().to_string();
             assert!(e.contains("`attack.kind`") && e.contains("only the simulator"), "{e}");
         }
         let ramp = "attack={kind=\"ramp\", links=[{from=1, to=2}], slope=1.0, cap=2.0}";
@@ -438,6 +456,7 @@ mod tests {
                 &[],
             )
             .unwrap_err()
+            .to_string()
         };
         assert!(bad("loss = 1.5").contains("network.loss"));
         assert!(bad("time_scale = 0.0").contains("network.time_scale"));
@@ -456,6 +475,7 @@ mod tests {
                 &[format!("network.{extra}")],
             )
             .unwrap_err()
+            .to_string()
         };
         let e = bad("tick_rate=\"abc\"");
         assert!(

@@ -9,6 +9,7 @@
 //! A message is a [`Feed`] as postcard (`docs/NETWORK.md`); it is not authenticated
 //! (like the status, it is for viewing, never applied to a node).
 
+use crate::error::{NetError, Result};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -90,8 +91,9 @@ impl Feed {
     }
 
     /// A message from bytes.
-    pub fn decode(bytes: &[u8]) -> Result<Self, String> {
-        postcard::from_bytes(bytes).map_err(|e| format!("a malformed feed message: {e}"))
+    pub fn decode(bytes: &[u8]) -> Result<Self> {
+        postcard::from_bytes(bytes)
+            .map_err(|e| NetError::Format(format!("a malformed feed message: {e}")))
     }
 
     /// The layer of the node, if it is a layer node's.
@@ -197,14 +199,14 @@ pub(crate) fn subscribe(
     session: &zenoh::Session,
     key: String,
     sink: &FeedSink,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>> {
     use zenoh::Wait;
     let f = sink.0.clone();
     session
         .declare_subscriber(key)
         .callback(move |s| f(&s.payload().to_bytes()))
         .wait()
-        .map_err(|e| format!("subscribing to the feed: {e}"))
+        .map_err(|e| NetError::Format(format!("subscribing to the feed: {e}")))
 }
 
 #[cfg(test)]

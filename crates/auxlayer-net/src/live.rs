@@ -1,6 +1,7 @@
 //! The live view: what `auxlayer net` shows while it runs and `auxlayer watch` shows of
 //! a deployment. It reads only the nodes' status messages (`auxlayer/<run>/status/*`).
 
+use crate::error::{NetError, Result};
 use crate::runtime::Status;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -209,7 +210,7 @@ pub fn watch(
     run: &str,
     duration: Option<f64>,
     show: &mut dyn FnMut(&[String]),
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>> {
     watch_feed(connect, run, duration, show, None)
 }
 
@@ -221,16 +222,14 @@ pub fn watch_feed(
     duration: Option<f64>,
     show: &mut dyn FnMut(&[String]),
     feed: Option<crate::feed::FeedSink>,
-) -> Result<Vec<String>, String> {
+) -> Result<Vec<String>> {
     use std::sync::mpsc;
     use std::time::Duration;
     use zenoh::Wait;
     let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
     let session = zenoh::open(cfg)
         .wait()
-        .map_err(crate::runtime::zerr_owned(format!(
-            "connecting to {connect:?}"
-        )))?;
+        .map_err(NetError::zenoh(format!("connecting to {connect:?}")))?;
     let (tx, rx) = mpsc::channel::<Status>();
     let sub = session
         .declare_subscriber(format!("auxlayer/{run}/status/*"))
@@ -240,7 +239,7 @@ pub fn watch_feed(
             }
         })
         .wait()
-        .map_err(|e| format!("subscribing: {e}"))?;
+        .map_err(|e| NetError::Config(format!("subscribing: {e}")))?;
     let _feed_sub = match &feed {
         Some(sink) => Some(crate::feed::subscribe(
             &session,

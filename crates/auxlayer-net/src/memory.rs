@@ -15,11 +15,13 @@
 //! the attacker got the original.
 
 use crate::agent::Topology;
-use crate::agent_port::{AgentPort, In, LinkAttackerPort, Out};
+use crate::agent_port::{AgentPort, In};
+use crate::attacker_port::{LinkAttackerPort, LinkSrc};
 use crate::auth::MasterKey;
 use crate::config::NetworkConfig;
-use crate::node::{ticks_until, NodeSettings};
-use crate::runtime::{row, Log};
+use crate::error::{NetError, Result};
+use crate::port::{Arrival, Clock, Flow, Lines, Port, To};
+use crate::runtime::{write_finals, Log};
 use crate::stats::NodeStats;
 use crate::wire::Keys;
 use auxlayer::Scenario;
@@ -50,6 +52,7 @@ struct Flight {
 /// The bus: key expressions by number, their subscribers, and what is in flight.
 struct Bus {
     ids: HashMap<String, usize>,
+    names: Vec<String>,
     subs: Vec<Vec<Sub>>,
     /// (arrival in ns of run time, order sent) -> message.
     queue: BinaryHeap<Reverse<(u64, u64, usize)>>,
@@ -61,6 +64,7 @@ impl Bus {
     fn new() -> Self {
         Bus {
             ids: HashMap::new(),
+            names: Vec::new(),
             subs: Vec::new(),
             queue: BinaryHeap::new(),
             flights: Vec::new(),
@@ -74,8 +78,13 @@ impl Bus {
         }
         let k = self.subs.len();
         self.ids.insert(key.to_string(), k);
+        self.names.push(key.to_string());
         self.subs.push(Vec::new());
         k
+    }
+
+    fn key(&self, id: usize) -> &str {
+        &self.names[id]
     }
 
     fn subscribe(&mut self, key: &str, s: Sub) {
@@ -113,7 +122,8 @@ impl Bus {
 /// Runs every agent node (and the attacker, when `attacker`) of the scenario to the end
 /// in memory, messages arriving `latency` seconds of run time after they were sent, and
 /// writes each node's logs under `log_dir` as the zenoh driver does. Returns each
-/// node's counters (agents, then the attacker).
+/// node's counters (agents, then the attacker). The nodes are run through their
+/// [`Port`] implementations, as the zenoh driver runs them.
 #[allow(clippy::too_many_arguments)]
 pub fn run_agents(
     sc: Arc<Scenario>,
@@ -125,20 +135,19 @@ pub fn run_agents(
     log_dir: &Path,
     attacker: bool,
     latency: f64,
-) -> Result<Vec<NodeStats>, String> {
+) -> Result<Vec<NodeStats>> {
     if !(latency.is_finite() && latency >= 0.0) {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "the in-memory latency must be a non-negative number of seconds, not {latency}"
-        ));
+        )));
     }
-    let settings = NodeSettings::of(&sc, net);
-    let tick = settings.tick;
     let n = sc.agents();
     // Virtual wall clock: run time over the time scale (the latencies the nodes count).
     let wall_ns = |t: f64| (t / net.time_scale * 1e9).round() as u64;
     let mut bus = Bus::new();
     let mut ports = Vec::with_capacity(2 * n);
-    let mut topics: Vec<(usize, Vec<usize>)> = Vec::with_capacity(2 * n);
+    // Each port's publications, as bus keys.
+    let mut topics: Vec<Vec<usize>> = Vec::with_capacity(2 * n);
     let mut logs = Vec::with_capacity(2 * n);
     for layer in Layer::BOTH {
         for i in 0..n {
@@ -153,43 +162,61 @@ pub fn run_agents(
                 keys.run(),
             )?;
             let p = ports.len();
-            for (key, src) in port.subscriptions(keys) {
-                bus.subscribe(&key, Sub::Agent(p, src));
+            for s in Port::subscriptions(&port, keys) {
+                bus.subscribe(&s.key, Sub::Agent(p, s.src));
             }
-            let ev = bus.id(&port.event_topic(keys));
-            let links = port.link_topics(keys).iter().map(|k| bus.id(k)).collect();
-            topics.push((ev, links));
-            let dir = log_dir.join(&port.name);
-            std::fs::create_dir_all(&dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+            topics.push(
+                Port::publications(&port, keys)
+                    .iter()
+                    .map(|pb| bus.id(&pb.key))
+                    .collect(),
+            );
+            let dir = log_dir.join(port.name());
+            std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
+            let h = port.headers().expect("an agent node logs");
             logs.push((
-                Log::open(&dir.join("events.csv"), "t,seq,value", false)?,
-                Log::open(&dir.join("samples.csv"), &port.samples_header(), false)?,
+                Log::open(&dir.join("events.csv"), &h.events, false)?,
+                Log::open(&dir.join("samples.csv"), &h.samples, false)?,
             ));
             ports.push(port);
         }
     }
-    let mut att = attacker.then(|| LinkAttackerPort::new(sc.clone(), net.seed));
+    let mut att = attacker.then(|| LinkAttackerPort::new(sc.clone(), net));
     let mut relays = Vec::new();
     if let Some(a) = &att {
-        for (k, key) in a.link_topics(keys).iter().enumerate() {
-            bus.subscribe(key, Sub::AttackerLink(k));
+        for s in a.subscriptions(keys) {
+            if let LinkSrc::Link(k) = s.src {
+                bus.subscribe(&s.key, Sub::AttackerLink(k));
+            }
         }
-        relays = a.relay_topics(keys).iter().map(|k| bus.id(k)).collect();
+        relays = a
+            .publications(keys)
+            .iter()
+            .map(|p| bus.id(&p.key))
+            .collect();
+        // The bus matches keys exactly: the attacker's `auxiliary/*` is each agent's key.
         for j in 1..=n as u32 {
             bus.subscribe(&keys.sample(Layer::Auxiliary, j), Sub::AttackerSample);
         }
     }
-    for (p, port) in ports.iter_mut().enumerate() {
-        let (init, o) = port.initial(wall_ns(0.0));
-        debug_assert_eq!(o.to, Out::Event);
-        bus.put(topics[p].0, o.bytes, latency, false);
-        logs[p].0.line(&row(0.0, [0.0, init.values[0]]));
-    }
-    let ticks = ticks_until(sc.t_end, tick);
-    let record_every = ((settings.record_dt / tick).round() as u64).max(1);
-    let tick_ns = wall_ns(tick);
+    let clock = Clock {
+        start_ns: 0,
+        scale: net.time_scale,
+    };
     let mut out = Vec::new();
+    let mut lines = Lines::default();
+    for (p, port) in ports.iter_mut().enumerate() {
+        port.started(clock);
+        port.begin(wall_ns(0.0), &mut out, &mut lines);
+        write(&mut logs[p], &mut lines);
+        for o in out.drain(..) {
+            let to = key_of(&mut bus, &topics[p], o.to);
+            bus.put(to, o.bytes, latency, false);
+        }
+    }
+    let schedule = ports.first().map(|p| p.schedule());
+    let (tick, ticks) = schedule.map_or((1.0, 0), |s| (s.tick, s.ticks));
+    let tick_ns = wall_ns(tick);
     let mut stopped = false;
     for k in 0..=ticks {
         if stopped {
@@ -197,44 +224,52 @@ pub fn run_agents(
         }
         let tk = k as f64 * tick;
         while let Some((arr, f)) = bus.next_due(tk) {
+            let key = bus.key(f.key).to_string();
             for s in bus.subs[f.key].clone() {
+                let m = Arrival {
+                    src: (),
+                    key: &key,
+                    bytes: &f.bytes,
+                    t: arr,
+                    limit: tk,
+                    now_ns: wall_ns(arr),
+                };
                 match s {
-                    Sub::Agent(p, src) => ports[p].handle(arr, tk, wall_ns(arr), src, &f.bytes),
+                    Sub::Agent(p, src) => ports[p].handle(m.with(src), &mut out),
                     Sub::AttackerLink(l) => {
-                        if let Some(b) = att.as_mut().and_then(|a| a.handle_link(l, &f.bytes)) {
-                            bus.put(relays[l], b, arr + latency, true);
+                        if let Some(a) = att.as_mut() {
+                            a.handle(m.with(LinkSrc::Link(l)), &mut out);
                         }
                     }
                     Sub::AttackerSample if !f.from_attacker => {
-                        if let Some(b) = att.as_mut().and_then(|a| a.handle_sample(&f.bytes)) {
-                            bus.put(f.key, b, arr + latency, true);
+                        if let Some(a) = att.as_mut() {
+                            a.handle(m.with(LinkSrc::Sample), &mut out);
                         }
                     }
                     Sub::AttackerSample => {}
                 }
+                // What the attacker relays arrives `latency` after it got the original.
+                for o in out.drain(..) {
+                    let to = match o.to {
+                        To::Pub(l) => relays[l],
+                        To::Key(k) => bus.id(&k),
+                    };
+                    bus.put(to, o.bytes, arr + latency, true);
+                }
             }
         }
         for (p, port) in ports.iter_mut().enumerate() {
-            port.stats.lateness.tick(0, tick_ns);
-            out.clear();
-            let log = port.tick(tk, wall_ns(tk), &mut out);
-            if log.diverged {
+            port.stats_mut().lateness.tick(0, tick_ns);
+            let flow = port.tick(k, tk, wall_ns(tk), &mut out, &mut lines);
+            write(&mut logs[p], &mut lines);
+            if flow == Flow::Stop {
                 stopped = true;
+                out.clear();
                 continue;
             }
-            if k % record_every == 0 || k == ticks {
-                let vals = port.record();
-                logs[p].1.line(&row(tk, vals));
-            }
-            if let Some((seq, v)) = log.event {
-                logs[p].0.line(&row(tk, [seq as f64, v]));
-            }
             for o in out.drain(..) {
-                let key = match o.to {
-                    Out::Event => topics[p].0,
-                    Out::Link(l) => topics[p].1[l],
-                };
-                bus.put(key, o.bytes, tk + latency, false);
+                let to = key_of(&mut bus, &topics[p], o.to);
+                bus.put(to, o.bytes, tk + latency, false);
             }
         }
     }
@@ -242,15 +277,32 @@ pub fn run_agents(
     for (port, (mut ev, mut smp)) in ports.into_iter().zip(logs) {
         ev.flush();
         smp.flush();
-        let dir = log_dir.join(&port.name);
-        let completed = !stopped;
-        stats.push(port.finish(&dir, completed, false)?);
+        let dir = log_dir.join(port.name());
+        let (s, fin) = Port::finish(port, !stopped);
+        stats.push(write_finals(&dir, s, fin, false)?);
     }
     if let Some(a) = att {
         let dir = log_dir.join("attacker");
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        stats.push(a.finish(&dir, sc.t_end)?);
+        std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
+        let (s, fin) = a.finish(true);
+        stats.push(write_finals(&dir, s, fin, false)?);
     }
     Ok(stats)
+}
+
+/// The bus key of a port's message.
+fn key_of(bus: &mut Bus, topics: &[usize], to: To) -> usize {
+    match to {
+        To::Pub(i) => topics[i],
+        To::Key(k) => bus.id(&k),
+    }
+}
+
+fn write(logs: &mut (Log, Log), lines: &mut Lines) {
+    for l in lines.events.drain(..) {
+        logs.0.line(&l);
+    }
+    for l in lines.samples.drain(..) {
+        logs.1.line(&l);
+    }
 }

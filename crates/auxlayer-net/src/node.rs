@@ -25,6 +25,7 @@
 //! `[network] attack = "local"` the node evaluates the scenario's `d(x, t)` itself, as the
 //! simulator does.
 
+use crate::error::{NetError, Result};
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
 use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Sender, Source};
@@ -197,13 +198,13 @@ pub fn ticks_until(t_end: f64, tick: f64) -> u64 {
 
 impl LayerNode {
     /// The node of `layer` at `t = 0`, from the scenario's initial states.
-    pub fn new(sc: Arc<Scenario>, layer: Layer, s: NodeSettings) -> Result<Self, String> {
+    pub fn new(sc: Arc<Scenario>, layer: Layer, s: NodeSettings) -> Result<Self> {
         let rule = sc.trigger;
         if rule.needs_levels() {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "trigger.kind = \"{}\" needs both layers' states in one place; a networked run supports \"dynamic\", \"distributed\", \"periodic\" and \"continuous\"",
                 rule.name()
-            ));
+            )));
         }
         let law = sc.law();
         let n = sc.agents();

@@ -5,6 +5,7 @@
 //! the summary sets the nodes' event latency beside it as a ratio, a figure that does
 //! not move with the machine's speed as an absolute time does.
 
+use crate::error::{NetError, Result};
 use crate::stats::Latency;
 use crate::wire::now_ns;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,7 +26,7 @@ const PROBE_BYTES: usize = 120;
 /// A probe running beside the nodes.
 pub struct BareProbe {
     stop: Arc<AtomicBool>,
-    handle: std::thread::JoinHandle<Result<Vec<f64>, String>>,
+    handle: std::thread::JoinHandle<Result<Vec<f64>>>,
 }
 
 /// Starts the probe: sessions `a` and `b` (the nodes' configuration, for the run's
@@ -37,11 +38,11 @@ pub fn start(
     key: String,
     period: Duration,
     max: usize,
-) -> Result<BareProbe, String> {
+) -> Result<BareProbe> {
     let open = |c: zenoh::Config| {
         zenoh::open(c)
             .wait()
-            .map_err(|e| format!("opening a probe session: {e}"))
+            .map_err(|e| NetError::Config(format!("opening a probe session: {e}")))
     };
     let (sa, sb) = (open(a)?, open(b)?);
     let got = Arc::new(Mutex::new(Vec::with_capacity(max)));
@@ -59,7 +60,7 @@ pub fn start(
                 }
             })
             .wait()
-            .map_err(|e| format!("declaring the probe subscriber: {e}"))?
+            .map_err(|e| NetError::Config(format!("declaring the probe subscriber: {e}")))?
     };
     let publisher = sa
         .declare_publisher(key)
@@ -67,10 +68,10 @@ pub fn start(
         .priority(Priority::RealTime)
         .express(true)
         .wait()
-        .map_err(|e| format!("declaring the probe publisher: {e}"))?;
+        .map_err(|e| NetError::Config(format!("declaring the probe publisher: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     let stop2 = stop.clone();
-    let handle = std::thread::spawn(move || -> Result<Vec<f64>, String> {
+    let handle = std::thread::spawn(move || -> Result<Vec<f64>> {
         // Until the subscriber is matched, nothing would arrive.
         let t0 = std::time::Instant::now();
         while !publisher
@@ -91,7 +92,7 @@ pub fn start(
             publisher
                 .put(msg.clone())
                 .wait()
-                .map_err(|e| format!("probe put: {e}"))?;
+                .map_err(|e| NetError::Config(format!("probe put: {e}")))?;
             sent += 1;
             std::thread::sleep(period);
         }
@@ -117,12 +118,12 @@ pub struct Baseline {
 
 impl BareProbe {
     /// Stops the probe and returns its latencies.
-    pub fn finish(self) -> Result<Baseline, String> {
+    pub fn finish(self) -> Result<Baseline> {
         self.stop.store(true, Ordering::Relaxed);
         let mut v = self
             .handle
             .join()
-            .map_err(|_| "the probe thread panicked".to_string())??;
+            .map_err(|_| NetError::Panicked("the probe thread".into()))??;
         Ok(Baseline {
             messages: v.len(),
             latency_us: Latency::of(&mut v),

@@ -1,6 +1,7 @@
 //! What the network did: counters per sending layer, latency percentiles.
 
 use crate::auth::Rejected;
+use crate::error::NetError;
 use serde::{Deserialize, Serialize};
 
 /// Latency percentiles, microseconds.
@@ -178,12 +179,12 @@ mod tests {
             node: "physical".into(),
             ..NodeStats::default()
         };
-        assert_eq!(s.key_mismatch(), None);
+        assert!(s.key_mismatch().is_none());
         s.rejected.forged = 120;
-        let e = s.key_mismatch().unwrap();
+        let e = s.key_mismatch().unwrap().to_string();
         assert!(e.contains("master key") && e.contains("120 forged"), "{e}");
         s.delivered = 3;
-        assert_eq!(s.key_mismatch(), None);
+        assert!(s.key_mismatch().is_none());
     }
 
     /// A node that applied nothing of the other layer and rejected nothing heard
@@ -197,12 +198,13 @@ mod tests {
         assert!(s
             .heard_nothing()
             .unwrap()
+            .to_string()
             .contains("no message of the other layer"));
         s.rejected.forged = 1;
-        assert_eq!(s.heard_nothing(), None);
+        assert!(s.heard_nothing().is_none());
         s.rejected.forged = 0;
         s.delivered = 1;
-        assert_eq!(s.heard_nothing(), None);
+        assert!(s.heard_nothing().is_none());
     }
 
     #[test]
@@ -254,12 +256,13 @@ impl NodeStats {
     /// When every message from the other layer failed its tag and none was applied: the
     /// nodes do not share the master key (a deployment started with two key files).
     /// Such a node has run on its initial held samples only, and its run means nothing.
-    pub fn key_mismatch(&self) -> Option<String> {
-        (self.delivered == 0 && self.rejected.forged > 0).then(|| {
-            format!(
-                "{}: every message of the other layer failed its tag ({} forged, none applied): the nodes do not share the master key (give every node the same --key file)",
-                self.node, self.rejected.forged
-            )
+    pub fn key_mismatch(&self) -> Option<NetError> {
+        (self.delivered == 0 && self.rejected.forged > 0).then(|| NetError::Untrusted {
+            node: self.node.clone(),
+            reason: format!(
+                "every message of the other layer failed its tag ({} forged, none applied): the nodes do not share the master key (give every node the same --key file)",
+                self.rejected.forged
+            ),
         })
     }
 
@@ -267,14 +270,14 @@ impl NodeStats {
     /// the other layer and rejected none: it heard nothing of the other layer at all
     /// (the other node never started, or joined another router or run name, or never
     /// got the start time). Such a run is the node alone on its initial held samples.
-    pub fn heard_nothing(&self) -> Option<String> {
+    pub fn heard_nothing(&self) -> Option<NetError> {
         let r = &self.rejected;
         let rejected = r.malformed + r.forged + r.replayed + r.stale + r.ahead;
         (self.delivered == 0 && rejected == 0 && self.out_of_order == 0).then(|| {
-            format!(
-                "{}: no message of the other layer arrived during the whole run: it ran alone on its initial held samples (is the other node running, on the same router, with the same run name and --key?)",
-                self.node
-            )
+            NetError::Untrusted {
+                node: self.node.clone(),
+                reason: "no message of the other layer arrived during the whole run: it ran alone on its initial held samples (is the other node running, on the same router, with the same run name and --key?)".into(),
+            }
         })
     }
 

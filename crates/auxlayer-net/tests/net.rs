@@ -650,6 +650,7 @@ fn a_restart_outside_the_run_is_refused() {
         let Err(e) = run_net(scenario(&[]), &o) else {
             panic!("{at} was not refused");
         };
+        let e = e.to_string();
         assert!(e.contains("--restart") && e.contains("t_end = 20"), "{e}");
     }
 }

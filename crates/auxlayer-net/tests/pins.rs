@@ -224,7 +224,9 @@ fn the_scenario_key_table_lists_every_network_key() {
     let probe: toml::Value =
         toml::from_str("links = [{ from = \"physical\", to = \"auxiliary\", zz_not_a_key = 1 }]")
             .unwrap();
-    let e = parse_network(Some(&probe)).expect_err("an unknown key in a link");
+    let e = parse_network(Some(&probe))
+        .expect_err("an unknown key in a link")
+        .to_string();
     let at = e
         .find("expected one of")
         .expect("the link's keys are listed");

@@ -273,7 +273,8 @@ fn a_layer_wide_rule_is_refused() {
             ..NetOptions::default()
         },
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("whole layer in one place"), "{e}");
     assert!(e.contains("distributed"), "{e}");
 }

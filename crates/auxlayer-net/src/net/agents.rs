@@ -6,6 +6,7 @@ use super::options::*;
 use super::summary::*;
 use crate::auth::MasterKey;
 use crate::config::NetScenario;
+use crate::error::{NetError, Result};
 use crate::live::LiveView;
 use crate::node::tick_period;
 use crate::runtime::{zenoh_config, Start};
@@ -23,12 +24,12 @@ use zenoh::Wait;
 /// agent of each layer, plus the attacker relaying the attacked physical links; the
 /// agents' logs merged as for one node per layer, with the agent in the events and
 /// `events.<layer>.per_agent` in the summary.
-pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome> {
     use crate::agent::{check_split, Topology};
     if opts.feed.is_some() {
-        return Err(
+        return Err(NetError::Config(
             "the live feed (--foxglove) comes from the layer nodes: it needs --split layers".into(),
-        );
+        ));
     }
     let t0 = Instant::now();
     let sc = Arc::new(ns.scenario);
@@ -40,10 +41,10 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
         match r.layer() {
             Some(l) => restart_at[l.index()] = Some(*t),
             None => {
-                return Err(format!(
+                return Err(NetError::Config(format!(
                     "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
                     r.name()
-                ))
+                )))
             }
         }
     }
@@ -51,20 +52,20 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
     let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
     let master = match &opts.key {
         Some(k) => k.clone(),
-        None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
+        None => {
+            MasterKey::generate().map_err(|e| NetError::Config(format!("generating a key: {e}")))?
+        }
     };
     let _claim = OutLock::claim(&opts.out)?;
     let log_dir = opts.out.join("nodes");
     if log_dir.exists() {
-        std::fs::remove_dir_all(&log_dir)
-            .map_err(|e| format!("cannot clear {}: {e}", log_dir.display()))?;
+        std::fs::remove_dir_all(&log_dir).map_err(NetError::io("clear", &log_dir))?;
     }
     let law = Arc::new(sc.law());
     let topo = Arc::new(Topology::of(&law));
     let n = sc.agents();
     let ns_check = NetScenario {
-        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)
-            .map_err(|e| e.to_string())?,
+        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)?,
         network: net.clone(),
         text: ns.text.clone(),
     };
@@ -72,7 +73,7 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
     let (per_node, startup_s, ready_at, baseline, start) = match opts.in_memory {
         Some(latency) => {
             if !opts.restart.is_empty() {
-                return Err("--restart needs the networked nodes: the in-memory driver runs every node to the end".into());
+                return Err(NetError::Config("--restart needs the networked nodes: the in-memory driver runs every node to the end".into()));
             }
             let per_node = crate::memory::run_agents(
                 sc.clone(),
@@ -199,16 +200,13 @@ struct AgentsRun<'a> {
 #[allow(clippy::type_complexity)]
 fn agents_on_zenoh(
     r: AgentsRun<'_>,
-) -> Result<
-    (
-        Vec<NodeStats>,
-        f64,
-        f64,
-        Option<crate::probe::Baseline>,
-        Option<u64>,
-    ),
-    String,
-> {
+) -> Result<(
+    Vec<NodeStats>,
+    f64,
+    f64,
+    Option<crate::probe::Baseline>,
+    Option<u64>,
+)> {
     use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
     let AgentsRun {
         sc,
@@ -234,9 +232,7 @@ fn agents_on_zenoh(
         &[],
     )?)
     .wait()
-    .map_err(crate::runtime::zerr_owned(format!(
-        "opening the router on {endpoint}"
-    )))?;
+    .map_err(NetError::zenoh(format!("opening the router on {endpoint}")))?;
     let (ready_tx, ready_rx) = mpsc::channel();
     let mut start_txs = Vec::new();
     let mut handles = Vec::new();
@@ -254,10 +250,7 @@ fn agents_on_zenoh(
                 let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
                 let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
                 let (log_dir, endpoint) = (log_dir.to_path_buf(), endpoint.clone());
-                move |start: Start,
-                      stop_at: Option<f64>,
-                      resume: bool|
-                      -> Result<AgentSpec, String> {
+                move |start: Start, stop_at: Option<f64>, resume: bool| -> Result<AgentSpec> {
                     Ok(AgentSpec {
                         layer,
                         agent: i,
@@ -289,7 +282,7 @@ fn agents_on_zenoh(
                 std::thread::Builder::new()
                     .name(crate::split::agent_name(layer, i))
                     .stack_size(1 << 20)
-                    .spawn(move || -> Result<NodeStats, String> {
+                    .spawn(move || -> Result<NodeStats> {
                         let stats = run_agent(first)?;
                         if restart.is_none() {
                             return Ok(stats);
@@ -298,7 +291,7 @@ fn agents_on_zenoh(
                         let at = *start_ns.lock().expect("start lock");
                         run_agent(make(Start::At(at), None, true)?)
                     })
-                    .map_err(|e| format!("cannot start a node thread: {e}"))?,
+                    .map_err(|e| NetError::Config(format!("cannot start a node thread: {e}")))?,
             );
         }
     }

@@ -8,6 +8,7 @@ use super::options::*;
 use super::summary::*;
 use crate::auth::MasterKey;
 use crate::config::NetScenario;
+use crate::error::{NetError, Result};
 use crate::live::LiveView;
 use crate::node::tick_period;
 use crate::runtime::{hub_config, node_config, run_node, NodeSpec, Role, Start};
@@ -20,14 +21,14 @@ use zenoh::Wait;
 
 /// Runs every node on loopback and merges their logs (it does not write the outputs;
 /// see [`write_outputs`]).
-pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String> {
+pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome> {
     for (r, t) in &opts.restart {
         if !(*t > 0.0 && *t < ns.scenario.t_end) {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "--restart {}@{t}s: a restart is at a run time in (0, t_end = {} s): the node would not be running then",
                 r.name(),
                 ns.scenario.t_end
-            ));
+            )));
         }
     }
     if opts.split_agents {
@@ -44,23 +45,21 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     };
     let router = zenoh::open(hub_config(&endpoint)?)
         .wait()
-        .map_err(crate::runtime::zerr_owned(format!(
-            "opening the router on {endpoint}"
-        )))?;
+        .map_err(NetError::zenoh(format!("opening the router on {endpoint}")))?;
     let master = match &opts.key {
         Some(k) => k.clone(),
-        None => MasterKey::generate().map_err(|e| format!("generating a key: {e}"))?,
+        None => {
+            MasterKey::generate().map_err(|e| NetError::Config(format!("generating a key: {e}")))?
+        }
     };
     let _claim = OutLock::claim(&opts.out)?;
     let log_dir = opts.out.join("nodes");
     if log_dir.exists() {
-        std::fs::remove_dir_all(&log_dir)
-            .map_err(|e| format!("cannot clear {}: {e}", log_dir.display()))?;
+        std::fs::remove_dir_all(&log_dir).map_err(NetError::io("clear", &log_dir))?;
     }
     let mut roles = vec![Role::Physical, Role::Auxiliary];
     let ns_check = NetScenario {
-        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)
-            .map_err(|e| e.to_string())?,
+        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)?,
         network: net.clone(),
         text: ns.text.clone(),
     };
@@ -69,11 +68,11 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
     }
     for (r, _) in &opts.restart {
         if !roles.contains(r) {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "--restart {}: this run has no {} node",
                 r.name(),
                 r.name()
-            ));
+            )));
         }
     }
     // Live view, fed by the status messages through the router's own session.
@@ -98,7 +97,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
             let master = master.clone();
             let log_dir = log_dir.clone();
             let endpoint = endpoint.clone();
-            move |start: Start, stop_at: Option<f64>, resume: bool| -> Result<NodeSpec, String> {
+            move |start: Start, stop_at: Option<f64>, resume: bool| -> Result<NodeSpec> {
                 Ok(NodeSpec {
                     role,
                     scenario: sc.clone(),
@@ -125,7 +124,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome, String>
         let start_ns = start_ns.clone();
         let downtime = opts.downtime.unwrap_or(0.5);
         let scale = net.time_scale;
-        handles.push(std::thread::spawn(move || -> Result<NodeStats, String> {
+        handles.push(std::thread::spawn(move || -> Result<NodeStats> {
             let stats = run_node(first)?;
             if restart.is_none() {
                 return Ok(stats);

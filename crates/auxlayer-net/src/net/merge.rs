@@ -2,14 +2,14 @@
 //! sender, the termination from the nodes' finals.
 
 use super::options::*;
+use crate::error::{NetError, Result};
 use crate::runtime::NodeFinal;
 use auxlayer::sim::{Event, Observed, Run, Stats, Termination, Trajectory};
 use auxlayer_core::Layer;
 use std::path::Path;
 
-pub(super) fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub(super) fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).map_err(NetError::io("read", &path))?;
     Ok(text
         .lines()
         .skip(1)
@@ -22,19 +22,14 @@ pub(super) fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
         .collect())
 }
 
-pub(super) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub(super) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(NetError::io("read", &path))?;
+    serde_json::from_str(&text).map_err(|e| NetError::Format(format!("{}: {e}", path.display())))
 }
 
 /// Merges the nodes' logs in `log_dir` into a [`Run`] (rows joined on the tick; a node
 /// that was down holds its last row) and the list of events with their senders.
-pub fn merge(
-    sc: &auxlayer::Scenario,
-    log_dir: &Path,
-    tick: f64,
-) -> Result<(Run, Vec<SentEvent>), String> {
+pub fn merge(sc: &auxlayer::Scenario, log_dir: &Path, tick: f64) -> Result<(Run, Vec<SentEvent>)> {
     let n = sc.agents();
     let p_rows = read_csv(&log_dir.join("physical/samples.csv"))?;
     let a_rows = read_csv(&log_dir.join("auxiliary/samples.csv"))?;
@@ -180,7 +175,7 @@ pub fn merge_agents(
     sc: &auxlayer::Scenario,
     log_dir: &Path,
     tick: f64,
-) -> Result<(Run, Vec<SentEvent>), String> {
+) -> Result<(Run, Vec<SentEvent>)> {
     use crate::split::agent_name;
     use auxlayer_core::AgentId;
     let n = sc.agents();

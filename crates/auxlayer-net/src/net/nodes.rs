@@ -2,6 +2,7 @@
 //! redraws, subscribe the view to the nodes' status, run the bare-zenoh probe beside
 //! them, and take the median latency the prediction uses.
 
+use crate::error::{NetError, Result};
 use crate::live::LiveView;
 use crate::runtime::Status;
 use crate::stats::{Latency, NodeStats};
@@ -26,7 +27,7 @@ pub(super) fn median_latency_s(stats: &[NodeStats], time_scale: f64) -> f64 {
 pub(super) fn join_nodes<T>(
     handles: Vec<std::thread::JoinHandle<T>>,
     view: Option<&Mutex<LiveView>>,
-) -> Result<Vec<T>, String> {
+) -> Result<Vec<T>> {
     let mut results = Vec::new();
     let mut shown = 0usize;
     for h in handles {
@@ -45,7 +46,10 @@ pub(super) fn join_nodes<T>(
                 shown = lines.len();
             }
         }
-        results.push(h.join().map_err(|_| "a node thread panicked".to_string())?);
+        results.push(
+            h.join()
+                .map_err(|_| NetError::Panicked("a node thread".into()))?,
+        );
     }
     Ok(results)
 }
@@ -55,7 +59,7 @@ pub(super) fn subscribe_view(
     session: &zenoh::Session,
     keys: &Keys,
     view: &Arc<Mutex<LiveView>>,
-) -> Result<zenoh::pubsub::Subscriber<()>, String> {
+) -> Result<zenoh::pubsub::Subscriber<()>> {
     let v2 = view.clone();
     session
         .declare_subscriber(keys.status("*"))
@@ -65,7 +69,7 @@ pub(super) fn subscribe_view(
             }
         })
         .wait()
-        .map_err(|e| format!("subscribing to the status: {e}"))
+        .map_err(|e| NetError::Config(format!("subscribing to the status: {e}")))
 }
 
 /// Starts the bare-zenoh probe beside the nodes (`crate::probe`): a message every 5 ms

@@ -2,6 +2,7 @@
 
 use crate::auth::MasterKey;
 use crate::config::NetScenario;
+use crate::error::{NetError, Result};
 use crate::runtime::Role;
 use auxlayer::sim::Run;
 use auxlayer_core::Layer;
@@ -60,27 +61,33 @@ pub struct NetOutcome {
 }
 
 /// A free TCP port on 127.0.0.1.
-pub fn free_port() -> Result<u16, String> {
+pub fn free_port() -> Result<u16> {
     std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
         .map(|a| a.port())
-        .map_err(|e| format!("no free port on 127.0.0.1: {e}"))
+        .map_err(|e| NetError::Config(format!("no free port on 127.0.0.1: {e}")))
 }
 
 /// Parses `auxiliary@5s` (or `physical@2.5`, `attacker@1s`).
-pub fn parse_restart(s: &str) -> Result<(Role, f64), String> {
-    let (node, at) = s
-        .split_once('@')
-        .ok_or_else(|| format!("--restart {s}: expected NODE@TIME, e.g. auxiliary@5s"))?;
+pub fn parse_restart(s: &str) -> Result<(Role, f64)> {
+    let (node, at) = s.split_once('@').ok_or_else(|| {
+        NetError::Config(format!(
+            "--restart {s}: expected NODE@TIME, e.g. auxiliary@5s"
+        ))
+    })?;
     let role = Role::from_name(node).ok_or_else(|| {
-        format!("--restart {s}: the node is physical, auxiliary or attacker, not {node:?}")
+        NetError::Config(format!(
+            "--restart {s}: the node is physical, auxiliary or attacker, not {node:?}"
+        ))
     })?;
     let t: f64 = at
         .trim_end_matches('s')
         .parse()
-        .map_err(|_| format!("--restart {s}: {at:?} is not a time in seconds"))?;
+        .map_err(|_| NetError::Config(format!("--restart {s}: {at:?} is not a time in seconds")))?;
     if !(t > 0.0 && t.is_finite()) {
-        return Err(format!("--restart {s}: the time must be positive"));
+        return Err(NetError::Config(format!(
+            "--restart {s}: the time must be positive"
+        )));
     }
     Ok((role, t))
 }
@@ -103,9 +110,8 @@ pub struct OutLock {
 
 impl OutLock {
     /// Claims `out` (creating it), or says which process holds it.
-    pub fn claim(out: &Path) -> Result<Self, String> {
-        std::fs::create_dir_all(out)
-            .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    pub fn claim(out: &Path) -> Result<Self> {
+        std::fs::create_dir_all(out).map_err(NetError::io("create", &out))?;
         let path = out.join(".auxlayer-net.lock");
         for _ in 0..2 {
             match std::fs::OpenOptions::new()
@@ -126,19 +132,24 @@ impl OutLock {
                             || Path::new(&format!("/proc/{pid}")).exists()
                             || !Path::new("/proc/self").exists());
                     if alive {
-                        return Err(format!(
+                        return Err(NetError::Config(format!(
                             "another auxlayer net (process {pid}) is writing to {}: give this run another --out (or, if no such run is going, remove {})",
                             out.display(),
                             path.display()
-                        ));
+                        )));
                     }
                     // Left by a process that has ended: take it over.
                     let _ = std::fs::remove_file(&path);
                 }
-                Err(e) => return Err(format!("cannot create {}: {e}", path.display())),
+                Err(e) => {
+                    return Err(NetError::Config(format!(
+                        "cannot create {}: {e}",
+                        path.display()
+                    )))
+                }
             }
         }
-        Err(format!("cannot claim {}", path.display()))
+        Err(NetError::Config(format!("cannot claim {}", path.display())))
     }
 }
 

@@ -2,6 +2,7 @@
 
 use super::options::*;
 use crate::config::load_text;
+use crate::error::{NetError, Result};
 use crate::stats::{Latency, Lateness, LayerNet, NodeStats, KEPT_LATE_FRACTION};
 use auxlayer::sim::{Event, Run};
 use auxlayer_core::Layer;
@@ -177,11 +178,16 @@ pub(super) fn prediction(
     run: &Run,
     tick: f64,
     median_latency_s: f64,
-) -> Result<Value, String> {
+) -> Result<Value> {
     let n = sc.agents();
     let overrides = prediction_overrides(tick, median_latency_s);
     let predicted = load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)
-        .map_err(|e| format!("the simulator's prediction ({}): {e}", overrides.join(" ")))?
+        .map_err(|e| {
+            NetError::Config(format!(
+                "the simulator's prediction ({}): {e}",
+                overrides.join(" ")
+            ))
+        })?
         .scenario;
     let sim = auxlayer::simulate(&predicted);
     let sim_summary = auxlayer::metrics::summarize(&predicted, &sim);
@@ -234,10 +240,10 @@ pub fn write_outputs(
     sc: &auxlayer::Scenario,
     text: &str,
     o: &NetOutcome,
-) -> Result<Vec<PathBuf>, String> {
-    let files = auxlayer::output::write_run(dir, sc, &o.run, &o.base).map_err(|e| e.to_string())?;
-    let w = |p: PathBuf, s: String| -> Result<PathBuf, String> {
-        std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+) -> Result<Vec<PathBuf>> {
+    let files = auxlayer::output::write_run(dir, sc, &o.run, &o.base)?;
+    let w = |p: PathBuf, s: String| -> Result<PathBuf> {
+        std::fs::write(&p, s).map_err(NetError::io("write", &p))?;
         Ok(p)
     };
     let mut ev = String::from("t,layer,agent,seq\n");

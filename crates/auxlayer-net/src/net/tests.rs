@@ -49,7 +49,7 @@ fn an_output_directory_is_claimed_by_one_run_at_a_time() {
     let dir = std::env::temp_dir().join(format!("auxlayer-outlock-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let first = OutLock::claim(&dir).unwrap();
-    let e = OutLock::claim(&dir).unwrap_err();
+    let e = OutLock::claim(&dir).unwrap_err().to_string();
     assert!(e.contains("another auxlayer net"), "{e}");
     assert!(e.contains(&std::process::id().to_string()), "{e}");
     drop(first);

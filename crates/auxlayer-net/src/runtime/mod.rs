@@ -1,29 +1,29 @@
-//! The zenoh driver of a node: sessions, publishers and subscribers, the wall clock
-//! (scaled by `[network] time_scale`, from a shared start time), the tick loop, the
-//! faults, the node's log and its live status.
+//! The zenoh side of every node: sessions, publishers and subscribers, the wall clock
+//! (scaled by `[network] time_scale`, from a shared start time), the tick loop, the log
+//! files and the live status. One driver ([`drive`]) runs every node's [`Port`]
+//! (`crate::port`): a layer node, an agent node, either attacker.
 //!
-//! The folder: `session` (zenoh configurations, matching, the start, the clock), `inbox`
-//! (a layer node's receiving side, the outbox's faults), `layer` (the layer node's tick
-//! loop), `attacker` (the attacker of one node per layer), `files` (logs, final figures,
-//! status).
+//! The folder: `session` (zenoh configurations, matching, the start), `driver` (the
+//! one driver), `node` (a node of one node per layer), `files` (log files, status).
+//!
+//! [`Port`]: crate::port::Port
 
-mod attacker;
+mod driver;
 mod files;
-mod inbox;
-mod layer;
+mod node;
 mod session;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use attacker::attack_try;
-pub use files::{diverged, NodeFinal, Status};
-pub(crate) use files::{last_row, publish_status, read_rows, row, Log};
-pub(crate) use inbox::{outbox, Outbox};
-pub use inbox::{Inbox, Src};
-pub use layer::run_node;
-pub(crate) use session::{agree, wait_matched, zerr, zerr_owned};
-pub use session::{check_start, without_source_paths, StartAuth, MAX_START_AHEAD_S};
+pub use crate::error::without_source_paths;
+pub use crate::port::{Clock, Role};
+pub use crate::record::{diverged, NodeFinal, Status};
+pub(crate) use driver::write_finals;
+pub use driver::{drive, Drive};
+pub(crate) use files::Log;
+pub use node::run_node;
+pub use session::{check_start, StartAuth, MAX_START_AHEAD_S};
 pub use session::{
-    fits_in_a_message, hub_config, node_config, wait_peers, zenoh_config, Clock, NodeSpec, Role,
-    Start, MAX_VALUES,
+    fits_in_a_message, hub_config, node_config, wait_peers, zenoh_config, NodeSpec, Start,
+    MAX_VALUES,
 };

@@ -3,69 +3,27 @@
 
 use crate::auth::MasterKey;
 use crate::config::NetworkConfig;
+use crate::error::{without_source_paths, NetError, Result};
+use crate::port::Role;
 use crate::wire::{now_ns, Keys};
 use auxlayer::Scenario;
-use auxlayer_core::Layer;
-use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::Duration;
 use zenoh::Wait;
 
-/// Which node.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Role {
-    /// The physical layer (the plant and its controller).
-    Physical,
-    /// The auxiliary layer (the virtual agents).
-    Auxiliary,
-    /// The attacker (a relay on the physical links).
-    Attacker,
-}
-
-impl Role {
-    /// Name as on the command line and in file names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Role::Physical => "physical",
-            Role::Auxiliary => "auxiliary",
-            Role::Attacker => "attacker",
-        }
-    }
-
-    /// The role named `s`.
-    pub fn from_name(s: &str) -> Option<Role> {
-        match s {
-            "physical" => Some(Role::Physical),
-            "auxiliary" => Some(Role::Auxiliary),
-            "attacker" => Some(Role::Attacker),
-            _ => None,
-        }
-    }
-
-    /// The layer of a layer node.
-    pub fn layer(self) -> Option<Layer> {
-        match self {
-            Role::Physical => Some(Layer::Physical),
-            Role::Auxiliary => Some(Layer::Auxiliary),
-            Role::Attacker => None,
-        }
-    }
-}
-
 /// A zenoh configuration: mode, endpoints to listen on and to connect to, multicast
 /// scouting off (nothing leaves the endpoints named), gossip off.
-pub fn zenoh_config(
-    mode: &str,
-    listen: &[String],
-    connect: &[String],
-) -> Result<zenoh::Config, String> {
+pub fn zenoh_config(mode: &str, listen: &[String], connect: &[String]) -> Result<zenoh::Config> {
     let mut c = zenoh::Config::default();
     let set = |c: &mut zenoh::Config, k: &str, v: String| {
-        c.insert_json5(k, &v)
-            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))
+        c.insert_json5(k, &v).map_err(|e| {
+            NetError::Config(format!(
+                "zenoh configuration {k} = {v}: {}",
+                without_source_paths(&e.to_string())
+            ))
+        })
     };
     set(&mut c, "mode", format!("\"{mode}\""))?;
     set(&mut c, "scouting/multicast/enabled", "false".into())?;
@@ -97,7 +55,7 @@ pub fn zenoh_config(
 /// The in-process router of `auxlayer net` (one node per layer): listens on `listen`,
 /// and tells the nodes connected to it about each other (gossip, over these unicast
 /// sessions only: multicast scouting stays off), so that they connect to each other.
-pub fn hub_config(listen: &str) -> Result<zenoh::Config, String> {
+pub fn hub_config(listen: &str) -> Result<zenoh::Config> {
     let mut c = zenoh_config("router", &[listen.to_string()], &[])?;
     gossip(&mut c)?;
     Ok(c)
@@ -107,13 +65,13 @@ pub fn hub_config(listen: &str) -> Result<zenoh::Config, String> {
 /// `hub`, listens on a free loopback port, and connects directly to every other node it
 /// hears of from the router. A message between two nodes then takes one TCP hop, not two
 /// through the router (the router still serves the live view and `auxlayer watch`).
-pub fn node_config(hub: &str) -> Result<zenoh::Config, String> {
+pub fn node_config(hub: &str) -> Result<zenoh::Config> {
     let mut c = zenoh_config("peer", &["tcp/127.0.0.1:0".to_string()], &[hub.to_string()])?;
     gossip(&mut c)?;
     Ok(c)
 }
 
-pub(super) fn gossip(c: &mut zenoh::Config) -> Result<(), String> {
+pub(super) fn gossip(c: &mut zenoh::Config) -> Result<()> {
     for (k, v) in [
         ("scouting/gossip/enabled", "true"),
         ("scouting/gossip/multihop", "false"),
@@ -127,8 +85,12 @@ pub(super) fn gossip(c: &mut zenoh::Config) -> Result<(), String> {
             "{ peer: { to_router: \"always\", to_peer: \"greater-zid\" } }",
         ),
     ] {
-        c.insert_json5(k, v)
-            .map_err(|e| format!("zenoh configuration {k} = {v}: {e}"))?;
+        c.insert_json5(k, v).map_err(|e| {
+            NetError::Config(format!(
+                "zenoh configuration {k} = {v}: {}",
+                without_source_paths(&e.to_string())
+            ))
+        })?;
     }
     Ok(())
 }
@@ -154,7 +116,7 @@ pub fn wait_peers(session: &zenoh::Session, peers: usize, limit: Duration) -> bo
 pub const MAX_VALUES: usize = 8000;
 
 /// Whether every message of the run fits in one zenoh message (see [`MAX_VALUES`]).
-pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<(), String> {
+pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<()> {
     let samples = if sc.trigger.is_per_agent() {
         1
     } else {
@@ -166,9 +128,9 @@ pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<(), Strin
         samples
     };
     if largest > MAX_VALUES {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "a message of this run carries up to {largest} values; one zenoh message (64 KiB, not fragmented by the low-latency transport) holds at most {MAX_VALUES}"
-        ));
+        )));
     }
     Ok(())
 }
@@ -191,107 +153,32 @@ pub enum Start {
     Query,
 }
 
-/// The clock of a run: `t = (wall - start) * time_scale`.
-#[derive(Debug, Clone, Copy)]
-pub struct Clock {
-    /// Start, ns since the UNIX epoch.
-    pub start_ns: u64,
-    /// Speed-up.
-    pub scale: f64,
-}
-
-impl Clock {
-    /// Run time at wall time `ns`.
-    pub fn t(&self, ns: u64) -> f64 {
-        (ns as f64 - self.start_ns as f64) * 1e-9 * self.scale
-    }
-    /// Wall time of run time `t`.
-    pub fn ns_at(&self, t: f64) -> u64 {
-        (self.start_ns as f64 + t / self.scale * 1e9) as u64
-    }
-}
-
-pub(crate) fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
-    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
-}
-
-/// [`zerr`] with an owned description.
-pub(crate) fn zerr_owned(what: String) -> impl Fn(zenoh::Error) -> String {
-    move |e| format!("{what}: {}", without_source_paths(&e.to_string()))
-}
-
-/// A message without the source locations zenoh appends to its errors (` at
-/// /home/u/.cargo/registry/src/.../tcp.rs:61.`): they name files of the build machine,
-/// not anything the user can act on.
-pub fn without_source_paths(message: &str) -> String {
-    let mut out = String::with_capacity(message.len());
-    let mut rest = message;
-    while let Some(i) = rest.find(" at ") {
-        let after = &rest[i + 4..];
-        let end = after
-            .find(|c: char| c.is_whitespace() || c == ']' || c == ')')
-            .unwrap_or(after.len());
-        let token = &after[..end];
-        let located = token
-            .trim_end_matches('.')
-            .rsplit_once(':')
-            .is_some_and(|(file, line)| {
-                file.ends_with(".rs")
-                    && !line.is_empty()
-                    && line.bytes().all(|b| b.is_ascii_digit())
-            });
-        if located || token.contains(".cargo/registry") {
-            out.push_str(&rest[..i]);
-            rest = &after[end..];
-        } else {
-            out.push_str(&rest[..i + 4]);
-            rest = after;
-        }
-    }
-    out.push_str(rest);
-    out
-}
-
 /// Waits until every publisher has a matching subscriber (so that the initial samples
 /// are not lost), at most `limit`.
 pub(crate) fn wait_matched(
     pubs: &[(&zenoh::pubsub::Publisher<'_>, String)],
     limit: Duration,
-) -> Result<(), String> {
+) -> Result<()> {
     let t0 = std::time::Instant::now();
     for (p, key) in pubs {
         loop {
             let m = p
                 .matching_status()
                 .wait()
-                .map_err(zerr("matching status"))?;
+                .map_err(NetError::zenoh("matching status"))?;
             if m.matching() {
                 break;
             }
             if t0.elapsed() > limit {
-                return Err(format!(
+                return Err(NetError::Meeting(format!(
                     "no subscriber for {key} after {:.0} s: is the node that receives it running and connected?",
                     limit.as_secs_f64()
-                ));
+                )));
             }
             std::thread::sleep(Duration::from_millis(2));
         }
     }
     Ok(())
-}
-
-pub(super) fn agree_start(
-    spec: &mut NodeSpec,
-    session: &zenoh::Session,
-    startup: f64,
-) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
-    let start = std::mem::replace(&mut spec.start, Start::Query);
-    let auth = StartAuth {
-        master: spec.master.as_ref(),
-        required: spec.net.authenticate && spec.master.is_some(),
-        wall_s: spec.scenario.t_end / spec.net.time_scale,
-    };
-    agree(start, spec.role, &spec.keys, session, startup, auth)
 }
 
 /// How a node checks the start time it is given by a query.
@@ -319,24 +206,25 @@ pub const MAX_START_AHEAD_S: f64 = 60.0;
 /// Checks an answer to the start query at wall time `now` (ns): its tag when required,
 /// and a start time neither more than [`MAX_START_AHEAD_S`] ahead nor so far behind that
 /// the run would be over (an outsider's answer hung a node, or raced it to a wrong state).
-pub fn check_start(b: &[u8], run: &str, now: u64, auth: &StartAuth<'_>) -> Result<u64, String> {
+pub fn check_start(b: &[u8], run: &str, now: u64, auth: &StartAuth<'_>) -> Result<u64> {
+    let refuse = |why: String| Err(NetError::Meeting(why));
     let ns = match (b.len(), auth.master) {
         (40, Some(m)) if m.start_key(run).verify(b) => &b[..8],
-        (40, Some(_)) => return Err("its tag does not verify (another key, or forged)".into()),
+        (40, Some(_)) => return refuse("its tag does not verify (another key, or forged)".into()),
         (8, _) if !auth.required => b,
-        (8, _) => return Err("it carries no tag and this run authenticates".into()),
+        (8, _) => return refuse("it carries no tag and this run authenticates".into()),
         (40, None) => &b[..8],
-        (n, _) => return Err(format!("{n} bytes, not a start time")),
+        (n, _) => return refuse(format!("{n} bytes, not a start time")),
     };
     let ns = u64::from_le_bytes(ns.try_into().expect("8 bytes"));
     let ahead = (ns as f64 - now as f64) * 1e-9;
     if ahead > MAX_START_AHEAD_S {
-        return Err(format!(
+        return refuse(format!(
             "a start {ahead:.1} s ahead of this node's clock (at most {MAX_START_AHEAD_S} s)"
         ));
     }
     if -ahead > auth.wall_s + 1.0 {
-        return Err(format!(
+        return refuse(format!(
             "a start {:.1} s in the past: the run ({:.1} s of wall time) would be over",
             -ahead, auth.wall_s
         ));
@@ -352,16 +240,16 @@ pub(crate) fn agree(
     session: &zenoh::Session,
     startup: f64,
     auth: StartAuth<'_>,
-) -> Result<(u64, Option<zenoh::query::Queryable<()>>), String> {
+) -> Result<(u64, Option<zenoh::query::Queryable<()>>)> {
     match start {
         Start::At(ns) => Ok((ns, None)),
         Start::Handshake { ready, start } => {
             ready
                 .send((role, startup))
-                .map_err(|_| "the run was abandoned".to_string())?;
-            let ns = start
-                .recv()
-                .map_err(|_| "the run was abandoned before it started".to_string())?;
+                .map_err(|_| NetError::Abandoned("the run was abandoned".into()))?;
+            let ns = start.recv().map_err(|_| {
+                NetError::Abandoned("the run was abandoned before it started".into())
+            })?;
             Ok((ns, None))
         }
         Start::Serve => {
@@ -377,7 +265,7 @@ pub(crate) fn agree(
                     let _ = query.reply(query.key_expr().clone(), answer.clone()).wait();
                 })
                 .wait()
-                .map_err(zerr("declaring the start queryable"))?;
+                .map_err(NetError::zenoh("declaring the start queryable"))?;
             Ok((ns, Some(q)))
         }
         Start::Query => {
@@ -389,7 +277,7 @@ pub(crate) fn agree(
                     .get(key.clone())
                     .timeout(Duration::from_millis(500))
                     .wait()
-                    .map_err(zerr("asking for the start time"))?;
+                    .map_err(NetError::zenoh("asking for the start time"))?;
                 while let Ok(r) = replies.recv() {
                     if let Ok(s) = r.result() {
                         match check_start(&s.payload().to_bytes(), keys.run(), now_ns(), &auth) {
@@ -406,14 +294,14 @@ pub(crate) fn agree(
                 // Answers came, and every one was refused: after a while that is the
                 // physical node answering with another key, not an outsider racing it.
                 if refused > 0 && t0.elapsed() > Duration::from_secs(START_REFUSED_S) {
-                    return Err(format!(
+                    return Err(NetError::Meeting(format!(
                         "every answer on {key} for {START_REFUSED_S} s was refused ({refused} answers; the first: see above): the physical node answers with another master key (give every node the same --key file), or only an outsider answers"
-                    ));
+                    )));
                 }
                 if t0.elapsed() > Duration::from_secs(60) {
-                    return Err(format!(
+                    return Err(NetError::Meeting(format!(
                         "no answer on {key} after 60 s: is the physical node running?"
-                    ));
+                    )));
                 }
                 std::thread::sleep(Duration::from_millis(50));
             }

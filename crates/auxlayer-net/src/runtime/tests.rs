@@ -1,6 +1,7 @@
 //! The fault injection of a link's outbox.
-use super::inbox::*;
+use super::driver::{Pending, MAX_MESSAGE, PENDING_BYTES};
 use crate::config::NetworkConfig;
+use crate::inbox::*;
 use auxlayer_core::AgentId;
 use auxlayer_core::{Layer, Sample, Source, Transport};
 
@@ -69,21 +70,21 @@ fn global_jitter_varies_the_outbox_delay() {
 /// used to be kept (820 MB); now too large, too many or too much is dropped and counted.
 #[test]
 fn the_queue_before_the_start_is_bounded_and_counts_what_it_drops() {
-    let mut slot = Slot::new(10);
-    slot.put(0, Src::Event, &vec![0u8; MAX_MESSAGE + 1]);
-    assert_eq!((slot.pending.len(), slot.dropped), (0, 1));
+    let mut slot = Pending::new(10);
+    slot.put(0, Src::Event, "k", &vec![0u8; MAX_MESSAGE + 1]);
+    assert_eq!((slot.queue.len(), slot.dropped), (0, 1));
     for _ in 0..800 {
-        slot.put(0, Src::Event, &[1u8; 100]);
+        slot.put(0, Src::Event, "k", &[1u8; 100]);
     }
-    assert_eq!(slot.pending.len(), 10);
+    assert_eq!(slot.queue.len(), 10);
     assert_eq!(slot.dropped, 791);
-    let mut big = Slot::new(1_000_000);
+    let mut big = Pending::new(1_000_000);
     for _ in 0..800 {
-        big.put(0, Src::Links, &vec![2u8; MAX_MESSAGE]);
+        big.put(0, Src::Links, "k", &vec![2u8; MAX_MESSAGE]);
     }
-    let kept: usize = big.pending.iter().map(|p| p.2.len()).sum();
+    let kept: usize = big.queue.iter().map(|p| p.3.len()).sum();
     assert!(kept <= PENDING_BYTES, "{kept}");
-    assert_eq!(big.pending.len() as u64 + big.dropped, 800);
+    assert_eq!(big.queue.len() as u64 + big.dropped, 800);
     assert!(big.dropped > 500);
 }
 
@@ -91,7 +92,7 @@ fn the_queue_before_the_start_is_bounded_and_counts_what_it_drops() {
 /// left in a message: the message keeps its words and loses the paths.
 #[test]
 fn zenoh_source_locations_are_removed() {
-    use super::session::without_source_paths;
+    use crate::error::without_source_paths;
     let zenoh = "Can not create a new TCP listener bound to tcp/1.2.3.4:7447: [1.2.3.4:7447: Cannot assign requested address (os error 99) at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-commons-1.10.2/src/tcp.rs:61.] at /root/.cargo/registry/src/index.crates.io-1949cf8c6b5b557f/zenoh-link-tcp-1.10.2/src/unicast.rs:338.";
     assert_eq!(
         without_source_paths(zenoh),
@@ -118,14 +119,16 @@ fn a_start_time_is_checked_before_it_is_taken() {
         wall_s: 10.0,
     };
     let good = master.start_key("r").seal_bytes(&start.to_le_bytes());
-    assert_eq!(check_start(&good, "r", now, &auth), Ok(start));
+    assert_eq!(check_start(&good, "r", now, &auth).ok(), Some(start));
     // The tag binds the run's name and the key.
     assert!(check_start(&good, "s", now, &auth)
         .unwrap_err()
+        .to_string()
         .contains("tag"));
     let forged = other.start_key("r").seal_bytes(&start.to_le_bytes());
     assert!(check_start(&forged, "r", now, &auth)
         .unwrap_err()
+        .to_string()
         .contains("tag"));
     let mut flipped = good.clone();
     flipped[0] ^= 1;
@@ -134,26 +137,30 @@ fn a_start_time_is_checked_before_it_is_taken() {
     let bare = start.to_le_bytes();
     assert!(check_start(&bare, "r", now, &auth)
         .unwrap_err()
+        .to_string()
         .contains("no tag"));
     let open = StartAuth {
         master: None,
         required: false,
         wall_s: 10.0,
     };
-    assert_eq!(check_start(&bare, "r", now, &open), Ok(start));
+    assert_eq!(check_start(&bare, "r", now, &open).ok(), Some(start));
     assert!(check_start(&[0; 5], "r", now, &open)
         .unwrap_err()
+        .to_string()
         .contains("5 bytes"));
     // Bounded in time: not more than MAX_START_AHEAD_S ahead, not after the run's end.
     let far = now + ((MAX_START_AHEAD_S + 1.0) * 1e9) as u64;
     assert!(check_start(&far.to_le_bytes(), "r", now, &open)
         .unwrap_err()
+        .to_string()
         .contains("ahead"));
     let near = now + ((MAX_START_AHEAD_S - 1.0) * 1e9) as u64;
     assert!(check_start(&near.to_le_bytes(), "r", now, &open).is_ok());
     let over = now - 12_000_000_000;
     assert!(check_start(&over.to_le_bytes(), "r", now, &open)
         .unwrap_err()
+        .to_string()
         .contains("over"));
     let late = now - 5_000_000_000;
     assert!(check_start(&late.to_le_bytes(), "r", now, &open).is_ok());

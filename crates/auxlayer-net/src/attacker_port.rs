@@ -1,0 +1,436 @@
+//! The attackers as [`Port`]s: the attacker of one node per layer ([`AttackerPort`]:
+//! it relays the link bundles with the attack added) and of `--split agents`
+//! ([`LinkAttackerPort`]: it relays single links); both try their luck on the
+//! authenticated auxiliary samples (replayed, modified, forged, in turn).
+
+use crate::config::NetworkConfig;
+use crate::error::Result;
+use crate::inbox::Src;
+use crate::node::AttackerCore;
+use crate::port::{
+    Arrival, Flow, Headers, Lines, Port, Publication, Put, Role, Schedule, Subscription, To,
+    Urgency,
+};
+use crate::record::{NodeFinal, Status};
+use crate::stats::{NodeStats, Tries};
+use crate::wire::{Envelope, Keys, TAG_LEN};
+use auxlayer::Scenario;
+use auxlayer_core::Layer;
+use std::sync::Arc;
+
+/// The attacker's wake-ups, wall seconds: it has no controller, it only answers what
+/// arrives and publishes its status.
+const WAKE_S: f64 = 0.02;
+
+/// How long after the end of the run an attacker stays, wall seconds (the last
+/// messages in flight).
+const LINGER_S: f64 = 0.2;
+
+fn attacker_schedule(t_end: f64, scale: f64) -> Schedule {
+    let tick = WAKE_S * scale;
+    Schedule {
+        tick,
+        ticks: ((t_end + LINGER_S * scale) / tick).ceil() as u64,
+        paced: false,
+    }
+}
+
+fn attacker_stats() -> NodeStats {
+    NodeStats {
+        node: "attacker".into(),
+        starts: 1,
+        ..NodeStats::default()
+    }
+}
+
+fn attacker_final(t_end: f64, completed: bool) -> NodeFinal {
+    NodeFinal {
+        t: t_end,
+        completed,
+        ..NodeFinal::default()
+    }
+}
+
+/// The attacker of one node per layer: it takes the physical node's link bundles on
+/// `link/all/all`, adds the attack and puts them on `relay/all/all`; every tenth
+/// auxiliary sample it captures it tries on `auxiliary/all`.
+pub struct AttackerPort {
+    core: AttackerCore,
+    sc: Arc<Scenario>,
+    scale: f64,
+    captured: u64,
+    rng: auxlayer_core::rng::SplitMix64,
+    stats: NodeStats,
+}
+
+impl AttackerPort {
+    /// The attacker of the scenario's attacked links.
+    pub fn new(sc: Arc<Scenario>, net: &NetworkConfig) -> Self {
+        AttackerPort {
+            core: AttackerCore::new(sc.clone()),
+            sc,
+            scale: net.time_scale,
+            captured: 0,
+            rng: auxlayer_core::rng::SplitMix64::new(net.seed ^ 0xA77AC),
+            stats: attacker_stats(),
+        }
+    }
+}
+
+impl Port for AttackerPort {
+    type Src = Src;
+
+    fn name(&self) -> &str {
+        "attacker"
+    }
+
+    fn role(&self) -> Role {
+        Role::Attacker
+    }
+
+    fn subscriptions(&self, keys: &Keys) -> Vec<Subscription<Src>> {
+        let samples = if self.sc.trigger.is_per_agent() {
+            keys.layer_all(Layer::Auxiliary)
+        } else {
+            keys.sample(Layer::Auxiliary, 0)
+        };
+        vec![
+            Subscription {
+                key: keys.link(0, 0),
+                src: Src::Links,
+                remote_only: true,
+            },
+            Subscription {
+                key: samples,
+                src: Src::Event,
+                remote_only: true,
+            },
+        ]
+    }
+
+    fn publications(&self, keys: &Keys) -> Vec<Publication> {
+        vec![
+            Publication {
+                key: keys.relay(0, 0),
+                urgency: Urgency::Links,
+                must_match: true,
+            },
+            Publication {
+                key: keys.sample(Layer::Auxiliary, 0),
+                urgency: Urgency::Events,
+                must_match: false,
+            },
+        ]
+    }
+
+    fn schedule(&self) -> Schedule {
+        attacker_schedule(self.sc.t_end, self.scale)
+    }
+
+    fn max_pending(&self) -> usize {
+        4 * self.sc.agents() + 64
+    }
+
+    fn headers(&self) -> Option<Headers> {
+        None
+    }
+
+    fn resume(&mut self, _now: f64, _s: Option<&[f64]>, _e: &[Vec<f64>]) -> Result<u64> {
+        Ok(0)
+    }
+
+    fn begin(&mut self, _now_ns: u64, _out: &mut Vec<Put>, _lines: &mut Lines) {}
+
+    fn handle(&mut self, m: Arrival<'_, Src>, out: &mut Vec<Put>) {
+        let Ok(mut env) = Envelope::decode(m.bytes) else {
+            return;
+        };
+        match m.src {
+            Src::Links => {
+                if env.values.len() == self.core.links().len() {
+                    self.core.inject(env.t, &mut env.values);
+                    self.stats.tampered += 1;
+                    let bytes = env.encode();
+                    self.stats.bytes += bytes.len() as u64;
+                    self.stats.links_sent += 1;
+                    out.push(Put {
+                        to: To::Pub(0),
+                        bytes,
+                    });
+                }
+            }
+            Src::Event => {
+                // On the authenticated auxiliary link the attacker can only try: every
+                // tenth message it replays, modifies, or forges one.
+                self.captured += 1;
+                if self.captured % 10 == 0 {
+                    let bytes = attack_try(
+                        self.captured,
+                        m.bytes,
+                        &mut env,
+                        &mut self.stats.tries,
+                        &mut self.rng,
+                    );
+                    out.push(Put {
+                        to: To::Pub(1),
+                        bytes,
+                    });
+                }
+            }
+        }
+    }
+
+    fn tick(&mut self, _k: u64, _tk: f64, _now: u64, _o: &mut Vec<Put>, _l: &mut Lines) -> Flow {
+        Flow::Continue
+    }
+
+    fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
+        Status {
+            node: "attacker".into(),
+            t: tk.min(self.sc.t_end),
+            t_end: self.sc.t_end,
+            sent: self.stats.links_sent,
+            tampered: self.stats.tampered,
+            rejected: 0,
+            done,
+            ..Status::default()
+        }
+    }
+
+    fn stats_mut(&mut self) -> &mut NodeStats {
+        &mut self.stats
+    }
+
+    fn finish(self, completed: bool) -> (NodeStats, NodeFinal) {
+        (self.stats, attacker_final(self.sc.t_end, completed))
+    }
+}
+
+/// What a subscription of the per-link attacker carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkSrc {
+    /// The values of attacked link `k` (in [`LinkAttackerPort::link_topics`]' order).
+    Link(usize),
+    /// An auxiliary agent's samples.
+    Sample,
+}
+
+/// The attacker of `--split agents` without its I/O: on every attacked physical link
+/// `j -> i` it takes what `j` sends on `link/<j>/<i>`, adds `d_ij` and hands the result
+/// to `relay/<j>/<i>`; on the authenticated auxiliary samples it can only try: every
+/// tenth one it captures it replays, modifies or forges, in turn.
+pub struct LinkAttackerPort {
+    core: AttackerCore,
+    sc: Arc<Scenario>,
+    scale: f64,
+    links: Vec<crate::node::Link>,
+    captured: u64,
+    rng: auxlayer_core::rng::SplitMix64,
+    /// Its counters (`tampered`, `tries`, relayed as `links_sent`, bytes).
+    pub stats: NodeStats,
+}
+
+impl LinkAttackerPort {
+    /// The attacker of the scenario's attacked links; `seed` is `[network] seed`.
+    pub fn new(sc: Arc<Scenario>, net: &NetworkConfig) -> Self {
+        let seed = net.seed;
+        let core = AttackerCore::new(sc.clone());
+        LinkAttackerPort {
+            sc,
+            scale: net.time_scale,
+            links: core.links().to_vec(),
+            core,
+            captured: 0,
+            rng: auxlayer_core::rng::SplitMix64::new(seed ^ 0xA77AC),
+            stats: attacker_stats(),
+        }
+    }
+
+    /// The links it listens on (`link/<j>/<i>`), by link index.
+    pub fn link_topics(&self, keys: &Keys) -> Vec<String> {
+        self.links
+            .iter()
+            .map(|l| keys.link(l.from as u32 + 1, l.to as u32 + 1))
+            .collect()
+    }
+
+    /// Where it relays each link (`relay/<j>/<i>`), by link index.
+    pub fn relay_topics(&self, keys: &Keys) -> Vec<String> {
+        self.links
+            .iter()
+            .map(|l| keys.relay(l.from as u32 + 1, l.to as u32 + 1))
+            .collect()
+    }
+
+    /// A message on attacked link `k`: the tampered message to relay, if it is one.
+    pub fn handle_link(&mut self, k: usize, bytes: &[u8]) -> Option<Vec<u8>> {
+        let mut env = Envelope::decode(bytes).ok()?;
+        let l = *self.links.get(k)?;
+        if env.values.len() != 1 {
+            return None;
+        }
+        let v = self.core.inject_link(env.t, l.from, l.to, env.values[0])?;
+        env.values[0] = v;
+        self.stats.tampered += 1;
+        let out = env.encode();
+        self.stats.bytes += out.len() as u64;
+        self.stats.links_sent += 1;
+        Some(out)
+    }
+
+    /// An auxiliary sample it captured: its try, to put on the same key, every tenth.
+    pub fn handle_sample(&mut self, bytes: &[u8]) -> Option<Vec<u8>> {
+        let mut env = Envelope::decode(bytes).ok()?;
+        self.captured += 1;
+        if self.captured % 10 != 0 {
+            return None;
+        }
+        Some(attack_try(
+            self.captured,
+            bytes,
+            &mut env,
+            &mut self.stats.tries,
+            &mut self.rng,
+        ))
+    }
+}
+
+impl Port for LinkAttackerPort {
+    type Src = LinkSrc;
+
+    fn name(&self) -> &str {
+        "attacker"
+    }
+
+    fn role(&self) -> Role {
+        Role::Attacker
+    }
+
+    fn subscriptions(&self, keys: &Keys) -> Vec<Subscription<LinkSrc>> {
+        let mut subs: Vec<Subscription<LinkSrc>> = self
+            .link_topics(keys)
+            .into_iter()
+            .enumerate()
+            .map(|(k, key)| Subscription {
+                key,
+                src: LinkSrc::Link(k),
+                remote_only: false,
+            })
+            .collect();
+        subs.push(Subscription {
+            key: keys.layer_all(Layer::Auxiliary),
+            src: LinkSrc::Sample,
+            remote_only: true,
+        });
+        subs
+    }
+
+    fn publications(&self, keys: &Keys) -> Vec<Publication> {
+        self.relay_topics(keys)
+            .into_iter()
+            .map(|key| Publication {
+                key,
+                urgency: Urgency::Links,
+                must_match: true,
+            })
+            .collect()
+    }
+
+    fn schedule(&self) -> Schedule {
+        attacker_schedule(self.sc.t_end, self.scale)
+    }
+
+    fn max_pending(&self) -> usize {
+        4 * self.links.len() + 4 * self.sc.agents() + 64
+    }
+
+    fn headers(&self) -> Option<Headers> {
+        None
+    }
+
+    fn resume(&mut self, _now: f64, _s: Option<&[f64]>, _e: &[Vec<f64>]) -> Result<u64> {
+        Ok(0)
+    }
+
+    fn begin(&mut self, _now_ns: u64, _out: &mut Vec<Put>, _lines: &mut Lines) {}
+
+    fn handle(&mut self, m: Arrival<'_, LinkSrc>, out: &mut Vec<Put>) {
+        match m.src {
+            LinkSrc::Link(k) => {
+                if let Some(bytes) = self.handle_link(k, m.bytes) {
+                    out.push(Put {
+                        to: To::Pub(k),
+                        bytes,
+                    });
+                }
+            }
+            LinkSrc::Sample => {
+                if let Some(bytes) = self.handle_sample(m.bytes) {
+                    out.push(Put {
+                        to: To::Key(m.key.to_string()),
+                        bytes,
+                    });
+                }
+            }
+        }
+    }
+
+    fn tick(&mut self, _k: u64, _tk: f64, _now: u64, _o: &mut Vec<Put>, _l: &mut Lines) -> Flow {
+        Flow::Continue
+    }
+
+    fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
+        Status {
+            node: "attacker".into(),
+            t: tk.min(self.sc.t_end),
+            t_end: self.sc.t_end,
+            sent: self.stats.links_sent,
+            tampered: self.stats.tampered,
+            done,
+            ..Status::default()
+        }
+    }
+
+    fn stats_mut(&mut self) -> &mut NodeStats {
+        &mut self.stats
+    }
+
+    fn finish(self, completed: bool) -> (NodeStats, NodeFinal) {
+        (self.stats, attacker_final(self.sc.t_end, completed))
+    }
+}
+
+/// The attacker's try on an authenticated message (the `captured`-th, a multiple of 10):
+/// in turn a replay of it as captured, a modification (its first value zeroed in place,
+/// the tag kept), or a forgery (the next sequence number, zero values, a random tag).
+/// Counts the try in `tries` and returns the bytes to send.
+pub fn attack_try(
+    captured: u64,
+    bytes: &[u8],
+    env: &mut Envelope,
+    tries: &mut Tries,
+    rng: &mut auxlayer_core::rng::SplitMix64,
+) -> Vec<u8> {
+    match (captured / 10) % 3 {
+        0 => {
+            tries.replayed += 1;
+            bytes.to_vec()
+        }
+        1 => {
+            tries.modified += 1;
+            let mut b = bytes.to_vec();
+            let at = b.len() - TAG_LEN - 8 * env.values.len();
+            b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
+            b
+        }
+        _ => {
+            tries.forged += 1;
+            env.seq += 1;
+            env.values.iter_mut().for_each(|v| *v = 0.0);
+            for b in env.tag.iter_mut() {
+                *b = rng.next_u64() as u8;
+            }
+            env.encode()
+        }
+    }
+}

@@ -1,0 +1,506 @@
+//! The one zenoh driver of every node: it opens the session, declares what the node's
+//! [`Port`] subscribes to and publishes on, waits for its subscribers, agrees on the
+//! start, and then runs the port on the wall clock: messages are handed to the port as
+//! they arrive, on the zenoh thread that read them (no hand-over to another thread: that
+//! wake-up was a large part of the latency), the ticks come on the run's clock, and
+//! what the port hands back is published. At the end it writes the node's counters and
+//! final figures (with those of an earlier life after a restart).
+
+use super::files::*;
+use super::session::*;
+use crate::auth::MasterKey;
+use crate::error::{NetError, Result};
+use crate::port::{Arrival, Clock, Flow, Lines, Port, Put, To, Urgency};
+use crate::record::NodeFinal;
+use crate::stats::NodeStats;
+use crate::wire::{now_ns, Keys};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+/// How a driver runs a port: where, with whom, from when.
+pub struct Drive {
+    /// The zenoh session's configuration.
+    pub zenoh: zenoh::Config,
+    /// The run's key expressions.
+    pub keys: Keys,
+    /// How the start time is agreed.
+    pub start: Start,
+    /// The master key, with which the start time is checked (and served).
+    pub master: Option<MasterKey>,
+    /// Whether the start time must carry the master key's tag.
+    pub authenticate: bool,
+    /// `[network] time_scale`.
+    pub time_scale: f64,
+    /// The run's length, run seconds.
+    pub t_end: f64,
+    /// The run's log folder; the node writes into `<log_dir>/<name>/`.
+    pub log_dir: PathBuf,
+    /// Stop (as if the process died) at this run time.
+    pub stop_at: Option<f64>,
+    /// Resume from the node's own logs (a restart).
+    pub resume: bool,
+    /// How long to wait for the subscribers of the node's first messages.
+    pub match_limit: Duration,
+}
+
+/// The largest message a node takes (one batch of zenoh's low-latency transport).
+pub(crate) const MAX_MESSAGE: usize = 65_535;
+
+/// The most bytes a node keeps of what arrives before its start.
+pub(crate) const PENDING_BYTES: usize = 16 << 20;
+
+/// What arrives before the start (while the start is agreed): a queue that the node
+/// takes first once it runs. It is bounded (anyone can publish on the node's keys before
+/// the run starts: 800 messages of 1 MB were all kept): at most `max` messages and
+/// [`PENDING_BYTES`] bytes, none larger than one zenoh batch; the rest is dropped and
+/// counted.
+pub(crate) struct Pending<S> {
+    pub(crate) queue: Vec<(u64, S, String, Vec<u8>)>,
+    max: usize,
+    bytes: usize,
+    /// Messages dropped.
+    pub(crate) dropped: u64,
+}
+
+impl<S> Pending<S> {
+    pub(crate) fn new(max: usize) -> Self {
+        Pending {
+            queue: Vec::new(),
+            max,
+            bytes: 0,
+            dropped: 0,
+        }
+    }
+
+    pub(crate) fn put(&mut self, arr: u64, src: S, key: &str, bytes: &[u8]) {
+        if bytes.len() > MAX_MESSAGE
+            || self.queue.len() >= self.max
+            || self.bytes + bytes.len() > PENDING_BYTES
+        {
+            self.dropped += 1;
+        } else {
+            self.bytes += bytes.len();
+            self.queue.push((arr, src, key.to_string(), bytes.to_vec()));
+        }
+    }
+}
+
+/// The port and what the subscribers' callbacks share with the tick loop.
+struct State<P: Port> {
+    port: Option<P>,
+    /// Set at the start: from then on messages go to the port.
+    clock: Option<Clock>,
+    /// The run time a message is applied at, at most (the tick due next).
+    limit: f64,
+    pending: Pending<P::Src>,
+    /// What the port answered to messages, for the loop to publish.
+    out: Vec<Put>,
+}
+
+struct Shared<P: Port> {
+    state: Mutex<State<P>>,
+    /// Wakes the loop when the port has something to publish.
+    wake: Condvar,
+}
+
+impl<P: Port> Shared<P> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, State<P>> {
+        // A callback that panicked holding the lock leaves the port as it was: the run
+        // goes on with it rather than every other thread panicking too.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn arrive(&self, arr: u64, src: P::Src, key: &str, bytes: &[u8]) {
+        let mut g = self.lock();
+        let s = &mut *g;
+        match (s.clock, s.port.as_mut()) {
+            (Some(clock), Some(port)) => {
+                let m = Arrival {
+                    src,
+                    key,
+                    bytes,
+                    t: clock.t(arr),
+                    limit: s.limit,
+                    now_ns: now_ns(),
+                };
+                port.handle(m, &mut s.out);
+                if !s.out.is_empty() {
+                    self.wake.notify_one();
+                }
+            }
+            (None, _) => s.pending.put(arr, src, key, bytes),
+            (Some(_), None) => {}
+        }
+    }
+}
+
+/// The node's publishers, by [`To::Pub`] index, and its session for [`To::Key`].
+struct Outlets<'a> {
+    session: &'a zenoh::Session,
+    pubs: Vec<zenoh::pubsub::Publisher<'a>>,
+}
+
+impl Outlets<'_> {
+    fn put(&self, p: Put) -> Result<()> {
+        match p.to {
+            To::Pub(i) => self.pubs[i]
+                .put(p.bytes)
+                .wait()
+                .map_err(NetError::zenoh("publishing")),
+            To::Key(k) => self
+                .session
+                .put(k, p.bytes)
+                .wait()
+                .map_err(NetError::zenoh("publishing")),
+        }
+    }
+
+    fn put_all(&self, out: &mut Vec<Put>) -> Result<()> {
+        for p in out.drain(..) {
+            self.put(p)?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes a port's log lines.
+struct Logs {
+    events: Log,
+    samples: Log,
+}
+
+impl Logs {
+    fn write(&mut self, lines: &mut Lines) {
+        for l in lines.events.drain(..) {
+            self.events.line(&l);
+        }
+        for l in lines.samples.drain(..) {
+            self.samples.line(&l);
+        }
+        self.events.flush();
+    }
+}
+
+/// Runs `port` to the end of the run (or to `stop_at`); returns its counters, also
+/// written to `<log_dir>/<name>/stats.json` with its final figures in `final.json`
+/// (both taking in an earlier life after a restart).
+pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
+    let opened = Instant::now();
+    let name = port.name().to_string();
+    let role = port.role();
+    let dir = d.log_dir.join(&name);
+    std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
+    let session = zenoh::open(d.zenoh)
+        .wait()
+        .map_err(NetError::zenoh("opening the zenoh session"))?;
+    let subscriptions = port.subscriptions(&d.keys);
+    let publications = port.publications(&d.keys);
+    let schedule = port.schedule();
+    let headers = port.headers();
+    let must_hear = port.must_hear();
+    let shared = Arc::new(Shared {
+        state: Mutex::new(State {
+            pending: Pending::new(port.max_pending()),
+            port: Some(port),
+            clock: None,
+            limit: 0.0,
+            out: Vec::new(),
+        }),
+        wake: Condvar::new(),
+    });
+    let mut subs = Vec::new();
+    for s in subscriptions {
+        let sh = shared.clone();
+        let src = s.src;
+        let origin = if s.remote_only {
+            zenoh::sample::Locality::Remote
+        } else {
+            zenoh::sample::Locality::Any
+        };
+        subs.push(
+            session
+                .declare_subscriber(s.key)
+                .allowed_origin(origin)
+                .callback(move |sample| {
+                    let arr = now_ns();
+                    let bytes = sample.payload().to_bytes();
+                    sh.arrive(arr, src, sample.key_expr().as_str(), &bytes);
+                })
+                .wait()
+                .map_err(NetError::zenoh("declaring a subscriber"))?,
+        );
+    }
+    let mut pubs = Vec::new();
+    let mut must = Vec::new();
+    for p in &publications {
+        let b = session.declare_publisher(p.key.clone());
+        let b = match p.urgency {
+            Urgency::Events => b
+                .congestion_control(CongestionControl::Block)
+                .priority(Priority::RealTime)
+                .express(true),
+            Urgency::Links => b
+                .congestion_control(CongestionControl::Block)
+                .priority(Priority::DataHigh)
+                .express(true),
+            Urgency::BestEffort => b.congestion_control(CongestionControl::Drop),
+        };
+        pubs.push(b.wait().map_err(NetError::zenoh("declaring a publisher"))?);
+    }
+    for (i, p) in publications.iter().enumerate() {
+        if p.must_match {
+            must.push((&pubs[i], p.key.clone()));
+        }
+    }
+    wait_matched(&must, d.match_limit)?;
+    drop(must);
+    let status_pub = session
+        .declare_publisher(d.keys.status(&name))
+        .congestion_control(CongestionControl::Drop)
+        .wait()
+        .map_err(NetError::zenoh("declaring the status publisher"))?;
+    let outlets = Outlets {
+        session: &session,
+        pubs,
+    };
+    let startup_s = opened.elapsed().as_secs_f64();
+    shared
+        .lock()
+        .port
+        .as_mut()
+        .expect("the port")
+        .stats_mut()
+        .startup_s = startup_s;
+    let auth = StartAuth {
+        master: d.master.as_ref(),
+        required: d.authenticate && d.master.is_some(),
+        wall_s: d.t_end / d.time_scale,
+    };
+    let (start_ns, _queryable) = agree(d.start, role, &d.keys, &session, startup_s, auth)?;
+    let clock = Clock {
+        start_ns,
+        scale: d.time_scale,
+    };
+    shared
+        .lock()
+        .port
+        .as_mut()
+        .expect("the port")
+        .started(clock);
+    let tick = schedule.tick;
+    let mut first_tick = 0u64;
+    let mut out = Vec::new();
+    let mut lines = Lines::default();
+    let mut logs = match &headers {
+        Some(h) => {
+            if d.resume {
+                let samples = last_row(&dir.join("samples.csv"));
+                let events = read_rows(&dir.join("events.csv"));
+                let now = clock.t(now_ns());
+                first_tick = shared.lock().port.as_mut().expect("the port").resume(
+                    now,
+                    samples.as_deref(),
+                    &events,
+                )?;
+            }
+            Some(Logs {
+                events: Log::open(&dir.join("events.csv"), &h.events, d.resume)?,
+                samples: Log::open(&dir.join("samples.csv"), &h.samples, d.resume)?,
+            })
+        }
+        None => None,
+    };
+    if !d.resume {
+        shared
+            .lock()
+            .port
+            .as_mut()
+            .expect("the port")
+            .begin(now_ns(), &mut out, &mut lines);
+        if let Some(l) = logs.as_mut() {
+            l.write(&mut lines);
+        }
+        outlets.put_all(&mut out)?;
+    }
+    // From here on the callbacks hand what arrives to the port (first what arrived
+    // while the start was agreed).
+    {
+        let mut g = shared.lock();
+        let s = &mut *g;
+        s.clock = Some(clock);
+        s.limit = first_tick as f64 * tick;
+        let port = s.port.as_mut().expect("the port");
+        for (arr, src, key, bytes) in std::mem::take(&mut s.pending.queue) {
+            let m = Arrival {
+                src,
+                key: &key,
+                bytes: &bytes,
+                t: clock.t(arr),
+                limit: s.limit,
+                now_ns: now_ns(),
+            };
+            port.handle(m, &mut s.out);
+        }
+        port.stats_mut().dropped_before_start += s.pending.dropped;
+        out.append(&mut s.out);
+    }
+    outlets.put_all(&mut out)?;
+    let result = run_ticks(
+        &shared,
+        &outlets,
+        &status_pub,
+        &mut logs,
+        clock,
+        schedule,
+        first_tick,
+        d.stop_at,
+    );
+    if let Some(l) = logs.as_mut() {
+        l.events.flush();
+        l.samples.flush();
+    }
+    drop(subs);
+    drop(outlets);
+    let _ = session.close().wait();
+    let completed = result?;
+    let port = shared.lock().port.take().expect("the port");
+    let (stats, fin) = port.finish(completed);
+    let stats = write_finals(&dir, stats, fin, d.resume)?;
+    if let Some(e) = stats.key_mismatch() {
+        return Err(e);
+    }
+    if must_hear && !d.resume && d.stop_at.is_none() {
+        if let Some(e) = stats.heard_nothing() {
+            return Err(e);
+        }
+    }
+    Ok(stats)
+}
+
+/// The tick loop; returns whether the node completed the run.
+#[allow(clippy::too_many_arguments)]
+fn run_ticks<P: Port>(
+    shared: &Shared<P>,
+    outlets: &Outlets<'_>,
+    status_pub: &zenoh::pubsub::Publisher<'_>,
+    logs: &mut Option<Logs>,
+    clock: Clock,
+    schedule: crate::port::Schedule,
+    first_tick: u64,
+    stop_at: Option<f64>,
+) -> Result<bool> {
+    let tick = schedule.tick;
+    let tick_ns = (tick / clock.scale * 1e9) as u64;
+    let mut out = Vec::new();
+    let mut lines = Lines::default();
+    let mut last_status = Instant::now();
+    for k in first_tick..=schedule.ticks {
+        let tk = k as f64 * tick;
+        if stop_at.is_some_and(|s| tk >= s) {
+            return Ok(false);
+        }
+        let deadline = clock.ns_at(tk);
+        wait_until(shared, outlets, deadline)?;
+        let done = k == schedule.ticks;
+        let mut g = shared.lock();
+        let s = &mut *g;
+        let port = s.port.as_mut().expect("the port");
+        if schedule.paced {
+            let late = now_ns().saturating_sub(deadline);
+            let stats = port.stats_mut();
+            stats.lateness.tick(late, tick_ns);
+            if late > tick_ns {
+                stats.late_ticks += 1;
+            }
+        }
+        let flow = port.tick(k, tk, now_ns(), &mut out, &mut lines);
+        s.limit = tk + tick;
+        let status = (flow == Flow::Continue
+            && (last_status.elapsed() > Duration::from_millis(250) || done))
+            .then(|| port.status(tk, done, &mut out));
+        out.append(&mut s.out);
+        drop(g);
+        if let Some(l) = logs.as_mut() {
+            l.write(&mut lines);
+        }
+        if flow == Flow::Stop {
+            return Ok(false);
+        }
+        outlets.put_all(&mut out)?;
+        if let Some(st) = status {
+            last_status = Instant::now();
+            publish_status(status_pub, &st);
+        }
+    }
+    Ok(true)
+}
+
+/// How long before a deadline [`wait_until`] stops sleeping and yields the processor in
+/// a loop instead: an operating-system sleep ends 0.1 to 2 ms late on a shared machine,
+/// more than a tick at high tick rates.
+pub(crate) const SPIN_NS: u64 = 300_000;
+
+/// Waits until the wall-clock `deadline` (ns), publishing what the port answers to the
+/// messages that arrive meanwhile: sleeps (woken by such an answer) while the deadline
+/// is more than [`SPIN_NS`] away, then yields in a loop (the node wakes within a
+/// scheduling quantum of the deadline rather than a sleep's overshoot).
+fn wait_until<P: Port>(shared: &Shared<P>, outlets: &Outlets<'_>, deadline: u64) -> Result<()> {
+    let mut out = Vec::new();
+    loop {
+        let mut g = shared.lock();
+        if !g.out.is_empty() {
+            std::mem::swap(&mut out, &mut g.out);
+            drop(g);
+            outlets.put_all(&mut out)?;
+            continue;
+        }
+        let now = now_ns();
+        if now >= deadline {
+            return Ok(());
+        }
+        let left = deadline - now;
+        if left > SPIN_NS {
+            let _ = shared
+                .wake
+                .wait_timeout(g, Duration::from_nanos(left - SPIN_NS));
+        } else {
+            drop(g);
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// Writes `stats.json` and `final.json` into `dir`, taking in those of an earlier life
+/// of the node when `resume` (the run's maxima and counters cover the whole run).
+pub(crate) fn write_finals(
+    dir: &Path,
+    mut stats: NodeStats,
+    mut fin: NodeFinal,
+    resume: bool,
+) -> Result<NodeStats> {
+    let stats_path = dir.join("stats.json");
+    let fin_path = dir.join("final.json");
+    if resume {
+        fin.absorb_file(&fin_path);
+        if let Some(prev) = std::fs::read_to_string(&stats_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
+        {
+            let startup = stats.startup_s;
+            stats.absorb(&prev);
+            stats.startup_s = startup;
+        }
+    }
+    write_json(&stats_path, &stats)?;
+    write_json(&fin_path, &fin)?;
+    Ok(stats)
+}
+
+/// Writes `v` as pretty JSON to `path`.
+pub(crate) fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<()> {
+    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
+        .map_err(NetError::io("write", path))
+}
