@@ -3,37 +3,40 @@
 use super::merge::*;
 use super::nodes::*;
 use super::options::*;
+use super::run::*;
 use super::summary::*;
-use crate::auth::MasterKey;
-use crate::config::NetScenario;
 use crate::error::{NetError, Result};
 use crate::live::LiveView;
 use crate::node::tick_period;
-use crate::runtime::{zenoh_config, Start};
+use crate::runtime::zenoh_config;
 use crate::stats::{Latency, NodeStats};
-use crate::wire::{now_ns, Keys};
 use auxlayer_core::Layer;
 use serde_json::json;
 use std::io::IsTerminal;
-use std::path::Path;
-use std::sync::{mpsc, Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 use zenoh::Wait;
 
 /// `auxlayer net --split agents`: one node (its own zenoh client session, a thread) per
 /// agent of each layer, plus the attacker relaying the attacked physical links; the
 /// agents' logs merged as for one node per layer, with the agent in the events and
 /// `events.<layer>.per_agent` in the summary.
-pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome> {
+pub(super) fn run_net_agents(p: Prepared, opts: &NetOptions) -> Result<NetOutcome> {
     use crate::agent::{check_split, Topology};
     if opts.feed.is_some() {
         return Err(NetError::Config(
             "the live feed (--foxglove) comes from the layer nodes: it needs --split layers".into(),
         ));
     }
-    let t0 = Instant::now();
-    let sc = Arc::new(ns.scenario);
-    check_split(&sc)?;
+    let Prepared {
+        sc,
+        net,
+        keys,
+        master,
+        log_dir,
+        ..
+    } = &p;
+    check_split(sc)?;
     // A restarted layer: every agent node of it stops at the time and starts again from
     // its own log; the other nodes keep their last held samples meanwhile.
     let mut restart_at: [Option<f64>; 2] = [None, None];
@@ -48,61 +51,36 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
             }
         }
     }
-    let net = ns.network.clone();
-    let keys = Keys::new(opts.run.as_deref().unwrap_or(&sc.name));
-    let master = match &opts.key {
-        Some(k) => k.clone(),
-        None => {
-            MasterKey::generate().map_err(|e| NetError::Config(format!("generating a key: {e}")))?
-        }
-    };
-    let _claim = OutLock::claim(&opts.out)?;
-    let log_dir = opts.out.join("nodes");
-    if log_dir.exists() {
-        std::fs::remove_dir_all(&log_dir).map_err(NetError::io("clear", &log_dir))?;
-    }
     let law = Arc::new(sc.law());
     let topo = Arc::new(Topology::of(&law));
     let n = sc.agents();
-    let ns_check = NetScenario {
-        scenario: auxlayer::Scenario::from_file(sc.file.clone(), &sc.name)?,
-        network: net.clone(),
-        text: ns.text.clone(),
-    };
-    let attacker = has_attacker(&ns_check);
-    let (per_node, startup_s, ready_at, baseline, start) = match opts.in_memory {
+    let launched = match opts.in_memory {
         Some(latency) => {
             if !opts.restart.is_empty() {
                 return Err(NetError::Config("--restart needs the networked nodes: the in-memory driver runs every node to the end".into()));
             }
-            let per_node = crate::memory::run_agents(
+            let stats = crate::memory::run_agents(
                 sc.clone(),
                 law,
                 &topo,
-                &net,
-                &keys,
-                &master,
-                &log_dir,
-                attacker,
+                net,
+                keys,
+                master,
+                log_dir,
+                p.attacker,
                 latency,
             )?;
-            (per_node, 0.0, t0.elapsed().as_secs_f64(), None, None)
+            Launched {
+                stats,
+                startup_s: 0.0,
+                ready_at: p.t0.elapsed().as_secs_f64(),
+                baseline: None,
+                start: 0,
+            }
         }
-        None => agents_on_zenoh(AgentsRun {
-            sc: &sc,
-            law,
-            topo,
-            net: &net,
-            keys: &keys,
-            master: &master,
-            log_dir: &log_dir,
-            attacker,
-            restart_at,
-            opts,
-            t0,
-        })?,
+        None => agents_on_zenoh(&p, law, topo, restart_at, opts)?,
     };
-    let wall_s = t0.elapsed().as_secs_f64();
+    let per_node = &launched.stats;
     // Per layer, the agents' counters summed: the layer's traffic as with one node.
     let mut stats: Vec<NodeStats> = Vec::new();
     for layer in Layer::BOTH {
@@ -127,100 +105,53 @@ pub(super) fn run_net_agents(ns: NetScenario, opts: &NetOptions) -> Result<NetOu
     if let Some(a) = per_node.iter().find(|s| s.node == "attacker") {
         stats.push(a.clone());
     }
-    let tick = tick_period(&sc, &net);
-    let (run, events) = merge_agents(&sc, &log_dir, tick)?;
-    let mut base = auxlayer::metrics::summarize(&sc, &run);
-    base.method = nodes_method(tick);
-    let mut summary = serde_json::to_value(&base).expect("summary serializes");
-    let mut network = network_section(&stats, &net, startup_s.max(ready_at), wall_s, tick, opts);
-    add_baseline(&mut network, baseline.as_ref());
-    let link_lat = |l: &str| {
-        let s = stats_of(&stats, l).expect("both layers");
-        let mut v = s.link_rtt_us.clone();
-        json!({
-            "sent": s.links_sent,
-            "lost": s.links_lost,
-            "delivered": s.links_delivered,
-            "out_of_order": s.link_out_of_order,
-            "rejected": s.link_rejected,
-            "latency_us": Latency::of(&mut v),
-        })
-    };
-    network["links"] = link_lat("physical");
-    network["aux_links"] = link_lat("auxiliary");
-    network["split"] = json!({
-        "mode": "agents",
-        "agents_per_layer": n,
-        "nodes": per_node.len(),
-        "sessions": per_node.len() + 1,
-    });
-    network["nodes"] = json!(per_node
-        .iter()
-        .map(|s| json!({"node": s.node, "startup_s": s.startup_s, "sent": s.sent, "links_sent": s.links_sent}))
-        .collect::<Vec<_>>());
-    let median_latency_s = median_latency_s(&stats, net.time_scale);
-    let prediction = prediction(
-        &ns.text,
-        &sc,
-        &run,
-        tick_period(&sc, &net),
-        median_latency_s,
-    )?;
-    summary["network"] = network;
-    summary["prediction"] = prediction;
-    Ok(NetOutcome {
-        run,
-        summary,
-        base,
-        events,
-        wall_s,
-        startup_s: ready_at,
-        clock: start.map(|s| (s, net.time_scale)),
+    let (run, events) = merge_agents(sc, log_dir, tick_period(sc, net))?;
+    outcome(&p, opts, &stats, run, events, &launched, |network| {
+        let link_lat = |l: &str| {
+            let s = stats_of(&stats, l).expect("both layers");
+            let mut v = s.link_rtt_us.clone();
+            json!({
+                "sent": s.links_sent,
+                "lost": s.links_lost,
+                "delivered": s.links_delivered,
+                "out_of_order": s.link_out_of_order,
+                "rejected": s.link_rejected,
+                "latency_us": Latency::of(&mut v),
+            })
+        };
+        network["links"] = link_lat("physical");
+        network["aux_links"] = link_lat("auxiliary");
+        network["split"] = json!({
+            "mode": "agents",
+            "agents_per_layer": n,
+            "nodes": per_node.len(),
+            "sessions": per_node.len() + 1,
+        });
+        network["nodes"] = json!(per_node
+            .iter()
+            .map(|s| json!({"node": s.node, "startup_s": s.startup_s, "sent": s.sent, "links_sent": s.links_sent}))
+            .collect::<Vec<_>>());
     })
 }
 
-/// What [`agents_on_zenoh`] needs.
-struct AgentsRun<'a> {
-    sc: &'a Arc<auxlayer::Scenario>,
+/// `--split agents` on zenoh: a router, one thread and client session per agent node
+/// (and the attacker), launched together.
+fn agents_on_zenoh(
+    p: &Prepared,
     law: Arc<auxlayer_core::ConsensusLaw>,
     topo: Arc<crate::agent::Topology>,
-    net: &'a crate::config::NetworkConfig,
-    keys: &'a Keys,
-    master: &'a MasterKey,
-    log_dir: &'a Path,
-    attacker: bool,
     restart_at: [Option<f64>; 2],
-    opts: &'a NetOptions,
-    t0: Instant,
-}
-
-/// `--split agents` on zenoh: a router, one thread and client session per agent node
-/// (and the attacker), the start agreed, the nodes joined. Returns every node's counters,
-/// the slowest node's start-up, the wall time at which all were ready and the start time.
-#[allow(clippy::type_complexity)]
-fn agents_on_zenoh(
-    r: AgentsRun<'_>,
-) -> Result<(
-    Vec<NodeStats>,
-    f64,
-    f64,
-    Option<crate::probe::Baseline>,
-    Option<u64>,
-)> {
+    opts: &NetOptions,
+) -> Result<Launched> {
     use crate::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
-    let AgentsRun {
+    let Prepared {
         sc,
-        law,
-        topo,
         net,
         keys,
         master,
         log_dir,
-        attacker,
-        restart_at,
-        opts,
-        t0,
-    } = r;
+        ..
+    } = p;
     let n = sc.agents();
     let endpoint = match &opts.listen {
         Some(e) => e.clone(),
@@ -233,25 +164,20 @@ fn agents_on_zenoh(
     )?)
     .wait()
     .map_err(NetError::zenoh(format!("opening the router on {endpoint}")))?;
-    let (ready_tx, ready_rx) = mpsc::channel();
-    let mut start_txs = Vec::new();
-    let mut handles = Vec::new();
     let client = || zenoh_config("client", &[], std::slice::from_ref(&endpoint));
     let view = Arc::new(Mutex::new(LiveView::for_agents(sc.agents())));
     let _status_sub = subscribe_view(&router, keys, &view)?;
-    let start_ns = Arc::new(Mutex::new(0u64));
-    let downtime = opts.downtime.unwrap_or(0.5);
+    let mut jobs = Vec::new();
     for layer in Layer::BOTH {
         for i in 0..n {
-            let (stx, srx) = mpsc::channel();
-            start_txs.push(stx);
-            let restart = restart_at[layer.index()];
-            let make = {
-                let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
-                let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
-                let (log_dir, endpoint) = (log_dir.to_path_buf(), endpoint.clone());
-                move |start: Start, stop_at: Option<f64>, resume: bool| -> Result<AgentSpec> {
-                    Ok(AgentSpec {
+            let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
+            let (net, keys, master) = (net.clone(), keys.clone(), master.clone());
+            let (log_dir, endpoint) = (log_dir.to_path_buf(), endpoint.clone());
+            jobs.push(Job {
+                name: crate::split::agent_name(layer, i),
+                restart: restart_at[layer.index()],
+                run: Box::new(move |start, stop_at, resume| {
+                    run_agent(AgentSpec {
                         layer,
                         agent: i,
                         scenario: sc.clone(),
@@ -266,74 +192,44 @@ fn agents_on_zenoh(
                         stop_at,
                         resume,
                     })
-                }
-            };
-            let first = make(
-                Start::Handshake {
-                    ready: ready_tx.clone(),
-                    start: srx,
-                },
-                restart,
-                false,
-            )?;
-            let start_ns = start_ns.clone();
-            let scale = net.time_scale;
-            handles.push(
-                std::thread::Builder::new()
-                    .name(crate::split::agent_name(layer, i))
-                    .stack_size(1 << 20)
-                    .spawn(move || -> Result<NodeStats> {
-                        let stats = run_agent(first)?;
-                        if restart.is_none() {
-                            return Ok(stats);
-                        }
-                        std::thread::sleep(Duration::from_secs_f64(downtime / scale));
-                        let at = *start_ns.lock().expect("start lock");
-                        run_agent(make(Start::At(at), None, true)?)
-                    })
-                    .map_err(|e| NetError::Config(format!("cannot start a node thread: {e}")))?,
-            );
+                }),
+            });
         }
     }
-    if attacker {
-        let (stx, srx) = mpsc::channel();
-        start_txs.push(stx);
-        let spec = AttackerSpec {
-            scenario: sc.clone(),
-            net: net.clone(),
-            keys: keys.clone(),
-            zenoh: client()?,
-            log_dir: log_dir.to_path_buf(),
-            start: Start::Handshake {
-                ready: ready_tx.clone(),
-                start: srx,
-            },
-        };
-        handles.push(std::thread::spawn(move || run_attacker(spec)));
+    if p.attacker {
+        let (sc, net, keys) = (sc.clone(), net.clone(), keys.clone());
+        let (log_dir, endpoint) = (log_dir.to_path_buf(), endpoint.clone());
+        jobs.push(Job {
+            name: "attacker".into(),
+            restart: None,
+            run: Box::new(move |start, _, _| {
+                run_attacker(AttackerSpec {
+                    scenario: sc.clone(),
+                    net: net.clone(),
+                    keys: keys.clone(),
+                    zenoh: zenoh_config("client", &[], std::slice::from_ref(&endpoint))?,
+                    log_dir: log_dir.clone(),
+                    start,
+                })
+            }),
+        });
     }
-    drop(ready_tx);
-    let mut startup_s: f64 = 0.0;
-    for _ in 0..start_txs.len() {
-        match ready_rx.recv_timeout(Duration::from_secs(120)) {
-            Ok((_, s)) => startup_s = startup_s.max(s),
-            Err(_) => break,
-        }
-    }
-    let ready_at = t0.elapsed().as_secs_f64();
-    let start = now_ns() + 50_000_000;
-    *start_ns.lock().expect("start lock") = start;
-    for tx in &start_txs {
-        let _ = tx.send(start);
-    }
-    drop(start_txs);
-    let probe = start_probe(client()?, client()?, keys, sc, net);
-    let live = opts.live && std::io::stderr().is_terminal();
-    let results = join_nodes(handles, live.then_some(&*view))?;
-    let baseline = probe.and_then(|p| p.finish().ok());
+    let launched = launch(
+        jobs,
+        Launch {
+            probe: (client()?, client()?),
+            keys,
+            sc,
+            net,
+            view: &view,
+            live: opts.live && std::io::stderr().is_terminal(),
+            t0: p.t0,
+            downtime: opts.downtime.unwrap_or(0.5),
+            ready_limit: Duration::from_secs(120),
+            stack: 1 << 20,
+            start_after: Duration::from_millis(50),
+        },
+    );
     let _ = router.close().wait();
-    let mut per_node = Vec::new();
-    for r in results {
-        per_node.push(r?);
-    }
-    Ok((per_node, startup_s, ready_at, baseline, Some(start)))
+    launched
 }

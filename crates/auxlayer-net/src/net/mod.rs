@@ -6,15 +6,18 @@
 //! then the logs are merged into the outputs of `auxlayer run`, with `network` and
 //! `prediction` in `summary.json`.
 //!
-//! The folder: [`options`](self) (what `auxlayer net` takes and returns), `launch` (one
-//! node per layer), `agents` (one node per agent, on zenoh or in memory), `merge` (the
-//! nodes' logs into a run), `summary` (`network`, `prediction`, the outputs).
+//! The folder: [`options`](self) (what `auxlayer net` takes and returns), `run` (what
+//! every run does before and after its nodes), `nodes` (the node threads: one start
+//! time, restarts, the live view, the probe), `launch` ([`run_net`], and one node per
+//! layer), `agents` (one node per agent, on zenoh or in memory), `merge` (the nodes'
+//! logs into a run), `summary` (`network`, `prediction`, the outputs).
 
 mod agents;
 mod launch;
 mod merge;
 mod nodes;
 mod options;
+mod run;
 mod summary;
 #[cfg(test)]
 mod tests;
