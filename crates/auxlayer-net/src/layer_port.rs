@@ -491,3 +491,7 @@ impl Port for LayerPort {
         (self.stats, fin)
     }
 }
+
+#[cfg(test)]
+#[path = "layer_port_tests.rs"]
+mod tests;
