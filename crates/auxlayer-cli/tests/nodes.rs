@@ -303,3 +303,90 @@ fn nodes_with_different_keys_both_end_with_an_error_that_says_so() {
         err("physical")
     );
 }
+
+/// A node killed in the middle of a run (`kill -9`: no goodbye) used to leave the other
+/// layer's node running alone to the end with exit 0 and no warning. Now the survivor
+/// ends with an error naming the node that fell silent and when; its logs are written.
+#[test]
+fn a_node_killed_mid_run_leaves_the_other_ending_with_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let start = |role: &str, flag: &str| {
+        let out = std::fs::File::create(d.join(format!("{role}.out"))).unwrap();
+        let err = std::fs::File::create(d.join(format!("{role}.err"))).unwrap();
+        let mut cmd = Command::new(BIN);
+        cmd.args(["node", role, PAPER, flag, &endpoint]);
+        if role != "attacker" {
+            cmd.arg("--key").arg(d.join("key"));
+        }
+        cmd.arg("--log")
+            .arg(d.join("logs"))
+            .args(["--set", "network.time_scale=10", "--set", "t_end=60"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(out))
+            .stderr(Stdio::from(err))
+            .spawn()
+            .unwrap()
+    };
+    let mut children = Children(vec![("auxiliary".into(), start("auxiliary", "--listen"))]);
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no listener on {endpoint}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    children
+        .0
+        .push(("physical".into(), start("physical", "--connect")));
+    children
+        .0
+        .push(("attacker".into(), start("attacker", "--connect")));
+    // Kill the auxiliary node once it has run 10 s of the 60 (1 s of wall time).
+    let log = d.join("logs/auxiliary/samples.csv");
+    let last_t = || {
+        std::fs::read_to_string(&log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .last()
+                    .and_then(|l| l.split(',').next()?.parse::<f64>().ok())
+            })
+            .unwrap_or(0.0)
+    };
+    let t0 = Instant::now();
+    while last_t() < 10.0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(40),
+            "the auxiliary node did not reach t = 10 s: {}",
+            std::fs::read_to_string(d.join("auxiliary.err")).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    children.0[0].1.kill().unwrap();
+    let _ = children.0[0].1.wait();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = children.0[1].1.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(40),
+            "the physical node still runs 40 s after the auxiliary node was killed"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let err = std::fs::read_to_string(d.join("physical.err")).unwrap();
+    assert!(!status.success(), "physical exited 0:\n{err}");
+    assert!(
+        err.contains("the auxiliary node fell silent at t = ") && err.contains("ran alone"),
+        "{err}"
+    );
+    assert!(d.join("logs/physical/final.json").is_file());
+}

@@ -466,6 +466,10 @@ impl Port for LayerPort {
         true
     }
 
+    fn peer(&self) -> Option<&str> {
+        Some(self.layer.other().name())
+    }
+
     fn finish(mut self, completed: bool) -> (NodeStats, NodeFinal) {
         self.stats.lost += self.events_out.stats().lost;
         self.stats.links_lost += self.links_out.stats().lost;

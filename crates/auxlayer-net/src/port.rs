@@ -263,6 +263,13 @@ pub trait Port: Send + 'static {
         false
     }
 
+    /// The node whose status this one watches (the other layer's node): a peer that
+    /// falls silent before its end and does not come back ends this node's run with an
+    /// error, not with a run that was this node alone.
+    fn peer(&self) -> Option<&str> {
+        None
+    }
+
     /// The end of this life: its counters and its final figures.
     fn finish(self, completed: bool) -> (NodeStats, NodeFinal);
 }

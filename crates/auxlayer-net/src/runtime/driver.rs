@@ -46,6 +46,21 @@ pub struct Drive {
     pub match_limit: Duration,
 }
 
+/// How long a peer's status may be silent at the end of a run (wall seconds) before the
+/// peer counts as gone: it publishes one about four times a second while it runs.
+pub(crate) const PEER_SILENT_S: f64 = 2.0;
+
+/// When the peer's status was last heard.
+#[derive(Debug, Clone, Copy, Default)]
+struct PeerSeen {
+    /// Wall time, ns (0: never).
+    at_ns: u64,
+    /// Its run time then.
+    t: f64,
+    /// It said it was done.
+    done: bool,
+}
+
 /// The largest message a node takes (one batch of zenoh's low-latency transport).
 pub(crate) const MAX_MESSAGE: usize = 65_535;
 
@@ -201,6 +216,7 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
     let schedule = port.schedule();
     let headers = port.headers();
     let must_hear = port.must_hear();
+    let peer = port.peer().map(str::to_string);
     let shared = Arc::new(Shared {
         state: Mutex::new(State {
             pending: Pending::new(port.max_pending()),
@@ -228,6 +244,32 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
                     let arr = now_ns();
                     let bytes = sample.payload().to_bytes();
                     sh.arrive(arr, src, sample.key_expr().as_str(), &bytes);
+                })
+                .wait()
+                .map_err(NetError::zenoh("declaring a subscriber"))?,
+        );
+    }
+    // The peer's status: when it was last heard, and whether it said it was done.
+    let peer_seen = Arc::new(Mutex::new(PeerSeen::default()));
+    if let Some(peer) = &peer {
+        let seen = peer_seen.clone();
+        let name = peer.clone();
+        subs.push(
+            session
+                .declare_subscriber(d.keys.status(peer))
+                .allowed_origin(zenoh::sample::Locality::Remote)
+                .callback(move |sample| {
+                    let Ok(st) = serde_json::from_slice::<crate::record::Status>(
+                        &sample.payload().to_bytes(),
+                    ) else {
+                        return;
+                    };
+                    if st.node == name {
+                        let mut s = seen.lock().unwrap_or_else(|e| e.into_inner());
+                        s.at_ns = now_ns();
+                        s.t = st.t;
+                        s.done |= st.done;
+                    }
                 })
                 .wait()
                 .map_err(NetError::zenoh("declaring a subscriber"))?,
@@ -375,6 +417,19 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
     if must_hear && !d.resume && d.stop_at.is_none() {
         if let Some(e) = stats.heard_nothing() {
             return Err(e);
+        }
+    }
+    if let (Some(peer), true, None) = (&peer, completed, d.stop_at) {
+        let s = *peer_seen.lock().unwrap_or_else(|e| e.into_inner());
+        let silent_s = now_ns().saturating_sub(s.at_ns) as f64 * 1e-9;
+        if s.at_ns > 0 && !s.done && silent_s > PEER_SILENT_S {
+            return Err(NetError::Untrusted {
+                node: name,
+                reason: format!(
+                    "the {peer} node fell silent at t = {:.3} s (its last status came {silent_s:.1} s of wall time before this node ended, and it never said it was done): it stopped, was killed or lost its connection, and from then on this node ran alone",
+                    s.t
+                ),
+            });
         }
     }
     Ok(stats)
