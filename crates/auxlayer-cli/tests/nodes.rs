@@ -390,3 +390,110 @@ fn a_node_killed_mid_run_leaves_the_other_ending_with_an_error() {
     );
     assert!(d.join("logs/physical/final.json").is_file());
 }
+
+/// `auxlayer node physical --resume` used to restart the run's clock (its log went from
+/// t = 7.06 back to 0.0). It now keeps the start of its first life: its rows after the
+/// restart go on from where the run is, the run completes, and every node exits 0.
+#[test]
+fn a_resumed_physical_node_keeps_the_run_clock() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let start = |role: &str, flag: &str, extra: &[&str], life: &str| {
+        let out = std::fs::File::create(d.join(format!("{role}{life}.out"))).unwrap();
+        let err = std::fs::File::create(d.join(format!("{role}{life}.err"))).unwrap();
+        let mut cmd = Command::new(BIN);
+        cmd.args(["node", role, PAPER, flag, &endpoint]);
+        if role != "attacker" {
+            cmd.arg("--key").arg(d.join("key"));
+        }
+        cmd.arg("--log")
+            .arg(d.join("logs"))
+            .args(["--set", "network.time_scale=10", "--set", "t_end=60"])
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(out))
+            .stderr(Stdio::from(err))
+            .spawn()
+            .unwrap()
+    };
+    let mut children = Children(vec![(
+        "auxiliary".into(),
+        start("auxiliary", "--listen", &[], ""),
+    )]);
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no listener on {endpoint}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    children
+        .0
+        .push(("physical".into(), start("physical", "--connect", &[], "")));
+    children
+        .0
+        .push(("attacker".into(), start("attacker", "--connect", &[], "")));
+    let log = d.join("logs/physical/samples.csv");
+    let times = || -> Vec<f64> {
+        std::fs::read_to_string(&log)
+            .unwrap_or_default()
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split(',').next()?.parse().ok())
+            .collect()
+    };
+    let t0 = Instant::now();
+    while times().last().copied().unwrap_or(0.0) < 10.0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(40),
+            "the physical node did not reach t = 10 s"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    children.0[1].1.kill().unwrap();
+    let _ = children.0[1].1.wait();
+    let killed_at = times().last().copied().unwrap();
+    children.0[1].1 = start("physical", "--connect", &["--resume"], "-2");
+    let t0 = Instant::now();
+    let mut done: Vec<Option<std::process::ExitStatus>> = vec![None; 3];
+    while done.iter().any(Option::is_none) {
+        for (k, (_, c)) in children.0.iter_mut().enumerate() {
+            if done[k].is_none() {
+                done[k] = c.try_wait().unwrap();
+            }
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "still running: {done:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let err = |f: &str| std::fs::read_to_string(d.join(f)).unwrap_or_default();
+    for (k, f) in ["auxiliary.err", "physical-2.err", "attacker.err"]
+        .iter()
+        .enumerate()
+    {
+        assert!(done[k].unwrap().success(), "{f}: {}", err(f));
+    }
+    // The rows go on in time across the restart, up to the horizon.
+    let t = times();
+    let after: Vec<f64> = t.iter().copied().skip_while(|&x| x <= killed_at).collect();
+    assert!(!after.is_empty(), "no row after the restart");
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "the log's time goes back: {:?}",
+        t.windows(2).find(|w| w[1] <= w[0])
+    );
+    assert!(after[0] > killed_at, "{} after {killed_at}", after[0]);
+    assert!(
+        (t.last().unwrap() - 60.0).abs() < 1e-9,
+        "ends at {:?}",
+        t.last()
+    );
+}

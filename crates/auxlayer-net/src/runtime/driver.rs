@@ -321,7 +321,15 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
         required: d.authenticate && d.master.is_some(),
         wall_s: d.t_end / d.time_scale,
     };
-    let (start_ns, _queryable) = agree(d.start, role, &d.keys, &session, startup_s, auth)?;
+    // A resumed node keeps the run's clock: the start it agreed on in its first life.
+    let start_path = dir.join("start.json");
+    let start = match (d.start, d.resume) {
+        (Start::Serve, true) => Start::ServeFrom(saved_start(&start_path, d.t_end / d.time_scale)?),
+        (Start::Query, true) => Start::At(saved_start(&start_path, d.t_end / d.time_scale)?),
+        (s, _) => s,
+    };
+    let (start_ns, _queryable) = agree(start, role, &d.keys, &session, startup_s, auth)?;
+    write_json(&start_path, &serde_json::json!({ "start_ns": start_ns }))?;
     let clock = Clock {
         start_ns,
         scale: d.time_scale,
@@ -552,6 +560,30 @@ pub(crate) fn write_finals(
     write_json(&stats_path, &stats)?;
     write_json(&fin_path, &fin)?;
     Ok(stats)
+}
+
+/// The start time a node saved in its first life (`start.json`), for its resumption:
+/// refused when missing, or when the run it started would be over (`wall_s` of wall time
+/// and a second), a log of another run.
+fn saved_start(path: &Path, wall_s: f64) -> Result<u64> {
+    let ns = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["start_ns"].as_u64())
+        .ok_or_else(|| {
+            NetError::Format(format!(
+                "--resume: {} holds no start time: the node has no first life in this log folder to resume",
+                path.display()
+            ))
+        })?;
+    let ago = now_ns().saturating_sub(ns) as f64 * 1e-9;
+    if ago > wall_s + 1.0 {
+        return Err(NetError::Config(format!(
+            "--resume: the run logged in {} started {ago:.1} s ago and lasted {wall_s:.1} s of wall time: it is over (start a new run without --resume, or clear the log folder)",
+            path.parent().map_or(path, |p| p).display()
+        )));
+    }
+    Ok(ns)
 }
 
 /// Writes `v` as pretty JSON to `path`.

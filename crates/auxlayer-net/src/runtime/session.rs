@@ -149,6 +149,9 @@ pub enum Start {
     /// Chooses it once its publishers are matched and answers queries for it (the
     /// physical node of a deployment started by hand).
     Serve,
+    /// Answers queries for a start time chosen before (a physical node resumed from its
+    /// log: the run's clock goes on).
+    ServeFrom(u64),
     /// Asks for it until answered (the other nodes started by hand).
     Query,
 }
@@ -252,8 +255,11 @@ pub(crate) fn agree(
             })?;
             Ok((ns, None))
         }
-        Start::Serve => {
-            let ns = now_ns() + 300_000_000;
+        Start::Serve | Start::ServeFrom(_) => {
+            let ns = match start {
+                Start::ServeFrom(ns) => ns,
+                _ => now_ns() + 300_000_000,
+            };
             let key = keys.start();
             let answer = match auth.master {
                 Some(m) => m.start_key(keys.run()).seal_bytes(&ns.to_le_bytes()),
