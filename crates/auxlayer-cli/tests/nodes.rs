@@ -497,3 +497,69 @@ fn a_resumed_physical_node_keeps_the_run_clock() {
         t.last()
     );
 }
+
+/// Two deployments with one run name on one network read each other's link values and
+/// samples. A second node of a name already running in the run is refused at once,
+/// naming the run; the first deployment runs on undisturbed.
+#[test]
+fn a_second_node_of_the_same_name_in_one_run_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut children = Children(vec![(
+        "auxiliary".into(),
+        node(d, "auxiliary", ("--listen", &endpoint)),
+    )]);
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no listener on {endpoint}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // A second auxiliary node of the same run, with its own log folder.
+    let out = Command::new(BIN)
+        .args(["node", "auxiliary", PAPER, "--connect", &endpoint])
+        .arg("--key")
+        .arg(d.join("key"))
+        .arg("--log")
+        .arg(d.join("logs2"))
+        .args(["--set", "network.time_scale=10"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the second node ran: {err}");
+    assert!(
+        err.contains(
+            "another auxiliary node of run \"paper-simulation\" is already on this network"
+        ),
+        "{err}"
+    );
+    // The first deployment is complete and runs to the end.
+    children.0.push((
+        "physical".into(),
+        node(d, "physical", ("--connect", &endpoint)),
+    ));
+    children.0.push((
+        "attacker".into(),
+        node(d, "attacker", ("--connect", &endpoint)),
+    ));
+    let t0 = Instant::now();
+    for (role, c) in &mut children.0 {
+        loop {
+            if let Some(s) = c.try_wait().unwrap() {
+                let e = std::fs::read_to_string(d.join(format!("{role}.err"))).unwrap();
+                assert!(s.success(), "{role}: {e}");
+                break;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(60), "{role} still runs");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}

@@ -196,6 +196,12 @@ impl Keys {
         format!("auxlayer/{}/status/{node}", self.run)
     }
 
+    /// `auxlayer/<run>/alive/<node>`: a node's liveliness token while it runs (a second
+    /// node of the same name in the same run is refused).
+    pub fn alive(&self, node: &str) -> String {
+        format!("auxlayer/{}/alive/{node}", self.run)
+    }
+
     /// `auxlayer/<run>/feed/<node>`: a layer node's recorded rows and sent events
     /// (postcard, `crate::feed`), for the live viewers.
     pub fn feed(&self, node: &str) -> String {

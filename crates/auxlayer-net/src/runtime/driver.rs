@@ -211,6 +211,28 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
     let session = zenoh::open(d.zenoh)
         .wait()
         .map_err(NetError::zenoh("opening the zenoh session"))?;
+    // One node of each name per run: a second deployment with the same run name on the
+    // same network would read the first one's messages (and it, this one's).
+    let alive = d.keys.alive(&name);
+    if !d.resume {
+        let replies = session
+            .liveliness()
+            .get(alive.clone())
+            .timeout(Duration::from_millis(500))
+            .wait()
+            .map_err(NetError::zenoh("asking who is alive"))?;
+        if replies.recv().is_ok() {
+            return Err(NetError::Meeting(format!(
+                "another {name} node of run \"{}\" is already on this network ({alive}): two deployments with one run name read each other's messages; give each its own --run, or stop the other",
+                d.keys.run()
+            )));
+        }
+    }
+    let _alive = session
+        .liveliness()
+        .declare_token(alive)
+        .wait()
+        .map_err(NetError::zenoh("declaring the node's liveliness"))?;
     let subscriptions = port.subscriptions(&d.keys);
     let publications = port.publications(&d.keys);
     let schedule = port.schedule();
