@@ -13,7 +13,7 @@ use crate::port::{
 };
 use crate::record::{NodeFinal, Status};
 use crate::stats::{NodeStats, Tries};
-use crate::wire::{Envelope, Keys, TAG_LEN};
+use crate::wire::{Envelope, Keys, Kind, TAG_LEN};
 use auxlayer::Scenario;
 use auxlayer_core::Layer;
 use std::sync::Arc;
@@ -32,6 +32,32 @@ fn attacker_schedule(t_end: f64, scale: f64) -> Schedule {
         tick,
         ticks: ((t_end + LINGER_S * scale) / tick).ceil() as u64,
         paced: false,
+    }
+}
+
+/// Which captured auxiliary samples count: well-formed samples of the auxiliary layer,
+/// each sender's numbered beyond the last one seen. A flood of garbage, copies or
+/// replays (anyone can put on the keys) neither counts nor makes the attacker try more.
+#[derive(Debug, Default)]
+struct Captures {
+    last: std::collections::HashMap<u32, u64>,
+    /// Samples counted.
+    n: u64,
+}
+
+impl Captures {
+    /// Counts `env` if it is a fresh auxiliary sample; its number when it is.
+    fn take(&mut self, env: &Envelope) -> Option<u64> {
+        if env.kind != Kind::Sample || env.layer != Layer::Auxiliary {
+            return None;
+        }
+        match self.last.get(&env.from) {
+            Some(&s) if env.seq <= s => return None,
+            _ => {}
+        }
+        self.last.insert(env.from, env.seq);
+        self.n += 1;
+        Some(self.n)
     }
 }
 
@@ -58,7 +84,7 @@ pub struct AttackerPort {
     core: AttackerCore,
     sc: Arc<Scenario>,
     scale: f64,
-    captured: u64,
+    captured: Captures,
     rng: auxlayer_core::rng::SplitMix64,
     stats: NodeStats,
 }
@@ -70,7 +96,7 @@ impl AttackerPort {
             core: AttackerCore::new(sc.clone()),
             sc,
             scale: net.time_scale,
-            captured: 0,
+            captured: Captures::default(),
             rng: auxlayer_core::rng::SplitMix64::new(net.seed ^ 0xA77AC),
             stats: attacker_stats(),
         }
@@ -82,6 +108,10 @@ impl Port for AttackerPort {
 
     fn name(&self) -> &str {
         "attacker"
+    }
+
+    fn exclusive(&self) -> bool {
+        true
     }
 
     fn role(&self) -> Role {
@@ -162,10 +192,12 @@ impl Port for AttackerPort {
             Src::Event => {
                 // On the authenticated auxiliary link the attacker can only try: every
                 // tenth message it replays, modifies, or forges one.
-                self.captured += 1;
-                if self.captured % 10 == 0 {
+                let Some(captured) = self.captured.take(&env) else {
+                    return;
+                };
+                if captured % 10 == 0 {
                     let bytes = attack_try(
-                        self.captured,
+                        captured,
                         m.bytes,
                         &mut env,
                         &mut self.stats.tries,
@@ -224,7 +256,7 @@ pub struct LinkAttackerPort {
     sc: Arc<Scenario>,
     scale: f64,
     links: Vec<crate::node::Link>,
-    captured: u64,
+    captured: Captures,
     rng: auxlayer_core::rng::SplitMix64,
     /// Its counters (`tampered`, `tries`, relayed as `links_sent`, bytes).
     pub stats: NodeStats,
@@ -240,7 +272,7 @@ impl LinkAttackerPort {
             scale: net.time_scale,
             links: core.links().to_vec(),
             core,
-            captured: 0,
+            captured: Captures::default(),
             rng: auxlayer_core::rng::SplitMix64::new(seed ^ 0xA77AC),
             stats: attacker_stats(),
         }
@@ -278,15 +310,16 @@ impl LinkAttackerPort {
         Some(out)
     }
 
-    /// An auxiliary sample it captured: its try, to put on the same key, every tenth.
+    /// An auxiliary sample it captured: its try, to put on the same key, every tenth
+    /// fresh one.
     pub fn handle_sample(&mut self, bytes: &[u8]) -> Option<Vec<u8>> {
         let mut env = Envelope::decode(bytes).ok()?;
-        self.captured += 1;
-        if self.captured % 10 != 0 {
+        let captured = self.captured.take(&env)?;
+        if captured % 10 != 0 {
             return None;
         }
         Some(attack_try(
-            self.captured,
+            captured,
             bytes,
             &mut env,
             &mut self.stats.tries,
@@ -432,5 +465,65 @@ pub fn attack_try(
             }
             env.encode()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use auxlayer_core::{Sample, Source};
+
+    fn sample(from: u32, seq: u64) -> Vec<u8> {
+        let s = Sample {
+            from: if from == 0 {
+                Source::Layer
+            } else {
+                Source::Agent(auxlayer_core::AgentId::from_index(from as usize - 1))
+            },
+            layer: Layer::Auxiliary,
+            seq,
+            t: 0.0,
+            values: vec![1.0],
+        };
+        Envelope::sample(&s, 0).encode()
+    }
+
+    /// A flood of copies and garbage used to inflate the attacker's tries (142 became
+    /// 27,059): only fresh auxiliary samples count, each sender's numbers rising.
+    #[test]
+    fn only_fresh_auxiliary_samples_count_towards_the_tries() {
+        let mut c = Captures::default();
+        let one = Envelope::decode(&sample(3, 5)).unwrap();
+        assert_eq!(c.take(&one), Some(1));
+        for _ in 0..1000 {
+            assert_eq!(c.take(&one), None, "a copy");
+        }
+        let older = Envelope::decode(&sample(3, 4)).unwrap();
+        assert_eq!(c.take(&older), None, "older than one seen");
+        let mut physical = Envelope::decode(&sample(3, 9)).unwrap();
+        physical.layer = Layer::Physical;
+        assert_eq!(c.take(&physical), None, "not of the auxiliary layer");
+        let other = Envelope::decode(&sample(4, 0)).unwrap();
+        assert_eq!(c.take(&other), Some(2), "another sender's own numbers");
+        // Through the per-link attacker: twenty fresh samples give two tries, whatever
+        // else arrives.
+        let sc = crate::config::load_text(
+            include_str!("../../../scenarios/paper-simulation.toml"),
+            std::path::Path::new("p.toml"),
+            "p",
+            &[],
+        )
+        .unwrap();
+        let mut a = LinkAttackerPort::new(Arc::new(sc.scenario), &sc.network);
+        let mut tries = 0;
+        for seq in 1..=20 {
+            tries += usize::from(a.handle_sample(&sample(1, seq)).is_some());
+            for _ in 0..50 {
+                tries += usize::from(a.handle_sample(&sample(1, seq)).is_some());
+                tries += usize::from(a.handle_sample(&[0xff; 40]).is_some());
+            }
+        }
+        assert_eq!(tries, 2);
+        assert_eq!(a.stats.tries.total(), 2);
     }
 }

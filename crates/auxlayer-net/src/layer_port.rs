@@ -466,6 +466,10 @@ impl Port for LayerPort {
         true
     }
 
+    fn exclusive(&self) -> bool {
+        true
+    }
+
     fn peer(&self) -> Option<&str> {
         Some(self.layer.other().name())
     }

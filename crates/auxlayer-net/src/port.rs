@@ -263,6 +263,14 @@ pub trait Port: Send + 'static {
         false
     }
 
+    /// Only one node of this name may run in a run: the driver refuses to start a second
+    /// one (a liveliness token per node). The nodes of one node per layer claim their
+    /// names; the many agent nodes of `--split agents` do not (hundreds of tokens slowed
+    /// their sessions' matching on a loaded machine).
+    fn exclusive(&self) -> bool {
+        false
+    }
+
     /// The node whose status this one watches (the other layer's node): a peer that
     /// falls silent before its end and does not come back ends this node's run with an
     /// error, not with a run that was this node alone.

@@ -51,14 +51,12 @@ pub struct Drive {
 pub(crate) const PEER_SILENT_S: f64 = 2.0;
 
 /// When the peer's status was last heard.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 struct PeerSeen {
     /// Wall time, ns (0: never).
     at_ns: u64,
-    /// Its run time then.
-    t: f64,
-    /// It said it was done.
-    done: bool,
+    /// The message (JSON [`crate::record::Status`]), parsed at the end.
+    last: Vec<u8>,
 }
 
 /// The largest message a node takes (one batch of zenoh's low-latency transport).
@@ -214,7 +212,8 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
     // One node of each name per run: a second deployment with the same run name on the
     // same network would read the first one's messages (and it, this one's).
     let alive = d.keys.alive(&name);
-    if !d.resume {
+    let exclusive = port.exclusive();
+    if exclusive && !d.resume {
         let replies = session
             .liveliness()
             .get(alive.clone())
@@ -228,11 +227,17 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
             )));
         }
     }
-    let _alive = session
-        .liveliness()
-        .declare_token(alive)
-        .wait()
-        .map_err(NetError::zenoh("declaring the node's liveliness"))?;
+    let _alive = if exclusive {
+        Some(
+            session
+                .liveliness()
+                .declare_token(alive)
+                .wait()
+                .map_err(NetError::zenoh("declaring the node's liveliness"))?,
+        )
+    } else {
+        None
+    };
     let subscriptions = port.subscriptions(&d.keys);
     let publications = port.publications(&d.keys);
     let schedule = port.schedule();
@@ -271,27 +276,22 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
                 .map_err(NetError::zenoh("declaring a subscriber"))?,
         );
     }
-    // The peer's status: when it was last heard, and whether it said it was done.
+    // The peer's status: when it was last heard, and its last message. The callback
+    // shares the zenoh threads with the node's samples and anyone can put on the key:
+    // it only keeps the bytes (parsed once, at the end).
     let peer_seen = Arc::new(Mutex::new(PeerSeen::default()));
     if let Some(peer) = &peer {
         let seen = peer_seen.clone();
-        let name = peer.clone();
         subs.push(
             session
                 .declare_subscriber(d.keys.status(peer))
                 .allowed_origin(zenoh::sample::Locality::Remote)
                 .callback(move |sample| {
-                    let Ok(st) = serde_json::from_slice::<crate::record::Status>(
-                        &sample.payload().to_bytes(),
-                    ) else {
-                        return;
-                    };
-                    if st.node == name {
-                        let mut s = seen.lock().unwrap_or_else(|e| e.into_inner());
-                        s.at_ns = now_ns();
-                        s.t = st.t;
-                        s.done |= st.done;
-                    }
+                    let bytes = sample.payload().to_bytes();
+                    let mut s = seen.lock().unwrap_or_else(|e| e.into_inner());
+                    s.at_ns = now_ns();
+                    s.last.clear();
+                    s.last.extend_from_slice(&bytes);
                 })
                 .wait()
                 .map_err(NetError::zenoh("declaring a subscriber"))?,
@@ -450,14 +450,16 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
         }
     }
     if let (Some(peer), true, None) = (&peer, completed, d.stop_at) {
-        let s = *peer_seen.lock().unwrap_or_else(|e| e.into_inner());
+        let s = std::mem::take(&mut *peer_seen.lock().unwrap_or_else(|e| e.into_inner()));
         let silent_s = now_ns().saturating_sub(s.at_ns) as f64 * 1e-9;
-        if s.at_ns > 0 && !s.done && silent_s > PEER_SILENT_S {
+        let last = serde_json::from_slice::<crate::record::Status>(&s.last).ok();
+        let done = last.as_ref().is_some_and(|st| st.done);
+        let t = last.as_ref().map_or(f64::NAN, |st| st.t);
+        if s.at_ns > 0 && !done && silent_s > PEER_SILENT_S {
             return Err(NetError::Untrusted {
                 node: name,
                 reason: format!(
-                    "the {peer} node fell silent at t = {:.3} s (its last status came {silent_s:.1} s of wall time before this node ended, and it never said it was done): it stopped, was killed or lost its connection, and from then on this node ran alone",
-                    s.t
+                    "the {peer} node fell silent at t = {t:.3} s (its last status came {silent_s:.1} s of wall time before this node ended, and it never said it was done): it stopped, was killed or lost its connection, and from then on this node ran alone"
                 ),
             });
         }
