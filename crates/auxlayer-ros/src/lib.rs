@@ -2,7 +2,7 @@
 //! ([`cdr`]), the message types as ROS 2 describes them with their `ros2msg` schemas
 //! and RIHS01 type hashes ([`types`]), the messages as Rust values ([`msg`]), and MCAP
 //! recordings of a run ([`record`]) and the same channels for a live server ([`live`]) that Foxglove, Lichtblick, PlotJuggler and Rerun
-//! open.
+//! open, and rmw_zenoh's wire format ([`rmw`]) to speak ROS 2 over zenoh.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -10,6 +10,7 @@ pub mod cdr;
 pub mod live;
 pub mod msg;
 pub mod record;
+pub mod rmw;
 pub mod types;
 
 pub use cdr::{CdrError, CdrReader, CdrWriter};
