@@ -241,6 +241,10 @@ pub struct NetArgs {
     #[cfg(feature = "foxglove")]
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,
+    /// The layer nodes also publish the run as ROS 2 topics over rmw_zenoh, on the
+    /// router of `--listen` (`[network] ros2`, default domain 0; docs/NETWORK.md).
+    #[arg(long)]
+    pub ros2: bool,
     /// Scenario overrides (`network.*` keys too).
     #[command(flatten)]
     pub overrides: Overrides,
@@ -279,6 +283,15 @@ pub struct NodeArgs {
     /// With `--split agents`: the agent, 1-based.
     #[arg(long, value_name = "I")]
     pub agent: Option<usize>,
+    /// The node also publishes its part of the run as ROS 2 topics over rmw_zenoh, on
+    /// this node's session (`[network] ros2`, default domain 0; docs/NETWORK.md).
+    #[arg(long)]
+    pub ros2: bool,
+    /// With `--ros2`, the physical node of a robot scenario: `external` drives robots
+    /// on ROS 2 (their poses in, `cmd_vel` out) instead of simulating them
+    /// (`[network] ros2.robots`).
+    #[arg(long, value_name = "simulated|external")]
+    pub robots: Option<String>,
     /// Scenario overrides.
     #[command(flatten)]
     pub overrides: Overrides,

@@ -28,9 +28,36 @@ fn load(file: &std::path::Path, o: &Overrides) -> Result<config::NetScenario> {
     config::load(file, &o.set).map_err(net_err)
 }
 
+/// `--ros2` and `--robots`: turns `[network] ros2` on (with its defaults where the
+/// scenario has none) and chooses the robots.
+fn ros2_flags(net: &mut config::NetworkConfig, ros2: bool, robots: Option<&str>) -> Result<()> {
+    if ros2 {
+        net.ros2.get_or_insert_with(Default::default);
+    }
+    if let Some(r) = robots {
+        let Some(cfg) = net.ros2.as_mut() else {
+            bail!("--robots {r} drives robots over ROS 2: add --ros2");
+        };
+        cfg.robots = r.to_string();
+        if cfg.validate().is_err() {
+            bail!("--robots {r:?}: expected simulated or external");
+        }
+    }
+    Ok(())
+}
+
 /// Runs `auxlayer net`.
 pub fn net(a: &NetArgs) -> Result<ExitCode> {
-    let ns = load(&a.file, &a.overrides)?;
+    let mut ns = load(&a.file, &a.overrides)?;
+    ros2_flags(&mut ns.network, a.ros2, None)?;
+    if ns
+        .network
+        .ros2
+        .as_ref()
+        .is_some_and(|r| r.external_robots())
+    {
+        bail!("network.ros2.robots = \"external\": `net` simulates its robots; drive external robots with `auxlayer node physical --ros2 --robots external`");
+    }
     let text = ns.text.clone();
     let opts = NetOptions {
         listen: a.listen.clone(),
@@ -52,6 +79,9 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         in_memory: a.in_memory,
         feed: None,
     };
+    if opts.split_agents && ns.network.ros2.is_some() {
+        bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes: it needs --split layers");
+    }
     if opts.in_memory.is_some() && !opts.split_agents {
         bail!("--in-memory runs the nodes of --split agents: add --split agents");
     }
@@ -227,7 +257,8 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     if a.listen.is_empty() && a.connect.is_empty() {
         bail!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
     }
-    let ns = load(&a.file, &a.overrides)?;
+    let mut ns = load(&a.file, &a.overrides)?;
+    ros2_flags(&mut ns.network, a.ros2, a.robots.as_deref())?;
     // The attacker knows the wire and nothing else: it is never given the key.
     let master = match &a.key {
         Some(p) if role != Role::Attacker => Some(MasterKey::read(p).map_err(net_err)?),
@@ -240,6 +271,9 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     };
     let keys = Keys::new(a.run.as_deref().unwrap_or(&ns.scenario.name));
     if split_agents(&a.split)? {
+        if ns.network.ros2.is_some() {
+            bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes: it needs --split layers");
+        }
         return agent_node(a, role, ns, master, keys, mode);
     }
     if a.agent.is_some() {
@@ -265,7 +299,16 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         stop_at: None,
         resume: a.resume,
     };
-    let stats = run_node(spec).map_err(net_err)?;
+    let external =
+        role == Role::Physical && spec.net.ros2.as_ref().is_some_and(|r| r.external_robots());
+    let result = run_node(spec);
+    if external {
+        eprintln!(
+            "{}",
+            robots_line(&a.log.join(role.name()).join("robots.json"))
+        );
+    }
+    let stats = result.map_err(net_err)?;
     eprintln!(
         "{}: sent {}, delivered {}, rejected {}; log in {}",
         role.name(),
@@ -275,6 +318,39 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         a.log.join(role.name()).display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The external robots' line: per robot the reports applied, refused and the commands
+/// sent, and the reports from robots the scenario does not have (`robots.json`).
+fn robots_line(path: &std::path::Path) -> String {
+    let Some(v) = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    else {
+        return format!("robots: no counts ({} missing)", path.display());
+    };
+    let col = |k: &str| -> Vec<u64> {
+        v[k].as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_u64()).collect())
+            .unwrap_or_default()
+    };
+    let (applied, nan, cmds) = (col("applied"), col("not_finite"), col("commands"));
+    let per: Vec<String> = (0..applied.len())
+        .map(|i| {
+            format!(
+                "robot {}: {} reports applied, {} not finite, {} commands",
+                i + 1,
+                applied[i],
+                nan.get(i).unwrap_or(&0),
+                cmds.get(i).unwrap_or(&0)
+            )
+        })
+        .collect();
+    format!(
+        "robots: {}; {} reports from robots the scenario does not have",
+        per.join("; "),
+        v["unknown_robot"].as_u64().unwrap_or(0)
+    )
 }
 
 /// What a node of one node per layer waits for before the run starts: the physical

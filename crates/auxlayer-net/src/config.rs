@@ -137,6 +137,106 @@ pub struct NetworkConfig {
     /// Faults of single links (replace the global ones on that link).
     #[serde(default)]
     pub links: Vec<LinkFaults>,
+    /// ROS 2 over rmw_zenoh (`--ros2` turns it on with the defaults).
+    #[serde(default)]
+    pub ros2: Option<Ros2Config>,
+    /// With external robots: the longest a robot may go without a pose report, seconds
+    /// of wall time (default 1).
+    #[serde(default = "one")]
+    pub robot_timeout: f64,
+}
+
+/// `[network] ros2 = { ... }`: the ROS 2 graph the layer nodes join
+/// (`docs/NETWORK.md`, "ROS 2 over rmw_zenoh").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ros2Config {
+    /// The ROS domain (`ROS_DOMAIN_ID`), default 0.
+    #[serde(default)]
+    pub domain: u32,
+    /// The nodes' namespace: `""` (none, the default) or `/name`.
+    #[serde(default)]
+    pub namespace: String,
+    /// `"jazzy"` (RIHS01 type hashes, the default) or `"humble"` (none).
+    #[serde(default = "jazzy")]
+    pub distro: String,
+    /// `"simulated"` (the default: the physical node integrates the robots) or
+    /// `"external"` (robots on ROS 2 report their poses and take `cmd_vel`).
+    #[serde(default = "simulated")]
+    pub robots: String,
+    /// The external robots' pose reports: `"pose2d"` (`geometry_msgs/msg/Pose2D` on
+    /// `/robot<i>/pose`, the default) or `"odometry"` (`nav_msgs/msg/Odometry` on
+    /// `/robot<i>/odom`).
+    #[serde(default = "pose2d")]
+    pub pose: String,
+}
+
+fn jazzy() -> String {
+    "jazzy".into()
+}
+fn simulated() -> String {
+    "simulated".into()
+}
+fn pose2d() -> String {
+    "pose2d".into()
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        toml::from_str("").expect("defaults")
+    }
+}
+
+/// The keys of `network.ros2`, each with what it expects.
+pub const ROS2_KEYS: &[(&str, &str)] = &[
+    ("domain", "a whole number from 0 to 232 (the ROS domain)"),
+    ("namespace", "\"\" or an absolute ROS name such as \"/lab\""),
+    ("distro", "\"jazzy\" or \"humble\""),
+    ("robots", "\"simulated\" or \"external\""),
+    ("pose", "\"pose2d\" or \"odometry\""),
+];
+
+impl Ros2Config {
+    /// Checks the values; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let what = |k: &str| ROS2_KEYS.iter().find(|(n, _)| *n == k).map_or("", |r| r.1);
+        if self.domain > 232 {
+            return Err(format!(
+                "network.ros2.domain = {}: expected {}",
+                self.domain,
+                what("domain")
+            ));
+        }
+        if !self.namespace.is_empty() {
+            if let Err(e) = auxlayer_ros::rmw::qualified_topic(&self.namespace, "x") {
+                return Err(format!(
+                    "network.ros2.namespace = {:?}: expected {} ({e})",
+                    self.namespace,
+                    what("namespace")
+                ));
+            }
+        }
+        for (k, v, ok) in [
+            ("distro", &self.distro, ["jazzy", "humble"]),
+            ("robots", &self.robots, ["simulated", "external"]),
+            ("pose", &self.pose, ["pose2d", "odometry"]),
+        ] {
+            if !ok.contains(&v.as_str()) {
+                return Err(format!("network.ros2.{k} = {v:?}: expected {}", what(k)));
+            }
+        }
+        Ok(())
+    }
+
+    /// The distribution whose format is spoken.
+    pub fn distro(&self) -> auxlayer_ros::rmw::Distro {
+        auxlayer_ros::rmw::Distro::parse(&self.distro).unwrap_or_default()
+    }
+
+    /// Whether the robots are external.
+    pub fn external_robots(&self) -> bool {
+        self.robots == "external"
+    }
 }
 
 fn one() -> f64 {
@@ -210,6 +310,10 @@ impl NetworkConfig {
             }
             Ok(())
         };
+        pos("robot_timeout", self.robot_timeout)?;
+        if let Some(r) = &self.ros2 {
+            r.validate()?;
+        }
         check("network.", &self.faults())?;
         for (i, l) in self.links.iter().enumerate() {
             check(&format!("network.links[{i}]."), &l.faults())?;
@@ -274,7 +378,42 @@ pub const KEYS: &[(&str, &str)] = &[
         "links",
         "a list of tables { from, to, loss, delay, jitter, reorder, duplicate }",
     ),
+    (
+        "ros2",
+        "a table { domain, namespace, distro, robots, pose }",
+    ),
+    ("robot_timeout", "a positive number of seconds"),
 ];
+
+/// Checks the keys of `network.ros2` one at a time, so that a message names the key.
+fn check_ros2_keys(v: &toml::Value) -> Result<(), String> {
+    let names = || {
+        ROS2_KEYS
+            .iter()
+            .map(|(k, _)| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let table = v.as_table().ok_or_else(|| {
+        format!(
+            "network.ros2 = {v}: expected a table of the keys {}",
+            names()
+        )
+    })?;
+    for (k, val) in table {
+        let Some((_, expected)) = ROS2_KEYS.iter().find(|(name, _)| name == k) else {
+            return Err(format!(
+                "network.ros2.{k} = {val}: unknown key; expected one of {}",
+                names()
+            ));
+        };
+        let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
+        if one.try_into::<Ros2Config>().is_err() {
+            return Err(format!("network.ros2.{k} = {val}: expected {expected}"));
+        }
+    }
+    Ok(())
+}
 
 /// Reads and checks a scenario's `[network]` section (`None`: the defaults). Every
 /// message names the key (`network.<key>`), the value and what was expected.
@@ -293,6 +432,9 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig, String>
                 names()
             ));
         };
+        if k == "ros2" {
+            check_ros2_keys(val)?;
+        }
         // Each key alone, so that a wrong type is reported with its key.
         let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
         if let Err(e) = one.try_into::<NetworkConfig>() {
@@ -474,5 +616,63 @@ mod tests {
         );
         let e = bad("links=[{from=1,to=2,speed=3}]");
         assert!(e.contains("network.links = ") && e.contains("speed"), "{e}");
+    }
+
+    #[test]
+    fn ros2_keys_are_checked_one_by_one_naming_the_key() {
+        let with = |extra: &str| {
+            load_text(
+                PAPER,
+                Path::new("p.toml"),
+                "p",
+                &[format!("network.{extra}")],
+            )
+        };
+        let ok = with("ros2={domain=3,namespace=\"/lab\",distro=\"humble\"}").unwrap();
+        let r = ok.network.ros2.unwrap();
+        assert_eq!((r.domain, r.namespace.as_str()), (3, "/lab"));
+        assert_eq!(r.distro(), auxlayer_ros::rmw::Distro::Humble);
+        assert!(!r.external_robots());
+        assert_eq!(ok.network.robot_timeout, 1.0);
+        let none = with("seed=1").unwrap();
+        assert_eq!(none.network.ros2, None, "off unless asked for");
+        for (extra, want) in [
+            (
+                "ros2={distro=\"iron\"}",
+                "network.ros2.distro = \"iron\": expected \"jazzy\" or \"humble\"",
+            ),
+            (
+                "ros2={domain=\"x\"}",
+                "network.ros2.domain = \"x\": expected a whole number",
+            ),
+            (
+                "ros2={domain=300}",
+                "network.ros2.domain = 300: expected a whole number from 0 to 232",
+            ),
+            (
+                "ros2={namespace=\"lab\"}",
+                "network.ros2.namespace = \"lab\": expected",
+            ),
+            (
+                "ros2={robots=\"real\"}",
+                "network.ros2.robots = \"real\": expected \"simulated\" or \"external\"",
+            ),
+            (
+                "ros2={pose=\"odom\"}",
+                "network.ros2.pose = \"odom\": expected \"pose2d\" or \"odometry\"",
+            ),
+            (
+                "ros2={zz=1}",
+                "network.ros2.zz = 1: unknown key; expected one of `domain`",
+            ),
+            ("ros2=5", "network.ros2 = 5: expected a table"),
+            (
+                "robot_timeout=0",
+                "network.robot_timeout = 0: expected a positive number",
+            ),
+        ] {
+            let e = with(extra).unwrap_err();
+            assert!(e.contains(want), "{extra}: {e}");
+        }
     }
 }

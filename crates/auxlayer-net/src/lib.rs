@@ -12,6 +12,8 @@
 //! - [`agent_port`]: an agent node's acceptance, sending and logging, sans-IO;
 //! - [`split`]: the zenoh driver of the agent nodes and of the per-link attacker;
 //! - [`feed`]: a layer node's rows and events for the live viewers (Foxglove);
+//! - [`ros2`]: the same as ROS 2 topics over rmw_zenoh (`--ros2`);
+//! - [`robots`]: external robots' reports and commands (`--robots external`), sans-IO;
 //! - [`probe`]: the bare-zenoh latency baseline measured beside a run;
 //! - [`memory`]: the in-memory driver of the agent nodes (virtual time, deterministic).
 #![warn(missing_docs)]
@@ -26,6 +28,9 @@ pub mod memory;
 pub mod net;
 pub mod node;
 pub mod probe;
+pub mod robots;
+pub mod ros2;
+pub mod ros2_robots;
 pub mod runtime;
 pub mod split;
 pub mod stats;

@@ -524,6 +524,32 @@ impl LayerNode {
         out
     }
 
+    /// Robot `i` (0-based) as its own report has it: angular position `x` (the agent's
+    /// state) and position `(px, py)` (its extra states), replacing what the model
+    /// integrated (external robots, `crate::robots`).
+    pub fn set_robot(&mut self, i: usize, x: f64, (px, py): (f64, f64)) {
+        if self.layer != Layer::Physical || 2 * i + 1 >= self.extra.len() {
+            return;
+        }
+        self.state[i] = x;
+        self.extra[2 * i] = px;
+        self.extra[2 * i + 1] = py;
+    }
+
+    /// The turn rate each robot applies now, `x_i' = w_i`: the input held at the last
+    /// tick (or the law's input now), saturated by the unicycle (MODEL.md §9).
+    pub fn robot_rates(&self) -> Vec<f64> {
+        let n = self.n;
+        let dim = n + self.extra.len() + self.internal.len();
+        let mut y = self.state.clone();
+        y.extend_from_slice(&self.extra);
+        y.extend_from_slice(&self.internal);
+        let (mut dy, mut u, mut d) = (vec![0.0; dim], vec![0.0; n], vec![0.0; n]);
+        self.rates(self.t, &y, &mut dy, &mut u, &mut d);
+        dy.truncate(n);
+        dy
+    }
+
     /// The sequence number of the last link bundle sent (0: none yet).
     pub fn link_seq(&self) -> u64 {
         self.link_seq

@@ -231,6 +231,13 @@ fn the_scenario_key_table_lists_every_network_key() {
     let link_keys: Vec<&str> = e[at..].split('`').skip(1).step_by(2).collect();
     assert!(link_keys.contains(&"loss"), "{e}");
     keys.extend(link_keys.iter().map(|k| format!("links[].{k}")));
+    // `network.ros2`'s keys, from the parser's message for an unknown one.
+    let probe: toml::Value = toml::from_str("ros2 = { zz_not_a_key = 1 }").unwrap();
+    let e = parse_network(Some(&probe)).expect_err("an unknown key in ros2");
+    let at = e.find("expected one of").expect("the ros2 keys are listed");
+    let ros2_keys: Vec<&str> = e[at..].split('`').skip(1).step_by(2).collect();
+    assert!(ros2_keys.contains(&"domain"), "{e}");
+    keys.extend(ros2_keys.iter().map(|k| format!("ros2.{k}")));
     assert_eq!(
         rows, keys,
         "docs/SCENARIO.md's [network] rows against the parser's keys"

@@ -159,6 +159,26 @@ impl LiveChannels {
         &self.specs
     }
 
+    /// The channels that the rows and events of `layer` go to (indices into
+    /// [`LiveChannels::specs`], in order): what that layer's node publishes.
+    pub fn of_layer(&self, layer: Layer) -> Vec<usize> {
+        let l = layer.index();
+        let mut out = vec![self.state[l]];
+        out.extend(self.internal.map(|ch| ch[l]));
+        if layer == Layer::Physical {
+            out.extend(self.extra);
+            out.push(self.attack);
+        }
+        out.push(self.events);
+        if layer == Layer::Physical {
+            if let Some(first) = self.robots {
+                out.extend(first..first + self.shape.agents);
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
     /// The messages of one row of `layer` (see [`Shape::row_len`]); none when the row
     /// does not have that length or its time is not a log time.
     pub fn row(&self, layer: Layer, row: &[f64], clock: LogClock, out: &mut Vec<Outgoing>) {

@@ -127,12 +127,23 @@ fn check(sc: &Scenario, topics: usize) {
         for layer in [Layer::Physical, Layer::Auxiliary] {
             let row = feed_row(sc, &run, layer, k);
             assert_eq!(row.len(), live.shape().row_len(layer));
+            let from = out.len();
             live.row(layer, &row, LogClock::Epoch, &mut out);
+            let own = live.of_layer(layer);
+            assert!(out[from..].iter().all(|m| own.contains(&m.0)), "{layer:?}");
         }
     }
     for &(t, layer, agent, seq) in &number_events(&run) {
-        out.extend(live.event(layer, (t, agent, seq), LogClock::Epoch));
+        let e = live.event(layer, (t, agent, seq), LogClock::Epoch);
+        assert!(e.iter().all(|m| live.of_layer(layer).contains(&m.0)));
+        out.extend(e);
     }
+    // Each layer's node publishes its own channels; the events channel is both's.
+    let mut both = live.of_layer(Layer::Physical);
+    both.extend(live.of_layer(Layer::Auxiliary));
+    both.sort_unstable();
+    both.dedup();
+    assert_eq!(both, (0..live.specs().len()).collect::<Vec<_>>());
     for (ch, log, data) in out.drain(..) {
         got.entry(live.specs()[ch].topic.clone())
             .or_default()

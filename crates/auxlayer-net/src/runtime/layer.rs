@@ -143,6 +143,14 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
         .congestion_control(CongestionControl::Drop)
         .wait()
         .map_err(zerr("declaring the feed publisher"))?;
+    let mut ros2 = crate::ros2::hook_start(
+        &session,
+        &spec.net,
+        &spec.scenario,
+        spec.role.layer(),
+        spec.keys.feed(spec.role.name()),
+        dir.clone(),
+    )?;
     let mut stats = NodeStats {
         node: spec.role.name().into(),
         starts: 1,
@@ -205,10 +213,12 @@ pub fn run_node(mut spec: NodeSpec) -> Result<NodeStats, String> {
                 (&status_pub, &feed_pub),
                 &dir,
                 &mut stats,
+                ros2.as_mut().and_then(|r| r.robots.as_mut()),
             )
         }
     };
     drop(subs);
+    drop(ros2);
     let _ = session.close().wait();
     let mut fin = result?;
     if spec.resume {
@@ -277,6 +287,7 @@ pub(super) fn layer_loop(
     (status_pub, feed_pub): (&zenoh::pubsub::Publisher<'_>, &zenoh::pubsub::Publisher<'_>),
     dir: &Path,
     stats: &mut NodeStats,
+    mut robots: Option<&mut crate::ros2_robots::RobotLink>,
 ) -> Result<NodeFinal, String> {
     let sc = spec.scenario.clone();
     let n = sc.agents();
@@ -436,7 +447,13 @@ pub(super) fn layer_loop(
         let mut g = slot.lock().expect("inbox lock");
         let inbox = g.inbox.as_mut().expect("the node's inbox");
         let node = &mut inbox.node;
+        if let Some(r) = robots.as_deref_mut() {
+            r.before_tick(node, tk)?;
+        }
         let out = node.tick(tk);
+        if let Some(r) = robots.as_deref_mut() {
+            r.after_tick(node);
+        }
         if let Some(m) = diverged(&node.state, sc.solver.divergence_limit) {
             diverged_at = Some([tk, m]);
             completed = false;
