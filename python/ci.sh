@@ -14,7 +14,7 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 py="$venv/bin/python"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
-"$py" -m pip install -q pytest numpy pandas "dask[distributed]" matplotlib mcap mcap-ros2-support rosbags websockets
+"$py" -m pip install -q pytest numpy pandas "dask[distributed]" matplotlib mcap mcap-ros2-support rosbags websockets "eclipse-zenoh~=1.10"
 "$py" -m pip install -q "$here"
 
 # The tests compare with the command line built from the same workspace.

@@ -15,8 +15,8 @@ time, as `[network] time_scale`).
 
 Needs `eclipse-zenoh` (pip). Faults for tests: `--stop ROBOT@T` (no report after run
 time T), `--nan ROBOT@T` (NaN headings from T on), `--wrong-id ROBOT=ID` (reports as
-robot ID). A robot stops when its commands stop (`--cmd-timeout`). With `--out FILE` it writes, at the end, the final poses, the measured
-command latency and the counts as JSON.
+robot ID). A robot stops when its commands stop (`--cmd-timeout`). With `--out FILE` it writes, at the end, the final poses, the positions
+it reported, the measured command latency and the counts as JSON.
 """
 
 from __future__ import annotations
@@ -74,6 +74,7 @@ class Robot:
         self.w = 0.0
         self.commands = 0
         self.latency_ns: List[int] = []
+        self.published: List[List[float]] = []
 
     def step(self, dt: float) -> None:
         """Exact unicycle motion over `dt` with `(v, w)` held."""
@@ -195,6 +196,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     p.put(CDR_HEADER + struct.pack("<3d", rb.px, rb.py, float("nan")))
                     continue
                 p.put(rb.pose())
+                rb.published.append([rb.px, rb.py])
         if a.duration is not None and now - wall0 > a.duration:
             break
         if started is not None and now - last_cmd[0] > 3.0:
@@ -207,7 +209,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             "robots": [
                 {"robot": rb.i, "px": rb.px, "py": rb.py, "theta": rb.th, "x": rb.th - math.pi / 2,
                  "commands": rb.commands,
-                 "latency_ns": sorted(rb.latency_ns)}
+                 "latency_ns": sorted(rb.latency_ns), "published": rb.published}
                 for rb in robots
             ],
             "t_run": t_run,

@@ -316,6 +316,13 @@ def test_standins_close_the_loop_like_the_simulated_robots(cli, tmp_path):
     header, rows = read_csv(logs / "physical" / "samples.csv")
     assert float(rows[-1][0]) == LOOP_T_END
     final = {i: (float(rows[-1][header.index(f"px{i}")]), float(rows[-1][header.index(f"py{i}")])) for i in (1, 2, 3)}
+    # Every position the node logged is one a stand-in reported, to the bit: the node
+    # runs on the robots' reports, not on its own integration.
+    for r in report["robots"]:
+        i = r["robot"]
+        sent = {tuple(p) for p in r["published"]}
+        logged = [(float(row[header.index(f"px{i}")]), float(row[header.index(f"py{i}")])) for row in rows]
+        assert all(p in sent for p in logged), (i, [p for p in logged if p not in sent][:3])
 
     # The prediction, as `net` makes it: the simulator with the nodes' tick semantics
     # (the rules checked at the controller's ticks) and the layers' median latency as
@@ -343,7 +350,7 @@ def test_standins_close_the_loop_like_the_simulated_robots(cli, tmp_path):
     p99 = lat[int(0.99 * (len(lat) - 1))] * 1e-9
     loop_delay = (1.0 / STANDIN_RATE + 2 * p99) * LOOP_SCALE
     want = predicted(median)
-    spread = [predicted(loop_delay * k / 8) for k in range(9)]
+    spread = [predicted(loop_delay * k / 16) for k in range(17)]
     for i in (1, 2, 3):
         tol = max(math.dist(want[i], p[i]) for p in spread)
         err = math.dist(want[i], final[i])
