@@ -15,7 +15,8 @@ time, as `[network] time_scale`).
 
 Needs `eclipse-zenoh` (pip). Faults for tests: `--stop ROBOT@T` (no report after run
 time T), `--nan ROBOT@T` (NaN headings from T on), `--wrong-id ROBOT=ID` (reports as
-robot ID). A robot stops when its commands stop (`--cmd-timeout`). With `--out FILE` it writes, at the end, the final poses, the positions
+robot ID), `--odometry` (reports as nav_msgs/msg/Odometry on `/robot<i>/odom`).
+A robot stops when its commands stop (`--cmd-timeout`). With `--out FILE` it writes, at the end, the final poses, the positions
 it reported, the measured command latency and the counts as JSON.
 """
 
@@ -37,6 +38,7 @@ import zenoh
 CDR_HEADER = b"\x00\x01\x00\x00"
 POSE2D_HASH = "RIHS01_d68efa5b46e70f7b16ca23085474fdac5a44b638783ec42f661da64da4724ccc"
 TWIST_HASH = "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a"
+ODOMETRY_HASH = "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0"
 QOS = ":2:,10:,:,:,,"  # reliable, volatile, keep last 10 (rmw_zenoh's compact form)
 
 
@@ -91,6 +93,30 @@ class Robot:
         return CDR_HEADER + struct.pack("<3d", self.px, self.py, math.fmod(self.th, 2 * math.pi))
 
 
+def odometry_cdr(i: int, px: float, py: float, th: float, stamp_ns: int) -> bytes:
+    """nav_msgs/msg/Odometry as CDR: the header (stamp, frame `odom`), the child frame
+    `robot<i>`, the pose (the heading as a rotation about z), zero twist and covariances."""
+    body = bytearray()
+
+    def align(n: int) -> None:
+        body.extend(b"\x00" * ((n - len(body) % n) % n))
+
+    def string(s: str) -> None:
+        align(4)
+        b = s.encode() + b"\x00"
+        body.extend(struct.pack("<I", len(b)) + b)
+
+    body.extend(struct.pack("<iI", stamp_ns // 10**9, stamp_ns % 10**9))
+    string("odom")
+    string(f"robot{i}")
+    align(8)
+    body.extend(struct.pack("<7d", px, py, 0.0, 0.0, 0.0, math.sin(th / 2), math.cos(th / 2)))
+    body.extend(struct.pack("<36d", *([0.0] * 36)))
+    body.extend(struct.pack("<6d", *([0.0] * 6)))
+    body.extend(struct.pack("<36d", *([0.0] * 36)))
+    return CDR_HEADER + bytes(body)
+
+
 def parse_at(items: List[str], sep: str) -> Dict[int, float]:
     out = {}
     for it in items:
@@ -114,6 +140,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--wrong-id", action="append", default=[], metavar="ROBOT=ID")
     ap.add_argument("--cmd-timeout", type=float, default=0.5,
                     help="a robot stops when no command came for this many seconds of wall time (default 0.5)")
+    ap.add_argument("--odometry", action="store_true",
+                    help="report nav_msgs/msg/Odometry on /robot<i>/odom instead of Pose2D on /robot<i>/pose")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
 
@@ -147,8 +175,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     pubs, subs, tokens = [], [], []
     for rb in robots:
         rid = wrong.get(rb.i, rb.i)
-        pubs.append(Publisher(session, a.domain, zid, 2 * rb.i - 1, node, f"/robot{rid}/pose",
-                              "geometry_msgs::msg::dds_::Pose2D_", POSE2D_HASH))
+        if a.odometry:
+            pubs.append(Publisher(session, a.domain, zid, 2 * rb.i - 1, node, f"/robot{rid}/odom",
+                                  "nav_msgs::msg::dds_::Odometry_", ODOMETRY_HASH))
+        else:
+            pubs.append(Publisher(session, a.domain, zid, 2 * rb.i - 1, node, f"/robot{rid}/pose",
+                                  "geometry_msgs::msg::dds_::Pose2D_", POSE2D_HASH))
         topic = f"/robot{rb.i}/cmd_vel"
         tokens.append(session.liveliness().declare_token(
             f"@ros2_lv/{a.domain}/{zid}/0/{2 * rb.i}/MS/%/%/{node}/{mangle(topic)}/"
@@ -195,7 +227,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                 if rb.i in nan and t_run >= nan[rb.i]:
                     p.put(CDR_HEADER + struct.pack("<3d", rb.px, rb.py, float("nan")))
                     continue
-                p.put(rb.pose())
+                if a.odometry:
+                    p.put(odometry_cdr(rb.i, rb.px, rb.py, rb.th, time.time_ns()))
+                else:
+                    p.put(rb.pose())
                 rb.published.append([rb.px, rb.py])
         if a.duration is not None and now - wall0 > a.duration:
             break

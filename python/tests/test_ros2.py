@@ -259,7 +259,18 @@ STANDIN_RATE = 100.0
 CONTROLLER_RATE = 50.0  # lab-khepera.toml's [hardware] controller_rate
 
 
-def run_loop(cli, tmp_path, standin: List[str], t_end: float = LOOP_T_END):
+def wait_listening(port: int, proc: subprocess.Popen) -> None:
+    """Until something accepts TCP connections on the port (or the process ended)."""
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1):
+                return
+        except OSError:
+            time.sleep(0.05)
+
+
+def run_loop(cli, tmp_path, standin: List[str], t_end: float = LOOP_T_END, node: List[str] = ()):
     """The physical node with external robots, the auxiliary node and the stand-ins, each
     a process of its own; their exit codes and standard errors, and the stand-ins'
     report."""
@@ -273,8 +284,12 @@ def run_loop(cli, tmp_path, standin: List[str], t_end: float = LOOP_T_END):
     common = ["--key", str(key), "--log", str(logs), *sets]
     procs = {
         "physical": subprocess.Popen(
-            [str(cli), "node", "physical", str(LAB), "--ros2", "--robots", "external", "--listen", endpoint, *common],
+            [str(cli), "node", "physical", str(LAB), "--ros2", "--robots", "external", "--listen", endpoint, *common, *node],
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
+    }
+    # The others connect once the physical node (the router) listens.
+    wait_listening(port, procs["physical"])
+    procs.update({
         "robots": subprocess.Popen(
             [sys.executable, str(STANDIN), str(LAB), "--connect", endpoint, "--time-scale", str(LOOP_SCALE),
              "--rate", str(STANDIN_RATE), "--out", str(tmp_path / "robots.json"), "--duration", str(t_end / LOOP_SCALE + 20),
@@ -283,7 +298,7 @@ def run_loop(cli, tmp_path, standin: List[str], t_end: float = LOOP_T_END):
         "auxiliary": subprocess.Popen(
             [str(cli), "node", "auxiliary", str(LAB), "--connect", endpoint, *common],
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
-    }
+    })
     out = {}
     try:
         for name, p in procs.items():
@@ -375,3 +390,20 @@ def test_a_faulty_standin_ends_the_run_naming_the_robot(cli, tmp_path, fault, ro
         assert counts["not_finite"][robot - 1] > 0, counts
     if fault[0] == "--wrong-id":
         assert counts["unknown_robot"] > 0 and counts["applied"][robot - 1] == 0, counts
+
+
+def test_odometry_reports_drive_the_node_too(cli, tmp_path):
+    """`network.ros2.pose = "odometry"`: nav_msgs/msg/Odometry on /robot<i>/odom, the
+    heading from the orientation quaternion."""
+    out, report, logs = run_loop(cli, tmp_path, ["--odometry"], t_end=6.0,
+                                 node=["--set", 'network.ros2.pose="odometry"'])
+    for name, (rc, err) in out.items():
+        assert rc == 0, f"{name}: {err}"
+    counts = json.loads((logs / "physical" / "robots.json").read_text())
+    assert all(a > 0 for a in counts["applied"]) and counts["not_finite"] == [0, 0, 0], counts
+    header, rows = read_csv(logs / "physical" / "samples.csv")
+    for r in report["robots"]:
+        i = r["robot"]
+        sent = {tuple(p) for p in r["published"]}
+        logged = [(float(row[header.index(f"px{i}")]), float(row[header.index(f"py{i}")])) for row in rows]
+        assert all(p in sent for p in logged), i

@@ -59,6 +59,7 @@ pub struct ExternalRobots {
     since_ns: u64,
     timeout_ns: u64,
     timeout_s: f64,
+    leaf: &'static str,
     /// What was applied and refused.
     pub counts: RobotCounts,
 }
@@ -87,6 +88,7 @@ impl ExternalRobots {
             since_ns: start_ns,
             timeout_ns: (timeout_s * 1e9) as u64,
             timeout_s,
+            leaf: "pose",
             counts: RobotCounts {
                 applied: vec![0; n],
                 not_finite: vec![0; n],
@@ -104,6 +106,12 @@ impl ExternalRobots {
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.radii.is_empty()
+    }
+
+    /// The reports come on `/robot<i>/<leaf>` (`pose`, or `odom` for odometry): what
+    /// the messages name.
+    pub fn reports_on(&mut self, leaf: &'static str) {
+        self.leaf = leaf;
     }
 
     /// The timeout counts from `start_ns` for robots that have not reported yet.
@@ -167,9 +175,10 @@ impl ExternalRobots {
                     format!(" ({})", refused.join("; "))
                 };
                 return Err(format!(
-                    "robot {} (/robot{}/pose): {what} for {:.3} s, more than network.robot_timeout = {} s{refused}",
+                    "robot {} (/robot{}/{}): {what} for {:.3} s, more than network.robot_timeout = {} s{refused}",
                     i + 1,
                     i + 1,
+                    self.leaf,
                     now_ns.saturating_sub(since) as f64 * 1e-9,
                     self.timeout_s
                 ));

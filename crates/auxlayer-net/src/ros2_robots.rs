@@ -1,5 +1,6 @@
 //! The zenoh side of external robots (`--ros2 --robots external`): a subscription to
-//! each robot's pose (`/robot<i>/pose`, `geometry_msgs/msg/Pose2D`) and a publisher of
+//! each robot's pose (`/robot<i>/pose`, `geometry_msgs/msg/Pose2D`, or with
+//! `ros2.pose = "odometry"` `/robot<i>/odom`, `nav_msgs/msg/Odometry`) and a publisher of
 //! its command (`/robot<i>/cmd_vel`, `geometry_msgs/msg/Twist`: `linear.x = v`,
 //! `angular.z = w`), in rmw_zenoh's format, on the physical node's session. What the
 //! reports mean and what is refused is `crate::robots`; the tick loop calls
@@ -10,7 +11,7 @@ use crate::config::Ros2Config;
 use crate::node::LayerNode;
 use crate::robots::{ExternalRobots, Pose, RobotCounts};
 use crate::wire::now_ns;
-use auxlayer_ros::msg::{Message, Pose2D, Twist};
+use auxlayer_ros::msg::{Message, Odometry, Pose2D, Twist};
 use auxlayer_ros::rmw::{
     dds_type_name, qualified_topic, EntityKind, PublisherState, Qos, Token, TopicInfo,
 };
@@ -55,13 +56,16 @@ impl RobotLink {
         first_id: u64,
         timeout_s: f64,
     ) -> Result<RobotLink, String> {
-        if cfg.pose != "pose2d" {
-            return Err(format!(
-                "network.ros2.pose = {:?}: this build reads \"pose2d\" reports only",
-                cfg.pose
-            ));
-        }
-        let robots = ExternalRobots::new(sc, timeout_s, now_ns())?;
+        // Pose2D on /robot<i>/pose, or Odometry on /robot<i>/odom (the heading is the
+        // orientation's rotation about z).
+        let odometry = cfg.pose == "odometry";
+        let (leaf, report_type) = if odometry {
+            ("odom", Odometry::TYPE)
+        } else {
+            ("pose", Pose2D::TYPE)
+        };
+        let mut robots = ExternalRobots::new(sc, timeout_s, now_ns())?;
+        robots.reports_on(leaf);
         let n = robots.len();
         let distro = cfg.distro();
         let mut id = first_id;
@@ -88,8 +92,8 @@ impl RobotLink {
             format!("{}/{ns}/", cfg.domain)
         };
         let key = format!(
-            "{prefix}robot$*/pose/{}/*",
-            dds_type_name(Pose2D::TYPE.name).map_err(rerr)?
+            "{prefix}robot$*/{leaf}/{}/*",
+            dds_type_name(report_type.name).map_err(rerr)?
         );
         let shared = Arc::new(Mutex::new(robots));
         let s2 = shared.clone();
@@ -100,7 +104,17 @@ impl RobotLink {
                 let now = now_ns();
                 let robot = robot_of(s.key_expr().as_str(), &prefix).unwrap_or(0);
                 let mut r = s2.lock().expect("robots lock");
-                match Pose2D::decode(&s.payload().to_bytes()) {
+                let bytes = s.payload().to_bytes();
+                let pose = if odometry {
+                    Odometry::decode(&bytes).map(|o| Pose2D {
+                        x: o.position.x,
+                        y: o.position.y,
+                        theta: o.yaw(),
+                    })
+                } else {
+                    Pose2D::decode(&bytes)
+                };
+                match pose {
                     Ok(p) => {
                         let _ = r.report(
                             robot,

@@ -81,6 +81,13 @@ impl CdrWriter {
         self
     }
 
+    /// An `int32`.
+    pub fn i32(&mut self, v: i32) -> &mut Self {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+        self
+    }
+
     /// A `uint64`.
     pub fn u64(&mut self, v: u64) -> &mut Self {
         self.align(8);
@@ -180,6 +187,11 @@ impl<'a> CdrReader<'a> {
     /// A `uint32`.
     pub fn u32(&mut self) -> Result<u32, CdrError> {
         self.array().map(u32::from_le_bytes)
+    }
+
+    /// An `int32`.
+    pub fn i32(&mut self) -> Result<i32, CdrError> {
+        self.array().map(i32::from_le_bytes)
     }
 
     /// A `uint64`.

@@ -14,6 +14,8 @@ pub mod rmw;
 pub mod types;
 
 pub use cdr::{CdrError, CdrReader, CdrWriter};
-pub use msg::{Event, Float64MultiArray, Message, MultiArrayDimension, Pose2D, Twist, Vector3};
+pub use msg::{
+    Event, Float64MultiArray, Message, MultiArrayDimension, Odometry, Pose2D, Twist, Vector3,
+};
 pub use record::{number_events, write_run, LogClock, McapWriter, RecordError, RunMessages};
 pub use types::MessageType;

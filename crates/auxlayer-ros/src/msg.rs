@@ -217,3 +217,100 @@ impl Message for Event {
         })
     }
 }
+
+/// `nav_msgs/msg/Odometry`, as robots report their pose: the header, the child frame,
+/// the pose (position and orientation quaternion) and the twist, each with its 6 x 6
+/// covariance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Odometry {
+    /// `header.stamp`: seconds and nanoseconds.
+    pub stamp: (i32, u32),
+    /// `header.frame_id`.
+    pub frame_id: String,
+    /// `child_frame_id`.
+    pub child_frame_id: String,
+    /// `pose.pose.position`.
+    pub position: Vector3,
+    /// `pose.pose.orientation` as `(x, y, z, w)`.
+    pub orientation: [f64; 4],
+    /// `pose.covariance`.
+    pub pose_covariance: [f64; 36],
+    /// `twist.twist`.
+    pub twist: Twist,
+    /// `twist.covariance`.
+    pub twist_covariance: [f64; 36],
+}
+
+impl Default for Odometry {
+    fn default() -> Self {
+        Odometry {
+            stamp: (0, 0),
+            frame_id: String::new(),
+            child_frame_id: String::new(),
+            position: Vector3::default(),
+            orientation: [0.0, 0.0, 0.0, 1.0],
+            pose_covariance: [0.0; 36],
+            twist: Twist::default(),
+            twist_covariance: [0.0; 36],
+        }
+    }
+}
+
+impl Odometry {
+    /// The heading (yaw, rad, in `(-pi, pi]`) of the orientation quaternion: the
+    /// rotation about `z`.
+    pub fn yaw(&self) -> f64 {
+        let [x, y, z, w] = self.orientation;
+        (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+    }
+
+    /// A planar pose: position `(x, y)` and heading `theta` (a rotation about `z`).
+    pub fn planar(x: f64, y: f64, theta: f64) -> Self {
+        Odometry {
+            position: Vector3 { x, y, z: 0.0 },
+            orientation: [0.0, 0.0, (0.5 * theta).sin(), (0.5 * theta).cos()],
+            ..Odometry::default()
+        }
+    }
+}
+
+fn f64_array(r: &mut CdrReader<'_>) -> Result<[f64; 36], CdrError> {
+    let mut a = [0.0; 36];
+    for v in &mut a {
+        *v = r.f64()?;
+    }
+    Ok(a)
+}
+
+impl Message for Odometry {
+    const TYPE: MessageType = types::ODOMETRY;
+    fn write(&self, w: &mut CdrWriter) {
+        w.i32(self.stamp.0)
+            .u32(self.stamp.1)
+            .string(&self.frame_id)
+            .string(&self.child_frame_id);
+        self.position.write(w);
+        for &q in &self.orientation {
+            w.f64(q);
+        }
+        for &c in &self.pose_covariance {
+            w.f64(c);
+        }
+        self.twist.write(w);
+        for &c in &self.twist_covariance {
+            w.f64(c);
+        }
+    }
+    fn read(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(Odometry {
+            stamp: (r.i32()?, r.u32()?),
+            frame_id: r.string()?,
+            child_frame_id: r.string()?,
+            position: Vector3::read(r)?,
+            orientation: [r.f64()?, r.f64()?, r.f64()?, r.f64()?],
+            pose_covariance: f64_array(r)?,
+            twist: Twist::read(r)?,
+            twist_covariance: f64_array(r)?,
+        })
+    }
+}

@@ -10,6 +10,8 @@ use std::fmt::Write as _;
 pub enum FieldType {
     /// `float64`.
     Float64,
+    /// `int32`.
+    Int32,
     /// `uint32`.
     Uint32,
     /// `uint64`.
@@ -25,6 +27,7 @@ impl FieldType {
     fn id(self) -> u8 {
         match self {
             FieldType::Nested(_) => 1,
+            FieldType::Int32 => 6,
             FieldType::Uint32 => 7,
             FieldType::Uint64 => 9,
             FieldType::Float64 => 11,
@@ -36,6 +39,7 @@ impl FieldType {
     fn msg_name(self) -> String {
         match self {
             FieldType::Float64 => "float64".into(),
+            FieldType::Int32 => "int32".into(),
             FieldType::Uint32 => "uint32".into(),
             FieldType::Uint64 => "uint64".into(),
             FieldType::String => "string".into(),
@@ -58,6 +62,8 @@ pub struct Field {
     pub ty: FieldType,
     /// Whether it is an unbounded sequence (`T[]`) of that type.
     pub sequence: bool,
+    /// The length of a fixed-size array (`T[N]`), 0 for a single value.
+    pub fixed: usize,
 }
 
 const fn field(name: &'static str, ty: FieldType) -> Field {
@@ -65,6 +71,7 @@ const fn field(name: &'static str, ty: FieldType) -> Field {
         name,
         ty,
         sequence: false,
+        fixed: 0,
     }
 }
 
@@ -73,6 +80,16 @@ const fn seq(name: &'static str, ty: FieldType) -> Field {
         name,
         ty,
         sequence: true,
+        fixed: 0,
+    }
+}
+
+const fn fixed(name: &'static str, ty: FieldType, n: usize) -> Field {
+    Field {
+        name,
+        ty,
+        sequence: false,
+        fixed: n,
     }
 }
 
@@ -153,8 +170,81 @@ pub const EVENT: MessageType = MessageType {
     ],
 };
 
+/// `builtin_interfaces/msg/Time`.
+pub const TIME: MessageType = MessageType {
+    name: "builtin_interfaces/msg/Time",
+    fields: &[
+        field("sec", FieldType::Int32),
+        field("nanosec", FieldType::Uint32),
+    ],
+};
+
+/// `std_msgs/msg/Header`.
+pub const HEADER: MessageType = MessageType {
+    name: "std_msgs/msg/Header",
+    fields: &[
+        field("stamp", FieldType::Nested(TIME.name)),
+        field("frame_id", FieldType::String),
+    ],
+};
+
+/// `geometry_msgs/msg/Point`.
+pub const POINT: MessageType = MessageType {
+    name: "geometry_msgs/msg/Point",
+    fields: VECTOR3.fields,
+};
+
+/// `geometry_msgs/msg/Quaternion`.
+pub const QUATERNION: MessageType = MessageType {
+    name: "geometry_msgs/msg/Quaternion",
+    fields: &[
+        field("x", FieldType::Float64),
+        field("y", FieldType::Float64),
+        field("z", FieldType::Float64),
+        field("w", FieldType::Float64),
+    ],
+};
+
+/// `geometry_msgs/msg/Pose`.
+pub const POSE: MessageType = MessageType {
+    name: "geometry_msgs/msg/Pose",
+    fields: &[
+        field("position", FieldType::Nested(POINT.name)),
+        field("orientation", FieldType::Nested(QUATERNION.name)),
+    ],
+};
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+pub const POSE_WITH_COVARIANCE: MessageType = MessageType {
+    name: "geometry_msgs/msg/PoseWithCovariance",
+    fields: &[
+        field("pose", FieldType::Nested(POSE.name)),
+        fixed("covariance", FieldType::Float64, 36),
+    ],
+};
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+pub const TWIST_WITH_COVARIANCE: MessageType = MessageType {
+    name: "geometry_msgs/msg/TwistWithCovariance",
+    fields: &[
+        field("twist", FieldType::Nested(TWIST.name)),
+        fixed("covariance", FieldType::Float64, 36),
+    ],
+};
+
+/// `nav_msgs/msg/Odometry`: what many robots report their pose as.
+pub const ODOMETRY: MessageType = MessageType {
+    name: "nav_msgs/msg/Odometry",
+    fields: &[
+        field("header", FieldType::Nested(HEADER.name)),
+        field("child_frame_id", FieldType::String),
+        field("pose", FieldType::Nested(POSE_WITH_COVARIANCE.name)),
+        field("twist", FieldType::Nested(TWIST_WITH_COVARIANCE.name)),
+    ],
+};
+
 /// Every type known here.
-pub const ALL: [MessageType; 7] = [
+pub const ALL: &[MessageType] = &[
     VECTOR3,
     TWIST,
     POSE2D,
@@ -162,11 +252,19 @@ pub const ALL: [MessageType; 7] = [
     MULTI_ARRAY_LAYOUT,
     FLOAT64_MULTI_ARRAY,
     EVENT,
+    TIME,
+    HEADER,
+    POINT,
+    QUATERNION,
+    POSE,
+    POSE_WITH_COVARIANCE,
+    TWIST_WITH_COVARIANCE,
+    ODOMETRY,
 ];
 
 /// The type of that name.
 pub fn lookup(name: &str) -> Option<MessageType> {
-    ALL.into_iter().find(|t| t.name == name)
+    ALL.iter().copied().find(|t| t.name == name)
 }
 
 impl MessageType {
@@ -193,7 +291,13 @@ impl MessageType {
     fn msg_lines(&self) -> String {
         let mut s = String::new();
         for f in self.fields {
-            let brackets = if f.sequence { "[]" } else { "" };
+            let brackets = if f.sequence {
+                "[]".to_string()
+            } else if f.fixed > 0 {
+                format!("[{}]", f.fixed)
+            } else {
+                String::new()
+            };
             let _ = writeln!(s, "{}{brackets} {}", f.ty.msg_name(), f.name);
         }
         s
@@ -217,13 +321,23 @@ impl MessageType {
             .fields
             .iter()
             .map(|f| {
-                let id = u16::from(f.ty.id()) + if f.sequence { 144 } else { 0 };
+                // REP-2016: a fixed array's id is its element's plus 48, with its
+                // length as the capacity; an unbounded sequence's plus 144.
+                let id = u16::from(f.ty.id())
+                    + if f.sequence {
+                        144
+                    } else if f.fixed > 0 {
+                        48
+                    } else {
+                        0
+                    };
+                let capacity = f.fixed;
                 let nested = match f.ty {
                     FieldType::Nested(n) => n,
                     _ => "",
                 };
                 format!(
-                    "{{\"name\": \"{}\", \"type\": {{\"type_id\": {id}, \"capacity\": 0, \"string_capacity\": 0, \"nested_type_name\": \"{nested}\"}}}}",
+                    "{{\"name\": \"{}\", \"type\": {{\"type_id\": {id}, \"capacity\": {capacity}, \"string_capacity\": 0, \"nested_type_name\": \"{nested}\"}}}}",
                     f.name
                 )
             })

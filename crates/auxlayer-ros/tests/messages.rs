@@ -214,3 +214,79 @@ fn a_twist_is_what_rosbags_writes() {
         .collect();
     assert_eq!(hex, TWIST_BYTES);
 }
+
+/// `nav_msgs/msg/Odometry` and the types it uses: hashes as `rosbags` computes them
+/// (its `hash_rihs01`, REP-2016; fixed arrays are `float64[36]`).
+#[test]
+fn odometry_hashes_are_those_of_rosbags() {
+    for (t, h) in [
+        (
+            types::ODOMETRY,
+            "3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0",
+        ),
+        (
+            types::HEADER,
+            "f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01",
+        ),
+        (
+            types::TIME,
+            "b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",
+        ),
+        (
+            types::POSE_WITH_COVARIANCE,
+            "9a7c0fd234b7f45c6098745ecccd773ca1085670e64107135397aee31c02e1bb",
+        ),
+        (
+            types::TWIST_WITH_COVARIANCE,
+            "49f574f033f095d8b6cd1beaca5ca7925e296e84af1716d16c89d38b059c8c18",
+        ),
+        (
+            types::POSE,
+            "d501954e9476cea2996984e812054b68026ae0bfae789d9a10b23daf35cc90fa",
+        ),
+        (
+            types::POINT,
+            "6963084842a9b04494d6b2941d11444708d892da2f4b09843b9c43f42a7f6881",
+        ),
+        (
+            types::QUATERNION,
+            "8a765f66778c8ff7c8ab94afcc590a2ed5325a1d9a076ffff38fbce36f458684",
+        ),
+    ] {
+        assert_eq!(hash(t), format!("RIHS01_{h}"), "{}", t.name);
+    }
+    assert!(types::POSE_WITH_COVARIANCE
+        .ros2msg()
+        .starts_with("geometry_msgs/Pose pose\nfloat64[36] covariance\n"));
+}
+
+/// An odometry message as `rosbags` serializes it: 716 bytes with that SHA-256 (stamp
+/// (3, 500), frames `map` and `robot1`, position (1.5, -0.25, 0), heading 2 rad,
+/// covariance entries 0 = 0.01 and 35 = 0.02, twist (0.3, -0.6), twist covariance
+/// entry 7 = 0.5).
+#[test]
+fn an_odometry_is_what_rosbags_writes() {
+    use sha2::{Digest, Sha256};
+    let mut m = auxlayer_ros::Odometry::planar(1.5, -0.25, 2.0);
+    m.stamp = (3, 500);
+    m.frame_id = "map".into();
+    m.child_frame_id = "robot1".into();
+    m.pose_covariance[0] = 0.01;
+    m.pose_covariance[35] = 0.02;
+    m.twist = Twist::unicycle(0.3, -0.6);
+    m.twist_covariance[7] = 0.5;
+    let b = m.encode();
+    assert_eq!(b.len(), 716);
+    let hex: String = Sha256::digest(&b)
+        .iter()
+        .map(|x| format!("{x:02x}"))
+        .collect();
+    assert_eq!(
+        hex,
+        "35d39634770ca6adff32c09b9ca4450e02a3c57ca68d3f2c57111639b37c9d09"
+    );
+    let back = auxlayer_ros::Odometry::decode(&b).unwrap();
+    assert_eq!(back, m);
+    assert!((back.yaw() - 2.0).abs() < 1e-15);
+    assert!((auxlayer_ros::Odometry::planar(0.0, 0.0, -3.0).yaw() + 3.0).abs() < 1e-15);
+}
