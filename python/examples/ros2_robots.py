@@ -14,8 +14,8 @@ time, as `[network] time_scale`).
     python3 python/examples/ros2_robots.py scenarios/lab-khepera.toml --connect tcp/127.0.0.1:7447
 
 Needs `eclipse-zenoh` (pip). Faults for tests: `--stop ROBOT@T` (no report after run
-time T), `--nan ROBOT@T` (NaN headings from T on), `--wrong-id ROBOT=ID` (reports as
-robot ID), `--odometry` (reports as nav_msgs/msg/Odometry on `/robot<i>/odom`).
+time T), `--nan ROBOT@T` (NaN headings from T on), `--wrong-id ROBOT=ID[@T]` (reports as
+robot ID, from run time T on), `--odometry` (reports as nav_msgs/msg/Odometry on `/robot<i>/odom`).
 A robot stops when its commands stop (`--cmd-timeout`). With `--out FILE` it writes, at the end, the final poses, the positions
 it reported, the measured command latency and the counts as JSON.
 """
@@ -31,7 +31,7 @@ import sys
 import threading
 import time
 import tomllib
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import zenoh
 
@@ -137,7 +137,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="seconds of wall time (default: until the run's cmd_vel stops for 3 s)")
     ap.add_argument("--stop", action="append", default=[], metavar="ROBOT@T")
     ap.add_argument("--nan", action="append", default=[], metavar="ROBOT@T")
-    ap.add_argument("--wrong-id", action="append", default=[], metavar="ROBOT=ID")
+    ap.add_argument("--wrong-id", action="append", default=[], metavar="ROBOT=ID[@T]")
     ap.add_argument("--cmd-timeout", type=float, default=0.5,
                     help="a robot stops when no command came for this many seconds of wall time (default 0.5)")
     ap.add_argument("--odometry", action="store_true",
@@ -150,7 +150,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     radii = sc["dynamics"]["radii"]
     initial = sc["physical"]["initial"]
     stop, nan = parse_at(a.stop, "@"), parse_at(a.nan, "@")
-    wrong = {k: int(v) for k, v in parse_at(a.wrong_id, "=").items()}
+    # ROBOT=ID: from the start; ROBOT=ID@T: from run time T on.
+    wrong: Dict[int, Tuple[int, float]] = {}
+    for it in a.wrong_id:
+        robot, _, rest = it.partition("=")
+        rid, _, at = rest.partition("@")
+        if not rid:
+            raise SystemExit(f"{it!r}: expected ROBOT=ID or ROBOT=ID@T")
+        wrong[int(robot)] = (int(rid), float(at) if at else 0.0)
 
     conf = zenoh.Config()
     conf.insert_json5("mode", '"client"')
@@ -172,9 +179,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     robots = [Robot(i + 1, r, x) for i, (r, x) in enumerate(zip(radii, initial))]
     lock = threading.Lock()
     last_cmd = [time.monotonic()]
-    pubs, subs, tokens = [], [], []
+    pubs, subs, tokens, wrong_pubs = [], [], [], {}
     for rb in robots:
-        rid = wrong.get(rb.i, rb.i)
+        rid = rb.i
+        if rb.i in wrong:
+            wid = wrong[rb.i][0]
+            leaf, dds, h = (("odom", "nav_msgs::msg::dds_::Odometry_", ODOMETRY_HASH) if a.odometry
+                            else ("pose", "geometry_msgs::msg::dds_::Pose2D_", POSE2D_HASH))
+            wrong_pubs[rb.i] = Publisher(session, a.domain, zid, 100 + rb.i, node, f"/robot{wid}/{leaf}", dds, h)
         if a.odometry:
             pubs.append(Publisher(session, a.domain, zid, 2 * rb.i - 1, node, f"/robot{rid}/odom",
                                   "nav_msgs::msg::dds_::Odometry_", ODOMETRY_HASH))
@@ -224,6 +236,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             for rb, p in zip(robots, pubs):
                 if rb.i in stop and t_run >= stop[rb.i]:
                     continue
+                if rb.i in wrong and t_run >= wrong[rb.i][1]:
+                    # Reports under another robot's number.
+                    p = wrong_pubs[rb.i]
                 if rb.i in nan and t_run >= nan[rb.i]:
                     p.put(CDR_HEADER + struct.pack("<3d", rb.px, rb.py, float("nan")))
                     continue

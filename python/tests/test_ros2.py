@@ -377,7 +377,7 @@ def test_standins_close_the_loop_like_the_simulated_robots(cli, tmp_path):
 @pytest.mark.parametrize("fault,robot,why", [
     (["--stop", "2@3"], 2, "no pose report for"),
     (["--nan", "1@3"], 1, "of its reports refused as not finite"),
-    (["--wrong-id", "3=4"], 3, "reports refused from robots the scenario does not have"),
+    (["--wrong-id", "3=4@3"], 3, "reports refused from robots the scenario does not have"),
 ])
 def test_a_faulty_standin_ends_the_run_naming_the_robot(cli, tmp_path, fault, robot, why):
     out, _, logs = run_loop(cli, tmp_path, fault, t_end=10.0)
@@ -389,7 +389,7 @@ def test_a_faulty_standin_ends_the_run_naming_the_robot(cli, tmp_path, fault, ro
     if fault[0] == "--nan":
         assert counts["not_finite"][robot - 1] > 0, counts
     if fault[0] == "--wrong-id":
-        assert counts["unknown_robot"] > 0 and counts["applied"][robot - 1] == 0, counts
+        assert counts["unknown_robot"] > 0, counts
 
 
 def test_odometry_reports_drive_the_node_too(cli, tmp_path):

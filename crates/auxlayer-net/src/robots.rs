@@ -141,6 +141,14 @@ impl ExternalRobots {
         Ok(())
     }
 
+    /// The robots (1-based) without an applied report yet.
+    pub fn missing(&self) -> Vec<usize> {
+        (0..self.len())
+            .filter(|&i| self.angle[i].is_none())
+            .map(|i| i + 1)
+            .collect()
+    }
+
     /// The robot's agent state from its reports, if it has reported.
     pub fn angle(&self, i: usize) -> Option<f64> {
         self.angle.get(i).copied().flatten()
@@ -249,6 +257,7 @@ mod tests {
         }
         assert_eq!(r.counts.applied[2], 41);
         assert_eq!(r.angle(0), None, "robot 1 has not reported");
+        assert_eq!(r.missing(), vec![1, 2]);
     }
 
     #[test]

@@ -29,6 +29,10 @@ use zenoh::Wait;
 /// Feed messages waiting for the thread; beyond, they are dropped (and counted).
 const QUEUE: usize = 64;
 
+/// How long the physical node with external robots waits for every robot's first
+/// report before it goes on to agree the start, seconds of wall time.
+pub const FIRST_REPORTS_S: u64 = 30;
+
 /// The ROS 2 node name of a layer node.
 pub fn node_name(layer: Layer) -> String {
     format!("auxlayer_{}", layer.name())
@@ -108,7 +112,9 @@ fn declare(
         .map_err(|e| format!("ROS 2: {e}"))?;
         let zenoh = session
             .declare_publisher(state.data_key.clone())
-            .congestion_control(CongestionControl::Drop)
+            // Blocking only this side's own thread, never the tick loop: a subscriber
+            // that falls behind loses nothing.
+            .congestion_control(CongestionControl::Block)
             .wait()
             .map_err(zerr("declaring a publisher"))?;
         let token = session
@@ -165,14 +171,11 @@ pub fn start(
     let mut pubs = declare(session, cfg, &node, &live, layer)?;
     let robots = if cfg.external_robots() && layer == Layer::Physical {
         let first_id = pubs.iter().flatten().count() as u64 + 1;
-        Some(crate::ros2_robots::RobotLink::start(
-            session,
-            cfg,
-            sc,
-            &node,
-            first_id,
-            robot_timeout,
-        )?)
+        let link =
+            crate::ros2_robots::RobotLink::start(session, cfg, sc, &node, first_id, robot_timeout)?;
+        // The first reports fix the robots' start: the run does not begin without them.
+        link.wait_first_reports(std::time::Duration::from_secs(FIRST_REPORTS_S))?;
+        Some(link)
     } else {
         None
     };

@@ -30,6 +30,8 @@ pub struct RobotLink {
     robots: Arc<Mutex<ExternalRobots>>,
     cmd: Vec<CmdPub>,
     started: bool,
+    leaf: &'static str,
+    domain: u32,
     _sub: zenoh::pubsub::Subscriber<()>,
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
@@ -167,9 +169,37 @@ impl RobotLink {
             robots: shared,
             cmd,
             started: false,
+            leaf,
+            domain: cfg.domain,
             _sub: sub,
             _tokens: tokens,
         })
+    }
+
+    /// Waits until every robot has an applied report, at most `limit`; an error names
+    /// the robots still missing and what was refused meanwhile.
+    pub fn wait_first_reports(&self, limit: std::time::Duration) -> Result<(), String> {
+        let t0 = std::time::Instant::now();
+        loop {
+            let missing = self.robots.lock().expect("robots lock").missing();
+            if missing.is_empty() {
+                return Ok(());
+            }
+            if t0.elapsed() > limit {
+                let c = self.counts();
+                let names: Vec<String> = missing.iter().map(|i| format!("robot {i}")).collect();
+                return Err(format!(
+                    "no pose report from {} after {} s (reports refused: {} not finite, {} from robots the scenario does not have): are the robots publishing /robot<i>/{} on domain {}?",
+                    names.join(", "),
+                    limit.as_secs(),
+                    c.not_finite.iter().sum::<u64>(),
+                    c.unknown_robot,
+                    self.leaf,
+                    self.domain,
+                ));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
     }
 
     /// Before the tick at run time `tk`: integrates the node to `tk`, then puts the
