@@ -48,6 +48,10 @@ pub enum NetError {
         /// What it saw.
         reason: String,
     },
+    /// An external robot (`--robots external`) did not report, or stopped reporting:
+    /// the message names the robot and what was refused.
+    #[error("{0}")]
+    Robots(String),
     /// The run was abandoned before it ended (a node failed first, or the run was
     /// interrupted).
     #[error("{0}")]

@@ -118,6 +118,11 @@ impl LayerPort {
         &self.inbox.node
     }
 
+    /// The node's state machine, to change (external robots' reports).
+    pub fn node_mut(&mut self) -> &mut LayerNode {
+        &mut self.inbox.node
+    }
+
     fn per_agent(&self) -> bool {
         self.inbox.node.per_agent()
     }

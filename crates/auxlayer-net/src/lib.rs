@@ -16,12 +16,15 @@
 //! - [`port`]: what every node is to a driver, the [`port::Port`] trait;
 //! - [`inbox`]: a layer node's acceptance of what arrives, the outboxes' faults;
 //! - [`layer_port`], [`agent_port`], [`attacker_port`]: the nodes as ports;
-//! - [`feed`]: a layer node's rows and events for the live viewers (Foxglove).
+//! - [`feed`]: a layer node's rows and events for the live viewers (Foxglove);
+//! - [`robots`]: external robots' reports and commands (`--robots external`).
 //!
 //! Drivers and runs:
 //! - [`runtime`]: the one zenoh driver of every port, sessions, the start, log files;
 //! - [`split`]: an agent node and the per-link attacker on zenoh (`--split agents`);
 //! - [`memory`]: the in-memory driver of the agent nodes (virtual time, deterministic);
+//! - [`ros2`], [`ros2_robots`]: a layer node's feed as ROS 2 topics over rmw_zenoh
+//!   (`--ros2`), and the external robots' zenoh side;
 //! - [`net`]: `auxlayer net`, every node of a run on loopback, merged into a run;
 //! - [`probe`]: the bare-zenoh latency baseline measured beside a run;
 //! - [`live`]: the live view of `watch` and `net`.
@@ -43,6 +46,9 @@ pub mod node;
 pub mod port;
 pub mod probe;
 pub mod record;
+pub mod robots;
+pub mod ros2;
+pub mod ros2_robots;
 pub mod runtime;
 pub mod split;
 pub mod stats;

@@ -197,10 +197,39 @@ impl Logs {
     }
 }
 
+/// Something that rides on a node's session beside its port (the ROS 2 side of a layer
+/// node): started once the node's publishers exist, before the start is agreed; told
+/// before and after every tick, with the port; dropped before the session closes.
+pub trait Rider<P>: Send {
+    /// Before tick `tk` (external robots: their reports into the node).
+    fn before_tick(&mut self, port: &mut P, tk: f64) -> Result<()>;
+    /// After it (external robots: the commands out).
+    fn after_tick(&mut self, port: &mut P);
+}
+
+/// No rider.
+pub struct Alone;
+
+impl<P> Rider<P> for Alone {
+    fn before_tick(&mut self, _: &mut P, _: f64) -> Result<()> {
+        Ok(())
+    }
+    fn after_tick(&mut self, _: &mut P) {}
+}
+
 /// Runs `port` to the end of the run (or to `stop_at`); returns its counters, also
 /// written to `<log_dir>/<name>/stats.json` with its final figures in `final.json`
 /// (both taking in an earlier life after a restart).
 pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
+    drive_with(port, d, |_, _| Ok(None::<Alone>))
+}
+
+/// [`drive`] with a rider, made by `rider` from the node's session and its log folder.
+pub fn drive_with<P: Port, R: Rider<P>>(
+    port: P,
+    d: Drive,
+    rider: impl FnOnce(&zenoh::Session, &Path) -> Result<Option<R>>,
+) -> Result<NodeStats> {
     let opened = Instant::now();
     let name = port.name().to_string();
     let role = port.role();
@@ -314,6 +343,7 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
         };
         pubs.push(b.wait().map_err(NetError::zenoh("declaring a publisher"))?);
     }
+    let mut rider = rider(&session, &dir)?;
     for (i, p) in publications.iter().enumerate() {
         if p.must_match {
             must.push((&pubs[i], p.key.clone()));
@@ -425,11 +455,13 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
         &outlets,
         &status_pub,
         &mut logs,
+        &mut rider,
         clock,
         schedule,
         first_tick,
         d.stop_at,
     );
+    drop(rider);
     if let Some(l) = logs.as_mut() {
         l.events.flush();
         l.samples.flush();
@@ -469,11 +501,12 @@ pub fn drive<P: Port>(port: P, d: Drive) -> Result<NodeStats> {
 
 /// The tick loop; returns whether the node completed the run.
 #[allow(clippy::too_many_arguments)]
-fn run_ticks<P: Port>(
+fn run_ticks<P: Port, R: Rider<P>>(
     shared: &Shared<P>,
     outlets: &Outlets<'_>,
     status_pub: &zenoh::pubsub::Publisher<'_>,
     logs: &mut Option<Logs>,
+    rider: &mut Option<R>,
     clock: Clock,
     schedule: crate::port::Schedule,
     first_tick: u64,
@@ -503,7 +536,16 @@ fn run_ticks<P: Port>(
                 stats.late_ticks += 1;
             }
         }
+        if let Some(r) = rider.as_mut() {
+            if let Err(e) = r.before_tick(port, tk) {
+                drop(g);
+                return Err(e);
+            }
+        }
         let flow = port.tick(k, tk, now_ns(), &mut out, &mut lines);
+        if let Some(r) = rider.as_mut() {
+            r.after_tick(port);
+        }
         s.limit = tk + tick;
         let status = (flow == Flow::Continue
             && (last_status.elapsed() > Duration::from_millis(250) || done))

@@ -1,7 +1,7 @@
 //! A node of one node per layer (`auxlayer node`, and the threads of `auxlayer net`):
 //! its port (a layer node or the attacker) run by the one driver.
 
-use super::driver::{drive, Drive};
+use super::driver::{drive, drive_with, Drive, Rider};
 use super::session::*;
 use crate::attacker_port::AttackerPort;
 use crate::error::Result;
@@ -35,8 +35,40 @@ pub fn run_node(spec: NodeSpec) -> Result<NodeStats> {
     match spec.role.layer() {
         None => drive(AttackerPort::new(sc, &spec.net), d),
         Some(layer) => {
-            let port = LayerPort::new(sc, layer, &spec.net, master.as_ref(), spec.keys.run())?;
-            drive(port, d)
+            let feed = spec.keys.feed(layer.name());
+            let port = LayerPort::new(
+                sc.clone(),
+                layer,
+                &spec.net,
+                master.as_ref(),
+                spec.keys.run(),
+            )?;
+            // With `[network] ros2`, the ROS 2 side rides on the node's session.
+            drive_with(port, d, |session, dir| {
+                crate::ros2::hook_start(
+                    session,
+                    &spec.net,
+                    &sc,
+                    Some(layer),
+                    feed,
+                    dir.to_path_buf(),
+                )
+            })
+        }
+    }
+}
+
+impl Rider<LayerPort> for crate::ros2::Ros2Side {
+    fn before_tick(&mut self, port: &mut LayerPort, tk: f64) -> Result<()> {
+        match self.robots.as_mut() {
+            Some(r) => r.before_tick(port.node_mut(), tk),
+            None => Ok(()),
+        }
+    }
+
+    fn after_tick(&mut self, port: &mut LayerPort) {
+        if let Some(r) = self.robots.as_mut() {
+            r.after_tick(port.node());
         }
     }
 }
