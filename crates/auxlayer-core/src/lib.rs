@@ -32,7 +32,7 @@ pub mod transport;
 
 pub use agent::{AgentId, Layer};
 pub use law::ConsensusLaw;
-pub use protocol::{Broadcast, Plain, Protocol, Received, WMsr};
+pub use protocol::{Auxiliary, Broadcast, Follower, Plain, Protocol, Received, WMsr};
 pub use rule::{Check, EventRule, Measures, RuleKind, Scope, Sender, SIMULTANEOUS};
 pub use sample::{Sample, Source};
 pub use sparse::Csr;

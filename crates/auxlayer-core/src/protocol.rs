@@ -2,17 +2,20 @@
 //!
 //! A follower `i` receives on each physical link from a neighbour `j` a value `r_ij`
 //! (`x_j + d_ij` under attack, or `xhat_j + d_ij` when `j` broadcasts on events), with the
-//! link's weight `a_ij`, and it is pinned to the leader with gain `b_i`. A [`Protocol`]
-//! turns `(x_i, [(j, a_ij, r_ij)], b_i, x0)` into the input `u_i`; the leader's link is
-//! trusted and never trimmed. Nothing here reads a clock or a socket: the simulator and
-//! the networked nodes call the same code.
+//! link's weight `a_ij`, and it is pinned to the leader with gain `b_i`. Under the paper's
+//! auxiliary layer it also holds the virtual agents' samples `zbar`, which enter its input
+//! as `beta (K zbar)_i` (docs/MODEL.md (M4a)). A [`Protocol`] turns
+//! `(x_i, [(j, a_ij, r_ij)], b_i, x0, beta (K zbar)_i)` (a [`Follower`] and its
+//! [`Received`] values) into the input `u_i`; the leader's link is trusted and never
+//! trimmed. Nothing here reads a clock or a socket: the simulator and the networked nodes
+//! call the same code.
 //!
-//! Two protocols live here: [`Plain`] (leader-follower consensus with no defence, the
+//! Three protocols live here: [`Auxiliary`] (the paper's law: every link used, plus the
+//! auxiliary layer's held samples; the virtual agents' own law is
+//! [`crate::ConsensusLaw`]), [`Plain`] (leader-follower consensus with no defence, the
 //! paper's single layer) and [`WMsr`] (the weighted mean-subsequence-reduced rule of
 //! LeBlanc, Zhang, Koutsoukos and Sundaram, IEEE JSAC 2013). Its event-triggered form
 //! (Wang and Ishii) is [`WMsr`] with a [`Broadcast`] rule deciding when an agent sends.
-//! The paper's auxiliary layer is a protocol with a second layer of its own
-//! ([`crate::ConsensusLaw`]); it does not pass through this trait.
 
 use std::fmt::Debug;
 
@@ -27,10 +30,56 @@ pub struct Received {
     pub value: f64,
 }
 
+/// What a follower knows besides its links: its own state, its pin to the leader and
+/// what it holds of the auxiliary layer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Follower {
+    /// Its own state `x_i`.
+    pub own: f64,
+    /// Its pinning gain `b_i`.
+    pub pin: f64,
+    /// The leader's state `x0`.
+    pub leader: f64,
+    /// The term of the auxiliary layer's held samples in its input, `beta (K zbar)_i`
+    /// (docs/MODEL.md (M4a)); 0 for a protocol without the auxiliary layer. The held
+    /// samples enter a follower's input only through this sum, which
+    /// [`crate::ConsensusLaw`] keeps per follower and updates in O(degree) per sample.
+    pub held: f64,
+}
+
+impl Follower {
+    /// A follower of a single-layer protocol (`held = 0`).
+    pub fn single(own: f64, pin: f64, leader: f64) -> Self {
+        Follower {
+            own,
+            pin,
+            leader,
+            held: 0.0,
+        }
+    }
+}
+
 /// How a follower computes its input from its own state and what it received.
 pub trait Protocol: Debug + Send + Sync {
     /// The name a scenario gives it (`[protocol] kind`).
     fn name(&self) -> &str;
+
+    /// Whether its followers also hold the samples of an auxiliary layer of virtual
+    /// agents (the paper's two layers): a run then carries that layer, the event rule of
+    /// the links between the layers and [`Follower::held`]. `false` (the default): one
+    /// layer, `held = 0`.
+    fn auxiliary_layer(&self) -> bool {
+        false
+    }
+
+    /// Whether its input is `sum_j a_ij (r_ij - x_i) + b_i (x0 - x_i) + held` with every
+    /// received value used: a caller may then compute a whole layer's inputs at once in
+    /// the aggregated form `A x + B x0 + held + d` (the same numbers summed in another
+    /// order), without gathering what each link carries. `false` (the default): the
+    /// caller asks [`Protocol::input`] per follower.
+    fn aggregated(&self) -> bool {
+        false
+    }
 
     /// Marks which received values the follower uses: `keep[k]` for `received[k]`
     /// (all of them unless the protocol discards some). `received` may be reordered;
@@ -40,26 +89,19 @@ pub trait Protocol: Debug + Send + Sync {
         keep.fill(true);
     }
 
-    /// The input `u_i = sum_{j kept} a_ij (r_ij - x_i) + b_i (x0 - x_i)`; `scratch` has
-    /// room for one flag per received value.
-    fn input(
-        &self,
-        own: f64,
-        received: &mut [Received],
-        pin: f64,
-        leader: f64,
-        scratch: &mut Vec<bool>,
-    ) -> f64 {
+    /// The input `u_i = sum_{j kept} a_ij (r_ij - x_i) + b_i (x0 - x_i) + held`;
+    /// `scratch` has room for one flag per received value.
+    fn input(&self, me: Follower, received: &mut [Received], scratch: &mut Vec<bool>) -> f64 {
         scratch.clear();
         scratch.resize(received.len(), true);
-        self.select(own, received, scratch);
+        self.select(me.own, received, scratch);
         let mut u = 0.0;
         for (r, &k) in received.iter().zip(scratch.iter()) {
             if k {
-                u += r.weight * (r.value - own);
+                u += r.weight * (r.value - me.own);
             }
         }
-        u + pin * (leader - own)
+        u + me.pin * (me.leader - me.own) + me.held
     }
 
     /// The rule deciding when an agent broadcasts its state, if the protocol is
@@ -74,16 +116,8 @@ pub trait Protocol: Debug + Send + Sync {
     /// skipped) is received at `v[col] + share` with weight `row.weights[k]`. `None`: the
     /// protocol has no such path, and the caller gathers. An implementation must give
     /// what `input` gives on the gathered values, up to the order of the sum.
-    fn input_from_row(
-        &self,
-        own: f64,
-        row: Row<'_>,
-        v: &[f64],
-        share: f64,
-        pin: f64,
-        leader: f64,
-    ) -> Option<f64> {
-        let _ = (own, row, v, share, pin, leader);
+    fn input_from_row(&self, me: Follower, row: Row<'_>, v: &[f64], share: f64) -> Option<f64> {
+        let _ = (me, row, v, share);
         None
     }
 }
@@ -99,6 +133,17 @@ pub struct Row<'a> {
     pub own: usize,
 }
 
+/// The sum over a row of every received value, `sum_j a_ij (v_j + share - x_i)` (the
+/// follower's own column skipped), in column order.
+fn row_sum(own: f64, row: Row<'_>, v: &[f64], share: f64) -> f64 {
+    row.cols
+        .iter()
+        .zip(row.weights)
+        .filter(|(&c, _)| c as usize != row.own)
+        .map(|(&c, &w)| w * (v[c as usize] + share - own))
+        .sum()
+}
+
 /// Leader-follower consensus with no defence: every received value is used.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Plain;
@@ -106,6 +151,38 @@ pub struct Plain;
 impl Protocol for Plain {
     fn name(&self) -> &str {
         "none"
+    }
+
+    fn aggregated(&self) -> bool {
+        true
+    }
+}
+
+/// The paper's law on the physical side (docs/MODEL.md (M4a)): every received value is
+/// used, as under [`Plain`], and the follower adds what it holds of the auxiliary layer,
+/// `u_i = sum_j a_ij (r_ij - x_i) + b_i (x0 - x_i) + beta (K zbar)_i`. With
+/// `r_ij = x_j + d_ij` this is row `i` of `A x + beta K zbar + B x0 + d`, the aggregated
+/// form the simulator and the nodes compute with [`crate::ConsensusLaw`] (whose held
+/// input `cx_i` is `beta (K zbar)_i + b_i x0`). The virtual agents' side, (M4b), and the
+/// event rule between the layers are not a follower's: they run beside it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Auxiliary;
+
+impl Protocol for Auxiliary {
+    fn name(&self) -> &str {
+        "auxiliary"
+    }
+
+    fn auxiliary_layer(&self) -> bool {
+        true
+    }
+
+    fn aggregated(&self) -> bool {
+        true
+    }
+
+    fn input_from_row(&self, me: Follower, row: Row<'_>, v: &[f64], share: f64) -> Option<f64> {
+        Some(row_sum(me.own, row, v, share) + me.pin * (me.leader - me.own) + me.held)
     }
 }
 
@@ -281,14 +358,8 @@ impl Protocol for WMsr {
         }
     }
 
-    fn input(
-        &self,
-        own: f64,
-        received: &mut [Received],
-        pin: f64,
-        leader: f64,
-        _scratch: &mut Vec<bool>,
-    ) -> f64 {
+    fn input(&self, me: Follower, received: &mut [Received], _scratch: &mut Vec<bool>) -> f64 {
+        let own = me.own;
         let mut u = 0.0;
         if let Some(d) = Discarded::find(self.f, own, received) {
             for (k, r) in received.iter().enumerate() {
@@ -302,7 +373,7 @@ impl Protocol for WMsr {
                 u += r.weight * (r.value - own);
             }
         }
-        u + pin * (leader - own)
+        u + me.pin * (me.leader - own) + me.held
     }
 
     fn broadcast(&self) -> Option<Broadcast> {
@@ -312,27 +383,13 @@ impl Protocol for WMsr {
     /// One pass over the row for `f = 1` (the common case; [`input_f1`]), and the plain
     /// sum for `f = 0`. Larger `f` returns `None`: the caller gathers the row and
     /// [`Protocol::input`] finds the discarded values with `Discarded::find`.
-    fn input_from_row(
-        &self,
-        own: f64,
-        row: Row<'_>,
-        v: &[f64],
-        share: f64,
-        pin: f64,
-        leader: f64,
-    ) -> Option<f64> {
+    fn input_from_row(&self, me: Follower, row: Row<'_>, v: &[f64], share: f64) -> Option<f64> {
         let u = match self.f {
-            0 => row
-                .cols
-                .iter()
-                .zip(row.weights)
-                .filter(|(&c, _)| c as usize != row.own)
-                .map(|(&c, &w)| w * (v[c as usize] + share - own))
-                .sum(),
-            1 => input_f1(own, row, v, share),
+            0 => row_sum(me.own, row, v, share),
+            1 => input_f1(me.own, row, v, share),
             _ => return None,
         };
-        Some(u + pin * (leader - own))
+        Some(u + me.pin * (me.leader - me.own) + me.held)
     }
 }
 
@@ -471,7 +528,7 @@ mod tests {
         };
         let mut r = rx(&[10.0, 1.0, 0.5]);
         // own 0: above are 10, 1, 0.5 -> the largest (10) goes; kept 1, 0.5.
-        let u = p.input(0.0, &mut r, 2.0, 3.0, &mut Vec::new());
+        let u = p.input(Follower::single(0.0, 2.0, 3.0), &mut r, &mut Vec::new());
         assert_eq!(u, 0.5 + 1.0 + 2.0 * 3.0);
         // The default `input` (through `select`) agrees with the sorted fast path.
         let mut r2 = rx(&[10.0, 1.0, 0.5]);
@@ -534,7 +591,11 @@ mod tests {
             assert_eq!(fast, slow, "f = {f}, own = {own}, values {vals:?}");
             // Both sides of the input agree.
             let p = WMsr { f, broadcast: None };
-            let u = p.input(own, &mut rx(&vals), 1.0, 0.5, &mut Vec::new());
+            let u = p.input(
+                Follower::single(own, 1.0, 0.5),
+                &mut rx(&vals),
+                &mut Vec::new(),
+            );
             let want: f64 = slow.iter().map(|v| v - own).sum::<f64>() + (0.5 - own);
             assert!(
                 (u - want).abs() <= 1e-12 * (1.0 + want.abs()),
@@ -552,7 +613,11 @@ mod tests {
             f: 1,
             broadcast: None,
         };
-        let u = p.input(0.0, &mut rx(&[1e300, 0.1, 0.2]), 0.0, 0.0, &mut Vec::new());
+        let u = p.input(
+            Follower::single(0.0, 0.0, 0.0),
+            &mut rx(&[1e300, 0.1, 0.2]),
+            &mut Vec::new(),
+        );
         assert_eq!(u, 0.1 + 0.2);
     }
 
@@ -583,7 +648,8 @@ mod tests {
                 weights: &weights,
                 own: i,
             };
-            let Some(fast) = p.input_from_row(own, row, &v, share, 1.0, 2.0) else {
+            let Some(fast) = p.input_from_row(Follower::single(own, 1.0, 2.0), row, &v, share)
+            else {
                 assert!(f >= 2, "f = {f} has a row path");
                 continue;
             };
@@ -597,7 +663,11 @@ mod tests {
                     value: v[c as usize] + share,
                 })
                 .collect();
-            let slow = p.input(own, &mut gathered, 1.0, 2.0, &mut Vec::new());
+            let slow = p.input(
+                Follower::single(own, 1.0, 2.0),
+                &mut gathered,
+                &mut Vec::new(),
+            );
             let scale: f64 = 1.0
                 + cols
                     .iter()
@@ -620,15 +690,83 @@ mod tests {
             f: STREAM_MAX_F + 1,
             broadcast: None
         }
-        .input_from_row(0.0, row, &[0.0], 0.0, 0.0, 0.0)
+        .input_from_row(Follower::single(0.0, 0.0, 0.0), row, &[0.0], 0.0)
         .is_none());
     }
 
     #[test]
     fn plain_uses_every_value() {
         let mut r = rx(&[10.0, 1.0, 0.5]);
-        let u = Plain.input(1.0, &mut r, 1.0, 0.0, &mut Vec::new());
+        let u = Plain.input(Follower::single(1.0, 1.0, 0.0), &mut r, &mut Vec::new());
         assert_eq!(u, 9.0 + 0.0 - 0.5 - 1.0);
+    }
+
+    /// The auxiliary law as a follower sees it: every link used, plus the held term; it
+    /// is row `i` of `A x + beta K zbar + B x0` (the paper's ring of five, the mirror
+    /// design), gathered or read from the row, and `Plain` with `held = 0`.
+    #[test]
+    fn the_auxiliary_law_per_follower_is_the_row_of_the_aggregated_law() {
+        let l = [
+            [3., -1., -1., 0., -1.],
+            [-1., 2., -1., 0., 0.],
+            [-1., -1., 3., -1., 0.],
+            [0., 0., -1., 1., 0.],
+            [-1., 0., 0., 0., 1.],
+        ];
+        let b = [1., 0., 0., 0., 0.];
+        let mut dense = Vec::new();
+        for (i, row) in l.iter().enumerate() {
+            for (j, &lij) in row.iter().enumerate() {
+                dense.push(-lij - if i == j { b[i] } else { 0.0 });
+            }
+        }
+        let a = crate::Csr::from_row_major(5, &dense);
+        let (beta, x0) = (1.5, 2.0);
+        let law =
+            crate::ConsensusLaw::new(a.clone(), a.clone(), a.clone(), a, b.to_vec(), beta, x0);
+        let x = [0.3, -1.0, 2.5, 4.0, -0.5];
+        let zbar = [0.1, 0.2, -0.7, 1.0, 0.0];
+        let mut cx = [0.0; 5];
+        law.held_physical(&zbar, &mut cx);
+        assert!(Auxiliary.auxiliary_layer() && Auxiliary.aggregated());
+        assert!(!Plain.auxiliary_layer() && Plain.aggregated());
+        for i in 0..5 {
+            let want = law.physical_input(i, &x, cx[i]);
+            let me = Follower {
+                own: x[i],
+                pin: b[i],
+                leader: x0,
+                held: cx[i] - b[i] * x0,
+            };
+            let mut received: Vec<Received> = law
+                .a
+                .row(i)
+                .filter(|&(j, _)| j != i)
+                .map(|(j, w)| Received {
+                    from: j as u32,
+                    weight: w,
+                    value: x[j],
+                })
+                .collect();
+            let gathered = Auxiliary.input(me, &mut received, &mut Vec::new());
+            assert!(
+                (gathered - want).abs() < 1e-12,
+                "agent {i}: {gathered} vs {want}"
+            );
+            let (cols, weights) = law.a.row_parts(i);
+            let row = Row {
+                cols,
+                weights,
+                own: i,
+            };
+            let direct = Auxiliary.input_from_row(me, row, &x, 0.0).unwrap();
+            assert!(
+                (direct - want).abs() < 1e-12,
+                "agent {i}: {direct} vs {want}"
+            );
+            let plain = Plain.input(Follower { held: 0.0, ..me }, &mut received, &mut Vec::new());
+            assert_eq!(plain + me.held, gathered);
+        }
     }
 
     #[test]

@@ -12,6 +12,11 @@
 //! The held samples and the input terms they induce live in [`Held`]; the matrices are the
 //! agent core's sparse rows ([`auxlayer_core::ConsensusLaw`]), so a per-agent sample
 //! changes the held inputs in O(degree).
+//!
+//! `x'` is the aggregated form of the agent core's [`auxlayer_core::protocol::Auxiliary`]
+//! protocol (every link used, plus the held term `beta (K zbar)_i`), for the whole layer
+//! at once: the protocol seam's first implementation, computed here as products so that
+//! the paper's numbers are those of the matrices.
 
 use crate::attack::{apply_with, Attack, Memory};
 use crate::dynamics::AgentDynamics;

@@ -9,7 +9,7 @@ mod common;
 use auxlayer::protocol::register;
 use auxlayer::sim::Termination;
 use auxlayer::single::simulate_single;
-use auxlayer_core::protocol::{Protocol, Received};
+use auxlayer_core::protocol::{Follower, Protocol, Received};
 use common::{paper, scenario};
 use std::sync::Arc;
 
@@ -163,15 +163,8 @@ impl Protocol for FollowLeader {
     fn name(&self) -> &str {
         "follow-leader"
     }
-    fn input(
-        &self,
-        own: f64,
-        _received: &mut [Received],
-        _pin: f64,
-        leader: f64,
-        _scratch: &mut Vec<bool>,
-    ) -> f64 {
-        leader - own
+    fn input(&self, me: Follower, _received: &mut [Received], _scratch: &mut Vec<bool>) -> f64 {
+        me.leader - me.own
     }
 }
 

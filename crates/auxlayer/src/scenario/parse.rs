@@ -139,7 +139,7 @@ fn imply_unused_layers(root: &mut toml::Value) -> Vec<String> {
         .get("protocol")
         .and_then(|p| p.get("kind"))
         .and_then(toml::Value::as_str)
-        .is_some_and(|k| k != "auxiliary");
+        .is_some_and(|k| !crate::protocol::has_auxiliary_layer(k));
     let Some(table) = root.as_table_mut().filter(|_| single) else {
         return Vec::new();
     };

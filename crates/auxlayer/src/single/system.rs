@@ -13,12 +13,12 @@
 //! each attacked link carries ([`Attack::received`]): each receiver gets exactly that on
 //! its attacked links (`r_ij = v_j + d_ij` for `links` and `ramp`, the held or replayed
 //! value, the attacker's value), and `v_j` on the others.
-//! `kind = "none"` keeps the aggregated form `u = A x + B x0 + d` (the same numbers
-//! summed in another order).
+//! A protocol that uses every link ([`Protocol::aggregated`], `kind = "none"`) keeps the
+//! aggregated form `u = A x + B x0 + d` (the same numbers summed in another order).
 
 use crate::attack::{apply_with, Attack, Memory, Step};
 use crate::dynamics::AgentDynamics;
-use auxlayer_core::protocol::{Protocol, Received, Row};
+use auxlayer_core::protocol::{Follower, Protocol, Received, Row};
 use auxlayer_core::Csr;
 
 /// A single-layer system: graph, pins, leader, attack, protocol and dynamics.
@@ -40,7 +40,7 @@ pub struct SingleSystem<'a> {
     pub dynamics: &'a dyn AgentDynamics,
     /// `sum_j a_ij` per follower.
     pub weight_sum: Vec<f64>,
-    /// Whether the aggregated form applies (`kind = "none"`).
+    /// Whether the aggregated form applies ([`Protocol::aggregated`]: `kind = "none"`).
     pub plain: bool,
     /// Per receiver, the attack's injections on its links `(from, index)` when the
     /// attack is given per link.
@@ -99,7 +99,7 @@ impl<'a> SingleSystem<'a> {
             protocol,
             dynamics,
             weight_sum,
-            plain: protocol.name() == "none",
+            plain: protocol.aggregated(),
         }
     }
 
@@ -200,6 +200,7 @@ impl<'a> SingleSystem<'a> {
             memory,
         } = s;
         for i in 0..n {
+            let me = Follower::single(x[i], self.pin[i], self.x0);
             // Read the row directly when no link into `i` carries an attack of its own
             // (the protocol may offer that path; the same input, without gathering).
             let direct = match &self.links_into {
@@ -214,15 +215,13 @@ impl<'a> SingleSystem<'a> {
                     weights,
                     own: i,
                 };
-                self.protocol
-                    .input_from_row(x[i], row, v, share, self.pin[i], self.x0)
+                self.protocol.input_from_row(me, row, v, share)
             });
             let mut ui = match fast {
                 Some(ui) => ui,
                 None => {
                     self.receive(t, i, v, d, memory.as_ref(), received);
-                    self.protocol
-                        .input(x[i], received, self.pin[i], self.x0, keep)
+                    self.protocol.input(me, received, keep)
                 }
             };
             if self.weight_sum[i] == 0.0 {
