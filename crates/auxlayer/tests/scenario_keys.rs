@@ -1,5 +1,6 @@
 //! `docs/SCENARIO.md` lists every key of a scenario file: every key the parser accepts is
-//! in its table, and every key in its table is accepted.
+//! in its table, and every key in its table is accepted; and its default column is the
+//! code's table of defaults (`auxlayer::scenario::keys::table`).
 //!
 //! The keys the parser accepts are taken from the parser itself: an unknown key in a
 //! section is an error that lists the keys the section takes, and an unknown `kind` one
@@ -8,6 +9,7 @@
 
 mod common;
 
+use auxlayer::scenario::keys::{table as default_table, Fallback};
 use auxlayer::scenario::parse_file;
 use common::paper_text;
 use std::collections::{BTreeMap, BTreeSet};
@@ -310,4 +312,111 @@ fn every_accepted_key_is_documented_and_every_documented_key_is_accepted() {
         undocumented.is_empty() && unknown.is_empty(),
         "docs/SCENARIO.md is out of date.\naccepted but not documented: {undocumented:?}\ndocumented but not accepted: {unknown:?}"
     );
+}
+
+/// The rows of `docs/SCENARIO.md` as `(key, default)`, `[network]` left to its own test.
+fn documented_defaults() -> Vec<(String, String)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/SCENARIO.md");
+    let text = std::fs::read_to_string(&path).expect("docs/SCENARIO.md exists");
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() < 7 || !cells[1].starts_with('`') {
+            continue;
+        }
+        let key = backticked(cells[1]).remove(0);
+        if !key.starts_with("network.") {
+            out.push((key, cells[5].to_string()));
+        }
+    }
+    out
+}
+
+/// Whether the page's default cell says `default`: a rule word for word, a name as
+/// `"name"` in backticks, a flag as `true` or `false`, a number as written (commas
+/// between thousands, a remark in parentheses after it), to the digits written.
+fn says(cell: &str, default: &Fallback) -> bool {
+    match default {
+        Fallback::Rule(words) => cell == words,
+        Fallback::Value(toml::Value::String(s)) => cell == format!("`\"{s}\"`"),
+        Fallback::Value(toml::Value::Boolean(b)) => cell == b.to_string(),
+        Fallback::Value(v) => {
+            let want = match v {
+                toml::Value::Integer(i) => *i as f64,
+                toml::Value::Float(x) => *x,
+                _ => return false,
+            };
+            let written = cell.split(" (").next().unwrap_or("").replace(',', "");
+            let Ok(got) = written.parse::<f64>() else {
+                return false;
+            };
+            match written.split_once('.') {
+                Some((_, decimals)) if !written.contains('e') => {
+                    format!("{want:.*}", decimals.len()) == written
+                }
+                _ => got == want,
+            }
+        }
+    }
+}
+
+/// The default column of `docs/SCENARIO.md` is the code's: every key the page gives a
+/// default is in the code's table with that default, and every key in the table has its
+/// row. A key whose default starts with "required" has none.
+#[test]
+fn every_documented_default_is_the_one_the_parser_uses() {
+    let table = default_table();
+    let rows = documented_defaults();
+    let mut wrong = Vec::new();
+    for (key, cell) in &rows {
+        let entry = table.iter().find(|d| d.key == key);
+        match entry {
+            None if cell.starts_with("required") => {}
+            None => wrong.push(format!(
+                "{key}: documented default {cell:?}, none in the code's table"
+            )),
+            Some(d) if cell.starts_with("required") => wrong.push(format!(
+                "{key}: documented as {cell:?}, the code's table gives {:?}",
+                d.default
+            )),
+            Some(d) if !says(cell, &d.default) => wrong.push(format!(
+                "{key}: documented {cell:?}, the code's default is {:?}",
+                d.default
+            )),
+            Some(_) => {}
+        }
+    }
+    for d in &table {
+        if !rows.iter().any(|(k, _)| k == d.key) {
+            wrong.push(format!(
+                "{}: a default in the code's table, no row in docs/SCENARIO.md",
+                d.key
+            ));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "docs/SCENARIO.md's defaults are out of date:\n{}",
+        wrong.join("\n")
+    );
+}
+
+#[test]
+fn a_default_is_read_to_the_digits_written() {
+    let v = |x: f64| Fallback::Value(toml::Value::Float(x));
+    assert!(says("15.24", &v(2.0 * 0.8 / 0.105)));
+    assert!(!says("15.23", &v(2.0 * 0.8 / 0.105)));
+    assert!(says("1e-10", &v(1e-10)));
+    assert!(!says("1e-10", &v(1e-9)));
+    assert!(says(
+        "2,000,000",
+        &Fallback::Value(toml::Value::Integer(2_000_000))
+    ));
+    assert!(says(
+        "1 (said in the output)",
+        &Fallback::Value(toml::Value::Integer(1))
+    ));
+    assert!(!says("0.001", &v(0.01)));
+    assert!(says("`\"auto\"`", &Fallback::Value("auto".into())));
+    assert!(!says("auto", &Fallback::Value("auto".into())));
 }

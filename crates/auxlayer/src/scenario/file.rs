@@ -1,6 +1,7 @@
 //! The scenario file as written ([`ScenarioFile`]) and its sections other than the
 //! layers' and the trigger's: output, dynamics, hardware, attack and solver.
 
+use super::defaults;
 use super::layers::{AuxiliaryFile, PhysicalFile};
 use super::tagged::tagged_section;
 use super::trigger::TriggerFile;
@@ -301,7 +302,7 @@ pub struct BoundedRandomAttack {
     /// Switching period, seconds.
     pub period: f64,
     /// Seed.
-    #[serde(default)]
+    #[serde(default = "defaults::seed")]
     pub seed: u64,
 }
 
@@ -329,18 +330,14 @@ pub struct LinkFile {
 
 tagged_section!(AttackFile, ["offset" => Offset(OffsetAttack), "constant" => Constant(ConstantAttack), "sinusoid" => Sinusoid(SinusoidAttack), "links" => Links(LinksAttack), "bounded-random" => BoundedRandom(BoundedRandomAttack), "replay" => Replay(ReplayAttack), "dos" => Dos(DosAttack), "byzantine" => Byzantine(ByzantineAttack), "ramp" => Ramp(RampAttack)], ["none" => None]);
 
-/// `[solver]`. Defaults: `method = "adaptive"`, `rtol = 1e-10`, `atol = 1e-12`,
-/// `dt = 1e-5` (Euler), `record_dt = 0.01`, `max_events` = 10,000 per sender and at
-/// least 1,000,000 (`default_max_events` in the settings),
-/// `min_interval = 1e-9`, `divergence_limit = 1e8`, `event_rtol = 1e-6`,
-/// `max_steps = 1e9`, `max_wall_s = 86400`, `max_breakpoints = 1e6`, `agent_events = "auto"`. `rtol`/`atol` apply to the adaptive
+/// `[solver]`, its defaults in [`super::defaults`]. `rtol`/`atol` apply to the adaptive
 /// method and `dt` to Euler; a file may keep both, so that `--set solver.method=euler`
 /// switches methods without editing it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverFile {
     /// `"adaptive"` or `"euler"`.
-    #[serde(default = "default_method")]
+    #[serde(default = "defaults::method")]
     pub method: String,
     /// Relative tolerance (adaptive).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -389,14 +386,10 @@ pub struct SolverFile {
     pub kernel: Option<String>,
 }
 
-fn default_method() -> String {
-    "adaptive".into()
-}
-
 impl Default for SolverFile {
     fn default() -> Self {
         SolverFile {
-            method: default_method(),
+            method: defaults::method(),
             rtol: None,
             atol: None,
             dt: None,

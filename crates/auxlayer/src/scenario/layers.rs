@@ -2,6 +2,7 @@
 //! takes a list, a number or a generator), the graph each gives and its initial states.
 
 use super::checks::{finite, unused, vector};
+use super::defaults;
 use super::tagged::FIELD_MARK;
 use crate::error::{Error, Result};
 use crate::graph::{Generator, Graph, Limits};
@@ -128,7 +129,7 @@ fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<Initial
             let low = get("low")?;
             let high = get("high")?;
             let seed = match t.remove("seed") {
-                None => 0,
+                None => defaults::SEED,
                 Some(toml::Value::Integer(i)) if i >= 0 => i as u64,
                 Some(x) => {
                     return Err(err(

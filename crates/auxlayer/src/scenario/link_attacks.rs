@@ -2,6 +2,7 @@
 //! `dos`, `byzantine` and `ramp` (the attacks themselves are in [`crate::attack::link`]).
 
 use super::checks::{finite, non_negative, positive, square_finite, unused};
+use super::defaults;
 use super::file::{ByzantineAttack, DosAttack, LinkEnds, RampAttack, Receivers, ReplayAttack};
 use super::settings::{Method, SolverConfig};
 use crate::attack::link::{MAX_TAPE_BYTES, TAPE_BYTES_PER_STEP};
@@ -238,7 +239,7 @@ pub(super) fn dos(
                     "a fraction of the time in [0, 1]",
                 ));
             }
-            let seed = f.seed.unwrap_or(0);
+            let seed = f.seed.unwrap_or(defaults::SEED);
             let mut k = 0u64;
             while (k as f64) * period < t_end {
                 let frame = k as f64 * period;
@@ -271,7 +272,7 @@ pub(super) fn dos(
                     format!("a window no longer than the period ({period} s)"),
                 ));
             }
-            let offset = non_negative("attack.offset", f.offset.unwrap_or(0.0))?;
+            let offset = non_negative("attack.offset", f.offset.unwrap_or(defaults::DOS_OFFSET))?;
             let offset = finite("attack.offset", offset)?;
             let mut k = 0u64;
             loop {

@@ -5,14 +5,17 @@
 //! `section.key=value` (the value is TOML: `2.5`, `"euler"`, `[1, 2]`).
 //!
 //! The pieces, each depending only on those listed before it: the checks every section
-//! uses (`checks`); the deserializer of the sections selected by `kind` (`tagged`); the
-//! sections as written (`trigger`, `layers`, then `file` with [`ScenarioFile`]); the text
+//! uses (`checks`); the defaults that belong to no type of their own (`defaults`); the deserializer of the sections selected by `kind` (`tagged`); the
+//! sections as written (`trigger`, `layers`, then `file` with [`ScenarioFile`]); every key
+//! with a default, with it (`keys`, which `docs/SCENARIO.md` is checked against); the text
 //! parser and its overrides (`parse`); the validated settings (`settings`), the trigger's
 //! event rule (`rule`) and the [`Scenario`] built from them all (`build`).
 
 mod build;
 mod checks;
+pub mod defaults;
 mod file;
+pub mod keys;
 mod layers;
 mod link_attacks;
 mod parse;

@@ -3,6 +3,7 @@
 //! section.
 
 use super::checks::{non_negative, positive};
+use super::defaults;
 use super::file::{HardwareFile, OutputFile, SolverFile};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -93,10 +94,10 @@ pub struct Recording {
 impl Default for Recording {
     fn default() -> Self {
         Recording {
-            record_events: true,
+            record_events: defaults::RECORD_EVENTS,
             agents: None,
-            events: true,
-            max_bytes: 1 << 30,
+            events: defaults::EVENTS,
+            max_bytes: defaults::MAX_BYTES,
             mcap: None,
         }
     }
@@ -135,7 +136,7 @@ pub(super) fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
     };
     let noise_std = non_negative(
         "hardware.measurement_noise",
-        f.measurement_noise.unwrap_or(0.0),
+        f.measurement_noise.unwrap_or(defaults::MEASUREMENT_NOISE),
     )?;
     if noise_std > 0.0 && controller_period.is_none() {
         return Err(Error::invalid(
@@ -144,9 +145,9 @@ pub(super) fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
             "hardware.controller_rate as well: the noise is drawn once per controller cycle",
         ));
     }
-    let events_at_ticks = match f.events.as_deref() {
-        None | Some("continuous") => false,
-        Some("ticks") => {
+    let events_at_ticks = match f.events.as_deref().unwrap_or(defaults::HARDWARE_EVENTS) {
+        "continuous" => false,
+        "ticks" => {
             if controller_period.is_none() {
                 return Err(Error::invalid(
                     "hardware.events",
@@ -156,7 +157,7 @@ pub(super) fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
             }
             true
         }
-        Some(other) => {
+        other => {
             return Err(Error::invalid(
                 "hardware.events",
                 format!("\"{other}\""),
@@ -168,9 +169,9 @@ pub(super) fn build_hardware(f: &HardwareFile, t_end: f64) -> Result<Hardware> {
         controller_period,
         events_at_ticks,
         noise_std,
-        noise_seed: f.noise_seed.unwrap_or(0),
+        noise_seed: f.noise_seed.unwrap_or(defaults::SEED),
         delay: {
-            let d = non_negative("hardware.delay", f.delay.unwrap_or(0.0))?;
+            let d = non_negative("hardware.delay", f.delay.unwrap_or(defaults::DELAY))?;
             if d >= t_end {
                 return Err(Error::invalid(
                     "hardware.delay",
@@ -245,24 +246,11 @@ pub(super) fn build_output(f: &OutputFile, n: usize) -> Result<Recording> {
     })
 }
 
-/// The default of `solver.max_events` for every sender: a run whose senders each send
-/// more than this has an event rate worth a look (the paper scenario sends about 1,100
-/// per layer).
-pub const MAX_EVENTS_PER_SENDER: usize = 10_000;
-
-/// The default of `solver.max_breakpoints`: a million switches or periods of the
-/// attack over the horizon (each costs the adaptive method a restart or a few steps).
-pub const DEFAULT_MAX_BREAKPOINTS: f64 = 1e6;
-
-/// The smallest default of `solver.max_events`.
-pub const MAX_EVENTS_FLOOR: usize = 1_000_000;
-
 /// The default of `solver.max_events` for a run with `senders` senders (2 for the
-/// layer-wide rules, 2 N for a per-agent rule): [`MAX_EVENTS_PER_SENDER`] each, at least
-/// [`MAX_EVENTS_FLOOR`]. A fixed count stopped healthy large runs: 10^5 agents sending
-/// 80 times a second each reach 10^6 transmissions in 0.06 s.
+/// layer-wide rules, 2 N for a per-agent rule): [`defaults::MAX_EVENTS_PER_SENDER`] each,
+/// at least [`defaults::MAX_EVENTS_FLOOR`].
 pub fn default_max_events(senders: usize) -> usize {
-    MAX_EVENTS_FLOOR.max(MAX_EVENTS_PER_SENDER.saturating_mul(senders))
+    defaults::MAX_EVENTS_FLOOR.max(defaults::MAX_EVENTS_PER_SENDER.saturating_mul(senders))
 }
 
 pub(super) fn build_solver(
@@ -274,8 +262,8 @@ pub(super) fn build_solver(
 ) -> Result<SolverConfig> {
     let method = match f.method.as_str() {
         "adaptive" => {
-            let rtol = positive("solver.rtol", f.rtol.unwrap_or(1e-10))?;
-            let atol = positive("solver.atol", f.atol.unwrap_or(1e-12))?;
+            let rtol = positive("solver.rtol", f.rtol.unwrap_or(defaults::RTOL))?;
+            let atol = positive("solver.atol", f.atol.unwrap_or(defaults::ATOL))?;
             if rtol < 1e-14 {
                 return Err(Error::invalid(
                     "solver.rtol",
@@ -286,7 +274,7 @@ pub(super) fn build_solver(
             Method::Adaptive { rtol, atol }
         }
         "euler" => {
-            let dt = positive("solver.dt", f.dt.unwrap_or(1e-5))?;
+            let dt = positive("solver.dt", f.dt.unwrap_or(defaults::DT))?;
             if dt > t_end {
                 return Err(Error::invalid(
                     "solver.dt",
@@ -320,7 +308,7 @@ pub(super) fn build_solver(
             ))
         }
         (None, Some(v)) => ("output.record_dt", v),
-        (v, None) => ("solver.record_dt", v.unwrap_or(0.01)),
+        (v, None) => ("solver.record_dt", v.unwrap_or(defaults::RECORD_DT)),
     };
     let record_dt = positive(record_key, record_dt)?;
     if t_end / record_dt > 1e7 {
@@ -341,10 +329,10 @@ pub(super) fn build_solver(
         method,
         record_dt,
         max_events,
-        min_interval: non_negative("solver.min_interval", f.min_interval.unwrap_or(1e-9))?,
-        divergence_limit: positive("solver.divergence_limit", f.divergence_limit.unwrap_or(1e8))?,
+        min_interval: non_negative("solver.min_interval", f.min_interval.unwrap_or(defaults::MIN_INTERVAL))?,
+        divergence_limit: positive("solver.divergence_limit", f.divergence_limit.unwrap_or(defaults::DIVERGENCE_LIMIT))?,
         event_rtol: {
-            let v = positive("solver.event_rtol", f.event_rtol.unwrap_or(1e-6))?;
+            let v = positive("solver.event_rtol", f.event_rtol.unwrap_or(defaults::EVENT_RTOL))?;
             if v >= 1.0 {
                 return Err(Error::invalid(
                     "solver.event_rtol",
@@ -354,16 +342,16 @@ pub(super) fn build_solver(
             }
             v
         },
-        max_steps: match f.max_steps.unwrap_or(1_000_000_000) {
+        max_steps: match f.max_steps.unwrap_or(defaults::MAX_STEPS) {
             0 => return Err(Error::invalid("solver.max_steps", 0, "a positive count")),
             v => v,
         },
-        max_wall_s: positive("solver.max_wall_s", f.max_wall_s.unwrap_or(86_400.0))?,
+        max_wall_s: positive("solver.max_wall_s", f.max_wall_s.unwrap_or(defaults::MAX_WALL_S))?,
         max_breakpoints: positive(
             "solver.max_breakpoints",
-            f.max_breakpoints.unwrap_or(DEFAULT_MAX_BREAKPOINTS),
+            f.max_breakpoints.unwrap_or(defaults::MAX_BREAKPOINTS),
         )?,
-        agent_events: match f.agent_events.as_deref().unwrap_or("auto") {
+        agent_events: match f.agent_events.as_deref().unwrap_or(defaults::AGENT_EVENTS) {
             "exact" => AgentEvents::Exact,
             "batched" => AgentEvents::Batched,
             "auto" if n <= AGENT_EVENTS_EXACT_MAX => AgentEvents::Exact,
@@ -376,7 +364,7 @@ pub(super) fn build_solver(
                 ))
             }
         },
-        fixed_size_kernel: match f.kernel.as_deref().unwrap_or("auto") {
+        fixed_size_kernel: match f.kernel.as_deref().unwrap_or(defaults::KERNEL) {
             "auto" => true,
             "general" => false,
             other => {
