@@ -236,3 +236,54 @@ fn the_scenario_key_table_lists_every_network_key() {
         "docs/SCENARIO.md's [network] rows against the parser's keys"
     );
 }
+
+/// `docs/SCENARIO.md`'s default column for `[network]` (and for one entry of
+/// `network.links`) is the parser's: each default cell is what `NetworkConfig`'s
+/// `Default` (the parser's fallbacks, written once in `config.rs`) holds for that key.
+/// `record_dt` has no value of its own (it falls back on the scenario's).
+#[test]
+fn the_scenario_key_table_gives_the_parsers_network_defaults() {
+    use auxlayer_net::config::{parse_network, NetworkConfig};
+    let doc = include_str!("../../../docs/SCENARIO.md");
+    let config = toml::Value::try_from(NetworkConfig::default()).expect("serializable");
+    let probe: toml::Value =
+        toml::from_str("links = [{ from = \"physical\", to = \"auxiliary\" }]").unwrap();
+    let with_link = toml::Value::try_from(parse_network(Some(&probe)).expect("a valid link"))
+        .expect("serializable");
+    let link = &with_link["links"][0];
+    let says = |cell: &str, v: &toml::Value| match v {
+        toml::Value::String(s) => cell == format!("`\"{s}\"`"),
+        toml::Value::Boolean(b) => cell == b.to_string(),
+        toml::Value::Integer(i) => cell.replace(',', "").parse::<f64>() == Ok(*i as f64),
+        toml::Value::Float(x) => cell.replace(',', "").parse::<f64>() == Ok(*x),
+        toml::Value::Array(a) => a.is_empty() && cell == "`[]`",
+        _ => false,
+    };
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    for line in doc.lines() {
+        let Some(rest) = line.strip_prefix("| `network.") else {
+            continue;
+        };
+        let key = rest.split('`').next().unwrap_or("");
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let cell = cells[5];
+        if cell == "required" {
+            continue;
+        }
+        let value = match key.strip_prefix("links[].") {
+            Some(k) => link.get(k),
+            None => config.get(key),
+        };
+        match value {
+            None if key == "record_dt" && cell == "`solver.record_dt`" => {}
+            None => wrong.push(format!("network.{key}: documented {cell:?}, no default")),
+            Some(v) if !says(cell, v) => wrong.push(format!(
+                "network.{key}: documented {cell:?}, the parser's {v}"
+            )),
+            Some(_) => checked += 1,
+        }
+    }
+    assert!(checked >= 15, "only {checked} network defaults found");
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
