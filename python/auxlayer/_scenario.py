@@ -60,8 +60,25 @@ def override_strings(overrides: Overrides) -> List[str]:
     if isinstance(overrides, str):
         return [overrides]
     if isinstance(overrides, Mapping):
-        return [f"{k}={toml_value(v)}" for k, v in overrides.items()]
-    return [str(o) for o in overrides]
+        out = []
+        for k, v in overrides.items():
+            if not isinstance(k, str):
+                raise TypeError(f"overrides key {k!r} ({type(k).__name__}): expected a dotted scenario key such as 'auxiliary.beta'")
+            try:
+                out.append(f"{k}={toml_value(v)}")
+            except TypeError as e:
+                raise TypeError(f"overrides[{k!r}]: {e}") from None
+        return out
+    if isinstance(overrides, bytes) or not isinstance(overrides, Iterable):
+        raise TypeError(
+            f"overrides = {overrides!r} ({type(overrides).__name__}): expected a dict of key -> value or 'key=value' strings"
+        )
+    out = []
+    for o in overrides:
+        if not isinstance(o, str):
+            raise TypeError(f"override {o!r} ({type(o).__name__}): expected a 'key=value' string (or pass a dict of key -> value)")
+        out.append(o)
+    return out
 
 
 def _json_default(v: Any) -> Any:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
 import pathlib
 import warnings
@@ -22,18 +23,52 @@ if TYPE_CHECKING:  # pragma: no cover
 Grid = Union[Mapping[str, Iterable[Any]], Sequence[Mapping[str, Any]]]
 
 
+def _axis(key: str, v: Any) -> List[Any]:
+    """The values of one key of a grid: a list, tuple, range, NumPy array or other
+    iterable gives its items; a single value (a number, a string, a boolean, a NumPy
+    scalar) is a one-point axis. A string is one value, never its characters."""
+    if isinstance(v, np.ndarray):
+        vals = v.tolist() if v.ndim > 0 else [v.item()]
+    elif isinstance(v, (str, bytes, bool, int, float, np.generic)):
+        vals = [v.item() if isinstance(v, np.generic) else v]
+    elif v is None:
+        raise TypeError(f"grid[{key!r}] is None: expected a value or a list of values for {key!r}")
+    elif isinstance(v, Mapping):
+        vals = [dict(v)]
+    else:
+        try:
+            vals = list(v)
+        except TypeError:
+            raise TypeError(
+                f"grid[{key!r}] = {v!r} ({type(v).__name__}): expected a value or a list of values for {key!r}"
+            ) from None
+    if not vals:
+        raise ValueError(f"grid[{key!r}] is empty: give at least one value for {key!r}")
+    return vals
+
+
 def points(grid: Grid) -> List[Dict[str, Any]]:
     """The runs of a grid: a dict of key -> values gives their cartesian product (the
-    last key varying fastest); a list of override dicts is taken as it is."""
+    last key varying fastest; a single value, ``{"auxiliary.beta": 2.5}``, is one
+    point on its axis); a list of override dicts is taken as it is."""
     if isinstance(grid, Mapping):
         keys = list(grid)
-        values = [list(np.asarray(v).tolist()) if isinstance(v, np.ndarray) else list(v) for v in grid.values()]
+        for k in keys:
+            if not isinstance(k, str):
+                raise TypeError(f"grid key {k!r} ({type(k).__name__}): expected a dotted scenario key such as 'auxiliary.beta'")
+        values = [_axis(k, grid[k]) for k in keys]
         return [dict(zip(keys, combo)) for combo in itertools.product(*values)]
+    if isinstance(grid, (str, bytes)) or not isinstance(grid, Iterable):
+        raise TypeError(
+            f"grid = {grid!r} ({type(grid).__name__}): expected a dict of key -> values or a list of override dicts"
+        )
     out = []
-    for p in grid:
+    for i, p in enumerate(grid):
         if not isinstance(p, Mapping):
-            raise TypeError(f"a sweep point must be a dict of overrides, not {type(p).__name__}")
+            raise TypeError(f"grid[{i}] = {p!r}: a sweep point must be a dict of overrides, not {type(p).__name__}")
         out.append(dict(p))
+    if not out:
+        raise ValueError("grid is an empty list: give at least one point (a dict of overrides)")
     return out
 
 
@@ -81,7 +116,9 @@ def sweep(scenario: Scenario, grid: Grid, *, client: Any = None) -> "pandas.Data
     overrides, then the summary's scalar fields (see :func:`flatten`).
 
     ``grid`` is a dict of key -> values (cartesian product), e.g.
-    ``{"auxiliary.beta": np.linspace(0, 6, 61)}``, or a list of override dicts.
+    ``{"auxiliary.beta": np.linspace(0, 6, 61)}`` (a single value is one point on its
+    axis), or a list of override dicts. A grid with no point (an empty list of values)
+    raises ``ValueError``; a value that is neither raises ``TypeError``, naming its key.
 
     Without ``client`` the runs go in parallel in Rust (rayon, all cores) with the GIL
     released. With ``client`` a ``dask.distributed.Client``, every run is shipped as its
@@ -116,8 +153,11 @@ def reproduce(
     trade-off sweep, the robot experiment and ``report.html``. ``scenarios`` is a folder
     with the paper scenarios in place of the built-in copies. Warns when a run stopped
     early (the CLI's exit status 3). Returns the output folder."""
+    if isinstance(sweep_points, bool) or not isinstance(sweep_points, (int, np.integer)):
+        raise TypeError(f"sweep_points = {sweep_points!r} ({type(sweep_points).__name__}): expected an integer of at least 2")
     if sweep_points < 2:
-        raise AuxlayerError(f"--sweep-points must be at least 2 (got {sweep_points})")
+        raise AuxlayerError(f"sweep_points = {sweep_points}: expected an integer of at least 2")
+    sweep_points = int(sweep_points)
     out = pathlib.Path(out_dir)
     complete = _native.reproduce(os.fspath(out), sweep_points, None if scenarios is None else os.fspath(scenarios))
     if not complete:
@@ -141,9 +181,21 @@ def compare(
     every protocol that has them."""
     import pandas as pd
 
-    kinds = list(PROTOCOLS if protocols is None else protocols)
+    if protocols is None:
+        kinds = list(PROTOCOLS)
+    elif isinstance(protocols, str):
+        kinds = [protocols]  # one protocol, not its letters
+    else:
+        kinds = list(protocols)
     if not kinds:
         raise ValueError("protocols is empty: name at least one, e.g. ['auxiliary', 'w-msr']")
+    for k in kinds:
+        if k not in PROTOCOLS:
+            raise ValueError(f"protocols: {k!r} is not a protocol: expected one of {', '.join(PROTOCOLS)}")
+    if isinstance(band, bool) or not isinstance(band, (int, float, np.integer, np.floating)):
+        raise TypeError(f"band = {band!r} ({type(band).__name__}): expected a number > 0")
+    if not (math.isfinite(band) and band > 0):
+        raise ValueError(f"band = {band!r}: expected a finite number > 0 (the settling band, max_i |x_i - x0|)")
     rows = json.loads(_native.compare(scenario._native, kinds, float(band)))
     for r in rows:
         r["termination"] = r["termination"]["kind"]
