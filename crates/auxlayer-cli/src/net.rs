@@ -120,18 +120,8 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     } else {
         crate::common::print_summary(&outcome.base);
         let s = &outcome.summary;
-        for layer in ["physical", "auxiliary"] {
-            let l = &s["network"][layer];
-            println!(
-                "  network {layer}: sent {}, delivered {}, out of order {}, lost {}, rejected {}, latency p50 {:.0} us, p99 {:.0} us",
-                l["sent"], l["delivered"], l["out_of_order"].as_u64().unwrap_or(0), l["lost"],
-                l["rejected"]["forged"].as_u64().unwrap_or(0)
-                    + l["rejected"]["replayed"].as_u64().unwrap_or(0)
-                    + l["rejected"]["stale"].as_u64().unwrap_or(0)
-                    + l["rejected"]["malformed"].as_u64().unwrap_or(0),
-                l["latency_us"]["p50"].as_f64().unwrap_or(0.0),
-                l["latency_us"]["p99"].as_f64().unwrap_or(0.0),
-            );
+        for l in counter_lines(&s["network"]) {
+            println!("{l}");
         }
         println!(
             "{}",
@@ -165,6 +155,122 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         eprintln!("error: {}", outcome.run.termination.describe());
         Ok(ExitCode::from(3))
     }
+}
+
+/// The summary's lines on the messages (`network`): each layer's samples, the link
+/// messages and the attacker, every line an identity that adds up (`sent N = delivered
+/// a + out of order b + stale c + lost d + not applied by the end e`) or, with one node
+/// per agent, where one sample goes to several receivers, a line that says what is
+/// counted where.
+pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
+    let i = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as i64;
+    let per_agent = n["split"]["mode"].as_str() == Some("agents");
+    let rest = |r: i64| {
+        if r >= 0 {
+            format!("not applied by the end {r} (in flight, or sent after the receiver stopped)")
+        } else {
+            format!("{} more applied than sent (copies)", -r)
+        }
+    };
+    let mut out = Vec::new();
+    for layer in ["physical", "auxiliary"] {
+        let l = &n[layer];
+        let rj = &l["rejected"];
+        let lat = format!(
+            "latency p50 {:.0} us, p99 {:.0} us",
+            l["latency_us"]["p50"].as_f64().unwrap_or(0.0),
+            l["latency_us"]["p99"].as_f64().unwrap_or(0.0)
+        );
+        // Forged, replayed, malformed and ahead are messages the layer did not send (the
+        // attacker's tries; a replay may also be a copy of the duplicate fault).
+        let foreign = format!(
+            "rejected besides, not sent by the layer: forged {}, replayed {}, malformed {}, ahead {}",
+            u(&rj["forged"]),
+            u(&rj["replayed"]),
+            u(&rj["malformed"]),
+            u(&rj["ahead"])
+        );
+        if per_agent {
+            out.push(format!(
+                "  network {layer} (event samples; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received: delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
+                u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"])
+            ));
+        } else {
+            let r = i(&l["sent"])
+                - i(&l["delivered"])
+                - i(&l["out_of_order"])
+                - i(&rj["stale"])
+                - i(&l["lost"]);
+            out.push(format!(
+                "  network {layer} (its samples): sent {} = delivered {} + out of order {} + stale {} + lost {} + {}; {foreign}; {lat}",
+                u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"]), rest(r)
+            ));
+        }
+    }
+    for (key, what) in [
+        (
+            "links",
+            "link messages of the physical layer, through the attacker",
+        ),
+        ("aux_links", "link messages of the auxiliary layer"),
+    ] {
+        let l = &n[key];
+        if l.is_null() {
+            continue;
+        }
+        let rj = &l["rejected"];
+        let rejected: i64 = ["forged", "replayed", "malformed", "ahead", "stale"]
+            .iter()
+            .map(|k| i(&rj[*k]))
+            .sum();
+        let r =
+            i(&l["sent"]) - i(&l["delivered"]) - i(&l["out_of_order"]) - rejected - i(&l["lost"]);
+        out.push(format!(
+            "  network {key} ({what}): sent {} = delivered {} + out of order {} + rejected {} + lost {} + {}",
+            u(&l["sent"]),
+            u(&l["delivered"]),
+            u(&l["out_of_order"]),
+            rejected,
+            u(&l["lost"]),
+            rest(r)
+        ));
+    }
+    let a = &n["attacker"];
+    if !a.is_null() {
+        let t = &a["tries"];
+        let rj = &n["auxiliary"]["rejected"];
+        let tries = format!(
+            "tries on the auxiliary samples {} = replayed {} + modified {} + forged {}",
+            u(&a["tries_total"]),
+            u(&t["replayed"]),
+            u(&t["modified"]),
+            u(&t["forged"])
+        );
+        let met = if per_agent {
+            "rejected at each agent that uses the sample (the auxiliary line's forged and replayed)"
+                .to_string()
+        } else {
+            let r = i(&a["tries_total"]) - i(&rj["forged"]) - i(&rj["replayed"]);
+            format!(
+                "tries {} = rejected at the physical node as forged {} (the modified and the forged) + as replayed {} + {}",
+                u(&a["tries_total"]),
+                u(&rj["forged"]),
+                u(&rj["replayed"]),
+                if r >= 0 {
+                    format!("not arrived by the end {r}")
+                } else {
+                    format!("{} more rejected than tried (copies of the duplicate fault)", -r)
+                }
+            )
+        };
+        out.push(format!(
+            "  network attacker: link values relayed {}, of them changed {}; {tries}; {met}",
+            u(&a["relayed"]),
+            u(&a["tampered"])
+        ));
+    }
+    out
 }
 
 /// The summary's line on the simulator's prediction. The event counts are compared in
@@ -414,27 +520,37 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     #[cfg(not(feature = "foxglove"))]
     let feed = None;
     // On a terminal the view is redrawn in place (the cursor goes back up over the last
-    // one); into a file or a pipe each refresh is appended as a block.
+    // one); into a file or a pipe, one line per refresh that changed something, then the
+    // final table.
     let tty = std::io::IsTerminal::is_terminal(&std::io::stdout());
     let mut drawn = 0usize;
-    let last = auxlayer_net::live::watch_feed(
+    let mut logged = String::new();
+    let watched = auxlayer_net::live::watch_view(
         &a.connect,
         &a.run,
         a.duration,
-        &mut |lines| {
+        &mut |view, elapsed| {
             use std::io::Write;
             let mut out = std::io::stdout().lock();
-            if tty && drawn > 0 {
-                let _ = write!(out, "\x1b[{drawn}A\x1b[J");
-            }
-            for l in lines {
-                let _ = writeln!(out, "{l}");
-            }
-            if !tty {
-                let _ = writeln!(out);
+            if tty {
+                let lines = view.render();
+                if drawn > 0 {
+                    let _ = write!(out, "\x1b[{drawn}A\x1b[J");
+                }
+                for l in &lines {
+                    let _ = writeln!(out, "{l}");
+                }
+                drawn = lines.len();
+            } else {
+                let line = view.log_line(elapsed);
+                // The part after the elapsed time: what changed.
+                let what = line.split_once(" | ").map_or("", |(_, w)| w).to_string();
+                if what != logged {
+                    let _ = writeln!(out, "{line}");
+                    logged = what;
+                }
             }
             let _ = out.flush();
-            drawn = lines.len();
         },
         feed,
     );
@@ -446,14 +562,50 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
             served.messages, served.dropped
         );
     }
-    let last = last.map_err(net_err)?;
+    let watched = watched.map_err(net_err)?;
     if tty && drawn > 0 {
         print!("\x1b[{drawn}A\x1b[J");
     }
-    for l in last {
+    if !tty {
+        println!("{}", watch_ending(&watched));
+    }
+    for l in watched.view.render() {
         println!("{l}");
     }
-    Ok(ExitCode::SUCCESS)
+    match watched.ending {
+        auxlayer_net::live::Ending::RouterGone => {
+            eprintln!("error: {}", watch_ending(&watched));
+            Ok(ExitCode::from(1))
+        }
+        _ => {
+            if tty {
+                eprintln!("{}", watch_ending(&watched));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// What `watch` says when it ends, and why.
+pub fn watch_ending(w: &auxlayer_net::live::Watched) -> String {
+    use auxlayer_net::live::{Ending, ROUTER_GONE, SETTLE};
+    match w.ending {
+        Ending::Done => format!(
+            "final state after {:.1} s: every node of both layers said it was done at its horizon, and no status contradicted it (for {:.1} s, or until the router closed)",
+            w.elapsed_s,
+            SETTLE.as_secs_f64()
+        ),
+        Ending::Duration => format!(
+            "stopped after {:.1} s (--duration): the last state received, not necessarily the run's end",
+            w.elapsed_s
+        ),
+        Ending::RouterGone => format!(
+            "the router is gone (none connected for {:.1} s) after {:.1} s, before every layer node said it was done at its horizon: the last state received{}, not the run's final state",
+            ROUTER_GONE.as_secs_f64(),
+            w.elapsed_s,
+            if w.view.is_empty() { " (none)" } else { "" }
+        ),
+    }
 }
 
 /// Runs `auxlayer keygen`.

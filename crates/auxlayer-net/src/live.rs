@@ -4,11 +4,21 @@
 use crate::error::{NetError, Result};
 use crate::runtime::Status;
 use std::collections::BTreeMap;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The most nodes a live view keeps by default (`auxlayer watch`, which does not know
 /// the deployment's size): status messages of further names are counted, not kept.
 pub const MAX_NODES: usize = 20_000;
+
+/// How long (wall time) every layer node must have said it is done at the horizon, with
+/// no status contradicting it, before [`watch`] believes the run is done. The nodes put
+/// their status every 250 ms of wall time while they run and nothing once done, so a
+/// status that still arrives in that time is a node that is not done: a made-up "done"
+/// is contradicted within it.
+pub const SETTLE: Duration = Duration::from_millis(1500);
+
+/// How long (wall time) [`watch`] goes on without a router before it ends.
+pub const ROUTER_GONE: Duration = Duration::from_millis(1000);
 
 /// The latest status of every node, and the message rates. Status messages are not
 /// authenticated: the view keeps only well-formed node names (`physical`, `auxiliary`,
@@ -20,8 +30,16 @@ pub struct LiveView {
     nodes: BTreeMap<String, (Status, Instant, f64)>,
     limit: usize,
     agents: Option<usize>,
-    /// Status messages ignored: a malformed or unknown node name, or beyond the limit.
+    /// Status messages ignored: a malformed or unknown node name, a name that is not the
+    /// one of its key, a time that is not a finite number from 0 up, or beyond the limit.
     pub ignored: u64,
+    /// Status messages that contradict an earlier one of the same node: its time going
+    /// back by more than a twentieth of the horizon, another horizon, or any status
+    /// after its "done" (someone else publishes under its name).
+    pub contradictions: u64,
+    /// Since when every layer node says it is done at the horizon, with nothing
+    /// contradicting it since.
+    done_since: Option<Instant>,
 }
 
 impl Default for LiveView {
@@ -31,6 +49,8 @@ impl Default for LiveView {
             limit: MAX_NODES,
             agents: None,
             ignored: 0,
+            contradictions: 0,
+            done_since: None,
         }
     }
 }
@@ -53,6 +73,47 @@ pub fn valid_node_name(name: &str, agents: Option<usize>) -> bool {
     }
 }
 
+/// `s` with every control character (escape codes among them) replaced by `?`: what
+/// the view writes to a terminal of text it did not make itself.
+pub fn printable(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_control() { '?' } else { c })
+        .collect()
+}
+
+/// A number of the view: fixed-point with `decimals`, or in exponent form when too large
+/// to be read that way (an outsider's status may say anything).
+fn num(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() < 1e9 {
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// The layer of a node name, and whether it is an agent node (`physical-3`).
+fn layer_of(name: &str) -> Option<(&str, bool)> {
+    match name {
+        "physical" | "auxiliary" => Some((name, false)),
+        _ => match name.split_once('-') {
+            Some((l @ ("physical" | "auxiliary"), _)) => Some((l, true)),
+            _ => None,
+        },
+    }
+}
+
+/// Whether a node's status says it ran to its horizon.
+fn at_horizon(s: &Status) -> bool {
+    s.done && s.t >= s.t_end * (1.0 - 1e-9) - 1e-9
+}
+
+/// One row of the view.
+struct Row {
+    name: String,
+    s: Status,
+    rate: f64,
+}
+
 impl LiveView {
     /// The view of a run whose size is known: `agents` per layer (at most `2 agents + 3`
     /// nodes are kept).
@@ -71,7 +132,9 @@ impl LiveView {
 
     /// A status arrived.
     pub fn update(&mut self, s: Status) {
+        let times_ok = s.t.is_finite() && s.t >= 0.0 && s.t_end.is_finite() && s.t_end > 0.0;
         if !valid_node_name(&s.node, self.agents)
+            || !times_ok
             || (!self.nodes.contains_key(&s.node) && self.nodes.len() >= self.limit)
         {
             self.ignored += 1;
@@ -80,6 +143,12 @@ impl LiveView {
         let now = Instant::now();
         let rate = match self.nodes.get(&s.node) {
             Some((old, at, rate)) => {
+                // A restarted node resumes from its log's last row, a little earlier
+                // than its last status: only a larger step back contradicts.
+                if old.done || s.t < old.t - 0.05 * old.t_end || s.t_end != old.t_end {
+                    self.contradictions += 1;
+                    self.done_since = None;
+                }
                 let dt = now.duration_since(*at).as_secs_f64();
                 if dt > 0.05 {
                     (s.sent.saturating_sub(old.sent) + s.delivered.saturating_sub(old.delivered))
@@ -91,17 +160,64 @@ impl LiveView {
             }
             None => 0.0,
         };
+        let layer_node = layer_of(&s.node).is_some();
         self.nodes.insert(s.node.clone(), (s, now, rate));
+        if layer_node {
+            if self.layers_at_horizon() {
+                self.done_since.get_or_insert(now);
+            } else {
+                self.done_since = None;
+            }
+        }
     }
 
-    /// Whether every layer node said it is done.
+    /// Whether the statuses say the run is over: both layers are seen (as one node each,
+    /// or as agents `1..=n` each, the same `n`), and every one of their nodes says it is
+    /// done at its horizon. The attacker's status is not needed.
+    pub fn layers_at_horizon(&self) -> bool {
+        let mut count: BTreeMap<(&str, bool), usize> = BTreeMap::new();
+        let mut all = true;
+        for (name, (s, _, _)) in &self.nodes {
+            if let Some(k) = layer_of(name) {
+                *count.entry(k).or_default() += 1;
+                all &= at_horizon(s);
+            }
+        }
+        let shape_ok = match (
+            count.get(&("physical", false)),
+            count.get(&("auxiliary", false)),
+            count.get(&("physical", true)),
+            count.get(&("auxiliary", true)),
+        ) {
+            (Some(_), Some(_), None, None) => true,
+            (None, None, Some(&p), Some(&a)) => {
+                // Agent numbers are checked from 1 when kept: `n` names of a layer that
+                // are all at most `n` are 1..=n.
+                let top = |layer: &str| {
+                    self.nodes
+                        .keys()
+                        .filter_map(|k| k.strip_prefix(layer)?.strip_prefix('-'))
+                        .filter_map(|i| i.parse::<usize>().ok())
+                        .max()
+                        .unwrap_or(0)
+                };
+                p == a && top("physical") == p && top("auxiliary") == a
+            }
+            _ => false,
+        };
+        all && shape_ok
+    }
+
+    /// Whether the run is over as far as the view can tell: [`LiveView::layers_at_horizon`]
+    /// has held for `settle` with no status contradicting it.
+    pub fn done_for(&self, settle: Duration) -> bool {
+        self.done_since.is_some_and(|t| t.elapsed() >= settle)
+    }
+
+    /// Whether every layer node said it is done (at any time: see
+    /// [`LiveView::layers_at_horizon`] for what [`watch`] believes).
     pub fn all_done(&self) -> bool {
-        !self.nodes.is_empty()
-            && self
-                .nodes
-                .values()
-                .filter(|(s, _, _)| s.node != "attacker")
-                .all(|(s, _, _)| s.done)
+        self.layers_at_horizon()
     }
 
     /// Whether any status has arrived.
@@ -109,25 +225,46 @@ impl LiveView {
         self.nodes.is_empty()
     }
 
-    /// The rows of the view: one per node; with one node per agent (`physical-3`), one
-    /// per layer, its agents summed: events, messages/s, delivered and rejected summed,
-    /// `t` the slowest agent's, latency p50 the median of the agents' p50 and p99 the
-    /// largest p99, `|x0 - x_avg|` from the physical agents' own states.
-    fn rows(&self) -> Vec<(Status, f64)> {
-        let mut out: Vec<(Status, f64)> = Vec::new();
+    /// The rows of the view. One per node (`physical`, `auxiliary`, `attacker`); with one
+    /// node per agent (`physical-3`), one per layer, its agents summed. Every row counts
+    /// the messages its layer sent, as `summary.json`'s `network.<layer>` does: `events`
+    /// and `msg/s` the layer's own, `delivered`, `rejected` and the latencies those of
+    /// its messages at the other layer's node; for agent nodes, whose status does not
+    /// tell the other layer's samples from their own layer's link messages, what the
+    /// layer's agents received (marked so). `t` is the slowest agent's, latency p50 the
+    /// median of the agents' p50 and p99 the largest p99, `|x0 - x_avg|` from the
+    /// physical agents' own states.
+    fn rows(&self) -> Vec<Row> {
+        let mut out: Vec<Row> = Vec::new();
         let mut agents: BTreeMap<String, Vec<(&Status, f64)>> = BTreeMap::new();
         for (s, _, rate) in self.nodes.values() {
-            match s.node.split_once('-') {
-                Some((layer, i))
-                    if (layer == "physical" || layer == "auxiliary")
-                        && i.parse::<u32>().is_ok() =>
-                {
-                    agents
-                        .entry(layer.to_string())
-                        .or_default()
-                        .push((s, *rate));
-                }
-                _ => out.push((s.clone(), *rate)),
+            match layer_of(&s.node) {
+                Some((layer, true)) => agents
+                    .entry(layer.to_string())
+                    .or_default()
+                    .push((s, *rate)),
+                _ => out.push(Row {
+                    name: s.node.clone(),
+                    s: s.clone(),
+                    rate: *rate,
+                }),
+            }
+        }
+        // One node per layer: what a layer's messages met is in the other node's status.
+        let other = |name: &str| match name {
+            "physical" => Some("auxiliary"),
+            "auxiliary" => Some("physical"),
+            _ => None,
+        };
+        let received: BTreeMap<String, Status> =
+            out.iter().map(|r| (r.name.clone(), r.s.clone())).collect();
+        for r in &mut out {
+            if let Some(o) = other(&r.name) {
+                let rx = received.get(o).cloned().unwrap_or_default();
+                r.s.delivered = rx.delivered;
+                r.s.rejected = rx.rejected;
+                r.s.p50_us = rx.p50_us;
+                r.s.p99_us = rx.p99_us;
             }
         }
         for (layer, v) in agents {
@@ -142,7 +279,7 @@ impl LiveView {
                 _ => None,
             };
             let agg = Status {
-                node: format!("{layer} ({})", v.len()),
+                node: format!("{layer} ({})*", v.len()),
                 t: v.iter().map(|(s, _)| s.t).fold(f64::INFINITY, f64::min),
                 t_end: v[0].0.t_end,
                 events: v.iter().map(|(s, _)| s.events).sum(),
@@ -155,16 +292,45 @@ impl LiveView {
                 done: v.iter().all(|(s, _)| s.done),
                 ..Status::default()
             };
-            out.push((agg, v.iter().map(|(_, r)| r).sum()));
+            out.push(Row {
+                name: agg.node.clone(),
+                s: agg,
+                rate: v.iter().map(|(_, r)| r).sum(),
+            });
         }
         out
     }
 
-    /// The view as lines of text.
+    /// The notes under the view: what it ignored and what contradicted itself.
+    fn notes(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self
+            .nodes
+            .keys()
+            .any(|k| matches!(layer_of(k), Some((_, true))))
+        {
+            out.push("(* agent nodes: delivered and rejected count what the layer's agents received, the other layer's samples and their own layer's link messages)".into());
+        }
+        if self.ignored > 0 {
+            out.push(format!(
+                "({} status messages ignored: malformed or unknown node names, or more nodes than {})",
+                self.ignored, self.limit
+            ));
+        }
+        if self.contradictions > 0 {
+            out.push(format!(
+                "({} status messages contradicted an earlier one of their node (a time going back, or a status after \"done\"): status messages are not authenticated, someone else publishes under a node's name; the rows may show an outsider's numbers)",
+                self.contradictions
+            ));
+        }
+        out
+    }
+
+    /// The view as lines of text: a table, one row per node or layer.
     pub fn render(&self) -> Vec<String> {
         let mut out = vec![format!(
             "{:<16} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
-            "node",
+            "node (sent by)",
             "t (s)",
             "events",
             "msg/s",
@@ -174,68 +340,128 @@ impl LiveView {
             "p99 us",
             "|x0-xavg|"
         )];
-        for (s, rate) in self.rows() {
+        for r in self.rows() {
+            let s = &r.s;
             out.push(format!(
-                "{:<16} {:>8.2} {:>7} {:>9.0} {:>9} {:>8} {:>8.0} {:>8.0} {:>10}",
-                s.node,
-                s.t,
-                if s.node == "attacker" {
+                "{:<16} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
+                printable(&r.name),
+                num(s.t, 2),
+                if r.name == "attacker" {
                     format!("({})", s.tampered)
                 } else {
                     s.events.to_string()
                 },
-                rate,
+                num(r.rate, 0),
                 s.delivered,
                 s.rejected,
-                s.p50_us,
-                s.p99_us,
-                s.consensus_error.map_or("".into(), |e| format!("{e:.4}")),
+                num(s.p50_us, 0),
+                num(s.p99_us, 0),
+                s.consensus_error.map_or("".into(), |e| num(e, 4)),
             ));
         }
-        if self.ignored > 0 {
-            out.push(format!(
-                "({} status messages ignored: malformed or unknown node names, or more nodes than {})",
-                self.ignored, self.limit
-            ));
-        }
+        out.extend(self.notes());
         out
+    }
+
+    /// The view as one line, for a log (standard output not a terminal): each layer's
+    /// `t`, events, and its messages delivered and rejected at the other layer (as in
+    /// [`LiveView::render`]), `|x0 - x_avg|`, and the attacker's changed values.
+    pub fn log_line(&self, elapsed_s: f64) -> String {
+        let mut parts = vec![format!("watch {elapsed_s:6.1} s")];
+        for r in self.rows() {
+            let s = &r.s;
+            let name = printable(&r.name);
+            parts.push(if r.name == "attacker" {
+                format!("{name} t {} tampered {}", num(s.t, 2), s.tampered)
+            } else {
+                format!(
+                    "{name} t {}{} events {} delivered {} rejected {}{}",
+                    num(s.t, 2),
+                    if s.done { " done" } else { "" },
+                    s.events,
+                    s.delivered,
+                    s.rejected,
+                    s.consensus_error
+                        .map_or(String::new(), |e| format!(" |x0-xavg| {}", num(e, 4)))
+                )
+            });
+        }
+        if self.ignored + self.contradictions > 0 {
+            parts.push(format!(
+                "ignored {} contradicted {}",
+                self.ignored, self.contradictions
+            ));
+        }
+        parts.join(" | ")
     }
 }
 
+/// Why [`watch`] ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ending {
+    /// Every layer node said it was done at its horizon, and nothing contradicted it for
+    /// [`SETTLE`] or until the router went.
+    Done,
+    /// The `duration` asked for passed first.
+    Duration,
+    /// No router was connected for [`ROUTER_GONE`], before the run was done: the view
+    /// is the last one received, not the run's final state.
+    RouterGone,
+}
+
+/// What [`watch_view`] saw: the last view and why it ended.
+#[derive(Debug)]
+pub struct Watched {
+    /// The last view.
+    pub view: LiveView,
+    /// Why the watch ended.
+    pub ending: Ending,
+    /// Wall time from the connection to the end, seconds.
+    pub elapsed_s: f64,
+}
+
 /// Subscribes (never publishes) to the status of run `run` (`*`: any) through
-/// `connect`, and calls `show` with the view about twice a second, until every layer
-/// node is done or `duration` seconds have passed. Returns the last view.
+/// `connect`, and calls `show` with the view about twice a second, until the run is done
+/// (see [`Ending`]), `duration` seconds have passed or the router is gone. Returns the
+/// last view.
 pub fn watch(
     connect: &[String],
     run: &str,
     duration: Option<f64>,
     show: &mut dyn FnMut(&[String]),
 ) -> Result<Vec<String>> {
-    watch_feed(connect, run, duration, show, None)
+    watch_view(connect, run, duration, &mut |v, _| show(&v.render()), None).map(|w| w.view.render())
 }
 
-/// [`watch`], and with `feed` the layer nodes' feed (`crate::feed`) handed to it as it
-/// arrives.
-pub fn watch_feed(
+/// [`watch`], with `show` given the view itself and the seconds since the connection,
+/// and with `feed` the layer nodes' feed (`crate::feed`) handed to it as it arrives.
+///
+/// A "done" is believed only from what the view can check, since status messages are
+/// not authenticated: every node of both layers says it is done at its horizon and no
+/// status contradicts that for [`SETTLE`] (a running node's next status does). Node
+/// names are taken only when they are well formed and equal to the last part of their
+/// key. Without a router connected for [`ROUTER_GONE`] the watch ends.
+pub fn watch_view(
     connect: &[String],
     run: &str,
     duration: Option<f64>,
-    show: &mut dyn FnMut(&[String]),
+    show: &mut dyn FnMut(&LiveView, f64),
     feed: Option<crate::feed::FeedSink>,
-) -> Result<Vec<String>> {
+) -> Result<Watched> {
     use std::sync::mpsc;
-    use std::time::Duration;
     use zenoh::Wait;
     let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
     let session = zenoh::open(cfg)
         .wait()
         .map_err(NetError::zenoh(format!("connecting to {connect:?}")))?;
-    let (tx, rx) = mpsc::channel::<Status>();
+    // `None`: a status whose name is not its key's.
+    let (tx, rx) = mpsc::channel::<Option<Status>>();
     let sub = session
         .declare_subscriber(format!("auxlayer/{run}/status/*"))
         .callback(move |s| {
             if let Ok(st) = serde_json::from_slice::<Status>(&s.payload().to_bytes()) {
-                let _ = tx.send(st);
+                let named = s.key_expr().as_str().rsplit('/').next() == Some(st.node.as_str());
+                let _ = tx.send(named.then_some(st));
             }
         })
         .wait()
@@ -251,21 +477,51 @@ pub fn watch_feed(
     let t0 = Instant::now();
     let mut view = LiveView::default();
     let mut last = Instant::now();
-    loop {
-        if let Ok(s) = rx.recv_timeout(Duration::from_millis(100)) {
-            view.update(s);
+    let mut router_seen = Instant::now();
+    let ending = loop {
+        match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(Some(s)) => view.update(s),
+            Ok(None) => view.ignored += 1,
+            Err(_) => {}
         }
         if last.elapsed() > Duration::from_millis(500) && !view.is_empty() {
             last = Instant::now();
-            show(&view.render());
+            show(&view, t0.elapsed().as_secs_f64());
         }
-        if view.all_done() || duration.is_some_and(|d| t0.elapsed().as_secs_f64() > d) {
-            break;
+        if view.done_for(SETTLE) {
+            break Ending::Done;
         }
-    }
+        if duration.is_some_and(|d| t0.elapsed().as_secs_f64() > d) {
+            break Ending::Duration;
+        }
+        if session.info().routers_zid().wait().next().is_some()
+            || session.info().peers_zid().wait().next().is_some()
+        {
+            router_seen = Instant::now();
+        } else if router_seen.elapsed() >= ROUTER_GONE {
+            // What arrived before it went is still shown.
+            while let Ok(s) = rx.try_recv() {
+                match s {
+                    Some(s) => view.update(s),
+                    None => view.ignored += 1,
+                }
+            }
+            // `auxlayer net` closes its router as soon as its nodes are done: a router
+            // gone after every layer node said so is the run's end.
+            break if view.done_since.is_some() {
+                Ending::Done
+            } else {
+                Ending::RouterGone
+            };
+        }
+    };
     drop(sub);
     let _ = session.close().wait();
-    Ok(view.render())
+    Ok(Watched {
+        view,
+        ending,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
 }
 
 #[cfg(test)]
@@ -275,8 +531,128 @@ mod tests {
     fn status(node: &str) -> Status {
         Status {
             node: node.into(),
+            t_end: 20.0,
             ..Status::default()
         }
+    }
+
+    fn at(node: &str, t: f64, done: bool) -> Status {
+        Status {
+            node: node.into(),
+            t,
+            t_end: 20.0,
+            done,
+            ..Status::default()
+        }
+    }
+
+    /// The attacker's status alone said "every layer node is done" (there were none):
+    /// `watch` ended at once, showing the attacker only.
+    #[test]
+    fn the_attackers_status_alone_is_not_a_finished_run() {
+        let mut v = LiveView::default();
+        v.update(at("attacker", 1.2, false));
+        assert!(!v.layers_at_horizon());
+        v.update(at("physical", 20.0, true));
+        assert!(!v.layers_at_horizon(), "the auxiliary layer is not seen");
+        v.update(at("auxiliary", 20.0, true));
+        assert!(v.layers_at_horizon());
+        // One node per agent: both layers, the same agents 1..=n, all at the horizon.
+        let mut w = LiveView::default();
+        for i in 1..=3 {
+            w.update(at(&format!("physical-{i}"), 20.0, true));
+        }
+        w.update(at("auxiliary-1", 20.0, true));
+        w.update(at("auxiliary-3", 20.0, true));
+        assert!(!w.layers_at_horizon(), "auxiliary-2 is not seen");
+        w.update(at("auxiliary-2", 20.0, true));
+        assert!(w.layers_at_horizon());
+        // "done" before the horizon is no end.
+        let mut x = LiveView::default();
+        x.update(at("physical", 4.0, true));
+        x.update(at("auxiliary", 20.0, true));
+        assert!(!x.layers_at_horizon());
+    }
+
+    /// A made-up "done" at the horizon, then the running nodes' own statuses: the view
+    /// no longer believes it, and counts the contradiction.
+    #[test]
+    fn a_made_up_done_is_contradicted_by_the_next_genuine_status() {
+        let mut v = LiveView::default();
+        v.update(at("physical", 4.0, false));
+        v.update(at("auxiliary", 4.0, false));
+        v.update(at("physical", 20.0, true));
+        v.update(at("auxiliary", 20.0, true));
+        assert!(v.layers_at_horizon() && v.done_since.is_some());
+        v.update(at("physical", 4.25, false));
+        assert!(!v.layers_at_horizon());
+        assert!(v.done_since.is_none());
+        assert!(!v.done_for(Duration::ZERO));
+        assert_eq!(v.contradictions, 1);
+        assert!(v.render().iter().any(|l| l.contains("not authenticated")));
+        // Non-finite or negative times are ignored, not shown.
+        v.update(at("auxiliary", f64::NAN, true));
+        v.update(at("auxiliary", -1.0, true));
+        assert_eq!(v.ignored, 2);
+    }
+
+    /// Each layer's row counts its own messages, as the summary's `network.<layer>`: the
+    /// delivered, rejected and latencies of the physical row are those measured at the
+    /// auxiliary node (and the other way round); before, each row showed what its own
+    /// node received, so the numbers looked swapped.
+    #[test]
+    fn rows_count_what_each_layer_sent() {
+        let mut v = LiveView::default();
+        v.update(Status {
+            delivered: 1442,
+            rejected: 145,
+            p50_us: 181.0,
+            events: 555,
+            ..at("physical", 20.0, true)
+        });
+        v.update(Status {
+            delivered: 556,
+            rejected: 0,
+            p50_us: 89.0,
+            events: 1451,
+            ..at("auxiliary", 20.0, true)
+        });
+        let lines = v.render();
+        let row = |name: &str| -> Vec<String> {
+            lines
+                .iter()
+                .find(|l| l.starts_with(name))
+                .unwrap()
+                .split_whitespace()
+                .map(str::to_string)
+                .collect()
+        };
+        assert_eq!(lines[0].split_whitespace().next(), Some("node"));
+        assert!(lines[0].contains("(sent by)"), "{lines:?}");
+        let (p, a) = (row("physical"), row("auxiliary"));
+        // name, t, events, msg/s, delivered, rejected, p50
+        assert_eq!(
+            (p[2].as_str(), p[4].as_str(), p[5].as_str(), p[6].as_str()),
+            ("555", "556", "0", "89")
+        );
+        assert_eq!(
+            (a[2].as_str(), a[4].as_str(), a[5].as_str(), a[6].as_str()),
+            ("1451", "1442", "145", "181")
+        );
+        let log = v.log_line(3.0);
+        assert!(
+            log.contains("physical t 20.00 done events 555 delivered 556 rejected 0"),
+            "{log}"
+        );
+        assert!(!log.contains('\n'));
+    }
+
+    #[test]
+    fn control_characters_never_reach_the_terminal() {
+        assert_eq!(printable("phys\x1b[2Jical\u{9b}\n"), "phys?[2Jical??");
+        assert_eq!(num(1e300, 2), "1.00e300");
+        assert_eq!(num(f64::INFINITY, 0), "inf");
+        assert_eq!(num(1.23456, 2), "1.23");
     }
 
     /// 300,000 made-up names grew `net`'s view from 16 to 196 MB; a name with escape
