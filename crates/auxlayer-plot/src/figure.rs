@@ -9,7 +9,7 @@ use crate::legend::{
 use crate::model::{Figure, Legend, Panel, RefLine, Series, Style};
 use crate::paint::{de, font, Anchor, DrawResult, Painter};
 use crate::series::{draw_markers, draw_series};
-use crate::style::{assign_colors, pattern, series_points, Metrics};
+use crate::style::{assign_looks, pattern, series_points, Metrics};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -352,9 +352,11 @@ fn draw_panel<DB: DrawingBackend>(
         draw_refs(&mut shown)?;
     }
 
-    let colors = assign_colors(panel);
+    let looks = assign_looks(panel);
+    out.looks = looks.clone();
     let mut occupied: Vec<Vec<Pt>> = Vec::new();
-    for (k, ((s, on_right), color)) in panel.all_series().zip(colors).enumerate() {
+    for (k, ((s, on_right), look)) in panel.all_series().zip(looks).enumerate() {
+        let color = RGBColor(look.color.0, look.color.1, look.color.2);
         let mapper = if on_right {
             right.as_ref().unwrap_or(&left)
         } else {
@@ -362,7 +364,17 @@ fn draw_panel<DB: DrawingBackend>(
         };
         let width = m.px(f64::from(s.width.max(1)));
         let start = occupied.len();
-        draw_series(painter, s, mapper, &rect, color, width, m, &mut occupied)?;
+        draw_series(
+            painter,
+            s,
+            look.style,
+            mapper,
+            &rect,
+            color,
+            width,
+            m,
+            &mut occupied,
+        )?;
         if s.style == Style::Stems {
             out.stems.extend(
                 occupied[start..]
@@ -371,7 +383,7 @@ fn draw_panel<DB: DrawingBackend>(
                     .map(|p| [p[0], p[1]]),
             );
         }
-        if let Some(marker) = s.marker {
+        if let Some(marker) = look.marker {
             draw_markers(
                 painter,
                 s,

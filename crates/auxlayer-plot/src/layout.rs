@@ -4,6 +4,7 @@
 //! legend over data, no label over a stem) on the geometry the picture was drawn with.
 
 use crate::geom::{self, Rect};
+pub use crate::style::SeriesLook;
 use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
@@ -94,6 +95,9 @@ pub struct PanelLayout {
     pub data: Vec<Vec<(f64, f64)>>,
     /// The stems alone, each from its base to its tip.
     pub stems: Vec<[(f64, f64); 2]>,
+    /// How each series was drawn (left then right axis, in the panel's order): colour,
+    /// line style and marker, as its legend entry shows it.
+    pub looks: Vec<SeriesLook>,
 }
 
 /// What a figure drew where.

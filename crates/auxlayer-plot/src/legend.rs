@@ -5,7 +5,7 @@ use crate::geom::{self, Pt, Rect};
 use crate::model::{Legend, Marker, Panel, Style};
 use crate::paint::{Anchor, DrawResult, Painter};
 use crate::series::draw_marker;
-use crate::style::{assign_colors, pattern, Metrics};
+use crate::style::{assign_looks, pattern, Metrics};
 use plotters::prelude::*;
 
 /// Legend entry: text, colour, style, line width in pixels and marker.
@@ -49,18 +49,18 @@ pub(crate) fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
         .collect::<Vec<_>>();
     panel
         .all_series()
-        .zip(assign_colors(panel))
-        .filter_map(|((s, on_right), color)| {
+        .zip(assign_looks(panel))
+        .filter_map(|((s, on_right), look)| {
             s.label.as_ref().map(|l| Entry {
                 text: if on_right {
                     format!("{l} (right axis)")
                 } else {
                     l.clone()
                 },
-                color,
-                style: s.style,
+                color: RGBColor(look.color.0, look.color.1, look.color.2),
+                style: look.style,
                 width: m.px(f64::from(s.width.max(1))),
-                marker: s.marker,
+                marker: look.marker,
             })
         })
         .chain(refs)

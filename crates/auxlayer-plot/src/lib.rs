@@ -46,11 +46,11 @@ mod text;
 
 pub use bounds::PanelBounds;
 pub use error::PlotError;
-pub use layout::{FigureLayout, PanelLayout, PixelBox, TextBox};
+pub use layout::{FigureLayout, PanelLayout, PixelBox, SeriesLook, TextBox};
 pub use model::{Figure, Legend, Marker, Panel, RefLine, Series, Style, DEFAULT_WIDTH, MAX_SIDE};
 pub use paint::PALETTE;
 pub use plane::{Frame, PlaneScene, Pose, DEFAULT_PLANE_SIZE};
-pub use style::MAX_MARKERS;
+pub use style::{DISTINCT_LINES, MAX_MARKERS};
 
 use plotters::prelude::*;
 use plotters::style::register_font;

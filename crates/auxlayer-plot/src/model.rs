@@ -3,7 +3,7 @@
 use crate::error::PlotError;
 
 /// How a series is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Style {
     /// Continuous line.
     #[default]
@@ -32,7 +32,7 @@ impl Style {
 
 /// A marker shape drawn on the points of a series (hollow, in the series' colour), so
 /// that curves drawn on top of each other can still be told apart.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Marker {
     /// A circle.
     Circle,

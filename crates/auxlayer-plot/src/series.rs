@@ -128,6 +128,7 @@ pub(crate) fn draw_markers<DB: DrawingBackend>(
 pub(crate) fn draw_series<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
     s: &Series,
+    style: Style,
     mapper: &Mapper,
     rect: &Rect,
     color: RGBColor,
@@ -136,9 +137,9 @@ pub(crate) fn draw_series<DB: DrawingBackend>(
     occupied: &mut Vec<Vec<Pt>>,
 ) -> DrawResult {
     let rgba = color.mix(1.0);
-    match s.style {
+    match style {
         Style::Solid | Style::Dashed | Style::DashDot | Style::Dotted => {
-            let pat = pattern(s.style, width, m.s);
+            let pat = pattern(style, width, m.s);
             for poly in geom::to_polylines(mapper, &s.x, &s.y) {
                 let poly = geom::decimate(&poly);
                 if poly.len() == 1 {

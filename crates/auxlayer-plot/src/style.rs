@@ -2,7 +2,7 @@
 //! and the finite points of a series. Imported by the figure, its series and legends
 //! and the plane view; imports none of them.
 
-use crate::model::{Panel, Series, Style};
+use crate::model::{Marker, Panel, Series, Style};
 use crate::paint::{palette, PALETTE};
 use plotters::prelude::*;
 use std::collections::HashSet;
@@ -61,6 +61,99 @@ pub(crate) fn assign_colors(panel: &Panel) -> Vec<RGBColor> {
                 taken_auto += 1;
                 c
             }
+        })
+        .collect()
+}
+
+/// The line styles a line series may take, in the order tried when its requested look is
+/// taken by an earlier series of the panel.
+const LINE_STYLES: [Style; 4] = [Style::Solid, Style::Dashed, Style::DashDot, Style::Dotted];
+
+/// The markers a line series may take, in the same way (none first).
+const LINE_MARKERS: [Option<Marker>; 5] = [
+    None,
+    Some(Marker::Circle),
+    Some(Marker::Square),
+    Some(Marker::Triangle),
+    Some(Marker::Diamond),
+];
+
+/// How many line series of one panel [`assign_looks`] can tell apart: every colour of the
+/// palette, with each line style and each marker (160).
+pub const DISTINCT_LINES: usize = PALETTE.len() * LINE_STYLES.len() * LINE_MARKERS.len();
+
+/// What tells two line series apart: colour, line style, marker.
+type LookKey = ((u8, u8, u8), Style, Option<Marker>);
+
+/// How a series is drawn: its colour, line style and marker, after [`assign_looks`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SeriesLook {
+    /// The colour, as red, green, blue.
+    pub color: (u8, u8, u8),
+    /// The style drawn (for a line series, possibly another dash than requested).
+    pub style: Style,
+    /// The marker drawn on its points.
+    pub marker: Option<Marker>,
+}
+
+/// The look of every series of a panel (left then right axis): the colours of
+/// [`assign_colors`], and the style and marker each series asks for, except that a line
+/// series whose colour, style and marker are those of an earlier line series of the
+/// panel (colours repeat past the palette's 8, and callers cycle their own colours) takes
+/// the first of the other line styles, then the markers, then the next colours that no
+/// earlier line series has: up to [`DISTINCT_LINES`] line series look different. Series
+/// whose looks do not collide are drawn as asked, so a panel of a few series is
+/// unchanged.
+pub(crate) fn assign_looks(panel: &Panel) -> Vec<SeriesLook> {
+    let colors = assign_colors(panel);
+    let mut taken: HashSet<LookKey> = HashSet::new();
+    panel
+        .all_series()
+        .zip(colors)
+        .map(|((s, _), c)| {
+            let asked = SeriesLook {
+                color: (c.0, c.1, c.2),
+                style: s.style,
+                marker: s.marker,
+            };
+            if !s.style.is_line() {
+                return asked;
+            }
+            let key = |l: &SeriesLook| (l.color, l.style, l.marker);
+            let look = if taken.contains(&key(&asked)) {
+                let c0 = PALETTE.iter().position(|&p| p == asked.color).unwrap_or(0);
+                let s0 = LINE_STYLES
+                    .iter()
+                    .position(|&x| x == asked.style)
+                    .unwrap_or(0);
+                let m0 = LINE_MARKERS
+                    .iter()
+                    .position(|&x| x == asked.marker)
+                    .unwrap_or(0);
+                let (ns, nm) = (LINE_STYLES.len(), LINE_MARKERS.len());
+                (1..DISTINCT_LINES)
+                    .map(|a| {
+                        // A colour given by the caller outside the palette is kept
+                        // through the styles and markers before the palette's are tried.
+                        let ci = a / (ns * nm);
+                        let color = if ci == 0 {
+                            asked.color
+                        } else {
+                            PALETTE[(c0 + ci) % PALETTE.len()]
+                        };
+                        SeriesLook {
+                            color,
+                            style: LINE_STYLES[(s0 + a % ns) % ns],
+                            marker: LINE_MARKERS[(m0 + (a / ns) % nm) % nm],
+                        }
+                    })
+                    .find(|l| !taken.contains(&key(l)))
+                    .unwrap_or(asked)
+            } else {
+                asked
+            };
+            taken.insert(key(&look));
+            look
         })
         .collect()
 }

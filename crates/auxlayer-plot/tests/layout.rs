@@ -1,7 +1,7 @@
 //! Layout on the geometry the pictures are drawn with: captions belong to their panel,
 //! legends and labels stay off the data, dense stems do not merge into an area.
 
-use auxlayer_plot::{layout, Figure, FigureLayout, Legend, Panel, PixelBox, Series};
+use auxlayer_plot::{layout, Figure, FigureLayout, Legend, Panel, PixelBox, Series, Style};
 
 /// Three stacked panels with captions, on a shared x axis.
 fn stacked() -> Figure {
@@ -233,4 +233,64 @@ fn the_plane_legend_hides_no_path() {
         .iter()
         .flatten()
         .all(|p| plot.inflate(1.0).contains(*p)));
+}
+
+/// A way of giving colours and styles: its name, the colour and the style of agent `i`.
+type Way = (&'static str, fn(usize) -> Option<usize>, fn(usize) -> Style);
+
+/// A panel of `n` agents' states beside a legend, with colours given as `color` gives
+/// them (`None`: the palette in turn) and line styles as `style` does.
+fn agents(n: usize, color: fn(usize) -> Option<usize>, style: fn(usize) -> Style) -> Figure {
+    let t: Vec<f64> = (0..=200).map(|k| f64::from(k) * 0.05).collect();
+    let mut p = Panel::new("state x_i [-]").legend(Legend::Right);
+    for i in 0..n {
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| (i as f64 * 0.37 + t).sin() * (-0.1 * t).exp())
+            .collect();
+        let mut s = Series::line(format!("x{}", i + 1), t.clone(), y).style(style(i));
+        if let Some(c) = color(i) {
+            s = s.color(c);
+        }
+        p = p.series(s);
+    }
+    Figure::new(format!("{n} agents"), "time t [s]").panel(p)
+}
+
+/// Past the palette's eight colours (and past the six the state figures cycle through,
+/// and the robots' colour-and-dash cycle) every series of a panel is drawn with a look of
+/// its own, and its legend entry with the same; a panel whose series do not collide is
+/// drawn as asked.
+#[test]
+fn many_agents_each_get_a_look_of_their_own() {
+    use std::collections::HashSet;
+    let ways: [Way; 3] = [
+        ("the palette in turn", |_| None, |_| Style::Solid),
+        ("six colours in turn", |i| Some(i % 6), |_| Style::Solid),
+        ("colour i, dash i mod 4", Some, |i| {
+            [Style::Solid, Style::Dashed, Style::DashDot, Style::Dotted][i % 4]
+        }),
+    ];
+    for (what, color, style) in ways {
+        for n in [5, 9, 13, 40, auxlayer_plot::DISTINCT_LINES] {
+            let lay = layout(&agents(n, color, style)).unwrap();
+            let looks = &lay.panels[0].looks;
+            assert_eq!(looks.len(), n);
+            let distinct: HashSet<_> = looks.iter().map(|l| (l.color, l.style, l.marker)).collect();
+            assert_eq!(distinct.len(), n, "{what}, {n} agents: {looks:?}");
+            for l in looks {
+                assert!(l.style.is_line(), "{what}: {l:?}");
+            }
+        }
+        // Six agents or fewer: the colours asked for, the styles asked for, no marker.
+        let lay = layout(&agents(6, color, style)).unwrap();
+        for (i, l) in lay.panels[0].looks.iter().enumerate() {
+            let want = auxlayer_plot::PALETTE[color(i).unwrap_or(i) % 8];
+            assert_eq!(
+                (l.color, l.style, l.marker),
+                (want, style(i), None),
+                "{what}"
+            );
+        }
+    }
 }
