@@ -121,9 +121,17 @@ pub struct CompareArgs {
 pub struct CheckArgs {
     /// The scenario file (TOML).
     pub file: PathBuf,
-    /// Also exit 1 when a theorem condition fails (not only on a hard failure).
+    /// Also exit 1 when a theorem condition fails (not only on a hard failure). Without
+    /// --observed only the conditions on the design: those on the attack's size along a
+    /// run (Assumption 1, or eps against the observed max ||d||), which `run` also
+    /// checks, are listed as not checked.
     #[arg(long)]
     pub strict: bool,
+    /// Simulate the scenario (no files written) and check the conditions on the
+    /// observed attack too, as `run` does: `check --strict --observed` fails where `run`
+    /// reports a failed condition.
+    #[arg(long)]
+    pub observed: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
