@@ -4,7 +4,8 @@ use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::layout::{PanelLayout, PixelBox};
 use crate::legend::{
-    draw_legend, draw_legend_at, legend_entries, legend_size, ref_style, refs_in_legend, REF_COLOR,
+    draw_legend, draw_legend_at, legend_entries, legend_size, ref_style, refs_in_legend,
+    rows_within, REF_COLOR,
 };
 use crate::model::{Figure, Legend, Panel, RefLine, Series, Style};
 use crate::paint::{de, font, Anchor, DrawResult, Painter};
@@ -144,10 +145,14 @@ pub(crate) fn render<DB: DrawingBackend>(
     }
     let any_y2 = axes.iter().any(|a| a.y2.is_some());
     let mut legend_w: f64 = 0.0;
-    for panel in fig.panels.iter().filter(|p| p.legend == Legend::Right) {
+    for (panel, area) in fig.panels.iter().zip(&areas) {
+        if panel.legend != Legend::Right {
+            continue;
+        }
         let entries = legend_entries(panel, &m);
         if !entries.is_empty() {
-            legend_w = legend_w.max(legend_size(&painter, &entries, &m)?.0 + 16.0 * m.s);
+            let rows = right_rows(entries.len(), area, &m);
+            legend_w = legend_w.max(legend_size(&painter, &entries, &m, rows)?.0 + 16.0 * m.s);
         }
     }
     let layout = Layout {
@@ -176,6 +181,13 @@ pub(crate) fn render<DB: DrawingBackend>(
     }
     root.present().map_err(de)?;
     Ok(drawn)
+}
+
+/// Entries a column of a legend beside the plot of a panel drawn in `area`: at most
+/// the height the plot takes at the least (seven tenths of its area; the rest holds the
+/// caption and the x axis' labels).
+fn right_rows<DB: DrawingBackend>(n: usize, area: &DrawingArea<DB, Shift>, m: &Metrics) -> usize {
+    rows_within(n, 0.7 * f64::from(area.dim_in_pixel().1), m)
 }
 
 /// Label-area widths shared by the panels, and the room kept right of them for legends.
@@ -458,7 +470,8 @@ fn draw_panel<DB: DrawingBackend>(
                 out.legend = Some(PixelBox::from(at));
             }
             Legend::Right => {
-                let (bw, bh) = legend_size(painter, &entries, m)?;
+                let rows = right_rows(entries.len(), area, m);
+                let (bw, bh) = legend_size(painter, &entries, m, rows)?;
                 let (xr, _) = area.get_pixel_range();
                 let left = f64::from(xr.end) - layout.legend + 8.0 * m.s;
                 let at = Rect {
@@ -467,7 +480,7 @@ fn draw_panel<DB: DrawingBackend>(
                     right: left + bw,
                     bottom: rect.top + bh,
                 };
-                draw_legend_at(painter, &entries, &at, m)?;
+                draw_legend_at(painter, &entries, &at, m, rows)?;
                 out.legend = Some(PixelBox::from(at));
             }
             Legend::Hidden => {}

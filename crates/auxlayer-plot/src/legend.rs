@@ -67,11 +67,22 @@ pub(crate) fn legend_entries(panel: &Panel, m: &Metrics) -> Vec<Entry> {
         .collect()
 }
 
-/// Size of a legend box: width, height.
+/// How many entries a column of a legend beside the plot holds so that it is at most
+/// `max_h` pixels tall: a legend of many agents is set in columns instead of running off
+/// the picture.
+pub(crate) fn rows_within(n: usize, max_h: f64, m: &Metrics) -> usize {
+    let (size, pad) = (m.legend, 10.0 * m.s);
+    let row = size * 1.45;
+    let fit = ((max_h - 2.0 * pad + (row - size)) / row).floor();
+    (fit.max(1.0) as usize).min(n.max(1))
+}
+
+/// Size of a legend box of `rows` entries a column: width, height.
 pub(crate) fn legend_size<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
     entries: &[Entry],
     m: &Metrics,
+    rows: usize,
 ) -> DrawResult<(f64, f64)> {
     let size = m.legend;
     let pad = 10.0 * m.s;
@@ -81,9 +92,11 @@ pub(crate) fn legend_size<DB: DrawingBackend>(
     for e in entries {
         text_w = text_w.max(painter.text_size(&e.text, size)?.0);
     }
+    let rows = rows.clamp(1, entries.len().max(1));
+    let cols = entries.len().div_ceil(rows).max(1);
     Ok((
-        pad * 3.0 + sample + text_w,
-        pad * 2.0 + row * entries.len() as f64 - (row - size),
+        pad + cols as f64 * (sample + text_w + 2.0 * pad),
+        pad * 2.0 + row * rows as f64 - (row - size),
     ))
 }
 
@@ -95,7 +108,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
     refs: &[Vec<Pt>],
     m: &Metrics,
 ) -> DrawResult<Rect> {
-    let (bw, bh) = legend_size(painter, entries, m)?;
+    let (bw, bh) = legend_size(painter, entries, m, entries.len())?;
     let boxr = geom::place_box(rect, bw, bh, 10.0 * m.s, |b| {
         // Hiding a reference line matters less than hiding data.
         occupied
@@ -104,25 +117,29 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
             .sum::<f64>()
             + 0.3 * refs.iter().map(|p| geom::covered_length(p, b)).sum::<f64>()
     });
-    draw_legend_at(painter, entries, &boxr, m)?;
+    draw_legend_at(painter, entries, &boxr, m, entries.len())?;
     Ok(boxr)
 }
 
-/// Draws the legend box `boxr` with its entries.
+/// Draws the legend box `boxr` with its entries, `rows` a column.
 pub(crate) fn draw_legend_at<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
     entries: &[Entry],
     boxr: &Rect,
     m: &Metrics,
+    rows: usize,
 ) -> DrawResult {
     let size = m.legend;
     let pad = 10.0 * m.s;
     let sample = 38.0 * m.s;
     let row = size * 1.45;
-    let (x, y) = (boxr.left, boxr.top);
+    let rows = rows.clamp(1, entries.len().max(1));
+    let cols = entries.len().div_ceil(rows).max(1);
+    let col_w = (boxr.right - boxr.left - pad) / cols as f64;
     painter.rect(boxr, WHITE.mix(0.85), Some(RGBColor(0, 0, 0).mix(0.35)))?;
     for (k, e) in entries.iter().enumerate() {
-        let cy = y + pad + row * k as f64 + size / 2.0;
+        let (x, y) = (boxr.left + col_w * (k / rows) as f64, boxr.top);
+        let cy = y + pad + row * (k % rows) as f64 + size / 2.0;
         let (sx0, sx1) = (x + pad, x + pad + sample);
         let c = e.color.mix(1.0);
         let clip = boxr.inflate(1000.0);

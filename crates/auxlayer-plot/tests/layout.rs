@@ -281,6 +281,29 @@ fn many_agents_each_get_a_look_of_their_own() {
             for l in looks {
                 assert!(l.style.is_line(), "{what}: {l:?}");
             }
+            // The legend of many agents is set in columns beside the plot, as tall as
+            // the plot at most, not running off the picture.
+            let (plot, legend) = (lay.panels[0].plot.unwrap(), lay.panels[0].legend.unwrap());
+            assert!(
+                legend.left >= plot.right,
+                "{what}, {n}: {legend:?} {plot:?}"
+            );
+            assert!(
+                legend.top >= plot.top - 0.5 && legend.bottom <= plot.bottom + 0.5,
+                "{what}, {n} agents: legend {legend:?}, plot {plot:?}"
+            );
+            let names: Vec<_> = lay
+                .texts
+                .iter()
+                .filter(|t| t.text.starts_with('x'))
+                .collect();
+            assert_eq!(names.len(), n, "{what}: every agent named");
+            for t in &names {
+                assert!(
+                    t.area.left >= legend.left && t.area.right <= legend.right + 0.5,
+                    "{what}, {n}: {t:?} outside {legend:?}"
+                );
+            }
         }
         // Six agents or fewer: the colours asked for, the styles asked for, no marker.
         let lay = layout(&agents(6, color, style)).unwrap();
