@@ -324,8 +324,10 @@ fn forged_modified_and_replayed_messages_are_rejected_and_counted() {
         "{rej}"
     );
     let aux = &s["network"]["auxiliary"];
+    // (Signed: the intruder's copies count as out of order too, so out_of_order may
+    // exceed what the physical node sent.)
     assert!(
-        u(&aux["delivered"]) > u(&aux["sent"]) - u(&aux["out_of_order"]),
+        u(&aux["delivered"]) as i64 > u(&aux["sent"]) as i64 - u(&aux["out_of_order"]) as i64,
         "{aux}"
     );
     let x_open = f(&s["final"]["x_avg"]);

@@ -262,6 +262,11 @@ fn the_scenario_key_table_gives_the_parsers_network_defaults() {
     let with_link = toml::Value::try_from(parse_network(Some(&probe)).expect("a valid link"))
         .expect("serializable");
     let link = &with_link["links"][0];
+    // `ros2` is absent by default; its keys' defaults are those of an empty table.
+    let probe: toml::Value = toml::from_str("ros2 = {}").unwrap();
+    let with_ros2 = toml::Value::try_from(parse_network(Some(&probe)).expect("an empty ros2"))
+        .expect("serializable");
+    let ros2 = &with_ros2["ros2"];
     let says = |cell: &str, v: &toml::Value| match v {
         toml::Value::String(s) => cell == format!("`\"{s}\"`"),
         toml::Value::Boolean(b) => cell == b.to_string(),
@@ -282,12 +287,14 @@ fn the_scenario_key_table_gives_the_parsers_network_defaults() {
         if cell == "required" {
             continue;
         }
-        let value = match key.strip_prefix("links[].") {
-            Some(k) => link.get(k),
-            None => config.get(key),
+        let value = match (key.strip_prefix("links[]."), key.strip_prefix("ros2.")) {
+            (Some(k), _) => link.get(k),
+            (_, Some(k)) => ros2.get(k),
+            _ => config.get(key),
         };
         match value {
             None if key == "record_dt" && cell == "`solver.record_dt`" => {}
+            None if key == "ros2" && cell == "none" => checked += 1,
             None => wrong.push(format!("network.{key}: documented {cell:?}, no default")),
             Some(v) if !says(cell, v) => wrong.push(format!(
                 "network.{key}: documented {cell:?}, the parser's {v}"
