@@ -34,6 +34,25 @@ fn free_port() -> u16 {
         .port()
 }
 
+/// A fresh master key in `<dir>/<name>`.
+fn keygen(dir: &Path, name: &str) {
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(dir.join(name), &key.stdout).unwrap();
+}
+
+/// Waits (at most 20 s) until something listens on 127.0.0.1:`port`.
+fn wait_listening(port: u16) {
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "nothing listens on 127.0.0.1:{port} after 20 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 fn node(dir: &Path, role: &str, endpoint: (&str, &str)) -> Child {
     let out = std::fs::File::create(dir.join(format!("{role}.out"))).unwrap();
     let err = std::fs::File::create(dir.join(format!("{role}.err"))).unwrap();
@@ -83,9 +102,7 @@ fn latencies(stats: &Path) -> Vec<f64> {
 fn three_node_processes_by_hand() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let key = Command::new(BIN).arg("keygen").output().unwrap();
-    assert!(key.status.success());
-    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    keygen(d, "key");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut children = Children(Vec::new());
@@ -94,14 +111,7 @@ fn three_node_processes_by_hand() {
         node(d, "auxiliary", ("--listen", &endpoint)),
     ));
     // The others connect once the auxiliary node listens.
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "the auxiliary node does not listen on {endpoint} after 20 s"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_listening(port);
     children.0.push((
         "physical".into(),
         node(d, "physical", ("--connect", &endpoint)),
@@ -228,11 +238,8 @@ fn auxlayer_core_counts(run: &auxlayer::sim::Run) -> [usize; 2] {
 fn nodes_with_different_keys_both_end_with_an_error_that_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    for name in ["key", "key2"] {
-        let key = Command::new(BIN).arg("keygen").output().unwrap();
-        assert!(key.status.success());
-        std::fs::write(d.join(name), &key.stdout).unwrap();
-    }
+    keygen(d, "key");
+    keygen(d, "key2");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let start = |role: &str, flag: &str, key: &str| {
@@ -256,14 +263,7 @@ fn nodes_with_different_keys_both_end_with_an_error_that_says_so() {
         "auxiliary".into(),
         start("auxiliary", "--listen", "key"),
     )]);
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "no listener on {endpoint}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_listening(port);
     children
         .0
         .push(("physical".into(), start("physical", "--connect", "key2")));
@@ -311,9 +311,7 @@ fn nodes_with_different_keys_both_end_with_an_error_that_says_so() {
 fn a_node_killed_mid_run_leaves_the_other_ending_with_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let key = Command::new(BIN).arg("keygen").output().unwrap();
-    assert!(key.status.success());
-    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    keygen(d, "key");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let start = |role: &str, flag: &str| {
@@ -334,14 +332,7 @@ fn a_node_killed_mid_run_leaves_the_other_ending_with_an_error() {
             .unwrap()
     };
     let mut children = Children(vec![("auxiliary".into(), start("auxiliary", "--listen"))]);
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "no listener on {endpoint}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_listening(port);
     children
         .0
         .push(("physical".into(), start("physical", "--connect")));
@@ -398,9 +389,7 @@ fn a_node_killed_mid_run_leaves_the_other_ending_with_an_error() {
 fn a_resumed_physical_node_keeps_the_run_clock() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let key = Command::new(BIN).arg("keygen").output().unwrap();
-    assert!(key.status.success());
-    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    keygen(d, "key");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let start = |role: &str, flag: &str, extra: &[&str], life: &str| {
@@ -425,14 +414,7 @@ fn a_resumed_physical_node_keeps_the_run_clock() {
         "auxiliary".into(),
         start("auxiliary", "--listen", &[], ""),
     )]);
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "no listener on {endpoint}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_listening(port);
     children
         .0
         .push(("physical".into(), start("physical", "--connect", &[], "")));
@@ -505,23 +487,14 @@ fn a_resumed_physical_node_keeps_the_run_clock() {
 fn a_second_node_of_the_same_name_in_one_run_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let key = Command::new(BIN).arg("keygen").output().unwrap();
-    assert!(key.status.success());
-    std::fs::write(d.join("key"), &key.stdout).unwrap();
+    keygen(d, "key");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut children = Children(vec![(
         "auxiliary".into(),
         node(d, "auxiliary", ("--listen", &endpoint)),
     )]);
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "no listener on {endpoint}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_listening(port);
     // A second auxiliary node of the same run, with its own log folder.
     let out = Command::new(BIN)
         .args(["node", "auxiliary", PAPER, "--connect", &endpoint])

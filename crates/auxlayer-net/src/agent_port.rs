@@ -534,10 +534,7 @@ impl Port for AgentPort {
     }
 
     fn role(&self) -> Role {
-        match self.layer {
-            Layer::Physical => Role::Physical,
-            Layer::Auxiliary => Role::Auxiliary,
-        }
+        Role::of(self.layer)
     }
 
     fn subscriptions(&self, keys: &Keys) -> Vec<Subscription<In>> {

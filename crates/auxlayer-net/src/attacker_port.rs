@@ -69,6 +69,19 @@ fn attacker_stats() -> NodeStats {
     }
 }
 
+/// An attacker's live status: what it relayed and tampered with.
+fn attacker_status(tk: f64, t_end: f64, stats: &NodeStats, done: bool) -> Status {
+    Status {
+        node: "attacker".into(),
+        t: tk.min(t_end),
+        t_end,
+        sent: stats.links_sent,
+        tampered: stats.tampered,
+        done,
+        ..Status::default()
+    }
+}
+
 fn attacker_final(t_end: f64, completed: bool) -> NodeFinal {
     NodeFinal {
         t: t_end,
@@ -217,16 +230,7 @@ impl Port for AttackerPort {
     }
 
     fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
-        Status {
-            node: "attacker".into(),
-            t: tk.min(self.sc.t_end),
-            t_end: self.sc.t_end,
-            sent: self.stats.links_sent,
-            tampered: self.stats.tampered,
-            rejected: 0,
-            done,
-            ..Status::default()
-        }
+        attacker_status(tk, self.sc.t_end, &self.stats, done)
     }
 
     fn stats_mut(&mut self) -> &mut NodeStats {
@@ -413,15 +417,7 @@ impl Port for LinkAttackerPort {
     }
 
     fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
-        Status {
-            node: "attacker".into(),
-            t: tk.min(self.sc.t_end),
-            t_end: self.sc.t_end,
-            sent: self.stats.links_sent,
-            tampered: self.stats.tampered,
-            done,
-            ..Status::default()
-        }
+        attacker_status(tk, self.sc.t_end, &self.stats, done)
     }
 
     fn stats_mut(&mut self) -> &mut NodeStats {

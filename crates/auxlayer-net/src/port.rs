@@ -48,6 +48,14 @@ impl Role {
         }
     }
 
+    /// The node of `layer`.
+    pub fn of(layer: Layer) -> Role {
+        match layer {
+            Layer::Physical => Role::Physical,
+            Layer::Auxiliary => Role::Auxiliary,
+        }
+    }
+
     /// The layer of a layer node.
     pub fn layer(self) -> Option<Layer> {
         match self {

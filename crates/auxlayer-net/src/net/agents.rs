@@ -153,10 +153,7 @@ fn agents_on_zenoh(
         ..
     } = p;
     let n = sc.agents();
-    let endpoint = match &opts.listen {
-        Some(e) => e.clone(),
-        None => format!("tcp/127.0.0.1:{}", free_port()?),
-    };
+    let endpoint = endpoint(opts)?;
     let router = zenoh::open(zenoh_config(
         "router",
         std::slice::from_ref(&endpoint),

@@ -75,10 +75,7 @@ fn run_layers(p: Prepared, opts: &NetOptions) -> Result<NetOutcome> {
         ..
     } = &p;
     crate::runtime::fits_in_a_message(sc, net)?;
-    let endpoint = match &opts.listen {
-        Some(e) => e.clone(),
-        None => format!("tcp/127.0.0.1:{}", free_port()?),
-    };
+    let endpoint = endpoint(opts)?;
     let router = zenoh::open(hub_config(&endpoint)?)
         .wait()
         .map_err(NetError::zenoh(format!("opening the router on {endpoint}")))?;

@@ -65,3 +65,11 @@ pub(super) fn outcome(
         clock: (l.start != 0).then_some((l.start, net.time_scale)),
     })
 }
+
+/// The router's endpoint: `--listen`, or a free port on loopback.
+pub(super) fn endpoint(opts: &NetOptions) -> Result<String> {
+    Ok(match &opts.listen {
+        Some(e) => e.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    })
+}
