@@ -53,6 +53,10 @@ pub struct LayerPort {
     events_total: u64,
     diverged_at: Option<[f64; 2]>,
     record_every: u64,
+    /// The last tick, and how many internal variables the feed's rows carry (both fixed
+    /// for the run: not worked out again at every tick).
+    ticks: u64,
+    feed_internal: usize,
     due: Vec<Sample>,
 }
 
@@ -90,6 +94,7 @@ impl LayerPort {
             .collect();
         let (me, other) = (layer.name(), layer.other().name());
         let record_every = ((settings.record_dt / tick).round() as u64).max(1);
+        let (ticks, feed_internal) = (ticks_until(sc.t_end, tick), Layout::of(&sc).internal);
         Ok(LayerPort {
             inbox: Inbox::new(node, receivers, net.max_age),
             stats: NodeStats {
@@ -109,6 +114,8 @@ impl LayerPort {
             events_total: 0,
             diverged_at: None,
             record_every,
+            ticks,
+            feed_internal,
             due: Vec::new(),
         })
     }
@@ -237,7 +244,7 @@ impl Port for LayerPort {
     fn schedule(&self) -> Schedule {
         Schedule {
             tick: self.settings.tick,
-            ticks: ticks_until(self.sc.t_end, self.settings.tick),
+            ticks: self.ticks,
             paced: true,
         }
     }
@@ -350,7 +357,7 @@ impl Port for LayerPort {
         lines: &mut Lines,
     ) -> Flow {
         let n = self.sc.agents();
-        let ticks = ticks_until(self.sc.t_end, self.settings.tick);
+        let ticks = self.ticks;
         let extra_n = self.extra_n();
         let node = &mut self.inbox.node;
         let tout = node.tick(tk);
@@ -368,7 +375,7 @@ impl Port for LayerPort {
             // The feed: `t`, the state, the internal variables (if the rule has any),
             // the extra states, `d_norm` (the logged row without the held samples).
             let m = vals.len() - 1 - 2 * n - extra_n;
-            let feed_internal = Layout::of(&self.sc).internal;
+            let feed_internal = self.feed_internal;
             let mut r = Vec::with_capacity(vals.len() + 1 - n);
             r.push(tk);
             r.extend_from_slice(&vals[..n + feed_internal.min(m)]);
