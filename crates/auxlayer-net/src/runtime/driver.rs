@@ -117,6 +117,8 @@ struct Shared<P: Port> {
     state: Mutex<State<P>>,
     /// Wakes the loop when the port has something to publish.
     wake: Condvar,
+    /// Set with `wake`: the spinning loop reads it without taking the lock.
+    has_out: std::sync::atomic::AtomicBool,
 }
 
 impl<P: Port> Shared<P> {
@@ -141,6 +143,8 @@ impl<P: Port> Shared<P> {
                 };
                 port.handle(m, &mut s.out);
                 if !s.out.is_empty() {
+                    self.has_out
+                        .store(true, std::sync::atomic::Ordering::Release);
                     self.wake.notify_one();
                 }
             }
@@ -282,6 +286,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
             out: Vec::new(),
         }),
         wake: Condvar::new(),
+        has_out: std::sync::atomic::AtomicBool::new(false),
     });
     let mut subs = Vec::new();
     for s in subscriptions {
@@ -577,14 +582,12 @@ pub(crate) const SPIN_NS: u64 = 300_000;
 /// is more than [`SPIN_NS`] away, then yields in a loop (the node wakes within a
 /// scheduling quantum of the deadline rather than a sleep's overshoot).
 fn wait_until<P: Port>(shared: &Shared<P>, outlets: &Outlets<'_>, deadline: u64) -> Result<()> {
+    use std::sync::atomic::Ordering;
     let mut out = Vec::new();
     loop {
-        let mut g = shared.lock();
-        if !g.out.is_empty() {
-            std::mem::swap(&mut out, &mut g.out);
-            drop(g);
+        if shared.has_out.swap(false, Ordering::Acquire) {
+            std::mem::swap(&mut out, &mut shared.lock().out);
             outlets.put_all(&mut out)?;
-            continue;
         }
         let now = now_ns();
         if now >= deadline {
@@ -592,11 +595,15 @@ fn wait_until<P: Port>(shared: &Shared<P>, outlets: &Outlets<'_>, deadline: u64)
         }
         let left = deadline - now;
         if left > SPIN_NS {
-            let _ = shared
-                .wake
-                .wait_timeout(g, Duration::from_nanos(left - SPIN_NS));
+            // Under the lock, so that an answer handed over meanwhile is not missed.
+            let g = shared.lock();
+            if !shared.has_out.load(Ordering::Acquire) {
+                let _ = shared
+                    .wake
+                    .wait_timeout(g, Duration::from_nanos(left - SPIN_NS));
+            }
         } else {
-            drop(g);
+            // Spinning: the flag alone, not the lock the subscribers' callbacks take.
             std::thread::yield_now();
         }
     }
