@@ -11,13 +11,14 @@ use crate::auth::{Endpoint, LinkKey, MasterKey, Receiver, Rejection};
 use crate::config::{AttackMode, NetworkConfig};
 use crate::error::{NetError, Result};
 use crate::inbox::{outbox, Outbox};
-use crate::node::{attacked_links, ticks_until, Ignored, NodeSettings};
+use crate::node::{ticks_until, Ignored, NodeSettings};
 use crate::port::{
     Arrival, Flow, Headers, Lines, Port, Publication, Put, Role, Schedule, Subscription, To,
     Urgency,
 };
 use crate::record::{diverged, row, NodeFinal, Status};
 use crate::stats::NodeStats;
+use crate::tamper::attacked_links;
 use crate::wire::{Envelope, Keys, Kind};
 use auxlayer::Scenario;
 use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Source, Transport};

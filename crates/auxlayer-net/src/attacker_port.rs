@@ -6,13 +6,13 @@
 use crate::config::NetworkConfig;
 use crate::error::Result;
 use crate::inbox::Src;
-use crate::node::AttackerCore;
 use crate::port::{
     Arrival, Flow, Headers, Lines, Port, Publication, Put, Role, Schedule, Subscription, To,
     Urgency,
 };
 use crate::record::{NodeFinal, Status};
 use crate::stats::{NodeStats, Tries};
+use crate::tamper::AttackerCore;
 use crate::wire::{Envelope, Keys, Kind, TAG_LEN};
 use auxlayer::Scenario;
 use auxlayer_core::Layer;
@@ -190,8 +190,11 @@ impl Port for AttackerPort {
         };
         match m.src {
             Src::Links => {
-                if env.values.len() == self.core.links().len() {
-                    self.core.inject(env.t, &mut env.values);
+                // Nothing is relayed while the links deliver nothing (`dos`): the
+                // physical node holds the last bundle it got.
+                if env.values.len() == self.core.links().len()
+                    && self.core.inject(env.t, &mut env.values)
+                {
                     self.stats.tampered += 1;
                     let bytes = env.encode();
                     self.stats.bytes += bytes.len() as u64;
@@ -259,7 +262,7 @@ pub struct LinkAttackerPort {
     core: AttackerCore,
     sc: Arc<Scenario>,
     scale: f64,
-    links: Vec<crate::node::Link>,
+    links: Vec<crate::tamper::Link>,
     captured: Captures,
     rng: auxlayer_core::rng::SplitMix64,
     /// Its counters (`tampered`, `tries`, relayed as `links_sent`, bytes).

@@ -519,9 +519,9 @@ pub fn load_text(
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[])?;
     let scenario = Scenario::from_file(file, default_name)?;
-    if scenario.attack.memory().is_some() {
+    if scenario.attack.memory().is_some() && network.attack == AttackMode::Local {
         return Err(NetError::Config(format!(
-            "{}: `attack.kind` = \"{}\": expected an attack the networked runtime runs (this one reads the links' past values, which only the simulator remembers; run it with `auxlayer run` or `compare`)",
+            "{}: `attack.kind` = \"{}\" with network.attack = \"local\": expected network.attack = \"relay\" (this attack acts on what the links carried in the past, which only an attacker on the links sees: the nodes cannot evaluate it on their own)",
             origin.display(),
             scenario.attack.name()
         )));

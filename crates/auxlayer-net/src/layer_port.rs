@@ -7,13 +7,14 @@ use crate::config::{AttackMode, NetworkConfig};
 use crate::error::{NetError, Result};
 use crate::feed::{FeedBuffer, Layout};
 use crate::inbox::{outbox, Inbox, Outbox, Src};
-use crate::node::{attacked_links, ticks_until, LayerNode, NodeSettings};
+use crate::node::{ticks_until, LayerNode, NodeSettings};
 use crate::port::{
     Arrival, Clock, Flow, Headers, Lines, Port, Publication, Put, Role, Schedule, Subscription, To,
     Urgency,
 };
 use crate::record::{diverged, row, NodeFinal, Status};
 use crate::stats::NodeStats;
+use crate::tamper::attacked_links;
 use crate::wire::{Envelope, Keys, Kind};
 use auxlayer::Scenario;
 use auxlayer_core::{Layer, Sample, Source, Transport};

@@ -11,7 +11,8 @@
 //! - [`error`]: [`NetError`], what goes wrong;
 //! - [`record`]: what a node reports (final figures, status);
 //! - [`stats`]: a node's counters, the tick-lateness counters;
-//! - [`node`]: the layer nodes' and the attacker's state machines over the agent core;
+//! - [`node`]: the layer nodes' state machines over the agent core;
+//! - [`tamper`]: the attacker's computation: the links it intercepts, what it puts on them;
 //! - [`agent`]: one agent as a node (`--split agents`);
 //! - [`port`]: what every node is to a driver, the [`port::Port`] trait;
 //! - [`inbox`]: a layer node's acceptance of what arrives, the outboxes' faults;
@@ -52,6 +53,7 @@ pub mod ros2_robots;
 pub mod runtime;
 pub mod split;
 pub mod stats;
+pub mod tamper;
 pub mod wire;
 
 pub use error::NetError;

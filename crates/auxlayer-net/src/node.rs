@@ -26,57 +26,11 @@
 //! simulator does.
 
 use crate::error::{NetError, Result};
+use crate::tamper::{attacked_links, Link};
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
 use auxlayer_core::{AgentId, ConsensusLaw, Layer, Sample, Sender, Source};
 use std::sync::Arc;
-
-/// One directed physical link `from -> to` (0-based).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Link {
-    /// Sender j.
-    pub from: usize,
-    /// Receiver i.
-    pub to: usize,
-}
-
-/// Every directed link of the physical graph in the wire order of a link bundle: by
-/// receiver, then by sender, ascending.
-pub fn directed_links(sc: &Scenario) -> Vec<Link> {
-    let n = sc.agents();
-    let mut out = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            if i != j && sc.graph.has_edge(i, j) {
-                out.push(Link { from: j, to: i });
-            }
-        }
-    }
-    out
-}
-
-/// The links the attacker intercepts: the listed ones for `kind = "links"`, every link
-/// for the attacks that act on the agents' aggregate, none without an attack.
-pub fn attacked_links(sc: &Scenario) -> Vec<Link> {
-    use auxlayer::scenario::AttackFile;
-    match &sc.file.attack {
-        AttackFile::None => Vec::new(),
-        AttackFile::Links(l) => {
-            let mut v: Vec<Link> = l
-                .links
-                .iter()
-                .map(|l| Link {
-                    from: l.from - 1,
-                    to: l.to - 1,
-                })
-                .collect();
-            v.sort_by_key(|l| (l.to, l.from));
-            v.dedup();
-            v
-        }
-        _ => directed_links(sc),
-    }
-}
 
 /// What a tick produced.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -626,83 +580,6 @@ impl LayerNode {
     }
 }
 
-/// The attacker's computation, sans-IO: given the values seen on the attacked links at
-/// time `t`, the values it puts on them (`x_j + d_ij`). It knows the scenario's attack
-/// and the graph, nothing else: the states it needs (the offset attack depends on `x`)
-/// are read off the links themselves (each agent's value travels on its outgoing links).
-#[derive(Debug)]
-pub struct AttackerCore {
-    sc: Arc<Scenario>,
-    links: Vec<Link>,
-    seen: Vec<f64>,
-    degree: Vec<usize>,
-    d: Vec<f64>,
-}
-
-impl AttackerCore {
-    /// The attacker of a scenario.
-    pub fn new(sc: Arc<Scenario>) -> Self {
-        let n = sc.agents();
-        let links = attacked_links(&sc);
-        let mut degree = vec![0; n];
-        for l in &links {
-            degree[l.to] += 1;
-        }
-        AttackerCore {
-            seen: sc.initial_x.clone(),
-            d: vec![0.0; n],
-            links,
-            degree,
-            sc,
-        }
-    }
-
-    /// The intercepted links (bundle order).
-    pub fn links(&self) -> &[Link] {
-        &self.links
-    }
-
-    /// The value the attacker puts on the attacked link `from -> to` (0-based) when it
-    /// sees `value` on it at `t`: `x_j + d_ij`, as [`AttackerCore::inject`] does for a
-    /// bundle. For the attacks on the agents' aggregate, `d_i` is the model's, evaluated
-    /// on the values seen so far on every attacked link.
-    pub fn inject_link(&mut self, t: f64, from: usize, to: usize, value: f64) -> Option<f64> {
-        let k = self
-            .links()
-            .iter()
-            .position(|l| l.from == from && l.to == to)?;
-        let mut bundle: Vec<f64> = self.links.iter().map(|l| self.seen[l.from]).collect();
-        bundle[k] = value;
-        self.inject(t, &mut bundle);
-        Some(bundle[k])
-    }
-
-    /// `x_j + d_ij` for each attacked link, from the values `x_j` seen on them. For the
-    /// `links` attack `d_ij` is the link's own signal; otherwise the agent's aggregate
-    /// `d_i` of the model is split evenly over its attacked incoming links, so that
-    /// `sum_j d_ij = d_i`.
-    pub fn inject(&mut self, t: f64, values: &mut [f64]) {
-        use auxlayer::scenario::AttackFile;
-        for (l, v) in self.links.iter().zip(values.iter()) {
-            self.seen[l.from] = *v;
-        }
-        if let AttackFile::Links(spec) = &self.sc.file.attack {
-            for (l, v) in self.links.iter().zip(values.iter_mut()) {
-                for s in &spec.links {
-                    if s.from - 1 == l.from && s.to - 1 == l.to {
-                        *v += s.bias + s.amplitude * (s.frequency * t + s.phase).sin();
-                    }
-                }
-            }
-            return;
-        }
-        self.sc.attack.apply(t, &self.seen, &mut self.d);
-        for (l, v) in self.links.iter().zip(values.iter_mut()) {
-            *v += self.d[l.to] / self.degree[l.to] as f64;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -747,25 +624,5 @@ mod tests {
             node.deliver_links(1, &vec![0.5; m]),
             Err(Ignored::OutOfOrder)
         );
-    }
-
-    #[test]
-    fn relay_attack_equals_the_model_attack() {
-        // The offset attack split over the links and added in flight gives the same d as
-        // the model's d(x, t) when evaluated on the same x.
-        let sc = paper(&[]);
-        let mut atk = AttackerCore::new(sc.clone());
-        let x = [1.0, -2.0, 3.5, 0.0, 9.0];
-        let mut v: Vec<f64> = atk.links().iter().map(|l| x[l.from]).collect();
-        atk.inject(0.3, &mut v);
-        let mut d_links = [0.0; 5];
-        for (l, r) in atk.links().iter().zip(&v) {
-            d_links[l.to] += r - x[l.from];
-        }
-        let mut d = [0.0; 5];
-        sc.attack.apply(0.3, &x, &mut d);
-        for i in 0..5 {
-            assert!((d[i] - d_links[i]).abs() < 1e-12, "{i}: {d:?} {d_links:?}");
-        }
     }
 }

@@ -95,7 +95,7 @@ pub fn parse_restart(s: &str) -> Result<(Role, f64)> {
 /// Whether the run has an attacker node (an attack, applied in flight).
 pub fn has_attacker(ns: &NetScenario) -> bool {
     ns.network.attack == crate::config::AttackMode::Relay
-        && !crate::node::attacked_links(&ns.scenario).is_empty()
+        && !crate::tamper::attacked_links(&ns.scenario).is_empty()
 }
 
 /// A claim on an output directory for the length of one `auxlayer net`: two runs with

@@ -123,7 +123,7 @@ pub fn fits_in_a_message(sc: &Scenario, net: &NetworkConfig) -> Result<()> {
         sc.agents()
     };
     let largest = if net.attack == crate::config::AttackMode::Relay {
-        samples.max(crate::node::attacked_links(sc).len())
+        samples.max(crate::tamper::attacked_links(sc).len())
     } else {
         samples
     };

@@ -290,6 +290,9 @@ impl Attack for Dos {
     fn link_active(&self, t: f64, _k: usize) -> bool {
         self.window(t).is_some()
     }
+    fn delivers(&self, t: f64, _k: usize) -> bool {
+        self.window(t).is_none()
+    }
     fn memory(&self) -> Option<Memory> {
         Some(Memory::new(Recall::Hold {
             windows: Vec::new(),
@@ -442,6 +445,12 @@ impl Attack for Replay {
     }
     fn link_active(&self, t: f64, _k: usize) -> bool {
         t >= self.start
+    }
+    fn recorded_window(&self) -> Option<(f64, f64)> {
+        Some((self.record_from, self.record_to))
+    }
+    fn replayed_time(&self, t: f64) -> Option<f64> {
+        self.replayed(t)
     }
     fn memory(&self) -> Option<Memory> {
         Some(Memory::new(Recall::Tape {

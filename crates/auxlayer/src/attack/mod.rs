@@ -57,6 +57,22 @@ pub trait Attack: Send + Sync + std::fmt::Debug {
     fn compromised(&self) -> &[usize] {
         &[]
     }
+    /// Whether link `k` of [`Attack::link_ends`] delivers anything at `t` (`dos`: not
+    /// during a window; the receiver then holds the last value it got). A networked
+    /// attacker drops what the link carries while this is `false`.
+    fn delivers(&self, _t: f64, _k: usize) -> bool {
+        true
+    }
+    /// For an attack that replays recorded values (`replay`): the recorded window
+    /// `[from, to)`. A networked attacker records what the links carry during it.
+    fn recorded_window(&self) -> Option<(f64, f64)> {
+        None
+    }
+    /// For `replay`: the time in the recorded window whose values are replayed at `t`,
+    /// `None` before the replay starts.
+    fn replayed_time(&self, _t: f64) -> Option<f64> {
+        None
+    }
     /// A fresh memory for one run, for an attack whose value depends on the past.
     fn memory(&self) -> Option<Memory> {
         None
