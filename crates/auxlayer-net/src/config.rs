@@ -559,14 +559,18 @@ mod tests {
         assert_eq!(s.scenario.name, "paper-simulation");
     }
 
+    /// The attacks on the links' past run with the attacker on the links (the default),
+    /// and are refused, naming both keys, when the nodes would evaluate them alone.
     #[test]
-    fn attacks_that_read_the_past_are_refused_naming_the_key() {
+    fn attacks_that_read_the_past_need_the_attacker_on_the_links() {
         for attack in [
             "attack={kind=\"dos\", period=2.0, duration=1.0}",
             "attack={kind=\"replay\", links=[{from=1, to=2}], record_from=0.0, record_to=1.0, start=2.0}",
         ] {
-            let e = load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).unwrap_err().to_string();
-            assert!(e.contains("`attack.kind`") && e.contains("only the simulator"), "{e}");
+            assert!(load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).is_ok());
+            let local = [attack.into(), "network.attack=\"local\"".into()];
+            let e = load_text(PAPER, Path::new("p.toml"), "p", &local).unwrap_err().to_string();
+            assert!(e.contains("`attack.kind`") && e.contains("network.attack = \"relay\""), "{e}");
         }
         let ramp = "attack={kind=\"ramp\", links=[{from=1, to=2}], slope=1.0, cap=2.0}";
         assert!(load_text(PAPER, Path::new("p.toml"), "p", &[ramp.into()]).is_ok());
