@@ -234,9 +234,11 @@ pub struct NetArgs {
     pub quiet: bool,
     /// `layers` (default): one node per layer; `agents`: one node (zenoh session) per
     /// agent of each layer, exchanging link messages (rules each agent can check alone:
-    /// `distributed`, `periodic` and `continuous`).
-    #[arg(long, value_name = "layers|agents", default_value = "layers")]
-    pub split: String,
+    /// `distributed`, `periodic` and `continuous`). A single-layer protocol
+    /// (`protocol.kind` = `none`, `w-msr`, `et-w-msr`) always runs one node per
+    /// physical agent, each applying the protocol to what it hears.
+    #[arg(long, value_name = "layers|agents")]
+    pub split: Option<String>,
     /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
     /// time, each message arriving LATENCY seconds of run time after it was sent. The
     /// nodes' checks, faults and logs are those of the networked run; no clock, no

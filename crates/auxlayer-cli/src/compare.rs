@@ -69,7 +69,7 @@ pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
     }
 }
 
-fn plot_single(dir: &Path, sc: &Scenario, run: &SingleRun) -> Result<Vec<PathBuf>> {
+pub(crate) fn plot_single(dir: &Path, sc: &Scenario, run: &SingleRun) -> Result<Vec<PathBuf>> {
     let k = run.agents.len();
     let mut panel = Panel::new("x_i").legend(Legend::Right);
     for (c, &i) in run.agents.iter().enumerate().take(12) {

@@ -10,6 +10,8 @@ pub mod foxglove;
 pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;
+#[cfg(feature = "net")]
+pub mod net_single;
 pub mod reproduce;
 pub mod run;
 

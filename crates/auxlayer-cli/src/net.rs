@@ -10,7 +10,7 @@ use auxlayer_net::wire::Keys;
 use std::process::ExitCode;
 use std::sync::Arc;
 
-fn split_agents(s: &str) -> Result<bool> {
+pub(crate) fn split_agents(s: &str) -> Result<bool> {
     match s {
         "agents" => Ok(true),
         "layers" => Ok(false),
@@ -20,7 +20,7 @@ fn split_agents(s: &str) -> Result<bool> {
 
 /// An error of the networked runtime, without the source locations zenoh puts in its
 /// messages.
-fn net_err(e: auxlayer_net::NetError) -> anyhow::Error {
+pub(crate) fn net_err(e: auxlayer_net::NetError) -> anyhow::Error {
     anyhow!(auxlayer_net::runtime::without_source_paths(&e.to_string()))
 }
 
@@ -49,6 +49,9 @@ fn ros2_flags(net: &mut config::NetworkConfig, ros2: bool, robots: Option<&str>)
 /// Runs `auxlayer net`.
 pub fn net(a: &NetArgs) -> Result<ExitCode> {
     let mut ns = load(&a.file, &a.overrides)?;
+    if !ns.scenario.protocol.is_auxiliary() {
+        return crate::net_single::net_single(a, ns);
+    }
     ros2_flags(&mut ns.network, a.ros2, None)?;
     if ns
         .network
@@ -75,7 +78,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         out: a.out.clone(),
         live: !a.quiet && !a.json,
         downtime: None,
-        split_agents: split_agents(&a.split)?,
+        split_agents: split_agents(a.split.as_deref().unwrap_or("layers"))?,
         in_memory: a.in_memory,
         feed: None,
     };
@@ -206,6 +209,9 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
     let mut out = Vec::new();
     for layer in ["physical", "auxiliary"] {
         let l = &n[layer];
+        if l.is_null() {
+            continue;
+        }
         let rj = &l["rejected"];
         let lat = format!(
             "latency p50 {:.0} us, p99 {:.0} us",
@@ -267,7 +273,14 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
         ));
     }
     let a = &n["attacker"];
-    if !a.is_null() {
+    if !a.is_null() && n["auxiliary"].is_null() {
+        // A single-layer protocol: no auxiliary samples to try on.
+        out.push(format!(
+            "  network attacker: link values relayed {}, of them changed {}",
+            u(&a["relayed"]),
+            u(&a["tampered"])
+        ));
+    } else if !a.is_null() {
         let t = &a["tries"];
         let rj = &n["auxiliary"]["rejected"];
         let tries = format!(
@@ -538,7 +551,7 @@ fn agent_node(
                 None => bail!("--split agents needs --agent I (1 to {n})"),
             };
             let law = Arc::new(sc.law());
-            let topo = Arc::new(auxlayer_net::agent::Topology::of(&law));
+            let topo = Arc::new(auxlayer_net::agent::Topology::of_scenario(&sc, &law));
             eprintln!("{waiting}");
             run_agent(AgentSpec {
                 layer,

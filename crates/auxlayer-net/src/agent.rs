@@ -18,6 +18,14 @@
 //! `auxlayer::model::System::agent_measures` does: `ex2 = (x_i - xbar_i)^2`, `eta_i`),
 //! and puts its own value on its outgoing links every `link_every` ticks.
 //!
+//! Under a single-layer protocol (`[protocol] kind = "none"`, `"w-msr"`, `"et-w-msr"` or
+//! a registered one) a physical agent has no partners and no internal variable: its
+//! input is the protocol's ([`Protocol::input`]) on the values last heard from its
+//! neighbours, and under an event-triggered protocol it puts its state on its links
+//! only when its broadcast condition holds at a tick (never at `t = 0`, the initial
+//! state being known), a compromised agent at every link tick (the attacker speaks for
+//! it; its sends are not counted as broadcasts). There is no auxiliary layer.
+//!
 //! The row products read a dense vector of the layer (`view`) in which only row `i`'s
 //! entries are ever written: the agent's own value and what its neighbours sent. The
 //! other entries stay NaN, so a read outside the row would show in the result.
@@ -26,13 +34,14 @@ use crate::error::{NetError, Result};
 use crate::node::{Ignored, NodeSettings};
 use auxlayer::Scenario;
 use auxlayer_core::rule::{EventRule, Measures, RuleKind};
+use auxlayer_core::protocol::{Broadcast, Follower, Protocol, Received};
 use auxlayer_core::{AgentId, ConsensusLaw, Csr, Layer, Sample, Sender, Source};
 use std::sync::Arc;
 
 /// Whether the scenario can run with one node per agent; the reason when not.
 pub fn check_split(sc: &Scenario) -> Result<()> {
     let r = sc.trigger;
-    if !(r.is_per_agent() || r.is_continuous() || matches!(r, RuleKind::Periodic(_))) {
+    if sc.protocol.is_auxiliary() && !(r.is_per_agent() || r.is_continuous() || matches!(r, RuleKind::Periodic(_))) {
         return Err(NetError::Config(format!(
             "--split agents: trigger.kind = \"{}\" is a layer-wide rule: its condition is over the whole layer's state, which needs the whole layer in one place; with one node per agent use the per-agent rule (trigger.kind = \"distributed\"), \"periodic\" or \"continuous\", or run one node per layer (without --split)",
             r.name()
@@ -45,6 +54,16 @@ pub fn check_split(sc: &Scenario) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// The layers that have agent nodes: both, or under a single-layer protocol the
+/// physical one alone.
+pub fn layers_of(sc: &Scenario) -> &'static [Layer] {
+    if sc.protocol.is_auxiliary() {
+        &Layer::BOTH
+    } else {
+        &[Layer::Physical]
+    }
 }
 
 /// The entries `j != i` of row `i` (nonzero).
@@ -79,6 +98,20 @@ pub struct Topology {
 }
 
 impl Topology {
+    /// The topology of a scenario's consensus law: both layers, or under a
+    /// single-layer protocol the physical links alone.
+    pub fn of_scenario(sc: &Scenario, law: &ConsensusLaw) -> Self {
+        let mut t = Topology::of(law);
+        if !sc.protocol.is_auxiliary() {
+            let none = || vec![Vec::new(); law.n()];
+            t.hears[1] = none();
+            t.heard_by[1] = none();
+            t.partners = [none(), none()];
+            t.used_by = [none(), none()];
+        }
+        t
+    }
+
     /// The topology of a consensus law.
     pub fn of(law: &ConsensusLaw) -> Self {
         let n = law.n();
@@ -105,6 +138,19 @@ pub struct AgentTick {
     pub link: Option<(u64, f64)>,
     /// A record row is due.
     pub record: bool,
+}
+
+/// What a physical agent runs under a single-layer protocol.
+#[derive(Debug)]
+struct Single {
+    protocol: Arc<dyn Protocol>,
+    broadcast: Option<Broadcast>,
+    /// `a_ij` per neighbour, in the order of `neighbours`.
+    weights: Vec<f64>,
+    pin: f64,
+    compromised: bool,
+    received: Vec<Received>,
+    scratch: Vec<bool>,
 }
 
 /// One agent of one layer.
@@ -135,6 +181,7 @@ pub struct AgentNode {
     c: f64,
     zoh: Option<f64>,
     attack_local: bool,
+    single: Option<Single>,
     d_scratch: Vec<f64>,
     link_every: u64,
     link_seq: u64,
@@ -197,6 +244,28 @@ impl AgentNode {
             Layer::Auxiliary => nu0,
         };
         let sender = Sender::new(layer, Source::Agent(AgentId::from_index(i)), 0.0, &[own[i]]);
+        let single = match sc.protocol.single() {
+            Some(protocol) if layer == Layer::Physical => Some(Single {
+                broadcast: protocol.broadcast(),
+                protocol,
+                weights: neighbours
+                    .iter()
+                    .map(|&j| law.a.row(i).find(|&(c, _)| c == j).map_or(0.0, |e| e.1))
+                    .collect(),
+                pin: law.b[i],
+                compromised: sc.attack.compromised().contains(&i),
+                received: Vec::with_capacity(neighbours.len()),
+                scratch: Vec::with_capacity(neighbours.len()),
+            }),
+            Some(_) => {
+                return Err(NetError::Config(format!(
+                    "protocol.kind = {:?} has no auxiliary layer: it runs physical agent nodes only",
+                    sc.protocol.kind
+                )))
+            }
+            None => None,
+        };
+        let internal = if single.is_some() { 0.0 } else { internal };
         let mut a = AgentNode {
             rule: sc.trigger,
             layer,
@@ -213,7 +282,8 @@ impl AgentNode {
             held,
             c: 0.0,
             zoh: None,
-            attack_local: s.attack_local && layer == Layer::Physical,
+            attack_local: s.attack_local && layer == Layer::Physical && single.is_none(),
+            single,
             d_scratch: Vec::new(),
             link_every: s.link_every.max(1),
             link_seq: 0,
@@ -310,6 +380,18 @@ impl AgentNode {
             return (u, 0.0);
         }
         self.view[self.i] = s;
+        if let Some(p) = &mut self.single {
+            p.received.clear();
+            for (&j, &weight) in self.neighbours.iter().zip(&p.weights) {
+                p.received.push(Received {
+                    from: j as u32,
+                    weight,
+                    value: self.view[j],
+                });
+            }
+            let me = Follower::single(s, p.pin, self.law.x0);
+            return (p.protocol.input(me, &mut p.received, &mut p.scratch), 0.0);
+        }
         let mut u = self.law.physical_input(self.i, &self.view, self.c);
         let mut d = 0.0;
         if self.attack_local {
@@ -332,6 +414,7 @@ impl AgentNode {
     fn rates(&mut self, t: f64, s: f64, w: f64) -> [f64; 2] {
         let e = s - self.sender.sent()[0];
         match self.layer {
+            Layer::Physical if self.single.is_some() => [self.input(t, s).0, 0.0],
             Layer::Physical => {
                 let (u, _) = self.input(t, s);
                 [u, self.rule.internal_rates(e * e, 0.0, w, 0.0)[0]]
@@ -400,6 +483,9 @@ impl AgentNode {
             let (u, _) = self.input(t, self.state);
             self.zoh = Some(u);
         }
+        if let Some((b, c)) = self.single.as_ref().map(|p| (p.broadcast, p.compromised)) {
+            return self.tick_single(t, links_due, b, c, out);
+        }
         let fire = if self.rule.is_continuous() {
             true
         } else {
@@ -414,6 +500,40 @@ impl AgentNode {
             out.link = Some((self.link_seq, self.state));
         }
         out
+    }
+
+    /// The end of a tick under a single-layer protocol: a broadcast when the condition
+    /// holds (event-triggered; it goes out on the links), the links every `link_every`
+    /// ticks otherwise (and for a compromised agent, whose sends the attacker makes).
+    fn tick_single(
+        &mut self,
+        t: f64,
+        links_due: bool,
+        broadcast: Option<Broadcast>,
+        compromised: bool,
+        mut out: AgentTick,
+    ) -> AgentTick {
+        match broadcast {
+            Some(b) if !compromised => {
+                let xhat = self.sender.sent()[0];
+                if t > 0.0 && b.condition(t, self.state, xhat) >= 0.0 {
+                    out.event = Some(self.sender.send(t, &[self.state]));
+                    self.link_seq += 1;
+                    out.link = Some((self.link_seq, self.state));
+                }
+            }
+            _ if links_due => {
+                self.link_seq += 1;
+                out.link = Some((self.link_seq, self.state));
+            }
+            _ => {}
+        }
+        out
+    }
+
+    /// Whether the agent runs a single-layer protocol.
+    pub fn is_single(&self) -> bool {
+        self.single.is_some()
     }
 
     /// What the rule sees of this agent at `t`: its own sampling error and internal

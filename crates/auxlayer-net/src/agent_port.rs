@@ -390,8 +390,11 @@ impl AgentPort {
         if let Some(e) = t.event {
             self.events_total += 1;
             log.event = Some((e.seq, e.values[0]));
-            self.stats.sent += 1;
-            self.events_out.send(tk, e);
+            // A broadcast of a single-layer protocol goes out on the links alone.
+            if !self.node.is_single() {
+                self.stats.sent += 1;
+                self.events_out.send(tk, e);
+            }
         }
         if let Some((seq, v)) = t.link {
             let from = Source::Agent(AgentId::from_index(self.node.i));
@@ -552,10 +555,12 @@ impl Port for AgentPort {
     /// The event samples first ([`Out::Event`]), then the links in [`Out::Link`]'s
     /// order.
     fn publications(&self, keys: &Keys) -> Vec<Publication> {
+        // Under a single-layer protocol no other layer hears the events: the key is
+        // kept (the publishers' order stays) but waits for nobody.
         let mut pubs = vec![Publication {
             key: self.event_topic(keys),
             urgency: Urgency::Events,
-            must_match: true,
+            must_match: !self.node.is_single(),
         }];
         pubs.extend(self.link_topics(keys).into_iter().map(|key| Publication {
             key,
@@ -591,6 +596,12 @@ impl Port for AgentPort {
     }
 
     fn begin(&mut self, now_ns: u64, out: &mut Vec<Put>, lines: &mut Lines) {
+        if self.node.is_single() {
+            // The initial state is known to every neighbour: nothing is sent.
+            let init = self.node.initial_sample();
+            lines.events.push(row(0.0, [0.0, init.values[0]]));
+            return;
+        }
         let (init, o) = self.initial(now_ns);
         out.push(put(o));
         lines.events.push(row(0.0, [0.0, init.values[0]]));

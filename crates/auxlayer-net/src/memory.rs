@@ -149,7 +149,7 @@ pub fn run_agents(
     // Each port's publications, as bus keys.
     let mut topics: Vec<Vec<usize>> = Vec::with_capacity(2 * n);
     let mut logs = Vec::with_capacity(2 * n);
-    for layer in Layer::BOTH {
+    for &layer in crate::agent::layers_of(&sc) {
         for i in 0..n {
             let port = AgentPort::new(
                 sc.clone(),

@@ -153,6 +153,12 @@ pub fn ticks_until(t_end: f64, tick: f64) -> u64 {
 impl LayerNode {
     /// The node of `layer` at `t = 0`, from the scenario's initial states.
     pub fn new(sc: Arc<Scenario>, layer: Layer, s: NodeSettings) -> Result<Self> {
+        if !sc.protocol.is_auxiliary() {
+            return Err(NetError::Config(format!(
+                "protocol.kind = {:?} is a single-layer protocol: each physical agent applies it to what it hears, one node per agent (--split agents --agent I)",
+                sc.protocol.kind
+            )));
+        }
         let rule = sc.trigger;
         if rule.needs_levels() {
             return Err(NetError::Config(format!(

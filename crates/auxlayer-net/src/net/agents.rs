@@ -22,64 +22,9 @@ use zenoh::Wait;
 /// agents' logs merged as for one node per layer, with the agent in the events and
 /// `events.<layer>.per_agent` in the summary.
 pub(super) fn run_net_agents(p: Prepared, opts: &NetOptions) -> Result<NetOutcome> {
-    use crate::agent::{check_split, Topology};
-    if opts.feed.is_some() {
-        return Err(NetError::Config(
-            "the live feed (--foxglove) comes from the layer nodes: it needs --split layers".into(),
-        ));
-    }
-    let Prepared {
-        sc,
-        net,
-        keys,
-        master,
-        log_dir,
-        ..
-    } = &p;
-    check_split(sc)?;
-    // A restarted layer: every agent node of it stops at the time and starts again from
-    // its own log; the other nodes keep their last held samples meanwhile.
-    let mut restart_at: [Option<f64>; 2] = [None, None];
-    for (r, t) in &opts.restart {
-        match r.layer() {
-            Some(l) => restart_at[l.index()] = Some(*t),
-            None => {
-                return Err(NetError::Config(format!(
-                    "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
-                    r.name()
-                )))
-            }
-        }
-    }
-    let law = Arc::new(sc.law());
-    let topo = Arc::new(Topology::of(&law));
+    let (launched, restart_at) = launch_agents(&p, opts)?;
+    let (sc, net, log_dir) = (&p.sc, &p.net, &p.log_dir);
     let n = sc.agents();
-    let launched = match opts.in_memory {
-        Some(latency) => {
-            if !opts.restart.is_empty() {
-                return Err(NetError::Config("--restart needs the networked nodes: the in-memory driver runs every node to the end".into()));
-            }
-            let stats = crate::memory::run_agents(
-                sc.clone(),
-                law,
-                &topo,
-                net,
-                keys,
-                master,
-                log_dir,
-                p.attacker,
-                latency,
-            )?;
-            Launched {
-                stats,
-                startup_s: 0.0,
-                ready_at: p.t0.elapsed().as_secs_f64(),
-                baseline: None,
-                start: 0,
-            }
-        }
-        None => agents_on_zenoh(&p, law, topo, restart_at, opts)?,
-    };
     let per_node = &launched.stats;
     // Per layer, the agents' counters summed: the layer's traffic as with one node.
     let mut stats: Vec<NodeStats> = Vec::new();
@@ -134,6 +79,78 @@ pub(super) fn run_net_agents(p: Prepared, opts: &NetOptions) -> Result<NetOutcom
     })
 }
 
+/// Checks the split and the restarts and runs every agent node (and the attacker) to
+/// the end, on zenoh or in memory: their counters, and the restart time of each layer.
+pub(super) fn launch_agents(
+    p: &Prepared,
+    opts: &NetOptions,
+) -> Result<(Launched, [Option<f64>; 2])> {
+    use crate::agent::{check_split, Topology};
+    if opts.feed.is_some() {
+        return Err(NetError::Config(
+            "the live feed (--foxglove) comes from the layer nodes: it needs --split layers".into(),
+        ));
+    }
+    let Prepared {
+        sc,
+        net,
+        keys,
+        master,
+        log_dir,
+        ..
+    } = p;
+    check_split(sc)?;
+    // A restarted layer: every agent node of it stops at the time and starts again from
+    // its own log; the other nodes keep their last held samples meanwhile.
+    let mut restart_at: [Option<f64>; 2] = [None, None];
+    for (r, t) in &opts.restart {
+        match r.layer() {
+            Some(l) => restart_at[l.index()] = Some(*t),
+            None => {
+                return Err(NetError::Config(format!(
+                    "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
+                    r.name()
+                )))
+            }
+        }
+    }
+    if restart_at[1].is_some() && !sc.protocol.is_auxiliary() {
+        return Err(NetError::Config(format!(
+            "--restart auxiliary: protocol.kind = {:?} has no auxiliary layer (its nodes are the physical agents)",
+            sc.protocol.kind
+        )));
+    }
+    let law = Arc::new(sc.law());
+    let topo = Arc::new(Topology::of_scenario(sc, &law));
+    let launched = match opts.in_memory {
+        Some(latency) => {
+            if !opts.restart.is_empty() {
+                return Err(NetError::Config("--restart needs the networked nodes: the in-memory driver runs every node to the end".into()));
+            }
+            let stats = crate::memory::run_agents(
+                sc.clone(),
+                law,
+                &topo,
+                net,
+                keys,
+                master,
+                log_dir,
+                p.attacker,
+                latency,
+            )?;
+            Launched {
+                stats,
+                startup_s: 0.0,
+                ready_at: p.t0.elapsed().as_secs_f64(),
+                baseline: None,
+                start: 0,
+            }
+        }
+        None => agents_on_zenoh(p, law, topo, restart_at, opts)?,
+    };
+    Ok((launched, restart_at))
+}
+
 /// `--split agents` on zenoh: a router, one thread and client session per agent node
 /// (and the attacker), launched together.
 fn agents_on_zenoh(
@@ -165,7 +182,7 @@ fn agents_on_zenoh(
     let view = Arc::new(Mutex::new(LiveView::for_agents(sc.agents())));
     let _status_sub = subscribe_view(&router, keys, &view)?;
     let mut jobs = Vec::new();
-    for layer in Layer::BOTH {
+    for &layer in crate::agent::layers_of(sc) {
         for i in 0..n {
             let (sc, law, topo) = (sc.clone(), law.clone(), topo.clone());
             let (net, keys, master) = (net.clone(), keys.clone(), master.clone());

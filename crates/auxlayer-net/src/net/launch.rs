@@ -22,6 +22,23 @@ use zenoh::Wait;
 /// Runs every node on loopback and merges their logs (it does not write the outputs;
 /// see [`write_outputs`]): one node per layer, or with `--split agents` one per agent.
 pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome> {
+    if !ns.scenario.protocol.is_auxiliary() {
+        return Err(NetError::Config(format!(
+            "protocol.kind = {:?} is a single-layer protocol: it runs with `run_net_single` (which `auxlayer net` chooses), one node per physical agent",
+            ns.scenario.protocol.kind
+        )));
+    }
+    let p = prepare(ns, opts)?;
+    if opts.split_agents {
+        run_net_agents(p, opts)
+    } else {
+        run_layers(p, opts)
+    }
+}
+
+/// What every run does before its nodes start: checks the restarts, makes the key,
+/// claims `--out` and clears its logs.
+pub(super) fn prepare(ns: NetScenario, opts: &NetOptions) -> Result<Prepared> {
     let t0 = Instant::now();
     for (r, t) in &opts.restart {
         if !(*t > 0.0 && *t < ns.scenario.t_end) {
@@ -57,11 +74,7 @@ pub fn run_net(ns: NetScenario, opts: &NetOptions) -> Result<NetOutcome> {
         text: ns.text,
         t0,
     };
-    if opts.split_agents {
-        run_net_agents(p, opts)
-    } else {
-        run_layers(p, opts)
-    }
+    Ok(p)
 }
 
 /// One node per layer: the router, a thread and a peer session per node.

@@ -10,7 +10,8 @@
 //! every run does before and after its nodes), `nodes` (the node threads: one start
 //! time, restarts, the live view, the probe), `launch` ([`run_net`], and one node per
 //! layer), `agents` (one node per agent, on zenoh or in memory), `merge` (the nodes'
-//! logs into a run), `summary` (`network`, `prediction`, the outputs).
+//! logs into a run), `summary` (`network`, `prediction`, the outputs), `single` (a
+//! single-layer protocol: one node per physical agent, merged into its run).
 
 mod agents;
 mod launch;
@@ -18,12 +19,14 @@ mod merge;
 mod nodes;
 mod options;
 mod run;
+mod single;
 mod summary;
 #[cfg(test)]
 mod tests;
 
 pub use launch::run_net;
 pub use merge::{merge, merge_agents};
+pub use single::{merge_single, run_net_single, write_single_outputs, SingleNetOutcome};
 pub use options::{
     free_port, has_attacker, parse_restart, NetOptions, NetOutcome, OutLock, SentEvent,
 };

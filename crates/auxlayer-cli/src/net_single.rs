@@ -1,0 +1,117 @@
+//! `auxlayer net` of a single-layer protocol (`[protocol] kind = "none"`, `"w-msr"`,
+//! `"et-w-msr"`): one node per physical agent, each applying the protocol to what it
+//! hears, the attacker on the links; the outputs of `auxlayer run` of that protocol
+//! with `network` and `prediction` in `summary.json`.
+use crate::cli::NetArgs;
+use crate::net::{counter_lines, net_err, split_agents};
+use anyhow::{bail, Result};
+use auxlayer_net::auth::MasterKey;
+use auxlayer_net::config::NetScenario;
+use auxlayer_net::net::{parse_restart, run_net_single, write_single_outputs, NetOptions};
+use std::process::ExitCode;
+
+/// Runs `auxlayer net` on a scenario whose protocol has no auxiliary layer.
+pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
+    let kind = ns.scenario.protocol.kind.clone();
+    if a.split.as_deref().is_some_and(|s| !split_agents(s).unwrap_or(false)) {
+        bail!("--split {}: protocol.kind = {kind:?} is a single-layer protocol: each physical agent applies it to what it hears, so it runs one node per agent (--split agents, the default for it)", a.split.as_deref().unwrap_or_default());
+    }
+    if a.ros2 || ns.network.ros2.is_some() {
+        bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes of the auxiliary layer's protocol; protocol.kind = {kind:?} runs one node per physical agent");
+    }
+    if a.mcap.is_some() {
+        bail!("--mcap records runs of the auxiliary layer's protocol; protocol.kind = {kind:?} writes trajectory.csv and events.csv");
+    }
+    #[cfg(feature = "foxglove")]
+    if a.foxglove.is_some() {
+        bail!("--foxglove serves the layer nodes' feed of the auxiliary layer's protocol; protocol.kind = {kind:?} has none");
+    }
+    let text = ns.text.clone();
+    let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
+    let opts = NetOptions {
+        listen: a.listen.clone(),
+        run: a.run.clone(),
+        key: match &a.key {
+            Some(p) => Some(MasterKey::read(p).map_err(net_err)?),
+            None => None,
+        },
+        restart: a
+            .restart
+            .iter()
+            .map(|r| parse_restart(r))
+            .collect::<Result<_, _>>()
+            .map_err(net_err)?,
+        out: a.out.clone(),
+        live: !a.quiet && !a.json,
+        downtime: None,
+        split_agents: true,
+        in_memory: a.in_memory,
+        feed: None,
+    };
+    let o = run_net_single(ns, &opts).map_err(net_err)?;
+    let mut files = write_single_outputs(&a.out, &sc, &text, &o).map_err(net_err)?;
+    if !a.no_plots {
+        files.extend(crate::compare::plot_single(&a.out, &sc, &o.run)?);
+    }
+    let s = &o.summary;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(s)?);
+    } else {
+        let b = &o.base;
+        println!(
+            "{} (protocol {}, f = {}, {} agent nodes, {}): {}",
+            b.name,
+            b.protocol.kind,
+            b.protocol.f,
+            sc.agents(),
+            b.method,
+            b.diagnosis
+        );
+        if o.run.events.is_empty() && o.run.per_agent.iter().all(|&c| c == 0) {
+            println!("  link messages: {}", b.stats.link_messages);
+        } else {
+            println!(
+                "  broadcasts: {} ({} link messages)",
+                b.events.physical.count, b.stats.link_messages
+            );
+        }
+        println!(
+            "  final x_avg = {:.6}, max |x_i - x0| = {:.6e}; a follower used an attacked value {:.3} s of {} s",
+            b.final_state.x_avg, b.final_state.max_abs_error, b.stats.trusted_compromised_s, sc.t_end
+        );
+        for l in counter_lines(&s["network"]) {
+            println!("{l}");
+        }
+        let d = &s["prediction"]["differences"];
+        let sim = &s["prediction"]["simulator"];
+        println!(
+            "  against the simulator (continuous time): broadcasts {} (predicted {}), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}, max |x_i - x0| {:+.4}",
+            b.events.physical.count,
+            sim["events"]["physical"]["count"],
+            d["x_avg"].as_f64().unwrap_or(f64::NAN),
+            d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
+            d["max_abs_error"].as_f64().unwrap_or(f64::NAN),
+        );
+        println!(
+            "  wall time {:.2} s (start-up {:.2} s)",
+            o.wall_s, o.startup_s
+        );
+        for n in &b.notes {
+            eprintln!("note: {n}");
+        }
+        for f in &files {
+            eprintln!("  wrote {}", f.display());
+        }
+    }
+    if let Some(ws) = s["network"]["warnings"].as_array() {
+        for w in ws.iter().filter_map(|w| w.as_str()) {
+            eprintln!("warning: {w}");
+        }
+    }
+    if o.run.termination.completed() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("error: {}", o.run.termination.describe());
+        Ok(ExitCode::from(3))
+    }
+}
