@@ -13,7 +13,10 @@ use std::process::ExitCode;
 /// Runs `auxlayer net` on a scenario whose protocol has no auxiliary layer.
 pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
     let kind = ns.scenario.protocol.kind.clone();
-    if a.split.as_deref().is_some_and(|s| !split_agents(s).unwrap_or(false)) {
+    if a.split
+        .as_deref()
+        .is_some_and(|s| !split_agents(s).unwrap_or(false))
+    {
         bail!("--split {}: protocol.kind = {kind:?} is a single-layer protocol: each physical agent applies it to what it hears, so it runs one node per agent (--split agents, the default for it)", a.split.as_deref().unwrap_or_default());
     }
     if a.ros2 || ns.network.ros2.is_some() {
@@ -85,7 +88,8 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
         let d = &s["prediction"]["differences"];
         let sim = &s["prediction"]["simulator"];
         println!(
-            "  against the simulator (continuous time): broadcasts {} (predicted {}), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}, max |x_i - x0| {:+.4}",
+            "  against the simulator (Euler at the {:.0} Hz ticks): broadcasts {} (predicted {}), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}, max |x_i - x0| {:+.4}",
+            1.0 / s["prediction"]["tick_s"].as_f64().unwrap_or(f64::NAN),
             b.events.physical.count,
             sim["events"]["physical"]["count"],
             d["x_avg"].as_f64().unwrap_or(f64::NAN),

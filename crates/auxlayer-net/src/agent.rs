@@ -33,15 +33,17 @@
 use crate::error::{NetError, Result};
 use crate::node::{Ignored, NodeSettings};
 use auxlayer::Scenario;
-use auxlayer_core::rule::{EventRule, Measures, RuleKind};
 use auxlayer_core::protocol::{Broadcast, Follower, Protocol, Received};
+use auxlayer_core::rule::{EventRule, Measures, RuleKind};
 use auxlayer_core::{AgentId, ConsensusLaw, Csr, Layer, Sample, Sender, Source};
 use std::sync::Arc;
 
 /// Whether the scenario can run with one node per agent; the reason when not.
 pub fn check_split(sc: &Scenario) -> Result<()> {
     let r = sc.trigger;
-    if sc.protocol.is_auxiliary() && !(r.is_per_agent() || r.is_continuous() || matches!(r, RuleKind::Periodic(_))) {
+    if sc.protocol.is_auxiliary()
+        && !(r.is_per_agent() || r.is_continuous() || matches!(r, RuleKind::Periodic(_)))
+    {
         return Err(NetError::Config(format!(
             "--split agents: trigger.kind = \"{}\" is a layer-wide rule: its condition is over the whole layer's state, which needs the whole layer in one place; with one node per agent use the per-agent rule (trigger.kind = \"distributed\"), \"periodic\" or \"continuous\", or run one node per layer (without --split)",
             r.name()
@@ -259,9 +261,9 @@ impl AgentNode {
             }),
             Some(_) => {
                 return Err(NetError::Config(format!(
-                    "protocol.kind = {:?} has no auxiliary layer: it runs physical agent nodes only",
-                    sc.protocol.kind
-                )))
+                "protocol.kind = {:?} has no auxiliary layer: it runs physical agent nodes only",
+                sc.protocol.kind
+            )))
             }
             None => None,
         };

@@ -26,8 +26,11 @@ mod tests;
 
 pub use launch::run_net;
 pub use merge::{merge, merge_agents};
-pub use single::{merge_single, run_net_single, write_single_outputs, SingleNetOutcome};
 pub use options::{
     free_port, has_attacker, parse_restart, NetOptions, NetOutcome, OutLock, SentEvent,
+};
+pub use single::{
+    merge_single, run_net_single, single_prediction_overrides, write_single_outputs,
+    SingleNetOutcome,
 };
 pub use summary::{nodes_method, prediction_overrides, write_outputs};

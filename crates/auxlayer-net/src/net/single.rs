@@ -47,7 +47,9 @@ pub fn run_net_single(ns: NetScenario, opts: &NetOptions) -> Result<SingleNetOut
             ns.scenario.protocol.kind
         )));
     };
-    if ns.network.attack == crate::config::AttackMode::Local && has_attacker(&ns) {
+    if ns.network.attack == crate::config::AttackMode::Local
+        && !crate::tamper::attacked_links(&ns.scenario).is_empty()
+    {
         return Err(NetError::Config(format!(
             "network.attack = \"local\" with protocol.kind = {:?}: expected \"relay\" (the protocol reads each link, so the attack must be on the links: the attacker node puts it there)",
             ns.scenario.protocol.kind
@@ -75,7 +77,7 @@ pub fn run_net_single(ns: NetScenario, opts: &NetOptions) -> Result<SingleNetOut
     let wall_s = p.t0.elapsed().as_secs_f64();
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     summary["network"] = network(per_node, &launched, net, tick, wall_s, opts);
-    summary["prediction"] = prediction(sc, &run, tick);
+    summary["prediction"] = prediction(&p.text, sc, &run, tick)?;
     Ok(SingleNetOutcome {
         run,
         summary,
@@ -142,13 +144,37 @@ fn network(
     out
 }
 
-/// `prediction`: the simulator of single-layer protocols on the same scenario, in
-/// continuous time, and the networked run's differences from it.
-fn prediction(sc: &Scenario, run: &SingleRun, tick: f64) -> Value {
-    let protocol = sc.protocol.single().expect("a single-layer protocol");
-    let sim = simulate_single(sc, protocol.as_ref());
+/// The simulator's settings for the prediction of a single-layer protocol on the
+/// network: Euler steps of the nodes' tick, so that a broadcast condition is checked
+/// where the nodes check it, after each tick (never at `t = 0`).
+pub fn single_prediction_overrides(tick: f64) -> Vec<String> {
+    vec![
+        "solver.method=\"euler\"".to_string(),
+        format!("solver.dt={tick:e}"),
+    ]
+}
+
+/// `prediction`: the simulator of single-layer protocols on the same scenario with the
+/// nodes' tick semantics ([`single_prediction_overrides`]), and the networked run's
+/// differences from it.
+fn prediction(text: &str, sc: &Scenario, run: &SingleRun, tick: f64) -> Result<Value> {
+    let overrides = single_prediction_overrides(tick);
+    let predicted =
+        crate::config::load_text(text, Path::new("scenario.toml"), &sc.name, &overrides)
+            .map_err(|e| {
+                NetError::Config(format!(
+                    "the simulator's prediction ({}): {e}",
+                    overrides.join(" ")
+                ))
+            })?
+            .scenario;
+    let protocol = predicted
+        .protocol
+        .single()
+        .expect("a single-layer protocol");
+    let sim = simulate_single(&predicted, protocol.as_ref());
     let n = sc.agents();
-    let sim_summary = SingleSummary::of(sc, &sim);
+    let sim_summary = SingleSummary::of(&predicted, &sim);
     let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let (x_net, x_sim) = (&run.y_final[..n], &sim.y_final[..n]);
     let max_abs_x = x_net
@@ -157,8 +183,9 @@ fn prediction(sc: &Scenario, run: &SingleRun, tick: f64) -> Value {
         .map(|(p, q)| (p - q).abs())
         .fold(0.0, f64::max);
     let (got, want) = (run.broadcasts(), sim.broadcasts());
-    json!({
-        "note": "the simulator of single-layer protocols on the same scenario, in continuous time (its own solver); the nodes sample at their ticks, send their link values every network.link_every ticks (event-triggered: at the ticks their condition holds) and their messages take the network's latency; differences = networked run minus prediction",
+    Ok(json!({
+        "note": "the simulator of single-layer protocols on the same scenario with Euler steps of the nodes' tick (broadcast conditions checked after each step, as the nodes check them at their ticks); the nodes integrate with RK4 between their ticks, send their link values every network.link_every ticks (event-triggered: at the ticks their condition holds) and their messages take the network's latency; differences = networked run minus prediction",
+        "overrides": overrides,
         "tick_s": tick,
         "simulator": serde_json::to_value(&sim_summary).expect("serializes"),
         "differences": {
@@ -169,7 +196,7 @@ fn prediction(sc: &Scenario, run: &SingleRun, tick: f64) -> Value {
             "max_abs_x": max_abs_x,
             "max_abs_error": run.final_error(sc.leader, n) - sim.final_error(sc.leader, n),
         },
-    })
+    }))
 }
 
 /// Merges the physical agents' logs (`<log_dir>/physical-<i>/`) into a [`SingleRun`]:
@@ -227,7 +254,9 @@ pub fn merge_single(sc: &Scenario, log_dir: &Path, tick: f64) -> Result<SingleRu
         compromised[j] = true;
     }
     let idx = |t: f64| (t / tick).round() as i64;
-    let grid: Vec<f64> = rows.first().map_or(Vec::new(), |r| r.iter().map(|r| r[0]).collect());
+    let grid: Vec<f64> = rows
+        .first()
+        .map_or(Vec::new(), |r| r.iter().map(|r| r[0]).collect());
     let mut ptr = vec![0usize; n];
     let mut run = SingleRun {
         protocol: protocol.name().to_string(),
@@ -275,7 +304,11 @@ pub fn merge_single(sc: &Scenario, log_dir: &Path, tick: f64) -> Result<SingleRu
         let (mut d2, mut trusted) = (0.0, false);
         for i in 0..n {
             let nb = &topo.hears[0][i];
-            let r_of = |j: usize| nb.iter().position(|&m| m == j).and_then(|c| heard[i].get(c));
+            let r_of = |j: usize| {
+                nb.iter()
+                    .position(|&m| m == j)
+                    .and_then(|c| heard[i].get(c))
+            };
             let di: f64 = attacked_into[i]
                 .iter()
                 .filter_map(|&(j, _)| r_of(j).map(|r| r - x[j]))
