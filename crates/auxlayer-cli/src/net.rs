@@ -517,7 +517,12 @@ fn agent_node(
         (Some(_), Some(i)) => format!("{} agent {i}", role.name()),
         _ => role.name().to_string(),
     };
+    let single = !sc.protocol.is_auxiliary();
     let what = match role {
+        Role::Physical if a.agent == Some(1) && single => {
+            "the nodes of its neighbours (it then sets the start time)"
+        }
+        Role::Physical if single => "the nodes of its neighbours and the start time",
         Role::Physical if a.agent == Some(1) => {
             "the nodes of its neighbours and of the auxiliary layer (it then sets the start time)"
         }
