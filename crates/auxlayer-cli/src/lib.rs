@@ -12,6 +12,8 @@ pub mod mcap;
 pub mod net;
 #[cfg(feature = "net")]
 pub mod net_single;
+#[cfg(feature = "net")]
+pub mod net_text;
 pub mod reproduce;
 pub mod run;
 

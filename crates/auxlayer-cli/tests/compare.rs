@@ -245,15 +245,30 @@ fn net_runs_w_msr_one_node_per_agent() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
-    assert!(stdout.contains("protocol w-msr") && stdout.contains("10 agent nodes"), "{stdout}");
-    assert!(stdout.contains("network attacker: link values relayed"), "{stdout}");
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.contains("protocol w-msr") && stdout.contains("10 agent nodes"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("network attacker: link values relayed"),
+        "{stdout}"
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.path().join("summary.json")).unwrap())
             .unwrap();
     assert_eq!(s["protocol"]["kind"], "w-msr");
     assert!(s["network"]["links"]["sent"].as_u64().unwrap() > 0);
-    assert!(s["prediction"]["differences"]["max_abs_x"].as_f64().unwrap() < 0.02);
+    assert!(
+        s["prediction"]["differences"]["max_abs_x"]
+            .as_f64()
+            .unwrap()
+            < 0.02
+    );
     let traj = rows(&out.path().join("trajectory.csv"));
     assert_eq!(traj.len(), 501);
     assert!(out.path().join("states.png").exists());
@@ -261,11 +276,20 @@ fn net_runs_w_msr_one_node_per_agent() {
     let o = Command::new(BIN)
         .arg("net")
         .arg(scenario("compare/ring10-byzantine.toml"))
-        .args(["--set", "protocol.kind=\"w-msr\"", "--split", "layers", "--out"])
+        .args([
+            "--set",
+            "protocol.kind=\"w-msr\"",
+            "--split",
+            "layers",
+            "--out",
+        ])
         .arg(out.path())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("--split layers") && err.contains("protocol.kind"), "{err}");
+    assert!(
+        err.contains("--split layers") && err.contains("protocol.kind"),
+        "{err}"
+    );
 }

@@ -107,7 +107,7 @@ fn write_svg(path: &Path, svg: &str) -> Result<(), PlotError> {
 
 fn png_of<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
 where
-    F: FnOnce(&DrawingArea<Crisp<BitMapBackend<'_>>, plotters::coord::Shift>) -> Result<(), String>,
+    F: FnOnce(&DrawingArea<Crisp<BitMapBackend<'_>>, plotters::coord::Shift>) -> paint::DrawResult,
 {
     ensure_parent(path)?;
     let root = Crisp(BitMapBackend::new(path, size)).into_drawing_area();
@@ -116,7 +116,7 @@ where
 
 fn svg_of<F>(size: (u32, u32), draw: F) -> Result<String, PlotError>
 where
-    F: FnOnce(&DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+    F: FnOnce(&DrawingArea<SVGBackend<'_>, plotters::coord::Shift>) -> paint::DrawResult,
 {
     let mut out = String::new();
     {

@@ -31,11 +31,23 @@ pub(crate) fn tint(c: RGBColor, t: f64) -> RGBAColor {
     RGBColor(f(c.0), f(c.1), f(c.2)).mix(1.0)
 }
 
-/// Result type of drawing calls: the backend's error rendered as text.
-pub(crate) type DrawResult<T = ()> = Result<T, String>;
+/// What a drawing call reports when the backend fails: its error, rendered as text
+/// (plotters' errors are generic over the backend; [`crate::PlotError::Render`] carries
+/// the text with the file or figure it was drawing).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct DrawError(pub String);
 
-pub(crate) fn de(e: impl std::fmt::Display) -> String {
-    e.to_string()
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Result type of drawing calls.
+pub(crate) type DrawResult<T = ()> = Result<T, DrawError>;
+
+pub(crate) fn de(e: impl std::fmt::Display) -> DrawError {
+    DrawError(e.to_string())
 }
 
 /// A text anchor.

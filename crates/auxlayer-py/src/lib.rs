@@ -250,7 +250,8 @@ fn toml_from_json(py: Python<'_>, json: &str) -> PyResult<String> {
 #[pymodule]
 #[pyo3(name = "_native")]
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    auxlayer::processor_supported().map_err(pyo3::exceptions::PyImportError::new_err)?;
+    auxlayer::processor_supported()
+        .map_err(|e| pyo3::exceptions::PyImportError::new_err(e.to_string()))?;
     m.add_class::<NativeScenario>()?;
     m.add_class::<NativeRun>()?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

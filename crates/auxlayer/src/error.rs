@@ -135,6 +135,21 @@ pub enum Error {
         /// Parser message, with the key path where known.
         message: String,
     },
+    /// A `--set KEY=VALUE` override cannot be applied.
+    #[error("override `{given}`: {problem}")]
+    Override {
+        /// The override as given.
+        given: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// This processor (or its operating system) lacks an instruction set the library
+    /// was compiled for.
+    #[error("this build of auxlayer uses {instructions} instructions, which this processor (or its operating system) does not support: build it without them, with RUSTFLAGS=\"\" before every cargo command and before `pip install ./python` (README)")]
+    Processor {
+        /// The instruction set, e.g. `AVX2`.
+        instructions: String,
+    },
     /// Input/output failure while writing results.
     #[error("{path}: {cause}")]
     Io {

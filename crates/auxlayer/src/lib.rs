@@ -41,23 +41,19 @@ pub use error::{Error, Result};
 pub use scenario::{Scenario, ScenarioFile};
 pub use sim::{simulate, simulate_with, Run};
 
-/// `Err` with a message when this processor lacks an instruction set the library was
+/// [`Error::Processor`] when this processor lacks an instruction set the library was
 /// compiled for. On x86-64 Linux the workspace builds for AVX2 (`.cargo/config.toml`),
 /// and the CLI and the Python module ask this first. It catches processors with AVX but
 /// without AVX2 (and systems that do not save the AVX registers); on a processor without
 /// any AVX, code compiled this way may stop at an illegal instruction before it gets
 /// here (this function is compiled for AVX2 too).
-pub fn processor_supported() -> std::result::Result<(), String> {
+pub fn processor_supported() -> Result<()> {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     {
         if !avx2_usable() {
-            return Err(
-                "this build of auxlayer uses AVX2 instructions, which this processor \
-                        (or its operating system) does not support: build it without them, \
-                        with RUSTFLAGS=\"\" before every cargo command and before \
-                        `pip install ./python` (README)"
-                    .to_string(),
-            );
+            return Err(Error::Processor {
+                instructions: "AVX2".into(),
+            });
         }
     }
     Ok(())
@@ -99,6 +95,6 @@ mod tests {
     fn this_processor_runs_this_build() {
         // The machines that build and test the workspace run what they build: an `Err`
         // here is a wrong reading of the processor's feature bits.
-        assert_eq!(super::processor_supported(), Ok(()));
+        super::processor_supported().unwrap();
     }
 }

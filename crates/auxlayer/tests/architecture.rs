@@ -1,7 +1,9 @@
 //! The shape of the workspace's sources, as `ARCHITECTURE.md` states it: no `src/` file
 //! over 800 lines, and no circle among the modules of any crate (module `a` naming
 //! `crate::b::...` or `super::...` paths that reach module `b`, and `b` reaching `a`,
-//! directly or through others). Comments and test modules are left out.
+//! directly or through others), and no error that is a bare `String` in library code
+//! (`Result<_, String>`; the binary crate `auxlayer-cli` returns `anyhow`). Comments and
+//! test modules are left out.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -240,6 +242,41 @@ fn no_crate_has_a_module_circle() {
         }
     }
     assert!(found.is_empty(), "module circles: {found:#?}");
+}
+
+/// The lines of `code` that return a bare `String` as an error.
+fn string_errors(code: &str) -> Vec<String> {
+    code.lines()
+        .filter(|l| {
+            l.find("Result<")
+                .is_some_and(|k| l[k..].contains(", String>"))
+        })
+        .map(|l| l.trim().to_string())
+        .collect()
+}
+
+#[test]
+fn no_library_error_is_a_bare_string() {
+    assert_eq!(
+        string_errors("fn f() -> std::result::Result<(), String> {\n    Ok(())\n}\n").len(),
+        1
+    );
+    assert!(string_errors("fn g() -> Result<Vec<String>, Error> {").is_empty());
+    let mut found = Vec::new();
+    for src in crates()
+        .into_iter()
+        .filter(|s| !s.ends_with("auxlayer-cli/src"))
+    {
+        let mut files = Vec::new();
+        sources(&src, &mut files);
+        for f in files {
+            let text = std::fs::read_to_string(&f).expect("readable");
+            for l in string_errors(&code(&text)) {
+                found.push(format!("{}: {l}", f.display()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "errors that are bare strings: {found:#?}");
 }
 
 /// The checker itself finds a circle and the paths of a brace group.

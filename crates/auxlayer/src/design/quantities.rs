@@ -68,6 +68,12 @@ pub struct SparseDesign {
     pub pz: Vec<f64>,
 }
 
+/// The SVD of a design matrix did not converge (its name), cached with the norms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SvdNotConverged {
+    matrix: &'static str,
+}
+
 /// A validated two-layer design with every derived quantity.
 ///
 /// The dense matrices (`a`, `h`, `k`, `g`, `px`, `pz`, `qx`, `qz`) are kept up to
@@ -120,7 +126,7 @@ pub struct LayerDesign {
     pub(super) methods: Vec<Method>,
     pub(super) frobenius: DesignNorms,
     /// Spectral norms: computed with the design when sparse, on first use when dense.
-    pub(super) spectral: OnceLock<std::result::Result<DesignNorms, String>>,
+    pub(super) spectral: OnceLock<std::result::Result<DesignNorms, SvdNotConverged>>,
     pub(super) spectral_method: OnceLock<Method>,
     pub(super) n: usize,
     pub(super) is_sparse: bool,
@@ -161,10 +167,8 @@ impl LayerDesign {
             MatrixNorm::Spectral => self
                 .spectral
                 .get_or_init(|| {
-                    let of = |name: &str, m: &DMatrix<f64>| {
-                        spectral_dense(m).ok_or_else(|| {
-                            format!("the SVD of {name} did not converge within {DENSE_MAX_ITERATIONS} iterations")
-                        })
+                    let of = |matrix: &'static str, m: &DMatrix<f64>| {
+                        spectral_dense(m).ok_or(SvdNotConverged { matrix })
                     };
                     let r = (|| {
                         Ok(DesignNorms {
@@ -180,10 +184,12 @@ impl LayerDesign {
                     ));
                     r
                 })
-                .clone()
-                .map_err(|detail| Error::Undecided {
+                .map_err(|e| Error::Undecided {
                     what: "the spectral norms of the design".into(),
-                    detail,
+                    detail: format!(
+                        "the SVD of {} did not converge within {DENSE_MAX_ITERATIONS} iterations",
+                        e.matrix
+                    ),
                 }),
         }
     }

@@ -73,13 +73,35 @@ pub enum InitialRule {
 pub(super) const INITIAL_FORMS: &str = "a list with one value per agent, one number for every agent, or { kind = \"uniform\", low, high, seed }";
 
 /// Reads `initial` as written: a list (returned as values), a number or a generator.
-fn read_initial(v: toml::Value) -> std::result::Result<(Vec<f64>, Option<InitialRule>), String> {
+/// An error inside a layer section, with the key it is about: displayed as the parser
+/// reads it back (the path between two [`FIELD_MARK`]s, then the message), so that the
+/// scenario's error names the whole key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// The key inside the section, e.g. `initial.low`.
+    pub path: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{FIELD_MARK}{}{FIELD_MARK}{}", self.path, self.message)
+    }
+}
+
+fn read_initial(
+    v: toml::Value,
+) -> std::result::Result<(Vec<f64>, Option<InitialRule>), FieldError> {
     let num = |v: &toml::Value| match v {
         toml::Value::Float(f) => Some(*f),
         toml::Value::Integer(i) => Some(*i as f64),
         _ => None,
     };
-    let err = |path: &str, m: String| format!("{FIELD_MARK}{path}{FIELD_MARK}{m}");
+    let err = |path: &str, message: String| FieldError {
+        path: path.to_string(),
+        message,
+    };
     match v {
         toml::Value::Array(a) => {
             let mut out = Vec::with_capacity(a.len());
@@ -191,8 +213,8 @@ fn write_initial(list: Vec<f64>, rule: Option<InitialRule>) -> toml::Value {
 }
 
 impl TryFrom<PhysicalRaw> for PhysicalFile {
-    type Error = String;
-    fn try_from(r: PhysicalRaw) -> std::result::Result<Self, String> {
+    type Error = FieldError;
+    fn try_from(r: PhysicalRaw) -> std::result::Result<Self, FieldError> {
         let (initial, initial_rule) = match r.initial {
             Some(v) => read_initial(v)?,
             None => (Vec::new(), None),
@@ -278,8 +300,8 @@ struct AuxiliaryRaw {
 }
 
 impl TryFrom<AuxiliaryRaw> for AuxiliaryFile {
-    type Error = String;
-    fn try_from(r: AuxiliaryRaw) -> std::result::Result<Self, String> {
+    type Error = FieldError;
+    fn try_from(r: AuxiliaryRaw) -> std::result::Result<Self, FieldError> {
         let (initial, initial_rule) = match r.initial {
             Some(v) => {
                 let (list, rule) = read_initial(v)?;
@@ -431,7 +453,7 @@ mod tests {
 
     fn read(s: &str) -> std::result::Result<(Vec<f64>, Option<InitialRule>), String> {
         let mut t: toml::Table = toml::from_str(&format!("v = {s}")).unwrap();
-        read_initial(t.remove("v").unwrap())
+        read_initial(t.remove("v").unwrap()).map_err(|e| e.to_string())
     }
 
     #[test]

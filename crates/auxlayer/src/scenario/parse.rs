@@ -46,7 +46,7 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     let mut kind_notes: Vec<(String, String)> = Vec::new();
     for ov in overrides {
         let before = value.clone();
-        apply_override(&mut value, ov).map_err(perr)?;
+        apply_override(&mut value, ov).map_err(|e| perr(e.to_string()))?;
         if let Some((key, _)) = ov.split_once('=') {
             let section = key.trim().strip_suffix(".kind").unwrap_or(key.trim());
             let kind_of = |v: &toml::Value| {
@@ -337,10 +337,14 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
 }
 
 /// Applies one `dotted.key=value` override to a TOML table.
-pub fn apply_override(root: &mut toml::Value, ov: &str) -> std::result::Result<(), String> {
+pub fn apply_override(root: &mut toml::Value, ov: &str) -> Result<()> {
+    let fail = |problem: String| Error::Override {
+        given: ov.to_string(),
+        problem,
+    };
     let (key, raw) = ov
         .split_once('=')
-        .ok_or_else(|| format!("override `{ov}`: expected KEY=VALUE, e.g. auxiliary.beta=2.5"))?;
+        .ok_or_else(|| fail("expected KEY=VALUE, e.g. auxiliary.beta=2.5".into()))?;
     let key = key.trim();
     let raw = raw.trim();
     let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -350,30 +354,28 @@ pub fn apply_override(root: &mut toml::Value, ov: &str) -> std::result::Result<(
             toml::Value::String(raw.to_string())
         }
         Err(e) => {
-            return Err(format!(
-                "override `{ov}`: the value `{raw}` is not valid TOML ({}); write numbers as 2.5, lists as [1, 2], strings as '\"text\"'",
+            return Err(fail(format!(
+                "the value `{raw}` is not valid TOML ({}); write numbers as 2.5, lists as [1, 2], strings as '\"text\"'",
                 e.message().trim()
-            ))
+            )))
         }
     };
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(format!(
-            "override `{ov}`: the key `{key}` has an empty part"
-        ));
+        return Err(fail(format!("the key `{key}` has an empty part")));
     }
     let mut cur = root;
     for part in &parts[..parts.len() - 1] {
-        let table = cur.as_table_mut().ok_or_else(|| {
-            format!("override `{ov}`: `{part}` is inside a value that is not a table")
-        })?;
+        let table = cur
+            .as_table_mut()
+            .ok_or_else(|| fail(format!("`{part}` is inside a value that is not a table")))?;
         cur = table
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
     }
     let table = cur
         .as_table_mut()
-        .ok_or_else(|| format!("override `{ov}`: the parent of `{key}` is not a table"))?;
+        .ok_or_else(|| fail(format!("the parent of `{key}` is not a table")))?;
     table.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
 }
@@ -410,14 +412,16 @@ mod tests {
     #[test]
     fn override_errors() {
         let mut v = empty();
-        let e = apply_override(&mut v, "solver.method").unwrap_err();
+        let e = apply_override(&mut v, "solver.method")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected KEY=VALUE"), "{e}");
-        let e = apply_override(&mut v, "a..b=1").unwrap_err();
+        let e = apply_override(&mut v, "a..b=1").unwrap_err().to_string();
         assert!(e.contains("empty part"), "{e}");
-        let e = apply_override(&mut v, "a=1 2").unwrap_err();
+        let e = apply_override(&mut v, "a=1 2").unwrap_err().to_string();
         assert!(e.contains("is not valid TOML"), "{e}");
         apply_override(&mut v, "t=3").unwrap();
-        let e = apply_override(&mut v, "t.x=1").unwrap_err();
+        let e = apply_override(&mut v, "t.x=1").unwrap_err().to_string();
         assert!(e.contains("the parent of `t.x` is not a table"), "{e}");
     }
 
