@@ -1,5 +1,6 @@
 //! What several commands share: the Ctrl-C handling of a simulation, the printed
-//! summary of a run and its plots. Imports no other command's module.
+//! summary of a run and its plots, and the network summary's lines (`net` of either kind
+//! of protocol). Imports no other command's module.
 
 use anyhow::{Context, Result};
 use auxlayer::metrics::Summary;
@@ -81,4 +82,179 @@ pub fn write_plots(
         );
     }
     Ok(files)
+}
+
+/// The summary's lines on the messages (`network`): each layer's samples, the link
+/// messages and the attacker, every line an identity that adds up (`sent N = delivered
+/// a + out of order b + stale c + lost d + not applied by the end e`) or, with one node
+/// per agent, where one sample goes to several receivers, a line that says what is
+/// counted where.
+pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
+    let i = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as i64;
+    let per_agent = n["split"]["mode"].as_str() == Some("agents");
+    let rest = |r: i64| {
+        if r >= 0 {
+            format!("not applied by the end {r} (in flight, or sent after the receiver stopped)")
+        } else {
+            format!("{} more applied than sent (copies)", -r)
+        }
+    };
+    let mut out = Vec::new();
+    for layer in ["physical", "auxiliary"] {
+        let l = &n[layer];
+        if l.is_null() {
+            continue;
+        }
+        let rj = &l["rejected"];
+        let lat = format!(
+            "latency p50 {:.0} us, p99 {:.0} us",
+            l["latency_us"]["p50"].as_f64().unwrap_or(0.0),
+            l["latency_us"]["p99"].as_f64().unwrap_or(0.0)
+        );
+        // Forged, replayed, malformed and ahead are messages the layer did not send (the
+        // attacker's tries; a replay may also be a copy of the duplicate fault).
+        let foreign = format!(
+            "rejected besides, not sent by the layer: forged {}, replayed {}, malformed {}, ahead {}",
+            u(&rj["forged"]),
+            u(&rj["replayed"]),
+            u(&rj["malformed"]),
+            u(&rj["ahead"])
+        );
+        if per_agent {
+            out.push(format!(
+                "  network {layer} (event samples; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received: delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
+                u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"])
+            ));
+        } else {
+            let r = i(&l["sent"])
+                - i(&l["delivered"])
+                - i(&l["out_of_order"])
+                - i(&rj["stale"])
+                - i(&l["lost"]);
+            out.push(format!(
+                "  network {layer} (its samples): sent {} = delivered {} + out of order {} + stale {} + lost {} + {}; {foreign}; {lat}",
+                u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"]), rest(r)
+            ));
+        }
+    }
+    for (key, what) in [
+        (
+            "links",
+            "link messages of the physical layer, through the attacker",
+        ),
+        ("aux_links", "link messages of the auxiliary layer"),
+    ] {
+        let l = &n[key];
+        if l.is_null() {
+            continue;
+        }
+        let rj = &l["rejected"];
+        let rejected: i64 = ["forged", "replayed", "malformed", "ahead", "stale"]
+            .iter()
+            .map(|k| i(&rj[*k]))
+            .sum();
+        let r =
+            i(&l["sent"]) - i(&l["delivered"]) - i(&l["out_of_order"]) - rejected - i(&l["lost"]);
+        out.push(format!(
+            "  network {key} ({what}): sent {} = delivered {} + out of order {} + rejected {} + lost {} + {}",
+            u(&l["sent"]),
+            u(&l["delivered"]),
+            u(&l["out_of_order"]),
+            rejected,
+            u(&l["lost"]),
+            rest(r)
+        ));
+    }
+    let a = &n["attacker"];
+    if !a.is_null() && n["auxiliary"].is_null() {
+        // A single-layer protocol: no auxiliary samples to try on.
+        out.push(format!(
+            "  network attacker: link values relayed {}, of them changed {}",
+            u(&a["relayed"]),
+            u(&a["tampered"])
+        ));
+    } else if !a.is_null() {
+        let t = &a["tries"];
+        let rj = &n["auxiliary"]["rejected"];
+        let tries = format!(
+            "tries on the auxiliary samples {} = replayed {} + modified {} + forged {}",
+            u(&a["tries_total"]),
+            u(&t["replayed"]),
+            u(&t["modified"]),
+            u(&t["forged"])
+        );
+        let met = if per_agent {
+            "rejected at each agent that uses the sample (the auxiliary line's forged and replayed)"
+                .to_string()
+        } else {
+            let r = i(&a["tries_total"]) - i(&rj["forged"]) - i(&rj["replayed"]);
+            format!(
+                "tries {} = rejected at the physical node as forged {} (the modified and the forged) + as replayed {} + {}",
+                u(&a["tries_total"]),
+                u(&rj["forged"]),
+                u(&rj["replayed"]),
+                if r >= 0 {
+                    format!("not arrived by the end {r}")
+                } else {
+                    format!("{} more rejected than tried (copies of the duplicate fault)", -r)
+                }
+            )
+        };
+        out.push(format!(
+            "  network attacker: link values relayed {}, of them changed {}; {tries}; {met}",
+            u(&a["relayed"]),
+            u(&a["tampered"])
+        ));
+    }
+    out
+}
+
+/// The summary's line on the simulator's prediction. The event counts are compared in
+/// percent only where that means something: not when the prediction has no events, and
+/// not for the rules whose sends are set by the clock rather than by a condition
+/// (`continuous` sends at every tick, `periodic` every period, under `--split agents`
+/// once per agent); then the line gives both counts and says why.
+pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
+    let d = &p["differences"];
+    let diff = |l: &str| d[format!("events_{l}")].as_i64().unwrap_or(0);
+    let want = |l: &str| p["simulator"]["events"][l]["count"].as_i64().unwrap_or(0);
+    let layers = ["physical", "auxiliary"];
+    let why = match trigger {
+        "continuous" => Some(
+            "the continuous rule sends at every tick, and the simulator's continuous coupling has no events"
+                .to_string(),
+        ),
+        "periodic" => Some(
+            "the periodic rule's sends are set by its period (under --split agents each agent sends its own), not by a condition"
+                .to_string(),
+        ),
+        _ if layers.iter().any(|l| want(l) == 0) => {
+            Some("the prediction has no events to compare with".to_string())
+        }
+        _ => None,
+    };
+    let events = match why {
+        None => format!(
+            "events {:+} / {:+} ({:+.1}% / {:+.1}%)",
+            diff("physical"),
+            diff("auxiliary"),
+            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+        ),
+        Some(why) => format!(
+            "events {} / {}, predicted {} / {} (no percentage: {why})",
+            want("physical") + diff("physical"),
+            want("auxiliary") + diff("auxiliary"),
+            want("physical"),
+            want("auxiliary"),
+        ),
+    };
+    format!(
+        "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): {events}, x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
+        1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
+        p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
+        d["x_avg"].as_f64().unwrap_or(f64::NAN),
+        d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
+    )
 }

@@ -11,9 +11,9 @@ pub mod mcap;
 #[cfg(feature = "net")]
 pub mod net;
 #[cfg(feature = "net")]
-pub mod net_single;
+pub mod net_common;
 #[cfg(feature = "net")]
-pub mod net_text;
+pub mod net_single;
 pub mod reproduce;
 pub mod run;
 

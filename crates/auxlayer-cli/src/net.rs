@@ -1,7 +1,8 @@
 //! `auxlayer net`, `node`, `watch` and `keygen`: the networked runtime (crate
 //! `auxlayer-net`) on the command line.
 use crate::cli::{NetArgs, NodeArgs, Overrides, WatchArgs};
-use crate::net_text::{counter_lines, net_err, prediction_line, split_agents};
+use crate::common::{counter_lines, prediction_line};
+use crate::net_common::{net_err, split_agents};
 use anyhow::{anyhow, bail, Context, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config;

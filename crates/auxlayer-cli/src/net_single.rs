@@ -3,7 +3,8 @@
 //! hears, the attacker on the links; the outputs of `auxlayer run` of that protocol
 //! with `network` and `prediction` in `summary.json`.
 use crate::cli::NetArgs;
-use crate::net_text::{counter_lines, net_err, split_agents};
+use crate::common::counter_lines;
+use crate::net_common::{net_err, split_agents};
 use anyhow::{bail, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config::NetScenario;

@@ -130,6 +130,16 @@ impl Csr {
         self.val.len()
     }
 
+    /// Whether the matrix is diagonal and multiplied as one.
+    pub(super) fn diagonal_only(&self) -> bool {
+        self.diagonal.is_some()
+    }
+
+    /// The sliced copy (built on first use; for `n >= SLICED_MIN`).
+    pub(super) fn sliced_copy(&self) -> &Sliced {
+        self.sliced.get_or_init(|| Sliced::new(self.rows(), None))
+    }
+
     /// The compressed rows, borrowed (what the sliced copy and the order of locality
     /// are built from).
     pub(super) fn rows(&self) -> Rows<'_> {

@@ -9,6 +9,7 @@
 //! order of locality (`locality_order`).
 
 mod csr;
+mod extremes;
 mod locality;
 mod rows;
 mod sliced;
@@ -16,3 +17,4 @@ mod sliced;
 mod tests;
 
 pub use csr::{Csr, SMALL};
+pub use extremes::RowExtremes;

@@ -52,7 +52,7 @@ pub(super) enum Cols {
 }
 
 /// A column index of the sliced copy.
-trait Index: Copy {
+pub(super) trait Index: Copy {
     fn at(self) -> usize;
 }
 

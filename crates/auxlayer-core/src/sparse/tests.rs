@@ -300,3 +300,60 @@ fn diagonal_product() {
     m.mul_add(2.0, &[1.0, 1.0, 2.0], &mut out);
     assert_eq!(out, [3.0, -3.0, 13.0]);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    /// The pass that finds each row's extremes ([`Csr::row_extremes`]) gives, from the
+    /// sliced copy and from its portable code, the numbers of a row at a time, bit for
+    /// bit: sizes below and above `SLICED_MIN`, empty rows, received values on a coarse
+    /// grid so that ties with the own state and between neighbours occur.
+    #[test]
+    fn row_extremes_equal_a_row_at_a_time_bit_for_bit(
+        n in 1usize..SLICED_MIN + 300,
+        density in 0.0f64..0.2,
+        seed in 0u64..1 << 40,
+        integers in proptest::bool::ANY,
+    ) {
+        use super::extremes::RowExtremes;
+        let mut rng = crate::rng::SplitMix64::new(seed);
+        let mut trip = Vec::new();
+        for i in 0..n {
+            let p = if i % 17 == 3 { 0.0 } else if i % 29 == 5 { 0.9 } else { density };
+            trip.push((i, i, -3.0));
+            for j in 0..n {
+                if j != i && rng.next_f64() < p {
+                    let w = rng.next_f64() + 0.25;
+                    trip.push((i, j, if integers { 1.0 } else { w }));
+                }
+            }
+        }
+        let m = Csr::from_triplets(n, &trip);
+        let grid = |r: &mut crate::rng::SplitMix64| (4.0 * r.next_normal()).round() * 0.5;
+        let v: Vec<f64> = (0..n).map(|_| grid(&mut rng)).collect();
+        let own: Vec<f64> = (0..n).map(|_| grid(&mut rng)).collect();
+        let share: Vec<f64> = (0..n).map(|k| if k % 3 == 0 { 0.0 } else { 0.25 }).collect();
+        let start = RowExtremes::of_row(0.0, &[], &[], 0, &[], 0.0);
+        let mut got = vec![start; n];
+        m.row_extremes(&own, &v, &share, &mut got);
+        let want: Vec<RowExtremes> = (0..n)
+            .map(|i| {
+                let (c, w) = m.row_parts(i);
+                RowExtremes::of_row(own[i], c, w, i, &v, share[i])
+            })
+            .collect();
+        let bits = |e: &RowExtremes| {
+            [e.total, e.magnitude, e.hi_v, e.hi_w, e.lo_v, e.lo_w].map(f64::to_bits)
+        };
+        for i in 0..n {
+            proptest::prop_assert_eq!(bits(&got[i]), bits(&want[i]), "row {}", i);
+        }
+        if let Some(sl) = m.sliced.get() {
+            let mut portable = vec![start; n];
+            sl.row_extremes_portable(&own, &v, &share, &mut portable, n);
+            for &i in &sl.row {
+                let i = i as usize;
+                proptest::prop_assert_eq!(bits(&portable[i]), bits(&want[i]), "row {}", i);
+            }
+        }
+    }
+}

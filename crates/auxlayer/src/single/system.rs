@@ -18,7 +18,8 @@
 
 use crate::attack::{apply_with, Attack, Memory, Step};
 use crate::dynamics::AgentDynamics;
-use auxlayer_core::protocol::{Follower, Protocol, Received, Row};
+use auxlayer_core::protocol::{Follower, Protocol, Received, Row, Rows};
+use auxlayer_core::sparse::RowExtremes;
 use auxlayer_core::Csr;
 
 /// A single-layer system: graph, pins, leader, attack, protocol and dynamics.
@@ -61,6 +62,11 @@ pub struct Scratch {
     keep: Vec<bool>,
     /// What the attack remembers of the run (attacks that depend on the past).
     pub memory: Option<Memory>,
+    /// The share of the attack each follower receives on every link, and the inputs
+    /// of the whole layer from [`Protocol::inputs_from_rows`].
+    share: Vec<f64>,
+    batch: Vec<f64>,
+    extremes: Vec<RowExtremes>,
 }
 
 impl<'a> SingleSystem<'a> {
@@ -111,6 +117,9 @@ impl<'a> SingleSystem<'a> {
             received: Vec::new(),
             keep: Vec::new(),
             memory: self.attack.memory(),
+            share: Vec::new(),
+            batch: Vec::new(),
+            extremes: Vec::new(),
         }
     }
 
@@ -198,7 +207,27 @@ impl<'a> SingleSystem<'a> {
             received,
             keep,
             memory,
+            share,
+            batch,
+            extremes,
         } = s;
+        // Every row at once where the protocol can (the rows read directly below get the
+        // same numbers from it); the rows with attacks of their own are gathered after.
+        share.clear();
+        share.extend((0..n).map(|i| match &self.links_into {
+            None if self.weight_sum[i] > 0.0 => d[i] / self.weight_sum[i],
+            _ => 0.0,
+        }));
+        batch.resize(n, 0.0);
+        let layer = Rows {
+            a: self.a,
+            own: x,
+            pins: self.pin,
+            leader: self.x0,
+            v,
+            share,
+        };
+        let batched = self.protocol.inputs_from_rows(layer, extremes, batch);
         for i in 0..n {
             let me = Follower::single(x[i], self.pin[i], self.x0);
             // Read the row directly when no link into `i` carries an attack of its own
@@ -209,6 +238,9 @@ impl<'a> SingleSystem<'a> {
                 _ => None,
             };
             let fast = direct.and_then(|share| {
+                if batched {
+                    return Some(batch[i]);
+                }
                 let (cols, weights) = self.a.row_parts(i);
                 let row = Row {
                     cols,
