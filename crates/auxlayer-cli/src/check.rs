@@ -18,20 +18,6 @@ struct CheckJson<'a> {
     observed_max_d_norm: Option<f64>,
 }
 
-/// The conditions `run` adds to check's, which need the attack's size along a run
-/// (Assumption 1 against `attack_bound`, or `eps` against the observed `max ||d||`).
-pub fn observed_only(sc: &Scenario) -> Vec<String> {
-    let before: Vec<String> = theory::conditions(sc, None)
-        .into_iter()
-        .map(|c| c.name)
-        .collect();
-    theory::conditions(sc, Some(0.0))
-        .into_iter()
-        .map(|c| c.name)
-        .filter(|n| !before.contains(n))
-        .collect()
-}
-
 /// The note on what `check` did not check without `--observed`.
 pub fn not_checked_note(names: &[String]) -> String {
     format!(
@@ -63,7 +49,7 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     }
     let mut report = design_report(&sc);
     let graph = graph_report(&sc);
-    let unchecked = observed_only(&sc);
+    let unchecked = theory::observed_only(&sc);
     let mut observed = None;
     if a.observed && !unchecked.is_empty() {
         crate::common::interrupt_on_ctrl_c();

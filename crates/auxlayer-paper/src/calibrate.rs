@@ -412,14 +412,41 @@ pub fn write_scenarios(
         ));
     }
     for (name, f, what) in files {
-        paper::validate(&f)?;
-        let header = format!("{what}\n{note}\nRun alone: auxlayer run scenarios/paper/{name}\n(add --set solver.method=adaptive for the adaptive integrator).");
+        let sc = paper::validate(&f)?;
+        let header = format!("{what}\n{note}\nRun alone: auxlayer run scenarios/paper/{name}\n(add --set solver.method=adaptive for the adaptive integrator).\n{}", check_lines(&sc));
         let path = dir.join(&name);
         std::fs::write(&path, paper::scenario_text(&f, &header)?)
             .with_context(|| format!("writing {}", path.display()))?;
         out.push(path);
     }
     Ok(out)
+}
+
+/// What `auxlayer check` says of a scenario, as its header says it: `check: the
+/// theorems' conditions hold` or `check: fails NAME; NAME`, and where check cannot
+/// decide a condition without a run, `check --observed: ...` with what it says after
+/// simulating (as `check --observed` does).
+pub fn check_lines(sc: &auxlayer::Scenario) -> String {
+    use auxlayer::theory;
+    let verdict = |conditions: Vec<theory::Condition>| {
+        let failed: Vec<String> = conditions
+            .into_iter()
+            .filter(|c| !c.holds)
+            .map(|c| c.name)
+            .collect();
+        if failed.is_empty() {
+            "the theorems' conditions hold".to_string()
+        } else {
+            format!("fails {}", failed.join("; "))
+        }
+    };
+    let mut out = format!("check: {}", verdict(theory::conditions(sc, None)));
+    if !theory::observed_only(sc).is_empty() {
+        let run = auxlayer::simulate(sc);
+        let observed = theory::conditions(sc, Some(run.observed.max_d_norm));
+        out.push_str(&format!("\ncheck --observed: {}", verdict(observed)));
+    }
+    out
 }
 
 /// A loss as the report writes it (three significant digits).

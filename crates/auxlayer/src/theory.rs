@@ -70,6 +70,17 @@ pub fn effective_attack_bound(sc: &Scenario, observed_max_d: Option<f64>) -> Opt
     }
 }
 
+/// The conditions `run` adds to check's, which need the attack's size along a run
+/// (Assumption 1 against `attack_bound`, or `eps` against the observed `max ||d||`).
+pub fn observed_only(sc: &Scenario) -> Vec<String> {
+    let before: Vec<String> = conditions(sc, None).into_iter().map(|c| c.name).collect();
+    conditions(sc, Some(0.0))
+        .into_iter()
+        .map(|c| c.name)
+        .filter(|n| !before.contains(n))
+        .collect()
+}
+
 /// The conditions of the theorems for this scenario. With `observed_max_d` (after a run)
 /// the attack assumption is also checked against what the attack really injected.
 pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> {
