@@ -4,7 +4,7 @@ use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::layout::{PanelLayout, PixelBox};
 use crate::paint::{de, font, palette, tint, Anchor, DrawResult, Painter};
-use crate::style::Metrics;
+use crate::style::{pattern, robot_look, Metrics};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -523,7 +523,12 @@ fn draw_legend<DB: DrawingBackend>(
         let (a, b) = ((x + lay.pad, cy), (x + lay.pad + lay.sample, cy));
         let len = lay.sample * 0.8;
         match *key {
-            Key::Robot(i) => draw_arrow(painter, (xm, cy), 0.0, len, palette(i), true, 1)?,
+            Key::Robot(i) => {
+                if let Some(p) = pattern(robot_look(i).style, m.px(2.0), m.s) {
+                    painter.polyline(&[a, b], tint(palette(i), 0.85), m.px(2.0), Some(&p), at)?;
+                }
+                draw_arrow(painter, (xm, cy), 0.0, len, palette(i), true, 1)?
+            }
             Key::Start => draw_arrow(painter, (xm, cy), 0.0, len, grey, false, m.px(2.0))?,
             Key::End => draw_arrow(painter, (xm, cy), 0.0, len, grey, true, 1)?,
             Key::Leader => {
@@ -589,7 +594,9 @@ fn render_scene<DB: DrawingBackend>(
         let ys: Vec<f64> = path.iter().map(|p| p.1).collect();
         for poly in geom::to_polylines(&mapper, &xs, &ys) {
             let poly = thin(&poly);
-            let drawn = painter.polyline(&poly, tint(palette(i), 0.85), width, None, &rect)?;
+            let dash = pattern(robot_look(i).style, width, m.s);
+            let drawn =
+                painter.polyline(&poly, tint(palette(i), 0.85), width, dash.as_deref(), &rect)?;
             occupied.extend(drawn);
         }
     }
@@ -617,6 +624,7 @@ fn render_scene<DB: DrawingBackend>(
     let mut out = PanelLayout {
         plot: Some(PixelBox::from(rect)),
         data,
+        looks: (0..scene.paths.len()).map(robot_look).collect(),
         ..PanelLayout::default()
     };
     if let Some(lay) = lay {

@@ -67,7 +67,8 @@ pub(crate) fn assign_colors(panel: &Panel) -> Vec<RGBColor> {
 
 /// The line styles a line series may take, in the order tried when its requested look is
 /// taken by an earlier series of the panel.
-const LINE_STYLES: [Style; 4] = [Style::Solid, Style::Dashed, Style::DashDot, Style::Dotted];
+pub(crate) const LINE_STYLES: [Style; 4] =
+    [Style::Solid, Style::Dashed, Style::DashDot, Style::Dotted];
 
 /// The markers a line series may take, in the same way (none first).
 const LINE_MARKERS: [Option<Marker>; 5] = [
@@ -156,6 +157,18 @@ pub(crate) fn assign_looks(panel: &Panel) -> Vec<SeriesLook> {
             look
         })
         .collect()
+}
+
+/// Robot `i`'s path in the plane view: its palette colour, solid for the first eight, then dashed,
+/// dash-dotted and dotted in turn, so that no two robots of 32 look alike.
+pub(crate) fn robot_look(i: usize) -> SeriesLook {
+    let style = LINE_STYLES[(i / PALETTE.len()) % LINE_STYLES.len()];
+    let (c, marker) = (PALETTE[i % PALETTE.len()], None);
+    SeriesLook {
+        color: c,
+        style,
+        marker,
+    }
 }
 
 /// Dash pattern for a line style at line width `w`.

@@ -235,6 +235,43 @@ fn the_plane_legend_hides_no_path() {
         .all(|p| plot.inflate(1.0).contains(*p)));
 }
 
+/// Past the palette's eight colours the robots' paths in the plane view change dash, so
+/// that twelve robots are twelve looks (the layout reports how each path was drawn), and
+/// a legend that names them shows the dash beside the colour.
+#[test]
+fn twelve_robots_in_the_plane_look_different() {
+    use auxlayer_plot::Pose;
+    let mut scene = robots();
+    let n = 12;
+    scene.circles = (0..n).map(|i| 0.5 + 0.1 * i as f64).collect();
+    scene.paths = (0..n)
+        .map(|i| {
+            let r = 0.5 + 0.1 * i as f64;
+            (0..=50)
+                .map(|k| (r * (k as f64 * 0.02).cos(), r * (k as f64 * 0.02).sin()))
+                .collect()
+        })
+        .collect();
+    scene.starts = vec![Pose::new(0.5, 0.0, 1.57); n];
+    scene.ends = vec![Pose::new(0.5, 0.0, 1.57); n];
+    scene.labels = (0..n).map(|i| format!("robot {}", i + 1)).collect();
+    let lay = auxlayer_plot::plane_layout(&scene).unwrap();
+    assert_eq!(lay.looks.len(), n);
+    for a in 0..n {
+        for b in 0..a {
+            let (la, lb) = (&lay.looks[a], &lay.looks[b]);
+            assert!(
+                (la.color, la.style) != (lb.color, lb.style),
+                "robots {} and {} look alike: {la:?}",
+                b + 1,
+                a + 1
+            );
+        }
+    }
+    assert_eq!(lay.looks[0].style, Style::Solid);
+    assert_ne!(lay.looks[8].style, Style::Solid);
+}
+
 /// A way of giving colours and styles: its name, the colour and the style of agent `i`.
 type Way = (&'static str, fn(usize) -> Option<usize>, fn(usize) -> Style);
 
