@@ -655,6 +655,10 @@ impl Port for AgentPort {
             done,
             state: Some(self.node.state),
             leader: (self.layer == Layer::Physical).then_some(self.leader),
+            links: Some(crate::record::LinkCounts {
+                delivered: stats.links_delivered,
+                rejected: stats.link_rejected.total(),
+            }),
             ..Default::default()
         }
     }

@@ -229,11 +229,11 @@ impl LiveView {
     /// node per agent (`physical-3`), one per layer, its agents summed. Every row counts
     /// the messages its layer sent, as `summary.json`'s `network.<layer>` does: `events`
     /// and `msg/s` the layer's own, `delivered`, `rejected` and the latencies those of
-    /// its messages at the other layer's node; for agent nodes, whose status does not
-    /// tell the other layer's samples from their own layer's link messages, what the
-    /// layer's agents received (marked so). `t` is the slowest agent's, latency p50 the
-    /// median of the agents' p50 and p99 the largest p99, `|x0 - x_avg|` from the
-    /// physical agents' own states.
+    /// its messages where they arrived (the other layer's node; with agent nodes, its
+    /// samples at the other layer's agents and its link messages at its own, the latency
+    /// that of the samples). Agent nodes whose status does not tell the two apart (an
+    /// older build) count what the layer's agents received, marked so. `t` is the
+    /// slowest agent's, `|x0 - x_avg|` from the physical agents' own states.
     fn rows(&self) -> Vec<Row> {
         let mut out: Vec<Row> = Vec::new();
         let mut agents: BTreeMap<String, Vec<(&Status, f64)>> = BTreeMap::new();
@@ -267,7 +267,30 @@ impl LiveView {
                 r.s.p99_us = rx.p99_us;
             }
         }
-        for (layer, v) in agents {
+        // One node per agent: a layer's messages are its samples, met at the other
+        // layer's agents, and its link messages, met at its own.
+        let met = |layer: &str| -> (u64, u64, Vec<f64>, f64) {
+            let (mut delivered, mut rejected, mut p50, mut p99) = (0, 0, Vec::new(), 0.0f64);
+            for (name, v) in &agents {
+                for (s, _) in v {
+                    let l = s.links.unwrap_or_default();
+                    if name == layer {
+                        delivered += l.delivered;
+                        rejected += l.rejected;
+                    } else {
+                        delivered += s.delivered.saturating_sub(l.delivered);
+                        rejected += s.rejected.saturating_sub(l.rejected);
+                        p50.push(s.p50_us);
+                        p99 = p99.max(s.p99_us);
+                    }
+                }
+            }
+            (delivered, rejected, p50, p99)
+        };
+        let by_sender = agents.values().flatten().all(|(s, _)| s.links.is_some());
+        for (layer, v) in &agents {
+            let v = v.clone();
+            let layer = layer.clone();
             let mut p50: Vec<f64> = v.iter().map(|(s, _)| s.p50_us).collect();
             p50.sort_by(f64::total_cmp);
             let states: Vec<f64> = v.iter().filter_map(|(s, _)| s.state).collect();
@@ -292,6 +315,16 @@ impl LiveView {
                 done: v.iter().all(|(s, _)| s.done),
                 ..Status::default()
             };
+            let mut agg = agg;
+            if by_sender {
+                let (delivered, rejected, mut p50, p99) = met(&layer);
+                agg.node = format!("{layer} ({})", v.len());
+                agg.delivered = delivered;
+                agg.rejected = rejected;
+                p50.sort_by(f64::total_cmp);
+                agg.p50_us = p50.get(p50.len() / 2).copied().unwrap_or(0.0);
+                agg.p99_us = p99;
+            }
             out.push(Row {
                 name: agg.node.clone(),
                 s: agg,
@@ -306,8 +339,8 @@ impl LiveView {
         let mut out = Vec::new();
         if self
             .nodes
-            .keys()
-            .any(|k| matches!(layer_of(k), Some((_, true))))
+            .iter()
+            .any(|(k, (s, _, _))| matches!(layer_of(k), Some((_, true))) && s.links.is_none())
         {
             out.push("(* agent nodes: delivered and rejected count what the layer's agents received, the other layer's samples and their own layer's link messages)".into());
         }
@@ -645,6 +678,37 @@ mod tests {
             "{log}"
         );
         assert!(!log.contains('\n'));
+    }
+
+    /// With one node per agent each layer's row counts what its agents sent, met where
+    /// it arrived: its samples at the other layer's agents, its link messages at its own
+    /// (each agent's status says which of its deliveries were links).
+    #[test]
+    fn agent_rows_count_each_message_under_the_layer_that_sent_it() {
+        use crate::record::LinkCounts;
+        let mut v = LiveView::for_agents(2);
+        let agent = |name: &str, delivered, rejected, links: (u64, u64)| Status {
+            delivered,
+            rejected,
+            p50_us: 100.0,
+            links: Some(LinkCounts {
+                delivered: links.0,
+                rejected: links.1,
+            }),
+            ..at(name, 20.0, true)
+        };
+        v.update(agent("physical-1", 110, 3, (100, 1)));
+        v.update(agent("physical-2", 120, 0, (100, 0)));
+        v.update(agent("auxiliary-1", 47, 5, (40, 4)));
+        v.update(agent("auxiliary-2", 48, 0, (40, 0)));
+        let rows = v.rows();
+        let row = |name: &str| rows.iter().find(|r| r.name == name).unwrap().s.clone();
+        // Physical: its links 100 + 100 met at its agents, its samples 7 + 8 at the
+        // auxiliary agents; rejected 1 + 0 and 1 + 0.
+        let (p, a) = (row("physical (2)"), row("auxiliary (2)"));
+        assert_eq!((p.delivered, p.rejected), (215, 2));
+        assert_eq!((a.delivered, a.rejected), (110, 6));
+        assert!(v.notes().is_empty(), "{:?}", v.notes());
     }
 
     #[test]

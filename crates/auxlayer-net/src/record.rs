@@ -124,6 +124,20 @@ pub struct Status {
     /// A physical agent node: the leader's `x0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub leader: Option<f64>,
+    /// An agent node: of `delivered` and `rejected`, the link messages of its own layer
+    /// (the rest are the other layer's samples), so that a view can count each message
+    /// under the layer that sent it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub links: Option<LinkCounts>,
+}
+
+/// An agent node's link messages received from its own layer's neighbours.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LinkCounts {
+    /// Applied.
+    pub delivered: u64,
+    /// Rejected.
+    pub rejected: u64,
 }
 
 /// A log row: `t` and the values, comma-separated.
