@@ -558,7 +558,7 @@ pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> std::result::Result<(
         "network.tick_rate"
     };
     let ticks = sc.t_end / tick;
-    if !(ticks <= MAX_TICKS) {
+    if ticks.is_nan() || ticks > MAX_TICKS {
         return Err(format!(
             "`{key}` = {rate}: expected at most {:.3e} ticks per second for t_end = {} s (the run would take {ticks:.3e} ticks, more than {MAX_TICKS:e})",
             MAX_TICKS / sc.t_end,
@@ -566,7 +566,7 @@ pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> std::result::Result<(
         ));
     }
     let wall = rate * net.time_scale;
-    if !(wall <= MAX_WALL_TICK_RATE) {
+    if wall.is_nan() || wall > MAX_WALL_TICK_RATE {
         return Err(format!(
             "`network.time_scale` = {} with `{key}` = {rate}: expected at most {MAX_WALL_TICK_RATE:e} ticks per second of wall time (here {wall:.3e}: a tick shorter than a microsecond of wall clock cannot be held); lower the time scale to at most {:.3e}",
             net.time_scale,
