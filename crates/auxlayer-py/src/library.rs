@@ -128,8 +128,17 @@ fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
         | E::NotPositive { .. }
         | E::Undecided { .. } => Failure::Design { message },
         E::Parse { message: inner, .. } => {
+            // What was expected, in Python's terms and without the note on where the
+            // key was set (the message keeps it).
+            let expected_of = |rest: &str| {
+                let r = in_python_terms(rest);
+                match r.find(" (set in the overrides as ") {
+                    Some(i) => r[..i].to_string(),
+                    None => r,
+                }
+            };
             let (key, expected) = match leading_key(inner) {
-                Some((k, rest)) => (Some(k), Some(rest)),
+                Some((k, rest)) => (Some(k), Some(expected_of(&rest))),
                 None => (None, None),
             };
             // The value of the key when an override set it (or set its section).
@@ -492,8 +501,18 @@ mod tests {
                 key,
                 value,
                 message,
-                ..
+                expected,
             } => {
+                let expected = expected.unwrap();
+                assert!(
+                    expected.starts_with("unknown field `betta`, expected"),
+                    "{expected}"
+                );
+                assert!(
+                    !expected.contains("--set") && !expected.contains("command line"),
+                    "{expected}"
+                );
+                assert!(!expected.contains("set in the overrides"), "{expected}");
                 assert_eq!(key.as_deref(), Some("auxiliary.betta"));
                 assert_eq!(value.as_deref(), Some("2.0"));
                 // In Python's terms: a key of the overrides, not a command-line flag.
