@@ -242,14 +242,42 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     }
     let stats = result.map_err(net_err)?;
     eprintln!(
-        "{}: sent {}, delivered {}, rejected {}; log in {}",
-        role.name(),
-        stats.sent,
-        stats.delivered,
-        stats.rejected.total(),
+        "{}; log in {}",
+        final_line(role.name(), &stats),
         a.log.join(role.name()).display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// A node's last line: what it sent, applied and rejected; for the attacker, which
+/// sends nothing of its own, what it relayed, changed and tried.
+fn final_line(name: &str, s: &auxlayer_net::stats::NodeStats) -> String {
+    if name == "attacker" {
+        let t = &s.tries;
+        return format!(
+            "attacker: link values relayed {}, of them changed {}; tries on the auxiliary samples {} (replayed {}, modified {}, forged {})",
+            s.links_sent,
+            s.tampered,
+            t.total(),
+            t.replayed,
+            t.modified,
+            t.forged
+        );
+    }
+    let links = if s.links_sent + s.links_delivered > 0 {
+        format!(
+            ", link messages {} sent / {} applied",
+            s.links_sent, s.links_delivered
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "{name}: sent {}, delivered {}, rejected {}{links}",
+        s.sent,
+        s.delivered,
+        s.rejected.total()
+    )
 }
 
 /// The external robots' line: per robot the reports applied, refused and the commands
@@ -394,13 +422,8 @@ fn agent_node(
     }
     .map_err(net_err)?;
     eprintln!(
-        "{}: sent {}, delivered {}, rejected {}, link messages {} sent / {} applied; log in {}",
-        stats.node,
-        stats.sent,
-        stats.delivered,
-        stats.rejected.total(),
-        stats.links_sent,
-        stats.links_delivered,
+        "{}; log in {}",
+        final_line(&stats.node, &stats),
         a.log.join(&stats.node).display()
     );
     Ok(ExitCode::SUCCESS)

@@ -223,6 +223,22 @@ fn three_node_processes_by_hand() {
         bad_tags + n(rej, "replayed") >= 1,
         "no try was rejected: {rej}, {a}"
     );
+    // The attacker's last line says what it did, as its stats.json counts it.
+    let err = std::fs::read_to_string(d.join("attacker.err")).unwrap();
+    let last = err
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("attacker:"))
+        .unwrap();
+    let said = format!(
+        "attacker: link values relayed {}, of them changed {}; tries on the auxiliary samples {tries} (",
+        n(&a, "links_sent"),
+        n(&a, "tampered")
+    );
+    assert!(
+        last.starts_with(&said),
+        "{last}\nexpected it to start with {said}"
+    );
 }
 
 fn auxlayer_core_counts(run: &auxlayer::sim::Run) -> [usize; 2] {
