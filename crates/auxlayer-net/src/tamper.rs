@@ -208,6 +208,9 @@ mod tests {
         // the model's d(x, t) when evaluated on the same x.
         let sc = paper(&[]);
         let mut atk = AttackerCore::new(sc.clone());
+        // It intercepts the graph's directed links, each once, and nothing else.
+        assert_eq!(atk.links().len(), 2 * sc.graph.edges().len());
+        assert!(atk.links().iter().all(|l| sc.graph.has_edge(l.from, l.to)));
         let x = [1.0, -2.0, 3.5, 0.0, 9.0];
         let mut v: Vec<f64> = atk.links().iter().map(|l| x[l.from]).collect();
         atk.inject(0.3, &mut v);
