@@ -217,7 +217,7 @@ pub struct NetArgs {
     /// Stop a node at a run time and start it again from its log, e.g. `auxiliary@5s`.
     /// Repeatable. With `--split agents`, `physical` or `auxiliary`: every agent node of
     /// that layer.
-    #[arg(long, value_name = "NODE@TIME")]
+    #[arg(long, value_name = "NODE@TIME", value_parser = restart_arg)]
     pub restart: Vec<String>,
     /// Print the summary as JSON on standard output.
     #[arg(long)]
@@ -237,7 +237,7 @@ pub struct NetArgs {
     /// `distributed`, `periodic` and `continuous`). A single-layer protocol
     /// (`protocol.kind` = `none`, `w-msr`, `et-w-msr`) always runs one node per
     /// physical agent, each applying the protocol to what it hears.
-    #[arg(long, value_name = "layers|agents")]
+    #[arg(long, value_name = "layers|agents", value_parser = ["layers", "agents"])]
     pub split: Option<String>,
     /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
     /// time, each message arriving LATENCY seconds of run time after it was sent. The
@@ -264,6 +264,7 @@ pub struct NetArgs {
 #[derive(Debug, Args)]
 pub struct NodeArgs {
     /// Which node: physical, auxiliary or attacker.
+    #[arg(value_parser = ["physical", "auxiliary", "attacker"])]
     pub role: String,
     /// The scenario file.
     pub file: PathBuf,
@@ -288,7 +289,7 @@ pub struct NodeArgs {
     pub resume: bool,
     /// `agents`: this node is one agent (`--agent I`) of its layer, or the per-link
     /// attacker; `layers` (default): the whole layer.
-    #[arg(long, value_name = "layers|agents", default_value = "layers")]
+    #[arg(long, value_name = "layers|agents", default_value = "layers", value_parser = ["layers", "agents"])]
     pub split: String,
     /// With `--split agents`: the agent, 1-based.
     #[arg(long, value_name = "I")]
@@ -325,4 +326,19 @@ pub struct WatchArgs {
     #[cfg(feature = "foxglove")]
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,
+}
+
+/// `--restart NODE@TIME`, checked as the command line reads it (a wrong one is a usage
+/// error, exit status 2), by the networked runtime's own parser.
+fn restart_arg(s: &str) -> Result<String, String> {
+    #[cfg(feature = "net")]
+    {
+        auxlayer_net::net::parse_restart(s)
+            .map(|_| s.to_string())
+            .map_err(|e| e.to_string())
+    }
+    #[cfg(not(feature = "net"))]
+    {
+        Ok(s.to_string())
+    }
 }
