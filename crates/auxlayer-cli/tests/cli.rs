@@ -126,7 +126,15 @@ fn usage_errors_exit_2() {
         // A wrong value of a flag of the network commands is a usage error too.
         vec!["net", "x.toml", "--split", "agent"],
         vec!["node", "physicl", "x.toml", "--listen", "tcp/127.0.0.1:1"],
-        vec!["node", "physical", "x.toml", "--split", "agent", "--listen", "tcp/127.0.0.1:1"],
+        vec![
+            "node",
+            "physical",
+            "x.toml",
+            "--split",
+            "agent",
+            "--listen",
+            "tcp/127.0.0.1:1",
+        ],
         vec!["net", "x.toml", "--restart", "auxilary@5s"],
         vec!["net", "x.toml", "--restart", "auxiliary@soon"],
     ] {

@@ -262,6 +262,22 @@ fn raw_agent_count(physical: &toml::Table) -> Option<i64> {
     None
 }
 
+/// The number of one-character insertions, deletions and substitutions from `a` to `b`.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let up = row[j + 1];
+            row[j + 1] = (up + 1).min(row[j] + 1).min(diag + usize::from(ca != cb));
+            diag = up;
+        }
+    }
+    row[b.len()]
+}
+
 /// Every missing required key of every section, at once, with what each expects; a
 /// missing section says so and what it needs. `None` when nothing required is missing.
 fn missing_keys(root: &toml::Value) -> Option<String> {
@@ -326,6 +342,28 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
                 missing.push((
                     "edges".into(),
                     "an edge list like [[1, 2], [2, 3]], or `graph`, a generator like { kind = \"ring\", agents = 8 }".into(),
+                ));
+            }
+        }
+        // A key written but not known here, near a missing one, is likely its misspelling.
+        let known: Vec<String> = super::keys::table()
+            .iter()
+            .filter_map(|k| k.key.strip_prefix(&format!("{section}.")))
+            .map(|k| k.split(['.', '[']).next().unwrap_or(k).to_string())
+            .chain(
+                required_keys(section, kind)
+                    .iter()
+                    .map(|(k, _)| k.to_string()),
+            )
+            .chain(["kind".to_string()])
+            .collect();
+        for (k, what) in &mut missing {
+            if let Some(typo) = t
+                .keys()
+                .find(|p| !known.contains(p) && edit_distance(p, k) <= 2)
+            {
+                what.push_str(&format!(
+                    "; `{section}.{typo}` is given, not a key here: a misspelling of `{k}`?"
                 ));
             }
         }
@@ -455,6 +493,32 @@ mod tests {
         .unwrap();
         let m = missing_keys(&v).unwrap();
         assert!(m.starts_with("`trigger`: missing field `h`"), "{m}");
+    }
+
+    /// A required key missing beside an unknown one a letter or two away names both;
+    /// a known key near it (`c2` beside a missing `c1`) is not taken for a misspelling.
+    #[test]
+    fn a_missing_key_names_its_likely_misspelling() {
+        let v: toml::Value = toml::from_str(
+            "t_end = 1.0\n[physical]\nedges = [[1, 2]]\npinned = [1]\nleader = 0.0\n\
+             initial = 0.5\n[auxiliary]\nbta = 1.0\ndesign = \"mirror\"\n\
+             [trigger]\nkind = \"static\"\nc2 = 1.0\n",
+        )
+        .unwrap();
+        let m = missing_keys(&v).unwrap();
+        assert!(
+            m.contains("missing field `beta`") && m.contains("`auxiliary.bta` is given"),
+            "{m}"
+        );
+        assert!(
+            m.contains("missing field `c1`") && !m.contains("`trigger.c2` is given"),
+            "{m}"
+        );
+        assert_eq!(
+            (edit_distance("bta", "beta"), edit_distance("c1", "c2")),
+            (1, 1)
+        );
+        assert_eq!(edit_distance("", "abc"), 3);
     }
 
     const SMALL: &str = "t_end = 1.0\n[physical]\nedges = [[1, 2]]\npinned = [1]\n\
