@@ -281,6 +281,10 @@ mod tests {
             assert_eq!(atk.inject_link(t, a.from, a.to, t), Some(t));
             assert_eq!(atk.inject_link(t, b.from, b.to, -t), Some(-t));
         }
+        // Only the recorded window [0, 2) is kept: 20 messages per link (0.0 to 1.9 s),
+        // not the one at 2.0 s nor any later.
+        assert_eq!(atk.tape[0].len(), 20);
+        assert_eq!(atk.tape[1].len(), 20);
         // 6.55 s replays 0.55 s: the last recorded value at or before it was sent at 0.5.
         let at = |atk: &mut AttackerCore, t: f64, l: Link| atk.inject_link(t, l.from, l.to, 99.0);
         assert!((at(&mut atk, 6.55, a).unwrap() - 0.5).abs() < 1e-12);
@@ -289,5 +293,6 @@ mod tests {
         assert!((at(&mut atk, 9.05, a).unwrap() - 1.0).abs() < 1e-12);
         // Before the replay starts a link carries what is sent.
         assert_eq!(at(&mut atk, 5.0, a), Some(99.0));
+        assert_eq!(atk.tape[0].len(), 20);
     }
 }
