@@ -526,8 +526,10 @@ pub fn load_text(
             scenario.attack.name()
         )));
     }
-    check_timing(&scenario, &network)
-        .map_err(|e| NetError::Config(format!("{}: {e}", origin.display())))?;
+    check_timing(&scenario, &network).map_err(|e| match e {
+        NetError::Config(m) => NetError::Config(format!("{}: {m}", origin.display())),
+        other => other,
+    })?;
     if let Some(v) = net {
         table_insert(&mut value, v);
     }
@@ -537,6 +539,12 @@ pub fn load_text(
         network,
         text,
     })
+}
+
+/// The controller tick period, seconds of run time: `[hardware] controller_rate`'s when
+/// the scenario sets one, else `1 / [network] tick_rate`.
+pub fn tick_period(sc: &Scenario, net: &NetworkConfig) -> f64 {
+    sc.hardware.controller_period.unwrap_or(1.0 / net.tick_rate)
 }
 
 /// Most controller ticks a run may take (at 1000 Hz, about 11.6 days of run time).
@@ -549,8 +557,8 @@ pub const MAX_WALL_TICK_RATE: f64 = 1e6;
 /// Checks that the run's ticks can be taken and held: at most [`MAX_TICKS`] over the
 /// horizon, at most [`MAX_WALL_TICK_RATE`] per second of wall time, and a delay on the
 /// links shorter than the horizon (or nothing would ever arrive).
-pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> std::result::Result<(), String> {
-    let tick = crate::node::tick_period(sc, net);
+pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> Result<()> {
+    let tick = tick_period(sc, net);
     let rate = 1.0 / tick;
     let key = if sc.hardware.controller_period.is_some() {
         "hardware.controller_rate"
@@ -559,19 +567,19 @@ pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> std::result::Result<(
     };
     let ticks = sc.t_end / tick;
     if ticks.is_nan() || ticks > MAX_TICKS {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "`{key}` = {rate}: expected at most {:.3e} ticks per second for t_end = {} s (the run would take {ticks:.3e} ticks, more than {MAX_TICKS:e})",
             MAX_TICKS / sc.t_end,
             sc.t_end
-        ));
+        )));
     }
     let wall = rate * net.time_scale;
     if wall.is_nan() || wall > MAX_WALL_TICK_RATE {
-        return Err(format!(
+        return Err(NetError::Config(format!(
             "`network.time_scale` = {} with `{key}` = {rate}: expected at most {MAX_WALL_TICK_RATE:e} ticks per second of wall time (here {wall:.3e}: a tick shorter than a microsecond of wall clock cannot be held); lower the time scale to at most {:.3e}",
             net.time_scale,
             MAX_WALL_TICK_RATE / rate
-        ));
+        )));
     }
     let mut delays = vec![("network.delay".to_string(), net.delay)];
     for (i, l) in net.links.iter().enumerate() {
@@ -579,10 +587,10 @@ pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> std::result::Result<(
     }
     for (key, delay) in delays {
         if delay >= sc.t_end {
-            return Err(format!(
+            return Err(NetError::Config(format!(
                 "`{key}` = {delay}: expected a delay shorter than t_end = {} s: no message would ever arrive",
                 sc.t_end
-            ));
+            )));
         }
     }
     Ok(())

@@ -140,10 +140,7 @@ impl NodeSettings {
     }
 }
 
-/// The controller period: `[hardware] controller_rate` or `[network] tick_rate`.
-pub fn tick_period(sc: &Scenario, net: &crate::config::NetworkConfig) -> f64 {
-    sc.hardware.controller_period.unwrap_or(1.0 / net.tick_rate)
-}
+pub use crate::config::tick_period;
 
 /// The number of the tick at `t` (ticks at `k * tick`).
 pub fn ticks_until(t_end: f64, tick: f64) -> u64 {
