@@ -2,11 +2,11 @@
 //! `auxlayer-net`) on the command line.
 use crate::cli::{NetArgs, NodeArgs, Overrides, WatchArgs};
 use crate::common::{counter_lines, prediction_line};
-use crate::net_common::{net_err, split_agents};
+use crate::net_common::{net_err, net_options, split_agents};
 use anyhow::{anyhow, bail, Context, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config;
-use auxlayer_net::net::{parse_restart, run_net, write_outputs, NetOptions};
+use auxlayer_net::net::{run_net, write_outputs};
 use auxlayer_net::runtime::{run_node, zenoh_config, NodeSpec, Role, Start};
 use auxlayer_net::wire::Keys;
 use std::process::ExitCode;
@@ -50,26 +50,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         bail!("network.ros2.robots = \"external\": `net` simulates its robots; drive external robots with `auxlayer node physical --ros2 --robots external`");
     }
     let text = ns.text.clone();
-    let opts = NetOptions {
-        listen: a.listen.clone(),
-        run: a.run.clone(),
-        key: match &a.key {
-            Some(p) => Some(MasterKey::read(p).map_err(net_err)?),
-            None => None,
-        },
-        restart: a
-            .restart
-            .iter()
-            .map(|r| parse_restart(r))
-            .collect::<Result<_, _>>()
-            .map_err(net_err)?,
-        out: a.out.clone(),
-        live: !a.quiet && !a.json,
-        downtime: None,
-        split_agents: split_agents(a.split.as_deref().unwrap_or("layers"))?,
-        in_memory: a.in_memory,
-        feed: None,
-    };
+    let opts = net_options(a, split_agents(a.split.as_deref().unwrap_or("layers"))?)?;
     if opts.split_agents && ns.network.ros2.is_some() {
         bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes: it needs --split layers");
     }

@@ -4,11 +4,10 @@
 //! with `network` and `prediction` in `summary.json`.
 use crate::cli::NetArgs;
 use crate::common::counter_lines;
-use crate::net_common::{net_err, split_agents};
+use crate::net_common::{net_err, net_options, split_agents};
 use anyhow::{bail, Result};
-use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config::NetScenario;
-use auxlayer_net::net::{parse_restart, run_net_single, write_single_outputs, NetOptions};
+use auxlayer_net::net::{run_net_single, write_single_outputs};
 use std::process::ExitCode;
 
 /// Runs `auxlayer net` on a scenario whose protocol has no auxiliary layer.
@@ -32,26 +31,7 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
     }
     let text = ns.text.clone();
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
-    let opts = NetOptions {
-        listen: a.listen.clone(),
-        run: a.run.clone(),
-        key: match &a.key {
-            Some(p) => Some(MasterKey::read(p).map_err(net_err)?),
-            None => None,
-        },
-        restart: a
-            .restart
-            .iter()
-            .map(|r| parse_restart(r))
-            .collect::<Result<_, _>>()
-            .map_err(net_err)?,
-        out: a.out.clone(),
-        live: !a.quiet && !a.json,
-        downtime: None,
-        split_agents: true,
-        in_memory: a.in_memory,
-        feed: None,
-    };
+    let opts = net_options(a, true)?;
     let o = run_net_single(ns, &opts).map_err(net_err)?;
     let mut files = write_single_outputs(&a.out, &sc, &text, &o).map_err(net_err)?;
     if !a.no_plots {
