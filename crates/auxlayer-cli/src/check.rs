@@ -26,6 +26,61 @@ pub fn not_checked_note(names: &[String]) -> String {
     )
 }
 
+/// Whether the scenario runs a W-MSR protocol, whose graph conditions then count.
+fn runs_w_msr(sc: &Scenario) -> bool {
+    matches!(sc.protocol.kind.as_str(), "w-msr" | "et-w-msr")
+}
+
+/// The W-MSR graph conditions that fail and count for this scenario: none unless it
+/// runs W-MSR; then the fault-free one, and the one with faults when the scenario
+/// attacks.
+fn w_msr_failures(sc: &Scenario, g: &GraphReport) -> Vec<&'static str> {
+    if !runs_w_msr(sc) {
+        return Vec::new();
+    }
+    let mut failed = Vec::new();
+    if g.w_msr.holds_without_faults == Some(false) {
+        failed.push("without faults");
+    }
+    if !sc.attack.is_zero() && g.w_msr.holds_with_faults == Some(false) {
+        failed.push("with faults");
+    }
+    failed
+}
+
+/// What the W-MSR lines of the graph report mean for this scenario's verdict, when any
+/// of them fails.
+fn w_msr_verdict_line(sc: &Scenario, g: &GraphReport, strict: bool) -> Option<String> {
+    let any_fails =
+        g.w_msr.holds_without_faults == Some(false) || g.w_msr.holds_with_faults == Some(false);
+    if !any_fails {
+        return None;
+    }
+    if !runs_w_msr(sc) {
+        return Some(format!(
+            "  (protocol.kind = {:?}: the W-MSR lines are for comparison (`auxlayer compare`); they do not count toward the verdict)",
+            sc.protocol.kind
+        ));
+    }
+    let counted = w_msr_failures(sc, g);
+    Some(if counted.is_empty() {
+        "  (the scenario attacks no agent: the W-MSR condition with faults does not count)".into()
+    } else {
+        format!(
+            "  protocol.kind = {:?} runs W-MSR: the condition{} {} count{}{}",
+            sc.protocol.kind,
+            if counted.len() > 1 { "s" } else { "" },
+            counted.join(" and "),
+            if counted.len() > 1 { "" } else { "s" },
+            if strict {
+                " (--strict: exit 1)"
+            } else {
+                " (use --strict to exit 1 on it)"
+            }
+        )
+    })
+}
+
 /// Runs `auxlayer check`.
 pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     let sc = match Scenario::from_path(&a.file, &a.overrides.set) {
@@ -76,6 +131,9 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
     } else {
         print!("{}", format_report(&report));
         print!("{}", format_graph(&graph));
+        if let Some(line) = w_msr_verdict_line(&sc, &graph, a.strict) {
+            println!("{line}");
+        }
         if let Some(d) = observed {
             println!("observed: max ||d|| = {d:.6} along the run (as `auxlayer run` takes it)");
         }
@@ -88,10 +146,11 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
             println!("{note}");
         }
     }
-    let failed = report.conditions.iter().filter(|c| !c.holds).count();
+    let failed =
+        report.conditions.iter().filter(|c| !c.holds).count() + w_msr_failures(&sc, &graph).len();
     if failed > 0 {
         eprintln!(
-            "{failed} theorem condition(s) fail{}",
+            "{failed} condition(s) fail{}",
             if a.strict {
                 ""
             } else {

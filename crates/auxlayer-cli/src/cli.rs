@@ -65,6 +65,25 @@ fn key_value(s: &str) -> Result<String, String> {
     }
 }
 
+/// A latency in seconds: a plain number, or one with the unit `s`, `ms`, `us` or `ns`.
+fn latency_arg(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (number, scale) = [("ns", 1e-9), ("us", 1e-6), ("ms", 1e-3), ("s", 1.0)]
+        .iter()
+        .find_map(|(unit, scale)| t.strip_suffix(unit).map(|n| (n, *scale)))
+        .unwrap_or((t, 1.0));
+    let v: f64 = number.trim().parse().map_err(|_| {
+        format!("expected a latency in seconds (0.001) or with a unit (1ms, 500us), not {s:?}")
+    })?;
+    let v = v * scale;
+    if !(v >= 0.0 && v.is_finite()) {
+        return Err(format!(
+            "the latency must be a non-negative, finite number of seconds, not {s:?}"
+        ));
+    }
+    Ok(v)
+}
+
 /// `auxlayer run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -124,7 +143,9 @@ pub struct CheckArgs {
     /// Also exit 1 when a theorem condition fails (not only on a hard failure). Without
     /// --observed only the conditions on the design: those on the attack's size along a
     /// run (Assumption 1, or eps against the observed max ||d||), which `run` also
-    /// checks, are listed as not checked.
+    /// checks, are listed as not checked. The W-MSR graph conditions count when the
+    /// scenario runs W-MSR (`protocol.kind` = `w-msr` or `et-w-msr`; the one with
+    /// faults only when it attacks); for other protocols they are for comparison.
     #[arg(long)]
     pub strict: bool,
     /// Simulate the scenario (no files written) and check the conditions on the
@@ -243,7 +264,8 @@ pub struct NetArgs {
     /// time, each message arriving LATENCY seconds of run time after it was sent. The
     /// nodes' checks, faults and logs are those of the networked run; no clock, no
     /// scheduling: the same result on any machine (a dry run of a deployment).
-    #[arg(long, value_name = "LATENCY")]
+    /// LATENCY is in seconds (`0.001`) or with a unit (`1ms`, `500us`, `0.002s`).
+    #[arg(long, value_name = "LATENCY", value_parser = latency_arg)]
     pub in_memory: Option<f64>,
     /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
     /// address is printed on standard error): the channels of the MCAP recording, as
@@ -340,5 +362,24 @@ fn restart_arg(s: &str) -> Result<String, String> {
     #[cfg(not(feature = "net"))]
     {
         Ok(s.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::latency_arg;
+
+    #[test]
+    fn a_latency_takes_seconds_or_a_unit() {
+        assert_eq!(latency_arg("0.001"), Ok(0.001));
+        assert_eq!(latency_arg("1ms"), Ok(1e-3));
+        assert_eq!(latency_arg("500us"), Ok(500.0 * 1e-6));
+        assert_eq!(latency_arg("0.002s"), Ok(0.002));
+        assert_eq!(latency_arg("0"), Ok(0.0));
+        let e = latency_arg("1 fortnight").unwrap_err();
+        assert!(e.contains("1ms") && e.contains("\"1 fortnight\""), "{e}");
+        for bad in ["-1ms", "nan", "inf", "1e400"] {
+            assert!(latency_arg(bad).is_err(), "{bad}");
+        }
     }
 }

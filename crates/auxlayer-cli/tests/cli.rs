@@ -80,6 +80,37 @@ fn check_prints_its_report_on_stdout() {
     serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("check --json is JSON");
 }
 
+/// The paper's graph is not robust enough for W-MSR: `check --strict` counts that when
+/// the scenario runs W-MSR, and says the lines are for comparison when it does not.
+#[test]
+fn check_strict_counts_the_w_msr_conditions_only_for_w_msr() {
+    let p = paper();
+    let p = p.to_str().unwrap();
+    let o = auxlayer(&["check", p, "--strict"]);
+    let stdout = text(&o.stdout);
+    assert!(stdout.contains("[FAIL] W-MSR"), "{stdout}");
+    assert!(stdout.contains("for comparison"), "{stdout}");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for kind in ["w-msr", "et-w-msr"] {
+        let set = format!("protocol.kind=\"{kind}\"");
+        let o = auxlayer(&["check", p, "--set", &set, "--strict"]);
+        let stdout = text(&o.stdout);
+        assert!(
+            stdout.contains(&format!("protocol.kind = \"{kind}\" runs W-MSR")),
+            "{stdout}"
+        );
+        assert_eq!(o.status.code(), Some(1), "{kind}: {}", text(&o.stderr));
+        // Without --strict the verdict is printed and the status is 0.
+        let o = auxlayer(&["check", p, "--set", &set]);
+        assert_eq!(o.status.code(), Some(0), "{kind}: {}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("use --strict"),
+            "{}",
+            text(&o.stderr)
+        );
+    }
+}
+
 #[test]
 fn errors_start_with_error_and_exit_1_on_every_command() {
     let dir = tempfile::tempdir().unwrap();
@@ -137,6 +168,15 @@ fn usage_errors_exit_2() {
         ],
         vec!["net", "x.toml", "--restart", "auxilary@5s"],
         vec!["net", "x.toml", "--restart", "auxiliary@soon"],
+        vec![
+            "net",
+            "x.toml",
+            "--split",
+            "agents",
+            "--in-memory",
+            "1 fortnight",
+        ],
+        vec!["net", "x.toml", "--split", "agents", "--in-memory", "-1ms"],
     ] {
         let o = auxlayer(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));

@@ -518,7 +518,7 @@ pub fn load_text(
         .map_err(|e| NetError::Config(format!("{}: {e}", origin.display())))?;
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[])?;
-    let scenario = Scenario::from_file(file, default_name)?;
+    let scenario = Scenario::from_file(file, default_name).map_err(|e| e.in_file(origin))?;
     if scenario.attack.memory().is_some() && network.attack == AttackMode::Local {
         return Err(NetError::Config(format!(
             "{}: `attack.kind` = \"{}\" with network.attack = \"local\": expected network.attack = \"relay\" (this attack acts on what the links carried in the past, which only an attacker on the links sees: the nodes cannot evaluate it on their own)",

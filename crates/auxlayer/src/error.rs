@@ -135,6 +135,15 @@ pub enum Error {
         /// Parser message, with the key path where known.
         message: String,
     },
+    /// A scenario file parsed, but its values do not validate: the error, with the
+    /// file it came from.
+    #[error("{}: {error}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong in it (not a `source`: the message already holds it).
+        error: Box<Error>,
+    },
     /// A `--set KEY=VALUE` override cannot be applied.
     #[error("override `{given}`: {problem}")]
     Override {
@@ -180,6 +189,27 @@ fn unreachable_text(count: usize, first: &[usize]) -> String {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// The error, naming `path` unless it already does ([`Error::Parse`] and
+    /// [`Error::InFile`] carry their file).
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::Parse { .. } | Error::InFile { .. } => self,
+            other => Error::InFile {
+                path: path.to_path_buf(),
+                error: Box::new(other),
+            },
+        }
+    }
+
+    /// The error without the file it came from: [`Error::InFile`]'s inner error, any
+    /// other error itself.
+    pub fn without_file(&self) -> &Error {
+        match self {
+            Error::InFile { error, .. } => error.without_file(),
+            other => other,
+        }
+    }
+
     /// Builds [`Error::Invalid`].
     pub fn invalid(
         field: impl Into<String>,

@@ -799,6 +799,36 @@ fn kind_changed_by_an_override_is_named_in_the_error() {
     );
 }
 
+/// An override to an unknown kind gets the list of kinds, not the note that suggests
+/// giving the section whole with the misspelled kind in it.
+#[test]
+fn an_unknown_kind_from_an_override_is_not_echoed_back_as_advice() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper-simulation.toml");
+    let msg = auxlayer::Scenario::from_path(&path, &["trigger.kind=\"separat\"".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("unknown kind \"separat\""), "{msg}");
+    assert!(msg.contains("\"distributed\""), "{msg}");
+    assert!(!msg.contains("kind=\"separat\""), "{msg}");
+}
+
+/// A value that parses but does not validate names the file it is in, as a parse error
+/// does.
+#[test]
+fn a_validation_error_names_the_file() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper-simulation.toml");
+    let e = auxlayer::Scenario::from_path(&path, &["t_end=-1".to_string()]).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.starts_with(&format!("{}: ", path.display())), "{msg}");
+    assert!(msg.contains("`t_end` = -1"), "{msg}");
+    assert!(
+        matches!(e.without_file(), auxlayer::Error::Invalid { field, .. } if field == "t_end"),
+        "{e:?}"
+    );
+}
+
 // ---- attacks the integrator cannot resolve ------------------------------------------
 
 /// A piecewise-constant attack that switches every 1e-9 s (2e10 switches over 20 s) or

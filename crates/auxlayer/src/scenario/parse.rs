@@ -77,6 +77,11 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     let with_note = |message: String| {
         let mut message = message;
         for (section, note) in &kind_notes {
+            // An error in the new kind itself (an unknown kind) is not about the keys
+            // left from the old one.
+            if message.contains(&format!("`{section}.kind`")) {
+                continue;
+            }
             if message.contains(&format!("{section}."))
                 || message.contains(&format!("[{section}]"))
                 || message.contains(&format!("`{section}`"))
