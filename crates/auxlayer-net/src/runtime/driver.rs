@@ -565,6 +565,12 @@ fn run_ticks<P: Port, R: Rider<P>>(
         }
         outlets.put_all(&mut out)?;
         if let Some(st) = status {
+            // The router takes at most STATUS_INGRESS_HZ status messages a second
+            // from a connection: the last one, said right after a periodic one,
+            // waits its turn instead of being dropped.
+            if let Some(wait) = super::session::STATUS_SPACING.checked_sub(last_status.elapsed()) {
+                std::thread::sleep(wait);
+            }
             last_status = Instant::now();
             publish_status(status_pub, &st);
         }

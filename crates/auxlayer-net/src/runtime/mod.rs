@@ -25,5 +25,5 @@ pub use node::run_node;
 pub use session::{check_start, StartAuth, MAX_START_AHEAD_S};
 pub use session::{
     fits_in_a_message, hub_config, node_config, wait_peers, zenoh_config, NodeSpec, Start,
-    MAX_VALUES,
+    MAX_VALUES, STATUS_INGRESS_HZ, STATUS_SPACING,
 };

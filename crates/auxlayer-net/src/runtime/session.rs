@@ -58,8 +58,31 @@ pub fn zenoh_config(mode: &str, listen: &[String], connect: &[String]) -> Result
 pub fn hub_config(listen: &str) -> Result<zenoh::Config> {
     let mut c = zenoh_config("router", &[listen.to_string()], &[])?;
     gossip(&mut c)?;
+    let rule = format!(
+        "[{{ id: \"status\", flows: [\"ingress\"], messages: [\"put\"], rules: [{{ key_expr: \"auxlayer/*/status/**\", freq: {STATUS_INGRESS_HZ} }}] }}]"
+    );
+    c.insert_json5("downsampling", &rule).map_err(|e| {
+        NetError::Config(format!(
+            "zenoh configuration downsampling = {rule}: {}",
+            without_source_paths(&e.to_string())
+        ))
+    })?;
     Ok(c)
 }
+
+/// The most status messages per second the router takes from one connection (every
+/// `auxlayer/<run>/status/**` key together); the rest it drops on arrival, before
+/// routing them. A node puts its own status about four times a second, so this passes
+/// every genuine one and cuts a flood from an outsider's connection to this rate: the
+/// router then spends little on the flood and forwards none of it to the live view or
+/// to `watch`. A node spaces its last status ("done") at least [`STATUS_SPACING`]
+/// after the one before, so that the limit never drops it.
+pub const STATUS_INGRESS_HZ: f64 = 40.0;
+
+/// The least wall time between two status messages of a node (see
+/// [`STATUS_INGRESS_HZ`]), with a margin of a quarter for the clocks' scheduling.
+pub const STATUS_SPACING: std::time::Duration =
+    std::time::Duration::from_micros((1.25e6 / STATUS_INGRESS_HZ) as u64);
 
 /// A node of `auxlayer net` (one node per layer): a peer that connects to the router at
 /// `hub`, listens on a free loopback port, and connects directly to every other node it
