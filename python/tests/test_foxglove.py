@@ -12,6 +12,7 @@ import math
 import pathlib
 import queue
 import re
+import socket
 import struct
 import subprocess
 import threading
@@ -159,6 +160,33 @@ def test_net_serves_every_channel_live_consistent_with_the_run(cli, tmp_path):
     net = Command(net_args(cli, out, mcap_path) + ["--foxglove", "127.0.0.1:0"])
     channels, received = collect(net.server_url(), out)
     net.finish()
+    check(out, mcap_path, channels, received)
+
+
+def test_watch_serves_a_deployment_it_joins(cli, tmp_path):
+    """`watch --foxglove` joins a `net` run on its router and serves what the layer
+    nodes' feed carries: the same channels and messages as `net --foxglove` would."""
+    out = tmp_path / "out"
+    mcap_path = tmp_path / "run.mcap"
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    endpoint = f"tcp/127.0.0.1:{port}"
+    net = Command(net_args(cli, out, mcap_path) + ["--listen", endpoint, "--run", "live"])
+    t0 = time.monotonic()
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            break
+        except OSError:
+            assert time.monotonic() - t0 < 60, "the router did not come up"
+            assert net.proc.poll() is None, "net ended"
+            time.sleep(0.05)
+    # `watch` learns the channels from the first feed message, then advertises them.
+    watch = Command([str(cli), "watch", "--connect", endpoint, "--run", "live", "--foxglove", "127.0.0.1:0"])
+    channels, received = collect(watch.server_url(), out)
+    watch.finish()
+    net.finish(serves=False)
     check(out, mcap_path, channels, received)
 
 
