@@ -92,8 +92,8 @@ fn latencies(stats: &Path) -> Vec<f64> {
         .collect()
 }
 
-/// The three nodes finish, each with its log, and their event counts are within 5% of
-/// the simulator's prediction for them (the scenario with the nodes' 1 kHz ticks, rules
+/// The three nodes finish, each with its log, and, when they kept their tick rate,
+/// their event counts are within 5% of the simulator's prediction for them (the scenario with the nodes' 1 kHz ticks, rules
 /// checked at the ticks, and the measured median latency as the delay: the comparison
 /// `auxlayer net` makes, with the same tolerance, see the paper scenario's test in
 /// `crates/auxlayer-net/tests/net.rs`). The attacker's tries on the auxiliary samples that
@@ -182,7 +182,30 @@ fn three_node_processes_by_hand() {
     let sim = auxlayer::simulate(&sc);
     let want = auxlayer_core_counts(&sim);
     eprintln!("events {got:?}, predicted {want:?} (delay {median_s:e} s)");
-    for k in 0..2 {
+    // The prediction assumes every tick on time: as `auxlayer net` does (its
+    // `network.timing.kept`), the counts are compared only when the layer nodes kept
+    // their tick rate (at most 1% of the ticks more than one tick late); a busy machine
+    // that could not is told apart, not taken for a wrong count.
+    let (late, ticks) = ["physical", "auxiliary"].iter().fold((0, 0), |(l, t), r| {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(logs.join(r).join("stats.json")).unwrap(),
+        )
+        .unwrap();
+        let n = |k: &str| {
+            v["lateness"][k]
+                .as_u64()
+                .unwrap_or_else(|| panic!("{r}: lateness.{k}"))
+        };
+        (l + n("over_one"), t + n("ticks"))
+    });
+    assert!(ticks > 0);
+    let late_fraction = late as f64 / ticks as f64;
+    if late_fraction > 0.01 {
+        eprintln!(
+            "the nodes fell behind their ticks ({late} of {ticks} more than a tick late): the comparison with the prediction is skipped"
+        );
+    }
+    for k in (0..2).filter(|_| late_fraction <= 0.01) {
         let rel = (got[k] as f64 - want[k] as f64) / want[k] as f64;
         assert!(
             rel.abs() <= 0.05,
