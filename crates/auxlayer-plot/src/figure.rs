@@ -190,6 +190,78 @@ fn right_rows<DB: DrawingBackend>(n: usize, area: &DrawingArea<DB, Shift>, m: &M
     rows_within(n, 0.7 * f64::from(area.dim_in_pixel().1), m)
 }
 
+/// Line height of a caption of several lines, in heights of one line.
+const LINE_SPACING: f64 = 1.25;
+
+/// A caption as drawn: its lines with their sizes, its width and its height.
+struct Caption {
+    lines: Vec<(String, (f64, f64))>,
+    w: f64,
+    h: f64,
+}
+
+/// `text` in as few lines as fit `width` (broken after a comma or a colon where it can,
+/// else at a space; a single word wider than `width` keeps its own line).
+fn caption_lines<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    text: &str,
+    width: f64,
+    m: &Metrics,
+) -> DrawResult<Caption> {
+    let fits = |s: &str| -> DrawResult<bool> { Ok(painter.text_size(s, m.label)?.0 <= width) };
+    let mut lines: Vec<String> = Vec::new();
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        if fits(rest)? {
+            lines.push(rest.to_string());
+            break;
+        }
+        // The longest head ending at a break that fits: after ", " or ": " first.
+        let breaks = |pat: &str| -> Vec<usize> {
+            rest.match_indices(pat)
+                .map(|(i, _)| i + pat.len() - 1)
+                .collect()
+        };
+        let mut cut = None;
+        for candidates in [[breaks(", "), breaks(": ")].concat(), breaks(" ")] {
+            let mut c = candidates;
+            c.sort_unstable();
+            for &i in c.iter().rev() {
+                if fits(rest[..i].trim_end())? {
+                    cut = Some(i);
+                    break;
+                }
+            }
+            if cut.is_some() {
+                break;
+            }
+        }
+        let i = match cut {
+            Some(i) => i,
+            // Nothing fits: the first word alone.
+            None => rest.find(' ').unwrap_or(rest.len()),
+        };
+        lines.push(rest[..i].trim_end().to_string());
+        rest = rest[i..].trim_start();
+    }
+    let mut out = Caption {
+        lines: Vec::with_capacity(lines.len()),
+        w: 0.0,
+        h: 0.0,
+    };
+    for (k, line) in lines.into_iter().enumerate() {
+        let size = painter.text_size(&line, m.label)?;
+        out.w = out.w.max(size.0);
+        out.h += if k == 0 {
+            size.1
+        } else {
+            size.1 * LINE_SPACING
+        };
+        out.lines.push((line, size));
+    }
+    Ok(out)
+}
+
 /// Label-area widths shared by the panels, and the room kept right of them for legends.
 struct Layout {
     left: f64,
@@ -217,28 +289,28 @@ fn draw_panel<DB: DrawingBackend>(
     let x_desc = bottom || fig.x_label_each;
     let bottom_area = m.tick * 1.6 + if x_desc { m.label * 1.6 } else { 0.0 };
 
+    let margin_right = if layout.right > 0.0 {
+        8.0 * m.s
+    } else {
+        30.0 * m.s
+    } + layout.legend;
     // The caption is drawn over the plot area (not over the whole panel, whose right
-    // part may hold the legend), so room is kept for it above.
+    // part may hold the legend), so room is kept for it above; one too wide for the plot
+    // is broken into lines that fit it.
+    let plot_w = f64::from(aw) - m.px(8.0) as f64 - layout.left - layout.right - margin_right;
     let caption = match &panel.title {
-        Some(t) => Some((t, painter.text_size(t, m.label)?)),
+        Some(t) => Some(caption_lines(painter, t, plot_w, m)?),
         None => None,
     };
     // Below another panel, the caption keeps well clear of that panel's tick labels, so
     // that it reads as this panel's title and not as the x axis label of the one above.
     let above = if first { 8.0 * m.s } else { 30.0 * m.s };
-    let top = 10.0 * m.s + caption.map_or(0.0, |(_, (_, th))| above + th);
+    let top = 10.0 * m.s + caption.as_ref().map_or(0.0, |c| above + c.h);
     let mut builder = ChartBuilder::on(area);
     builder
         .margin_top(top.round() as u32)
         .margin_left(m.px(8.0))
-        .margin_right(
-            (if layout.right > 0.0 {
-                8.0 * m.s
-            } else {
-                30.0 * m.s
-            } + layout.legend)
-                .round() as u32,
-        )
+        .margin_right(margin_right.round() as u32)
         .x_label_area_size(bottom_area.round() as u32)
         .y_label_area_size(layout.left.round() as u32);
     if layout.right > 0.0 {
@@ -305,19 +377,26 @@ fn draw_panel<DB: DrawingBackend>(
     });
     let rect = left.rect();
     out.plot = Some(PixelBox::from(rect));
-    if let Some((t, (tw, th))) = caption {
+    if let Some(c) = caption {
         let (xr, yr) = area.get_pixel_range();
         let (al, ar) = (f64::from(xr.start), f64::from(xr.end));
-        let half = tw / 2.0 + 4.0 * m.s;
+        let half = c.w / 2.0 + 4.0 * m.s;
         let cx = (rect.left + rect.right) / 2.0;
         let cx = if ar - al > 2.0 * half {
             cx.clamp(al + half, ar - half)
         } else {
             (al + ar) / 2.0
         };
-        let at = (cx, f64::from(yr.start) + above);
-        painter.text(t, at, m.label, Anchor::TopCenter)?;
-        out.title = Some(PixelBox::from(Anchor::TopCenter.boxed(at, tw, th)));
+        let mut y = f64::from(yr.start) + above;
+        let mut bx: Option<Rect> = None;
+        for (line, (lw, lh)) in &c.lines {
+            let at = (cx, y);
+            painter.text(line, at, m.label, Anchor::TopCenter)?;
+            let b = Anchor::TopCenter.boxed(at, *lw, *lh);
+            bx = Some(bx.map_or(b, |u| u.union(&b)));
+            y += lh * LINE_SPACING;
+        }
+        out.title = bx.map(PixelBox::from);
     }
 
     // Reference lines under the data (over it when stems would hide them: a bound under
@@ -341,6 +420,7 @@ fn draw_panel<DB: DrawingBackend>(
     let refs_over = panel.series.iter().any(|s| s.style == Style::Stems);
     let mut shown: Vec<usize> = Vec::new();
     let mut ref_drawn: Vec<Vec<Pt>> = Vec::new();
+    let mut ref_styles: Vec<Style> = Vec::new();
     let mut draw_refs = |shown: &mut Vec<usize>| -> DrawResult {
         for (k, &(r, a, b)) in segs.iter().enumerate() {
             let style = ref_style(
@@ -356,6 +436,7 @@ fn draw_panel<DB: DrawingBackend>(
                 continue;
             }
             ref_drawn.extend(drawn);
+            ref_styles.push(style);
             shown.push(k);
         }
         Ok(())
@@ -413,6 +494,7 @@ fn draw_panel<DB: DrawingBackend>(
         draw_refs(&mut shown)?;
     }
     out.data = occupied.clone();
+    out.ref_styles = ref_styles;
     let ref_labels: Vec<(&RefLine, Pt, Pt)> = shown.iter().map(|&k| segs[k]).collect();
     let entries = legend_entries(panel, m);
 

@@ -31,6 +31,16 @@ impl Rect {
             bottom: self.bottom + d,
         }
     }
+
+    /// The smallest rectangle holding both.
+    pub fn union(&self, o: &Rect) -> Rect {
+        Rect {
+            left: self.left.min(o.left),
+            top: self.top.min(o.top),
+            right: self.right.max(o.right),
+            bottom: self.bottom.max(o.bottom),
+        }
+    }
 }
 
 /// Maps data coordinates on two axes to pixels.

@@ -91,10 +91,19 @@ pub struct PanelLayout {
     pub legend: Option<PixelBox>,
     /// The boxes of the reference lines' labels.
     pub ref_labels: Vec<PixelBox>,
+    /// The dash of each reference line drawn, in the panel's order of its lines (those
+    /// outside the plot left out).
+    pub ref_styles: Vec<crate::model::Style>,
     /// The data as drawn (clipped to the plot area): lines, markers' outlines, stems.
     pub data: Vec<Vec<(f64, f64)>>,
     /// The stems alone, each from its base to its tip.
     pub stems: Vec<[(f64, f64); 2]>,
+    /// A plane view's robot paths, each as the polyline a reader follows (whole, though
+    /// drawn dashed), clipped to the plot area; empty for a figure's panel.
+    pub paths: Vec<Vec<(f64, f64)>>,
+    /// A plane view's robot labels, each as the box drawn under its text; empty for a
+    /// figure's panel.
+    pub labels: Vec<PixelBox>,
     /// How each series was drawn (left then right axis, in the panel's order): colour,
     /// line style and marker, as its legend entry shows it.
     pub looks: Vec<SeriesLook>,

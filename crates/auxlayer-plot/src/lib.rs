@@ -41,6 +41,7 @@ mod model;
 mod number;
 mod paint;
 mod plane;
+mod plane_labels;
 mod series;
 mod style;
 mod text;
@@ -149,7 +150,8 @@ pub fn to_svg_string(fig: &Figure) -> Result<String, PlotError> {
     svg_of(fig.pixel_size(), |root| figure::render(root, fig).map(drop))
 }
 
-/// Where the figure's PNG puts each text, and per panel its plot area, caption, legend,
+/// Where the figure's PNG puts each text (a caption set in lines as one text, in the box
+/// its lines fill), and per panel its plot area, caption, legend,
 /// reference labels, data and stems (see [`FigureLayout`]), drawn in memory.
 pub fn layout(fig: &Figure) -> Result<FigureLayout, PlotError> {
     ensure_font()?;
@@ -165,7 +167,34 @@ pub fn layout(fig: &Figure) -> Result<FigureLayout, PlotError> {
         let root = backend.into_drawing_area();
         figure::render(&root, fig).map_err(|e| PlotError::render("layout", e))?
     };
-    let texts = texts.take();
+    let mut texts = texts.take();
+    // A caption set in lines is one text: its lines, drawn one by one, are reported as
+    // the caption with the box they fill together.
+    for (panel, drawn) in fig.panels.iter().zip(&panels) {
+        if let (Some(caption), Some(area)) = (&panel.title, drawn.title) {
+            let inside = |t: &TextBox| {
+                let a = &t.area;
+                // (The measured boxes of a line may round a pixel or two apart.)
+                a.left >= area.left - 2.0
+                    && a.right <= area.right + 2.0
+                    && a.top >= area.top - 2.0
+                    && a.bottom <= area.bottom + 2.0
+                    && caption.contains(t.text.as_str())
+            };
+            let lines = texts.iter().filter(|t| inside(t)).count();
+            if lines > 1 {
+                let at = texts.iter().position(&inside).unwrap_or(texts.len());
+                texts.retain(|t| !inside(t));
+                texts.insert(
+                    at.min(texts.len()),
+                    TextBox {
+                        text: caption.clone(),
+                        area,
+                    },
+                );
+            }
+        }
+    }
     Ok(FigureLayout { texts, panels })
 }
 

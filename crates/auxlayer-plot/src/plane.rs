@@ -4,6 +4,7 @@ use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::layout::{PanelLayout, PixelBox};
 use crate::paint::{de, font, palette, tint, Anchor, DrawResult, Painter};
+use crate::plane_labels::{arrow_len, label_size, label_spots, place_labels};
 use crate::style::{pattern, robot_look, Metrics};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -329,48 +330,6 @@ fn draw_arrow<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Candidate places for the label of a robot at pixel `p`: outwards from the centre (off
-/// the circle), inwards, behind and ahead of the arrow; best first.
-fn label_spots(
-    p: Pt,
-    heading: f64,
-    centre: Option<Pt>,
-    text_h: f64,
-    m: &Metrics,
-) -> Vec<(Pt, Anchor)> {
-    let radial = match centre {
-        Some(c) if (p.0 - c.0).hypot(p.1 - c.1) > 1.0 => {
-            let l = (p.0 - c.0).hypot(p.1 - c.1);
-            ((p.0 - c.0) / l, (p.1 - c.1) / l)
-        }
-        _ => (0.0, -1.0),
-    };
-    let heading = if heading.is_finite() { heading } else { 0.0 };
-    let ahead = (heading.cos(), -heading.sin());
-    let off = arrow_len(m) * 0.55 + 6.0 * m.s;
-    [radial, (-radial.0, -radial.1), (-ahead.0, -ahead.1), ahead]
-        .into_iter()
-        .map(|d| {
-            if d.0 > 0.35 {
-                ((p.0 + d.0 * off, p.1 + d.1 * off), Anchor::CenterLeft)
-            } else if d.0 < -0.35 {
-                ((p.0 + d.0 * off, p.1 + d.1 * off), Anchor::CenterRight)
-            } else {
-                let o = off + text_h / 2.0;
-                ((p.0 + d.0 * o, p.1 + d.1 * o), Anchor::Center)
-            }
-        })
-        .collect()
-}
-
-fn label_size(m: &Metrics) -> f64 {
-    m.legend * 0.85
-}
-
-fn arrow_len(m: &Metrics) -> f64 {
-    26.0 * m.s
-}
-
 /// The box taken by an arrow at `q`.
 fn arrow_box(q: Pt, m: &Metrics) -> Rect {
     Rect {
@@ -380,48 +339,6 @@ fn arrow_box(q: Pt, m: &Metrics) -> Rect {
         bottom: q.1,
     }
     .inflate(arrow_len(m) * 0.5)
-}
-
-/// Draws robot labels (text, pixel position, heading), each where it covers the least of
-/// what is already drawn, and adds them to `occupied`.
-fn place_labels<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    items: &[(&str, Pt, f64)],
-    centre: Option<Pt>,
-    rect: &Rect,
-    occupied: &mut Vec<Vec<Pt>>,
-    m: &Metrics,
-) -> DrawResult {
-    let size = label_size(m);
-    for &(text, q, heading) in items {
-        if text.is_empty() {
-            continue;
-        }
-        let (w, h) = painter.text_size(text, size)?;
-        let mut best: Option<(f64, Pt, Anchor)> = None;
-        for (at, anchor) in label_spots(q, heading, centre, h, m) {
-            let b = anchor.boxed(at, w, h);
-            let outside = if rect.contains((b.left, b.top)) && rect.contains((b.right, b.bottom)) {
-                0.0
-            } else {
-                1e6
-            };
-            let c = outside
-                + occupied
-                    .iter()
-                    .map(|p| geom::covered_length(p, &b))
-                    .sum::<f64>();
-            match best {
-                Some((bc, _, _)) if c >= bc * 0.8 - 1.0 => {}
-                _ => best = Some((c, at, anchor)),
-            }
-        }
-        if let Some((_, at, anchor)) = best {
-            let b = painter.boxed_text(text, at, size, anchor)?;
-            occupied.extend(geom::rect_marks(&b));
-        }
-    }
-    Ok(())
 }
 
 /// Size of the legend box and its rows.
@@ -589,6 +506,7 @@ fn render_scene<DB: DrawingBackend>(
     // The rays count as drawn, so that no label is written over them.
     let mut occupied: Vec<Vec<Pt>> = rays;
     let width = m.px(2.0);
+    let mut paths: Vec<Vec<Pt>> = Vec::new();
     for (i, path) in scene.paths.iter().enumerate() {
         let xs: Vec<f64> = path.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = path.iter().map(|p| p.1).collect();
@@ -598,6 +516,8 @@ fn render_scene<DB: DrawingBackend>(
             let drawn =
                 painter.polyline(&poly, tint(palette(i), 0.85), width, dash.as_deref(), &rect)?;
             occupied.extend(drawn);
+            // The whole path (its dashes' gaps too), as a reader follows it.
+            paths.extend(geom::clip_polyline(&poly, &rect));
         }
     }
     let len = arrow_len(&m);
@@ -620,10 +540,14 @@ fn render_scene<DB: DrawingBackend>(
     }
     let centre = mapper.map(0.0, 0.0);
     let data = occupied.clone();
-    place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
+    // A label keeps off a dashed path's gaps too.
+    occupied.extend(paths.iter().cloned());
+    let labels = place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
     let mut out = PanelLayout {
         plot: Some(PixelBox::from(rect)),
         data,
+        paths,
+        labels: labels.into_iter().map(PixelBox::from).collect(),
         looks: (0..scene.paths.len()).map(robot_look).collect(),
         ..PanelLayout::default()
     };

@@ -354,3 +354,151 @@ fn many_agents_each_get_a_look_of_their_own() {
         }
     }
 }
+
+/// Robots on close circles (0.3, 0.4, 0.5 m, as in the paper's experiment) that each
+/// went round their circle a few times and swung out and back (a large beta), ending side
+/// by side: every near place for a label beside the end arrows is crossed by a path.
+fn robots_wound() -> auxlayer_plot::PlaneScene {
+    use auxlayer_plot::{PlaneScene, Pose};
+    let radii = [0.3, 0.4, 0.5];
+    let end = 5.78;
+    let path = |r: f64, k: usize| -> Vec<(f64, f64)> {
+        let turns = 2.0 + k as f64;
+        (0..=2000)
+            .map(|j| {
+                let s = j as f64 / 2000.0;
+                let a = end - std::f64::consts::TAU * turns * (1.0 - s);
+                // A swing off the circle, as a robot with saturated inputs makes.
+                let r =
+                    r * (1.0 + 0.18 * (std::f64::consts::PI * s * 7.0).sin().powi(2) * (1.0 - s));
+                (r * a.cos(), r * a.sin())
+            })
+            .collect()
+    };
+    let pose = |r: f64| {
+        Pose::new(
+            r * end.cos(),
+            r * end.sin(),
+            end + std::f64::consts::FRAC_PI_2,
+        )
+    };
+    PlaneScene {
+        title: "beta = 8: robots on their circles".into(),
+        circles: radii.to_vec(),
+        paths: radii.iter().enumerate().map(|(k, r)| path(*r, k)).collect(),
+        starts: radii.iter().map(|r| Pose::new(*r, 0.0, 1.57)).collect(),
+        ends: radii.iter().map(|r| pose(*r)).collect(),
+        labels: radii
+            .iter()
+            .enumerate()
+            .map(|(k, r)| format!("robot {} ({r} m)", k + 1))
+            .collect(),
+        leader_angle: Some(end),
+        target_angle: None,
+        unit: "m".into(),
+        size: 900,
+    }
+}
+
+#[test]
+fn robot_labels_are_written_where_no_path_passes() {
+    for scene in [robots(), robots_wound()] {
+        let lay = auxlayer_plot::plane_layout(&scene).unwrap();
+        assert_eq!(lay.labels.len(), scene.labels.len(), "{}", scene.title);
+        assert_eq!(lay.paths.is_empty(), scene.paths.is_empty());
+        let plot = lay.plot.unwrap();
+        for (k, label) in lay.labels.iter().enumerate() {
+            assert!(
+                plot.contains((label.left, label.top))
+                    && plot.contains((label.right, label.bottom)),
+                "{}: label {k} {label:?} outside the plot {plot:?}",
+                scene.title
+            );
+            for (i, path) in lay.paths.iter().enumerate() {
+                let over = label.covered(path);
+                assert_eq!(
+                    over, 0.0,
+                    "{}: label {k} {label:?} lies over {over:.0} px of path {i}",
+                    scene.title
+                );
+            }
+            // Nor over another label.
+            for (j, other) in lay.labels.iter().enumerate().skip(k + 1) {
+                assert!(
+                    !label.overlaps(other),
+                    "{}: labels {k} and {j} overlap",
+                    scene.title
+                );
+            }
+        }
+    }
+}
+
+/// An event panel's caption, as long as a figure of the paper writes, beside a legend.
+fn long_caption() -> Figure {
+    let t: Vec<f64> = (1..=200).map(|k| f64::from(k) * 0.1).collect();
+    let iv: Vec<f64> = t
+        .iter()
+        .map(|t| 0.01 + 0.002 * (t * 3.0).sin().abs())
+        .collect();
+    let states = Panel::new("physical state x_i [-]")
+        .title("Physical layer: states x_i")
+        .legend(Legend::Right)
+        .series(Series::line("x1", t.clone(), iv.clone()))
+        .series(Series::line(
+            "leader x0 = 7.33861",
+            vec![0.0, 20.0],
+            vec![0.012; 2],
+        ));
+    let events = Panel::new("inter-event time [s]")
+        .title(
+            "Auxiliary layer (sends z): 1234 events, smallest interval 0.00566 s, \
+             Theorem 2 bound 0.0004629 s (not guaranteed)",
+        )
+        .legend(Legend::Right)
+        .series(Series::stems("auxiliary", t, iv));
+    Figure::new("Figure 2. beta = 1", "time t [s]")
+        .panel(states)
+        .panel(events)
+        .size(1200, 1100)
+}
+
+#[test]
+fn a_caption_wider_than_its_plot_is_set_in_lines_centred_over_the_plot() {
+    let lay = layout(&long_caption()).unwrap();
+    for (k, p) in lay.panels.iter().enumerate() {
+        let (title, plot) = (p.title.unwrap(), p.plot.unwrap());
+        let centre = (title.left + title.right) / 2.0;
+        let plot_centre = (plot.left + plot.right) / 2.0;
+        assert!(
+            (centre - plot_centre).abs() <= 1.0,
+            "panel {k}: caption centred at {centre:.0}, its plot at {plot_centre:.0}"
+        );
+        assert!(
+            title.left >= plot.left - 0.5 && title.right <= plot.right + 0.5,
+            "panel {k}: caption {title:?} wider than its plot {plot:?}"
+        );
+        assert!(
+            title.bottom < plot.top,
+            "panel {k}: caption inside its plot"
+        );
+    }
+    // The long caption took two lines or more, reported as one text: the caption, in
+    // the box its lines fill.
+    let fig = long_caption();
+    let caption = fig.panels[1].title.as_deref().unwrap();
+    let events = lay.panels[1].title.unwrap();
+    let over: Vec<&str> = lay
+        .texts
+        .iter()
+        .filter(|t| t.area.overlaps(&events))
+        .map(|t| t.text.as_str())
+        .collect();
+    assert_eq!(over, [caption]);
+    let one_line = lay.panels[0].title.unwrap();
+    let h = |b: &PixelBox| b.bottom - b.top;
+    assert!(
+        h(&events) > 1.8 * h(&one_line),
+        "{events:?} against {one_line:?}"
+    );
+}

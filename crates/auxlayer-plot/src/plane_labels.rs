@@ -1,0 +1,145 @@
+//! Where a plane view writes its robots' labels: beside each end pose, off everything
+//! drawn (paths, rays, arrows and the other labels).
+
+use crate::geom::{self, Pt, Rect};
+use crate::paint::{Anchor, DrawResult, Painter};
+use crate::style::Metrics;
+use plotters::prelude::*;
+
+/// Candidate places for the label of a robot at pixel `p`: outwards from the centre (off
+/// the circle), inwards, behind and ahead of the arrow; best first.
+pub(crate) fn label_spots(
+    p: Pt,
+    heading: f64,
+    centre: Option<Pt>,
+    text_h: f64,
+    m: &Metrics,
+) -> Vec<(Pt, Anchor)> {
+    let radial = match centre {
+        Some(c) if (p.0 - c.0).hypot(p.1 - c.1) > 1.0 => {
+            let l = (p.0 - c.0).hypot(p.1 - c.1);
+            ((p.0 - c.0) / l, (p.1 - c.1) / l)
+        }
+        _ => (0.0, -1.0),
+    };
+    let heading = if heading.is_finite() { heading } else { 0.0 };
+    let ahead = (heading.cos(), -heading.sin());
+    let off = arrow_len(m) * 0.55 + 6.0 * m.s;
+    [radial, (-radial.0, -radial.1), (-ahead.0, -ahead.1), ahead]
+        .into_iter()
+        .map(|d| {
+            if d.0 > 0.35 {
+                ((p.0 + d.0 * off, p.1 + d.1 * off), Anchor::CenterLeft)
+            } else if d.0 < -0.35 {
+                ((p.0 + d.0 * off, p.1 + d.1 * off), Anchor::CenterRight)
+            } else {
+                let o = off + text_h / 2.0;
+                ((p.0 + d.0 * o, p.1 + d.1 * o), Anchor::Center)
+            }
+        })
+        .collect()
+}
+
+pub(crate) fn label_size(m: &Metrics) -> f64 {
+    m.legend * 0.85
+}
+
+pub(crate) fn arrow_len(m: &Metrics) -> f64 {
+    26.0 * m.s
+}
+
+/// Farther places for a label, when the near ones of [`label_spots`] all meet something
+/// drawn: rings of 24 directions around `p`, nearest ring first.
+fn far_spots(p: Pt, m: &Metrics) -> Vec<(Pt, Anchor)> {
+    let step = (arrow_len(m) * 0.55 + 6.0 * m.s) * 0.5;
+    let mut out = Vec::new();
+    for ring in 3..=24 {
+        let r = step * f64::from(ring);
+        for k in 0..24 {
+            let a = f64::from(k) * std::f64::consts::TAU / 24.0;
+            let d = (a.cos(), -a.sin());
+            let anchor = if d.0 > 0.35 {
+                Anchor::CenterLeft
+            } else if d.0 < -0.35 {
+                Anchor::CenterRight
+            } else {
+                Anchor::Center
+            };
+            out.push(((p.0 + d.0 * r, p.1 + d.1 * r), anchor));
+        }
+    }
+    out
+}
+
+/// The distance from `p` to the nearest point of `b`.
+fn distance(b: &Rect, p: Pt) -> f64 {
+    let dx = (b.left - p.0).max(p.0 - b.right).max(0.0);
+    let dy = (b.top - p.1).max(p.1 - b.bottom).max(0.0);
+    dx.hypot(dy)
+}
+
+/// Draws robot labels (text, pixel position, heading) and adds them to `occupied`: each
+/// at the first of its places, nearest first, that is inside the plot, meets nothing
+/// drawn (paths, rays, arrows, the other labels) and is nearer its own robot's end pose
+/// than any other's, else where it covers the least. Returns
+/// the boxes drawn.
+pub(crate) fn place_labels<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    items: &[(&str, Pt, f64)],
+    centre: Option<Pt>,
+    rect: &Rect,
+    occupied: &mut Vec<Vec<Pt>>,
+    m: &Metrics,
+) -> DrawResult<Vec<Rect>> {
+    let size = label_size(m);
+    let pad = (size * 0.2).max(2.0);
+    let mut boxes = Vec::new();
+    for (i, &(text, q, heading)) in items.iter().enumerate() {
+        if text.is_empty() {
+            continue;
+        }
+        let (w, h) = painter.text_size(text, size)?;
+        let mut best: Option<(f64, Pt, Anchor)> = None;
+        let spots = label_spots(q, heading, centre, h, m)
+            .into_iter()
+            .chain(far_spots(q, m));
+        for (k, (at, anchor)) in spots.enumerate() {
+            // The white box drawn under the text, and a pixel more.
+            let b = anchor.boxed(at, w, h).inflate(pad + 1.0);
+            let outside = if rect.contains((b.left, b.top)) && rect.contains((b.right, b.bottom)) {
+                0.0
+            } else {
+                1e6
+            };
+            // A label nearer another robot's end pose than its own would name that one.
+            let own = distance(&b, q);
+            let ambiguous = items.iter().enumerate().any(|(j, (_, o, _))| {
+                // (Robots ending at the same place share their labels' places.)
+                j != i && (o.0 - q.0).hypot(o.1 - q.1) > 2.0 && distance(&b, *o) <= own
+            });
+            let c = outside
+                + if ambiguous { 1e3 } else { 0.0 }
+                + occupied
+                    .iter()
+                    .map(|p| geom::covered_length(p, &b))
+                    .sum::<f64>();
+            if c == 0.0 {
+                best = Some((c, at, anchor));
+                break;
+            }
+            // Among the near places, one clearly better than the first; farther ones
+            // only when they are free.
+            let near = k < 4;
+            match best {
+                Some((bc, _, _)) if !near || c >= bc * 0.8 - 1.0 => {}
+                _ => best = Some((c, at, anchor)),
+            }
+        }
+        if let Some((_, at, anchor)) = best {
+            let b = painter.boxed_text(text, at, size, anchor)?;
+            occupied.extend(geom::rect_marks(&b));
+            boxes.push(b);
+        }
+    }
+    Ok(boxes)
+}
