@@ -4,12 +4,12 @@
 //! [`CASES`].
 
 use crate::error::{Context, Result};
-use crate::figures::TIME;
+use crate::figures::{state_unit, TIME};
 use auxlayer::compare::{compare, default_kinds, Outcome, DEFAULT_BAND};
 use auxlayer::robustness::{graph_report, GraphReport};
 use auxlayer::scenario::parse_file;
 use auxlayer::Scenario;
-use auxlayer_plot::{Figure, Legend, Panel, Series};
+use auxlayer_plot::{number, Figure, Legend, Panel, Series, Style};
 use std::path::Path;
 
 /// What a scenario of the section stands for, and so which claims are checked on it.
@@ -96,26 +96,55 @@ pub fn run() -> Result<Vec<Compared>> {
     CASES.iter().map(|c| run_case(*c)).collect()
 }
 
-/// The tracking error `max_i |x_i - x0|` of each protocol over time, on a log axis, with
-/// the band.
-pub fn error_panel(title: &str, outcomes: &[Outcome], band: f64) -> Panel {
-    let mut panel = Panel::new(title).log_y(true).legend(Legend::Right);
+/// Whether a protocol uses its physical links at every step of the solver (the auxiliary
+/// layer's physical layer, `none`, `w-msr`), so that its `link_messages` count solver
+/// steps times links, not transmissions; ET-W-MSR's count its broadcasts.
+pub fn continuous_links(sc: &Scenario, protocol: &str) -> bool {
+    sc.protocol
+        .with_kind(protocol)
+        .ok()
+        .and_then(|s| s.single())
+        .is_none_or(|p| p.broadcast().is_none())
+}
+
+/// The tracking error `max_i |x_i - x0|` of each protocol over time, on a log axis
+/// labelled `y_label`, with the band. A protocol whose run coincides with an earlier one's (W-MSR under its
+/// event-triggered form, whose broadcasts change little) stays visible: every protocol
+/// has its own dash, and the ones drawn first are wider, so that a later one runs inside
+/// an earlier one.
+pub fn error_panel(y_label: &str, outcomes: &[Outcome], band: f64) -> Panel {
+    let mut panel = Panel::new(y_label).log_y(true).legend(Legend::Right);
     for (c, o) in outcomes.iter().enumerate() {
         let y: Vec<f64> = o.error.iter().map(|e| e.max(FLOOR)).collect();
-        panel = panel.series(Series::line(o.protocol.clone(), o.t.clone(), y).color(c));
+        panel = panel.series(
+            Series::line(o.protocol.clone(), o.t.clone(), y)
+                .color(c)
+                .style(PROTOCOL_STYLES[c % PROTOCOL_STYLES.len()])
+                .width(PROTOCOL_WIDTHS[c % PROTOCOL_WIDTHS.len()]),
+        );
     }
-    panel.hline(band, format!("band {band}"))
+    panel.hline(band, format!("band {}", number(band)))
 }
+
+/// The line style of each protocol of a panel, in the order of [`default_kinds`]
+/// (auxiliary, none, w-msr, et-w-msr).
+pub const PROTOCOL_STYLES: [Style; 4] = [Style::Solid, Style::DashDot, Style::Solid, Style::Dashed];
+
+/// The line width of each protocol of a panel (pixels at 1200 px), in the same order.
+pub const PROTOCOL_WIDTHS: [u32; 4] = [2, 2, 6, 2];
 
 /// The section's figure: one panel per scenario.
 pub fn figure(compared: &[Compared]) -> Figure {
-    let mut fig = Figure::new("Against W-MSR: tracking error under each protocol", TIME);
+    let mut fig = Figure::new(
+        "Figure 8. Against W-MSR: tracking error under each protocol",
+        TIME,
+    );
     for c in compared {
-        fig = fig.panel(error_panel(
-            &format!("{}: max_i |x_i - x0|", c.sc.name),
-            &c.outcomes,
-            BAND,
-        ));
+        let y_label = format!("max_i |x_i - x0| [{}]", state_unit(&c.sc));
+        fig = fig.panel(error_panel(&y_label, &c.outcomes, BAND).title(format!(
+            "{}: tracking error of the honest followers",
+            c.sc.name
+        )));
     }
     fig
 }

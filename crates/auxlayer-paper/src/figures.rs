@@ -5,7 +5,7 @@ use auxlayer::metrics::{transmission_times, Summary};
 use auxlayer::scenario::AttackFile;
 use auxlayer::trigger::Layer;
 use auxlayer::{Run, Scenario};
-use auxlayer_plot::{Figure, Legend, Panel, Series, Style};
+use auxlayer_plot::{number, Figure, Legend, Panel, Series, Style};
 
 /// Label of the time axis.
 pub const TIME: &str = "time t [s]";
@@ -79,24 +79,10 @@ pub fn state_unit(sc: &Scenario) -> &'static str {
     }
 }
 
-/// A value for a legend: six significant digits, trailing zeros dropped (`7.33861`,
-/// `5.78319` for 5.783185307179586, `-5`).
+/// A value for a legend or a title, by the one rule of [`number`] (six significant
+/// digits: `5.78319` for 5.783185307179586, `-5`).
 pub fn legend_value(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let decimals = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
-    let s = format!("{v:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        &s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
+    number(v)
 }
 
 /// The physical states with `x_avg` dash-dotted, the leader and the attacker's target.
@@ -206,10 +192,10 @@ pub fn bound_mark(s: &Summary) -> &'static str {
     }
 }
 
-/// A duration in seconds, in one notation whatever its size (four significant digits,
-/// scientific), so that the numbers of one title read alike.
+/// A duration in seconds, by the one rule of [`number`], so that the numbers of one
+/// title read alike.
 pub fn seconds(v: f64) -> String {
-    format!("{v:.3e} s")
+    format!("{} s", number(v))
 }
 
 /// How an event panel draws the inter-event times.

@@ -326,6 +326,8 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
         std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
         list.push((name.to_string(), what));
     }
+    // So are the scenarios of the section "Against W-MSR", for `auxlayer compare`.
+    list.extend(write_compare_scenarios(&dir)?);
     if let Some(c) = &res.set.calibration {
         let p = dir.join("calibration.json");
         std::fs::write(&p, serde_json::to_string_pretty(c)? + "\n")
@@ -334,6 +336,46 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
             "calibration.json".into(),
             "The calibration that produced the paper scenarios.".into(),
         ));
+    }
+    Ok(list)
+}
+
+/// Copies the scenarios of the section "Against W-MSR" ([`against::CASES`]) into `dir`
+/// under their file names, each with a header saying where it comes from and how to run
+/// it; returns (file name, what it reproduces).
+pub fn write_compare_scenarios(dir: &Path) -> Result<Vec<(String, String)>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut list = Vec::new();
+    for case in &against::CASES {
+        let name = Path::new(case.path)
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or(case.path);
+        let stem = name.trim_end_matches(".toml");
+        let what = format!(
+            "Figure 8 and the table of the section \"Against W-MSR\": {stem} under every protocol."
+        );
+        let mut s = String::new();
+        for line in [
+            what.as_str(),
+            &format!(
+                "Written by `auxlayer reproduce`: a copy of the built-in {}.",
+                case.path
+            ),
+            &format!(
+                "Run alone: auxlayer compare {}/{name} -o results/compare-{stem}",
+                dir.display()
+            ),
+        ] {
+            s.push_str("# ");
+            s.push_str(line);
+            s.push('\n');
+        }
+        s.push_str("#\n");
+        s.push_str(case.text);
+        let path = dir.join(name);
+        std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
+        list.push((name.to_string(), what));
     }
     Ok(list)
 }

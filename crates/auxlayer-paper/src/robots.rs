@@ -16,8 +16,8 @@ use auxlayer::theory;
 use auxlayer::trigger::Layer;
 use auxlayer::{Run, Scenario};
 use auxlayer_plot::{
-    plane_svg_string, save, save_animation, save_plane, to_svg_string, Figure, Frame, Legend,
-    Panel, PlaneScene, Pose, Series, Style,
+    number, plane_svg_string, save, save_animation, save_plane, to_svg_string, Figure, Frame,
+    Legend, Panel, PlaneScene, Pose, Series, Style,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -90,7 +90,7 @@ impl<'a> Tracks<'a> {
             .radii
             .iter()
             .enumerate()
-            .map(|(i, r)| format!("robot {} ({r} m)", i + 1))
+            .map(|(i, r)| format!("robot {} ({} m)", i + 1, short(*r)))
             .collect()
     }
 }
@@ -103,15 +103,9 @@ fn attack_target(sc: &Scenario) -> Option<f64> {
     }
 }
 
-/// A number with at most four decimals, trailing zeros dropped.
+/// A number of a figure's text, by the one rule of [`number`].
 fn short(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" || s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
+    number(v)
 }
 
 fn attack_words(sc: &Scenario) -> String {
@@ -133,10 +127,10 @@ fn plane_scene(sc: &Scenario, tr: &Tracks<'_>) -> PlaneScene {
     let last = tr.t.len() - 1;
     PlaneScene {
         title: format!(
-            "beta = {}, {}: t = 0 to {:.0} s",
+            "beta = {}, {}: t = 0 to {} s",
             short(sc.beta),
             attack_words(sc),
-            tr.t[last]
+            short(tr.t[last])
         ),
         circles: tr.robots.radii.clone(),
         paths: tr.p.clone(),
@@ -160,7 +154,7 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
     let mut states = Panel::new("angular position x_i [rad]")
         .title("Angular positions (real-valued, not wrapped)")
         .legend(Legend::Right)
-        .hline(sc.leader, format!("leader x0 = {:.4} rad", sc.leader));
+        .hline(sc.leader, format!("leader x0 = {} rad", short(sc.leader)));
     if let Some(xad) = attack_target(sc) {
         states = states.hline(xad, format!("attacker's target x_ad = {} rad", short(xad)));
     }
@@ -202,16 +196,17 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
         let smallest = dt.iter().copied().fold(f64::INFINITY, f64::min);
         let mut panel = Panel::new("inter-event time [s]")
             .title(format!(
-                "Events of the {name}: {count}, smallest interval {smallest:.3e} s"
+                "Events of the {name}: {count}, smallest interval {} s",
+                short(smallest)
             ))
             .log_y(true)
             .legend(Legend::Right)
             .series(Series::stems(format!("{} events", layer.name()), t, dt).color(n + k));
         if let Some(b) = bound.filter(|b| *b > 0.0 && b.is_finite()) {
-            panel = panel.hline(b, format!("MIET bound {b:.2e} s (observed M){mark}"));
+            panel = panel.hline(b, format!("MIET bound {} s (observed M){mark}", short(b)));
         }
         if let Some(p) = sc.hardware.controller_period {
-            panel = panel.hline(p, format!("controller cycle {p:.3} s"));
+            panel = panel.hline(p, format!("controller cycle {} s", short(p)));
         }
         fig = fig.panel(panel);
     }
@@ -343,8 +338,9 @@ mod tests {
     fn short_numbers() {
         assert_eq!(short(1.25), "1.25");
         assert_eq!(short(8.0), "8");
-        assert_eq!(short(6.783185307179586), "6.7832");
-        assert_eq!(short(-0.00001), "0");
+        // The one rule of the figures' numbers: six significant digits.
+        assert_eq!(short(6.783185307179586), "6.78319");
+        assert_eq!(short(-0.00001), "-10⁻⁵");
         assert_eq!(short(0.5), "0.5");
     }
 

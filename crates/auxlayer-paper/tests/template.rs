@@ -44,7 +44,8 @@ fn slots(outside: &str) -> Value {
             "command": "auxlayer calibrate", "evaluations": "1600", "seconds": "100",
             "lmin_qx": "0.30902", "samples": "400", "starts": "2", "loss_text": "Loss: 1e-4",
             "table": "<table id=\"cal\"></table>", "max_rel": "0.65", "max_diff": "1.0e-5",
-            "within_one_step": true
+            "within_one_step": true,
+            "omega": "106.7", "scenario_omega": "103.8", "omega_differs": outside.is_empty()
         },
         "shared": {"command": "auxlayer calibrate --mode shared", "loss": "1e0", "max_rel": "60",
                    "table": "<table id=\"shared\"></table>"},
@@ -72,15 +73,20 @@ fn slots(outside: &str) -> Value {
         },
         "against": {
             "cases": [
-                {"name": "paper-attack", "path": "scenarios/compare/paper-attack.toml", "agents": 5,
+                {"name": "paper-attack", "path": "scenarios/compare/paper-attack.toml",
+                 "file": "paper-attack.toml", "agents": 5,
                  "role": "paper", "condition": "r = 1", "holds": false, "beta": "1"},
-                {"name": "ring10", "path": "scenarios/compare/ring10.toml", "agents": 10,
+                {"name": "ring10", "path": "scenarios/compare/ring10.toml",
+                 "file": "ring10.toml", "agents": 10,
                  "role": "holds", "condition": "r = 3", "holds": true, "beta": "1"}
             ],
             "band": "0.05", "figure": "<svg id=\"fig8\"></svg>",
+            "continuous": "continuous", "continuous_protocols": "auxiliary, none, w-msr",
             "table": "<table id=\"against-t\"></table>"
         },
-        "files_table": "<table id=\"files-t\"></table>"
+        "files_table": "<table id=\"files-t\"></table>",
+        "scenarios_dir": "out/paper/scenarios",
+        "fig5_key": "Top: the physical layer's events (solid, circles)"
     })
 }
 
@@ -215,4 +221,70 @@ fn the_template_holds_the_prose() {
     ] {
         assert!(TEMPLATE.contains(sentence), "{sentence}");
     }
+}
+
+/// The commands a page gives, as `(command, first argument)`: each `<code>auxlayer ...`
+/// with a path after it.
+fn commands(page: &str) -> Vec<(String, String)> {
+    page.split("<code>auxlayer ")
+        .skip(1)
+        .filter_map(|rest| {
+            let code = rest.split("</code>").next()?;
+            let mut words = code.split_whitespace();
+            let cmd = words.next()?.to_string();
+            let arg = words.next()?.to_string();
+            Some((cmd, arg))
+        })
+        .collect()
+}
+
+#[test]
+fn every_rerun_command_names_a_file_of_the_output_folder() {
+    // The fixture's slots are escaped by the template (the library's are marked safe).
+    let page = render_json(&slots("")).unwrap().replace("&#x2f;", "/");
+    let cmds: Vec<(String, String)> = commands(&page)
+        .into_iter()
+        .filter(|(c, a)| (c == "run" || c == "compare") && a.ends_with(".toml"))
+        .collect();
+    // Figures 1, 2 (three), 5, 6, 8 (two scenarios), the robot run and the wrapped target.
+    assert!(cmds.len() >= 9, "{cmds:?}");
+    for (cmd, arg) in &cmds {
+        assert!(
+            arg.starts_with("out/paper/scenarios/"),
+            "auxlayer {cmd} {arg}: not in the output folder's scenarios/"
+        );
+    }
+    // Figure 8's scenarios by the name they are copied under.
+    for file in ["paper-attack.toml", "ring10.toml"] {
+        let path = format!("out/paper/scenarios/{file}");
+        assert!(
+            cmds.iter().any(|(c, a)| c == "compare" && *a == path),
+            "no auxlayer compare {path}"
+        );
+    }
+}
+
+#[test]
+fn a_calibration_record_with_another_omega_is_named_beside_the_scenarios_one() {
+    // The fixture's second variant has a record whose Omega differs.
+    let differs = render_json(&slots("")).unwrap();
+    assert!(differs.contains("Omega differs."));
+    assert!(differs.contains("<code>Omega = 106.7</code>"));
+    assert!(differs.contains("computed with the scenarios' <code>Omega = 103.8</code>"));
+    let same = render_json(&slots("beta = 1 (1.3143)")).unwrap();
+    assert!(!same.contains("Omega differs."));
+    assert!(same.contains("the one every figure and table of this page was computed with"));
+}
+
+#[test]
+fn continuous_link_counts_are_explained_below_the_table() {
+    let page = render_json(&slots("")).unwrap();
+    let table = page.find("id=&quot;against-t&quot;").unwrap();
+    let note = page
+        .find("&quot;continuous&quot; under <code>link_messages</code> (auxiliary, none, w-msr)")
+        .or_else(|| {
+            page.find("\"continuous\" under <code>link_messages</code> (auxiliary, none, w-msr)")
+        })
+        .expect("the note on continuous link counts");
+    assert!(note > table, "the note comes after the table");
 }

@@ -1,17 +1,25 @@
 //! The section "Against W-MSR": its table, its claims and its slots on the page.
 
 use super::*;
-use crate::against::{Compared, Role, BAND};
+use crate::against::{continuous_links, Compared, Role, BAND};
 use auxlayer::compare::Outcome;
 use minijinja::Value;
 
 /// The stem of the section's figure.
 pub const FIGURE: &str = "fig8-against-wmsr";
 
+/// What the table writes for the `link_messages` of a protocol whose links are used at
+/// every solver step: its count is of steps times links, not of transmissions, and so
+/// is not set beside ET-W-MSR's broadcasts (the page's footnote says so).
+pub const CONTINUOUS: &str = "continuous";
+
 /// Every protocol's outcome on every scenario of the section (`against-wmsr.csv`): the
-/// columns of `compare.csv` after the scenario's name.
+/// columns of `compare.csv` after the scenario's name, each number written for a reader
+/// ([`number`]), and `link_messages` [`CONTINUOUS`] for a protocol that uses its links
+/// continuously ([`continuous_links`]).
 pub fn against_table(compared: &[Compared]) -> Table {
     let mut t = Table::default();
+    let opt = |v: Option<f64>| v.map_or(String::new(), number);
     for c in compared {
         let rows = auxlayer::compare::table(&c.outcomes);
         if t.header.is_empty() {
@@ -19,12 +27,23 @@ pub fn against_table(compared: &[Compared]) -> Table {
                 .chain(rows[0].iter().cloned())
                 .collect();
         }
-        for r in &rows[1..] {
-            t.row(
-                std::iter::once(c.sc.name.clone())
-                    .chain(r.iter().cloned())
-                    .collect(),
-            );
+        for (o, r) in c.outcomes.iter().zip(&rows[1..]) {
+            let links = if continuous_links(&c.sc, &o.protocol) {
+                CONTINUOUS.to_string()
+            } else {
+                o.link_messages.to_string()
+            };
+            t.row(vec![
+                c.sc.name.clone(),
+                o.protocol.clone(),
+                number(o.final_error),
+                opt(o.mean_error_last_tenth),
+                opt(o.settle_time),
+                o.events.to_string(),
+                links,
+                opt(o.trusted_compromised_fraction),
+                r[7].clone(),
+            ]);
         }
     }
     t
@@ -40,10 +59,12 @@ fn final_error(c: &Compared, protocol: &str) -> String {
     c.outcome(protocol)
         .map_or(format!("{protocol}: not run"), |o| {
             format!(
-                "{protocol}: final {:.3e}{}",
-                o.final_error,
+                "{protocol}: final {}{}",
+                number(o.final_error),
                 o.settle_time.map_or(String::new(), |t| format!(
-                    " (within {BAND} from t = {t} s)"
+                    " (within {} from t = {} s)",
+                    number(BAND),
+                    number(t)
                 ))
             )
         })
@@ -124,6 +145,13 @@ pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) 
             Value::from_iter([
                 ("name", Value::from_safe_string(esc(&c.sc.name))),
                 ("path", Value::from_safe_string(esc(c.case.path))),
+                (
+                    "file",
+                    Value::from_safe_string(esc(std::path::Path::new(c.case.path)
+                        .file_name()
+                        .and_then(|n| n.to_str())
+                        .unwrap_or(c.case.path))),
+                ),
                 ("agents", Value::from(c.sc.agents())),
                 (
                     "beta",
@@ -144,8 +172,24 @@ pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) 
             ])
         })
         .collect();
+    let continuous: Vec<&str> = res
+        .against
+        .first()
+        .map(|c| {
+            c.outcomes
+                .iter()
+                .filter(|o| continuous_links(&c.sc, &o.protocol))
+                .map(|o| o.protocol.as_str())
+                .collect()
+        })
+        .unwrap_or_default();
     Value::from_iter([
         ("cases", Value::from(cases)),
+        ("continuous", Value::from_safe_string(esc(CONTINUOUS))),
+        (
+            "continuous_protocols",
+            Value::from_safe_string(esc(&continuous.join(", "))),
+        ),
         ("band", Value::from_safe_string(format!("{BAND}"))),
         ("figure", Value::from_safe_string(svg)),
         ("table", Value::from_safe_string(tables.against.html())),

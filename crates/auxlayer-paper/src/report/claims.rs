@@ -65,7 +65,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         guaranteed: true,
         claim: "Without the auxiliary layer every agent goes to x_ad = -5".into(),
         holds: dev < 1e-3,
-        detail: format!("max_i |x_i(t_end) - x_ad| = {dev:.3e}"),
+        detail: format!("max_i |x_i(t_end) - x_ad| = {}", number(dev)),
     });
     let main: Vec<&Done> = NAMES
         .iter()
@@ -84,12 +84,12 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             "at t_end: {}; mean over the last tenth: {}",
             finals
                 .iter()
-                .map(|v| format!("{v:.4}"))
+                .map(|v| number(*v))
                 .collect::<Vec<_>>()
                 .join(", "),
             tails
                 .iter()
-                .map(|v| format!("{v:.4}"))
+                .map(|v| number(*v))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -101,7 +101,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         guaranteed: true,
         claim: format!("|x0 - x_avg| falls with beta over the sweep ({} values in [0, 6])", sweep.len()),
         holds: ff > 0.9,
-        detail: format!("{:.1}% of the pairs beta_i < beta_j have a smaller mean |x0 - x_avg| over the last tenth at beta_j", 100.0 * ff),
+        detail: format!("{}% of the pairs beta_i < beta_j have a smaller mean |x0 - x_avg| over the last tenth at beta_j", number(100.0 * ff)),
     });
     for layer in Layer::BOTH {
         let counts: Vec<f64> = main[1..]
@@ -138,7 +138,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             holds: strictly(&mins, true),
             detail: mins
                 .iter()
-                .map(|v| format!("{v:.5} s"))
+                .map(|v| format!("{} s", number(*v)))
                 .collect::<Vec<_>>()
                 .join(", "),
         });
@@ -155,8 +155,8 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             ),
             holds: f > 0.9,
             detail: format!(
-                "{:.1}% of the pairs beta_i < beta_j have more events at beta_j",
-                100.0 * f
+                "{}% of the pairs beta_i < beta_j have more events at beta_j",
+                number(100.0 * f)
             ),
         });
     }
@@ -168,7 +168,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         detail: format!(
             "total variation of x_avg per second over the second half: {}",
             osc.iter()
-                .map(|v| format!("{v:.4}"))
+                .map(|v| number(*v))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -187,10 +187,10 @@ pub fn claims(res: &Results) -> Vec<Claim> {
                 format!(
                     "beta = {}: {} >= {}, {} >= {}",
                     d.job.beta,
-                    s5(d.summary.events.physical.min_interval),
-                    s5(d.summary.bounds.miet_physical),
-                    s5(d.summary.events.auxiliary.min_interval),
-                    s5(d.summary.bounds.miet_auxiliary)
+                    num_or_dash(d.summary.events.physical.min_interval),
+                    num_or_dash(d.summary.bounds.miet_physical),
+                    num_or_dash(d.summary.events.auxiliary.min_interval),
+                    num_or_dash(d.summary.bounds.miet_auxiliary)
                 )
             })
             .collect::<Vec<_>>()
@@ -212,7 +212,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         holds: ell.iter().all(|v| v.is_some_and(|v| v < 1.0)),
         detail: format!(
             "value at t_end for beta = 1, 2.5, 5: {}",
-            ell.iter().map(|v| v.map_or("-".into(), |v| format!("{v:.4}"))).collect::<Vec<_>>().join(", ")
+            ell.iter().map(|v| v.map_or("-".into(), number)).collect::<Vec<_>>().join(", ")
         ),
     });
     out.extend(against_claims(&res.against));
@@ -305,7 +305,7 @@ pub fn overview(res: &Results) -> Vec<String> {
                 layer.name(),
                 BETAS[k],
                 table[k],
-                s5(m),
+                num_or_dash(m),
                 pct(m.map(|v| v / table[k] - 1.0))
             ));
         }

@@ -15,7 +15,7 @@ use auxlayer::robot::{DEFAULT_MAX_SPEED, DEFAULT_MAX_TURN_RATE, KHEPERA_WHEEL_BA
 use auxlayer::scenario::TriggerFile;
 use auxlayer::theory::design_report;
 use auxlayer::trigger::Layer;
-use auxlayer_plot::{Figure, Legend, Marker, Panel, Series, Style};
+use auxlayer_plot::{ascii_exponents, number, Figure, Legend, Marker, Panel, Series, Style};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -25,15 +25,20 @@ mod claims;
 mod page;
 mod plots;
 mod tables;
+mod tradeoff;
 
 pub use against::{against_claims, against_table, FIGURE as AGAINST_FIGURE};
 pub use claims::{claims, overview, verdict, Claim};
 pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
 pub use plots::{figures, spread};
 pub use tables::{write_tables, Tables};
+pub use tradeoff::{
+    look_words, tradeoff, tradeoff_figure, tradeoff_key, Line, Tradeoff, DIFFERENCE_LINES,
+    ERROR_LINES, EVENT_LINES, LIMIT_STYLE, ZERO_LABEL, ZERO_STYLE,
+};
 
 #[allow(unused_imports)]
-use {against::*, claims::*, page::*, plots::*, tables::*};
+use {against::*, claims::*, page::*, plots::*, tables::*, tradeoff::*};
 
 /// Number of figures `reproduce` draws.
 pub const FIGURE_COUNT: usize = 10;
@@ -41,16 +46,33 @@ pub const FIGURE_COUNT: usize = 10;
 // ---------------------------------------------------------------------------------------
 // Small formatting helpers.
 
-pub(super) fn s5(v: Option<f64>) -> String {
-    match v {
-        Some(v) if v.abs() >= 1e-3 || v == 0.0 => format!("{v:.5}"),
-        Some(v) => format!("{v:.3e}"),
-        None => "-".into(),
+/// A number of a table cell or a figure's text, written by the one rule of
+/// [`auxlayer_plot::number`] (six significant digits), or `-` for none.
+pub(super) fn num_or_dash(v: Option<f64>) -> String {
+    v.map_or("-".into(), number)
+}
+
+/// [`number`] with a `+` before a positive value.
+pub(super) fn signed(v: f64) -> String {
+    if v > 0.0 {
+        format!("+{}", number(v))
+    } else {
+        number(v)
     }
 }
 
+/// A relative difference as a signed percentage, or `-` for none.
+/// A quotient of two equal numbers can miss 1 by a few units of the last place: that is
+/// no difference.
 pub(super) fn pct(v: Option<f64>) -> String {
-    crate::calibrate::percent(v)
+    v.map_or("-".into(), |v| {
+        let v = if v.abs() <= 4.0 * f64::EPSILON {
+            0.0
+        } else {
+            v
+        };
+        format!("{}%", signed(100.0 * v))
+    })
 }
 
 pub(super) fn yes(b: bool) -> &'static str {
@@ -96,9 +118,11 @@ impl Table {
         self.rows.push(cells);
     }
 
-    /// CSV text.
+    /// CSV text: the cells as shown, with their powers of ten in the `e` notation a
+    /// program reads ([`ascii_exponents`]).
     pub fn csv(&self) -> String {
         let cell = |c: &String| {
+            let c = ascii_exponents(c);
             if c.contains([',', '"', '\n']) {
                 format!("\"{}\"", c.replace('"', "\"\""))
             } else {

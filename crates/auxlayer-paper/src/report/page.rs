@@ -75,9 +75,9 @@ pub(super) fn calibration_table(c: &Calibration) -> Table {
             l.layer.to_string(),
             format!("{}", l.beta),
             format!("{}", l.paper),
-            s5(l.adaptive),
+            num_or_dash(l.adaptive),
             pct(l.adaptive_rel),
-            s5(l.euler),
+            num_or_dash(l.euler),
             pct(l.euler_rel),
         ]);
     }
@@ -109,10 +109,7 @@ pub(super) fn max_abs_diff(c: &Calibration) -> f64 {
 pub(super) fn vec_str(v: &[f64]) -> String {
     format!(
         "[{}]",
-        v.iter()
-            .map(|x| format!("{x:.4}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        v.iter().map(|v| number(*v)).collect::<Vec<_>>().join(", ")
     )
 }
 
@@ -143,18 +140,18 @@ pub(super) fn robot_table(d: &Done) -> Table {
         t.row(vec![
             format!("robot {}", i + 1),
             format!("{}", r.radii[i]),
-            format!("{:.4}", f.x[i]),
-            format!("{:+.4}", d.sc.leader - f.x[i]),
-            format!("{:.1}%", 100.0 * r.saturated_fraction[i]),
-            format!("{:.3} / {:.3}", r.max_abs_w[i], r.turn_limit[i]),
-            format!("{:.3} / {}", r.max_abs_v[i], u.max_speed),
+            number(f.x[i]),
+            signed(d.sc.leader - f.x[i]),
+            format!("{}%", number(100.0 * r.saturated_fraction[i])),
+            format!("{} / {}", number(r.max_abs_w[i]), number(r.turn_limit[i])),
+            format!("{} / {}", number(r.max_abs_v[i]), number(u.max_speed)),
         ]);
     }
     t.row(vec![
         "mean (x_avg)".into(),
         "-".into(),
-        format!("{:.4}", f.x_avg),
-        format!("{:+.4}", f.leader_minus_avg),
+        number(f.x_avg),
+        signed(f.leader_minus_avg),
         "-".into(),
         "-".into(),
         "-".into(),
@@ -181,9 +178,9 @@ pub(super) fn layer_table(d: &Done) -> Table {
         t.row(vec![
             layer.name().into(),
             e.count.to_string(),
-            s5(e.min_interval),
-            s5(e.mean_interval),
-            format!("{}{mark}", s5(bound)),
+            num_or_dash(e.min_interval),
+            num_or_dash(e.mean_interval),
+            format!("{}{mark}", num_or_dash(bound)),
         ]);
     }
     t
@@ -259,16 +256,10 @@ fn experiment_slots(res: &Results, experiment: &[ExperimentSvgs]) -> Value {
                 ("plane", figure(0)),
                 ("angles", figure(1)),
                 ("t_final", text(d.summary.t_final)),
-                (
-                    "leader_minus_avg",
-                    text(format!("{:+.4}", f.leader_minus_avg)),
-                ),
+                ("leader_minus_avg", text(signed(f.leader_minus_avg))),
                 (
                     "last_tenth",
-                    text(
-                        f.max_abs_error_last_tenth
-                            .map_or("n/a".to_string(), |v| format!("{v:.4}")),
-                    ),
+                    text(f.max_abs_error_last_tenth.map_or("n/a".to_string(), number)),
                 ),
                 ("scenario", text(&d.job.scenario)),
                 ("robot_table", html(robot_table(d).html())),
@@ -284,7 +275,7 @@ fn experiment_slots(res: &Results, experiment: &[ExperimentSvgs]) -> Value {
     let limits = sc.robots.as_ref().map_or(String::new(), |u| {
         u.turn_limit
             .iter()
-            .map(|w| format!("{w:.3}"))
+            .map(|v| number(*v))
             .collect::<Vec<_>>()
             .join(", ")
     });
@@ -307,14 +298,14 @@ fn experiment_slots(res: &Results, experiment: &[ExperimentSvgs]) -> Value {
             let wrapped_target = attack_target(&w.sc).unwrap_or(f64::NAN);
             slots([
                 ("target", text(target)),
-                ("below", text(format!("{:.4}", a.sc.leader - target))),
+                ("below", text(number(a.sc.leader - target))),
                 ("finals", text(vec_str(&a.summary.final_state.x))),
                 ("gaps", text(span(leader_gaps(a), 2))),
                 (
                     "leader_minus_avg",
-                    text(format!("{:.3}", a.summary.final_state.leader_minus_avg)),
+                    text(number(a.summary.final_state.leader_minus_avg)),
                 ),
-                ("wrapped_target_5", text(format!("{wrapped_target:.5}"))),
+                ("wrapped_target_5", text(number(wrapped_target))),
                 ("id", text(WRAPPED_ID)),
                 ("wrapped_target", text(wrapped_target)),
                 (
@@ -348,25 +339,25 @@ fn experiment_slots(res: &Results, experiment: &[ExperimentSvgs]) -> Value {
                 ("saturated", text(frac(s))),
                 ("attacked_beta", text(a.job.beta)),
                 ("attacked_saturated", text(frac(a))),
-                ("worst", text(format!("{:.0}", worst(s)))),
-                ("attacked_worst", text(format!("{:.0}", worst(a)))),
+                ("worst", text(number(worst(s)))),
+                ("attacked_worst", text(number(worst(a)))),
                 (
                     "min_interval",
-                    text(s5(s.summary.events.auxiliary.min_interval)),
+                    text(num_or_dash(s.summary.events.auxiliary.min_interval)),
                 ),
                 ("events", text(s.summary.events.auxiliary.count)),
                 ("t_end", text(s.sc.t_end)),
                 (
                     "attacked_min_interval",
-                    text(s5(a.summary.events.auxiliary.min_interval)),
+                    text(num_or_dash(a.summary.events.auxiliary.min_interval)),
                 ),
                 (
                     "leader_minus_avg",
-                    text(format!("{:.3}", s.summary.final_state.leader_minus_avg)),
+                    text(number(s.summary.final_state.leader_minus_avg)),
                 ),
                 (
                     "attacked_leader_minus_avg",
-                    text(format!("{:.3}", a.summary.final_state.leader_minus_avg)),
+                    text(number(a.summary.final_state.leader_minus_avg)),
                 ),
             ])
         }
@@ -374,10 +365,10 @@ fn experiment_slots(res: &Results, experiment: &[ExperimentSvgs]) -> Value {
     };
     slots([
         ("radii", text(radii)),
-        ("leader", text(format!("{:.5}", sc.leader))),
+        ("leader", text(number(sc.leader))),
         ("t_end", text(sc.t_end)),
         ("runs", Value::from(run_slots)),
-        ("radius_error", text(format!("{radius_error:.1e}"))),
+        ("radius_error", text(number(radius_error))),
         ("max_speed", text(DEFAULT_MAX_SPEED)),
         ("wheel_base_mm", text(KHEPERA_WHEEL_BASE * 1000.0)),
         ("wheel_base", text(KHEPERA_WHEEL_BASE)),
@@ -432,8 +423,9 @@ fn parameters_table(res: &Results) -> Table {
     pt.row(vec![
         "matrix norm".into(),
         format!(
-            "Frobenius: ||P_x|| = {:.5}, ||P_x K|| = ||P_z G|| = {:.5}",
-            sc1.norms.px, sc1.norms.px_k
+            "Frobenius: ||P_x|| = {}, ||P_x K|| = ||P_z G|| = {}",
+            number(sc1.norms.px),
+            number(sc1.norms.px_k)
         ),
         "paper's notation section".into(),
     ]);
@@ -442,28 +434,42 @@ fn parameters_table(res: &Results) -> Table {
             pt.row(vec![
                 format!("c1, c2, c3 at beta = {b}"),
                 format!(
-                    "{:.6}, {:.6}, {:.6} (c3 + c1 beta = {:.4}, c2 beta = {:.4}, lmin = {:.5})",
-                    d.c1,
-                    d.c2,
-                    d.c3,
-                    d.c3 + d.c1 * b,
-                    d.c2 * b,
-                    sc1.design.lmin_qx
+                    "{}, {}, {} (c3 + c1 beta = {}, c2 beta = {}, lmin = {})",
+                    number(d.c1),
+                    number(d.c2),
+                    number(d.c3),
+                    number(d.c3 + d.c1 * b),
+                    number(d.c2 * b),
+                    number(sc1.design.lmin_qx)
                 ),
                 ours.into(),
             ]);
         }
     }
+    let record = res
+        .set
+        .calibration
+        .as_ref()
+        .map(|c| c.params.omega)
+        .filter(|o| omega_differs(*o, p.omega));
     pt.row(vec![
         "Omega".into(),
-        format!("{:.6} (<= eps)", p.omega),
+        match record {
+            Some(o) => format!(
+                "{} (<= eps); the calibration record found {}: every figure and table uses the scenarios' {}",
+                number(p.omega),
+                number(o),
+                number(p.omega)
+            ),
+            None => format!("{} (<= eps)", number(p.omega)),
+        },
         ours.into(),
     ]);
     pt.row(vec!["x(0)".into(), vec_str(&p.x_init), ours.into()]);
     pt.row(vec!["z(0)".into(), vec_str(&p.z_init), ours.into()]);
     pt.row(vec![
         "eta0, nu0".into(),
-        format!("{:.6}, {:.6}", p.eta0, p.nu0),
+        format!("{}, {}", number(p.eta0), number(p.nu0)),
         ours.into(),
     ]);
     pt.row(vec![
@@ -480,20 +486,32 @@ fn parameters_table(res: &Results) -> Table {
     pt
 }
 
-/// The slots of a calibration record.
-fn calibration_slots(c: &Calibration) -> Value {
+/// Whether a calibration record's `Omega` is not the one of the scenarios in use (a rerun
+/// of the calibration beside other scenarios, or scenarios edited after it).
+pub fn omega_differs(record: f64, scenarios: f64) -> bool {
+    (record - scenarios).abs() > 1e-12 * scenarios.abs().max(1.0)
+}
+
+/// The slots of a calibration record, beside the `Omega` of the scenarios in use.
+fn calibration_slots(c: &Calibration, scenario_omega: f64) -> Value {
     let diff = max_abs_diff(c);
     slots([
+        ("omega", text(number(c.params.omega))),
+        ("scenario_omega", text(number(scenario_omega))),
+        (
+            "omega_differs",
+            Value::from(omega_differs(c.params.omega, scenario_omega)),
+        ),
         ("command", text(&c.command)),
         ("evaluations", text(c.evaluations)),
-        ("seconds", text(format!("{:.0}", c.seconds))),
-        ("lmin_qx", text(format!("{:.5}", c.lmin_qx))),
+        ("seconds", text(number(c.seconds))),
+        ("lmin_qx", text(number(c.lmin_qx))),
         ("samples", text(c.samples)),
         ("starts", text(c.starts)),
         ("loss_text", text(crate::calibrate::loss_text(c))),
         ("table", html(calibration_table(c).html())),
-        ("max_rel", text(format!("{:.2}", 100.0 * max_abs_rel(c)))),
-        ("max_diff", text(format!("{diff:.1e}"))),
+        ("max_rel", text(number(100.0 * max_abs_rel(c)))),
+        ("max_diff", text(number(diff))),
         (
             "within_one_step",
             Value::from(diff <= 1.0e-5 * (1.0 + 1e-6)),
@@ -502,6 +520,7 @@ fn calibration_slots(c: &Calibration) -> Value {
 }
 
 /// Every slot of the page.
+#[allow(clippy::too_many_arguments)]
 pub fn page_slots(
     res: &Results,
     svgs: &[(String, String)],
@@ -510,6 +529,7 @@ pub fn page_slots(
     tables: &Tables,
     against: &Value,
     seconds: f64,
+    scenarios_dir: &str,
 ) -> Value {
     let p = &res.set.params;
     let sc1 = &euler(res, "beta1").sc;
@@ -565,10 +585,10 @@ pub fn page_slots(
         .unwrap_or_default();
     let mut ft = Table::new(&["file", "reproduces"]);
     for (f, w) in scenario_files {
-        ft.row(vec![format!("scenarios/{f}"), w.clone()]);
+        ft.row(vec![format!("{scenarios_dir}/{f}"), w.clone()]);
     }
     slots([
-        ("seconds", text(format!("{seconds:.2}"))),
+        ("seconds", text(number(seconds))),
         ("runs", text(res.done.len())),
         (
             "euler_runs",
@@ -579,7 +599,7 @@ pub fn page_slots(
                     .count(),
             ),
         ),
-        ("sim_seconds", text(format!("{:.2}", res.sim_seconds))),
+        ("sim_seconds", text(number(res.sim_seconds))),
         ("threads", text(rayon::current_num_threads())),
         ("origin", text(&res.set.origin)),
         ("claims_table", html(claims_html(&tables.claims))),
@@ -588,10 +608,7 @@ pub fn page_slots(
         ("sweep_points", text(res.sweep_points)),
         (
             "sweep_limit",
-            text(format!(
-                "{:.2}",
-                sweep_constraint_limit(res).unwrap_or(f64::NAN)
-            )),
+            text(number(sweep_constraint_limit(res).unwrap_or(f64::NAN))),
         ),
         ("static_kappa", text(paper::STATIC_KAPPA)),
         ("table1", html(tables.table1.html())),
@@ -606,7 +623,7 @@ pub fn page_slots(
             res.set
                 .calibration
                 .as_ref()
-                .map_or(Value::from(()), calibration_slots),
+                .map_or(Value::from(()), |c| calibration_slots(c, p.omega)),
         ),
         (
             "shared",
@@ -614,31 +631,27 @@ pub fn page_slots(
                 slots([
                     ("command", text(&s.command)),
                     ("loss", text(crate::calibrate::loss(s.euler.loss))),
-                    ("max_rel", text(format!("{:.0}", 100.0 * max_abs_rel(s)))),
+                    ("max_rel", text(number(100.0 * max_abs_rel(s)))),
                     ("table", html(calibration_table(s).html())),
                 ])
             }),
         ),
         ("x_init", text(vec_str(&p.x_init))),
         ("z_init", text(vec_str(&p.z_init))),
-        ("eta0", text(format!("{:.4}", p.eta0))),
-        ("nu0", text(format!("{:.4}", p.nu0))),
+        ("eta0", text(number(p.eta0))),
+        ("nu0", text(number(p.nu0))),
         ("stated_lmin_qx", text(paper::STATED_LMIN_QX)),
-        (
-            "stated_lmin_qz",
-            text(format!("{:.5}", paper::STATED_LMIN_QZ)),
-        ),
-        ("lmin_qx", text(format!("{:.5}", sc1.design.lmin_qx))),
+        ("stated_lmin_qz", text(number(paper::STATED_LMIN_QZ))),
+        ("lmin_qx", text(number(sc1.design.lmin_qx))),
         (
             "theorem1",
             slots([
                 ("max_attack", text(col(1))),
                 (
                     "at_consensus",
-                    text(format!(
-                        "{:.2}",
+                    text(number(
                         (attack_target(sc1).unwrap_or(0.0) - sc1.leader).abs()
-                            * (sc1.agents() as f64).sqrt()
+                            * (sc1.agents() as f64).sqrt(),
                     )),
                 ),
                 ("needed_eps", text(col(2))),
@@ -659,6 +672,8 @@ pub fn page_slots(
         ("experiment", experiment_slots(res, experiment)),
         ("against", against.clone()),
         ("files_table", html(ft.html())),
+        ("scenarios_dir", text(scenarios_dir)),
+        ("fig5_key", text(tradeoff_key())),
     ])
 }
 
@@ -681,6 +696,7 @@ pub fn write_html(
         tables,
         &against,
         seconds,
+        &out.join("scenarios").display().to_string(),
     ))
     .context("rendering report.html")?;
     write(out, "report.html", &page)

@@ -32,8 +32,9 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         let d = euler(res, name);
         let mut f = Figure::new(
             format!(
-                "Figure 2. beta = {}: physical states, auxiliary states and events (dynamic trigger, Euler dt = 1e-5)",
-                d.job.beta
+                "Figure 2. beta = {}: physical states, auxiliary states and events (dynamic trigger, Euler dt = {})",
+                number(d.job.beta),
+                number(paper::DT)
             ),
             TIME,
         )
@@ -68,7 +69,10 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     out.push((
         "fig3-error".to_string(),
         Figure::new(
-            "Figure 3. x0 - x_avg for beta = 0, 1, 2.5, 5 (Euler dt = 1e-5)",
+            format!(
+                "Figure 3. x0 - x_avg for beta = 0, 1, 2.5, 5 (Euler dt = {})",
+                number(paper::DT)
+            ),
             TIME,
         )
         .panel(p.hline(0.0, ""))
@@ -143,100 +147,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .size(1200, 650),
     ));
     // 5. Trade-off.
-    let sweep = res.sweep();
-    let sb: Vec<f64> = sweep.iter().map(|d| d.job.beta).collect();
-    let limit = sweep_constraint_limit(res);
-    let mut ev = Panel::new(format!("events in {} s [-]", res.set.params.t_end))
-        .title("Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)")
-        .log_y(true)
-        .legend(Legend::Right);
-    for (layer, marker) in Layer::BOTH
-        .into_iter()
-        .zip([Marker::Circle, Marker::Square])
-    {
-        let c: Vec<f64> = sweep
-            .iter()
-            .map(|d| layer_events(&d.summary, layer).count as f64)
-            .collect();
-        ev = ev.series(
-            Series::line(format!("{} layer", layer.name()), sb.clone(), c)
-                .color(figures::layer_color(layer))
-                .marker(marker),
-        );
-    }
-    let fin: Vec<f64> = sweep
-        .iter()
-        .map(|d| d.summary.final_state.leader_minus_avg.abs())
-        .collect();
-    let tail: Vec<f64> = sweep.iter().map(|d| tail_error(d).abs()).collect();
-    let star: Vec<f64> = sweep
-        .iter()
-        .map(|d| {
-            steady_state(&d.sc, d.job.beta).map_or(f64::NAN, |x| {
-                (d.sc.leader - x.iter().sum::<f64>() / x.len() as f64).abs()
-            })
-        })
-        .collect();
-    // The three curves coincide to the width of a line: markers tell them apart, and the
-    // panel below shows their differences.
-    let minus = |a: &[f64]| -> Vec<f64> { a.iter().zip(&star).map(|(a, b)| a - b).collect() };
-    let diff = Panel::new("difference from x* [-]")
-        .title("The curves above minus the equilibrium's: they coincide to this scale")
-        .legend(Legend::Right)
-        .series(
-            Series::line("at t = t_end, minus x*", sb.clone(), minus(&fin))
-                .color(0)
-                .marker(Marker::Circle),
-        )
-        .series(
-            Series::line("last-tenth mean, minus x*", sb.clone(), minus(&tail))
-                .color(2)
-                .style(Style::Dashed)
-                .marker(Marker::Square),
-        )
-        .hline(0.0, "");
-    let mut er = Panel::new("|x0 - x_avg| [-]")
-        .title("Distance of the mean state from the leader")
-        .legend(Legend::Right)
-        .series(
-            Series::line("at t = t_end", sb.clone(), fin)
-                .color(0)
-                .marker(Marker::Circle),
-        )
-        .series(
-            Series::line("mean over the last tenth", sb.clone(), tail)
-                .color(2)
-                .style(Style::Dashed)
-                .marker(Marker::Square),
-        )
-        .series(
-            Series::line(
-                "continuous-coupling equilibrium x*",
-                sb.clone(),
-                star.clone(),
-            )
-            .color(BLACK)
-            .style(Style::Dotted)
-            .marker(Marker::Triangle),
-        );
-    let mut diff = diff;
-    if let Some(l) = limit.filter(|l| *l < 6.0) {
-        ev = ev.vline(l, format!("constraints fail beyond beta = {l:.2}"));
-        er = er.vline(l, "");
-        diff = diff.vline(l, "");
-    }
-    out.push((
-        "fig5-tradeoff".to_string(),
-        Figure::new(
-            format!("Figure 5. Trade-off: events and accuracy against beta ({} values, adaptive integrator)", sweep.len()),
-            "inter-layer gain beta [-]",
-        )
-        .panel(ev)
-        .panel(er)
-        .panel(diff)
-        .x_label_each(true)
-        .size(1200, 1450),
-    ));
+    out.push(("fig5-tradeoff".to_string(), tradeoff_figure(&tradeoff(res))));
     // 6. Static against dynamic.
     let mut err = Panel::new("x0 - x_avg(t) [-]")
         .title("Error: static trigger (dashed, hollow markers) and dynamic trigger (solid)")
@@ -289,7 +200,10 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     }
     let st1 = res.get("static-beta1-euler");
     let mut f6 = Figure::new(
-        "Figure 6. Static trigger beside the dynamic trigger (Euler dt = 1e-5)",
+        format!(
+            "Figure 6. Static trigger beside the dynamic trigger (Euler dt = {})",
+            number(paper::DT)
+        ),
         TIME,
     )
     .panel(err)
@@ -330,7 +244,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     }
     out.push((
         "fig7-integrators".to_string(),
-        Figure::new("Figure 7. The paper's Euler (dt = 1e-5) against the adaptive Dormand-Prince integrator", TIME)
+        Figure::new(format!("Figure 7. The paper's Euler (dt = {}) against the adaptive Dormand-Prince integrator", number(paper::DT)), TIME)
             .panel(diff)
             .panel(avg),
     ));

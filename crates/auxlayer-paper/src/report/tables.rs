@@ -74,14 +74,14 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
             t1.row(vec![
                 layer.name().into(),
                 format!("{}", BETAS[k]),
-                format!("{}", table[k]),
-                s5(le.min_interval),
+                number(table[k]),
+                num_or_dash(le.min_interval),
                 pct(le.min_interval.map(|v| v / table[k] - 1.0)),
-                s5(la.min_interval),
+                num_or_dash(la.min_interval),
                 le.count.to_string(),
                 la.count.to_string(),
-                s5(bound),
-                format!("{m:.4}"),
+                num_or_dash(bound),
+                number(m),
                 guaranteed(&e.summary),
             ]);
         }
@@ -122,19 +122,19 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
             format!("{}", d.job.beta),
             d.summary.events.physical.count.to_string(),
             d.summary.events.auxiliary.count.to_string(),
-            format!("{:.6}", d.summary.final_state.leader_minus_avg.abs()),
-            format!("{:.6}", tail_error(d).abs()),
-            xs.map_or("-".into(), |v| format!("{v:.6}")),
+            number(d.summary.final_state.leader_minus_avg.abs()),
+            number(tail_error(d).abs()),
+            xs.map_or("-".into(), number),
             d.summary
                 .events
                 .physical
                 .min_interval
-                .map_or("-".into(), |v| format!("{v:.6e}")),
+                .map_or("-".into(), number),
             d.summary
                 .events
                 .auxiliary
                 .min_interval
-                .map_or("-".into(), |v| format!("{v:.6e}")),
+                .map_or("-".into(), number),
             if d.job.beta == 0.0 {
                 "n/a".to_string()
             } else {
@@ -185,20 +185,20 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 s.trigger.clone(),
                 s.events.physical.count.to_string(),
                 s.events.auxiliary.count.to_string(),
-                s5(s.events.physical.min_interval),
-                s5(s.events.auxiliary.min_interval),
-                format!("{:.4}", s.final_state.leader_minus_avg),
+                num_or_dash(s.events.physical.min_interval),
+                num_or_dash(s.events.auxiliary.min_interval),
+                number(s.final_state.leader_minus_avg),
                 if s.trigger == "static" {
-                    s5(s.bounds.miet_physical)
+                    num_or_dash(s.bounds.miet_physical)
                 } else {
                     format!(
                         "{} / {}",
-                        s5(s.bounds.miet_physical),
-                        s5(s.bounds.miet_auxiliary)
+                        num_or_dash(s.bounds.miet_physical),
+                        num_or_dash(s.bounds.miet_auxiliary)
                     )
                 },
                 paper_ok,
-                s5(direct),
+                num_or_dash(direct),
                 match (direct, min_all) {
                     (Some(b), Some(m)) => yes(m >= b).into(),
                     _ => "-".into(),
@@ -248,21 +248,22 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
             ),
             format!(
                 "{} / {}",
-                s5(se.events.physical.min_interval),
-                s5(sa.events.physical.min_interval)
+                num_or_dash(se.events.physical.min_interval),
+                num_or_dash(sa.events.physical.min_interval)
             ),
             format!(
                 "{} / {}",
-                s5(se.events.auxiliary.min_interval),
-                s5(sa.events.auxiliary.min_interval)
+                num_or_dash(se.events.auxiliary.min_interval),
+                num_or_dash(sa.events.auxiliary.min_interval)
             ),
-            format!("{mx:.3e}"),
-            format!("{mz:.3e}"),
+            number(mx),
+            number(mz),
             format!(
-                "{:.5} / {:.5}",
-                se.final_state.leader_minus_avg, sa.final_state.leader_minus_avg
+                "{} / {}",
+                number(se.final_state.leader_minus_avg),
+                number(sa.final_state.leader_minus_avg)
             ),
-            format!("{:.3} / {:.3}", e.seconds, a.seconds),
+            format!("{} / {}", number(e.seconds), number(a.seconds)),
             format!("{} / {}", se.stats.steps, sa.stats.steps),
         ]);
     }
@@ -287,15 +288,12 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
             let m = x.iter().sum::<f64>() / x.len() as f64;
             ss.row(vec![
                 format!("{}", d.job.beta),
-                format!("{m:.5}"),
-                format!("{:.5}", d.sc.leader - m),
-                format!("{:.5}", tail_error(d)),
+                number(m),
+                number(d.sc.leader - m),
+                number(tail_error(d)),
                 format!(
                     "[{}]",
-                    x.iter()
-                        .map(|v| format!("{v:.4}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    x.iter().map(|v| number(*v)).collect::<Vec<_>>().join(", ")
                 ),
             ]);
         }
@@ -322,16 +320,16 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         let dmax = d.summary.attack.max_norm;
         th.row(vec![
             format!("{}", d.job.beta),
-            format!("{dmax:.4}"),
-            format!("{:.1}", px2 * dmax * dmax / dy.c3),
-            format!("{}", paper::EPS),
-            format!("{:.4}", (paper::EPS * dy.c3 / px2).sqrt()),
-            s5(d.summary.bounds.g1),
-            s5(d.summary.bounds.g2),
+            number(dmax),
+            number(px2 * dmax * dmax / dy.c3),
+            number(paper::EPS),
+            number((paper::EPS * dy.c3 / px2).sqrt()),
+            num_or_dash(d.summary.bounds.g1),
+            num_or_dash(d.summary.bounds.g2),
             d.summary
                 .final_state
                 .ellipse_value
-                .map_or("-".into(), |v| format!("{v:.4}")),
+                .map_or("-".into(), number),
         ]);
     }
 
@@ -454,24 +452,18 @@ pub(super) fn experiment_table(res: &Results) -> Table {
                 attack_target(&d.sc).map_or("-".into(), |v| format!("{v}")),
                 format!("{}", i + 1),
                 format!("{}", r.radii[i]),
-                format!("{x:.6}"),
-                format!("{:.6}", d.sc.leader - x),
-                format!("{:.6}", r.saturated_fraction[i]),
-                format!("{:.6}", r.max_abs_w[i]),
-                format!("{:.6}", r.turn_limit[i]),
-                format!("{:.6}", r.max_abs_v[i]),
+                number(x),
+                number(d.sc.leader - x),
+                number(r.saturated_fraction[i]),
+                number(r.max_abs_w[i]),
+                number(r.turn_limit[i]),
+                number(r.max_abs_v[i]),
                 format!("{}", u.max_speed),
-                format!("{:.3e}", r.max_radius_error[i]),
+                number(r.max_radius_error[i]),
                 s.events.physical.count.to_string(),
                 s.events.auxiliary.count.to_string(),
-                s.events
-                    .physical
-                    .min_interval
-                    .map_or("-".into(), |v| format!("{v:.6e}")),
-                s.events
-                    .auxiliary
-                    .min_interval
-                    .map_or("-".into(), |v| format!("{v:.6e}")),
+                s.events.physical.min_interval.map_or("-".into(), number),
+                s.events.auxiliary.min_interval.map_or("-".into(), number),
             ]);
         }
     }
