@@ -200,8 +200,9 @@ struct Caption {
     h: f64,
 }
 
-/// `text` in as few lines as fit `width` (broken after a comma or a colon where it can,
-/// else at a space; a single word wider than `width` keeps its own line).
+/// `text` in as few lines as fit `width` (broken after a comma or a colon outside
+/// parentheses where it can, else at a space; a single word wider than `width` keeps its
+/// own line).
 fn caption_lines<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
     text: &str,
@@ -216,19 +217,31 @@ fn caption_lines<DB: DrawingBackend>(
             lines.push(rest.to_string());
             break;
         }
-        // The longest head ending at a break that fits: after ", " or ": " first.
+        // The longest head ending at a break that fits: after ", " or ": " first, when
+        // that fills at least half the line (else at a space). Not inside parentheses:
+        // "(dashed, hollow markers)" stays on one line.
+        let depth = |i: usize| {
+            rest[..i].matches('(').count() as i64 - rest[..i].matches(')').count() as i64
+        };
         let breaks = |pat: &str| -> Vec<usize> {
             rest.match_indices(pat)
+                .filter(|(i, _)| pat == " " || depth(*i) <= 0)
                 .map(|(i, _)| i + pat.len() - 1)
                 .collect()
         };
         let mut cut = None;
-        for candidates in [[breaks(", "), breaks(": ")].concat(), breaks(" ")] {
+        for (candidates, least) in [
+            ([breaks(", "), breaks(": ")].concat(), 0.5 * width),
+            (breaks(" "), 0.0),
+        ] {
             let mut c = candidates;
             c.sort_unstable();
             for &i in c.iter().rev() {
-                if fits(rest[..i].trim_end())? {
-                    cut = Some(i);
+                let head = rest[..i].trim_end();
+                if fits(head)? {
+                    if painter.text_size(head, m.label)?.0 >= least {
+                        cut = Some(i);
+                    }
                     break;
                 }
             }
