@@ -55,6 +55,19 @@ fn u(v: &Value) -> u64 {
 /// summary, printed by `auxlayer net`: checked here) and its numbers are compared with
 /// the prediction only where scheduling cannot move them. Either way the test asserts
 /// something: the agreement, or the diagnosis.
+/// How many of the attacker's `tries` may still be on their way when the physical node
+/// stops, so that it neither rejects nor applies them: those made in the last window of
+/// the largest auxiliary latency plus the largest lateness of a tick (each measured in
+/// this run), at the attacker's mean rate over the run's wall time, and one more. On
+/// time (a few ms) this is 1 or 2; a busy machine's lag of 30 ms makes it a few.
+fn tries_in_flight(s: &Value, tries: u64) -> u64 {
+    let n = &s["network"];
+    let wall_s = f(&s["t_end"]) / f(&n["time_scale"]);
+    let window_s =
+        (f(&n["auxiliary"]["latency_us"]["max"]) + f(&n["timing"]["max_late_us"])) * 1e-6;
+    1 + (tries as f64 / wall_s * window_s).ceil() as u64
+}
+
 fn kept(s: &Value) -> bool {
     let t = &s["network"]["timing"];
     let kept = t["kept"]
@@ -228,12 +241,16 @@ fn wait_for(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
 
 /// Runs the scenario with `net --listen` on a fixed port and, from a session of its own
 /// that speaks only the wire format, sends forged, modified and replayed auxiliary
-/// messages. Returns the outcome and the number of each sent.
+/// messages. Returns the outcome and the number of each sent. The run lasts 5 s of wall
+/// time (10 s at time scale 2), so that all of them reach the physical node before it
+/// stops even when the intruder joins late on a busy machine (it needs 20 captured
+/// samples, about 0.3 s of run time, and then sends at once); the test checks that the
+/// run was still going when the last was sent.
 fn run_with_intruder(authenticate: bool) -> (NetOutcome, [u64; 3]) {
     let dir = tempfile::tempdir().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{}", free_port().unwrap());
     let ns = scenario(&[
-        "network.time_scale=10",
+        "network.time_scale=2",
         "t_end=10.0",
         "network.attack=local",
         &format!("network.authenticate={authenticate}"),
@@ -291,6 +308,10 @@ fn run_with_intruder(authenticate: bool) -> (NetOutcome, [u64; 3]) {
         publisher.put(b.clone()).wait().unwrap();
         sent[2] += 1;
     }
+    assert!(
+        !handle.is_finished(),
+        "the run ended before the intruder had sent its messages: they cannot all be counted"
+    );
     drop(publisher);
     let _ = session.close().wait();
     (handle.join().unwrap(), sent)
@@ -499,16 +520,17 @@ fn a_per_agent_rule_in_layer_nodes_agrees_with_the_prediction() {
     }
     assert!(o.events.iter().all(|e| (1..=6).contains(&e.2)));
     assert!(!on_time || f(&d["max_abs_x"]) < 0.05, "{d}");
-    // Every try that reached the physical node was rejected; the last one, sent on the
-    // last auxiliary sample, may find the physical node stopped (the attacker listens
+    // Every try that reached the physical node was rejected; the last ones, sent on the
+    // last auxiliary samples, may find the physical node stopped (the attacker listens
     // 0.2 s longer than the run).
     let tries = u(&s["network"]["attacker"]["tries_total"]);
     let rej = &s["network"]["auxiliary"]["rejected"];
     let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
     assert!(tries > 100, "{tries} tries");
+    let in_flight = tries_in_flight(s, tries);
     assert!(
-        rejected <= tries && rejected + 1 >= tries,
-        "{tries} tries, {rej}"
+        rejected <= tries && rejected + in_flight >= tries,
+        "{tries} tries, {rej}, at most {in_flight} in flight at the end"
     );
     assert_eq!(u(&rej["malformed"]), 0, "{rej}");
     let log = std::fs::read_to_string(dir.path().join("nodes/physical/events.csv")).unwrap();
@@ -570,9 +592,10 @@ fn a_restart_with_a_per_agent_rule_resumes_every_agent() {
     let rej = &n["rejected"];
     let rejected = u(&rej["forged"]) + u(&rej["replayed"]) + u(&rej["stale"]);
     let tries = u(&s["network"]["attacker"]["tries_total"]);
+    let in_flight = tries_in_flight(s, tries);
     assert!(
-        rejected <= tries && rejected + 1 >= tries,
-        "{tries} tries, {rej}"
+        rejected <= tries && rejected + in_flight >= tries,
+        "{tries} tries, {rej}, at most {in_flight} in flight at the end"
     );
 }
 
