@@ -84,7 +84,9 @@ fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
         value: Some(value),
         expected: Some(expected.to_string()),
     };
-    match &e {
+    // The message names the file (`Error::InFile`); the kind of failure is the inner
+    // error's.
+    match e.without_file() {
         E::Invalid {
             field,
             value,
@@ -220,7 +222,7 @@ impl Source {
     pub fn load(&self) -> Result<Loaded, Failure> {
         let file = self.file()?;
         let sc = Scenario::from_file(file, &self.default_name)
-            .map_err(|e| failure(e, &self.overrides))?;
+            .map_err(|e| failure(e.in_file(&self.origin), &self.overrides))?;
         Ok(Loaded { sc })
     }
 }
@@ -484,7 +486,11 @@ mod tests {
                 assert_eq!(key.as_deref(), Some("trigger.c1"));
                 assert_eq!(value.as_deref(), Some("-1"));
                 assert!(expected.is_some());
-                assert!(message.starts_with("`trigger.c1`"), "{message}");
+                // The message names the file, then the key, as the CLI's does.
+                assert!(
+                    message.ends_with(".toml: `trigger.c1` = -1: expected a positive number"),
+                    "{message}"
+                );
             }
             other => panic!("{other:?}"),
         }
