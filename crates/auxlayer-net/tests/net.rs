@@ -279,7 +279,12 @@ fn run_with_intruder(authenticate: bool) -> (NetOutcome, [u64; 3]) {
         })
         .wait()
         .unwrap();
-    let publisher = session.declare_publisher(key).wait().unwrap();
+    // Blocking, so that a full queue on a busy machine waits instead of dropping.
+    let publisher = session
+        .declare_publisher(key)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .wait()
+        .unwrap();
     let mut captured = Vec::new();
     let t0 = Instant::now();
     while captured.len() < 20 && t0.elapsed() < Duration::from_secs(20) {
@@ -312,9 +317,12 @@ fn run_with_intruder(authenticate: bool) -> (NetOutcome, [u64; 3]) {
         !handle.is_finished(),
         "the run ended before the intruder had sent its messages: they cannot all be counted"
     );
+    // The session stays open until the run ends: closed at once, it could drop what it
+    // had not yet written to the socket (half the messages, once, on a busy machine).
+    let outcome = handle.join().unwrap();
     drop(publisher);
     let _ = session.close().wait();
-    (handle.join().unwrap(), sent)
+    (outcome, sent)
 }
 
 #[test]
