@@ -6,8 +6,10 @@ use std::path::PathBuf;
 /// virtual agents and event-triggered communication between the layers.
 ///
 /// Exit status: 0 success; 1 invalid input or a hard design failure (or, with
-/// `check --strict`, a failed theorem condition); 2 a command-line usage error; 3 a run
-/// stopped early by a numerical guard (its partial results are still written).
+/// `check --strict`, a failed condition); 2 a command-line usage error (flags that do
+/// not go together included); 3 a run stopped early by a numerical guard or by Ctrl-C
+/// during `run`'s simulation (its partial results are still written); 130 Ctrl-C
+/// anywhere else.
 #[derive(Debug, Parser)]
 #[command(name = "auxlayer", version, about, long_about)]
 pub struct Cli {

@@ -110,6 +110,15 @@ fn plot_compare(
         .with_context(|| format!("drawing compare in {}", dir.display()))
 }
 
+/// A cell as a reader sees it: a number in the figures' and tables' format
+/// (`auxlayer_plot::number`), anything else as it is. The CSV keeps every digit.
+fn shown_number(cell: &str) -> String {
+    match cell.parse::<f64>() {
+        Ok(v) if !cell.is_empty() => auxlayer_plot::number(v),
+        _ => cell.to_string(),
+    }
+}
+
 fn markdown(sc: &Scenario, rows: &[Vec<String>], band: f64) -> String {
     let mut s = format!(
         "# {}: protocols compared\n\nSame graph, attack, initial state, horizon ({} s) and solver. \
@@ -123,7 +132,11 @@ W-MSR's f = {}{}.\n\n",
         if sc.protocol.f_given { "" } else { " (not given: the default)" }
     );
     for (k, r) in rows.iter().enumerate() {
-        s += &format!("| {} |\n", r.join(" | "));
+        let cells: Vec<String> = r
+            .iter()
+            .map(|c| shown_number(c).replace('|', "\\|"))
+            .collect();
+        s += &format!("| {} |\n", cells.join(" | "));
         if k == 0 {
             s += &format!("|{}\n", "---|".repeat(r.len()));
         }
@@ -174,7 +187,7 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
             .iter()
             .enumerate()
             .map(|(k, r)| {
-                let mut r = r.clone();
+                let mut r: Vec<String> = r.iter().map(|c| shown_number(c)).collect();
                 if let Some(last) = r.last_mut() {
                     if k > 0 && last != "completed" {
                         *last = "STOPPED EARLY".into();

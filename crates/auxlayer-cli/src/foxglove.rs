@@ -5,7 +5,7 @@
 //! bounded channel; a thread of its own decodes them and logs the messages, so neither the
 //! nodes nor the middleware wait for the server or its clients.
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use auxlayer_net::feed::{Feed, FeedSink, Layout};
 use auxlayer_ros::live::{ChannelSpec, LiveChannels, Outgoing, Shape};
 use auxlayer_ros::LogClock;
@@ -22,14 +22,14 @@ const QUEUE: usize = 256;
 pub fn parse_addr(addr: &str) -> Result<(String, u16)> {
     let expected = "expected HOST:PORT, e.g. 127.0.0.1:8765 (port 0: any free port)";
     let Some((host, port)) = addr.rsplit_once(':') else {
-        bail!("--foxglove {addr:?}: {expected}");
+        crate::usage!("--foxglove {addr:?}: {expected}");
     };
     let host = host.trim_start_matches('[').trim_end_matches(']');
     if host.is_empty() {
-        bail!("--foxglove {addr:?}: the host is missing; {expected}");
+        crate::usage!("--foxglove {addr:?}: the host is missing; {expected}");
     }
     let Ok(port) = port.parse::<u16>() else {
-        bail!("--foxglove {addr:?}: {port:?} is not a port (0 to 65535); {expected}");
+        crate::usage!("--foxglove {addr:?}: {port:?} is not a port (0 to 65535); {expected}");
     };
     Ok((host.to_string(), port))
 }

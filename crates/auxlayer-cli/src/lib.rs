@@ -20,6 +20,28 @@ pub mod run;
 use anyhow::Result;
 use std::process::ExitCode;
 
+/// A command line whose flags do not go together, or a flag's value that is not of its
+/// form, found after clap's own checks: the binary exits with status 2 and clap's hint,
+/// as for clap's usage errors (README, "Output streams and exit status").
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// Returns early with a [`UsageError`] of the formatted message.
+#[macro_export]
+macro_rules! usage {
+    ($($arg:tt)*) => {
+        return Err($crate::UsageError(format!($($arg)*)).into())
+    };
+}
+
 /// The scenario's `[network]` section checked by the networked runtime's own parser, as
 /// `net` and `node` read it: with the runtime built in (feature `net`), an unknown key or
 /// a bad value there is an error for `run` and `check` too. Without it the section is

@@ -19,6 +19,10 @@ fn main() -> ExitCode {
             }) {
                 return ExitCode::SUCCESS;
             }
+            if let Some(u) = err.downcast_ref::<auxlayer_cli::UsageError>() {
+                eprintln!("error: {u}\n\nFor more information, try '--help'.");
+                return ExitCode::from(2);
+            }
             eprintln!("error: {err:#}");
             ExitCode::from(1)
         }

@@ -55,7 +55,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes: it needs --split layers");
     }
     if opts.in_memory.is_some() && !opts.split_agents {
-        bail!("--in-memory runs the nodes of --split agents: add --split agents");
+        crate::usage!("--in-memory runs the nodes of --split agents: add --split agents");
     }
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
     #[cfg(feature = "foxglove")]
@@ -63,7 +63,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     #[cfg(feature = "foxglove")]
     let server = match &a.foxglove {
         Some(_) if opts.split_agents => {
-            bail!("--foxglove serves the layer nodes' feed: it needs --split layers")
+            crate::usage!("--foxglove serves the layer nodes' feed: it needs --split layers")
         }
         Some(addr) => {
             let s = crate::foxglove::LiveServer::start(
@@ -168,7 +168,7 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         )
     })?;
     if a.listen.is_empty() && a.connect.is_empty() {
-        bail!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
+        crate::usage!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
     }
     let mut ns = load(&a.file, &a.overrides)?;
     ros2_flags(&mut ns.network, a.ros2, a.robots.as_deref())?;
@@ -415,7 +415,7 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     #[cfg(feature = "foxglove")]
     let server = match &a.foxglove {
         // The feed does not say which run it is of: the server serves one.
-        Some(_) if a.run.contains(['*', '$', '?', '#', '/']) => bail!(
+        Some(_) if a.run.contains(['*', '$', '?', '#', '/']) => crate::usage!(
             "--foxglove serves one run: give --run NAME (the run's name, not {:?})",
             a.run
         ),

@@ -127,6 +127,13 @@ fn duration(s: f64) -> String {
 /// Runs `auxlayer run`.
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
+    // Refused before the simulation, not after it.
+    if a.out.exists() && !a.out.is_dir() {
+        anyhow::bail!(
+            "--out {}: is a file, not a folder; give a folder for the run's outputs",
+            a.out.display()
+        );
+    }
     crate::check_network(&sc, &a.file).map_err(anyhow::Error::msg)?;
     if !sc.protocol.is_auxiliary() {
         return crate::compare::run_single(a, &sc);

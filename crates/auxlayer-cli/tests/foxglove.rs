@@ -22,13 +22,19 @@ fn auxlayer(args: &[&str]) -> Output {
         .expect("run the binary")
 }
 
-fn refused(o: &Output, says: &[&str]) {
+/// Refused as a usage error (exit 2: the flags or a flag's form) or as a failure of
+/// the address itself (exit 1: a port in use).
+fn refused_with(o: &Output, code: i32, says: &[&str]) {
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(o.status.code(), Some(code), "{stderr}");
     assert!(stderr.starts_with("error: --foxglove "), "{stderr}");
     for s in says {
         assert!(stderr.contains(s), "{s:?} in {stderr}");
     }
+}
+
+fn refused(o: &Output, says: &[&str]) {
+    refused_with(o, 2, says)
 }
 
 #[test]
@@ -89,7 +95,7 @@ fn a_port_in_use_is_refused_before_the_run() {
         "--foxglove",
         &addr,
     ]);
-    refused(&o, &[&addr, "cannot serve there", "in use"]);
+    refused_with(&o, 1, &[&addr, "cannot serve there", "in use"]);
     assert!(!out.exists());
     let o = auxlayer(&[
         "watch",
@@ -100,7 +106,7 @@ fn a_port_in_use_is_refused_before_the_run() {
         "--foxglove",
         &addr,
     ]);
-    refused(&o, &[&addr, "in use"]);
+    refused_with(&o, 1, &[&addr, "in use"]);
 }
 
 #[test]

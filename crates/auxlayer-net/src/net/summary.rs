@@ -48,6 +48,7 @@ pub(super) fn network_section(
         "sent": p.links_sent,
         "lost": p.links_lost,
         "delivered": p.links_delivered,
+        "rejected": p.link_rejected,
         "round_trip_us": Latency::of(&mut rtt),
     });
     if let Some(a) = stats_of(stats, "attacker") {

@@ -62,11 +62,12 @@ pub(super) fn signed(v: f64) -> String {
 }
 
 /// A relative difference as a signed percentage, or `-` for none.
-/// A quotient of two equal numbers can miss 1 by a few units of the last place: that is
-/// no difference.
+/// A quotient of two numbers equal as written (0.00449 against 0.00449, each parsed or
+/// rounded on its own) can miss 1 by several units of the last place: below 1e-12 that
+/// is no difference (the table's values have six digits at most).
 pub(super) fn pct(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| {
-        let v = if v.abs() <= 4.0 * f64::EPSILON {
+        let v = if v.abs() <= 1e-12 {
             0.0
         } else {
             v
@@ -137,9 +138,13 @@ impl Table {
         s
     }
 
-    /// Markdown text.
+    /// Markdown text; a `|` inside a cell (a norm, `||P_x||`) is escaped, so that every
+    /// row has the header's cells.
     pub fn md(&self) -> String {
-        let line = |r: &Vec<String>| format!("| {} |\n", r.join(" | "));
+        let line = |r: &Vec<String>| {
+            let cells: Vec<String> = r.iter().map(|c| c.replace('|', "\\|")).collect();
+            format!("| {} |\n", cells.join(" | "))
+        };
         let mut s = line(&self.header);
         s += &format!("|{}\n", "---|".repeat(self.header.len()));
         for r in &self.rows {
@@ -277,4 +282,31 @@ pub fn sweep_constraint_limit(res: &Results) -> Option<f64> {
     };
     let sc = &res.get("beta5-euler").sc;
     Some(((sc.design.lmin_qx - d.c3) / d.c1).min(sc.design.lmin_qz / d.c2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+
+    /// A norm in a cell (`||P_x||`) is escaped: every Markdown row has the header's
+    /// number of cells, as a Markdown reader splits them.
+    #[test]
+    fn a_bar_in_a_cell_keeps_the_markdown_table_whole() {
+        let mut t = Table::new(&["condition", "holds"]);
+        t.row(vec!["eps > ||P_x||^2 max||d||^2 / c3".into(), "no".into()]);
+        let md = t.md();
+        for line in md.lines() {
+            let unescaped = line.replace("\\|", "");
+            assert_eq!(unescaped.matches('|').count(), 3, "{line}");
+        }
+        assert!(md.contains("eps > \\|\\|P_x\\|\\|^2"), "{md}");
+    }
+
+    /// Two values equal as written give 0%, not a rounding residue.
+    #[test]
+    fn equal_values_differ_by_zero_percent() {
+        // Table I's beta = 2.5 row printed -1.33227x10^-13 %.
+        assert_eq!(super::pct(Some(-1.33227e-15)), "0%");
+        assert_eq!(super::pct(Some(0.004975)), "+0.4975%");
+    }
 }
