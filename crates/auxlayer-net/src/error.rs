@@ -114,7 +114,42 @@ pub fn without_source_paths(message: &str) -> String {
         }
     }
     out.push_str(rest);
-    out
+    without_debug_endpoints(&out)
+}
+
+/// zenoh writes the endpoints it could not reach in Rust's debug form
+/// (`Unable to connect to any of [Single(tcp/127.0.0.1:1)]! `): the endpoints alone.
+fn without_debug_endpoints(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(i) = rest.find("Single(") {
+        let after = &rest[i + "Single(".len()..];
+        let Some(end) = after.find(')') else { break };
+        out.push_str(&rest[..i]);
+        out.push_str(&after[..end]);
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    out.replace("]! ", "]").trim_end().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_source_paths;
+
+    #[test]
+    fn an_unreachable_endpoint_reads_as_the_endpoint() {
+        assert_eq!(
+            without_source_paths("Unable to connect to any of [Single(tcp/127.0.0.1:1)]! "),
+            "Unable to connect to any of [tcp/127.0.0.1:1]"
+        );
+        assert_eq!(
+            without_source_paths(
+                "x at /root/.cargo/registry/src/i/zenoh-1.10.2/src/net/runtime/orchestrator.rs:123."
+            ),
+            "x"
+        );
+    }
 }
 
 /// The result of the networked runtime.
