@@ -127,6 +127,38 @@ fn duration(s: f64) -> String {
 /// Runs `auxlayer run`.
 pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
+    // A file may carry the settings of both methods; one set on the command line for
+    // the method not in use is said.
+    for (key, unused) in [
+        (
+            "solver.dt",
+            matches!(
+                sc.solver.method,
+                auxlayer::scenario::Method::Adaptive { .. }
+            ),
+        ),
+        (
+            "solver.rtol",
+            matches!(sc.solver.method, auxlayer::scenario::Method::Euler { .. }),
+        ),
+        (
+            "solver.atol",
+            matches!(sc.solver.method, auxlayer::scenario::Method::Euler { .. }),
+        ),
+    ] {
+        let given = a
+            .overrides
+            .set
+            .iter()
+            .any(|o| o.split_once('=').is_some_and(|(k, _)| k.trim() == key));
+        if unused && given {
+            eprintln!(
+                "note: --set {key} has no effect with solver.method = \"{}\" (add --set solver.method={})",
+                if key == "solver.dt" { "adaptive" } else { "euler" },
+                if key == "solver.dt" { "euler" } else { "adaptive" }
+            );
+        }
+    }
     // Refused before the simulation, not after it.
     if a.out.exists() && !a.out.is_dir() {
         anyhow::bail!(

@@ -152,11 +152,19 @@ fn an_out_that_is_a_file_is_refused_before_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("afile");
     std::fs::write(&file, "x").unwrap();
-    let o = auxlayer(&["run", paper().to_str().unwrap(), "--out", file.to_str().unwrap()]);
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--out",
+        file.to_str().unwrap(),
+    ]);
     let stderr = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("is a file, not a folder"), "{stderr}");
-    assert!(!stderr.contains("simulat"), "refused before the simulation: {stderr}");
+    assert!(
+        !stderr.contains("simulat"),
+        "refused before the simulation: {stderr}"
+    );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }
 
@@ -206,9 +214,24 @@ fn usage_errors_exit_2() {
     for args in [
         vec!["node", "physical", p],
         vec!["net", p, "--out", out, "--in-memory", "1ms"],
-        vec!["watch", "--connect", "tcp/127.0.0.1:9", "--foxglove", "127.0.0.1:0"],
+        vec![
+            "watch",
+            "--connect",
+            "tcp/127.0.0.1:9",
+            "--foxglove",
+            "127.0.0.1:0",
+        ],
         vec!["net", p, "--out", out, "--foxglove", "localhost"],
-        vec!["net", p, "--out", out, "--split", "agents", "--foxglove", "127.0.0.1:0"],
+        vec![
+            "net",
+            p,
+            "--out",
+            out,
+            "--split",
+            "agents",
+            "--foxglove",
+            "127.0.0.1:0",
+        ],
     ] {
         if !cfg!(all(feature = "net", feature = "foxglove")) {
             break;
@@ -217,7 +240,10 @@ fn usage_errors_exit_2() {
         let stderr = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
-        assert!(stderr.ends_with("For more information, try '--help'.\n"), "{args:?}: {stderr}");
+        assert!(
+            stderr.ends_with("For more information, try '--help'.\n"),
+            "{args:?}: {stderr}"
+        );
     }
     assert!(!dir.path().join("never").exists(), "no run started");
 }

@@ -67,11 +67,7 @@ pub(super) fn signed(v: f64) -> String {
 /// is no difference (the table's values have six digits at most).
 pub(super) fn pct(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| {
-        let v = if v.abs() <= 1e-12 {
-            0.0
-        } else {
-            v
-        };
+        let v = if v.abs() <= 1e-12 { 0.0 } else { v };
         format!("{}%", signed(100.0 * v))
     })
 }
