@@ -146,6 +146,30 @@ fn errors_start_with_error_and_exit_1_on_every_command() {
     assert!(!out.exists(), "a failed run wrote nothing");
 }
 
+/// A solver key of the other method set on the command line is said to have no effect.
+#[test]
+fn a_solver_key_of_the_other_method_gets_a_note() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dt");
+    let o = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "t_end=0.2",
+        "--set",
+        "solver.dt=1e-3",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("note: --set solver.dt has no effect with solver.method = \"adaptive\""),
+        "{stderr}"
+    );
+}
+
 /// An `--out` that is a file is refused before the run, naming it once.
 #[test]
 fn an_out_that_is_a_file_is_refused_before_the_run() {
