@@ -133,6 +133,9 @@ fn without_debug_endpoints(message: &str) -> String {
     out.replace("]! ", "]").trim_end().to_string()
 }
 
+/// The result of the networked runtime.
+pub type Result<T, E = NetError> = std::result::Result<T, E>;
+
 #[cfg(test)]
 mod tests {
     use super::without_source_paths;
@@ -151,6 +154,3 @@ mod tests {
         );
     }
 }
-
-/// The result of the networked runtime.
-pub type Result<T, E = NetError> = std::result::Result<T, E>;
