@@ -307,23 +307,21 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
                 ", offset attack x_ad = {t}"
             ))
         );
-        let mut s = String::new();
-        for line in [
-            what.as_str(),
-            &format!("Written by `auxlayer reproduce`: a copy of the built-in scenarios/{name}."),
-            &format!(
-                "Run alone: auxlayer run {}/{name} -o results/{stem}",
-                dir.display()
-            ),
-        ] {
-            s.push_str("# ");
-            s.push_str(line);
-            s.push('\n');
-        }
-        s.push_str("#\n");
-        s.push_str(text);
-        let path = dir.join(name);
-        std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
+        write_copy(
+            &dir,
+            name,
+            &[
+                &what,
+                &format!(
+                    "Written by `auxlayer reproduce`: a copy of the built-in scenarios/{name}."
+                ),
+                &format!(
+                    "Run alone: auxlayer run {}/{name} -o results/{stem}",
+                    dir.display()
+                ),
+            ],
+            text,
+        )?;
         list.push((name.to_string(), what));
     }
     // So are the scenarios of the section "Against W-MSR", for `auxlayer compare`.
@@ -355,27 +353,38 @@ pub fn write_compare_scenarios(dir: &Path) -> Result<Vec<(String, String)>> {
         let what = format!(
             "Figure 8 and the table of the section \"Against W-MSR\": {stem} under every protocol."
         );
-        let mut s = String::new();
-        for line in [
-            what.as_str(),
-            &format!(
-                "Written by `auxlayer reproduce`: a copy of the built-in {}.",
-                case.path
-            ),
-            &format!(
-                "Run alone: auxlayer compare {}/{name} -o results/compare-{stem}",
-                dir.display()
-            ),
-        ] {
-            s.push_str("# ");
-            s.push_str(line);
-            s.push('\n');
-        }
-        s.push_str("#\n");
-        s.push_str(case.text);
-        let path = dir.join(name);
-        std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
+        write_copy(
+            dir,
+            name,
+            &[
+                &what,
+                &format!(
+                    "Written by `auxlayer reproduce`: a copy of the built-in {}.",
+                    case.path
+                ),
+                &format!(
+                    "Run alone: auxlayer compare {}/{name} -o results/compare-{stem}",
+                    dir.display()
+                ),
+            ],
+            case.text,
+        )?;
         list.push((name.to_string(), what));
     }
     Ok(list)
+}
+
+/// Writes `dir/name`: a shipped scenario's `text` as it is, under a header of comment
+/// lines saying what it reproduces, where it comes from and how to run it.
+fn write_copy(dir: &Path, name: &str, header: &[&str], text: &str) -> Result<()> {
+    let mut s = String::new();
+    for line in header {
+        s.push_str("# ");
+        s.push_str(line);
+        s.push('\n');
+    }
+    s.push_str("#\n");
+    s.push_str(text);
+    let path = dir.join(name);
+    std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))
 }
