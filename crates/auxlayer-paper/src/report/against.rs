@@ -42,7 +42,8 @@ pub fn against_table(compared: &[Compared]) -> Table {
                 o.events.to_string(),
                 links,
                 opt(o.trusted_compromised_fraction),
-                r[7].clone(),
+                // The termination, as `compare.csv` writes it (its last column).
+                r.last().cloned().unwrap_or_default(),
             ]);
         }
     }
