@@ -129,33 +129,21 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
     // A file may carry the settings of both methods; one set on the command line for
     // the method not in use is said.
-    for (key, unused) in [
-        (
-            "solver.dt",
-            matches!(
-                sc.solver.method,
-                auxlayer::scenario::Method::Adaptive { .. }
-            ),
-        ),
-        (
-            "solver.rtol",
-            matches!(sc.solver.method, auxlayer::scenario::Method::Euler { .. }),
-        ),
-        (
-            "solver.atol",
-            matches!(sc.solver.method, auxlayer::scenario::Method::Euler { .. }),
-        ),
-    ] {
+    let (method, other, unused): (&str, &str, &[&str]) = match sc.solver.method {
+        auxlayer::scenario::Method::Adaptive { .. } => ("adaptive", "euler", &["solver.dt"]),
+        auxlayer::scenario::Method::Euler { .. } => {
+            ("euler", "adaptive", &["solver.rtol", "solver.atol"])
+        }
+    };
+    for key in unused {
         let given = a
             .overrides
             .set
             .iter()
-            .any(|o| o.split_once('=').is_some_and(|(k, _)| k.trim() == key));
-        if unused && given {
+            .any(|o| o.split_once('=').is_some_and(|(k, _)| k.trim() == *key));
+        if given {
             eprintln!(
-                "note: --set {key} has no effect with solver.method = \"{}\" (add --set solver.method={})",
-                if key == "solver.dt" { "adaptive" } else { "euler" },
-                if key == "solver.dt" { "euler" } else { "adaptive" }
+                "note: --set {key} has no effect with solver.method = \"{method}\" (add --set solver.method={other})"
             );
         }
     }
