@@ -20,6 +20,23 @@ fn client(ep: &str) -> zenoh::Session {
         .unwrap()
 }
 
+/// A subscriber on `key` and how many messages it has received.
+fn counted(
+    session: &zenoh::Session,
+    key: &'static str,
+) -> (Arc<AtomicUsize>, zenoh::pubsub::Subscriber<()>) {
+    let count = Arc::new(AtomicUsize::new(0));
+    let c = count.clone();
+    let sub = session
+        .declare_subscriber(key)
+        .callback(move |_| {
+            c.fetch_add(1, Ordering::SeqCst);
+        })
+        .wait()
+        .unwrap();
+    (count, sub)
+}
+
 /// Waits (at most 30 s) until `count` reaches `n`; whether it did.
 fn wait_for(count: &AtomicUsize, n: usize) -> bool {
     let t0 = Instant::now();
@@ -39,23 +56,8 @@ fn the_router_cuts_a_status_flood_and_passes_the_rest() {
     let ep = format!("tcp/127.0.0.1:{}", free_port().unwrap());
     let _router = zenoh::open(hub_config(&ep).unwrap()).wait().unwrap();
     let watcher = client(&ep);
-    let status = Arc::new(AtomicUsize::new(0));
-    let samples = Arc::new(AtomicUsize::new(0));
-    let (st, sa) = (status.clone(), samples.clone());
-    let _s1 = watcher
-        .declare_subscriber("auxlayer/run/status/**")
-        .callback(move |_| {
-            st.fetch_add(1, Ordering::SeqCst);
-        })
-        .wait()
-        .unwrap();
-    let _s2 = watcher
-        .declare_subscriber("auxlayer/run/samples/**")
-        .callback(move |_| {
-            sa.fetch_add(1, Ordering::SeqCst);
-        })
-        .wait()
-        .unwrap();
+    let (status, _s1) = counted(&watcher, "auxlayer/run/status/**");
+    let (samples, _s2) = counted(&watcher, "auxlayer/run/samples/**");
     let outsider = client(&ep);
     // The subscriptions have reached the router once a sample gets through.
     let t0 = Instant::now();
