@@ -16,6 +16,8 @@
 //! - [`sparse`]: compressed sparse rows ([`Csr`]), the only matrix type here;
 //! - [`law`]: the consensus law of both layers ([`ConsensusLaw`]) as sparse rows, per
 //!   agent and for a whole layer, with held inputs updated in O(degree) per sample;
+//! - [`number`]: the one way a number is written for a reader (six significant digits,
+//!   powers of ten outside `1e-3..1e4`), in terminal output, figures and tables alike;
 //! - [`rng`]: the seeded generator (SplitMix64) behind every random choice;
 //! - [`transport`]: [`Transport`] (send a sample; receive the samples due by a time) with
 //!   in-process delivery and decorators for delay, seeded loss and the FDI attack.
@@ -23,6 +25,7 @@
 
 pub mod agent;
 pub mod law;
+pub mod number;
 pub mod protocol;
 pub mod rng;
 pub mod rule;

@@ -28,6 +28,7 @@ pub mod metrics;
 pub mod model;
 pub mod output;
 pub mod protocol;
+pub use auxlayer_core::number;
 pub use auxlayer_core::rng;
 pub mod robot;
 pub mod robustness;

@@ -1,6 +1,6 @@
-//! The one way a number is written for a reader: in figure titles, legends, labels and
-//! the cells of a report's tables, so that the numbers of one figure or one table read
-//! alike.
+//! The one way a number is written for a reader: in the terminal output of every command,
+//! in figure titles, legends, labels and the cells of a report's tables, so that the
+//! numbers a reader compares read alike.
 //!
 //! The rule: six significant digits (the leader's `x0 = 7.33861` as the paper gives it),
 //! trailing zeros dropped; plain decimals for
