@@ -135,7 +135,10 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
             println!("{line}");
         }
         if let Some(d) = observed {
-            println!("observed: max ||d|| = {d:.6} along the run (as `auxlayer run` takes it)");
+            println!(
+                "observed: max ||d|| = {} along the run (as `auxlayer run` takes it)",
+                auxlayer::number::number(d)
+            );
         }
     }
     if observed.is_none() && !unchecked.is_empty() {

@@ -4,6 +4,7 @@
 
 use anyhow::{Context, Result};
 use auxlayer::metrics::Summary;
+use auxlayer::number::number;
 use auxlayer::Scenario;
 use auxlayer_paper::figures;
 
@@ -25,7 +26,7 @@ pub fn interrupt_on_ctrl_c() {
 /// progress, notes, warnings and the list of written files to stderr).
 pub fn print_summary(s: &Summary) {
     let ev = |e: &auxlayer::metrics::LayerEvents| match e.min_interval {
-        Some(m) => format!("{} events, smallest interval {m:.4e} s", e.count),
+        Some(m) => format!("{} events, smallest interval {} s", e.count, number(m)),
         None => format!("{} events", e.count),
     };
     println!(
@@ -37,23 +38,28 @@ pub fn print_summary(s: &Summary) {
     let tail = s
         .final_state
         .max_abs_error_last_tenth
-        .map_or("n/a (the run stopped before it)".to_string(), |v| {
-            format!("{v:.6}")
-        });
+        .map_or("n/a (the run stopped before it)".to_string(), number);
     println!(
-        "  final x_avg = {:.6}, x0 - x_avg = {:.6}, max |x_i - x0| over the last tenth = {tail}",
-        s.final_state.x_avg, s.final_state.leader_minus_avg
+        "  final x_avg = {}, x0 - x_avg = {}, max |x_i - x0| over the last tenth = {tail}",
+        number(s.final_state.x_avg),
+        number(s.final_state.leader_minus_avg)
     );
     if let (Some(bx), Some(bz)) = (s.bounds.miet_physical, s.bounds.miet_auxiliary) {
         match (s.trigger.as_str(), s.bounds.miet_static_direct) {
-            ("periodic", _) => println!("  inter-event time: the period, {bx:.4e} s"),
+            ("periodic", _) => println!("  inter-event time: the period, {} s", number(bx)),
             ("static", Some(direct)) => println!(
-                "  MIET bounds (with observed M_x = {:.4}, M_z = {:.4}): direct {direct:.4e} s (sound); the appendix's formula gives {bx:.4e} s (not sound in general)",
-                s.bounds.observed_max_dx, s.bounds.observed_max_dz
+                "  MIET bounds (with observed M_x = {}, M_z = {}): direct {} s (sound); the appendix's formula gives {} s (not sound in general)",
+                number(s.bounds.observed_max_dx),
+                number(s.bounds.observed_max_dz),
+                number(direct),
+                number(bx)
             ),
             _ => println!(
-                "  MIET bounds (Theorem 2, with observed M_x = {:.4}, M_z = {:.4}): physical {bx:.4e} s, auxiliary {bz:.4e} s",
-                s.bounds.observed_max_dx, s.bounds.observed_max_dz
+                "  MIET bounds (Theorem 2, with observed M_x = {}, M_z = {}): physical {} s, auxiliary {} s",
+                number(s.bounds.observed_max_dx),
+                number(s.bounds.observed_max_dz),
+                number(bx),
+                number(bz)
             ),
         }
     }

@@ -6,6 +6,7 @@ use crate::cli::NetArgs;
 use crate::common::counter_lines;
 use crate::net_common::{net_err, net_options, split_agents};
 use anyhow::{bail, Result};
+use auxlayer::number::number;
 use auxlayer_net::config::NetScenario;
 use auxlayer_net::net::{run_net_single, write_single_outputs};
 use std::process::ExitCode;
@@ -60,8 +61,11 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
             );
         }
         println!(
-            "  final x_avg = {:.6}, max |x_i - x0| = {:.6e}; a follower used an attacked value {:.3} s of {} s",
-            b.final_state.x_avg, b.final_state.max_abs_error, b.stats.trusted_compromised_s, sc.t_end
+            "  final x_avg = {}, max |x_i - x0| = {}; a follower used an attacked value {} s of {} s",
+            number(b.final_state.x_avg),
+            number(b.final_state.max_abs_error),
+            number(b.stats.trusted_compromised_s),
+            number(sc.t_end)
         );
         for l in counter_lines(&s["network"]) {
             println!("{l}");

@@ -3,6 +3,7 @@ use crate::cli::RunArgs;
 use crate::common::{interrupt_on_ctrl_c, print_summary, write_plots};
 use anyhow::{Context, Result};
 use auxlayer::metrics::summarize;
+use auxlayer::number::number;
 use auxlayer::sim::Observer;
 use auxlayer::{output, simulate_with, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -103,12 +104,13 @@ pub fn work_note(sc: &Scenario) -> Option<String> {
     );
     (lo >= 10.0).then(|| {
         format!(
-            "note: {steps:.3e} Euler steps (t_end / solver.dt) over {} agents and {} edges: roughly {} to {} here; solver.max_wall_s = {} s bounds it, Ctrl-C stops it and writes what was simulated",
+            "note: {steps} Euler steps (t_end / solver.dt) over {} agents and {} edges: roughly {} to {} here; solver.max_wall_s = {} s bounds it, Ctrl-C stops it and writes what was simulated",
             sc.agents(),
             sc.graph.edges().len(),
             duration(lo),
             duration(hi),
-            sc.solver.max_wall_s
+            sc.solver.max_wall_s,
+            steps = number(steps)
         )
     })
 }
@@ -203,8 +205,9 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     }
     if let Some(t) = run.trajectory.truncated_at {
         eprintln!(
-            "warning: recording stopped at t = {t:.6}: trajectory.csv reached [output] max_bytes = {} bytes (the run went on; the summary covers all of it); record fewer agents, set [output] record_events = false, or raise max_bytes",
-            sc.output.max_bytes
+            "warning: recording stopped at t = {t}: trajectory.csv reached [output] max_bytes = {} bytes (the run went on; the summary covers all of it); record fewer agents, set [output] record_events = false, or raise max_bytes",
+            sc.output.max_bytes,
+            t = number(t)
         );
     }
     if a.json {

@@ -44,6 +44,49 @@ fn run_prints_its_results_on_stdout_and_the_files_it_wrote_on_stderr() {
     assert!(!stderr.contains("physical:"), "{stderr}");
 }
 
+/// The numbers a person reads in `run`'s and `check`'s results follow the figures' rule
+/// (`auxlayer::number`): no `e` notation, no padded decimals, no quoted matrix entries.
+#[test]
+fn run_and_check_write_numbers_as_the_figures_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("numbers");
+    let run = auxlayer(&[
+        "run",
+        paper().to_str().unwrap(),
+        "--set",
+        "t_end=2.0",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let check = auxlayer(&["check", paper().to_str().unwrap()]);
+    for o in [&run, &check] {
+        let stdout = text(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        // A digit, `e`, then a sign or a digit: `1.7200e-3`, `0.000e0`.
+        let b = stdout.as_bytes();
+        let e_notation = b.windows(3).any(|w| {
+            w[0].is_ascii_digit() && w[1] == b'e' && (w[2] == b'-' || w[2].is_ascii_digit())
+        });
+        assert!(!e_notation, "e notation in\n{stdout}");
+        for bad in [".000000", "\"1."] {
+            assert!(!stdout.contains(bad), "{bad:?} in\n{stdout}");
+        }
+    }
+    let stdout = text(&check.stdout);
+    assert!(stdout.contains("  P_x = diag[1, 1, 1, 1, 1]\n"), "{stdout}");
+    assert!(
+        stdout.contains("  D = G 1 = [-1, 0, 0, 0, 0]\n"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("c3 + c1*beta = 0.14 vs lmin(Q_x) = 0.309004"),
+        "{stdout}"
+    );
+    let stdout = text(&run.stdout);
+    assert!(stdout.contains("×10⁻⁴ s, auxiliary "), "{stdout}");
+}
+
 #[test]
 fn run_json_prints_only_json_on_stdout_and_says_where_it_wrote() {
     let dir = tempfile::tempdir().unwrap();
@@ -349,7 +392,7 @@ fn a_long_euler_run_is_announced_with_its_work_and_bounded_by_max_wall_s() {
     assert_eq!(o.status.code(), Some(3), "{stderr}");
     assert!(
         stderr.starts_with(
-            "note: 2.000e9 Euler steps (t_end / solver.dt) over 5 agents and 5 edges: roughly"
+            "note: 2×10⁹ Euler steps (t_end / solver.dt) over 5 agents and 5 edges: roughly"
         ),
         "{stderr}"
     );

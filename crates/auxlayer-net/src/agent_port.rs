@@ -327,7 +327,7 @@ impl AgentPort {
                             stats.delivered += 1;
                             stats
                                 .latency_us
-                                .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                                .push(now_ns.saturating_sub(env.sent_ns) as f64 / 1e3);
                         }
                         Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
                         Err(Ignored::Shape | Ignored::Ahead) => {
@@ -361,7 +361,7 @@ impl AgentPort {
                             stats.links_delivered += 1;
                             stats
                                 .link_rtt_us
-                                .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                                .push(now_ns.saturating_sub(env.sent_ns) as f64 / 1e3);
                         }
                         Err(_) => stats.link_out_of_order += 1,
                     }

@@ -80,7 +80,7 @@ impl Inbox {
                             stats.delivered += 1;
                             stats
                                 .latency_us
-                                .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                                .push(now_ns.saturating_sub(env.sent_ns) as f64 / 1e3);
                         }
                         Err(Ignored::OutOfOrder) => stats.out_of_order += 1,
                         Err(Ignored::Shape | Ignored::Ahead) => {
@@ -105,7 +105,7 @@ impl Inbox {
                                 stats.links_delivered += 1;
                                 stats
                                     .link_rtt_us
-                                    .push(now_ns.saturating_sub(env.sent_ns) as f64 * 1e-3);
+                                    .push(now_ns.saturating_sub(env.sent_ns) as f64 / 1e3);
                             }
                             Err(Ignored::OutOfOrder) => stats.link_out_of_order += 1,
                             Err(Ignored::Ahead) => stats.link_rejected.count(Rejection::Ahead),

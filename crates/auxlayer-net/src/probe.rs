@@ -56,7 +56,7 @@ pub fn start(
                     let sent = u64::from_le_bytes(p[..8].try_into().expect("8 bytes"));
                     got.lock()
                         .expect("probe lock")
-                        .push(now.saturating_sub(sent) as f64 * 1e-3);
+                        .push(now.saturating_sub(sent) as f64 / 1e3);
                 }
             })
             .wait()

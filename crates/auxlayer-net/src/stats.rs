@@ -131,8 +131,8 @@ impl Lateness {
         self.over_tenth += u64::from(late > 0.1 * tick);
         self.over_one += u64::from(late > tick);
         self.over_ten += u64::from(late > 10.0 * tick);
-        self.sum_us += late * 1e-3;
-        self.max_us = self.max_us.max(late * 1e-3);
+        self.sum_us += late / 1e3;
+        self.max_us = self.max_us.max(late / 1e3);
     }
 
     /// Adds another node's (or an earlier life's) counts.

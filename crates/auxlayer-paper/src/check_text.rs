@@ -1,5 +1,6 @@
 //! The text of `auxlayer check`: a design report and a graph report as the terminal and
 //! `design-check.txt` show them.
+use auxlayer::number::number;
 use auxlayer::robustness::GraphReport;
 use auxlayer::scenario::TriggerParams;
 use auxlayer::theory::DesignReport;
@@ -45,7 +46,8 @@ pub fn format_report(r: &DesignReport) -> String {
             Some(a) => {
                 let _ = writeln!(
                     s,
-                    "  [ ok ] {m} is Hurwitz: largest real part of its eigenvalues {a:.6}"
+                    "  [ ok ] {m} is Hurwitz: largest real part of its eigenvalues {}",
+                    number(*a)
                 );
             }
             None => {
@@ -58,14 +60,13 @@ pub fn format_report(r: &DesignReport) -> String {
     }
     let _ = writeln!(
         s,
-        "  lmin(Q_x) = {:.6}, lmin(Q_z) = {:.6}",
-        r.lmin_qx, r.lmin_qz
+        "  lmin(Q_x) = {}, lmin(Q_z) = {}",
+        number(r.lmin_qx),
+        number(r.lmin_qz)
     );
-    let diag = |v: &[f64]| {
-        format!(
-            "{:?}",
-            v.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>()
-        )
+    let list = |v: &[f64]| {
+        let cells: Vec<String> = v.iter().map(|v| number(*v)).collect();
+        format!("[{}]", cells.join(", "))
     };
     if r.px_diagonal.is_empty() {
         let _ = writeln!(
@@ -74,14 +75,17 @@ pub fn format_report(r: &DesignReport) -> String {
             r.agents
         );
     } else {
-        let _ = writeln!(s, "  P_x = diag{}", diag(&r.px_diagonal));
-        let _ = writeln!(s, "  P_z = diag{}", diag(&r.pz_diagonal));
-        let _ = writeln!(s, "  D = G 1 = {:?}", r.d);
+        let _ = writeln!(s, "  P_x = diag{}", list(&r.px_diagonal));
+        let _ = writeln!(s, "  P_z = diag{}", list(&r.pz_diagonal));
+        let _ = writeln!(s, "  D = G 1 = {}", list(&r.d));
     }
     let _ = writeln!(
         s,
-        "  {} norms: ||P_x|| = {:.6}, ||P_x K|| = {:.6}, ||P_z G|| = {:.6}",
-        r.norm, r.norms.px, r.norms.px_k, r.norms.pz_g
+        "  {} norms: ||P_x|| = {}, ||P_x K|| = {}, ||P_z G|| = {}",
+        r.norm,
+        number(r.norms.px),
+        number(r.norms.px_k),
+        number(r.norms.pz_g)
     );
     let _ = writeln!(s, "methods:");
     for m in &r.methods {
@@ -95,16 +99,19 @@ pub fn format_report(r: &DesignReport) -> String {
     if let Some(p) = &r.per_agent {
         let _ = writeln!(
             s,
-            "  per agent (split = {}): Omega_i = {:.6e}, mu_i = {:.6e}, eta_i(0) = {:.6e}, nu_i(0) = {:.6e}; {}",
+            "  per agent (split = {}): Omega_i = {}, mu_i = {}, eta_i(0) = {}, nu_i(0) = {}; {}",
             p.split,
-            p.omega_i,
-            p.mu_i,
-            p.eta0_i,
-            p.nu0_i,
+            number(p.omega_i),
+            number(p.mu_i),
+            number(p.eta0_i),
+            number(p.nu0_i),
             if p.split == "equal" {
                 format!("the agents' conditions sum to the layer's, so Theorem 1 holds with the layer's Omega and mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
             } else {
-                format!("Theorem 1 holds with N Omega and N mu (derivation: {})", auxlayer::theory::DISTRIBUTED_PROOF)
+                format!(
+                    "Theorem 1 holds with N Omega and N mu (derivation: {})",
+                    auxlayer::theory::DISTRIBUTED_PROOF
+                )
             }
         );
     }
@@ -112,8 +119,8 @@ pub fn format_report(r: &DesignReport) -> String {
     let mut effects = Vec::new();
     if let Some(p) = hw.controller_period {
         effects.push(format!(
-            "sampled controller at {:.6} Hz (zero-order hold)",
-            1.0 / p
+            "sampled controller at {} Hz (zero-order hold)",
+            number(1.0 / p)
         ));
     }
     if hw.noise_std > 0.0 {
@@ -148,10 +155,10 @@ pub fn format_report(r: &DesignReport) -> String {
     let _ = writeln!(s, "bounds:");
     match r.miet_coefficients {
         Some((cx, cz)) if r.per_agent.is_some() => {
-            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {cx:.6e} / M_x,i, tau_z,i >= {cz:.6e} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima)");
+            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {} / M_x,i, tau_z,i >= {} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima)", number(cx), number(cz));
         }
         Some((cx, cz)) => {
-            let _ = writeln!(s, "  Theorem 2: tau_x >= {cx:.6e} / M_x, tau_z >= {cz:.6e} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M)");
+            let _ = writeln!(s, "  Theorem 2: tau_x >= {} / M_x, tau_z >= {} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M)", number(cx), number(cz));
         }
         None => {
             let _ = writeln!(
@@ -164,7 +171,9 @@ pub fn format_report(r: &DesignReport) -> String {
         Some((g1, g2)) => {
             let _ = writeln!(
                 s,
-                "  Theorem 1: the states enter ||x - x0 1||^2/{g1:.6}^2 + ||z||^2/{g2:.6}^2 < 1"
+                "  Theorem 1: the states enter ||x - x0 1||^2/{}^2 + ||z||^2/{}^2 < 1",
+                number(g1),
+                number(g2)
             );
         }
         None => {
@@ -187,7 +196,7 @@ fn trigger_line(t: &TriggerParams) -> String {
             attack_bound,
             omega,
         } => {
-            format!("static: c1 = {c1}, c2 = {c2}, c3 = {c3}, kappa = {kappa}, eps = {eps}, attack_bound = {attack_bound}, eps - ||P_x||^2 Dbar^2/c3 = {omega:.6}")
+            format!("static: c1 = {c1}, c2 = {c2}, c3 = {c3}, kappa = {kappa}, eps = {eps}, attack_bound = {attack_bound}, eps - ||P_x||^2 Dbar^2/c3 = {}", number(*omega))
         }
         TriggerParams::Dynamic {
             c1,
@@ -209,7 +218,7 @@ fn trigger_line(t: &TriggerParams) -> String {
                     sp.name()
                 ),
             };
-            let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {omega:.6}, mu = {mu:.6}, attack term in the {attack_term:?} condition");
+            let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {}, mu = {}, attack term in the {attack_term:?} condition", number(*omega), number(*mu));
             if let Some(e) = eps {
                 s += &format!(", eps = {e}");
             }

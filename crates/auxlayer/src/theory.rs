@@ -4,6 +4,7 @@
 //! of the appendix.
 
 use crate::scenario::{AttackTerm, Scenario, Split, TriggerParams};
+use auxlayer_core::number::number;
 use serde::Serialize;
 
 /// Where the distributed rule's claim is derived.
@@ -90,7 +91,7 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
     let mut out = vec![cond(
         "Lemma 1: K^T P_x = P_z G",
         true,
-        format!("||K^T P_x - P_z G||_F = {:.3e}", d.lemma1_residual),
+        format!("||K^T P_x - P_z G||_F = {}", number(d.lemma1_residual)),
     )];
     let (c1, c2, c3) = match &sc.trigger_params {
         TriggerParams::Static { c1, c2, c3, .. } | TriggerParams::Dynamic { c1, c2, c3, .. } => {
@@ -102,23 +103,28 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
     // condition `x < lmin` fails for certain when `x >= upper` and is undecided otherwise.
     let versus = |lhs: f64, k: usize, value: f64, name: &str| -> (bool, String) {
         match d.lmin_bounds {
-            None => (lhs < value, format!("{lhs:.6} vs {name} = {value:.6}")),
+            None => (
+                lhs < value,
+                format!("{} vs {name} = {}", number(lhs), number(value)),
+            ),
             Some(b) => {
                 let (lo, hi) = b[k];
                 if lhs < lo {
                     (
                         true,
-                        format!("{lhs:.6} vs {name} >= {lo:.6e} (bounds only)"),
+                        format!("{} vs {name} >= {} (bounds only)", number(lhs), number(lo)),
                     )
                 } else if lhs >= hi {
                     (
                         false,
                         format!(
-                            "{lhs:.6} vs {name} <= {hi:.6e} (an upper bound: fails for certain)"
+                            "{} vs {name} <= {} (an upper bound: fails for certain)",
+                            number(lhs),
+                            number(hi)
                         ),
                     )
                 } else {
-                    (false, format!("could not decide: {lhs:.6} vs {lo:.6e} < {name} <= {hi:.6e} (the Lanczos iteration did not converge within its cap)"))
+                    (false, format!("could not decide: {} vs {} < {name} <= {} (the Lanczos iteration did not converge within its cap)", number(lhs), number(lo), number(hi)))
                 }
             }
         }
@@ -147,7 +153,11 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             out.push(cond(
                 "eps > ||P_x||^2 Dbar^2 / c3",
                 *omega > 0.0,
-                format!("eps = {eps:.6} vs ||P_x||^2 Dbar^2 / c3 = {:.6} (Dbar = attack_bound = {attack_bound})", px2 * attack_bound * attack_bound / c3),
+                format!(
+                    "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {attack_bound})",
+                    number(*eps),
+                    number(px2 * attack_bound * attack_bound / c3)
+                ),
             ));
             Some(*eps)
         }
@@ -167,16 +177,22 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
                     "distributed, split = equal: Theorem 1 with the layer's constants",
                     true,
                     format!(
-                        "Omega_i = Omega / N = {:.6e}, mu_i = mu / N = {:.6e}, eta_i(0) = eta0 / N, nu_i(0) = nu0 / N (N = {n}): the N agents' conditions sum to the layer's, so Theorem 1 holds with Omega = {omega:.6}, mu = {mu:.6} ({DISTRIBUTED_PROOF})",
-                        omega / n as f64,
-                        mu / n as f64
+                        "Omega_i = Omega / N = {}, mu_i = mu / N = {}, eta_i(0) = eta0 / N, nu_i(0) = nu0 / N (N = {n}): the N agents' conditions sum to the layer's, so Theorem 1 holds with Omega = {}, mu = {} ({DISTRIBUTED_PROOF})",
+                        number(omega / n as f64),
+                        number(mu / n as f64),
+                        number(*omega),
+                        number(*mu)
                     ),
                 )),
                 Some(Split::PerAgent) => out.push(cond(
                     "distributed, split = per-agent: Theorem 1 with N Omega and N mu",
                     true,
                     format!(
-                        "Omega_i = Omega = {omega:.6}, mu_i = mu = {mu:.6} for each of the N = {n} agents: the agents' conditions sum to the layer's with N Omega = {omega_l:.6}, N mu = {mu_l:.6}, which the conditions and g1, g2 below use ({DISTRIBUTED_PROOF})"
+                        "Omega_i = Omega = {}, mu_i = mu = {} for each of the N = {n} agents: the agents' conditions sum to the layer's with N Omega = {}, N mu = {}, which the conditions and g1, g2 below use ({DISTRIBUTED_PROOF})",
+                        number(*omega),
+                        number(*mu),
+                        number(omega_l),
+                        number(mu_l)
                     ),
                 )),
             }
@@ -189,14 +205,18 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             out.push(cond(
                 &format!("{} > 0", carrier.0),
                 carrier.1 > 0.0,
-                format!("{} = {:.6}", carrier.0, carrier.1),
+                format!("{} = {}", carrier.0, number(carrier.1)),
             ));
             let eps = &eps_l;
             if let (Some(e), Some(db)) = (eps, attack_bound) {
                 out.push(cond(
                     "eps > ||P_x||^2 Dbar^2 / c3",
                     *e > px2 * db * db / c3,
-                    format!("eps = {e:.6} vs ||P_x||^2 Dbar^2 / c3 = {:.6} (Dbar = attack_bound = {db})", px2 * db * db / c3),
+                    format!(
+                        "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {db})",
+                        number(*e),
+                        number(px2 * db * db / c3)
+                    ),
                 ));
             }
             *eps
@@ -208,7 +228,10 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             Some(db) => out.push(cond(
                 "Assumption 1: ||d|| <= attack_bound along the run",
                 obs <= db,
-                format!("observed max ||d|| = {obs:.6} vs attack_bound = {db}"),
+                format!(
+                    "observed max ||d|| = {} vs attack_bound = {db}",
+                    number(obs)
+                ),
             )),
             None => {
                 if let Some(e) = eps {
@@ -216,9 +239,11 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
                         "eps > ||P_x||^2 max||d||^2 / c3 (observed attack)",
                         e > px2 * obs * obs / c3,
                         format!(
-                            "eps = {e:.6} vs ||P_x||^2 max||d||^2 / c3 = {:.6} (observed max ||d|| = {obs:.6}); the eps stated allows ||d|| up to {:.6}",
-                            px2 * obs * obs / c3,
-                            (e * c3 / px2).sqrt()
+                            "eps = {} vs ||P_x||^2 max||d||^2 / c3 = {} (observed max ||d|| = {}); the eps stated allows ||d|| up to {}",
+                            number(e),
+                            number(px2 * obs * obs / c3),
+                            number(obs),
+                            number((e * c3 / px2).sqrt())
                         ),
                     ));
                 }

@@ -503,13 +503,10 @@ fn distributed_trigger_shares_the_constants_as_split_says() {
         assert!(all.contains(auxlayer::theory::DISTRIBUTED_PROOF), "{all}");
         if split == "per-agent" {
             assert_eq!(sc.split(), Some(Split::PerAgent));
-            assert!(
-                all.contains("N Omega = 20.000000, N mu = 30.000000"),
-                "{all}"
-            );
+            assert!(all.contains("N Omega = 20, N mu = 30"), "{all}");
         } else {
             assert!(
-                all.contains("Theorem 1 holds with Omega = 2.000000, mu = 3.000000"),
+                all.contains("Theorem 1 holds with Omega = 2, mu = 3"),
                 "{all}"
             );
         }

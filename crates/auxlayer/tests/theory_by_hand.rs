@@ -7,6 +7,7 @@
 
 mod common;
 
+use auxlayer::number::number;
 use auxlayer::theory::{conditions, ellipse};
 use common::*;
 
@@ -45,13 +46,13 @@ fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
     let (holds, text) = detail(&sc, "c3 + c1*beta < lmin(Q_x)");
     assert!(holds);
     assert!(
-        text.starts_with("c3 + c1*beta = 0.200000 vs lmin(Q_x) = 0.309004"),
+        text.starts_with("c3 + c1*beta = 0.2 vs lmin(Q_x) = 0.309004"),
         "{text}"
     );
     let (holds, text) = detail(&sc, "c2*beta < lmin(Q_z)");
     assert!(holds);
     assert!(
-        text.starts_with("c2*beta = 0.100000 vs lmin(Q_z) = 0.309004"),
+        text.starts_with("c2*beta = 0.1 vs lmin(Q_z) = 0.309004"),
         "{text}"
     );
 
@@ -66,7 +67,7 @@ fn theorem_1_constraints_and_ellipse_at_beta_2_5() {
     let sc = paper(&["auxiliary.beta=6.0"]);
     let (holds, text) = detail(&sc, "c3 + c1*beta < lmin(Q_x)");
     assert!(
-        !holds && text.starts_with("c3 + c1*beta = 0.340000"),
+        !holds && text.starts_with("c3 + c1*beta = 0.34 vs"),
         "{text}"
     );
     assert_eq!(ellipse(&sc, Some(10.0)), None);
@@ -87,7 +88,7 @@ fn static_trigger_conditions_and_ellipse() {
     let (holds, text) = detail(&sc, "eps > ||P_x||^2 Dbar^2 / c3");
     assert!(holds, "{text}");
     assert!(
-        text.contains(&format!("||P_x||^2 Dbar^2 / c3 = {term:.6}")),
+        text.contains(&format!("||P_x||^2 Dbar^2 / c3 = {}", number(term))),
         "{text}"
     );
     // g_i^2 = (kappa eps + (1 - kappa) ||P_x||^2 Dbar^2 / c3) / ((1 - kappa) a_i).
@@ -116,7 +117,9 @@ fn per_agent_split_with_eps_uses_the_layer_s_constants() {
     assert!(holds);
     assert!(
         text.starts_with(&format!(
-            "eps = {eps_layer:.6} vs ||P_x||^2 Dbar^2 / c3 = {term:.6}"
+            "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {}",
+            number(eps_layer),
+            number(term)
         )),
         "{text}"
     );

@@ -20,7 +20,7 @@ pub(super) fn median_latency_s(stats: &[NodeStats], time_scale: f64) -> f64 {
         .filter(|s| s.node != "attacker")
         .flat_map(|s| s.latency_us.iter().copied())
         .collect();
-    Latency::of(&mut all).p50 * 1e-6 * time_scale
+    Latency::of(&mut all).p50 / 1e6 * time_scale
 }
 
 /// Joins the node threads; meanwhile, with `view`, redraws the live view on standard

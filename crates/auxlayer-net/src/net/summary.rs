@@ -104,7 +104,7 @@ pub(super) fn timing_section(
             100.0 * l.late_fraction(),
             tick_wall_us,
             l.over_ten,
-            l.max_us * 1e-3,
+            l.max_us / 1e3,
         ));
     }
     let mean = if l.ticks == 0 {
