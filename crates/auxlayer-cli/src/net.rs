@@ -177,6 +177,13 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         Some(p) if role != Role::Attacker => Some(MasterKey::read(p).map_err(net_err)?),
         _ => None,
     };
+    // Said before the node waits for its peers, not after.
+    if role != Role::Attacker && ns.network.authenticate && master.is_none() {
+        bail!(
+            "the {} node: [network] authenticate = true needs a key (--key FILE, from `auxlayer keygen`; or set network.authenticate = false)",
+            role.name()
+        );
+    }
     let mode = if a.listen.is_empty() {
         "client"
     } else {
@@ -247,14 +254,16 @@ fn final_line(name: &str, s: &auxlayer_net::stats::NodeStats) -> String {
     }
     let links = if s.links_sent + s.links_delivered > 0 {
         format!(
-            ", link messages {} sent / {} applied",
+            "; link messages sent {}, received and applied {}",
             s.links_sent, s.links_delivered
         )
     } else {
         String::new()
     };
+    // Counted where this node stands: what it sent, and of what reached it what it applied
+    // and what it rejected (the summary and `watch` count by sending layer instead).
     format!(
-        "{name}: sent {}, delivered {}, rejected {}{links}",
+        "{name}: sent {}; received: applied {}, rejected {}{links}",
         s.sent,
         s.delivered,
         s.rejected.total()
@@ -595,6 +604,21 @@ mod tests {
         assert_eq!(
             l,
             "physical: waiting for the auxiliary node (it then sets the start time); connecting to tcp/aux-pc:7447"
+        );
+    }
+
+    #[test]
+    fn a_node_s_last_line_counts_what_reached_it_as_received() {
+        let s = auxlayer_net::stats::NodeStats {
+            sent: 3,
+            delivered: 5,
+            links_sent: 2,
+            links_delivered: 1,
+            ..Default::default()
+        };
+        assert_eq!(
+            final_line("physical", &s),
+            "physical: sent 3; received: applied 5, rejected 0; link messages sent 2, received and applied 1"
         );
     }
 }

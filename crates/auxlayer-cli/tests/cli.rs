@@ -315,6 +315,45 @@ fn usage_errors_exit_2() {
     assert!(!dir.path().join("never").exists(), "no run started");
 }
 
+/// A layer node without the key it needs says so at once, before it says it waits for
+/// its peers (and it never waits).
+#[test]
+#[cfg(feature = "net")]
+fn a_node_without_its_key_fails_before_it_waits() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(BIN)
+        .args([
+            "node",
+            "physical",
+            paper().to_str().unwrap(),
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--log",
+            dir.path().to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.starts_with("error: the physical node: [network] authenticate = true needs a key"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("waiting"), "{stderr}");
+}
+
 #[test]
 fn a_run_stopped_by_a_guard_exits_3_with_the_diagnosis_and_writes_its_results() {
     let dir = tempfile::tempdir().unwrap();
