@@ -90,7 +90,7 @@ pub fn check(a: &CheckArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(1));
         }
     };
-    if let Err(e) = crate::check_network(&sc, &a.file) {
+    if let Err(e) = crate::check_network(&sc, &a.file, &a.overrides.set) {
         eprintln!("error: {e}");
         return Ok(ExitCode::from(1));
     }

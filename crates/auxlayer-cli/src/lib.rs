@@ -46,17 +46,22 @@ macro_rules! usage {
 /// `net` and `node` read it: with the runtime built in (feature `net`), an unknown key or
 /// a bad value there is an error for `run` and `check` too. Without it the section is
 /// kept as written, unread.
-pub fn check_network(sc: &auxlayer::Scenario, file: &std::path::Path) -> Result<(), String> {
+pub fn check_network(
+    sc: &auxlayer::Scenario,
+    file: &std::path::Path,
+    overrides: &[String],
+) -> Result<(), String> {
     #[cfg(feature = "net")]
     {
+        use auxlayer_net::config::{parse_network, set_noted};
         let section = sc.network.clone().map(toml::Value::Table);
-        auxlayer_net::config::parse_network(section.as_ref())
+        parse_network(section.as_ref())
             .map(|_| ())
-            .map_err(|e| format!("{}: {e}", file.display()))
+            .map_err(|e| format!("{}: {}", file.display(), set_noted(e, overrides)))
     }
     #[cfg(not(feature = "net"))]
     {
-        let _ = (sc, file);
+        let _ = (sc, file, overrides);
         Ok(())
     }
 }

@@ -156,7 +156,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             a.out.display()
         );
     }
-    crate::check_network(&sc, &a.file).map_err(anyhow::Error::msg)?;
+    crate::check_network(&sc, &a.file, &a.overrides.set).map_err(anyhow::Error::msg)?;
     if !sc.protocol.is_auxiliary() {
         return crate::compare::run_single(a, &sc);
     }

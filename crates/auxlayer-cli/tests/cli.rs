@@ -453,7 +453,8 @@ fn a_set_without_a_value_says_what_it_expects() {
 
 /// With the networked runtime built in, `run` and `check` read `[network]` as `net`
 /// does: an unknown key or a bad value is invalid input (exit 1), named with its value
-/// and what was expected, and nothing is written.
+/// and what was expected, as the scenario's own errors are (the key in backticks, and the
+/// `--set` that gave it), and nothing is written.
 #[test]
 #[cfg(feature = "net")]
 fn run_and_check_reject_bad_network_keys() {
@@ -463,19 +464,19 @@ fn run_and_check_reject_bad_network_keys() {
     let cases = [
         (
             "network.bogus=1",
-            "network.bogus = 1: unknown key; expected one of",
+            "`network.bogus` = 1: unknown key; expected one of `time_scale`,",
         ),
         (
             "network.loss=2",
-            "network.loss = 2: expected a probability in [0, 1]",
+            "`network.loss` = 2: expected a probability in [0, 1] (set on the command line with --set network.loss=...)",
         ),
         (
             "network.tick_rate=\"abc\"",
-            "network.tick_rate = \"abc\": expected a positive number",
+            "`network.tick_rate` = \"abc\": expected a positive number",
         ),
         (
             "network.attack=\"remote\"",
-            "network.attack = \"remote\": expected \"relay\" or \"local\"",
+            "`network.attack` = \"remote\": expected \"relay\" or \"local\" (set on the command line with --set network.attack=...)",
         ),
     ];
     for (set, want) in cases {

@@ -5,6 +5,7 @@
 //! `network.*` keys) and hands the rest to `auxlayer::scenario::parse_file`.
 
 use crate::error::{NetError, Result};
+use auxlayer::number::number;
 use auxlayer::scenario::{apply_override, parse_file};
 use auxlayer::Scenario;
 use serde::{Deserialize, Serialize};
@@ -203,7 +204,7 @@ impl Ros2Config {
         let what = |k: &str| ROS2_KEYS.iter().find(|(n, _)| *n == k).map_or("", |r| r.1);
         if self.domain > 232 {
             return Err(NetError::Config(format!(
-                "network.ros2.domain = {}: expected {}",
+                "`network.ros2.domain` = {}: expected {}",
                 self.domain,
                 what("domain")
             )));
@@ -211,7 +212,7 @@ impl Ros2Config {
         if !self.namespace.is_empty() {
             if let Err(e) = auxlayer_ros::rmw::qualified_topic(&self.namespace, "x") {
                 return Err(NetError::Config(format!(
-                    "network.ros2.namespace = {:?}: expected {} ({e})",
+                    "`network.ros2.namespace` = {:?}: expected {} ({e})",
                     self.namespace,
                     what("namespace")
                 )));
@@ -224,7 +225,7 @@ impl Ros2Config {
         ] {
             if !ok.contains(&v.as_str()) {
                 return Err(NetError::Config(format!(
-                    "network.ros2.{k} = {v:?}: expected {}",
+                    "`network.ros2.{k}` = {v:?}: expected {}",
                     what(k)
                 )));
             }
@@ -284,7 +285,7 @@ impl NetworkConfig {
                 Ok(())
             } else {
                 Err(NetError::Config(format!(
-                    "network.{k} = {v}: expected a positive number"
+                    "`network.{k}` = {v}: expected a positive number"
                 )))
             }
         };
@@ -296,7 +297,7 @@ impl NetworkConfig {
         }
         if self.link_every == 0 {
             return Err(NetError::Config(
-                "network.link_every = 0: expected a whole number of ticks >= 1".into(),
+                "`network.link_every` = 0: expected a whole number of ticks >= 1".into(),
             ));
         }
         let check = |prefix: &str, f: &Faults| -> Result<()> {
@@ -307,14 +308,14 @@ impl NetworkConfig {
             ] {
                 if !(0.0..=1.0).contains(&v) {
                     return Err(NetError::Config(format!(
-                        "{prefix}{k} = {v}: expected a probability in [0, 1]"
+                        "`{prefix}{k}` = {v}: expected a probability in [0, 1]"
                     )));
                 }
             }
             for (k, v) in [("delay", f.delay), ("jitter", f.jitter)] {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(NetError::Config(format!(
-                        "{prefix}{k} = {v}: expected seconds >= 0"
+                        "`{prefix}{k}` = {v}: expected seconds >= 0"
                     )));
                 }
             }
@@ -335,7 +336,7 @@ impl NetworkConfig {
                 };
                 if !ok {
                     return Err(NetError::Config(format!(
-                        "network.links[{i}].{k} = {v}: expected an agent number (>= 1) or \"physical\" / \"auxiliary\""
+                        "`network.links[{i}].{k}` = {v}: expected an agent number (>= 1) or \"physical\" / \"auxiliary\""
                     )));
                 }
             }
@@ -406,25 +407,37 @@ fn check_ros2_keys(v: &toml::Value) -> Result<()> {
     };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
-            "network.ros2 = {v}: expected a table of the keys {}",
+            "`network.ros2` = {v}: expected a table of the keys {}",
             names()
         ))
     })?;
     for (k, val) in table {
         let Some((_, expected)) = ROS2_KEYS.iter().find(|(name, _)| name == k) else {
             return Err(NetError::Config(format!(
-                "network.ros2.{k} = {val}: unknown key; expected one of {}",
+                "`network.ros2.{k}` = {val}: unknown key; expected one of {}",
                 names()
             )));
         };
         let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
         if one.try_into::<Ros2Config>().is_err() {
             return Err(NetError::Config(format!(
-                "network.ros2.{k} = {val}: expected {expected}"
+                "`network.ros2.{k}` = {val}: expected {expected}"
             )));
         }
     }
     Ok(())
+}
+
+/// The message of `e` with the note that names the override when a `--set` of
+/// `overrides` set the key the message starts with (`` `network.loss` = 2: ...``), as the
+/// scenario's own errors have it.
+pub fn set_noted(e: NetError, overrides: &[String]) -> String {
+    let m = e.to_string();
+    let path = m
+        .strip_prefix('`')
+        .and_then(|r| r.split_once('`'))
+        .map_or("", |(p, _)| p);
+    format!("{m}{}", auxlayer::scenario::set_note(path, overrides))
 }
 
 /// Reads and checks a scenario's `[network]` section (`None`: the defaults). Every
@@ -433,17 +446,22 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
     let Some(v) = net else {
         return Ok(NetworkConfig::default());
     };
-    let names = || KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ");
+    let names = || {
+        KEYS.iter()
+            .map(|(k, _)| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
-            "network = {v}: expected a table of the keys {}",
+            "`network` = {v}: expected a table of the keys {}",
             names()
         ))
     })?;
     for (k, val) in table {
         let Some((_, expected)) = KEYS.iter().find(|(name, _)| name == k) else {
             return Err(NetError::Config(format!(
-                "network.{k} = {val}: unknown key; expected one of {}",
+                "`network.{k}` = {val}: unknown key; expected one of {}",
                 names()
             )));
         };
@@ -459,7 +477,7 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
                 String::new()
             };
             return Err(NetError::Config(format!(
-                "network.{k} = {val}: expected {expected}{detail}"
+                "`network.{k}` = {val}: expected {expected}{detail}"
             )));
         }
     }
@@ -514,21 +532,21 @@ pub fn load_text(
     }
     let table = value.as_table_mut().expect("a TOML document is a table");
     let net = table.remove("network");
-    let network = parse_network(net.as_ref())
-        .map_err(|e| NetError::Config(format!("{}: {e}", origin.display())))?;
+    let network = parse_network(net.as_ref()).map_err(|e| {
+        NetError::Config(format!("{}: {}", origin.display(), set_noted(e, overrides)))
+    })?;
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[])?;
     let scenario = Scenario::from_file(file, default_name).map_err(|e| e.in_file(origin))?;
     if scenario.attack.memory().is_some() && network.attack == AttackMode::Local {
         return Err(NetError::Config(format!(
-            "{}: `attack.kind` = \"{}\" with network.attack = \"local\": expected network.attack = \"relay\" (this attack acts on what the links carried in the past, which only an attacker on the links sees: the nodes cannot evaluate it on their own)",
+            "{}: `attack.kind` = \"{}\" with `network.attack` = \"local\": expected `network.attack` = \"relay\" (this attack acts on what the links carried in the past, which only an attacker on the links sees: the nodes cannot evaluate it on their own)",
             origin.display(),
             scenario.attack.name()
         )));
     }
-    check_timing(&scenario, &network).map_err(|e| match e {
-        NetError::Config(m) => NetError::Config(format!("{}: {m}", origin.display())),
-        other => other,
+    check_timing(&scenario, &network).map_err(|e| {
+        NetError::Config(format!("{}: {}", origin.display(), set_noted(e, overrides)))
     })?;
     if let Some(v) = net {
         table_insert(&mut value, v);
@@ -568,17 +586,23 @@ pub fn check_timing(sc: &Scenario, net: &NetworkConfig) -> Result<()> {
     let ticks = sc.t_end / tick;
     if ticks.is_nan() || ticks > MAX_TICKS {
         return Err(NetError::Config(format!(
-            "`{key}` = {rate}: expected at most {:.3e} ticks per second for t_end = {} s (the run would take {ticks:.3e} ticks, more than {MAX_TICKS:e})",
-            MAX_TICKS / sc.t_end,
-            sc.t_end
+            "`{key}` = {}: expected at most {} ticks per second for t_end = {} s (the run would take {} ticks, more than {})",
+            number(rate),
+            number(MAX_TICKS / sc.t_end),
+            sc.t_end,
+            number(ticks),
+            number(MAX_TICKS)
         )));
     }
     let wall = rate * net.time_scale;
     if wall.is_nan() || wall > MAX_WALL_TICK_RATE {
         return Err(NetError::Config(format!(
-            "`network.time_scale` = {} with `{key}` = {rate}: expected at most {MAX_WALL_TICK_RATE:e} ticks per second of wall time (here {wall:.3e}: a tick shorter than a microsecond of wall clock cannot be held); lower the time scale to at most {:.3e}",
+            "`network.time_scale` = {} with `{key}` = {}: expected at most {} ticks per second of wall time (here {}: a tick shorter than a microsecond of wall clock cannot be held); lower the time scale to at most {}",
             net.time_scale,
-            MAX_WALL_TICK_RATE / rate
+            number(rate),
+            number(MAX_WALL_TICK_RATE),
+            number(wall),
+            number(MAX_WALL_TICK_RATE / rate)
         )));
     }
     let mut delays = vec![("network.delay".to_string(), net.delay)];
@@ -629,7 +653,7 @@ mod tests {
             assert!(load_text(PAPER, Path::new("p.toml"), "p", &[attack.into()]).is_ok());
             let local = [attack.into(), "network.attack=\"local\"".into()];
             let e = load_text(PAPER, Path::new("p.toml"), "p", &local).unwrap_err().to_string();
-            assert!(e.contains("`attack.kind`") && e.contains("network.attack = \"relay\""), "{e}");
+            assert!(e.contains("`attack.kind`") && e.contains("`network.attack` = \"relay\""), "{e}");
         }
         let ramp = "attack={kind=\"ramp\", links=[{from=1, to=2}], slope=1.0, cap=2.0}";
         assert!(load_text(PAPER, Path::new("p.toml"), "p", &[ramp.into()]).is_ok());
@@ -672,7 +696,7 @@ mod tests {
         assert!(bad("time_scale = 0.0").contains("network.time_scale"));
         assert!(bad("speed = 2").contains("speed"));
         assert!(bad("links = [{ from = 0, to = 2 }]").contains("network.links[0].from"));
-        assert!(bad("link_every = 0").contains("network.link_every = 0"));
+        assert!(bad("link_every = 0").contains("`network.link_every` = 0"));
     }
 
     #[test]
@@ -689,21 +713,24 @@ mod tests {
         };
         let e = bad("tick_rate=\"abc\"");
         assert!(
-            e.contains("network.tick_rate = \"abc\": expected a positive number"),
+            e.contains("`network.tick_rate` = \"abc\": expected a positive number"),
             "{e}"
         );
         let e = bad("attack=\"remote\"");
         assert!(
-            e.contains("network.attack = \"remote\": expected \"relay\" or \"local\""),
+            e.contains("`network.attack` = \"remote\": expected \"relay\" or \"local\""),
             "{e}"
         );
         let e = bad("bogus=1");
         assert!(
-            e.contains("network.bogus = 1: unknown key; expected one of time_scale,"),
+            e.contains("`network.bogus` = 1: unknown key; expected one of `time_scale`,"),
             "{e}"
         );
         let e = bad("links=[{from=1,to=2,speed=3}]");
-        assert!(e.contains("network.links = ") && e.contains("speed"), "{e}");
+        assert!(
+            e.contains("`network.links` = ") && e.contains("speed"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -727,36 +754,36 @@ mod tests {
         for (extra, want) in [
             (
                 "ros2={distro=\"iron\"}",
-                "network.ros2.distro = \"iron\": expected \"jazzy\" or \"humble\"",
+                "`network.ros2.distro` = \"iron\": expected \"jazzy\" or \"humble\"",
             ),
             (
                 "ros2={domain=\"x\"}",
-                "network.ros2.domain = \"x\": expected a whole number",
+                "`network.ros2.domain` = \"x\": expected a whole number",
             ),
             (
                 "ros2={domain=300}",
-                "network.ros2.domain = 300: expected a whole number from 0 to 232",
+                "`network.ros2.domain` = 300: expected a whole number from 0 to 232",
             ),
             (
                 "ros2={namespace=\"lab\"}",
-                "network.ros2.namespace = \"lab\": expected",
+                "`network.ros2.namespace` = \"lab\": expected",
             ),
             (
                 "ros2={robots=\"real\"}",
-                "network.ros2.robots = \"real\": expected \"simulated\" or \"external\"",
+                "`network.ros2.robots` = \"real\": expected \"simulated\" or \"external\"",
             ),
             (
                 "ros2={pose=\"odom\"}",
-                "network.ros2.pose = \"odom\": expected \"pose2d\" or \"odometry\"",
+                "`network.ros2.pose` = \"odom\": expected \"pose2d\" or \"odometry\"",
             ),
             (
                 "ros2={zz=1}",
-                "network.ros2.zz = 1: unknown key; expected one of `domain`",
+                "`network.ros2.zz` = 1: unknown key; expected one of `domain`",
             ),
-            ("ros2=5", "network.ros2 = 5: expected a table"),
+            ("ros2=5", "`network.ros2` = 5: expected a table"),
             (
                 "robot_timeout=0",
-                "network.robot_timeout = 0: expected a positive number",
+                "`network.robot_timeout` = 0: expected a positive number",
             ),
         ] {
             let e = with(extra).unwrap_err().to_string();

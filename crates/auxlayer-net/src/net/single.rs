@@ -51,7 +51,7 @@ pub fn run_net_single(ns: NetScenario, opts: &NetOptions) -> Result<SingleNetOut
         && !crate::tamper::attacked_links(&ns.scenario).is_empty()
     {
         return Err(NetError::Config(format!(
-            "network.attack = \"local\" with protocol.kind = {:?}: expected \"relay\" (the protocol reads each link, so the attack must be on the links: the attacker node puts it there)",
+            "`network.attack` = \"local\" with `protocol.kind` = {:?}: expected \"relay\" (the protocol reads each link, so the attack must be on the links: the attacker node puts it there)",
             ns.scenario.protocol.kind
         )));
     }

@@ -28,6 +28,24 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
+/// The note that names the override (`--set KEY=...`) when the key it set is the one at
+/// fault at `path` (a dotted key such as `solver.dt`; a key inside it or a section
+/// around it counts), or an empty text.
+pub fn set_note(path: &str, overrides: &[String]) -> String {
+    overrides
+        .iter()
+        .filter_map(|o| o.split_once('=').map(|(k, _)| k.trim()))
+        .find(|k| {
+            !path.is_empty()
+                && (path == *k
+                    || path.starts_with(&format!("{k}."))
+                    || path.starts_with(&format!("{k}["))
+                    || k.starts_with(&format!("{path}.")))
+        })
+        .map(|k| format!(" (set on the command line with --set {k}=...)"))
+        .unwrap_or_default()
+}
+
 /// Parses scenario text (from `origin`, for messages) and applies `key=value` overrides.
 pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<ScenarioFile> {
     let perr = |message: String| Error::Parse {
@@ -112,18 +130,7 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
             }
             message = format!("{}{}", parts[0], parts[2]);
         }
-        // Name the override when the key it set is the one at fault.
-        let from_set = overrides
-            .iter()
-            .filter_map(|o| o.split_once('=').map(|(k, _)| k.trim()))
-            .find(|k| {
-                !path.is_empty()
-                    && (path == *k
-                        || path.starts_with(&format!("{k}."))
-                        || k.starts_with(&format!("{path}.")))
-            })
-            .map(|k| format!(" (set on the command line with --set {k}=...)"))
-            .unwrap_or_default();
+        let from_set = set_note(&path, overrides);
         if path == "." || path.is_empty() {
             perr(with_note(format!("{message}{from_set}")))
         } else {
