@@ -354,6 +354,31 @@ fn a_node_without_its_key_fails_before_it_waits() {
     assert!(!stderr.contains("waiting"), "{stderr}");
 }
 
+/// A `--restart` outside the run is refused before any node starts, in the user's terms
+/// (the node and the run time), not in a spelling of the flag the user did not type.
+#[test]
+#[cfg(feature = "net")]
+fn a_restart_after_the_horizon_is_refused_with_the_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never");
+    let o = auxlayer(&[
+        "net",
+        paper().to_str().unwrap(),
+        "--restart",
+        "auxiliary@50",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.starts_with(
+            "error: --restart of auxiliary at t = 50 s: a restart is at a run time in (0, t_end = 20 s)"
+        ),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn a_run_stopped_by_a_guard_exits_3_with_the_diagnosis_and_writes_its_results() {
     let dir = tempfile::tempdir().unwrap();

@@ -108,7 +108,7 @@ pub(super) fn launch_agents(
             Some(l) => restart_at[l.index()] = Some(*t),
             None => {
                 return Err(NetError::Config(format!(
-                    "--restart {}@{t}s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
+                    "--restart of {} at t = {t} s: with --split agents a restart is of a layer (physical or auxiliary: all of its agent nodes), not of the attacker",
                     r.name()
                 )))
             }

@@ -43,7 +43,7 @@ pub(super) fn prepare(ns: NetScenario, opts: &NetOptions) -> Result<Prepared> {
     for (r, t) in &opts.restart {
         if !(*t > 0.0 && *t < ns.scenario.t_end) {
             return Err(NetError::Config(format!(
-                "--restart {}@{t}s: a restart is at a run time in (0, t_end = {} s): the node would not be running then",
+                "--restart of {} at t = {t} s: a restart is at a run time in (0, t_end = {} s): the node would not be running then",
                 r.name(),
                 ns.scenario.t_end
             )));
