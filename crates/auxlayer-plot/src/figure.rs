@@ -509,6 +509,11 @@ fn draw_panel<DB: DrawingBackend>(
     out.data = occupied.clone();
     out.ref_styles = ref_styles;
     let ref_labels: Vec<(&RefLine, Pt, Pt)> = shown.iter().map(|&k| segs[k]).collect();
+    // A line with an empty label is named nowhere: neither beside it nor in the legend.
+    out.unnamed_refs = ref_labels
+        .iter()
+        .filter(|(r, _, _)| r.label.is_empty())
+        .count();
     let entries = legend_entries(panel, m);
 
     for (r, a, b) in ref_labels {

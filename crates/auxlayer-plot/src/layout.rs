@@ -94,6 +94,10 @@ pub struct PanelLayout {
     /// The dash of each reference line drawn, in the panel's order of its lines (those
     /// outside the plot left out).
     pub ref_styles: Vec<crate::model::Style>,
+    /// How many of the reference lines drawn are named nowhere (an empty label: no text
+    /// beside the line and no legend entry), so that a test can ask that a reader be told
+    /// what each line is.
+    pub unnamed_refs: usize,
     /// The data as drawn (clipped to the plot area): lines, markers' outlines, stems.
     pub data: Vec<Vec<(f64, f64)>>,
     /// The stems alone, each from its base to its tip.

@@ -181,6 +181,40 @@ fn labels_inside_the_plot_avoid_the_stems_where_there_is_room() {
     }
 }
 
+/// A line with an empty label is counted as named nowhere, beside the line or in a
+/// legend; one with a label is named in either place and drawn off the data.
+#[test]
+fn a_reference_line_without_a_label_is_reported_unnamed() {
+    let x: Vec<f64> = (0..=40).map(|k| f64::from(k) * 0.5).collect();
+    let y: Vec<f64> = x.iter().map(|t| 4.0 * (-t / 5.0).exp() + 0.5).collect();
+    for legend in [Legend::Inside, Legend::Right, Legend::Hidden] {
+        let panel = |label: &str| {
+            Panel::new("error [-]")
+                .legend(legend)
+                .series(Series::line("beta = 1", x.clone(), y.clone()))
+                .hline(0.0, label)
+        };
+        for (label, unnamed) in [("", 1), ("zero error", 0)] {
+            let fig = Figure::new("Error", "time t [s]").panel(panel(label));
+            let lay = layout(&fig).unwrap();
+            let p = &lay.panels[0];
+            assert_eq!(p.ref_styles.len(), 1, "{legend:?}: the line is drawn");
+            assert_eq!(p.unnamed_refs, unnamed, "{legend:?}, label {label:?}");
+            if !label.is_empty() {
+                assert!(
+                    lay.texts.iter().any(|t| t.text == label),
+                    "{legend:?}: {label:?} is not drawn"
+                );
+                let plot = p.plot.unwrap();
+                for t in lay.texts.iter().filter(|t| t.area.overlaps(&plot)) {
+                    let hit: f64 = p.data.iter().map(|d| t.area.covered(d)).sum();
+                    assert_eq!(hit, 0.0, "{legend:?}: {:?} over the data", t.text);
+                }
+            }
+        }
+    }
+}
+
 /// Three robots on circles; the outer one overshoots its circle towards the top right,
 /// where a legend inside the plane would go.
 fn robots() -> auxlayer_plot::PlaneScene {
