@@ -1,12 +1,14 @@
 //! `auxlayer compare`, and `auxlayer run` of a single-layer protocol.
 use crate::cli::{CompareArgs, RunArgs};
 use anyhow::{Context, Result};
-use auxlayer::compare::{compare as run_all, default_kinds, table, Outcome};
+use auxlayer::compare::{
+    compare as run_all, continuous_links, default_kinds, table, Outcome, CONTINUOUS,
+};
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
 use auxlayer_paper::against::error_panel;
 use auxlayer_paper::figures::TIME;
-use auxlayer_plot::{Figure, Legend, Panel, Series};
+use auxlayer_plot::{number, Figure, Legend, Panel, Series};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -37,13 +39,17 @@ pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
                     .physical
                     .min_interval
                     .map_or(String::new(), |m| format!(
-                        ", smallest interval of one agent {m:.4e} s"
+                        ", smallest interval of one agent {} s",
+                        number(m)
                     ))
             );
         }
         println!(
-            "  final x_avg = {:.6}, max |x_i - x0| = {:.6e}; a follower used an attacked value {:.3} s of {} s",
-            s.final_state.x_avg, s.final_state.max_abs_error, s.stats.trusted_compromised_s, sc.t_end
+            "  final x_avg = {}, max |x_i - x0| = {}; a follower used an attacked value {} s of {} s",
+            number(s.final_state.x_avg),
+            number(s.final_state.max_abs_error),
+            number(s.stats.trusted_compromised_s),
+            number(sc.t_end)
         );
         for n in &s.notes {
             eprintln!("note: {n}");
@@ -54,7 +60,8 @@ pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
     }
     if let Some(t) = run.truncated_at {
         eprintln!(
-            "warning: recording stopped at t = {t:.6}: trajectory.csv reached [output] max_bytes = {} bytes (the run went on)",
+            "warning: recording stopped at t = {} s: trajectory.csv reached [output] max_bytes = {} bytes (the run went on)",
+            number(t),
             sc.output.max_bytes
         );
     }
@@ -114,28 +121,69 @@ fn plot_compare(
 /// (`auxlayer_plot::number`), anything else as it is. The CSV keeps every digit.
 fn shown_number(cell: &str) -> String {
     match cell.parse::<f64>() {
-        Ok(v) if !cell.is_empty() => auxlayer_plot::number(v),
+        Ok(v) if !cell.is_empty() => number(v),
         _ => cell.to_string(),
     }
 }
 
-fn markdown(sc: &Scenario, rows: &[Vec<String>], band: f64) -> String {
+/// The table's rows as a reader sees them (the printed table, `compare.md`): every
+/// number in the figures' format, and `link_messages` [`CONTINUOUS`] for a protocol
+/// whose links are used at every solver step, as the report writes it (the CSV keeps
+/// the count, solver steps times directed links).
+fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<Vec<String>> {
+    let links = rows[0].iter().position(|h| h == "link_messages");
+    rows.iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let mut r: Vec<String> = r.iter().map(|c| shown_number(c)).collect();
+            if let (Some(j), Some(o)) = (links, k.checked_sub(1).and_then(|i| outcomes.get(i))) {
+                if continuous_links(sc, &o.protocol) {
+                    r[j] = CONTINUOUS.to_string();
+                }
+            }
+            r
+        })
+        .collect()
+}
+
+/// The protocols whose `link_messages` read [`CONTINUOUS`].
+fn continuous_protocols(sc: &Scenario, outcomes: &[Outcome]) -> Vec<String> {
+    outcomes
+        .iter()
+        .filter(|o| continuous_links(sc, &o.protocol))
+        .map(|o| o.protocol.clone())
+        .collect()
+}
+
+/// What the word [`CONTINUOUS`] under `link_messages` means, for the protocols `names`.
+fn continuous_note(names: &[String]) -> String {
+    format!(
+        "\"{CONTINUOUS}\" under link_messages ({}): these protocols use every physical link at every solver step, so their count (compare.csv: solver steps times directed links) is set by the integrator's step, not by the protocol, and is not comparable with ET-W-MSR's, one value per broadcast and neighbour",
+        names.join(", ")
+    )
+}
+
+fn markdown(sc: &Scenario, shown: &[Vec<String>], outcomes: &[Outcome], band: f64) -> String {
+    let continuous = continuous_protocols(sc, outcomes);
     let mut s = format!(
         "# {}: protocols compared\n\nSame graph, attack, initial state, horizon ({} s) and solver. \
-`final_error` and `mean_error_last_tenth`: `max_i |x_i - x0|`; `settle_time`: from when it stays within {band}. \
+`final_error` and `mean_error_last_tenth`: `max_i |x_i - x0|`; `settle_time`: from when it stays within {}. \
 `events`: event-triggered transmissions; `link_messages`: values sent between neighbours \
-(continuous links: one per directed link and step; ET-W-MSR: one per broadcast and neighbour). \
+(ET-W-MSR: one per broadcast and neighbour){}. \
 W-MSR's f = {}{}.\n\n",
         sc.name,
-        sc.t_end,
+        number(sc.t_end),
+        number(band),
+        if continuous.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", continuous_note(&continuous))
+        },
         sc.protocol.f,
         if sc.protocol.f_given { "" } else { " (not given: the default)" }
     );
-    for (k, r) in rows.iter().enumerate() {
-        let cells: Vec<String> = r
-            .iter()
-            .map(|c| shown_number(c).replace('|', "\\|"))
-            .collect();
+    for (k, r) in shown.iter().enumerate() {
+        let cells: Vec<String> = r.iter().map(|c| c.replace('|', "\\|")).collect();
         s += &format!("| {} |\n", cells.join(" | "));
         if k == 0 {
             s += &format!("|{}\n", "---|".repeat(r.len()));
@@ -163,6 +211,7 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
     }
     let outcomes = run_all(&sc, &kinds, a.band)?;
     let rows = table(&outcomes);
+    let shown = shown_rows(&sc, &rows, &outcomes);
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let csv_path = a.out.join("compare.csv");
     let mut w = csv::Writer::from_path(&csv_path)
@@ -172,7 +221,7 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
     }
     w.flush()?;
     let md = a.out.join("compare.md");
-    std::fs::write(&md, markdown(&sc, &rows, a.band))
+    std::fs::write(&md, markdown(&sc, &shown, &outcomes, a.band))
         .with_context(|| format!("writing {}", md.display()))?;
     let mut files = vec![csv_path, md];
     if !a.no_plots {
@@ -183,11 +232,10 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
     } else {
         // The termination column in a word (its reason follows on stderr), so that a
         // run that stopped early is not read as a result.
-        let shown: Vec<Vec<String>> = rows
-            .iter()
+        let shown: Vec<Vec<String>> = shown
+            .into_iter()
             .enumerate()
-            .map(|(k, r)| {
-                let mut r: Vec<String> = r.iter().map(|c| shown_number(c)).collect();
+            .map(|(k, mut r)| {
                 if let Some(last) = r.last_mut() {
                     if k > 0 && last != "completed" {
                         *last = "STOPPED EARLY".into();
@@ -196,8 +244,15 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
                 r
             })
             .collect();
+        // Widths in characters: a power of ten's superscripts are several bytes each.
         let widths: Vec<usize> = (0..shown[0].len())
-            .map(|c| shown.iter().map(|r| r[c].len()).max().unwrap_or(0))
+            .map(|c| {
+                shown
+                    .iter()
+                    .map(|r| r[c].chars().count())
+                    .max()
+                    .unwrap_or(0)
+            })
             .collect();
         for r in &shown {
             let cells: Vec<String> = r
@@ -206,6 +261,10 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
                 .map(|(c, w)| format!("{c:>w$}"))
                 .collect();
             println!("{}", cells.join("  "));
+        }
+        let continuous = continuous_protocols(&sc, &outcomes);
+        if !continuous.is_empty() {
+            eprintln!("note: {}", continuous_note(&continuous));
         }
         if !sc.protocol.f_given && kinds.iter().any(|k| k.contains("w-msr")) {
             eprintln!("note: protocol.f not given: W-MSR uses f = 1");

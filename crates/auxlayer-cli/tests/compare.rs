@@ -293,3 +293,92 @@ fn net_runs_w_msr_one_node_per_agent() {
         "{err}"
     );
 }
+
+/// The printed table and `compare.md` write "continuous" for the link messages of the
+/// protocols that use every link at every solver step, as the report does, and say what
+/// it means; `compare.csv` keeps the count (solver steps times directed links).
+#[test]
+fn continuous_link_counts_read_continuous_in_the_printed_table_and_markdown() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("compare/paper-attack.toml"))
+        .args(["--no-plots", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let csv = rows(&out.path().join("compare.csv"));
+    for p in ["auxiliary", "none", "w-msr", "et-w-msr"] {
+        let cells: Vec<&str> = stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(p))
+            .unwrap_or_else(|| panic!("no row {p}: {stdout}"))
+            .split_whitespace()
+            .collect();
+        let count: u64 = csv.iter().find(|r| &r[0] == p).unwrap()[5].parse().unwrap();
+        assert!(count > 0, "{p}: the CSV keeps the count");
+        let continuous = p != "et-w-msr";
+        assert_eq!(cells.contains(&"continuous"), continuous, "{p}: {stdout}");
+        assert_eq!(
+            cells.contains(&count.to_string().as_str()),
+            !continuous,
+            "{p}: {stdout}"
+        );
+    }
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("note: \"continuous\" under link_messages (auxiliary, none, w-msr)"),
+        "{stderr}"
+    );
+    let md = std::fs::read_to_string(out.path().join("compare.md")).unwrap();
+    assert!(md.contains("| continuous |"), "{md}");
+    assert!(
+        md.contains("\"continuous\" under link_messages (auxiliary, none, w-msr)"),
+        "{md}"
+    );
+}
+
+/// The numbers `run` prints for a single-layer protocol are written as the tables write
+/// them (`auxlayer_plot::number`), the same values as `summary.json`'s.
+#[test]
+fn run_of_a_single_layer_protocol_prints_numbers_as_the_tables_do() {
+    use auxlayer_plot::number;
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .args(["run", "--no-plots", "--set", "protocol.kind=\"et-w-msr\""])
+        .args(["--set", "output.max_bytes=2000"])
+        .arg(scenario("compare/paper-attack.toml"))
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.path().join("summary.json")).unwrap()).unwrap();
+    let f = |v: &serde_json::Value| number(v.as_f64().unwrap());
+    let want = format!(
+        ", smallest interval of one agent {} s",
+        f(&s["events"]["physical"]["min_interval"])
+    );
+    assert!(stdout.contains(&want), "{want:?} in {stdout}");
+    let want = format!(
+        "  final x_avg = {}, max |x_i - x0| = {}; a follower used an attacked value {} s of {} s",
+        f(&s["final_state"]["x_avg"]),
+        f(&s["final_state"]["max_abs_error"]),
+        f(&s["stats"]["trusted_compromised_s"]),
+        number(20.0)
+    );
+    assert!(stdout.lines().any(|l| l == want), "{want:?} in {stdout}");
+    // The warning's time too: what it writes is what the number format writes of it.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let t = stderr
+        .split("warning: recording stopped at t = ")
+        .nth(1)
+        .and_then(|r| r.split(" s:").next())
+        .unwrap_or_else(|| panic!("no warning: {stderr}"));
+    let v: f64 = t.parse().unwrap();
+    assert_eq!(number(v), t, "{stderr}");
+}

@@ -96,16 +96,7 @@ pub fn run() -> Result<Vec<Compared>> {
     CASES.iter().map(|c| run_case(*c)).collect()
 }
 
-/// Whether a protocol uses its physical links at every step of the solver (the auxiliary
-/// layer's physical layer, `none`, `w-msr`), so that its `link_messages` count solver
-/// steps times links, not transmissions; ET-W-MSR's count its broadcasts.
-pub fn continuous_links(sc: &Scenario, protocol: &str) -> bool {
-    sc.protocol
-        .with_kind(protocol)
-        .ok()
-        .and_then(|s| s.single())
-        .is_none_or(|p| p.broadcast().is_none())
-}
+pub use auxlayer::compare::continuous_links;
 
 /// The tracking error `max_i |x_i - x0|` of each protocol over time, on a log axis
 /// labelled `y_label`, with the band. A protocol whose run coincides with an earlier one's (W-MSR under its

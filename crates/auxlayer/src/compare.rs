@@ -6,6 +6,10 @@
 //! `link_messages` are the values sent between neighbours on the physical links: for a
 //! link used continuously (the auxiliary layer's physical layer, `none`, `w-msr`) one
 //! per directed link and accepted step, for ET-W-MSR one per broadcast and neighbour.
+//! The count of a continuous link is solver steps times directed links, set by the
+//! integrator's step and not by the protocol: `compare.csv` keeps it, and what a reader
+//! sees (the printed table, `compare.md`, the report) writes [`CONTINUOUS`] instead
+//! ([`continuous_links`]).
 
 use crate::error::Result;
 use crate::protocol::BUILT_IN;
@@ -17,6 +21,22 @@ use serde::Serialize;
 
 /// The default band of [`Outcome::settle_time`].
 pub const DEFAULT_BAND: f64 = 0.05;
+
+/// What a reader's table writes for the `link_messages` of a protocol whose physical
+/// links are used at every solver step ([`continuous_links`]): its count is of steps
+/// times links, not of transmissions, and is not set beside ET-W-MSR's broadcasts.
+pub const CONTINUOUS: &str = "continuous";
+
+/// Whether `protocol` uses its physical links at every step of the solver (the auxiliary
+/// layer's physical layer, `none`, `w-msr`), so that its `link_messages` count solver
+/// steps times links, not transmissions; ET-W-MSR's count its broadcasts.
+pub fn continuous_links(sc: &Scenario, protocol: &str) -> bool {
+    sc.protocol
+        .with_kind(protocol)
+        .ok()
+        .and_then(|s| s.single())
+        .is_none_or(|p| p.broadcast().is_none())
+}
 
 /// One protocol's run, in the figures of a comparison.
 #[derive(Debug, Clone, Serialize)]
@@ -39,6 +59,9 @@ pub struct Outcome {
     pub trusted_compromised_fraction: Option<f64>,
     /// Why the run ended.
     pub termination: Termination,
+    /// Every follower's final state `x_i`, 0-based (compromised ones included).
+    #[serde(skip)]
+    pub final_x: Vec<f64>,
     /// Record times.
     #[serde(skip)]
     pub t: Vec<f64>,
@@ -120,6 +143,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 link_messages: run.stats.steps as u64 * directed,
                 trusted_compromised_fraction: None,
                 termination: run.termination,
+                final_x: run.y_final[..n].to_vec(),
                 t,
                 error,
             }
@@ -135,6 +159,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 link_messages: run.stats.link_messages,
                 trusted_compromised_fraction: Some(run.stats.trusted_compromised_s / sc.t_end),
                 termination: run.termination,
+                final_x: run.y_final[..n].to_vec(),
                 t: run.t,
                 error: run.tracking,
             }
