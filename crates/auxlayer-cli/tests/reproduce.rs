@@ -1160,3 +1160,92 @@ fn distributed_event_plot_draws_the_intervals_its_title_names() {
         assert_eq!(p.series[0].y.len(), ev.count, "one stem per transmission");
     }
 }
+
+/// Every "Figure 2" of `text` followed by its gain's number (`2.1`, ...), none bare.
+fn figure_2_always_numbered(text: &str) -> bool {
+    text.match_indices("Figure 2")
+        .chain(text.match_indices("Figures 2"))
+        .all(|(i, m)| {
+            let rest = &text.as_bytes()[i + m.len()..];
+            rest.first() == Some(&b'.') && rest.get(1).is_some_and(u8::is_ascii_digit)
+        })
+}
+
+/// The figures of the three gains have numbers of their own, the ones the page's
+/// captions give them; nowhere is one of them a bare "Figure 2".
+#[test]
+fn each_gain_s_figure_has_its_own_number_on_the_figure_and_the_page() {
+    use auxlayer_paper::report::beta_figure;
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
+    let page = std::fs::read_to_string(output().join("report.html")).unwrap();
+    let mut numbers = Vec::new();
+    for (k, b) in auxlayer_paper::paper::BETAS.iter().enumerate() {
+        let stem = FIGURES[1 + k];
+        let fig = &figs.iter().find(|(s, _)| s == stem).unwrap().1;
+        let (n, b) = (beta_figure(k), auxlayer_plot::number(*b));
+        assert!(
+            fig.title.starts_with(&format!("Figure {n}. beta = {b}:")),
+            "{stem}: {}",
+            fig.title
+        );
+        assert!(
+            page.contains(&format!("<figcaption>Figure {n}, beta = {b} (")),
+            "{stem}: no caption numbered {n}"
+        );
+        numbers.push(n);
+    }
+    numbers.sort();
+    numbers.dedup();
+    assert_eq!(numbers.len(), 3, "{numbers:?}");
+    assert!(
+        figure_2_always_numbered(&page),
+        "a bare Figure 2 in report.html"
+    );
+    let scenario = std::fs::read_to_string(output().join("scenarios/beta2.5.toml")).unwrap();
+    assert!(figure_2_always_numbered(&scenario), "{scenario}");
+    assert!(!figure_2_always_numbered("Figure 2, beta = 1"));
+}
+
+/// Figure 7's title and its caption on the page write Euler's step one way, the
+/// number format of every figure.
+#[test]
+fn figure_7_s_title_and_caption_write_the_step_alike() {
+    let dt = auxlayer_plot::number(auxlayer_paper::paper::DT);
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
+    let f7 = &figs
+        .iter()
+        .find(|(s, _)| s == "fig7-integrators")
+        .unwrap()
+        .1;
+    assert!(f7.title.contains(&format!("(dt = {dt})")), "{}", f7.title);
+    let page = std::fs::read_to_string(output().join("report.html")).unwrap();
+    let caption = page
+        .split("<figure id=\"fig7-integrators\">")
+        .nth(1)
+        .and_then(|f| f.split("<figcaption>").nth(1))
+        .and_then(|c| c.split("</figcaption>").next())
+        .expect("Figure 7's caption");
+    assert!(
+        caption.contains(&format!("<code>dt = {dt}</code>")),
+        "{caption}"
+    );
+    assert!(!has_e_notation(caption), "{caption}");
+}
+
+/// Figure 3's line at zero, and the zero of Figure 6's differences, say what they are.
+#[test]
+fn the_zero_lines_of_figures_3_and_6_are_named() {
+    use auxlayer_paper::report::{NO_DIFFERENCE, ZERO_ERROR};
+    let figs = auxlayer_paper::report::figures(results()).unwrap();
+    for (stem, panel, name) in [
+        ("fig3-error", 0, ZERO_ERROR),
+        ("fig6-static-trigger", 1, NO_DIFFERENCE),
+    ] {
+        let fig = &figs.iter().find(|(s, _)| s == stem).unwrap().1;
+        let lay = auxlayer_plot::layout(fig).unwrap();
+        let p = &lay.panels[panel];
+        assert_eq!(p.ref_styles.len(), 1, "{stem}: the zero line is drawn");
+        assert_eq!(p.unnamed_refs, 0, "{stem}: a line without a name");
+        assert!(lay.texts.iter().any(|t| t.text == name), "{stem}: {name:?}");
+    }
+}

@@ -262,7 +262,8 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
             "Figure 1 (no auxiliary layer) and the beta = 0 curve of Figure 3.".to_string()
         } else {
             format!(
-                "Figure 2 for beta = {b}, Table I's column beta = {b}, Figures 3, 4 and 7.",
+                "Figure {f} (beta = {b}), Table I's column beta = {b}, Figures 3, 4 and 7.",
+                f = report::beta_figure(k - 1),
                 b = BETAS[k - 1]
             )
         };

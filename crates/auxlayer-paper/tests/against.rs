@@ -109,3 +109,80 @@ fn no_defence_reaching_the_leader_on_the_ring_fails_its_claim() {
     });
     assert_eq!(verdicts(&c), ["yes", "yes", "yes", "no"]);
 }
+
+fn paper_case(c: &[Compared]) -> &Compared {
+    c.iter().find(|c| c.case.role == Role::PaperAttack).unwrap()
+}
+
+/// On the paper's graph W-MSR ends nearer the leader than the auxiliary layer at
+/// beta = 1, and the report says why, from the runs: its numbers are the outcomes'.
+#[test]
+fn why_w_msr_ends_nearer_the_leader_is_told_where_it_does() {
+    use auxlayer_paper::report::wmsr_remark;
+    use auxlayer_plot::number;
+    let r = runs();
+    let c = paper_case(r);
+    let (w, a) = (c.outcome("w-msr").unwrap(), c.outcome("auxiliary").unwrap());
+    assert!(w.final_error < a.final_error);
+    let remark = wmsr_remark(c).expect("a remark where W-MSR ends nearer");
+    for n in [w.final_error, a.final_error] {
+        assert!(remark.contains(&number(n)), "{remark}");
+    }
+    // The followers that never moved under W-MSR are named with their states.
+    let kept: Vec<usize> = (0..c.sc.agents())
+        .filter(|&i| w.final_x[i] == c.sc.initial_x[i])
+        .collect();
+    assert!(!kept.is_empty());
+    for i in kept {
+        assert!(
+            remark.contains(&number(c.sc.initial_x[i])),
+            "follower {}: {remark}",
+            i + 1
+        );
+    }
+    assert!(remark.contains("neither reaches it"), "{remark}");
+    // The ring, where W-MSR reaches the leader, has none.
+    let ring = r
+        .iter()
+        .find(|c| c.case.role == Role::ConditionHolds)
+        .unwrap();
+    assert_eq!(wmsr_remark(ring), None);
+}
+
+#[test]
+fn the_remark_on_w_msr_goes_when_it_no_longer_ends_nearer() {
+    use auxlayer_paper::report::wmsr_remark;
+    let c = changed(Role::PaperAttack, |c| {
+        let aux = outcome(c, "auxiliary").final_error;
+        outcome(c, "w-msr").final_error = aux;
+    });
+    assert_eq!(wmsr_remark(paper_case(&c)), None);
+    // Nor when one of them reaches the leader.
+    let c = changed(Role::PaperAttack, |c| {
+        outcome(c, "auxiliary").settle_time = Some(5.0);
+    });
+    assert_eq!(wmsr_remark(paper_case(&c)), None);
+}
+
+#[test]
+fn the_remark_on_w_msr_follows_the_numbers_it_reads() {
+    use auxlayer_paper::report::wmsr_remark;
+    // Follower 5 moves after all: only follower 4 is said to keep its initial state,
+    // and the spread of the final states is the new one.
+    let c = changed(Role::PaperAttack, |c| {
+        outcome(c, "w-msr").final_x[4] = 4.5;
+    });
+    let remark = wmsr_remark(paper_case(&c)).unwrap();
+    assert!(
+        remark.contains("follower 4 has at most 1 neighbour"),
+        "{remark}"
+    );
+    assert!(remark.contains("keeps its initial state (4)"), "{remark}");
+    assert!(remark.contains(", 4.5]"), "{remark}");
+    // No follower used an attacked value: the remark does not say one did.
+    let c = changed(Role::PaperAttack, |c| {
+        outcome(c, "w-msr").trusted_compromised_fraction = Some(0.0);
+    });
+    let remark = wmsr_remark(paper_case(&c)).unwrap();
+    assert!(!remark.contains("attacked value"), "{remark}");
+}

@@ -30,10 +30,11 @@ fn slots(outside: &str) -> Value {
             "fig6-static-trigger": svg("fig6"), "fig7-integrators": svg("fig7")
         },
         "fig2": [
-            {"name": "beta1", "beta": "1", "svg": svg("fig2-beta1")},
-            {"name": "beta2.5", "beta": "2.5", "svg": svg("fig2-beta2.5")},
-            {"name": "beta5", "beta": "5", "svg": svg("fig2-beta5")}
+            {"name": "beta1", "number": "2.1", "beta": "1", "svg": svg("fig2-beta1")},
+            {"name": "beta2.5", "number": "2.2", "beta": "2.5", "svg": svg("fig2-beta2.5")},
+            {"name": "beta5", "number": "2.3", "beta": "5", "svg": svg("fig2-beta5")}
         ],
+        "dt": "10⁻⁵",
         "sweep_points": "61", "sweep_limit": "5.00", "static_kappa": "0.5",
         "table1": "<table id=\"t1\"></table>", "sweep_rows": "61",
         "sweep_table": "<table id=\"sweep\"></table>",
@@ -75,10 +76,11 @@ fn slots(outside: &str) -> Value {
             "cases": [
                 {"name": "paper-attack", "path": "scenarios/compare/paper-attack.toml",
                  "file": "paper-attack.toml", "agents": 5,
-                 "role": "paper", "condition": "r = 1", "holds": false, "beta": "1"},
+                 "role": "paper", "condition": "r = 1", "holds": false, "beta": "1",
+                 "remark": "Why W-MSR ends nearer the leader here"},
                 {"name": "ring10", "path": "scenarios/compare/ring10.toml",
                  "file": "ring10.toml", "agents": 10,
-                 "role": "holds", "condition": "r = 3", "holds": true, "beta": "1"}
+                 "role": "holds", "condition": "r = 3", "holds": true, "beta": "1", "remark": ""}
             ],
             "band": "0.05", "figure": "<svg id=\"fig8\"></svg>",
             "continuous": "continuous", "continuous_protocols": "auxiliary, none, w-msr",
@@ -287,4 +289,18 @@ fn continuous_link_counts_are_explained_below_the_table() {
         })
         .expect("the note on continuous link counts");
     assert!(note > table, "the note comes after the table");
+}
+
+#[test]
+fn the_remark_on_w_msr_is_shown_after_the_table_only_where_there_is_one() {
+    let page = render_json(&slots("")).unwrap();
+    let table = page.find("id=&quot;against-t&quot;").unwrap();
+    let remark = page
+        .find("<p id=\"wmsr-nearer-paper-attack\">Why W-MSR ends nearer the leader here</p>")
+        .expect("the remark of the paper's graph");
+    assert!(remark > table, "the remark comes after the table");
+    assert!(
+        !page.contains("wmsr-nearer-ring10"),
+        "an empty remark is no paragraph"
+    );
 }

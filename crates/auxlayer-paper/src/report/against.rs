@@ -10,8 +10,9 @@ pub const FIGURE: &str = "fig8-against-wmsr";
 
 /// What the table writes for the `link_messages` of a protocol whose links are used at
 /// every solver step: its count is of steps times links, not of transmissions, and so
-/// is not set beside ET-W-MSR's broadcasts (the page's footnote says so).
-pub const CONTINUOUS: &str = "continuous";
+/// is not set beside ET-W-MSR's broadcasts (the page's footnote says so); the word of
+/// `auxlayer compare`'s table.
+pub const CONTINUOUS: &str = auxlayer::compare::CONTINUOUS;
 
 /// Every protocol's outcome on every scenario of the section (`against-wmsr.csv`): the
 /// columns of `compare.csv` after the scenario's name, each number written for a reader
@@ -133,6 +134,127 @@ pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
     out
 }
 
+/// The followers (1-based) of a list, as words: "3", "4 and 5", "1, 2 and 3".
+fn followers(list: &[usize]) -> String {
+    let words: Vec<String> = list.iter().map(usize::to_string).collect();
+    match words.split_last() {
+        None => String::new(),
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The follower (1-based) farthest from the leader at the end, and its final state.
+fn farthest(o: &Outcome, x0: f64) -> Option<(usize, f64)> {
+    o.final_x
+        .iter()
+        .enumerate()
+        .max_by(|a, b| (a.1 - x0).abs().total_cmp(&(b.1 - x0).abs()))
+        .map(|(i, &x)| (i + 1, x))
+}
+
+/// The range of the followers' final states, as "[lo, hi]".
+fn spread_of(o: &Outcome) -> String {
+    let (lo, hi) = o
+        .final_x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    format!("[{}, {}]", number(lo), number(hi))
+}
+
+/// Why W-MSR ends nearer the leader than the auxiliary layer on the paper's graph, told
+/// from the runs: present only when it does (its final `max_i |x_i - x0|` below the
+/// auxiliary layer's) and neither reaches the leader. The followers that keep their
+/// initial states to the end (with at most `f` neighbours, W-MSR may discard all they
+/// hear: `auxlayer check`'s list), where each protocol's farthest follower stops, the
+/// spread of the final states, and the time W-MSR's followers used an attacked value.
+pub fn wmsr_remark(c: &Compared) -> Option<String> {
+    if c.case.role != Role::PaperAttack {
+        return None;
+    }
+    let (w, a) = (c.outcome("w-msr")?, c.outcome("auxiliary")?);
+    let nearer = w.final_error.total_cmp(&a.final_error).is_lt() && w.final_error.is_finite();
+    if !nearer || reaches(Some(w)) || reaches(Some(a)) {
+        return None;
+    }
+    let x0 = c.sc.leader;
+    let f = c.graph.w_msr.f;
+    let (wk, wx) = farthest(w, x0)?;
+    let (ak, ax) = farthest(a, x0)?;
+    let mut s = format!(
+        "Why W-MSR ends nearer the leader here ({} against the auxiliary layer's {}): neither reaches it",
+        number(w.final_error),
+        number(a.final_error)
+    );
+    if let Some(xad) = crate::figures::attack_target(&c.sc) {
+        let nearer = |x: f64| (x - xad).abs() < (x - x0).abs();
+        if nearer(wx) && nearer(ax) {
+            s += &format!(
+                ", and under both the farthest follower ends nearer the attacker's target x_ad = {} than the leader",
+                number(xad)
+            );
+        }
+    }
+    s += ".";
+    let kept: Vec<usize> = w
+        .final_x
+        .iter()
+        .zip(&c.sc.initial_x)
+        .enumerate()
+        .filter(|(_, (x, x_init))| x == x_init)
+        .map(|(i, _)| i + 1)
+        .collect();
+    if !kept.is_empty() {
+        let values: Vec<String> = kept
+            .iter()
+            .map(|&i| number(c.sc.initial_x[i - 1]))
+            .collect();
+        let few = &c.graph.w_msr.agents_at_most_f_neighbours;
+        let one = kept.len() == 1;
+        let (they, keep, their) = if one {
+            ("it", "keeps", "its")
+        } else {
+            ("they", "keep", "their")
+        };
+        s += &format!(
+            " Under W-MSR with f = {f}, follower{} {}",
+            if one { "" } else { "s" },
+            followers(&kept)
+        );
+        if kept.iter().all(|i| few.contains(i)) {
+            s += &format!(
+                " {} at most {f} neighbour{}{}, so W-MSR may discard all {they} {}, and {they}",
+                if one { "has" } else { "have" },
+                if f == 1 { "" } else { "s" },
+                if one { "" } else { " each" },
+                if one { "hears" } else { "hear" },
+            );
+        }
+        s += &format!(
+            " {keep} {their} initial state{} ({}) to the end.",
+            if one { "" } else { "s" },
+            values.join(", ")
+        );
+    }
+    s += &format!(
+        " W-MSR's followers end spread over {}, its farthest, follower {wk}, at {}; the auxiliary layer's (beta = {}) end over {}, its farthest, follower {ak}, at {}.",
+        spread_of(w),
+        number(wx),
+        number(c.sc.file.auxiliary.beta),
+        spread_of(a),
+        number(ax)
+    );
+    if let Some(p) = w.trusted_compromised_fraction.filter(|p| *p > 0.0) {
+        s += &format!(
+            " Some follower used an attacked value during {}% of W-MSR's run: its smaller largest error is where its followers stop, not the attack kept out.",
+            number(100.0 * p)
+        );
+    }
+    Some(s)
+}
+
 /// The slots of the section.
 pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) -> Value {
     let svg = svgs
@@ -169,6 +291,10 @@ pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) 
                 (
                     "holds",
                     Value::from(c.graph.w_msr.holds_with_faults == Some(true)),
+                ),
+                (
+                    "remark",
+                    Value::from_safe_string(wmsr_remark(c).map_or(String::new(), |r| esc(&r))),
                 ),
             ])
         })

@@ -27,10 +27,10 @@ mod plots;
 mod tables;
 mod tradeoff;
 
-pub use against::{against_claims, against_table, FIGURE as AGAINST_FIGURE};
+pub use against::{against_claims, against_table, wmsr_remark, FIGURE as AGAINST_FIGURE};
 pub use claims::{claims, overview, verdict, Claim};
 pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
-pub use plots::{figures, spread};
+pub use plots::{beta_figure, figures, spread, NO_DIFFERENCE, ZERO_ERROR};
 pub use tables::{write_tables, Tables};
 pub use tradeoff::{
     look_words, tradeoff, tradeoff_figure, tradeoff_key, Line, Tradeoff, DIFFERENCE_LINES,

@@ -548,6 +548,7 @@ pub fn page_slots(
         .map(|(k, name)| {
             slots([
                 ("name", text(name)),
+                ("number", text(beta_figure(k))),
                 ("beta", text(BETAS[k])),
                 ("svg", html(svg_of(&format!("fig2-{name}")))),
             ])
@@ -605,6 +606,7 @@ pub fn page_slots(
         ("claims_table", html(claims_html(&tables.claims))),
         ("svg", svg),
         ("fig2", Value::from(fig2)),
+        ("dt", text(number(paper::DT))),
         ("sweep_points", text(res.sweep_points)),
         (
             "sweep_limit",

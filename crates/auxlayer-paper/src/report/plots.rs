@@ -10,6 +10,19 @@ pub(super) fn beta_color(k: usize) -> usize {
     [BLACK, 0, 2, 1][k]
 }
 
+/// The number of the figure of Table I's column `k` (beta = `BETAS[k]`): "2.1", "2.2",
+/// "2.3". Figure 2 is one figure per gain; its panels are the paper's parts (a), (b), (c).
+pub fn beta_figure(k: usize) -> String {
+    format!("2.{}", k + 1)
+}
+
+/// The name of the zero line of Figure 3: an error of zero is the mean state at the
+/// leader.
+pub const ZERO_ERROR: &str = "zero error: x_avg = x0";
+
+/// The name of the zero line of Figure 6's difference panel.
+pub const NO_DIFFERENCE: &str = "no difference";
+
 /// All figures, as (file stem, figure).
 pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     let mut out = Vec::new();
@@ -28,11 +41,12 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         .size(1200, 650),
     ));
     // 2. beta = 1, 2.5, 5.
-    for name in &NAMES[1..] {
+    for (k, name) in NAMES[1..].iter().enumerate() {
         let d = euler(res, name);
         let mut f = Figure::new(
             format!(
-                "Figure 2. beta = {}: physical states, auxiliary states and events (dynamic trigger, Euler dt = {})",
+                "Figure {}. beta = {}: physical states, auxiliary states and events (dynamic trigger, Euler dt = {})",
+                beta_figure(k),
                 number(d.job.beta),
                 number(paper::DT)
             ),
@@ -75,7 +89,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
             ),
             TIME,
         )
-        .panel(p.hline(0.0, ""))
+        .panel(p.hline(0.0, ZERO_ERROR))
         .size(1200, 650),
     ));
     // 4. Table I.
@@ -155,7 +169,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     let mut gap = Panel::new("difference [-]")
         .title("Error of the static trigger minus that of the dynamic one (the curves above nearly coincide)")
         .legend(Legend::Right)
-        .hline(0.0, "");
+        .hline(0.0, NO_DIFFERENCE);
     let mut counts = Panel::new("events [-]")
         .title("Cumulative inter-layer events: static (both layers at once), dynamic (physical + auxiliary)")
         .log_y(true)
