@@ -36,7 +36,7 @@ fn huge_constant_attack_diverges_past_the_limit() {
             ref other => panic!("{method}: expected divergence, got {other:?}"),
         }
         let d = run.termination.describe();
-        assert!(d.contains("solver.divergence_limit = 1.0e3"), "{d}");
+        assert!(d.contains("solver.divergence_limit = 1000"), "{d}");
         assert!(d.starts_with("diverged at t = "), "{d}");
     }
 }
@@ -134,7 +134,7 @@ fn min_interval_above_natural_intervals_is_practical_zeno() {
             ref other => panic!("{method}: expected Zeno, got {other:?}"),
         }
         let d = run.termination.describe();
-        assert!(d.contains("solver.min_interval = 1.0e-2"), "{d}");
+        assert!(d.contains("s apart, below solver.min_interval = 0.01 s"), "{d}");
         assert!(d.contains("auxiliary"), "{d}");
     }
 }

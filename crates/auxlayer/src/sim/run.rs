@@ -3,6 +3,7 @@
 //! are finite. Plain data: the simulator's pieces import it, it imports none of them.
 
 use crate::trigger::{AgentId, Layer};
+use auxlayer_core::number::number;
 use serde::Serialize;
 
 /// One transmission.
@@ -129,17 +130,19 @@ impl Termination {
                 "a state became NaN or infinite after t = {t:.6}; the system is numerically unstable (check gains, attack and step size)"
             ),
             Termination::Diverged { t, magnitude, limit } => format!(
-                "diverged at t = {t:.6}: |state| = {magnitude:.3e} exceeds solver.divergence_limit = {limit:.1e}"
+                "diverged at t = {t:.6}: |state| = {} exceeds solver.divergence_limit = {}",
+                number(*magnitude),
+                number(*limit)
             ),
             Termination::TooManyEvents { t, limit, senders, busiest: (layer, agent, count) } => {
                 let mean = *limit as f64 / (*senders).max(1) as f64;
                 format!(
-                    "more than solver.max_events = {limit} transmissions by t = {t:.6} from {senders} senders ({mean:.0} each on average, {:.3e} per sender per second); the busiest, the {} layer{}, sent {count} ({:.3e} per second, one every {:.3e} s on average){}; raise solver.max_events if this rate is expected",
-                    mean / t.max(f64::MIN_POSITIVE),
+                    "more than solver.max_events = {limit} transmissions by t = {t:.6} from {senders} senders ({mean:.0} each on average, {} per sender per second); the busiest, the {} layer{}, sent {count} ({} per second, one every {} s on average){}; raise solver.max_events if this rate is expected",
+                    number(mean / t.max(f64::MIN_POSITIVE)),
                     layer.name(),
                     agent.map_or(String::new(), |a| format!("'s agent {a}")),
-                    *count as f64 / t.max(f64::MIN_POSITIVE),
-                    t / (*count).max(1) as f64,
+                    number(*count as f64 / t.max(f64::MIN_POSITIVE)),
+                    number(t / (*count).max(1) as f64),
                     if *count as f64 > 4.0 * mean.max(1.0) {
                         " — far above the others: that sender's rule is running away"
                     } else {
@@ -148,14 +151,17 @@ impl Termination {
                 )
             }
             Termination::Zeno { t, layer, agent, interval, floor } => format!(
-                "practical Zeno at t = {t:.9}: two {} transmissions{} {interval:.3e} s apart, below solver.min_interval = {floor:.1e} s",
+                "practical Zeno at t = {t:.9}: two {} transmissions{} {} s apart, below solver.min_interval = {} s",
                 layer.name(),
-                agent.map_or(String::new(), |a| format!(" of agent {a}"))
+                agent.map_or(String::new(), |a| format!(" of agent {a}")),
+                number(*interval),
+                number(*floor)
             ),
             Termination::EveryStep { t, layer, agent, dt } => format!(
-                "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {dt:e}); its inter-event times are below the step: reduce solver.dt (or beta)",
+                "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {}); its inter-event times are below the step: reduce solver.dt (or beta)",
                 layer.name(),
-                agent.map_or(String::new(), |a| format!(" (agent {a})"))
+                agent.map_or(String::new(), |a| format!(" (agent {a})")),
+                number(*dt)
             ),
             Termination::NodeStopped { t } => format!(
                 "a networked node stopped at t = {t:.6} before the horizon (stopped, crashed or cut off from its peers): the merged run ends there; see the nodes' logs"
@@ -164,7 +170,8 @@ impl Termination {
                 "{what} is {value} although every state stayed finite: a number of the run overflowed double precision (an attack or gain near 1e154 squares to infinity); make the scenario's magnitudes smaller"
             ),
             Termination::StepSizeTooSmall { t, h } => format!(
-                "step size {h:.3e} too small at t = {t:.9}; the right-hand side is too stiff or discontinuous for the tolerances"
+                "step size {} too small at t = {t:.9}; the right-hand side is too stiff or discontinuous for the tolerances",
+                number(*h)
             ),
             Termination::TooManySteps { t, limit } => format!(
                 "more than solver.max_steps = {limit} steps by t = {t:.6}; raise solver.max_steps, or use a larger solver.dt / looser tolerances"
