@@ -83,7 +83,7 @@ pub enum Error {
         field: String,
     },
     /// A design matrix is not Hurwitz.
-    #[error("design: {matrix} is not Hurwitz: it has an eigenvalue with real part {max_real:.6e} >= 0 (eigenvalues: {eigenvalues})")]
+    #[error("design: {matrix} is not Hurwitz: it has an eigenvalue with real part {} >= 0 (eigenvalues: {eigenvalues})", crate::number::number(*.max_real))]
     NotHurwitz {
         /// Which matrix (A, H, K, G).
         matrix: String,
@@ -93,7 +93,7 @@ pub enum Error {
         eigenvalues: String,
     },
     /// A design matrix is singular where an invertible one is required.
-    #[error("design: {matrix} is singular (|det| = {det:.3e}); it must be invertible")]
+    #[error("design: {matrix} is singular (|det| = {}); it must be invertible", crate::number::number(*.det))]
     Singular {
         /// Which matrix.
         matrix: String,
@@ -101,7 +101,7 @@ pub enum Error {
         det: f64,
     },
     /// Lemma 1 (`K^T P_x = P_z G`) does not hold.
-    #[error("design: Lemma 1 fails for auxiliary.K and auxiliary.G: ||K^T P_x - P_z G||_F = {residual:.6e} exceeds the tolerance {tolerance:.1e} (relative to ||K^T P_x||_F = {scale:.6e}); choose G = P_z^-1 K^T P_x (P_x, P_z from A and H by Zhang's construction) or use design = \"graph\"")]
+    #[error("design: Lemma 1 fails for auxiliary.K and auxiliary.G: ||K^T P_x - P_z G||_F = {} exceeds the tolerance {} (relative to ||K^T P_x||_F = {}); choose G = P_z^-1 K^T P_x (P_x, P_z from A and H by Zhang's construction) or use design = \"graph\"", crate::number::number(*.residual), crate::number::number(*.tolerance), crate::number::number(*.scale))]
     Lemma1 {
         /// The residual norm.
         residual: f64,

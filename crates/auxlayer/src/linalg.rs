@@ -137,9 +137,14 @@ pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<(f64, String), &'static str
         .iter()
         .map(|c| {
             if c.im.abs() < 1e-12 {
-                format!("{:.6}", c.re)
+                crate::number::number(c.re)
             } else {
-                format!("{:.6}{:+.6}i", c.re, c.im)
+                let sign = if c.im < 0.0 { '-' } else { '+' };
+                format!(
+                    "{}{sign}{}i",
+                    crate::number::number(c.re),
+                    crate::number::number(c.im.abs())
+                )
             }
         })
         .collect::<Vec<_>>()

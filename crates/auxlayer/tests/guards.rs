@@ -134,7 +134,10 @@ fn min_interval_above_natural_intervals_is_practical_zeno() {
             ref other => panic!("{method}: expected Zeno, got {other:?}"),
         }
         let d = run.termination.describe();
-        assert!(d.contains("s apart, below solver.min_interval = 0.01 s"), "{d}");
+        assert!(
+            d.contains("s apart, below solver.min_interval = 0.01 s"),
+            "{d}"
+        );
         assert!(d.contains("auxiliary"), "{d}");
     }
 }

@@ -145,11 +145,7 @@ fn non_hurwitz_explicit_h() {
     let m = rejection(&explicit(id, PAPER_A_ROWS, PAPER_A_ROWS), &[]);
     has(
         &m,
-        &[
-            "H is not Hurwitz",
-            "real part 1.000000e0 >= 0",
-            "eigenvalues: 1.000000",
-        ],
+        &["H is not Hurwitz", "real part 1 >= 0", "eigenvalues: 1, "],
     );
 }
 
@@ -185,7 +181,7 @@ fn lemma1_violating_explicit_design() {
         &m,
         &[
             "Lemma 1 fails",
-            "||K^T P_x - P_z G||_F = 6.403124e0",
+            "||K^T P_x - P_z G||_F = 6.40312 ",
             "exceeds the tolerance",
             "choose G = P_z^-1 K^T P_x",
         ],
@@ -215,7 +211,7 @@ kind = "continuous"
         &m,
         &[
             "P from H is not positive",
-            "chi_1 / zeta_1 = -1.000000e0 / 2.000000e0 = -5.000000e-1",
+            "chi_1 / zeta_1 = -1 / 2 = -0.5;",
             "needs every ratio positive",
         ],
     );

@@ -80,10 +80,11 @@ pub fn zhang_lyapunov(name: &str, m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
             return Err(Error::NotPositive {
                 matrix: format!("P from {name}"),
                 detail: format!(
-                    "chi_{i1} / zeta_{i1} = {c:.6e} / {z:.6e} = {r:.6e}; the construction of Zhang et al. needs every ratio positive",
+                    "chi_{i1} / zeta_{i1} = {c} / {z} = {r}; the construction of Zhang et al. needs every ratio positive",
                     i1 = i + 1,
-                    c = chi[i],
-                    z = zeta[i]
+                    c = crate::number::number(chi[i]),
+                    z = crate::number::number(zeta[i]),
+                    r = crate::number::number(r)
                 ),
             });
         }
@@ -197,7 +198,7 @@ impl LayerDesign {
             if !(l > 0.0) {
                 return Err(Error::NotPositive {
                     matrix: name.to_string(),
-                    detail: format!("its smallest eigenvalue is {l:.6e}; the Lyapunov argument needs it positive definite"),
+                    detail: format!("its smallest eigenvalue is {}; the Lyapunov argument needs it positive definite", crate::number::number(l)),
                 });
             }
         }

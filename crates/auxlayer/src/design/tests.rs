@@ -46,7 +46,7 @@ fn rejects_non_hurwitz_h() {
     let e = LayerDesign::explicit(a.clone(), b, h, a.clone(), a).unwrap_err();
     let msg = e.to_string();
     assert!(
-        msg.starts_with("design: H is not Hurwitz: it has an eigenvalue with real part 1.000000e0"),
+        msg.starts_with("design: H is not Hurwitz: it has an eigenvalue with real part 1 >= 0"),
         "{msg}"
     );
 }
@@ -83,7 +83,7 @@ fn a_zero_k_is_not_invertible_before_any_eigenvalue() {
     let e = LayerDesign::explicit(a.clone(), b, a.clone(), DMatrix::zeros(5, 5), a).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "design: K is singular (|det| = 0.000e0); it must be invertible"
+        "design: K is singular (|det| = 0); it must be invertible"
     );
 }
 
