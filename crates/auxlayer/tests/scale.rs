@@ -240,7 +240,7 @@ fn a_zero_k_is_rejected_as_not_invertible_without_hanging() {
     let m = within(Duration::from_secs(60), move || rejection(&text, &[]));
     assert_eq!(
         m,
-        "design: K is singular (|det| = 0.000e0); it must be invertible"
+        "design: K is singular (|det| = 0); it must be invertible"
     );
 }
 
