@@ -358,6 +358,7 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
             }
         }
         // A key written but not known here, near a missing one, is likely its misspelling.
+        let accepted = accepted_keys(section, kind).unwrap_or_default();
         let known: Vec<String> = super::keys::table()
             .iter()
             .filter_map(|k| k.key.strip_prefix(&format!("{section}.")))
@@ -368,6 +369,7 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
                     .map(|(k, _)| k.to_string()),
             )
             .chain(["kind".to_string()])
+            .chain(accepted)
             .collect();
         for (k, what) in &mut missing {
             if let Some(typo) = t
@@ -384,6 +386,41 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
         }
     }
     (!parts.is_empty()).then(|| parts.join("; "))
+}
+
+/// The keys `[section]` of `kind` accepts, as its deserializer lists them when it meets
+/// a key it does not know (`None` when the section has no such list).
+fn accepted_keys(section: &str, kind: Option<&str>) -> Option<Vec<String>> {
+    use super::file::{AttackFile, DynamicsFile, HardwareFile, OutputFile, SolverFile};
+    const PROBE: &str = "__not_a_key__";
+    let mut t = toml::Table::new();
+    if let Some(k) = kind {
+        t.insert("kind".into(), k.into());
+    }
+    t.insert(PROBE.into(), toml::Value::Integer(0));
+    let v = toml::Value::Table(t);
+    fn message<T: serde::de::DeserializeOwned>(v: toml::Value) -> Option<String> {
+        v.try_into::<T>().err().map(|e| e.to_string())
+    }
+    let m = match section {
+        "trigger" => message::<super::trigger::TriggerFile>(v),
+        "attack" => message::<AttackFile>(v),
+        "dynamics" => message::<DynamicsFile>(v),
+        "physical" => message::<super::layers::PhysicalFile>(v),
+        "auxiliary" => message::<super::layers::AuxiliaryFile>(v),
+        "solver" => message::<SolverFile>(v),
+        "hardware" => message::<HardwareFile>(v),
+        "output" => message::<OutputFile>(v),
+        _ => None,
+    }?;
+    let (_, expected) = m.split_once(&format!("`{PROBE}`"))?;
+    let names: Vec<String> = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect();
+    (!names.is_empty()).then_some(names)
 }
 
 /// Applies one `dotted.key=value` override to a TOML table.
@@ -436,6 +473,24 @@ mod tests {
 
     fn empty() -> toml::Value {
         toml::Value::Table(toml::Table::new())
+    }
+
+    #[test]
+    fn a_known_key_beside_a_missing_one_is_not_called_its_misspelling() {
+        let with = |extra: &str| {
+            let text = format!(
+                "[trigger]\nkind = \"dynamic\"\nc2 = 0.02\nc3 = 0.05\nsigma1 = 1.0\nsigma2 = 1.0\nmu = 0.5\n{extra}"
+            );
+            missing_keys(&toml::from_str(&text).unwrap()).unwrap_or_default()
+        };
+        let m = with("");
+        assert!(m.contains("`trigger`: missing field `c1`"), "{m}");
+        assert!(!m.contains("misspelling"), "{m}");
+        let m = with("cl = 0.04\n");
+        assert!(
+            m.contains("`trigger.cl` is given, not a key here: a misspelling of `c1`?"),
+            "{m}"
+        );
     }
 
     #[test]
