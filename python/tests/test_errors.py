@@ -51,6 +51,8 @@ def test_bad_input_raises_with_its_key_and_the_cli_message(cli, overrides, exc, 
         auxlayer.Scenario.from_file(PAPER, overrides)
     assert p.stderr.strip() == f"error: {in_cli_terms(str(e.value))}"
     if exc is auxlayer.ScenarioError:
+        # Every case here is an override's fault, and the message says so.
+        assert ' (set in the overrides as "' in str(e.value), str(e.value)
         assert e.value.key == key
         if value is not None:
             assert e.value.value == value

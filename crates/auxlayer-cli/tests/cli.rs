@@ -379,6 +379,43 @@ fn a_restart_after_the_horizon_is_refused_with_the_time() {
     );
 }
 
+/// A value an override gave is named as the override's, whether the parser or the
+/// validation rejects it: the file does not hold it.
+#[test]
+fn a_bad_value_from_set_is_named_as_the_override_s() {
+    for (set, want) in [
+        (
+            "auxiliary.beta=-1",
+            "`auxiliary.beta` = -1: expected a number >= 0 (set on the command line with --set auxiliary.beta=...)",
+        ),
+        (
+            "auxiliary.beta=\"abc\"",
+            "(set on the command line with --set auxiliary.beta=...)",
+        ),
+        (
+            "t_end=0",
+            "`t_end` = 0: expected a positive number (set on the command line with --set t_end=...)",
+        ),
+    ] {
+        let o = auxlayer(&["check", paper().to_str().unwrap(), "--set", set]);
+        let stderr = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{set}: {stderr}");
+        assert!(stderr.contains(want), "{set}: {stderr}");
+    }
+    // A value the file holds gets no such note.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text_of = std::fs::read_to_string(paper()).unwrap();
+    std::fs::write(&bad, text_of.replacen("t_end = 20.0", "t_end = 0.0", 1)).unwrap();
+    let o = auxlayer(&["check", bad.to_str().unwrap()]);
+    let stderr = text(&o.stderr);
+    assert!(
+        stderr.contains("`t_end` = 0: expected a positive number"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("set on the command line"), "{stderr}");
+}
+
 #[test]
 fn a_run_stopped_by_a_guard_exits_3_with_the_diagnosis_and_writes_its_results() {
     let dir = tempfile::tempdir().unwrap();

@@ -429,15 +429,12 @@ fn check_ros2_keys(v: &toml::Value) -> Result<()> {
 }
 
 /// The message of `e` with the note that names the override when a `--set` of
-/// `overrides` set the key the message starts with (`` `network.loss` = 2: ...``), as the
+/// `overrides` set a key the message names (`` `network.loss` = 2: ...``), as the
 /// scenario's own errors have it.
 pub fn set_noted(e: NetError, overrides: &[String]) -> String {
     let m = e.to_string();
-    let path = m
-        .strip_prefix('`')
-        .and_then(|r| r.split_once('`'))
-        .map_or("", |(p, _)| p);
-    format!("{m}{}", auxlayer::scenario::set_note(path, overrides))
+    let note = auxlayer::scenario::set_note_in(&m, overrides);
+    format!("{m}{note}")
 }
 
 /// Reads and checks a scenario's `[network]` section (`None`: the defaults). Every
@@ -537,7 +534,8 @@ pub fn load_text(
     })?;
     let rest = toml::to_string(&value).expect("a TOML value serializes");
     let file = parse_file(&rest, origin, &[])?;
-    let scenario = Scenario::from_file(file, default_name).map_err(|e| e.in_file(origin))?;
+    let scenario =
+        Scenario::from_file(file, default_name).map_err(|e| e.in_file(origin, overrides))?;
     if scenario.attack.memory().is_some() && network.attack == AttackMode::Local {
         return Err(NetError::Config(format!(
             "{}: `attack.kind` = \"{}\" with `network.attack` = \"local\": expected `network.attack` = \"relay\" (this attack acts on what the links carried in the past, which only an attacker on the links sees: the nodes cannot evaluate it on their own)",

@@ -222,7 +222,7 @@ impl Source {
     pub fn load(&self) -> Result<Loaded, Failure> {
         let file = self.file()?;
         let sc = Scenario::from_file(file, &self.default_name)
-            .map_err(|e| failure(e.in_file(&self.origin), &self.overrides))?;
+            .map_err(|e| failure(e.in_file(&self.origin, &self.overrides), &self.overrides))?;
         Ok(Loaded { sc })
     }
 }

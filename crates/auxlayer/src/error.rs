@@ -137,12 +137,15 @@ pub enum Error {
     },
     /// A scenario file parsed, but its values do not validate: the error, with the
     /// file it came from.
-    #[error("{}: {error}", path.display())]
+    #[error("{}: {error}{note}", path.display())]
     InFile {
         /// The file.
         path: PathBuf,
         /// What is wrong in it (not a `source`: the message already holds it).
         error: Box<Error>,
+        /// ` (set on the command line with --set KEY=...)` when an override set the key
+        /// at fault, else empty.
+        note: String,
     },
     /// A `--set KEY=VALUE` override cannot be applied.
     #[error("override `{given}`: {problem}")]
@@ -190,12 +193,14 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     /// The error, naming `path` unless it already does ([`Error::Parse`] and
-    /// [`Error::InFile`] carry their file).
-    pub fn in_file(self, path: &std::path::Path) -> Self {
+    /// [`Error::InFile`] carry their file), with the note that names the override when
+    /// one of `overrides` set the key at fault.
+    pub fn in_file(self, path: &std::path::Path, overrides: &[String]) -> Self {
         match self {
             Error::Parse { .. } | Error::InFile { .. } => self,
             other => Error::InFile {
                 path: path.to_path_buf(),
+                note: crate::scenario::set_note_in(&other.to_string(), overrides),
                 error: Box::new(other),
             },
         }

@@ -91,7 +91,7 @@ impl Scenario {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        Self::from_file(file, &stem).map_err(|e| e.in_file(path))
+        Self::from_file(file, &stem).map_err(|e| e.in_file(path, overrides))
     }
 
     /// Validates parsed data; `default_name` is used when the file has no `name`.

@@ -28,9 +28,20 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
-/// The note that names the override (`--set KEY=...`) when the key it set is the one at
-/// fault at `path` (a dotted key such as `solver.dt`; a key inside it or a section
-/// around it counts), or an empty text.
+/// The note that names the override (`--set KEY=...`) when a key it set is one that
+/// `message` names between backticks (a dotted key such as `solver.dt`; a key inside it
+/// or a section around it counts), or an empty text.
+pub fn set_note_in(message: &str, overrides: &[String]) -> String {
+    message
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|key| set_note(key, overrides))
+        .find(|note| !note.is_empty())
+        .unwrap_or_default()
+}
+
+/// The note of [`set_note_in`] for the key at `path`.
 pub fn set_note(path: &str, overrides: &[String]) -> String {
     overrides
         .iter()
