@@ -114,3 +114,15 @@ def test_a_message_names_a_key_of_the_overrides_not_a_command_line_flag():
         auxlayer.Scenario.from_file(PAPER, {"auxiliary.betta": 2.0})
     assert '(set in the overrides as "auxiliary.betta")' in str(e.value)
     assert "--set" not in str(e.value) and "command line" not in str(e.value)
+
+
+def test_the_network_section_is_kept_unread(cli, tmp_path):
+    """The package runs no nodes: `[network]` is kept as written (the command line checks
+    it, as the README says)."""
+    path = tmp_path / "net.toml"
+    path.write_text(PAPER.read_text() + "\n[network]\ntime_scael = 2\n")
+    sc = auxlayer.Scenario.from_file(path)
+    assert "time_scael = 2" in sc.to_toml()
+    p = run_cli(cli, "check", str(path))
+    assert p.returncode == 1
+    assert "`network.time_scael` = 2: unknown key" in p.stderr
