@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use auxlayer::metrics::Summary;
-use auxlayer::number::number;
+use auxlayer::number::{number, signed};
 use auxlayer::Scenario;
 use auxlayer_paper::figures;
 
@@ -257,10 +257,41 @@ pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
         ),
     };
     format!(
-        "  against the simulator's prediction (rules at the {:.0} Hz ticks, delay {:.3} ms): {events}, x_avg {:+.4}, max |x_i - x_i,sim| {:.4}",
-        1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN),
-        p["delay_s"].as_f64().unwrap_or(0.0) * 1e3,
-        d["x_avg"].as_f64().unwrap_or(f64::NAN),
-        d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
+        "  against the simulator's prediction (rules at the {} Hz ticks, delay {} us): {events}, x_avg {}, max |x_i - x_i,sim| {}",
+        number(1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN)),
+        number(p["delay_s"].as_f64().unwrap_or(0.0) * 1e6),
+        signed(d["x_avg"].as_f64().unwrap_or(f64::NAN)),
+        number(d["max_abs_x"].as_f64().unwrap_or(f64::NAN)),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// Differences far below the old four decimals stay visible, with their sign, and the
+    /// delay is written in the latencies' unit.
+    #[test]
+    fn the_prediction_line_writes_small_differences_as_numbers() {
+        let p = json!({
+            "tick_s": 1e-3,
+            "delay_s": 1.83e-4,
+            "simulator": {"events": {"physical": {"count": 200}, "auxiliary": {"count": 100}}},
+            "differences": {
+                "events_physical": 3, "events_auxiliary": -2,
+                "events_physical_rel": 0.015, "events_auxiliary_rel": -0.02,
+                "x_avg": -2.4e-5, "max_abs_x": 5.19e-5,
+            },
+        });
+        let l = prediction_line(&p, "dynamic");
+        assert!(
+            l.contains("rules at the 1000 Hz ticks, delay 183 us"),
+            "{l}"
+        );
+        assert!(
+            l.ends_with("x_avg -2.4×10⁻⁵, max |x_i - x_i,sim| 5.19×10⁻⁵"),
+            "{l}"
+        );
+    }
 }

@@ -6,7 +6,7 @@ use crate::cli::NetArgs;
 use crate::common::counter_lines;
 use crate::net_common::{net_err, net_options, split_agents};
 use anyhow::{bail, Result};
-use auxlayer::number::number;
+use auxlayer::number::{number, signed};
 use auxlayer_net::config::NetScenario;
 use auxlayer_net::net::{run_net_single, write_single_outputs};
 use std::process::ExitCode;
@@ -73,13 +73,13 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
         let d = &s["prediction"]["differences"];
         let sim = &s["prediction"]["simulator"];
         println!(
-            "  against the simulator (Euler at the {:.0} Hz ticks): broadcasts {} (predicted {}), x_avg {:+.4}, max |x_i - x_i,sim| {:.4}, max |x_i - x0| {:+.4}",
-            1.0 / s["prediction"]["tick_s"].as_f64().unwrap_or(f64::NAN),
+            "  against the simulator (Euler at the {} Hz ticks): broadcasts {} (predicted {}), x_avg {}, max |x_i - x_i,sim| {}, max |x_i - x0| {}",
+            number(1.0 / s["prediction"]["tick_s"].as_f64().unwrap_or(f64::NAN)),
             b.events.physical.count,
             sim["events"]["physical"]["count"],
-            d["x_avg"].as_f64().unwrap_or(f64::NAN),
-            d["max_abs_x"].as_f64().unwrap_or(f64::NAN),
-            d["max_abs_error"].as_f64().unwrap_or(f64::NAN),
+            signed(d["x_avg"].as_f64().unwrap_or(f64::NAN)),
+            number(d["max_abs_x"].as_f64().unwrap_or(f64::NAN)),
+            signed(d["max_abs_error"].as_f64().unwrap_or(f64::NAN)),
         );
         println!(
             "  wall time {:.2} s (start-up {:.2} s)",

@@ -44,6 +44,17 @@ pub fn number(v: f64) -> String {
     }
 }
 
+/// `v` written by [`number`] with its sign always shown (`+0.00124`, `-2×10⁻⁵`), for a
+/// difference; zero is `0`.
+pub fn signed(v: f64) -> String {
+    let n = number(v);
+    if v > 0.0 && n != "0" {
+        format!("+{n}")
+    } else {
+        n
+    }
+}
+
 /// `v = mant 10^e` with `1 <= |mant| < 10` once `mant` is rounded to the significant
 /// digits (so 9.9999996e-4 is 1e-3, not 10.00000e-4).
 fn rounded(v: f64) -> (f64, i32) {
@@ -156,6 +167,15 @@ mod tests {
         assert_eq!(number(0.0), "0");
         assert_eq!(number(-0.0), "0");
         assert_eq!(number(-0.000_01), "-10⁻⁵");
+    }
+
+    #[test]
+    fn a_difference_shows_its_sign() {
+        assert_eq!(signed(2.4e-5), "+2.4×10⁻⁵");
+        assert_eq!(signed(-0.001_24), "-0.00124");
+        assert_eq!(signed(0.0), "0");
+        assert_eq!(signed(-0.0), "0");
+        assert_eq!(signed(f64::NAN), "NaN");
     }
 
     #[test]
