@@ -86,6 +86,15 @@ fn latency_arg(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// A positive, finite number (seconds, a band): a usage error otherwise (exit 2).
+fn positive_arg(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("expected a positive number, not {s}")),
+        Err(_) => Err(format!("expected a positive number, not {s:?}")),
+    }
+}
+
 /// `auxlayer run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -124,7 +133,7 @@ pub struct CompareArgs {
     pub out: PathBuf,
     /// The band of the settling time: the first time from which max_i |x_i - x0| stays
     /// within it.
-    #[arg(long, default_value_t = auxlayer::compare::DEFAULT_BAND)]
+    #[arg(long, default_value_t = auxlayer::compare::DEFAULT_BAND, allow_negative_numbers = true, value_parser = positive_arg)]
     pub band: f64,
     /// Print the table as JSON on standard output.
     #[arg(long)]
@@ -202,7 +211,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = 2)]
     pub starts: usize,
     /// Horizon of the runs, seconds (the paper does not give it).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true, value_parser = positive_arg)]
     pub t_end: f64,
     /// Also write the best set as the paper scenarios into this folder
     /// (e.g. scenarios/paper, which `reproduce` uses).
@@ -267,7 +276,7 @@ pub struct NetArgs {
     /// nodes' checks, faults and logs are those of the networked run; no clock, no
     /// scheduling: the same result on any machine (a dry run of a deployment).
     /// LATENCY is in seconds (`0.001`) or with a unit (`1ms`, `500us`, `0.002s`).
-    #[arg(long, value_name = "LATENCY", value_parser = latency_arg)]
+    #[arg(long, value_name = "LATENCY", value_parser = latency_arg, allow_hyphen_values = true)]
     pub in_memory: Option<f64>,
     /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
     /// address is printed on standard error): the channels of the MCAP recording, as
@@ -342,7 +351,7 @@ pub struct WatchArgs {
     #[arg(long, default_value = "*")]
     pub run: String,
     /// Stop after this many seconds (default: when every node says it is done).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = positive_arg)]
     pub duration: Option<f64>,
     /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
     /// address is printed on standard error): the channels of the MCAP recording, as

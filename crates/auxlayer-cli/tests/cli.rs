@@ -243,6 +243,11 @@ fn usage_errors_exit_2() {
         vec!["run", "x.toml", "--no-such-flag"],
         vec!["run", "x.toml", "--set", "t_end"],
         vec!["check", "x.toml", "--set", "=2"],
+        // A negative number is a value, refused as one (not taken for a flag).
+        vec!["compare", "x.toml", "--band", "-1"],
+        vec!["compare", "x.toml", "--band=0"],
+        vec!["calibrate", "--t-end", "-1"],
+        vec!["watch", "--connect", "tcp/127.0.0.1:9", "--duration", "-1"],
         // A wrong value of a flag of the network commands is a usage error too.
         vec!["net", "x.toml", "--split", "agent"],
         vec!["node", "physicl", "x.toml", "--listen", "tcp/127.0.0.1:1"],
