@@ -193,6 +193,31 @@ W-MSR's f = {}{}.\n\n",
 }
 
 /// Runs `auxlayer compare`.
+/// The note on the agents W-MSR may leave with nothing to use: those with at most `f`
+/// neighbours (as `auxlayer check` reports them), or `None`.
+fn few_neighbours_note(sc: &Scenario) -> Option<String> {
+    let f = sc.protocol.f;
+    let agents = auxlayer::robustness::agents_at_most_neighbours(&sc.graph, f);
+    let who = match agents.len() {
+        0 => return None,
+        n if n == sc.agents() => "every agent has".to_string(),
+        1 => format!("agent {} has", agents[0]),
+        n => {
+            let shown: Vec<String> = agents.iter().take(20).map(|a| a.to_string()).collect();
+            let more = if n > 20 { ", ..." } else { "" };
+            format!("agents {}{more} have", shown.join(", "))
+        }
+    };
+    let (they, them) = if agents.len() == 1 {
+        ("it receives", "it at its initial state")
+    } else {
+        ("they receive", "them at their initial states")
+    };
+    Some(format!(
+        "with f = {f}, {who} at most f neighbours: W-MSR may discard all {they} (the leader's link aside) and keep {them}; `auxlayer check` gives the graph's robustness"
+    ))
+}
+
 pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
     let sc = Scenario::from_path(&a.file, &a.overrides.set)?;
     if !(a.band.is_finite() && a.band > 0.0) {
@@ -266,8 +291,13 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
         if !continuous.is_empty() {
             eprintln!("note: {}", continuous_note(&continuous));
         }
-        if !sc.protocol.f_given && kinds.iter().any(|k| k.contains("w-msr")) {
-            eprintln!("note: protocol.f not given: W-MSR uses f = 1");
+        if kinds.iter().any(|k| k.contains("w-msr")) {
+            if !sc.protocol.f_given {
+                eprintln!("note: protocol.f not given: W-MSR uses f = 1");
+            }
+            if let Some(n) = few_neighbours_note(&sc) {
+                eprintln!("note: {n}");
+            }
         }
     }
     for f in &files {

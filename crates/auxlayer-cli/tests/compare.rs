@@ -382,3 +382,39 @@ fn run_of_a_single_layer_protocol_prints_numbers_as_the_tables_do() {
     let v: f64 = t.parse().unwrap();
     assert_eq!(number(v), t, "{stderr}");
 }
+
+/// W-MSR with an `f` at least an agent's degree may discard everything that agent hears:
+/// `compare` says so, as `check` does, and names the agents; a graph where every agent has
+/// more than `f` neighbours gets no such note.
+#[test]
+fn compare_says_when_w_msr_may_leave_agents_with_nothing() {
+    let note = |file: &str, extra: &[&str]| {
+        let out = tempfile::tempdir().unwrap();
+        let o = Command::new(BIN)
+            .arg("compare")
+            .arg(scenario(file))
+            .args(["--protocols", "w-msr", "--no-plots", "--out"])
+            .arg(out.path())
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .find(|l| l.contains("at most f neighbours"))
+            .map(str::to_string)
+    };
+    let paper = note("compare/paper-attack.toml", &[]).expect("agents 4 and 5");
+    assert!(
+        paper.contains(
+            "with f = 1, agents 4, 5 have at most f neighbours: W-MSR may discard all they receive"
+        ),
+        "{paper}"
+    );
+    let all = note(
+        "compare/ring10-compromised.toml",
+        &["--set", "protocol.f=6"],
+    );
+    assert!(all.is_some_and(|l| l.contains("every agent has")));
+    assert_eq!(note("compare/ring10-compromised.toml", &[]), None);
+}

@@ -227,6 +227,17 @@ pub struct WMsrCondition {
     pub agents_at_most_f_neighbours: Vec<usize>,
 }
 
+/// The agents (1-based) with at most `f` neighbours: W-MSR with this `f` may discard all
+/// they receive.
+pub fn agents_at_most_neighbours(g: &Graph, f: usize) -> Vec<usize> {
+    g.neighbours()
+        .iter()
+        .enumerate()
+        .filter(|(_, nb)| nb.len() <= f)
+        .map(|(i, _)| i + 1)
+        .collect()
+}
+
 /// The W-MSR condition for `f` given the strong robustness `r`.
 pub fn w_msr_condition(g: &Graph, r: Robustness, f: usize) -> WMsrCondition {
     let decide = |need: usize| {
@@ -238,13 +249,7 @@ pub fn w_msr_condition(g: &Graph, r: Robustness, f: usize) -> WMsrCondition {
             None
         }
     };
-    let agents = g
-        .neighbours()
-        .iter()
-        .enumerate()
-        .filter(|(_, nb)| nb.len() <= f)
-        .map(|(i, _)| i + 1)
-        .collect();
+    let agents = agents_at_most_neighbours(g, f);
     WMsrCondition {
         f,
         needs_with_faults: 2 * f + 1,
