@@ -148,15 +148,16 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
             out.push(cond(
                 "kappa in (0, 1)",
                 *kappa > 0.0 && *kappa < 1.0,
-                format!("kappa = {kappa}"),
+                format!("kappa = {}", number(*kappa)),
             ));
             out.push(cond(
                 "eps > ||P_x||^2 Dbar^2 / c3",
                 *omega > 0.0,
                 format!(
-                    "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {attack_bound})",
+                    "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {})",
                     number(*eps),
-                    number(px2 * attack_bound * attack_bound / c3)
+                    number(px2 * attack_bound * attack_bound / c3),
+                    number(*attack_bound)
                 ),
             ));
             Some(*eps)
@@ -188,11 +189,15 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
                     "distributed, split = per-agent: Theorem 1 with N Omega and N mu",
                     true,
                     format!(
-                        "Omega_i = Omega = {}, mu_i = mu = {} for each of the N = {n} agents: the agents' conditions sum to the layer's with N Omega = {}, N mu = {}, which the conditions and g1, g2 below use ({DISTRIBUTED_PROOF})",
+                        "Omega_i = Omega = {}, mu_i = mu = {} for each of the N = {n} agents: the agents' conditions sum to the layer's with N Omega = {}, N mu = {}, the constants of the conditions on Omega, mu and eps and of Theorem 1's ellipse ({}) ({DISTRIBUTED_PROOF})",
                         number(*omega),
                         number(*mu),
                         number(omega_l),
-                        number(mu_l)
+                        number(mu_l),
+                        match ellipse(sc, observed_max_d) {
+                            Some((g1, g2)) => format!("g1 = {}, g2 = {}", number(g1), number(g2)),
+                            None => "g1, g2 need attack_bound or a run's observed max ||d||".into(),
+                        }
                     ),
                 )),
             }
@@ -213,9 +218,10 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
                     "eps > ||P_x||^2 Dbar^2 / c3",
                     *e > px2 * db * db / c3,
                     format!(
-                        "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {db})",
+                        "eps = {} vs ||P_x||^2 Dbar^2 / c3 = {} (Dbar = attack_bound = {})",
                         number(*e),
-                        number(px2 * db * db / c3)
+                        number(px2 * db * db / c3),
+                        number(*db)
                     ),
                 ));
             }
@@ -229,8 +235,9 @@ pub fn conditions(sc: &Scenario, observed_max_d: Option<f64>) -> Vec<Condition> 
                 "Assumption 1: ||d|| <= attack_bound along the run",
                 obs <= db,
                 format!(
-                    "observed max ||d|| = {} vs attack_bound = {db}",
-                    number(obs)
+                    "observed max ||d|| = {} vs attack_bound = {}",
+                    number(obs),
+                    number(db)
                 ),
             )),
             None => {

@@ -129,6 +129,42 @@ fn per_agent_split_with_eps_uses_the_layer_s_constants() {
     let (g1, g2) = ellipse(&sc, None).expect("the constraints hold");
     assert!(close(g1, (total / (d.lmin_qx - 0.14)).sqrt()), "{g1}");
     assert!(close(g2, (total / (d.lmin_qz - 0.04)).sqrt()), "{g2}");
+    // The split's condition names the ellipse it says N Omega and N mu give, with its
+    // numbers: `run` prints the conditions but not the design report's bounds.
+    let (_, text) = detail(
+        &sc,
+        "distributed, split = per-agent: Theorem 1 with N Omega and N mu",
+    );
+    assert!(
+        text.contains(&format!("(g1 = {}, g2 = {})", number(g1), number(g2))),
+        "{text}"
+    );
+    assert!(!text.contains("below"), "{text}");
+}
+
+/// Without `attack_bound` and `eps` the ellipse needs a run; the split's condition says
+/// so before one and gives the ellipse of the observed attack after it.
+#[test]
+fn per_agent_split_names_the_ellipse_only_when_it_is_known() {
+    let sc = paper(&[
+        "trigger={kind=\"distributed\", c1=0.04, c2=0.04, c3=0.1, sigma1=1.0, sigma2=1.0, omega=0.3, mu=0.2, split=\"per-agent\"}",
+    ]);
+    let name = "distributed, split = per-agent: Theorem 1 with N Omega and N mu";
+    let (_, before) = detail(&sc, name);
+    assert!(
+        before.contains("g1, g2 need attack_bound or a run's observed max ||d||"),
+        "{before}"
+    );
+    let after = conditions(&sc, Some(2.0))
+        .into_iter()
+        .find(|c| c.name == name)
+        .expect("the split's condition")
+        .detail;
+    let (g1, g2) = ellipse(&sc, Some(2.0)).expect("the constraints hold");
+    assert!(
+        after.contains(&format!("(g1 = {}, g2 = {})", number(g1), number(g2))),
+        "{after}"
+    );
 }
 
 #[test]
