@@ -209,6 +209,14 @@ fn above_the_threshold_the_scenario_is_sparse_and_states_its_methods() {
     ] {
         assert!(all.contains(part), "{part:?} not in\n{all}");
     }
+    // Its numbers are written as `check` writes every other (`auxlayer::number`), not
+    // in Rust's `e` notation.
+    let chars: Vec<char> = all.chars().collect();
+    let e_notation = chars
+        .windows(3)
+        .any(|w| w[0].is_ascii_digit() && w[1] == 'e' && (w[2] == '-' || w[2].is_ascii_digit()));
+    assert!(!e_notation, "{all}");
+    assert!(all.contains("×10⁻"), "{all}");
     assert!(report.spectral_abscissa.iter().all(|(_, v)| v.is_none()));
     assert!(report.edges.is_none() && report.edge_count == 1200);
 }

@@ -9,6 +9,7 @@ use crate::linalg::{
     frobenius_csr, lanczos_extremes, LanczosResult, LANCZOS_MAX_ITERATIONS, LANCZOS_MIN_RTOL,
     LANCZOS_RTOL,
 };
+use auxlayer_core::number::number;
 use auxlayer_core::Csr;
 use nalgebra::{DMatrix, DVector};
 use std::sync::OnceLock;
@@ -95,8 +96,12 @@ fn lanczos_of_negated(name: &str, m: &Csr) -> Result<(LanczosResult, bool)> {
         Err(last) => Err(Error::Undecided {
             what: format!("||{name}||_2 to the stated accuracy"),
             detail: format!(
-                "the Lanczos iteration on -{name} did not reach residual {LANCZOS_RTOL:.0e} x ||{name}|| within {LANCZOS_MAX_ITERATIONS} iterations: last estimates lmin = {:.6e} (residual {:.1e}), lmax = {:.6e} (residual {:.1e})",
-                last.min, last.min_residual, last.max, last.max_residual
+                "the Lanczos iteration on -{name} did not reach residual {} x ||{name}|| within {LANCZOS_MAX_ITERATIONS} iterations: last estimates lmin = {} (residual {}), lmax = {} (residual {})",
+                number(LANCZOS_RTOL),
+                number(last.min),
+                number(last.min_residual),
+                number(last.max),
+                number(last.max_residual)
             ),
         }),
     }
@@ -170,7 +175,7 @@ impl LayerDesign {
             if !(l > 0.0 && l.is_finite()) {
                 return Err(Error::Undecided {
                     what: format!("lmin({name})"),
-                    detail: format!("the Lanczos estimate is {l:.6e}, but the construction makes {name} positive definite: the matrix is too ill-conditioned for the iteration"),
+                    detail: format!("the Lanczos estimate is {}, but the construction makes {name} positive definite: the matrix is too ill-conditioned for the iteration", number(l)),
                 });
             }
         }
@@ -189,20 +194,20 @@ impl LayerDesign {
             };
             if !conv {
                 return format!(
-                    "not converged within {LANCZOS_MAX_ITERATIONS} iterations: only bounds are known, 0 < lmin <= {:.6e} (positive definite by construction; the Ritz value is an upper bound; residual {:.1e})",
-                    f * v,
-                    f * res
+                    "not converged within {LANCZOS_MAX_ITERATIONS} iterations: only bounds are known, 0 < lmin <= {} (positive definite by construction; the Ritz value is an upper bound; residual {})",
+                    number(f * v),
+                    number(f * res)
                 );
             }
             format!(
-                "{} bound; an eigenvalue lies within {:.1e} (relative {:.1e}) of it",
+                "{} bound; an eigenvalue lies within {} (relative {}) of it",
                 if which == "min" {
                     "an upper"
                 } else {
                     "a lower"
                 },
-                f * res,
-                res / v.abs().max(f64::MIN_POSITIVE)
+                number(f * res),
+                number(res / v.abs().max(f64::MIN_POSITIVE))
             )
         };
         methods.push(method(
