@@ -2,6 +2,7 @@
 //! `auxlayer_paper::reproduce`.
 use crate::cli::ReproduceArgs;
 use anyhow::Result;
+use auxlayer::number::number;
 use auxlayer_paper::reproduce::{self as paper_run, Options};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::process::ExitCode;
@@ -62,10 +63,10 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
         r.numbers_only
     );
     eprintln!(
-        "reproduce took {:.2} s ({} runs simulated in {:.2} s on {} threads)",
-        started.elapsed().as_secs_f64(),
+        "reproduce took {} s ({} runs simulated in {} s on {} threads)",
+        number(started.elapsed().as_secs_f64()),
         r.results.done.len(),
-        r.results.sim_seconds,
+        number(r.results.sim_seconds),
         rayon::current_num_threads()
     );
     println!("{}", r.verdict);

@@ -717,10 +717,145 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
         last.starts_with("verdict: 14 of 16 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
     );
+    verdict_sets_each_run_s_coverage_beside_its_own_attack(last, output());
+}
+
+/// The verdict's `||d||` that `eps` covers and the `||d||` the attack reached are those
+/// of one run each, at the beta it names: as `design-check.txt` gives them for the same
+/// run (the condition `eps > ||P_x||^2 max||d||^2 / c3 (observed attack)`, computed by
+/// the theory on its own), never the largest coverage of one run beside the largest
+/// attack of another.
+fn verdict_sets_each_run_s_coverage_beside_its_own_attack(verdict: &str, out: &Path) {
+    let dc = std::fs::read_to_string(out.join("design-check.txt")).unwrap();
+    let after = |text: &str, key: &str| -> String {
+        let rest = &text[text
+            .find(key)
+            .unwrap_or_else(|| panic!("{key:?} in {text}"))
+            + key.len()..];
+        rest.split([')', ';', ' ', '\n'])
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let mut checked = 0;
+    for (run, beta) in [
+        ("beta1-euler", "1"),
+        ("beta2.5-euler", "2.5"),
+        ("beta5-euler", "5"),
+    ] {
+        let block = &dc[dc
+            .find(&format!("==== {run} "))
+            .unwrap_or_else(|| panic!("{run} in {dc}"))..];
+        let block = &block[..block[1..].find("==== ").map_or(block.len(), |k| k + 1)];
+        let line = block
+            .lines()
+            .find(|l| l.contains("[FAIL] eps > ||P_x||^2 max||d||^2 / c3 (observed attack)"))
+            .unwrap_or_else(|| panic!("no failed eps condition for {run}: {block}"));
+        let reached = after(line, "(observed max ||d|| = ");
+        let covered = after(line, "the eps stated allows ||d|| up to ");
+        let eps = after(line, "eps = ");
+        assert_eq!(
+            reached,
+            auxlayer::number::number(num(&summary(run)["attack"]["max_norm"])),
+            "{line}"
+        );
+        let pair = format!("{covered} at beta = {beta}, where ");
+        let at = verdict
+            .find(&pair)
+            .unwrap_or_else(|| panic!("{pair:?} (from {run}: {line}) not in {verdict}"));
+        let reach = after(&verdict[at + pair.len()..], "reaches ");
+        assert_eq!(reach, reached, "{run}: {verdict}");
+        assert!(
+            verdict.contains(&format!("eps = {eps} covers")),
+            "{eps}: {verdict}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
+
+/// Counts the significant digits of each number of a text (a run of digits and at most
+/// one point); returns those with more than `max`.
+fn long_numbers(text: &str, max: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut token = String::new();
+    for c in text.chars().chain(std::iter::once(' ')) {
+        if c.is_ascii_digit() || (c == '.' && !token.is_empty() && !token.contains('.')) {
+            token.push(c);
+            continue;
+        }
+        let t = token.trim_end_matches('.');
+        let digits: String = t.chars().filter(char::is_ascii_digit).collect();
+        let digits = digits.trim_start_matches('0');
+        let digits = if t.contains('.') {
+            digits
+        } else {
+            digits.trim_end_matches('0')
+        };
+        if digits.len() > max {
+            out.push(t.to_string());
+        }
+        token.clear();
+    }
+    out
+}
+
+/// Every number of `design-check.txt` and of the report's text is written by
+/// `auxlayer::number`: six significant digits at most (the scenario's calibrated values
+/// too: `c1 = 0.007425239920978466` read beside six-digit numbers), no e notation, and
+/// a quantity reads the same wherever it is written (`eps`, the observed max ||d||).
+#[test]
+fn the_design_checks_and_the_page_write_every_number_by_one_rule() {
+    let out = output();
+    let dc = std::fs::read_to_string(out.join("design-check.txt")).unwrap();
+    let long = long_numbers(&dc, 6);
+    assert!(long.is_empty(), "{long:?}");
+    assert!(!has_e_notation(&dc), "{dc}");
     assert!(
-        last.contains("eps = 186.39439 covers attacks up to ||d|| = 2.37"),
-        "{last}"
+        dc.contains(", eps = 186.394") && !dc.contains("186.39439"),
+        "{dc}"
     );
+    let d = auxlayer::number::number(num(&summary("beta5-euler")["attack"]["max_norm"]));
+    assert!(
+        dc.contains(&format!("after the run (observed max ||d|| = {d}, ")),
+        "{dc}"
+    );
+    assert!(dc.contains(&format!("observed max ||d|| = {d});")), "{dc}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // The page's text, its tags and inline figures aside.
+    let mut text = String::new();
+    let mut depth = 0;
+    for c in html.chars() {
+        match c {
+            '<' => depth += 1,
+            '>' => {
+                depth -= 1;
+                text.push(' ');
+            }
+            _ if depth == 0 => text.push(c),
+            _ => {}
+        }
+    }
+    let body = &text[text.find("Purohit and Jain").unwrap_or(0)..];
+    let body = &body[..body.find("<svg").unwrap_or(body.len())];
+    assert!(!has_e_notation(body), "{}", {
+        let b = body.as_bytes();
+        let i = (1..b.len() - 2)
+            .find(|&i| {
+                b[i] == b'e'
+                    && b[i - 1].is_ascii_digit()
+                    && (b[i + 1] == b'-' || b[i + 1].is_ascii_digit())
+            })
+            .unwrap_or(0);
+        body[i.saturating_sub(80)..(i + 40).min(body.len())].to_string()
+    });
+    // 186.39439 and 7.33861 are the paper's, quoted as it gives them; the commands'
+    // seeds and counts are integers.
+    let long: Vec<String> = long_numbers(body, 6)
+        .into_iter()
+        .filter(|t| t != "186.39439")
+        .collect();
+    assert!(long.is_empty(), "{long:?}");
 }
 
 /// Counts the subfolders of `dir`.
@@ -847,6 +982,7 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
             stdout.contains(&auxlayer_paper::calibrate::loss_text(&cal)),
             "{stdout}"
         );
+        calibrate_writes_numbers_as_the_report_does(&stdout, &cal);
         json(&path)
     };
     let (a, b) = (run("a"), run("b"));
@@ -868,6 +1004,54 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
             String::from_utf8_lossy(&o.stdout)
         );
     }
+}
+
+/// `calibrate`'s lines write each number as the report does (`auxlayer::number`): its
+/// relative differences as the report's Table I (`0%`, `+0.497512%`, never `+0.00%`),
+/// its losses and constants with six significant digits at most.
+fn calibrate_writes_numbers_as_the_report_does(
+    stdout: &str,
+    cal: &auxlayer_paper::calibrate::Calibration,
+) {
+    use auxlayer::number::number;
+    for l in cal.table1() {
+        let rel = |ours: Option<f64>| {
+            ours.map_or("-".to_string(), |v| {
+                let r = v / l.paper - 1.0;
+                if r.abs() <= 1e-12 {
+                    "0%".into()
+                } else if r > 0.0 {
+                    format!("+{}%", number(100.0 * r))
+                } else {
+                    format!("{}%", number(100.0 * r))
+                }
+            })
+        };
+        let cells = [
+            l.layer.to_string(),
+            format!("{}", l.beta),
+            number(l.paper),
+            l.adaptive.map_or("-".into(), number),
+            rel(l.adaptive),
+            l.euler.map_or("-".into(), number),
+            rel(l.euler),
+        ];
+        assert!(
+            stdout.lines().any(|line| {
+                line.split_whitespace().collect::<Vec<_>>()
+                    == cells.iter().map(String::as_str).collect::<Vec<_>>()
+            }),
+            "no line {cells:?} in {stdout}"
+        );
+    }
+    assert!(!stdout.contains(".00%"), "{stdout}");
+    assert!(!has_e_notation(stdout), "{stdout}");
+    let long = long_numbers(stdout, 6);
+    assert!(long.is_empty(), "{long:?} in {stdout}");
+    assert!(
+        stdout.contains(&format!("c1 = [{}, ", number(cal.params.c1[0]))),
+        "{stdout}"
+    );
 }
 
 /// The simulations of `reproduce`, in process (for the figure models).

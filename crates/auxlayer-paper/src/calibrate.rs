@@ -12,6 +12,7 @@ use crate::error::{bail, Context, Result};
 use crate::paper::{self, Integrator, PaperParams, BETAS, TABLE1_AUXILIARY, TABLE1_PHYSICAL};
 use crate::Progress;
 use auxlayer::metrics::transmission_times;
+use auxlayer::number::number;
 use auxlayer::rng::SplitMix64;
 use auxlayer::scenario::ScenarioFile;
 use auxlayer::trigger::Layer;
@@ -449,13 +450,14 @@ pub fn check_lines(sc: &auxlayer::Scenario) -> String {
     out
 }
 
-/// A loss as the report writes it (three significant digits).
+/// A loss as the report and the terminal write every number ([`number`]).
 pub fn loss(v: f64) -> String {
-    format!("{v:.2e}")
+    number(v)
 }
 
 /// The losses of a calibration, in the words and the precision of the report:
-/// `Loss: 1.23e-4 (Euler), 2.34e-5 (adaptive), 5.67e-1 after the random phase alone`.
+/// `Loss: 7.69865×10⁻⁵ (Euler), 2.25919×10⁻⁶ (adaptive), 7.56 after the random phase
+/// alone`.
 pub fn loss_text(c: &Calibration) -> String {
     format!(
         "Loss: {} (Euler), {} (adaptive), {} after the random phase alone",
@@ -465,9 +467,23 @@ pub fn loss_text(c: &Calibration) -> String {
     )
 }
 
-/// A relative error as the report writes it: `+1.23%`.
+/// A relative difference as the report and the terminal write it: a signed percentage
+/// whose digits are [`number`]'s (`+0.497512%`, `-0.031106%`), `0%` for none, `-` when
+/// there is no value.
+///
+/// A quotient of two numbers equal as written (0.00449 against 0.00449, each parsed or
+/// rounded on its own) can miss 1 by several units of the last place: below 1e-12 that
+/// is no difference (Table I's values have six digits at most).
 pub fn percent(v: Option<f64>) -> String {
-    v.map_or("-".into(), |v| format!("{:+.2}%", 100.0 * v))
+    v.map_or("-".into(), |v| {
+        let p = if v.abs() <= 1e-12 { 0.0 } else { 100.0 * v };
+        let digits = number(p);
+        if p > 0.0 {
+            format!("+{digits}%")
+        } else {
+            format!("{digits}%")
+        }
+    })
 }
 
 /// Whether the constants c1, c2, c3 are shared by the gains of Table I.
@@ -574,8 +590,9 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
     finalists.sort_by(|x, y| x.eval.loss.total_cmp(&y.eval.loss));
 
     progress.message(&format!(
-        "confirming {} finalists with Euler dt = 1e-5 (best adaptive loss {})",
+        "confirming {} finalists with Euler dt = {} (best adaptive loss {})",
         finalists.len(),
+        number(paper::DT),
         loss(finalists[0].eval.loss)
     ));
     let confirmed: Vec<(Point, Evaluation)> = finalists
@@ -636,29 +653,35 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
     })
 }
 
+/// Numbers as a list, each written by [`number`].
+fn list(v: &[f64]) -> String {
+    let cells: Vec<String> = v.iter().map(|v| number(*v)).collect();
+    format!("[{}]", cells.join(", "))
+}
+
 /// The six numbers against the paper's, as the terminal shows them (one line each).
 pub fn calibration_lines(c: &Calibration) -> Vec<String> {
     let mut lines = vec![
         format!(
-            "calibration ({} c1, c2, c3; {} evaluations in {:.1} s). {}.",
+            "calibration ({} c1, c2, c3; {} evaluations in {} s). {}.",
             c.mode,
             c.evaluations,
-            c.seconds,
+            number(c.seconds),
             loss_text(c)
         ),
         format!(
-            "{:<10} {:>5} {:>9} {:>11} {:>9} {:>11} {:>9}",
+            "{:<10} {:>5} {:>9} {:>11} {:>10} {:>11} {:>10}",
             "layer", "beta", "paper", "adaptive", "rel", "euler", "rel"
         ),
     ];
-    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.5}"));
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), number);
     let pct = percent;
     for l in c.table1() {
         lines.push(format!(
-            "{:<10} {:>5} {:>9.5} {:>11} {:>9} {:>11} {:>9}",
+            "{:<10} {:>5} {:>9} {:>11} {:>10} {:>11} {:>10}",
             l.layer,
             l.beta,
-            l.paper,
+            number(l.paper),
             fmt(l.adaptive),
             pct(l.adaptive_rel),
             fmt(l.euler),
@@ -667,10 +690,18 @@ pub fn calibration_lines(c: &Calibration) -> Vec<String> {
     }
     let p = &c.params;
     lines.push(format!(
-        "c1 = {:?}, c2 = {:?}, c3 = {:?}, Omega = {:.6}, eta0 = {:.6}, nu0 = {:.6}",
-        p.c1, p.c2, p.c3, p.omega, p.eta0, p.nu0
+        "c1 = {}, c2 = {}, c3 = {}, Omega = {}, eta0 = {}, nu0 = {}",
+        list(&p.c1),
+        list(&p.c2),
+        list(&p.c3),
+        number(p.omega),
+        number(p.eta0),
+        number(p.nu0)
     ));
-    lines.push(format!("x(0) = {:?}", p.x_init));
-    lines.push(format!("z(0) = {:?}", p.z_init));
+    lines.push(format!("x(0) = {}", list(&p.x_init)));
+    lines.push(format!("z(0) = {}", list(&p.z_init)));
+    lines.push(
+        "(every digit of these values: calibration.json and the scenario files written)".into(),
+    );
     lines
 }

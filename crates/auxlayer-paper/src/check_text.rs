@@ -1,5 +1,7 @@
 //! The text of `auxlayer check`: a design report and a graph report as the terminal and
-//! `design-check.txt` show them.
+//! `design-check.txt` show them. Every number, the scenario's own values too, is written
+//! by [`number`] (six significant digits), so that a value reads the same in a condition,
+//! in the trigger's line and in the report's tables; the scenario file keeps every digit.
 use auxlayer::number::number;
 use auxlayer::robustness::GraphReport;
 use auxlayer::scenario::TriggerParams;
@@ -19,14 +21,20 @@ pub fn format_report(r: &DesignReport) -> String {
             let _ = writeln!(
                 s,
                 "scenario {}: {} agents, edges {:?}, pinned {pinned}, leader x0 = {}",
-                r.name, r.agents, edges, r.leader
+                r.name,
+                r.agents,
+                edges,
+                number(r.leader)
             );
         }
         None => {
             let _ = writeln!(
                 s,
                 "scenario {}: {} agents, {} edges, pinned {pinned}, leader x0 = {}",
-                r.name, r.agents, r.edge_count, r.leader
+                r.name,
+                r.agents,
+                r.edge_count,
+                number(r.leader)
             );
         }
     }
@@ -34,7 +42,7 @@ pub fn format_report(r: &DesignReport) -> String {
         s,
         "design: {:?}, beta = {}{}",
         r.design,
-        r.beta,
+        number(r.beta),
         if r.sparse {
             " (sparse: no dense matrix above 500 agents)"
         } else {
@@ -126,11 +134,12 @@ pub fn format_report(r: &DesignReport) -> String {
     if hw.noise_std > 0.0 {
         effects.push(format!(
             "measurement noise std {} (seed {})",
-            hw.noise_std, hw.noise_seed
+            number(hw.noise_std),
+            hw.noise_seed
         ));
     }
     if hw.delay > 0.0 {
-        effects.push(format!("inter-layer delay {} s", hw.delay));
+        effects.push(format!("inter-layer delay {} s", number(hw.delay)));
     }
     let _ = writeln!(
         s,
@@ -186,7 +195,7 @@ pub fn format_report(r: &DesignReport) -> String {
 fn trigger_line(t: &TriggerParams) -> String {
     match t {
         TriggerParams::Continuous => "continuous coupling (no events)".into(),
-        TriggerParams::Periodic { h } => format!("periodic, both layers every {h} s"),
+        TriggerParams::Periodic { h } => format!("periodic, both layers every {} s", number(*h)),
         TriggerParams::Static {
             c1,
             c2,
@@ -196,7 +205,16 @@ fn trigger_line(t: &TriggerParams) -> String {
             attack_bound,
             omega,
         } => {
-            format!("static: c1 = {c1}, c2 = {c2}, c3 = {c3}, kappa = {kappa}, eps = {eps}, attack_bound = {attack_bound}, eps - ||P_x||^2 Dbar^2/c3 = {}", number(*omega))
+            format!(
+                "static: c1 = {}, c2 = {}, c3 = {}, kappa = {}, eps = {}, attack_bound = {}, eps - ||P_x||^2 Dbar^2/c3 = {}",
+                number(*c1),
+                number(*c2),
+                number(*c3),
+                number(*kappa),
+                number(*eps),
+                number(*attack_bound),
+                number(*omega)
+            )
         }
         TriggerParams::Dynamic {
             c1,
@@ -218,12 +236,21 @@ fn trigger_line(t: &TriggerParams) -> String {
                     sp.name()
                 ),
             };
-            let mut s = format!("{kind}: c1 = {c1}, c2 = {c2}, c3 = {c3}, sigma1 = {sigma1}, sigma2 = {sigma2}, Omega = {}, mu = {}, attack term in the {attack_term:?} condition", number(*omega), number(*mu));
+            let mut s = format!(
+                "{kind}: c1 = {}, c2 = {}, c3 = {}, sigma1 = {}, sigma2 = {}, Omega = {}, mu = {}, attack term in the {attack_term:?} condition",
+                number(*c1),
+                number(*c2),
+                number(*c3),
+                number(*sigma1),
+                number(*sigma2),
+                number(*omega),
+                number(*mu)
+            );
             if let Some(e) = eps {
-                s += &format!(", eps = {e}");
+                s += &format!(", eps = {}", number(*e));
             }
             if let Some(d) = attack_bound {
-                s += &format!(", attack_bound = {d}");
+                s += &format!(", attack_bound = {}", number(*d));
             }
             s
         }

@@ -257,20 +257,14 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
             .any(|c| c.name.starts_with("eps >") && !c.holds)
     });
     if failed.len() == 1 && failed[0].claim.starts_with("Theorem 1") && eps_fails {
-        let dmax = main
+        let uncovered: Vec<Coverage> = main
             .iter()
-            .map(|d| d.summary.attack.max_norm)
-            .fold(0.0, f64::max);
-        let covered = main
-            .iter()
-            .filter_map(|d| match &d.job.file.trigger {
-                TriggerFile::Dynamic(t) => Some((paper::EPS * t.c3).sqrt() / d.sc.norms.px),
-                _ => None,
-            })
-            .fold(0.0, f64::max);
+            .filter_map(|d| coverage(d))
+            .filter(|c| c.covered < c.reached)
+            .collect();
         return format!(
-            "verdict: {hold} of {n} claims hold{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 (eps = {} covers attacks up to ||d|| = {covered:.2}, the offset attack reaches up to {dmax:.2}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
-            paper::EPS
+            "verdict: {hold} of {n} claims hold{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 ({}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
+            coverage_text(&uncovered)
         );
     }
     format!(
@@ -284,12 +278,69 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
     )
 }
 
+/// What the `eps` of a run under the dynamic trigger covers (Assumption 1 and Theorem 1:
+/// `eps > ||P_x||^2 Dbar^2 / c3` holds for `Dbar < sqrt(eps c3) / ||P_x||`) beside what
+/// its attack reached, both of the same run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coverage {
+    /// The run's gain.
+    pub beta: f64,
+    /// The layer's `eps` (`theory::layer_constants`).
+    pub eps: f64,
+    /// The largest `||d||` that `eps` covers, `sqrt(eps c3 / ||P_x||^2)`.
+    pub covered: f64,
+    /// The largest `||d||` the attack reached along the run.
+    pub reached: f64,
+}
+
+/// The coverage of a run's `eps`, or `None` when its trigger states no `eps`.
+pub fn coverage(d: &Done) -> Option<Coverage> {
+    let auxlayer::scenario::TriggerParams::Dynamic { c3, .. } = &d.sc.trigger_params else {
+        return None;
+    };
+    let eps = auxlayer::theory::layer_constants(&d.sc)?.2?;
+    let px2 = d.sc.norms.px.powi(2);
+    Some(Coverage {
+        beta: d.job.beta,
+        eps,
+        covered: (eps * c3 / px2).sqrt(),
+        reached: d.summary.attack.max_norm,
+    })
+}
+
+/// The runs' coverages in words, each `||d||` that `eps` covers beside what the attack
+/// reached in the same run: `eps = 186.394 covers attacks up to ||d|| = 2.37092 at
+/// beta = 1, where the offset attack reaches 18.2322; 0.543342 at beta = 5, where it
+/// reaches 23.6771`. The `eps` is written once when every run has the same.
+pub fn coverage_text(runs: &[Coverage]) -> String {
+    let shared = runs.windows(2).all(|w| w[0].eps == w[1].eps);
+    let parts: Vec<String> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let lead = if k == 0 || !shared {
+                format!("eps = {} covers attacks up to ||d|| = ", number(c.eps))
+            } else {
+                String::new()
+            };
+            let it = if k == 0 { "the offset attack" } else { "it" };
+            format!(
+                "{lead}{} at beta = {}, where {it} reaches {}",
+                number(c.covered),
+                number(c.beta),
+                number(c.reached)
+            )
+        })
+        .collect();
+    parts.join("; ")
+}
+
 /// Table I and the claims as the terminal shows them, one line each.
 pub fn overview(res: &Results) -> Vec<String> {
     let mut lines = vec![
-        "Table I (smallest inter-event time, Euler dt = 1e-5):".to_string(),
+        format!("Table I (smallest inter-event time, Euler dt = {}):", dt()),
         format!(
-            "  {:<10} {:>5} {:>9} {:>9} {:>9}",
+            "  {:<10} {:>5} {:>9} {:>9} {:>10}",
             "layer", "beta", "paper", "ours", "rel"
         ),
     ];
@@ -301,10 +352,10 @@ pub fn overview(res: &Results) -> Vec<String> {
         for (k, name) in NAMES[1..].iter().enumerate() {
             let m = layer_events(&euler(res, name).summary, layer).min_interval;
             lines.push(format!(
-                "  {:<10} {:>5} {:>9.5} {:>9} {:>9}",
+                "  {:<10} {:>5} {:>9} {:>9} {:>10}",
                 layer.name(),
                 BETAS[k],
-                table[k],
+                number(table[k]),
                 num_or_dash(m),
                 pct(m.map(|v| v / table[k] - 1.0))
             ));
@@ -314,4 +365,34 @@ pub fn overview(res: &Results) -> Vec<String> {
         lines.push(format!("  [{}] {}: {}", c.tag(), c.claim, c.detail));
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{coverage_text, Coverage};
+
+    /// Each run's coverage stands beside its own attack, at its own beta; `eps` is
+    /// written once when the runs share it and per run when they do not.
+    #[test]
+    fn each_coverage_is_set_beside_the_attack_of_its_run() {
+        let run = |beta, eps, covered, reached| Coverage {
+            beta,
+            eps,
+            covered,
+            reached,
+        };
+        let shared = [
+            run(1.0, 186.39439, 2.370_92, 18.2322),
+            run(5.0, 186.39439, 0.543_342, 23.6771),
+        ];
+        assert_eq!(
+            coverage_text(&shared),
+            "eps = 186.394 covers attacks up to ||d|| = 2.37092 at beta = 1, where the offset attack reaches 18.2322; 0.543342 at beta = 5, where it reaches 23.6771"
+        );
+        let own = [run(1.0, 100.0, 2.0, 18.0), run(2.5, 50.0, 1.0, 20.0)];
+        assert_eq!(
+            coverage_text(&own),
+            "eps = 100 covers attacks up to ||d|| = 2 at beta = 1, where the offset attack reaches 18; eps = 50 covers attacks up to ||d|| = 1 at beta = 2.5, where it reaches 20"
+        );
+    }
 }

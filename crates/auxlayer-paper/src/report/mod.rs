@@ -28,7 +28,7 @@ mod tables;
 mod tradeoff;
 
 pub use against::{against_claims, against_table, wmsr_remark, FIGURE as AGAINST_FIGURE};
-pub use claims::{claims, overview, verdict, Claim};
+pub use claims::{claims, coverage, coverage_text, overview, verdict, Claim, Coverage};
 pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
 pub use plots::{beta_figure, figures, spread, NO_DIFFERENCE, ZERO_ERROR};
 pub use tables::{write_tables, Tables};
@@ -52,6 +52,12 @@ pub(super) fn num_or_dash(v: Option<f64>) -> String {
     v.map_or("-".into(), number)
 }
 
+/// The paper's Euler step as every text of the report writes it (`10⁻⁵`; a CSV file's
+/// header reads `1e-5`, [`ascii_exponents`]).
+pub(super) fn dt() -> String {
+    number(paper::DT)
+}
+
 /// [`number`] with a `+` before a positive value.
 pub(super) fn signed(v: f64) -> String {
     if v > 0.0 {
@@ -61,15 +67,10 @@ pub(super) fn signed(v: f64) -> String {
     }
 }
 
-/// A relative difference as a signed percentage, or `-` for none.
-/// A quotient of two numbers equal as written (0.00449 against 0.00449, each parsed or
-/// rounded on its own) can miss 1 by several units of the last place: below 1e-12 that
-/// is no difference (the table's values have six digits at most).
+/// A relative difference as a signed percentage, or `-` for none: the one rule of
+/// [`crate::calibrate::percent`], which the terminal of `calibrate` uses too.
 pub(super) fn pct(v: Option<f64>) -> String {
-    v.map_or("-".into(), |v| {
-        let v = if v.abs() <= 1e-12 { 0.0 } else { v };
-        format!("{}%", signed(100.0 * v))
-    })
+    crate::calibrate::percent(v)
 }
 
 pub(super) fn yes(b: bool) -> &'static str {
@@ -104,9 +105,9 @@ pub struct Table {
 }
 
 impl Table {
-    fn new(header: &[&str]) -> Self {
+    fn new<S: AsRef<str>>(header: &[S]) -> Self {
         Table {
-            header: header.iter().map(|s| s.to_string()).collect(),
+            header: header.iter().map(|s| s.as_ref().to_string()).collect(),
             rows: Vec::new(),
         }
     }
@@ -298,11 +299,19 @@ mod tests {
         assert!(md.contains("eps > \\|\\|P_x\\|\\|^2"), "{md}");
     }
 
-    /// Two values equal as written give 0%, not a rounding residue.
+    /// Two values equal as written give 0%, not a rounding residue; any other
+    /// difference is signed and has `number`'s digits, in the report as in `calibrate`.
     #[test]
     fn equal_values_differ_by_zero_percent() {
         // Table I's beta = 2.5 row printed -1.33227x10^-13 %.
         assert_eq!(super::pct(Some(-1.33227e-15)), "0%");
         assert_eq!(super::pct(Some(0.004975)), "+0.4975%");
+        assert_eq!(super::pct(Some(0.004_975_124_378)), "+0.497512%");
+        assert_eq!(super::pct(Some(-3.110_6e-4)), "-0.031106%");
+        assert_eq!(super::pct(Some(-2.0e-8)), "-2×10⁻⁶%");
+        assert_eq!(super::pct(None), "-");
+        // `calibrate` wrote `+0.00%` and `-0.00%` for these.
+        assert_eq!(crate::calibrate::percent(Some(1e-13)), "0%");
+        assert_eq!(crate::calibrate::percent(Some(-4.0e-13)), "0%");
     }
 }

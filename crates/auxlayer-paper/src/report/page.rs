@@ -61,13 +61,14 @@ pub(super) fn claims_html(cl: &[Claim]) -> String {
 }
 
 pub(super) fn calibration_table(c: &Calibration) -> Table {
+    let euler = format!("Euler dt = {} [s]", dt());
     let mut t = Table::new(&[
         "layer",
         "beta",
         "paper [s]",
         "adaptive [s]",
         "relative",
-        "Euler dt = 1e-5 [s]",
+        &euler,
         "relative",
     ]);
     for l in c.table1() {
@@ -417,7 +418,12 @@ fn parameters_table(res: &Results) -> Table {
     ]);
     pt.row(vec![
         "integrator".into(),
-        "forward Euler, dt = 1e-5 (and adaptive DOPRI5, rtol = 1e-10, atol = 1e-12)".into(),
+        format!(
+            "forward Euler, dt = {} (and adaptive DOPRI5, rtol = {}, atol = {})",
+            dt(),
+            number(1e-10),
+            number(1e-12)
+        ),
         "paper (adaptive: ours)".into(),
     ]);
     pt.row(vec![
@@ -657,7 +663,7 @@ pub fn page_slots(
                     )),
                 ),
                 ("needed_eps", text(col(2))),
-                ("eps", text(paper::EPS)),
+                ("eps", text(number(paper::EPS))),
                 ("covered", text(col(4))),
                 ("table", html(tables.theorem1.html())),
                 ("outside", text(outside.join(", "))),

@@ -36,11 +36,12 @@ pub(super) fn write(out: &Path, name: &str, text: &str) -> Result<()> {
 /// design-check.txt, claims.csv and against-wmsr.csv/md; returns them for the page.
 pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     // Table I.
+    let ours = format!("ours, Euler dt = {} [s]", dt());
     let mut t1 = Table::new(&[
         "layer",
         "beta",
         "paper smallest inter-event time [s]",
-        "ours, Euler dt = 1e-5 [s]",
+        &ours,
         "relative difference",
         "ours, adaptive [s]",
         "events (Euler)",
@@ -91,7 +92,8 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         out,
         "table1.md",
         &format!(
-            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger (one triggering condition per layer) on the calibrated paper scenarios (scenarios/), forward Euler with dt = 1e-5 as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
+            "# Table I: smallest inter-event time against beta\n\nOurs: the dynamic trigger (one triggering condition per layer) on the calibrated paper scenarios (scenarios/), forward Euler with dt = {} as in the paper, and the adaptive integrator. Relative difference = ours (Euler) / paper - 1. Theorem 2 bound with the observed M_x = max ||x'||, M_z = max ||z'|| of the Euler run; it is guaranteed only when every condition of the theorems holds (column \"bound guaranteed\").\n\n{}",
+            dt(),
             t1.md()
         ),
     )?;
@@ -211,7 +213,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(
         out,
         "static.md",
-        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = 1e-5)\n\nThe static trigger fires both layers at once, so its two event counts are equal. The appendix bound is the paper's; the direct bound is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", st.md()),
+        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = {})\n\nThe static trigger fires both layers at once, so its two event counts are equal. The appendix bound is the paper's; the direct bound is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", dt(), st.md()),
     )?;
 
     // Integrators.
@@ -271,7 +273,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(
         out,
         "integrators.md",
-        &format!("# Forward Euler (dt = 1e-5, the paper's) against adaptive Dormand-Prince 5(4) with exact event location\n\nState differences on the common 0.01 s grid. Run times are wall times of one simulation while the runs share the machine's cores.\n\n{}", it.md()),
+        &format!("# Forward Euler (dt = {}, the paper's) against adaptive Dormand-Prince 5(4) with exact event location\n\nState differences on the common 0.01 s grid. Run times are wall times of one simulation while the runs share the machine's cores.\n\n{}", dt(), it.md()),
     )?;
 
     // Steady state.
@@ -316,14 +318,17 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         let TriggerFile::Dynamic(dy) = &d.job.file.trigger else {
             continue;
         };
+        let Some(cov) = coverage(d) else {
+            continue;
+        };
         let px2 = d.sc.norms.px.powi(2);
-        let dmax = d.summary.attack.max_norm;
+        let dmax = cov.reached;
         th.row(vec![
             format!("{}", d.job.beta),
             number(dmax),
             number(px2 * dmax * dmax / dy.c3),
-            number(paper::EPS),
-            number((paper::EPS * dy.c3 / px2).sqrt()),
+            number(cov.eps),
+            number(cov.covered),
             num_or_dash(d.summary.bounds.g1),
             num_or_dash(d.summary.bounds.g2),
             d.summary
@@ -350,10 +355,10 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         dc += &format_report(&design_report(&d.sc));
         let _ = writeln!(
             dc,
-            "after the run (observed max ||d|| = {:.6}, M_x = {:.4}, M_z = {:.4}):",
-            d.summary.attack.max_norm,
-            d.summary.bounds.observed_max_dx,
-            d.summary.bounds.observed_max_dz
+            "after the run (observed max ||d|| = {}, M_x = {}, M_z = {}):",
+            number(d.summary.attack.max_norm),
+            number(d.summary.bounds.observed_max_dx),
+            number(d.summary.bounds.observed_max_dz)
         );
         for c in &d.summary.conditions {
             let _ = writeln!(
@@ -375,12 +380,12 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         if c1 > 0.0 {
             let _ = writeln!(
                 dc,
-                "  with the paper's stated lmin(Q_x) = {}: c3 + c1*beta = {:.6} < {} ({}); computed lmin(Q_x) = {:.6}",
-                paper::STATED_LMIN_QX,
-                c3 + c1 * d.job.beta,
-                paper::STATED_LMIN_QX,
+                "  with the paper's stated lmin(Q_x) = {}: c3 + c1*beta = {} < {} ({}); computed lmin(Q_x) = {}",
+                number(paper::STATED_LMIN_QX),
+                number(c3 + c1 * d.job.beta),
+                number(paper::STATED_LMIN_QX),
                 if c3 + c1 * d.job.beta < paper::STATED_LMIN_QX { "holds" } else { "fails" },
-                d.sc.design.lmin_qx
+                number(d.sc.design.lmin_qx)
             );
         }
         dc.push('\n');
