@@ -5,8 +5,10 @@ Run as a script from anywhere in a clone, with matplotlib (`pip install "./pytho
     python python/examples/paper.py --out tradeoff.png
 
 It prints Table I (smallest inter-event times against beta, the paper's and ours, with
-the paper's forward Euler at dt = 1e-5), sweeps beta over [0, 6] with the adaptive
-integrator (the trade-off between events and accuracy), and saves one figure.
+the paper's forward Euler at dt = 10⁻⁵), sweeps beta over [0, 6] with the adaptive
+integrator (the trade-off between events and accuracy), and saves one figure. Numbers
+are written as the command line writes them (`number` below), so that they can be set
+beside `auxlayer reproduce`'s.
 """
 
 # %% Setup
@@ -28,6 +30,31 @@ import pandas as pd
 
 import auxlayer
 
+
+def number(v) -> str:
+    """`v` as the command line writes every number: six significant digits, trailing
+    zeros dropped, plain from 1e-3 to 1e4, otherwise a power of ten (`7.63982×10⁻⁴`)."""
+    if v is None or (isinstance(v, float) and np.isnan(v)):
+        return "-"
+    v = float(v)
+    if np.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if v == 0:
+        return "0"
+    mant, exp = f"{v:.5e}".split("e")  # rounded to six digits, the exponent adjusted
+    e = int(exp)
+
+    def trim(s: str) -> str:
+        s = s.rstrip("0").rstrip(".") if "." in s else s
+        return "0" if s == "-0" else s
+
+    if 1e-3 <= abs(float(mant)) * 10.0**e < 1e4:
+        return trim(f"{v:.{max(0, 5 - e)}f}")
+    sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    m = trim(mant)
+    return f"10{sup}" if m == "1" else f"-10{sup}" if m == "-1" else f"{m}×10{sup}"
+
+
 HERE = pathlib.Path(__file__).resolve().parent
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--scenarios", type=pathlib.Path, default=HERE.parents[1] / "scenarios" / "paper",
@@ -37,7 +64,7 @@ parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("paper-trad
 parser.add_argument("--points", type=int, default=61, help="beta values in the sweep over [0, 6]")
 args = parser.parse_args()
 
-# %% Table I: smallest inter-event time against beta (forward Euler, dt = 1e-5, as the paper)
+# %% Table I: smallest inter-event time against beta (forward Euler, dt = 10⁻⁵, as the paper)
 PAPER = {  # Table I of the paper, seconds
     1.0: (0.01243, 0.00566),
     2.5: (0.00449, 0.00301),
@@ -58,7 +85,8 @@ for beta, (paper_x, paper_z) in PAPER.items():
         "Theorem 2 bound (physical)": res.summary["bounds"]["miet_physical"],
     })
 table1 = pd.DataFrame(rows).set_index("beta")
-with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", "{:.5f}".format):
+table1.index = table1.index.map(number)
+with pd.option_context("display.width", 200, "display.max_columns", 20, "display.float_format", number):
     print("Table I: smallest inter-event time (s) against beta")
     print(table1)
 
@@ -72,11 +100,33 @@ sweep = auxlayer.sweep(base, points)
 elapsed = time.perf_counter() - t0
 sweep["events"] = sweep["events.physical.count"] + sweep["events.auxiliary.count"]
 sweep["|x0 - x_avg|"] = sweep["final.leader_minus_avg"].abs()
-print(f"\nThe beta trade-off: {len(sweep)} runs in {elapsed:.2f} s")
-cols = ["auxiliary.beta", "events.physical.count", "events.auxiliary.count", "|x0 - x_avg|", "conditions_held"]
-print(sweep[cols].iloc[:: max(1, len(sweep) // 12)].to_string(index=False))
+# Two checks, as different as their names are alike:
+# - "constraints_hold" is the column of reproduce's sweep.csv: only Theorem 1's
+#   constraints on the constants, c3 + c1*beta < lmin(Q_x) and c2*beta < lmin(Q_z)
+#   (n/a at beta = 0, continuous coupling). They hold up to the beta where c1*beta or
+#   c2*beta reaches its lmin (about 5.1 with the beta = 5 constants).
+# - "all_conditions_hold" is the sweep's `conditions_held`: every condition a run
+#   reports, among them eps > ||P_x||^2 max||d||^2 / c3 against the attack the run
+#   observed. The paper's eps covers a far smaller ||d|| than its offset attack injects,
+#   so this is False at every beta > 0 (see the failing conditions printed below).
+CONSTRAINTS = ("c3 + c1*beta < lmin(Q_x)", "c2*beta < lmin(Q_z)")
+
+
+def constraints_hold(beta: float) -> str:
+    if beta == 0:
+        return "n/a"
+    conds = base.with_overrides({"auxiliary.beta": beta}).check()["conditions"]
+    return "yes" if all(c["holds"] for c in conds if c["name"] in CONSTRAINTS) else "no"
+
+
+sweep["constraints_hold"] = [constraints_hold(b) for b in sweep["auxiliary.beta"]]
+sweep["all_conditions_hold"] = sweep["conditions_held"]
+print(f"\nThe beta trade-off: {len(sweep)} runs in {number(elapsed)} s")
+cols = ["auxiliary.beta", "events.physical.count", "events.auxiliary.count", "|x0 - x_avg|",
+        "constraints_hold", "all_conditions_hold"]
+print(sweep[cols].iloc[:: max(1, len(sweep) // 12)].to_string(index=False, float_format=number))
 failing = [c for c in base.with_overrides({"auxiliary.beta": 2.5}).run().summary["conditions"] if not c["holds"]]
-for c in failing:  # why conditions_held is False for beta > 0
+for c in failing:  # why all_conditions_hold is False for beta > 0
     print(f"  fails at beta = 2.5: {c['name']}: {c['detail']}")
 
 # %% One figure: events and the consensus error against beta
