@@ -670,7 +670,7 @@ pub fn calibration_lines(c: &Calibration) -> Vec<String> {
             loss_text(c)
         ),
         format!(
-            "{:<10} {:>5} {:>9} {:>11} {:>10} {:>11} {:>10}",
+            "{:<10} {:>5} {:>9} {:>13} {:>10} {:>13} {:>10}",
             "layer", "beta", "paper", "adaptive", "rel", "euler", "rel"
         ),
     ];
@@ -678,7 +678,7 @@ pub fn calibration_lines(c: &Calibration) -> Vec<String> {
     let pct = percent;
     for l in c.table1() {
         lines.push(format!(
-            "{:<10} {:>5} {:>9} {:>11} {:>10} {:>11} {:>10}",
+            "{:<10} {:>5} {:>9} {:>13} {:>10} {:>13} {:>10}",
             l.layer,
             l.beta,
             number(l.paper),
