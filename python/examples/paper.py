@@ -103,8 +103,8 @@ sweep["|x0 - x_avg|"] = sweep["final.leader_minus_avg"].abs()
 # Two checks, as different as their names are alike:
 # - "constraints_hold" is the column of reproduce's sweep.csv: only Theorem 1's
 #   constraints on the constants, c3 + c1*beta < lmin(Q_x) and c2*beta < lmin(Q_z)
-#   (n/a at beta = 0, continuous coupling). They hold up to the beta where c1*beta or
-#   c2*beta reaches its lmin (about 5.1 with the beta = 5 constants).
+#   (n/a at beta = 0, continuous coupling). They hold up to the beta where c3 + c1*beta
+#   or c2*beta reaches its lmin (report.html gives that beta for the sweep).
 # - "all_conditions_hold" is the sweep's `conditions_held`: every condition a run
 #   reports, among them eps > ||P_x||^2 max||d||^2 / c3 against the attack the run
 #   observed. The paper's eps covers a far smaller ||d|| than its offset attack injects,
