@@ -5,6 +5,7 @@
 
 use super::SingleRun;
 use crate::error::{Error, Result};
+use crate::number::number;
 use crate::output::{csv_err, io, TimeText};
 use crate::scenario::{Method, Scenario};
 use serde::Serialize;
@@ -96,8 +97,10 @@ impl SingleSummary {
         let n = sc.agents();
         let x = run.y_final[..n].to_vec();
         let method = match sc.solver.method {
-            Method::Euler { dt } => format!("euler, dt = {dt}"),
-            Method::Adaptive { rtol, atol } => format!("adaptive, rtol = {rtol}, atol = {atol}"),
+            Method::Euler { dt } => format!("euler, dt = {}", number(dt)),
+            Method::Adaptive { rtol, atol } => {
+                format!("adaptive, rtol = {}, atol = {}", number(rtol), number(atol))
+            }
         };
         let min = run
             .min_interval
