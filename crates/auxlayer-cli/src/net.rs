@@ -254,16 +254,17 @@ fn final_line(name: &str, s: &auxlayer_net::stats::NodeStats) -> String {
     }
     let links = if s.links_sent + s.links_delivered > 0 {
         format!(
-            "; link messages sent {}, received and applied {}",
+            "; link messages sent {}, delivered to it {}",
             s.links_sent, s.links_delivered
         )
     } else {
         String::new()
     };
-    // Counted where this node stands: what it sent, and of what reached it what it applied
-    // and what it rejected (the summary and `watch` count by sending layer instead).
+    // Counted where this node stands, in the words of `net`'s counter lines: what it
+    // sent, and of what reached it what was delivered (applied) and what it rejected
+    // (`net`'s lines, the summary and `watch` count by sending layer instead).
     format!(
-        "{name}: sent {}; received: applied {}, rejected {}{links}",
+        "{name}: sent {}; delivered to it {}, rejected {}{links}",
         s.sent,
         s.delivered,
         s.rejected.total()
@@ -608,7 +609,7 @@ mod tests {
     }
 
     #[test]
-    fn a_node_s_last_line_counts_what_reached_it_as_received() {
+    fn a_node_s_last_line_counts_what_was_delivered_to_it() {
         let s = auxlayer_net::stats::NodeStats {
             sent: 3,
             delivered: 5,
@@ -618,7 +619,7 @@ mod tests {
         };
         assert_eq!(
             final_line("physical", &s),
-            "physical: sent 3; received: applied 5, rejected 0; link messages sent 2, received and applied 1"
+            "physical: sent 3; delivered to it 5, rejected 0; link messages sent 2, delivered to it 1"
         );
     }
 }

@@ -61,8 +61,9 @@ fn identities(line: &str) -> Vec<(i64, Vec<i64>)> {
         .collect()
 }
 
-#[test]
-fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
+/// What `watch` (into a file) wrote beside `net FILE ARGS`: its standard output, the
+/// run's summary and `net`'s standard output.
+fn watch_beside_net(file: &std::path::Path, args: &[&str]) -> (String, serde_json::Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let out = dir.path().join("net");
@@ -70,9 +71,11 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
     let net_err = std::fs::File::create(dir.path().join("net.err")).unwrap();
     let mut net = Kill(Some(
         Command::new(BIN)
-            .args(["net", PAPER, "--listen", &ep, "--no-plots", "--out"])
+            .arg("net")
+            .arg(file)
+            .args(["--listen", &ep, "--no-plots", "--out"])
             .arg(&out)
-            .args(["--set", "network.time_scale=2"])
+            .args(args)
             .stdin(Stdio::null())
             .stdout(Stdio::from(net_out))
             .stderr(Stdio::from(net_err))
@@ -95,12 +98,55 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
         std::thread::sleep(Duration::from_millis(100));
     };
     let status = net.0.take().unwrap().wait().unwrap();
-    assert!(status.success());
+    let net_text = std::fs::read_to_string(dir.path().join("net.out")).unwrap();
+    assert!(
+        status.success(),
+        "{net_text}{}",
+        std::fs::read_to_string(dir.path().join("net.err")).unwrap()
+    );
     let text = String::from_utf8(watch.stdout).unwrap();
     assert!(
         watch.status.success(),
         "{text}\n{}",
         String::from_utf8_lossy(&watch.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (text, summary, net_text)
+}
+
+/// The cells of the final table's row starting with `name`, after the line `final
+/// state after`.
+fn final_row<'a>(text: &'a str, name: &str) -> Vec<&'a str> {
+    let lines: Vec<&str> = text.lines().collect();
+    let end = lines
+        .iter()
+        .position(|l| l.starts_with("final state after"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(lines[end + 1].starts_with("node (sent by)"), "{text}");
+    lines[end..]
+        .iter()
+        .find(|l| l.starts_with(name))
+        .unwrap_or_else(|| panic!("no row {name}: {text}"))
+        .split_whitespace()
+        .collect()
+}
+
+/// The sum of a `rejected` object's counters.
+fn rejected(n: &serde_json::Value) -> u64 {
+    n["rejected"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum()
+}
+
+#[test]
+fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
+    let (text, summary, net_text) = watch_beside_net(
+        std::path::Path::new(PAPER),
+        &["--set", "network.time_scale=2"],
     );
     assert!(
         !text.contains('\u{1b}'),
@@ -115,34 +161,13 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
             "{l}"
         );
     }
-    let end = lines
-        .iter()
-        .position(|l| l.starts_with("final state after"))
-        .unwrap_or_else(|| panic!("{text}"));
-    assert!(
-        end > 0 && lines[end + 1].starts_with("node (sent by)"),
-        "{text}"
-    );
     // The final rows are the summary's: t = t_end, the events, and each layer's messages
     // delivered and rejected at the other node (`network.<layer>`).
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let u = |v: &serde_json::Value| v.as_u64().unwrap();
     for layer in ["physical", "auxiliary"] {
-        let row: Vec<&str> = lines[end..]
-            .iter()
-            .find(|l| l.starts_with(layer))
-            .unwrap()
-            .split_whitespace()
-            .collect();
+        let row = final_row(&text, layer);
         let n = &summary["network"][layer];
-        let rejected: u64 = n["rejected"]
-            .as_object()
-            .unwrap()
-            .values()
-            .map(|v| v.as_u64().unwrap())
-            .sum();
-        assert_eq!(row[1], "20.00", "{row:?}");
+        assert_eq!(row[1], "20", "{row:?}");
         assert_eq!(
             row[2],
             summary["events"][layer]["count"].to_string(),
@@ -153,10 +178,18 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
             u(&n["delivered"]),
             "{row:?}"
         );
-        assert_eq!(row[5].parse::<u64>().unwrap(), rejected, "{row:?}");
+        assert_eq!(row[5].parse::<u64>().unwrap(), rejected(n), "{row:?}");
     }
+    // The attacker: its final status (what it changed, as its own counters), and no
+    // latency of its own.
+    let row = final_row(&text, "attacker");
+    assert_eq!(
+        row[2],
+        format!("({})", summary["network"]["attacker"]["tampered"]),
+        "{row:?}"
+    );
+    assert_eq!((row[6], row[7]), ("-", "-"), "{row:?}");
     // `net`'s counter lines: every identity adds up, the attacker's among them.
-    let net_text = std::fs::read_to_string(dir.path().join("net.out")).unwrap();
     let counters: Vec<&str> = net_text
         .lines()
         .filter(|l| l.trim_start().starts_with("network "))
@@ -174,4 +207,68 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
     }
     // physical, auxiliary, links, the attacker's tries and what met them.
     assert!(checked >= 5, "{net_text}");
+}
+
+/// A ring of 3 agents per layer, one node per agent, under attack.
+const RING3: &str = r#"
+name = "ring3"
+t_end = 3.0
+
+[physical]
+graph = { kind = "ring", agents = 3 }
+pinned = [1]
+leader = 1.0
+initial = [0.0, 0.5, -0.5]
+
+[auxiliary]
+beta = 1.0
+design = "mirror"
+initial = 0.0
+
+[attack]
+kind = "offset"
+target = -2.0
+
+[trigger]
+kind = "distributed"
+c1 = 0.02
+c2 = 0.02
+c3 = 0.1
+sigma1 = 1.0
+sigma2 = 1.0
+omega = 0.01
+mu = 0.01
+
+[network]
+tick_rate = 200
+"#;
+
+/// With one node per agent, the final rows `physical (3)` and `auxiliary (3)` are the
+/// summary's `network.<layer>`: each layer's samples as delivered and rejected at the
+/// other layer's agents. Before, each row added its own layer's link messages, so the
+/// auxiliary row equalled what the physical agents received.
+#[test]
+fn watch_on_agent_nodes_counts_each_layer_s_samples_as_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("ring3.toml");
+    std::fs::write(&file, RING3).unwrap();
+    let (text, summary, _) = watch_beside_net(&file, &["--split", "agents"]);
+    assert!(!text.contains(")*"), "no mark: {text}");
+    for layer in ["physical", "auxiliary"] {
+        let row = final_row(&text, &format!("{layer} (3)"));
+        let n = &summary["network"][layer];
+        // name (2 words), t, events, msg/s, delivered, rejected
+        assert_eq!(row[2], "3", "{row:?}");
+        assert_eq!(
+            row[3],
+            summary["events"][layer]["count"].to_string(),
+            "{row:?}"
+        );
+        assert_eq!(
+            row[5].parse::<u64>().unwrap(),
+            n["delivered"].as_u64().unwrap(),
+            "{row:?}"
+        );
+        assert_eq!(row[6].parse::<u64>().unwrap(), rejected(n), "{row:?}");
+    }
 }

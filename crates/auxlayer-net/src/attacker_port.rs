@@ -69,6 +69,14 @@ fn attacker_stats() -> NodeStats {
     }
 }
 
+/// Whether `tk` is the attacker's first tick at the horizon, where it puts its status
+/// besides the periodic ones: it relays for [`LINGER_S`] more, but a router that is a
+/// layer node (nodes started by hand) closes at the horizon, and `auxlayer watch` would
+/// keep the attacker's status of up to a quarter of a second before it.
+fn at_horizon(tk: f64, t_end: f64, tick: f64) -> bool {
+    tk >= t_end - 0.5 * tick && tk < t_end + 0.5 * tick
+}
+
 /// An attacker's live status: what it relayed and tampered with.
 fn attacker_status(tk: f64, t_end: f64, stats: &NodeStats, done: bool) -> Status {
     Status {
@@ -234,6 +242,10 @@ impl Port for AttackerPort {
 
     fn status(&mut self, tk: f64, done: bool, _out: &mut Vec<Put>) -> Status {
         attacker_status(tk, self.sc.t_end, &self.stats, done)
+    }
+
+    fn status_due(&self, tk: f64) -> bool {
+        at_horizon(tk, self.sc.t_end, self.schedule().tick)
     }
 
     fn stats_mut(&mut self) -> &mut NodeStats {
@@ -423,6 +435,10 @@ impl Port for LinkAttackerPort {
         attacker_status(tk, self.sc.t_end, &self.stats, done)
     }
 
+    fn status_due(&self, tk: f64) -> bool {
+        at_horizon(tk, self.sc.t_end, self.schedule().tick)
+    }
+
     fn stats_mut(&mut self) -> &mut NodeStats {
         &mut self.stats
     }
@@ -451,8 +467,15 @@ pub fn attack_try(
         1 => {
             tries.modified += 1;
             let mut b = bytes.to_vec();
+            // The first value zeroed, or set to 1 when it is zero already (an initial
+            // sample): a modification that changed nothing would be a replay.
             let at = b.len() - TAG_LEN - 8 * env.values.len();
-            b[at..at + 8].copy_from_slice(&0.0f64.to_le_bytes());
+            let v = if env.values.first() == Some(&0.0) {
+                1.0f64
+            } else {
+                0.0
+            };
+            b[at..at + 8].copy_from_slice(&v.to_le_bytes());
             b
         }
         _ => {
@@ -524,5 +547,44 @@ mod tests {
         }
         assert_eq!(tries, 2);
         assert_eq!(a.stats.tries.total(), 2);
+    }
+
+    /// A `--split agents` run counted 720 replays at its 3 receivers of 239 replay tries
+    /// (717): the modify try that zeroed an initial sample's value, already 0, sent the
+    /// message unchanged, a replay under a good tag. A modified message differs from the
+    /// captured one whatever its value, and its tag no longer verifies.
+    #[test]
+    fn a_modified_try_always_changes_the_message() {
+        let mut rng = auxlayer_core::rng::SplitMix64::new(1);
+        for value in [0.0, 1.0, -3.5] {
+            let s = Sample {
+                from: Source::Agent(auxlayer_core::AgentId::from_index(0)),
+                layer: Layer::Auxiliary,
+                seq: 0,
+                t: 0.0,
+                values: vec![value],
+            };
+            let bytes = Envelope::sample(&s, 0).encode();
+            let mut env = Envelope::decode(&bytes).unwrap();
+            let mut tries = Tries::default();
+            // Captured number 10: the first try, a modification.
+            let out = attack_try(10, &bytes, &mut env, &mut tries, &mut rng);
+            assert_eq!(tries.modified, 1);
+            assert_ne!(out, bytes, "value {value}");
+            assert_eq!(out.len(), bytes.len());
+        }
+    }
+
+    /// Nodes started by hand: the router is the physical node, gone at the horizon, so
+    /// `watch` kept the attacker's status of t = 19.76 against its closing line. It puts
+    /// one at its first tick at the horizon as well.
+    #[test]
+    fn the_attacker_puts_its_status_at_the_horizon() {
+        let s = attacker_schedule(20.0, 1.0);
+        let due: Vec<u64> = (0..=s.ticks)
+            .filter(|&k| at_horizon(k as f64 * s.tick, 20.0, s.tick))
+            .collect();
+        assert_eq!(due.len(), 1, "{due:?}");
+        assert!((due[0] as f64 * s.tick - 20.0).abs() < 1e-9);
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::error::{NetError, Result};
 use crate::runtime::Status;
+use auxlayer::number::number;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
@@ -81,14 +82,17 @@ pub fn printable(s: &str) -> String {
         .collect()
 }
 
-/// A number of the view: fixed-point with `decimals`, or in exponent form when too large
-/// to be read that way (an outsider's status may say anything).
-fn num(v: f64, decimals: usize) -> String {
-    if v.is_finite() && v.abs() < 1e9 {
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.2e}")
-    }
+/// A number of the view, written as every command writes its numbers
+/// (`auxlayer::number::number`: six significant digits, powers of ten outside 1e-3 to
+/// 1e4), so that an outsider's status too shows as a number of bounded width.
+fn num(v: f64) -> String {
+    number(v)
+}
+
+/// A count or a rate of the view (messages a second, microseconds): rounded to a whole
+/// number, then as [`num`].
+fn whole(v: f64) -> String {
+    number(v.round())
 }
 
 /// The layer of a node name, and whether it is an agent node (`physical-3`).
@@ -112,6 +116,9 @@ struct Row {
     name: String,
     s: Status,
     rate: f64,
+    /// Whether the row has latencies: not the attacker (it relays the links and measures
+    /// none), nor a layer whose messages no receiver has reported on yet.
+    latency: bool,
 }
 
 impl LiveView {
@@ -229,9 +236,10 @@ impl LiveView {
     /// node per agent (`physical-3`), one per layer, its agents summed. Every row counts
     /// the messages its layer sent, as `summary.json`'s `network.<layer>` does: `events`
     /// and `msg/s` the layer's own, `delivered`, `rejected` and the latencies those of
-    /// its messages where they arrived (the other layer's node; with agent nodes, its
-    /// samples at the other layer's agents and its link messages at its own, the latency
-    /// that of the samples). Agent nodes whose status does not tell the two apart (an
+    /// its samples where they arrived (the other layer's node; with agent nodes, the
+    /// other layer's agents, each sample counted at every agent that uses it). The link
+    /// messages are not in the rows (`summary.json`'s `network.links` and
+    /// `network.aux_links`). Agent nodes whose status does not tell the two apart (an
     /// older build) count what the layer's agents received, marked so. `t` is the
     /// slowest agent's, `|x0 - x_avg|` from the physical agents' own states.
     fn rows(&self) -> Vec<Row> {
@@ -247,6 +255,7 @@ impl LiveView {
                     name: s.node.clone(),
                     s: s.clone(),
                     rate: *rate,
+                    latency: false,
                 }),
             }
         }
@@ -260,6 +269,7 @@ impl LiveView {
             out.iter().map(|r| (r.name.clone(), r.s.clone())).collect();
         for r in &mut out {
             if let Some(o) = other(&r.name) {
+                r.latency = received.contains_key(o);
                 let rx = received.get(o).cloned().unwrap_or_default();
                 r.s.delivered = rx.delivered;
                 r.s.rejected = rx.rejected;
@@ -267,22 +277,20 @@ impl LiveView {
                 r.s.p99_us = rx.p99_us;
             }
         }
-        // One node per agent: a layer's messages are its samples, met at the other
-        // layer's agents, and its link messages, met at its own.
+        // One node per agent: a layer's samples are met at the other layer's agents (of
+        // what those received, all but their own layer's link messages).
         let met = |layer: &str| -> (u64, u64, Vec<f64>, f64) {
             let (mut delivered, mut rejected, mut p50, mut p99) = (0, 0, Vec::new(), 0.0f64);
             for (name, v) in &agents {
+                if name == layer {
+                    continue;
+                }
                 for (s, _) in v {
                     let l = s.links.unwrap_or_default();
-                    if name == layer {
-                        delivered += l.delivered;
-                        rejected += l.rejected;
-                    } else {
-                        delivered += s.delivered.saturating_sub(l.delivered);
-                        rejected += s.rejected.saturating_sub(l.rejected);
-                        p50.push(s.p50_us);
-                        p99 = p99.max(s.p99_us);
-                    }
+                    delivered += s.delivered.saturating_sub(l.delivered);
+                    rejected += s.rejected.saturating_sub(l.rejected);
+                    p50.push(s.p50_us);
+                    p99 = p99.max(s.p99_us);
                 }
             }
             (delivered, rejected, p50, p99)
@@ -316,12 +324,14 @@ impl LiveView {
                 ..Status::default()
             };
             let mut agg = agg;
+            let mut latency = true;
             if by_sender {
                 let (delivered, rejected, mut p50, p99) = met(&layer);
                 agg.node = format!("{layer} ({})", v.len());
                 agg.delivered = delivered;
                 agg.rejected = rejected;
                 p50.sort_by(f64::total_cmp);
+                latency = !p50.is_empty();
                 agg.p50_us = p50.get(p50.len() / 2).copied().unwrap_or(0.0);
                 agg.p99_us = p99;
             }
@@ -329,6 +339,7 @@ impl LiveView {
                 name: agg.node.clone(),
                 s: agg,
                 rate: v.iter().map(|(_, r)| r).sum(),
+                latency,
             });
         }
         out
@@ -378,18 +389,26 @@ impl LiveView {
             out.push(format!(
                 "{:<16} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>8} {:>10}",
                 printable(&r.name),
-                num(s.t, 2),
+                num(s.t),
                 if r.name == "attacker" {
                     format!("({})", s.tampered)
                 } else {
                     s.events.to_string()
                 },
-                num(r.rate, 0),
+                whole(r.rate),
                 s.delivered,
                 s.rejected,
-                num(s.p50_us, 0),
-                num(s.p99_us, 0),
-                s.consensus_error.map_or("".into(), |e| num(e, 4)),
+                if r.latency {
+                    whole(s.p50_us)
+                } else {
+                    "-".into()
+                },
+                if r.latency {
+                    whole(s.p99_us)
+                } else {
+                    "-".into()
+                },
+                s.consensus_error.map_or("".into(), num),
             ));
         }
         out.extend(self.notes());
@@ -405,17 +424,17 @@ impl LiveView {
             let s = &r.s;
             let name = printable(&r.name);
             parts.push(if r.name == "attacker" {
-                format!("{name} t {} tampered {}", num(s.t, 2), s.tampered)
+                format!("{name} t {} tampered {}", num(s.t), s.tampered)
             } else {
                 format!(
                     "{name} t {}{} events {} delivered {} rejected {}{}",
-                    num(s.t, 2),
+                    num(s.t),
                     if s.done { " done" } else { "" },
                     s.events,
                     s.delivered,
                     s.rejected,
                     s.consensus_error
-                        .map_or(String::new(), |e| format!(" |x0-xavg| {}", num(e, 4)))
+                        .map_or(String::new(), |e| format!(" |x0-xavg| {}", num(e)))
                 )
             });
         }
@@ -558,215 +577,5 @@ pub fn watch_view(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn status(node: &str) -> Status {
-        Status {
-            node: node.into(),
-            t_end: 20.0,
-            ..Status::default()
-        }
-    }
-
-    fn at(node: &str, t: f64, done: bool) -> Status {
-        Status {
-            node: node.into(),
-            t,
-            t_end: 20.0,
-            done,
-            ..Status::default()
-        }
-    }
-
-    /// The attacker's status alone said "every layer node is done" (there were none):
-    /// `watch` ended at once, showing the attacker only.
-    #[test]
-    fn the_attackers_status_alone_is_not_a_finished_run() {
-        let mut v = LiveView::default();
-        v.update(at("attacker", 1.2, false));
-        assert!(!v.layers_at_horizon());
-        v.update(at("physical", 20.0, true));
-        assert!(!v.layers_at_horizon(), "the auxiliary layer is not seen");
-        v.update(at("auxiliary", 20.0, true));
-        assert!(v.layers_at_horizon());
-        // One node per agent: both layers, the same agents 1..=n, all at the horizon.
-        let mut w = LiveView::default();
-        for i in 1..=3 {
-            w.update(at(&format!("physical-{i}"), 20.0, true));
-        }
-        w.update(at("auxiliary-1", 20.0, true));
-        w.update(at("auxiliary-3", 20.0, true));
-        assert!(!w.layers_at_horizon(), "auxiliary-2 is not seen");
-        w.update(at("auxiliary-2", 20.0, true));
-        assert!(w.layers_at_horizon());
-        // "done" before the horizon is no end.
-        let mut x = LiveView::default();
-        x.update(at("physical", 4.0, true));
-        x.update(at("auxiliary", 20.0, true));
-        assert!(!x.layers_at_horizon());
-    }
-
-    /// A made-up "done" at the horizon, then the running nodes' own statuses: the view
-    /// no longer believes it, and counts the contradiction.
-    #[test]
-    fn a_made_up_done_is_contradicted_by_the_next_genuine_status() {
-        let mut v = LiveView::default();
-        v.update(at("physical", 4.0, false));
-        v.update(at("auxiliary", 4.0, false));
-        v.update(at("physical", 20.0, true));
-        v.update(at("auxiliary", 20.0, true));
-        assert!(v.layers_at_horizon() && v.done_since.is_some());
-        v.update(at("physical", 4.25, false));
-        assert!(!v.layers_at_horizon());
-        assert!(v.done_since.is_none());
-        assert!(!v.done_for(Duration::ZERO));
-        assert_eq!(v.contradictions, 1);
-        assert!(v.render().iter().any(|l| l.contains("not authenticated")));
-        // Non-finite or negative times are ignored, not shown.
-        v.update(at("auxiliary", f64::NAN, true));
-        v.update(at("auxiliary", -1.0, true));
-        assert_eq!(v.ignored, 2);
-    }
-
-    /// Each layer's row counts its own messages, as the summary's `network.<layer>`: the
-    /// delivered, rejected and latencies of the physical row are those measured at the
-    /// auxiliary node (and the other way round); before, each row showed what its own
-    /// node received, so the numbers looked swapped.
-    #[test]
-    fn rows_count_what_each_layer_sent() {
-        let mut v = LiveView::default();
-        v.update(Status {
-            delivered: 1442,
-            rejected: 145,
-            p50_us: 181.0,
-            events: 555,
-            ..at("physical", 20.0, true)
-        });
-        v.update(Status {
-            delivered: 556,
-            rejected: 0,
-            p50_us: 89.0,
-            events: 1451,
-            ..at("auxiliary", 20.0, true)
-        });
-        let lines = v.render();
-        let row = |name: &str| -> Vec<String> {
-            lines
-                .iter()
-                .find(|l| l.starts_with(name))
-                .unwrap()
-                .split_whitespace()
-                .map(str::to_string)
-                .collect()
-        };
-        assert_eq!(lines[0].split_whitespace().next(), Some("node"));
-        assert!(lines[0].contains("(sent by)"), "{lines:?}");
-        let (p, a) = (row("physical"), row("auxiliary"));
-        // name, t, events, msg/s, delivered, rejected, p50
-        assert_eq!(
-            (p[2].as_str(), p[4].as_str(), p[5].as_str(), p[6].as_str()),
-            ("555", "556", "0", "89")
-        );
-        assert_eq!(
-            (a[2].as_str(), a[4].as_str(), a[5].as_str(), a[6].as_str()),
-            ("1451", "1442", "145", "181")
-        );
-        let log = v.log_line(3.0);
-        assert!(
-            log.contains("physical t 20.00 done events 555 delivered 556 rejected 0"),
-            "{log}"
-        );
-        assert!(!log.contains('\n'));
-    }
-
-    /// With one node per agent each layer's row counts what its agents sent, met where
-    /// it arrived: its samples at the other layer's agents, its link messages at its own
-    /// (each agent's status says which of its deliveries were links).
-    #[test]
-    fn agent_rows_count_each_message_under_the_layer_that_sent_it() {
-        use crate::record::LinkCounts;
-        let mut v = LiveView::for_agents(2);
-        let agent = |name: &str, delivered, rejected, links: (u64, u64)| Status {
-            delivered,
-            rejected,
-            p50_us: 100.0,
-            links: Some(LinkCounts {
-                delivered: links.0,
-                rejected: links.1,
-            }),
-            ..at(name, 20.0, true)
-        };
-        v.update(agent("physical-1", 110, 3, (100, 1)));
-        v.update(agent("physical-2", 120, 0, (100, 0)));
-        v.update(agent("auxiliary-1", 47, 5, (40, 4)));
-        v.update(agent("auxiliary-2", 48, 0, (40, 0)));
-        let rows = v.rows();
-        let row = |name: &str| rows.iter().find(|r| r.name == name).unwrap().s.clone();
-        // Physical: its links 100 + 100 met at its agents, its samples 7 + 8 at the
-        // auxiliary agents; rejected 1 + 0 and 1 + 0.
-        let (p, a) = (row("physical (2)"), row("auxiliary (2)"));
-        assert_eq!((p.delivered, p.rejected), (215, 2));
-        assert_eq!((a.delivered, a.rejected), (110, 6));
-        assert!(v.notes().is_empty(), "{:?}", v.notes());
-    }
-
-    #[test]
-    fn control_characters_never_reach_the_terminal() {
-        assert_eq!(printable("phys\x1b[2Jical\u{9b}\n"), "phys?[2Jical??");
-        assert_eq!(num(1e300, 2), "1.00e300");
-        assert_eq!(num(f64::INFINITY, 0), "inf");
-        assert_eq!(num(1.23456, 2), "1.23");
-    }
-
-    /// 300,000 made-up names grew `net`'s view from 16 to 196 MB; a name with escape
-    /// codes reached the terminal raw. Both are ignored and counted now.
-    #[test]
-    fn made_up_node_names_are_ignored_and_counted() {
-        let mut v = LiveView::for_agents(3);
-        for n in [
-            "physical",
-            "auxiliary",
-            "attacker",
-            "physical-1",
-            "auxiliary-3",
-        ] {
-            v.update(status(n));
-        }
-        for n in [
-            "physical-4",
-            "physical-0",
-            "physical-01",
-            "\x1b[2Jphysical",
-            "physical-1\x1b[31m",
-            "router",
-            "",
-        ] {
-            v.update(status(n));
-        }
-        assert_eq!(v.nodes.len(), 5);
-        assert_eq!(v.ignored, 7);
-        for i in 0..300_000 {
-            v.update(status(&format!("physical-{i}")));
-        }
-        assert_eq!(
-            v.nodes.len(),
-            2 * 3 + 3 - 2,
-            "within the limit of {}",
-            v.limit()
-        );
-        assert!(v.nodes.len() <= v.limit());
-        assert!(v
-            .render()
-            .last()
-            .unwrap()
-            .contains("status messages ignored"));
-        // Without a known size: valid names up to MAX_NODES.
-        let mut w = LiveView::default();
-        for i in 1..=(MAX_NODES + 10) {
-            w.update(status(&format!("auxiliary-{i}")));
-        }
-        assert_eq!(w.nodes.len(), MAX_NODES);
-        assert_eq!(w.ignored, 10);
-    }
-}
+#[path = "live_tests.rs"]
+mod tests;

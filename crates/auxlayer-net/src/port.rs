@@ -263,6 +263,12 @@ pub trait Port: Send + 'static {
     /// before the status (the live viewers' feed) goes to `out`.
     fn status(&mut self, tk: f64, done: bool, out: &mut Vec<Put>) -> Status;
 
+    /// Whether the status at run time `tk` is put whatever the time since the last one
+    /// (besides the last tick's, which always is).
+    fn status_due(&self, _tk: f64) -> bool {
+        false
+    }
+
     /// Its counters, for the driver's own (start-up time, tick lateness).
     fn stats_mut(&mut self) -> &mut NodeStats;
 

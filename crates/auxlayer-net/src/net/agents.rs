@@ -127,6 +127,9 @@ pub(super) fn launch_agents(
             if !opts.restart.is_empty() {
                 return Err(NetError::Config("--restart needs the networked nodes: the in-memory driver runs every node to the end".into()));
             }
+            // Start-up: the command up to the run (reading, checking, keys); the run in
+            // memory, building its nodes and running them in virtual time, is after it.
+            let ready_at = p.t0.elapsed().as_secs_f64();
             let stats = crate::memory::run_agents(
                 sc.clone(),
                 law,
@@ -141,7 +144,7 @@ pub(super) fn launch_agents(
             Launched {
                 stats,
                 startup_s: 0.0,
-                ready_at: p.t0.elapsed().as_secs_f64(),
+                ready_at,
                 baseline: None,
                 start: 0,
             }

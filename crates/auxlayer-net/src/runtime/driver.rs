@@ -472,9 +472,27 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         l.samples.flush();
     }
     drop(subs);
+    // The last status ("done") once nothing more arrives: it counts what arrived after
+    // the last tick too, so that a live view's final rows are the node's `stats.json`.
+    if let Ok((true, last_status)) = &result {
+        let mut out = Vec::new();
+        let st = shared.lock().port.as_mut().expect("the port").status(
+            schedule.ticks as f64 * schedule.tick,
+            true,
+            &mut out,
+        );
+        outlets.put_all(&mut out)?;
+        // The router takes at most STATUS_INGRESS_HZ status messages a second from a
+        // connection: the last one, said right after a periodic one, waits its turn
+        // instead of being dropped.
+        if let Some(wait) = super::session::STATUS_SPACING.checked_sub(last_status.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        publish_status(&status_pub, &st);
+    }
     drop(outlets);
     let _ = session.close().wait();
-    let completed = result?;
+    let completed = result?.0;
     let port = shared.lock().port.take().expect("the port");
     let (stats, fin) = port.finish(completed);
     let stats = write_finals(&dir, stats, fin, d.resume)?;
@@ -504,7 +522,9 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     Ok(stats)
 }
 
-/// The tick loop; returns whether the node completed the run.
+/// The tick loop; returns whether the node completed the run, and when it put its last
+/// status. The last tick puts none: the caller puts the final one ("done") once the
+/// subscriptions are closed.
 #[allow(clippy::too_many_arguments)]
 fn run_ticks<P: Port, R: Rider<P>>(
     shared: &Shared<P>,
@@ -516,7 +536,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
     schedule: crate::port::Schedule,
     first_tick: u64,
     stop_at: Option<f64>,
-) -> Result<bool> {
+) -> Result<(bool, Instant)> {
     let tick = schedule.tick;
     let tick_ns = (tick / clock.scale * 1e9) as u64;
     let mut out = Vec::new();
@@ -525,7 +545,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
     for k in first_tick..=schedule.ticks {
         let tk = k as f64 * tick;
         if stop_at.is_some_and(|s| tk >= s) {
-            return Ok(false);
+            return Ok((false, last_status));
         }
         let deadline = clock.ns_at(tk);
         wait_until(shared, outlets, deadline)?;
@@ -553,15 +573,16 @@ fn run_ticks<P: Port, R: Rider<P>>(
         }
         s.limit = tk + tick;
         let status = (flow == Flow::Continue
-            && (last_status.elapsed() > Duration::from_millis(250) || done))
-            .then(|| port.status(tk, done, &mut out));
+            && !done
+            && (last_status.elapsed() > Duration::from_millis(250) || port.status_due(tk)))
+        .then(|| port.status(tk, false, &mut out));
         out.append(&mut s.out);
         drop(g);
         if let Some(l) = logs.as_mut() {
             l.write(&mut lines);
         }
         if flow == Flow::Stop {
-            return Ok(false);
+            return Ok((false, last_status));
         }
         outlets.put_all(&mut out)?;
         if let Some(st) = status {
@@ -575,7 +596,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
             publish_status(status_pub, &st);
         }
     }
-    Ok(true)
+    Ok((true, last_status))
 }
 
 /// How long before a deadline [`wait_until`] stops sleeping and yields the processor in
