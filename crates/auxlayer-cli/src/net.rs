@@ -237,8 +237,8 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A node's last line: what it sent, applied and rejected; for the attacker, which
-/// sends nothing of its own, what it relayed, changed and tried.
+/// A node's last line: what it sent, what was delivered to it and what it rejected; for
+/// the attacker, which sends nothing of its own, what it relayed, changed and tried.
 fn final_line(name: &str, s: &auxlayer_net::stats::NodeStats) -> String {
     if name == "attacker" {
         let t = &s.tries;
