@@ -3,6 +3,8 @@
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight, Ranged};
 use std::ops::Range;
 
+use crate::number;
+
 /// One axis: its range and whether it is logarithmic (base 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Axis {
@@ -119,14 +121,10 @@ impl Axis {
     /// The text of a major tick, given how many ticks were asked for.
     pub fn format(&self, v: f64, n: usize) -> String {
         if self.log {
-            // One notation for every label of the axis: plain when all ticks read well
-            // that way, otherwise powers of ten for all of them (10⁻⁶, 2×10⁻⁵, 10⁻⁴, ...).
-            let plain = self.ticks(n).iter().all(|t| (1e-3..1e5).contains(&t.abs()));
-            if plain {
-                fmt_sig(v)
-            } else {
-                fmt_pow10(v)
-            }
+            // Every log axis of every figure by the one rule of `number`: 0.005, 0.05 and
+            // 1 plain, 10⁻⁴ and 2×10⁴ powers of ten (ticks are 1, 2, 3 or 5 times a
+            // power of ten, so six significant digits never show).
+            number(v)
         } else {
             fmt_step(v, nice_step(self.hi - self.lo, n.max(2)))
         }
@@ -212,52 +210,6 @@ pub(crate) fn fmt_step(v: f64, step: f64) -> String {
         s = format!("{:.*}", (decimals + 1).min(9), v);
     }
     s
-}
-
-/// Formats with at most a few significant digits, plain for moderate magnitudes.
-pub(crate) fn fmt_sig(v: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if (1e-4..1e6).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).clamp(0, 8) as usize;
-        trim_zeros(format!("{:.*}", decimals, v))
-    } else {
-        fmt_exp(v, 2)
-    }
-}
-
-/// Writes `v` as a power of ten with a superscript exponent: `10⁻²`, `5×10⁻³`, `-2×10⁴`.
-pub(crate) fn fmt_pow10(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return fmt_sig(v);
-    }
-    let e = v.abs().log10().floor() as i32;
-    let mut mant = v / pow10(e);
-    // 9.9999 rounds up to the next decade.
-    if (mant.abs() * 100.0).round() >= 1000.0 {
-        mant /= 10.0;
-        return fmt_pow10_parts(mant, e + 1);
-    }
-    fmt_pow10_parts(mant, e)
-}
-
-fn fmt_pow10_parts(mant: f64, e: i32) -> String {
-    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-    let mut exp = String::new();
-    if e < 0 {
-        exp.push('⁻');
-    }
-    for d in e.unsigned_abs().to_string().bytes() {
-        exp.push(SUP[usize::from(d - b'0')]);
-    }
-    let m = trim_zeros(format!("{:.2}", mant));
-    match m.as_str() {
-        "1" => format!("10{exp}"),
-        "-1" => format!("-10{exp}"),
-        _ => format!("{m}×10{exp}"),
-    }
 }
 
 fn fmt_exp(v: f64, digits: usize) -> String {
@@ -357,12 +309,13 @@ mod tests {
     }
 
     #[test]
-    fn log_ticks_are_powers() {
+    fn log_ticks_are_written_by_number() {
         let a = Axis::log(1.0, 1e6);
         assert_eq!(a.ticks(8), vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6]);
-        // 1e6 needs a power of ten, so every label of the axis uses one.
-        assert_eq!(a.format(1e3, 8), "10³");
-        assert_eq!(a.format(1e6, 8), "10⁶");
+        assert_eq!(
+            a.tick_labels(8),
+            ["1", "10", "100", "1000", "10⁴", "10⁵", "10⁶"]
+        );
         let b = Axis::log(2.0, 8.0);
         assert!(b.ticks(8).len() >= 3, "{:?}", b.ticks(8));
         let c = Axis::log(150.0, 3200.0);
@@ -372,43 +325,36 @@ mod tests {
     }
 
     #[test]
-    fn log_axis_labels_every_decade_in_one_notation() {
-        // Fig. 7's state difference: eleven decades on a panel with room for 8 labels.
-        let a = Axis::log(3e-13, 0.2);
-        let t = a.ticks(8);
-        let decades: Vec<i32> = (-12..=-1).collect();
-        assert_eq!(
-            t.iter()
-                .map(|v| v.log10().round() as i32)
-                .collect::<Vec<_>>(),
-            decades
-        );
-        let labels = a.tick_labels(8);
-        assert!(labels.iter().all(|l| l.starts_with("10⁻")), "{labels:?}");
-        assert_eq!(labels[0], "10⁻¹²");
-        // A narrow range stays plain.
-        let b = Axis::log(15.0, 12_000.0);
-        assert!(b.tick_labels(8).iter().all(|l| !l.contains('e')));
-    }
-
-    #[test]
-    fn powers_of_ten_are_written_with_superscripts() {
-        assert_eq!(fmt_pow10(1e-2), "10⁻²");
-        assert_eq!(fmt_pow10(5e-3), "5×10⁻³");
-        assert_eq!(fmt_pow10(2e5), "2×10⁵");
-        assert_eq!(fmt_pow10(-1e10), "-10¹⁰");
-        assert_eq!(fmt_pow10(9.999e-4), "10⁻³");
-        // A log axis spanning 1e-3 to 1e-1 needs the notation: no "1e-2" or "5e-3".
-        let a = Axis::log(4e-4, 2e-2);
-        let labels = a.tick_labels(8);
-        assert!(labels.iter().all(|l| !l.contains('e')), "{labels:?}");
-        assert!(labels.iter().any(|l| l.contains("×10⁻")), "{labels:?}");
+    fn every_log_axis_follows_one_rule() {
+        // The robots' physical events (0.004 to 0.06) and auxiliary events (3e-5 to 0.04),
+        // a distributed run's events reaching 1, and Fig. 7's eleven decades: each tick
+        // reads as `number` writes it, whatever else the axis holds.
+        for (lo, hi, want) in [
+            (0.0035, 0.06, &["0.005", "0.01", "0.02", "0.05"][..]),
+            (3e-5, 0.04, &["10⁻⁴", "0.001", "0.01"][..]),
+            (2e-3, 1.2, &["0.01", "0.1", "1"][..]),
+            (3e-13, 0.2, &["10⁻¹²", "10⁻⁴", "0.001", "0.1"][..]),
+        ] {
+            let a = Axis::log(lo, hi);
+            let labels = a.tick_labels(8);
+            for (t, l) in a.ticks(8).iter().zip(&labels) {
+                assert_eq!(*l, number(*t), "{lo}..{hi}: {labels:?}");
+            }
+            for w in want {
+                assert!(
+                    labels.iter().any(|l| l == w),
+                    "{lo}..{hi}: {w} not in {labels:?}"
+                );
+            }
+            assert!(
+                !labels.iter().any(|l| l.contains("×10⁰") || l == "10⁰"),
+                "{labels:?}"
+            );
+        }
     }
 
     #[test]
     fn formats() {
-        assert_eq!(fmt_sig(0.001), "0.001");
-        assert_eq!(fmt_sig(1e-6), "1e-6");
         assert_eq!(fmt_step(-0.0, 1.0), "0");
         assert_eq!(fmt_step(2.5e7, 5e6), "2.5e7");
         assert_eq!(fmt_step(0.25, 0.25), "0.25");
