@@ -7,7 +7,7 @@ use auxlayer::compare::{
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
 use auxlayer_paper::against::error_panel;
-use auxlayer_paper::figures::TIME;
+use auxlayer_paper::figures::{state_unit, unit_suffix, TIME};
 use auxlayer_plot::{number, Figure, Legend, Panel, Series};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -78,12 +78,16 @@ pub fn run_single(a: &RunArgs, sc: &Scenario) -> Result<ExitCode> {
 
 pub(crate) fn plot_single(dir: &Path, sc: &Scenario, run: &SingleRun) -> Result<Vec<PathBuf>> {
     let k = run.agents.len();
-    let mut panel = Panel::new("x_i").legend(Legend::Right);
+    let unit = state_unit(sc);
+    let mut panel = Panel::new(format!("physical state x_i [{unit}]")).legend(Legend::Right);
     for (c, &i) in run.agents.iter().enumerate().take(12) {
         let y: Vec<f64> = run.rows.iter().map(|r| r[c]).collect();
         panel = panel.series(Series::line(format!("x{}", i + 1), run.t.clone(), y).color(c));
     }
-    let panel = panel.hline(sc.leader, format!("x0 = {:.4}", sc.leader));
+    let panel = panel.hline(
+        sc.leader,
+        format!("leader x0 = {}{}", number(sc.leader), unit_suffix(unit)),
+    );
     let title = format!(
         "{}: protocol {}{} ({} agents{})",
         sc.name,
@@ -107,7 +111,8 @@ fn plot_compare(
     outcomes: &[Outcome],
     band: f64,
 ) -> Result<Vec<PathBuf>> {
-    let panel = error_panel("max_i |x_i - x0|", outcomes, band);
+    let y_label = format!("max_i |x_i - x0| [{}]", state_unit(sc));
+    let panel = error_panel(&y_label, outcomes, band);
     let fig = Figure::new(
         format!("{}: tracking error under each protocol", sc.name),
         TIME,

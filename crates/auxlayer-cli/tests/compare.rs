@@ -382,3 +382,48 @@ fn run_of_a_single_layer_protocol_prints_numbers_as_the_tables_do() {
     let v: f64 = t.parse().unwrap();
     assert_eq!(number(v), t, "{stderr}");
 }
+
+/// The figures of `compare` and of a single-layer protocol's `run` name their units as
+/// the other figures do, and their legends' numbers as `number` writes them.
+#[test]
+fn compare_and_single_protocol_figures_give_units_and_numbers_by_the_rule() {
+    use auxlayer_plot::number;
+    let out = tempfile::tempdir().unwrap();
+    let st = Command::new(BIN)
+        .args(["compare", "--protocols", "auxiliary,none"])
+        .arg(scenario("compare/paper-attack.toml"))
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let svg = std::fs::read_to_string(out.path().join("compare.svg")).unwrap();
+    assert!(
+        svg.contains("max_i |x_i - x0| [-]"),
+        "no unit on compare.png's axis"
+    );
+    let run = out.path().join("run");
+    let st = Command::new(BIN)
+        .args(["run", "--set", "protocol.kind=\"w-msr\""])
+        .arg(scenario("compare/paper-attack.toml"))
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let svg = std::fs::read_to_string(run.join("states.svg")).unwrap();
+    assert!(
+        svg.contains("physical state x_i [-]"),
+        "no unit on states.png's axis"
+    );
+    let leader = format!("\nleader x0 = {}\n", number(7.33861));
+    assert!(svg.contains(&leader), "{leader:?} not in states.svg");
+}

@@ -153,7 +153,8 @@ pub fn aux_panel(sc: &Scenario, run: &Run) -> Panel {
     p.legend(Legend::Right)
 }
 
-fn unit_suffix(unit: &str) -> String {
+/// ` rad` after a value in radians, nothing after a value without a unit (`-`).
+pub fn unit_suffix(unit: &str) -> String {
     if unit == "-" {
         String::new()
     } else {
