@@ -160,8 +160,8 @@ fn robot_figures_keep_legends_and_labels_off_the_data_and_state_angles_in_rad() 
         angles.panels[1..].iter().any(|p| p
             .ref_lines
             .iter()
-            .any(|r| r.label.starts_with("MIET bound"))),
-        "no MIET bound drawn"
+            .any(|r| r.label.starts_with(auxlayer_paper::figures::BOUND_NAME))),
+        "no Theorem 2 bound drawn"
     );
     // The run's states figure: angles in rad, the leader's value rounded.
     let s = auxlayer::metrics::summarize(&sc, &run);
@@ -240,6 +240,58 @@ fn net_writes_the_robot_outputs_from_the_merged_run() {
         for (t, r) in trajectory.iter().zip(&robots) {
             assert_eq!(t[0], r[0]);
             assert_eq!(t[a], r[b], "x{i} at t = {}", t[0]);
+        }
+    }
+}
+
+/// Each robot's label in the plane view sits near what it names: within a few arrow
+/// lengths of its robot's path (or end pose), nearer it than any other robot's path,
+/// and over no path (the reviewer's case: "robot 1 (0.5 m)" written across the 0.9 m
+/// circle, far from robot 1).
+#[test]
+fn plane_labels_sit_beside_their_own_robot_and_over_no_path() {
+    use auxlayer_paper::robots::robot_figures;
+    for name in [
+        "paper-robots-attack",
+        "paper-robots-no-attack",
+        "paper-robots-saturation",
+    ] {
+        let sc = scenario(name, &[]);
+        let run = simulate(&sc);
+        let (plane, _) = robot_figures(&sc, &run).unwrap().unwrap();
+        let lay = auxlayer_plot::plane_layout(&plane).unwrap();
+        // Within 8% of the picture's side (about two of its arrows).
+        let near = 0.08 * f64::from(plane.size);
+        assert_eq!(
+            lay.labels.len(),
+            plane.labels.len(),
+            "{name}: a label is missing"
+        );
+        for (b, &i) in lay.labels.iter().zip(&lay.label_of) {
+            let text = &plane.labels[i];
+            let to = |robot: usize| -> f64 {
+                lay.paths
+                    .iter()
+                    .zip(&lay.path_of)
+                    .filter(|(_, &r)| r == robot)
+                    .flat_map(|(p, _)| p)
+                    .map(|p| b.distance(*p))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let own = to(i);
+            assert!(
+                own <= near,
+                "{name}: {text:?} is {own:.0} px from its path (at most {near:.0})"
+            );
+            for j in (0..plane.labels.len()).filter(|&j| j != i) {
+                assert!(
+                    to(j) > own,
+                    "{name}: {text:?} nearer robot {}'s path than its own",
+                    j + 1
+                );
+            }
+            let over: f64 = lay.paths.iter().map(|p| b.covered(p)).sum();
+            assert_eq!(over, 0.0, "{name}: {text:?} over {over:.0} px of paths");
         }
     }
 }

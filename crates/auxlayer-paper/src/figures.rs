@@ -193,6 +193,10 @@ pub fn bound_mark(s: &Summary) -> &'static str {
     }
 }
 
+/// The name of the lower bound on the inter-event times of a layer (Theorem 2 of the
+/// paper, with the observed `M_x`, `M_z`), the same in every figure that draws it.
+pub const BOUND_NAME: &str = "Theorem 2 bound";
+
 /// A duration in seconds, by the one rule of [`number`], so that the numbers of one
 /// title read alike.
 pub fn seconds(v: f64) -> String {
@@ -251,7 +255,7 @@ pub fn event_panels(sc: &Scenario, run: &Run, s: &Summary, axis: EventAxis) -> V
         let bound_name = if coupled {
             "appendix bound"
         } else {
-            "Theorem 2 bound"
+            BOUND_NAME
         };
         let direct = s.bounds.miet_static_direct.filter(|_| coupled);
         let interval = if per_agent {

@@ -9,6 +9,7 @@
 //! or written.
 
 use crate::error::{bail, Context, Result};
+use crate::figures::{seconds, BOUND_NAME};
 use auxlayer::metrics::transmission_times;
 use auxlayer::robot::Unicycle;
 use auxlayer::scenario::AttackFile;
@@ -203,7 +204,7 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
             .legend(Legend::Right)
             .series(Series::stems(format!("{} events", layer.name()), t, dt).color(n + k));
         if let Some(b) = bound.filter(|b| *b > 0.0 && b.is_finite()) {
-            panel = panel.hline(b, format!("MIET bound {} s (observed M){mark}", short(b)));
+            panel = panel.hline(b, format!("{BOUND_NAME} {}{mark}", seconds(b)));
         }
         if let Some(p) = sc.hardware.controller_period {
             panel = panel.hline(p, format!("controller cycle {} s", short(p)));

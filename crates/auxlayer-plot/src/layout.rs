@@ -45,6 +45,13 @@ impl PixelBox {
         geom::covered_length(polyline, &self.rect())
     }
 
+    /// The distance from the box to the point `p` (0 inside it).
+    pub fn distance(&self, p: (f64, f64)) -> f64 {
+        let dx = (self.left - p.0).max(p.0 - self.right).max(0.0);
+        let dy = (self.top - p.1).max(p.1 - self.bottom).max(0.0);
+        dx.hypot(dy)
+    }
+
     /// The box grown by `d` pixels on every side.
     pub fn inflate(&self, d: f64) -> PixelBox {
         PixelBox::from(self.rect().inflate(d))
@@ -105,9 +112,13 @@ pub struct PanelLayout {
     /// A plane view's robot paths, each as the polyline a reader follows (whole, though
     /// drawn dashed), clipped to the plot area; empty for a figure's panel.
     pub paths: Vec<Vec<(f64, f64)>>,
+    /// The robot (its index in the scene) of each of [`paths`](Self::paths).
+    pub path_of: Vec<usize>,
     /// A plane view's robot labels, each as the box drawn under its text; empty for a
     /// figure's panel.
     pub labels: Vec<PixelBox>,
+    /// The robot (its index in the scene) each of [`labels`](Self::labels) names.
+    pub label_of: Vec<usize>,
     /// How each series was drawn (left then right axis, in the panel's order): colour,
     /// line style and marker, as its legend entry shows it.
     pub looks: Vec<SeriesLook>,

@@ -4,7 +4,7 @@ use crate::axis::{fit_range, Axis};
 use crate::geom::{self, Mapper, Pt, Rect};
 use crate::layout::{PanelLayout, PixelBox};
 use crate::paint::{de, font, palette, tint, Anchor, DrawResult, Painter};
-use crate::plane_labels::{arrow_len, label_size, label_spots, place_labels};
+use crate::plane_labels::{arrow_len, label_size, label_spots, place_labels, LabelItem};
 use crate::style::{pattern, robot_look, Metrics};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -126,6 +126,8 @@ struct Drawn {
     mapper: Mapper,
     rect: Rect,
     rays: Vec<Vec<Pt>>,
+    /// Each circle of the scene as drawn (empty for one not drawn), in the scene's order.
+    circles: Vec<Vec<Pt>>,
 }
 
 fn axis_name(name: &str, unit: &str) -> String {
@@ -241,7 +243,12 @@ fn draw_frame<DB: DrawingBackend>(
     let rect = mapper.rect();
 
     let grey = RGBColor(90, 90, 90);
-    for &r in circles.iter().filter(|r| r.is_finite() && **r > 0.0) {
+    let mut drawn_circles = Vec::new();
+    for &r in circles {
+        if !(r.is_finite() && r > 0.0) {
+            drawn_circles.push(Vec::new());
+            continue;
+        }
         // About one vertex every 3 pixels.
         let px_r = r * (mapper.px.1 - mapper.px.0).abs() / (xhi - xlo);
         let steps = ((2.0 * std::f64::consts::PI * px_r / 3.0).ceil() as u32).clamp(24, 2000);
@@ -252,6 +259,7 @@ fn draw_frame<DB: DrawingBackend>(
             })
             .collect();
         painter.polyline(&pts, tint(grey, 0.4), m.px(1.5), None, &rect)?;
+        drawn_circles.push(pts);
     }
     if let Some(o) = mapper.map(0.0, 0.0) {
         let d = 5.0 * m.s;
@@ -274,7 +282,12 @@ fn draw_frame<DB: DrawingBackend>(
             rays.push(vec![o, e]);
         }
     }
-    Ok(Drawn { mapper, rect, rays })
+    Ok(Drawn {
+        mapper,
+        rect,
+        rays,
+        circles: drawn_circles,
+    })
 }
 
 fn leader_pattern(m: &Metrics) -> [f64; 2] {
@@ -493,7 +506,12 @@ fn render_scene<DB: DrawingBackend>(
         Some(legend_layout(&painter, &entries, &m)?)
     };
     let legend_w = lay.as_ref().map_or(0.0, |l| l.w + 8.0 * m.s);
-    let Drawn { mapper, rect, rays } = draw_frame(
+    let Drawn {
+        mapper,
+        rect,
+        rays,
+        circles,
+    } = draw_frame(
         root,
         &painter,
         &scene.title,
@@ -507,6 +525,8 @@ fn render_scene<DB: DrawingBackend>(
     let mut occupied: Vec<Vec<Pt>> = rays;
     let width = m.px(2.0);
     let mut paths: Vec<Vec<Pt>> = Vec::new();
+    let mut own_paths: Vec<Vec<Vec<Pt>>> = vec![Vec::new(); scene.paths.len()];
+    let mut path_of = Vec::new();
     for (i, path) in scene.paths.iter().enumerate() {
         let xs: Vec<f64> = path.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = path.iter().map(|p| p.1).collect();
@@ -517,7 +537,10 @@ fn render_scene<DB: DrawingBackend>(
                 painter.polyline(&poly, tint(palette(i), 0.85), width, dash.as_deref(), &rect)?;
             occupied.extend(drawn);
             // The whole path (its dashes' gaps too), as a reader follows it.
-            paths.extend(geom::clip_polyline(&poly, &rect));
+            let whole = geom::clip_polyline(&poly, &rect);
+            own_paths[i].extend(whole.iter().cloned());
+            path_of.extend(std::iter::repeat(i).take(whole.len()));
+            paths.extend(whole);
         }
     }
     let len = arrow_len(&m);
@@ -534,20 +557,32 @@ fn render_scene<DB: DrawingBackend>(
             draw_arrow(&painter, q, p.heading, len, palette(i), true, 1)?;
             occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
             if let Some(l) = scene.labels.get(i) {
-                items.push((l.as_str(), q, p.heading));
+                // What the label names: the robot's path and its end pose.
+                let mut home = own_paths.get(i).cloned().unwrap_or_default();
+                home.push(vec![q]);
+                items.push(LabelItem {
+                    robot: i,
+                    text: l.as_str(),
+                    at: q,
+                    heading: p.heading,
+                    home,
+                });
             }
         }
     }
     let centre = mapper.map(0.0, 0.0);
     let data = occupied.clone();
-    // A label keeps off a dashed path's gaps too.
+    // A label keeps off a dashed path's gaps too, and off the circles.
     occupied.extend(paths.iter().cloned());
+    occupied.extend(circles.iter().filter(|c| !c.is_empty()).cloned());
     let labels = place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
     let mut out = PanelLayout {
         plot: Some(PixelBox::from(rect)),
         data,
         paths,
-        labels: labels.into_iter().map(PixelBox::from).collect(),
+        path_of,
+        label_of: labels.iter().map(|(i, _)| *i).collect(),
+        labels: labels.into_iter().map(|(_, b)| PixelBox::from(b)).collect(),
         looks: (0..scene.paths.len()).map(robot_look).collect(),
         ..PanelLayout::default()
     };
@@ -622,8 +657,12 @@ impl<'a> Animation<'a> {
             "t = ?".to_string()
         };
         let back = Backdrop::of(self.scene);
-        let Drawn { mapper, rect, rays } =
-            draw_frame(root, &painter, &t, true, &back, self.reach, 0.0, &m)?;
+        let Drawn {
+            mapper,
+            rect,
+            rays,
+            circles,
+        } = draw_frame(root, &painter, &t, true, &back, self.reach, 0.0, &m)?;
         let first = k.saturating_sub(self.trail);
         for i in 0..frame.poses.len() {
             let pts: Vec<Pt> = self.frames[first..=k]
@@ -641,10 +680,17 @@ impl<'a> Animation<'a> {
                 draw_arrow(&painter, q, p.heading, len, palette(i), true, 1)?;
                 occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
                 if let Some(l) = self.scene.labels.get(i) {
-                    items.push((l.as_str(), q, p.heading));
+                    items.push(LabelItem {
+                        robot: i,
+                        text: l.as_str(),
+                        at: q,
+                        heading: p.heading,
+                        home: vec![vec![q]],
+                    });
                 }
             }
         }
+        occupied.extend(circles.into_iter().filter(|c| !c.is_empty()));
         let centre = mapper.map(0.0, 0.0);
         place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
         let entries = legend_entries(&self.scene.labels, false, &back);

@@ -78,23 +78,50 @@ fn distance(b: &Rect, p: Pt) -> f64 {
     dx.hypot(dy)
 }
 
-/// Draws robot labels (text, pixel position, heading) and adds them to `occupied`: each
-/// at the first of its places, nearest first, that is inside the plot, meets nothing
-/// drawn (paths, rays, arrows, the other labels) and is nearer its own robot's end pose
-/// than any other's, else where it covers the least. Returns
-/// the boxes drawn.
+/// A robot's label: its text, the pixel position and heading of the pose it is written
+/// beside, and what it names on the plane (its path and its circle, as pixel polylines).
+pub(crate) struct LabelItem<'a> {
+    /// The robot's index in the scene.
+    pub robot: usize,
+    pub text: &'a str,
+    pub at: Pt,
+    pub heading: f64,
+    pub home: Vec<Vec<Pt>>,
+}
+
+/// How far (pixels) a label's box may stand from its robot's path or circle.
+pub(crate) fn near_home(m: &Metrics) -> f64 {
+    2.0 * arrow_len(m)
+}
+
+/// The distance from `b` to the nearest vertex of `lines` (infinite when there is none).
+pub(crate) fn distance_to(b: &Rect, lines: &[Vec<Pt>]) -> f64 {
+    lines
+        .iter()
+        .flatten()
+        .map(|p| distance(b, *p))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Draws robot labels and adds them to `occupied`: each at the first of its places,
+/// nearest first, that is inside the plot, meets nothing drawn (paths, circles, rays,
+/// arrows, the other labels), stands within [`near_home`] of its own robot's path or
+/// circle and nearer them and its end pose than any other robot's, else where it
+/// covers the least. Returns the boxes drawn, each with its robot's index.
 pub(crate) fn place_labels<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
-    items: &[(&str, Pt, f64)],
+    items: &[LabelItem<'_>],
     centre: Option<Pt>,
     rect: &Rect,
     occupied: &mut Vec<Vec<Pt>>,
     m: &Metrics,
-) -> DrawResult<Vec<Rect>> {
+) -> DrawResult<Vec<(usize, Rect)>> {
     let size = label_size(m);
     let pad = (size * 0.2).max(2.0);
     let mut boxes = Vec::new();
-    for (i, &(text, q, heading)) in items.iter().enumerate() {
+    let near = near_home(m);
+    for (i, item) in items.iter().enumerate() {
+        let (text, q, heading) = (item.text, item.at, item.heading);
         if text.is_empty() {
             continue;
         }
@@ -113,11 +140,27 @@ pub(crate) fn place_labels<DB: DrawingBackend>(
             };
             // A label nearer another robot's end pose than its own would name that one.
             let own = distance(&b, q);
-            let ambiguous = items.iter().enumerate().any(|(j, (_, o, _))| {
+            let home = distance_to(&b, &item.home);
+            let ambiguous = items.iter().enumerate().any(|(j, other)| {
+                let o = other.at;
                 // (Robots ending at the same place share their labels' places.)
-                j != i && (o.0 - q.0).hypot(o.1 - q.1) > 2.0 && distance(&b, *o) <= own
+                j != i
+                    && (o.0 - q.0).hypot(o.1 - q.1) > 2.0
+                    && if home.is_finite() {
+                        // Nearer another robot's path or circle than its own.
+                        distance_to(&b, &other.home) < home
+                    } else {
+                        distance(&b, o) <= own
+                    }
             });
+            // Far from what it names, a label reads as another robot's.
+            let astray = if home.is_finite() && home > near {
+                1e3 + home
+            } else {
+                0.0
+            };
             let c = outside
+                + astray
                 + if ambiguous { 1e3 } else { 0.0 }
                 + occupied
                     .iter()
@@ -138,7 +181,7 @@ pub(crate) fn place_labels<DB: DrawingBackend>(
         if let Some((_, at, anchor)) = best {
             let b = painter.boxed_text(text, at, size, anchor)?;
             occupied.extend(geom::rect_marks(&b));
-            boxes.push(b);
+            boxes.push((item.robot, b));
         }
     }
     Ok(boxes)
