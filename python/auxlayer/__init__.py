@@ -20,6 +20,7 @@ from 1. Errors are :class:`ScenarioError` (with ``.key``, ``.value``, ``.expecte
 
 from ._errors import AuxlayerError, DesignError, GuardError, ScenarioError
 from ._native import __version__
+from ._plot import log_ticks, number
 from ._scenario import Result, Scenario, check, toml_value
 from ._sweep import PROTOCOLS, compare, flatten, reproduce, sweep
 
@@ -35,6 +36,8 @@ __all__ = [
     "check",
     "compare",
     "flatten",
+    "log_ticks",
+    "number",
     "reproduce",
     "sweep",
     "toml_value",

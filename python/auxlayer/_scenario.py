@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _native
 from ._errors import GuardError
+from ._plot import number
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
@@ -170,6 +171,14 @@ class Scenario:
     def __repr__(self) -> str:
         extra = f", overrides={self.overrides!r}" if self.overrides else ""
         return f"<auxlayer.Scenario {self.name!r}: {self.agents} agents{extra}>"
+
+
+def _attack_target(scenario: Scenario) -> Optional[float]:
+    """The offset attack's target ``x_ad``, or None for any other attack."""
+    # The [attack] table of the scenario's TOML, as `to_toml` writes it (one key a line).
+    m = re.search(r"^\[attack\]\n((?:[^\[\n][^\n]*\n)*)", scenario.to_toml(), re.M)
+    keys = dict(re.findall(r"^(\w+) = (.+)$", m.group(1), re.M)) if m else {}
+    return float(keys["target"]) if keys.get("kind") == '"offset"' and "target" in keys else None
 
 
 def _is_robot(scenario: Scenario) -> bool:
@@ -333,7 +342,16 @@ class Result:
         for i in range(n):
             ax1.plot(a["t"], a["x"][:, i], lw=1, label=f"x{i + 1}" if labelled else None)
             ax2.plot(a["t"], a["z"][:, i], lw=1, label=f"z{i + 1}" if labelled else None)
-        ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {leader:.6g}{suffix}")
+        # As the command line's states.png: the mean dash-dotted, the leader dashed and
+        # the attacker's target dotted, each named in the legend by `number`.
+        ax1.plot(a["t"], a["x"].mean(axis=1), color="k", ls="-.", lw=2.5, label="x_avg")
+        ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {number(leader)}{suffix}")
+        target = _attack_target(self.scenario)
+        if target is not None:
+            ax1.axhline(target, color="k", ls=":", lw=1.5,
+                        label=f"attacker's target x_ad = {number(target)}{suffix}")
+        ax1.set_title("Physical layer: states x_i", fontsize="medium")
+        ax2.set_title("Auxiliary layer: states z_i", fontsize="medium")
         ax1.set_ylabel(f"physical state x_i [{unit}]")
         ax2.set_ylabel(f"auxiliary state z_i [{unit}]")
         for ax in (ax1, ax2):
@@ -344,7 +362,7 @@ class Result:
         ev = self.events
         for k, layer in enumerate(["physical", "auxiliary"]):
             t = ev["t"][ev["layer"] == layer]
-            ax3.plot(t, np.full(len(t), k), "|", ms=8)
+            ax3.plot(t, np.full(len(t), k), "|", ms=8, color=f"C{k}")
         ax3.set_yticks([0, 1])
         ax3.set_yticklabels(["physical", "auxiliary"])
         ax3.set_ylim(-0.5, 1.5)

@@ -88,6 +88,7 @@ ax1.set_ylabel(f"events in {res.summary['t_end']:g} s [-]")  # the beta = 5 run'
 ax2 = ax1.twinx()
 ax2.semilogy(sweep["auxiliary.beta"], sweep["|x0 - x_avg|"], "k--", label="|x0 - x_avg| at t_end")
 ax2.set_ylabel("|x0 - x_avg| at t_end [-]")
+auxlayer.log_ticks(ax2)  # ticks as the command line's log axes write them: 2, 3, 5, not 2×10⁰
 lines = ax1.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
 # Above the plot, where it hides no curve.
 ax1.legend(lines, [ln.get_label() for ln in lines], loc="lower left", bbox_to_anchor=(0.0, 1.02, 1.0, 0.1),

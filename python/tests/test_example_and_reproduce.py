@@ -80,9 +80,40 @@ def test_result_plot_keeps_legends_off_the_curves_and_says_what_ran(tmp_path):
     labels = x.get_legend_handles_labels()[1]
     leader = next(lb for lb in labels if lb.startswith("leader x0 = "))
     assert len(leader) <= len("leader x0 = ") + 8, leader
+    # The series of the command line's states.png: the states, x_avg, the leader and,
+    # under the offset attack, the attacker's target (beta1.toml's x_ad = -5).
+    assert labels[:5] == [f"x{i}" for i in range(1, 6)], labels
+    assert "x_avg" in labels, labels
+    assert "attacker's target x_ad = -5" in labels, labels
+    assert leader == f"leader x0 = {auxlayer.number(float(leader.split(' = ')[1]))}", leader
 
     robots = auxlayer.Scenario.from_file(REPO / "scenarios" / "paper-robots-attack.toml", {"t_end": 2.0}).run()
     fig = robots.plot()
     assert fig.axes[0].get_ylabel() == "physical state x_i [rad]"
     leader = next(lb for lb in fig.axes[0].get_legend_handles_labels()[1] if lb.startswith("leader"))
     assert leader.endswith(" rad") and len(leader) <= len("leader x0 = ") + 8 + 4, leader
+
+
+def test_log_ticks_write_every_tick_as_the_command_line_does():
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import auxlayer
+
+    assert [auxlayer.number(v) for v in (0.005, 0.05, 1.0, 7.338614, 1e-4, 3e-5, 2e4, -0.0)] == [
+        "0.005", "0.05", "1", "7.33861", "10⁻⁴", "3×10⁻⁵", "2×10⁴", "0"]
+    # paper.py's right axis: under a decade, where matplotlib writes 2×10⁰ ... 6×10⁰.
+    for lo, hi in [(1.5, 7.0), (3e-5, 0.05), (0.002, 1.2)]:
+        fig, ax = plt.subplots()
+        ax.semilogy([0, 1], [lo, hi])
+        auxlayer.log_ticks(ax)
+        fig.canvas.draw()
+        ticks = list(ax.yaxis.get_majorticklocs()) + list(ax.yaxis.get_minorticklocs())
+        shown = [lb.get_text() for lb in ax.get_yticklabels() + ax.get_yticklabels(minor=True)]
+        shown = [s for s in shown if s]
+        assert shown, (lo, hi)
+        for s in shown:
+            assert "10⁰" not in s and "$" not in s, (lo, hi, shown)
+        written = {auxlayer.number(t) for t in ticks}
+        assert set(shown) <= written, (lo, hi, shown, written)
+        plt.close(fig)
