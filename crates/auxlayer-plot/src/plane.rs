@@ -572,10 +572,9 @@ fn render_scene<DB: DrawingBackend>(
     }
     let centre = mapper.map(0.0, 0.0);
     let data = occupied.clone();
-    // A label keeps off a dashed path's gaps too, and off the circles.
+    // A label keeps off a dashed path's gaps too, and off the circles where it can.
     occupied.extend(paths.iter().cloned());
-    occupied.extend(circles.iter().filter(|c| !c.is_empty()).cloned());
-    let labels = place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
+    let labels = place_labels(&painter, &items, centre, &rect, &mut occupied, &circles, &m)?;
     let mut out = PanelLayout {
         plot: Some(PixelBox::from(rect)),
         data,
@@ -690,9 +689,8 @@ impl<'a> Animation<'a> {
                 }
             }
         }
-        occupied.extend(circles.into_iter().filter(|c| !c.is_empty()));
         let centre = mapper.map(0.0, 0.0);
-        place_labels(&painter, &items, centre, &rect, &mut occupied, &m)?;
+        place_labels(&painter, &items, centre, &rect, &mut occupied, &circles, &m)?;
         let entries = legend_entries(&self.scene.labels, false, &back);
         if !entries.is_empty() {
             let lay = legend_layout(&painter, &entries, &m)?;

@@ -104,16 +104,18 @@ pub(crate) fn distance_to(b: &Rect, lines: &[Vec<Pt>]) -> f64 {
 }
 
 /// Draws robot labels and adds them to `occupied`: each at the first of its places,
-/// nearest first, that is inside the plot, meets nothing drawn (paths, circles, rays,
-/// arrows, the other labels), stands within [`near_home`] of its own robot's path or
-/// circle and nearer them and its end pose than any other robot's, else where it
-/// covers the least. Returns the boxes drawn, each with its robot's index.
+/// nearest first, that is inside the plot, meets nothing drawn (`occupied`: paths, rays,
+/// arrows, the other labels; and the `circles`), stands within [`near_home`] of what it
+/// names (its robot's path and end pose) and nearer it than any other robot's; else at
+/// the place that hides nothing of `occupied` and troubles the least, else near the
+/// pose where it covers the least. Returns the boxes drawn, each with its robot's index.
 pub(crate) fn place_labels<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
     items: &[LabelItem<'_>],
     centre: Option<Pt>,
     rect: &Rect,
     occupied: &mut Vec<Vec<Pt>>,
+    circles: &[Vec<Pt>],
     m: &Metrics,
 ) -> DrawResult<Vec<(usize, Rect)>> {
     let size = label_size(m);
@@ -126,7 +128,7 @@ pub(crate) fn place_labels<DB: DrawingBackend>(
             continue;
         }
         let (w, h) = painter.text_size(text, size)?;
-        let mut best: Option<(f64, Pt, Anchor)> = None;
+        let mut best: Option<(f64, f64, Pt, Anchor)> = None;
         let spots = label_spots(q, heading, centre, h, m)
             .into_iter()
             .chain(far_spots(q, m));
@@ -159,26 +161,41 @@ pub(crate) fn place_labels<DB: DrawingBackend>(
             } else {
                 0.0
             };
-            let c = outside
-                + astray
-                + if ambiguous { 1e3 } else { 0.0 }
+            // What must not be hidden (paths, rays, arrows, labels) before what had
+            // better not be (a circle, where it may name the wrong robot).
+            let hard = outside
                 + occupied
                     .iter()
                     .map(|p| geom::covered_length(p, &b))
                     .sum::<f64>();
-            if c == 0.0 {
-                best = Some((c, at, anchor));
+            let soft = astray
+                + if ambiguous { 1e3 } else { 0.0 }
+                + circles
+                    .iter()
+                    .map(|p| geom::covered_length(p, &b))
+                    .sum::<f64>();
+            if hard == 0.0 && soft == 0.0 {
+                best = Some((0.0, 0.0, at, anchor));
                 break;
             }
-            // Among the near places, one clearly better than the first; farther ones
-            // only when they are free.
+            // A place that hides nothing, the least troublesome; while none is found,
+            // among the near places one clearly better than the first.
             let near = k < 4;
-            match best {
-                Some((bc, _, _)) if !near || c >= bc * 0.8 - 1.0 => {}
-                _ => best = Some((c, at, anchor)),
+            let better = match best {
+                None => true,
+                Some((bh, bs, _, _)) => {
+                    if hard == 0.0 {
+                        bh > 0.0 || soft < bs
+                    } else {
+                        near && bh > 0.0 && hard < bh * 0.8 - 1.0
+                    }
+                }
+            };
+            if better {
+                best = Some((hard, soft, at, anchor));
             }
         }
-        if let Some((_, at, anchor)) = best {
+        if let Some((_, _, at, anchor)) = best {
             let b = painter.boxed_text(text, at, size, anchor)?;
             occupied.extend(geom::rect_marks(&b));
             boxes.push((item.robot, b));
