@@ -461,7 +461,10 @@ fn draw_panel<DB: DrawingBackend>(
     let looks = assign_looks(panel);
     out.looks = looks.clone();
     let mut occupied: Vec<Vec<Pt>> = Vec::new();
-    for (k, ((s, on_right), look)) in panel.all_series().zip(looks).enumerate() {
+    // Deeper series first (under the others); the legend keeps the panel's order.
+    let mut drawn: Vec<_> = panel.all_series().zip(looks).enumerate().collect();
+    drawn.sort_by_key(|(_, ((s, _), _))| std::cmp::Reverse(s.depth));
+    for (k, ((s, on_right), look)) in drawn {
         let color = RGBColor(look.color.0, look.color.1, look.color.2);
         let mapper = if on_right {
             right.as_ref().unwrap_or(&left)

@@ -77,6 +77,10 @@ pub struct Series {
     /// along a long one (each series of a panel starting at a different offset, so that
     /// coinciding curves show all their markers).
     pub marker: Option<Marker>,
+    /// Drawing order within the panel: a series of greater depth is drawn before (under)
+    /// one of smaller depth, series of equal depth in the panel's order; the legend keeps
+    /// the panel's order. 0 by default.
+    pub depth: i32,
 }
 
 fn label_of(label: impl Into<String>) -> Option<String> {
@@ -99,7 +103,37 @@ impl Series {
             color: None,
             width: 2,
             marker: None,
+            depth: 0,
         }
+    }
+
+    /// A step curve: `y[k]` holds from `x[k]` to `x[k + 1]`, and the last value to
+    /// `until` (the horizon; ignored when it is not beyond the last `x`), so that a
+    /// cumulative count reads its total up to the end of the run and not only to its
+    /// last event. A solid line otherwise, as [`Series::line`].
+    pub fn steps(
+        label: impl Into<String>,
+        x: impl Into<Vec<f64>>,
+        y: impl Into<Vec<f64>>,
+        until: f64,
+    ) -> Self {
+        let (x, y): (Vec<f64>, Vec<f64>) = (x.into(), y.into());
+        let n = x.len().min(y.len());
+        let mut sx = Vec::with_capacity(2 * n + 1);
+        let mut sy = Vec::with_capacity(2 * n + 1);
+        for k in 0..n {
+            if k > 0 {
+                sx.push(x[k]);
+                sy.push(y[k - 1]);
+            }
+            sx.push(x[k]);
+            sy.push(y[k]);
+        }
+        if n > 0 && until > x[n - 1] {
+            sx.push(until);
+            sy.push(y[n - 1]);
+        }
+        Series::line(label, sx, sy)
     }
 
     /// Stems from 0 to y with a marker on top, for event plots.
@@ -148,6 +182,14 @@ impl Series {
     #[must_use]
     pub fn marker(mut self, marker: Marker) -> Self {
         self.marker = Some(marker);
+        self
+    }
+
+    /// Sets the drawing depth (see [`Series::depth`](Series#structfield.depth)): a
+    /// greater one is drawn under the others without moving in the legend.
+    #[must_use]
+    pub fn depth(mut self, depth: i32) -> Self {
+        self.depth = depth;
         self
     }
 

@@ -536,3 +536,66 @@ fn a_caption_wider_than_its_plot_is_set_in_lines_centred_over_the_plot() {
         "{events:?} against {one_line:?}"
     );
 }
+
+#[test]
+fn a_step_curve_holds_its_last_value_to_the_horizon() {
+    // A cumulative count whose last event is at 19 s of a 20 s run.
+    let s = Series::steps("events", vec![1.0, 2.0, 19.0], vec![1.0, 2.0, 3.0], 20.0);
+    assert_eq!(s.x, [1.0, 2.0, 2.0, 19.0, 19.0, 20.0]);
+    assert_eq!(s.y, [1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
+    // Nothing added at or before the last point.
+    let s = Series::steps("events", vec![1.0, 2.0], vec![1.0, 2.0], 2.0);
+    assert_eq!((s.x, s.y), (vec![1.0, 2.0, 2.0], vec![1.0, 1.0, 2.0]));
+    let fig = Figure::new("counts", "time t [s]")
+        .x_range(0.0, 20.0)
+        .panel(Panel::new("events [-]").series(Series::steps(
+            "n",
+            vec![1.0, 19.0],
+            vec![1.0, 2.0],
+            20.0,
+        )));
+    let lay = layout(&fig).unwrap();
+    let (p, plot) = (&lay.panels[0], lay.panels[0].plot.unwrap());
+    let right = p
+        .data
+        .iter()
+        .flatten()
+        .map(|q| q.0)
+        .fold(f64::MIN, f64::max);
+    assert!(
+        right >= plot.right - 1.0,
+        "the curve stops at {right}, the plot at {}",
+        plot.right
+    );
+}
+
+#[test]
+fn a_deeper_series_is_drawn_first_and_keeps_its_place_in_the_legend() {
+    let t = vec![0.0, 1.0];
+    let fig = |depth: i32| {
+        Figure::new("order", "time t [s]").panel(
+            Panel::new("y [-]")
+                .legend(Legend::Right)
+                .series(Series::line("first", t.clone(), vec![1.0, 1.0]))
+                .series(Series::line("second", t.clone(), vec![2.0, 2.0]).depth(depth)),
+        )
+    };
+    let y_of_first_drawn = |f: &Figure| {
+        let lay = layout(f).unwrap();
+        let legend = lay.panels[0].legend.unwrap();
+        let names: Vec<&str> = texts_in(&lay, &legend);
+        assert_eq!(
+            names,
+            ["first", "second"],
+            "the legend keeps the panel's order"
+        );
+        lay.panels[0].data[0][0].1
+    };
+    let on_top = y_of_first_drawn(&fig(0));
+    let under = y_of_first_drawn(&fig(1));
+    // y = 2 is higher on the picture (smaller pixel y) than y = 1.
+    assert!(
+        under < on_top,
+        "the deeper series was not drawn first: {under} vs {on_top}"
+    );
+}
