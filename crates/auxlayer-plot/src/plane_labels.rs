@@ -78,28 +78,57 @@ fn distance(b: &Rect, p: Pt) -> f64 {
     dx.hypot(dy)
 }
 
-/// Draws robot labels (text, pixel position, heading) and adds them to `occupied`: each
-/// at the first of its places, nearest first, that is inside the plot, meets nothing
-/// drawn (paths, rays, arrows, the other labels) and is nearer its own robot's end pose
-/// than any other's, else where it covers the least. Returns
-/// the boxes drawn.
+/// A robot's label: its text, the pixel position and heading of the pose it is written
+/// beside, and what it names on the plane (its path and its circle, as pixel polylines).
+pub(crate) struct LabelItem<'a> {
+    /// The robot's index in the scene.
+    pub robot: usize,
+    pub text: &'a str,
+    pub at: Pt,
+    pub heading: f64,
+    pub home: Vec<Vec<Pt>>,
+}
+
+/// How far (pixels) a label's box may stand from its robot's path or circle.
+pub(crate) fn near_home(m: &Metrics) -> f64 {
+    2.0 * arrow_len(m)
+}
+
+/// The distance from `b` to the nearest vertex of `lines` (infinite when there is none).
+pub(crate) fn distance_to(b: &Rect, lines: &[Vec<Pt>]) -> f64 {
+    lines
+        .iter()
+        .flatten()
+        .map(|p| distance(b, *p))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Draws robot labels and adds them to `occupied`: each at the first of its places,
+/// nearest first, that is inside the plot, meets nothing drawn (`occupied`: paths, rays,
+/// arrows, the other labels; and the `circles`), stands within [`near_home`] of what it
+/// names (its robot's path and end pose) and nearer it than any other robot's; else at
+/// the place that hides nothing of `occupied` and troubles the least, else near the
+/// pose where it covers the least. Returns the boxes drawn, each with its robot's index.
 pub(crate) fn place_labels<DB: DrawingBackend>(
     painter: &Painter<'_, DB>,
-    items: &[(&str, Pt, f64)],
+    items: &[LabelItem<'_>],
     centre: Option<Pt>,
     rect: &Rect,
     occupied: &mut Vec<Vec<Pt>>,
+    circles: &[Vec<Pt>],
     m: &Metrics,
-) -> DrawResult<Vec<Rect>> {
+) -> DrawResult<Vec<(usize, Rect)>> {
     let size = label_size(m);
     let pad = (size * 0.2).max(2.0);
     let mut boxes = Vec::new();
-    for (i, &(text, q, heading)) in items.iter().enumerate() {
+    let near = near_home(m);
+    for (i, item) in items.iter().enumerate() {
+        let (text, q, heading) = (item.text, item.at, item.heading);
         if text.is_empty() {
             continue;
         }
         let (w, h) = painter.text_size(text, size)?;
-        let mut best: Option<(f64, Pt, Anchor)> = None;
+        let mut best: Option<(f64, f64, Pt, Anchor)> = None;
         let spots = label_spots(q, heading, centre, h, m)
             .into_iter()
             .chain(far_spots(q, m));
@@ -113,32 +142,63 @@ pub(crate) fn place_labels<DB: DrawingBackend>(
             };
             // A label nearer another robot's end pose than its own would name that one.
             let own = distance(&b, q);
-            let ambiguous = items.iter().enumerate().any(|(j, (_, o, _))| {
+            let home = distance_to(&b, &item.home);
+            let ambiguous = items.iter().enumerate().any(|(j, other)| {
+                let o = other.at;
                 // (Robots ending at the same place share their labels' places.)
-                j != i && (o.0 - q.0).hypot(o.1 - q.1) > 2.0 && distance(&b, *o) <= own
+                j != i
+                    && (o.0 - q.0).hypot(o.1 - q.1) > 2.0
+                    && if home.is_finite() {
+                        // Nearer another robot's path or circle than its own.
+                        distance_to(&b, &other.home) < home
+                    } else {
+                        distance(&b, o) <= own
+                    }
             });
-            let c = outside
-                + if ambiguous { 1e3 } else { 0.0 }
+            // Far from what it names, a label reads as another robot's.
+            let astray = if home.is_finite() && home > near {
+                1e3 + home
+            } else {
+                0.0
+            };
+            // What must not be hidden (paths, rays, arrows, labels) before what had
+            // better not be (a circle, where it may name the wrong robot).
+            let hard = outside
                 + occupied
                     .iter()
                     .map(|p| geom::covered_length(p, &b))
                     .sum::<f64>();
-            if c == 0.0 {
-                best = Some((c, at, anchor));
+            let soft = astray
+                + if ambiguous { 1e3 } else { 0.0 }
+                + circles
+                    .iter()
+                    .map(|p| geom::covered_length(p, &b))
+                    .sum::<f64>();
+            if hard == 0.0 && soft == 0.0 {
+                best = Some((0.0, 0.0, at, anchor));
                 break;
             }
-            // Among the near places, one clearly better than the first; farther ones
-            // only when they are free.
+            // A place that hides nothing, the least troublesome; while none is found,
+            // among the near places one clearly better than the first.
             let near = k < 4;
-            match best {
-                Some((bc, _, _)) if !near || c >= bc * 0.8 - 1.0 => {}
-                _ => best = Some((c, at, anchor)),
+            let better = match best {
+                None => true,
+                Some((bh, bs, _, _)) => {
+                    if hard == 0.0 {
+                        bh > 0.0 || soft < bs
+                    } else {
+                        near && bh > 0.0 && hard < bh * 0.8 - 1.0
+                    }
+                }
+            };
+            if better {
+                best = Some((hard, soft, at, anchor));
             }
         }
-        if let Some((_, at, anchor)) = best {
+        if let Some((_, _, at, anchor)) = best {
             let b = painter.boxed_text(text, at, size, anchor)?;
             occupied.extend(geom::rect_marks(&b));
-            boxes.push(b);
+            boxes.push((item.robot, b));
         }
     }
     Ok(boxes)
