@@ -1299,14 +1299,38 @@ fn report_figures_keep_captions_legends_and_labels_in_their_place() {
         .filter(|t| t.text == "inter-layer gain beta [-]")
         .count();
     assert_eq!(named, 3, "each panel of Fig. 5 names its x axis");
-    // Fig. 6: in the difference panel each curve is drawn over the wider ones.
-    let gap = &fig("fig6-static-trigger").panels[1].series;
-    let spread: Vec<f64> = gap
-        .iter()
-        .map(|s| auxlayer_paper::report::spread(&s.y))
-        .collect();
-    assert!(spread.windows(2).all(|w| w[0] >= w[1]), "{spread:?}");
-    assert_eq!(gap.last().unwrap().label.as_deref(), Some("beta = 1"));
+    // Fig. 6: in the difference panel each curve is drawn over the wider ones (a wider
+    // one deeper), while the legend keeps the gains' order of the panels above.
+    let f6 = fig("fig6-static-trigger");
+    let gap = &f6.panels[1].series;
+    let labels: Vec<_> = gap.iter().map(|s| s.label.as_deref()).collect();
+    assert_eq!(
+        labels,
+        [Some("beta = 1"), Some("beta = 2.5"), Some("beta = 5")]
+    );
+    for a in gap {
+        for b in gap {
+            let (sa, sb) = (
+                auxlayer_paper::report::spread(&a.y),
+                auxlayer_paper::report::spread(&b.y),
+            );
+            if sa > sb {
+                assert!(a.depth > b.depth, "{:?} under {:?}", a.label, b.label);
+            }
+        }
+    }
+    // Its cumulative counts read their totals up to the horizon, not to the last event.
+    let t_end = *f6.panels[0].series[0].x.last().unwrap();
+    for s in &f6.panels[2].series {
+        assert_eq!(s.x.last(), Some(&t_end), "{:?} stops early", s.label);
+    }
+    // Fig. 8: where two protocols' curves could coincide, the first of each pair is drawn
+    // wide under the other's dashes (auxiliary under none, W-MSR under ET-W-MSR).
+    let f8 = fig("fig8-against-wmsr");
+    for p in &f8.panels {
+        let w: Vec<u32> = p.series.iter().take(4).map(|s| s.width).collect();
+        assert!(w[0] > w[1] && w[2] > w[3], "{w:?}");
+    }
 }
 
 #[test]

@@ -122,7 +122,26 @@ pub fn error_panel(y_label: &str, outcomes: &[Outcome], band: f64) -> Panel {
 pub const PROTOCOL_STYLES: [Style; 4] = [Style::Solid, Style::DashDot, Style::Solid, Style::Dashed];
 
 /// The line width of each protocol of a panel (pixels at 1200 px), in the same order.
-pub const PROTOCOL_WIDTHS: [u32; 4] = [2, 2, 6, 2];
+pub const PROTOCOL_WIDTHS: [u32; 4] = [6, 2, 6, 2];
+
+/// The pairs of protocols (`a and b`) whose tracking errors stay within 5% of each other
+/// over the whole run, recorded at the same times.
+fn coinciding(outcomes: &[Outcome]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, a) in outcomes.iter().enumerate() {
+        for b in &outcomes[i + 1..] {
+            let close = a.t.len() == b.t.len()
+                && a.error
+                    .iter()
+                    .zip(&b.error)
+                    .all(|(x, y)| (x - y).abs() <= 0.05 * x.abs().max(y.abs()));
+            if close {
+                out.push(format!("{} and {}", a.protocol, b.protocol));
+            }
+        }
+    }
+    out
+}
 
 /// The section's figure: one panel per scenario.
 pub fn figure(compared: &[Compared]) -> Figure {
@@ -132,10 +151,15 @@ pub fn figure(compared: &[Compared]) -> Figure {
     );
     for c in compared {
         let y_label = format!("max_i |x_i - x0| [{}]", state_unit(&c.sc));
-        fig = fig.panel(error_panel(&y_label, &c.outcomes, BAND).title(format!(
-            "{}: tracking error of the honest followers",
-            c.sc.name
-        )));
+        let same = coinciding(&c.outcomes);
+        let mut title = format!("{}: tracking error of the honest followers", c.sc.name);
+        if !same.is_empty() {
+            title += &format!(
+                " ({}: the curves coincide, the first drawn wide under the other)",
+                same.join(", ")
+            );
+        }
+        fig = fig.panel(error_panel(&y_label, &c.outcomes, BAND).title(title));
     }
     fig
 }

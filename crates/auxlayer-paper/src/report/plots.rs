@@ -180,8 +180,8 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         let st = res.get(&format!("static-beta{b}-euler"));
         for (d, dynamic) in [(dy, true), (st, false)] {
             let what = if dynamic { "dynamic" } else { "static" };
-            let line = |label: String, t: Vec<f64>, y: Vec<f64>| {
-                let s = Series::line(label, t, y).color(beta_color(k + 1));
+            let look = |s: Series| {
+                let s = s.color(beta_color(k + 1));
                 if dynamic {
                     s.width(4)
                 } else {
@@ -192,14 +192,20 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
                 .iter()
                 .map(|a| d.sc.leader - a)
                 .collect();
-            err = err.series(line(
+            err = err.series(look(Series::line(
                 format!("{what}, beta = {b}"),
                 d.run.trajectory.t.clone(),
                 e,
-            ));
+            )));
             let (t, c) = cumulative_events(d);
             if !t.is_empty() {
-                counts = counts.series(line(format!("{what}, beta = {b}"), t, c));
+                let until = d.sc.t_end;
+                counts = counts.series(look(Series::steps(
+                    format!("{what}, beta = {b}"),
+                    t,
+                    c,
+                    until,
+                )));
             }
         }
         // (x0 - x_avg,static) - (x0 - x_avg,dynamic) = x_avg,dynamic - x_avg,static.
@@ -208,9 +214,15 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
     }
     // The widest curve first, so that each narrower one is drawn over it (beta = 1's
     // small difference would otherwise hide under beta = 5's oscillation).
-    gaps.sort_by(|a, b| spread(&b.y).total_cmp(&spread(&a.y)));
-    for s in gaps {
-        gap = gap.series(s);
+    // The legend keeps the gains' order of the panels above.
+    let mut by_spread: Vec<usize> = (0..gaps.len()).collect();
+    by_spread.sort_by(|&a, &b| spread(&gaps[a].y).total_cmp(&spread(&gaps[b].y)));
+    for (s, depth) in gaps.iter().zip(0..) {
+        let rank = by_spread
+            .iter()
+            .position(|&k| k == depth as usize)
+            .unwrap_or(0);
+        gap = gap.series(s.clone().depth(rank as i32));
     }
     let st1 = res.get("static-beta1-euler");
     let mut f6 = Figure::new(
