@@ -129,7 +129,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
         );
         if per_agent {
             out.push(format!(
-                "  network {layer} (event samples, each agent's first at t = 0; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received: delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
+                "  network {layer} (event samples, each agent's first at the start; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received: delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
                 u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"])
             ));
         } else {
@@ -139,7 +139,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
                 - i(&rj["stale"])
                 - i(&l["lost"]);
             out.push(format!(
-                "  network {layer} (its samples: the first at t = 0, then one per event): sent {} = delivered {} + out of order {} + stale {} + lost {} + {}; {foreign}; {lat}",
+                "  network {layer} (its samples: one at the start, then one per event): sent {} = delivered {} + out of order {} + stale {} + lost {} + {}; {foreign}; {lat}",
                 u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"]), rest(r)
             ));
         }

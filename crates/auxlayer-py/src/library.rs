@@ -486,9 +486,12 @@ mod tests {
                 assert_eq!(key.as_deref(), Some("trigger.c1"));
                 assert_eq!(value.as_deref(), Some("-1"));
                 assert!(expected.is_some());
-                // The message names the file, then the key, as the CLI's does.
+                // The message names the file, then the key, as the CLI's does, and the
+                // override that gave the value, in Python's terms.
                 assert!(
-                    message.ends_with(".toml: `trigger.c1` = -1: expected a positive number"),
+                    message.ends_with(
+                        ".toml: `trigger.c1` = -1: expected a positive number (set in the overrides as \"trigger.c1\")"
+                    ),
                     "{message}"
                 );
             }

@@ -466,7 +466,6 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         first_tick,
         d.stop_at,
     );
-    drop(rider);
     if let Some(l) = logs.as_mut() {
         l.events.flush();
         l.samples.flush();
@@ -490,6 +489,9 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         }
         publish_status(&status_pub, &st);
     }
+    // The rider (ROS 2) after the last status: that status carries the feed's last rows,
+    // which the rider publishes.
+    drop(rider);
     drop(outlets);
     let _ = session.close().wait();
     let completed = result?.0;
