@@ -111,6 +111,9 @@ struct State<P: Port> {
     pending: Pending<P::Src>,
     /// What the port answered to messages, for the loop to publish.
     out: Vec<Put>,
+    /// Set once the run is over: what arrives later is not the port's (its last status
+    /// and its `stats.json` count the same messages).
+    closed: bool,
 }
 
 struct Shared<P: Port> {
@@ -131,6 +134,9 @@ impl<P: Port> Shared<P> {
     fn arrive(&self, arr: u64, src: P::Src, key: &str, bytes: &[u8]) {
         let mut g = self.lock();
         let s = &mut *g;
+        if s.closed {
+            return;
+        }
         match (s.clock, s.port.as_mut()) {
             (Some(clock), Some(port)) => {
                 let m = Arrival {
@@ -284,6 +290,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
             clock: None,
             limit: 0.0,
             out: Vec::new(),
+            closed: false,
         }),
         wake: Condvar::new(),
         has_out: std::sync::atomic::AtomicBool::new(false),
@@ -470,6 +477,9 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         l.events.flush();
         l.samples.flush();
     }
+    // A callback under way finishes first (it holds the lock); any later one drops what
+    // it got.
+    shared.lock().closed = true;
     drop(subs);
     // The last status ("done") once nothing more arrives: it counts what arrived after
     // the last tick too, so that a live view's final rows are the node's `stats.json`.
