@@ -202,6 +202,9 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         files.extend(auxlayer_paper::robots::write_robot_outputs(
             &sc, &run, &a.out,
         )?);
+    } else {
+        // The robots' data is not a plot.
+        files.extend(auxlayer_paper::robots::write_robot_csv(&sc, &run, &a.out)?);
     }
     if let Some(t) = run.trajectory.truncated_at {
         eprintln!(

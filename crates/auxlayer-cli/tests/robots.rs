@@ -295,3 +295,26 @@ fn plane_labels_sit_beside_their_own_robot_and_over_no_path() {
         }
     }
 }
+
+/// `run --no-plots` draws nothing but keeps the robots' data (`robots.csv`), as it keeps
+/// the other CSV files.
+#[test]
+fn no_plots_keeps_the_robots_csv() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-robots-attack.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("np");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_auxlayer"))
+        .arg("run")
+        .arg(&path)
+        .args(["--set", "t_end=2.0", "--no-plots", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("robots.csv")).unwrap();
+    assert!(csv.starts_with("t,px1,py1,heading1,x1,"), "{csv:.80}");
+    for drawn in ["plane.png", "angles.png", "robots.gif", "states.png"] {
+        assert!(!out.join(drawn).exists(), "{drawn} drawn with --no-plots");
+    }
+}

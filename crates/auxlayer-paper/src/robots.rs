@@ -258,6 +258,18 @@ fn write_csv(path: &Path, tr: &Tracks<'_>) -> Result<()> {
     std::fs::write(path, s).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Writes `robots.csv` (see [`write_robot_outputs`]) into `dir` when the scenario has
+/// robots, without drawing anything: the data of `run --no-plots`.
+pub fn write_robot_csv(sc: &Scenario, run: &Run, dir: &Path) -> Result<Option<PathBuf>> {
+    let Some(tr) = Tracks::new(sc, run)? else {
+        return Ok(None);
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv = dir.join("robots.csv");
+    write_csv(&csv, &tr)?;
+    Ok(Some(csv))
+}
+
 /// Writes the experiment's outputs into `dir` when the scenario has robots: `plane.png`,
 /// `plane.svg`, `angles.png`, `angles.svg`, `robots.gif` and `robots.csv` (columns `t`,
 /// then `px_i, py_i, heading_i, x_i` per robot; heading wrapped to `[0, 2 pi)`, `x_i` the
