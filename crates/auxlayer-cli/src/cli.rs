@@ -95,6 +95,16 @@ fn positive_arg(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A whole number of at least `N`: a usage error otherwise (exit 2), negative numbers
+/// included (they are values, not flags).
+fn at_least<const N: usize>(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if v >= N as i128 && v <= usize::MAX as i128 => Ok(v as usize),
+        Ok(_) => Err(format!("expected a whole number >= {N}, not {s}")),
+        Err(_) => Err(format!("expected a whole number >= {N}, not {s:?}")),
+    }
+}
+
 /// `auxlayer run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -179,7 +189,7 @@ pub struct ReproduceArgs {
     #[arg(long, short, default_value = "out/paper")]
     pub out: PathBuf,
     /// Number of beta values in the trade-off sweep over [0, 6].
-    #[arg(long, default_value_t = 61)]
+    #[arg(long, default_value_t = 61, allow_negative_numbers = true, value_parser = at_least::<2>)]
     pub sweep_points: usize,
     /// A folder with the paper scenarios (beta0.toml, beta1.toml, beta2.5.toml,
     /// beta5.toml and optionally calibration.json) in place of the built-in copies of
@@ -196,7 +206,7 @@ pub struct CalibrateArgs {
     #[arg(long, short, default_value = "out/calibration")]
     pub out: PathBuf,
     /// Candidates evaluated in the random search.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 400, allow_negative_numbers = true, value_parser = at_least::<1>)]
     pub samples: usize,
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
@@ -205,10 +215,10 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = CalibrationMode::PerBeta)]
     pub mode: CalibrationMode,
     /// Nelder-Mead evaluations from each of the best random candidates.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = 600, allow_negative_numbers = true, value_parser = at_least::<0>)]
     pub refine: usize,
     /// How many of the best random candidates are refined.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = at_least::<1>)]
     pub starts: usize,
     /// Horizon of the runs, seconds (the paper does not give it).
     #[arg(long, default_value_t = 20.0, allow_negative_numbers = true, value_parser = positive_arg)]
@@ -325,7 +335,7 @@ pub struct NodeArgs {
     #[arg(long, value_name = "layers|agents", default_value = "layers", value_parser = ["layers", "agents"])]
     pub split: String,
     /// With `--split agents`: the agent, 1-based.
-    #[arg(long, value_name = "I")]
+    #[arg(long, value_name = "I", allow_negative_numbers = true, value_parser = at_least::<1>)]
     pub agent: Option<usize>,
     /// The node also publishes its part of the run as ROS 2 topics over rmw_zenoh, on
     /// this node's session (`[network] ros2`, default domain 0; docs/NETWORK.md).

@@ -247,6 +247,17 @@ fn usage_errors_exit_2() {
         vec!["compare", "x.toml", "--band", "-1"],
         vec!["compare", "x.toml", "--band=0"],
         vec!["calibrate", "--t-end", "-1"],
+        vec!["calibrate", "--samples", "0"],
+        vec!["reproduce", "--sweep-points", "-5"],
+        vec![
+            "node",
+            "physical",
+            "x.toml",
+            "--agent",
+            "-1",
+            "--listen",
+            "tcp/127.0.0.1:1",
+        ],
         vec!["watch", "--connect", "tcp/127.0.0.1:9", "--duration", "-1"],
         // A wrong value of a flag of the network commands is a usage error too.
         vec!["net", "x.toml", "--split", "agent"],

@@ -919,9 +919,15 @@ fn bad_arguments_fail_with_a_message() {
         .arg(std::env::temp_dir().join("auxlayer-never-written"))
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    // A flag's value not of its form: a usage error (status 2), as the README says.
+    assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("--sweep-points must be at least 2"), "{e}");
+    assert!(
+        e.contains(
+            "invalid value '1' for '--sweep-points <SWEEP_POINTS>': expected a whole number >= 2"
+        ),
+        "{e}"
+    );
     assert!(!e.contains("panicked"), "{e}");
 
     let missing = tempfile::tempdir().unwrap();
