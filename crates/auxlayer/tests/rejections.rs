@@ -463,6 +463,16 @@ fn unknown_key() {
         &m,
         &["`solver.tolerance`", "unknown field `tolerance`", "`rtol`"],
     );
+    assert!(!m.contains("misspelling"), "{m}");
+    // A near miss of a known key: the value written and the key it may have meant.
+    let m = reject(&["solver.rtoll=1e-6"]);
+    has(
+        &m,
+        &[
+            "`solver.rtoll` = 0.000001: unknown field `rtoll`",
+            "; a misspelling of `rtol`?",
+        ],
+    );
     // A key of another attack kind.
     let m = reject(&["attack.bias=1.0"]);
     has(

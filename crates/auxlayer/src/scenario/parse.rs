@@ -124,7 +124,7 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     if let Some(message) = missing_keys(&value) {
         return Err(perr(with_note(message)));
     }
-    let de = value;
+    let de = value.clone();
     let mut file = serde_path_to_error::deserialize::<_, ScenarioFile>(de).map_err(|e| {
         let mut path = e.path().to_string();
         let mut message = clean_message(&e.into_inner().to_string());
@@ -144,6 +144,13 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
         let from_set = set_note(&path, overrides);
         if path == "." || path.is_empty() {
             perr(with_note(format!("{message}{from_set}")))
+        } else if message.starts_with("unknown field `") {
+            // The value written and, for a near miss, the key it may have meant.
+            let given = value_at(&value, &path).map_or(String::new(), |v| format!(" = {v}"));
+            let hint = misspelling_hint(&message);
+            perr(with_note(format!(
+                "`{path}`{given}: {message}{hint}{from_set}"
+            )))
         } else {
             perr(with_note(format!("`{path}`: {message}{from_set}")))
         }
@@ -286,6 +293,37 @@ fn raw_agent_count(physical: &toml::Table) -> Option<i64> {
 }
 
 /// The number of one-character insertions, deletions and substitutions from `a` to `b`.
+/// The value at a dotted `path` (`solver.rtoll`, `attack.links[0].bias`) of a scenario.
+fn value_at<'a>(root: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    let mut v = root;
+    for part in path.split('.') {
+        let (name, index) = match part.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        v = v.get(name)?;
+        if let Some(i) = index {
+            v = v.get(i)?;
+        }
+    }
+    Some(v)
+}
+
+/// `; a misspelling of `rtol`?` when an unknown field's message lists a known key
+/// within two edits of it, else empty.
+fn misspelling_hint(message: &str) -> String {
+    let mut names = message.split('`').skip(1).step_by(2);
+    let Some(field) = names.next() else {
+        return String::new();
+    };
+    names
+        .filter(|k| *k != field)
+        .map(|k| (edit_distance(field, k), k))
+        .filter(|(d, _)| *d <= 2)
+        .min()
+        .map_or(String::new(), |(_, k)| format!("; a misspelling of `{k}`?"))
+}
+
 fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
