@@ -111,6 +111,17 @@ fn at_horizon(s: &Status) -> bool {
     s.done && s.t >= s.t_end * (1.0 - 1e-9) - 1e-9
 }
 
+/// The messages a node sent of its own, as its row counts them: a layer node's `sent`
+/// (its samples), the attacker's (the link values it relayed); an agent node's events,
+/// since its `sent` holds its link messages to its neighbours too, which the rows leave
+/// out (after its first sample, put at the start, an agent sends one sample per event).
+fn own_sent(s: &Status) -> u64 {
+    match layer_of(&s.node) {
+        Some((_, true)) => s.events,
+        _ => s.sent,
+    }
+}
+
 /// One row of the view.
 struct Row {
     name: String,
@@ -139,6 +150,13 @@ impl LiveView {
 
     /// A status arrived.
     pub fn update(&mut self, s: Status) {
+        self.update_at(s, Instant::now());
+    }
+
+    /// A status arrived at `now`. A node's `msg/s` is what it sent itself (its
+    /// [`own_sent`]) between its last two statuses, over the wall time between them:
+    /// not what was delivered to it, which is the other layer's messages.
+    fn update_at(&mut self, s: Status, now: Instant) {
         let times_ok = s.t.is_finite() && s.t >= 0.0 && s.t_end.is_finite() && s.t_end > 0.0;
         if !valid_node_name(&s.node, self.agents)
             || !times_ok
@@ -147,7 +165,6 @@ impl LiveView {
             self.ignored += 1;
             return;
         }
-        let now = Instant::now();
         let rate = match self.nodes.get(&s.node) {
             Some((old, at, rate)) => {
                 // A restarted node resumes from its log's last row, a little earlier
@@ -158,9 +175,7 @@ impl LiveView {
                 }
                 let dt = now.duration_since(*at).as_secs_f64();
                 if dt > 0.05 {
-                    (s.sent.saturating_sub(old.sent) + s.delivered.saturating_sub(old.delivered))
-                        as f64
-                        / dt
+                    own_sent(&s).saturating_sub(own_sent(old)) as f64 / dt
                 } else {
                     *rate
                 }
@@ -235,7 +250,8 @@ impl LiveView {
     /// The rows of the view. One per node (`physical`, `auxiliary`, `attacker`); with one
     /// node per agent (`physical-3`), one per layer, its agents summed. Every row counts
     /// the messages its layer sent, as `summary.json`'s `network.<layer>` does: `events`
-    /// and `msg/s` the layer's own, `delivered`, `rejected` and the latencies those of
+    /// and `msg/s` the layer's own (`msg/s`: its messages sent per second of wall time
+    /// over the last status interval, summed over its agents), `delivered`, `rejected` and the latencies those of
     /// its samples where they arrived (the other layer's node; with agent nodes, the
     /// other layer's agents, each sample counted at every agent that uses it). The link
     /// messages are not in the rows (`summary.json`'s `network.links` and
@@ -396,8 +412,16 @@ impl LiveView {
                     s.events.to_string()
                 },
                 whole(r.rate),
-                s.delivered,
-                s.rejected,
+                if r.name == "attacker" {
+                    "-".into()
+                } else {
+                    s.delivered.to_string()
+                },
+                if r.name == "attacker" {
+                    "-".into()
+                } else {
+                    s.rejected.to_string()
+                },
                 if r.latency {
                     whole(s.p50_us)
                 } else {
@@ -417,7 +441,7 @@ impl LiveView {
 
     /// The view as one line, for a log (standard output not a terminal): each layer's
     /// `t`, events, and its messages delivered and rejected at the other layer (as in
-    /// [`LiveView::render`]), `|x0 - x_avg|`, and the attacker's changed values.
+    /// [`LiveView::render`]), `|x0 - x_avg|`, and the attacker's tampered values.
     pub fn log_line(&self, elapsed_s: f64) -> String {
         let mut parts = vec![format!("watch {elapsed_s:6.1} s")];
         for r in self.rows() {

@@ -280,3 +280,64 @@ fn made_up_node_names_are_ignored_and_counted() {
     assert_eq!(w.nodes.len(), MAX_NODES);
     assert_eq!(w.ignored, 10);
 }
+
+/// `msg/s` was a node's own sends plus what was delivered to it, so that in a
+/// two-layer run both rows showed the same number (117 and 117). It is the layer's own
+/// messages sent per second over the last status interval; the attacker's row has no
+/// `delivered` or `rejected` of its own (`-`).
+#[test]
+fn msg_per_second_is_what_the_layer_sent_itself() {
+    let t0 = Instant::now();
+    let later = t0 + Duration::from_secs(2);
+    let mut v = LiveView::default();
+    let node = |name: &str, sent, delivered, events| Status {
+        sent,
+        delivered,
+        events,
+        ..at(name, 1.0, false)
+    };
+    v.update_at(node("physical", 10, 20, 9), t0);
+    v.update_at(node("auxiliary", 20, 10, 19), t0);
+    v.update_at(node("attacker", 100, 0, 0), t0);
+    // In 2 s the physical node sent 40 and received 200; the auxiliary one the other
+    // way round; the attacker relayed 300.
+    v.update_at(node("physical", 50, 220, 49), later);
+    v.update_at(node("auxiliary", 220, 50, 219), later);
+    v.update_at(
+        Status {
+            tampered: 7,
+            ..node("attacker", 400, 0, 0)
+        },
+        later,
+    );
+    let lines = v.render();
+    let cells = |name: &str| -> Vec<String> {
+        lines
+            .iter()
+            .find(|l| l.starts_with(name))
+            .unwrap()
+            .split_whitespace()
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(cells("physical")[3], "20", "{lines:?}");
+    assert_eq!(cells("auxiliary")[3], "100", "{lines:?}");
+    let att = cells("attacker");
+    assert_eq!(
+        (att[3].as_str(), att[4].as_str(), att[5].as_str()),
+        ("150", "-", "-"),
+        "{lines:?}"
+    );
+    // Agent nodes: their `sent` holds their link messages too; a layer's row counts
+    // its samples, one per event, summed over its agents.
+    let mut w = LiveView::for_agents(2);
+    for i in 1..=2 {
+        w.update_at(node(&format!("physical-{i}"), 100, 0, 10), t0);
+        w.update_at(node(&format!("physical-{i}"), 500, 0, 30), later);
+    }
+    assert_eq!(
+        w.rows().iter().map(|r| r.rate).collect::<Vec<_>>(),
+        [20.0],
+        "(20 + 20) events in 2 s"
+    );
+}

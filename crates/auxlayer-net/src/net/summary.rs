@@ -4,6 +4,7 @@ use super::options::*;
 use crate::config::load_text;
 use crate::error::{NetError, Result};
 use crate::stats::{Latency, Lateness, LayerNet, NodeStats, KEPT_LATE_FRACTION};
+use auxlayer::number::number;
 use auxlayer::sim::{Event, Run};
 use auxlayer_core::Layer;
 use serde_json::{json, Value};
@@ -98,13 +99,13 @@ pub(super) fn timing_section(
     let mut warnings = Vec::new();
     if !kept {
         warnings.push(format!(
-            "the nodes could not keep their tick rate: {} of {} ticks ({:.1}%) started more than one tick ({:.0} us of wall time) late, {} more than ten ticks late, the latest by {:.1} ms; the prediction assumes every tick on time, so the run's differences from it measure this machine's scheduling as well as the network (lower network.tick_rate or network.time_scale, or run on fewer busy cores)",
+            "the nodes could not keep their tick rate: {} of {} ticks ({}%) started more than one tick ({} us of wall time) late, {} more than ten ticks late, the latest by {} ms; the prediction assumes every tick on time, so the run's differences from it measure this machine's scheduling as well as the network (lower network.tick_rate or network.time_scale, or run on fewer busy cores)",
             l.over_one,
             l.ticks,
-            100.0 * l.late_fraction(),
-            tick_wall_us,
+            number(100.0 * l.late_fraction()),
+            number(tick_wall_us.round()),
             l.over_ten,
-            l.max_us / 1e3,
+            number(l.max_us.round() / 1e3),
         ));
     }
     let mean = if l.ticks == 0 {
@@ -291,4 +292,33 @@ pub(super) fn add_baseline(network: &mut Value, b: Option<&crate::probe::Baselin
         "auxiliary": { "p50": ratio("auxiliary", "p50"), "p99": ratio("auxiliary", "p99") },
         "note": "each layer's event latency percentiles over the bare-zenoh median",
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The warning wrote `(1.5%)`, `(5000 us ...)` and `the latest by 20.9 ms` with
+    /// fixed decimals; its numbers are written as every command writes them, the
+    /// lateness rounded to whole microseconds first.
+    #[test]
+    fn the_tick_rate_warning_writes_numbers_as_the_commands_do() {
+        let mut s = NodeStats {
+            node: "physical".into(),
+            ..Default::default()
+        };
+        for _ in 0..97 {
+            s.lateness.tick(0, 1_000_000);
+        }
+        for late_ns in [2_000_000, 3_000_000, 20_913_700] {
+            s.lateness.tick(late_ns, 1_000_000);
+        }
+        let (_, w) = timing_section(&[s], 1e-3, 1.0);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("3 of 100 ticks (3%) started more than one tick (1000 us of wall time) late, 1 more than ten ticks late, the latest by 20.914 ms;"),
+            "{}",
+            w[0]
+        );
+    }
 }
