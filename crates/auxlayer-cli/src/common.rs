@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use auxlayer::metrics::Summary;
 use auxlayer::number::{number, signed};
 use auxlayer::Scenario;
+use auxlayer_paper::calibrate::percent;
 use auxlayer_paper::figures;
 
 /// The first Ctrl-C stops the simulation cleanly (it ends with `termination =
@@ -94,7 +95,7 @@ pub fn write_plots(
 /// messages and the attacker, every line an identity that adds up (`sent N = delivered
 /// a + out of order b + stale c + lost d + not applied by the end e`) or, with one node
 /// per agent, where one sample goes to several receivers, a line that says what is
-/// counted where.
+/// counted where and why it is no identity (what was in flight at the end).
 pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
     let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
     let i = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as i64;
@@ -129,7 +130,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
         );
         if per_agent {
             out.push(format!(
-                "  network {layer} (event samples, each agent's first at the start; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received: delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
+                "  network {layer} (event samples, each agent's first at the start; each goes to every agent that uses it, and what arrives is counted at each receiving agent): sent {}; received, not an identity with sent (each sample is counted at each of its receivers; sent times those receivers exceeds these counts by what was in flight at the end or sent after a receiver stopped): delivered {}, out of order {}, stale {}; lost {}; {foreign}; {lat}",
                 u(&l["sent"]), u(&l["delivered"]), u(&l["out_of_order"]), u(&rj["stale"]), u(&l["lost"])
             ));
         } else {
@@ -176,7 +177,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
     if !a.is_null() && n["auxiliary"].is_null() {
         // A single-layer protocol: no auxiliary samples to try on.
         out.push(format!(
-            "  network attacker: link values relayed {}, of them changed {}",
+            "  network attacker: link values relayed {}, of them tampered {}",
             u(&a["relayed"]),
             u(&a["tampered"])
         ));
@@ -191,7 +192,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
             u(&t["forged"])
         );
         let met = if per_agent {
-            "rejected at each agent that uses the sample (the auxiliary line's forged and replayed)"
+            "rejected at each agent that uses the sample (the auxiliary line's forged and replayed: each try times the agents that use its sample, less what was in flight at the end or sent after a receiver stopped)"
                 .to_string()
         } else {
             let r = i(&a["tries_total"]) - i(&rj["forged"]) - i(&rj["replayed"]);
@@ -208,7 +209,7 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
             )
         };
         out.push(format!(
-            "  network attacker: link values relayed {}, of them changed {}; {tries}; {met}",
+            "  network attacker: link values relayed {}, of them tampered {}; {tries}; {met}",
             u(&a["relayed"]),
             u(&a["tampered"])
         ));
@@ -220,7 +221,9 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
 /// percent only where that means something: not when the prediction has no events, and
 /// not for the rules whose sends are set by the clock rather than by a condition
 /// (`continuous` sends at every tick, `periodic` every period, under `--split agents`
-/// once per agent); then the line gives both counts and says why.
+/// once per agent); then the line gives both counts and says why. The percentages are
+/// written as the report writes relative differences (`calibrate::percent`: `0%`,
+/// `+0.497512%`), the delay in whole microseconds as the latencies.
 pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
     let d = &p["differences"];
     let diff = |l: &str| d[format!("events_{l}")].as_i64().unwrap_or(0);
@@ -242,11 +245,11 @@ pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
     };
     let events = match why {
         None => format!(
-            "events {:+} / {:+} ({:+.1}% / {:+.1}%)",
+            "events {:+} / {:+} ({} / {})",
             diff("physical"),
             diff("auxiliary"),
-            d["events_physical_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
-            d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN) * 100.0,
+            percent(Some(d["events_physical_rel"].as_f64().unwrap_or(f64::NAN))),
+            percent(Some(d["events_auxiliary_rel"].as_f64().unwrap_or(f64::NAN))),
         ),
         Some(why) => format!(
             "events {} / {}, predicted {} / {} (no percentage: {why})",
@@ -259,7 +262,7 @@ pub fn prediction_line(p: &serde_json::Value, trigger: &str) -> String {
     format!(
         "  against the simulator's prediction (rules at the {} Hz ticks, delay {} us): {events}, x_avg {}, max |x_i - x_i,sim| {}",
         number(1.0 / p["tick_s"].as_f64().unwrap_or(f64::NAN)),
-        number(p["delay_s"].as_f64().unwrap_or(0.0) * 1e6),
+        number((p["delay_s"].as_f64().unwrap_or(0.0) * 1e6).round()),
         signed(d["x_avg"].as_f64().unwrap_or(f64::NAN)),
         number(d["max_abs_x"].as_f64().unwrap_or(f64::NAN)),
     )
@@ -289,9 +292,73 @@ mod tests {
             l.contains("rules at the 1000 Hz ticks, delay 183 us"),
             "{l}"
         );
+        assert!(l.contains("events +3 / -2 (+1.5% / -2%)"), "{l}");
         assert!(
             l.ends_with("x_avg -2.4×10⁻⁵, max |x_i - x_i,sim| 5.19×10⁻⁵"),
             "{l}"
         );
+    }
+
+    /// The delay was `197.912 us` where the latencies are whole microseconds, and the
+    /// percentages kept one decimal (`+0.5%`) where the report writes `+0.497512%`.
+    #[test]
+    fn the_prediction_line_rounds_the_delay_and_writes_percent_as_the_report() {
+        let p = json!({
+            "tick_s": 1e-3,
+            "delay_s": 1.979_12e-4,
+            "simulator": {"events": {"physical": {"count": 201}, "auxiliary": {"count": 100}}},
+            "differences": {
+                "events_physical": 1, "events_auxiliary": 0,
+                "events_physical_rel": 1.0 / 201.0, "events_auxiliary_rel": 0.0,
+                "x_avg": 0.0, "max_abs_x": 0.0,
+            },
+        });
+        let l = prediction_line(&p, "dynamic");
+        assert!(l.contains("delay 198 us)"), "{l}");
+        assert!(l.contains("events +1 / +0 (+0.497512% / 0%)"), "{l}");
+    }
+
+    /// With one node per agent a sample is counted at each of its receivers, so the
+    /// layer line is no identity: it says so and what the gap is, and holds no ` = `
+    /// that a reader (or a test) would add up; the attacker's count is `tampered`, as
+    /// in `summary.json` and `watch`.
+    #[test]
+    fn per_agent_counter_lines_say_they_are_no_identity_and_name_tampered() {
+        let n = json!({
+            "split": {"mode": "agents"},
+            "auxiliary": {
+                "sent": 3805, "delivered": 11401, "out_of_order": 0, "lost": 0,
+                "rejected": {"forged": 759, "replayed": 0, "malformed": 0, "ahead": 0, "stale": 0},
+                "latency_us": {"p50": 1000.4, "p99": 2000.0},
+            },
+            "attacker": {
+                "relayed": 4001, "tampered": 4001, "tries_total": 254,
+                "tries": {"replayed": 0, "modified": 127, "forged": 127},
+            },
+        });
+        let lines = counter_lines(&n);
+        let aux = lines
+            .iter()
+            .find(|l| l.contains("network auxiliary"))
+            .unwrap();
+        assert!(
+            aux.contains("sent 3805; received, not an identity with sent"),
+            "{aux}"
+        );
+        assert!(
+            aux.contains("in flight at the end or sent after a receiver stopped"),
+            "{aux}"
+        );
+        assert!(!aux.contains(" = "), "{aux}");
+        let att = lines
+            .iter()
+            .find(|l| l.contains("network attacker"))
+            .unwrap();
+        assert!(
+            att.starts_with("  network attacker: link values relayed 4001, of them tampered 4001;"),
+            "{att}"
+        );
+        assert!(att.contains("less what was in flight at the end"), "{att}");
+        assert!(!lines.iter().any(|l| l.contains("changed")), "{lines:?}");
     }
 }

@@ -2,7 +2,7 @@
 //! `auxlayer-net`) on the command line.
 use crate::cli::{NetArgs, NodeArgs, Overrides, WatchArgs};
 use crate::common::{counter_lines, prediction_line};
-use crate::net_common::{net_err, net_options, split_agents};
+use crate::net_common::{net_err, net_options, split_agents, wall_line};
 use anyhow::{anyhow, bail, Context, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config;
@@ -138,10 +138,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
                 );
             }
         }
-        println!(
-            "  wall time {:.2} s (start-up {:.2} s)",
-            outcome.wall_s, outcome.startup_s
-        );
+        println!("{}", wall_line(outcome.wall_s, outcome.startup_s));
         for f in &files {
             eprintln!("  wrote {}", f.display());
         }
@@ -238,12 +235,13 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
 }
 
 /// A node's last line: what it sent, what was delivered to it and what it rejected; for
-/// the attacker, which sends nothing of its own, what it relayed, changed and tried.
+/// the attacker, which sends nothing of its own, what it relayed, tampered with and
+/// tried.
 fn final_line(name: &str, s: &auxlayer_net::stats::NodeStats) -> String {
     if name == "attacker" {
         let t = &s.tries;
         return format!(
-            "attacker: link values relayed {}, of them changed {}; tries on the auxiliary samples {} (replayed {}, modified {}, forged {})",
+            "attacker: link values relayed {}, of them tampered {}; tries on the auxiliary samples {} (replayed {}, modified {}, forged {})",
             s.links_sent,
             s.tampered,
             t.total(),
@@ -570,7 +568,7 @@ mod tests {
     #[test]
     fn a_condition_rule_is_compared_in_percent() {
         let l = prediction_line(&prediction([203, 98], [200, 100]), "dynamic");
-        assert!(l.contains("events +3 / -2 (+1.5% / -2.0%)"), "{l}");
+        assert!(l.contains("events +3 / -2 (+1.5% / -2%)"), "{l}");
     }
 
     #[test]
@@ -621,5 +619,18 @@ mod tests {
             final_line("physical", &s),
             "physical: sent 3; delivered to it 5, rejected 0; link messages sent 2, delivered to it 1"
         );
+    }
+
+    /// The attacker's count is `tampered` in `summary.json` and `watch`; its closing
+    /// line said "of them changed".
+    #[test]
+    fn the_attacker_s_last_line_says_tampered() {
+        let s = auxlayer_net::stats::NodeStats {
+            links_sent: 7,
+            tampered: 4,
+            ..Default::default()
+        };
+        assert!(final_line("attacker", &s)
+            .starts_with("attacker: link values relayed 7, of them tampered 4; tries"));
     }
 }

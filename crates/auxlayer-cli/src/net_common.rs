@@ -42,3 +42,26 @@ pub(crate) fn net_options(a: &NetArgs, split_agents: bool) -> Result<NetOptions>
         feed: None,
     })
 }
+
+/// `net`'s last line on standard output: the run's wall time and its start-up, written
+/// by `number` (`wall time 10.33 s (start-up 0.0123 s)`, a start-up under 5 us as `0 s`),
+/// where `{:.2}` gave `0.00 s` for a start-up of milliseconds.
+pub fn wall_line(wall_s: f64, startup_s: f64) -> String {
+    // To whole microseconds first, as the latencies.
+    let s = |v: f64| auxlayer::number::number((v * 1e6).round() / 1e6);
+    format!("  wall time {} s (start-up {} s)", s(wall_s), s(startup_s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wall_time_line_writes_numbers_as_the_other_lines() {
+        assert_eq!(
+            wall_line(10.334_567_89, 0.012_345_678),
+            "  wall time 10.3346 s (start-up 0.012346 s)"
+        );
+        assert_eq!(wall_line(0.27, 1e-7), "  wall time 0.27 s (start-up 0 s)");
+    }
+}

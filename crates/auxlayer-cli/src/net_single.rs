@@ -4,7 +4,7 @@
 //! with `network` and `prediction` in `summary.json`.
 use crate::cli::NetArgs;
 use crate::common::counter_lines;
-use crate::net_common::{net_err, net_options, split_agents};
+use crate::net_common::{net_err, net_options, split_agents, wall_line};
 use anyhow::{bail, Result};
 use auxlayer::number::{number, signed};
 use auxlayer_net::config::NetScenario;
@@ -81,10 +81,7 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
             number(d["max_abs_x"].as_f64().unwrap_or(f64::NAN)),
             signed(d["max_abs_error"].as_f64().unwrap_or(f64::NAN)),
         );
-        println!(
-            "  wall time {:.2} s (start-up {:.2} s)",
-            o.wall_s, o.startup_s
-        );
+        println!("{}", wall_line(o.wall_s, o.startup_s));
         for n in &b.notes {
             eprintln!("note: {n}");
         }

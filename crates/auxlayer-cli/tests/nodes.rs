@@ -254,7 +254,7 @@ fn three_node_processes_by_hand() {
         .find(|l| l.starts_with("attacker:"))
         .unwrap();
     let said = format!(
-        "attacker: link values relayed {}, of them changed {}; tries on the auxiliary samples {tries} (",
+        "attacker: link values relayed {}, of them tampered {}; tries on the auxiliary samples {tries} (",
         n(&a, "links_sent"),
         n(&a, "tampered")
     );

@@ -180,7 +180,7 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
         );
         assert_eq!(row[5].parse::<u64>().unwrap(), rejected(n), "{row:?}");
     }
-    // The attacker: its final status (what it changed, as its own counters), and no
+    // The attacker: its final status (what it tampered with, as its own counters), no
     // latency of its own.
     let row = final_row(&text, "attacker");
     assert_eq!(
@@ -188,7 +188,11 @@ fn watch_into_a_file_logs_each_update_and_the_final_state_of_the_summary() {
         format!("({})", summary["network"]["attacker"]["tampered"]),
         "{row:?}"
     );
-    assert_eq!((row[6], row[7]), ("-", "-"), "{row:?}");
+    assert_eq!(
+        (row[4], row[5], row[6], row[7]),
+        ("-", "-", "-", "-"),
+        "{row:?}"
+    );
     // `net`'s counter lines: every identity adds up, the attacker's among them.
     let counters: Vec<&str> = net_text
         .lines()
