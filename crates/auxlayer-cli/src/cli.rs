@@ -23,7 +23,7 @@ pub struct Cli {
 pub enum Command {
     /// Simulate a scenario file; write trajectory.csv, events.csv, summary.json and plots.
     Run(RunArgs),
-    /// Check a scenario's design against the paper's conditions, without simulating.
+    /// Check a scenario's design against the paper's conditions; simulates only with --observed.
     Check(CheckArgs),
     /// Reproduce the paper's simulation section: figures, Table I and report.html.
     Reproduce(ReproduceArgs),

@@ -162,12 +162,29 @@ pub fn format_report(r: &DesignReport) -> String {
         );
     }
     let _ = writeln!(s, "bounds:");
+    // Both theorems rest on every condition above: when one fails, their bounds are not
+    // guaranteed, and each line says so.
+    let failed: Vec<&str> = r
+        .conditions
+        .iter()
+        .filter(|c| !c.holds)
+        .map(|c| c.name.as_str())
+        .collect();
+    let caveat = if failed.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (not guaranteed: {} {})",
+            failed.join("; "),
+            if failed.len() == 1 { "fails" } else { "fail" }
+        )
+    };
     match r.miet_coefficients {
         Some((cx, cz)) if r.per_agent.is_some() => {
-            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {} / M_x,i, tau_z,i >= {} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima)", number(cx), number(cz));
+            let _ = writeln!(s, "  Theorem 2, per agent: tau_x,i >= {} / M_x,i, tau_z,i >= {} / M_z,i (M_x,i = max |x_i'|, M_z,i = max |z_i'|; `auxlayer run` reports them with the observed maxima){caveat}", number(cx), number(cz));
         }
         Some((cx, cz)) => {
-            let _ = writeln!(s, "  Theorem 2: tau_x >= {} / M_x, tau_z >= {} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M)", number(cx), number(cz));
+            let _ = writeln!(s, "  Theorem 2: tau_x >= {} / M_x, tau_z >= {} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M){caveat}", number(cx), number(cz));
         }
         None => {
             let _ = writeln!(
@@ -180,7 +197,7 @@ pub fn format_report(r: &DesignReport) -> String {
         Some((g1, g2)) => {
             let _ = writeln!(
                 s,
-                "  Theorem 1: the states enter ||x - x0 1||^2/{}^2 + ||z||^2/{}^2 < 1",
+                "  Theorem 1: the states enter ||x - x0 1||^2/{}^2 + ||z||^2/{}^2 < 1{caveat}",
                 number(g1),
                 number(g2)
             );
