@@ -108,7 +108,8 @@ sweep["|x0 - x_avg|"] = sweep["final.leader_minus_avg"].abs()
 # - "all_conditions_hold" is the sweep's `conditions_held`: every condition a run
 #   reports, among them eps > ||P_x||^2 max||d||^2 / c3 against the attack the run
 #   observed. The paper's eps covers a far smaller ||d|| than its offset attack injects,
-#   so this is False at every beta > 0 (see the failing conditions printed below).
+#   so this is "no" at every beta > 0 (see the failing conditions printed below).
+# Both are written yes / no (n/a where a check does not apply).
 CONSTRAINTS = ("c3 + c1*beta < lmin(Q_x)", "c2*beta < lmin(Q_z)")
 
 
@@ -120,14 +121,24 @@ def constraints_hold(beta: float) -> str:
 
 
 sweep["constraints_hold"] = [constraints_hold(b) for b in sweep["auxiliary.beta"]]
-sweep["all_conditions_hold"] = sweep["conditions_held"]
+
+
+def yes_no(held) -> str:
+    return "n/a" if held is None or held != held else ("yes" if held else "no")
+
+
+sweep["all_conditions_hold"] = [yes_no(h) for h in sweep["conditions_held"]]
 print(f"\nThe beta trade-off: {len(sweep)} runs in {number(elapsed)} s")
 cols = ["auxiliary.beta", "events.physical.count", "events.auxiliary.count", "|x0 - x_avg|",
         "constraints_hold", "all_conditions_hold"]
 print(sweep[cols].iloc[:: max(1, len(sweep) // 12)].to_string(index=False, float_format=number))
-failing = [c for c in base.with_overrides({"auxiliary.beta": 2.5}).run().summary["conditions"] if not c["holds"]]
-for c in failing:  # why all_conditions_hold is False for beta > 0
-    print(f"  fails at beta = 2.5: {c['name']}: {c['detail']}")
+# Why all_conditions_hold is "no" for beta > 0, on the sweep's own scenario (Table I's
+# beta = 5 constants, whose eps and c3 the numbers below are of), at its own beta.
+base_run = base.run()
+base_beta = base_run.summary["beta"]
+failing = [c for c in base_run.summary["conditions"] if not c["holds"]]
+for c in failing:
+    print(f"  fails at beta = {number(base_beta)} (beta5.toml): {c['name']}: {c['detail']}")
 
 # %% One figure: events and the consensus error against beta
 fig, ax1 = plt.subplots(figsize=(8, 5), constrained_layout=True)

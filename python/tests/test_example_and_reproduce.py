@@ -60,6 +60,12 @@ def test_example_figure_keeps_its_legend_off_the_curves_and_names_units(tmp_path
         assert ax.get_ylabel().endswith("]"), ax.get_ylabel()
     assert fig.axes[0].get_xlabel() == "inter-layer gain beta [-]"
     assert "beta" in fig._suptitle.get_text()
+    # Both checks of the sweep in one form.
+    sweep = g["sweep"]
+    for col in ("constraints_hold", "all_conditions_hold"):
+        assert set(sweep[col]) <= {"yes", "no", "n/a"}, (col, set(sweep[col]))
+    # The failing conditions are printed at the beta of the run they come from.
+    assert g["base_beta"] == g["base_run"].summary["beta"] == 5.0
 
 
 def test_result_plot_keeps_legends_off_the_curves_and_says_what_ran(tmp_path):
