@@ -62,9 +62,12 @@ pub fn reproduce(a: &ReproduceArgs) -> Result<ExitCode> {
         r.experiment_folders,
         r.numbers_only
     );
+    // The page states the time up to its own writing; the terminal gives that figure
+    // too, beside the whole command's.
     eprintln!(
-        "reproduce took {} s ({} runs simulated in {} s on {} threads)",
+        "reproduce took {} s, of which {} s the runs, tables and figures (the time report.html states; {} runs simulated in {} s on {} threads) and the rest writing report.html",
         number(started.elapsed().as_secs_f64()),
+        number(r.seconds),
         r.results.done.len(),
         number(r.results.sim_seconds),
         rayon::current_num_threads()

@@ -613,10 +613,14 @@ const CLAIMS: [(&str, &str); 16] = [
 /// (or Theorem 1 turning to "yes", which would mean the assumption check broke) fails.
 fn claims_csv_has_each_claim_s_verdict(out: &Path) {
     let (h, rows) = csv(&out.join("claims.csv"));
-    assert_eq!(h, ["claim", "holds", "detail"]);
+    assert_eq!(h, ["claim", "holds", "detail", "claimed by"]);
     assert_eq!(rows.len(), CLAIMS.len(), "{rows:?}");
-    for (row, (claim, verdict)) in rows.iter().zip(CLAIMS) {
+    for (k, (row, (claim, verdict))) in rows.iter().zip(CLAIMS).enumerate() {
         assert!(row[0].starts_with(claim), "{:?} is not {claim:?}", row[0]);
+        // The paper's twelve, then the four of the section "Against W-MSR", which the
+        // paper does not make.
+        let by = if k < 12 { "the paper" } else { "this report" };
+        assert_eq!(row[3], by, "{claim}");
         assert_eq!(row[1], verdict, "{claim}: {}", row[2]);
         assert!(!row[2].is_empty(), "{claim} has no numbers");
     }
@@ -636,6 +640,15 @@ fn claims_csv_has_each_claim_s_verdict(out: &Path) {
         }
     }
     assert!(t2.contains("not guaranteed"), "{t2}");
+    // Each reason is said once, with the gains it applies to, not once per gain.
+    let reasons: Vec<&str> = t2.split("not guaranteed: ").skip(1).collect();
+    for (i, r) in reasons.iter().enumerate() {
+        let r = r.split("; beta =").next().unwrap();
+        assert!(
+            reasons[i + 1..].iter().all(|o| !o.starts_with(r)),
+            "{r:?} repeated in {t2}"
+        );
+    }
     // No verdict says more than its own numbers: "yes" never beside "not guaranteed".
     for row in &rows {
         if row[2].contains("not guaranteed") {
@@ -672,8 +685,45 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
         r[c].parse()
             .unwrap_or_else(|_| panic!("{:?} in column {}", r[c], h[c]))
     };
+    // A cell holds one number: Theorem 2's two bounds (dynamic rows) and the appendix's
+    // one (static rows) each in its own column, a dash where a row has no such bound.
+    let (t2x, t2z, app) = (
+        col("MIET bound, Theorem 2, physical (dynamic) [s]"),
+        col("MIET bound, Theorem 2, auxiliary (dynamic) [s]"),
+        col("MIET bound, appendix (static) [s]"),
+    );
+    for r in &rows {
+        for (c, cell) in r.iter().enumerate() {
+            if h[c].ends_with("[s]") {
+                assert!(
+                    cell == "-" || cell.parse::<f64>().is_ok(),
+                    "{:?} in column {}",
+                    cell,
+                    h[c]
+                );
+            }
+        }
+        let dynamic = r[trigger] == "dynamic";
+        for (c, has) in [
+            (t2x, dynamic),
+            (t2z, dynamic),
+            (app, !dynamic),
+            (direct, !dynamic),
+        ] {
+            assert_eq!(
+                r[c] != "-",
+                has,
+                "{:?} in column {} ({})",
+                r[c],
+                h[c],
+                r[trigger]
+            );
+        }
+    }
     for (k, b) in ["1", "2.5", "5"].iter().enumerate() {
         let (dy, st) = (&rows[2 * k], &rows[2 * k + 1]);
+        assert!(f(dy, mp) >= f(dy, t2x), "beta = {b}: Theorem 2, physical");
+        assert!(f(st, mp) >= f(st, app), "beta = {b}: appendix bound");
         assert_eq!((dy[beta].as_str(), dy[trigger].as_str()), (*b, "dynamic"));
         assert_eq!((st[beta].as_str(), st[trigger].as_str()), (*b, "static"));
         assert_eq!(
@@ -714,10 +764,34 @@ fn reproduce_ends_with_a_verdict_that_explains_the_theorem_1_failure() {
     );
     let last = stdout.lines().last().unwrap_or_default();
     assert!(
-        last.starts_with("verdict: 14 of 16 claims hold, Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
+        last.starts_with("verdict: 14 of 16 claims hold (10 of the paper's 12, 4 of this report's own 4), Theorem 2 is observed but not guaranteed (a condition it rests on fails); the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption"),
         "{last}"
     );
     verdict_sets_each_run_s_coverage_beside_its_own_attack(last, output());
+}
+
+/// The terminal and report.html give one time for the same run: the page the time up to
+/// its own writing, the terminal that same figure beside the whole command's.
+#[test]
+fn the_terminal_and_the_page_give_the_same_time() {
+    let (out, stderr, _) = reproduced();
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("reproduce took "))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let between = |text: &str, before: &str, after: &str| -> String {
+        let rest = &text[text
+            .find(before)
+            .unwrap_or_else(|| panic!("{before:?} in {text}"))
+            + before.len()..];
+        rest[..rest.find(after).unwrap()].to_string()
+    };
+    let whole: f64 = between(line, "reproduce took ", " s").parse().unwrap();
+    let part = between(line, "of which ", " s the runs, tables and figures");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let page = between(&html, "whose runs, tables and figures took ", " s before");
+    assert_eq!(part, page, "{line}");
+    assert!(whole >= part.parse::<f64>().unwrap(), "{line}");
 }
 
 /// The verdict's `||d||` that `eps` covers and the `||d||` the attack reached are those

@@ -51,6 +51,9 @@ pub struct Reproduction {
     pub experiment_folders: usize,
     /// Runs written into `experiment/` with numbers only.
     pub numbers_only: usize,
+    /// Seconds from the start of [`reproduce`] to the writing of `report.html`: the
+    /// runs, tables and figures, the time the page states.
+    pub seconds: f64,
 }
 
 impl Reproduction {
@@ -176,6 +179,7 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
         run_folders: n_runs,
         experiment_folders: experiment.len(),
         numbers_only,
+        seconds: total,
         claims: tables.claims,
         results: res,
     })

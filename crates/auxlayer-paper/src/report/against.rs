@@ -98,6 +98,7 @@ pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
             Role::PaperAttack => {
                 let fails = c.graph.w_msr.holds_with_faults == Some(false);
                 out.push(Claim {
+                    paper: false,
                     guaranteed: true,
                     claim: format!("On the paper's graph and attack ({name}), W-MSR with f = {f} does not reach the leader"),
                     holds: !reaches(c.outcome("w-msr")) && fails,
@@ -105,6 +106,7 @@ pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
                 });
                 let (aux, none) = (c.outcome("auxiliary"), c.outcome("none"));
                 out.push(Claim {
+                    paper: false,
                     guaranteed: true,
                     claim: format!("On the paper's graph and attack ({name}), the auxiliary layer ends closer to the leader than no defence"),
                     holds: matches!((aux, none), (Some(a), Some(n)) if a.final_error < n.final_error),
@@ -113,6 +115,7 @@ pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
             }
             Role::ConditionHolds => {
                 out.push(Claim {
+                    paper: false,
                     // W-MSR's guarantee needs the graph's condition; without it, reaching
                     // the leader is observed, not guaranteed.
                     guaranteed: c.graph.w_msr.holds_with_faults == Some(true),
@@ -121,6 +124,7 @@ pub fn against_claims(compared: &[Compared]) -> Vec<Claim> {
                     detail: format!("{}; {}", condition(c), final_error(c, "w-msr")),
                 });
                 out.push(Claim {
+                    paper: false,
                     guaranteed: true,
                     claim: format!(
                         "On {name}, without defence the followers do not reach the leader"

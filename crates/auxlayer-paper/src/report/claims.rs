@@ -2,11 +2,13 @@
 
 use super::*;
 
-/// One checked claim of the paper.
+/// One checked claim: of the paper, or of this report (the section "Against W-MSR").
 #[derive(Debug, Clone)]
 pub struct Claim {
-    /// What the paper says.
+    /// What is claimed.
     pub claim: String,
+    /// Whether the paper makes the claim; when not, it is this report's own.
+    pub paper: bool,
     /// Whether our runs show it.
     pub holds: bool,
     /// The numbers.
@@ -14,6 +16,15 @@ pub struct Claim {
     /// For a theorem: whether every condition it rests on holds in the runs. When one
     /// fails, what the runs show is consistent with it but not guaranteed by it.
     pub guaranteed: bool,
+}
+
+/// Who makes a claim, as the tables say it: `the paper` or `this report`.
+pub(super) fn claimed_by(c: &Claim) -> &'static str {
+    if c.paper {
+        "the paper"
+    } else {
+        "this report"
+    }
 }
 
 impl Claim {
@@ -62,6 +73,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         .map(|x| (x - target).abs())
         .fold(0.0, f64::max);
     out.push(Claim {
+        paper: true,
         guaranteed: true,
         claim: "Without the auxiliary layer every agent goes to x_ad = -5".into(),
         holds: dev < 1e-3,
@@ -77,6 +89,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
         .collect();
     let tails: Vec<f64> = main.iter().map(|d| tail_error(d).abs()).collect();
     out.push(Claim {
+        paper: true,
         guaranteed: true,
         claim: "|x0 - x_avg| becomes smaller as beta grows (beta = 0, 1, 2.5, 5)".into(),
         holds: strictly(&finals, true) && strictly(&tails, true),
@@ -98,6 +111,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
     let sweep_tail: Vec<f64> = sweep.iter().map(|d| tail_error(d).abs()).collect();
     let ff = falling_fraction(&sweep_tail);
     out.push(Claim {
+        paper: true,
         guaranteed: true,
         claim: format!("|x0 - x_avg| falls with beta over the sweep ({} values in [0, 6])", sweep.len()),
         holds: ff > 0.9,
@@ -109,6 +123,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             .map(|d| layer_events(&d.summary, layer).count as f64)
             .collect();
         out.push(Claim {
+            paper: true,
             guaranteed: true,
             claim: format!(
                 "More {} events as beta grows (beta = 1, 2.5, 5)",
@@ -130,6 +145,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             })
             .collect();
         out.push(Claim {
+            paper: true,
             guaranteed: true,
             claim: format!(
                 "The smallest {} inter-event time falls as beta grows (Table I)",
@@ -148,6 +164,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             .collect();
         let f = falling_fraction(&sweep_counts);
         out.push(Claim {
+            paper: true,
             guaranteed: true,
             claim: format!(
                 "More {} events as beta grows over the sweep (beta > 0)",
@@ -162,6 +179,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
     }
     let osc: Vec<f64> = main[1..].iter().map(|d| oscillation(d)).collect();
     out.push(Claim {
+        paper: true,
         guaranteed: true,
         claim: "More oscillation as beta grows (beta = 1, 2.5, 5)".into(),
         holds: strictly(&osc, false),
@@ -178,6 +196,7 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             && d.summary.events.auxiliary.respects_miet != Some(false)
     });
     out.push(Claim {
+        paper: true,
         guaranteed: main[1..].iter().all(|d| bound_caveat(&d.summary).is_none()),
         claim: "Theorem 2: no two events of a layer closer than its MIET bound (with the observed M_x, M_z)".into(),
         holds: respects,
@@ -195,18 +214,14 @@ pub fn claims(res: &Results) -> Vec<Claim> {
             })
             .collect::<Vec<_>>()
             .join("; ")
-            + &main[1..]
-                .iter()
-                .filter_map(|d| {
-                    bound_caveat(&d.summary).map(|c| format!("; beta = {}: {c}", d.job.beta))
-                })
-                .collect::<String>(),
+            + &caveats_once(&main[1..]),
     });
     let ell: Vec<Option<f64>> = main[1..]
         .iter()
         .map(|d| d.summary.final_state.ellipse_value)
         .collect();
     out.push(Claim {
+        paper: true,
         guaranteed: true,
         claim: "Theorem 1: the states end inside the ellipse ||xt||^2/g1^2 + ||z||^2/g2^2 < 1 (g1, g2 from eps + mu)".into(),
         holds: ell.iter().all(|v| v.is_some_and(|v| v < 1.0)),
@@ -226,6 +241,7 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
     let failed: Vec<&Claim> = claims.iter().filter(|c| !c.holds).collect();
     let n = claims.len();
     let hold = claims.iter().filter(|c| c.confirmed()).count();
+    let by = whose(claims);
     let open: Vec<&str> = claims
         .iter()
         .filter(|c| c.holds && !c.guaranteed)
@@ -244,9 +260,9 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
     };
     if failed.is_empty() {
         return if open.is_empty() {
-            format!("verdict: all {n} checked claims of the paper hold in these runs.")
+            format!("verdict: all {n} checked claims hold in these runs{by}.")
         } else {
-            format!("verdict: {hold} of {n} claims hold{open}.")
+            format!("verdict: {hold} of {n} claims hold{by}{open}.")
         };
     }
     let main: Vec<&Done> = NAMES[1..].iter().map(|n| euler(res, n)).collect();
@@ -263,12 +279,12 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
             .filter(|c| c.covered < c.reached)
             .collect();
         return format!(
-            "verdict: {hold} of {n} claims hold{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 ({}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
+            "verdict: {hold} of {n} claims hold{by}{open}; the [FAIL] on Theorem 1 is expected: the paper's own example violates the theorem's assumption eps > ||P_x||^2 Dbar^2 / c3 ({}), so the theorem does not apply to it (report.html, \"Where this differs from the paper\").",
             coverage_text(&uncovered)
         );
     }
     format!(
-        "verdict: {} of {n} claims FAIL unexpectedly ({}){open}; see report.html and claims.csv.",
+        "verdict: {} of {n} claims FAIL unexpectedly ({}){by}{open}; see report.html and claims.csv.",
         failed.len(),
         failed
             .iter()
@@ -276,6 +292,45 @@ pub fn verdict(res: &Results, claims: &[Claim]) -> String {
             .collect::<Vec<_>>()
             .join("; ")
     )
+}
+
+/// The runs' caveats on their bounds, each said once with the gains it applies to:
+/// `; beta = 1, 2.5, 5: not guaranteed: <condition> fails` when every run has the same.
+fn caveats_once(runs: &[&Done]) -> String {
+    let mut groups: Vec<(String, Vec<String>)> = Vec::new();
+    for d in runs {
+        let Some(c) = bound_caveat(&d.summary) else {
+            continue;
+        };
+        let beta = format!("{}", d.job.beta);
+        match groups.iter_mut().find(|(text, _)| *text == c) {
+            Some((_, betas)) => betas.push(beta),
+            None => groups.push((c, vec![beta])),
+        }
+    }
+    groups
+        .iter()
+        .map(|(c, betas)| format!("; beta = {}: {c}", betas.join(", ")))
+        .collect()
+}
+
+/// Whose claims the verdict counts, from the claims themselves: ` (10 of the paper's 12,
+/// 4 of this report's own 4)`, with the number that hold of each; empty without claims.
+fn whose(claims: &[Claim]) -> String {
+    let part = |paper: bool, name: &str| {
+        let of: Vec<&Claim> = claims.iter().filter(|c| c.paper == paper).collect();
+        let hold = of.iter().filter(|c| c.confirmed()).count();
+        (!of.is_empty()).then(|| format!("{hold} of {name} {}", of.len()))
+    };
+    let parts: Vec<String> = [part(true, "the paper's"), part(false, "this report's own")]
+        .into_iter()
+        .flatten()
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join(", "))
+    }
 }
 
 /// What the `eps` of a run under the dynamic trigger covers (Assumption 1 and Theorem 1:

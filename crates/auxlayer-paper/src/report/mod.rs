@@ -28,6 +28,7 @@ mod tables;
 mod tradeoff;
 
 pub use against::{against_claims, against_table, wmsr_remark, FIGURE as AGAINST_FIGURE};
+use claims::claimed_by;
 pub use claims::{claims, coverage, coverage_text, overview, verdict, Claim, Coverage};
 pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
 pub use plots::{beta_figure, figures, spread, NO_DIFFERENCE, ZERO_ERROR};

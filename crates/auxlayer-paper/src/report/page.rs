@@ -45,13 +45,14 @@ fn slots<const N: usize>(fields: [(&'static str, Value); N]) -> Value {
 
 pub(super) fn claims_html(cl: &[Claim]) -> String {
     let mut s = String::from(
-        "<table>\n<thead><tr><th>claim</th><th>holds</th><th>numbers</th></tr></thead>\n<tbody>\n",
+        "<table>\n<thead><tr><th>claim</th><th>claimed by</th><th>holds</th><th>numbers</th></tr></thead>\n<tbody>\n",
     );
     for c in cl {
         let _ = writeln!(
             s,
-            "<tr><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
             esc(&c.claim),
+            claimed_by(c),
             c.class(),
             c.verdict(),
             esc(&c.detail)

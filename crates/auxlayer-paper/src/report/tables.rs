@@ -156,7 +156,9 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "smallest interval physical [s]",
         "smallest interval auxiliary [s]",
         "x0 - x_avg at t_end",
-        "MIET bound, paper (appendix / Theorem 2) [s]",
+        "MIET bound, Theorem 2, physical (dynamic) [s]",
+        "MIET bound, Theorem 2, auxiliary (dynamic) [s]",
+        "MIET bound, appendix (static) [s]",
         "respected",
         "MIET bound, direct (static) [s]",
         "respected",
@@ -182,7 +184,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 _ => "-".into(),
             };
             let direct = s.bounds.miet_static_direct;
-            st.row(vec![
+            let mut row = vec![
                 format!("{b}"),
                 s.trigger.clone(),
                 s.events.physical.count.to_string(),
@@ -190,15 +192,19 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 num_or_dash(s.events.physical.min_interval),
                 num_or_dash(s.events.auxiliary.min_interval),
                 number(s.final_state.leader_minus_avg),
-                if s.trigger == "static" {
-                    num_or_dash(s.bounds.miet_physical)
-                } else {
-                    format!(
-                        "{} / {}",
-                        num_or_dash(s.bounds.miet_physical),
-                        num_or_dash(s.bounds.miet_auxiliary)
-                    )
-                },
+            ];
+            // The static trigger has one bound for both layers (the appendix's), the
+            // dynamic trigger one per layer (Theorem 2): each in its own column.
+            if s.trigger == "static" {
+                row.extend(["-".into(), "-".into(), num_or_dash(s.bounds.miet_physical)]);
+            } else {
+                row.extend([
+                    num_or_dash(s.bounds.miet_physical),
+                    num_or_dash(s.bounds.miet_auxiliary),
+                    "-".into(),
+                ]);
+            }
+            row.extend([
                 paper_ok,
                 num_or_dash(direct),
                 match (direct, min_all) {
@@ -207,13 +213,14 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
                 },
                 guaranteed(s),
             ]);
+            st.row(row);
         }
     }
     write(out, "static.csv", &st.csv())?;
     write(
         out,
         "static.md",
-        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = {})\n\nThe static trigger fires both layers at once, so its two event counts are equal. The appendix bound is the paper's; the direct bound is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", dt(), st.md()),
+        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = {})\n\nThe static trigger fires both layers at once, so its two event counts are equal. The paper's bounds: Theorem 2's, one per layer, for the dynamic trigger; the appendix's, one for both layers, for the static trigger (the first column \"respected\" is for them). The direct bound (static trigger only) is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", dt(), st.md()),
     )?;
 
     // Integrators.
@@ -396,9 +403,14 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(out, "experiment.csv", &ex.csv())?;
 
     let cl = claims(res);
-    let mut ct = Table::new(&["claim", "holds", "detail"]);
+    let mut ct = Table::new(&["claim", "holds", "detail", "claimed by"]);
     for c in &cl {
-        ct.row(vec![c.claim.clone(), c.verdict().into(), c.detail.clone()]);
+        ct.row(vec![
+            c.claim.clone(),
+            c.verdict().into(),
+            c.detail.clone(),
+            claimed_by(c).into(),
+        ]);
     }
     write(out, "claims.csv", &ct.csv())?;
 
