@@ -60,9 +60,12 @@ pub struct Overrides {
 fn key_value(s: &str) -> Result<String, String> {
     match s.split_once('=') {
         Some((k, _)) if !k.trim().is_empty() => Ok(s.to_string()),
+        _ if s.trim().is_empty() || s.trim() == "=" || s.trim_start().starts_with('=') => {
+            Err("expected KEY=VALUE, e.g. --set auxiliary.beta=2.5".to_string())
+        }
         _ => Err(format!(
-            "expected KEY=VALUE, e.g. --set auxiliary.beta=2.5 or --set {}=VALUE",
-            if s.trim().is_empty() { "KEY" } else { s.trim() }
+            "expected KEY=VALUE: --set {}=VALUE (e.g. --set auxiliary.beta=2.5)",
+            s.trim()
         )),
     }
 }

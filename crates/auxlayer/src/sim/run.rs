@@ -174,7 +174,7 @@ impl Termination {
                 number(*h)
             ),
             Termination::TooManySteps { t, limit } => format!(
-                "more than solver.max_steps = {limit} steps by t = {t:.6}; raise solver.max_steps, or use a larger solver.dt / looser tolerances"
+                "more than solver.max_steps = {limit} steps by t = {t:.6}; raise solver.max_steps, or loosen solver.rtol / solver.atol (adaptive) or take a larger solver.dt (euler)"
             ),
             Termination::WallTime { t, limit } => format!(
                 "stopped after solver.max_wall_s = {limit} s of wall time at t = {t:.6}; raise solver.max_wall_s or shorten t_end"
