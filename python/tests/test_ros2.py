@@ -363,7 +363,10 @@ def test_standins_close_the_loop_like_the_simulated_robots(cli, tmp_path):
     # anything from 0 to it (the simulator puts it on the layers' messages).
     lat = sorted(l for r in report["robots"] for l in r["latency_ns"])
     p99 = lat[int(0.99 * (len(lat) - 1))] * 1e-9
-    loop_delay = (1.0 / STANDIN_RATE + 2 * p99) * LOOP_SCALE
+    # A physical tick that started late sent its commands late by as much (the node's
+    # own measure of its lateness, in wall time): on a busy machine part of the loop.
+    late = json.loads((logs / "physical" / "stats.json").read_text())["lateness"]["max_us"] * 1e-6
+    loop_delay = (1.0 / STANDIN_RATE + 2 * p99 + late) * LOOP_SCALE
     want = predicted(median)
     spread = [predicted(loop_delay * k / 16) for k in range(17)]
     for i in (1, 2, 3):

@@ -215,7 +215,7 @@ fn a_missing_slot_is_an_error_at_every_level() {
 fn the_template_holds_the_prose() {
     // The page's sentences are in the template, not in the code that fills it.
     for sentence in [
-        "The paper's claims, checked",
+        "The claims, checked: the paper's and this report's own",
         "Where this differs from the paper",
         "What differs from the paper's experiment",
         "Against W-MSR",

@@ -70,6 +70,11 @@ fn in_python_terms(message: &str) -> String {
 fn leading_key(message: &str) -> Option<(String, String)> {
     let rest = message.strip_prefix('`')?;
     let (key, tail) = rest.split_once('`')?;
+    // `` `key` = value: what was expected`` (an unknown key gives its value).
+    let tail = match tail.strip_prefix(" = ") {
+        Some(r) => r.split_once(": ").map_or(r, |(_, t)| t),
+        None => tail,
+    };
     let tail = tail.strip_prefix(':').unwrap_or(tail).trim_start();
     Some((key.to_string(), tail.to_string()))
 }
