@@ -273,20 +273,27 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// A `prediction` section at 1000 Hz ticks: the delay, the predicted counts of both
+    /// layers, the run's differences from them and `x_avg`, `max_abs_x`.
+    fn prediction(delay_s: f64, want: [i64; 2], diff: [i64; 2], x: [f64; 2]) -> serde_json::Value {
+        json!({
+            "tick_s": 1e-3,
+            "delay_s": delay_s,
+            "simulator": {"events": {"physical": {"count": want[0]}, "auxiliary": {"count": want[1]}}},
+            "differences": {
+                "events_physical": diff[0], "events_auxiliary": diff[1],
+                "events_physical_rel": diff[0] as f64 / want[0] as f64,
+                "events_auxiliary_rel": diff[1] as f64 / want[1] as f64,
+                "x_avg": x[0], "max_abs_x": x[1],
+            },
+        })
+    }
+
     /// Differences far below the old four decimals stay visible, with their sign, and the
     /// delay is written in the latencies' unit.
     #[test]
     fn the_prediction_line_writes_small_differences_as_numbers() {
-        let p = json!({
-            "tick_s": 1e-3,
-            "delay_s": 1.83e-4,
-            "simulator": {"events": {"physical": {"count": 200}, "auxiliary": {"count": 100}}},
-            "differences": {
-                "events_physical": 3, "events_auxiliary": -2,
-                "events_physical_rel": 0.015, "events_auxiliary_rel": -0.02,
-                "x_avg": -2.4e-5, "max_abs_x": 5.19e-5,
-            },
-        });
+        let p = prediction(1.83e-4, [200, 100], [3, -2], [-2.4e-5, 5.19e-5]);
         let l = prediction_line(&p, "dynamic");
         assert!(
             l.contains("rules at the 1000 Hz ticks, delay 183 us"),
@@ -303,16 +310,7 @@ mod tests {
     /// percentages kept one decimal (`+0.5%`) where the report writes `+0.497512%`.
     #[test]
     fn the_prediction_line_rounds_the_delay_and_writes_percent_as_the_report() {
-        let p = json!({
-            "tick_s": 1e-3,
-            "delay_s": 1.979_12e-4,
-            "simulator": {"events": {"physical": {"count": 201}, "auxiliary": {"count": 100}}},
-            "differences": {
-                "events_physical": 1, "events_auxiliary": 0,
-                "events_physical_rel": 1.0 / 201.0, "events_auxiliary_rel": 0.0,
-                "x_avg": 0.0, "max_abs_x": 0.0,
-            },
-        });
+        let p = prediction(1.979_12e-4, [201, 100], [1, 0], [0.0, 0.0]);
         let l = prediction_line(&p, "dynamic");
         assert!(l.contains("delay 198 us)"), "{l}");
         assert!(l.contains("events +1 / +0 (+0.497512% / 0%)"), "{l}");

@@ -10,6 +10,17 @@ fn status(node: &str) -> Status {
     }
 }
 
+/// The cells of the rendered line that starts with `name`.
+fn cells_of(lines: &[String], name: &str) -> Vec<String> {
+    lines
+        .iter()
+        .find(|l| l.starts_with(name))
+        .unwrap_or_else(|| panic!("no row {name:?} in {lines:?}"))
+        .split_whitespace()
+        .map(str::to_string)
+        .collect()
+}
+
 fn at(node: &str, t: f64, done: bool) -> Status {
     Status {
         node: node.into(),
@@ -92,15 +103,7 @@ fn rows_count_what_each_layer_sent() {
         ..at("auxiliary", 20.0, true)
     });
     let lines = v.render();
-    let row = |name: &str| -> Vec<String> {
-        lines
-            .iter()
-            .find(|l| l.starts_with(name))
-            .unwrap()
-            .split_whitespace()
-            .map(str::to_string)
-            .collect()
-    };
+    let row = |name: &str| cells_of(&lines, name);
     assert_eq!(lines[0].split_whitespace().next(), Some("node"));
     assert!(lines[0].contains("(sent by)"), "{lines:?}");
     let (p, a) = (row("physical"), row("auxiliary"));
@@ -196,15 +199,7 @@ fn the_view_writes_numbers_as_the_commands_do_and_no_latency_for_the_attacker() 
         ..at("physical", 20.0, true)
     });
     let lines = v.render();
-    let cells = |name: &str| -> Vec<String> {
-        lines
-            .iter()
-            .find(|l| l.starts_with(name))
-            .unwrap()
-            .split_whitespace()
-            .map(str::to_string)
-            .collect()
-    };
+    let cells = |name: &str| cells_of(&lines, name);
     let (att, phys) = (cells("attacker"), cells("physical"));
     assert_eq!(
         (att[2].as_str(), att[6].as_str(), att[7].as_str()),
@@ -311,15 +306,7 @@ fn msg_per_second_is_what_the_layer_sent_itself() {
         later,
     );
     let lines = v.render();
-    let cells = |name: &str| -> Vec<String> {
-        lines
-            .iter()
-            .find(|l| l.starts_with(name))
-            .unwrap()
-            .split_whitespace()
-            .map(str::to_string)
-            .collect()
-    };
+    let cells = |name: &str| cells_of(&lines, name);
     assert_eq!(cells("physical")[3], "20", "{lines:?}");
     assert_eq!(cells("auxiliary")[3], "100", "{lines:?}");
     let att = cells("attacker");
