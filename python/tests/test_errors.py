@@ -14,7 +14,7 @@ IDENTITY = "[[1,0,0,0,0],[0,1,0,0,0],[0,0,1,0,0],[0,0,0,1,0],[0,0,0,0,1]]"
 # (overrides, exception, key, value, expected)
 CASES = [
     (["trigger.c1=-1.0"], auxlayer.ScenarioError, "trigger.c1", "-1", "a positive number"),
-    (["auxiliary.betta=2.0"], auxlayer.ScenarioError, "auxiliary.betta", "2.0", None),
+    (["auxiliary.betta=2.0"], auxlayer.ScenarioError, "auxiliary.betta", "2.0", "one of `beta`, `design`"),
     (['solver.method="rk4"'], auxlayer.ScenarioError, "solver.method", '"rk4"', '"adaptive" or "euler"'),
     (["physical.pinned=[]"], auxlayer.ScenarioError, "physical.pinned", None, None),
     (["physical.edges=[[1,1],[1,2],[2,3],[3,4],[4,5]]"], auxlayer.ScenarioError, "physical.edges", "[1, 1]", None),
@@ -23,7 +23,7 @@ CASES = [
     # message that used to blame connectivity).
     (["physical.initial=[1.0, 2.0]"], auxlayer.ScenarioError, "physical.edges", None, None),
     (["physical.initial=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]"], auxlayer.ScenarioError, "physical.initial", None, None),
-    (["trigger.kind=\"sometimes\""], auxlayer.ScenarioError, "trigger.kind", None, None),
+    (["trigger.kind=\"sometimes\""], auxlayer.ScenarioError, "trigger.kind", None, "one of \"continuous\""),
     (
         ['auxiliary.design="explicit"', f"auxiliary.H={IDENTITY}", f"auxiliary.K={IDENTITY}", f"auxiliary.G={IDENTITY}"],
         auxlayer.DesignError, None, None, None,

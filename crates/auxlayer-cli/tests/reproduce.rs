@@ -349,8 +349,19 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
     assert_eq!(st.len(), 6);
     static_csv_holds_the_static_trigger_s_numbers(out);
     claims_csv_has_each_claim_s_verdict(out);
-    let (_, it) = csv(&out.join("integrators.csv"));
-    assert_eq!(it.len(), 7);
+    // One row per scenario and integrator, each cell one value a program can read.
+    let (ih, it) = csv(&out.join("integrators.csv"));
+    assert_eq!(it.len(), 14);
+    assert_eq!(ih[1], "integrator");
+    for row in &it {
+        for cell in &row[2..] {
+            assert!(
+                cell == "-" || cell.parse::<f64>().is_ok(),
+                "integrators.csv cell {cell:?} in {row:?} is not one number"
+            );
+        }
+    }
+    assert_eq!(it.iter().filter(|r| r[1] == "Euler").count(), 7, "{it:?}");
 
     // The design check shows the condition the paper's example fails.
     let dc = std::fs::read_to_string(out.join("design-check.txt")).unwrap();

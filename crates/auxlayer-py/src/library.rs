@@ -79,6 +79,30 @@ fn leading_key(message: &str) -> Option<(String, String)> {
     Some((key.to_string(), tail.to_string()))
 }
 
+/// What a parser message says was expected, without what was found: `one of `beta`,
+/// ...` of "unknown field `betta`, expected one of `beta`, ...", `a number` of "invalid
+/// type: string "abc", expected a number"; a message of another form is kept whole.
+fn expectation(message: &str) -> String {
+    let found_first = [
+        "unknown field ",
+        "unknown kind ",
+        "invalid type: ",
+        "unknown variant ",
+        "invalid value: ",
+    ];
+    if found_first.iter().any(|p| message.starts_with(p)) {
+        for sep in [", expected ", ": expected "] {
+            if let Some(i) = message.find(sep) {
+                return message[i + sep.len()..].to_string();
+            }
+        }
+    }
+    message
+        .strip_prefix("expected ")
+        .unwrap_or(message)
+        .to_string()
+}
+
 /// Sorts a library error; `overrides` name the value of a key set by an override.
 fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
     use auxlayer::Error as E;
@@ -139,10 +163,11 @@ fn failure(e: auxlayer::Error, overrides: &[String]) -> Failure {
             // key was set (the message keeps it).
             let expected_of = |rest: &str| {
                 let r = in_python_terms(rest);
-                match r.find(" (set in the overrides as ") {
+                let r = match r.find(" (set in the overrides as ") {
                     Some(i) => r[..i].to_string(),
                     None => r,
-                }
+                };
+                expectation(&r)
             };
             let (key, expected) = match leading_key(inner) {
                 Some((k, rest)) => (Some(k), Some(expected_of(&rest))),
@@ -518,10 +543,8 @@ mod tests {
                 expected,
             } => {
                 let expected = expected.unwrap();
-                assert!(
-                    expected.starts_with("unknown field `betta`, expected"),
-                    "{expected}"
-                );
+                assert!(expected.starts_with("one of `beta`, "), "{expected}");
+                assert!(expected.ends_with("a misspelling of `beta`?"), "{expected}");
                 assert!(
                     !expected.contains("--set") && !expected.contains("command line"),
                     "{expected}"
@@ -537,6 +560,31 @@ mod tests {
                 assert!(!message.contains("--set") && !message.contains("command line"));
             }
             other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn expected_is_what_the_key_takes_without_what_was_found() {
+        for (ov, key, expected) in [
+            ("trigger.c1=\"abc\"", "trigger.c1", "a number"),
+            (
+                "solver.method=\"rk9\"",
+                "solver.method",
+                "\"adaptive\" or \"euler\"",
+            ),
+            ("trigger.c1=-1.0", "trigger.c1", "a positive number"),
+        ] {
+            match paper().with_overrides(&[ov.into()]).load().unwrap_err() {
+                Failure::Scenario {
+                    key: k,
+                    expected: e,
+                    ..
+                } => {
+                    assert_eq!(k.as_deref(), Some(key), "{ov}");
+                    assert_eq!(e.as_deref(), Some(expected), "{ov}");
+                }
+                other => panic!("{ov}: {other:?}"),
+            }
         }
     }
 

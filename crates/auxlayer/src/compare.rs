@@ -190,8 +190,10 @@ pub fn default_kinds() -> Vec<String> {
 }
 
 /// `compare.csv`'s rows (and `compare.md`'s table): header, then one row per protocol.
+/// Each number is written with every digit, in the shortest form that reads back as the
+/// same `f64` (`0.18589081234567`, `1e-7`); a table for a reader rounds them.
 pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6e}"));
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:?}"));
     let mut rows = vec![[
         "protocol",
         "final_error",
@@ -207,13 +209,13 @@ pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
     for o in outcomes {
         rows.push(vec![
             o.protocol.clone(),
-            format!("{:.6e}", o.final_error),
+            format!("{:?}", o.final_error),
             opt(o.mean_error_last_tenth),
             opt(o.settle_time),
             o.events.to_string(),
             o.link_messages.to_string(),
             o.trusted_compromised_fraction
-                .map_or(String::new(), |v| format!("{v:.4}")),
+                .map_or(String::new(), |v| format!("{v:?}")),
             match &o.termination {
                 Termination::Completed => "completed".into(),
                 t => t.describe(),
@@ -240,5 +242,28 @@ mod tests {
             settle_time(&t, &[0.0, f64::NAN, 0.0, 0.0, 0.0], 0.05),
             Some(2.0)
         );
+    }
+
+    #[test]
+    fn the_csv_rows_keep_every_digit_of_each_number() {
+        let o = Outcome {
+            protocol: "wmsr".into(),
+            final_error: 0.18589081234567891,
+            mean_error_last_tenth: Some(1.25e-7),
+            settle_time: None,
+            events: 3,
+            link_messages: 40,
+            trusted_compromised_fraction: Some(0.5),
+            termination: Termination::Completed,
+            final_x: vec![],
+            t: vec![],
+            error: vec![],
+        };
+        let rows = table(std::slice::from_ref(&o));
+        let r = &rows[1];
+        assert_eq!(r[1].parse::<f64>().unwrap(), o.final_error, "{r:?}");
+        assert_eq!(r[2].parse::<f64>().unwrap(), 1.25e-7, "{r:?}");
+        assert_eq!(r[3], "", "{r:?}");
+        assert_eq!(&r[4..6], ["3", "40"], "{r:?}");
     }
 }

@@ -112,11 +112,31 @@ fn pinned_agent_listed_twice() {
 
 #[test]
 fn edges_and_generator_together() {
-    let m = reject(&["physical.graph={kind=\"ring\", agents=5}"]);
+    // Both given by overrides: the second does not replace what the first set.
+    let m = reject(&[
+        "physical.graph={kind=\"ring\", agents=5}",
+        "physical.edges=[[1, 2], [2, 3], [3, 4], [4, 5]]",
+    ]);
     has(
         &m,
         &["`physical.graph`", "either `edges` or `graph`, not both"],
     );
+}
+
+#[test]
+fn an_override_of_one_graph_form_replaces_the_file_s_other() {
+    let load = |ov: &[&str]| scenario(&paper_text(), ov);
+    // The paper's file gives `edges`; a ring generator replaces them.
+    let sc = load(&["physical.graph={kind=\"ring\", agents=5}"]);
+    assert_eq!(sc.graph.edges().len(), 5);
+    let sc = load(&["physical.edges=[[1, 2], [2, 3], [3, 4], [4, 5]]"]);
+    assert_eq!(sc.graph.edges().len(), 4);
+    // And back: edges given by an override replace a generator an override gave.
+    let sc = load(&[
+        "physical.graph={kind=\"ring\", agents=5}",
+        "physical={pinned=[1], leader=7.33861, initial=[1.0, 2.0, 3.0, 4.0, 5.0], edges=[[1, 2], [2, 3], [3, 4], [4, 5]]}",
+    ]);
+    assert_eq!(sc.graph.edges().len(), 4);
 }
 
 #[test]

@@ -224,17 +224,20 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     )?;
 
     // Integrators.
+    // One row per scenario and integrator, so that each cell holds one number; the
+    // two differences are between the scenario's two runs and appear on both rows.
     let mut it = Table::new(&[
         "scenario",
-        "events physical (Euler / adaptive)",
-        "events auxiliary (Euler / adaptive)",
-        "smallest interval physical [s] (Euler / adaptive)",
-        "smallest interval auxiliary [s] (Euler / adaptive)",
-        "largest |x difference|",
-        "largest |z difference|",
-        "x0 - x_avg at t_end (Euler / adaptive)",
-        "run time [s] (Euler / adaptive)",
-        "steps (Euler / adaptive)",
+        "integrator",
+        "events physical",
+        "events auxiliary",
+        "smallest interval physical [s]",
+        "smallest interval auxiliary [s]",
+        "x0 - x_avg at t_end",
+        "run time [s]",
+        "steps",
+        "largest |x difference| between the integrators",
+        "largest |z difference| between the integrators",
     ]);
     let mut pairs: Vec<String> = NAMES.iter().map(|n| n.to_string()).collect();
     pairs.extend(BETAS.iter().map(|b| format!("static-beta{b}")));
@@ -244,37 +247,22 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         let sd = state_difference(e, a);
         let mx = sd.iter().map(|r| r.1).fold(0.0, f64::max);
         let mz = sd.iter().map(|r| r.2).fold(0.0, f64::max);
-        let (se, sa) = (&e.summary, &a.summary);
-        it.row(vec![
-            name.clone(),
-            format!(
-                "{} / {}",
-                se.events.physical.count, sa.events.physical.count
-            ),
-            format!(
-                "{} / {}",
-                se.events.auxiliary.count, sa.events.auxiliary.count
-            ),
-            format!(
-                "{} / {}",
-                num_or_dash(se.events.physical.min_interval),
-                num_or_dash(sa.events.physical.min_interval)
-            ),
-            format!(
-                "{} / {}",
-                num_or_dash(se.events.auxiliary.min_interval),
-                num_or_dash(sa.events.auxiliary.min_interval)
-            ),
-            number(mx),
-            number(mz),
-            format!(
-                "{} / {}",
-                number(se.final_state.leader_minus_avg),
-                number(sa.final_state.leader_minus_avg)
-            ),
-            format!("{} / {}", number(e.seconds), number(a.seconds)),
-            format!("{} / {}", se.stats.steps, sa.stats.steps),
-        ]);
+        for (integrator, run) in [("Euler", e), ("adaptive", a)] {
+            let s = &run.summary;
+            it.row(vec![
+                name.clone(),
+                integrator.to_string(),
+                s.events.physical.count.to_string(),
+                s.events.auxiliary.count.to_string(),
+                num_or_dash(s.events.physical.min_interval),
+                num_or_dash(s.events.auxiliary.min_interval),
+                number(s.final_state.leader_minus_avg),
+                number(run.seconds),
+                s.stats.steps.to_string(),
+                number(mx),
+                number(mz),
+            ]);
+        }
     }
     write(out, "integrators.csv", &it.csv())?;
     write(

@@ -73,9 +73,10 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     // Overrides that change a section's `kind`: an error in that section says so, since
     // the keys written for the old kind may no longer apply.
     let mut kind_notes: Vec<(String, String)> = Vec::new();
-    for ov in overrides {
+    for (i, ov) in overrides.iter().enumerate() {
         let before = value.clone();
         apply_override(&mut value, ov).map_err(|e| perr(e.to_string()))?;
+        replace_other_graph_form(&mut value, ov, &overrides[..i]);
         if let Some((key, _)) = ov.split_once('=') {
             let section = key.trim().strip_suffix(".kind").unwrap_or(key.trim());
             let kind_of = |v: &toml::Value| {
@@ -157,6 +158,36 @@ pub fn parse_file(text: &str, origin: &Path, overrides: &[String]) -> Result<Sce
     })?;
     file.implied = implied;
     Ok(file)
+}
+
+/// A layer's graph is given one way, by `edges` or by a `graph` generator: an override
+/// of one replaces the other where the file (not an earlier override) gave it, so that
+/// `--set 'physical.graph={kind="ring", agents=10}'` works on a file with `edges`.
+fn replace_other_graph_form(root: &mut toml::Value, ov: &str, earlier: &[String]) {
+    let Some((key, _)) = ov.split_once('=') else {
+        return;
+    };
+    let key = key.trim();
+    for layer in ["physical", "auxiliary"] {
+        for (set, other) in [("graph", "edges"), ("edges", "graph")] {
+            let set_key = format!("{layer}.{set}");
+            if key != set_key && !key.starts_with(&format!("{set_key}.")) {
+                continue;
+            }
+            let other_key = format!("{layer}.{other}");
+            let earlier_set_other = earlier.iter().any(|o| {
+                o.split_once('=').is_some_and(|(k, _)| {
+                    let k = k.trim();
+                    k == other_key || k.starts_with(&format!("{other_key}.")) || k == layer
+                })
+            });
+            if !earlier_set_other {
+                if let Some(t) = root.get_mut(layer).and_then(toml::Value::as_table_mut) {
+                    t.remove(other);
+                }
+            }
+        }
+    }
 }
 
 /// `[auxiliary]` and `[trigger]` are required for the auxiliary layer only: with a

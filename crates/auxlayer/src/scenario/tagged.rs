@@ -67,5 +67,59 @@ pub(super) fn clean_message(m: &str) -> String {
             }
         }
     }
+    // A Rust type's name where TOML wants a table (a section, an inline table).
+    for (rust, words) in [
+        (
+            "expected internally tagged enum Generator",
+            "expected a table like { kind = \"ring\", agents = 10 }",
+        ),
+        (
+            "expected internally tagged enum ",
+            "expected a table with a `kind` key",
+        ),
+        ("expected struct ", "expected a table"),
+        ("expected a map", "expected a table"),
+    ] {
+        if let Some(k) = out.find(rust) {
+            // The type's name after the words, up to the end of the word.
+            let name_end = out[k + rust.len()..]
+                .find(|c: char| !c.is_ascii_alphanumeric())
+                .map_or(out.len(), |i| k + rust.len() + i);
+            let end = if rust.ends_with(' ') {
+                name_end
+            } else {
+                k + rust.len()
+            };
+            out.replace_range(k..end, words);
+            break;
+        }
+    }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clean_message;
+
+    #[test]
+    fn a_message_names_toml_s_kinds_of_value_not_rust_s_types() {
+        assert_eq!(
+            clean_message(
+                "invalid type: string \"ring\", expected internally tagged enum Generator"
+            ),
+            "invalid type: string \"ring\", expected a table like { kind = \"ring\", agents = 10 }"
+        );
+        assert_eq!(
+            clean_message("invalid type: string \"x\", expected struct SolverFile"),
+            "invalid type: string \"x\", expected a table"
+        );
+        assert_eq!(
+            clean_message("invalid type: string \"dynamic\", expected a map"),
+            "invalid type: string \"dynamic\", expected a table"
+        );
+        assert_eq!(
+            clean_message("invalid type: string \"a\", expected f64"),
+            "invalid type: string \"a\", expected a number"
+        );
+    }
 }
