@@ -182,7 +182,8 @@ def test_watch_serves_a_deployment_it_joins(cli, tmp_path):
             assert time.monotonic() - t0 < 60, "the router did not come up"
             assert net.proc.poll() is None, "net ended"
             time.sleep(0.05)
-    # `watch` learns the channels from the first feed message, then advertises them.
+    # `watch` learns the channels from the first feed message, then starts its server
+    # (with every channel there before a client connects).
     watch = Command([str(cli), "watch", "--connect", endpoint, "--run", "live", "--foxglove", "127.0.0.1:0"])
     channels, received = collect(watch.server_url(), out)
     watch.finish()

@@ -41,6 +41,11 @@ pub enum Command {
     /// Watch a networked run live (a subscriber only).
     #[cfg(feature = "net")]
     Watch(WatchArgs),
+    /// Merge the logs of nodes started by hand (`auxlayer node`) into the outputs of
+    /// `net`: trajectory.csv, events.csv, summary.json (with `network` and
+    /// `prediction`) and plots.
+    #[cfg(feature = "net")]
+    Merge(MergeArgs),
     /// Write a fresh master key for authenticated links (64 hex digits) to standard output.
     #[cfg(feature = "net")]
     Keygen,
@@ -354,6 +359,35 @@ pub struct NodeArgs {
     pub overrides: Overrides,
 }
 
+/// `auxlayer merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The scenario file the nodes ran (with the same `--set` overrides).
+    pub file: PathBuf,
+    /// The folder that holds the nodes' folders `physical/`, `auxiliary/` and, if the
+    /// run had one, `attacker/`: the nodes' `--log` (copy them side by side when the
+    /// nodes ran on different machines).
+    #[arg(long, default_value = "results/nodes")]
+    pub log: PathBuf,
+    /// Output directory.
+    #[arg(long, short, default_value = "results/merged")]
+    pub out: PathBuf,
+    /// Print the summary as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw plots.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Also write the merged run as an MCAP recording of ROS 2 messages, stamped with
+    /// the wall clock of the run (the start the nodes agreed on); overrides `[output]
+    /// mcap`.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+    /// Scenario overrides (`network.*` keys too): those the nodes ran with.
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
 /// `auxlayer watch`.
 #[derive(Debug, Args)]
 pub struct WatchArgs {
@@ -368,7 +402,8 @@ pub struct WatchArgs {
     pub duration: Option<f64>,
     /// A live Foxglove WebSocket server on HOST:PORT (port 0: any free port; the
     /// address is printed on standard error): the channels of the MCAP recording, as
-    /// the layer nodes send them; advertised when the first arrives (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
+    /// the layer nodes send them; the server starts when the first feed message has
+    /// named them (Foxglove, Lichtblick, PlotJuggler; docs/VIEWING.md).
     #[cfg(feature = "foxglove")]
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,

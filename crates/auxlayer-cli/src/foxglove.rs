@@ -4,6 +4,14 @@
 //! (`auxlayer_net::feed`) as it arrives. The feed's callback only hands the bytes to a
 //! bounded channel; a thread of its own decodes them and logs the messages, so neither the
 //! nodes nor the middleware wait for the server or its clients.
+//!
+//! The channels exist before the server takes its first client: `net` knows them from
+//! the scenario; `watch` learns them from the first feed message and only then starts
+//! the server (the port is held from the start). A channel added while a client is
+//! connected is advertised to it before the server has recorded that it did, so the
+//! client's subscription can come back "unknown channel" and the channel stays silent
+//! for it (about one run in eight on a busy 2-core machine); a client that connects after
+//! the channels exist is advertised them before its subscriptions are read.
 
 use anyhow::Result;
 use auxlayer_net::feed::{Feed, FeedSink, Layout};
@@ -54,14 +62,38 @@ pub struct Served {
     pub dropped: u64,
 }
 
-/// A running server and the thread that feeds it.
+/// A running server (or one that starts with the first feed message) and the thread
+/// that feeds it.
 pub struct LiveServer {
     tx: mpsc::SyncSender<Option<Vec<u8>>>,
     dropped: Arc<AtomicU64>,
-    thread: JoinHandle<u64>,
-    server: foxglove::WebSocketServerHandle,
-    /// The address it listens on, `ws://HOST:PORT`.
+    thread: JoinHandle<Publisher>,
+    server: Option<foxglove::WebSocketServerHandle>,
+    /// The address it listens on (or will), `ws://HOST:PORT`.
     pub url: String,
+}
+
+/// A server to start once the channels are known: where, and the port held till then.
+struct Pending {
+    host: String,
+    port: u16,
+    held: std::net::TcpListener,
+    url: String,
+}
+
+fn serve(
+    ctx: &Arc<Context>,
+    host: &str,
+    port: u16,
+    backlog: usize,
+) -> Result<foxglove::WebSocketServerHandle> {
+    WebSocketServer::new()
+        .name(concat!("auxlayer ", env!("CARGO_PKG_VERSION")))
+        .message_backlog_size(backlog)
+        .bind(host.to_string(), port)
+        .context(ctx)
+        .start_blocking()
+        .map_err(|e| anyhow::anyhow!("--foxglove {host}:{port}: cannot serve there: {e}"))
 }
 
 fn channels(ctx: &Arc<Context>, live: &LiveChannels) -> Result<Vec<Arc<RawChannel>>> {
@@ -99,13 +131,23 @@ struct Publisher {
     live: Option<(LiveChannels, Vec<Arc<RawChannel>>)>,
     out: Vec<Outgoing>,
     messages: u64,
+    /// `watch`: the server to start once the channels exist.
+    pending: Option<Pending>,
+    /// The server it started.
+    started: Option<foxglove::WebSocketServerHandle>,
 }
 
 impl Publisher {
     fn advertise(&mut self, shape: Shape) -> Result<()> {
+        let backlog = backlog(Some(&shape));
         let live = LiveChannels::new(shape);
         let chans = channels(&self.ctx, &live)?;
         self.live = Some((live, chans));
+        if let Some(p) = self.pending.take() {
+            drop(p.held);
+            self.started = Some(serve(&self.ctx, &p.host, p.port, backlog)?);
+            eprintln!("foxglove: serving {}", p.url);
+        }
         Ok(())
     }
 
@@ -117,8 +159,11 @@ impl Publisher {
         let Some(layer) = feed.layer().filter(|_| feed.well_formed()) else {
             return false;
         };
-        if self.live.is_none() && self.advertise(shape_of(&feed.layout)).is_err() {
-            return false;
+        if self.live.is_none() {
+            if let Err(e) = self.advertise(shape_of(&feed.layout)) {
+                eprintln!("foxglove: {e}");
+                return false;
+            }
         }
         let Some((live, chans)) = &self.live else {
             return false;
@@ -151,28 +196,43 @@ impl Publisher {
 }
 
 impl LiveServer {
-    /// Starts the server on `addr` (`HOST:PORT`). With `shape`, the channels are
-    /// advertised at once; without (`watch`), from the first feed message.
+    /// Starts the server on `addr` (`HOST:PORT`). With `shape` (`net`), the channels are
+    /// advertised and the server serves at once; without (`watch`), the port is held and
+    /// the server starts when the first feed message has made the channels (it prints
+    /// `foxglove: serving URL` then).
     pub fn start(addr: &str, shape: Option<Shape>) -> Result<Self> {
         let (host, port) = parse_addr(addr)?;
         let ctx = Context::new();
-        let server = WebSocketServer::new()
-            .name(concat!("auxlayer ", env!("CARGO_PKG_VERSION")))
-            .message_backlog_size(backlog(shape.as_ref()))
-            .bind(host.clone(), port)
-            .context(&ctx)
-            .start_blocking()
-            .map_err(|e| anyhow::anyhow!("--foxglove {addr}: cannot serve there: {e}"))?;
-        let url = format!("ws://{host}:{}", server.port());
         let mut publisher = Publisher {
-            ctx,
+            ctx: ctx.clone(),
             live: None,
             out: Vec::new(),
             messages: 0,
+            pending: None,
+            started: None,
         };
-        if let Some(s) = shape {
-            publisher.advertise(s)?;
-        }
+        let (server, url) = match shape {
+            Some(s) => {
+                let b = backlog(Some(&s));
+                publisher.advertise(s)?;
+                let server = serve(&ctx, &host, port, b)?;
+                let url = format!("ws://{host}:{}", server.port());
+                (Some(server), url)
+            }
+            None => {
+                let held = std::net::TcpListener::bind((host.as_str(), port))
+                    .map_err(|e| anyhow::anyhow!("--foxglove {addr}: cannot serve there: {e}"))?;
+                let port = held.local_addr()?.port();
+                let url = format!("ws://{host}:{port}");
+                publisher.pending = Some(Pending {
+                    host: host.clone(),
+                    port,
+                    held,
+                    url: url.clone(),
+                });
+                (None, url)
+            }
+        };
         // `None` ends the thread (a sink may outlive the run inside the middleware).
         let (tx, rx) = mpsc::sync_channel::<Option<Vec<u8>>>(QUEUE);
         let dropped = Arc::new(AtomicU64::new(0));
@@ -183,7 +243,7 @@ impl LiveServer {
                     d2.fetch_add(1, Ordering::Relaxed);
                 }
             }
-            publisher.messages
+            publisher
         });
         Ok(LiveServer {
             tx,
@@ -216,8 +276,13 @@ impl LiveServer {
             ..
         } = self;
         let _ = tx.send(None);
-        let messages = thread.join().unwrap_or(0);
-        server.stop().wait_blocking();
+        let (messages, started) = match thread.join() {
+            Ok(p) => (p.messages, p.started),
+            Err(_) => (0, None),
+        };
+        for s in server.into_iter().chain(started) {
+            s.stop().wait_blocking();
+        }
         Served {
             messages,
             dropped: dropped.load(Ordering::Relaxed),

@@ -81,6 +81,8 @@ pub fn execute(cli: cli::Cli) -> Result<ExitCode> {
         #[cfg(feature = "net")]
         cli::Command::Watch(a) => net::watch(&a),
         #[cfg(feature = "net")]
+        cli::Command::Merge(a) => net::merge(&a),
+        #[cfg(feature = "net")]
         cli::Command::Keygen => net::keygen(),
     }
 }

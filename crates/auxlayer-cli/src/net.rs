@@ -1,6 +1,6 @@
 //! `auxlayer net`, `node`, `watch` and `keygen`: the networked runtime (crate
 //! `auxlayer-net`) on the command line.
-use crate::cli::{NetArgs, NodeArgs, Overrides, WatchArgs};
+use crate::cli::{MergeArgs, NetArgs, NodeArgs, Overrides, WatchArgs};
 use crate::common::{counter_lines, prediction_line};
 use crate::net_common::{net_err, net_options, split_agents, wall_line};
 use anyhow::{anyhow, bail, Context, Result};
@@ -87,8 +87,37 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         );
     }
     let outcome = outcome.map_err(net_err)?;
-    let mut files = write_outputs(&a.out, &sc, &text, &outcome).map_err(net_err)?;
-    if let Some(path) = crate::mcap::target(a.mcap.as_deref(), &sc, &a.out) {
+    let shown = Shown {
+        out: &a.out,
+        mcap: a.mcap.as_deref(),
+        no_plots: a.no_plots,
+        json: a.json,
+        wall: true,
+    };
+    write_and_print(&shown, &sc, &text, &outcome)
+}
+
+/// Where and how `net` and `merge` put a merged run.
+pub(crate) struct Shown<'a> {
+    pub out: &'a std::path::Path,
+    pub mcap: Option<&'a std::path::Path>,
+    pub no_plots: bool,
+    pub json: bool,
+    /// Print the wall-time line (a launcher's own time; `merge` has none).
+    pub wall: bool,
+}
+
+/// Writes a merged run's outputs (those of `run`, with `network` and `prediction` in
+/// summary.json, the MCAP recording, the plots) and prints its summary; the exit code:
+/// 3 when the run stopped early.
+pub(crate) fn write_and_print(
+    a: &Shown,
+    sc: &auxlayer::Scenario,
+    text: &str,
+    outcome: &auxlayer_net::net::NetOutcome,
+) -> Result<ExitCode> {
+    let mut files = write_outputs(a.out, sc, text, outcome).map_err(net_err)?;
+    if let Some(path) = crate::mcap::target(a.mcap, sc, a.out) {
         let clock = match outcome.clock {
             Some((start_ns, time_scale)) => auxlayer_ros::LogClock::Wall {
                 start_ns,
@@ -98,7 +127,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         };
         files.push(crate::mcap::write(
             &path,
-            &sc,
+            sc,
             &outcome.run,
             &outcome.events,
             clock,
@@ -106,15 +135,22 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     }
     if !a.no_plots {
         files.extend(crate::common::write_plots(
-            &a.out,
-            &sc,
+            a.out,
+            sc,
             &outcome.run,
             &outcome.base,
         )?);
         files.extend(auxlayer_paper::robots::write_robot_outputs(
-            &sc,
+            sc,
             &outcome.run,
-            &a.out,
+            a.out,
+        )?);
+    } else {
+        // The robots' data is not a plot.
+        files.extend(auxlayer_paper::robots::write_robot_csv(
+            sc,
+            &outcome.run,
+            a.out,
         )?);
     }
     if a.json {
@@ -138,7 +174,9 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
                 );
             }
         }
-        println!("{}", wall_line(outcome.wall_s, outcome.startup_s));
+        if a.wall {
+            println!("{}", wall_line(outcome.wall_s, outcome.startup_s));
+        }
         for f in &files {
             eprintln!("  wrote {}", f.display());
         }
@@ -154,6 +192,25 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         eprintln!("error: {}", outcome.run.termination.describe());
         Ok(ExitCode::from(3))
     }
+}
+
+/// Runs `auxlayer merge`: the outputs of `net` from hand-run nodes' logs.
+pub fn merge(a: &MergeArgs) -> Result<ExitCode> {
+    let ns = load(&a.file, &a.overrides)?;
+    let text = ns.text.clone();
+    let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;
+    let outcome = auxlayer_net::net::merge_logs(&ns, &sc, &a.log).map_err(net_err)?;
+    let shown = Shown {
+        out: &a.out,
+        mcap: a.mcap.as_deref(),
+        no_plots: a.no_plots,
+        json: a.json,
+        wall: false,
+    };
+    if !a.json {
+        println!("merged the node logs in {}", a.log.display());
+    }
+    write_and_print(&shown, &sc, &text, &outcome)
 }
 
 /// Runs `auxlayer node`.
@@ -429,7 +486,10 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
         ),
         Some(addr) => {
             let s = crate::foxglove::LiveServer::start(addr, None)?;
-            eprintln!("foxglove: serving {}", s.url);
+            eprintln!(
+                "foxglove: will serve {} once the first feed message names the run's channels",
+                s.url
+            );
             Some(s)
         }
         None => None,

@@ -262,6 +262,61 @@ fn three_node_processes_by_hand() {
         last.starts_with(&said),
         "{last}\nexpected it to start with {said}"
     );
+
+    // `auxlayer merge` turns the three folders into the outputs of `net`: the events
+    // are the nodes' own, the counters their stats.json's by sending layer.
+    let merged = d.join("merged");
+    let m = Command::new(BIN)
+        .args(["merge", PAPER, "--no-plots", "--log"])
+        .arg(&logs)
+        .arg("--out")
+        .arg(&merged)
+        .args(["--set", "network.time_scale=10"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&m.stdout);
+    assert!(
+        m.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&m.stderr)
+    );
+    assert!(
+        text.contains("against the simulator's prediction"),
+        "{text}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(merged.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        s["events"]["physical"]["count"].as_u64(),
+        Some(got[0] as u64),
+        "{}",
+        s["events"]
+    );
+    assert_eq!(
+        s["events"]["auxiliary"]["count"].as_u64(),
+        Some(got[1] as u64)
+    );
+    let aux: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(logs.join("auxiliary/stats.json")).unwrap())
+            .unwrap();
+    let net = &s["network"];
+    assert_eq!(net["physical"]["sent"], p["sent"], "{net}");
+    assert_eq!(net["physical"]["delivered"], aux["delivered"], "{net}");
+    assert_eq!(net["auxiliary"]["sent"], aux["sent"], "{net}");
+    assert_eq!(net["auxiliary"]["delivered"], p["delivered"], "{net}");
+    assert_eq!(net["attacker"]["tampered"], a["tampered"], "{net}");
+    assert_eq!(
+        net["attacker"]["tries_total"].as_u64(),
+        Some(tries),
+        "{net}"
+    );
+    let rows = std::fs::read_to_string(merged.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(rows > 100, "{rows} rows");
+    assert!(merged.join("events.csv").is_file());
 }
 
 fn auxlayer_core_counts(run: &auxlayer::sim::Run) -> [usize; 2] {
@@ -574,4 +629,27 @@ fn a_second_node_of_the_same_name_in_one_run_is_refused() {
             std::thread::sleep(Duration::from_millis(50));
         }
     }
+}
+
+/// `merge` on a folder without the nodes' logs says which files it looked for.
+#[test]
+fn merge_names_the_logs_it_misses() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(BIN)
+        .args(["merge", PAPER, "--no-plots", "--log"])
+        .arg(dir.path())
+        .arg("--out")
+        .arg(dir.path().join("merged"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(
+            "not the logs of a layer node pair: physical/samples.csv, physical/events.csv"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("their --log"), "{err}");
+    assert!(!dir.path().join("merged").exists());
 }

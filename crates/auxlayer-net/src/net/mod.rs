@@ -10,11 +10,12 @@
 //! every run does before and after its nodes), `nodes` (the node threads: one start
 //! time, restarts, the live view, the probe), `launch` ([`run_net`], and one node per
 //! layer), `agents` (one node per agent, on zenoh or in memory), `merge` (the nodes'
-//! logs into a run), `summary` (`network`, `prediction`, the outputs), `single` (a
+//! logs into a run), `logs` (hand-run nodes' logs into the outcome of `net`), `summary` (`network`, `prediction`, the outputs), `single` (a
 //! single-layer protocol: one node per physical agent, merged into its run).
 
 mod agents;
 mod launch;
+mod logs;
 mod merge;
 mod nodes;
 mod options;
@@ -25,6 +26,7 @@ mod summary;
 mod tests;
 
 pub use launch::run_net;
+pub use logs::merge_logs;
 pub use merge::{merge, merge_agents};
 pub use options::{
     free_port, has_attacker, parse_restart, NetOptions, NetOutcome, OutLock, SentEvent,

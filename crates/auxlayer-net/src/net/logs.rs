@@ -1,0 +1,82 @@
+//! The outcome of a deployment whose nodes were started by hand (`auxlayer node`), from
+//! the folders they leave side by side (`physical/`, `auxiliary/`, `attacker/`): what
+//! `auxlayer merge` writes. The same merge, counters and prediction as `auxlayer net`,
+//! without what only a launcher knows (its wall time, the bare-zenoh baseline, the
+//! restarts it made).
+
+use super::merge::*;
+use super::options::*;
+use super::summary::*;
+use crate::config::NetScenario;
+use crate::error::{NetError, Result};
+use crate::node::tick_period;
+use crate::stats::NodeStats;
+use std::path::Path;
+
+/// The nodes whose folders a deployment of one node per layer leaves; the attacker's is
+/// there when the run had one.
+const NODES: [&str; 3] = ["physical", "auxiliary", "attacker"];
+
+/// Merges the logs of hand-run layer nodes in `log_dir` (each node's `--log`) of the
+/// scenario `ns` (validated as `sc`) into the outcome `auxlayer net` gives: the run, its events, and `summary.json` with `network`
+/// (the nodes' counters; `wall_s` is the nodes' run time in wall seconds, `startup_s`
+/// the slowest node's start-up) and `prediction`.
+pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> Result<NetOutcome> {
+    if !ns.scenario.protocol.is_auxiliary() {
+        return Err(NetError::Config(format!(
+            "protocol.kind = {:?}: merging hand-run nodes is for the auxiliary layer's nodes (physical, auxiliary, attacker); a single-layer protocol's nodes are run by `auxlayer net`",
+            ns.scenario.protocol.kind
+        )));
+    }
+    let missing: Vec<String> = ["physical", "auxiliary"]
+        .iter()
+        .flat_map(|n| {
+            ["samples.csv", "events.csv", "stats.json", "final.json"].map(|f| format!("{n}/{f}"))
+        })
+        .filter(|f| !log_dir.join(f).is_file())
+        .collect();
+    if !missing.is_empty() {
+        let agents = log_dir.join("physical-1").is_dir();
+        return Err(NetError::Config(format!(
+            "{}: not the logs of a layer node pair: {} missing{}",
+            log_dir.display(),
+            missing.join(", "),
+            if agents {
+                " (these are the logs of one node per agent, which `auxlayer net --split agents` merges itself)"
+            } else {
+                " (give the folder that holds the nodes' physical/ and auxiliary/, their --log)"
+            }
+        )));
+    }
+    let net = &ns.network;
+    let tick = tick_period(sc, net);
+    let (run, events) = merge(sc, log_dir, tick)?;
+    let stats: Vec<NodeStats> = NODES
+        .iter()
+        .map(|n| log_dir.join(n).join("stats.json"))
+        .filter(|p| p.is_file())
+        .map(|p| read_json(&p))
+        .collect::<Result<_>>()?;
+    let start_ns = read_json::<serde_json::Value>(&log_dir.join("physical/start.json"))
+        .ok()
+        .and_then(|v| v["start_ns"].as_u64());
+    let startup_s = stats.iter().map(|s| s.startup_s).fold(0.0, f64::max);
+    let wall_s = run.trajectory.t.last().copied().unwrap_or(0.0) / net.time_scale;
+    let mut base = auxlayer::metrics::summarize(sc, &run);
+    base.method = nodes_method(tick);
+    let mut summary = serde_json::to_value(&base).expect("summary serializes");
+    let mut network = network_section(&stats, net, startup_s, wall_s, tick, &NetOptions::default());
+    network["merged_from"] = serde_json::json!(log_dir.display().to_string());
+    let median = super::nodes::median_latency_s(&stats, net.time_scale);
+    summary["network"] = network;
+    summary["prediction"] = prediction(&ns.text, sc, &run, tick, median)?;
+    Ok(NetOutcome {
+        run,
+        summary,
+        base,
+        events,
+        wall_s,
+        startup_s,
+        clock: start_ns.map(|s| (s, net.time_scale)),
+    })
+}
