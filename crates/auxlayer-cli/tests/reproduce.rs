@@ -271,6 +271,18 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
             );
         }
     }
+    // The relative difference is a number, in percent, for a program.
+    let rel = column(&h, "relative difference [%]");
+    for r in &rows {
+        let v: f64 = r[rel]
+            .parse()
+            .unwrap_or_else(|e| panic!("{:?}: {e}", r[rel]));
+        let (o, p): (f64, f64) = (r[ours].parse().unwrap(), r[paper].parse().unwrap());
+        assert!(
+            (v - 100.0 * (o / p - 1.0)).abs() < 1e-3,
+            "{v} against {o} / {p}"
+        );
+    }
     let md = std::fs::read_to_string(out.join("table1.md")).unwrap();
     for v in [
         "0.01243", "0.00449", "0.00201", "0.00566", "0.00301", "0.00155",
@@ -356,7 +368,7 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
     for row in &it {
         for cell in &row[2..] {
             assert!(
-                cell == "-" || cell.parse::<f64>().is_ok(),
+                cell.is_empty() || cell.parse::<f64>().is_ok(),
                 "integrators.csv cell {cell:?} in {row:?} is not one number"
             );
         }
@@ -697,7 +709,7 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
             .unwrap_or_else(|_| panic!("{:?} in column {}", r[c], h[c]))
     };
     // A cell holds one number: Theorem 2's two bounds (dynamic rows) and the appendix's
-    // one (static rows) each in its own column, a dash where a row has no such bound.
+    // one (static rows) each in its own column, empty where a row has no such bound.
     let (t2x, t2z, app) = (
         col("MIET bound, Theorem 2, physical (dynamic) [s]"),
         col("MIET bound, Theorem 2, auxiliary (dynamic) [s]"),
@@ -707,7 +719,7 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
         for (c, cell) in r.iter().enumerate() {
             if h[c].ends_with("[s]") {
                 assert!(
-                    cell == "-" || cell.parse::<f64>().is_ok(),
+                    cell.is_empty() || cell.parse::<f64>().is_ok(),
                     "{:?} in column {}",
                     cell,
                     h[c]
@@ -722,7 +734,7 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
             (direct, !dynamic),
         ] {
             assert_eq!(
-                r[c] != "-",
+                !r[c].is_empty(),
                 has,
                 "{:?} in column {} ({})",
                 r[c],

@@ -1,7 +1,7 @@
 //! The claims of the section "Against W-MSR" are decided from the runs: they hold on the
 //! shipped scenarios, and change when the numbers they read change.
 use auxlayer_paper::against::{self, Compared, Role, CASES};
-use auxlayer_paper::report::{against_claims, against_table};
+use auxlayer_paper::report::{against_claims, against_csv_table, against_table};
 use std::sync::OnceLock;
 
 fn runs() -> &'static [Compared] {
@@ -47,6 +47,20 @@ fn the_section_runs_one_scenario_of_each_role_with_every_protocol() {
     assert_eq!(t.header[0], "scenario");
     assert_eq!(t.header[1], "protocol");
     assert_eq!(t.rows.len(), 4 * CASES.len());
+    // The CSV's cells are the outcomes' own values, for a program: every digit, the
+    // link count where the table for a reader writes "continuous".
+    let c = against_csv_table(r);
+    assert_eq!(c.header, t.header);
+    let (fe, lm) = (
+        c.header.iter().position(|h| h == "final_error").unwrap(),
+        c.header.iter().position(|h| h == "link_messages").unwrap(),
+    );
+    let outcomes = r.iter().flat_map(|c| &c.outcomes);
+    for (row, o) in c.rows.iter().zip(outcomes) {
+        assert_eq!(row[fe].parse::<f64>().unwrap(), o.final_error, "{row:?}");
+        assert_eq!(row[lm].parse::<u64>().unwrap(), o.link_messages, "{row:?}");
+    }
+    assert!(t.rows.iter().any(|r| r[lm] == "continuous"));
 }
 
 #[test]

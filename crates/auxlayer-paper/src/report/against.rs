@@ -51,6 +51,29 @@ pub fn against_table(compared: &[Compared]) -> Table {
     t
 }
 
+/// `against-wmsr.csv`: `compare.csv`'s rows for every scenario of the section, after
+/// the scenario's name: every digit, and `link_messages` the count (the table for a
+/// reader, [`against_table`], writes `continuous` and rounds).
+pub fn against_csv_table(compared: &[Compared]) -> Table {
+    let mut t = Table::default();
+    for c in compared {
+        let rows = auxlayer::compare::table(&c.outcomes);
+        if t.header.is_empty() {
+            t.header = std::iter::once("scenario".to_string())
+                .chain(rows[0].iter().cloned())
+                .collect();
+        }
+        for r in &rows[1..] {
+            t.row(
+                std::iter::once(c.sc.name.clone())
+                    .chain(r.iter().cloned())
+                    .collect(),
+            );
+        }
+    }
+    t
+}
+
 /// Whether a protocol's tracking error stays within the band to the end.
 fn reaches(o: Option<&Outcome>) -> bool {
     o.is_some_and(|o| o.settle_time.is_some() && o.termination.completed())

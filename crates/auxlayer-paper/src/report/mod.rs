@@ -27,7 +27,9 @@ mod plots;
 mod tables;
 mod tradeoff;
 
-pub use against::{against_claims, against_table, wmsr_remark, FIGURE as AGAINST_FIGURE};
+pub use against::{
+    against_claims, against_csv_table, against_table, wmsr_remark, FIGURE as AGAINST_FIGURE,
+};
 use claims::claimed_by;
 pub use claims::{claims, coverage, coverage_text, overview, verdict, Claim, Coverage};
 pub use page::{environment, page_slots, render, write_html, ExperimentSvgs, TEMPLATE};
@@ -117,20 +119,68 @@ impl Table {
         self.rows.push(cells);
     }
 
-    /// CSV text: the cells as shown, with their powers of ten in the `e` notation a
-    /// program reads ([`ascii_exponents`]).
+    /// CSV text for a program: the cells as shown, with their powers of ten in the `e`
+    /// notation a program reads ([`ascii_exponents`]), and
+    /// - a cell with no value (`-`, `n/a`) empty (pandas reads NaN);
+    /// - a column of percentages plain numbers (`+0.497512%` is `0.497512`), its header
+    ///   marked `[%]`.
     pub fn csv(&self) -> String {
-        let cell = |c: &String| {
-            let c = ascii_exponents(c);
+        let blank = |c: &str| c.is_empty() || c == "-" || c == "n/a";
+        // A column whose cells all pass `test` (blanks aside), and at least one does.
+        let column = |j: usize, test: &dyn Fn(&str) -> bool| {
+            let mut any = false;
+            self.rows.iter().all(|r| {
+                let c = r.get(j).map_or("", String::as_str);
+                blank(c) || {
+                    any = true;
+                    test(c)
+                }
+            }) && any
+        };
+        let percent: Vec<bool> = (0..self.header.len())
+            .map(|j| {
+                column(j, &|c| {
+                    c.strip_suffix('%').is_some_and(|n| {
+                        ascii_exponents(n.trim_start_matches('+'))
+                            .parse::<f64>()
+                            .is_ok()
+                    })
+                })
+            })
+            .collect();
+        let quote = |c: String| {
             if c.contains([',', '"', '\n']) {
                 format!("\"{}\"", c.replace('"', "\"\""))
             } else {
-                c.clone()
+                c
             }
         };
-        let mut s = String::new();
-        for r in std::iter::once(&self.header).chain(&self.rows) {
-            s += &r.iter().map(cell).collect::<Vec<_>>().join(",");
+        let cell = |j: usize, c: &str| {
+            let c = if blank(c) {
+                String::new()
+            } else if percent[j] {
+                ascii_exponents(c.trim_end_matches('%').trim_start_matches('+'))
+            } else {
+                ascii_exponents(c)
+            };
+            quote(c)
+        };
+        let header = self.header.iter().enumerate().map(|(j, h)| {
+            if percent[j] && !h.contains('%') {
+                quote(format!("{h} [%]"))
+            } else {
+                quote(ascii_exponents(h))
+            }
+        });
+        let mut s = header.collect::<Vec<_>>().join(",");
+        s.push('\n');
+        for r in &self.rows {
+            s += &r
+                .iter()
+                .enumerate()
+                .map(|(j, c)| cell(j, c))
+                .collect::<Vec<_>>()
+                .join(",");
             s.push('\n');
         }
         s
@@ -314,5 +364,43 @@ mod tests {
         // `calibrate` wrote `+0.00%` and `-0.00%` for these.
         assert_eq!(crate::calibrate::percent(Some(1e-13)), "0%");
         assert_eq!(crate::calibrate::percent(Some(-4.0e-13)), "0%");
+    }
+
+    /// The CSV is for a program: no-value marks are empty cells, a column of
+    /// percentages plain numbers under a header marked `[%]`, powers of ten in `e`
+    /// notation; a text column keeps its words.
+    #[test]
+    fn a_csv_cell_is_a_value_a_program_reads() {
+        let mut t = Table::new(&["layer", "smallest [s]", "relative difference", "holds"]);
+        t.row(vec![
+            "physical".into(),
+            "9.65×10⁻⁴".into(),
+            "+0.497512%".into(),
+            "yes".into(),
+        ]);
+        t.row(vec![
+            "auxiliary".into(),
+            "-".into(),
+            "0%".into(),
+            "n/a".into(),
+        ]);
+        t.row(vec![
+            "both".into(),
+            "0.5".into(),
+            "-2×10⁻⁶%".into(),
+            "no (it fails)".into(),
+        ]);
+        assert_eq!(
+            t.csv(),
+            "layer,smallest [s],relative difference [%],holds\n\
+             physical,9.65e-4,0.497512,yes\n\
+             auxiliary,,0,\n\
+             both,0.5,-2e-6,no (it fails)\n"
+        );
+        // Not every cell a percentage: the column is text, as written.
+        let mut t = Table::new(&["note"]);
+        t.row(vec!["5%".into()]);
+        t.row(vec!["most".into()]);
+        assert_eq!(t.csv(), "note\n5%\nmost\n");
     }
 }

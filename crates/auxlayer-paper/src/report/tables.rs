@@ -403,7 +403,11 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(out, "claims.csv", &ct.csv())?;
 
     let ag = against_table(&res.against);
-    write(out, "against-wmsr.csv", &ag.csv())?;
+    write(
+        out,
+        "against-wmsr.csv",
+        &super::against::against_csv_table(&res.against).csv(),
+    )?;
     write(out, "against-wmsr.md", &ag.md())?;
 
     Ok(Tables {
