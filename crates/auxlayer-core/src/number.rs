@@ -34,13 +34,28 @@ pub fn number(v: f64) -> String {
         let decimals = (SIGNIFICANT - 1 - e).max(0) as usize;
         trim_zeros(format!("{:.*}", decimals, v))
     } else {
-        let m = trim_zeros(format!("{:.*}", (SIGNIFICANT - 1) as usize, mant));
-        let exp = superscript(e);
-        match m.as_str() {
-            "1" => format!("10{exp}"),
-            "-1" => format!("-10{exp}"),
-            _ => format!("{m}×10{exp}"),
-        }
+        power_of_ten(mant, e)
+    }
+}
+
+/// `v` always as a power of ten, with [`number`]'s digits (`10⁻³`, `5×10⁻⁴`, `10⁰`,
+/// `3×10³`): for the ticks of a log axis that reaches beyond the plain decimals, so
+/// that one axis reads one way. Zero, NaN and infinities as [`number`] writes them.
+pub fn scientific(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return number(v);
+    }
+    let (mant, e) = rounded(v);
+    power_of_ten(mant, e)
+}
+
+fn power_of_ten(mant: f64, e: i32) -> String {
+    let m = trim_zeros(format!("{:.*}", (SIGNIFICANT - 1) as usize, mant));
+    let exp = superscript(e);
+    match m.as_str() {
+        "1" => format!("10{exp}"),
+        "-1" => format!("-10{exp}"),
+        _ => format!("{m}×10{exp}"),
     }
 }
 
@@ -167,6 +182,17 @@ mod tests {
         assert_eq!(number(0.0), "0");
         assert_eq!(number(-0.0), "0");
         assert_eq!(number(-0.000_01), "-10⁻⁵");
+    }
+
+    #[test]
+    fn scientific_is_always_a_power_of_ten() {
+        assert_eq!(scientific(0.001), "10⁻³");
+        assert_eq!(scientific(5e-4), "5×10⁻⁴");
+        assert_eq!(scientific(1.0), "10⁰");
+        assert_eq!(scientific(3000.0), "3×10³");
+        assert_eq!(scientific(-0.02), "-2×10⁻²");
+        assert_eq!(scientific(0.0), "0");
+        assert_eq!(scientific(f64::INFINITY), "inf");
     }
 
     #[test]

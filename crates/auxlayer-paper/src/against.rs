@@ -99,12 +99,22 @@ pub fn run() -> Result<Vec<Compared>> {
 pub use auxlayer::compare::continuous_links;
 
 /// The tracking error `max_i |x_i - x0|` of each protocol over time, on a log axis
-/// labelled `y_label`, with the band. A protocol whose run coincides with an earlier one's (W-MSR under its
+/// labelled `y_label`, with the band (see [`band_note`] for when it is left out, and
+/// the axis then linear if the errors stay within a decade). A protocol whose run coincides with an earlier one's (W-MSR under its
 /// event-triggered form, whose broadcasts change little) stays visible: every protocol
 /// has its own dash, and the ones drawn first are wider, so that a later one runs inside
 /// an earlier one.
 pub fn error_panel(y_label: &str, outcomes: &[Outcome], band: f64) -> Panel {
-    let mut panel = Panel::new(y_label).log_y(true).legend(Legend::Right);
+    let far = band_note(outcomes, band).is_some();
+    // Errors within one decade and no band to show: a linear axis labels them better
+    // than a log axis with one tick.
+    let (lo, hi) = outcomes
+        .iter()
+        .flat_map(|o| o.error.iter().copied())
+        .filter(|e| e.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(l, h), e| (l.min(e), h.max(e)));
+    let log = !(far && lo > 0.0 && hi < 10.0 * lo);
+    let mut panel = Panel::new(y_label).log_y(log).legend(Legend::Right);
     for (c, o) in outcomes.iter().enumerate() {
         let y: Vec<f64> = o.error.iter().map(|e| e.max(FLOOR)).collect();
         panel = panel.series(
@@ -114,7 +124,29 @@ pub fn error_panel(y_label: &str, outcomes: &[Outcome], band: f64) -> Panel {
                 .width(PROTOCOL_WIDTHS[c % PROTOCOL_WIDTHS.len()]),
         );
     }
+    if far {
+        return panel;
+    }
     panel.hline(band, format!("band {}", number(band)))
+}
+
+/// When every protocol's tracking error stays above ten times the band, the band is
+/// left out of [`error_panel`] (drawn, it would stretch the log axis so far down that the
+/// curves fill its top tenth), and this note says so for the panel's title:
+/// `band 0.05 below the axis: no error comes below 5.91`.
+pub fn band_note(outcomes: &[Outcome], band: f64) -> Option<String> {
+    let smallest = outcomes
+        .iter()
+        .flat_map(|o| o.error.iter().copied())
+        .filter(|e| e.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    (smallest.is_finite() && smallest > 10.0 * band).then(|| {
+        format!(
+            "band {} below the axis: no error comes below {}",
+            number(band),
+            number(smallest)
+        )
+    })
 }
 
 /// The line style of each protocol of a panel, in the order of [`default_kinds`]
@@ -153,11 +185,16 @@ pub fn figure(compared: &[Compared]) -> Figure {
         let y_label = format!("max_i |x_i - x0| [{}]", state_unit(&c.sc));
         let same = coinciding(&c.outcomes);
         let mut title = format!("{}: tracking error of the honest followers", c.sc.name);
+        let mut notes = Vec::new();
         if !same.is_empty() {
-            title += &format!(
-                " ({}: the curves coincide, the first drawn wide under the other)",
+            notes.push(format!(
+                "{}: the curves coincide, the first drawn wide under the other",
                 same.join(", ")
-            );
+            ));
+        }
+        notes.extend(band_note(&c.outcomes, BAND));
+        if !notes.is_empty() {
+            title += &format!(" ({})", notes.join("; "));
         }
         fig = fig.panel(error_panel(&y_label, &c.outcomes, BAND).title(title));
     }

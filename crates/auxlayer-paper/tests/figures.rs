@@ -139,6 +139,28 @@ fn figure_8_is_numbered_with_units_and_w_msr_shows_under_et_w_msr() {
     );
 }
 
+/// The band is drawn where some protocol comes near it; where every error stays a
+/// decade above it, it is left out (it would squeeze the curves into the axis's top)
+/// and the panel's title says so.
+#[test]
+fn the_band_is_drawn_only_where_an_error_comes_near_it() {
+    let fig = against::figure(runs());
+    for (c, p) in runs().iter().zip(&fig.panels) {
+        let smallest = c
+            .outcomes
+            .iter()
+            .flat_map(|o| o.error.iter().copied())
+            .fold(f64::INFINITY, f64::min);
+        let far = smallest > 10.0 * against::BAND;
+        let title = p.title.clone().unwrap_or_default();
+        assert_eq!(p.ref_lines.is_empty(), far, "{}: {title}", c.sc.name);
+        assert_eq!(title.contains("below the axis"), far, "{title}");
+    }
+    // The paper's graph: no protocol reaches the band; the ring: W-MSR does.
+    assert!(fig.panels[0].ref_lines.is_empty());
+    assert!(!fig.panels[1].ref_lines.is_empty());
+}
+
 #[test]
 fn only_et_w_msr_s_link_messages_are_counted_in_the_table() {
     let t = against_table(runs());

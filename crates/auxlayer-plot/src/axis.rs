@@ -4,6 +4,7 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, KeyPointWeight,
 use std::ops::Range;
 
 use crate::number;
+use auxlayer_core::number::{scientific, PLAIN_BELOW, PLAIN_FROM};
 
 /// One axis: its range and whether it is logarithmic (base 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,10 +122,16 @@ impl Axis {
     /// The text of a major tick, given how many ticks were asked for.
     pub fn format(&self, v: f64, n: usize) -> String {
         if self.log {
-            // Every log axis of every figure by the one rule of `number`: 0.005, 0.05 and
-            // 1 plain, 10⁻⁴ and 2×10⁴ powers of ten (ticks are 1, 2, 3 or 5 times a
-            // power of ten, so six significant digits never show).
-            number(v)
+            // One axis reads one way: every tick plain (0.005, 0.05, 1) when all of them
+            // are plain for `number`, else every tick a power of ten (10⁻⁴, 5×10⁻⁴,
+            // 10⁻³), never 0.001 beside 5×10⁻⁴. Ticks are 1, 2, 3 or 5 times a power of
+            // ten, so six significant digits never show.
+            let plain = |t: f64| (PLAIN_FROM..PLAIN_BELOW).contains(&t.abs());
+            if self.ticks(n).into_iter().all(plain) {
+                number(v)
+            } else {
+                scientific(v)
+            }
         } else {
             fmt_step(v, nice_step(self.hi - self.lo, n.max(2)))
         }
@@ -312,9 +319,10 @@ mod tests {
     fn log_ticks_are_written_by_number() {
         let a = Axis::log(1.0, 1e6);
         assert_eq!(a.ticks(8), vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6]);
+        // 10⁴ and beyond are powers of ten, so the whole axis is.
         assert_eq!(
             a.tick_labels(8),
-            ["1", "10", "100", "1000", "10⁴", "10⁵", "10⁶"]
+            ["10⁰", "10¹", "10²", "10³", "10⁴", "10⁵", "10⁶"]
         );
         let b = Axis::log(2.0, 8.0);
         assert!(b.ticks(8).len() >= 3, "{:?}", b.ticks(8));
@@ -327,18 +335,28 @@ mod tests {
     #[test]
     fn every_log_axis_follows_one_rule() {
         // The robots' physical events (0.004 to 0.06) and auxiliary events (3e-5 to 0.04),
-        // a distributed run's events reaching 1, and Fig. 7's eleven decades: each tick
-        // reads as `number` writes it, whatever else the axis holds.
+        // a distributed run's events reaching 1, Fig. 7's eleven decades, Fig. 4's
+        // intervals and Fig. 5's event counts: an axis whose ticks are all plain for
+        // `number` reads plain, any other reads in powers of ten throughout (never
+        // 0.001 beside 5×10⁻⁴, or 3000 beside 10⁴).
         for (lo, hi, want) in [
             (0.0035, 0.06, &["0.005", "0.01", "0.02", "0.05"][..]),
-            (3e-5, 0.04, &["10⁻⁴", "0.001", "0.01"][..]),
+            (3e-5, 0.04, &["10⁻⁴", "10⁻³", "10⁻²"][..]),
             (2e-3, 1.2, &["0.01", "0.1", "1"][..]),
-            (3e-13, 0.2, &["10⁻¹²", "10⁻⁴", "0.001", "0.1"][..]),
+            (3e-13, 0.2, &["10⁻¹²", "10⁻⁴", "10⁻³", "10⁻¹"][..]),
+            (8e-5, 2e-3, &["10⁻⁴", "5×10⁻⁴", "10⁻³"][..]),
+            (2500.0, 2e4, &["5×10³", "10⁴"][..]),
         ] {
             let a = Axis::log(lo, hi);
+            let ticks = a.ticks(8);
             let labels = a.tick_labels(8);
-            for (t, l) in a.ticks(8).iter().zip(&labels) {
-                assert_eq!(*l, number(*t), "{lo}..{hi}: {labels:?}");
+            let plain = ticks.iter().all(|t| (1e-3..1e4).contains(t));
+            for (t, l) in ticks.iter().zip(&labels) {
+                let want = if plain { number(*t) } else { scientific(*t) };
+                assert_eq!(*l, want, "{lo}..{hi}: {labels:?}");
+                // A power of ten has a superscript exponent; a plain decimal none.
+                let powered = l.chars().any(|c| "⁰¹²³⁴⁵⁶⁷⁸⁹".contains(c));
+                assert_eq!(powered, !plain, "{lo}..{hi}: {labels:?}");
             }
             for w in want {
                 assert!(
@@ -346,10 +364,6 @@ mod tests {
                     "{lo}..{hi}: {w} not in {labels:?}"
                 );
             }
-            assert!(
-                !labels.iter().any(|l| l.contains("×10⁰") || l == "10⁰"),
-                "{labels:?}"
-            );
         }
     }
 
