@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Progress of `calibrate`: a bar on a terminal, otherwise a line per phase and about
-/// every tenth of the evaluations, on stderr.
+/// every tenth of the runs (evaluations and Euler confirmations), on stderr.
 struct Progress {
     bar: ProgressBar,
     lines: bool,
@@ -28,7 +28,7 @@ impl Progress {
             let bar = ProgressBar::new(0);
             bar.set_style(
                 ProgressStyle::with_template(
-                    "calibrate [{bar:40}] {pos}/{len} evaluations ({elapsed}, about {eta} left) {msg}",
+                    "calibrate [{bar:40}] {pos}/{len} runs ({elapsed}, about {eta} left) {msg}",
                 )
                 .expect("valid template")
                 .progress_chars("=> "),
@@ -55,7 +55,7 @@ impl auxlayer_paper::Progress for Progress {
         let total = self.total.load(Ordering::Relaxed);
         if self.lines {
             eprintln!(
-                "calibrate: {what} ({}/{} evaluations, {:.0} s)",
+                "calibrate: {what} ({}/{} runs, {:.0} s)",
                 self.done.load(Ordering::Relaxed).min(total),
                 total,
                 self.started.elapsed().as_secs_f64()
@@ -69,9 +69,11 @@ impl auxlayer_paper::Progress for Progress {
         let before = self.done.fetch_add(k, Ordering::Relaxed);
         self.bar.inc(k);
         let step = (total / 10).max(1);
-        if self.lines && (before + k) / step > before / step {
+        // About every tenth, and the last.
+        let last = before < total && before + k >= total;
+        if self.lines && ((before + k) / step > before / step || last) {
             eprintln!(
-                "calibrate: {}/{} evaluations ({:.0} s)",
+                "calibrate: {}/{} runs ({:.0} s)",
                 (before + k).min(total),
                 total,
                 self.started.elapsed().as_secs_f64()

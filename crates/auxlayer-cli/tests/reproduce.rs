@@ -1086,6 +1086,20 @@ fn calibrate_is_seeded_shows_progress_and_writes_a_valid_scenario_set() {
             "{stdout}"
         );
         calibrate_writes_numbers_as_the_report_does(&stdout, &cal);
+        // The progress counts the runs the summary line names: the evaluations and the
+        // Euler confirmations, and ends at its total.
+        let runs = cal.evaluations + cal.starts;
+        assert!(
+            stderr.contains(&format!("{runs}/{runs} runs")),
+            "{runs} runs: {stderr}"
+        );
+        assert!(
+            stdout.contains(&format!(
+                "{} evaluations, then {} confirmed with Euler",
+                cal.evaluations, cal.starts
+            )),
+            "{stdout}"
+        );
         json(&path)
     };
     let (a, b) = (run("a"), run("b"));
@@ -1121,7 +1135,7 @@ fn calibrate_writes_numbers_as_the_report_does(
         let rel = |ours: Option<f64>| {
             ours.map_or("-".to_string(), |v| {
                 let r = v / l.paper - 1.0;
-                if r.abs() <= 1e-12 {
+                if r.abs() < 1e-9 {
                     "0%".into()
                 } else if r > 0.0 {
                     format!("+{}%", number(100.0 * r))
@@ -1145,6 +1159,29 @@ fn calibrate_writes_numbers_as_the_report_does(
                     == cells.iter().map(String::as_str).collect::<Vec<_>>()
             }),
             "no line {cells:?} in {stdout}"
+        );
+    }
+    // The table's columns line up: every cell after the layer ends where the header's
+    // does (in characters; a superscript is one).
+    let ends = |line: &str| -> Vec<usize> {
+        let chars: Vec<char> = line.chars().collect();
+        (0..chars.len())
+            .filter(|&i| chars[i] != ' ' && chars.get(i + 1).is_none_or(|c| *c == ' '))
+            .map(|i| i + 1)
+            .collect()
+    };
+    let table: Vec<&str> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("layer "))
+        .take(7)
+        .collect();
+    assert_eq!(table.len(), 7, "{stdout}");
+    for line in &table[1..] {
+        assert_eq!(
+            ends(line)[1..],
+            ends(table[0])[1..],
+            "{line:?} under {:?}",
+            table[0]
         );
     }
     assert!(!stdout.contains(".00%"), "{stdout}");

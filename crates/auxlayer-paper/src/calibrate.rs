@@ -472,11 +472,12 @@ pub fn loss_text(c: &Calibration) -> String {
 /// there is no value.
 ///
 /// A quotient of two numbers equal as written (0.00449 against 0.00449, each parsed or
-/// rounded on its own) can miss 1 by several units of the last place: below 1e-12 that
-/// is no difference (Table I's values have six digits at most).
+/// rounded on its own, or an event time located by a root finder to its tolerance) can
+/// miss 1 by a residue: below 1e-9 relative that is no difference (Table I's values
+/// have six digits at most; `calibrate` printed `+1.10756×10⁻¹⁰%` for two equal ones).
 pub fn percent(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| {
-        let p = if v.abs() <= 1e-12 { 0.0 } else { 100.0 * v };
+        let p = if v.abs() < 1e-9 { 0.0 } else { 100.0 * v };
         let digits = number(p);
         if p > 0.0 {
             format!("+{digits}%")
@@ -534,11 +535,11 @@ pub struct Calibrated {
     pub files: Vec<PathBuf>,
 }
 
-/// Steps `calibrate` reports through [`Progress`]: one per evaluation, three per
-/// finalist confirmed with Euler.
+/// Runs `calibrate` reports through [`Progress`]: one per evaluation with the adaptive
+/// integrator, one per finalist confirmed with Euler.
 pub fn steps(opts: &Options) -> u64 {
     let starts = opts.starts.max(1).min(opts.samples);
-    (opts.samples + starts * opts.refine + 3 * starts) as u64
+    (opts.samples + starts * opts.refine + starts) as u64
 }
 
 /// Runs the search and writes the best set into `opts.out` (and `opts.scenarios`).
@@ -599,7 +600,7 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
         .into_par_iter()
         .map(|p| {
             let e = evaluate(&base, &space.decode(&p.u), Integrator::Euler, false);
-            progress.advance(3);
+            progress.advance(1);
             (p, e)
         })
         .collect();
@@ -661,32 +662,50 @@ fn list(v: &[f64]) -> String {
 
 /// The six numbers against the paper's, as the terminal shows them (one line each).
 pub fn calibration_lines(c: &Calibration) -> Vec<String> {
-    let mut lines = vec![
-        format!(
-            "calibration ({} c1, c2, c3; {} evaluations in {} s). {}.",
-            c.mode,
-            c.evaluations,
-            number(c.seconds),
-            loss_text(c)
-        ),
-        format!(
-            "{:<10} {:>5} {:>9} {:>13} {:>10} {:>13} {:>10}",
-            "layer", "beta", "paper", "adaptive", "rel", "euler", "rel"
-        ),
-    ];
+    let mut lines = vec![format!(
+        "calibration ({} c1, c2, c3; {} evaluations, then {} confirmed with Euler, in {} s). {}.",
+        c.mode,
+        c.evaluations,
+        c.starts,
+        number(c.seconds),
+        loss_text(c)
+    )];
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), number);
-    let pct = percent;
+    let mut rows: Vec<Vec<String>> = vec![[
+        "layer", "beta", "paper", "adaptive", "rel", "euler", "rel",
+    ]
+    .map(String::from)
+    .to_vec()];
     for l in c.table1() {
-        lines.push(format!(
-            "{:<10} {:>5} {:>9} {:>13} {:>10} {:>13} {:>10}",
-            l.layer,
-            l.beta,
+        rows.push(vec![
+            l.layer.to_string(),
+            l.beta.to_string(),
             number(l.paper),
             fmt(l.adaptive),
-            pct(l.adaptive_rel),
+            percent(l.adaptive_rel),
             fmt(l.euler),
-            pct(l.euler_rel)
-        ));
+            percent(l.euler_rel),
+        ]);
+    }
+    // Each column as wide as its widest cell (in characters: a superscript is one), the
+    // layer left-aligned, the numbers right-aligned.
+    let widths: Vec<usize> = (0..rows[0].len())
+        .map(|j| rows.iter().map(|r| r[j].chars().count()).max().unwrap_or(0))
+        .collect();
+    for r in &rows {
+        let cells: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(j, (c, w))| {
+                if j == 0 {
+                    format!("{c:<w$}")
+                } else {
+                    format!("{c:>w$}")
+                }
+            })
+            .collect();
+        lines.push(cells.join("  "));
     }
     let p = &c.params;
     lines.push(format!(
