@@ -381,6 +381,9 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
         dc.contains("[FAIL] eps > ||P_x||^2 max||d||^2 / c3 (observed attack)"),
         "{dc}"
     );
+    // The sweep's file is named for the sweep (it reruns any beta), not its last point.
+    let sweep = std::fs::read_to_string(out.join("scenarios/sweep.toml")).unwrap();
+    assert!(sweep.contains("\nname = \"sweep\"\n"), "{sweep}");
     // Each figure's scenario reruns alone.
     let rerun = out.join("rerun-beta1");
     let st = Command::new(BIN)

@@ -290,9 +290,12 @@ fn write_scenario_files(out: &Path, res: &Results) -> Result<Vec<(String, String
     }
     let sweep = res.sweep();
     let last = sweep.last().expect("sweep");
+    // Named for the sweep, not for its last point: it reruns any beta.
+    let mut file = last.job.file.clone();
+    file.name = Some("sweep".into());
     put(
         "sweep.toml",
-        &last.job.file,
+        &file,
         "Figure 5 (trade-off): one point of the sweep over beta (adaptive integrator).",
         " --set auxiliary.beta=BETA\n(beta > 0; the sweep's beta = 0 point is beta0.toml with the adaptive integrator)",
     )?;
