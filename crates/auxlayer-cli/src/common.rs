@@ -74,6 +74,22 @@ pub fn print_summary(s: &Summary) {
     }
 }
 
+/// The conclusion `run` prints under the conditions when one fails (`not guaranteed:
+/// ... fails`, `auxlayer_paper::figures::bound_caveat`), indented as the summary's lines;
+/// `None` when every condition holds.
+pub fn caveat_line(s: &Summary) -> Option<String> {
+    auxlayer_paper::figures::bound_caveat(s).map(|c| format!("  {c}"))
+}
+
+/// [`print_summary`] and then [`caveat_line`]: the summary `run` prints, for `net` and
+/// `merge`.
+pub fn print_summary_and_caveat(s: &Summary) {
+    print_summary(s);
+    if let Some(c) = caveat_line(s) {
+        println!("{c}");
+    }
+}
+
 /// Writes the plots of a run (`states`, and `events` when there are any) as PNG and SVG.
 pub fn write_plots(
     dir: &std::path::Path,
@@ -145,11 +161,16 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
             ));
         }
     }
+    // One node per layer sends its link bundles round the attacker; one node per agent
+    // sends a message on every directed link, and only the attacked links' go through
+    // the attacker (its `relayed` count), the others straight to their receiver.
+    let physical_links = if per_agent {
+        "link messages of the physical layer, one per directed link and link period; only those of the attacked links go through the attacker (its line's relayed count)"
+    } else {
+        "link messages of the physical layer, through the attacker"
+    };
     for (key, what) in [
-        (
-            "links",
-            "link messages of the physical layer, through the attacker",
-        ),
+        ("links", physical_links),
         ("aux_links", "link messages of the auxiliary layer"),
     ] {
         let l = &n[key];
@@ -358,5 +379,34 @@ mod tests {
         );
         assert!(att.contains("less what was in flight at the end"), "{att}");
         assert!(!lines.iter().any(|l| l.contains("changed")), "{lines:?}");
+    }
+
+    /// The link line counts every directed link's messages; with one node per agent only
+    /// the attacked links' go through the attacker (48,060 sent against 4,806 relayed),
+    /// so the label says so; with one node per layer every bundle goes round it.
+    #[test]
+    fn the_link_line_says_which_link_messages_go_through_the_attacker() {
+        let links = json!({
+            "sent": 48060, "delivered": 48000, "out_of_order": 0, "lost": 0,
+            "rejected": {"forged": 0, "replayed": 0, "malformed": 0, "ahead": 0, "stale": 0},
+        });
+        let attacker = json!({"relayed": 4806, "tampered": 4806});
+        let line = |n: &serde_json::Value| {
+            counter_lines(n)
+                .into_iter()
+                .find(|l| l.starts_with("  network links"))
+                .unwrap()
+        };
+        let agents =
+            line(&json!({"split": {"mode": "agents"}, "links": links, "attacker": attacker}));
+        assert!(
+            agents.starts_with("  network links (link messages of the physical layer, one per directed link and link period; only those of the attacked links go through the attacker (its line's relayed count)): sent 48060 ="),
+            "{agents}"
+        );
+        let layers = line(&json!({"links": links, "attacker": attacker}));
+        assert!(
+            layers.starts_with("  network links (link messages of the physical layer, through the attacker): sent 48060 ="),
+            "{layers}"
+        );
     }
 }
