@@ -80,11 +80,7 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     #[cfg(feature = "foxglove")]
     if let Some(s) = server {
         opts.feed = None;
-        let served = s.finish();
-        eprintln!(
-            "foxglove: {} messages served, {} feed messages dropped",
-            served.messages, served.dropped
-        );
+        eprintln!("{}", s.finish().line());
     }
     let outcome = outcome.map_err(net_err)?;
     let shown = Shown {
@@ -156,7 +152,7 @@ pub(crate) fn write_and_print(
     if a.json {
         println!("{}", serde_json::to_string_pretty(&outcome.summary)?);
     } else {
-        crate::common::print_summary(&outcome.base);
+        crate::common::print_summary_and_caveat(&outcome.base);
         let s = &outcome.summary;
         for l in counter_lines(&s["network"]) {
             println!("{l}");
@@ -535,11 +531,7 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     );
     #[cfg(feature = "foxglove")]
     if let Some(s) = server {
-        let served = s.finish();
-        eprintln!(
-            "foxglove: {} messages served, {} feed messages dropped",
-            served.messages, served.dropped
-        );
+        eprintln!("{}", s.finish().line());
     }
     let watched = watched.map_err(net_err)?;
     if tty && drawn > 0 {
