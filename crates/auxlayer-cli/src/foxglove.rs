@@ -62,6 +62,19 @@ pub struct Served {
     pub dropped: u64,
 }
 
+impl Served {
+    /// The command's last line on the server. The count is of the messages logged to
+    /// the channels, not of what reached a client: the server sends each one to the
+    /// clients subscribed to its channel at that moment (one subscribed late, or to
+    /// fewer channels, gets fewer; two clients get one copy each).
+    pub fn line(&self) -> String {
+        format!(
+            "foxglove: {} messages logged to the channels (each sent to the clients subscribed to its channel then), {} feed messages dropped",
+            self.messages, self.dropped
+        )
+    }
+}
+
 /// A running server (or one that starts with the first feed message) and the thread
 /// that feeds it.
 pub struct LiveServer {
@@ -293,6 +306,22 @@ impl LiveServer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The count is of what was logged to the channels, which is the recording's total:
+    /// the line says so, and does not call it the messages served to a client.
+    #[test]
+    fn the_last_line_says_the_count_is_of_messages_logged_to_the_channels() {
+        let l = Served {
+            messages: 54_733,
+            dropped: 2,
+        }
+        .line();
+        assert_eq!(
+            l,
+            "foxglove: 54733 messages logged to the channels (each sent to the clients subscribed to its channel then), 2 feed messages dropped"
+        );
+        assert!(!l.contains("served"), "{l}");
+    }
 
     #[test]
     fn addresses_are_host_and_port() {
