@@ -9,6 +9,7 @@ use anyhow::{bail, Result};
 use auxlayer::number::{number, signed};
 use auxlayer_net::config::NetScenario;
 use auxlayer_net::net::{run_net_single, write_single_outputs};
+use serde_json::Value;
 use std::process::ExitCode;
 
 /// Runs `auxlayer net` on a scenario whose protocol has no auxiliary layer.
@@ -70,16 +71,13 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
         for l in counter_lines(&s["network"]) {
             println!("{l}");
         }
-        let d = &s["prediction"]["differences"];
-        let sim = &s["prediction"]["simulator"];
         println!(
-            "  against the simulator (Euler at the {} Hz ticks): broadcasts {} (predicted {}), x_avg {}, max |x_i - x_i,sim| {}, max |x_i - x0| {}",
-            number(1.0 / s["prediction"]["tick_s"].as_f64().unwrap_or(f64::NAN)),
-            b.events.physical.count,
-            sim["events"]["physical"]["count"],
-            signed(d["x_avg"].as_f64().unwrap_or(f64::NAN)),
-            number(d["max_abs_x"].as_f64().unwrap_or(f64::NAN)),
-            signed(d["max_abs_error"].as_f64().unwrap_or(f64::NAN)),
+            "{}",
+            single_prediction_line(
+                &s["prediction"],
+                b.events.physical.count,
+                b.final_state.max_abs_error
+            )
         );
         println!("{}", wall_line(o.wall_s, o.startup_s));
         for n in &b.notes {
@@ -99,5 +97,56 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
     } else {
         eprintln!("error: {}", o.run.termination.describe());
         Ok(ExitCode::from(3))
+    }
+}
+
+/// The summary's line on the simulator's prediction of a single-layer run with
+/// `broadcasts` broadcasts and a final `max |x_i - x0|` of `max_abs_error`. The
+/// differences of `prediction.differences` (networked run minus prediction) carry a
+/// sign, so the final `max |x_i - x0|`, an absolute value, is given with its predicted
+/// value (the run's less that difference), as the broadcasts are; the signed ones
+/// follow under their own heading.
+fn single_prediction_line(p: &Value, broadcasts: u64, max_abs_error: f64) -> String {
+    let d = &p["differences"];
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    format!(
+        "  against the simulator (Euler at the {} Hz ticks): broadcasts {} (predicted {}), final max |x_i - x0| {} (predicted {}); run minus simulator: x_avg {}, max |x_i - x_i,sim| {}",
+        number(1.0 / f(&p["tick_s"])),
+        broadcasts,
+        p["simulator"]["events"]["physical"]["count"],
+        number(max_abs_error),
+        number(max_abs_error - f(&d["max_abs_error"])),
+        signed(f(&d["x_avg"])),
+        number(f(&d["max_abs_x"])),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::single_prediction_line;
+    use serde_json::json;
+
+    /// A negative difference of `max |x_i - x0|` was printed under the absolute value's
+    /// own label (`max |x_i - x0| -6.12678×10⁻⁶`): the line gives the run's value and the
+    /// predicted one, both absolute values, and no sign after that label.
+    #[test]
+    fn the_prediction_line_gives_max_abs_error_as_run_and_prediction() {
+        let p = json!({
+            "tick_s": 1e-3,
+            "simulator": {"events": {"physical": {"count": 480}}},
+            "differences": {"x_avg": 2.5e-6, "max_abs_x": 1.5e-5, "max_abs_error": -0.25},
+        });
+        let l = single_prediction_line(&p, 482, 0.5);
+        assert!(
+            l.contains(
+                "broadcasts 482 (predicted 480), final max |x_i - x0| 0.5 (predicted 0.75);"
+            ),
+            "{l}"
+        );
+        assert!(
+            l.ends_with("run minus simulator: x_avg +2.5×10⁻⁶, max |x_i - x_i,sim| 1.5×10⁻⁵"),
+            "{l}"
+        );
+        assert!(!l.contains("x0| -") && !l.contains("x0| +"), "{l}");
     }
 }
