@@ -160,11 +160,24 @@ fn continuous_protocols(sc: &Scenario, outcomes: &[Outcome]) -> Vec<String> {
         .collect()
 }
 
-/// What the word [`CONTINUOUS`] under `link_messages` means, for the protocols `names`.
-fn continuous_note(names: &[String]) -> String {
+/// Whether ET-W-MSR is among the protocols compared (the notes on the link messages
+/// set the others beside its count only then).
+fn has_et_w_msr(outcomes: &[Outcome]) -> bool {
+    outcomes.iter().any(|o| o.protocol == "et-w-msr")
+}
+
+/// What the word [`CONTINUOUS`] under `link_messages` means, for the protocols `names`;
+/// `et_w_msr`: ET-W-MSR is compared too, and the note says why its count is another
+/// kind of number.
+fn continuous_note(names: &[String], et_w_msr: bool) -> String {
     format!(
-        "\"{CONTINUOUS}\" under link_messages ({}): these protocols use every physical link at every solver step, so their count (compare.csv: solver steps times directed links) is set by the integrator's step, not by the protocol, and is not comparable with ET-W-MSR's, one value per broadcast and neighbour",
-        names.join(", ")
+        "\"{CONTINUOUS}\" under link_messages ({}): these protocols use every physical link at every solver step, so their count (compare.csv: solver steps times directed links) is set by the integrator's step, not by the protocol{}",
+        names.join(", "),
+        if et_w_msr {
+            ", and is not comparable with ET-W-MSR's, one value per broadcast and neighbour"
+        } else {
+            ": it is no count of transmissions"
+        }
     )
 }
 
@@ -173,16 +186,20 @@ fn markdown(sc: &Scenario, shown: &[Vec<String>], outcomes: &[Outcome], band: f6
     let mut s = format!(
         "# {}: protocols compared\n\nSame graph, attack, initial state, horizon ({} s) and solver. \
 `final_error` and `mean_error_last_tenth`: `max_i |x_i - x0|`; `settle_time`: from when it stays within {}. \
-`events`: event-triggered transmissions; `link_messages`: values sent between neighbours \
-(ET-W-MSR: one per broadcast and neighbour){}. \
+`events`: event-triggered transmissions; `link_messages`: values sent between neighbours{}{}. \
 W-MSR's f = {}{}.\n\n",
         sc.name,
         number(sc.t_end),
         number(band),
+        if has_et_w_msr(outcomes) {
+            " (ET-W-MSR: one per broadcast and neighbour)"
+        } else {
+            ""
+        },
         if continuous.is_empty() {
             String::new()
         } else {
-            format!("; {}", continuous_note(&continuous))
+            format!("; {}", continuous_note(&continuous, has_et_w_msr(outcomes)))
         },
         sc.protocol.f,
         if sc.protocol.f_given { "" } else { " (not given: the default)" }
@@ -237,7 +254,17 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
         None => default_kinds(),
     };
     if kinds.is_empty() {
-        anyhow::bail!("--protocols is empty: expected a list such as auxiliary,w-msr,none");
+        crate::usage!("--protocols is empty: expected a list such as auxiliary,w-msr,none");
+    }
+    // A name no protocol has is a flag value not of its form: a usage error (exit 2),
+    // said before any protocol runs.
+    let known = auxlayer::protocol::known_names();
+    if let Some(k) = kinds.iter().find(|k| !known.contains(k)) {
+        crate::usage!(
+            "--protocols {}: {k:?} is not a protocol: expected a comma-separated list of {}",
+            a.protocols.as_deref().unwrap_or_default(),
+            known.join(", ")
+        );
     }
     let outcomes = run_all(&sc, &kinds, a.band)?;
     let rows = table(&outcomes);
@@ -294,7 +321,10 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
         }
         let continuous = continuous_protocols(&sc, &outcomes);
         if !continuous.is_empty() {
-            eprintln!("note: {}", continuous_note(&continuous));
+            eprintln!(
+                "note: {}",
+                continuous_note(&continuous, has_et_w_msr(&outcomes))
+            );
         }
         if kinds.iter().any(|k| k.contains("w-msr")) {
             if !sc.protocol.f_given {

@@ -179,13 +179,31 @@ fn bad_protocol_input_names_the_key() {
         assert_eq!(st.status.code(), Some(1), "{set}");
         assert!(String::from_utf8_lossy(&st.stderr).contains(key), "{set}");
     }
-    let st = Command::new(BIN)
-        .args(["compare", "--protocols", "auxiliary,bogus"])
-        .arg(scenario("paper-simulation.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(st.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&st.stderr).contains("bogus"));
+    // A protocol name that is none is a flag value not of its form: a usage error, as
+    // `--split foo` or `--band -1`, naming the value and the accepted names.
+    for list in ["auxiliary,bogus", "auxiliary,wmsr", ","] {
+        let st = Command::new(BIN)
+            .args(["compare", "--no-plots", "--protocols", list])
+            .arg(scenario("paper-simulation.toml"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&st.stderr);
+        assert_eq!(st.status.code(), Some(2), "{list}: {stderr}");
+        if list == "," {
+            assert!(stderr.contains("--protocols is empty"), "{stderr}");
+        } else {
+            assert!(stderr.contains(&format!("--protocols {list}:")), "{stderr}");
+            let bad = list.split(',').nth(1).unwrap();
+            assert!(
+                stderr.contains(&format!("{bad:?} is not a protocol")),
+                "{stderr}"
+            );
+            assert!(
+                stderr.contains("auxiliary, none, w-msr, et-w-msr"),
+                "{stderr}"
+            );
+        }
+    }
     // Hardware effects are modelled for the auxiliary layer only: compare refuses to run
     // a single-layer protocol without them rather than drop them silently.
     let st = Command::new(BIN)
@@ -338,6 +356,31 @@ fn continuous_link_counts_read_continuous_in_the_printed_table_and_markdown() {
         md.contains("\"continuous\" under link_messages (auxiliary, none, w-msr)"),
         "{md}"
     );
+}
+
+/// Without ET-W-MSR among the protocols, neither the note on "continuous" nor
+/// `compare.md` sets the counts beside ET-W-MSR's.
+#[test]
+fn the_continuous_note_names_et_w_msr_only_when_it_is_compared() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("compare/paper-attack.toml"))
+        .args(["--protocols", "auxiliary,w-msr,none", "--no-plots", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let note = stderr
+        .lines()
+        .find(|l| l.starts_with("note: \"continuous\" under link_messages"))
+        .unwrap_or_else(|| panic!("no note: {stderr}"));
+    assert!(note.contains("(auxiliary, w-msr, none)"), "{note}");
+    assert!(!note.contains("ET-W-MSR"), "{note}");
+    let md = std::fs::read_to_string(out.path().join("compare.md")).unwrap();
+    assert!(md.contains("\"continuous\" under link_messages"), "{md}");
+    assert!(!md.contains("ET-W-MSR"), "{md}");
 }
 
 /// The numbers `run` prints for a single-layer protocol are written as the tables write
