@@ -276,3 +276,78 @@ fn watch_on_agent_nodes_counts_each_layer_s_samples_as_the_summary() {
         assert_eq!(row[6].parse::<u64>().unwrap(), rejected(n), "{row:?}");
     }
 }
+
+/// Nodes started by hand with one node per agent, physical agent 1 the router (it
+/// listens, the others connect): the other nodes' last statuses reach `watch` through
+/// it, so `watch` ends with the run's final state, every row at the horizon. The
+/// router used to close at its own horizon, before the others' last statuses came
+/// through, and `watch` ended with exit 1 and a row short of the horizon.
+#[test]
+fn watch_through_an_agent_node_that_is_the_router_sees_the_run_end() {
+    let dir = tempfile::tempdir().unwrap();
+    // Four agents a layer, as docs/NETWORK.md's layout: nine nodes on the machine.
+    let ring4 = RING3
+        .replace("name = \"ring3\"", "name = \"ring4\"")
+        .replace("agents = 3", "agents = 4")
+        .replace("[0.0, 0.5, -0.5]", "[0.0, 0.5, -0.5, 0.25]");
+    let file = dir.path().join("ring4.toml");
+    std::fs::write(&file, ring4).unwrap();
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(dir.path().join("key"), &key.stdout).unwrap();
+    let port = free_port();
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let node = |role: &str, agent: Option<usize>, how: &str| {
+        let name = format!("{role}{}", agent.map_or(String::new(), |i| i.to_string()));
+        let err = std::fs::File::create(dir.path().join(format!("{name}.err"))).unwrap();
+        let mut cmd = Command::new(BIN);
+        cmd.args(["node", role])
+            .arg(&file)
+            .args(["--split", "agents", how, &ep, "--log"])
+            .arg(dir.path().join("logs"));
+        if let Some(i) = agent {
+            cmd.args(["--agent", &i.to_string(), "--key"])
+                .arg(dir.path().join("key"));
+        }
+        Kill(Some(
+            cmd.stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::from(err))
+                .spawn()
+                .unwrap(),
+        ))
+    };
+    let mut nodes = vec![node("physical", Some(1), "--listen")];
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(20), "no router on {ep}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    for i in 2..=4 {
+        nodes.push(node("physical", Some(i), "--connect"));
+    }
+    for i in 1..=4 {
+        nodes.push(node("auxiliary", Some(i), "--connect"));
+    }
+    nodes.push(node("attacker", None, "--connect"));
+    let watch = Command::new(BIN)
+        .args(["watch", "--connect", &ep, "--duration", "120"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    for n in &mut nodes {
+        let st = n.0.take().unwrap().wait().unwrap();
+        assert!(st.success(), "a node failed: see {}", dir.path().display());
+    }
+    let text = String::from_utf8(watch.stdout).unwrap();
+    assert!(
+        watch.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&watch.stderr)
+    );
+    for row in ["physical (4)", "auxiliary (4)", "attacker"] {
+        let cells = final_row(&text, row);
+        let t = cells[row.split_whitespace().count()];
+        assert_eq!(t, "3", "{row}: {cells:?}\n{text}");
+    }
+}

@@ -59,6 +59,17 @@ struct PeerSeen {
     last: Vec<u8>,
 }
 
+/// How long a node that is the router stays up after its last status (wall time): the
+/// other nodes' last statuses, spaced by `STATUS_SPACING` after their last tick, and the
+/// attacker's, which relays 0.2 s more, pass through it meanwhile.
+pub(crate) const ROUTER_LINGER: Duration = Duration::from_millis(1000);
+
+/// Whether a session of configuration `c` is a zenoh router (it listens for the run).
+pub(crate) fn is_router(c: &zenoh::Config) -> bool {
+    c.get_json("mode")
+        .is_ok_and(|m| m.trim_matches('"') == "router")
+}
+
 /// The largest message a node takes (one batch of zenoh's low-latency transport).
 pub(crate) const MAX_MESSAGE: usize = 65_535;
 
@@ -245,6 +256,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     let role = port.role();
     let dir = d.log_dir.join(&name);
     std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
+    let router = is_router(&d.zenoh);
     let session = zenoh::open(d.zenoh)
         .wait()
         .map_err(NetError::zenoh("opening the zenoh session"))?;
@@ -498,6 +510,13 @@ pub fn drive_with<P: Port, R: Rider<P>>(
             std::thread::sleep(wait);
         }
         publish_status(&status_pub, &st);
+    }
+    // A node that is the run's router (`auxlayer node ... --listen`) carries the other
+    // nodes' messages to `watch`: it stays up a little after its own last status, so
+    // that theirs, put at the same horizon or a little later, still get through
+    // (docs/NETWORK.md, "When `watch` ends").
+    if router && result.as_ref().is_ok_and(|r| r.0) {
+        std::thread::sleep(ROUTER_LINGER);
     }
     // The rider (ROS 2) after the last status: that status carries the feed's last rows,
     // which the rider publishes.

@@ -165,3 +165,15 @@ fn a_start_time_is_checked_before_it_is_taken() {
     let late = now - 5_000_000_000;
     assert!(check_start(&late.to_le_bytes(), "r", now, &open).is_ok());
 }
+
+/// Only a session that listens for the run (`auxlayer node ... --listen`, a zenoh
+/// router) stays up after its last status; the nodes that connect to it close at once.
+#[test]
+fn only_a_router_session_lingers() {
+    use super::driver::is_router;
+    use super::session::zenoh_config;
+    let listen = ["tcp/127.0.0.1:0".to_string()];
+    assert!(is_router(&zenoh_config("router", &listen, &[]).unwrap()));
+    assert!(!is_router(&zenoh_config("client", &[], &listen).unwrap()));
+    assert!(!is_router(&zenoh_config("peer", &listen, &[]).unwrap()));
+}
