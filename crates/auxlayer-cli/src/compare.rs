@@ -6,7 +6,7 @@ use auxlayer::compare::{
 };
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
-use auxlayer_paper::against::error_panel;
+use auxlayer_paper::against::{band_note, error_panel};
 use auxlayer_paper::figures::{state_unit, unit_suffix, TIME};
 use auxlayer_plot::{number, Figure, Legend, Panel, Series};
 use std::path::{Path, PathBuf};
@@ -112,7 +112,11 @@ fn plot_compare(
     band: f64,
 ) -> Result<Vec<PathBuf>> {
     let y_label = format!("max_i |x_i - x0| [{}]", state_unit(sc));
-    let panel = error_panel(&y_label, outcomes, band);
+    let mut panel = error_panel(&y_label, outcomes, band);
+    // A band no error comes near is left out of the panel; its title says so.
+    if let Some(note) = band_note(outcomes, band) {
+        panel = panel.title(note);
+    }
     let fig = Figure::new(
         format!("{}: tracking error under each protocol", sc.name),
         TIME,

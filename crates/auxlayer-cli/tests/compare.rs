@@ -485,6 +485,9 @@ fn compare_and_single_protocol_figures_give_units_and_numbers_by_the_rule() {
         svg.contains("max_i |x_i - x0| [-]"),
         "no unit on compare.png's axis"
     );
+    // On the paper's attack no error comes near the band: it is left out, and said so.
+    assert!(svg.contains("below the axis"), "no band note in compare.svg");
+    assert!(!svg.contains(">band 0.05<"), "the band drawn in compare.svg");
     let run = out.path().join("run");
     let st = Command::new(BIN)
         .args(["run", "--set", "protocol.kind=\"w-msr\""])
