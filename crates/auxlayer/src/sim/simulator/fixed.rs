@@ -165,8 +165,9 @@ impl Simulator<'_> {
             }
             // Plain steps first: steps that are not the last, at which no row is recorded
             // and no progress reported, and at whose start (after this one) the guards
-            // cannot stop the run (`within_limits` acts only at multiples of 1024 steps
-            // and at `max_steps`). Each is computed as below; it is kept when its
+            // cannot stop the run (`within_limits` reads the clock only at multiples of
+            // 1024 steps and counts to `max_steps`; Ctrl-C, which it checks at every
+            // step, is checked here too). Each is computed as below; it is kept when its
             // conditions do not fire and its state needs no divergence check, otherwise
             // it is dropped and taken again by the full step after the loop (the same
             // numbers). The loop calls nothing, so the state stays in registers.
@@ -178,7 +179,7 @@ impl Simulator<'_> {
                 .min(to_record - 1)
                 .min(to_progress - 1);
             let mut kept = 0;
-            while kept < plain {
+            while kept < plain && !super::INTERRUPT.load(std::sync::atomic::Ordering::Relaxed) {
                 let t_next = s_next * dt;
                 let hh = t_next - t;
                 let d = derivative(&w, &inputs);

@@ -21,7 +21,7 @@ use crate::trigger::{Check, EventRule, Layer, RuleKind};
 use auxlayer_core::{Delayed, InProcess, Sample, Transport};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Set to stop every running simulation at its next check (a SIGINT handler sets it);
+/// Set to stop every running simulation before its next step (a SIGINT handler sets it);
 /// the run ends with [`Termination::Interrupted`] and keeps what it simulated.
 pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
@@ -391,11 +391,13 @@ impl<'a> Simulator<'a> {
             };
             return false;
         }
+        // Ctrl-C at every step (one relaxed load), so a stop takes effect within one
+        // step however long a step takes; the clock only every 1024 steps.
+        if INTERRUPT.load(Ordering::Relaxed) {
+            self.termination = Termination::Interrupted { t: self.t };
+            return false;
+        }
         if steps.is_multiple_of(1024) && steps > 0 {
-            if INTERRUPT.load(Ordering::Relaxed) {
-                self.termination = Termination::Interrupted { t: self.t };
-                return false;
-            }
             if self.started.elapsed().as_secs_f64() > self.sc.solver.max_wall_s {
                 self.termination = Termination::WallTime {
                     t: self.t,
