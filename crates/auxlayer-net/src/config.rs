@@ -396,6 +396,22 @@ pub const KEYS: &[(&str, &str)] = &[
     ("robot_timeout", "a positive number of seconds"),
 ];
 
+/// An unknown key of the section `section` as the scenario's own sections word it
+/// (`` `solver.rtoll` = 1: unknown field `rtoll`, expected one of ...; a misspelling of
+/// `rtol`? ``).
+fn unknown_field(section: &str, k: &str, val: &toml::Value, keys: &[(&str, &str)]) -> NetError {
+    let names = keys
+        .iter()
+        .map(|(k, _)| format!("`{k}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let hint = auxlayer::scenario::misspelling_of(k, keys.iter().map(|(k, _)| *k))
+        .map_or(String::new(), |m| format!("; a misspelling of `{m}`?"));
+    NetError::Config(format!(
+        "`{section}.{k}` = {val}: unknown field `{k}`, expected one of {names}{hint}"
+    ))
+}
+
 /// Checks the keys of `network.ros2` one at a time, so that a message names the key.
 fn check_ros2_keys(v: &toml::Value) -> Result<()> {
     let names = || {
@@ -413,10 +429,7 @@ fn check_ros2_keys(v: &toml::Value) -> Result<()> {
     })?;
     for (k, val) in table {
         let Some((_, expected)) = ROS2_KEYS.iter().find(|(name, _)| name == k) else {
-            return Err(NetError::Config(format!(
-                "`network.ros2.{k}` = {val}: unknown key; expected one of {}",
-                names()
-            )));
+            return Err(unknown_field("network.ros2", k, val, ROS2_KEYS));
         };
         let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
         if one.try_into::<Ros2Config>().is_err() {
@@ -457,10 +470,7 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
     })?;
     for (k, val) in table {
         let Some((_, expected)) = KEYS.iter().find(|(name, _)| name == k) else {
-            return Err(NetError::Config(format!(
-                "`network.{k}` = {val}: unknown key; expected one of {}",
-                names()
-            )));
+            return Err(unknown_field("network", k, val, KEYS));
         };
         if k == "ros2" {
             check_ros2_keys(val)?;
@@ -721,7 +731,7 @@ mod tests {
         );
         let e = bad("bogus=1");
         assert!(
-            e.contains("`network.bogus` = 1: unknown key; expected one of `time_scale`,"),
+            e.contains("`network.bogus` = 1: unknown field `bogus`, expected one of `time_scale`,"),
             "{e}"
         );
         let e = bad("links=[{from=1,to=2,speed=3}]");
@@ -776,7 +786,7 @@ mod tests {
             ),
             (
                 "ros2={zz=1}",
-                "`network.ros2.zz` = 1: unknown key; expected one of `domain`",
+                "`network.ros2.zz` = 1: unknown field `zz`, expected one of `domain`",
             ),
             ("ros2=5", "`network.ros2` = 5: expected a table"),
             (

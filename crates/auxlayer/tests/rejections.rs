@@ -493,6 +493,17 @@ fn unknown_key() {
             "; a misspelling of `rtol`?",
         ],
     );
+    // Short keys: no hint between keys two edits apart that share no character (`c1`
+    // of the dynamic trigger left in a periodic one is no misspelling of `h`), and none
+    // at two edits below five characters.
+    let m = reject(&["trigger.kind=\"periodic\""]);
+    has(&m, &["missing field `h`"]);
+    assert!(!m.contains("misspelling"), "{m}");
+    let m = reject(&["solver.rtxx=1e-6"]);
+    has(&m, &["`solver.rtxx` = 0.000001: unknown field `rtxx`"]);
+    assert!(!m.contains("misspelling"), "{m}");
+    let m = reject(&["solver.atoll=1e-6"]);
+    has(&m, &["; a misspelling of `atol`?"]);
     // A key of another attack kind.
     let m = reject(&["attack.bias=1.0"]);
     has(
@@ -579,6 +590,18 @@ fn bad_override_syntax() {
     );
     let m = reject(&["t_end.x=1"]);
     has(&m, &["override `t_end.x=1`", "not a table"]);
+    // No value: said so, with an example, not as a TOML error of nothing.
+    for given in ["auxiliary.beta=", "auxiliary.beta=  "] {
+        let m = reject(&[given]);
+        has(
+            &m,
+            &[
+                "the value is missing after `auxiliary.beta=`",
+                "e.g. auxiliary.beta=2.5",
+            ],
+        );
+        assert!(!m.contains("TOML ("), "{m}");
+    }
 }
 
 #[test]
@@ -628,8 +651,7 @@ fn eps_too_small_for_attack_bound_dynamic() {
         &m,
         &[
             "`trigger.eps` = 1:",
-            "eps > ||P_x||^2 Dbar^2 / c3 = 5000.000000",
-            "attack_bound = 10",
+            "eps > ||P_x||^2 Dbar^2 / c3 = 5000 (with attack_bound = 10,",
             "c3 = 0.1",
             "omega = eps - ||P_x||^2 Dbar^2 / c3 > 0",
         ],
@@ -644,7 +666,7 @@ fn eps_too_small_for_attack_bound_dynamic() {
         &m,
         &[
             "`trigger.eps` = 1:",
-            "5000.000000",
+            "eps > ||P_x||^2 Dbar^2 / c3 = 5000 (",
             "mu = eps - ||P_x||^2 Dbar^2 / c3 > 0",
         ],
     );
@@ -656,7 +678,10 @@ fn eps_too_small_for_attack_bound_static() {
     // Dbar = 1 the bound is 50, so eps = 1 leaves a negative threshold constant.
     let t = STATIC.replace("attack_bound=0.0", "attack_bound=1.0");
     let m = reject(&[&t]);
-    has(&m, &["`trigger.eps`", "1", "50.000000"]);
+    has(
+        &m,
+        &["`trigger.eps` = 1", "eps > ||P_x||^2 Dbar^2 / c3 = 50 ("],
+    );
 }
 
 #[test]
@@ -870,7 +895,7 @@ fn attacks_with_more_features_than_the_integrator_can_resolve() {
             &m,
             &[
                 "`attack.period`",
-                "solver.max_breakpoints = 1e6",
+                "solver.max_breakpoints = 10⁶",
                 "switches over t_end = 20",
             ],
         );
@@ -881,8 +906,7 @@ fn attacks_with_more_features_than_the_integrator_can_resolve() {
     has(
         &m,
         &[
-            "`attack.frequency[1]`",
-            "1e300",
+            "`attack.frequency[1]` = 10³⁰⁰",
             "periods",
             "max_breakpoints",
         ],
@@ -891,7 +915,7 @@ fn attacks_with_more_features_than_the_integrator_can_resolve() {
     let ok = ["attack={kind=\"bounded-random\", bound=1.0, period=1e-4, seed=1}"];
     paper(&ok);
     let m = reject(&[ok[0], "solver.max_breakpoints=1e5"]);
-    has(&m, &["`attack.period`", "solver.max_breakpoints = 1e5"]);
+    has(&m, &["`attack.period`", "solver.max_breakpoints = 10⁵"]);
     let m = reject(&["solver.max_breakpoints=0"]);
     has(&m, &["`solver.max_breakpoints`"]);
 }

@@ -339,7 +339,7 @@ fn overflowing_design_norms_and_attack_values_are_rejected_with_the_key() {
     let m = reject_paper(&["attack={kind=\"constant\", d=[1e160, 0.0, 0.0, 0.0, 0.0]}"]);
     assert!(
         m.starts_with(
-            "`attack.d` = a vector of norm 1.000e160: expected values whose norm squared is finite"
+            "`attack.d` = a vector of norm 10¹⁶⁰: expected values whose norm squared is finite"
         ),
         "{m}"
     );

@@ -508,9 +508,12 @@ fn attack_features(f: &AttackFile, t_end: f64, limit: f64) -> Result<()> {
     if count > limit {
         return Err(Error::invalid(
             key,
-            format!("{value:e}"),
+            crate::number::number(value),
             format!(
-                "at most solver.max_breakpoints = {limit:e} attack {what} over t_end = {t_end} (this gives {count:.3e}): a slower attack, a shorter horizon, or a larger solver.max_breakpoints"
+                "at most solver.max_breakpoints = {} attack {what} over t_end = {} (this gives {}): a slower attack, a shorter horizon, or a larger solver.max_breakpoints",
+                crate::number::number(limit),
+                crate::number::number(t_end),
+                crate::number::number(count)
             ),
         ));
     }

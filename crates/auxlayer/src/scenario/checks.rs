@@ -87,7 +87,7 @@ pub(super) fn square_finite(field: &str, v: f64) -> Result<f64> {
     } else {
         Err(Error::invalid(
             field,
-            format!("{v:e}"),
+            crate::number::number(v),
             "a number whose square is finite (|value| < 1.3e154): the bounds use its square",
         ))
     }
@@ -101,7 +101,7 @@ pub(super) fn norm_square_finite(field: &str, v: &[f64]) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("a vector of norm {norm:.3e}"),
+            format!("a vector of norm {}", crate::number::number(norm)),
             "values whose norm squared is finite (||v|| < 1.3e154): the bounds and ||d|| use it",
         ))
     }

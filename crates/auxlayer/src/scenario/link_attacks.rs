@@ -9,6 +9,7 @@ use crate::attack::link::{MAX_TAPE_BYTES, TAPE_BYTES_PER_STEP};
 use crate::attack::{Attack, Byzantine, Dos, Ramp, Replay};
 use crate::error::{Error, Result};
 use crate::graph::Graph;
+use crate::number::number;
 use crate::rng::hash_uniform;
 
 /// Most senders a replay tape records.
@@ -64,9 +65,12 @@ fn switches(key: &str, value: f64, count: f64, t_end: f64, limit: f64) -> Result
     if count > limit {
         return Err(Error::invalid(
             key,
-            format!("{value:e}"),
+            number(value),
             format!(
-                "at most solver.max_breakpoints = {limit:e} attack switches over t_end = {t_end} (this gives {count:.3e}): a longer period, a shorter horizon, or a larger solver.max_breakpoints"
+                "at most solver.max_breakpoints = {} attack switches over t_end = {} (this gives {}): a longer period, a shorter horizon, or a larger solver.max_breakpoints",
+                number(limit),
+                number(t_end),
+                number(count)
             ),
         ));
     }
@@ -343,11 +347,12 @@ pub(super) fn replay(
                 "attack.record_to",
                 to,
                 format!(
-                    "a recorded window whose tape fits in {} MiB ({} senders x {:.3e} steps of dt = {dt} x {TAPE_BYTES_PER_STEP} bytes = {:.3e} bytes): a shorter window, fewer links or a larger dt",
+                    "a recorded window whose tape fits in {} MiB ({} senders x {} steps of dt = {} x {TAPE_BYTES_PER_STEP} bytes = {} bytes): a shorter window, fewer links or a larger dt",
                     MAX_TAPE_BYTES / 1048576.0,
                     rp.senders(),
-                    len / dt,
-                    bytes
+                    number(len / dt),
+                    number(dt),
+                    number(bytes)
                 ),
             ));
         }

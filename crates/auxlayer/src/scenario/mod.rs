@@ -32,7 +32,7 @@ pub use file::{
 };
 pub use layers::{AuxiliaryFile, InitialRule, PhysicalFile};
 pub use link_attacks::MAX_REPLAY_SENDERS;
-pub use parse::{apply_override, parse_file, set_note, set_note_in};
+pub use parse::{apply_override, misspelling_of, parse_file, set_note, set_note_in};
 pub use settings::{
     AgentEvents, Hardware, Method, Recording, SolverConfig, AGENT_EVENTS_EXACT_MAX,
 };

@@ -340,19 +340,38 @@ fn value_at<'a>(root: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
     Some(v)
 }
 
-/// `; a misspelling of `rtol`?` when an unknown field's message lists a known key
-/// within two edits of it, else empty.
+/// `; a misspelling of `rtol`?` when an unknown field's message lists a known key that
+/// is a near miss of it ([`misspelling_of`]), else empty.
 fn misspelling_hint(message: &str) -> String {
     let mut names = message.split('`').skip(1).step_by(2);
     let Some(field) = names.next() else {
         return String::new();
     };
-    names
-        .filter(|k| *k != field)
-        .map(|k| (edit_distance(field, k), k))
-        .filter(|(d, _)| *d <= 2)
+    misspelling_of(field, names).map_or(String::new(), |k| format!("; a misspelling of `{k}`?"))
+}
+
+/// The known key that `given` is a near miss of, if any: within two edits for keys of
+/// five or more characters, one for shorter ones (`h` is no misspelling of `c1`), and
+/// never a key that shares no character with it. The nearest wins (of equals, the first
+/// in alphabetical order).
+pub fn misspelling_of<'a>(
+    given: &str,
+    known: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let len = given.chars().count();
+    known
+        .into_iter()
+        .filter(|k| *k != given && k.chars().any(|c| given.contains(c)))
+        .map(|k| (edit_distance(given, k), k))
+        .filter(|&(d, k)| {
+            d <= if len.min(k.chars().count()) >= 5 {
+                2
+            } else {
+                1
+            }
+        })
         .min()
-        .map_or(String::new(), |(_, k)| format!("; a misspelling of `{k}`?"))
+        .map(|(_, k)| k)
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -454,7 +473,7 @@ fn missing_keys(root: &toml::Value) -> Option<String> {
         for (k, what) in &mut missing {
             if let Some(typo) = t
                 .keys()
-                .find(|p| !known.contains(p) && edit_distance(p, k) <= 2)
+                .find(|p| !known.contains(p) && misspelling_of(p, [k.as_str()]).is_some())
             {
                 what.push_str(&format!(
                     "; `{section}.{typo}` is given, not a key here: a misspelling of `{k}`?"
@@ -514,6 +533,11 @@ pub fn apply_override(root: &mut toml::Value, ov: &str) -> Result<()> {
         .ok_or_else(|| fail("expected KEY=VALUE, e.g. auxiliary.beta=2.5".into()))?;
     let key = key.trim();
     let raw = raw.trim();
+    if raw.is_empty() {
+        return Err(fail(format!(
+            "the value is missing after `{key}=`; write one, e.g. auxiliary.beta=2.5 (numbers as 2.5, lists as [1, 2], strings as '\"text\"')"
+        )));
+    }
     let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
         Ok(mut t) => t.remove("v").expect("the key was just written"),
         // A bare word (euler, mirror, ring) is taken as a string; anything else must be TOML.

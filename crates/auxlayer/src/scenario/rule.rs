@@ -8,6 +8,7 @@ use super::trigger::{
 use crate::design::{DesignNorms, LayerDesign};
 use crate::error::{Error, Result};
 use crate::linalg::MatrixNorm;
+use crate::number::number;
 use crate::trigger::{self, RuleKind, Scope};
 
 pub(super) type BuiltTrigger = (RuleKind, TriggerParams, MatrixNorm, f64, f64);
@@ -34,8 +35,9 @@ fn finite_norms(design: &LayerDesign, norm: MatrixNorm, design_name: &str) -> Re
                 design_key(design_name, which),
                 "(the design it gives)",
                 format!(
-                    "a design whose {} norm {name} has a finite square (it is {v:.3e}): the trigger thresholds divide by it",
-                    norm.name()
+                    "a design whose {} norm {name} has a finite square (it is {}): the trigger thresholds divide by it",
+                    norm.name(),
+                    number(v)
                 ),
             ));
         }
@@ -103,7 +105,7 @@ pub(super) fn build_trigger(
             if let Some([(_, hx), (_, hz)]) = design.lmin_bounds {
                 return Err(Error::Undecided {
                     what: "lmin(Q_x), lmin(Q_z), which the static trigger's threshold uses".into(),
-                    detail: format!("the Lanczos iteration did not converge within its cap (only 0 < lmin(Q_x) <= {hx:.6e}, 0 < lmin(Q_z) <= {hz:.6e} are known); use the dynamic or distributed trigger, whose thresholds do not use them"),
+                    detail: format!("the Lanczos iteration did not converge within its cap (only 0 < lmin(Q_x) <= {}, 0 < lmin(Q_z) <= {} are known); use the dynamic or distributed trigger, whose thresholds do not use them", number(hx), number(hz)),
                 });
             }
             let attack_term = nm.px * nm.px * dbar * dbar / c3;
@@ -113,7 +115,10 @@ pub(super) fn build_trigger(
                     "trigger.eps",
                     eps,
                     format!(
-                        "eps > ||P_x||^2 Dbar^2 / c3 = {attack_term:.6} (with attack_bound = {dbar}, c3 = {c3}); otherwise the threshold is not positive and the trigger fires continuously"
+                        "eps > ||P_x||^2 Dbar^2 / c3 = {} (with attack_bound = {}, c3 = {}); otherwise the threshold is not positive and the trigger fires continuously",
+                        number(attack_term),
+                        number(dbar),
+                        number(c3)
                     ),
                 ));
             }
@@ -224,8 +229,10 @@ fn dynamic_rule(
                     "trigger.eps",
                     e,
                     format!(
-                        "eps > ||P_x||^2 Dbar^2 / c3 = {:.6} (with attack_bound = {d}, c3 = {c3}), so that {} = eps - ||P_x||^2 Dbar^2 / c3 > 0",
-                        nm.px * nm.px * d * d / c3,
+                        "eps > ||P_x||^2 Dbar^2 / c3 = {} (with attack_bound = {}, c3 = {}), so that {} = eps - ||P_x||^2 Dbar^2 / c3 > 0",
+                        number(nm.px * nm.px * d * d / c3),
+                        number(d),
+                        number(c3),
                         carrier.0
                     ),
                 ));

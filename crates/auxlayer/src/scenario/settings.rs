@@ -316,8 +316,8 @@ pub(super) fn build_solver(
             record_key,
             record_dt,
             format!(
-                "at most 1e7 recorded rows over t_end = {t_end} (t_end / record_dt = {:.3e}): raise {record_key} or shorten t_end",
-                t_end / record_dt
+                "at most 1e7 recorded rows over t_end = {t_end} (t_end / record_dt = {}): raise {record_key} or shorten t_end",
+                crate::number::number(t_end / record_dt)
             ),
         ));
     }

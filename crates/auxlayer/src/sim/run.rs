@@ -127,17 +127,20 @@ impl Termination {
         match self {
             Termination::Completed => "completed".into(),
             Termination::NonFinite { t } => format!(
-                "a state became NaN or infinite after t = {t:.6}; the system is numerically unstable (check gains, attack and step size)"
+                "a state became NaN or infinite after t = {t}; the system is numerically unstable (check gains, attack and step size)",
+                t = number(*t)
             ),
             Termination::Diverged { t, magnitude, limit } => format!(
-                "diverged at t = {t:.6}: |state| = {} exceeds solver.divergence_limit = {}",
+                "diverged at t = {}: |state| = {} exceeds solver.divergence_limit = {}",
+                number(*t),
                 number(*magnitude),
                 number(*limit)
             ),
             Termination::TooManyEvents { t, limit, senders, busiest: (layer, agent, count) } => {
                 let mean = *limit as f64 / (*senders).max(1) as f64;
                 format!(
-                    "more than solver.max_events = {limit} transmissions by t = {t:.6} from {senders} senders ({mean:.0} each on average, {} per sender per second); the busiest, the {} layer{}, sent {count} ({} per second, one every {} s on average){}; raise solver.max_events if this rate is expected",
+                    "more than solver.max_events = {limit} transmissions by t = {} from {senders} senders ({mean:.0} each on average, {} per sender per second); the busiest, the {} layer{}, sent {count} ({} per second, one every {} s on average){}; raise solver.max_events if this rate is expected",
+                    number(*t),
                     number(mean / t.max(f64::MIN_POSITIVE)),
                     layer.name(),
                     agent.map_or(String::new(), |a| format!("'s agent {a}")),
@@ -158,13 +161,15 @@ impl Termination {
                 number(*floor)
             ),
             Termination::EveryStep { t, layer, agent, dt } => format!(
-                "practical Zeno at the step size at t = {t:.6}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {}); its inter-event times are below the step: reduce solver.dt (or beta)",
+                "practical Zeno at the step size at t = {}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {}); its inter-event times are below the step: reduce solver.dt (or beta)",
+                number(*t),
                 layer.name(),
                 agent.map_or(String::new(), |a| format!(" (agent {a})")),
                 number(*dt)
             ),
             Termination::NodeStopped { t } => format!(
-                "a networked node stopped at t = {t:.6} before the horizon (stopped, crashed or cut off from its peers): the merged run ends there; see the nodes' logs"
+                "a networked node stopped at t = {t} before the horizon (stopped, crashed or cut off from its peers): the merged run ends there; see the nodes' logs",
+                t = number(*t)
             ),
             Termination::Overflow { what, value } => format!(
                 "{what} is {value} although every state stayed finite: a number of the run overflowed double precision (an attack or gain near 1e154 squares to infinity); make the scenario's magnitudes smaller"
@@ -174,12 +179,14 @@ impl Termination {
                 number(*h)
             ),
             Termination::TooManySteps { t, limit } => format!(
-                "more than solver.max_steps = {limit} steps by t = {t:.6}; raise solver.max_steps, or loosen solver.rtol / solver.atol (adaptive) or take a larger solver.dt (euler)"
+                "more than solver.max_steps = {limit} steps by t = {t}; raise solver.max_steps, or loosen solver.rtol / solver.atol (adaptive) or take a larger solver.dt (euler)",
+                t = number(*t)
             ),
             Termination::WallTime { t, limit } => format!(
-                "stopped after solver.max_wall_s = {limit} s of wall time at t = {t:.6}; raise solver.max_wall_s or shorten t_end"
+                "stopped after solver.max_wall_s = {limit} s of wall time at t = {t}; raise solver.max_wall_s or shorten t_end",
+                t = number(*t)
             ),
-            Termination::Interrupted { t } => format!("interrupted at t = {t:.6}"),
+            Termination::Interrupted { t } => format!("interrupted at t = {}", number(*t)),
         }
     }
 }
