@@ -4,6 +4,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     if let Err(message) = auxlayer::processor_supported() {
         eprintln!("error: {message}");
         return ExitCode::from(1);
@@ -28,3 +29,20 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// A closed stdout (`auxlayer run ... | head -1`) ends the process as it ends other Unix
+/// tools: by SIGPIPE, whose default action Rust's runtime replaces by "ignore" (so that
+/// every print after it would panic). Files already written stay as they are (README,
+/// "Output streams and exit status"). zenoh's TCP links are unaffected: they write with
+/// Rust's `TcpStream::write`, which passes `MSG_NOSIGNAL` (a closed peer is an error).
+#[cfg(unix)]
+fn restore_sigpipe() {
+    // SAFETY: called first in `main`, before any other thread exists; `signal` with
+    // `SIG_DFL` installs no handler code.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn restore_sigpipe() {}

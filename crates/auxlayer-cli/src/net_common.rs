@@ -19,8 +19,15 @@ pub(crate) fn net_err(e: auxlayer_net::NetError) -> anyhow::Error {
     anyhow!(auxlayer_net::runtime::without_source_paths(&e.to_string()))
 }
 
-/// `net`'s options from its arguments, with one node per agent or per layer.
+/// `net`'s options from its arguments, with one node per agent or per layer. Flags that
+/// do not go together are a usage error (status 2).
 pub(crate) fn net_options(a: &NetArgs, split_agents: bool) -> Result<NetOptions> {
+    if a.in_memory.is_some() && !a.restart.is_empty() {
+        crate::usage!(
+            "--restart {} needs the networked nodes: the in-memory driver (--in-memory) runs every node to the end; drop one of the two flags",
+            a.restart[0]
+        );
+    }
     Ok(NetOptions {
         listen: a.listen.clone(),
         run: a.run.clone(),

@@ -18,17 +18,17 @@ pub fn net_single(a: &NetArgs, ns: NetScenario) -> Result<ExitCode> {
         .as_deref()
         .is_some_and(|s| !split_agents(s).unwrap_or(false))
     {
-        bail!("--split {}: protocol.kind = {kind:?} is a single-layer protocol: each physical agent applies it to what it hears, so it runs one node per agent (--split agents, the default for it)", a.split.as_deref().unwrap_or_default());
+        crate::usage!("--split {}: protocol.kind = {kind:?} is a single-layer protocol: each physical agent applies it to what it hears, so it runs one node per agent (--split agents, the default for it)", a.split.as_deref().unwrap_or_default());
     }
     if a.ros2 || ns.network.ros2.is_some() {
         bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes of the auxiliary layer's protocol; protocol.kind = {kind:?} runs one node per physical agent");
     }
     if a.mcap.is_some() {
-        bail!("--mcap records runs of the auxiliary layer's protocol; protocol.kind = {kind:?} writes trajectory.csv and events.csv");
+        crate::usage!("--mcap records runs of the auxiliary layer's protocol; protocol.kind = {kind:?} writes trajectory.csv and events.csv");
     }
     #[cfg(feature = "foxglove")]
     if a.foxglove.is_some() {
-        bail!("--foxglove serves the layer nodes' feed of the auxiliary layer's protocol; protocol.kind = {kind:?} has none");
+        crate::usage!("--foxglove serves the layer nodes' feed of the auxiliary layer's protocol; protocol.kind = {kind:?} has none");
     }
     let text = ns.text.clone();
     let sc = auxlayer::Scenario::from_file(ns.scenario.file.clone(), &ns.scenario.name)?;

@@ -294,9 +294,31 @@ fn usage_errors_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("never");
     let out = out.to_str().unwrap();
+    let single =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/compare/ring10-byzantine.toml");
+    let single = single.to_str().unwrap();
+    let wmsr = "protocol.kind=\"et-w-msr\"";
     for args in [
         vec!["node", "physical", p],
         vec!["net", p, "--out", out, "--in-memory", "1ms"],
+        vec![
+            "net",
+            p,
+            "--out",
+            out,
+            "--split",
+            "agents",
+            "--in-memory",
+            "1e-4",
+            "--restart",
+            "physical@2s",
+        ],
+        vec![
+            "net", single, "--set", wmsr, "--out", out, "--split", "layers",
+        ],
+        vec![
+            "net", single, "--set", wmsr, "--out", out, "--mcap", "x.mcap",
+        ],
         vec![
             "watch",
             "--connect",
@@ -542,7 +564,7 @@ fn run_and_check_reject_bad_network_keys() {
     let cases = [
         (
             "network.bogus=1",
-            "`network.bogus` = 1: unknown key; expected one of `time_scale`,",
+            "`network.bogus` = 1: unknown field `bogus`, expected one of `time_scale`,",
         ),
         (
             "network.loss=2",
