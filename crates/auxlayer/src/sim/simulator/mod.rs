@@ -397,14 +397,15 @@ impl<'a> Simulator<'a> {
             self.termination = Termination::Interrupted { t: self.t };
             return false;
         }
-        if steps.is_multiple_of(1024) && steps > 0 {
-            if self.started.elapsed().as_secs_f64() > self.sc.solver.max_wall_s {
-                self.termination = Termination::WallTime {
-                    t: self.t,
-                    limit: self.sc.solver.max_wall_s,
-                };
-                return false;
-            }
+        if steps.is_multiple_of(1024)
+            && steps > 0
+            && self.started.elapsed().as_secs_f64() > self.sc.solver.max_wall_s
+        {
+            self.termination = Termination::WallTime {
+                t: self.t,
+                limit: self.sc.solver.max_wall_s,
+            };
+            return false;
         }
         true
     }
