@@ -400,11 +400,7 @@ pub const KEYS: &[(&str, &str)] = &[
 /// (`` `solver.rtoll` = 1: unknown field `rtoll`, expected one of ...; a misspelling of
 /// `rtol`? ``).
 fn unknown_field(section: &str, k: &str, val: &toml::Value, keys: &[(&str, &str)]) -> NetError {
-    let names = keys
-        .iter()
-        .map(|(k, _)| format!("`{k}`"))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let names = key_list(keys);
     let hint = auxlayer::scenario::misspelling_of(k, keys.iter().map(|(k, _)| *k))
         .map_or(String::new(), |m| format!("; a misspelling of `{m}`?"));
     NetError::Config(format!(
@@ -412,19 +408,18 @@ fn unknown_field(section: &str, k: &str, val: &toml::Value, keys: &[(&str, &str)
     ))
 }
 
+/// The keys of a section, `` `a`, `b` ``.
+fn key_list(keys: &[(&str, &str)]) -> String {
+    let names: Vec<String> = keys.iter().map(|(k, _)| format!("`{k}`")).collect();
+    names.join(", ")
+}
+
 /// Checks the keys of `network.ros2` one at a time, so that a message names the key.
 fn check_ros2_keys(v: &toml::Value) -> Result<()> {
-    let names = || {
-        ROS2_KEYS
-            .iter()
-            .map(|(k, _)| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
             "`network.ros2` = {v}: expected a table of the keys {}",
-            names()
+            key_list(ROS2_KEYS)
         ))
     })?;
     for (k, val) in table {
@@ -456,16 +451,10 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
     let Some(v) = net else {
         return Ok(NetworkConfig::default());
     };
-    let names = || {
-        KEYS.iter()
-            .map(|(k, _)| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
             "`network` = {v}: expected a table of the keys {}",
-            names()
+            key_list(KEYS)
         ))
     })?;
     for (k, val) in table {
