@@ -396,27 +396,35 @@ pub const KEYS: &[(&str, &str)] = &[
     ("robot_timeout", "a positive number of seconds"),
 ];
 
+/// An unknown key of the section `section` as the scenario's own sections word it
+/// (`` `solver.rtoll` = 1: unknown field `rtoll`, expected one of ...; a misspelling of
+/// `rtol`? ``).
+fn unknown_field(section: &str, k: &str, val: &toml::Value, keys: &[(&str, &str)]) -> NetError {
+    let names = key_list(keys);
+    let hint = auxlayer::scenario::misspelling_of(k, keys.iter().map(|(k, _)| *k))
+        .map_or(String::new(), |m| format!("; a misspelling of `{m}`?"));
+    NetError::Config(format!(
+        "`{section}.{k}` = {val}: unknown field `{k}`, expected one of {names}{hint}"
+    ))
+}
+
+/// The keys of a section, `` `a`, `b` ``.
+fn key_list(keys: &[(&str, &str)]) -> String {
+    let names: Vec<String> = keys.iter().map(|(k, _)| format!("`{k}`")).collect();
+    names.join(", ")
+}
+
 /// Checks the keys of `network.ros2` one at a time, so that a message names the key.
 fn check_ros2_keys(v: &toml::Value) -> Result<()> {
-    let names = || {
-        ROS2_KEYS
-            .iter()
-            .map(|(k, _)| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
             "`network.ros2` = {v}: expected a table of the keys {}",
-            names()
+            key_list(ROS2_KEYS)
         ))
     })?;
     for (k, val) in table {
         let Some((_, expected)) = ROS2_KEYS.iter().find(|(name, _)| name == k) else {
-            return Err(NetError::Config(format!(
-                "`network.ros2.{k}` = {val}: unknown key; expected one of {}",
-                names()
-            )));
+            return Err(unknown_field("network.ros2", k, val, ROS2_KEYS));
         };
         let one: toml::Value = toml::Value::Table([(k.clone(), val.clone())].into_iter().collect());
         if one.try_into::<Ros2Config>().is_err() {
@@ -443,24 +451,15 @@ pub fn parse_network(net: Option<&toml::Value>) -> Result<NetworkConfig> {
     let Some(v) = net else {
         return Ok(NetworkConfig::default());
     };
-    let names = || {
-        KEYS.iter()
-            .map(|(k, _)| format!("`{k}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let table = v.as_table().ok_or_else(|| {
         NetError::Config(format!(
             "`network` = {v}: expected a table of the keys {}",
-            names()
+            key_list(KEYS)
         ))
     })?;
     for (k, val) in table {
         let Some((_, expected)) = KEYS.iter().find(|(name, _)| name == k) else {
-            return Err(NetError::Config(format!(
-                "`network.{k}` = {val}: unknown key; expected one of {}",
-                names()
-            )));
+            return Err(unknown_field("network", k, val, KEYS));
         };
         if k == "ros2" {
             check_ros2_keys(val)?;
@@ -721,7 +720,7 @@ mod tests {
         );
         let e = bad("bogus=1");
         assert!(
-            e.contains("`network.bogus` = 1: unknown key; expected one of `time_scale`,"),
+            e.contains("`network.bogus` = 1: unknown field `bogus`, expected one of `time_scale`,"),
             "{e}"
         );
         let e = bad("links=[{from=1,to=2,speed=3}]");
@@ -776,7 +775,7 @@ mod tests {
             ),
             (
                 "ros2={zz=1}",
-                "`network.ros2.zz` = 1: unknown key; expected one of `domain`",
+                "`network.ros2.zz` = 1: unknown field `zz`, expected one of `domain`",
             ),
             ("ros2=5", "`network.ros2` = 5: expected a table"),
             (
