@@ -86,3 +86,21 @@ pub fn execute(cli: cli::Cli) -> Result<ExitCode> {
         cli::Command::Keygen => net::keygen(),
     }
 }
+
+/// A closed stdout (`auxlayer run ... | head -1`) ends the process as it ends other Unix
+/// tools: by SIGPIPE, whose default action Rust's runtime replaces by "ignore" (so that
+/// every print after it would panic). Files already written stay as they are (README,
+/// "Output streams and exit status"). zenoh's TCP links are unaffected: they write with
+/// Rust's `TcpStream::write`, which passes `MSG_NOSIGNAL` (a closed peer is an error).
+/// A command that serves WebSockets (`--foxglove`) calls it once its server has stopped.
+#[cfg(unix)]
+pub fn restore_sigpipe() {
+    // SAFETY: `signal` with `SIG_DFL` installs no handler code; changing a signal's
+    // disposition is safe from any thread.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+pub fn restore_sigpipe() {}

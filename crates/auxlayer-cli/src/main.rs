@@ -4,12 +4,14 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    restore_sigpipe();
+    let cli = Cli::parse();
+    if !serves_websockets(&cli) {
+        auxlayer_cli::restore_sigpipe();
+    }
     if let Err(message) = auxlayer::processor_supported() {
         eprintln!("error: {message}");
         return ExitCode::from(1);
     }
-    let cli = Cli::parse();
     match execute(cli) {
         Ok(code) => code,
         Err(err) => {
@@ -30,19 +32,23 @@ fn main() -> ExitCode {
     }
 }
 
-/// A closed stdout (`auxlayer run ... | head -1`) ends the process as it ends other Unix
-/// tools: by SIGPIPE, whose default action Rust's runtime replaces by "ignore" (so that
-/// every print after it would panic). Files already written stay as they are (README,
-/// "Output streams and exit status"). zenoh's TCP links are unaffected: they write with
-/// Rust's `TcpStream::write`, which passes `MSG_NOSIGNAL` (a closed peer is an error).
-#[cfg(unix)]
-fn restore_sigpipe() {
-    // SAFETY: called first in `main`, before any other thread exists; `signal` with
-    // `SIG_DFL` installs no handler code.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+/// Whether the command serves a Foxglove WebSocket server (`--foxglove`): its writes to
+/// a client that went away must stay errors, not a signal that ends the run, so it keeps
+/// Rust's "ignore SIGPIPE" until the server has stopped (then it restores the default
+/// before printing its results).
+fn serves_websockets(cli: &Cli) -> bool {
+    #[cfg(feature = "foxglove")]
+    {
+        use auxlayer_cli::cli::Command;
+        match &cli.command {
+            Command::Net(a) => a.foxglove.is_some(),
+            Command::Watch(a) => a.foxglove.is_some(),
+            _ => false,
+        }
+    }
+    #[cfg(not(feature = "foxglove"))]
+    {
+        let _ = cli;
+        false
     }
 }
-
-#[cfg(not(unix))]
-fn restore_sigpipe() {}

@@ -81,6 +81,8 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
     if let Some(s) = server {
         opts.feed = None;
         eprintln!("{}", s.finish().line());
+        // The server is down: a closed stdout may end the process now (`restore_sigpipe`).
+        crate::restore_sigpipe();
     }
     let outcome = outcome.map_err(net_err)?;
     let shown = Shown {
@@ -532,6 +534,7 @@ pub fn watch(a: &WatchArgs) -> Result<ExitCode> {
     #[cfg(feature = "foxglove")]
     if let Some(s) = server {
         eprintln!("{}", s.finish().line());
+        crate::restore_sigpipe();
     }
     let watched = watched.map_err(net_err)?;
     if tty && drawn > 0 {

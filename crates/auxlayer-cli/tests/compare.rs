@@ -486,8 +486,14 @@ fn compare_and_single_protocol_figures_give_units_and_numbers_by_the_rule() {
         "no unit on compare.png's axis"
     );
     // On the paper's attack no error comes near the band: it is left out, and said so.
-    assert!(svg.contains("below the axis"), "no band note in compare.svg");
-    assert!(!svg.contains(">band 0.05<"), "the band drawn in compare.svg");
+    assert!(
+        svg.contains("below the axis"),
+        "no band note in compare.svg"
+    );
+    assert!(
+        !svg.contains(">band 0.05<"),
+        "the band drawn in compare.svg"
+    );
     let run = out.path().join("run");
     let st = Command::new(BIN)
         .args(["run", "--set", "protocol.kind=\"w-msr\""])
