@@ -238,6 +238,14 @@ class Result:
         """Trajectory columns: ``t, x1..xN, z1..zN, eta, nu, [px1, py1, ...], d_norm``."""
         return list(self._native.columns)
 
+    @property
+    def recorded_agents(self) -> List[int]:
+        """The recorded agents (``[output] agents``, all by default), 1-based, in the
+        order of the columns of ``x`` and ``z`` in :meth:`arrays`."""
+        return [
+            int(c[1:]) for c in self._native.columns if c.startswith("x") and c[1:].isdigit()
+        ]
+
     def to_mcap(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Writes the run as an MCAP recording of ROS 2 messages (the topics of
         ``auxlayer run --mcap``: both layers' states, the internal variables, the
@@ -330,7 +338,9 @@ class Result:
 
         a = self.arrays()
         s = self.summary
-        n = self.scenario.agents
+        # The recorded agents (`[output] agents`), each under its own number.
+        ids = self.recorded_agents
+        every = len(ids) == self.scenario.agents
         unit = "rad" if _is_robot(self.scenario) else "-"
         suffix = " rad" if unit == "rad" else ""
         fig, (ax1, ax2, ax3) = plt.subplots(
@@ -338,13 +348,17 @@ class Result:
             constrained_layout=True,
         )
         leader = s["final"]["leader_minus_avg"] + s["final"]["x_avg"]
-        labelled = n <= 10  # beyond, a legend of every agent would be longer than the plot
-        for i in range(n):
-            ax1.plot(a["t"], a["x"][:, i], lw=1, label=f"x{i + 1}" if labelled else None)
-            ax2.plot(a["t"], a["z"][:, i], lw=1, label=f"z{i + 1}" if labelled else None)
+        labelled = len(ids) <= 10  # beyond, a legend of every agent would be longer than the plot
+        for k, i in enumerate(ids):
+            color = f"C{(i - 1) % 10}"
+            ax1.plot(a["t"], a["x"][:, k], lw=1, color=color, label=f"x{i}" if labelled else None)
+            ax2.plot(a["t"], a["z"][:, k], lw=1, color=color, label=f"z{i}" if labelled else None)
         # As the command line's states.png: the mean dash-dotted, the leader dashed and
-        # the attacker's target dotted, each named in the legend by `number`.
-        ax1.plot(a["t"], a["x"].mean(axis=1), color="k", ls="-.", lw=2.5, label="x_avg")
+        # the attacker's target dotted, each named in the legend by `number`. The rows
+        # hold the recorded agents only: with some of them, their mean is drawn and named
+        # as such (it is not x_avg).
+        mean_label = "x_avg" if every else "mean of the recorded x_i"
+        ax1.plot(a["t"], a["x"].mean(axis=1), color="k", ls="-.", lw=2.5, label=mean_label)
         ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {number(leader)}{suffix}")
         target = _attack_target(self.scenario)
         if target is not None:

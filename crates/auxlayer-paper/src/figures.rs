@@ -28,14 +28,14 @@ pub fn attack_target(sc: &Scenario) -> Option<f64> {
     }
 }
 
-/// `x_avg(t) = mean_i x_i(t)` at the recorded rows.
+/// `x_avg(t) = mean_i x_i(t)` at the recorded rows, over every agent (recorded or not).
 pub fn x_avg(sc: &Scenario, run: &Run) -> Vec<f64> {
-    let n = sc.agents();
-    run.trajectory
-        .y
-        .iter()
-        .map(|y| y[..n].iter().sum::<f64>() / n as f64)
-        .collect()
+    auxlayer::metrics::x_avg(sc, run)
+}
+
+/// The recorded agents, 0-based, in the order of the rows' columns (`[output] agents`).
+pub fn recorded(run: &Run) -> &[usize] {
+    &run.trajectory.columns.agents
 }
 
 /// Column `j` of the recorded rows.
@@ -91,8 +91,9 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
     let unit = state_unit(sc);
     let mut p =
         Panel::new(format!("physical state x_i [{unit}]")).title("Physical layer: states x_i");
-    for i in 0..sc.agents() {
-        p = p.series(Series::line(format!("x{}", i + 1), t.clone(), column(run, i)).color(i % 6));
+    // Each recorded agent under its own number and colour.
+    for (k, &i) in recorded(run).iter().enumerate() {
+        p = p.series(Series::line(format!("x{}", i + 1), t.clone(), column(run, k)).color(i % 6));
     }
     p = p.series(
         Series::line("x_avg", t.clone(), x_avg(sc, run))
@@ -140,14 +141,15 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
 
 /// The auxiliary states.
 pub fn aux_panel(sc: &Scenario, run: &Run) -> Panel {
-    let n = sc.agents();
+    let agents = recorded(run);
+    let n = agents.len();
     let t = &run.trajectory.t;
     let unit = state_unit(sc);
     let mut p =
         Panel::new(format!("auxiliary state z_i [{unit}]")).title("Auxiliary layer: states z_i");
-    for i in 0..n {
+    for (k, &i) in agents.iter().enumerate() {
         p = p.series(
-            Series::line(format!("z{}", i + 1), t.clone(), column(run, n + i)).color(i % 6),
+            Series::line(format!("z{}", i + 1), t.clone(), column(run, n + k)).color(i % 6),
         );
     }
     p.legend(Legend::Right)

@@ -30,10 +30,12 @@ pub const ANIMATION_SIZE: u32 = 600;
 /// Target playing time of the animation, milliseconds.
 const ANIMATION_PLAY_MS: u32 = 15_000;
 
-/// The recorded motion of the robots, one vector per robot.
+/// The recorded motion of the recorded robots (`[output] agents`), one vector per robot.
 struct Tracks<'a> {
     robots: &'a Unicycle,
     t: &'a [f64],
+    /// The recorded robots, 0-based, in the order of the rows.
+    agents: &'a [usize],
     /// Angular positions `x_i` (real, unwrapped).
     x: Vec<Vec<f64>>,
     /// Positions `(px_i, py_i)` from the integrated unicycle states.
@@ -46,24 +48,29 @@ impl<'a> Tracks<'a> {
             return Ok(None);
         };
         let n = sc.agents();
-        // Rows are [x (n), z (n), eta, nu, px_1, py_1, ..., px_n, py_n].
-        let offset = 2 * n + 2;
         let tr = &run.trajectory;
+        let c = &tr.columns;
+        // Rows are [x and z of the recorded robots, the internal variables, px_1, py_1,
+        // ..., px_n, py_n]: the positions of every robot, recorded or not.
+        let offset = c.extra_start();
+        let width = offset + 2 * n;
         if tr.t.is_empty() {
             bail!("the run recorded no rows");
         }
-        if let Some(row) = tr.y.iter().find(|r| r.len() < offset + 2 * n) {
+        if let Some(row) = tr.y.iter().find(|r| r.len() < width) {
             bail!(
-                "a recorded row has {} values, but {n} robots need {} (x, z, eta, nu and the positions)",
+                "a recorded row has {} values, but {} recorded of {n} robots need {width} (x, z, the internal variables and every robot's position)",
                 row.len(),
-                offset + 2 * n
+                c.n()
             );
         }
-        let x = (0..n)
-            .map(|i| tr.y.iter().map(|r| r[i]).collect())
+        let agents = c.agents.as_slice();
+        let x = (0..agents.len())
+            .map(|k| tr.y.iter().map(|r| r[k]).collect())
             .collect();
-        let p = (0..n)
-            .map(|i| {
+        let p = agents
+            .iter()
+            .map(|&i| {
                 tr.y.iter()
                     .map(|r| (r[offset + 2 * i], r[offset + 2 * i + 1]))
                     .collect()
@@ -72,6 +79,7 @@ impl<'a> Tracks<'a> {
         Ok(Some(Tracks {
             robots,
             t: &tr.t,
+            agents,
             x,
             p,
         }))
@@ -81,18 +89,27 @@ impl<'a> Tracks<'a> {
         self.x.len()
     }
 
-    fn pose(&self, i: usize, k: usize) -> Pose {
-        let (px, py) = self.p[i][k];
-        Pose::new(px, py, Unicycle::heading(self.x[i][k]))
+    fn pose(&self, k: usize, row: usize) -> Pose {
+        let (px, py) = self.p[k][row];
+        Pose::new(px, py, Unicycle::heading(self.x[k][row]))
     }
 
+    /// The recorded robots' circles.
+    fn radii(&self) -> Vec<f64> {
+        self.agents.iter().map(|&i| self.robots.radii[i]).collect()
+    }
+
+    /// `robot <i> (<r> m)`, each robot under its own number.
     fn labels(&self) -> Vec<String> {
-        self.robots
-            .radii
+        self.agents
             .iter()
-            .enumerate()
-            .map(|(i, r)| format!("robot {} ({} m)", i + 1, short(*r)))
+            .map(|&i| format!("robot {} ({} m)", i + 1, short(self.robots.radii[i])))
             .collect()
+    }
+
+    /// The robots' own numbers, 1-based.
+    fn numbers(&self) -> impl Iterator<Item = usize> + '_ {
+        self.agents.iter().map(|i| i + 1)
     }
 }
 
@@ -133,7 +150,7 @@ fn plane_scene(sc: &Scenario, tr: &Tracks<'_>) -> PlaneScene {
             attack_words(sc),
             short(tr.t[last])
         ),
-        circles: tr.robots.radii.clone(),
+        circles: tr.radii(),
         paths: tr.p.clone(),
         starts: (0..tr.n()).map(|i| tr.pose(i, 0)).collect(),
         ends: (0..tr.n()).map(|i| tr.pose(i, last)).collect(),
@@ -242,7 +259,7 @@ fn write_csv(path: &Path, tr: &Tracks<'_>) -> Result<()> {
     let n = tr.n();
     let mut s = String::with_capacity(tr.t.len() * (24 + 80 * n));
     s.push('t');
-    for i in 1..=n {
+    for i in tr.numbers() {
         let _ = write!(s, ",px{i},py{i},heading{i},x{i}");
     }
     s.push('\n');
@@ -299,7 +316,7 @@ pub fn write_robot_outputs(sc: &Scenario, run: &Run, dir: &Path) -> Result<Vec<P
     let delay = (ANIMATION_PLAY_MS / frames.len().max(1) as u32).clamp(40, 200);
     // Short labels: the robots meet on the leader's ray, where long ones would collide.
     let anim = PlaneScene {
-        labels: (1..=tr.n()).map(|i| format!("robot {i}")).collect(),
+        labels: tr.numbers().map(|i| format!("robot {i}")).collect(),
         size: ANIMATION_SIZE,
         ..plane_scene(sc, &tr)
     };

@@ -110,23 +110,10 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
     Ok(match single {
         None => {
             let run = crate::simulate(sc);
-            let cols = &run.trajectory.columns;
-            let k = cols.n();
             let compromised = sc.attack.compromised();
-            let honest = |(_, i): &(&f64, &usize)| !compromised.contains(i);
-            let error: Vec<f64> = run
-                .trajectory
-                .y
-                .iter()
-                .map(|row| {
-                    row[..k]
-                        .iter()
-                        .zip(&cols.agents)
-                        .filter(honest)
-                        .map(|(x, _)| (x - x0).abs())
-                        .fold(0.0, f64::max)
-                })
-                .collect();
+            // Every agent's error, whichever `[output] agents` records, as the
+            // single-layer protocols' rows.
+            let error = crate::metrics::tracking_error(sc, &run);
             let t = run.trajectory.t.clone();
             let directed: u64 = 2 * sc.graph.edges().len() as u64;
             Outcome {

@@ -195,6 +195,40 @@ fn robot_summary(sc: &Scenario, run: &Run) -> Option<RobotSummary> {
     })
 }
 
+/// `x_avg = mean_i x_i` at each recorded row, over every agent whichever `[output]
+/// agents` records.
+pub fn x_avg(sc: &Scenario, run: &Run) -> Vec<f64> {
+    let tr = &run.trajectory;
+    if !tr.columns.all {
+        return tr.x_avg.clone();
+    }
+    let n = sc.agents();
+    tr.y.iter()
+        .map(|y| y[..n].iter().sum::<f64>() / n as f64)
+        .collect()
+}
+
+/// The tracking error `max_i |x_i - x0|` at each recorded row, over every agent but the
+/// compromised ones (docs/MODEL.md), whichever `[output] agents` records: what
+/// `max_abs_error_last_tenth` and `compare` take, as the single-layer protocols do.
+pub fn tracking_error(sc: &Scenario, run: &Run) -> Vec<f64> {
+    let tr = &run.trajectory;
+    if !tr.columns.all {
+        return tr.tracking.clone();
+    }
+    let compromised = sc.attack.compromised();
+    tr.y.iter()
+        .map(|y| {
+            y[..sc.agents()]
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !compromised.contains(i))
+                .map(|(_, v)| (v - sc.leader).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
 /// Times of each layer's transmissions, `t = 0` first.
 pub fn transmission_times(run: &Run, layer: Layer) -> Vec<f64> {
     std::iter::once(0.0)
@@ -310,15 +344,9 @@ pub fn summarize(sc: &Scenario, run: &Run) -> Summary {
         run.trajectory
             .t
             .iter()
-            .zip(&run.trajectory.y)
+            .zip(tracking_error(sc, run))
             .filter(|(t, _)| **t >= tail_start)
-            .flat_map(|(_, y)| {
-                y[..run.trajectory.columns.n()]
-                    .iter()
-                    .zip(&run.trajectory.columns.agents)
-                    .filter(|(_, i)| !sc.attack.compromised().contains(i))
-                    .map(|(v, _)| (v - sc.leader).abs())
-            })
+            .map(|(_, e)| e)
             .fold(0.0, f64::max)
     });
     let obs = &run.observed;

@@ -35,6 +35,9 @@ pub struct Recorder {
     max_d_norm: f64,
     max_bytes: u64,
     bytes: u64,
+    leader: f64,
+    /// The agents the tracking error counts (all but the compromised ones), 0-based.
+    honest: Vec<usize>,
 }
 
 impl Recorder {
@@ -74,6 +77,10 @@ impl Recorder {
             max_d_norm: 0.0,
             max_bytes: sc.output.max_bytes,
             bytes: 0,
+            leader: sc.leader,
+            honest: (0..l.n)
+                .filter(|i| !sc.attack.compromised().contains(i))
+                .collect(),
         }
     }
 
@@ -121,6 +128,17 @@ impl Recorder {
                 extra.copy_from_slice(&full[l.extra()]);
             });
             sys.attack_into(t, &full[l.x()], &mut self.dbuf);
+            // What the summary and the figures take over every agent, whichever are
+            // recorded.
+            let x = &full[l.x()];
+            self.traj.x_avg.push(x.iter().sum::<f64>() / l.n as f64);
+            let leader = self.leader;
+            self.traj.tracking.push(
+                self.honest
+                    .iter()
+                    .map(|&i| (x[i] - leader).abs())
+                    .fold(0.0, f64::max),
+            );
         }
         let dn = norm2(&self.dbuf).sqrt();
         self.max_d_norm = self.max_d_norm.max(dn);

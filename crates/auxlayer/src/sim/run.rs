@@ -199,6 +199,14 @@ pub struct Trajectory {
     pub d_norm: Vec<f64>,
     /// What the rows hold.
     pub columns: Columns,
+    /// When the rows hold some of the agents only (`[output] agents`): at each row, the
+    /// mean `x_avg` of every agent's `x_i`. Empty when the rows are whole states (take it
+    /// from them: [`crate::metrics::x_avg`]).
+    pub x_avg: Vec<f64>,
+    /// When the rows hold some of the agents only: at each row, the tracking error
+    /// `max_i |x_i - x0|` over every agent but the compromised ones (docs/MODEL.md).
+    /// Empty when the rows are whole states ([`crate::metrics::tracking_error`]).
+    pub tracking: Vec<f64>,
     /// When recording stopped because `trajectory.csv` would exceed `[output]
     /// max_bytes` (the run itself went on).
     pub truncated_at: Option<f64>,
