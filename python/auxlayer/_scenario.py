@@ -263,8 +263,9 @@ class Result:
 
     def arrays(self) -> Dict[str, np.ndarray]:
         """The trajectory as NumPy arrays (views of :meth:`matrix`, no copy): ``t``,
-        ``eta``, ``nu``, ``d_norm`` (rows), ``x`` and ``z`` (rows x N), and for robots
-        ``px``, ``py`` (rows x N); plus ``event_t`` (events)."""
+        ``eta``, ``nu``, ``d_norm`` (rows), ``x`` and ``z`` (rows x recorded agents, in the
+        order of :attr:`recorded_agents`), and for robots ``px``, ``py`` (rows x N, every
+        robot); plus ``event_t`` (events)."""
         m = self.matrix()
         cols = list(self.columns)
 
