@@ -81,8 +81,8 @@ pub fn caveat_line(s: &Summary) -> Option<String> {
     auxlayer_paper::figures::bound_caveat(s).map(|c| format!("  {c}"))
 }
 
-/// [`print_summary`] and then [`caveat_line`]: the summary `run` prints, for `net` and
-/// `merge`.
+/// [`print_summary`] and then [`caveat_line`]: the summary `run`, `net` and `merge`
+/// print.
 pub fn print_summary_and_caveat(s: &Summary) {
     print_summary(s);
     if let Some(c) = caveat_line(s) {

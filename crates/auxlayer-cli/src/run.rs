@@ -1,6 +1,6 @@
 //! `auxlayer run`.
 use crate::cli::RunArgs;
-use crate::common::{interrupt_on_ctrl_c, print_summary, write_plots};
+use crate::common::{interrupt_on_ctrl_c, print_summary_and_caveat, write_plots};
 use anyhow::{Context, Result};
 use auxlayer::metrics::summarize;
 use auxlayer::number::number;
@@ -217,10 +217,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
         eprintln!("wrote {} files to {}", files.len(), a.out.display());
     } else {
-        print_summary(&summary);
-        if let Some(c) = auxlayer_paper::figures::bound_caveat(&summary) {
-            println!("  {c}");
-        }
+        print_summary_and_caveat(&summary);
         for f in &files {
             eprintln!("  wrote {}", f.display());
         }
