@@ -125,4 +125,5 @@ def test_the_network_section_is_kept_unread(cli, tmp_path):
     assert "time_scael = 2" in sc.to_toml()
     p = run_cli(cli, "check", str(path))
     assert p.returncode == 1
-    assert "`network.time_scael` = 2: unknown key" in p.stderr
+    assert "`network.time_scael` = 2: unknown field" in p.stderr
+    assert "a misspelling of `time_scale`?" in p.stderr

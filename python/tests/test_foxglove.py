@@ -107,7 +107,7 @@ class Command:
         assert self.proc.returncode == 0, "".join(self.lines)
         if not serves:
             return self.lines
-        served = [l for l in self.lines if l.startswith("foxglove: ") and "served" in l]
+        served = [l for l in self.lines if l.startswith("foxglove: ") and "logged to the channels" in l]
         assert served and served[0].rstrip().endswith(", 0 feed messages dropped"), served
         return self.lines
 

@@ -345,7 +345,7 @@ fn overflowing_design_norms_and_attack_values_are_rejected_with_the_key() {
     );
     let m = reject_paper(&["attack.target=1e200"]);
     assert!(
-        m.starts_with("`attack.target` = 1e200: expected a number whose square is finite"),
+        m.starts_with("`attack.target` = 10²⁰⁰: expected a number whose square is finite (|value| < 1.3×10¹⁵⁴)"),
         "{m}"
     );
     // Big but representable values still pass, and norms are computed without overflow.

@@ -88,7 +88,7 @@ pub(super) fn square_finite(field: &str, v: f64) -> Result<f64> {
         Err(Error::invalid(
             field,
             crate::number::number(v),
-            "a number whose square is finite (|value| < 1.3e154): the bounds use its square",
+            "a number whose square is finite (|value| < 1.3×10¹⁵⁴): the bounds use its square",
         ))
     }
 }
@@ -102,7 +102,7 @@ pub(super) fn norm_square_finite(field: &str, v: &[f64]) -> Result<()> {
         Err(Error::invalid(
             field,
             format!("a vector of norm {}", crate::number::number(norm)),
-            "values whose norm squared is finite (||v|| < 1.3e154): the bounds and ||d|| use it",
+            "values whose norm squared is finite (||v|| < 1.3×10¹⁵⁴): the bounds and ||d|| use it",
         ))
     }
 }
