@@ -50,6 +50,7 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
     }
     let net = &ns.network;
     let tick = tick_period(sc, net);
+    same_configuration(log_dir, sc.t_end, net.time_scale)?;
     let (run, events) = merge(sc, log_dir, tick)?;
     let stats: Vec<NodeStats> = NODES
         .iter()
@@ -79,4 +80,43 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
         startup_s,
         clock: start_ns.map(|s| (s, net.time_scale)),
     })
+}
+
+/// Refuses logs of another configuration than the scenario's (merged, they would give a
+/// cut-short run called completed, or timing measured against the wrong clock): the
+/// horizon and the clock rate the nodes saved in `start.json`.
+fn same_configuration(log_dir: &Path, t_end: f64, time_scale: f64) -> Result<()> {
+    let differ = |a: f64, b: f64| (a - b).abs() > 1e-9 * a.abs().max(b.abs());
+    let n = auxlayer::number::number;
+    let mut wrong = Vec::new();
+    for node in ["physical", "auxiliary"] {
+        let Ok(v) = read_json::<serde_json::Value>(&log_dir.join(node).join("start.json")) else {
+            continue;
+        };
+        if let Some(t) = v["t_end"].as_f64().filter(|t| differ(*t, t_end)) {
+            wrong.push(format!(
+                "{node} ran to t_end = {} (the scenario here: {}; --set t_end={})",
+                n(t),
+                n(t_end),
+                t
+            ));
+        }
+        if let Some(k) = v["time_scale"].as_f64().filter(|k| differ(*k, time_scale)) {
+            wrong.push(format!(
+                "{node} ran at network.time_scale = {} (here: {}; --set network.time_scale={})",
+                n(k),
+                n(time_scale),
+                k
+            ));
+        }
+    }
+    if wrong.is_empty() {
+        return Ok(());
+    }
+    wrong.dedup();
+    Err(NetError::Config(format!(
+        "{}: these logs are of another configuration than the scenario's: {}; merge with the scenario and the overrides the nodes ran with",
+        log_dir.display(),
+        wrong.join("; ")
+    )))
 }

@@ -405,7 +405,12 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         (s, _) => s,
     };
     let (start_ns, _queryable) = agree(start, role, &d.keys, &session, startup_s, auth)?;
-    write_json(&start_path, &serde_json::json!({ "start_ns": start_ns }))?;
+    // With the run's horizon and clock rate, so that `auxlayer merge` can tell the logs of
+    // another configuration.
+    write_json(
+        &start_path,
+        &serde_json::json!({ "start_ns": start_ns, "t_end": d.t_end, "time_scale": d.time_scale }),
+    )?;
     let clock = Clock {
         start_ns,
         scale: d.time_scale,

@@ -1,0 +1,75 @@
+//! `auxlayer merge` on the node logs `auxlayer net` leaves in `<out>/nodes/` (the same
+//! folders hand-run nodes write): the merged run is net's own, and logs of another
+//! horizon or clock rate than the scenario given are refused with the overrides to give.
+
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
+const PAPER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenarios/paper-simulation.toml"
+);
+const RUN: [&str; 4] = ["--set", "t_end=2", "--set", "network.time_scale=10"];
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn merge(logs: &Path, out: &Path, overrides: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .args(["merge", PAPER, "--no-plots", "--log"])
+        .arg(logs)
+        .arg("--out")
+        .arg(out)
+        .args(overrides)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn merge_gives_net_s_run_and_refuses_logs_of_another_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let net_out = dir.path().join("net");
+    let st = Command::new(BIN)
+        .args(["net", PAPER, "--no-plots", "--quiet", "--out"])
+        .arg(&net_out)
+        .args(RUN)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let logs = net_out.join("nodes");
+
+    // With the overrides the nodes ran with: net's events, state and counters.
+    let merged = dir.path().join("merged");
+    let m = merge(&logs, &merged, &RUN);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    let (a, b) = (summary(&net_out), summary(&merged));
+    assert_eq!(a["events"], b["events"]);
+    assert_eq!(a["final"], b["final"]);
+    assert_eq!(a["termination"], b["termination"]);
+    for layer in ["physical", "auxiliary"] {
+        for k in ["sent", "delivered", "rejected"] {
+            assert_eq!(
+                a["network"][layer][k], b["network"][layer][k],
+                "{layer}.{k}"
+            );
+        }
+    }
+
+    // Without them: refused, naming what differs and the override to give.
+    let m = merge(&logs, &dir.path().join("wrong"), &[]);
+    assert_eq!(m.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&m.stderr);
+    for want in [
+        "these logs are of another configuration than the scenario's",
+        "ran to t_end = 2 (the scenario here: 20; --set t_end=2)",
+        "network.time_scale = 10 (here: 1; --set network.time_scale=10)",
+    ] {
+        assert!(err.contains(want), "no {want:?} in {err}");
+    }
+}
