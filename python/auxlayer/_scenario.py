@@ -341,7 +341,6 @@ class Result:
         s = self.summary
         # The recorded agents (`[output] agents`), each under its own number.
         ids = self.recorded_agents
-        every = len(ids) == self.scenario.agents
         unit = "rad" if _is_robot(self.scenario) else "-"
         suffix = " rad" if unit == "rad" else ""
         fig, (ax1, ax2, ax3) = plt.subplots(
@@ -354,12 +353,13 @@ class Result:
             color = f"C{(i - 1) % 10}"
             ax1.plot(a["t"], a["x"][:, k], lw=1, color=color, label=f"x{i}" if labelled else None)
             ax2.plot(a["t"], a["z"][:, k], lw=1, color=color, label=f"z{i}" if labelled else None)
-        # As the command line's states.png: the mean dash-dotted, the leader dashed and
-        # the attacker's target dotted, each named in the legend by `number`. The rows
-        # hold the recorded agents only: with some of them, their mean is drawn and named
-        # as such (it is not x_avg).
-        mean_label = "x_avg" if every else "mean of the recorded x_i"
-        ax1.plot(a["t"], a["x"].mean(axis=1), color="k", ls="-.", lw=2.5, label=mean_label)
+        # As the command line's states.png: x_avg (the mean of every agent, recorded or
+        # not) dash-dotted, the leader dashed and the attacker's target dotted, each named
+        # in the legend by `number`.
+        x_avg = np.frombuffer(self._native.x_avg(), dtype=np.float64)
+        if len(x_avg) != len(a["t"]):
+            x_avg = a["x"].mean(axis=1)
+        ax1.plot(a["t"], x_avg, color="k", ls="-.", lw=2.5, label="x_avg")
         ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {number(leader)}{suffix}")
         target = _attack_target(self.scenario)
         if target is not None:

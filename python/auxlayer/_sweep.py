@@ -52,6 +52,11 @@ def points(grid: Grid) -> List[Dict[str, Any]]:
     last key varying fastest; a single value, ``{"auxiliary.beta": 2.5}``, is one
     point on its axis); a list of override dicts is taken as it is."""
     if isinstance(grid, Mapping):
+        if not grid:
+            raise ValueError(
+                "grid is an empty dict: give at least one key and its values, e.g. {'auxiliary.beta': [1.0, 2.5]}"
+                " (to run the scenario once, sc.run())"
+            )
         keys = list(grid)
         for k in keys:
             if not isinstance(k, str):
@@ -117,7 +122,7 @@ def sweep(scenario: Scenario, grid: Grid, *, client: Any = None) -> "pandas.Data
 
     ``grid`` is a dict of key -> values (cartesian product), e.g.
     ``{"auxiliary.beta": np.linspace(0, 6, 61)}`` (a single value is one point on its
-    axis), or a list of override dicts. A grid with no point (an empty list of values)
+    axis), or a list of override dicts. A grid with no point (an empty dict or list, or an empty list of values)
     raises ``ValueError``; a value that is neither raises ``TypeError``, naming its key.
 
     Without ``client`` the runs go in parallel in Rust (rayon, all cores) with the GIL

@@ -38,6 +38,7 @@ def test_a_string_in_a_grid_is_one_value_not_its_letters(sc):
     [
         ({"auxiliary.beta": []}, ValueError, "grid['auxiliary.beta'] is empty"),
         ([], ValueError, "grid is an empty list"),
+        ({}, ValueError, "grid is an empty dict"),
         ({"auxiliary.beta": None}, TypeError, "grid['auxiliary.beta'] is None"),
         ({"auxiliary.beta": object()}, TypeError, "grid['auxiliary.beta'] = <object"),
         (None, TypeError, "grid = None"),

@@ -25,10 +25,13 @@ def test_plot_draws_the_recorded_agents_under_their_numbers(tmp_path):
     x, z = fig.axes[:2]
     assert _labels(x)[:2] == ["x2", "x4"], _labels(x)
     assert _labels(z)[:2] == ["z2", "z4"], _labels(z)
-    # The mean of two agents is not x_avg, and is not named so.
-    assert "x_avg" not in _labels(x), _labels(x)
-    assert "mean of the recorded x_i" in _labels(x), _labels(x)
-    assert "x_avg" in _labels(every.plot().axes[0])
+    # x_avg is every agent's mean, as in the command line's states.png, also when only
+    # two agents are recorded: the same curve as the run that records them all.
+    assert "x_avg" in _labels(x), _labels(x)
+    mean = [l for l in x.get_lines() if l.get_label() == "x_avg"][0]
+    full = [l for l in every.plot().axes[0].get_lines() if l.get_label() == "x_avg"][0]
+    assert (mean.get_ydata() == full.get_ydata()).all()
+    assert (full.get_ydata() == every.arrays()["x"].mean(axis=1)).all()
     # Each line is its own agent's state.
     assert (x.get_lines()[1].get_ydata() == every.arrays()["x"][:, 3]).all()
     # The summary is every agent's.

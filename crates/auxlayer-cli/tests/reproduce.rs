@@ -361,6 +361,17 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
     assert_eq!(st.len(), 6);
     static_csv_holds_the_static_trigger_s_numbers(out);
     claims_csv_has_each_claim_s_verdict(out);
+    // Every CSV's columns have names of their own (pandas would rename a repeated one).
+    for f in std::fs::read_dir(out).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|e| e == "csv") {
+            let (h, _) = csv(&p);
+            let mut seen = std::collections::BTreeSet::new();
+            for name in &h {
+                assert!(seen.insert(name), "{}: column {name:?} twice", p.display());
+            }
+        }
+    }
     // One row per scenario and integrator, each cell one value a program can read.
     let (ih, it) = csv(&out.join("integrators.csv"));
     assert_eq!(it.len(), 14);
@@ -703,7 +714,7 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
     let respected: Vec<usize> = h
         .iter()
         .enumerate()
-        .filter(|(_, n)| *n == "respected")
+        .filter(|(_, n)| n.starts_with("respected ("))
         .map(|(i, _)| i)
         .collect();
     assert_eq!(respected.len(), 2, "{h:?}");

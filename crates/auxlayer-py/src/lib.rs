@@ -189,6 +189,12 @@ impl NativeRun {
         f64_bytes(py, &self.data.event_t)
     }
 
+    /// `x_avg`, the mean of every agent's state, at each row (float64; empty for a
+    /// single-layer protocol's run).
+    fn x_avg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyByteArray>> {
+        f64_bytes(py, &self.data.x_avg)
+    }
+
     /// Event layers.
     fn event_layers(&self) -> Vec<&'static str> {
         self.data.event_layer.clone()

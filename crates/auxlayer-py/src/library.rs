@@ -295,6 +295,9 @@ pub struct RunData {
     pub event_agent: Vec<u32>,
     /// Wall time of the simulation alone, seconds.
     pub solve_s: f64,
+    /// The mean of every agent's state `x_avg` at each row (every agent, also when only
+    /// some are recorded; `auxlayer::metrics::x_avg`); empty for a single-layer run.
+    pub x_avg: Vec<f64>,
 }
 
 impl Loaded {
@@ -363,6 +366,7 @@ impl Loaded {
                 .map(|e| e.agent.map_or(0, |a| a.get()))
                 .collect(),
             solve_s,
+            x_avg: auxlayer::metrics::x_avg(sc, &run),
         };
         (data, KeptRun(Some(run)))
     }
@@ -417,6 +421,7 @@ fn single_run(sc: &Scenario, p: &dyn auxlayer_core::protocol::Protocol) -> RunDa
         event_layer: run.events.iter().map(|_| "physical").collect(),
         event_agent: run.events.iter().map(|e| e.1 as u32 + 1).collect(),
         solve_s: run.stats.solve_s,
+        x_avg: Vec::new(),
     }
 }
 

@@ -159,9 +159,9 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "MIET bound, Theorem 2, physical (dynamic) [s]",
         "MIET bound, Theorem 2, auxiliary (dynamic) [s]",
         "MIET bound, appendix (static) [s]",
-        "respected",
+        "respected (Theorem 2 or appendix)",
         "MIET bound, direct (static) [s]",
-        "respected",
+        "respected (direct)",
         "bounds guaranteed",
     ]);
     for (k, b) in BETAS.iter().enumerate() {
@@ -220,7 +220,7 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
     write(
         out,
         "static.md",
-        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = {})\n\nThe static trigger fires both layers at once, so its two event counts are equal. The paper's bounds: Theorem 2's, one per layer, for the dynamic trigger; the appendix's, one for both layers, for the static trigger (the first column \"respected\" is for them). The direct bound (static trigger only) is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", dt(), st.md()),
+        &format!("# The static (state-based) trigger beside the dynamic trigger (Euler dt = {})\n\nThe static trigger fires both layers at once, so its two event counts are equal. The paper's bounds: Theorem 2's, one per layer, for the dynamic trigger; the appendix's, one for both layers, for the static trigger (the column \"respected (Theorem 2 or appendix)\" is for them). The direct bound (static trigger only) is `1 / sqrt(M_x^2/a^2 + M_z^2/b^2)` from `||e_x|| <= M_x tau`, `||e_z|| <= M_z tau`.\n\n{}", dt(), st.md()),
     )?;
 
     // Integrators.
