@@ -919,3 +919,15 @@ fn attacks_with_more_features_than_the_integrator_can_resolve() {
     let m = reject(&["solver.max_breakpoints=0"]);
     has(&m, &["`solver.max_breakpoints`"]);
 }
+
+#[test]
+fn record_dt_in_two_places_gives_both_values() {
+    let m = reject(&["output.record_dt=0.02", "solver.record_dt=0.01"]);
+    has(
+        &m,
+        &[
+            "`output.record_dt` = 0.02 and solver.record_dt = 0.01",
+            "record_dt in one place",
+        ],
+    );
+}

@@ -357,7 +357,7 @@ pub(super) fn layer_graph(
     match (edges, graph) {
         (Some(_), Some(_)) => Err(Error::invalid(
             format!("{section}.graph"),
-            "(given with edges)",
+            format!("a generator, with `{section}.edges` given too"),
             "either `edges` or `graph`, not both",
         )),
         (None, None) => Err(Error::invalid(

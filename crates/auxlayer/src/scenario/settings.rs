@@ -300,10 +300,14 @@ pub(super) fn build_solver(
         }
     };
     let (record_key, record_dt) = match (f.record_dt, output_record_dt) {
-        (Some(_), Some(_)) => {
+        (Some(a), Some(b)) => {
             return Err(Error::invalid(
                 "output.record_dt",
-                "(given with solver.record_dt)",
+                format!(
+                    "{} and solver.record_dt = {}",
+                    crate::number::number(b),
+                    crate::number::number(a)
+                ),
                 "record_dt in one place: [output] or [solver], not both",
             ))
         }
