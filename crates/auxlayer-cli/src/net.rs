@@ -6,6 +6,7 @@ use crate::net_common::{net_err, net_options, split_agents, wall_line};
 use anyhow::{anyhow, bail, Context, Result};
 use auxlayer_net::auth::MasterKey;
 use auxlayer_net::config;
+use auxlayer_net::net::node_timing_warning;
 use auxlayer_net::net::{run_net, write_outputs};
 use auxlayer_net::runtime::{run_node, zenoh_config, NodeSpec, Role, Start};
 use auxlayer_net::wire::Keys;
@@ -48,6 +49,9 @@ pub fn net(a: &NetArgs) -> Result<ExitCode> {
         .is_some_and(|r| r.external_robots())
     {
         bail!("network.ros2.robots = \"external\": `net` simulates its robots; drive external robots with `auxlayer node physical --ros2 --robots external`");
+    }
+    if ns.scenario.output.agents.is_some() {
+        eprintln!("note: [output] agents is not used by `net`: a networked run records every agent (each node logs its own)");
     }
     let text = ns.text.clone();
     let opts = net_options(a, split_agents(a.split.as_deref().unwrap_or("layers"))?)?;
@@ -255,9 +259,11 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         "{}",
         waiting_line(role.name(), waits_for(role, &ns), &a.listen, &a.connect)
     );
+    let sc = Arc::new(ns.scenario);
+    let net = ns.network.clone();
     let spec = NodeSpec {
         role,
-        scenario: Arc::new(ns.scenario),
+        scenario: sc.clone(),
         net: ns.network,
         keys,
         master,
@@ -281,6 +287,9 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         );
     }
     let stats = result.map_err(net_err)?;
+    if let Some(w) = node_timing_warning(&stats, &sc, &net) {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "{}; log in {}",
         final_line(role.name(), &stats),
@@ -397,6 +406,7 @@ fn agent_node(
     use auxlayer_net::split::{run_agent, run_attacker, AgentSpec, AttackerSpec};
     let zenoh = zenoh_config(mode, &a.listen, &a.connect).map_err(net_err)?;
     let sc = Arc::new(ns.scenario);
+    let net = ns.network.clone();
     auxlayer_net::agent::check_split(&sc).map_err(net_err)?;
     let who = match (role.layer(), a.agent) {
         (Some(_), Some(i)) => format!("{} agent {i}", role.name()),
@@ -425,7 +435,7 @@ fn agent_node(
             }
             eprintln!("{waiting}");
             run_attacker(AttackerSpec {
-                scenario: sc,
+                scenario: sc.clone(),
                 net: ns.network,
                 keys,
                 zenoh,
@@ -451,7 +461,7 @@ fn agent_node(
                 } else {
                     Start::Query
                 },
-                scenario: sc,
+                scenario: sc.clone(),
                 law,
                 topo,
                 net: ns.network,
@@ -465,6 +475,9 @@ fn agent_node(
         }
     }
     .map_err(net_err)?;
+    if let Some(w) = node_timing_warning(&stats, &sc, &net) {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "{}; log in {}",
         final_line(&stats.node, &stats),

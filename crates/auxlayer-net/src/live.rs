@@ -527,9 +527,7 @@ pub fn watch_view(
     use std::sync::mpsc;
     use zenoh::Wait;
     let cfg = crate::runtime::zenoh_config("client", &[], connect)?;
-    let session = zenoh::open(cfg)
-        .wait()
-        .map_err(NetError::zenoh(format!("connecting to {connect:?}")))?;
+    let session = crate::runtime::open_session(cfg, "watch")?;
     // `None`: a status whose name is not its key's.
     let (tx, rx) = mpsc::channel::<Option<Status>>();
     let sub = session

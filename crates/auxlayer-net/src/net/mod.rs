@@ -35,4 +35,4 @@ pub use single::{
     merge_single, run_net_single, single_prediction_overrides, write_single_outputs,
     SingleNetOutcome,
 };
-pub use summary::{nodes_method, prediction_overrides, write_outputs};
+pub use summary::{node_timing_warning, nodes_method, prediction_overrides, write_outputs};

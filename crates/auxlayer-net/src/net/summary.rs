@@ -82,6 +82,20 @@ pub(super) fn network_section(
     out
 }
 
+/// The tick-rate warning of one node (`auxlayer node`, a layer or an agent node) from
+/// its own counters: the one `auxlayer net` prints for its run ([`timing_section`]);
+/// `None` when the node kept its tick rate, or for the attacker (no deadlines of its
+/// own).
+pub fn node_timing_warning(
+    stats: &NodeStats,
+    sc: &auxlayer::Scenario,
+    net: &crate::config::NetworkConfig,
+) -> Option<String> {
+    let tick = crate::config::tick_period(sc, net);
+    let (_, w) = timing_section(std::slice::from_ref(stats), tick, net.time_scale);
+    w.into_iter().next()
+}
+
 /// `network.timing`: how late the layers' nodes ran their ticks (the attacker, which
 /// relays what arrives, has no deadlines of its own), whether they kept the tick rate
 /// ([`Lateness::kept`]), and the warnings a run that did not must print.
@@ -320,5 +334,34 @@ mod tests {
             "{}",
             w[0]
         );
+    }
+
+    /// `auxlayer node` warned of nothing when it fell behind its ticks: one node's
+    /// counters give the warning of `auxlayer net`, and none when it kept the rate.
+    #[test]
+    fn one_node_late_on_its_ticks_gets_the_net_warning() {
+        let path = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper-simulation.toml"
+        ));
+        let ns = crate::config::load(path, &[]).expect("loads");
+        let tick = crate::config::tick_period(&ns.scenario, &ns.network);
+        let tick_ns = (tick / ns.network.time_scale * 1e9) as u64;
+        let mut s = NodeStats {
+            node: "physical".into(),
+            ..Default::default()
+        };
+        for _ in 0..100 {
+            s.lateness.tick(0, tick_ns);
+        }
+        assert_eq!(node_timing_warning(&s, &ns.scenario, &ns.network), None);
+        for _ in 0..50 {
+            s.lateness.tick(3 * tick_ns, tick_ns);
+        }
+        let w = node_timing_warning(&s, &ns.scenario, &ns.network).expect("a warning");
+        let (_, net) = timing_section(std::slice::from_ref(&s), tick, ns.network.time_scale);
+        assert_eq!(vec![w], net);
+        s.node = "attacker".into();
+        assert_eq!(node_timing_warning(&s, &ns.scenario, &ns.network), None);
     }
 }

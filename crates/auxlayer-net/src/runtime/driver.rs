@@ -257,9 +257,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     let dir = d.log_dir.join(&name);
     std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
     let router = is_router(&d.zenoh);
-    let session = zenoh::open(d.zenoh)
-        .wait()
-        .map_err(NetError::zenoh("opening the zenoh session"))?;
+    let session = super::session::open_session(d.zenoh, &name)?;
     // One node of each name per run: a second deployment with the same run name on the
     // same network would read the first one's messages (and it, this one's).
     let alive = d.keys.alive(&name);

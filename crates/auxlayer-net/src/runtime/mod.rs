@@ -24,6 +24,6 @@ pub(crate) use files::Log;
 pub use node::run_node;
 pub use session::{check_start, StartAuth, MAX_START_AHEAD_S};
 pub use session::{
-    fits_in_a_message, hub_config, node_config, wait_peers, zenoh_config, NodeSpec, Start,
-    MAX_VALUES, STATUS_INGRESS_HZ, STATUS_SPACING,
+    fits_in_a_message, hub_config, node_config, open_session, wait_peers, zenoh_config, NodeSpec,
+    Start, CONNECT_RETRY_S, MAX_VALUES, STATUS_INGRESS_HZ, STATUS_SPACING,
 };

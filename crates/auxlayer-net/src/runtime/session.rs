@@ -52,6 +52,69 @@ pub fn zenoh_config(mode: &str, listen: &[String], connect: &[String]) -> Result
     Ok(c)
 }
 
+/// How long a node started by hand (`auxlayer node ... --connect`, `auxlayer watch`)
+/// keeps trying to reach the endpoint it connects to, seconds: as long as a node waits
+/// for its peers once connected (the subscribers of its first messages), so that nodes
+/// started all at once, the listener among them, meet whatever the order.
+pub const CONNECT_RETRY_S: u64 = 30;
+
+/// Opens a zenoh session of configuration `c`. A client (`auxlayer node ... --connect`
+/// without `--listen`, `auxlayer watch`) whose endpoint is not there yet says so on
+/// stderr, as `who`, and keeps trying for [`CONNECT_RETRY_S`] (zenoh's `connect/retry`);
+/// then it fails naming the endpoint. Any other session opens as zenoh opens it.
+pub fn open_session(c: zenoh::Config, who: &str) -> Result<zenoh::Session> {
+    let client = c
+        .get_json("mode")
+        .is_ok_and(|m| m.trim_matches('"') == "client");
+    let endpoints = c
+        .get_json("connect/endpoints")
+        .unwrap_or_default()
+        .trim_matches(['[', ']'])
+        .replace('"', "");
+    if !client || endpoints.is_empty() {
+        return zenoh::open(c)
+            .wait()
+            .map_err(NetError::zenoh("opening the zenoh session"));
+    }
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v).map_err(|e| {
+            NetError::Config(format!(
+                "zenoh configuration {k} = {v}: {}",
+                without_source_paths(&e.to_string())
+            ))
+        })
+    };
+    // One try first (zenoh's default for a client): most often the endpoint is there.
+    let mut once = c.clone();
+    set(&mut once, "connect/timeout_ms", "0".into())?;
+    set(&mut once, "connect/exit_on_failure", "true".into())?;
+    let first = match zenoh::open(once).wait() {
+        Ok(s) => return Ok(s),
+        Err(e) => without_source_paths(&e.to_string()),
+    };
+    eprintln!(
+        "{who}: connecting to {endpoints}: not there yet, retrying for up to {CONNECT_RETRY_S} s"
+    );
+    let mut c = c;
+    set(
+        &mut c,
+        "connect/timeout_ms",
+        (CONNECT_RETRY_S * 1000).to_string(),
+    )?;
+    set(&mut c, "connect/exit_on_failure", "true".into())?;
+    set(
+        &mut c,
+        "connect/retry",
+        "{ period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2 }".into(),
+    )?;
+    zenoh::open(c).wait().map_err(|e| {
+        NetError::Meeting(format!(
+            "nothing answered at {endpoints} for {CONNECT_RETRY_S} s ({first}; then {}): is the node that listens there (--listen) running, and is this its endpoint?",
+            without_source_paths(&e.to_string())
+        ))
+    })
+}
+
 /// The in-process router of `auxlayer net` (one node per layer): listens on `listen`,
 /// and tells the nodes connected to it about each other (gossip, over these unicast
 /// sessions only: multicast scouting stays off), so that they connect to each other.
