@@ -331,9 +331,10 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     // shares the zenoh threads with the node's samples and anyone can put on the key:
     // it only keeps the bytes (parsed once, at the end).
     let peer_seen = Arc::new(Mutex::new(PeerSeen::default()));
+    let mut peer_sub = None;
     if let Some(peer) = &peer {
         let seen = peer_seen.clone();
-        subs.push(
+        peer_sub = Some(
             session
                 .declare_subscriber(d.keys.status(peer))
                 .allowed_origin(zenoh::sample::Locality::Remote)
@@ -516,6 +517,13 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     if router && result.as_ref().is_ok_and(|r| r.0) {
         std::thread::sleep(ROUTER_LINGER);
     }
+    // A peer killed in the last PEER_SILENT_S of the run was heard too recently to count
+    // as gone: the node waits, at most until the peer has been silent that long, for
+    // the peer's last status ("done"), and only then judges it (below).
+    if peer.is_some() && d.stop_at.is_none() && result.as_ref().is_ok_and(|r| r.0) {
+        wait_peer_done(&peer_seen);
+    }
+    drop(peer_sub);
     // The rider (ROS 2) after the last status: that status carries the feed's last rows,
     // which the rider publishes.
     drop(rider);
@@ -549,6 +557,23 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         }
     }
     Ok(stats)
+}
+
+/// Waits until the peer's last status says it is done, or the peer has been silent for
+/// [`PEER_SILENT_S`] of wall time, or was never heard.
+fn wait_peer_done(seen: &Mutex<PeerSeen>) {
+    loop {
+        {
+            let s = seen.lock().unwrap_or_else(|e| e.into_inner());
+            let silent_s = now_ns().saturating_sub(s.at_ns) as f64 * 1e-9;
+            let done =
+                serde_json::from_slice::<crate::record::Status>(&s.last).is_ok_and(|st| st.done);
+            if s.at_ns == 0 || done || silent_s > PEER_SILENT_S {
+                return;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// The tick loop; returns whether the node completed the run, and when it put its last

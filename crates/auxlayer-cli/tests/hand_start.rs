@@ -1,0 +1,200 @@
+//! Nodes started by hand as a user starts them: all at once, the listener not first; a
+//! peer killed just before the run's end; `net` given `[output] agents`. Binds
+//! 127.0.0.1 only; every child is killed if the test fails or runs out of time.
+#![cfg(feature = "net")]
+
+use std::path::Path;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_auxlayer");
+const PAPER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenarios/paper-simulation.toml"
+);
+
+/// The children, killed and reaped when dropped (a failed assertion, a timeout).
+struct Children(Vec<Child>);
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn keygen(dir: &Path) {
+    let key = Command::new(BIN).arg("keygen").output().unwrap();
+    assert!(key.status.success());
+    std::fs::write(dir.join("key"), &key.stdout).unwrap();
+}
+
+/// `auxlayer node ROLE` with `flag endpoint`, its stderr in `<dir>/<role>.err`.
+fn node(dir: &Path, role: &str, flag: &str, endpoint: &str, sets: &[&str]) -> Child {
+    let err = std::fs::File::create(dir.join(format!("{role}.err"))).unwrap();
+    let mut cmd = Command::new(BIN);
+    cmd.args(["node", role, PAPER, flag, endpoint]);
+    if role != "attacker" {
+        cmd.arg("--key").arg(dir.join("key"));
+    }
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--log")
+        .arg(dir.join("logs"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(err))
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {BIN} node {role}: {e}"))
+}
+
+fn stderr_of(dir: &Path, role: &str) -> String {
+    std::fs::read_to_string(dir.join(format!("{role}.err"))).unwrap_or_default()
+}
+
+/// Waits (at most `limit`) for a child to exit.
+fn exit_of(c: &mut Child, what: &str, limit: u64) -> ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = c.try_wait().unwrap() {
+            return s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(limit),
+            "{what} still runs after {limit} s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The connecting nodes, started before the listener, used to exit at once ("Unable to
+/// connect"); they now say they are retrying, and meet the listener once it is up.
+#[test]
+fn connecting_nodes_started_before_the_listener_wait_for_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    keygen(d);
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let sets = ["network.time_scale=10", "t_end=20"];
+    let mut children = Children(vec![
+        node(d, "physical", "--connect", &endpoint, &sets),
+        node(d, "attacker", "--connect", &endpoint, &sets),
+    ]);
+    // Both have found nobody there (and are still running) before the listener starts.
+    let retrying = format!("connecting to {endpoint}: not there yet, retrying for up to 30 s");
+    for (i, role) in ["physical", "attacker"].iter().enumerate() {
+        let t0 = Instant::now();
+        while !stderr_of(d, role).contains(&retrying) {
+            if let Some(s) = children.0[i].try_wait().unwrap() {
+                panic!(
+                    "{role} exited ({s}) with no listener:\n{}",
+                    stderr_of(d, role)
+                );
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "{role} does not say it retries:\n{}",
+                stderr_of(d, role)
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    children
+        .0
+        .push(node(d, "auxiliary", "--listen", &endpoint, &sets));
+    for (i, role) in ["physical", "attacker", "auxiliary"].iter().enumerate() {
+        let s = exit_of(&mut children.0[i], role, 60);
+        assert!(s.success(), "{role}: {s}\n{}", stderr_of(d, role));
+    }
+    assert!(d.join("logs/physical/final.json").is_file());
+    assert!(d.join("logs/auxiliary/final.json").is_file());
+}
+
+/// A peer killed in the last two seconds of wall time went unnoticed (the other node
+/// exited 0): the node now waits for the peer's "done" before it judges it.
+#[test]
+fn a_peer_killed_just_before_the_end_is_noticed() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    keygen(d);
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    // 60 s of run time in 6 s of wall time; the auxiliary node is killed at t = 55 s,
+    // 0.5 s of wall time before the end.
+    let sets = ["network.time_scale=10", "t_end=60"];
+    let mut children = Children(vec![node(d, "auxiliary", "--listen", &endpoint, &sets)]);
+    children
+        .0
+        .push(node(d, "physical", "--connect", &endpoint, &sets));
+    children
+        .0
+        .push(node(d, "attacker", "--connect", &endpoint, &sets));
+    let log = d.join("logs/auxiliary/samples.csv");
+    let last_t = || {
+        std::fs::read_to_string(&log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .last()
+                    .and_then(|l| l.split(',').next()?.parse::<f64>().ok())
+            })
+            .unwrap_or(0.0)
+    };
+    let t0 = Instant::now();
+    while last_t() < 55.0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the auxiliary node did not reach t = 55 s: {}",
+            stderr_of(d, "auxiliary")
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    children.0[0].kill().unwrap();
+    let _ = children.0[0].wait();
+    let s = exit_of(&mut children.0[1], "physical", 60);
+    let err = stderr_of(d, "physical");
+    assert!(!s.success(), "physical exited 0:\n{err}");
+    assert!(
+        err.contains("the auxiliary node fell silent at t = ") && err.contains("ran alone"),
+        "{err}"
+    );
+}
+
+/// `net` wrote every agent with `[output] agents` set and said nothing.
+#[test]
+fn net_says_it_records_every_agent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(BIN)
+        .args(["net", PAPER, "--set", "output.agents=[1,2]"])
+        .args([
+            "--set",
+            "network.time_scale=10",
+            "--set",
+            "t_end=5",
+            "--no-plots",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(
+            "note: [output] agents is not used by `net`: a networked run records every agent"
+        ),
+        "{err}"
+    );
+}
