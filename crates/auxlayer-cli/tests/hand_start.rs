@@ -198,3 +198,23 @@ fn net_says_it_records_every_agent() {
         "{err}"
     );
 }
+
+/// An endpoint nobody ever opens: `watch` retries for 30 s, then ends with an error
+/// naming it, exit status 1.
+#[test]
+fn an_endpoint_never_opened_ends_with_an_error_naming_it() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let out = Command::new(BIN)
+        .args(["watch", "--connect", &endpoint, "--run", "nobody"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "watch: connecting to {endpoint}: not there yet, retrying for up to 30 s"
+        )) && err.contains(&format!("error: nothing answered at {endpoint} for 30 s")),
+        "{err}"
+    );
+}

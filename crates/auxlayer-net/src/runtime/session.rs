@@ -88,10 +88,9 @@ pub fn open_session(c: zenoh::Config, who: &str) -> Result<zenoh::Session> {
     let mut once = c.clone();
     set(&mut once, "connect/timeout_ms", "0".into())?;
     set(&mut once, "connect/exit_on_failure", "true".into())?;
-    let first = match zenoh::open(once).wait() {
-        Ok(s) => return Ok(s),
-        Err(e) => without_source_paths(&e.to_string()),
-    };
+    if let Ok(s) = zenoh::open(once).wait() {
+        return Ok(s);
+    }
     eprintln!(
         "{who}: connecting to {endpoints}: not there yet, retrying for up to {CONNECT_RETRY_S} s"
     );
@@ -109,7 +108,7 @@ pub fn open_session(c: zenoh::Config, who: &str) -> Result<zenoh::Session> {
     )?;
     zenoh::open(c).wait().map_err(|e| {
         NetError::Meeting(format!(
-            "nothing answered at {endpoints} for {CONNECT_RETRY_S} s ({first}; then {}): is the node that listens there (--listen) running, and is this its endpoint?",
+            "nothing answered at {endpoints} for {CONNECT_RETRY_S} s ({}): is the node that listens there (--listen) running, and is this its endpoint?",
             without_source_paths(&e.to_string())
         ))
     })
