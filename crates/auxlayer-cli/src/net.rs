@@ -210,7 +210,8 @@ pub fn merge(a: &MergeArgs) -> Result<ExitCode> {
         wall: false,
     };
     if !a.json {
-        println!("merged the node logs in {}", a.log.display());
+        // A note: on stderr, so that stdout holds the summary alone.
+        eprintln!("merged the node logs in {}", a.log.display());
     }
     write_and_print(&shown, &sc, &text, &outcome)
 }

@@ -72,4 +72,24 @@ fn merge_gives_net_s_run_and_refuses_logs_of_another_configuration() {
     ] {
         assert!(err.contains(want), "no {want:?} in {err}");
     }
+    // Another scenario's logs (the robots: 3 agents): refused, not merged into 5 agents.
+    let robots = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-robots-attack.toml"
+    );
+    let m = Command::new(BIN)
+        .args(["merge", robots, "--no-plots", "--log"])
+        .arg(&logs)
+        .arg("--out")
+        .arg(dir.path().join("other"))
+        .args(RUN)
+        .output()
+        .unwrap();
+    assert_eq!(m.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&m.stderr);
+    assert!(
+        err.contains("these logs are of a scenario with 5 agents")
+            && err.contains("the scenario here has 3"),
+        "{err}"
+    );
 }

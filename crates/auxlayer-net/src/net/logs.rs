@@ -51,6 +51,7 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
     let net = &ns.network;
     let tick = tick_period(sc, net);
     same_configuration(log_dir, sc.t_end, net.time_scale)?;
+    same_agents(log_dir, sc.agents())?;
     let (run, events) = merge(sc, log_dir, tick)?;
     let stats: Vec<NodeStats> = NODES
         .iter()
@@ -118,5 +119,28 @@ fn same_configuration(log_dir: &Path, t_end: f64, time_scale: f64) -> Result<()>
         "{}: these logs are of another configuration than the scenario's: {}; merge with the scenario and the overrides the nodes ran with",
         log_dir.display(),
         wrong.join("; ")
+    )))
+}
+
+/// Refuses logs of a scenario with another number of agents (a physical node's
+/// `samples.csv` has a state column `s<i>` per agent): merged, their columns would be
+/// taken for other agents' states.
+fn same_agents(log_dir: &Path, agents: usize) -> Result<()> {
+    let samples = log_dir.join("physical/samples.csv");
+    let text = std::fs::read_to_string(&samples).map_err(NetError::io("read", &samples))?;
+    let header = text.lines().next().unwrap_or("");
+    let logged = header
+        .split(',')
+        .filter(|c| {
+            c.strip_prefix('s')
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+        })
+        .count();
+    if logged == agents {
+        return Ok(());
+    }
+    Err(NetError::Config(format!(
+        "{}: these logs are of a scenario with {logged} agents (physical/samples.csv's columns s1..s{logged}), the scenario here has {agents}: merge with the scenario the nodes ran",
+        log_dir.display()
     )))
 }
