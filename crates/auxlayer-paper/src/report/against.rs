@@ -14,13 +14,14 @@ pub const FIGURE: &str = "fig8-against-wmsr";
 /// `auxlayer compare`'s table.
 pub const CONTINUOUS: &str = auxlayer::compare::CONTINUOUS;
 
-/// Every protocol's outcome on every scenario of the section (`against-wmsr.csv`): the
-/// columns of `compare.csv` after the scenario's name, each number written for a reader
-/// ([`number`]), and `link_messages` [`CONTINUOUS`] for a protocol that uses its links
-/// continuously ([`continuous_links`]).
-pub fn against_table(compared: &[Compared]) -> Table {
+/// A row per protocol and scenario under `compare.csv`'s header with the scenario's name
+/// first; `row` gives a row's cells from the scenario, the outcome and its
+/// `compare.csv` row.
+fn per_scenario(
+    compared: &[Compared],
+    row: impl Fn(&Compared, &Outcome, &[String]) -> Vec<String>,
+) -> Table {
     let mut t = Table::default();
-    let opt = |v: Option<f64>| v.map_or(String::new(), number);
     for c in compared {
         let rows = auxlayer::compare::table(&c.outcomes);
         if t.header.is_empty() {
@@ -29,49 +30,48 @@ pub fn against_table(compared: &[Compared]) -> Table {
                 .collect();
         }
         for (o, r) in c.outcomes.iter().zip(&rows[1..]) {
-            let links = if continuous_links(&c.sc, &o.protocol) {
-                CONTINUOUS.to_string()
-            } else {
-                o.link_messages.to_string()
-            };
-            t.row(vec![
-                c.sc.name.clone(),
-                o.protocol.clone(),
-                number(o.final_error),
-                opt(o.mean_error_last_tenth),
-                opt(o.settle_time),
-                o.events.to_string(),
-                links,
-                opt(o.trusted_compromised_fraction),
-                // The termination, as `compare.csv` writes it (its last column).
-                r.last().cloned().unwrap_or_default(),
-            ]);
+            t.row(row(c, o, r));
         }
     }
     t
+}
+
+/// Every protocol's outcome on every scenario of the section, for a reader (the page,
+/// `against-wmsr.md`): the columns of `compare.csv` after the scenario's name, each
+/// number written by [`number`], and `link_messages` [`CONTINUOUS`] for a protocol that
+/// uses its links continuously ([`continuous_links`]).
+pub fn against_table(compared: &[Compared]) -> Table {
+    let opt = |v: Option<f64>| v.map_or(String::new(), number);
+    per_scenario(compared, |c, o, r| {
+        let links = if continuous_links(&c.sc, &o.protocol) {
+            CONTINUOUS.to_string()
+        } else {
+            o.link_messages.to_string()
+        };
+        vec![
+            c.sc.name.clone(),
+            o.protocol.clone(),
+            number(o.final_error),
+            opt(o.mean_error_last_tenth),
+            opt(o.settle_time),
+            o.events.to_string(),
+            links,
+            opt(o.trusted_compromised_fraction),
+            // The termination, as `compare.csv` writes it (its last column).
+            r.last().cloned().unwrap_or_default(),
+        ]
+    })
 }
 
 /// `against-wmsr.csv`: `compare.csv`'s rows for every scenario of the section, after
 /// the scenario's name: every digit, and `link_messages` the count (the table for a
 /// reader, [`against_table`], writes `continuous` and rounds).
 pub fn against_csv_table(compared: &[Compared]) -> Table {
-    let mut t = Table::default();
-    for c in compared {
-        let rows = auxlayer::compare::table(&c.outcomes);
-        if t.header.is_empty() {
-            t.header = std::iter::once("scenario".to_string())
-                .chain(rows[0].iter().cloned())
-                .collect();
-        }
-        for r in &rows[1..] {
-            t.row(
-                std::iter::once(c.sc.name.clone())
-                    .chain(r.iter().cloned())
-                    .collect(),
-            );
-        }
-    }
-    t
+    per_scenario(compared, |c, _, r| {
+        std::iter::once(c.sc.name.clone())
+            .chain(r.iter().cloned())
+            .collect()
+    })
 }
 
 /// Whether a protocol's tracking error stays within the band to the end.
