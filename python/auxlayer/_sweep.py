@@ -181,7 +181,10 @@ def compare(
     and solver; in parallel in Rust), as ``auxlayer compare``, and returns one row per
     protocol: ``final_error`` and ``mean_error_last_tenth`` (``max_i |x_i - x0|``),
     ``settle_time`` (from when it stays within ``band``), ``events``,
-    ``link_messages``, ``trusted_compromised_fraction`` and ``termination`` (its kind).
+    ``link_messages``, ``links_every_step`` (``True`` where ``link_messages`` counts
+    solver steps times directed links, for a protocol that uses its links at every
+    step, not values sent), ``trusted_compromised_fraction`` and ``termination`` (its
+    kind).
     The scenario's ``[protocol]`` parameters (``f``, ``c0``, ``c1``, ``alpha``) are used by
     every protocol that has them."""
     import pandas as pd

@@ -154,6 +154,8 @@ def test_compare_returns_a_table_per_protocol():
     err = dict(zip(df["protocol"], df["final_error"]))
     assert err["w-msr"] < 0.05 < err["none"]
     assert (df["termination"] == "completed").all()
+    # These three use their links at every solver step: link_messages counts steps.
+    assert df["links_every_step"].tolist() == [True, True, True]
     # An unknown protocol is a bad argument, named before anything runs.
     with pytest.raises(ValueError, match="protocols: 'bogus' is not a protocol"):
         auxlayer.compare(sc, ["bogus"])

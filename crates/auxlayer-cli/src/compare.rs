@@ -2,7 +2,7 @@
 use crate::cli::{CompareArgs, RunArgs};
 use anyhow::{Context, Result};
 use auxlayer::compare::{
-    compare as run_all, continuous_links, default_kinds, table, Outcome, CONTINUOUS,
+    compare as run_all, continuous_links, default_kinds, table, Outcome, CONTINUOUS, LINK_COUNTS,
 };
 use auxlayer::single::{simulate_single, write_single, SingleRun, SingleSummary};
 use auxlayer::Scenario;
@@ -141,6 +141,7 @@ fn shown_number(cell: &str) -> String {
 /// the count, solver steps times directed links).
 fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<Vec<String>> {
     let links = rows[0].iter().position(|h| h == "link_messages");
+    let counts = rows[0].iter().position(|h| h == LINK_COUNTS);
     rows.iter()
         .enumerate()
         .map(|(k, r)| {
@@ -149,6 +150,10 @@ fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<
                 if continuous_links(sc, &o.protocol) {
                     r[j] = CONTINUOUS.to_string();
                 }
+            }
+            // The word `continuous` says it for a reader.
+            if let Some(j) = counts {
+                r.remove(j);
             }
             r
         })

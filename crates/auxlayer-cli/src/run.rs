@@ -163,15 +163,16 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let estimate = output::estimated_trajectory_bytes(&sc);
     if estimate > sc.output.max_bytes {
         anyhow::bail!(
-            "trajectory.csv would take about {:.1} MB on the solver.record_dt grid alone, more than [output] max_bytes = {} bytes; record fewer agents ([output] agents = [1, 2, 3]), a coarser grid (record_dt), or raise max_bytes",
-            estimate as f64 / 1e6,
-            sc.output.max_bytes
+            "trajectory.csv would take about {} MB on the solver.record_dt grid alone, more than [output] max_bytes = {} bytes ({} MB); record fewer agents ([output] agents = [1, 2, 3]), a coarser grid (record_dt), or raise max_bytes",
+            megabytes(estimate),
+            sc.output.max_bytes,
+            megabytes(sc.output.max_bytes)
         );
     }
     if estimate > 1 << 30 {
         eprintln!(
-            "note: trajectory.csv will take about {:.1} GB; [output] agents and record_dt reduce it",
-            estimate as f64 / 1e9
+            "note: trajectory.csv will take about {} GB; [output] agents and record_dt reduce it",
+            auxlayer::number::number((estimate as f64 / 1e8).round() / 10.0)
         );
     }
     if let Some(note) = work_note(&sc) {
@@ -231,4 +232,14 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
         );
         Ok(ExitCode::from(3))
     }
+}
+
+/// A byte count in megabytes to three digits, by the number rule (`2800`, `0.002`).
+fn megabytes(bytes: u64) -> String {
+    let mb = bytes as f64 / 1e6;
+    if mb == 0.0 {
+        return "0".into();
+    }
+    let unit = 10f64.powi(mb.log10().floor() as i32 - 2);
+    auxlayer::number::number((mb / unit).round() * unit)
 }

@@ -629,3 +629,24 @@ fn network_errors_name_no_source_files() {
     assert!(!stderr.contains(".cargo/registry"), "{stderr}");
     assert!(!stderr.contains(".rs:"), "{stderr}");
 }
+
+/// The `max_bytes` refusal gives the estimate and the limit in one unit beside the
+/// byte count the key takes, both by the number rule.
+#[test]
+fn the_max_bytes_refusal_writes_both_sizes_in_megabytes() {
+    let p = paper();
+    let o = auxlayer(&[
+        "run",
+        "--no-plots",
+        "--set",
+        "output.max_bytes=2000",
+        p.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("more than [output] max_bytes = 2000 bytes (0.002 MB)"),
+        "{err}"
+    );
+    assert!(!err.contains(".0 MB"), "{err}");
+}

@@ -52,7 +52,7 @@ fn w_msr_reaches_the_leader_on_a_robust_graph_with_a_compromised_agent() {
     assert!(final_error(&r, "none") > 10.0);
     assert!(final_error(&r, "auxiliary") > 10.0);
     // W-MSR never used the compromised values; no defence always did.
-    let trusted = |p: &str| -> f64 { r.iter().find(|x| &x[0] == p).unwrap()[6].parse().unwrap() };
+    let trusted = |p: &str| -> f64 { r.iter().find(|x| &x[0] == p).unwrap()[7].parse().unwrap() };
     assert_eq!(trusted("w-msr"), 0.0);
     assert_eq!(trusted("none"), 1.0);
     for f in ["compare.md", "compare.png", "compare.svg"] {
@@ -95,18 +95,18 @@ fn the_link_attack_comparisons_say_what_their_files_claim() {
     assert!(column(&r, "w-msr", 1) < 0.05);
     assert!(column(&r, "none", 1) > 10.0);
     assert!(column(&r, "auxiliary", 1) > 5.0);
-    assert_eq!(column(&r, "w-msr", 6), 0.0);
-    assert_eq!(column(&r, "none", 6), 1.0);
+    assert_eq!(column(&r, "w-msr", 7), 0.0);
+    assert_eq!(column(&r, "none", 7), 1.0);
     let r = compare_three("ring10-replay.toml");
     assert!(column(&r, "w-msr", 1) < 0.05);
     assert!(column(&r, "none", 1) > 0.1);
-    assert_eq!(column(&r, "w-msr", 6), 0.0);
+    assert_eq!(column(&r, "w-msr", 7), 0.0);
     let r = compare_three("ring10-dos.toml");
     assert!(column(&r, "auxiliary", 1) < 0.05);
     assert!(column(&r, "none", 1) < 0.05);
     assert!(column(&r, "w-msr", 1) < 0.1);
     // Half of the time every link between followers is in a window.
-    assert!((column(&r, "none", 6) - 0.5).abs() < 0.01);
+    assert!((column(&r, "none", 7) - 0.5).abs() < 0.01);
 }
 
 /// On the paper's graph and attack W-MSR with f = 1 does not reach the leader: agents 4
@@ -335,9 +335,23 @@ fn continuous_link_counts_read_continuous_in_the_printed_table_and_markdown() {
             .unwrap_or_else(|| panic!("no row {p}: {stdout}"))
             .split_whitespace()
             .collect();
-        let count: u64 = csv.iter().find(|r| &r[0] == p).unwrap()[5].parse().unwrap();
+        let row = csv.iter().find(|r| &r[0] == p).unwrap();
+        let count: u64 = row[5].parse().unwrap();
         assert!(count > 0, "{p}: the CSV keeps the count");
         let continuous = p != "et-w-msr";
+        // ... and says what it counts, in a column of its own.
+        let header = csv::Reader::from_path(out.path().join("compare.csv"))
+            .unwrap()
+            .headers()
+            .unwrap()
+            .clone();
+        assert_eq!(&header[6], "link_messages_count");
+        let counts = if continuous {
+            "solver steps x directed links"
+        } else {
+            "values sent"
+        };
+        assert_eq!(&row[6], counts, "{p}: {row:?}");
         assert_eq!(cells.contains(&"continuous"), continuous, "{p}: {stdout}");
         assert_eq!(
             cells.contains(&count.to_string().as_str()),

@@ -50,7 +50,12 @@ fn the_section_runs_one_scenario_of_each_role_with_every_protocol() {
     // The CSV's cells are the outcomes' own values, for a program: every digit, the
     // link count where the table for a reader writes "continuous".
     let c = against_csv_table(r);
-    assert_eq!(c.header, t.header);
+    // The CSV has one column more: what each link count counts, which the table for
+    // a reader says with the word "continuous".
+    let mut said = c.header.clone();
+    said.retain(|h| h != "link_messages_count");
+    assert_eq!(said, t.header);
+    assert_eq!(said.len() + 1, c.header.len());
     let (fe, lm) = (
         c.header.iter().position(|h| h == "final_error").unwrap(),
         c.header.iter().position(|h| h == "link_messages").unwrap(),

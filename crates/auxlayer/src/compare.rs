@@ -27,6 +27,15 @@ pub const DEFAULT_BAND: f64 = 0.05;
 /// times links, not of transmissions, and is not set beside ET-W-MSR's broadcasts.
 pub const CONTINUOUS: &str = "continuous";
 
+/// `compare.csv`'s column that says what its `link_messages` count.
+pub const LINK_COUNTS: &str = "link_messages_count";
+
+/// [`LINK_COUNTS`] of a protocol whose links are used at every solver step.
+pub const STEPS_TIMES_LINKS: &str = "solver steps x directed links";
+
+/// [`LINK_COUNTS`] of a protocol that sends values on its links when it broadcasts.
+pub const VALUES_SENT: &str = "values sent";
+
 /// Whether `protocol` uses its physical links at every step of the solver (the auxiliary
 /// layer's physical layer, `none`, `w-msr`), so that its `link_messages` count solver
 /// steps times links, not transmissions; ET-W-MSR's count its broadcasts.
@@ -54,6 +63,10 @@ pub struct Outcome {
     pub events: u64,
     /// Values sent on the physical links (see the module documentation).
     pub link_messages: u64,
+    /// Whether [`Outcome::link_messages`] counts solver steps times directed links, for a
+    /// protocol that uses its links at every step ([`continuous_links`]), rather than
+    /// values sent.
+    pub links_every_step: bool,
     /// Fraction of the horizon during which some follower used an attacked value
     /// (`None` for the auxiliary layer, which trims nothing).
     pub trusted_compromised_fraction: Option<f64>,
@@ -128,6 +141,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 settle_time: settle_time(&t, &error, band),
                 events: run.senders.count.iter().flatten().sum(),
                 link_messages: run.stats.steps as u64 * directed,
+                links_every_step: continuous_links(sc, kind),
                 trusted_compromised_fraction: None,
                 termination: run.termination,
                 final_x: run.y_final[..n].to_vec(),
@@ -144,6 +158,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 settle_time: settle_time(&run.t, &run.tracking, band),
                 events: run.broadcasts(),
                 link_messages: run.stats.link_messages,
+                links_every_step: continuous_links(sc, kind),
                 trusted_compromised_fraction: Some(run.stats.trusted_compromised_s / sc.t_end),
                 termination: run.termination,
                 final_x: run.y_final[..n].to_vec(),
@@ -179,6 +194,8 @@ pub fn default_kinds() -> Vec<String> {
 /// `compare.csv`'s rows (and `compare.md`'s table): header, then one row per protocol.
 /// Each number is written with every digit, in the shortest form that reads back as the
 /// same `f64` (`0.18589081234567`, `1e-7`); a table for a reader rounds them.
+/// [`LINK_COUNTS`] says what each row's `link_messages` counts ([`STEPS_TIMES_LINKS`]
+/// or [`VALUES_SENT`]); a table for a reader writes [`CONTINUOUS`] instead.
 pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:?}"));
     let mut rows = vec![[
@@ -188,6 +205,7 @@ pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
         "settle_time",
         "events",
         "link_messages",
+        LINK_COUNTS,
         "trusted_compromised_fraction",
         "termination",
     ]
@@ -201,6 +219,12 @@ pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
             opt(o.settle_time),
             o.events.to_string(),
             o.link_messages.to_string(),
+            if o.links_every_step {
+                STEPS_TIMES_LINKS
+            } else {
+                VALUES_SENT
+            }
+            .to_string(),
             o.trusted_compromised_fraction
                 .map_or(String::new(), |v| format!("{v:?}")),
             match &o.termination {
@@ -240,6 +264,7 @@ mod tests {
             settle_time: None,
             events: 3,
             link_messages: 40,
+            links_every_step: false,
             trusted_compromised_fraction: Some(0.5),
             termination: Termination::Completed,
             final_x: vec![],
@@ -251,6 +276,6 @@ mod tests {
         assert_eq!(r[1].parse::<f64>().unwrap(), o.final_error, "{r:?}");
         assert_eq!(r[2].parse::<f64>().unwrap(), 1.25e-7, "{r:?}");
         assert_eq!(r[3], "", "{r:?}");
-        assert_eq!(&r[4..6], ["3", "40"], "{r:?}");
+        assert_eq!(&r[4..7], ["3", "40", VALUES_SENT], "{r:?}");
     }
 }

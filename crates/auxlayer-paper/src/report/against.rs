@@ -42,7 +42,7 @@ fn per_scenario(
 /// uses its links continuously ([`continuous_links`]).
 pub fn against_table(compared: &[Compared]) -> Table {
     let opt = |v: Option<f64>| v.map_or(String::new(), number);
-    per_scenario(compared, |c, o, r| {
+    let mut t = per_scenario(compared, |c, o, r| {
         let links = if continuous_links(&c.sc, &o.protocol) {
             CONTINUOUS.to_string()
         } else {
@@ -60,7 +60,10 @@ pub fn against_table(compared: &[Compared]) -> Table {
             // The termination, as `compare.csv` writes it (its last column).
             r.last().cloned().unwrap_or_default(),
         ]
-    })
+    });
+    // The word `continuous` says what the CSV's column of link counts does.
+    t.header.retain(|h| h != auxlayer::compare::LINK_COUNTS);
+    t
 }
 
 /// `against-wmsr.csv`: `compare.csv`'s rows for every scenario of the section, after

@@ -153,13 +153,20 @@ impl Termination {
                     },
                 )
             }
-            Termination::Zeno { t, layer, agent, interval, floor } => format!(
-                "practical Zeno at t = {t:.9}: two {} transmissions{} {} s apart, below solver.min_interval = {} s",
-                layer.name(),
-                agent.map_or(String::new(), |a| format!(" of agent {a}")),
-                number(*interval),
-                number(*floor)
-            ),
+            Termination::Zeno { t, layer, agent, interval, floor } => {
+                // Six digits can round an interval just under the floor onto it;
+                // then both are written with every digit, so "below" reads true.
+                let (gap, least) = match (number(*interval), number(*floor)) {
+                    (g, f) if g == f => (format!("{interval:?}"), format!("{floor:?}")),
+                    pair => pair,
+                };
+                format!(
+                    "practical Zeno at t = {}: two {} transmissions{} {gap} s apart, below solver.min_interval = {least} s",
+                    number(*t),
+                    layer.name(),
+                    agent.map_or(String::new(), |a| format!(" of agent {a}")),
+                )
+            }
             Termination::EveryStep { t, layer, agent, dt } => format!(
                 "practical Zeno at the step size at t = {}: the {} layer{} transmitted at {EULER_ZENO_STEPS} consecutive Euler steps (solver.dt = {}); its inter-event times are below the step: reduce solver.dt (or beta)",
                 number(*t),
@@ -175,8 +182,9 @@ impl Termination {
                 "{what} is {value} although every state stayed finite: a number of the run overflowed double precision (an attack or gain near 1e154 squares to infinity); make the scenario's magnitudes smaller"
             ),
             Termination::StepSizeTooSmall { t, h } => format!(
-                "step size {} too small at t = {t:.9}; the right-hand side is too stiff or discontinuous for the tolerances",
-                number(*h)
+                "step size {} too small at t = {}; the right-hand side is too stiff or discontinuous for the tolerances",
+                number(*h),
+                number(*t)
             ),
             Termination::TooManySteps { t, limit } => format!(
                 "more than solver.max_steps = {limit} steps by t = {t}; raise solver.max_steps, or loosen solver.rtol / solver.atol (adaptive) or take a larger solver.dt (euler)",
@@ -483,4 +491,38 @@ pub fn overflow(observed: &Observed, y_final: &[f64]) -> Option<Termination> {
                 .find_map(|(what, v)| v.iter().find(|x| !x.is_finite()).map(|&x| (what, x)))
         })
         .map(|(what, value)| Termination::Overflow { what, value })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zeno_diagnosis_shows_why_an_interval_is_below_its_floor() {
+        let near = Termination::Zeno {
+            t: 2.0e-9,
+            layer: Layer::Physical,
+            agent: None,
+            interval: 0.99999999e-9,
+            floor: 1e-9,
+        };
+        let text = near.describe();
+        assert!(text.contains("at t = 2×10⁻⁹:"), "{text}");
+        assert!(
+            text.contains("9.9999999e-10 s apart, below solver.min_interval = 1e-9 s"),
+            "{text}"
+        );
+        let far = Termination::Zeno {
+            t: 1.5,
+            layer: Layer::Physical,
+            agent: None,
+            interval: 1e-12,
+            floor: 1e-9,
+        };
+        let text = far.describe();
+        assert!(
+            text.contains("10⁻¹² s apart, below solver.min_interval = 10⁻⁹ s"),
+            "{text}"
+        );
+    }
 }
