@@ -145,7 +145,8 @@ fn plane_scene(sc: &Scenario, tr: &Tracks<'_>) -> PlaneScene {
     let last = tr.t.len() - 1;
     PlaneScene {
         title: format!(
-            "beta = {}, {}: t = 0 to {} s",
+            "{}: beta = {}, {}, t = 0 to {} s",
+            sc.name,
             short(sc.beta),
             attack_words(sc),
             short(tr.t[last])

@@ -8,7 +8,7 @@ use crate::legend::{
     rows_within, REF_COLOR,
 };
 use crate::model::{Figure, Legend, Panel, RefLine, Series, Style};
-use crate::paint::{de, font, Anchor, DrawResult, Painter};
+use crate::paint::{de, font, Anchor, DrawResult, Painter, LINE_SPACING};
 use crate::series::{draw_markers, draw_series};
 use crate::style::{assign_looks, pattern, series_points, Metrics};
 use plotters::coord::Shift;
@@ -104,14 +104,8 @@ pub(crate) fn render<DB: DrawingBackend>(
     let top = if fig.title.is_empty() {
         m.s * 8.0
     } else {
-        let (_, th) = painter.text_size(&fig.title, m.title)?;
-        painter.text(
-            &fig.title,
-            (f64::from(w) / 2.0, 10.0 * m.s),
-            m.title,
-            Anchor::TopCenter,
-        )?;
-        th + 22.0 * m.s
+        let title = painter.title(&fig.title, f64::from(w), m.title, m.s)?;
+        title.bottom - title.top + 22.0 * m.s
     };
     let body = root.margin(top.round() as i32, (6.0 * m.s) as i32, 0, 0);
     let areas = body.split_evenly((fig.panels.len(), 1));
@@ -190,91 +184,6 @@ fn right_rows<DB: DrawingBackend>(n: usize, area: &DrawingArea<DB, Shift>, m: &M
     rows_within(n, 0.7 * f64::from(area.dim_in_pixel().1), m)
 }
 
-/// Line height of a caption of several lines, in heights of one line.
-const LINE_SPACING: f64 = 1.25;
-
-/// A caption as drawn: its lines with their sizes, its width and its height.
-struct Caption {
-    lines: Vec<(String, (f64, f64))>,
-    w: f64,
-    h: f64,
-}
-
-/// `text` in as few lines as fit `width` (broken after a comma or a colon outside
-/// parentheses where it can, else at a space; a single word wider than `width` keeps its
-/// own line).
-fn caption_lines<DB: DrawingBackend>(
-    painter: &Painter<'_, DB>,
-    text: &str,
-    width: f64,
-    m: &Metrics,
-) -> DrawResult<Caption> {
-    let fits = |s: &str| -> DrawResult<bool> { Ok(painter.text_size(s, m.label)?.0 <= width) };
-    let mut lines: Vec<String> = Vec::new();
-    let mut rest = text.trim();
-    while !rest.is_empty() {
-        if fits(rest)? {
-            lines.push(rest.to_string());
-            break;
-        }
-        // The longest head ending at a break that fits: after ", " or ": " first, when
-        // that fills at least half the line (else at a space). Not inside parentheses:
-        // "(dashed, hollow markers)" stays on one line.
-        let depth = |i: usize| {
-            rest[..i].matches('(').count() as i64 - rest[..i].matches(')').count() as i64
-        };
-        let breaks = |pat: &str| -> Vec<usize> {
-            rest.match_indices(pat)
-                .filter(|(i, _)| pat == " " || depth(*i) <= 0)
-                .map(|(i, _)| i + pat.len() - 1)
-                .collect()
-        };
-        let mut cut = None;
-        for (candidates, least) in [
-            ([breaks(", "), breaks(": ")].concat(), 0.5 * width),
-            (breaks(" "), 0.0),
-        ] {
-            let mut c = candidates;
-            c.sort_unstable();
-            for &i in c.iter().rev() {
-                let head = rest[..i].trim_end();
-                if fits(head)? {
-                    if painter.text_size(head, m.label)?.0 >= least {
-                        cut = Some(i);
-                    }
-                    break;
-                }
-            }
-            if cut.is_some() {
-                break;
-            }
-        }
-        let i = match cut {
-            Some(i) => i,
-            // Nothing fits: the first word alone.
-            None => rest.find(' ').unwrap_or(rest.len()),
-        };
-        lines.push(rest[..i].trim_end().to_string());
-        rest = rest[i..].trim_start();
-    }
-    let mut out = Caption {
-        lines: Vec::with_capacity(lines.len()),
-        w: 0.0,
-        h: 0.0,
-    };
-    for (k, line) in lines.into_iter().enumerate() {
-        let size = painter.text_size(&line, m.label)?;
-        out.w = out.w.max(size.0);
-        out.h += if k == 0 {
-            size.1
-        } else {
-            size.1 * LINE_SPACING
-        };
-        out.lines.push((line, size));
-    }
-    Ok(out)
-}
-
 /// Label-area widths shared by the panels, and the room kept right of them for legends.
 struct Layout {
     left: f64,
@@ -312,7 +221,7 @@ fn draw_panel<DB: DrawingBackend>(
     // is broken into lines that fit it.
     let plot_w = f64::from(aw) - m.px(8.0) as f64 - layout.left - layout.right - margin_right;
     let caption = match &panel.title {
-        Some(t) => Some(caption_lines(painter, t, plot_w, m)?),
+        Some(t) => Some(painter.lines(t, plot_w, m.label)?),
         None => None,
     };
     // Below another panel, the caption keeps well clear of that panel's tick labels, so

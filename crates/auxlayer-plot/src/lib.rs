@@ -233,7 +233,7 @@ pub fn plane_svg_string(scene: &PlaneScene) -> Result<String, PlotError> {
 }
 
 /// Where a plane view puts its plot area, legend and drawn paths and arrows (see
-/// [`PanelLayout`]; its title, ref labels and stems are left empty), drawn in memory.
+/// [`PanelLayout`]; its ref labels and stems are left empty), drawn in memory.
 pub fn plane_layout(scene: &PlaneScene) -> Result<PanelLayout, PlotError> {
     ensure_font()?;
     let side = plane::plane_side(scene.size);

@@ -206,6 +206,25 @@ impl<'a, DB: DrawingBackend> Painter<'a, DB> {
         Ok(())
     }
 
+    /// `text` at font `size` in lines that fit `width` ([`wrap`]).
+    pub fn lines(&self, text: &str, width: f64, size: f64) -> DrawResult<Caption> {
+        wrap(self, text, width, size)
+    }
+
+    /// A figure's title at font `size`, centred at the top of an area `width` wide and
+    /// broken into lines that keep 16 pixels (times `scale`) clear of either edge; the
+    /// box its lines fill.
+    pub fn title(&self, text: &str, width: f64, size: f64, scale: f64) -> DrawResult<Rect> {
+        let c = self.lines(text, width - 32.0 * scale, size)?;
+        let top = 10.0 * scale;
+        let mut y = top;
+        for (line, (_, lh)) in &c.lines {
+            self.text(line, (width / 2.0, y), size, Anchor::TopCenter)?;
+            y += lh * LINE_SPACING;
+        }
+        Ok(Anchor::TopCenter.boxed((width / 2.0, top), c.w, c.h))
+    }
+
     pub fn text_size(&self, text: &str, size: f64) -> DrawResult<(f64, f64)> {
         if text.is_empty() {
             return Ok((0.0, size));
@@ -295,4 +314,85 @@ mod reversal_tests {
         );
         assert_eq!(split_at_reversals(&px, 1).len(), 1);
     }
+}
+
+/// Line height of a caption of several lines, in heights of one line.
+pub(crate) const LINE_SPACING: f64 = 1.25;
+
+/// A caption as drawn: its lines with their sizes, its width and its height.
+pub(crate) struct Caption {
+    pub lines: Vec<(String, (f64, f64))>,
+    pub w: f64,
+    pub h: f64,
+}
+
+/// `text` at font `size` in as few lines as fit `width` (broken after a comma or a colon
+/// outside parentheses where it can, else at a space; a single word wider than `width`
+/// keeps its own line).
+pub(crate) fn wrap<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    text: &str,
+    width: f64,
+    size: f64,
+) -> DrawResult<Caption> {
+    let fits = |s: &str| -> DrawResult<bool> { Ok(painter.text_size(s, size)?.0 <= width) };
+    let mut lines: Vec<String> = Vec::new();
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        if fits(rest)? {
+            lines.push(rest.to_string());
+            break;
+        }
+        // The longest head ending at a break that fits: after ", " or ": " first, when
+        // that fills at least half the line (else at a space). Not inside parentheses:
+        // "(dashed, hollow markers)" stays on one line.
+        let depth = |i: usize| {
+            rest[..i].matches('(').count() as i64 - rest[..i].matches(')').count() as i64
+        };
+        let breaks = |pat: &str| -> Vec<usize> {
+            rest.match_indices(pat)
+                .filter(|(i, _)| pat == " " || depth(*i) <= 0)
+                .map(|(i, _)| i + pat.len() - 1)
+                .collect()
+        };
+        let mut cut = None;
+        for (candidates, least) in [
+            ([breaks(", "), breaks(": ")].concat(), 0.5 * width),
+            (breaks(" "), 0.0),
+        ] {
+            let mut c = candidates;
+            c.sort_unstable();
+            for &i in c.iter().rev() {
+                let head = rest[..i].trim_end();
+                if fits(head)? {
+                    if painter.text_size(head, size)?.0 >= least {
+                        cut = Some(i);
+                    }
+                    break;
+                }
+            }
+            if cut.is_some() {
+                break;
+            }
+        }
+        let i = match cut {
+            Some(i) => i,
+            // Nothing fits: the first word alone.
+            None => rest.find(' ').unwrap_or(rest.len()),
+        };
+        lines.push(rest[..i].trim_end().to_string());
+        rest = rest[i..].trim_start();
+    }
+    let mut out = Caption {
+        lines: Vec::with_capacity(lines.len()),
+        w: 0.0,
+        h: 0.0,
+    };
+    for (k, line) in lines.into_iter().enumerate() {
+        let dim = painter.text_size(&line, size)?;
+        out.w = out.w.max(dim.0);
+        out.h += if k == 0 { dim.1 } else { dim.1 * LINE_SPACING };
+        out.lines.push((line, dim));
+    }
+    Ok(out)
 }

@@ -128,6 +128,8 @@ struct Drawn {
     rays: Vec<Vec<Pt>>,
     /// Each circle of the scene as drawn (empty for one not drawn), in the scene's order.
     circles: Vec<Vec<Pt>>,
+    /// The title's box.
+    title: Option<Rect>,
 }
 
 fn axis_name(name: &str, unit: &str) -> String {
@@ -160,16 +162,18 @@ fn draw_frame<DB: DrawingBackend>(
     let circles = back.circles;
     root.fill(&WHITE).map_err(de)?;
     let (w, _) = root.dim_in_pixel();
-    let top = if title.is_empty() {
-        8.0 * m.s
+    let (top, title_box) = if title.is_empty() {
+        (8.0 * m.s, None)
     } else {
-        let (anchor, x) = if title_left {
-            (Anchor::TopLeft, 16.0 * m.s)
+        let at = (16.0 * m.s, 10.0 * m.s);
+        let b = if title_left {
+            painter.text(title, at, m.title, Anchor::TopLeft)?;
+            let (tw, th) = painter.text_size(title, m.title)?;
+            Anchor::TopLeft.boxed(at, tw, th)
         } else {
-            (Anchor::TopCenter, f64::from(w) / 2.0)
+            painter.title(title, f64::from(w), m.title, m.s)?
         };
-        painter.text(title, (x, 10.0 * m.s), m.title, anchor)?;
-        painter.text_size(title, m.title)?.1 + 22.0 * m.s
+        (b.bottom + 12.0 * m.s, Some(b))
     };
     let body = root.margin(top.round() as i32, 0, 0, 0);
 
@@ -287,6 +291,7 @@ fn draw_frame<DB: DrawingBackend>(
         rect,
         rays,
         circles: drawn_circles,
+        title: title_box,
     })
 }
 
@@ -511,6 +516,7 @@ fn render_scene<DB: DrawingBackend>(
         rect,
         rays,
         circles,
+        title,
     } = draw_frame(
         root,
         &painter,
@@ -583,6 +589,7 @@ fn render_scene<DB: DrawingBackend>(
         label_of: labels.iter().map(|(i, _)| *i).collect(),
         labels: labels.into_iter().map(|(_, b)| PixelBox::from(b)).collect(),
         looks: (0..scene.paths.len()).map(robot_look).collect(),
+        title: title.map(PixelBox::from),
         ..PanelLayout::default()
     };
     if let Some(lay) = lay {
@@ -661,6 +668,7 @@ impl<'a> Animation<'a> {
             rect,
             rays,
             circles,
+            ..
         } = draw_frame(root, &painter, &t, true, &back, self.reach, 0.0, &m)?;
         let first = k.saturating_sub(self.trail);
         for i in 0..frame.poses.len() {

@@ -599,3 +599,49 @@ fn a_deeper_series_is_drawn_first_and_keeps_its_place_in_the_legend() {
         "the deeper series was not drawn first: {under} vs {on_top}"
     );
 }
+
+/// A figure's title too long for one line is broken into lines that stay inside the
+/// picture, clear of its edges, and the panels start below it.
+#[test]
+fn a_long_figure_title_is_set_in_lines_inside_the_picture() {
+    let title = "Figure 2.1. beta = 1: both layers' states and events under the offset attack on agent 1 (dynamic trigger, Euler dt = 10⁻⁵, the paper's method)";
+    let fig = Figure::new(title, "t [s]")
+        .panel(Panel::new("x [-]").series(Series::line("x", vec![0.0, 1.0], vec![0.0, 1.0])))
+        .size(800, 500);
+    let lay = layout(&fig).unwrap();
+    let lines: Vec<_> = lay
+        .texts
+        .iter()
+        .filter(|t| title.contains(t.text.as_str()) && t.text.len() > 10)
+        .collect();
+    assert!(lines.len() >= 2, "{lines:?}");
+    let joined: Vec<&str> = lines.iter().map(|t| t.text.as_str()).collect();
+    assert_eq!(joined.join(" "), title);
+    for t in &lines {
+        assert!(t.area.left >= 10.0 && t.area.right <= 790.0, "{t:?}");
+    }
+    let plot = lay.panels[0].plot.unwrap();
+    let bottom = lines.iter().map(|t| t.area.bottom).fold(0.0, f64::max);
+    assert!(plot.top > bottom, "{plot:?} under {bottom}");
+}
+
+/// So is a plane view's.
+#[test]
+fn a_long_plane_title_is_set_in_lines_inside_the_picture() {
+    let mut scene = robots();
+    scene.title =
+        "paper-robots-attack-wrapped-target: beta = 1.25, attack x_ad = 0.5, t = 0 to 60 s".into();
+    let lay = auxlayer_plot::plane_layout(&scene).unwrap();
+    let title = lay.title.unwrap();
+    assert!(title.left >= 10.0 && title.right <= 890.0, "{title:?}");
+    // Two lines: taller than one.
+    let one = {
+        scene.title = "Robots".into();
+        auxlayer_plot::plane_layout(&scene).unwrap().title.unwrap()
+    };
+    assert!(
+        title.bottom - title.top > 1.8 * (one.bottom - one.top),
+        "{title:?} {one:?}"
+    );
+    assert!(lay.plot.unwrap().top > title.bottom);
+}

@@ -45,7 +45,7 @@ pub fn figures(res: &Results) -> Result<Vec<(String, Figure)>> {
         let d = euler(res, name);
         let mut f = Figure::new(
             format!(
-                "Figure {}. beta = {}: physical states, auxiliary states and events (dynamic trigger, Euler dt = {})",
+                "Figure {}. beta = {}: both layers' states and events (dynamic trigger, Euler dt = {})",
                 beta_figure(k),
                 number(d.job.beta),
                 number(paper::DT)
