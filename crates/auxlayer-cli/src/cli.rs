@@ -9,7 +9,8 @@ use std::path::PathBuf;
 /// `check --strict`, a failed condition); 2 a command-line usage error (flags that do
 /// not go together included); 3 a run stopped early by a numerical guard or by Ctrl-C
 /// during `run`'s simulation (its partial results are still written); 130 Ctrl-C
-/// anywhere else.
+/// anywhere else; 141 (SIGPIPE, as the shell reports it) stdout closed while the
+/// command still wrote to it, e.g. by `| head` (the files written stay).
 #[derive(Debug, Parser)]
 #[command(name = "auxlayer", version, about, long_about)]
 pub struct Cli {

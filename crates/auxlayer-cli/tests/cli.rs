@@ -650,3 +650,34 @@ fn the_max_bytes_refusal_writes_both_sizes_in_megabytes() {
     );
     assert!(!err.contains(".0 MB"), "{err}");
 }
+
+/// `--help` names every exit status of the README's table.
+#[test]
+fn help_names_every_exit_status_of_the_readme() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
+    let statuses: Vec<String> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("| status | meaning |"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            let first = l.split('|').nth(1).unwrap().trim();
+            // "SIGPIPE (the shell reports 141)": the number the user sees.
+            first
+                .split(|c: char| !c.is_ascii_digit())
+                .find(|w| !w.is_empty())
+                .unwrap_or(first)
+                .to_string()
+        })
+        .collect();
+    assert!(statuses.len() >= 6, "{statuses:?}");
+    let help = text(&auxlayer(&["--help"]).stdout);
+    for s in &statuses {
+        assert!(
+            help.contains(&format!("; {s} ")) || help.contains(&format!(": {s} ")),
+            "--help does not name exit status {s}: {help}"
+        );
+    }
+}
