@@ -335,6 +335,49 @@ pub(crate) fn wrap<DB: DrawingBackend>(
     width: f64,
     size: f64,
 ) -> DrawResult<Caption> {
+    // A last line under two fifths of the longest (a lone word: "... for every" /
+    // "beta)") has the lines balanced: as narrow as they can be set in no more lines.
+    // Other lines keep their breaks after a comma or a colon.
+    let mut lines = greedy(painter, text, width, size)?;
+    let mut narrower = width;
+    let mut longest: f64 = 0.0;
+    for l in &lines {
+        longest = longest.max(painter.text_size(l, size)?.0);
+    }
+    let last = painter.text_size(lines.last().map_or("", |l| l.as_str()), size)?.0;
+    while lines.len() > 1 && last < 0.4 * longest {
+        narrower *= 0.95;
+        let tried = greedy(painter, text, narrower, size)?;
+        let mut fit = true;
+        for l in &tried {
+            fit &= painter.text_size(l, size)?.0 <= narrower;
+        }
+        if tried.len() != lines.len() || !fit {
+            break;
+        }
+        lines = tried;
+    }
+    let mut out = Caption {
+        lines: Vec::with_capacity(lines.len()),
+        w: 0.0,
+        h: 0.0,
+    };
+    for (k, line) in lines.into_iter().enumerate() {
+        let dim = painter.text_size(&line, size)?;
+        out.w = out.w.max(dim.0);
+        out.h += if k == 0 { dim.1 } else { dim.1 * LINE_SPACING };
+        out.lines.push((line, dim));
+    }
+    Ok(out)
+}
+
+/// `text` broken greedily: each line the longest head that fits `width`.
+fn greedy<DB: DrawingBackend>(
+    painter: &Painter<'_, DB>,
+    text: &str,
+    width: f64,
+    size: f64,
+) -> DrawResult<Vec<String>> {
     let fits = |s: &str| -> DrawResult<bool> { Ok(painter.text_size(s, size)?.0 <= width) };
     let mut lines: Vec<String> = Vec::new();
     let mut rest = text.trim();
@@ -349,9 +392,18 @@ pub(crate) fn wrap<DB: DrawingBackend>(
         let depth = |i: usize| {
             rest[..i].matches('(').count() as i64 - rest[..i].matches(')').count() as i64
         };
+        // Nor beside an `=`: "beta = 5" stays on one line. (A no-break space, U+00A0,
+        // keeps two words together too: "Table\u{a0}I".)
+        let beside_equals = |i: usize| rest[..i].ends_with('=') || rest[i + 1..].starts_with('=');
         let breaks = |pat: &str| -> Vec<usize> {
             rest.match_indices(pat)
-                .filter(|(i, _)| pat == " " || depth(*i) <= 0)
+                .filter(|(i, _)| {
+                    if pat == " " {
+                        !beside_equals(*i)
+                    } else {
+                        depth(*i) <= 0
+                    }
+                })
                 .map(|(i, _)| i + pat.len() - 1)
                 .collect()
         };
@@ -383,16 +435,5 @@ pub(crate) fn wrap<DB: DrawingBackend>(
         lines.push(rest[..i].trim_end().to_string());
         rest = rest[i..].trim_start();
     }
-    let mut out = Caption {
-        lines: Vec::with_capacity(lines.len()),
-        w: 0.0,
-        h: 0.0,
-    };
-    for (k, line) in lines.into_iter().enumerate() {
-        let dim = painter.text_size(&line, size)?;
-        out.w = out.w.max(dim.0);
-        out.h += if k == 0 { dim.1 } else { dim.1 * LINE_SPACING };
-        out.lines.push((line, dim));
-    }
-    Ok(out)
+    Ok(lines)
 }

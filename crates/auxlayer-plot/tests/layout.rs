@@ -645,3 +645,39 @@ fn a_long_plane_title_is_set_in_lines_inside_the_picture() {
     );
     assert!(lay.plot.unwrap().top > title.bottom);
 }
+
+/// A caption set in two lines is balanced: its last line is no lone word.
+#[test]
+fn a_caption_in_lines_ends_with_no_lone_word() {
+    let caption = "Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)";
+    // The caption's box in a figure `w` pixels wide.
+    let boxed = |text: &str, w: u32| {
+        let fig = Figure::new("Trade-off", "beta [-]")
+            .panel(
+                Panel::new("events [-]")
+                    .title(text)
+                    .series(Series::line("e", vec![0.0, 1.0], vec![0.0, 1.0])),
+            )
+            .size(w, 400);
+        let lay = layout(&fig).unwrap();
+        (lay.panels[0].title.unwrap(), lay.panels[0].plot.unwrap())
+    };
+    let width = |b: &PixelBox| b.right - b.left;
+    let height = |b: &PixelBox| b.bottom - b.top;
+    let (area, plot) = boxed(caption, 400);
+    // The caption's width on one line, at the narrow figure's font size: measured on a
+    // wide figure and scaled by a short text's widths in both.
+    let (short_narrow, _) = boxed("Inter-layer events", 400);
+    let (short_wide, _) = boxed("Inter-layer events", 2000);
+    let (whole_wide, _) = boxed(caption, 2000);
+    let whole = width(&whole_wide) * width(&short_narrow) / width(&short_wide);
+    assert!(whole > width(&plot), "the test needs a caption wider than the plot");
+    assert!(height(&area) > 1.8 * height(&short_narrow), "two lines: {area:?}");
+    assert!(height(&area) < 2.8 * height(&short_narrow), "two lines: {area:?}");
+    assert!(width(&area) <= width(&plot) + 1.0);
+    assert!(
+        width(&area) < 0.62 * whole,
+        "the longer line {:.0} px of {whole:.0}: the last line is a lone word",
+        width(&area)
+    );
+}

@@ -141,7 +141,7 @@ fn series(l: &Line, x: &[f64], y: &[f64]) -> Series {
 pub fn tradeoff_figure(t: &Tradeoff) -> Figure {
     let b = &t.betas;
     let mut ev = Panel::new(format!("events in {} s [-]", number(t.t_end)))
-        .title("Inter-layer events (c1, c2, c3 of Table I's beta = 5 column for every beta)")
+        .title("Inter-layer events (c1, c2, c3 of Table\u{a0}I's beta = 5 column for every beta)")
         .log_y(true)
         .legend(Legend::Right);
     let mut er = Panel::new("|x0 - x_avg| [-]")
