@@ -159,9 +159,9 @@ def reproduce(
     with the paper scenarios in place of the built-in copies. Warns when a run stopped
     early (the CLI's exit status 3). Returns the output folder."""
     if isinstance(sweep_points, bool) or not isinstance(sweep_points, (int, np.integer)):
-        raise TypeError(f"sweep_points = {sweep_points!r} ({type(sweep_points).__name__}): expected an integer of at least 2")
-    if sweep_points < 2:
-        raise AuxlayerError(f"sweep_points = {sweep_points}: expected an integer of at least 2")
+        raise TypeError(f"sweep_points = {sweep_points!r} ({type(sweep_points).__name__}): expected an integer of at least 3 (beta = 0 and two values above it)")
+    if sweep_points < 3:
+        raise AuxlayerError(f"sweep_points = {sweep_points}: expected an integer of at least 3 (beta = 0 and two values above it)")
     sweep_points = int(sweep_points)
     out = pathlib.Path(out_dir)
     complete = _native.reproduce(os.fspath(out), sweep_points, None if scenarios is None else os.fspath(scenarios))

@@ -94,7 +94,7 @@ def test_compare_refuses_bad_arguments_by_name(sc, kwargs, exc, words):
 @pytest.mark.parametrize(
     "points, exc, words",
     [
-        (2.5, TypeError, "sweep_points = 2.5 (float): expected an integer of at least 2"),
+        (2.5, TypeError, "sweep_points = 2.5 (float): expected an integer of at least 3"),
         ("3", TypeError, "sweep_points = '3' (str)"),
         (True, TypeError, "sweep_points = True (bool)"),
         (1, auxlayer.AuxlayerError, "sweep_points = 1: expected an integer of at least 2"),

@@ -197,8 +197,9 @@ pub struct ReproduceArgs {
     /// Output directory.
     #[arg(long, short, default_value = "out/paper")]
     pub out: PathBuf,
-    /// Number of beta values in the trade-off sweep over [0, 6].
-    #[arg(long, default_value_t = 61, allow_negative_numbers = true, value_parser = at_least::<2>)]
+    /// Number of beta values in the trade-off sweep over [0, 6]: at least 3 (beta = 0 and
+    /// two above it, which the claims on the trend with beta compare).
+    #[arg(long, default_value_t = 61, allow_negative_numbers = true, value_parser = at_least::<{ auxlayer_paper::reproduce::MIN_SWEEP_POINTS }>)]
     pub sweep_points: usize,
     /// A folder with the paper scenarios (beta0.toml, beta1.toml, beta2.5.toml,
     /// beta5.toml and optionally calibration.json) in place of the built-in copies of

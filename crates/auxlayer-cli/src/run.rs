@@ -234,12 +234,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     }
 }
 
-/// A byte count in megabytes to three digits, by the number rule (`2800`, `0.002`).
+/// A byte count in megabytes by the number rule (`2800`, `1073.74`, `0.002`).
 fn megabytes(bytes: u64) -> String {
-    let mb = bytes as f64 / 1e6;
-    if mb == 0.0 {
-        return "0".into();
-    }
-    let unit = 10f64.powi(mb.log10().floor() as i32 - 2);
-    auxlayer::number::number((mb / unit).round() * unit)
+    auxlayer::number::number(bytes as f64 / 1e6)
 }

@@ -1026,7 +1026,7 @@ fn report_figures_fit_the_page_and_the_design_checks_wrap() {
 #[test]
 fn bad_arguments_fail_with_a_message() {
     let o = Command::new(BIN)
-        .args(["reproduce", "--sweep-points", "1", "--out"])
+        .args(["reproduce", "--sweep-points", "2", "--out"])
         .arg(std::env::temp_dir().join("auxlayer-never-written"))
         .output()
         .unwrap();
@@ -1035,7 +1035,7 @@ fn bad_arguments_fail_with_a_message() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         e.contains(
-            "invalid value '1' for '--sweep-points <SWEEP_POINTS>': expected a whole number >= 2"
+            "invalid value '2' for '--sweep-points <SWEEP_POINTS>': expected a whole number >= 3"
         ),
         "{e}"
     );
@@ -1609,5 +1609,24 @@ fn the_zero_lines_of_figures_3_and_6_are_named() {
         assert_eq!(p.ref_styles.len(), 1, "{stem}: the zero line is drawn");
         assert_eq!(p.unnamed_refs, 0, "{stem}: a line without a name");
         assert!(lay.texts.iter().any(|t| t.text == name), "{stem}: {name:?}");
+    }
+}
+
+/// `steady-state.csv` holds one value a cell: a column `x*_i` per agent, whose mean is
+/// the table's mean of x*.
+#[test]
+fn the_steady_state_csv_has_a_column_per_agent() {
+    let (header, rows) = csv(&output().join("steady-state.csv"));
+    let cols: Vec<usize> = (1..=5)
+        .map(|i| column(&header, &format!("x*_{i}")))
+        .collect();
+    assert!(!header.iter().any(|h| h == "x*"), "{header:?}");
+    let mean = column(&header, "mean of x* (continuous coupling)");
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    for r in &rows {
+        let xs: Vec<f64> = cols.iter().map(|&c| r[c].parse().unwrap()).collect();
+        let m: f64 = r[mean].parse().unwrap();
+        let got = xs.iter().sum::<f64>() / 5.0;
+        assert!((got - m).abs() <= 1e-5 * m.abs().max(1.0), "{r:?}");
     }
 }

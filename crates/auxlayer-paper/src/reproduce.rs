@@ -20,12 +20,17 @@ pub use crate::runs::{
     sweep_file, Done, Group, Job, PaperSet, Results, NAMES, WRAPPED_ID,
 };
 
+/// The fewest beta values of the trade-off sweep: beta = 0 and two above it, the least
+/// the claims on the trend with beta (pairs beta_i < beta_j, both > 0) can be decided on.
+pub const MIN_SWEEP_POINTS: usize = 3;
+
 /// What `reproduce` is asked to do.
 #[derive(Debug, Clone)]
 pub struct Options {
     /// Output directory.
     pub out: PathBuf,
-    /// Number of beta values in the trade-off sweep over [0, 6] (at least 2).
+    /// Number of beta values in the trade-off sweep over [0, 6] (at least
+    /// [`MIN_SWEEP_POINTS`]).
     pub sweep_points: usize,
     /// A folder with the paper scenarios in place of the built-in copies.
     pub scenarios: Option<PathBuf>,
@@ -76,9 +81,9 @@ pub fn steps(jobs: usize) -> u64 {
 /// Runs the paper's simulation section and writes everything into `opts.out`.
 pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction> {
     let started = Instant::now();
-    if opts.sweep_points < 2 {
+    if opts.sweep_points < MIN_SWEEP_POINTS {
         bail!(
-            "--sweep-points must be at least 2 (got {})",
+            "--sweep-points must be at least {MIN_SWEEP_POINTS} (got {}): beta = 0 and two values above it, which the claims on the trend with beta compare",
             opts.sweep_points
         );
     }

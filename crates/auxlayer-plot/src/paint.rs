@@ -344,7 +344,9 @@ pub(crate) fn wrap<DB: DrawingBackend>(
     for l in &lines {
         longest = longest.max(painter.text_size(l, size)?.0);
     }
-    let last = painter.text_size(lines.last().map_or("", |l| l.as_str()), size)?.0;
+    let last = painter
+        .text_size(lines.last().map_or("", |l| l.as_str()), size)?
+        .0;
     while lines.len() > 1 && last < 0.4 * longest {
         narrower *= 0.95;
         let tried = greedy(painter, text, narrower, size)?;

@@ -653,11 +653,11 @@ fn a_caption_in_lines_ends_with_no_lone_word() {
     // The caption's box in a figure `w` pixels wide.
     let boxed = |text: &str, w: u32| {
         let fig = Figure::new("Trade-off", "beta [-]")
-            .panel(
-                Panel::new("events [-]")
-                    .title(text)
-                    .series(Series::line("e", vec![0.0, 1.0], vec![0.0, 1.0])),
-            )
+            .panel(Panel::new("events [-]").title(text).series(Series::line(
+                "e",
+                vec![0.0, 1.0],
+                vec![0.0, 1.0],
+            )))
             .size(w, 400);
         let lay = layout(&fig).unwrap();
         (lay.panels[0].title.unwrap(), lay.panels[0].plot.unwrap())
@@ -671,9 +671,18 @@ fn a_caption_in_lines_ends_with_no_lone_word() {
     let (short_wide, _) = boxed("Inter-layer events", 2000);
     let (whole_wide, _) = boxed(caption, 2000);
     let whole = width(&whole_wide) * width(&short_narrow) / width(&short_wide);
-    assert!(whole > width(&plot), "the test needs a caption wider than the plot");
-    assert!(height(&area) > 1.8 * height(&short_narrow), "two lines: {area:?}");
-    assert!(height(&area) < 2.8 * height(&short_narrow), "two lines: {area:?}");
+    assert!(
+        whole > width(&plot),
+        "the test needs a caption wider than the plot"
+    );
+    assert!(
+        height(&area) > 1.8 * height(&short_narrow),
+        "two lines: {area:?}"
+    );
+    assert!(
+        height(&area) < 2.8 * height(&short_narrow),
+        "two lines: {area:?}"
+    );
     assert!(width(&area) <= width(&plot) + 1.0);
     assert!(
         width(&area) < 0.62 * whole,

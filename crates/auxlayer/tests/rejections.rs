@@ -931,3 +931,14 @@ fn record_dt_in_two_places_gives_both_values() {
         ],
     );
 }
+
+/// An infinite or NaN gain is refused as not finite, not as out of range.
+#[test]
+fn an_infinite_gain_is_refused_as_not_finite() {
+    for v in ["inf", "nan"] {
+        let e = reject(&[&format!("auxiliary.beta={v}")]);
+        assert!(e.contains("expected a finite number >= 0"), "{v}: {e}");
+    }
+    let e = reject(&["auxiliary.beta=-1"]);
+    assert!(e.contains("expected a number >= 0"), "{e}");
+}

@@ -279,23 +279,36 @@ pub fn write_tables(out: &Path, res: &Results) -> Result<Tables> {
         "x0 - x_avg, mean over the last tenth (Euler, event-triggered)",
         "x*",
     ]);
+    // The CSV has a column per agent's x*, where the page's table lists them in a cell.
+    let mut ss_csv = Table::default();
     for name in NAMES {
         let d = euler(res, name);
         if let Some(x) = steady_state(&d.sc, d.job.beta) {
             let m = x.iter().sum::<f64>() / x.len() as f64;
-            ss.row(vec![
+            let cells = vec![
                 format!("{}", d.job.beta),
                 number(m),
                 number(d.sc.leader - m),
                 number(tail_error(d)),
-                format!(
-                    "[{}]",
-                    x.iter().map(|v| number(*v)).collect::<Vec<_>>().join(", ")
-                ),
-            ]);
+            ];
+            let each: Vec<String> = x.iter().map(|v| number(*v)).collect();
+            if ss_csv.header.is_empty() {
+                ss_csv.header = ss.header[..cells.len()]
+                    .iter()
+                    .cloned()
+                    .chain((1..=x.len()).map(|i| format!("x*_{i}")))
+                    .collect();
+            }
+            ss_csv.row(cells.iter().cloned().chain(each.iter().cloned()).collect());
+            ss.row(
+                cells
+                    .into_iter()
+                    .chain([format!("[{}]", each.join(", "))])
+                    .collect(),
+            );
         }
     }
-    write(out, "steady-state.csv", &ss.csv())?;
+    write(out, "steady-state.csv", &ss_csv.csv())?;
 
     // Theorem 1 and the attack.
     let mut th = Table::new(&[

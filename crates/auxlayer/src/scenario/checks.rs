@@ -16,7 +16,13 @@ pub(super) fn positive(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(Error::invalid(field, v, "a positive number"))
+        // inf and NaN are numbers too: the message says why they are refused.
+        let what = if v.is_finite() {
+            "a positive number"
+        } else {
+            "a finite positive number"
+        };
+        Err(Error::invalid(field, v, what))
     }
 }
 
@@ -24,7 +30,12 @@ pub(super) fn non_negative(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(Error::invalid(field, v, "a number >= 0"))
+        let what = if v.is_finite() {
+            "a number >= 0"
+        } else {
+            "a finite number >= 0"
+        };
+        Err(Error::invalid(field, v, what))
     }
 }
 

@@ -540,6 +540,12 @@ pub fn apply_override(root: &mut toml::Value, ov: &str) -> Result<()> {
     }
     let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
         Ok(mut t) => t.remove("v").expect("the key was just written"),
+        // A number TOML refuses because it overflows double precision (1e400) is no word.
+        Err(_) if raw.parse::<f64>().is_ok_and(f64::is_infinite) => {
+            return Err(fail(format!(
+                "the value `{raw}` is beyond the range of a double-precision number (magnitudes up to about 1.8e308)"
+            )))
+        }
         // A bare word (euler, mirror, ring) is taken as a string; anything else must be TOML.
         Err(_) if !raw.is_empty() && raw.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) => {
             toml::Value::String(raw.to_string())
@@ -629,6 +635,14 @@ mod tests {
         assert!(e.contains("empty part"), "{e}");
         let e = apply_override(&mut v, "a=1 2").unwrap_err().to_string();
         assert!(e.contains("is not valid TOML"), "{e}");
+        // A number beyond double precision is no bare word.
+        let e = apply_override(&mut v, "physical.leader=1e400")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`1e400` is beyond the range of a double-precision number"),
+            "{e}"
+        );
         apply_override(&mut v, "t=3").unwrap();
         let e = apply_override(&mut v, "t.x=1").unwrap_err().to_string();
         assert!(e.contains("the parent of `t.x` is not a table"), "{e}");
