@@ -359,7 +359,9 @@ class Result:
         x_avg = np.frombuffer(self._native.x_avg(), dtype=np.float64)
         if len(x_avg) != len(a["t"]):
             x_avg = a["x"].mean(axis=1)
-        ax1.plot(a["t"], x_avg, color="k", ls="-.", lw=2.5, label="x_avg")
+        n = self.scenario.agents
+        avg = "x_avg" if len(ids) == n else f"x_avg (mean of all {n} agents)"
+        ax1.plot(a["t"], x_avg, color="k", ls="-.", lw=2.5, label=avg)
         ax1.axhline(leader, color="k", ls="--", lw=1, label=f"leader x0 = {number(leader)}{suffix}")
         target = _attack_target(self.scenario)
         if target is not None:

@@ -27,8 +27,9 @@ def test_plot_draws_the_recorded_agents_under_their_numbers(tmp_path):
     assert _labels(z)[:2] == ["z2", "z4"], _labels(z)
     # x_avg is every agent's mean, as in the command line's states.png, also when only
     # two agents are recorded: the same curve as the run that records them all.
-    assert "x_avg" in _labels(x), _labels(x)
-    mean = [l for l in x.get_lines() if l.get_label() == "x_avg"][0]
+    avg = "x_avg (mean of all 5 agents)"
+    assert avg in _labels(x), _labels(x)
+    mean = [l for l in x.get_lines() if l.get_label() == avg][0]
     full = [l for l in every.plot().axes[0].get_lines() if l.get_label() == "x_avg"][0]
     assert (mean.get_ydata() == full.get_ydata()).all()
     assert (full.get_ydata() == every.arrays()["x"].mean(axis=1)).all()

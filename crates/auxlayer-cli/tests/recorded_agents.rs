@@ -79,9 +79,10 @@ fn figures_draw_the_recorded_agents(name: &str, overrides: &[&str], agents: &[us
             assert_eq!(named(&some, w), named(&all, w), "{name}: {w}");
         }
     }
-    // x_avg is every agent's mean.
+    // x_avg is every agent's mean, and the legend says so.
     let (all, some) = (series(&fa, "states", 0), series(&fs, "states", 0));
-    assert_eq!(named(&some, "x_avg"), named(&all, "x_avg"), "{name}: x_avg");
+    let avg = format!("x_avg (mean of all {} agents)", sa.agents());
+    assert_eq!(named(&some, &avg), named(&all, "x_avg"), "{name}: x_avg");
 }
 
 #[test]
@@ -177,6 +178,20 @@ fn the_robots_outputs_hold_the_recorded_robots() {
         shown, plane.labels,
         "the angles figure names the same robots"
     );
+    // Each robot keeps its look (colour and dash) in the plane view and the angles
+    // figure whichever robots are recorded, as in the run recording all of them.
+    let (plane_all, angles_all) = robot_figures(&sa, &ra).unwrap().unwrap();
+    let looks = auxlayer_plot::plane_layout(&plane).unwrap().looks;
+    let looks_all = auxlayer_plot::plane_layout(&plane_all).unwrap().looks;
+    assert_eq!(looks, looks_all[1..3], "robots 2 and 3");
+    let drawn = |f: &Figure| -> Vec<(Option<usize>, auxlayer_plot::Style)> {
+        f.panels[0]
+            .series
+            .iter()
+            .map(|s| (s.color, s.style))
+            .collect()
+    };
+    assert_eq!(drawn(&angles)[..2], drawn(&angles_all)[1..3]);
     // The states figure of a robot run draws them too.
     let figs = run_figures(&ss, &rs, &summarize(&ss, &rs));
     let x = series(&figs, "states", 0);

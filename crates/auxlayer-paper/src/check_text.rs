@@ -187,10 +187,20 @@ pub fn format_report(r: &DesignReport) -> String {
             let _ = writeln!(s, "  Theorem 2: tau_x >= {} / M_x, tau_z >= {} / M_z (M = max ||x'||, max ||z'||; `auxlayer run` reports them with the observed M){caveat}", number(cx), number(cz));
         }
         None => {
-            let _ = writeln!(
-                s,
-                "  MIET: see `auxlayer run` (the bound needs the observed M_x, M_z)"
-            );
+            let line = match &r.trigger {
+                // A periodic rule's inter-event time is its period, before any run.
+                TriggerParams::Periodic { h } => format!(
+                    "  MIET: the period, h = {} s (a periodic rule sends every h)",
+                    number(*h)
+                ),
+                TriggerParams::Continuous => {
+                    "  MIET: none (a continuous coupling sends at every solver step)".to_string()
+                }
+                _ => {
+                    "  MIET: see `auxlayer run` (the bound needs the observed M_x, M_z)".to_string()
+                }
+            };
+            let _ = writeln!(s, "{line}");
         }
     }
     match r.ellipse {

@@ -95,8 +95,15 @@ pub fn states_panel(sc: &Scenario, run: &Run) -> Panel {
     for (k, &i) in recorded(run).iter().enumerate() {
         p = p.series(Series::line(format!("x{}", i + 1), t.clone(), column(run, k)).color(i % 6));
     }
+    // x_avg is every agent's mean, recorded or not: the legend says so when some are
+    // left out.
+    let avg = if recorded(run).len() < sc.agents() {
+        format!("x_avg (mean of all {} agents)", sc.agents())
+    } else {
+        "x_avg".to_string()
+    };
     p = p.series(
-        Series::line("x_avg", t.clone(), x_avg(sc, run))
+        Series::line(avg, t.clone(), x_avg(sc, run))
             .style(Style::DashDot)
             .color(BLACK)
             .width(3),

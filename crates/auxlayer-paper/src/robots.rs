@@ -160,6 +160,8 @@ fn plane_scene(sc: &Scenario, tr: &Tracks<'_>) -> PlaneScene {
         target_angle: attack_target(sc),
         unit: "m".into(),
         size: 900,
+        // Each robot in its own colour whichever are recorded, as in states.png.
+        numbers: tr.agents.to_vec(),
     }
 }
 
@@ -181,8 +183,8 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
     for (i, label) in tr.labels().into_iter().enumerate() {
         states = states.series(
             Series::line(label, tr.t.to_vec(), tr.x[i].clone())
-                .style(styles[i % styles.len()])
-                .color(i),
+                .style(styles[tr.agents[i] % styles.len()])
+                .color(tr.agents[i]),
         );
     }
     let mut fig = Figure::new(
@@ -195,7 +197,6 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
         "time t [s]",
     )
     .panel(states);
-    let n = tr.n();
     let miet = theory::miet(sc, run.observed.max_dx, run.observed.max_dz);
     // The bound is guaranteed only when the theorem's conditions hold.
     let failed = theory::conditions(sc, Some(run.observed.max_d_norm))
@@ -220,7 +221,9 @@ fn angles_figure(sc: &Scenario, run: &Run, tr: &Tracks<'_>) -> Figure {
             ))
             .log_y(true)
             .legend(Legend::Right)
-            .series(Series::stems(format!("{} events", layer.name()), t, dt).color(n + k));
+            .series(
+                Series::stems(format!("{} events", layer.name()), t, dt).color(sc.agents() + k),
+            );
         if let Some(b) = bound.filter(|b| *b > 0.0 && b.is_finite()) {
             panel = panel.hline(b, format!("{BOUND_NAME} {}{mark}", seconds(b)));
         }

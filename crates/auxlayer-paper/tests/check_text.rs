@@ -60,3 +60,30 @@ fn the_bounds_say_not_guaranteed_when_a_condition_fails() {
         );
     }
 }
+
+/// A periodic rule's MIET is its period and a continuous coupling has none, both known
+/// before any run: `check` says so instead of sending the user to `run`.
+#[test]
+fn periodic_and_continuous_rules_have_their_miet_line() {
+    let (_, text) = SHIPPED
+        .iter()
+        .copied()
+        .find(|(n, _)| n.ends_with("beta1.toml"))
+        .expect("the shipped beta = 1 scenario");
+    for (trigger, want) in [
+        (
+            r#"trigger={kind="periodic", h=0.01}"#,
+            "  MIET: the period, h = 0.01 s",
+        ),
+        (
+            r#"trigger={kind="continuous"}"#,
+            "  MIET: none (a continuous coupling",
+        ),
+    ] {
+        let file = parse_file(text, Path::new("beta1.toml"), &[trigger.to_string()]).unwrap();
+        let sc = Scenario::from_file(file, "beta1").unwrap();
+        let out = format_report(&design_report(&sc));
+        assert!(out.contains(want), "{trigger}: {out}");
+        assert!(!out.contains("see `auxlayer run`"), "{trigger}: {out}");
+    }
+}

@@ -168,6 +168,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         target_angle: Some(leader + 2.0),
         unit: "m".into(),
         size: 900,
+        numbers: vec![],
     };
     println!("{:?}", save_plane(&scene, &out.join("plane"))?);
 

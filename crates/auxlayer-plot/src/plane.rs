@@ -38,7 +38,8 @@ pub struct PlaneScene {
     pub title: String,
     /// Radii of the concentric circles centred on the origin.
     pub circles: Vec<f64>,
-    /// One path per robot (robot i is drawn in palette colour i).
+    /// One path per robot (robot i is drawn in palette colour i, or that of
+    /// `numbers[i]`).
     pub paths: Vec<Vec<(f64, f64)>>,
     /// Start pose per robot, drawn as a hollow arrow.
     pub starts: Vec<Pose>,
@@ -54,6 +55,16 @@ pub struct PlaneScene {
     pub unit: String,
     /// Side of the square picture in pixels; 0 means 900.
     pub size: u32,
+    /// Each robot's own number, 0-based, which sets its colour and dash, so that a
+    /// robot keeps its look when others are left out; empty: 0, 1, 2, ... in order.
+    pub numbers: Vec<usize>,
+}
+
+impl PlaneScene {
+    /// The look (palette colour and dash) of the scene's robot `i`.
+    pub(crate) fn look(&self, i: usize) -> usize {
+        self.numbers.get(i).copied().unwrap_or(i)
+    }
 }
 
 /// One moment of an animation.
@@ -372,7 +383,7 @@ struct LegendLayout {
 /// What a legend row shows.
 #[derive(Clone, Copy)]
 enum Key {
-    /// Robot `i`: a filled arrow in its colour.
+    /// A robot of look `i` ([`PlaneScene::look`]): a filled arrow in its colour.
     Robot(usize),
     /// A hollow arrow: the start pose.
     Start,
@@ -386,14 +397,15 @@ enum Key {
 
 /// The legend rows: robots, then what the arrows and rays mean.
 fn legend_entries<'a>(
-    labels: &'a [String],
+    scene: &'a PlaneScene,
     poses: bool,
     back: &Backdrop<'_>,
 ) -> Vec<(Key, std::borrow::Cow<'a, str>)> {
+    let labels = &scene.labels;
     let mut out: Vec<(Key, std::borrow::Cow<'a, str>)> = labels
         .iter()
         .enumerate()
-        .map(|(i, l)| (Key::Robot(i), l.as_str().into()))
+        .map(|(i, l)| (Key::Robot(scene.look(i)), l.as_str().into()))
         .collect();
     if poses && !labels.is_empty() {
         out.push((Key::Start, "start pose (hollow)".into()));
@@ -504,7 +516,7 @@ fn render_scene<DB: DrawingBackend>(
     let back = Backdrop::of(scene);
     // The legend goes beside the plane, where it hides no path (an overshoot beyond the
     // circles included); the plane keeps equal scales in the narrower area.
-    let entries = legend_entries(&scene.labels, true, &back);
+    let entries = legend_entries(scene, true, &back);
     let lay = if entries.is_empty() {
         None
     } else {
@@ -538,9 +550,15 @@ fn render_scene<DB: DrawingBackend>(
         let ys: Vec<f64> = path.iter().map(|p| p.1).collect();
         for poly in geom::to_polylines(&mapper, &xs, &ys) {
             let poly = thin(&poly);
-            let dash = pattern(robot_look(i).style, width, m.s);
-            let drawn =
-                painter.polyline(&poly, tint(palette(i), 0.85), width, dash.as_deref(), &rect)?;
+            let look = scene.look(i);
+            let dash = pattern(robot_look(look).style, width, m.s);
+            let drawn = painter.polyline(
+                &poly,
+                tint(palette(look), 0.85),
+                width,
+                dash.as_deref(),
+                &rect,
+            )?;
             occupied.extend(drawn);
             // The whole path (its dashes' gaps too), as a reader follows it.
             let whole = geom::clip_polyline(&poly, &rect);
@@ -553,14 +571,22 @@ fn render_scene<DB: DrawingBackend>(
     let inside = |p: &Pose| mapper.map(p.x, p.y).filter(|q| rect.contains(*q));
     for (i, p) in scene.starts.iter().enumerate() {
         if let Some(q) = inside(p) {
-            draw_arrow(&painter, q, p.heading, len, palette(i), false, m.px(2.0))?;
+            draw_arrow(
+                &painter,
+                q,
+                p.heading,
+                len,
+                palette(scene.look(i)),
+                false,
+                m.px(2.0),
+            )?;
             occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
         }
     }
     let mut items = Vec::new();
     for (i, p) in scene.ends.iter().enumerate() {
         if let Some(q) = inside(p) {
-            draw_arrow(&painter, q, p.heading, len, palette(i), true, 1)?;
+            draw_arrow(&painter, q, p.heading, len, palette(scene.look(i)), true, 1)?;
             occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
             if let Some(l) = scene.labels.get(i) {
                 // What the label names: the robot's path and its end pose.
@@ -588,7 +614,9 @@ fn render_scene<DB: DrawingBackend>(
         path_of,
         label_of: labels.iter().map(|(i, _)| *i).collect(),
         labels: labels.into_iter().map(|(_, b)| PixelBox::from(b)).collect(),
-        looks: (0..scene.paths.len()).map(robot_look).collect(),
+        looks: (0..scene.paths.len())
+            .map(|i| robot_look(scene.look(i)))
+            .collect(),
         title: title.map(PixelBox::from),
         ..PanelLayout::default()
     };
@@ -677,14 +705,23 @@ impl<'a> Animation<'a> {
                 .filter_map(|f| f.poses.get(i))
                 .filter_map(|p| mapper.map(p.x, p.y))
                 .collect();
-            painter.polyline(&pts, tint(palette(i), 0.45), m.px(3.0), None, &rect)?;
+            let look = self.scene.look(i);
+            painter.polyline(&pts, tint(palette(look), 0.45), m.px(3.0), None, &rect)?;
         }
         let len = arrow_len(&m);
         let mut occupied: Vec<Vec<Pt>> = rays;
         let mut items = Vec::new();
         for (i, p) in frame.poses.iter().enumerate() {
             if let Some(q) = mapper.map(p.x, p.y).filter(|q| rect.contains(*q)) {
-                draw_arrow(&painter, q, p.heading, len, palette(i), true, 1)?;
+                draw_arrow(
+                    &painter,
+                    q,
+                    p.heading,
+                    len,
+                    palette(self.scene.look(i)),
+                    true,
+                    1,
+                )?;
                 occupied.extend(geom::rect_marks(&arrow_box(q, &m)));
                 if let Some(l) = self.scene.labels.get(i) {
                     items.push(LabelItem {
@@ -699,7 +736,7 @@ impl<'a> Animation<'a> {
         }
         let centre = mapper.map(0.0, 0.0);
         place_labels(&painter, &items, centre, &rect, &mut occupied, &circles, &m)?;
-        let entries = legend_entries(&self.scene.labels, false, &back);
+        let entries = legend_entries(self.scene, false, &back);
         if !entries.is_empty() {
             let lay = legend_layout(&painter, &entries, &m)?;
             let at = match self.legend.get() {

@@ -244,6 +244,7 @@ fn robots() -> auxlayer_plot::PlaneScene {
         target_angle: Some(0.5),
         unit: "m".into(),
         size: 900,
+        numbers: vec![],
     }
 }
 
@@ -431,6 +432,7 @@ fn robots_wound() -> auxlayer_plot::PlaneScene {
         target_angle: None,
         unit: "m".into(),
         size: 900,
+        numbers: vec![],
     }
 }
 
