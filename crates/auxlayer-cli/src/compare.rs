@@ -141,6 +141,7 @@ fn shown_number(cell: &str) -> String {
 /// the count, solver steps times directed links).
 fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<Vec<String>> {
     let links = rows[0].iter().position(|h| h == "link_messages");
+    let events = rows[0].iter().position(|h| h == "events");
     let counts = rows[0].iter().position(|h| h == LINK_COUNTS);
     rows.iter()
         .enumerate()
@@ -148,6 +149,11 @@ fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<
             let mut r: Vec<String> = r.iter().map(|c| shown_number(c)).collect();
             if let (Some(j), Some(o)) = (links, k.checked_sub(1).and_then(|i| outcomes.get(i))) {
                 if continuous_links(sc, &o.protocol) {
+                    r[j] = CONTINUOUS.to_string();
+                }
+            }
+            if let (Some(j), Some(o)) = (events, k.checked_sub(1).and_then(|i| outcomes.get(i))) {
+                if auxlayer::compare::continuous_events(sc, &o.protocol) {
                     r[j] = CONTINUOUS.to_string();
                 }
             }
@@ -190,6 +196,15 @@ fn continuous_note(names: &[String], et_w_msr: bool) -> String {
     )
 }
 
+/// What the word [`CONTINUOUS`] under `events` means, when the auxiliary layer is among
+/// the protocols and its layers are coupled continuously.
+fn continuous_events_note(sc: &Scenario, outcomes: &[Outcome]) -> Option<String> {
+    outcomes
+        .iter()
+        .any(|o| auxlayer::compare::continuous_events(sc, &o.protocol))
+        .then(|| format!("\"{CONTINUOUS}\" under events (auxiliary): [trigger] kind = \"continuous\" couples the layers at every solver step, so there is no event-triggered transmission to count (compare.csv: 0)"))
+}
+
 fn markdown(sc: &Scenario, shown: &[Vec<String>], outcomes: &[Outcome], band: f64) -> String {
     let continuous = continuous_protocols(sc, outcomes);
     let mut s = format!(
@@ -209,7 +224,7 @@ W-MSR's f = {}{}.\n\n",
             String::new()
         } else {
             format!("; {}", continuous_note(&continuous, has_et_w_msr(outcomes)))
-        },
+        } + &continuous_events_note(sc, outcomes).map_or(String::new(), |n| format!("; {n}")),
         sc.protocol.f,
         if sc.protocol.f_given { "" } else { " (not given: the default)" }
     );
@@ -334,6 +349,9 @@ pub fn compare(a: &CompareArgs) -> Result<ExitCode> {
                 "note: {}",
                 continuous_note(&continuous, has_et_w_msr(&outcomes))
             );
+        }
+        if let Some(n) = continuous_events_note(&sc, &outcomes) {
+            eprintln!("note: {n}");
         }
         if kinds.iter().any(|k| k.contains("w-msr")) {
             if !sc.protocol.f_given {

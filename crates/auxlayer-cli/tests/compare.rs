@@ -529,3 +529,61 @@ fn compare_and_single_protocol_figures_give_units_and_numbers_by_the_rule() {
     let leader = format!("\nleader x0 = {}\n", number(7.33861));
     assert!(svg.contains(&leader), "{leader:?} not in states.svg");
 }
+
+/// The auxiliary layer under a continuous coupling sends no event-triggered sample: the
+/// printed table and `compare.md` write "continuous" under its `events`, with a note;
+/// `compare.csv` keeps the count, 0.
+#[test]
+fn a_continuously_coupled_auxiliary_layer_reads_continuous_under_events() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("compare/ring10-compromised.toml"))
+        .args(["--protocols", "auxiliary,w-msr", "--no-plots", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let header: Vec<&str> = stdout.lines().next().unwrap().split_whitespace().collect();
+    let events = header.iter().position(|h| *h == "events").unwrap();
+    let row = |p: &str| -> Vec<String> {
+        stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(p))
+            .unwrap_or_else(|| panic!("no row {p}: {stdout}"))
+            .split_whitespace()
+            .map(String::from)
+            .collect()
+    };
+    // w-msr's settle time is a number, so its row has every cell; its events are 0.
+    assert_eq!(row("w-msr")[events], "0", "{stdout}");
+    assert!(
+        row("auxiliary").contains(&"continuous".to_string()),
+        "{stdout}"
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("note: \"continuous\" under events (auxiliary)"),
+        "{stderr}"
+    );
+    let csv = rows(&out.path().join("compare.csv"));
+    let aux = csv.iter().find(|r| &r[0] == "auxiliary").unwrap();
+    assert_eq!(&aux[4], "0", "{aux:?}");
+    let md = std::fs::read_to_string(out.path().join("compare.md")).unwrap();
+    assert!(
+        md.contains("\"continuous\" under events (auxiliary)"),
+        "{md}"
+    );
+    // Under the paper's dynamic trigger its events are counted.
+    let paper = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .arg("compare")
+        .arg(scenario("compare/paper-attack.toml"))
+        .args(["--protocols", "auxiliary", "--no-plots", "--out"])
+        .arg(paper.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("under events"));
+}

@@ -84,6 +84,7 @@ fn slots(outside: &str) -> Value {
             ],
             "band": "0.05", "figure": "<svg id=\"fig8\"></svg>",
             "continuous": "continuous", "continuous_protocols": "auxiliary, none, w-msr",
+            "coupled": "ring10",
             "table": "<table id=\"against-t\"></table>"
         },
         "files_table": "<table id=\"files-t\"></table>",
@@ -289,6 +290,11 @@ fn continuous_link_counts_are_explained_below_the_table() {
         })
         .expect("the note on continuous link counts");
     assert!(note > table, "the note comes after the table");
+    // ... and the one on continuous events, for the scenarios of a continuous coupling.
+    assert!(
+        page.contains("under <code>events</code> marks the auxiliary layer on ring10:"),
+        "the note on continuous events"
+    );
 }
 
 #[test]

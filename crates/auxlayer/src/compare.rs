@@ -47,6 +47,18 @@ pub fn continuous_links(sc: &Scenario, protocol: &str) -> bool {
         .is_none_or(|p| p.broadcast().is_none())
 }
 
+/// Whether `protocol` couples its layers continuously (the auxiliary layer under
+/// `[trigger] kind = "continuous"`): its `events` are 0 because the layers exchange their
+/// states at every solver step, not because they do not communicate; a reader's table
+/// writes [`CONTINUOUS`] for them.
+pub fn continuous_events(sc: &Scenario, protocol: &str) -> bool {
+    protocol == "auxiliary"
+        && matches!(
+            sc.trigger_params,
+            crate::scenario::TriggerParams::Continuous
+        )
+}
+
 /// One protocol's run, in the figures of a comparison.
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {

@@ -54,7 +54,11 @@ pub fn against_table(compared: &[Compared]) -> Table {
             number(o.final_error),
             opt(o.mean_error_last_tenth),
             opt(o.settle_time),
-            o.events.to_string(),
+            if auxlayer::compare::continuous_events(&c.sc, &o.protocol) {
+                CONTINUOUS.to_string()
+            } else {
+                o.events.to_string()
+            },
             links,
             opt(o.trusted_compromised_fraction),
             // The termination, as `compare.csv` writes it (its last column).
@@ -340,8 +344,16 @@ pub fn against_slots(res: &Results, svgs: &[(String, String)], tables: &Tables) 
                 .collect()
         })
         .unwrap_or_default();
+    // The scenarios whose auxiliary layer is coupled continuously (`events` continuous).
+    let coupled: Vec<&str> = res
+        .against
+        .iter()
+        .filter(|c| auxlayer::compare::continuous_events(&c.sc, "auxiliary"))
+        .map(|c| c.sc.name.as_str())
+        .collect();
     Value::from_iter([
         ("cases", Value::from(cases)),
+        ("coupled", Value::from_safe_string(esc(&coupled.join(", ")))),
         ("continuous", Value::from_safe_string(esc(CONTINUOUS))),
         (
             "continuous_protocols",
