@@ -19,6 +19,12 @@ pub fn interrupt_on_ctrl_c() {
             if auxlayer::sim::INTERRUPT.swap(true, Ordering::SeqCst) {
                 std::process::exit(130);
             }
+            // (The handler runs on a thread of its own: printing here is safe.) Said
+            // also when the simulation is over and the files are being written, where
+            // the first Ctrl-C changes nothing.
+            eprintln!(
+                "\nCtrl-C: the simulation stops at its next step and what was simulated is written (if it is already being written, that finishes); press Ctrl-C again to exit at once, leaving the file being written as a hidden .partial"
+            );
         });
     });
 }

@@ -175,10 +175,11 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             auxlayer::number::number((estimate as f64 / 1e8).round() / 10.0)
         );
     }
+    // Ctrl-C is caught from here on, before the note that says what it does.
+    interrupt_on_ctrl_c();
     if let Some(note) = work_note(&sc) {
         eprintln!("{note}");
     }
-    interrupt_on_ctrl_c();
     let progress = Progress::new(sc.t_end, &sc.name);
     let run = simulate_with(
         &sc,
