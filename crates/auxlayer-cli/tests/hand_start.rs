@@ -218,3 +218,163 @@ fn an_endpoint_never_opened_ends_with_an_error_naming_it() {
         "{err}"
     );
 }
+
+/// The counters of a merged run: `(sent, delivered, out of order + stale + lost)` of
+/// the samples the layer sent.
+fn layer_counts(network: &serde_json::Value, layer: &str) -> (u64, u64, u64) {
+    let l = &network[layer];
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("{layer}: {l}"));
+    (
+        u(&l["sent"]),
+        u(&l["delivered"]),
+        u(&l["out_of_order"]) + u(&l["rejected"]["stale"]) + u(&l["lost"]),
+    )
+}
+
+/// The data lines of a CSV log.
+fn data_lines(path: &Path) -> u64 {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .count() as u64
+}
+
+/// The auxiliary node (the listening one) killed with SIGKILL mid-run and started again
+/// with `--resume`, then `merge`: the resumed node used to overwrite `stats.json` and
+/// `final.json` with its second life alone (the auxiliary layer "sent" fewer samples
+/// than the physical node applied, `M_z` of the second life only, `starts` 1, no
+/// restart). The killed life now leaves its counters in `checkpoint.json`, the resumed
+/// one takes them in: the merged counters add up, the auxiliary layer's `sent` is every
+/// sample of its log (both lives), its largest rate covers the first life, and the
+/// restart is recorded.
+#[test]
+fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    keygen(d);
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    // 30 s of run time in 7.5 s of wall time; the auxiliary node is killed at t >= 8 s.
+    let sets = ["network.time_scale=4", "network.tick_rate=250", "t_end=30"];
+    let mut children = Children(vec![node(d, "auxiliary", "--listen", &endpoint, &sets)]);
+    children
+        .0
+        .push(node(d, "physical", "--connect", &endpoint, &sets));
+    children
+        .0
+        .push(node(d, "attacker", "--connect", &endpoint, &sets));
+    let aux = d.join("logs/auxiliary");
+    let last_t = || {
+        std::fs::read_to_string(aux.join("events.csv"))
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .last()
+                    .and_then(|l| l.split(',').next()?.parse::<f64>().ok())
+            })
+            .unwrap_or(0.0)
+    };
+    let t0 = Instant::now();
+    while last_t() < 8.0 || !aux.join("checkpoint.json").is_file() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the auxiliary node did not reach t = 8 s: {}",
+            stderr_of(d, "auxiliary")
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    children.0[0].kill().unwrap();
+    let _ = children.0[0].wait();
+    // What the killed life counted as of its last status.
+    let checkpoint: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(aux.join("checkpoint.json")).unwrap())
+            .unwrap();
+    let first_sent = checkpoint["stats"]["sent"].as_u64().unwrap();
+    let first_max_rate = checkpoint["final"]["max_rate"].as_f64().unwrap();
+    assert!(first_sent > 1 && first_max_rate > 0.0, "{checkpoint}");
+    // The same command, with --resume.
+    let err = std::fs::File::create(d.join("auxiliary-2.err")).unwrap();
+    let mut cmd = Command::new(BIN);
+    cmd.args([
+        "node",
+        "auxiliary",
+        PAPER,
+        "--listen",
+        &endpoint,
+        "--resume",
+    ])
+    .arg("--key")
+    .arg(d.join("key"));
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    children.0[0] = cmd
+        .arg("--log")
+        .arg(d.join("logs"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(err))
+        .spawn()
+        .unwrap();
+    for (k, who) in ["auxiliary-2", "physical", "attacker"].iter().enumerate() {
+        let s = exit_of(&mut children.0[k], who, 60);
+        assert!(s.success(), "{who}: {}", stderr_of(d, who));
+    }
+    assert!(
+        !aux.join("checkpoint.json").exists(),
+        "the resumed life's end leaves no checkpoint"
+    );
+
+    let out = d.join("merged");
+    let mut cmd = Command::new(BIN);
+    cmd.args(["merge", PAPER, "--no-plots", "--log"])
+        .arg(d.join("logs"))
+        .arg("--out")
+        .arg(&out);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let m = cmd.stdin(Stdio::null()).output().unwrap();
+    let stdout = String::from_utf8_lossy(&m.stdout);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    assert!(!stdout.contains("more applied than sent"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let network = &summary["network"];
+    // Every sample the auxiliary node logged (both lives) was sent; the physical node
+    // applied at most those.
+    let logged = data_lines(&aux.join("events.csv"));
+    let (sent, _, _) = layer_counts(network, "auxiliary");
+    assert_eq!(sent, logged, "{}", network["auxiliary"]);
+    assert!(
+        sent > first_sent,
+        "{sent} after {first_sent} in the first life"
+    );
+    for layer in ["physical", "auxiliary"] {
+        let (sent, delivered, other) = layer_counts(network, layer);
+        assert!(sent >= delivered + other, "{layer}: {}", network[layer]);
+    }
+    // The node's own files: its counters summed over both lives, its maxima over both.
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(aux.join("stats.json")).unwrap()).unwrap();
+    assert_eq!(stats["sent"].as_u64(), Some(sent));
+    assert_eq!(stats["starts"].as_u64(), Some(2));
+    let fin: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(aux.join("final.json")).unwrap()).unwrap();
+    assert!(fin["max_rate"].as_f64().unwrap() >= first_max_rate, "{fin}");
+    let nodes = network["nodes"].as_array().unwrap();
+    let starts = nodes
+        .iter()
+        .find(|n| n["node"] == "auxiliary")
+        .map(|n| n["starts"].clone());
+    assert_eq!(starts, Some(serde_json::json!(2)), "{nodes:?}");
+    // The restart, where the first life's log ended and the second went on.
+    let restarts = network["restarts"].as_array().unwrap();
+    assert_eq!(restarts.len(), 1, "{restarts:?}");
+    let r = &restarts[0];
+    assert_eq!(r["node"], "auxiliary");
+    let (at, resumed) = (r["at"].as_f64().unwrap(), r["resumed_at"].as_f64().unwrap());
+    assert!(0.0 < at && at < resumed && resumed < 30.0, "{r}");
+}

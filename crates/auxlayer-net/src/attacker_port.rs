@@ -252,6 +252,10 @@ impl Port for AttackerPort {
         &mut self.stats
     }
 
+    fn checkpoint(&self) -> Option<(NodeStats, NodeFinal)> {
+        Some((self.stats.clone(), attacker_final(self.sc.t_end, false)))
+    }
+
     fn finish(self, completed: bool) -> (NodeStats, NodeFinal) {
         (self.stats, attacker_final(self.sc.t_end, completed))
     }

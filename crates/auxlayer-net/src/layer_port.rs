@@ -484,17 +484,25 @@ impl Port for LayerPort {
         Some(self.layer.other().name())
     }
 
+    fn checkpoint(&self) -> Option<(NodeStats, NodeFinal)> {
+        Some(self.totals(false))
+    }
+
     fn finish(mut self, completed: bool) -> (NodeStats, NodeFinal) {
-        self.stats.lost += self.events_out.stats().lost;
-        self.stats.links_lost += self.links_out.stats().lost;
-        // The node stops taking messages; its receiving counters join the sending ones.
-        let Inbox {
-            mut node,
-            stats: got,
-            ..
-        } = self.inbox;
-        self.stats.absorb(&got);
-        node.observe();
+        self.inbox.node.observe();
+        self.totals(completed)
+    }
+}
+
+impl LayerPort {
+    /// The life's counters so far (the sending ones and the inbox's receiving ones, the
+    /// faults' losses) and its final figures, had it ended now.
+    fn totals(&self, completed: bool) -> (NodeStats, NodeFinal) {
+        let mut stats = self.stats.clone();
+        stats.lost += self.events_out.stats().lost;
+        stats.links_lost += self.links_out.stats().lost;
+        stats.absorb(&self.inbox.stats);
+        let node = &self.inbox.node;
         let fin = NodeFinal {
             t: node.t,
             completed,
@@ -506,7 +514,7 @@ impl Port for LayerPort {
             max_abs_u: node.max_abs_u.clone(),
             diverged: self.diverged_at,
         };
-        (self.stats, fin)
+        (stats, fin)
     }
 }
 

@@ -292,6 +292,13 @@ pub trait Port: Send + 'static {
         None
     }
 
+    /// The life's counters and final figures so far, while it runs: what the driver
+    /// saves now and then (`checkpoint.json`), so that a node killed mid-run leaves
+    /// them for its resumption. `None`: the port saves none.
+    fn checkpoint(&self) -> Option<(NodeStats, NodeFinal)> {
+        None
+    }
+
     /// The end of this life: its counters and its final figures.
     fn finish(self, completed: bool) -> (NodeStats, NodeFinal);
 }

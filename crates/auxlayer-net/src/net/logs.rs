@@ -1,8 +1,8 @@
 //! The outcome of a deployment whose nodes were started by hand (`auxlayer node`), from
 //! the folders they leave side by side (`physical/`, `auxiliary/`, `attacker/`): what
 //! `auxlayer merge` writes. The same merge, counters and prediction as `auxlayer net`,
-//! without what only a launcher knows (its wall time, the bare-zenoh baseline, the
-//! restarts it made).
+//! without what only a launcher knows (its wall time, the bare-zenoh baseline); the
+//! restarts are those the nodes' `start.json` list (a node resumed with `--resume`).
 
 use super::merge::*;
 use super::options::*;
@@ -50,7 +50,7 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
     }
     let net = &ns.network;
     let tick = tick_period(sc, net);
-    same_configuration(log_dir, sc.t_end, net.time_scale)?;
+    same_configuration(log_dir, sc, net)?;
     same_agents(log_dir, sc.agents())?;
     let (run, events) = merge(sc, log_dir, tick)?;
     let stats: Vec<NodeStats> = NODES
@@ -68,6 +68,7 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
     base.method = nodes_method(tick);
     let mut summary = serde_json::to_value(&base).expect("summary serializes");
     let mut network = network_section(&stats, net, startup_s, wall_s, tick, &NetOptions::default());
+    network["restarts"] = restarts(log_dir);
     network["merged_from"] = serde_json::json!(log_dir.display().to_string());
     let median = super::nodes::median_latency_s(&stats, net.time_scale);
     summary["network"] = network;
@@ -83,10 +84,37 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
     })
 }
 
+/// The nodes' resumptions (`--resume`), as their `start.json` list them, in run time:
+/// `network.restarts` (`node`, `at`: where the earlier life's log ended, `resumed_at`).
+fn restarts(log_dir: &Path) -> serde_json::Value {
+    let mut all: Vec<(&str, crate::runtime::Resumption)> = NODES
+        .iter()
+        .filter_map(|n| Some((*n, crate::runtime::StartFile::read(&log_dir.join(n))?)))
+        .flat_map(|(n, f)| f.restarts.into_iter().map(move |r| (n, r)))
+        .collect();
+    all.sort_by(|a, b| a.1.at.total_cmp(&b.1.at));
+    serde_json::json!(all
+        .iter()
+        .map(|(n, r)| serde_json::json!({"node": n, "at": r.at, "resumed_at": r.resumed_at}))
+        .collect::<Vec<_>>())
+}
+
 /// Refuses logs of another configuration than the scenario's (merged, they would give a
-/// cut-short run called completed, or timing measured against the wrong clock): the
-/// horizon and the clock rate the nodes saved in `start.json`.
-fn same_configuration(log_dir: &Path, t_end: f64, time_scale: f64) -> Result<()> {
+/// cut-short run called completed, or timing and events measured against the wrong
+/// clock): the horizon, the clock rate and the tick rate the nodes saved in `start.json`.
+fn same_configuration(
+    log_dir: &Path,
+    sc: &auxlayer::Scenario,
+    net: &crate::config::NetworkConfig,
+) -> Result<()> {
+    let (t_end, time_scale) = (sc.t_end, net.time_scale);
+    let tick_rate = 1.0 / tick_period(sc, net);
+    // The tick rate is the scenario's `[hardware] controller_rate` when it has one.
+    let rate_key = if sc.hardware.controller_period.is_some() {
+        "hardware.controller_rate"
+    } else {
+        "network.tick_rate"
+    };
     let differ = |a: f64, b: f64| (a - b).abs() > 1e-9 * a.abs().max(b.abs());
     let n = auxlayer::number::number;
     let mut wrong = Vec::new();
@@ -94,6 +122,14 @@ fn same_configuration(log_dir: &Path, t_end: f64, time_scale: f64) -> Result<()>
         let Ok(v) = read_json::<serde_json::Value>(&log_dir.join(node).join("start.json")) else {
             continue;
         };
+        if let Some(r) = v["tick_rate"].as_f64().filter(|r| differ(*r, tick_rate)) {
+            wrong.push(format!(
+                "{node} ran at {rate_key} = {} Hz (here: {} Hz; --set {rate_key}={})",
+                n(r),
+                n(tick_rate),
+                r
+            ));
+        }
         if let Some(t) = v["t_end"].as_f64().filter(|t| differ(*t, t_end)) {
             wrong.push(format!(
                 "{node} ran to t_end = {} (the scenario here: {}; --set t_end={})",

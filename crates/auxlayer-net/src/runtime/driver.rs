@@ -7,11 +7,11 @@
 //! final figures (with those of an earlier life after a restart).
 
 use super::files::*;
+use super::lives::*;
 use super::session::*;
 use crate::auth::MasterKey;
 use crate::error::{NetError, Result};
 use crate::port::{Arrival, Clock, Flow, Lines, Port, Put, To, Urgency};
-use crate::record::NodeFinal;
 use crate::stats::NodeStats;
 use crate::wire::{now_ns, Keys};
 use std::path::{Path, PathBuf};
@@ -256,6 +256,11 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     let role = port.role();
     let dir = d.log_dir.join(&name);
     std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
+    if d.resume {
+        close_killed_life(&dir)?;
+    } else {
+        first_life(&dir)?;
+    }
     let router = is_router(&d.zenoh);
     let session = super::session::open_session(d.zenoh, &name)?;
     // One node of each name per run: a second deployment with the same run name on the
@@ -403,13 +408,18 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         (Start::Query, true) => Start::At(saved_start(&start_path, d.t_end / d.time_scale)?),
         (s, _) => s,
     };
+    let earlier = StartFile::read(&dir).filter(|_| d.resume);
     let (start_ns, _queryable) = agree(start, role, &d.keys, &session, startup_s, auth)?;
-    // With the run's horizon and clock rate, so that `auxlayer merge` can tell the logs of
-    // another configuration.
-    write_json(
-        &start_path,
-        &serde_json::json!({ "start_ns": start_ns, "t_end": d.t_end, "time_scale": d.time_scale }),
-    )?;
+    // With the run's horizon, clock rate and tick rate, so that `auxlayer merge` can tell
+    // the logs of another configuration; and the node's resumptions.
+    let mut start_file = StartFile {
+        start_ns,
+        t_end: d.t_end,
+        time_scale: d.time_scale,
+        tick_rate: schedule.paced.then(|| 1.0 / schedule.tick),
+        restarts: earlier.map(|e| e.restarts).unwrap_or_default(),
+    };
+    write_json(&start_path, &start_file)?;
     let clock = Clock {
         start_ns,
         scale: d.time_scale,
@@ -435,6 +445,15 @@ pub fn drive_with<P: Port, R: Rider<P>>(
                     samples.as_deref(),
                     &events,
                 )?;
+                let resumed_at = first_tick as f64 * tick;
+                start_file.restarts.push(Resumption {
+                    at: samples
+                        .as_ref()
+                        .and_then(|r| r.first().copied())
+                        .unwrap_or(resumed_at),
+                    resumed_at,
+                });
+                write_json(&start_path, &start_file)?;
             }
             Some(Logs {
                 events: Log::open(&dir.join("events.csv"), &h.events, d.resume)?,
@@ -478,17 +497,20 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         out.append(&mut s.out);
     }
     outlets.put_all(&mut out)?;
+    let checkpoints = Checkpoints::start(&dir);
     let result = run_ticks(
         &shared,
         &outlets,
         &status_pub,
         &mut logs,
         &mut rider,
+        &checkpoints,
         clock,
         schedule,
         first_tick,
         d.stop_at,
     );
+    checkpoints.stop();
     if let Some(l) = logs.as_mut() {
         l.events.flush();
         l.samples.flush();
@@ -591,6 +613,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
     status_pub: &zenoh::pubsub::Publisher<'_>,
     logs: &mut Option<Logs>,
     rider: &mut Option<R>,
+    checkpoints: &Checkpoints,
     clock: Clock,
     schedule: crate::port::Schedule,
     first_tick: u64,
@@ -635,6 +658,9 @@ fn run_ticks<P: Port, R: Rider<P>>(
             && !done
             && (last_status.elapsed() > Duration::from_millis(250) || port.status_due(tk)))
         .then(|| port.status(tk, false, &mut out));
+        // With each status, what the life has counted (a node killed mid-run leaves it
+        // for its resumption).
+        let checkpoint = status.as_ref().and_then(|_| port.checkpoint());
         out.append(&mut s.out);
         drop(g);
         if let Some(l) = logs.as_mut() {
@@ -644,6 +670,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
             return Ok((false, last_status));
         }
         outlets.put_all(&mut out)?;
+        checkpoints.put(checkpoint);
         if let Some(st) = status {
             // The router takes at most STATUS_INGRESS_HZ status messages a second
             // from a connection: the last one, said right after a periodic one,
@@ -693,60 +720,4 @@ fn wait_until<P: Port>(shared: &Shared<P>, outlets: &Outlets<'_>, deadline: u64)
             std::thread::yield_now();
         }
     }
-}
-
-/// Writes `stats.json` and `final.json` into `dir`, taking in those of an earlier life
-/// of the node when `resume` (the run's maxima and counters cover the whole run).
-pub(crate) fn write_finals(
-    dir: &Path,
-    mut stats: NodeStats,
-    mut fin: NodeFinal,
-    resume: bool,
-) -> Result<NodeStats> {
-    let stats_path = dir.join("stats.json");
-    let fin_path = dir.join("final.json");
-    if resume {
-        fin.absorb_file(&fin_path);
-        if let Some(prev) = std::fs::read_to_string(&stats_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<NodeStats>(&t).ok())
-        {
-            let startup = stats.startup_s;
-            stats.absorb(&prev);
-            stats.startup_s = startup;
-        }
-    }
-    write_json(&stats_path, &stats)?;
-    write_json(&fin_path, &fin)?;
-    Ok(stats)
-}
-
-/// The start time a node saved in its first life (`start.json`), for its resumption:
-/// refused when missing, or when the run it started would be over (`wall_s` of wall time
-/// and a second), a log of another run.
-fn saved_start(path: &Path, wall_s: f64) -> Result<u64> {
-    let ns = std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["start_ns"].as_u64())
-        .ok_or_else(|| {
-            NetError::Format(format!(
-                "--resume: {} holds no start time: the node has no first life in this log folder to resume",
-                path.display()
-            ))
-        })?;
-    let ago = now_ns().saturating_sub(ns) as f64 * 1e-9;
-    if ago > wall_s + 1.0 {
-        return Err(NetError::Config(format!(
-            "--resume: the run logged in {} started {ago:.1} s ago and lasted {wall_s:.1} s of wall time: it is over (start a new run without --resume, or clear the log folder)",
-            path.parent().map_or(path, |p| p).display()
-        )));
-    }
-    Ok(ns)
-}
-
-/// Writes `v` as pretty JSON to `path`.
-pub(crate) fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<()> {
-    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
-        .map_err(NetError::io("write", path))
 }

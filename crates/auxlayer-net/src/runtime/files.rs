@@ -14,6 +14,9 @@ pub(crate) struct Log {
 impl Log {
     pub(crate) fn open(path: &Path, header: &str, append: bool) -> Result<Self, NetError> {
         let exists = path.is_file();
+        if append && exists {
+            trim_partial_line(path)?;
+        }
         let f = std::fs::OpenOptions::new()
             .create(true)
             .append(append)
@@ -35,6 +38,35 @@ impl Log {
     pub(crate) fn flush(&mut self) {
         let _ = self.file.flush();
     }
+}
+
+/// Cuts a log file after its last whole line: a node killed while it wrote may have left
+/// half a line, which the next life's first line would otherwise be glued to.
+pub(crate) fn trim_partial_line(path: &Path) -> Result<(), NetError> {
+    let bytes = std::fs::read(path).map_err(NetError::io("read", path))?;
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if keep < bytes.len() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(NetError::io("open", path))?;
+        f.set_len(keep as u64)
+            .map_err(NetError::io("truncate", path))?;
+    }
+    Ok(())
+}
+
+/// Writes `v` as pretty JSON to `path`.
+pub(crate) fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<(), NetError> {
+    std::fs::write(path, serde_json::to_string_pretty(v).expect("serializes"))
+        .map_err(NetError::io("write", path))
+}
+
+/// Reads the JSON file `path` as a `T`; `None` when it is missing or is no `T`.
+pub(crate) fn read_json_file<T: serde::de::DeserializeOwned>(path: &Path) -> Option<T> {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
 }
 
 /// The data lines of a CSV log, as numbers (lines that do not parse are skipped).

@@ -4,12 +4,14 @@
 //! (`crate::port`): a layer node, an agent node, either attacker.
 //!
 //! The folder: `session` (zenoh configurations, matching, the start), `driver` (the
-//! one driver), `node` (a node of one node per layer), `files` (log files, status).
+//! one driver), `node` (a node of one node per layer), `files` (log files, status), `lives` (what one life of a node leaves
+//! for the next).
 //!
 //! [`Port`]: crate::port::Port
 
 mod driver;
 mod files;
+mod lives;
 mod node;
 mod session;
 #[cfg(test)]
@@ -18,9 +20,10 @@ mod tests;
 pub use crate::error::without_source_paths;
 pub use crate::port::{Clock, Role};
 pub use crate::record::{diverged, NodeFinal, Status};
-pub(crate) use driver::write_finals;
 pub use driver::{drive, Drive};
 pub(crate) use files::Log;
+pub(crate) use lives::write_finals;
+pub use lives::{Resumption, StartFile};
 pub use node::run_node;
 pub use session::{check_start, StartAuth, MAX_START_AHEAD_S};
 pub use session::{
