@@ -257,7 +257,7 @@ pub struct NetArgs {
     pub out: PathBuf,
     /// The router's endpoint, e.g. `tcp/127.0.0.1:7447` (default: a free port on
     /// 127.0.0.1), so that others (`watch`, a script) can join the run.
-    #[arg(long, value_name = "ENDPOINT")]
+    #[arg(long, value_name = "ENDPOINT", value_parser = endpoint_arg)]
     pub listen: Option<String>,
     /// Run name in the key expressions (default: the scenario's name).
     #[arg(long)]
@@ -321,10 +321,10 @@ pub struct NodeArgs {
     /// The scenario file.
     pub file: PathBuf,
     /// Endpoints to listen on (this node is then a zenoh router), e.g. `tcp/0.0.0.0:7447`.
-    #[arg(long, value_name = "ENDPOINT")]
+    #[arg(long, value_name = "ENDPOINT", value_parser = endpoint_arg)]
     pub listen: Vec<String>,
     /// Endpoints to connect to, e.g. `tcp/aux-pc:7447`.
-    #[arg(long, value_name = "ENDPOINT")]
+    #[arg(long, value_name = "ENDPOINT", value_parser = endpoint_arg)]
     pub connect: Vec<String>,
     /// Master key file (needed by the physical and auxiliary nodes when `[network]
     /// authenticate = true`, the default; the attacker has none and ignores it).
@@ -393,7 +393,7 @@ pub struct MergeArgs {
 #[derive(Debug, Args)]
 pub struct WatchArgs {
     /// Endpoint of a node or router of the run, e.g. `tcp/127.0.0.1:7447`.
-    #[arg(long, value_name = "ENDPOINT", required = true)]
+    #[arg(long, value_name = "ENDPOINT", required = true, value_parser = endpoint_arg)]
     pub connect: Vec<String>,
     /// The run's name.
     #[arg(long, default_value = "*")]
@@ -408,6 +408,34 @@ pub struct WatchArgs {
     #[cfg(feature = "foxglove")]
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,
+}
+
+/// A zenoh endpoint of the form `tcp/HOST:PORT` (`--listen`, `--connect`), checked as
+/// the command line reads it: a usage error otherwise (exit 2), saying the form, rather
+/// than zenoh's own error when the session opens.
+fn endpoint_arg(s: &str) -> Result<String, String> {
+    let form = "expected tcp/HOST:PORT, e.g. tcp/127.0.0.1:7447 (PORT a number from 0 to 65535)";
+    let Some(rest) = s.strip_prefix("tcp/") else {
+        return Err(format!("{form}, not {s:?}"));
+    };
+    let Some((host, port)) = rest.rsplit_once(':') else {
+        return Err(format!("{form}, not {s:?}: no :PORT"));
+    };
+    let bracketed = host.starts_with('[') && host.ends_with(']') && host.len() > 2;
+    if host.is_empty()
+        || host.chars().any(|c| c.is_whitespace() || c.is_control())
+        || (host.contains(':') && !bracketed)
+        || host.contains(['/', '?', '#', '@'])
+    {
+        return Err(format!("{form}, not {s:?}: the host {host:?} is no host name or address (an IPv6 address goes in brackets, tcp/[::1]:7447)"));
+    }
+    if port.is_empty() || !port.bytes().all(|b| b.is_ascii_digit()) || port.parse::<u16>().is_err()
+    {
+        return Err(format!(
+            "{form}, not {s:?}: the port {port:?} is no number from 0 to 65535"
+        ));
+    }
+    Ok(s.to_string())
 }
 
 /// `--restart NODE@TIME`, checked as the command line reads it (a wrong one is a usage
@@ -427,7 +455,35 @@ fn restart_arg(s: &str) -> Result<String, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::latency_arg;
+    use super::{endpoint_arg, latency_arg};
+
+    #[test]
+    fn an_endpoint_is_tcp_host_port() {
+        for good in [
+            "tcp/127.0.0.1:7447",
+            "tcp/aux-pc:0",
+            "tcp/[::1]:65535",
+            "tcp/0.0.0.0:7447",
+        ] {
+            assert_eq!(endpoint_arg(good).as_deref(), Ok(good));
+        }
+        for (bad, says) in [
+            ("foo", "not \"foo\""),
+            ("tcp/127.0.0.1:17447x", "the port \"17447x\""),
+            ("tcp/127.0.0.1:65536", "the port \"65536\""),
+            ("tcp/127.0.0.1", "no :PORT"),
+            ("tcp/:7447", "the host \"\""),
+            ("tcp/::1:7447", "in brackets"),
+            ("udp/127.0.0.1:7447", "expected tcp/HOST:PORT"),
+            ("tcp/127.0.0.1:-1", "the port \"-1\""),
+        ] {
+            let e = endpoint_arg(bad).unwrap_err();
+            assert!(
+                e.contains(says) && e.contains("tcp/HOST:PORT"),
+                "{bad}: {e}"
+            );
+        }
+    }
 
     #[test]
     fn a_latency_takes_seconds_or_a_unit() {

@@ -213,6 +213,14 @@ pub fn merge(a: &MergeArgs) -> Result<ExitCode> {
         // A note: on stderr, so that stdout holds the summary alone.
         eprintln!("merged the node logs in {}", a.log.display());
     }
+    // A run with an attack whose attacker's folder is not there: merged all the same.
+    let attacker = a.log.join("attacker");
+    if auxlayer_net::net::has_attacker(&ns) && !attacker.join("stats.json").is_file() {
+        eprintln!(
+            "note: the scenario has an attack but {} holds no stats.json: network.attacker (what it relayed and tampered with, its tries) is missing from the summary; the run's outputs are otherwise complete (copy the attacker's folder beside the others to have it)",
+            attacker.display()
+        );
+    }
     write_and_print(&shown, &sc, &text, &outcome)
 }
 
@@ -228,6 +236,23 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         crate::usage!("give --listen ENDPOINT or --connect ENDPOINT (or both)");
     }
     let mut ns = load(&a.file, &a.overrides)?;
+    // Flags that do not go together, before anything about the key.
+    let agents = split_agents(&a.split)?;
+    let n = ns.scenario.agents();
+    match (agents, role.layer(), a.agent) {
+        (false, _, Some(_)) => crate::usage!("--agent needs --split agents"),
+        (true, Some(_), None) => crate::usage!("--split agents needs --agent I (1 to {n})"),
+        (true, Some(_), Some(i)) if !(1..=n).contains(&i) => {
+            crate::usage!("--agent {i}: the layer has agents 1 to {n}")
+        }
+        (true, None, Some(_)) => {
+            crate::usage!("the attacker is one node for every attacked link: no --agent")
+        }
+        (true, None, None) if a.resume => crate::usage!(
+            "--resume: the attacker keeps no state to resume; start it again without --resume"
+        ),
+        _ => {}
+    }
     ros2_flags(&mut ns.network, a.ros2, a.robots.as_deref())?;
     // The attacker knows the wire and nothing else: it is never given the key.
     let master = match &a.key {
@@ -247,14 +272,11 @@ pub fn node(a: &NodeArgs) -> Result<ExitCode> {
         "router"
     };
     let keys = Keys::new(a.run.as_deref().unwrap_or(&ns.scenario.name));
-    if split_agents(&a.split)? {
+    if agents {
         if ns.network.ros2.is_some() {
             bail!("ROS 2 (--ros2, [network] ros2) is published by the layer nodes: it needs --split layers");
         }
         return agent_node(a, role, ns, master, keys, mode);
-    }
-    if a.agent.is_some() {
-        bail!("--agent needs --split agents");
     }
     eprintln!(
         "{}",
@@ -428,12 +450,7 @@ fn agent_node(
     let waiting = waiting_line(&who, what, &a.listen, &a.connect);
     let stats = match role.layer() {
         None => {
-            if a.agent.is_some() {
-                bail!("the attacker is one node for every attacked link: no --agent");
-            }
-            if a.resume {
-                bail!("--resume: the attacker keeps no state to resume; start it again without --resume");
-            }
+            // Its flags were checked by `node`.
             eprintln!("{waiting}");
             run_attacker(AttackerSpec {
                 scenario: sc.clone(),
@@ -448,8 +465,7 @@ fn agent_node(
             let n = sc.agents();
             let i = match a.agent {
                 Some(i) if (1..=n).contains(&i) => i - 1,
-                Some(i) => bail!("--agent {i}: the layer has agents 1 to {n}"),
-                None => bail!("--split agents needs --agent I (1 to {n})"),
+                _ => crate::usage!("--split agents needs --agent I (1 to {n})"),
             };
             let law = Arc::new(sc.law());
             let topo = Arc::new(auxlayer_net::agent::Topology::of_scenario(&sc, &law));

@@ -681,3 +681,57 @@ fn help_names_every_exit_status_of_the_readme() {
         );
     }
 }
+
+/// Usage errors of the networked commands exit 2, as the README's table says: flags that
+/// do not go together (`--split agents` without `--agent`, `--agent` without it; said
+/// before a missing key file) and endpoints not of the form `tcp/HOST:PORT` (checked as
+/// the command line is read, not left to zenoh's configuration error, exit 1).
+#[cfg(feature = "net")]
+#[test]
+fn networked_usage_errors_exit_2() {
+    let ring = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/bench/ring10-distributed.toml")
+        .display()
+        .to_string();
+    let paper = paper().display().to_string();
+    let no_key = "no-such-key-file";
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["node", "physical", &ring, "--split", "agents", "--listen", "tcp/127.0.0.1:7447", "--key", no_key],
+            "--split agents needs --agent I (1 to 10)",
+        ),
+        (
+            &["node", "physical", &ring, "--agent", "2", "--listen", "tcp/127.0.0.1:7447", "--key", no_key],
+            "--agent needs --split agents",
+        ),
+        (
+            &["node", "physical", &ring, "--split", "agents", "--agent", "11", "--connect", "tcp/127.0.0.1:7447", "--key", no_key],
+            "--agent 11: the layer has agents 1 to 10",
+        ),
+        (
+            &["watch", "--connect", "foo"],
+            "expected tcp/HOST:PORT, e.g. tcp/127.0.0.1:7447 (PORT a number from 0 to 65535), not \"foo\"",
+        ),
+        (
+            &["net", &paper, "--listen", "tcp/127.0.0.1:17447x"],
+            "the port \"17447x\" is no number from 0 to 65535",
+        ),
+        (
+            &["node", "auxiliary", &paper, "--listen", "tcp/0.0.0.0:99999", "--key", no_key],
+            "the port \"99999\" is no number from 0 to 65535",
+        ),
+        (
+            &["node", "physical", &paper, "--connect", "aux-pc:7447", "--key", no_key],
+            "expected tcp/HOST:PORT",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = auxlayer(args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: no {want:?} in {err}");
+        for zenoh in ["Json5Err", "zenoh configuration", "invalid port value"] {
+            assert!(!err.contains(zenoh), "{args:?}: {err}");
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! `auxlayer merge` on the node logs `auxlayer net` leaves in `<out>/nodes/` (the same
-//! folders hand-run nodes write): the merged run is net's own, and logs of another
-//! horizon or clock rate than the scenario given are refused with the overrides to give.
+//! folders hand-run nodes write): the merged run is net's own, logs of another horizon,
+//! clock rate or tick rate than the scenario given are refused with the overrides to
+//! give, and logs without the attacker's folder are merged with a note.
 
 use std::path::Path;
 use std::process::Command;
@@ -72,6 +73,47 @@ fn merge_gives_net_s_run_and_refuses_logs_of_another_configuration() {
     ] {
         assert!(err.contains(want), "no {want:?} in {err}");
     }
+    // Another tick rate than the nodes' (1000 Hz, the default): refused too; it used
+    // to be merged silently, the events and timing taken against the wrong ticks.
+    let m = merge(
+        &logs,
+        &dir.path().join("wrong-rate"),
+        &[RUN.as_slice(), &["--set", "network.tick_rate=500"]].concat(),
+    );
+    assert_eq!(m.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&m.stderr);
+    let want =
+        "physical ran at network.tick_rate = 1000 Hz (here: 500 Hz; --set network.tick_rate=1000)";
+    assert!(err.contains(want), "no {want:?} in {err}");
+    for node in ["physical", "auxiliary"] {
+        let start: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(logs.join(node).join("start.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(start["tick_rate"].as_f64(), Some(1000.0), "{node}: {start}");
+    }
+
+    // Without the attacker's folder: merged, with a note that its counters are missing.
+    let partial = dir.path().join("partial");
+    for node in ["physical", "auxiliary"] {
+        std::fs::create_dir_all(partial.join(node)).unwrap();
+        for f in std::fs::read_dir(logs.join(node)).unwrap() {
+            let f = f.unwrap();
+            std::fs::copy(f.path(), partial.join(node).join(f.file_name())).unwrap();
+        }
+    }
+    let m = merge(&partial, &dir.path().join("no-attacker"), &RUN);
+    let err = String::from_utf8_lossy(&m.stderr);
+    assert!(m.status.success(), "{err}");
+    assert!(
+        err.contains("note: the scenario has an attack but")
+            && err.contains("network.attacker (what it relayed and tampered with, its tries) is missing from the summary; the run's outputs are otherwise complete"),
+        "{err}"
+    );
+    // With it, no such note.
+    let m = merge(&logs, &dir.path().join("merged-again"), &RUN);
+    assert!(!String::from_utf8_lossy(&m.stderr).contains("note: the scenario has an attack"));
+
     // Another scenario's logs (the robots: 3 agents): refused, not merged into 5 agents.
     let robots = concat!(
         env!("CARGO_MANIFEST_DIR"),
