@@ -83,17 +83,42 @@ pub(super) fn network_section(
 }
 
 /// The tick-rate warning of one node (`auxlayer node`, a layer or an agent node) from
-/// its own counters: the one `auxlayer net` prints for its run ([`timing_section`]);
-/// `None` when the node kept its tick rate, or for the attacker (no deadlines of its
-/// own).
+/// its own counters: the figures `auxlayer net` prints for its run ([`timing_section`]),
+/// worded for the node (a node alone prints no prediction); `None` when the node kept
+/// its tick rate, or for the attacker (no deadlines of its own).
 pub fn node_timing_warning(
     stats: &NodeStats,
     sc: &auxlayer::Scenario,
     net: &crate::config::NetworkConfig,
 ) -> Option<String> {
+    if stats.node == "attacker" || stats.lateness.kept() {
+        return None;
+    }
     let tick = crate::config::tick_period(sc, net);
-    let (_, w) = timing_section(std::slice::from_ref(stats), tick, net.time_scale);
-    w.into_iter().next()
+    Some(format!(
+        "the {} node could not keep its tick rate: {}; `auxlayer merge` compares the run merged from the nodes' logs with a prediction that assumes every tick on time, so its differences from it will measure this machine's scheduling as well as the network ({})",
+        stats.node,
+        late_ticks_figures(&stats.lateness, tick, net.time_scale),
+        TIMING_ADVICE
+    ))
+}
+
+/// What to do about ticks that are not kept.
+const TIMING_ADVICE: &str =
+    "lower network.tick_rate or network.time_scale, or run on fewer busy cores";
+
+/// How late ticks ran, in words: `12 of 5000 ticks (0.24%) started more than one tick
+/// (400 us of wall time) late, ...`.
+fn late_ticks_figures(l: &Lateness, tick: f64, time_scale: f64) -> String {
+    format!(
+        "{} of {} ticks ({}%) started more than one tick ({} us of wall time) late, {} more than ten ticks late, the latest by {} ms",
+        l.over_one,
+        l.ticks,
+        number(100.0 * l.late_fraction()),
+        number((tick / time_scale * 1e6).round()),
+        l.over_ten,
+        number(l.max_us.round() / 1e3),
+    )
 }
 
 /// `network.timing`: how late the layers' nodes ran their ticks (the attacker, which
@@ -113,13 +138,8 @@ pub(super) fn timing_section(
     let mut warnings = Vec::new();
     if !kept {
         warnings.push(format!(
-            "the nodes could not keep their tick rate: {} of {} ticks ({}%) started more than one tick ({} us of wall time) late, {} more than ten ticks late, the latest by {} ms; the prediction assumes every tick on time, so the run's differences from it measure this machine's scheduling as well as the network (lower network.tick_rate or network.time_scale, or run on fewer busy cores)",
-            l.over_one,
-            l.ticks,
-            number(100.0 * l.late_fraction()),
-            number(tick_wall_us.round()),
-            l.over_ten,
-            number(l.max_us.round() / 1e3),
+            "the nodes could not keep their tick rate: {}; the prediction assumes every tick on time, so the run's differences from it measure this machine's scheduling as well as the network ({TIMING_ADVICE})",
+            late_ticks_figures(&l, tick, time_scale),
         ));
     }
     let mean = if l.ticks == 0 {
@@ -337,9 +357,11 @@ mod tests {
     }
 
     /// `auxlayer node` warned of nothing when it fell behind its ticks: one node's
-    /// counters give the warning of `auxlayer net`, and none when it kept the rate.
+    /// counters give the figures of `auxlayer net`'s warning, and none when it kept the
+    /// rate. The node's warning speaks of the node, not of "the prediction", which a
+    /// node alone does not print; `net`'s keeps it.
     #[test]
-    fn one_node_late_on_its_ticks_gets_the_net_warning() {
+    fn one_node_late_on_its_ticks_gets_the_net_warning_s_figures() {
         let path = std::path::Path::new(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../scenarios/paper-simulation.toml"
@@ -360,7 +382,16 @@ mod tests {
         }
         let w = node_timing_warning(&s, &ns.scenario, &ns.network).expect("a warning");
         let (_, net) = timing_section(std::slice::from_ref(&s), tick, ns.network.time_scale);
-        assert_eq!(vec![w], net);
+        let figures = "50 of 150 ticks (33.3333%) started more than one tick (1000 us of wall time) late, 0 more than ten ticks late, the latest by 3 ms";
+        assert!(
+            w.starts_with(&format!("the physical node could not keep its tick rate: {figures}; `auxlayer merge` compares the run merged from the nodes' logs with a prediction")),
+            "{w}"
+        );
+        assert!(!w.contains("the prediction"), "{w}");
+        assert!(
+            net[0].starts_with(&format!("the nodes could not keep their tick rate: {figures}; the prediction assumes every tick on time")),
+            "{net:?}"
+        );
         s.node = "attacker".into();
         assert_eq!(node_timing_warning(&s, &ns.scenario, &ns.network), None);
     }
