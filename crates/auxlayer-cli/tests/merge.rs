@@ -110,7 +110,18 @@ fn merge_gives_net_s_run_and_refuses_logs_of_another_configuration() {
             && err.contains("network.attacker (what it relayed and tampered with, its tries) is missing from the summary; the run's outputs are otherwise complete"),
         "{err}"
     );
-    // With it, no such note.
+    // A node killed and never resumed: its checkpoint, no final.json; named.
+    let aux = partial.join("auxiliary");
+    std::fs::rename(aux.join("final.json"), aux.join("checkpoint.json")).unwrap();
+    let m = merge(&partial, &dir.path().join("killed"), &RUN);
+    let err = String::from_utf8_lossy(&m.stderr);
+    assert_eq!(m.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("auxiliary/final.json missing")
+            && err.contains("auxiliary has a checkpoint.json and no final.json: it still runs, or it was killed mid-run and not resumed"),
+        "{err}"
+    );
+    // With the attacker's folder, no note on it.
     let m = merge(&logs, &dir.path().join("merged-again"), &RUN);
     assert!(!String::from_utf8_lossy(&m.stderr).contains("note: the scenario has an attack"));
 

@@ -37,8 +37,24 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
         .collect();
     if !missing.is_empty() {
         let agents = log_dir.join("physical-1").is_dir();
+        // A node killed mid-run and not resumed leaves its checkpoint, no final.json.
+        let killed: Vec<&str> = ["physical", "auxiliary"]
+            .into_iter()
+            .filter(|n| {
+                let dir = log_dir.join(n);
+                !dir.join("final.json").is_file() && dir.join("checkpoint.json").is_file()
+            })
+            .collect();
+        let killed = if killed.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {} has a checkpoint.json and no final.json: it still runs, or it was killed mid-run and not resumed (resume it with `auxlayer node ... --resume` while the run lasts)",
+                killed.join(" and ")
+            )
+        };
         return Err(NetError::Config(format!(
-            "{}: not the logs of a layer node pair: {} missing{}",
+            "{}: not the logs of a layer node pair: {} missing{}{killed}",
             log_dir.display(),
             missing.join(", "),
             if agents {

@@ -665,6 +665,11 @@ fn run_ticks<P: Port, R: Rider<P>>(
         drop(g);
         if let Some(l) = logs.as_mut() {
             l.write(&mut lines);
+            // With each status the rows too: a node killed then resumes from a row at
+            // most a status interval old.
+            if status.is_some() {
+                l.samples.flush();
+            }
         }
         if flow == Flow::Stop {
             return Ok((false, last_status));
