@@ -256,11 +256,6 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     let role = port.role();
     let dir = d.log_dir.join(&name);
     std::fs::create_dir_all(&dir).map_err(NetError::io("create", &dir))?;
-    if d.resume {
-        close_killed_life(&dir)?;
-    } else {
-        first_life(&dir)?;
-    }
     let router = is_router(&d.zenoh);
     let session = super::session::open_session(d.zenoh, &name)?;
     // One node of each name per run: a second deployment with the same run name on the
@@ -292,6 +287,13 @@ pub fn drive_with<P: Port, R: Rider<P>>(
     } else {
         None
     };
+    // The folder is this node's now (of a node that claims its name, a second one was
+    // refused above).
+    if d.resume {
+        close_killed_life(&dir)?;
+    } else {
+        first_life(&dir)?;
+    }
     let subscriptions = port.subscriptions(&d.keys);
     let publications = port.publications(&d.keys);
     let schedule = port.schedule();
