@@ -296,26 +296,6 @@ fn split_at_reversals(px: &[(i32, i32)], width: u32) -> Vec<Vec<(i32, i32)>> {
     runs
 }
 
-#[cfg(test)]
-mod reversal_tests {
-    use super::split_at_reversals;
-
-    #[test]
-    fn splits_where_the_path_turns_back() {
-        let px = [(0, 0), (1, 10), (1, -10), (2, 0), (3, 0)];
-        let runs = split_at_reversals(&px, 3);
-        assert_eq!(
-            runs,
-            vec![
-                vec![(0, 0), (1, 10)],
-                vec![(1, 10), (1, -10)],
-                vec![(1, -10), (2, 0), (3, 0)]
-            ]
-        );
-        assert_eq!(split_at_reversals(&px, 1).len(), 1);
-    }
-}
-
 /// Line height of a caption of several lines, in heights of one line.
 pub(crate) const LINE_SPACING: f64 = 1.25;
 
@@ -438,4 +418,24 @@ fn greedy<DB: DrawingBackend>(
         rest = rest[i..].trim_start();
     }
     Ok(lines)
+}
+
+#[cfg(test)]
+mod reversal_tests {
+    use super::split_at_reversals;
+
+    #[test]
+    fn splits_where_the_path_turns_back() {
+        let px = [(0, 0), (1, 10), (1, -10), (2, 0), (3, 0)];
+        let runs = split_at_reversals(&px, 3);
+        assert_eq!(
+            runs,
+            vec![
+                vec![(0, 0), (1, 10)],
+                vec![(1, 10), (1, -10)],
+                vec![(1, -10), (2, 0), (3, 0)]
+            ]
+        );
+        assert_eq!(split_at_reversals(&px, 1).len(), 1);
+    }
 }

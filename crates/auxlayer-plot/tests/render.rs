@@ -323,6 +323,7 @@ fn scene() -> PlaneScene {
         target_angle: Some(-2.0),
         unit: "m".into(),
         size: 600,
+        numbers: vec![],
     }
 }
 
