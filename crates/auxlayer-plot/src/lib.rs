@@ -29,6 +29,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod arrow;
 mod axis;
 mod bounds;
 mod error;
