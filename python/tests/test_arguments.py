@@ -97,7 +97,8 @@ def test_compare_refuses_bad_arguments_by_name(sc, kwargs, exc, words):
         (2.5, TypeError, "sweep_points = 2.5 (float): expected an integer of at least 3"),
         ("3", TypeError, "sweep_points = '3' (str)"),
         (True, TypeError, "sweep_points = True (bool)"),
-        (1, auxlayer.AuxlayerError, "sweep_points = 1: expected an integer of at least 2"),
+        (1, auxlayer.AuxlayerError, "sweep_points = 1: expected an integer of at least 3"),
+        (2, auxlayer.AuxlayerError, "sweep_points = 2: expected an integer of at least 3"),
     ],
 )
 def test_reproduce_refuses_a_bad_sweep_points_by_name(tmp_path, points, exc, words):

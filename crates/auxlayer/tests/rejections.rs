@@ -427,7 +427,7 @@ fn non_finite_values() {
         "`physical.initial[2] (agent 3)` = NaN: expected a finite number"
     );
     let m = reject(&["t_end=nan"]);
-    assert_eq!(m, "`t_end` = NaN: expected a positive number");
+    assert_eq!(m, "`t_end` = NaN: expected a finite positive number");
     let m = reject(&["attack.target=inf"]);
     assert_eq!(m, "`attack.target` = inf: expected a finite number");
     let m = reject(&["physical.leader=-inf"]);
