@@ -156,6 +156,13 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
             a.out.display()
         );
     }
+    #[cfg(feature = "net")]
+    if let Some(pid) = auxlayer_net::net::OutLock::holder(&a.out) {
+        anyhow::bail!(
+            "--out {}: auxlayer net (process {pid}) is writing to this folder; give this run another --out",
+            a.out.display()
+        );
+    }
     crate::check_network(&sc, &a.file, &a.overrides.set).map_err(anyhow::Error::msg)?;
     if !sc.protocol.is_auxiliary() {
         return crate::compare::run_single(a, &sc);

@@ -109,6 +109,17 @@ pub struct OutLock {
 }
 
 impl OutLock {
+    /// The process of a running `auxlayer net` that holds `out`, if one does (for other
+    /// commands, which must not write into a folder a run is writing).
+    pub fn holder(out: &Path) -> Option<String> {
+        let pid = std::fs::read_to_string(out.join(".auxlayer-net.lock")).ok()?;
+        let pid = pid.trim().to_string();
+        (!pid.is_empty()
+            && pid != std::process::id().to_string()
+            && Path::new(&format!("/proc/{pid}")).exists())
+        .then_some(pid)
+    }
+
     /// Claims `out` (creating it), or says which process holds it.
     pub fn claim(out: &Path) -> Result<Self> {
         std::fs::create_dir_all(out).map_err(NetError::io("create", &out))?;
