@@ -241,7 +241,7 @@ fn data_lines(path: &Path) -> u64 {
         .count() as u64
 }
 
-/// The auxiliary node (the listening one) killed with SIGKILL mid-run and started again
+/// The auxiliary node killed with SIGKILL mid-run and started again
 /// with `--resume`, then `merge`: the resumed node used to overwrite `stats.json` and
 /// `final.json` with its second life alone (the auxiliary layer "sent" fewer samples
 /// than the physical node applied, `M_z` of the second life only, `starts` 1, no
@@ -258,13 +258,28 @@ fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
     let endpoint = format!("tcp/127.0.0.1:{port}");
     // 30 s of run time in 7.5 s of wall time; the auxiliary node is killed at t >= 8 s.
     let sets = ["network.time_scale=4", "network.tick_rate=250", "t_end=30"];
-    let mut children = Children(vec![node(d, "auxiliary", "--listen", &endpoint, &sets)]);
+    // The physical node is the router, so that a live `watch` stays connected while
+    // the auxiliary node is down.
+    let mut children = Children(vec![node(d, "auxiliary", "--connect", &endpoint, &sets)]);
     children
         .0
-        .push(node(d, "physical", "--connect", &endpoint, &sets));
+        .push(node(d, "physical", "--listen", &endpoint, &sets));
     children
         .0
         .push(node(d, "attacker", "--connect", &endpoint, &sets));
+    children.0.push(
+        Command::new(BIN)
+            .args(["watch", "--connect", &endpoint, "--duration", "120"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(
+                std::fs::File::create(d.join("watch.out")).unwrap(),
+            ))
+            .stderr(Stdio::from(
+                std::fs::File::create(d.join("watch.err")).unwrap(),
+            ))
+            .spawn()
+            .unwrap(),
+    );
     let aux = d.join("logs/auxiliary");
     let last_t = || {
         std::fs::read_to_string(aux.join("events.csv"))
@@ -301,7 +316,7 @@ fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
         "node",
         "auxiliary",
         PAPER,
-        "--listen",
+        "--connect",
         &endpoint,
         "--resume",
     ])
@@ -318,7 +333,10 @@ fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
         .stderr(Stdio::from(err))
         .spawn()
         .unwrap();
-    for (k, who) in ["auxiliary-2", "physical", "attacker"].iter().enumerate() {
+    for (k, who) in ["auxiliary-2", "physical", "attacker", "watch"]
+        .iter()
+        .enumerate()
+    {
         let s = exit_of(&mut children.0[k], who, 60);
         assert!(s.success(), "{who}: {}", stderr_of(d, who));
     }
@@ -377,4 +395,24 @@ fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
     assert_eq!(r["node"], "auxiliary");
     let (at, resumed) = (r["at"].as_f64().unwrap(), r["resumed_at"].as_f64().unwrap());
     assert!(0.0 < at && at < resumed && resumed < 30.0, "{r}");
+    // `watch` saw the whole run too: the resumed node's last status counts both lives.
+    let text = std::fs::read_to_string(d.join("watch.out")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let end = lines
+        .iter()
+        .position(|l| l.starts_with("final state after"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let row: Vec<&str> = lines[end..]
+        .iter()
+        .find(|l| l.starts_with("auxiliary"))
+        .unwrap_or_else(|| panic!("{text}"))
+        .split_whitespace()
+        .collect();
+    let events = summary["events"]["auxiliary"]["count"].as_u64().unwrap();
+    // The columns: node, t (s), events, ...
+    assert_eq!(
+        row[2].parse::<u64>(),
+        Ok(events),
+        "the auxiliary node's {events} events (both lives) in watch's row {row:?}:\n{text}"
+    );
 }

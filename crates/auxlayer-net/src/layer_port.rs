@@ -316,6 +316,9 @@ impl Port for LayerPort {
                 sent[0] = (e[0], e[1] as u64, e[2..].to_vec());
             }
         }
+        // The events of the lives before: each sender's samples are numbered from 1 (its
+        // initial one is 0), so its last logged number counts them.
+        self.events_total = sent.iter().map(|(_, seq, _)| seq).sum();
         let tick = self.settings.tick;
         let first_tick = (now.max(0.0) / tick).ceil() as u64;
         node.resume(first_tick as f64 * tick, &state, &internal, &sent);

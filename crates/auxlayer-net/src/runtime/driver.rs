@@ -499,7 +499,11 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         out.append(&mut s.out);
     }
     outlets.put_all(&mut out)?;
-    let checkpoints = Checkpoints::start(&dir);
+    let checkpoints = if d.resume {
+        Checkpoints::start(&dir).after_earlier_lives(&dir)
+    } else {
+        Checkpoints::start(&dir)
+    };
     let result = run_ticks(
         &shared,
         &outlets,
@@ -512,6 +516,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         first_tick,
         d.stop_at,
     );
+    let earlier = checkpoints.earlier().cloned();
     checkpoints.stop();
     if let Some(l) = logs.as_mut() {
         l.events.flush();
@@ -537,7 +542,7 @@ pub fn drive_with<P: Port, R: Rider<P>>(
         if let Some(wait) = super::session::STATUS_SPACING.checked_sub(last_status.elapsed()) {
             std::thread::sleep(wait);
         }
-        publish_status(&status_pub, &st);
+        publish_status(&status_pub, &whole_run(st, earlier.as_ref()));
     }
     // A node that is the run's router (`auxlayer node ... --listen`) carries the other
     // nodes' messages to `watch`: it stays up a little after its own last status, so
@@ -686,7 +691,7 @@ fn run_ticks<P: Port, R: Rider<P>>(
                 std::thread::sleep(wait);
             }
             last_status = Instant::now();
-            publish_status(status_pub, &st);
+            publish_status(status_pub, &whole_run(st, checkpoints.earlier()));
         }
     }
     Ok((true, last_status))

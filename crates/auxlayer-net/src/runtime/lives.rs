@@ -5,7 +5,7 @@
 
 use super::files::*;
 use crate::error::{NetError, Result};
-use crate::record::NodeFinal;
+use crate::record::{NodeFinal, Status};
 use crate::stats::NodeStats;
 use crate::wire::now_ns;
 use serde::{Deserialize, Serialize};
@@ -31,6 +31,9 @@ pub(crate) struct Checkpoint {
 pub(crate) struct Checkpoints {
     tx: Option<SyncSender<Checkpoint>>,
     writer: Option<std::thread::JoinHandle<()>>,
+    /// The counters of the lives before this one (a resumed node's `stats.json`), which
+    /// its live statuses add to its own: `watch` shows the whole run, as `merge` does.
+    earlier: Option<NodeStats>,
 }
 
 impl Checkpoints {
@@ -52,9 +55,36 @@ impl Checkpoints {
         Checkpoints {
             tx: writer.is_some().then_some(tx),
             writer,
+            earlier: None,
         }
     }
 
+    /// A resumed life: the earlier lives' counters, from `<dir>/stats.json` (after
+    /// [`close_killed_life`]).
+    pub(crate) fn after_earlier_lives(mut self, dir: &Path) -> Self {
+        self.earlier = read_json_file::<NodeStats>(&dir.join("stats.json"));
+        self
+    }
+
+    /// The counters of the lives before this one.
+    pub(crate) fn earlier(&self) -> Option<&NodeStats> {
+        self.earlier.as_ref()
+    }
+}
+
+/// A live status of the whole run: this life's counts and those of the lives before it
+/// (`earlier`). (Events the port counts on itself, from the logged sequence numbers.)
+pub(crate) fn whole_run(mut st: Status, earlier: Option<&NodeStats>) -> Status {
+    if let Some(e) = earlier {
+        st.sent += e.sent;
+        st.delivered += e.delivered;
+        st.rejected += e.rejected.total();
+        st.tampered += e.tampered;
+    }
+    st
+}
+
+impl Checkpoints {
     /// Saves `c` unless the last one is still being written.
     pub(crate) fn put(&self, c: Option<(NodeStats, NodeFinal)>) {
         if let (Some(tx), Some((stats, fin))) = (&self.tx, c) {
