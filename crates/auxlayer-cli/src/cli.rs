@@ -291,7 +291,8 @@ pub struct NetArgs {
     /// physical agent, each applying the protocol to what it hears.
     #[arg(long, value_name = "layers|agents", value_parser = ["layers", "agents"])]
     pub split: Option<String>,
-    /// With `--split agents`: run every node in memory instead of on zenoh, in virtual
+    /// With `--split agents`, or with a single-layer protocol (which runs one node per
+    /// agent already): run every node in memory instead of on zenoh, in virtual
     /// time, each message arriving LATENCY seconds of run time after it was sent. The
     /// nodes' checks, faults and logs are those of the networked run; no clock, no
     /// scheduling: the same result on any machine (a dry run of a deployment).

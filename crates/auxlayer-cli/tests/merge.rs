@@ -118,9 +118,11 @@ fn merge_gives_net_s_run_and_refuses_logs_of_another_configuration() {
     assert_eq!(m.status.code(), Some(1), "{err}");
     assert!(
         err.contains("auxiliary/final.json missing")
-            && err.contains("auxiliary has a checkpoint.json and no final.json: it still runs, or it was killed mid-run and not resumed"),
+            && err.contains("auxiliary has a checkpoint.json and no final.json, so it still runs, or it was killed mid-run and not resumed"),
         "{err}"
     );
+    // The folder is the right one: no hint to give another.
+    assert!(!err.contains("give the folder"), "{err}");
     // With the attacker's folder, no note on it.
     let m = merge(&logs, &dir.path().join("merged-again"), &RUN);
     assert!(!String::from_utf8_lossy(&m.stderr).contains("note: the scenario has an attack"));

@@ -45,16 +45,17 @@ pub fn merge_logs(ns: &NetScenario, sc: &auxlayer::Scenario, log_dir: &Path) -> 
                 !dir.join("final.json").is_file() && dir.join("checkpoint.json").is_file()
             })
             .collect();
-        let killed = if killed.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; {} has a checkpoint.json and no final.json: it still runs, or it was killed mid-run and not resumed (resume it with `auxlayer node ... --resume` while the run lasts)",
+        // The right folder, with a node that never ended: say that alone.
+        if !killed.is_empty() {
+            return Err(NetError::Config(format!(
+                "{}: {} missing: {} has a checkpoint.json and no final.json, so it still runs, or it was killed mid-run and not resumed; resume it with `auxlayer node ... --resume` while the run lasts, or run again (merge takes a run whose nodes all ended)",
+                log_dir.display(),
+                missing.join(", "),
                 killed.join(" and ")
-            )
-        };
+            )));
+        }
         return Err(NetError::Config(format!(
-            "{}: not the logs of a layer node pair: {} missing{}{killed}",
+            "{}: not the logs of a layer node pair: {} missing{}",
             log_dir.display(),
             missing.join(", "),
             if agents {

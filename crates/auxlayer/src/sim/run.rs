@@ -139,8 +139,9 @@ impl Termination {
             Termination::TooManyEvents { t, limit, senders, busiest: (layer, agent, count) } => {
                 let mean = *limit as f64 / (*senders).max(1) as f64;
                 format!(
-                    "more than solver.max_events = {limit} transmissions by t = {} from {senders} senders ({mean:.0} each on average, {} per sender per second); the busiest, the {} layer{}, sent {count} ({} per second, one every {} s on average){}; raise solver.max_events if this rate is expected",
+                    "more than solver.max_events = {limit} transmissions by t = {} from {senders} senders ({} each on average, {} per sender per second); the busiest, the {} layer{}, sent {count} ({} per second, one every {} s on average){}; raise solver.max_events if this rate is expected",
                     number(*t),
+                    number(mean),
                     number(mean / t.max(f64::MIN_POSITIVE)),
                     layer.name(),
                     agent.map_or(String::new(), |a| format!("'s agent {a}")),
@@ -496,6 +497,21 @@ pub fn overflow(observed: &Observed, y_final: &[f64]) -> Option<Termination> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_events_guard_writes_its_mean_by_the_number_rule() {
+        let t = Termination::TooManyEvents {
+            t: 0.5,
+            limit: 5,
+            senders: 2,
+            busiest: (Layer::Auxiliary, None, 4),
+        };
+        let text = t.describe();
+        assert!(
+            text.contains("from 2 senders (2.5 each on average"),
+            "{text}"
+        );
+    }
 
     #[test]
     fn zeno_diagnosis_shows_why_an_interval_is_below_its_floor() {
