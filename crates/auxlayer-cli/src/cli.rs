@@ -224,7 +224,9 @@ pub struct CalibrateArgs {
     /// One set of c1, c2, c3 for the three gains of Table I, or one set per gain.
     #[arg(long, value_enum, default_value_t = CalibrationMode::PerBeta)]
     pub mode: CalibrationMode,
-    /// Nelder-Mead evaluations from each of the best random candidates.
+    /// Nelder-Mead evaluations from each of the best random candidates, at most (it stops
+    /// once its simplex has shrunk): 0 for none, else more than the values calibrated
+    /// (its first simplex takes one per value: 19 with --mode per-beta).
     #[arg(long, default_value_t = 600, allow_negative_numbers = true, value_parser = at_least::<0>)]
     pub refine: usize,
     /// How many of the best random candidates are refined.

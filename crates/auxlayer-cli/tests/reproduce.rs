@@ -1630,3 +1630,31 @@ fn the_steady_state_csv_has_a_column_per_agent() {
         assert!((got - m).abs() <= 1e-5 * m.abs().max(1.0), "{r:?}");
     }
 }
+
+/// A Nelder-Mead budget too small for its first simplex refines nothing: refused, naming
+/// what it takes; a search that stops before its budget counts the runs it made.
+#[test]
+fn calibrate_refuses_a_refine_budget_that_refines_nothing() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(BIN)
+        .args([
+            "calibrate",
+            "--samples",
+            "2",
+            "--refine",
+            "10",
+            "--starts",
+            "1",
+        ])
+        .args(["--t-end", "2", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--refine 10: Nelder-Mead's first simplex takes 19 evaluations")
+            && err.contains("give 0 (the random search alone) or more than 19"),
+        "{err}"
+    );
+}

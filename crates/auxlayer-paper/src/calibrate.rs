@@ -558,13 +558,25 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
         t_end: a.t_end,
     };
     let dim = space.dim();
+    if a.refine > 0 && a.refine <= dim {
+        bail!(
+            "--refine {}: Nelder-Mead's first simplex takes {dim} evaluations (one per calibrated value), so this budget would refine nothing; give 0 (the random search alone) or more than {dim} (default 600)",
+            a.refine
+        );
+    }
     let mut rng = SplitMix64::new(a.seed);
     let cube: Vec<Vec<f64>> = (0..a.samples)
         .map(|_| (0..dim).map(|_| rng.next_f64()).collect())
         .collect();
     let starts = a.starts.max(1).min(a.samples);
     progress.begin(steps(a));
-    let tick = || progress.advance(1);
+    // The evaluations run: Nelder-Mead may end before its budget (the simplex has
+    // shrunk, or no step fits what is left).
+    let evaluated = std::sync::atomic::AtomicUsize::new(0);
+    let tick = || {
+        evaluated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        progress.advance(1)
+    };
     let objective = |u: &[f64]| evaluate(&base, &space.decode(u), Integrator::Adaptive, true);
 
     progress.message(&format!("random search over {} candidates", a.samples));
@@ -589,6 +601,9 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
         .collect();
     let mut finalists = refined;
     finalists.sort_by(|x, y| x.eval.loss.total_cmp(&y.eval.loss));
+    let evaluations = evaluated.load(std::sync::atomic::Ordering::Relaxed);
+    // The progress ends at the runs made: these and the confirmations.
+    progress.begin((evaluations + finalists.len()) as u64);
 
     progress.message(&format!(
         "confirming {} finalists with Euler dt = {} (best adaptive loss {})",
@@ -609,7 +624,6 @@ pub fn calibrate(a: &Options, progress: &dyn Progress) -> Result<Calibrated> {
         .min_by(|x, y| x.1.loss.total_cmp(&y.1.loss))
         .expect("at least one start");
     let params = space.decode(&best.u);
-    let evaluations = a.samples + starts * a.refine;
     let command = format!(
         "auxlayer calibrate --mode {} --samples {} --refine {} --starts {} --seed {} --t-end {}",
         a.mode.name(),

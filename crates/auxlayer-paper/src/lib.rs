@@ -23,7 +23,8 @@ pub use error::{Context, Error, Result};
 /// Where a long call (`reproduce`, `calibrate`) reports how far it is. Called from
 /// several threads at once.
 pub trait Progress: Sync {
-    /// The number of steps the call will take.
+    /// The number of steps the call will take (said again, with the steps it takes in
+    /// the end, once it knows them: a search may stop before its budget).
     fn begin(&self, _total: u64) {}
     /// What the call does now.
     fn message(&self, _what: &str) {}
