@@ -122,9 +122,18 @@ pub fn counter_lines(n: &serde_json::Value) -> Vec<String> {
     let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
     let i = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as i64;
     let per_agent = n["split"]["mode"].as_str() == Some("agents");
+    // A node that restarted was down a while: what was sent to it then was never applied.
+    let restarted = n["restarts"].as_array().is_some_and(|r| !r.is_empty());
     let rest = |r: i64| {
         if r >= 0 {
-            format!("not applied by the end {r} (in flight, or sent after the receiver stopped)")
+            format!(
+                "not applied by the end {r} (in flight, or sent after the receiver stopped{})",
+                if restarted {
+                    ", or while it was down before a restart"
+                } else {
+                    ""
+                }
+            )
         } else {
             format!("{} more applied than sent (copies)", -r)
         }

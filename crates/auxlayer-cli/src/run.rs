@@ -170,8 +170,15 @@ pub fn run(a: &RunArgs) -> Result<ExitCode> {
     let estimate = output::estimated_trajectory_bytes(&sc);
     if estimate > sc.output.max_bytes {
         anyhow::bail!(
-            "trajectory.csv would take about {} MB on the solver.record_dt grid alone, more than [output] max_bytes = {} bytes ({} MB); record fewer agents ([output] agents = [1, 2, 3]), a coarser grid (record_dt), or raise max_bytes",
+            "trajectory.csv would take about {} MB on the {} grid alone (every {} s), more than [output] max_bytes = {} bytes ({} MB); record fewer agents ([output] agents = [1, 2, 3]), a coarser grid (record_dt), or raise max_bytes",
             megabytes(estimate),
+            // The key the file or an override gave it under.
+            if sc.file.output.record_dt.is_some() {
+                "output.record_dt"
+            } else {
+                "solver.record_dt"
+            },
+            auxlayer::number::number(sc.solver.record_dt),
             sc.output.max_bytes,
             megabytes(sc.output.max_bytes)
         );

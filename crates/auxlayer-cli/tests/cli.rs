@@ -649,6 +649,22 @@ fn the_max_bytes_refusal_writes_both_sizes_in_megabytes() {
         "{err}"
     );
     assert!(!err.contains(".0 MB"), "{err}");
+    assert!(err.contains("on the solver.record_dt grid alone"), "{err}");
+    // Given as output.record_dt, it is named so.
+    let o = auxlayer(&[
+        "run",
+        "--no-plots",
+        "--set",
+        "output.max_bytes=2000",
+        "--set",
+        "output.record_dt=0.001",
+        p.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("on the output.record_dt grid alone (every 0.001 s)"),
+        "{err}"
+    );
 }
 
 /// `--help` names every exit status of the README's table.

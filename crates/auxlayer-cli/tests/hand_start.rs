@@ -358,6 +358,11 @@ fn a_node_killed_and_resumed_by_hand_merges_into_the_whole_run() {
     let stdout = String::from_utf8_lossy(&m.stdout);
     assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
     assert!(!stdout.contains("more applied than sent"), "{stdout}");
+    // What was sent to the node while it was down is named among the reasons.
+    assert!(
+        stdout.contains("or while it was down before a restart)"),
+        "{stdout}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let network = &summary["network"];

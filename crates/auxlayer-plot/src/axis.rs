@@ -202,19 +202,33 @@ fn linear_ticks_step(lo: f64, hi: f64, step: f64) -> Vec<f64> {
 
 /// Formats a tick value on a grid of spacing `step`.
 pub(crate) fn fmt_step(v: f64, step: f64) -> String {
+    // Every tick of an axis with the decimals its step needs (`0.0, 0.5, 1.0`; `0, 2.5,
+    // 5.0` would read two ways): the step's power of ten, one more for 2.5 or 0.25.
+    let mut decimals = (-(step.log10().floor())).max(0.0) as usize;
+    let fits = |d: usize| {
+        (format!("{:.*}", d.min(9), step).parse::<f64>().unwrap_or(step) - step).abs()
+            <= step * 1e-3
+    };
+    if !fits(decimals) {
+        decimals += 1;
+    }
+    let decimals = decimals.min(9);
     if v == 0.0 || v.abs() < step * 1e-6 {
-        return "0".into();
+        return if (1e-4..1e6).contains(&step) {
+            format!("{:.*}", decimals, 0.0)
+        } else {
+            "0".into()
+        };
     }
     let a = v.abs();
     if !(1e-4..1e6).contains(&a) {
         let digits = (a.log10().floor() - step.log10().floor()).max(0.0) as usize;
         return fmt_exp(v, digits.min(6));
     }
-    let decimals = (-(step.log10().floor())).max(0.0) as usize;
-    let mut s = format!("{:.*}", decimals.min(9), v);
-    // A step of 2.5 or 0.25 needs one more digit than its power of ten.
+    let s = format!("{:.*}", decimals, v);
+    // A value off the grid (not a tick) gets the digit it needs.
     if (s.parse::<f64>().unwrap_or(v) - v).abs() > step * 1e-3 {
-        s = format!("{:.*}", (decimals + 1).min(9), v);
+        return format!("{:.*}", (decimals + 1).min(9), v);
     }
     s
 }
@@ -370,6 +384,11 @@ mod tests {
     #[test]
     fn formats() {
         assert_eq!(fmt_step(-0.0, 1.0), "0");
+        // One way per axis: zero and the whole numbers with the step's decimals.
+        assert_eq!(fmt_step(0.0, 0.5), "0.0");
+        assert_eq!(fmt_step(1.0, 0.5), "1.0");
+        assert_eq!(fmt_step(5.0, 2.5), "5.0");
+        assert_eq!(fmt_step(7.5, 2.5), "7.5");
         assert_eq!(fmt_step(2.5e7, 5e6), "2.5e7");
         assert_eq!(fmt_step(0.25, 0.25), "0.25");
     }
