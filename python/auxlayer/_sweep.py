@@ -183,8 +183,9 @@ def compare(
     ``settle_time`` (from when it stays within ``band``), ``events``,
     ``link_messages``, ``links_every_step`` (``True`` where ``link_messages`` counts
     solver steps times directed links, for a protocol that uses its links at every
-    step, not values sent), ``trusted_compromised_fraction`` and ``termination`` (its
-    kind).
+    step, not values sent), ``coupled_every_step`` (``True`` where the layers are
+    coupled at every step, ``[trigger] kind = "continuous"``: ``events`` is 0 and counts
+    nothing), ``trusted_compromised_fraction`` and ``termination`` (its kind).
     The scenario's ``[protocol]`` parameters (``f``, ``c0``, ``c1``, ``alpha``) are used by
     every protocol that has them."""
     import pandas as pd

@@ -202,7 +202,7 @@ fn continuous_events_note(sc: &Scenario, outcomes: &[Outcome]) -> Option<String>
     outcomes
         .iter()
         .any(|o| auxlayer::compare::continuous_events(sc, &o.protocol))
-        .then(|| format!("\"{CONTINUOUS}\" under events (auxiliary): [trigger] kind = \"continuous\" couples the layers at every solver step, so there is no event-triggered transmission to count (compare.csv: 0)"))
+        .then(|| format!("\"{CONTINUOUS}\" under events (auxiliary): [trigger] kind = \"continuous\" couples the layers at every solver step, so there is no event-triggered transmission to count (compare.csv: an empty cell)"))
 }
 
 fn markdown(sc: &Scenario, shown: &[Vec<String>], outcomes: &[Outcome], band: f64) -> String {

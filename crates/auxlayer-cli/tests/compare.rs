@@ -532,7 +532,7 @@ fn compare_and_single_protocol_figures_give_units_and_numbers_by_the_rule() {
 
 /// The auxiliary layer under a continuous coupling sends no event-triggered sample: the
 /// printed table and `compare.md` write "continuous" under its `events`, with a note;
-/// `compare.csv` keeps the count, 0.
+/// `compare.csv` leaves the cell empty (a program reads no count, not 0).
 #[test]
 fn a_continuously_coupled_auxiliary_layer_reads_continuous_under_events() {
     let out = tempfile::tempdir().unwrap();
@@ -569,7 +569,7 @@ fn a_continuously_coupled_auxiliary_layer_reads_continuous_under_events() {
     );
     let csv = rows(&out.path().join("compare.csv"));
     let aux = csv.iter().find(|r| &r[0] == "auxiliary").unwrap();
-    assert_eq!(&aux[4], "0", "{aux:?}");
+    assert_eq!(&aux[4], "", "no count: {aux:?}");
     let md = std::fs::read_to_string(out.path().join("compare.md")).unwrap();
     assert!(
         md.contains("\"continuous\" under events (auxiliary)"),

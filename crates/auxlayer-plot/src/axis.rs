@@ -206,7 +206,11 @@ pub(crate) fn fmt_step(v: f64, step: f64) -> String {
     // 5.0` would read two ways): the step's power of ten, one more for 2.5 or 0.25.
     let mut decimals = (-(step.log10().floor())).max(0.0) as usize;
     let fits = |d: usize| {
-        (format!("{:.*}", d.min(9), step).parse::<f64>().unwrap_or(step) - step).abs()
+        (format!("{:.*}", d.min(9), step)
+            .parse::<f64>()
+            .unwrap_or(step)
+            - step)
+            .abs()
             <= step * 1e-3
     };
     if !fits(decimals) {

@@ -79,6 +79,9 @@ pub struct Outcome {
     /// protocol that uses its links at every step ([`continuous_links`]), rather than
     /// values sent.
     pub links_every_step: bool,
+    /// Whether the layers are coupled at every solver step ([`continuous_events`]), so
+    /// that [`Outcome::events`] (0) counts nothing: `compare.csv` leaves that cell empty.
+    pub coupled_every_step: bool,
     /// Fraction of the horizon during which some follower used an attacked value
     /// (`None` for the auxiliary layer, which trims nothing).
     pub trusted_compromised_fraction: Option<f64>,
@@ -154,6 +157,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 events: run.senders.count.iter().flatten().sum(),
                 link_messages: run.stats.steps as u64 * directed,
                 links_every_step: continuous_links(sc, kind),
+                coupled_every_step: continuous_events(sc, kind),
                 trusted_compromised_fraction: None,
                 termination: run.termination,
                 final_x: run.y_final[..n].to_vec(),
@@ -171,6 +175,7 @@ pub fn run_protocol(sc: &Scenario, kind: &str, band: f64) -> Result<Outcome> {
                 events: run.broadcasts(),
                 link_messages: run.stats.link_messages,
                 links_every_step: continuous_links(sc, kind),
+                coupled_every_step: continuous_events(sc, kind),
                 trusted_compromised_fraction: Some(run.stats.trusted_compromised_s / sc.t_end),
                 termination: run.termination,
                 final_x: run.y_final[..n].to_vec(),
@@ -229,7 +234,13 @@ pub fn table(outcomes: &[Outcome]) -> Vec<Vec<String>> {
             format!("{:?}", o.final_error),
             opt(o.mean_error_last_tenth),
             opt(o.settle_time),
-            o.events.to_string(),
+            // No count where the layers are coupled at every step (a program reads NaN,
+            // not "sent nothing").
+            if o.coupled_every_step {
+                String::new()
+            } else {
+                o.events.to_string()
+            },
             o.link_messages.to_string(),
             if o.links_every_step {
                 STEPS_TIMES_LINKS
@@ -277,6 +288,7 @@ mod tests {
             events: 3,
             link_messages: 40,
             links_every_step: false,
+            coupled_every_step: false,
             trusted_compromised_fraction: Some(0.5),
             termination: Termination::Completed,
             final_x: vec![],
