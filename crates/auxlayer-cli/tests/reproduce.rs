@@ -293,6 +293,13 @@ fn reproduce_writes_every_file_and_the_paper_claims_hold() {
     // The trade-off sweep: at least 50 values in [0, 6]; error falls, events rise.
     let (h, rows) = csv(&out.join("sweep.csv"));
     assert!(rows.len() >= 50, "{} sweep points", rows.len());
+    // Its yes / no columns are booleans a program reads (empty at beta = 0, no link).
+    let (done, holds) = (column(&h, "completed"), column(&h, "constraints_hold"));
+    assert!(rows.iter().all(|r| r[done] == "true"), "{rows:?}");
+    assert!(rows
+        .iter()
+        .all(|r| ["true", "false", ""].contains(&r[holds].as_str())));
+    assert!(rows.iter().any(|r| r[holds] == "false") && rows[0][holds].is_empty());
     let get = |name: &str| -> Vec<f64> {
         let c = column(&h, name);
         rows.iter().map(|r| r[c].parse().unwrap()).collect()
@@ -770,9 +777,10 @@ fn static_csv_holds_the_static_trigger_s_numbers(out: &Path) {
         assert!(f(st, ep) > f(dy, ep), "beta = {b}: static has more events");
         assert!(f(st, mp) >= f(st, direct), "beta = {b}: direct bound");
         assert!(f(st, mp) > 0.0 && f(dy, mp) > 0.0);
-        assert_eq!(st[respected[0]], "yes", "beta = {b}");
-        assert_eq!(st[respected[1]], "yes", "beta = {b}");
-        assert_eq!(dy[respected[0]], "yes", "beta = {b}");
+        // (A column of yes / no alone: booleans for a program.)
+        assert_eq!(st[respected[0]], "true", "beta = {b}");
+        assert_eq!(st[respected[1]], "true", "beta = {b}");
+        assert_eq!(dy[respected[0]], "true", "beta = {b}");
         for r in [dy, st] {
             assert!(r[guaranteed].starts_with("no ("), "{:?}", r[guaranteed]);
         }

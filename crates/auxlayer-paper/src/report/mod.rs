@@ -123,7 +123,8 @@ impl Table {
     /// notation a program reads ([`ascii_exponents`]), and
     /// - a cell with no value (`-`, `n/a`) empty (pandas reads NaN);
     /// - a column of percentages plain numbers (`+0.497512%` is `0.497512`), its header
-    ///   marked `[%]`.
+    ///   marked `[%]`;
+    /// - a column of `yes` / `no` alone `true` / `false` (pandas reads booleans).
     pub fn csv(&self) -> String {
         let blank = |c: &str| c.is_empty() || c == "-" || c == "n/a";
         // A column whose cells all pass `test` (blanks aside), and at least one does.
@@ -148,6 +149,10 @@ impl Table {
                 })
             })
             .collect();
+        // A column of yes / no alone is a column of booleans for a program.
+        let boolean: Vec<bool> = (0..self.header.len())
+            .map(|j| column(j, &|c| c == "yes" || c == "no"))
+            .collect();
         let quote = |c: String| {
             if c.contains([',', '"', '\n']) {
                 format!("\"{}\"", c.replace('"', "\"\""))
@@ -158,6 +163,8 @@ impl Table {
         let cell = |j: usize, c: &str| {
             let c = if blank(c) {
                 String::new()
+            } else if boolean[j] {
+                (c == "yes").to_string()
             } else if percent[j] {
                 ascii_exponents(c.trim_end_matches('%').trim_start_matches('+'))
             } else {
@@ -402,5 +409,11 @@ mod tests {
         t.row(vec!["5%".into()]);
         t.row(vec!["most".into()]);
         assert_eq!(t.csv(), "note\n5%\nmost\n");
+        // A column of yes / no alone (blanks aside): booleans.
+        let mut t = Table::new(&["beta", "completed"]);
+        t.row(vec!["0".into(), "yes".into()]);
+        t.row(vec!["1".into(), "n/a".into()]);
+        t.row(vec!["2".into(), "no".into()]);
+        assert_eq!(t.csv(), "beta,completed\n0,true\n1,\n2,false\n");
     }
 }
