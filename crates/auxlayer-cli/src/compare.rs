@@ -147,14 +147,17 @@ fn shown_rows(sc: &Scenario, rows: &[Vec<String>], outcomes: &[Outcome]) -> Vec<
         .enumerate()
         .map(|(k, r)| {
             let mut r: Vec<String> = r.iter().map(|c| shown_number(c)).collect();
-            if let (Some(j), Some(o)) = (links, k.checked_sub(1).and_then(|i| outcomes.get(i))) {
-                if continuous_links(sc, &o.protocol) {
-                    r[j] = CONTINUOUS.to_string();
-                }
-            }
-            if let (Some(j), Some(o)) = (events, k.checked_sub(1).and_then(|i| outcomes.get(i))) {
-                if auxlayer::compare::continuous_events(sc, &o.protocol) {
-                    r[j] = CONTINUOUS.to_string();
+            if let Some(o) = k.checked_sub(1).and_then(|i| outcomes.get(i)) {
+                for (col, continuous) in [
+                    (links, continuous_links(sc, &o.protocol)),
+                    (
+                        events,
+                        auxlayer::compare::continuous_events(sc, &o.protocol),
+                    ),
+                ] {
+                    if let (Some(j), true) = (col, continuous) {
+                        r[j] = CONTINUOUS.to_string();
+                    }
                 }
             }
             // The word `continuous` says it for a reader.

@@ -124,12 +124,7 @@ pub(crate) fn close_killed_life(dir: &Path) -> Result<()> {
     let Some(Checkpoint { mut stats, mut fin }) = read_json_file::<Checkpoint>(&path) else {
         return Ok(());
     };
-    if let Some(prev) = read_json_file::<NodeStats>(&dir.join("stats.json")) {
-        let startup = stats.startup_s;
-        stats.absorb(&prev);
-        stats.startup_s = startup;
-    }
-    fin.absorb_file(&dir.join("final.json"));
+    absorb_earlier_lives(dir, &mut stats, &mut fin);
     let events = dir.join("events.csv");
     if events.is_file() {
         trim_partial_line(&events)?;
@@ -138,6 +133,18 @@ pub(crate) fn close_killed_life(dir: &Path) -> Result<()> {
     write_json(&dir.join("stats.json"), &stats)?;
     write_json(&dir.join("final.json"), &fin)?;
     std::fs::remove_file(&path).map_err(NetError::io("remove", &path))
+}
+
+/// Takes the counters and figures of the node's earlier lives (`stats.json`,
+/// `final.json` in `dir`) into a life's own: counters summed, maxima over all; the
+/// start-up time stays this life's.
+fn absorb_earlier_lives(dir: &Path, stats: &mut NodeStats, fin: &mut NodeFinal) {
+    if let Some(prev) = read_json_file::<NodeStats>(&dir.join("stats.json")) {
+        let startup = stats.startup_s;
+        stats.absorb(&prev);
+        stats.startup_s = startup;
+    }
+    fin.absorb_file(&dir.join("final.json"));
 }
 
 /// Writes `stats.json` and `final.json` into `dir`, taking in those of an earlier life
@@ -152,12 +159,7 @@ pub(crate) fn write_finals(
     let stats_path = dir.join("stats.json");
     let fin_path = dir.join("final.json");
     if resume {
-        fin.absorb_file(&fin_path);
-        if let Some(prev) = read_json_file::<NodeStats>(&stats_path) {
-            let startup = stats.startup_s;
-            stats.absorb(&prev);
-            stats.startup_s = startup;
-        }
+        absorb_earlier_lives(dir, &mut stats, &mut fin);
     }
     write_json(&stats_path, &stats)?;
     write_json(&fin_path, &fin)?;
